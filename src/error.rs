@@ -1,0 +1,287 @@
+//! Typed errors. Every message names the field (and index) that is wrong; scene-level
+//! errors add the curve index, so a message reads like a path into the scene file:
+//! `curves[2] (bspline): knots[4] = 0.5 is less than knots[3] = 0.7 (knots must not decrease)`.
+
+use std::fmt;
+use thiserror::Error;
+
+/// The kind of a curve, as spelled in scene files.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, serde::Deserialize, serde::Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum CurveKind {
+    /// Polynomial Bézier curve, any degree ≥ 1.
+    Bezier,
+    /// Rational Bézier curve with positive weights.
+    RationalBezier,
+    /// Non-uniform polynomial B-spline.
+    Bspline,
+    /// Non-uniform rational B-spline.
+    Nurbs,
+    /// Cubic Hermite spline.
+    Hermite,
+    /// Catmull–Rom spline.
+    CatmullRom,
+    /// Polynomial in the monomial basis on a domain.
+    Polynomial,
+    /// Lagrange interpolating polynomial.
+    Lagrange,
+}
+
+impl CurveKind {
+    /// All kinds, in the order of the scene-file documentation.
+    pub const ALL: [CurveKind; 8] = [
+        CurveKind::Bezier,
+        CurveKind::RationalBezier,
+        CurveKind::Bspline,
+        CurveKind::Nurbs,
+        CurveKind::Hermite,
+        CurveKind::CatmullRom,
+        CurveKind::Polynomial,
+        CurveKind::Lagrange,
+    ];
+
+    /// The name used in scene files.
+    pub fn name(self) -> &'static str {
+        match self {
+            CurveKind::Bezier => "bezier",
+            CurveKind::RationalBezier => "rational_bezier",
+            CurveKind::Bspline => "bspline",
+            CurveKind::Nurbs => "nurbs",
+            CurveKind::Hermite => "hermite",
+            CurveKind::CatmullRom => "catmull_rom",
+            CurveKind::Polynomial => "polynomial",
+            CurveKind::Lagrange => "lagrange",
+        }
+    }
+}
+
+impl fmt::Display for CurveKind {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+/// A field of a curve description.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum Field {
+    /// `points`
+    Points,
+    /// `weights`
+    Weights,
+    /// `degree`
+    Degree,
+    /// `knots`
+    Knots,
+    /// `params`
+    Params,
+    /// `tangents`
+    Tangents,
+    /// `alpha`
+    Alpha,
+    /// `coefficients`
+    Coefficients,
+    /// `domain`
+    Domain,
+    /// `samples`
+    Samples,
+}
+
+impl Field {
+    /// The name used in scene files.
+    pub fn name(self) -> &'static str {
+        match self {
+            Field::Points => "points",
+            Field::Weights => "weights",
+            Field::Degree => "degree",
+            Field::Knots => "knots",
+            Field::Params => "params",
+            Field::Tangents => "tangents",
+            Field::Alpha => "alpha",
+            Field::Coefficients => "coefficients",
+            Field::Domain => "domain",
+            Field::Samples => "samples",
+        }
+    }
+}
+
+impl fmt::Display for Field {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+/// Where a number sits in a curve description: `knots[4]`, `points[3][1]`, `alpha`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Loc {
+    /// The field.
+    pub field: Field,
+    /// Index into the field's list, if it is a list.
+    pub index: Option<usize>,
+    /// Coordinate of a point, if the entry is a point.
+    pub component: Option<usize>,
+}
+
+impl Loc {
+    /// A scalar field such as `alpha`.
+    pub fn scalar(field: Field) -> Self {
+        Self {
+            field,
+            index: None,
+            component: None,
+        }
+    }
+    /// An entry of a list field such as `knots[4]`.
+    pub fn entry(field: Field, index: usize) -> Self {
+        Self {
+            field,
+            index: Some(index),
+            component: None,
+        }
+    }
+    /// A coordinate of a point such as `points[3][1]`.
+    pub fn coord(field: Field, index: usize, component: usize) -> Self {
+        Self {
+            field,
+            index: Some(index),
+            component: Some(component),
+        }
+    }
+}
+
+impl fmt::Display for Loc {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "{}", self.field)?;
+        if let Some(i) = self.index {
+            write!(f, "[{i}]")?;
+        }
+        if let Some(c) = self.component {
+            write!(f, "[{c}]")?;
+        }
+        Ok(())
+    }
+}
+
+/// Why a single curve is invalid. The variants are the validation rules of
+/// [`crate::validate`]; each names the field (and index) at fault.
+#[derive(Clone, Debug, Error, PartialEq)]
+pub enum CurveError {
+    /// The curve has no `kind`.
+    #[error(
+        "missing field `kind` (one of bezier, rational_bezier, bspline, nurbs, hermite, catmull_rom, polynomial, lagrange)"
+    )]
+    MissingKind,
+    /// A field the kind needs is absent.
+    #[error("missing field `{field}` (kind `{kind}` needs it)")]
+    MissingField { field: Field, kind: CurveKind },
+    /// A field that means nothing for this kind is present (most likely a mistake).
+    #[error("field `{field}` does not apply to kind `{kind}`")]
+    UnexpectedField { field: Field, kind: CurveKind },
+    /// A list field is empty.
+    #[error("`{field}` is empty")]
+    EmptyField { field: Field },
+    /// A number is NaN or infinite.
+    #[error("{loc} is {value}, not a finite number")]
+    NonFinite { loc: Loc, value: f64 },
+    /// A number is so large that derived quantities (differences, products, squared
+    /// lengths) would overflow.
+    #[error("{loc} = {value:e} is larger in magnitude than the limit {limit:e}")]
+    TooLarge { loc: Loc, value: f64, limit: f64 },
+    /// A point has a dimension other than 2 or 3.
+    #[error("{field}[{index}] has {found} coordinates; points have 2 or 3")]
+    BadDimension {
+        field: Field,
+        index: usize,
+        found: usize,
+    },
+    /// Points of one curve disagree in dimension.
+    #[error(
+        "{field}[{index}] has {found} coordinates but points[0] has {expected}; all points of a curve share one dimension"
+    )]
+    MixedDimension {
+        field: Field,
+        index: usize,
+        expected: usize,
+        found: usize,
+    },
+    /// Not enough points for the kind or degree.
+    #[error("`{field}` has {found} entries but at least {needed} are needed{reason}")]
+    TooFew {
+        field: Field,
+        found: usize,
+        needed: usize,
+        reason: &'static str,
+    },
+    /// A list must have exactly as many entries as another.
+    #[error("`{field}` has {found} entries but {expected} are required ({rule})")]
+    CountMismatch {
+        field: Field,
+        found: usize,
+        expected: usize,
+        rule: &'static str,
+    },
+    /// The degree is not a positive integer.
+    #[error("degree = {value} is not a positive integer")]
+    BadDegree { value: f64 },
+    /// The degree is too high for the number of control points.
+    #[error("degree = {degree} needs at least {needed} control points but `points` has {found}")]
+    DegreeTooHigh {
+        degree: usize,
+        needed: usize,
+        found: usize,
+    },
+    /// Knots decrease.
+    #[error("knots[{index}] = {value} is less than knots[{}] = {previous} (knots must not decrease)", index - 1)]
+    DecreasingKnots {
+        index: usize,
+        value: f64,
+        previous: f64,
+    },
+    /// A knot value repeats more often than degree + 1 (needs `t_i < t_{i+p+1}`).
+    #[error(
+        "knot {value} at knots[{first}] has multiplicity {multiplicity}, more than degree + 1 = {max}"
+    )]
+    KnotMultiplicity {
+        first: usize,
+        value: f64,
+        multiplicity: usize,
+        max: usize,
+    },
+    /// The parameter domain is empty.
+    #[error("the parameter domain [{start}, {end}] from `{field}` is empty")]
+    EmptyDomain { field: Field, start: f64, end: f64 },
+    /// A weight is zero or negative.
+    #[error("weights[{index}] = {value} is not positive")]
+    NonPositiveWeight { index: usize, value: f64 },
+    /// Parameters are not strictly increasing.
+    #[error("{field}[{index}] = {value} is not greater than {field}[{}] = {previous} (params must increase strictly)", index - 1)]
+    NotIncreasing {
+        field: Field,
+        index: usize,
+        value: f64,
+        previous: f64,
+    },
+    /// Catmull–Rom alpha outside [0, 1].
+    #[error("alpha = {value} is outside [0, 1] (0 uniform, 0.5 centripetal, 1 chordal)")]
+    BadAlpha { value: f64 },
+    /// Two consecutive Catmull–Rom points coincide, so their knot interval is zero.
+    #[error("points[{index}] and points[{}] coincide, which gives a zero knot interval for alpha = {alpha} (use alpha = 0 or remove the duplicate)", index + 1)]
+    CoincidentPoints { index: usize, alpha: f64 },
+    /// The domain field must hold exactly two numbers.
+    #[error("`domain` has {found} entries; it must be [start, end]")]
+    BadDomain { found: usize },
+    /// A sample count is not an integer ≥ 2 (or too large to represent).
+    #[error("samples = {value} is not an integer between 2 and {max}")]
+    BadSamples { value: f64, max: u64 },
+    /// Knot insertion outside the domain.
+    #[error("cannot insert knot {value} outside the domain [{start}, {end}]")]
+    InsertOutsideDomain { value: f64, start: f64, end: f64 },
+    /// Knot insertion beyond full multiplicity.
+    #[error(
+        "cannot insert knot {value}: it already has multiplicity {multiplicity} > degree {degree}"
+    )]
+    InsertAboveMultiplicity {
+        value: f64,
+        multiplicity: usize,
+        degree: usize,
+    },
+}

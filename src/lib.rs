@@ -1,0 +1,26 @@
+//! curvetess: tessellation of Bézier, rational Bézier, B-spline, NURBS, Hermite,
+//! Catmull–Rom, polynomial and Lagrange curves, with an f64 CPU reference that checks
+//! every other backend.
+//!
+//! Data flows one way: scene or API input ([`CurveSpec`]) → validated model ([`Curve`],
+//! rules in [`validate`]) → tessellation ([`tessellate`]) → output files ([`output`]).
+//!
+//! ```
+//! use curvetess::{Curve, tessellate::{tessellate, Request}};
+//! let c = Curve::bezier(vec![vec![0.0, 0.0], vec![1.0, 2.0], vec![2.0, 0.0]]).unwrap();
+//! let out = tessellate(&[c], &Request { samples: vec![3], derivatives: 1, ..Default::default() }).unwrap();
+//! assert_eq!(out.params, vec![0.0, 0.5, 1.0]);
+//! assert_eq!(out.points[1].y, 1.0);
+//! ```
+
+pub mod cpu;
+pub mod error;
+pub mod model;
+pub mod output;
+pub mod scene;
+pub mod tessellate;
+pub mod validate;
+
+pub use error::{CurveError, CurveKind, Field, Loc};
+pub use model::{Curve, CurveSpec};
+pub use scene::{Scene, SceneError};

@@ -1,0 +1,315 @@
+//! Output files for a [`Tessellation`], chosen by extension, always written atomically
+//! (to a temporary file in the same folder, renamed into place when complete), so a
+//! failed run leaves no file behind.
+//!
+//! - `.json`: `{"curves": [{"params": [...], "points": [[x, y(, z)], ...], "d1": [...], "d2": [...]}]}`,
+//!   points in each curve's own dimension, `d1`/`d2` only when computed.
+//! - `.npy`: one float64 matrix, a row per vertex: `curve, t, x, y, z` then `d1x, d1y, d1z`
+//!   and `d2x, d2y, d2z` when computed (`z = 0` for 2D curves).
+//! - `.npz`: arrays `params` (V,), `points` (V, 3), `d1`, `d2` (V, 3) when computed,
+//!   `curve_first`, `curve_count`, `curve_dim` (C,) as int64.
+//! - `.svg`: the polylines (3D curves projected onto the xy plane), for looking at.
+
+use crate::tessellate::Tessellation;
+use glam::DVec3;
+use npyz::WriterBuilder;
+use serde::ser::{Serialize, SerializeSeq, SerializeStruct, Serializer};
+use std::io::{self, BufWriter, Write};
+use std::path::{Path, PathBuf};
+use thiserror::Error;
+
+/// The file formats, by extension.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Format {
+    /// `.json`
+    Json,
+    /// `.npy`
+    Npy,
+    /// `.npz`
+    Npz,
+    /// `.svg`
+    Svg,
+}
+
+/// Why an output could not be written.
+#[derive(Debug, Error)]
+pub enum OutputError {
+    /// The extension names no known format.
+    #[error("{}: unknown output format (use .json, .npy, .npz or .svg)", path.display())]
+    UnknownFormat { path: PathBuf },
+    /// Writing failed; nothing was left at the destination.
+    #[error("cannot write {}: {source}", path.display())]
+    Io { path: PathBuf, source: io::Error },
+}
+
+impl Format {
+    /// The format named by a path's extension.
+    pub fn from_path(path: &Path) -> Result<Format, OutputError> {
+        match path
+            .extension()
+            .and_then(|e| e.to_str())
+            .map(str::to_ascii_lowercase)
+            .as_deref()
+        {
+            Some("json") => Ok(Format::Json),
+            Some("npy") => Ok(Format::Npy),
+            Some("npz") => Ok(Format::Npz),
+            Some("svg") => Ok(Format::Svg),
+            _ => Err(OutputError::UnknownFormat {
+                path: path.to_path_buf(),
+            }),
+        }
+    }
+}
+
+/// Writes `tess` to `path` in the format its extension names, atomically.
+pub fn write(tess: &Tessellation, path: &Path) -> Result<(), OutputError> {
+    let format = Format::from_path(path)?;
+    write_atomically(path, |w| match format {
+        Format::Json => write_json(tess, w),
+        Format::Npy => write_npy(tess, w),
+        Format::Npz => write_npz(tess, w),
+        Format::Svg => write_svg(tess, w),
+    })
+}
+
+/// Runs `body` on a temporary file next to `path` and renames it to `path` only if `body`
+/// succeeds. On any error the temporary file is removed.
+pub fn write_atomically(
+    path: &Path,
+    body: impl FnOnce(&mut BufWriter<&std::fs::File>) -> io::Result<()>,
+) -> Result<(), OutputError> {
+    let io_err = |source| OutputError::Io {
+        path: path.to_path_buf(),
+        source,
+    };
+    let dir = match path.parent() {
+        Some(d) if !d.as_os_str().is_empty() => d,
+        _ => Path::new("."),
+    };
+    let tmp = tempfile::Builder::new()
+        .prefix(".curvetess-")
+        .tempfile_in(dir)
+        .map_err(io_err)?;
+    {
+        let mut w = BufWriter::new(tmp.as_file());
+        body(&mut w).map_err(io_err)?;
+        w.flush().map_err(io_err)?;
+    }
+    tmp.as_file().sync_all().map_err(io_err)?;
+    tmp.persist(path).map_err(|e| io_err(e.error))?;
+    Ok(())
+}
+
+struct Points<'a> {
+    dim: usize,
+    points: &'a [DVec3],
+}
+
+impl Serialize for Points<'_> {
+    fn serialize<S: Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        let mut seq = s.serialize_seq(Some(self.points.len()))?;
+        for p in self.points {
+            let a = p.to_array();
+            seq.serialize_element(&a[..self.dim])?;
+        }
+        seq.end()
+    }
+}
+
+struct CurveOut<'a> {
+    tess: &'a Tessellation,
+    index: usize,
+}
+
+impl Serialize for CurveOut<'_> {
+    fn serialize<S: Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        let t = self.tess;
+        let r = t.range(self.index);
+        let dim = t.dims[self.index] as usize;
+        let fields = 2 + usize::from(!t.d1.is_empty()) + usize::from(!t.d2.is_empty());
+        let mut st = s.serialize_struct("Curve", fields)?;
+        st.serialize_field("params", &t.params[r.clone()])?;
+        st.serialize_field(
+            "points",
+            &Points {
+                dim,
+                points: &t.points[r.clone()],
+            },
+        )?;
+        if !t.d1.is_empty() {
+            st.serialize_field(
+                "d1",
+                &Points {
+                    dim,
+                    points: &t.d1[r.clone()],
+                },
+            )?;
+        }
+        if !t.d2.is_empty() {
+            st.serialize_field(
+                "d2",
+                &Points {
+                    dim,
+                    points: &t.d2[r],
+                },
+            )?;
+        }
+        st.end()
+    }
+}
+
+struct FileOut<'a>(&'a Tessellation);
+
+impl Serialize for FileOut<'_> {
+    fn serialize<S: Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        let mut st = s.serialize_struct("Output", 1)?;
+        let curves: Vec<CurveOut> = (0..self.0.first.len())
+            .map(|index| CurveOut {
+                tess: self.0,
+                index,
+            })
+            .collect();
+        st.serialize_field("curves", &curves)?;
+        st.end()
+    }
+}
+
+/// The JSON output.
+pub fn write_json(tess: &Tessellation, w: &mut impl Write) -> io::Result<()> {
+    serde_json::to_writer(&mut *w, &FileOut(tess)).map_err(io::Error::other)?;
+    w.write_all(b"\n")
+}
+
+/// Columns of the `.npy` matrix.
+pub fn npy_columns(tess: &Tessellation) -> usize {
+    5 + if tess.d1.is_empty() { 0 } else { 3 } + if tess.d2.is_empty() { 0 } else { 3 }
+}
+
+/// The `.npy` output: one row per vertex (see the module docs).
+pub fn write_npy(tess: &Tessellation, w: &mut impl Write) -> io::Result<()> {
+    let cols = npy_columns(tess);
+    let mut out = npyz::WriteOptions::<f64>::new()
+        .default_dtype()
+        .shape(&[tess.params.len() as u64, cols as u64])
+        .writer(w)
+        .begin_nd()?;
+    for c in 0..tess.first.len() {
+        for v in tess.range(c) {
+            let mut row = Vec::with_capacity(cols);
+            row.extend([c as f64, tess.params[v]]);
+            row.extend(tess.points[v].to_array());
+            if !tess.d1.is_empty() {
+                row.extend(tess.d1[v].to_array());
+            }
+            if !tess.d2.is_empty() {
+                row.extend(tess.d2[v].to_array());
+            }
+            out.extend(row)?;
+        }
+    }
+    out.finish()
+}
+
+fn npy_bytes<T: npyz::Serialize + npyz::AutoSerialize + Copy>(
+    shape: &[u64],
+    data: impl IntoIterator<Item = T>,
+) -> io::Result<Vec<u8>> {
+    let mut buf = Vec::new();
+    let mut w = npyz::WriteOptions::<T>::new()
+        .default_dtype()
+        .shape(shape)
+        .writer(&mut buf)
+        .begin_nd()?;
+    w.extend(data)?;
+    w.finish()?;
+    Ok(buf)
+}
+
+fn flat(v: &[DVec3]) -> impl Iterator<Item = f64> + '_ {
+    v.iter().flat_map(|p| p.to_array())
+}
+
+/// The `.npz` output: named arrays (see the module docs).
+pub fn write_npz<W: Write>(tess: &Tessellation, w: &mut W) -> io::Result<()> {
+    // The zip writer needs Seek; build the archive in memory, then copy it out.
+    let mut cursor = io::Cursor::new(Vec::new());
+    {
+        let mut zip = zip::ZipWriter::new(&mut cursor);
+        let options = zip::write::SimpleFileOptions::default()
+            .compression_method(zip::CompressionMethod::Deflated);
+        let v = tess.params.len() as u64;
+        let c = tess.first.len() as u64;
+        let mut entries: Vec<(&str, Vec<u8>)> = vec![
+            ("params.npy", npy_bytes(&[v], tess.params.iter().copied())?),
+            ("points.npy", npy_bytes(&[v, 3], flat(&tess.points))?),
+        ];
+        if !tess.d1.is_empty() {
+            entries.push(("d1.npy", npy_bytes(&[v, 3], flat(&tess.d1))?));
+        }
+        if !tess.d2.is_empty() {
+            entries.push(("d2.npy", npy_bytes(&[v, 3], flat(&tess.d2))?));
+        }
+        entries.push((
+            "curve_first.npy",
+            npy_bytes(&[c], tess.first.iter().map(|&x| x as i64))?,
+        ));
+        entries.push((
+            "curve_count.npy",
+            npy_bytes(&[c], tess.count.iter().map(|&x| x as i64))?,
+        ));
+        entries.push((
+            "curve_dim.npy",
+            npy_bytes(&[c], tess.dims.iter().map(|&x| x as i64))?,
+        ));
+        for (name, bytes) in entries {
+            zip.start_file(name, options).map_err(io::Error::other)?;
+            zip.write_all(&bytes)?;
+        }
+        zip.finish().map_err(io::Error::other)?;
+    }
+    w.write_all(&cursor.into_inner())
+}
+
+const PALETTE: [&str; 8] = [
+    "#1f77b4", "#d62728", "#2ca02c", "#9467bd", "#ff7f0e", "#17becf", "#8c564b", "#e377c2",
+];
+
+/// The SVG output: one polyline per curve, the view fitted to all vertices, y up.
+pub fn write_svg(tess: &Tessellation, w: &mut impl Write) -> io::Result<()> {
+    let (mut lo, mut hi) = (DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY));
+    for p in &tess.points {
+        lo = lo.min(*p);
+        hi = hi.max(*p);
+    }
+    if tess.points.is_empty() {
+        (lo, hi) = (DVec3::ZERO, DVec3::ONE);
+    }
+    let size = (hi - lo).truncate().max_element().max(1e-300);
+    let margin = 0.05 * size;
+    let (x0, y0) = (lo.x - margin, -(hi.y + margin));
+    let (width, height) = (hi.x - lo.x + 2.0 * margin, hi.y - lo.y + 2.0 * margin);
+    let stroke = size / 300.0;
+    writeln!(
+        w,
+        r#"<svg xmlns="http://www.w3.org/2000/svg" viewBox="{x0} {y0} {width} {height}" width="960" height="{}">"#,
+        (960.0 * height / width).round().max(1.0)
+    )?;
+    writeln!(
+        w,
+        r#"<rect x="{x0}" y="{y0}" width="{width}" height="{height}" fill="white"/>"#
+    )?;
+    for c in 0..tess.first.len() {
+        write!(
+            w,
+            r#"<polyline fill="none" stroke="{}" stroke-width="{stroke}" stroke-linejoin="round" points=""#,
+            PALETTE[c % PALETTE.len()]
+        )?;
+        for v in tess.range(c) {
+            let p = tess.points[v];
+            write!(w, "{},{} ", p.x, -p.y)?;
+        }
+        writeln!(w, r#""/>"#)?;
+    }
+    writeln!(w, "</svg>")
+}

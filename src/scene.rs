@@ -1,0 +1,155 @@
+//! Scene files: JSON with a list of curves and optional sample counts (format in the
+//! README). Loading validates every curve; errors name the path into the file.
+
+use crate::error::{CurveError, CurveKind};
+use crate::model::{Curve, CurveSpec};
+use crate::validate;
+use serde::Deserialize;
+use std::path::{Path, PathBuf};
+use thiserror::Error;
+
+/// Samples per curve when neither the curve, the caller nor the scene says otherwise.
+pub const DEFAULT_SAMPLES: u32 = 64;
+
+/// The scene embedded in the binary: one curve of every kind.
+pub const DEFAULT_SCENE_JSON: &str = include_str!("scenes/default.json");
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawScene {
+    samples: Option<f64>,
+    curves: Option<Vec<CurveSpec>>,
+}
+
+/// A validated scene.
+#[derive(Clone, Debug)]
+pub struct Scene {
+    /// The scene-wide sample count, if the file gives one.
+    pub samples: Option<u32>,
+    /// The curves in file order.
+    pub curves: Vec<SceneCurve>,
+}
+
+/// One validated curve with its own sample count, if the file gives one.
+#[derive(Clone, Debug)]
+pub struct SceneCurve {
+    /// The curve.
+    pub curve: Curve,
+    /// Its `samples` field.
+    pub samples: Option<u32>,
+}
+
+/// Why a scene could not be loaded.
+#[derive(Debug, Error)]
+pub enum SceneError {
+    /// The file could not be read.
+    #[error("cannot read {}: {source}", path.display())]
+    Io {
+        path: PathBuf,
+        source: std::io::Error,
+    },
+    /// Not valid JSON, or not of the scene's shape (wrong type, unknown field or kind,
+    /// a number that overflows f64). `path` is like `curves[2].knots[4]`.
+    #[error("{path}: {message}")]
+    Json { path: String, message: String },
+    /// `curves` is absent or empty.
+    #[error("curves: the scene has no curves")]
+    NoCurves,
+    /// The top-level `samples` is invalid.
+    #[error("samples: {0}")]
+    Samples(CurveError),
+    /// A curve breaks a validation rule.
+    #[error("curves[{index}]{}: {source}", kind.map(|k| format!(" ({k})")).unwrap_or_default())]
+    Curve {
+        index: usize,
+        kind: Option<CurveKind>,
+        source: CurveError,
+    },
+}
+
+impl SceneError {
+    /// True for errors in the input itself (as opposed to I/O): the CLI exits with 2.
+    pub fn is_invalid_input(&self) -> bool {
+        !matches!(self, SceneError::Io { .. })
+    }
+}
+
+impl Scene {
+    /// Parses and validates a scene.
+    ///
+    /// ```
+    /// let s = curvetess::Scene::from_json(r#"{"curves": [{"kind": "bezier", "points": [[0,0],[1,1]]}]}"#).unwrap();
+    /// assert_eq!(s.curves.len(), 1);
+    /// let e = curvetess::Scene::from_json(r#"{"curves": [{"kind": "bezier", "points": [[0,0],[1,1,2]]}]}"#).unwrap_err();
+    /// assert!(e.to_string().starts_with("curves[0] (bezier): points[1] has 3 coordinates"));
+    /// ```
+    pub fn from_json(text: &str) -> Result<Scene, SceneError> {
+        let de = &mut serde_json::Deserializer::from_str(text);
+        let raw: RawScene = serde_path_to_error::deserialize(de).map_err(|e| {
+            let path = e.path().to_string();
+            SceneError::Json {
+                path: if path == "." { "scene".into() } else { path },
+                message: e.into_inner().to_string(),
+            }
+        })?;
+        let samples = raw
+            .samples
+            .map(validate::samples)
+            .transpose()
+            .map_err(SceneError::Samples)?;
+        let specs = raw.curves.unwrap_or_default();
+        if specs.is_empty() {
+            return Err(SceneError::NoCurves);
+        }
+        let curves = specs
+            .iter()
+            .enumerate()
+            .map(|(index, spec)| {
+                let err = |source| SceneError::Curve {
+                    index,
+                    kind: spec.kind,
+                    source,
+                };
+                let curve = Curve::new(spec).map_err(err)?;
+                let samples = spec
+                    .samples
+                    .map(validate::samples)
+                    .transpose()
+                    .map_err(err)?;
+                Ok(SceneCurve { curve, samples })
+            })
+            .collect::<Result<_, SceneError>>()?;
+        Ok(Scene { samples, curves })
+    }
+
+    /// Reads and validates a scene file.
+    pub fn from_file(path: &Path) -> Result<Scene, SceneError> {
+        let text = std::fs::read_to_string(path).map_err(|source| SceneError::Io {
+            path: path.to_path_buf(),
+            source,
+        })?;
+        Scene::from_json(&text)
+    }
+
+    /// The embedded default scene ([`DEFAULT_SCENE_JSON`]).
+    pub fn default_scene() -> Scene {
+        Scene::from_json(DEFAULT_SCENE_JSON)
+            .expect("the embedded default scene is valid (checked by a test)")
+    }
+
+    /// Sample count of every curve. Precedence: the curve's own `samples`, then
+    /// `override_samples` (the CLI's `--samples`), then the scene's `samples`, then
+    /// [`DEFAULT_SAMPLES`].
+    pub fn sample_counts(&self, override_samples: Option<u32>) -> Vec<u32> {
+        let fallback = override_samples.or(self.samples).unwrap_or(DEFAULT_SAMPLES);
+        self.curves
+            .iter()
+            .map(|c| c.samples.unwrap_or(fallback))
+            .collect()
+    }
+
+    /// The curves without their sample counts.
+    pub fn curve_list(&self) -> Vec<Curve> {
+        self.curves.iter().map(|c| c.curve.clone()).collect()
+    }
+}

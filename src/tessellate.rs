@@ -1,0 +1,174 @@
+//! Uniform tessellation on the CPU reference: `N` samples per curve at
+//! `t_i = a + (b − a)·i/(N − 1)` on the curve's domain `[a, b]` (the last exactly `b`).
+//!
+//! The output is flat, as the GPU's will be: all vertices of all curves in one array, with
+//! each curve's first vertex and count. Every vertex records the parameter it was
+//! evaluated at.
+
+use crate::model::Curve;
+use glam::DVec3;
+use thiserror::Error;
+
+/// Default budget for the output of one tessellation in memory (4 GiB).
+pub const DEFAULT_MAX_OUTPUT_BYTES: u64 = 4 << 30;
+
+/// What to compute.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Request {
+    /// Sample count per curve, one entry per curve, each ≥ 2.
+    pub samples: Vec<u32>,
+    /// 0: positions only; 1: and first derivatives; 2: and second derivatives.
+    pub derivatives: u8,
+    /// Refuse tessellations whose output would need more bytes than this (checked before
+    /// anything is allocated). Default [`DEFAULT_MAX_OUTPUT_BYTES`].
+    pub max_output_bytes: u64,
+}
+
+impl Default for Request {
+    fn default() -> Self {
+        Self {
+            samples: Vec::new(),
+            derivatives: 0,
+            max_output_bytes: DEFAULT_MAX_OUTPUT_BYTES,
+        }
+    }
+}
+
+/// The vertices of a tessellation.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Tessellation {
+    /// Dimension (2 or 3) of each curve; 2D vertices have `z = 0`.
+    pub dims: Vec<u8>,
+    /// Index of each curve's first vertex.
+    pub first: Vec<usize>,
+    /// Number of vertices of each curve.
+    pub count: Vec<usize>,
+    /// The parameter of every vertex.
+    pub params: Vec<f64>,
+    /// Positions.
+    pub points: Vec<DVec3>,
+    /// First derivatives (empty unless requested).
+    pub d1: Vec<DVec3>,
+    /// Second derivatives (empty unless requested).
+    pub d2: Vec<DVec3>,
+}
+
+impl Tessellation {
+    /// The vertex range of curve `i`.
+    pub fn range(&self, i: usize) -> std::ops::Range<usize> {
+        self.first[i]..self.first[i] + self.count[i]
+    }
+}
+
+/// Why a tessellation was refused.
+#[derive(Clone, Debug, Error, PartialEq)]
+pub enum TessellateError {
+    /// The request's sample list does not match the curves.
+    #[error("{samples} sample counts given for {curves} curves")]
+    SampleCountMismatch { curves: usize, samples: usize },
+    /// A sample count below 2.
+    #[error("curves[{curve}]: samples = {samples} is below 2")]
+    TooFewSamples { curve: usize, samples: u32 },
+    /// Derivative order above 2.
+    #[error("derivatives = {0}: only 0, 1 or 2 are supported")]
+    BadDerivatives(u8),
+    /// The output would not fit the budget.
+    #[error(
+        "the output would be {vertices} vertices ({bytes} bytes), more than the limit of {limit} bytes"
+    )]
+    OutputTooLarge {
+        vertices: u64,
+        bytes: u64,
+        limit: u64,
+    },
+    /// An evaluated value overflowed f64 (inputs near the magnitude limit, or knot spans so
+    /// short that derivatives overflow).
+    #[error("curves[{curve}]: evaluation at t = {t} overflowed f64")]
+    NonFinite { curve: usize, t: f64 },
+}
+
+/// Bytes held in memory per vertex: the parameter plus one `DVec3` per stored quantity.
+pub fn bytes_per_vertex(derivatives: u8) -> u64 {
+    8 + 24 * (1 + derivatives as u64)
+}
+
+/// The uniform parameters of `n ≥ 2` samples on `[a, b]`.
+pub fn uniform_param(a: f64, b: f64, i: usize, n: usize) -> f64 {
+    if i + 1 == n {
+        b
+    } else {
+        a + (b - a) * (i as f64 / (n - 1) as f64)
+    }
+}
+
+/// Checks a request against the curves and the byte budget; returns the total vertex count.
+pub fn check_request(curves: &[Curve], request: &Request) -> Result<usize, TessellateError> {
+    if request.samples.len() != curves.len() {
+        return Err(TessellateError::SampleCountMismatch {
+            curves: curves.len(),
+            samples: request.samples.len(),
+        });
+    }
+    if request.derivatives > 2 {
+        return Err(TessellateError::BadDerivatives(request.derivatives));
+    }
+    if let Some((curve, &samples)) = request.samples.iter().enumerate().find(|&(_, &s)| s < 2) {
+        return Err(TessellateError::TooFewSamples { curve, samples });
+    }
+    let vertices: u64 = request.samples.iter().map(|&s| s as u64).sum();
+    let bytes = vertices.saturating_mul(bytes_per_vertex(request.derivatives));
+    if bytes > request.max_output_bytes {
+        return Err(TessellateError::OutputTooLarge {
+            vertices,
+            bytes,
+            limit: request.max_output_bytes,
+        });
+    }
+    usize::try_from(vertices).map_err(|_| TessellateError::OutputTooLarge {
+        vertices,
+        bytes,
+        limit: request.max_output_bytes,
+    })
+}
+
+/// Tessellates every curve uniformly with the f64 reference.
+pub fn tessellate(curves: &[Curve], request: &Request) -> Result<Tessellation, TessellateError> {
+    let total = check_request(curves, request)?;
+    let with_d1 = request.derivatives >= 1;
+    let with_d2 = request.derivatives >= 2;
+    let mut out = Tessellation {
+        dims: Vec::with_capacity(curves.len()),
+        first: Vec::with_capacity(curves.len()),
+        count: Vec::with_capacity(curves.len()),
+        params: Vec::with_capacity(total),
+        points: Vec::with_capacity(total),
+        d1: Vec::with_capacity(if with_d1 { total } else { 0 }),
+        d2: Vec::with_capacity(if with_d2 { total } else { 0 }),
+    };
+    for (ci, (curve, &n)) in curves.iter().zip(&request.samples).enumerate() {
+        let n = n as usize;
+        let (a, b) = curve.domain();
+        out.dims.push(curve.dim() as u8);
+        out.first.push(out.params.len());
+        out.count.push(n);
+        for i in 0..n {
+            let t = uniform_param(a, b, i, n);
+            let d = curve.eval_derivs(t);
+            let finite = d.point.is_finite()
+                && (!with_d1 || d.d1.is_finite())
+                && (!with_d2 || d.d2.is_finite());
+            if !finite {
+                return Err(TessellateError::NonFinite { curve: ci, t });
+            }
+            out.params.push(t);
+            out.points.push(d.point);
+            if with_d1 {
+                out.d1.push(d.d1);
+            }
+            if with_d2 {
+                out.d2.push(d.d2);
+            }
+        }
+    }
+    Ok(out)
+}
