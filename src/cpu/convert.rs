@@ -4,6 +4,7 @@
 //!
 //! Every curve kind becomes a [`PiecewiseBezier`], which is what the GPU kernels consume.
 
+use super::bernstein::bernstein_all;
 use super::lagrange::NewtonForm;
 use super::polynomial::reparameterize;
 use super::vector::{Derivs, Vector, binomial};
@@ -129,11 +130,13 @@ pub fn lagrange_to_monomial<V: Vector>(params: &[f64], points: &[V]) -> Vec<V> {
     NewtonForm::new(params, points).to_monomial()
 }
 
-/// The Lagrange interpolant on `[t_0, t_n]` as one Bézier piece of degree n. The parameters
-/// are first mapped to [0, 1], so the conditioning does not depend on where they lie.
+/// The Lagrange interpolant on `[t_0, t_n]` as one Bézier piece of degree n, by solving the
+/// Bernstein collocation system `Σ_i b_i B_i^n(s_k) = P_k` (`s_k` the params mapped to
+/// [0, 1]) with partial pivoting. This avoids the monomial basis, whose conversion to
+/// Bézier form loses digits quickly with the degree.
 pub fn lagrange_to_bezier<V: Vector>(params: &[f64], points: &[V]) -> PiecewiseBezier<V> {
     let (a, b) = match (params.first(), params.last()) {
-        (Some(&a), Some(&b)) if b > a => (a, b),
+        (Some(&a), Some(&b)) if b > a && params.len() == points.len() => (a, b),
         _ => {
             return PiecewiseBezier {
                 breaks: Vec::new(),
@@ -141,12 +144,47 @@ pub fn lagrange_to_bezier<V: Vector>(params: &[f64], points: &[V]) -> PiecewiseB
             };
         }
     };
-    let unit: Vec<f64> = params.iter().map(|&t| (t - a) / (b - a)).collect();
-    let pts = monomial_to_bezier(&lagrange_to_monomial(&unit, points));
+    let n = params.len() - 1;
+    let matrix: Vec<Vec<f64>> = params
+        .iter()
+        .map(|&t| bernstein_all(n, (t - a) / (b - a)))
+        .collect();
+    let pts = solve(matrix, points.to_vec());
     PiecewiseBezier {
         breaks: vec![a, b],
         pieces: vec![pts],
     }
+}
+
+/// Solves `A x = y` (A square, non-singular) by Gaussian elimination with partial pivoting;
+/// the right-hand side may be any vector type.
+fn solve<V: Vector>(mut a: Vec<Vec<f64>>, mut y: Vec<V>) -> Vec<V> {
+    let n = y.len();
+    for col in 0..n {
+        let pivot = (col..n)
+            .max_by(|&i, &j| a[i][col].abs().total_cmp(&a[j][col].abs()))
+            .unwrap_or(col);
+        a.swap(col, pivot);
+        y.swap(col, pivot);
+        for row in col + 1..n {
+            let f = a[row][col] / a[col][col];
+            if f != 0.0 {
+                for k in col..n {
+                    a[row][k] -= f * a[col][k];
+                }
+                let yc = y[col];
+                y[row] = y[row] - yc * f;
+            }
+        }
+    }
+    for col in (0..n).rev() {
+        let mut acc = y[col];
+        for k in col + 1..n {
+            acc = acc - y[k] * a[col][k];
+        }
+        y[col] = acc * (1.0 / a[col][col]);
+    }
+    y
 }
 
 #[cfg(test)]
