@@ -1,0 +1,69 @@
+#!/usr/bin/env bash
+# The two quick-start commands of the README:
+#   ./dev.sh demo   tessellate the embedded default scene into out/default.{svg,json}
+#   ./dev.sh test   run every test
+# Both first install what a fresh Debian 12 machine lacks: the Vulkan loader, Mesa's
+# lavapipe driver and the Khronos validation layer (the GPU backend runs on them), a C/C++
+# toolchain, numpy and scipy (independent implementations the tests compare against),
+# and a Rust toolchain new enough for edition 2024 (via rustup, if cargo is
+# missing or older than 1.85).
+set -euo pipefail
+cd "$(dirname "$0")"
+
+MIN_RUST_MINOR=85
+DEBIAN_PACKAGES=(mesa-vulkan-drivers libvulkan1 vulkan-validationlayers vulkan-tools
+                 build-essential pkg-config ca-certificates curl
+                 python3-numpy python3-scipy)
+
+as_root() {
+    if [ "$(id -u)" -eq 0 ]; then "$@"; elif command -v sudo >/dev/null; then sudo "$@"; else
+        echo "dev.sh: need root (or sudo) to install: $*" >&2; exit 1
+    fi
+}
+
+install_debian_packages() {
+    command -v dpkg-query >/dev/null || return 0  # not Debian: assume the packages are there
+    local missing=()
+    for p in "${DEBIAN_PACKAGES[@]}"; do
+        dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
+    done
+    if [ ${#missing[@]} -gt 0 ]; then
+        echo "dev.sh: installing ${missing[*]}"
+        as_root apt-get update -qq
+        as_root env DEBIAN_FRONTEND=noninteractive apt-get install -y -qq --no-install-recommends "${missing[@]}"
+    fi
+}
+
+rust_is_recent() {
+    command -v cargo >/dev/null || return 1
+    local minor
+    minor=$(cargo --version | sed -E 's/^cargo 1\.([0-9]+).*/\1/')
+    [ "${minor:-0}" -ge "$MIN_RUST_MINOR" ]
+}
+
+install_rust() {
+    [ -f "$HOME/.cargo/env" ] && . "$HOME/.cargo/env"
+    rust_is_recent && return 0
+    echo "dev.sh: installing a Rust toolchain with rustup"
+    curl --proto '=https' --tlsv1.2 -sSf https://sh.rustup.rs | sh -s -- -y --profile minimal --component clippy,rustfmt
+    . "$HOME/.cargo/env"
+}
+
+install_debian_packages
+install_rust
+
+case "${1:-}" in
+    demo)
+        mkdir -p out
+        cargo run --release --quiet -- tessellate --default-scene -o out/default.svg
+        cargo run --release --quiet -- tessellate --default-scene --derivatives 2 -o out/default.json
+        echo "wrote out/default.svg (open it in a browser) and out/default.json"
+        ;;
+    test)
+        cargo test
+        ;;
+    *)
+        echo "usage: ./dev.sh demo | test" >&2
+        exit 2
+        ;;
+esac
