@@ -140,11 +140,7 @@ const ALL_FIELDS: [Field; 9] = [
 ];
 
 /// Unwraps a field whose presence [`Curve::new`] has already checked.
-fn present<'a, T>(
-    value: &'a Option<T>,
-    field: Field,
-    kind: CurveKind,
-) -> Result<&'a T, CurveError> {
+fn present<T>(value: &Option<T>, field: Field, kind: CurveKind) -> Result<&T, CurveError> {
     value
         .as_ref()
         .ok_or(CurveError::MissingField { field, kind })

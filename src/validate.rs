@@ -240,10 +240,10 @@ pub fn alpha(value: f64) -> Result<f64, CurveError> {
 
 /// No two consecutive equal points (a zero knot interval) when alpha > 0.
 pub fn distinct_consecutive(points: &[DVec3], alpha: f64) -> Result<(), CurveError> {
-    if alpha > 0.0 {
-        if let Some(index) = points.windows(2).position(|w| w[0] == w[1]) {
-            return Err(CurveError::CoincidentPoints { index, alpha });
-        }
+    if let Some(index) = points.windows(2).position(|w| w[0] == w[1])
+        && alpha > 0.0
+    {
+        return Err(CurveError::CoincidentPoints { index, alpha });
     }
     Ok(())
 }

@@ -166,14 +166,16 @@ fn solve<V: Vector>(mut a: Vec<Vec<f64>>, mut y: Vec<V>) -> Vec<V> {
             .unwrap_or(col);
         a.swap(col, pivot);
         y.swap(col, pivot);
-        for row in col + 1..n {
-            let f = a[row][col] / a[col][col];
+        let (upper, lower) = a.split_at_mut(col + 1);
+        let pivot_row = &upper[col];
+        for (offset, row) in lower.iter_mut().enumerate() {
+            let f = row[col] / pivot_row[col];
             if f != 0.0 {
-                for k in col..n {
-                    a[row][k] -= f * a[col][k];
+                for (x, &p) in row[col..].iter_mut().zip(&pivot_row[col..]) {
+                    *x -= f * p;
                 }
                 let yc = y[col];
-                y[row] = y[row] - yc * f;
+                y[col + 1 + offset] = y[col + 1 + offset] - yc * f;
             }
         }
     }

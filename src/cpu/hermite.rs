@@ -122,6 +122,7 @@ mod tests {
     }
 
     #[test]
+    #[allow(clippy::needless_range_loop)] // matrix indices read best as i, j
     fn matrix_is_the_inverse_of_the_conditions() {
         for i in 0..4 {
             for j in 0..4 {
