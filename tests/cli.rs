@@ -1,0 +1,891 @@
+//! The `curvetess` binary end to end, in temporary directories: output round trips
+//! (.json, .npy, .npz, .svg) checked against the library's evaluation, and failures
+//! (exit codes, the one-line message, no partial or temporary files left behind).
+
+use curvetess::tessellate::uniform_param;
+use curvetess::{CurveKind, Scene};
+use glam::DVec3;
+use serde_json::Value;
+use std::fs;
+use std::io::Read;
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+const BIN: &str = env!("CARGO_BIN_EXE_curvetess");
+const SCENE_3D: &str = include_str!("data/every_kind_3d.json");
+
+fn run_in(dir: &Path, args: &[&str]) -> Output {
+    Command::new(BIN)
+        .args(args)
+        .current_dir(dir)
+        .output()
+        .expect("the binary runs")
+}
+
+fn stderr(out: &Output) -> String {
+    String::from_utf8_lossy(&out.stderr).into_owned()
+}
+
+/// Asserts success with nothing on stderr.
+fn ok(dir: &Path, args: &[&str]) -> Output {
+    let out = run_in(dir, args);
+    assert_eq!(
+        out.status.code(),
+        Some(0),
+        "{args:?} failed: {}",
+        stderr(&out)
+    );
+    assert!(out.stderr.is_empty(), "{args:?}: {}", stderr(&out));
+    out
+}
+
+/// Asserts the exit code and exactly one stderr line starting with "error: "; returns it.
+fn fails(dir: &Path, args: &[&str], code: i32) -> String {
+    let out = run_in(dir, args);
+    let err = stderr(&out);
+    assert_eq!(out.status.code(), Some(code), "{args:?}: {err}");
+    assert!(out.stdout.is_empty(), "{args:?} printed to stdout");
+    let lines: Vec<&str> = err.lines().collect();
+    assert_eq!(lines.len(), 1, "{args:?}: not one line on stderr: {err:?}");
+    assert!(err.ends_with('\n'));
+    assert!(lines[0].starts_with("error: "), "{args:?}: {err:?}");
+    lines[0].to_string()
+}
+
+/// The names in a directory, sorted (hidden files included).
+fn listing(dir: &Path) -> Vec<String> {
+    let mut names: Vec<String> = fs::read_dir(dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    names.sort();
+    names
+}
+
+fn names(list: &[&str]) -> Vec<String> {
+    let mut v: Vec<String> = list.iter().map(|s| s.to_string()).collect();
+    v.sort();
+    v
+}
+
+fn tempdir() -> tempfile::TempDir {
+    tempfile::tempdir().unwrap()
+}
+
+fn write_scene(dir: &Path, text: &str) -> PathBuf {
+    let path = dir.join("scene.json");
+    fs::write(&path, text).unwrap();
+    path
+}
+
+fn read_json(path: &Path) -> Value {
+    serde_json::from_slice(&fs::read(path).unwrap()).unwrap()
+}
+
+/// `|a − b| ≤ rel · max(|a|, |b|)` in the max norm.
+fn close(a: DVec3, b: DVec3, rel: f64) -> bool {
+    (a - b).abs().max_element() <= rel * a.abs().max_element().max(b.abs().max_element())
+}
+
+fn vec_of(v: &Value, dim: usize) -> DVec3 {
+    let a = v.as_array().expect("a point is a list");
+    assert_eq!(a.len(), dim, "point {v} is not {dim}D");
+    let c = |i: usize| a.get(i).map_or(0.0, |x| x.as_f64().unwrap());
+    DVec3::new(c(0), c(1), c(2))
+}
+
+/// A tessellation as read back from the JSON output.
+struct Curves {
+    params: Vec<Vec<f64>>,
+    points: Vec<Vec<DVec3>>,
+    d1: Option<Vec<Vec<DVec3>>>,
+    d2: Option<Vec<Vec<DVec3>>>,
+}
+
+/// Checks the JSON output against the scene loaded through the library: one entry per
+/// curve in order, `counts[i]` uniform params on the curve's domain, points in the curve's
+/// dimension equal to `Curve::eval` to 1e-15 relative, derivatives present as requested
+/// and equal to `Curve::eval_derivs`.
+fn check_json(json: &Value, scene: &Scene, counts: &[usize], derivatives: u8) -> Curves {
+    let entries = json["curves"].as_array().expect("curves list");
+    assert_eq!(
+        json.as_object().unwrap().len(),
+        1,
+        "only `curves` at the top"
+    );
+    assert_eq!(entries.len(), scene.curves.len());
+    assert_eq!(counts.len(), scene.curves.len());
+    let mut out = Curves {
+        params: vec![],
+        points: vec![],
+        d1: (derivatives >= 1).then(Vec::new),
+        d2: (derivatives >= 2).then(Vec::new),
+    };
+    for (i, (entry, sc)) in entries.iter().zip(&scene.curves).enumerate() {
+        let curve = &sc.curve;
+        let dim = curve.dim();
+        let obj = entry.as_object().unwrap();
+        let expected_keys = 2 + usize::from(derivatives >= 1) + usize::from(derivatives >= 2);
+        assert_eq!(obj.len(), expected_keys, "curve {i}: keys {:?}", obj.keys());
+        assert_eq!(obj.contains_key("d1"), derivatives >= 1, "curve {i}");
+        assert_eq!(obj.contains_key("d2"), derivatives >= 2, "curve {i}");
+        let params: Vec<f64> = entry["params"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|p| p.as_f64().unwrap())
+            .collect();
+        let n = counts[i];
+        assert_eq!(params.len(), n, "curve {i} ({})", curve.kind());
+        let (a, b) = curve.domain();
+        for (k, &t) in params.iter().enumerate() {
+            assert_eq!(t, uniform_param(a, b, k, n), "curve {i} param {k}");
+        }
+        assert_eq!(params[0], a);
+        assert_eq!(params[n - 1], b);
+        let points: Vec<DVec3> = entry["points"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|p| vec_of(p, dim))
+            .collect();
+        assert_eq!(points.len(), n);
+        for (k, (&t, &p)) in params.iter().zip(&points).enumerate() {
+            let expected = curve.eval(t);
+            assert!(
+                close(p, expected, 1e-15),
+                "curve {i} ({}) vertex {k} at t = {t}: {p} vs eval {expected}",
+                curve.kind()
+            );
+            if dim == 2 {
+                assert_eq!(expected.z, 0.0);
+            }
+        }
+        let derivs = |key: &str| -> Vec<DVec3> {
+            let list: Vec<DVec3> = entry[key]
+                .as_array()
+                .unwrap()
+                .iter()
+                .map(|p| vec_of(p, dim))
+                .collect();
+            assert_eq!(list.len(), n, "curve {i} {key}");
+            list
+        };
+        if derivatives >= 1 {
+            let d1 = derivs("d1");
+            for (&t, &d) in params.iter().zip(&d1) {
+                let e = curve.eval_derivs(t).d1;
+                assert!(close(d, e, 1e-12), "curve {i} d1 at {t}: {d} vs {e}");
+            }
+            out.d1.as_mut().unwrap().push(d1);
+        }
+        if derivatives >= 2 {
+            let d2 = derivs("d2");
+            for (&t, &d) in params.iter().zip(&d2) {
+                let e = curve.eval_derivs(t).d2;
+                assert!(close(d, e, 1e-12), "curve {i} d2 at {t}: {d} vs {e}");
+            }
+            out.d2.as_mut().unwrap().push(d2);
+        }
+        out.params.push(params);
+        out.points.push(points);
+    }
+    out
+}
+
+// ---- .npy parsing -------------------------------------------------------------------
+
+/// A parsed `.npy` array: dtype string, shape and raw little-endian data.
+struct Npy {
+    descr: String,
+    shape: Vec<usize>,
+    data: Vec<u8>,
+}
+
+impl Npy {
+    fn parse(bytes: &[u8]) -> Npy {
+        assert!(bytes.len() >= 10, "too short for .npy");
+        assert_eq!(&bytes[..6], b"\x93NUMPY", "magic");
+        let major = bytes[6];
+        let (header_len, start) = match major {
+            1 => (u16::from_le_bytes([bytes[8], bytes[9]]) as usize, 10),
+            2 | 3 => (
+                u32::from_le_bytes(bytes[8..12].try_into().unwrap()) as usize,
+                12,
+            ),
+            v => panic!("unknown .npy version {v}"),
+        };
+        let data_start = start + header_len;
+        assert_eq!(data_start % 16, 0, "data is not aligned");
+        let header = std::str::from_utf8(&bytes[start..data_start]).unwrap();
+        assert!(header.ends_with('\n'), "header {header:?}");
+        let header = header.trim_end();
+        assert!(header.starts_with('{') && header.ends_with('}'), "{header}");
+        assert!(header.contains("'fortran_order': False"), "{header}");
+        let field = |key: &str| -> &str {
+            let at = header
+                .find(key)
+                .unwrap_or_else(|| panic!("no {key}: {header}"));
+            &header[at + key.len()..]
+        };
+        let descr = field("'descr': '");
+        let descr = descr[..descr.find('\'').unwrap()].to_string();
+        let shape = field("'shape': (");
+        let shape: Vec<usize> = shape[..shape.find(')').unwrap()]
+            .split(',')
+            .map(str::trim)
+            .filter(|s| !s.is_empty())
+            .map(|s| s.parse().unwrap())
+            .collect();
+        let data = bytes[data_start..].to_vec();
+        Npy { descr, shape, data }
+    }
+
+    fn len(&self) -> usize {
+        self.shape.iter().product()
+    }
+
+    fn f64s(&self) -> Vec<f64> {
+        assert_eq!(self.descr, "<f8");
+        assert_eq!(
+            self.data.len(),
+            8 * self.len(),
+            "data size for {:?}",
+            self.shape
+        );
+        self.data
+            .chunks_exact(8)
+            .map(|c| f64::from_le_bytes(c.try_into().unwrap()))
+            .collect()
+    }
+
+    fn i64s(&self) -> Vec<i64> {
+        assert_eq!(self.descr, "<i8");
+        assert_eq!(
+            self.data.len(),
+            8 * self.len(),
+            "data size for {:?}",
+            self.shape
+        );
+        self.data
+            .chunks_exact(8)
+            .map(|c| i64::from_le_bytes(c.try_into().unwrap()))
+            .collect()
+    }
+}
+
+fn flatten(per_curve: &[Vec<DVec3>]) -> Vec<f64> {
+    per_curve
+        .iter()
+        .flatten()
+        .flat_map(|p| p.to_array())
+        .collect()
+}
+
+// ---- round trips --------------------------------------------------------------------
+
+#[test]
+fn default_scene_is_printed_verbatim() {
+    let dir = tempdir();
+    let out = ok(dir.path(), &["default-scene"]);
+    let text = String::from_utf8(out.stdout).unwrap();
+    assert_eq!(text, curvetess::scene::DEFAULT_SCENE_JSON);
+    let scene = Scene::from_json(&text).unwrap();
+    let kinds: Vec<CurveKind> = scene.curves.iter().map(|c| c.curve.kind()).collect();
+    assert_eq!(kinds, CurveKind::ALL);
+}
+
+#[test]
+fn default_scene_round_trips_through_json() {
+    let dir = tempdir();
+    let d = dir.path();
+    let printed = ok(d, &["default-scene"]).stdout;
+    fs::write(d.join("scene.json"), &printed).unwrap();
+    ok(
+        d,
+        &[
+            "tessellate",
+            "scene.json",
+            "-o",
+            "out.json",
+            "--derivatives",
+            "2",
+        ],
+    );
+    assert_eq!(listing(d), names(&["scene.json", "out.json"]));
+
+    let scene = Scene::default_scene();
+    assert!(scene.curves.iter().all(|c| c.curve.dim() == 2));
+    // 64 from the scene's top-level samples, 129 from the nurbs curve's own.
+    let counts: Vec<usize> = scene
+        .curves
+        .iter()
+        .map(|c| {
+            if c.curve.kind() == CurveKind::Nurbs {
+                129
+            } else {
+                64
+            }
+        })
+        .collect();
+    check_json(&read_json(&d.join("out.json")), &scene, &counts, 2);
+
+    // --default-scene gives the same bytes.
+    ok(
+        d,
+        &[
+            "tessellate",
+            "--default-scene",
+            "-o",
+            "embedded.json",
+            "--derivatives",
+            "2",
+        ],
+    );
+    assert_eq!(
+        fs::read(d.join("out.json")).unwrap(),
+        fs::read(d.join("embedded.json")).unwrap()
+    );
+    assert_eq!(
+        listing(d),
+        names(&["scene.json", "out.json", "embedded.json"])
+    );
+}
+
+#[test]
+fn every_kind_in_3d_round_trips() {
+    let dir = tempdir();
+    let d = dir.path();
+    let path = write_scene(d, SCENE_3D);
+    let scene = Scene::from_file(&path).unwrap();
+    let kinds: Vec<CurveKind> = scene.curves.iter().map(|c| c.curve.kind()).collect();
+    assert_eq!(kinds, CurveKind::ALL);
+    assert!(scene.curves.iter().all(|c| c.curve.dim() == 3));
+    // The nurbs curve has its own samples (9); the others take the scene's 17, or 5 with
+    // --samples 5.
+    let counts = |fallback: usize| -> Vec<usize> {
+        scene
+            .curves
+            .iter()
+            .map(|c| {
+                if c.curve.kind() == CurveKind::Nurbs {
+                    9
+                } else {
+                    fallback
+                }
+            })
+            .collect()
+    };
+
+    for derivatives in ["0", "1", "2"] {
+        let name = format!("d{derivatives}.json");
+        ok(
+            d,
+            &[
+                "tessellate",
+                "scene.json",
+                "-o",
+                &name,
+                "--derivatives",
+                derivatives,
+            ],
+        );
+        check_json(
+            &read_json(&d.join(&name)),
+            &scene,
+            &counts(17),
+            derivatives.parse().unwrap(),
+        );
+    }
+    ok(
+        d,
+        &[
+            "tessellate",
+            "scene.json",
+            "-o",
+            "s5.json",
+            "--samples",
+            "5",
+            "--derivatives",
+            "1",
+        ],
+    );
+    check_json(&read_json(&d.join("s5.json")), &scene, &counts(5), 1);
+    assert_eq!(
+        listing(d),
+        names(&["scene.json", "d0.json", "d1.json", "d2.json", "s5.json"])
+    );
+}
+
+/// The `.npy` matrix row by row against the JSON output of the same run settings.
+fn check_npy_against_json(npy: &Npy, json: &Curves, dims: &[usize], derivatives: u8) {
+    let cols = 5 + 3 * derivatives as usize;
+    let vertices: usize = json.params.iter().map(Vec::len).sum();
+    assert_eq!(npy.shape, vec![vertices, cols]);
+    let values = npy.f64s();
+    let mut rows = values.chunks_exact(cols);
+    for (c, params) in json.params.iter().enumerate() {
+        for (k, &t) in params.iter().enumerate() {
+            let row = rows.next().unwrap();
+            assert_eq!(row[0], c as f64, "curve column");
+            assert_eq!(row[1], t, "curve {c} vertex {k}: t");
+            let p = DVec3::from_slice(&row[2..5]);
+            assert_eq!(p, json.points[c][k], "curve {c} vertex {k}: point");
+            if dims[c] == 2 {
+                assert_eq!(row[4], 0.0);
+            }
+            if let Some(d1) = &json.d1 {
+                assert_eq!(DVec3::from_slice(&row[5..8]), d1[c][k], "curve {c} d1");
+            }
+            if let Some(d2) = &json.d2 {
+                assert_eq!(DVec3::from_slice(&row[8..11]), d2[c][k], "curve {c} d2");
+            }
+        }
+    }
+    assert!(rows.next().is_none());
+}
+
+#[test]
+fn npy_matches_json() {
+    for (scene_text, derivatives) in [
+        (curvetess::scene::DEFAULT_SCENE_JSON, "2"),
+        (SCENE_3D, "1"),
+        (SCENE_3D, "0"),
+    ] {
+        let dir = tempdir();
+        let d = dir.path();
+        let path = write_scene(d, scene_text);
+        let scene = Scene::from_file(&path).unwrap();
+        let args = |out: &'static str| {
+            vec![
+                "tessellate",
+                "scene.json",
+                "-o",
+                out,
+                "--derivatives",
+                derivatives,
+                "--samples",
+                "7",
+            ]
+        };
+        ok(d, &args("out.json"));
+        ok(d, &args("out.npy"));
+        assert_eq!(listing(d), names(&["scene.json", "out.json", "out.npy"]));
+        let counts = scene.sample_counts(Some(7));
+        let counts: Vec<usize> = counts.iter().map(|&c| c as usize).collect();
+        let der: u8 = derivatives.parse().unwrap();
+        let json = check_json(&read_json(&d.join("out.json")), &scene, &counts, der);
+        let npy = Npy::parse(&fs::read(d.join("out.npy")).unwrap());
+        let dims: Vec<usize> = scene.curves.iter().map(|c| c.curve.dim()).collect();
+        check_npy_against_json(&npy, &json, &dims, der);
+    }
+}
+
+fn npz_entry(archive: &mut zip::ZipArchive<fs::File>, name: &str) -> Npy {
+    let mut entry = archive
+        .by_name(name)
+        .unwrap_or_else(|e| panic!("{name}: {e}"));
+    let mut bytes = Vec::new();
+    entry.read_to_end(&mut bytes).unwrap();
+    Npy::parse(&bytes)
+}
+
+#[test]
+fn npz_matches_json() {
+    for (scene_text, derivatives) in [
+        (curvetess::scene::DEFAULT_SCENE_JSON, 2u8),
+        (SCENE_3D, 0),
+        (SCENE_3D, 1),
+    ] {
+        let dir = tempdir();
+        let d = dir.path();
+        let path = write_scene(d, scene_text);
+        let scene = Scene::from_file(&path).unwrap();
+        let der = derivatives.to_string();
+        for out in ["out.json", "out.npz"] {
+            ok(
+                d,
+                &["tessellate", "scene.json", "-o", out, "--derivatives", &der],
+            );
+        }
+        assert_eq!(listing(d), names(&["scene.json", "out.json", "out.npz"]));
+        let counts: Vec<usize> = scene
+            .sample_counts(None)
+            .iter()
+            .map(|&c| c as usize)
+            .collect();
+        let json = check_json(
+            &read_json(&d.join("out.json")),
+            &scene,
+            &counts,
+            derivatives,
+        );
+
+        let mut archive = zip::ZipArchive::new(fs::File::open(d.join("out.npz")).unwrap()).unwrap();
+        let mut entry_names: Vec<String> = archive
+            .file_names()
+            .map(|n| n.unwrap().into_owned())
+            .collect();
+        entry_names.sort();
+        let mut expected = vec![
+            "params.npy",
+            "points.npy",
+            "curve_first.npy",
+            "curve_count.npy",
+            "curve_dim.npy",
+        ];
+        if derivatives >= 1 {
+            expected.push("d1.npy");
+        }
+        if derivatives >= 2 {
+            expected.push("d2.npy");
+        }
+        assert_eq!(entry_names, names(&expected));
+
+        let v: usize = counts.iter().sum();
+        let c = counts.len();
+        let params = npz_entry(&mut archive, "params.npy");
+        assert_eq!(params.shape, vec![v]);
+        assert_eq!(params.f64s(), json.params.concat());
+        let points = npz_entry(&mut archive, "points.npy");
+        assert_eq!(points.shape, vec![v, 3]);
+        assert_eq!(points.f64s(), flatten(&json.points));
+        if let Some(d1) = &json.d1 {
+            let npy = npz_entry(&mut archive, "d1.npy");
+            assert_eq!(npy.shape, vec![v, 3]);
+            assert_eq!(npy.f64s(), flatten(d1));
+        }
+        if let Some(d2) = &json.d2 {
+            let npy = npz_entry(&mut archive, "d2.npy");
+            assert_eq!(npy.shape, vec![v, 3]);
+            assert_eq!(npy.f64s(), flatten(d2));
+        }
+        let first = npz_entry(&mut archive, "curve_first.npy");
+        let count = npz_entry(&mut archive, "curve_count.npy");
+        let dim = npz_entry(&mut archive, "curve_dim.npy");
+        for a in [&first, &count, &dim] {
+            assert_eq!(a.shape, vec![c]);
+        }
+        let expected_first: Vec<i64> = counts
+            .iter()
+            .scan(0i64, |acc, &n| {
+                let f = *acc;
+                *acc += n as i64;
+                Some(f)
+            })
+            .collect();
+        assert_eq!(first.i64s(), expected_first);
+        assert_eq!(
+            count.i64s(),
+            counts.iter().map(|&n| n as i64).collect::<Vec<_>>()
+        );
+        assert_eq!(
+            dim.i64s(),
+            scene
+                .curves
+                .iter()
+                .map(|c| c.curve.dim() as i64)
+                .collect::<Vec<_>>()
+        );
+    }
+}
+
+#[test]
+fn svg_output() {
+    let dir = tempdir();
+    let d = dir.path();
+    write_scene(d, SCENE_3D);
+    ok(d, &["tessellate", "--default-scene", "-o", "default.svg"]);
+    ok(d, &["tessellate", "scene.json", "-o", "three_d.SVG"]);
+    assert_eq!(
+        listing(d),
+        names(&["scene.json", "default.svg", "three_d.SVG"])
+    );
+    for (file, curves) in [("default.svg", 8), ("three_d.SVG", 8)] {
+        let text = fs::read_to_string(d.join(file)).unwrap();
+        assert!(text.starts_with("<svg"), "{file}: {}", &text[..40]);
+        assert!(text.trim_end().ends_with("</svg>"), "{file}");
+        assert_eq!(text.matches("<polyline").count(), curves, "{file}");
+    }
+}
+
+// ---- failures -----------------------------------------------------------------------
+
+const BEZIER: &str = r#"{"kind": "bezier", "points": [[0, 0], [1, 1]]}"#;
+
+/// A malformed scene, and what its one-line message must contain.
+struct Bad {
+    name: &'static str,
+    scene: String,
+    contains: &'static [&'static str],
+}
+
+fn bad_scenes() -> Vec<Bad> {
+    vec![
+        Bad {
+            name: "syntax error",
+            scene: format!(
+                "{{\"curves\": [\n  {BEZIER},\n  {{\"kind\": \"bezier\", \"points\": [[0, 0] [1, 1]]}}\n]}}\n"
+            ),
+            contains: &["curves[1]", "points", "line 3"],
+        },
+        Bad {
+            name: "truncated file",
+            scene: format!(
+                "{{\"curves\": [\n  {BEZIER},\n  {{\"kind\": \"bspline\", \"knots\": [0, 0,"
+            ),
+            contains: &["curves[1]", "knots", "EOF"],
+        },
+        Bad {
+            name: "decreasing knots",
+            scene: format!(
+                r#"{{"curves": [{BEZIER}, {{"kind": "bspline", "degree": 1, "knots": [0, 0, 0.7, 0.5, 1], "points": [[0, 0], [1, 1], [2, 0]]}}]}}"#
+            ),
+            contains: &["curves[1] (bspline)", "knots[3] = 0.5", "knots[2] = 0.7"],
+        },
+        Bad {
+            name: "knot count",
+            scene: format!(
+                r#"{{"curves": [{BEZIER}, {{"kind": "nurbs", "degree": 1, "knots": [0, 0, 1], "points": [[0, 0], [1, 1]], "weights": [1, 1]}}]}}"#
+            ),
+            contains: &["curves[1] (nurbs)", "`knots` has 3 entries"],
+        },
+        Bad {
+            name: "1e400",
+            scene: format!(
+                r#"{{"curves": [{BEZIER}, {{"kind": "bspline", "degree": 1, "knots": [0, 0, 0.5, 1, 1e400], "points": [[0, 0], [1, 1], [2, 0]]}}]}}"#
+            ),
+            contains: &["curves[1].knots[4]", "number out of range"],
+        },
+        Bad {
+            name: "unknown kind",
+            scene: format!(
+                r#"{{"curves": [{BEZIER}, {{"kind": "spline", "points": [[0, 0], [1, 1]]}}]}}"#
+            ),
+            contains: &["curves[1].kind", "unknown variant `spline`"],
+        },
+        Bad {
+            name: "no curves",
+            scene: "{}".into(),
+            contains: &["curves", "no curves"],
+        },
+        Bad {
+            // Valid input whose evaluation overflows: refused by the tessellator.
+            name: "evaluation overflow",
+            scene: format!(
+                r#"{{"curves": [{BEZIER}, {{"kind": "lagrange", "params": [0, 1e-300], "points": [[0, 0], [1e150, 0]]}}]}}"#
+            ),
+            contains: &["curves[1]", "overflowed"],
+        },
+    ]
+}
+
+const EXTENSIONS: [&str; 4] = ["json", "npy", "npz", "svg"];
+
+#[test]
+fn malformed_scene_exits_2_and_writes_nothing() {
+    for bad in bad_scenes() {
+        for ext in EXTENSIONS {
+            let dir = tempdir();
+            let d = dir.path();
+            write_scene(d, &bad.scene);
+            let out = format!("out.{ext}");
+            let line = fails(d, &["tessellate", "scene.json", "-o", &out], 2);
+            for needle in bad.contains {
+                assert!(
+                    line.contains(needle),
+                    "{}: {line:?} lacks {needle:?}",
+                    bad.name
+                );
+            }
+            assert_eq!(listing(d), names(&["scene.json"]), "{} .{ext}", bad.name);
+        }
+    }
+}
+
+#[test]
+fn malformed_scene_leaves_an_existing_output_untouched() {
+    for bad in bad_scenes() {
+        for ext in EXTENSIONS {
+            let dir = tempdir();
+            let d = dir.path();
+            write_scene(d, &bad.scene);
+            let out = format!("out.{ext}");
+            let old = format!("old {ext} output of {}\n", bad.name);
+            fs::write(d.join(&out), &old).unwrap();
+            fails(d, &["tessellate", "scene.json", "-o", &out], 2);
+            assert_eq!(fs::read_to_string(d.join(&out)).unwrap(), old);
+            assert_eq!(
+                listing(d),
+                names(&["scene.json", &out]),
+                "{} .{ext}",
+                bad.name
+            );
+        }
+    }
+}
+
+#[test]
+fn output_into_another_directory_writes_nothing_on_failure() {
+    let dir = tempdir();
+    let d = dir.path();
+    fs::create_dir(d.join("results")).unwrap();
+    write_scene(
+        d,
+        r#"{"curves": [{"kind": "catmull_rom", "points": [[0, 0], [0, 0]]}]}"#,
+    );
+    let line = fails(d, &["tessellate", "scene.json", "-o", "results/out.npz"], 2);
+    assert!(
+        line.contains("curves[0] (catmull_rom)") && line.contains("coincide"),
+        "{line}"
+    );
+    assert!(listing(&d.join("results")).is_empty());
+    assert_eq!(listing(d), names(&["results", "scene.json"]));
+}
+
+#[test]
+fn unknown_extension_exits_2_and_writes_nothing() {
+    let dir = tempdir();
+    let d = dir.path();
+    write_scene(d, SCENE_3D);
+    for out in ["out.txt", "out", "out.json.bak"] {
+        let line = fails(d, &["tessellate", "scene.json", "-o", out], 2);
+        assert!(
+            line.contains(out) && line.contains("unknown output format"),
+            "{line}"
+        );
+        let line = fails(d, &["tessellate", "--default-scene", "-o", out], 2);
+        assert!(line.contains("unknown output format"), "{line}");
+    }
+    assert_eq!(listing(d), names(&["scene.json"]));
+}
+
+#[test]
+fn missing_scene_file_exits_1() {
+    let dir = tempdir();
+    let d = dir.path();
+    let line = fails(d, &["tessellate", "nowhere.json", "-o", "out.json"], 1);
+    assert!(line.contains("cannot read nowhere.json"), "{line}");
+    assert!(listing(d).is_empty());
+}
+
+#[test]
+fn missing_output_directory_exits_1() {
+    let dir = tempdir();
+    let d = dir.path();
+    write_scene(d, SCENE_3D);
+    let line = fails(
+        d,
+        &["tessellate", "scene.json", "-o", "missing/out.json"],
+        1,
+    );
+    assert!(line.contains("cannot write missing/out.json"), "{line}");
+    assert_eq!(listing(d), names(&["scene.json"]));
+}
+
+#[test]
+fn output_path_that_is_a_directory_exits_1_and_leaves_no_temporary_file() {
+    let dir = tempdir();
+    let d = dir.path();
+    write_scene(d, SCENE_3D);
+    fs::create_dir(d.join("out.json")).unwrap();
+    let line = fails(d, &["tessellate", "scene.json", "-o", "out.json"], 1);
+    assert!(line.contains("cannot write out.json"), "{line}");
+    assert_eq!(listing(d), names(&["out.json", "scene.json"]));
+    assert!(listing(&d.join("out.json")).is_empty());
+}
+
+#[test]
+fn precision_f32_exits_2() {
+    let dir = tempdir();
+    let d = dir.path();
+    let line = fails(
+        d,
+        &[
+            "tessellate",
+            "--default-scene",
+            "-o",
+            "out.json",
+            "--precision",
+            "f32",
+        ],
+        2,
+    );
+    assert!(line.contains("--precision f32"), "{line}");
+    assert!(listing(d).is_empty());
+}
+
+#[test]
+fn samples_below_two_exit_2() {
+    let dir = tempdir();
+    let d = dir.path();
+    for n in ["1", "0"] {
+        let line = fails(
+            d,
+            &[
+                "tessellate",
+                "--default-scene",
+                "-o",
+                "out.json",
+                "--samples",
+                n,
+            ],
+            2,
+        );
+        assert!(line.contains(&format!("--samples {n}")), "{line}");
+    }
+    assert!(listing(d).is_empty());
+}
+
+#[test]
+fn output_budget_exits_2_and_names_the_limit() {
+    let dir = tempdir();
+    let d = dir.path();
+    let out_file = d.join("out.json");
+    fs::write(&out_file, "old\n").unwrap();
+    let line = fails(
+        d,
+        &[
+            "tessellate",
+            "--default-scene",
+            "-o",
+            "out.json",
+            "--max-output-bytes",
+            "100",
+        ],
+        2,
+    );
+    // 7 curves × 64 + 129 = 577 vertices of 32 bytes.
+    assert_eq!(
+        line,
+        "error: the output would be 577 vertices (18464 bytes), more than the limit of 100 bytes"
+    );
+    assert_eq!(fs::read_to_string(&out_file).unwrap(), "old\n");
+    assert_eq!(listing(d), names(&["out.json"]));
+    // Exactly at the budget it succeeds.
+    ok(
+        d,
+        &[
+            "tessellate",
+            "--default-scene",
+            "-o",
+            "out.json",
+            "--max-output-bytes",
+            "18464",
+        ],
+    );
+    assert_ne!(fs::read_to_string(&out_file).unwrap(), "old\n");
+    assert_eq!(listing(d), names(&["out.json"]));
+}
+
+#[test]
+fn successful_run_replaces_an_existing_output() {
+    let dir = tempdir();
+    let d = dir.path();
+    write_scene(d, SCENE_3D);
+    fs::write(d.join("out.json"), "old\n").unwrap();
+    ok(d, &["tessellate", "scene.json", "-o", "out.json"]);
+    let json = read_json(&d.join("out.json"));
+    assert_eq!(json["curves"].as_array().unwrap().len(), 8);
+    assert_eq!(listing(d), names(&["out.json", "scene.json"]));
+}
