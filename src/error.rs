@@ -5,6 +5,22 @@
 use std::fmt;
 use thiserror::Error;
 
+/// A number as error messages print it: integers without a fraction, very large and very
+/// small magnitudes in exponent form (`1e300`, not 301 digits).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Num(pub f64);
+
+impl fmt::Display for Num {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        let v = self.0;
+        if v.is_finite() && v != 0.0 && !(1e-4..1e16).contains(&v.abs()) {
+            write!(f, "{v:e}")
+        } else {
+            write!(f, "{v}")
+        }
+    }
+}
+
 /// The kind of a curve, as spelled in scene files.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, serde::Deserialize, serde::Serialize)]
 #[serde(rename_all = "snake_case")]
@@ -52,6 +68,20 @@ impl CurveKind {
             CurveKind::Polynomial => "polynomial",
             CurveKind::Lagrange => "lagrange",
         }
+    }
+}
+
+impl std::str::FromStr for CurveKind {
+    type Err = String;
+    /// Parses a scene-file kind name; the error lists the valid names.
+    fn from_str(s: &str) -> Result<Self, String> {
+        CurveKind::ALL
+            .into_iter()
+            .find(|k| k.name() == s)
+            .ok_or_else(|| {
+                let names: Vec<&str> = CurveKind::ALL.iter().map(|k| k.name()).collect();
+                format!("kind `{s}` is unknown (one of {})", names.join(", "))
+            })
     }
 }
 
@@ -170,6 +200,11 @@ pub enum CurveError {
         "missing field `kind` (one of bezier, rational_bezier, bspline, nurbs, hermite, catmull_rom, polynomial, lagrange)"
     )]
     MissingKind,
+    /// `kind` names no known kind.
+    #[error(
+        "kind `{kind}` is unknown (one of bezier, rational_bezier, bspline, nurbs, hermite, catmull_rom, polynomial, lagrange)"
+    )]
+    UnknownKind { kind: String },
     /// A field the kind needs is absent.
     #[error("missing field `{field}` (kind `{kind}` needs it)")]
     MissingField { field: Field, kind: CurveKind },
@@ -180,7 +215,7 @@ pub enum CurveError {
     #[error("`{field}` is empty")]
     EmptyField { field: Field },
     /// A number is NaN or infinite.
-    #[error("{loc} is {value}, not a finite number")]
+    #[error("{loc} is {value}, not a finite number", value = Num(*.value))]
     NonFinite { loc: Loc, value: f64 },
     /// A number is so large that derived quantities (differences, products, squared
     /// lengths) would overflow.
@@ -195,7 +230,7 @@ pub enum CurveError {
     },
     /// Points of one curve disagree in dimension.
     #[error(
-        "{field}[{index}] has {found} coordinates but points[0] has {expected}; all points of a curve share one dimension"
+        "{field}[{index}] has {found} coordinates but the curve is {expected}D (from its first point); all points of a curve share one dimension"
     )]
     MixedDimension {
         field: Field,
@@ -220,7 +255,7 @@ pub enum CurveError {
         rule: &'static str,
     },
     /// The degree is not a positive integer.
-    #[error("degree = {value} is not a positive integer")]
+    #[error("degree = {value} is not an integer from 1 to {}", u32::MAX, value = Num(*.value))]
     BadDegree { value: f64 },
     /// The degree is too high for the number of control points.
     #[error("degree = {degree} needs at least {needed} control points but `points` has {found}")]
@@ -230,7 +265,7 @@ pub enum CurveError {
         found: usize,
     },
     /// Knots decrease.
-    #[error("knots[{index}] = {value} is less than knots[{}] = {previous} (knots must not decrease)", index - 1)]
+    #[error("knots[{index}] = {value} is less than knots[{}] = {previous} (knots must not decrease)", index - 1, value = Num(*.value), previous = Num(*.previous))]
     DecreasingKnots {
         index: usize,
         value: f64,
@@ -239,7 +274,7 @@ pub enum CurveError {
     /// A knot value repeats more often than degree + 1 (needs `t_i < t_{i+p+1}`).
     #[error(
         "knot {value} at knots[{first}] has multiplicity {multiplicity}, more than degree + 1 = {max}"
-    )]
+    , value = Num(*.value))]
     KnotMultiplicity {
         first: usize,
         value: f64,
@@ -247,13 +282,13 @@ pub enum CurveError {
         max: usize,
     },
     /// The parameter domain is empty.
-    #[error("the parameter domain [{start}, {end}] from `{field}` is empty")]
+    #[error("the parameter domain [{start}, {end}] from `{field}` is empty", start = Num(*.start), end = Num(*.end))]
     EmptyDomain { field: Field, start: f64, end: f64 },
     /// A weight is zero or negative.
-    #[error("weights[{index}] = {value} is not positive")]
+    #[error("weights[{index}] = {value} is not positive", value = Num(*.value))]
     NonPositiveWeight { index: usize, value: f64 },
     /// Parameters are not strictly increasing.
-    #[error("{field}[{index}] = {value} is not greater than {field}[{}] = {previous} (params must increase strictly)", index - 1)]
+    #[error("{field}[{index}] = {value} is not greater than {field}[{}] = {previous} (params must increase strictly)", index - 1, value = Num(*.value), previous = Num(*.previous))]
     NotIncreasing {
         field: Field,
         index: usize,
@@ -261,24 +296,24 @@ pub enum CurveError {
         previous: f64,
     },
     /// Catmull–Rom alpha outside [0, 1].
-    #[error("alpha = {value} is outside [0, 1] (0 uniform, 0.5 centripetal, 1 chordal)")]
+    #[error("alpha = {value} is outside [0, 1] (0 uniform, 0.5 centripetal, 1 chordal)", value = Num(*.value))]
     BadAlpha { value: f64 },
     /// Two consecutive Catmull–Rom points coincide, so their knot interval is zero.
-    #[error("points[{index}] and points[{}] coincide, which gives a zero knot interval for alpha = {alpha} (use alpha = 0 or remove the duplicate)", index + 1)]
+    #[error("points[{index}] and points[{}] coincide, which gives a zero knot interval for alpha = {alpha} (use alpha = 0 or remove the duplicate)", index + 1, alpha = Num(*.alpha))]
     CoincidentPoints { index: usize, alpha: f64 },
     /// The domain field must hold exactly two numbers.
     #[error("`domain` has {found} entries; it must be [start, end]")]
     BadDomain { found: usize },
     /// A sample count is not an integer ≥ 2 (or too large to represent).
-    #[error("samples = {value} is not an integer between 2 and {max}")]
+    #[error("samples = {value} is not an integer between 2 and {max}", value = Num(*.value))]
     BadSamples { value: f64, max: u64 },
     /// Knot insertion outside the domain.
-    #[error("cannot insert knot {value} outside the domain [{start}, {end}]")]
+    #[error("cannot insert knot {value} outside the domain [{start}, {end}]", value = Num(*.value), start = Num(*.start), end = Num(*.end))]
     InsertOutsideDomain { value: f64, start: f64, end: f64 },
     /// Knot insertion beyond full multiplicity.
     #[error(
         "cannot insert knot {value}: it already has multiplicity {multiplicity} > degree {degree}"
-    )]
+    , value = Num(*.value))]
     InsertAboveMultiplicity {
         value: f64,
         multiplicity: usize,

@@ -20,6 +20,7 @@ use serde::Deserialize;
 #[serde(deny_unknown_fields)]
 pub struct CurveSpec {
     /// The curve kind.
+    #[serde(default, deserialize_with = "kind_by_name")]
     pub kind: Option<CurveKind>,
     /// Control points (Bézier, B-spline, NURBS), interpolated points (Hermite,
     /// Catmull–Rom, Lagrange); 2 or 3 coordinates each.
@@ -42,6 +43,21 @@ pub struct CurveSpec {
     pub domain: Option<Vec<f64>>,
     /// Sample count for uniform tessellation of this curve.
     pub samples: Option<f64>,
+}
+
+/// Reads `kind` from its name, with an error that lists the valid names.
+fn kind_by_name<'de, D: serde::Deserializer<'de>>(de: D) -> Result<Option<CurveKind>, D::Error> {
+    struct KindName;
+    impl serde::de::Visitor<'_> for KindName {
+        type Value = CurveKind;
+        fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+            f.write_str("a curve kind name such as \"bezier\"")
+        }
+        fn visit_str<E: serde::de::Error>(self, s: &str) -> Result<CurveKind, E> {
+            s.parse().map_err(E::custom)
+        }
+    }
+    de.deserialize_str(KindName).map(Some)
 }
 
 /// The Catmull–Rom alpha used when a scene gives none: centripetal.

@@ -87,10 +87,20 @@ pub fn write_atomically(
         Some(d) if !d.as_os_str().is_empty() => d,
         _ => Path::new("."),
     };
-    let tmp = tempfile::Builder::new()
-        .prefix(".curvetess-")
-        .tempfile_in(dir)
-        .map_err(io_err)?;
+    if !dir.is_dir() {
+        let source = io::Error::new(
+            io::ErrorKind::NotFound,
+            format!("folder {} does not exist", dir.display()),
+        );
+        return Err(io_err(source));
+    }
+    let mut builder = tempfile::Builder::new();
+    builder.prefix(".curvetess-");
+    // tempfile creates 0600 files; ask for 0666 so the result gets the umask's permissions
+    // like any other new file.
+    #[cfg(unix)]
+    builder.permissions(std::os::unix::fs::PermissionsExt::from_mode(0o666));
+    let tmp = builder.tempfile_in(dir).map_err(io_err)?;
     {
         let mut w = BufWriter::new(tmp.as_file());
         body(&mut w).map_err(io_err)?;

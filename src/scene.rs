@@ -18,7 +18,55 @@ pub const DEFAULT_SCENE_JSON: &str = include_str!("scenes/default.json");
 #[serde(deny_unknown_fields)]
 struct RawScene {
     samples: Option<f64>,
-    curves: Option<Vec<CurveSpec>>,
+    curves: Option<Vec<ObjectOnly<CurveSpec>>>,
+}
+
+/// What a JSON object stands for, for error messages.
+trait Described {
+    const EXPECTING: &'static str;
+}
+
+impl Described for RawScene {
+    const EXPECTING: &'static str = "a scene object such as {\"curves\": [...]}";
+}
+
+impl Described for CurveSpec {
+    const EXPECTING: &'static str =
+        "a curve object such as {\"kind\": \"bezier\", \"points\": [[0, 0], [1, 1]]}";
+}
+
+/// Accepts `T` only when written as a JSON object (serde would also take a list of the
+/// fields in order, which no one writes on purpose).
+struct ObjectOnly<T>(T);
+
+impl<'de, T: Deserialize<'de> + Described> Deserialize<'de> for ObjectOnly<T> {
+    fn deserialize<D: serde::Deserializer<'de>>(de: D) -> Result<Self, D::Error> {
+        struct Object<T>(std::marker::PhantomData<T>);
+        impl<'de, T: Deserialize<'de> + Described> serde::de::Visitor<'de> for Object<T> {
+            type Value = T;
+            fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+                f.write_str(T::EXPECTING)
+            }
+            fn visit_map<A: serde::de::MapAccess<'de>>(self, map: A) -> Result<T, A::Error> {
+                T::deserialize(serde::de::value::MapAccessDeserializer::new(map))
+            }
+        }
+        de.deserialize_map(Object(std::marker::PhantomData))
+            .map(ObjectOnly)
+    }
+}
+
+/// serde_path_to_error's path, with its placeholders for "not known yet" dropped.
+fn readable_path(path: String) -> String {
+    let mut p = path.as_str();
+    while let Some(stripped) = p.strip_suffix(".?") {
+        p = stripped;
+    }
+    if p.is_empty() || p == "." || p == "?" {
+        "scene".into()
+    } else {
+        p.into()
+    }
 }
 
 /// A validated scene.
@@ -56,7 +104,7 @@ pub enum SceneError {
     #[error("curves: the scene has no curves")]
     NoCurves,
     /// The top-level `samples` is invalid.
-    #[error("samples: {0}")]
+    #[error("{0}")]
     Samples(CurveError),
     /// A curve breaks a validation rule.
     #[error("curves[{index}]{}: {source}", kind.map(|k| format!(" ({k})")).unwrap_or_default())]
@@ -84,14 +132,18 @@ impl Scene {
     /// assert!(e.to_string().starts_with("curves[0] (bezier): points[1] has 3 coordinates"));
     /// ```
     pub fn from_json(text: &str) -> Result<Scene, SceneError> {
-        let de = &mut serde_json::Deserializer::from_str(text);
-        let raw: RawScene = serde_path_to_error::deserialize(de).map_err(|e| {
-            let path = e.path().to_string();
-            SceneError::Json {
-                path: if path == "." { "scene".into() } else { path },
-                message: e.into_inner().to_string(),
-            }
-        })?;
+        let json_error = |path: String, e: serde_json::Error| SceneError::Json {
+            path: readable_path(path),
+            message: e.to_string(),
+        };
+        let mut de = serde_json::Deserializer::from_str(text);
+        let ObjectOnly(raw): ObjectOnly<RawScene> = serde_path_to_error::deserialize(&mut de)
+            .map_err(|e| {
+                let path = e.path().to_string();
+                json_error(path, e.into_inner())
+            })?;
+        // Nothing but white space may follow the scene.
+        de.end().map_err(|e| json_error(String::new(), e))?;
         let samples = raw
             .samples
             .map(validate::samples)
@@ -103,6 +155,7 @@ impl Scene {
         }
         let curves = specs
             .iter()
+            .map(|ObjectOnly(spec)| spec)
             .enumerate()
             .map(|(index, spec)| {
                 let err = |source| SceneError::Curve {

@@ -83,8 +83,12 @@ pub enum TessellateError {
     },
     /// An evaluated value overflowed f64 (inputs near the magnitude limit, or knot spans so
     /// short that derivatives overflow).
-    #[error("curves[{curve}]: evaluation at t = {t} overflowed f64")]
-    NonFinite { curve: usize, t: f64 },
+    #[error("curves[{curve}]: the {quantity} at t = {} overflowed f64", crate::error::Num(*.t))]
+    NonFinite {
+        curve: usize,
+        t: f64,
+        quantity: &'static str,
+    },
 }
 
 /// Bytes held in memory per vertex: the parameter plus one `DVec3` per stored quantity.
@@ -154,11 +158,21 @@ pub fn tessellate(curves: &[Curve], request: &Request) -> Result<Tessellation, T
         for i in 0..n {
             let t = uniform_param(a, b, i, n);
             let d = curve.eval_derivs(t);
-            let finite = d.point.is_finite()
-                && (!with_d1 || d.d1.is_finite())
-                && (!with_d2 || d.d2.is_finite());
-            if !finite {
-                return Err(TessellateError::NonFinite { curve: ci, t });
+            let overflow = if !d.point.is_finite() {
+                Some("point")
+            } else if with_d1 && !d.d1.is_finite() {
+                Some("first derivative")
+            } else if with_d2 && !d.d2.is_finite() {
+                Some("second derivative")
+            } else {
+                None
+            };
+            if let Some(quantity) = overflow {
+                return Err(TessellateError::NonFinite {
+                    curve: ci,
+                    t,
+                    quantity,
+                });
             }
             out.params.push(t);
             out.points.push(d.point);

@@ -41,16 +41,32 @@ fn table() -> Vec<Row> {
             "curves[0]: missing field `kind` (one of bezier, rational_bezier, bspline, nurbs, hermite, catmull_rom, polynomial, lagrange)";
         "kind null":
             r#"{"curves": [{"kind": null, "points": [[0, 0], [1, 1]]}]}"#
-            => S::Curve { index: 0, kind: None, source: C::MissingKind },
-            "curves[0]: missing field `kind` (one of bezier, rational_bezier, bspline, nurbs, hermite, catmull_rom, polynomial, lagrange)";
+            => S::Json { path, .. } if path == "curves[0].kind",
+            "curves[0].kind: invalid type: null, expected a curve kind name such as \"bezier\" at line 1 column 25";
+        "trailing text after the scene":
+            r#"{"curves": [{"kind": "bezier", "points": [[0, 0], [1, 1]]}]} x"#
+            => S::Json { path, .. } if path == "scene",
+            "scene: trailing characters at line 1 column 62";
+        "a second scene after the first":
+            r#"{"curves": [{"kind": "bezier", "points": [[0, 0], [1, 1]]}]}{"curves": []}"#
+            => S::Json { path, .. } if path == "scene",
+            "scene: trailing characters at line 1 column 61";
+        "scene written as a list":
+            r#"[16, [{"kind": "bezier", "points": [[0, 0], [1, 1]]}]]"#
+            => S::Json { path, .. } if path == "scene",
+            "scene: invalid type: sequence, expected a scene object such as {\"curves\": [...]} at line 1 column 0";
+        "curve written as a list":
+            r#"{"curves": [["bezier", [[0, 0], [1, 1]]]]}"#
+            => S::Json { path, .. } if path == "curves[0]",
+            "curves[0]: invalid type: sequence, expected a curve object such as {\"kind\": \"bezier\", \"points\": [[0, 0], [1, 1]]} at line 1 column 12";
         "unknown kind":
             r#"{"curves": [{"kind": "splin", "points": [[0, 0], [1, 1]]}]}"#
             => S::Json { path, .. } if path == "curves[0].kind",
-            "curves[0].kind: unknown variant `splin`, expected one of `bezier`, `rational_bezier`, `bspline`, `nurbs`, `hermite`, `catmull_rom`, `polynomial`, `lagrange` at line 1 column 28";
+            "curves[0].kind: kind `splin` is unknown (one of bezier, rational_bezier, bspline, nurbs, hermite, catmull_rom, polynomial, lagrange) at line 1 column 28";
         "kind in the wrong case":
             r#"{"curves": [{"kind": "Bezier", "points": [[0, 0], [1, 1]]}]}"#
             => S::Json { path, .. } if path == "curves[0].kind",
-            "curves[0].kind: unknown variant `Bezier`, expected one of `bezier`, `rational_bezier`, `bspline`, `nurbs`, `hermite`, `catmull_rom`, `polynomial`, `lagrange` at line 1 column 29";
+            "curves[0].kind: kind `Bezier` is unknown (one of bezier, rational_bezier, bspline, nurbs, hermite, catmull_rom, polynomial, lagrange) at line 1 column 29";
         "unknown field (typo weight)":
             r#"{"curves": [{"kind": "rational_bezier", "points": [[0, 0], [1, 1]], "weight": [1, 1]}]}"#
             => S::Json { path, .. } if path == "curves[0].weight",
@@ -164,19 +180,19 @@ fn table() -> Vec<Row> {
         "mixed 2D then 3D":
             r#"{"curves": [{"kind": "bezier", "points": [[0, 0], [1, 1], [2, 2, 2]]}]}"#
             => S::Curve { index: 0, kind: Some(K::Bezier), source: C::MixedDimension { field: F::Points, index: 2, expected: 2, found: 3 } },
-            "curves[0] (bezier): points[2] has 3 coordinates but points[0] has 2; all points of a curve share one dimension";
+            "curves[0] (bezier): points[2] has 3 coordinates but the curve is 2D (from its first point); all points of a curve share one dimension";
         "mixed 3D then 2D":
             r#"{"curves": [{"kind": "lagrange", "params": [0, 1], "points": [[0, 0, 0], [1, 1]]}]}"#
             => S::Curve { index: 0, kind: Some(K::Lagrange), source: C::MixedDimension { field: F::Points, index: 1, expected: 3, found: 2 } },
-            "curves[0] (lagrange): points[1] has 2 coordinates but points[0] has 3; all points of a curve share one dimension";
+            "curves[0] (lagrange): points[1] has 2 coordinates but the curve is 3D (from its first point); all points of a curve share one dimension";
         "3D tangents of a 2D hermite":
             r#"{"curves": [{"kind": "hermite", "params": [0, 1], "points": [[0, 0], [1, 1]], "tangents": [[1, 0, 0], [1, 0, 0]]}]}"#
             => S::Curve { index: 0, kind: Some(K::Hermite), source: C::MixedDimension { field: F::Tangents, index: 0, expected: 2, found: 3 } },
-            "curves[0] (hermite): tangents[0] has 3 coordinates but points[0] has 2; all points of a curve share one dimension";
+            "curves[0] (hermite): tangents[0] has 3 coordinates but the curve is 2D (from its first point); all points of a curve share one dimension";
         "2D tangent of a 3D hermite":
             r#"{"curves": [{"kind": "hermite", "params": [0, 1], "points": [[0, 0, 0], [1, 1, 1]], "tangents": [[1, 0, 0], [1, 0]]}]}"#
             => S::Curve { index: 0, kind: Some(K::Hermite), source: C::MixedDimension { field: F::Tangents, index: 1, expected: 3, found: 2 } },
-            "curves[0] (hermite): tangents[1] has 2 coordinates but points[0] has 3; all points of a curve share one dimension";
+            "curves[0] (hermite): tangents[1] has 2 coordinates but the curve is 3D (from its first point); all points of a curve share one dimension";
         "1D tangent":
             r#"{"curves": [{"kind": "hermite", "params": [0, 1], "points": [[0, 0], [1, 1]], "tangents": [[1, 0], [1]]}]}"#
             => S::Curve { index: 0, kind: Some(K::Hermite), source: C::BadDimension { field: F::Tangents, index: 1, found: 1 } },
@@ -231,15 +247,15 @@ fn table() -> Vec<Row> {
         "degree 0":
             r#"{"curves": [{"kind": "bspline", "degree": 0, "knots": [0, 1, 2], "points": [[0, 0], [1, 1]]}]}"#
             => S::Curve { index: 0, kind: Some(K::Bspline), source: C::BadDegree { value: 0.0 } },
-            "curves[0] (bspline): degree = 0 is not a positive integer";
+            "curves[0] (bspline): degree = 0 is not an integer from 1 to 4294967295";
         "degree 2.5":
             r#"{"curves": [{"kind": "nurbs", "degree": 2.5, "knots": [0, 0, 0, 1, 1, 1], "points": [[0, 0], [1, 1], [2, 0]], "weights": [1, 1, 1]}]}"#
             => S::Curve { index: 0, kind: Some(K::Nurbs), source: C::BadDegree { value: 2.5 } },
-            "curves[0] (nurbs): degree = 2.5 is not a positive integer";
+            "curves[0] (nurbs): degree = 2.5 is not an integer from 1 to 4294967295";
         "negative degree":
             r#"{"curves": [{"kind": "bspline", "degree": -1, "knots": [0, 0, 1, 1], "points": [[0, 0], [1, 1]]}]}"#
             => S::Curve { index: 0, kind: Some(K::Bspline), source: C::BadDegree { value: -1.0 } },
-            "curves[0] (bspline): degree = -1 is not a positive integer";
+            "curves[0] (bspline): degree = -1 is not an integer from 1 to 4294967295";
         "degree as a string":
             r#"{"curves": [{"kind": "bspline", "degree": "3", "knots": [0, 0, 1, 1], "points": [[0, 0], [1, 1]]}]}"#
             => S::Json { path, .. } if path == "curves[0].degree",
@@ -368,7 +384,7 @@ fn table() -> Vec<Row> {
         "curve samples 1e30":
             r#"{"curves": [{"kind": "catmull_rom", "points": [[0, 0], [1, 1]], "samples": 1e30}]}"#
             => S::Curve { index: 0, kind: Some(K::CatmullRom), source: C::BadSamples { value: 1e30, max: MAX_SAMPLES_PER_CURVE } },
-            "curves[0] (catmull_rom): samples = 1000000000000000000000000000000 is not an integer between 2 and 4294967295";
+            "curves[0] (catmull_rom): samples = 1e30 is not an integer between 2 and 4294967295";
         "curve samples one above the maximum":
             r#"{"curves": [{"kind": "bezier", "points": [[0, 0], [1, 1]], "samples": 4294967296}]}"#
             => S::Curve { index: 0, kind: Some(K::Bezier), source: C::BadSamples { value: 4294967296.0, max: MAX_SAMPLES_PER_CURVE } },
@@ -376,11 +392,11 @@ fn table() -> Vec<Row> {
         "top-level samples 1":
             r#"{"samples": 1, "curves": [{"kind": "bezier", "points": [[0, 0], [1, 1]]}]}"#
             => S::Samples(C::BadSamples { value: 1.0, max: MAX_SAMPLES_PER_CURVE }),
-            "samples: samples = 1 is not an integer between 2 and 4294967295";
+            "samples = 1 is not an integer between 2 and 4294967295";
         "top-level samples 0.5":
             r#"{"samples": 0.5, "curves": [{"kind": "bezier", "points": [[0, 0], [1, 1]]}]}"#
             => S::Samples(C::BadSamples { value: 0.5, max: MAX_SAMPLES_PER_CURVE }),
-            "samples: samples = 0.5 is not an integer between 2 and 4294967295";
+            "samples = 0.5 is not an integer between 2 and 4294967295";
         "top-level samples as a string":
             r#"{"samples": "8", "curves": [{"kind": "bezier", "points": [[0, 0], [1, 1]]}]}"#
             => S::Json { path, .. } if path == "samples",
@@ -610,10 +626,17 @@ fn tiny_weight_overflows_only_the_second_derivative() {
         ..Default::default()
     };
     let e = tessellate::tessellate(&curves, &request).unwrap_err();
-    assert_eq!(e, TessellateError::NonFinite { curve: 0, t: 0.0 });
+    assert_eq!(
+        e,
+        TessellateError::NonFinite {
+            curve: 0,
+            t: 0.0,
+            quantity: "second derivative"
+        }
+    );
     assert_eq!(
         e.to_string(),
-        "curves[0]: evaluation at t = 0 overflowed f64"
+        "curves[0]: the second derivative at t = 0 overflowed f64"
     );
 }
 
@@ -763,7 +786,10 @@ fn api_other_non_finite_inputs() {
 
     let e = Curve::bspline(0, vec![0.0, 1.0, 2.0], pts2()).unwrap_err();
     assert!(matches!(e, C::BadDegree { value: 0.0 }), "{e:?}");
-    assert_eq!(e.to_string(), "degree = 0 is not a positive integer");
+    assert_eq!(
+        e.to_string(),
+        "degree = 0 is not an integer from 1 to 4294967295"
+    );
 }
 
 fn clamped_quadratic() -> BSpline<DVec3> {
@@ -1017,7 +1043,7 @@ fn tessellate_overflow_is_an_error() {
         "{e:?}"
     );
     assert!(
-        e.to_string().starts_with("curves[1]: evaluation at t = "),
+        e.to_string().starts_with("curves[1]: the point at t = "),
         "{e}"
     );
 }

@@ -662,7 +662,7 @@ fn bad_scenes() -> Vec<Bad> {
             scene: format!(
                 r#"{{"curves": [{BEZIER}, {{"kind": "spline", "points": [[0, 0], [1, 1]]}}]}}"#
             ),
-            contains: &["curves[1].kind", "unknown variant `spline`"],
+            contains: &["curves[1].kind", "kind `spline` is unknown"],
         },
         Bad {
             name: "no curves",
@@ -888,4 +888,23 @@ fn successful_run_replaces_an_existing_output() {
     let json = read_json(&d.join("out.json"));
     assert_eq!(json["curves"].as_array().unwrap().len(), 8);
     assert_eq!(listing(d), names(&["out.json", "scene.json"]));
+}
+
+#[cfg(unix)]
+#[test]
+fn output_files_get_the_permissions_of_any_new_file() {
+    use std::os::unix::fs::PermissionsExt;
+    let dir = tempfile::tempdir().unwrap();
+    // A file created the ordinary way shows what the umask allows.
+    let reference = dir.path().join("reference");
+    std::fs::write(&reference, b"").unwrap();
+    let out = dir.path().join("a.json");
+    let status = std::process::Command::new(env!("CARGO_BIN_EXE_curvetess"))
+        .args(["tessellate", "--default-scene", "-o"])
+        .arg(&out)
+        .status()
+        .unwrap();
+    assert!(status.success());
+    let mode = |p: &std::path::Path| std::fs::metadata(p).unwrap().permissions().mode() & 0o777;
+    assert_eq!(mode(&out), mode(&reference));
 }

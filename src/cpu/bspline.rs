@@ -8,7 +8,7 @@
 //! evaluated from the left, so the whole closed domain is covered.
 
 use super::vector::{Derivs, Vector};
-use crate::error::CurveError;
+use crate::error::{CurveError, Field, Loc};
 use crate::validate;
 
 /// A B-spline curve with a checked knot vector. `V` is [`glam::DVec3`] for ordinary
@@ -48,6 +48,13 @@ impl<V: Vector> BSpline<V> {
     pub fn new(degree: usize, knots: Vec<f64>, points: Vec<V>) -> Result<Self, CurveError> {
         validate::degree_fits(degree, points.len())?;
         validate::knot_vector(&knots, degree, points.len())?;
+        if let Some(i) = points.iter().position(|p| !p.is_finite()) {
+            let value = points[i].max_abs();
+            return Err(CurveError::NonFinite {
+                loc: Loc::entry(Field::Points, i),
+                value,
+            });
+        }
         Ok(Self {
             degree,
             knots,

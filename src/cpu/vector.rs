@@ -20,6 +20,11 @@ pub trait Vector: Copy + Add<Output = Self> + Sub<Output = Self> + Mul<f64, Outp
 
     /// Largest absolute coordinate (the max norm), used for relative tolerances.
     fn max_abs(self) -> f64;
+
+    /// True when every coordinate is finite.
+    fn is_finite(self) -> bool {
+        self.max_abs().is_finite()
+    }
 }
 
 impl Vector for f64 {
