@@ -59,6 +59,7 @@ fn interpolation_matrix_from_midpoint_derivatives() {
 }
 
 #[test]
+#[allow(clippy::needless_range_loop)] // matrix indices read best as i, j
 fn hermite_matrix_is_the_inverse_and_reproduces_the_basis() {
     let expected = [
         [1.0, 0.0, 0.0, 0.0],
