@@ -15,6 +15,7 @@
 
 pub mod cpu;
 pub mod error;
+pub mod gpu;
 pub mod model;
 pub mod output;
 pub mod scene;

@@ -2,11 +2,14 @@
 //! stderr names the curve and field; no output file is written), 1 any other failure.
 
 use clap::{Args, Parser, Subcommand, ValueEnum};
+use curvetess::gpu::shaders::Precision as ShaderPrecision;
+use curvetess::gpu::{ContextOptions, GpuContext, GpuError, TessellateOptions, Tessellator};
 use curvetess::output::{self, OutputError};
 use curvetess::scene::{DEFAULT_SCENE_JSON, Scene, SceneError};
 use curvetess::tessellate::{self, DEFAULT_MAX_OUTPUT_BYTES, Request, TessellateError};
 use std::path::PathBuf;
 use std::process::ExitCode;
+use std::sync::Arc;
 
 #[derive(Parser)]
 #[command(
@@ -25,6 +28,15 @@ enum Command {
     Tessellate(TessellateArgs),
     /// Prints the embedded default scene (one curve of every kind) as JSON.
     DefaultScene,
+    /// Lists the Vulkan devices, the one chosen, its limits and features.
+    Info(InfoArgs),
+}
+
+#[derive(Args)]
+struct InfoArgs {
+    /// Device to choose: a name substring or an index (default: CURVETESS_DEVICE, else the best).
+    #[arg(long)]
+    device: Option<String>,
 }
 
 #[derive(Args)]
@@ -44,12 +56,17 @@ struct TessellateArgs {
     /// Samples per curve for curves without their own `samples` (overrides the scene's).
     #[arg(long)]
     samples: Option<u32>,
-    /// Which implementation evaluates the curves.
-    #[arg(long, value_enum, default_value_t = Backend::Cpu)]
-    backend: Backend,
-    /// Arithmetic precision.
-    #[arg(long, value_enum, default_value_t = Precision::F64)]
-    precision: Precision,
+    /// Which implementation evaluates the curves (default: gpu when a Vulkan device exists,
+    /// lavapipe included, else cpu).
+    #[arg(long, value_enum)]
+    backend: Option<Backend>,
+    /// Arithmetic precision (default: f32 on the gpu, f64 on the cpu).
+    #[arg(long, value_enum)]
+    precision: Option<Precision>,
+    /// Vulkan device: a name substring or an index from `curvetess info`
+    /// (default: CURVETESS_DEVICE, else the best device).
+    #[arg(long)]
+    device: Option<String>,
     /// Also write first (1) or first and second (2) derivatives.
     #[arg(long, default_value_t = 0, value_parser = clap::value_parser!(u8).range(0..=2))]
     derivatives: u8,
@@ -58,8 +75,10 @@ struct TessellateArgs {
     max_output_bytes: u64,
 }
 
-#[derive(Clone, Copy, ValueEnum)]
+#[derive(Clone, Copy, PartialEq, ValueEnum)]
 enum Backend {
+    /// Vulkan compute kernels (a GPU, or lavapipe).
+    Gpu,
     /// The f64 reference implementation.
     Cpu,
 }
@@ -103,8 +122,42 @@ impl From<OutputError> for Failure {
     }
 }
 
+impl From<GpuError> for Failure {
+    fn from(e: GpuError) -> Self {
+        match e {
+            GpuError::Pack(_) => Failure::Input(e.to_string()),
+            _ => Failure::Other(e.to_string()),
+        }
+    }
+}
+
+fn gpu_context(device: Option<String>) -> Result<Arc<GpuContext>, GpuError> {
+    GpuContext::new(&ContextOptions {
+        device,
+        validation: None,
+    })
+    .map(Arc::new)
+}
+
 fn run_tessellate(args: TessellateArgs) -> Result<(), Failure> {
-    if args.precision == Precision::F32 {
+    // The gpu backend is the default where a device exists; say so when falling back.
+    let (backend, ctx) = match args.backend {
+        Some(Backend::Cpu) => (Backend::Cpu, None),
+        Some(Backend::Gpu) => (Backend::Gpu, Some(gpu_context(args.device.clone())?)),
+        None => match gpu_context(args.device.clone()) {
+            Ok(ctx) => (Backend::Gpu, Some(ctx)),
+            Err(e) => {
+                eprintln!("note: {e}; using the cpu backend");
+                (Backend::Cpu, None)
+            }
+        },
+    };
+    let precision = args.precision.unwrap_or(if backend == Backend::Gpu {
+        Precision::F32
+    } else {
+        Precision::F64
+    });
+    if backend == Backend::Cpu && precision == Precision::F32 {
         return Err(Failure::Input(
             "--precision f32: the cpu backend computes in f64".into(),
         ));
@@ -126,17 +179,86 @@ fn run_tessellate(args: TessellateArgs) -> Result<(), Failure> {
         derivatives: args.derivatives,
         max_output_bytes: args.max_output_bytes,
     };
-    let tess = match args.backend {
-        Backend::Cpu => tessellate::tessellate(&scene.curve_list(), &request)?,
+    tessellate::check_request(&scene.curve_list(), &request)?;
+    let tess = match ctx {
+        None => tessellate::tessellate(&scene.curve_list(), &request)?,
+        Some(ctx) => {
+            let options = TessellateOptions {
+                precision: match precision {
+                    Precision::F32 => ShaderPrecision::F32,
+                    Precision::F64 => ShaderPrecision::F64,
+                },
+                derivatives: args.derivatives,
+                ..Default::default()
+            };
+            Tessellator::new(ctx)?.tessellate(&scene.curve_list(), &request.samples, &options)?
+        }
     };
     output::write(&tess, &args.output)?;
     Ok(())
+}
+
+fn run_info(args: InfoArgs) -> Result<(), Failure> {
+    let devices = curvetess::gpu::context::list_devices()?;
+    let ctx = gpu_context(args.device)?;
+    for d in &devices {
+        let mark = if d.name == ctx.info().name && d.index == ctx.info().index {
+            "*"
+        } else {
+            " "
+        };
+        println!(
+            "{mark} {}: {} ({:?}, Vulkan {}.{}.{})",
+            d.index,
+            d.name,
+            d.device_type,
+            vk_version(d.api_version).0,
+            vk_version(d.api_version).1,
+            vk_version(d.api_version).2
+        );
+    }
+    let i = ctx.info();
+    println!("chosen: {} — {}", i.name, i.driver);
+    println!(
+        "  maxStorageBufferRange          {} bytes",
+        i.max_storage_buffer_range
+    );
+    println!(
+        "  minStorageBufferOffsetAlignment {}",
+        i.min_storage_buffer_offset_alignment
+    );
+    println!(
+        "  maxComputeWorkGroupCount       {:?}",
+        i.max_compute_work_group_count
+    );
+    println!(
+        "  maxComputeWorkGroupInvocations {}",
+        i.max_compute_work_group_invocations
+    );
+    println!(
+        "  timestamps                     {} valid bits, {} ns per tick",
+        i.timestamp_valid_bits, i.timestamp_period
+    );
+    println!(
+        "  shaderFloat64                  {}",
+        if i.shader_float64 {
+            "yes (f64 kernels)"
+        } else {
+            "no (f32 only)"
+        }
+    );
+    Ok(())
+}
+
+fn vk_version(v: u32) -> (u32, u32, u32) {
+    (v >> 22 & 0x7f, v >> 12 & 0x3ff, v & 0xfff)
 }
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Tessellate(args) => run_tessellate(args),
+        Command::Info(args) => run_info(args),
         Command::DefaultScene => {
             print!("{DEFAULT_SCENE_JSON}");
             Ok(())

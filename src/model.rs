@@ -495,6 +495,15 @@ impl Curve {
         }
     }
 
+    /// The knot vector of B-splines and NURBS, `None` for other kinds.
+    pub fn knots(&self) -> Option<&[f64]> {
+        match &self.repr {
+            Repr::BSpline(e) => Some(e.curve().knots()),
+            Repr::Nurbs { eval, .. } => Some(eval.curve().knots()),
+            _ => None,
+        }
+    }
+
     /// Catmull–Rom alpha, `None` for other kinds.
     pub fn alpha(&self) -> Option<f64> {
         match &self.repr {

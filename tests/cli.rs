@@ -14,9 +14,16 @@ use std::process::{Command, Output};
 const BIN: &str = env!("CARGO_BIN_EXE_curvetess");
 const SCENE_3D: &str = include_str!("data/every_kind_3d.json");
 
+/// Runs the binary. `tessellate` runs on the f64 cpu reference unless the arguments name a
+/// backend: these tests pin the reference's output to 1e-15; the gpu backend's CLI
+/// behaviour has its own tests below.
 fn run_in(dir: &Path, args: &[&str]) -> Output {
+    let mut args: Vec<&str> = args.to_vec();
+    if args.first() == Some(&"tessellate") && !args.contains(&"--backend") {
+        args.splice(1..1, ["--backend", "cpu"]);
+    }
     Command::new(BIN)
-        .args(args)
+        .args(&args)
         .current_dir(dir)
         .output()
         .expect("the binary runs")
@@ -684,21 +691,34 @@ const EXTENSIONS: [&str; 4] = ["json", "npy", "npz", "svg"];
 
 #[test]
 fn malformed_scene_exits_2_and_writes_nothing() {
-    for bad in bad_scenes() {
-        for ext in EXTENSIONS {
-            let dir = tempdir();
-            let d = dir.path();
-            write_scene(d, &bad.scene);
-            let out = format!("out.{ext}");
-            let line = fails(d, &["tessellate", "scene.json", "-o", &out], 2);
-            for needle in bad.contains {
-                assert!(
-                    line.contains(needle),
-                    "{}: {line:?} lacks {needle:?}",
-                    bad.name
+    for backend in ["cpu", "gpu"] {
+        for bad in bad_scenes() {
+            for ext in EXTENSIONS {
+                let dir = tempdir();
+                let d = dir.path();
+                write_scene(d, &bad.scene);
+                let out = format!("out.{ext}");
+                let line = fails(
+                    d,
+                    &["tessellate", "--backend", backend, "scene.json", "-o", &out],
+                    2,
                 );
+                // The gpu refuses the overflow case earlier, when packing (its f32 parameters
+                // collapse); the curve is named all the same.
+                let contains: &[&str] = if backend == "gpu" && bad.name == "evaluation overflow" {
+                    &["curves[1]"]
+                } else {
+                    bad.contains
+                };
+                for needle in contains {
+                    assert!(
+                        line.contains(needle),
+                        "{}: {line:?} lacks {needle:?}",
+                        bad.name
+                    );
+                }
+                assert_eq!(listing(d), names(&["scene.json"]), "{} .{ext}", bad.name);
             }
-            assert_eq!(listing(d), names(&["scene.json"]), "{} .{ext}", bad.name);
         }
     }
 }
@@ -803,6 +823,8 @@ fn precision_f32_exits_2() {
         d,
         &[
             "tessellate",
+            "--backend",
+            "cpu",
             "--default-scene",
             "-o",
             "out.json",

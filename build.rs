@@ -1,0 +1,1026 @@
+//! Build script: the shader pipeline.
+//!
+//! 1. Compiles every `shaders/*.comp` (two variants: f32, and f64 with `CURVETESS_F64`
+//!    defined) and every `shaders/*.vert` / `shaders/*.frag` (one variant) with glslang to
+//!    SPIR-V 1.5 for Vulkan 1.2; `#include "x.glsl"` resolves next to the including file,
+//!    then in `shaders/include/`. The modules are written to `OUT_DIR/<name>.spv`.
+//! 2. Validates every module with naga. naga's SPIR-V frontend has no `OpSpecConstantOp`
+//!    (glslang emits one for every constant expression over a specialisation constant, such
+//!    as `DEGREE + 1u`), so naga validates the module *specialised* here, the way a driver
+//!    specialises it at pipeline creation: spec constants become plain constants and every
+//!    `OpSpecConstantOp` is folded. That runs for the defaults and for each combination in
+//!    [`SPECIALIZATIONS`]. naga also lacks `OpCopyLogical` (SPIR-V 1.4+, glslang's copy of
+//!    a buffer struct into a local), which the lowering turns into `OpCopyObject`. The
+//!    shipped SPIR-V is glslang's output unchanged, specialisation constants and all.
+//! 3. Reflects entry points, bindings, push constants, spec constants and the interface
+//!    structs from naga's module and writes `OUT_DIR/shaders.rs`, a typed table that
+//!    `src/gpu/shaders.rs` includes. Host code derives layouts from it, never by hand.
+
+use std::collections::{BTreeMap, HashMap};
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+use std::{env, fs};
+
+use glslang::include::{IncludeHandler, IncludeResult, IncludeType};
+use glslang::{
+    Compiler, CompilerOptions, Shader, ShaderInput, ShaderSource, ShaderStage, SourceLanguage,
+    SpirvVersion, Target, VulkanVersion,
+};
+use naga::valid::{Capabilities, ValidationFlags, Validator};
+
+/// Shader sources, relative to the crate root.
+const SHADER_DIR: &str = "shaders";
+/// Shared GLSL included by the shaders.
+const INCLUDE_DIR: &str = "shaders/include";
+
+/// Specialisation-constant values (by the constant's GLSL name) that naga validates besides
+/// the defaults, as a cartesian product over the constants a module declares. Degrees stay
+/// within the smallest `MAX_POINTS - 1` of the kernels.
+const SPECIALIZATIONS: &[(&str, &[u64])] = &[
+    ("DEGREE", &[1, 2, 3, 4, 5, 7, 10, 15]),
+    ("MAPPING", &[0, 1]),
+];
+
+fn main() {
+    if let Err(message) = run() {
+        eprintln!("{message}");
+        std::process::exit(1);
+    }
+}
+
+/// One module to build: a source file with one set of defines.
+struct Variant {
+    /// Table name, e.g. `bezier_f32`.
+    name: String,
+    /// Source path relative to the crate root, e.g. `shaders/bezier.comp`.
+    source: String,
+    stage: ShaderStage,
+    /// Compiled with `CURVETESS_F64`.
+    f64: bool,
+}
+
+fn run() -> Result<(), String> {
+    let out_dir = PathBuf::from(env::var("OUT_DIR").map_err(|e| format!("OUT_DIR: {e}"))?);
+    println!("cargo:rerun-if-changed=build.rs");
+    println!("cargo:rerun-if-changed={SHADER_DIR}");
+    let mut files = Vec::new();
+    list_files(Path::new(SHADER_DIR), &mut files)?;
+    for file in &files {
+        println!("cargo:rerun-if-changed={}", file.display());
+    }
+
+    let mut variants = Vec::new();
+    for file in &files {
+        if file.parent() != Some(Path::new(SHADER_DIR)) {
+            continue;
+        }
+        let (Some(stem), Some(ext)) = (file.file_stem(), file.extension()) else {
+            continue;
+        };
+        let stem = stem.to_string_lossy().into_owned();
+        if !stem
+            .bytes()
+            .all(|b| b.is_ascii_lowercase() || b.is_ascii_digit() || b == b'_')
+        {
+            return Err(format!(
+                "error: shader {}: file names must be lower_snake_case (they name constants)",
+                file.display()
+            ));
+        }
+        let source = file.to_string_lossy().replace('\\', "/");
+        let stage = match ext.to_str() {
+            Some("comp") => ShaderStage::Compute,
+            Some("vert") => ShaderStage::Vertex,
+            Some("frag") => ShaderStage::Fragment,
+            _ => continue,
+        };
+        if stage == ShaderStage::Compute {
+            for f64 in [false, true] {
+                let suffix = if f64 { "f64" } else { "f32" };
+                variants.push(Variant {
+                    name: format!("{stem}_{suffix}"),
+                    source: source.clone(),
+                    stage,
+                    f64,
+                });
+            }
+        } else {
+            let suffix = ext.to_string_lossy();
+            variants.push(Variant {
+                name: format!("{stem}_{suffix}"),
+                source,
+                stage,
+                f64: false,
+            });
+        }
+    }
+
+    let compiler = Compiler::acquire().ok_or("glslang: process initialisation failed")?;
+    let mut table = String::new();
+    writeln!(
+        table,
+        "// @generated by build.rs from the shaders in {SHADER_DIR}/. Do not edit."
+    )
+    .unwrap();
+    let mut consts = Vec::new();
+    let mut errors = Vec::new();
+    for variant in &variants {
+        let result = compile(compiler, variant).and_then(|words| {
+            let spv_path = out_dir.join(format!("{}.spv", variant.name));
+            let bytes: Vec<u8> = words.iter().flat_map(|w| w.to_le_bytes()).collect();
+            fs::write(&spv_path, &bytes)
+                .map_err(|e| format!("writing {}: {e}", spv_path.display()))?;
+            let reflection = validate_and_reflect(variant, &words)?;
+            Ok((words, reflection))
+        });
+        match result {
+            Ok((words, reflection)) => {
+                emit_module(&mut table, variant, &words, &reflection);
+                consts.push(variant.name.to_uppercase());
+            }
+            Err(message) => errors.push(message),
+        }
+    }
+    if !errors.is_empty() {
+        return Err(errors.join("\n\n"));
+    }
+    writeln!(table, "\n/// Every module, in file-name order.").unwrap();
+    writeln!(table, "pub const ALL: &[ShaderModuleInfo] = &[").unwrap();
+    for name in &consts {
+        writeln!(table, "    {name},").unwrap();
+    }
+    writeln!(table, "];").unwrap();
+    let table_path = out_dir.join("shaders.rs");
+    fs::write(&table_path, table).map_err(|e| format!("writing {}: {e}", table_path.display()))
+}
+
+/// Every file under `dir`, recursively, sorted.
+fn list_files(dir: &Path, files: &mut Vec<PathBuf>) -> Result<(), String> {
+    let entries = fs::read_dir(dir).map_err(|e| format!("reading {}: {e}", dir.display()))?;
+    let mut paths: Vec<PathBuf> = entries
+        .map(|entry| entry.map(|e| e.path()))
+        .collect::<Result<_, _>>()
+        .map_err(|e| format!("reading {}: {e}", dir.display()))?;
+    paths.sort();
+    for path in paths {
+        if path.is_dir() {
+            println!("cargo:rerun-if-changed={}", path.display());
+            list_files(&path, files)?;
+        } else {
+            files.push(path);
+        }
+    }
+    Ok(())
+}
+
+/// Resolves `#include "x"` next to the including file, then in [`INCLUDE_DIR`]. Names handed
+/// back to glslang are paths from the crate root, so its messages name the real file.
+struct Includer;
+
+impl IncludeHandler for Includer {
+    fn include(
+        &mut self,
+        _ty: IncludeType,
+        header_name: &str,
+        includer_name: &str,
+        _include_depth: usize,
+    ) -> Option<IncludeResult> {
+        let beside = Path::new(includer_name)
+            .parent()
+            .filter(|p| !p.as_os_str().is_empty())
+            .unwrap_or(Path::new(SHADER_DIR));
+        [beside, Path::new(INCLUDE_DIR)]
+            .iter()
+            .map(|dir| dir.join(header_name))
+            .find(|path| path.is_file())
+            .and_then(|path| {
+                let data = fs::read_to_string(&path).ok()?;
+                let name = path.to_string_lossy().replace('\\', "/");
+                Some(IncludeResult { name, data })
+            })
+    }
+}
+
+/// GLSL → SPIR-V words; errors carry glslang's log with file names and lines.
+fn compile(compiler: &Compiler, variant: &Variant) -> Result<Vec<u32>, String> {
+    let text = fs::read_to_string(&variant.source)
+        .map_err(|e| format!("reading {}: {e}", variant.source))?;
+    let source = ShaderSource::from(text);
+    let options = CompilerOptions {
+        source_language: SourceLanguage::GLSL,
+        target: Target::Vulkan {
+            version: VulkanVersion::Vulkan1_2,
+            spirv_version: SpirvVersion::SPIRV1_5,
+        },
+        ..Default::default()
+    };
+    let defines: &[(&str, Option<&str>)] = if variant.f64 {
+        &[("CURVETESS_F64", Some("1"))]
+    } else {
+        &[]
+    };
+    let mut includer = Includer;
+    let fail = |error: glslang::error::GlslangError| {
+        format!(
+            "error: shader {} ({}) failed to compile:\n{}",
+            variant.source,
+            variant.name,
+            glslang_log(&error, &variant.source)
+        )
+    };
+    let input = ShaderInput::new(
+        &source,
+        variant.stage,
+        &options,
+        Some(defines),
+        Some(&mut includer),
+    )
+    .map_err(fail)?;
+    let shader = Shader::new(compiler, input).parse().map_err(fail)?;
+    let words = shader.compile().map_err(fail)?;
+    let log = shader.get_log();
+    if !log.trim().is_empty() {
+        for line in name_main_file(&log, &variant.source).lines() {
+            println!("cargo:warning={}: {line}", variant.name);
+        }
+    }
+    Ok(words)
+}
+
+/// glslang's info log of an error, with source string 0 named by its file.
+fn glslang_log(error: &glslang::error::GlslangError, source: &str) -> String {
+    use glslang::error::GlslangError as E;
+    match error {
+        E::PreprocessError(log) | E::ParseError(log) | E::MapIoError(log) | E::LinkError(log) => {
+            name_main_file(&log.log, source)
+        }
+        other => other.to_string(),
+    }
+}
+
+/// glslang names the top-level source "0" (`ERROR: 0:12: ...`); name it by its path.
+fn name_main_file(log: &str, source: &str) -> String {
+    log.lines()
+        .map(|line| {
+            for level in ["ERROR: ", "WARNING: "] {
+                if let Some(rest) = line.strip_prefix(level).and_then(|r| r.strip_prefix("0:")) {
+                    return format!("{level}{source}:{rest}");
+                }
+            }
+            line.to_string()
+        })
+        .collect::<Vec<_>>()
+        .join("\n")
+}
+
+// ---------------------------------------------------------------------------------------
+// Validation
+
+/// What Vulkan 1.2 with the features the host requests allows: push constants (naga's
+/// "immediates") always, `shaderFloat64` for the f64 variants.
+fn capabilities(variant: &Variant) -> Capabilities {
+    let mut caps = Capabilities::IMMEDIATES;
+    if variant.f64 {
+        caps |= Capabilities::FLOAT64;
+    }
+    caps
+}
+
+/// Validates the module at its default specialisation and at each of [`SPECIALIZATIONS`];
+/// reflects it at the defaults.
+fn validate_and_reflect(variant: &Variant, words: &[u32]) -> Result<Reflection, String> {
+    let spv = SpirvInfo::scan(words).map_err(|e| format!("{}: {e}", variant.name))?;
+    let fail = |what: &str, message: String| {
+        format!(
+            "error: shader {} ({}) {what}:\n{message}",
+            variant.source, variant.name
+        )
+    };
+
+    // The module as shipped, specialisation constants and all, where naga can read it.
+    match parse(words) {
+        Ok(module) => {
+            validate(&module, variant).map_err(|e| fail("failed naga validation", e))?;
+        }
+        // Known gaps of naga's frontend; the lowered module is validated below.
+        Err(_) if spv.needs_lowering => {}
+        Err(e) => return Err(fail("could not be read by naga", e)),
+    }
+
+    // The module as a driver sees it after specialisation.
+    let mut reflected = None;
+    for values in spv.specializations() {
+        let specialised = lower_for_naga(words, &spv, &values).map_err(|e| {
+            fail(
+                "could not be specialised",
+                format!("{e} (at {})", spv.describe(&values)),
+            )
+        })?;
+        let module = parse(&specialised).map_err(|e| {
+            fail(
+                "could not be read by naga",
+                format!("{e} (specialised at {})", spv.describe(&values)),
+            )
+        })?;
+        validate(&module, variant).map_err(|e| {
+            fail(
+                "failed naga validation",
+                format!("{e}\n(specialised at {})", spv.describe(&values)),
+            )
+        })?;
+        if reflected.is_none() {
+            reflected = Some(reflect(&module, &spv).map_err(|e| fail("reflection failed", e))?);
+        }
+    }
+    Ok(reflected.expect("the defaults are always validated"))
+}
+
+fn parse(words: &[u32]) -> Result<naga::Module, String> {
+    let bytes: Vec<u8> = words.iter().flat_map(|w| w.to_le_bytes()).collect();
+    naga::front::spv::parse_u8_slice(&bytes, &Default::default()).map_err(|e| format!("{e}"))
+}
+
+fn validate(module: &naga::Module, variant: &Variant) -> Result<naga::valid::ModuleInfo, String> {
+    Validator::new(ValidationFlags::all(), capabilities(variant))
+        .validate(module)
+        .map_err(|e| {
+            // Spans index the SPIR-V binary, not GLSL text, so print the error chain (which
+            // names functions and expressions) and the labelled spans as word offsets.
+            let mut message = error_chain(&e);
+            for (span, label) in e.spans() {
+                if let Some(range) = span.to_range() {
+                    write!(message, "\n  {label} (SPIR-V bytes {range:?})").unwrap();
+                } else {
+                    write!(message, "\n  {label}").unwrap();
+                }
+            }
+            // glslang leaves interface blocks' variables unnamed: say which is which.
+            if message.contains("Global variable [") {
+                message.push_str("\n  where:");
+                for (handle, global) in module.global_variables.iter() {
+                    let ty = module.types[global.ty].name.as_deref().unwrap_or("?");
+                    let at = global
+                        .binding
+                        .as_ref()
+                        .map(|b| format!("set {} binding {}", b.group, b.binding))
+                        .unwrap_or_else(|| format!("{:?}", global.space));
+                    write!(
+                        message,
+                        "\n    Global variable [{}] = {ty} ({at})",
+                        handle.index()
+                    )
+                    .unwrap();
+                }
+            }
+            message
+        })
+}
+
+fn error_chain(error: &dyn std::error::Error) -> String {
+    let mut message = error.to_string();
+    let mut source = error.source();
+    while let Some(inner) = source {
+        write!(message, "\n  caused by: {inner}").unwrap();
+        source = inner.source();
+    }
+    message
+}
+
+// ---------------------------------------------------------------------------------------
+// Specialisation (SPIR-V → SPIR-V), for naga only
+
+/// A specialisation constant of a module.
+#[derive(Clone, Debug)]
+struct SpecConstant {
+    /// Result id of its `OpSpecConstant*`.
+    id: u32,
+    spec_id: u32,
+    name: String,
+    default: u64,
+}
+
+/// What the specialiser needs to know about a module.
+struct SpirvInfo {
+    spec_constants: Vec<SpecConstant>,
+    /// Whether it holds instructions naga's SPIR-V frontend cannot read (`OpSpecConstantOp`,
+    /// `OpCopyLogical`); then only the lowered module is validated.
+    needs_lowering: bool,
+}
+
+/// The instructions after the header: (opcode, operands).
+fn instructions(words: &[u32]) -> Result<Vec<(spirv::Op, &[u32])>, String> {
+    if words.len() < 5 || words[0] != spirv::MAGIC_NUMBER {
+        return Err("not a SPIR-V module (magic number)".into());
+    }
+    let mut out = Vec::new();
+    let mut at = 5;
+    while at < words.len() {
+        let count = (words[at] >> 16) as usize;
+        let opcode = words[at] & 0xffff;
+        if count == 0 || at + count > words.len() {
+            return Err(format!("malformed SPIR-V instruction at word {at}"));
+        }
+        let op = spirv::Op::from_u32(opcode).ok_or(format!("unknown SPIR-V opcode {opcode}"))?;
+        out.push((op, &words[at + 1..at + count]));
+        at += count;
+    }
+    Ok(out)
+}
+
+fn literal_string(words: &[u32]) -> String {
+    let bytes: Vec<u8> = words.iter().flat_map(|w| w.to_le_bytes()).collect();
+    let end = bytes.iter().position(|&b| b == 0).unwrap_or(bytes.len());
+    String::from_utf8_lossy(&bytes[..end]).into_owned()
+}
+
+impl SpirvInfo {
+    fn scan(words: &[u32]) -> Result<Self, String> {
+        let mut names = HashMap::new();
+        let mut spec_ids = HashMap::new();
+        let mut defaults = HashMap::new();
+        let mut order = Vec::new();
+        let mut needs_lowering = false;
+        for (op, operands) in instructions(words)? {
+            match op {
+                spirv::Op::Name if operands.len() >= 2 => {
+                    names.insert(operands[0], literal_string(&operands[1..]));
+                }
+                spirv::Op::Decorate
+                    if operands.len() >= 3 && operands[1] == spirv::Decoration::SpecId as u32 =>
+                {
+                    spec_ids.insert(operands[0], operands[2]);
+                }
+                spirv::Op::SpecConstant if operands.len() >= 3 => {
+                    let low = u64::from(operands[2]);
+                    let high = operands.get(3).map_or(0, |&h| u64::from(h) << 32);
+                    defaults.insert(operands[1], low | high);
+                    order.push(operands[1]);
+                }
+                spirv::Op::SpecConstantTrue | spirv::Op::SpecConstantFalse => {
+                    defaults.insert(operands[1], u64::from(op == spirv::Op::SpecConstantTrue));
+                    order.push(operands[1]);
+                }
+                spirv::Op::SpecConstantOp | spirv::Op::CopyLogical => needs_lowering = true,
+                _ => {}
+            }
+        }
+        let mut spec_constants: Vec<SpecConstant> = order
+            .into_iter()
+            .filter_map(|id| {
+                Some(SpecConstant {
+                    id,
+                    spec_id: *spec_ids.get(&id)?,
+                    name: names.get(&id).cloned().unwrap_or_default(),
+                    default: defaults[&id],
+                })
+            })
+            .collect();
+        spec_constants.sort_by_key(|c| c.spec_id);
+        Ok(SpirvInfo {
+            spec_constants,
+            needs_lowering,
+        })
+    }
+
+    /// The defaults first, then the cartesian product of [`SPECIALIZATIONS`] over the
+    /// constants this module declares. Each entry maps result id → value.
+    fn specializations(&self) -> Vec<HashMap<u32, u64>> {
+        let defaults: HashMap<u32, u64> = self
+            .spec_constants
+            .iter()
+            .map(|c| (c.id, c.default))
+            .collect();
+        let mut all = vec![defaults.clone()];
+        let mut product = vec![defaults];
+        for (name, values) in SPECIALIZATIONS {
+            let Some(constant) = self.spec_constants.iter().find(|c| c.name == *name) else {
+                continue;
+            };
+            product = product
+                .iter()
+                .flat_map(|base| {
+                    values.iter().map(move |&v| {
+                        let mut next = base.clone();
+                        next.insert(constant.id, v);
+                        next
+                    })
+                })
+                .collect();
+        }
+        all.extend(product);
+        all
+    }
+
+    fn describe(&self, values: &HashMap<u32, u64>) -> String {
+        let parts: Vec<String> = self
+            .spec_constants
+            .iter()
+            .map(|c| format!("{} = {}", c.name, values.get(&c.id).unwrap_or(&c.default)))
+            .collect();
+        if parts.is_empty() {
+            "no specialisation constants".into()
+        } else {
+            parts.join(", ")
+        }
+    }
+}
+
+/// A scalar integer or boolean type: (bit width, signed); booleans are width 1.
+type ScalarType = (u32, bool);
+
+/// Lowers a module for naga: replaces its specialisation constants by plain constants of the
+/// given values and folds every `OpSpecConstantOp`, as `vkCreateComputePipelines` would, and
+/// turns `OpCopyLogical` into `OpCopyObject`.
+fn lower_for_naga(
+    words: &[u32],
+    info: &SpirvInfo,
+    values: &HashMap<u32, u64>,
+) -> Result<Vec<u32>, String> {
+    use spirv::Op;
+    let spec_ids: Vec<u32> = info.spec_constants.iter().map(|c| c.id).collect();
+    let mut types: HashMap<u32, ScalarType> = HashMap::new();
+    // Values and scalar types of the integer and boolean constants seen so far.
+    let mut known: HashMap<u32, u64> = HashMap::new();
+    let mut known_types: HashMap<u32, ScalarType> = HashMap::new();
+    let mut out = words[..5].to_vec();
+    let push = |out: &mut Vec<u32>, op: Op, operands: &[u32]| {
+        out.push(((operands.len() as u32 + 1) << 16) | op as u32);
+        out.extend_from_slice(operands);
+    };
+    let constant = |out: &mut Vec<u32>, ty: u32, id: u32, value: u64, t: ScalarType| match t.0 {
+        1 if value != 0 => push(out, Op::ConstantTrue, &[ty, id]),
+        1 => push(out, Op::ConstantFalse, &[ty, id]),
+        64 => push(
+            out,
+            Op::Constant,
+            &[ty, id, value as u32, (value >> 32) as u32],
+        ),
+        _ => push(out, Op::Constant, &[ty, id, value as u32]),
+    };
+    for (op, operands) in instructions(words)? {
+        match op {
+            Op::Decorate
+                if operands.len() >= 3
+                    && operands[1] == spirv::Decoration::SpecId as u32
+                    && spec_ids.contains(&operands[0]) => {}
+            Op::TypeBool => {
+                types.insert(operands[0], (1, false));
+                push(&mut out, op, operands);
+            }
+            Op::TypeInt => {
+                types.insert(operands[0], (operands[1], operands[2] != 0));
+                push(&mut out, op, operands);
+            }
+            Op::Constant | Op::ConstantTrue | Op::ConstantFalse => {
+                let value = match op {
+                    Op::ConstantTrue => 1,
+                    Op::ConstantFalse => 0,
+                    _ => {
+                        u64::from(operands[2]) | operands.get(3).map_or(0, |&h| u64::from(h) << 32)
+                    }
+                };
+                known.insert(operands[1], value);
+                if let Some(&t) = types.get(&operands[0]) {
+                    known_types.insert(operands[1], t);
+                }
+                push(&mut out, op, operands);
+            }
+            Op::SpecConstant | Op::SpecConstantTrue | Op::SpecConstantFalse => {
+                let (ty, id) = (operands[0], operands[1]);
+                let Some(&value) = values.get(&id) else {
+                    // Without a SpecId it is an ordinary constant.
+                    let plain = match op {
+                        Op::SpecConstantTrue => Op::ConstantTrue,
+                        Op::SpecConstantFalse => Op::ConstantFalse,
+                        _ => Op::Constant,
+                    };
+                    push(&mut out, plain, operands);
+                    continue;
+                };
+                known.insert(id, value);
+                match types.get(&ty) {
+                    Some(&t) => {
+                        known_types.insert(id, t);
+                        constant(&mut out, ty, id, value, t);
+                    }
+                    // A float constant: the literal words as given.
+                    None if op == Op::SpecConstant => {
+                        let mut v = operands.to_vec();
+                        v[2] = value as u32;
+                        if v.len() > 3 {
+                            v[3] = (value >> 32) as u32;
+                        }
+                        push(&mut out, Op::Constant, &v);
+                    }
+                    None => return Err(format!("spec constant %{id} of unknown type")),
+                }
+            }
+            Op::SpecConstantComposite => push(&mut out, Op::ConstantComposite, operands),
+            // naga has no OpCopyLogical (SPIR-V 1.4: glslang copies a buffer struct into a
+            // local this way). naga gives the explicitly laid out and the plain struct one
+            // IR type when their natural layouts agree, so a plain copy is equivalent there;
+            // where they differ, validation reports the mismatched types.
+            Op::CopyLogical => push(&mut out, Op::CopyObject, operands),
+            Op::SpecConstantOp => {
+                let (ty, id, opcode) = (operands[0], operands[1], operands[2]);
+                let inner = Op::from_u32(opcode).ok_or(format!("unknown opcode {opcode}"))?;
+                let &t = types.get(&ty).ok_or(format!(
+                    "OpSpecConstantOp %{id} ({inner:?}): result not a scalar"
+                ))?;
+                let args: Vec<u64> = operands[3..]
+                    .iter()
+                    .map(|a| {
+                        known.get(a).copied().ok_or(format!(
+                            "OpSpecConstantOp %{id} ({inner:?}): operand %{a} not a scalar constant"
+                        ))
+                    })
+                    .collect::<Result<_, _>>()?;
+                let arg_types: Vec<ScalarType> = operands[3..]
+                    .iter()
+                    .map(|a| known_types.get(a).copied().unwrap_or(t))
+                    .collect();
+                let value = fold(inner, t, &args, &arg_types)
+                    .ok_or(format!("OpSpecConstantOp %{id}: cannot fold {inner:?}"))?;
+                known.insert(id, value);
+                known_types.insert(id, t);
+                constant(&mut out, ty, id, value, t);
+            }
+            _ => push(&mut out, op, operands),
+        }
+    }
+    Ok(out)
+}
+
+fn mask(value: u64, width: u32) -> u64 {
+    if width >= 64 {
+        value
+    } else {
+        value & ((1u64 << width) - 1)
+    }
+}
+
+fn signed(value: u64, width: u32) -> i64 {
+    if width >= 64 {
+        value as i64
+    } else {
+        let shift = 64 - width;
+        ((value << shift) as i64) >> shift
+    }
+}
+
+/// Folds one scalar `OpSpecConstantOp` (the integer and boolean operations Shader allows).
+fn fold(op: spirv::Op, result: ScalarType, args: &[u64], arg_types: &[ScalarType]) -> Option<u64> {
+    use spirv::Op;
+    let width = arg_types.first().map_or(result.0, |t| t.0);
+    let (a, b) = (args.first().copied()?, args.get(1).copied().unwrap_or(0));
+    let (sa, sb) = (signed(a, width), signed(b, width));
+    let bool_of = |c: bool| u64::from(c);
+    let value = match op {
+        Op::IAdd => a.wrapping_add(b),
+        Op::ISub => a.wrapping_sub(b),
+        Op::IMul => a.wrapping_mul(b),
+        Op::UDiv => mask(a, width).checked_div(mask(b, width))?,
+        Op::UMod => mask(a, width).checked_rem(mask(b, width))?,
+        Op::SDiv => sa.checked_div(sb)? as u64,
+        Op::SRem => sa.checked_rem(sb)? as u64,
+        Op::SMod => {
+            let r = sa.checked_rem(sb)?;
+            (if r != 0 && (r < 0) != (sb < 0) {
+                r + sb
+            } else {
+                r
+            }) as u64
+        }
+        Op::SNegate => sa.wrapping_neg() as u64,
+        Op::Not => !a,
+        Op::BitwiseOr => a | b,
+        Op::BitwiseAnd => a & b,
+        Op::BitwiseXor => a ^ b,
+        Op::ShiftLeftLogical => a.checked_shl(b as u32)?,
+        Op::ShiftRightLogical => mask(a, width).checked_shr(b as u32)?,
+        Op::ShiftRightArithmetic => sa.checked_shr(b as u32)? as u64,
+        Op::UConvert => mask(a, width),
+        Op::SConvert => sa as u64,
+        Op::IEqual | Op::LogicalEqual => bool_of(mask(a, width) == mask(b, width)),
+        Op::INotEqual | Op::LogicalNotEqual => bool_of(mask(a, width) != mask(b, width)),
+        Op::ULessThan => bool_of(mask(a, width) < mask(b, width)),
+        Op::ULessThanEqual => bool_of(mask(a, width) <= mask(b, width)),
+        Op::UGreaterThan => bool_of(mask(a, width) > mask(b, width)),
+        Op::UGreaterThanEqual => bool_of(mask(a, width) >= mask(b, width)),
+        Op::SLessThan => bool_of(sa < sb),
+        Op::SLessThanEqual => bool_of(sa <= sb),
+        Op::SGreaterThan => bool_of(sa > sb),
+        Op::SGreaterThanEqual => bool_of(sa >= sb),
+        Op::LogicalOr => bool_of(a != 0 || b != 0),
+        Op::LogicalAnd => bool_of(a != 0 && b != 0),
+        Op::LogicalNot => bool_of(a == 0),
+        Op::Select => {
+            if a != 0 {
+                b
+            } else {
+                *args.get(2)?
+            }
+        }
+        _ => return None,
+    };
+    Some(mask(value, result.0))
+}
+
+// ---------------------------------------------------------------------------------------
+// Reflection
+
+/// What `OUT_DIR/shaders.rs` says about one module.
+struct Reflection {
+    entry_point: String,
+    workgroup_size: [u32; 3],
+    bindings: Vec<Binding>,
+    push_constant_size: u32,
+    spec_constants: Vec<(String, u32)>,
+    structs: BTreeMap<String, Struct>,
+}
+
+struct Binding {
+    set: u32,
+    binding: u32,
+    name: String,
+    kind: &'static str,
+    fixed_size: u32,
+    array: Option<(String, u32)>,
+}
+
+#[derive(PartialEq)]
+struct Struct {
+    size: u32,
+    members: Vec<(String, u32, u32, String)>,
+}
+
+fn reflect(module: &naga::Module, spv: &SpirvInfo) -> Result<Reflection, String> {
+    use naga::{AddressSpace, ArraySize, StorageAccess, TypeInner};
+    let [entry] = module.entry_points.as_slice() else {
+        return Err(format!(
+            "expected one entry point, found {}",
+            module.entry_points.len()
+        ));
+    };
+    let mut layouter = naga::proc::Layouter::default();
+    layouter
+        .update(module.to_ctx())
+        .map_err(|e| format!("layout: {e}"))?;
+    let size_of = |ty: naga::Handle<naga::Type>| layouter[ty].size;
+
+    let mut bindings = Vec::new();
+    let mut push_constant_size = 0;
+    let mut structs = BTreeMap::new();
+    for (_, global) in module.global_variables.iter() {
+        let interface = match global.space {
+            AddressSpace::Storage { access } => Some(if access.contains(StorageAccess::STORE) {
+                "StorageReadWrite"
+            } else {
+                "StorageReadOnly"
+            }),
+            AddressSpace::Uniform => Some("Uniform"),
+            AddressSpace::Immediate => {
+                push_constant_size = size_of(global.ty);
+                None
+            }
+            AddressSpace::Handle => {
+                return Err(format!(
+                    "binding {:?}: images and samplers are not in the table yet",
+                    global.name
+                ));
+            }
+            _ => continue,
+        };
+        // The structs inside the block (not the block itself).
+        match &module.types[global.ty].inner {
+            TypeInner::Struct { members, .. } => {
+                for member in members {
+                    collect_structs(module, member.ty, &size_of, &mut structs)?;
+                }
+            }
+            _ => collect_structs(module, global.ty, &size_of, &mut structs)?,
+        }
+        let Some(kind) = interface else { continue };
+        let rb = global
+            .binding
+            .as_ref()
+            .ok_or(format!("buffer {:?} without a binding", global.name))?;
+        let ty = &module.types[global.ty];
+        let block_name = ty.name.clone().unwrap_or_default();
+        let (fixed_size, array) = match &ty.inner {
+            TypeInner::Struct { members, span } => match members.last() {
+                Some(last) => match module.types[last.ty].inner {
+                    TypeInner::Array {
+                        base,
+                        size: ArraySize::Dynamic,
+                        stride,
+                    } => (last.offset, Some((type_name(module, base), stride))),
+                    _ => (*span, None),
+                },
+                None => (*span, None),
+            },
+            TypeInner::Array {
+                base,
+                size: ArraySize::Dynamic,
+                stride,
+            } => (0, Some((type_name(module, *base), *stride))),
+            _ => (size_of(global.ty), None),
+        };
+        bindings.push(Binding {
+            set: rb.group,
+            binding: rb.binding,
+            name: block_name,
+            kind,
+            fixed_size,
+            array,
+        });
+    }
+    bindings.sort_by_key(|b| (b.set, b.binding));
+    Ok(Reflection {
+        entry_point: entry.name.clone(),
+        workgroup_size: entry.workgroup_size,
+        bindings,
+        push_constant_size,
+        spec_constants: spv
+            .spec_constants
+            .iter()
+            .map(|c| (c.name.clone(), c.spec_id))
+            .collect(),
+        structs,
+    })
+}
+
+/// Adds the named structs reachable from an interface type (the ones with explicit layout).
+fn collect_structs(
+    module: &naga::Module,
+    ty: naga::Handle<naga::Type>,
+    size_of: &dyn Fn(naga::Handle<naga::Type>) -> u32,
+    structs: &mut BTreeMap<String, Struct>,
+) -> Result<(), String> {
+    use naga::TypeInner;
+    match &module.types[ty].inner {
+        TypeInner::Struct { members, span } => {
+            for member in members {
+                collect_structs(module, member.ty, size_of, structs)?;
+            }
+            let Some(name) = module.types[ty].name.clone().filter(|n| !n.is_empty()) else {
+                return Ok(());
+            };
+            let info = Struct {
+                size: *span,
+                members: members
+                    .iter()
+                    .map(|m| {
+                        (
+                            m.name.clone().unwrap_or_default(),
+                            m.offset,
+                            size_of(m.ty),
+                            type_name(module, m.ty),
+                        )
+                    })
+                    .collect(),
+            };
+            match structs.get(&name) {
+                Some(existing) if *existing != info => {
+                    return Err(format!("struct {name} has two different layouts"));
+                }
+                _ => {
+                    structs.insert(name, info);
+                }
+            }
+        }
+        TypeInner::Array { base, .. } | TypeInner::BindingArray { base, .. } => {
+            collect_structs(module, *base, size_of, structs)?;
+        }
+        _ => {}
+    }
+    Ok(())
+}
+
+/// A short name of a type: the struct's name, or WGSL-like `f32`, `vec4<f64>`, `array<u32, 2>`.
+fn type_name(module: &naga::Module, ty: naga::Handle<naga::Type>) -> String {
+    use naga::TypeInner;
+    let t = &module.types[ty];
+    match &t.inner {
+        TypeInner::Scalar(s) => scalar_name(*s),
+        TypeInner::Vector { size, scalar } => {
+            format!("vec{}<{}>", *size as u8, scalar_name(*scalar))
+        }
+        TypeInner::Matrix {
+            columns,
+            rows,
+            scalar,
+        } => format!(
+            "mat{}x{}<{}>",
+            *columns as u8,
+            *rows as u8,
+            scalar_name(*scalar)
+        ),
+        TypeInner::Array { base, size, .. } => match size {
+            naga::ArraySize::Constant(n) => format!("array<{}, {n}>", type_name(module, *base)),
+            _ => format!("array<{}>", type_name(module, *base)),
+        },
+        TypeInner::Struct { .. } => t.name.clone().unwrap_or_else(|| "struct".into()),
+        other => format!("{other:?}"),
+    }
+}
+
+fn scalar_name(scalar: naga::Scalar) -> String {
+    use naga::ScalarKind;
+    let kind = match scalar.kind {
+        ScalarKind::Sint => "i",
+        ScalarKind::Uint => "u",
+        ScalarKind::Float => "f",
+        ScalarKind::Bool => return "bool".into(),
+        _ => "?",
+    };
+    format!("{kind}{}", u32::from(scalar.width) * 8)
+}
+
+// ---------------------------------------------------------------------------------------
+// Code generation
+
+fn emit_module(out: &mut String, variant: &Variant, words: &[u32], r: &Reflection) {
+    let upper = variant.name.to_uppercase();
+    let (stage, precision) = (
+        match variant.stage {
+            ShaderStage::Vertex => "Vertex",
+            ShaderStage::Fragment => "Fragment",
+            _ => "Compute",
+        },
+        if variant.f64 { "F64" } else { "F32" },
+    );
+    let w = out;
+    writeln!(w).unwrap();
+    writeln!(
+        w,
+        "/// `{}` with {} reals.",
+        variant.source,
+        precision.to_lowercase()
+    )
+    .unwrap();
+    writeln!(
+        w,
+        "pub const {upper}: ShaderModuleInfo = ShaderModuleInfo {{"
+    )
+    .unwrap();
+    writeln!(w, "    name: {:?},", variant.name).unwrap();
+    writeln!(w, "    source: {:?},", variant.source).unwrap();
+    writeln!(w, "    stage: ShaderStage::{stage},").unwrap();
+    writeln!(w, "    precision: Precision::{precision},").unwrap();
+    writeln!(w, "    spirv: {upper}_SPIRV,").unwrap();
+    writeln!(w, "    entry_point: {:?},", r.entry_point).unwrap();
+    writeln!(w, "    workgroup_size: {:?},", r.workgroup_size).unwrap();
+    writeln!(w, "    bindings: &[").unwrap();
+    for b in &r.bindings {
+        let array = match &b.array {
+            Some((element, stride)) => {
+                format!("Some(ArrayInfo {{ element: {element:?}, stride: {stride} }})")
+            }
+            None => "None".into(),
+        };
+        writeln!(
+            w,
+            "        BindingInfo {{ set: {}, binding: {}, name: {:?}, kind: BindingKind::{}, fixed_size: {}, array: {array} }},",
+            b.set, b.binding, b.name, b.kind, b.fixed_size
+        )
+        .unwrap();
+    }
+    writeln!(w, "    ],").unwrap();
+    writeln!(w, "    push_constant_size: {},", r.push_constant_size).unwrap();
+    writeln!(w, "    spec_constants: &[").unwrap();
+    for (name, id) in &r.spec_constants {
+        writeln!(
+            w,
+            "        SpecConstantInfo {{ name: {name:?}, id: {id} }},"
+        )
+        .unwrap();
+    }
+    writeln!(w, "    ],").unwrap();
+    writeln!(w, "    structs: &[").unwrap();
+    for (name, s) in &r.structs {
+        writeln!(
+            w,
+            "        StructInfo {{ name: {name:?}, size: {}, members: &[",
+            s.size
+        )
+        .unwrap();
+        for (member, offset, size, ty) in &s.members {
+            writeln!(
+                w,
+                "            MemberInfo {{ name: {member:?}, offset: {offset}, size: {size}, ty: {ty:?} }},"
+            )
+            .unwrap();
+        }
+        writeln!(w, "        ] }},").unwrap();
+    }
+    writeln!(w, "    ],").unwrap();
+    writeln!(w, "}};").unwrap();
+    writeln!(w, "\n/// SPIR-V of [`{upper}`] ({} words).", words.len()).unwrap();
+    writeln!(w, "const {upper}_SPIRV: &[u32] = &[").unwrap();
+    for chunk in words.chunks(8) {
+        let line: Vec<String> = chunk.iter().map(|x| format!("0x{x:08x}")).collect();
+        writeln!(w, "    {},", line.join(", ")).unwrap();
+    }
+    writeln!(w, "];").unwrap();
+}

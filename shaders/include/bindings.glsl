@@ -1,0 +1,98 @@
+// Buffers and push constants shared by the tessellation kernels (binding numbers are
+// reflected by build.rs; host code never restates them).
+#include "interface.glsl"
+
+layout(local_size_x = 64, local_size_y = 1, local_size_z = 1) in;
+
+layout(set = 0, binding = 0, std430) readonly buffer Records { CurveRecord records[]; };
+// Homogeneous control points (w·x, w·y, w·z, w); w = 1 for polynomial curves.
+layout(set = 0, binding = 1, std430) readonly buffer Controls { VEC4 controls[]; };
+// Breaks of piecewise Bézier curves, knot vectors of B-splines.
+layout(set = 0, binding = 2, std430) readonly buffer Knots { REAL knots[]; };
+// Outputs, indexed by batch vertex − params.vertex_base. positions[v] = (x, y, z, t).
+layout(set = 0, binding = 3, std430) buffer Positions { VEC4 positions[]; };
+layout(set = 0, binding = 4, std430) buffer FirstDerivatives { VEC4 first_derivatives[]; };
+layout(set = 0, binding = 5, std430) buffer SecondDerivatives { VEC4 second_derivatives[]; };
+
+layout(push_constant) uniform Push { DispatchParams params; };
+
+// Elements by absolute index (the bound ranges start at the dispatch's bases).
+#define RECORD(i) records[(i) - params.record_base]
+#define CONTROL(i) controls[(i) - params.control_base]
+#define KNOT_AT(i) knots[(i) - params.knot_base]
+
+// The uniform parameter of sample i of n on [a, b], the last exactly b (as on the CPU).
+REAL uniform_param(REAL a, REAL b, uint i, uint n) {
+    return i + 1u == n ? b : a + (b - a) * (REAL(i) / REAL(n - 1u));
+}
+
+// Point and derivatives of the projected curve from homogeneous ones (divide last).
+void project_and_store(uint v, REAL t, VEC4 h, VEC4 dh, VEC4 ddh, REAL scale) {
+    uint slot = v - params.vertex_base;
+    REAL w = h.w;
+    VEC4 p = VEC4(h.xyz / w, t);
+    positions[slot] = p;
+    if ((params.flags & (FLAG_WRITE_D1 | FLAG_WRITE_D2)) != 0u) {
+        // Quotient rule on A = w·R; scale converts d/ds of a piece to d/dt.
+        VEC4 d1 = VEC4((dh.xyz - p.xyz * dh.w) / w, 0.0);
+        if ((params.flags & FLAG_WRITE_D1) != 0u) {
+            first_derivatives[slot] = d1 * scale;
+        }
+        if ((params.flags & FLAG_WRITE_D2) != 0u) {
+            VEC4 d2 = VEC4((ddh.xyz - d1.xyz * (2.0 * dh.w) - p.xyz * ddh.w) / w, 0.0);
+            second_derivatives[slot] = d2 * (scale * scale);
+        }
+    }
+}
+
+// Index of the dispatch-local work item, over a 2D grid of workgroups (1D grids are
+// limited to maxComputeWorkGroupCount[0] groups).
+uint work_item() {
+    return gl_GlobalInvocationID.x + gl_GlobalInvocationID.y * gl_NumWorkGroups.x * gl_WorkGroupSize.x;
+}
+
+// The record of this dispatch that holds the group's sample `s` (binary search over the
+// records' sample_offset, which increases within a group).
+uint record_of_sample(uint s) {
+    uint lo = params.first_record;
+    uint hi = params.first_record + params.record_count - 1u;
+    while (lo < hi) {
+        uint mid = (lo + hi + 1u) / 2u;
+        if (RECORD(mid).sample_offset <= s) {
+            lo = mid;
+        } else {
+            hi = mid - 1u;
+        }
+    }
+    return lo;
+}
+
+// Each kernel defines how to evaluate sample i of a record; `hint` is the search start
+// (the previous sample's piece or span) and the result the next sample's hint.
+uint eval_sample(CurveRecord rec, uint i, uint hint);
+
+// The work-to-invocation mappings (MAPPING specialisation constant).
+void run_kernel(uint first_hint) {
+    uint item = work_item();
+    if (MAPPING == 0u) {
+        // One invocation per curve, looping over its samples.
+        if (item >= params.record_count) {
+            return;
+        }
+        CurveRecord rec = RECORD(params.first_record + item);
+        uint hint = first_hint;
+        for (uint i = 0u; i < rec.samples; i++) {
+            hint = eval_sample(rec, i, hint);
+        }
+    } else {
+        // One invocation per sample: adjacent invocations write adjacent vertices.
+        CurveRecord first = RECORD(params.first_record);
+        CurveRecord last = RECORD(params.first_record + params.record_count - 1u);
+        uint s = first.sample_offset + item;
+        if (s >= last.sample_offset + last.samples) {
+            return;
+        }
+        CurveRecord rec = RECORD(record_of_sample(s));
+        eval_sample(rec, s - rec.sample_offset, first_hint);
+    }
+}

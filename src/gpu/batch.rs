@@ -1,0 +1,314 @@
+//! Packing validated curves into the flat arrays the kernels read: one [`CurveRecord`] per
+//! curve, homogeneous control points, knots or breaks, grouped by (kernel, degree) so that
+//! each dispatch runs one specialised pipeline. Vertices keep the input order: curve `i`
+//! owns `first_vertex[i] .. first_vertex[i] + samples[i]`.
+//!
+//! Packing is pure CPU work and the same for every device; it checks everything a kernel
+//! relies on (degrees within the kernel's limit, values representable in the chosen
+//! precision, knots that stay strictly ordered after rounding), so no input reaches a
+//! kernel that could make it read out of bounds or divide by a zero span.
+
+use super::interface::CurveRecord;
+use super::real::Real;
+use crate::Curve;
+use crate::error::CurveKind;
+use glam::DVec4;
+use thiserror::Error;
+
+/// Largest Bézier degree the Bézier kernel evaluates (its local array holds 32 points).
+pub const MAX_BEZIER_DEGREE: usize = 31;
+/// Largest B-spline degree the de Boor kernel evaluates (its local array holds 16 points).
+pub const MAX_BSPLINE_DEGREE: usize = 15;
+
+/// Which kernel evaluates a curve.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub enum Family {
+    /// `bezier.comp`: piecewise (rational) Bézier by de Casteljau.
+    Bezier,
+    /// `bspline.comp`: (rational) B-splines by de Boor.
+    BSpline,
+}
+
+/// Curves of one family and degree: records `first_record .. first_record + record_count`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Group {
+    /// The kernel.
+    pub family: Family,
+    /// The specialisation constant DEGREE.
+    pub degree: u32,
+    /// First record of the group.
+    pub first_record: u32,
+    /// Number of records.
+    pub record_count: u32,
+    /// Samples of all its curves.
+    pub samples: u64,
+}
+
+/// Why a batch cannot be packed for the GPU.
+#[derive(Clone, Debug, Error, PartialEq)]
+pub enum PackError {
+    /// The degree exceeds what the kernels evaluate.
+    #[error(
+        "curves[{curve}] ({kind}): degree {degree} is above the GPU limit of {max} (use the cpu backend)"
+    )]
+    DegreeTooHigh {
+        curve: usize,
+        kind: CurveKind,
+        degree: usize,
+        max: usize,
+    },
+    /// A value does not fit the kernel's precision.
+    #[error("curves[{curve}] ({kind}): {what} {value:e} does not fit in f32 (use --precision f64)")]
+    OutOfRange {
+        curve: usize,
+        kind: CurveKind,
+        what: &'static str,
+        value: f64,
+    },
+    /// Knots or breaks that are distinct in f64 coincide after rounding to f32.
+    #[error("curves[{curve}] ({kind}): {what} {index} and {} coincide in f32 (use --precision f64)", index + 1)]
+    CollapsedKnots {
+        curve: usize,
+        kind: CurveKind,
+        what: &'static str,
+        index: usize,
+    },
+    /// Sample count list does not match the curves.
+    #[error("{samples} sample counts given for {curves} curves")]
+    SampleCountMismatch { curves: usize, samples: usize },
+    /// A sample count below 2.
+    #[error("curves[{curve}]: samples = {samples} is below 2")]
+    TooFewSamples { curve: usize, samples: u32 },
+    /// The batch has more vertices, control points or knots than 32-bit indices address.
+    #[error(
+        "the batch has {count} {what}, more than the GPU's 32-bit indices allow ({max}); split it"
+    )]
+    TooLarge {
+        what: &'static str,
+        count: u64,
+        max: u64,
+    },
+}
+
+/// A batch ready for upload, in precision `R`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct PackedBatch<R> {
+    /// One record per curve, sorted by group.
+    pub records: Vec<CurveRecord>,
+    /// For each input curve, its record index.
+    pub record_of_curve: Vec<u32>,
+    /// Homogeneous control points `(w·x, w·y, w·z, w)`.
+    pub controls: Vec<[R; 4]>,
+    /// Breaks (Bézier groups) and knot vectors (B-spline groups).
+    pub knots: Vec<R>,
+    /// The groups, in record order.
+    pub groups: Vec<Group>,
+    /// Dimension of each input curve.
+    pub dims: Vec<u8>,
+    /// Vertices of the whole batch.
+    pub total_vertices: u64,
+}
+
+/// A curve converted for a kernel, before it is placed in the arrays.
+struct Prepared {
+    family: Family,
+    degree: usize,
+    controls: Vec<DVec4>,
+    knots: Vec<f64>,
+    span_count: usize,
+}
+
+fn prepare(curve: &Curve) -> Prepared {
+    match curve.kind() {
+        CurveKind::Bspline | CurveKind::Nurbs if curve.degree() <= MAX_BSPLINE_DEGREE => {
+            let weights = curve.weights();
+            let controls: Vec<DVec4> = curve
+                .control_points()
+                .iter()
+                .enumerate()
+                .map(|(i, p)| {
+                    let w = weights.map_or(1.0, |w| w[i]);
+                    (*p * w).extend(w)
+                })
+                .collect();
+            Prepared {
+                family: Family::BSpline,
+                degree: curve.degree(),
+                span_count: controls.len(),
+                controls,
+                knots: curve.knots().map(<[f64]>::to_vec).unwrap_or_default(),
+            }
+        }
+        // Everything else (and B-splines above the de Boor kernel's degree) as Bézier pieces.
+        _ => {
+            let pieces = curve.to_bezier_pieces();
+            let degree = pieces.pieces.first().map_or(1, |p| p.len() - 1);
+            Prepared {
+                family: Family::Bezier,
+                degree,
+                span_count: pieces.pieces.len(),
+                controls: pieces.pieces.into_iter().flatten().collect(),
+                knots: pieces.breaks,
+            }
+        }
+    }
+}
+
+fn to_real<R: Real>(
+    v: f64,
+    curve: usize,
+    kind: CurveKind,
+    what: &'static str,
+) -> Result<R, PackError> {
+    let r = R::from_f64(v);
+    if r.is_finite() {
+        Ok(r)
+    } else {
+        Err(PackError::OutOfRange {
+            curve,
+            kind,
+            what,
+            value: v,
+        })
+    }
+}
+
+/// Rounded knots must keep every span the f64 knots have (so no kernel divides by a span
+/// that rounding made zero, and multiplicities stay as validated).
+fn check_rounded_knots<R: Real>(
+    p: &Prepared,
+    knots: &[R],
+    curve: usize,
+    kind: CurveKind,
+) -> Result<(), PackError> {
+    let what = match p.family {
+        Family::Bezier => "piece boundaries",
+        Family::BSpline => "knots",
+    };
+    let collapsed = |index| PackError::CollapsedKnots {
+        curve,
+        kind,
+        what,
+        index,
+    };
+    for i in 0..knots.len().saturating_sub(1) {
+        if p.knots[i] < p.knots[i + 1] && knots[i] >= knots[i + 1] {
+            return Err(collapsed(i));
+        }
+    }
+    Ok(())
+}
+
+/// Packs `curves` with `samples[i]` uniform samples each.
+pub fn pack<R: Real>(curves: &[Curve], samples: &[u32]) -> Result<PackedBatch<R>, PackError> {
+    if samples.len() != curves.len() {
+        return Err(PackError::SampleCountMismatch {
+            curves: curves.len(),
+            samples: samples.len(),
+        });
+    }
+    let mut prepared = Vec::with_capacity(curves.len());
+    let mut first_vertex = Vec::with_capacity(curves.len());
+    let mut total: u64 = 0;
+    for (i, (curve, &n)) in curves.iter().zip(samples).enumerate() {
+        if n < 2 {
+            return Err(PackError::TooFewSamples {
+                curve: i,
+                samples: n,
+            });
+        }
+        let p = prepare(curve);
+        let max = match p.family {
+            Family::Bezier => MAX_BEZIER_DEGREE,
+            Family::BSpline => MAX_BSPLINE_DEGREE,
+        };
+        if p.degree > max {
+            return Err(PackError::DegreeTooHigh {
+                curve: i,
+                kind: curve.kind(),
+                degree: p.degree,
+                max,
+            });
+        }
+        first_vertex.push(total);
+        total += n as u64;
+        prepared.push(p);
+    }
+    let limit = u32::MAX as u64;
+    if total > limit {
+        return Err(PackError::TooLarge {
+            what: "vertices",
+            count: total,
+            max: limit,
+        });
+    }
+
+    // Stable sort by (family, degree): curves of a group keep their input order.
+    let mut order: Vec<usize> = (0..curves.len()).collect();
+    order.sort_by_key(|&i| (prepared[i].family, prepared[i].degree));
+
+    let mut batch = PackedBatch {
+        records: Vec::with_capacity(curves.len()),
+        record_of_curve: vec![0; curves.len()],
+        controls: Vec::new(),
+        knots: Vec::new(),
+        groups: Vec::new(),
+        dims: curves.iter().map(|c| c.dim() as u8).collect(),
+        total_vertices: total,
+    };
+    for &i in &order {
+        let p = &prepared[i];
+        let kind = curves[i].kind();
+        let key = (p.family, p.degree as u32);
+        let new_group = batch
+            .groups
+            .last()
+            .is_none_or(|g| (g.family, g.degree) != key);
+        if new_group {
+            batch.groups.push(Group {
+                family: p.family,
+                degree: p.degree as u32,
+                first_record: batch.records.len() as u32,
+                record_count: 0,
+                samples: 0,
+            });
+        }
+        let group = batch.groups.last_mut().expect("a group was just pushed");
+        let knots: Vec<R> = p
+            .knots
+            .iter()
+            .map(|&k| to_real(k, i, kind, "knot"))
+            .collect::<Result<_, _>>()?;
+        check_rounded_knots(p, &knots, i, kind)?;
+        let record = CurveRecord {
+            first_control: batch.controls.len() as u32,
+            first_knot: batch.knots.len() as u32,
+            span_count: p.span_count as u32,
+            samples: samples[i],
+            first_vertex: first_vertex[i] as u32,
+            sample_offset: group.samples as u32,
+            ..Default::default()
+        };
+        for c in &p.controls {
+            let coords = c.to_array();
+            let mut out = [R::from_f64(0.0); 4];
+            for (o, &v) in out.iter_mut().zip(&coords) {
+                *o = to_real(v, i, kind, "control point coordinate")?;
+            }
+            batch.controls.push(out);
+        }
+        batch.knots.extend(knots);
+        group.record_count += 1;
+        group.samples += samples[i] as u64;
+        batch.record_of_curve[i] = batch.records.len() as u32;
+        batch.records.push(record);
+        if batch.controls.len() as u64 > limit || batch.knots.len() as u64 > limit {
+            return Err(PackError::TooLarge {
+                what: "control points or knots",
+                count: batch.controls.len().max(batch.knots.len()) as u64,
+                max: limit,
+            });
+        }
+    }
+    Ok(batch)
+}

@@ -1,0 +1,539 @@
+//! The Vulkan context: instance, optional validation messenger, the chosen physical device,
+//! a logical device with one compute queue, and the memory allocator. Either owned (created
+//! here) or borrowed from an embedding renderer, which keeps ownership of its handles.
+//!
+//! Destruction order (see [`Drop`]): allocator, then device, then messenger, then instance;
+//! borrowed handles are never destroyed.
+
+use super::error::{GpuError, GpuResult, vk_error};
+use ash::vk;
+use gpu_allocator::vulkan::{Allocator, AllocatorCreateDesc};
+use std::ffi::{CStr, c_void};
+use std::mem::ManuallyDrop;
+use std::sync::{Arc, Mutex};
+
+/// Environment variable that picks the device: a case-insensitive substring of its name,
+/// or its index in `curvetess info`.
+pub const DEVICE_ENV: &str = "CURVETESS_DEVICE";
+/// Environment variable that turns the validation layer on (`1`).
+pub const VALIDATION_ENV: &str = "CURVETESS_VALIDATION";
+
+const VALIDATION_LAYER: &CStr = c"VK_LAYER_KHRONOS_validation";
+
+/// How to create a context.
+#[derive(Clone, Debug, Default)]
+pub struct ContextOptions {
+    /// Device selection (name substring or index); default: [`DEVICE_ENV`], else the best
+    /// device (discrete > integrated > virtual > CPU).
+    pub device: Option<String>,
+    /// Enable the Khronos validation layer and collect its messages; default:
+    /// [`VALIDATION_ENV`] = `1`.
+    pub validation: Option<bool>,
+}
+
+/// What a device is and what it offers.
+#[derive(Clone, Debug, PartialEq)]
+pub struct DeviceInfo {
+    /// Index among the instance's physical devices.
+    pub index: usize,
+    /// `deviceName`.
+    pub name: String,
+    /// Discrete, integrated, virtual, CPU or other.
+    pub device_type: vk::PhysicalDeviceType,
+    /// Vulkan version the device supports.
+    pub api_version: u32,
+    /// Driver name and info, when the device reports them.
+    pub driver: String,
+    /// `maxStorageBufferRange`: the most bytes one storage-buffer descriptor can see.
+    pub max_storage_buffer_range: u64,
+    /// `minStorageBufferOffsetAlignment`.
+    pub min_storage_buffer_offset_alignment: u64,
+    /// `maxComputeWorkGroupCount`.
+    pub max_compute_work_group_count: [u32; 3],
+    /// `maxComputeWorkGroupInvocations`.
+    pub max_compute_work_group_invocations: u32,
+    /// `maxPushConstantsSize`.
+    pub max_push_constants_size: u32,
+    /// Nanoseconds per timestamp tick.
+    pub timestamp_period: f32,
+    /// `shaderFloat64`: the f64 kernels can run.
+    pub shader_float64: bool,
+    /// Queue family with compute support, and whether it has timestamps.
+    pub compute_queue_family: Option<u32>,
+    /// Valid bits of timestamps on that queue (0: no timestamps).
+    pub timestamp_valid_bits: u32,
+}
+
+impl DeviceInfo {
+    fn rank(&self) -> u32 {
+        match self.device_type {
+            vk::PhysicalDeviceType::DISCRETE_GPU => 4,
+            vk::PhysicalDeviceType::INTEGRATED_GPU => 3,
+            vk::PhysicalDeviceType::VIRTUAL_GPU => 2,
+            vk::PhysicalDeviceType::CPU => 1,
+            _ => 0,
+        }
+    }
+
+    /// A lavapipe (llvmpipe) software device.
+    pub fn is_software(&self) -> bool {
+        self.device_type == vk::PhysicalDeviceType::CPU
+    }
+}
+
+fn load_entry() -> GpuResult<ash::Entry> {
+    // SAFETY: loading the system Vulkan loader runs its initialisation; ash documents this
+    // as sound as long as the library is a conforming loader.
+    unsafe { ash::Entry::load() }.map_err(|e| GpuError::Loader(e.to_string()))
+}
+
+/// Reads a device's properties, limits, features and compute queue.
+///
+/// # Safety
+/// `physical` must come from `instance`.
+unsafe fn describe(
+    instance: &ash::Instance,
+    physical: vk::PhysicalDevice,
+    index: usize,
+) -> DeviceInfo {
+    // SAFETY (whole body): plain queries on a valid physical device of this instance.
+    unsafe {
+        let mut driver = vk::PhysicalDeviceDriverProperties::default();
+        let mut props2 = vk::PhysicalDeviceProperties2::default().push_next(&mut driver);
+        instance.get_physical_device_properties2(physical, &mut props2);
+        let props = props2.properties;
+        let features = instance.get_physical_device_features(physical);
+        let families = instance.get_physical_device_queue_family_properties(physical);
+        let compute = families
+            .iter()
+            .position(|f| f.queue_flags.contains(vk::QueueFlags::COMPUTE));
+        let limits = props.limits;
+        let name = props
+            .device_name_as_c_str()
+            .map(|c| c.to_string_lossy().into_owned())
+            .unwrap_or_default();
+        let driver_name = driver
+            .driver_name_as_c_str()
+            .map(|c| c.to_string_lossy().into_owned())
+            .unwrap_or_default();
+        let driver_info = driver
+            .driver_info_as_c_str()
+            .map(|c| c.to_string_lossy().into_owned())
+            .unwrap_or_default();
+        DeviceInfo {
+            index,
+            name,
+            device_type: props.device_type,
+            api_version: props.api_version,
+            driver: format!("{driver_name} {driver_info}").trim().to_string(),
+            max_storage_buffer_range: limits.max_storage_buffer_range as u64,
+            min_storage_buffer_offset_alignment: limits.min_storage_buffer_offset_alignment,
+            max_compute_work_group_count: limits.max_compute_work_group_count,
+            max_compute_work_group_invocations: limits.max_compute_work_group_invocations,
+            max_push_constants_size: limits.max_push_constants_size,
+            timestamp_period: limits.timestamp_period,
+            shader_float64: features.shader_float64 == vk::TRUE,
+            compute_queue_family: compute.map(|i| i as u32),
+            timestamp_valid_bits: compute.map_or(0, |i| families[i].timestamp_valid_bits),
+        }
+    }
+}
+
+/// Picks a device: by `selection` (index or name substring), else the highest-ranked one
+/// with a compute queue.
+fn choose(devices: &[DeviceInfo], selection: Option<&str>) -> GpuResult<usize> {
+    let usable: Vec<&DeviceInfo> = devices
+        .iter()
+        .filter(|d| d.compute_queue_family.is_some())
+        .collect();
+    if usable.is_empty() {
+        return Err(GpuError::NoDevice);
+    }
+    match selection.map(str::trim).filter(|s| !s.is_empty()) {
+        Some(sel) => {
+            let lower = sel.to_lowercase();
+            usable
+                .iter()
+                .find(|d| {
+                    sel.parse::<usize>().ok() == Some(d.index)
+                        || d.name.to_lowercase().contains(&lower)
+                })
+                .map(|d| d.index)
+                .ok_or_else(|| GpuError::DeviceNotFound {
+                    selection: sel.to_string(),
+                    available: devices
+                        .iter()
+                        .map(|d| format!("{}: {}", d.index, d.name))
+                        .collect::<Vec<_>>()
+                        .join(", "),
+                })
+        }
+        None => Ok(usable
+            .iter()
+            .max_by_key(|d| (d.rank(), std::cmp::Reverse(d.index)))
+            .map(|d| d.index)
+            .unwrap_or(0)),
+    }
+}
+
+/// Every Vulkan device on this machine (through a short-lived instance).
+pub fn list_devices() -> GpuResult<Vec<DeviceInfo>> {
+    let entry = load_entry()?;
+    let app = vk::ApplicationInfo::default().api_version(vk::API_VERSION_1_2);
+    let info = vk::InstanceCreateInfo::default().application_info(&app);
+    // SAFETY: a valid create info; the instance is destroyed below before returning.
+    let instance =
+        unsafe { entry.create_instance(&info, None) }.map_err(vk_error("vkCreateInstance"))?;
+    // SAFETY: the instance is valid until destroyed at the end of this function.
+    let result = unsafe { instance.enumerate_physical_devices() }
+        .map_err(vk_error("vkEnumeratePhysicalDevices"))
+        .map(|pds| {
+            pds.iter()
+                .enumerate()
+                .map(|(i, &pd)| unsafe { describe(&instance, pd, i) })
+                .collect()
+        });
+    // SAFETY: no object created from this instance outlives it.
+    unsafe { instance.destroy_instance(None) };
+    result
+}
+
+/// Messages of the validation layer, collected by the debug messenger.
+type MessageLog = Mutex<Vec<String>>;
+
+unsafe extern "system" fn collect_message(
+    severity: vk::DebugUtilsMessageSeverityFlagsEXT,
+    _types: vk::DebugUtilsMessageTypeFlagsEXT,
+    data: *const vk::DebugUtilsMessengerCallbackDataEXT<'_>,
+    user: *mut c_void,
+) -> vk::Bool32 {
+    let important = vk::DebugUtilsMessageSeverityFlagsEXT::WARNING
+        | vk::DebugUtilsMessageSeverityFlagsEXT::ERROR;
+    if severity.intersects(important) && !data.is_null() && !user.is_null() {
+        // SAFETY: the layer passes a valid callback-data struct for the duration of the
+        // call, and `user` is the MessageLog boxed in the GpuContext, which outlives the
+        // messenger.
+        let (data, log) = unsafe { (&*data, &*(user as *const MessageLog)) };
+        let text = unsafe { data.message_as_c_str() }
+            .map(|c| c.to_string_lossy().into_owned())
+            .unwrap_or_default();
+        if let Ok(mut log) = log.lock() {
+            log.push(text);
+        }
+    }
+    vk::FALSE
+}
+
+struct Messenger {
+    loader: ash::ext::debug_utils::Instance,
+    handle: vk::DebugUtilsMessengerEXT,
+    log: Box<MessageLog>,
+}
+
+/// Handles an embedding renderer lends to curvetess. The renderer keeps ownership: none of
+/// them is destroyed by curvetess, and they must outlive the [`GpuContext`].
+#[derive(Clone)]
+pub struct ExternalHandles {
+    /// The renderer's loader entry.
+    pub entry: ash::Entry,
+    /// The renderer's instance.
+    pub instance: ash::Instance,
+    /// The physical device the renderer's device was created on.
+    pub physical_device: vk::PhysicalDevice,
+    /// The renderer's device; it must have `shaderFloat64` enabled for f64 kernels.
+    pub device: ash::Device,
+    /// A queue family with compute support on that device.
+    pub queue_family: u32,
+    /// A queue of that family, used only by [`super::tessellator::Tessellator::submit`].
+    pub queue: vk::Queue,
+    /// The renderer's allocator, if it has one to share; else curvetess creates its own.
+    pub allocator: Option<Arc<Mutex<Allocator>>>,
+}
+
+/// The Vulkan objects curvetess works with.
+pub struct GpuContext {
+    allocator: ManuallyDrop<Arc<Mutex<Allocator>>>,
+    device: ash::Device,
+    queue: vk::Queue,
+    queue_family: u32,
+    physical_device: vk::PhysicalDevice,
+    info: DeviceInfo,
+    messenger: Option<Messenger>,
+    instance: ash::Instance,
+    _entry: ash::Entry,
+    /// False when the device and instance are borrowed.
+    owns_device: bool,
+    /// Whether `shaderFloat64` is enabled on the device.
+    float64_enabled: bool,
+}
+
+impl GpuContext {
+    /// Creates an instance, picks a device, creates a logical device with one compute queue.
+    pub fn new(options: &ContextOptions) -> GpuResult<GpuContext> {
+        let entry = load_entry()?;
+        let validation = options
+            .validation
+            .unwrap_or_else(|| std::env::var(VALIDATION_ENV).is_ok_and(|v| v == "1"));
+        let app = vk::ApplicationInfo::default()
+            .application_name(c"curvetess")
+            .api_version(vk::API_VERSION_1_2);
+        let layers = if validation {
+            vec![VALIDATION_LAYER.as_ptr()]
+        } else {
+            Vec::new()
+        };
+        let extensions = if validation {
+            vec![ash::ext::debug_utils::NAME.as_ptr()]
+        } else {
+            Vec::new()
+        };
+        let info = vk::InstanceCreateInfo::default()
+            .application_info(&app)
+            .enabled_layer_names(&layers)
+            .enabled_extension_names(&extensions);
+        // SAFETY: valid create info with static strings; destroyed in Drop (or below on error).
+        let instance =
+            unsafe { entry.create_instance(&info, None) }.map_err(vk_error("vkCreateInstance"))?;
+        let mut guard = InstanceGuard {
+            instance: Some(instance),
+            messenger: None,
+        };
+        if validation {
+            let instance = guard.instance.as_ref().expect("instance exists");
+            let loader = ash::ext::debug_utils::Instance::new(&entry, instance);
+            let log: Box<MessageLog> = Box::default();
+            let create = vk::DebugUtilsMessengerCreateInfoEXT::default()
+                .message_severity(
+                    vk::DebugUtilsMessageSeverityFlagsEXT::WARNING
+                        | vk::DebugUtilsMessageSeverityFlagsEXT::ERROR,
+                )
+                .message_type(
+                    vk::DebugUtilsMessageTypeFlagsEXT::GENERAL
+                        | vk::DebugUtilsMessageTypeFlagsEXT::VALIDATION
+                        | vk::DebugUtilsMessageTypeFlagsEXT::PERFORMANCE,
+                )
+                .pfn_user_callback(Some(collect_message))
+                .user_data(&*log as *const MessageLog as *mut c_void);
+            // SAFETY: the callback and its user data (boxed, owned by the context) outlive the
+            // messenger, which Drop destroys before the instance.
+            let handle = unsafe { loader.create_debug_utils_messenger(&create, None) }
+                .map_err(vk_error("vkCreateDebugUtilsMessengerEXT"))?;
+            guard.messenger = Some(Messenger {
+                loader,
+                handle,
+                log,
+            });
+        }
+        let instance = guard.instance.as_ref().expect("instance exists");
+        // SAFETY: plain queries on a valid instance.
+        let physicals = unsafe { instance.enumerate_physical_devices() }
+            .map_err(vk_error("vkEnumeratePhysicalDevices"))?;
+        let devices: Vec<DeviceInfo> = physicals
+            .iter()
+            .enumerate()
+            .map(|(i, &pd)| unsafe { describe(instance, pd, i) })
+            .collect();
+        let selection = options
+            .device
+            .clone()
+            .or_else(|| std::env::var(DEVICE_ENV).ok());
+        let chosen = choose(&devices, selection.as_deref())?;
+        let info = devices[chosen].clone();
+        let physical_device = physicals[chosen];
+        let queue_family = info.compute_queue_family.ok_or(GpuError::NoDevice)?;
+
+        let priorities = [1.0f32];
+        let queues = [vk::DeviceQueueCreateInfo::default()
+            .queue_family_index(queue_family)
+            .queue_priorities(&priorities)];
+        let features = vk::PhysicalDeviceFeatures {
+            shader_float64: if info.shader_float64 {
+                vk::TRUE
+            } else {
+                vk::FALSE
+            },
+            ..Default::default()
+        };
+        let create = vk::DeviceCreateInfo::default()
+            .queue_create_infos(&queues)
+            .enabled_features(&features);
+        // SAFETY: valid physical device of this instance and a valid create info; the device
+        // is destroyed in Drop before the instance.
+        let device = unsafe { instance.create_device(physical_device, &create, None) }
+            .map_err(vk_error("vkCreateDevice"))?;
+        // SAFETY: family and index 0 were requested at device creation.
+        let queue = unsafe { device.get_device_queue(queue_family, 0) };
+        let allocator = match Allocator::new(&AllocatorCreateDesc {
+            instance: instance.clone(),
+            device: device.clone(),
+            physical_device,
+            debug_settings: Default::default(),
+            buffer_device_address: false,
+            allocation_sizes: Default::default(),
+        }) {
+            Ok(a) => a,
+            Err(source) => {
+                // SAFETY: nothing was created on the device yet.
+                unsafe { device.destroy_device(None) };
+                return Err(GpuError::Allocation {
+                    what: "the allocator",
+                    source,
+                });
+            }
+        };
+        let (instance, messenger) = guard.release();
+        Ok(GpuContext {
+            allocator: ManuallyDrop::new(Arc::new(Mutex::new(allocator))),
+            device,
+            queue,
+            queue_family,
+            physical_device,
+            float64_enabled: info.shader_float64,
+            info,
+            messenger,
+            instance,
+            _entry: entry,
+            owns_device: true,
+        })
+    }
+
+    /// Wraps a renderer's device. Nothing the renderer lent is destroyed by curvetess.
+    /// `float64_enabled` says whether the renderer enabled `shaderFloat64`.
+    ///
+    /// # Safety
+    /// The handles must be valid, belong together, and outlive the returned context and
+    /// everything created from it.
+    pub unsafe fn from_external(
+        handles: ExternalHandles,
+        float64_enabled: bool,
+    ) -> GpuResult<GpuContext> {
+        // SAFETY: the caller guarantees the physical device belongs to the instance.
+        let mut info = unsafe { describe(&handles.instance, handles.physical_device, 0) };
+        info.compute_queue_family = Some(handles.queue_family);
+        let allocator = match handles.allocator {
+            Some(a) => a,
+            None => Arc::new(Mutex::new(
+                Allocator::new(&AllocatorCreateDesc {
+                    instance: handles.instance.clone(),
+                    device: handles.device.clone(),
+                    physical_device: handles.physical_device,
+                    debug_settings: Default::default(),
+                    buffer_device_address: false,
+                    allocation_sizes: Default::default(),
+                })
+                .map_err(|source| GpuError::Allocation {
+                    what: "the allocator",
+                    source,
+                })?,
+            )),
+        };
+        Ok(GpuContext {
+            allocator: ManuallyDrop::new(allocator),
+            device: handles.device,
+            queue: handles.queue,
+            queue_family: handles.queue_family,
+            physical_device: handles.physical_device,
+            float64_enabled: float64_enabled && info.shader_float64,
+            info,
+            messenger: None,
+            instance: handles.instance,
+            _entry: handles.entry,
+            owns_device: false,
+        })
+    }
+
+    /// The logical device.
+    pub fn device(&self) -> &ash::Device {
+        &self.device
+    }
+
+    /// The instance.
+    pub fn instance(&self) -> &ash::Instance {
+        &self.instance
+    }
+
+    /// The physical device.
+    pub fn physical_device(&self) -> vk::PhysicalDevice {
+        self.physical_device
+    }
+
+    /// The compute queue and its family.
+    pub fn queue(&self) -> (vk::Queue, u32) {
+        (self.queue, self.queue_family)
+    }
+
+    /// The memory allocator (shared with an embedding renderer when it lent one).
+    pub fn allocator(&self) -> &Arc<Mutex<Allocator>> {
+        &self.allocator
+    }
+
+    /// What the device is and offers.
+    pub fn info(&self) -> &DeviceInfo {
+        &self.info
+    }
+
+    /// Whether the f64 kernels can run.
+    pub fn float64_enabled(&self) -> bool {
+        self.float64_enabled
+    }
+
+    /// Takes the validation messages collected so far (empty without validation).
+    pub fn take_validation_messages(&self) -> Vec<String> {
+        self.messenger
+            .as_ref()
+            .and_then(|m| m.log.lock().ok().map(|mut l| std::mem::take(&mut *l)))
+            .unwrap_or_default()
+    }
+
+    /// Whether the validation layer is on.
+    pub fn validation_enabled(&self) -> bool {
+        self.messenger.is_some()
+    }
+}
+
+/// Destroys a partly built instance when [`GpuContext::new`] fails half way.
+struct InstanceGuard {
+    instance: Option<ash::Instance>,
+    messenger: Option<Messenger>,
+}
+
+impl InstanceGuard {
+    fn release(mut self) -> (ash::Instance, Option<Messenger>) {
+        (
+            self.instance.take().expect("instance exists"),
+            self.messenger.take(),
+        )
+    }
+}
+
+impl Drop for InstanceGuard {
+    fn drop(&mut self) {
+        if let Some(m) = self.messenger.take() {
+            // SAFETY: the messenger was created from this instance and is not used again.
+            unsafe { m.loader.destroy_debug_utils_messenger(m.handle, None) };
+        }
+        if let Some(i) = self.instance.take() {
+            // SAFETY: nothing else was created from this instance.
+            unsafe { i.destroy_instance(None) };
+        }
+    }
+}
+
+impl Drop for GpuContext {
+    fn drop(&mut self) {
+        // SAFETY: every object created from the context (buffers, pipelines, pools) is owned
+        // by a Tessellator, which holds an Arc of the context and so is dropped first. The
+        // allocator must go before the device it allocates from.
+        unsafe {
+            ManuallyDrop::drop(&mut self.allocator);
+            if self.owns_device {
+                let _ = self.device.device_wait_idle();
+                self.device.destroy_device(None);
+                if let Some(m) = self.messenger.take() {
+                    m.loader.destroy_debug_utils_messenger(m.handle, None);
+                }
+                self.instance.destroy_instance(None);
+            }
+        }
+    }
+}

@@ -1,0 +1,71 @@
+//! GPU errors. Every `vk::Result` goes through [`vk_error`], which names the call that
+//! failed and maps the codes a caller can act on to their own variants.
+
+use super::batch::PackError;
+use ash::vk;
+use thiserror::Error;
+
+/// Why GPU work failed.
+#[derive(Debug, Error)]
+pub enum GpuError {
+    /// The Vulkan loader (libvulkan.so.1) could not be loaded.
+    #[error("cannot load the Vulkan loader: {0} (install libvulkan1 and mesa-vulkan-drivers)")]
+    Loader(String),
+    /// No physical device offers a compute queue.
+    #[error("no Vulkan device with a compute queue (install mesa-vulkan-drivers for lavapipe)")]
+    NoDevice,
+    /// The device selection (CURVETESS_DEVICE or --device) matches no device.
+    #[error("no Vulkan device matches `{selection}`; devices: {available}")]
+    DeviceNotFound {
+        selection: String,
+        available: String,
+    },
+    /// A feature the request needs is missing (e.g. shaderFloat64 for f64 kernels).
+    #[error("the device {device} lacks {feature}")]
+    Unsupported {
+        device: String,
+        feature: &'static str,
+    },
+    /// Host memory ran out.
+    #[error("{call}: out of host memory")]
+    OutOfHostMemory { call: &'static str },
+    /// Device memory ran out.
+    #[error("{call}: out of device memory")]
+    OutOfDeviceMemory { call: &'static str },
+    /// The device was lost (driver crash, reset, timeout).
+    #[error("{call}: the device was lost")]
+    DeviceLost { call: &'static str },
+    /// Any other Vulkan error code.
+    #[error("{call} failed: {result:?}")]
+    Vulkan {
+        call: &'static str,
+        result: vk::Result,
+    },
+    /// Memory allocation through gpu-allocator failed.
+    #[error("allocating {what}: {source}")]
+    Allocation {
+        what: &'static str,
+        source: gpu_allocator::AllocationError,
+    },
+    /// The batch cannot be packed for the kernels.
+    #[error(transparent)]
+    Pack(#[from] PackError),
+    /// The validation layer reported errors or warnings (when validation is enabled).
+    #[error("Vulkan validation reported {} message(s); first: {}", .0.len(), .0.first().map(String::as_str).unwrap_or(""))]
+    Validation(Vec<String>),
+}
+
+/// Maps the result of the Vulkan call `call`. Handled codes: `ERROR_OUT_OF_HOST_MEMORY`,
+/// `ERROR_OUT_OF_DEVICE_MEMORY`, `ERROR_DEVICE_LOST`; every other code becomes
+/// [`GpuError::Vulkan`] with the call's name.
+pub fn vk_error(call: &'static str) -> impl Fn(vk::Result) -> GpuError {
+    move |result| match result {
+        vk::Result::ERROR_OUT_OF_HOST_MEMORY => GpuError::OutOfHostMemory { call },
+        vk::Result::ERROR_OUT_OF_DEVICE_MEMORY => GpuError::OutOfDeviceMemory { call },
+        vk::Result::ERROR_DEVICE_LOST => GpuError::DeviceLost { call },
+        result => GpuError::Vulkan { call, result },
+    }
+}
+
+/// Shorthand for results of GPU operations.
+pub type GpuResult<T> = Result<T, GpuError>;

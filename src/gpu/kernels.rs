@@ -1,0 +1,289 @@
+//! CPU counterparts of the compute kernels, line for line: same inputs (a [`PackedBatch`]
+//! and a dispatch's [`DispatchParams`]), same arithmetic in the same precision and order,
+//! same outputs. Any stage can so be run and checked without a GPU, and a GPU result that
+//! differs from its counterpart by more than rounding points at the device, not the math.
+//!
+//! `bezier_sample` mirrors `shaders/bezier.comp`, `bspline_sample` mirrors
+//! `shaders/bspline.comp`, `project_and_store` and `uniform_param` mirror
+//! `shaders/include/bindings.glsl`.
+
+use super::batch::{Family, PackedBatch};
+use super::interface::{CurveRecord, DispatchParams, FLAG_WRITE_D1, FLAG_WRITE_D2};
+use super::real::Real;
+
+type V4<R> = [R; 4];
+
+fn zero<R: Real>() -> V4<R> {
+    [R::from_f64(0.0); 4]
+}
+
+/// GLSL `mix(a, b, s) = a·(1 − s) + b·s`.
+fn mix<R: Real>(a: V4<R>, b: V4<R>, s: R) -> V4<R> {
+    let one_minus = R::from_f64(1.0) - s;
+    std::array::from_fn(|k| a[k] * one_minus + b[k] * s)
+}
+
+fn sub<R: Real>(a: V4<R>, b: V4<R>) -> V4<R> {
+    std::array::from_fn(|k| a[k] - b[k])
+}
+
+fn scale<R: Real>(a: V4<R>, s: R) -> V4<R> {
+    std::array::from_fn(|k| a[k] * s)
+}
+
+fn div<R: Real>(a: V4<R>, s: R) -> V4<R> {
+    std::array::from_fn(|k| a[k] / s)
+}
+
+/// The outputs of a batch, indexed by batch vertex − `vertex_base`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Outputs<R> {
+    /// `(x, y, z, t)` per vertex.
+    pub positions: Vec<V4<R>>,
+    /// `(dx, dy, dz, 0)` per vertex, when requested (else empty).
+    pub first_derivatives: Vec<V4<R>>,
+    /// `(d²x, d²y, d²z, 0)` per vertex, when requested (else empty).
+    pub second_derivatives: Vec<V4<R>>,
+}
+
+/// `uniform_param` of bindings.glsl.
+pub fn uniform_param<R: Real>(a: R, b: R, i: u32, n: u32) -> R {
+    if i + 1 == n {
+        b
+    } else {
+        a + (b - a) * (R::from_u32(i) / R::from_u32(n - 1))
+    }
+}
+
+/// A homogeneous point with its first two derivatives.
+type Homogeneous<R> = (V4<R>, V4<R>, V4<R>);
+
+/// `project_and_store` of bindings.glsl.
+fn project_and_store<R: Real>(
+    out: &mut Outputs<R>,
+    params: &DispatchParams,
+    v: u32,
+    t: R,
+    (h, dh, ddh): Homogeneous<R>,
+    s: R,
+) {
+    let slot = (v - params.vertex_base) as usize;
+    let w = h[3];
+    let p = [h[0] / w, h[1] / w, h[2] / w, t];
+    out.positions[slot] = p;
+    if params.flags & (FLAG_WRITE_D1 | FLAG_WRITE_D2) != 0 {
+        let d1 = [
+            (dh[0] - p[0] * dh[3]) / w,
+            (dh[1] - p[1] * dh[3]) / w,
+            (dh[2] - p[2] * dh[3]) / w,
+            R::from_f64(0.0),
+        ];
+        if params.flags & FLAG_WRITE_D1 != 0 {
+            out.first_derivatives[slot] = scale(d1, s);
+        }
+        if params.flags & FLAG_WRITE_D2 != 0 {
+            let two = R::from_f64(2.0);
+            let d2: V4<R> = std::array::from_fn(|k| {
+                if k == 3 {
+                    R::from_f64(0.0)
+                } else {
+                    (ddh[k] - d1[k] * (two * dh[3]) - p[k] * ddh[3]) / w
+                }
+            });
+            out.second_derivatives[slot] = scale(d2, s * s);
+        }
+    }
+}
+
+/// `de_casteljau` of bezier.comp: point and derivatives of one piece at `s`.
+fn de_casteljau<R: Real>(
+    controls: &[V4<R>],
+    first: usize,
+    degree: u32,
+    s: R,
+) -> (V4<R>, V4<R>, V4<R>) {
+    let d = degree as usize;
+    let mut b: Vec<V4<R>> = controls[first..=first + d].to_vec();
+    let mut level = d;
+    while level > 2 {
+        for k in 0..level {
+            b[k] = mix(b[k], b[k + 1], s);
+        }
+        level -= 1;
+    }
+    let n = R::from_u32(degree);
+    if degree == 1 {
+        (mix(b[0], b[1], s), scale(sub(b[1], b[0]), n), zero())
+    } else {
+        let ab = mix(b[0], b[1], s);
+        let bc = mix(b[1], b[2], s);
+        let two = R::from_f64(2.0);
+        let ddp: V4<R> = std::array::from_fn(|k| b[2][k] - b[1][k] * two + b[0][k]);
+        (
+            mix(ab, bc, s),
+            scale(sub(bc, ab), n),
+            scale(ddp, n * (n - R::from_f64(1.0))),
+        )
+    }
+}
+
+/// `eval_sample` of bezier.comp; returns the piece (the next sample's search hint).
+pub fn bezier_sample<R: Real>(
+    batch: &PackedBatch<R>,
+    degree: u32,
+    rec: &CurveRecord,
+    i: u32,
+    mut piece: u32,
+    params: &DispatchParams,
+    out: &mut Outputs<R>,
+) -> u32 {
+    let k = |j: u32| batch.knots[(rec.first_knot + j) as usize];
+    let (a, b) = (k(0), k(rec.span_count));
+    let t = uniform_param(a, b, i, rec.samples);
+    while piece + 1 < rec.span_count && t >= k(piece + 1) {
+        piece += 1;
+    }
+    let t0 = k(piece);
+    let h = k(piece + 1) - t0;
+    let first = (rec.first_control + piece * (degree + 1)) as usize;
+    let point = de_casteljau(&batch.controls, first, degree, (t - t0) / h);
+    project_and_store(
+        out,
+        params,
+        rec.first_vertex + i,
+        t,
+        point,
+        R::from_f64(1.0) / h,
+    );
+    piece
+}
+
+/// `find_span` of bspline.comp.
+fn find_span<R: Real>(
+    knot: &impl Fn(u32) -> R,
+    rec: &CurveRecord,
+    degree: u32,
+    t: R,
+    mut l: u32,
+) -> u32 {
+    let m = rec.span_count - 1;
+    while l < m && t >= knot(l + 1) {
+        l += 1;
+    }
+    while l > degree && knot(l) == knot(l + 1) {
+        l -= 1;
+    }
+    l
+}
+
+/// `eval_sample` of bspline.comp; returns the span (the next sample's search hint).
+pub fn bspline_sample<R: Real>(
+    batch: &PackedBatch<R>,
+    degree: u32,
+    rec: &CurveRecord,
+    i: u32,
+    hint: u32,
+    params: &DispatchParams,
+    out: &mut Outputs<R>,
+) -> u32 {
+    let knot = |j: u32| batch.knots[(rec.first_knot + j) as usize];
+    let (a, b) = (knot(degree), knot(rec.span_count));
+    let t = uniform_param(a, b, i, rec.samples);
+    let l = find_span(&knot, rec, degree, t, hint);
+    let p = degree as usize;
+    let base = (rec.first_control + l - degree) as usize;
+    let mut d: Vec<V4<R>> = batch.controls[base..=base + p].to_vec();
+    let (mut e0, mut e1, mut e2) = (zero(), zero(), zero());
+    let (mut f0, mut f1) = (d[0], d[1]);
+    for k in 1..=degree {
+        if k + 2 == degree + 1 {
+            (e0, e1, e2) = (d[0], d[1], d[2]);
+        }
+        if k == degree {
+            (f0, f1) = (d[0], d[1]);
+        }
+        for j in 0..=(degree - k) {
+            let idx = l - degree + j;
+            let alpha = (t - knot(idx + k)) / (knot(idx + degree + 1) - knot(idx + k));
+            d[j as usize] = mix(d[j as usize], d[j as usize + 1], alpha);
+        }
+    }
+    let pr = R::from_u32(degree);
+    let span = knot(l + 1) - knot(l);
+    let dp = scale(sub(f1, f0), pr / span);
+    let ddp = if degree >= 2 {
+        let left = div(sub(e2, e1), knot(l + 2) - knot(l));
+        let right = div(sub(e1, e0), knot(l + 1) - knot(l - 1));
+        scale(sub(left, right), pr * (pr - R::from_f64(1.0)) / span)
+    } else {
+        zero()
+    };
+    project_and_store(
+        out,
+        params,
+        rec.first_vertex + i,
+        t,
+        (d[0], dp, ddp),
+        R::from_f64(1.0),
+    );
+    l
+}
+
+/// Runs one dispatch (records `params.first_record ..`) as the per-curve mapping does.
+pub fn run_dispatch<R: Real>(
+    batch: &PackedBatch<R>,
+    family: Family,
+    degree: u32,
+    params: &DispatchParams,
+    out: &mut Outputs<R>,
+) {
+    let first = params.first_record as usize;
+    for rec in &batch.records[first..first + params.record_count as usize] {
+        match family {
+            Family::Bezier => {
+                let mut piece = 0;
+                for i in 0..rec.samples {
+                    piece = bezier_sample(batch, degree, rec, i, piece, params, out);
+                }
+            }
+            Family::BSpline => {
+                let mut l = degree;
+                for i in 0..rec.samples {
+                    l = bspline_sample(batch, degree, rec, i, l, params, out);
+                }
+            }
+        }
+    }
+}
+
+/// Runs every group of the batch into fresh outputs (one dispatch per group, no chunking).
+pub fn run_batch<R: Real>(batch: &PackedBatch<R>, derivatives: u8) -> Outputs<R> {
+    let n = batch.total_vertices as usize;
+    let with = |k: u8| {
+        if derivatives >= k {
+            vec![zero(); n]
+        } else {
+            Vec::new()
+        }
+    };
+    let mut out = Outputs {
+        positions: vec![zero(); n],
+        first_derivatives: with(1),
+        second_derivatives: with(2),
+    };
+    let flags = match derivatives {
+        0 => 0,
+        1 => FLAG_WRITE_D1,
+        _ => FLAG_WRITE_D1 | FLAG_WRITE_D2,
+    };
+    for g in &batch.groups {
+        let params = DispatchParams {
+            first_record: g.first_record,
+            record_count: g.record_count,
+            flags,
+            ..Default::default()
+        };
+        run_dispatch(batch, g.family, g.degree, &params, &mut out);
+    }
+    out
+}

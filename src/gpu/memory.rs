@@ -1,0 +1,108 @@
+//! Buffers with their memory from gpu-allocator. A [`GpuBuffer`] does not free itself: its
+//! owner calls [`GpuBuffer::destroy`] with the context once the GPU is done with it (after
+//! the fence of the last submission that used it), as piet-gpu's runner does.
+
+use super::context::GpuContext;
+use super::error::{GpuError, GpuResult, vk_error};
+use ash::vk;
+use gpu_allocator::MemoryLocation;
+use gpu_allocator::vulkan::{Allocation, AllocationCreateDesc, AllocationScheme};
+
+/// A buffer and its memory.
+#[derive(Debug)]
+pub struct GpuBuffer {
+    /// The Vulkan buffer.
+    pub buffer: vk::Buffer,
+    /// Its size in bytes.
+    pub size: u64,
+    allocation: Option<Allocation>,
+}
+
+impl GpuBuffer {
+    /// Creates a buffer of `size` bytes (at least 4) in memory for `location`.
+    pub fn new(
+        ctx: &GpuContext,
+        name: &'static str,
+        size: u64,
+        usage: vk::BufferUsageFlags,
+        location: MemoryLocation,
+    ) -> GpuResult<GpuBuffer> {
+        let device = ctx.device();
+        let info = vk::BufferCreateInfo::default()
+            .size(size.max(4))
+            .usage(usage)
+            .sharing_mode(vk::SharingMode::EXCLUSIVE);
+        // SAFETY: valid create info; the buffer is destroyed in `destroy` or below on error.
+        let buffer =
+            unsafe { device.create_buffer(&info, None) }.map_err(vk_error("vkCreateBuffer"))?;
+        // SAFETY: the buffer was just created on this device.
+        let requirements = unsafe { device.get_buffer_memory_requirements(buffer) };
+        let allocation = ctx
+            .allocator()
+            .lock()
+            .map_err(|_| GpuError::Allocation {
+                what: name,
+                source: gpu_allocator::AllocationError::Internal("allocator mutex poisoned".into()),
+            })?
+            .allocate(&AllocationCreateDesc {
+                name,
+                requirements,
+                location,
+                linear: true,
+                allocation_scheme: AllocationScheme::GpuAllocatorManaged,
+            });
+        let allocation = match allocation {
+            Ok(a) => a,
+            Err(source) => {
+                // SAFETY: the buffer has no memory bound and is not in use.
+                unsafe { device.destroy_buffer(buffer, None) };
+                return Err(GpuError::Allocation { what: name, source });
+            }
+        };
+        // SAFETY: memory and offset come from an allocation made for these requirements.
+        if let Err(e) =
+            unsafe { device.bind_buffer_memory(buffer, allocation.memory(), allocation.offset()) }
+        {
+            let _ = ctx.allocator().lock().map(|mut a| a.free(allocation));
+            // SAFETY: as above.
+            unsafe { device.destroy_buffer(buffer, None) };
+            return Err(vk_error("vkBindBufferMemory")(e));
+        }
+        Ok(GpuBuffer {
+            buffer,
+            size,
+            allocation: Some(allocation),
+        })
+    }
+
+    /// The host-visible bytes of a mapped buffer (upload and readback buffers).
+    pub fn mapped(&self) -> Option<&[u8]> {
+        self.allocation
+            .as_ref()
+            .and_then(|a| a.mapped_slice())
+            .map(|s| &s[..self.size as usize])
+    }
+
+    /// The host-visible bytes of a mapped buffer, writable.
+    pub fn mapped_mut(&mut self) -> Option<&mut [u8]> {
+        let size = self.size as usize;
+        self.allocation
+            .as_mut()
+            .and_then(|a| a.mapped_slice_mut())
+            .map(|s| &mut s[..size])
+    }
+
+    /// Frees the memory and destroys the buffer.
+    ///
+    /// # Safety
+    /// The GPU must have finished every use of the buffer.
+    pub unsafe fn destroy(mut self, ctx: &GpuContext) {
+        if let Some(a) = self.allocation.take()
+            && let Ok(mut alloc) = ctx.allocator().lock()
+        {
+            let _ = alloc.free(a);
+        }
+        // SAFETY: the caller guarantees the buffer is no longer in use.
+        unsafe { ctx.device().destroy_buffer(self.buffer, None) };
+    }
+}

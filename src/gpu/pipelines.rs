@@ -1,0 +1,163 @@
+//! Compute pipelines built from the reflected shader table: descriptor set layout and
+//! push-constant range come from [`ShaderModuleInfo`], never restated by hand; pipelines
+//! are specialised per (degree, mapping) and cached.
+
+use super::context::GpuContext;
+use super::error::{GpuResult, vk_error};
+use super::interface::{Mapping, spec};
+use super::shaders::{BindingKind, ShaderModuleInfo};
+use ash::vk;
+use std::collections::HashMap;
+use std::ffi::CString;
+
+/// One compute shader with its layouts and its specialised pipelines.
+pub struct Kernel {
+    /// The reflected module.
+    pub info: &'static ShaderModuleInfo,
+    module: vk::ShaderModule,
+    /// Layout of descriptor set 0.
+    pub set_layout: vk::DescriptorSetLayout,
+    /// Pipeline layout (set 0 + push constants).
+    pub layout: vk::PipelineLayout,
+    pipelines: HashMap<(u32, Mapping), vk::Pipeline>,
+    entry: CString,
+}
+
+impl Kernel {
+    /// Creates the module and layouts of `info`.
+    pub fn new(ctx: &GpuContext, info: &'static ShaderModuleInfo) -> GpuResult<Kernel> {
+        let device = ctx.device();
+        let code = vk::ShaderModuleCreateInfo::default().code(info.spirv);
+        // SAFETY: the SPIR-V was produced by glslang and validated by naga at build time.
+        let module = unsafe { device.create_shader_module(&code, None) }
+            .map_err(vk_error("vkCreateShaderModule"))?;
+        let bindings: Vec<vk::DescriptorSetLayoutBinding> = info
+            .bindings
+            .iter()
+            .filter(|b| b.set == 0)
+            .map(|b| {
+                vk::DescriptorSetLayoutBinding::default()
+                    .binding(b.binding)
+                    .descriptor_type(descriptor_type(b.kind))
+                    .descriptor_count(1)
+                    .stage_flags(vk::ShaderStageFlags::COMPUTE)
+            })
+            .collect();
+        let set_info = vk::DescriptorSetLayoutCreateInfo::default().bindings(&bindings);
+        // SAFETY: valid create info; destroyed in `destroy`.
+        let set_layout = unsafe { device.create_descriptor_set_layout(&set_info, None) };
+        let set_layout = match set_layout {
+            Ok(l) => l,
+            Err(e) => {
+                // SAFETY: the module is not used by anything yet.
+                unsafe { device.destroy_shader_module(module, None) };
+                return Err(vk_error("vkCreateDescriptorSetLayout")(e));
+            }
+        };
+        let ranges = [vk::PushConstantRange {
+            stage_flags: vk::ShaderStageFlags::COMPUTE,
+            offset: 0,
+            size: info.push_constant_size,
+        }];
+        let layouts = [set_layout];
+        let layout_info = vk::PipelineLayoutCreateInfo::default()
+            .set_layouts(&layouts)
+            .push_constant_ranges(if info.push_constant_size > 0 {
+                &ranges
+            } else {
+                &[]
+            });
+        // SAFETY: valid create info; destroyed in `destroy`.
+        let layout = match unsafe { device.create_pipeline_layout(&layout_info, None) } {
+            Ok(l) => l,
+            Err(e) => {
+                // SAFETY: neither object is in use.
+                unsafe {
+                    device.destroy_descriptor_set_layout(set_layout, None);
+                    device.destroy_shader_module(module, None);
+                }
+                return Err(vk_error("vkCreatePipelineLayout")(e));
+            }
+        };
+        let entry = CString::new(info.entry_point).unwrap_or_else(|_| c"main".to_owned());
+        Ok(Kernel {
+            info,
+            module,
+            set_layout,
+            layout,
+            pipelines: HashMap::new(),
+            entry,
+        })
+    }
+
+    /// The pipeline specialised for `degree` and `mapping`, created on first use.
+    pub fn pipeline(
+        &mut self,
+        ctx: &GpuContext,
+        degree: u32,
+        mapping: Mapping,
+    ) -> GpuResult<vk::Pipeline> {
+        if let Some(&p) = self.pipelines.get(&(degree, mapping)) {
+            return Ok(p);
+        }
+        let data: [u32; 2] = [degree, mapping as u32];
+        let entries = [
+            vk::SpecializationMapEntry {
+                constant_id: spec::DEGREE,
+                offset: 0,
+                size: 4,
+            },
+            vk::SpecializationMapEntry {
+                constant_id: spec::MAPPING,
+                offset: 4,
+                size: 4,
+            },
+        ];
+        let spec_info = vk::SpecializationInfo::default()
+            .map_entries(&entries)
+            .data(bytemuck::cast_slice(&data));
+        let stage = vk::PipelineShaderStageCreateInfo::default()
+            .stage(vk::ShaderStageFlags::COMPUTE)
+            .module(self.module)
+            .name(&self.entry)
+            .specialization_info(&spec_info);
+        let create = vk::ComputePipelineCreateInfo::default()
+            .stage(stage)
+            .layout(self.layout);
+        // SAFETY: module, layout and specialisation data are valid for the call.
+        let pipeline = unsafe {
+            ctx.device()
+                .create_compute_pipelines(vk::PipelineCache::null(), &[create], None)
+        }
+        .map_err(|(_, e)| vk_error("vkCreateComputePipelines")(e))?[0];
+        self.pipelines.insert((degree, mapping), pipeline);
+        Ok(pipeline)
+    }
+
+    /// Destroys the pipelines, layouts and module.
+    ///
+    /// # Safety
+    /// No command buffer using them may still be pending.
+    pub unsafe fn destroy(&mut self, ctx: &GpuContext) {
+        let device = ctx.device();
+        // SAFETY: the caller guarantees the GPU no longer uses these objects.
+        unsafe {
+            for (_, p) in self.pipelines.drain() {
+                device.destroy_pipeline(p, None);
+            }
+            device.destroy_pipeline_layout(self.layout, None);
+            device.destroy_descriptor_set_layout(self.set_layout, None);
+            device.destroy_shader_module(self.module, None);
+        }
+    }
+}
+
+/// The descriptor type of a reflected binding.
+pub fn descriptor_type(kind: BindingKind) -> vk::DescriptorType {
+    match kind {
+        BindingKind::Uniform => vk::DescriptorType::UNIFORM_BUFFER,
+        BindingKind::StorageReadOnly | BindingKind::StorageReadWrite => {
+            vk::DescriptorType::STORAGE_BUFFER
+        }
+    }
+}

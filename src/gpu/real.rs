@@ -1,0 +1,63 @@
+//! The two precisions the kernels are compiled in.
+
+use bytemuck::Pod;
+use std::fmt::Debug;
+use std::ops::{Add, Div, Mul, Sub};
+
+/// f32 or f64: the arithmetic of one kernel variant and of its CPU counterpart.
+pub trait Real:
+    Pod
+    + Debug
+    + PartialOrd
+    + Add<Output = Self>
+    + Sub<Output = Self>
+    + Mul<Output = Self>
+    + Div<Output = Self>
+{
+    /// Name of the kernel variant suffix (`f32`, `f64`).
+    const NAME: &'static str;
+    /// Rounds from f64.
+    fn from_f64(v: f64) -> Self;
+    /// Widens to f64.
+    fn to_f64(self) -> f64;
+    /// Converts a sample index or count as the shader does (`REAL(i)`).
+    fn from_u32(v: u32) -> Self;
+    /// Not NaN or infinite.
+    fn is_finite(self) -> bool;
+    /// Unit roundoff 2^-24 or 2^-53, for error bounds.
+    const UNIT_ROUNDOFF: f64;
+}
+
+impl Real for f32 {
+    const NAME: &'static str = "f32";
+    const UNIT_ROUNDOFF: f64 = 5.960_464_477_539_063e-8;
+    fn from_f64(v: f64) -> Self {
+        v as f32
+    }
+    fn to_f64(self) -> f64 {
+        self as f64
+    }
+    fn from_u32(v: u32) -> Self {
+        v as f32
+    }
+    fn is_finite(self) -> bool {
+        f32::is_finite(self)
+    }
+}
+
+impl Real for f64 {
+    const NAME: &'static str = "f64";
+    const UNIT_ROUNDOFF: f64 = 1.110_223_024_625_156_5e-16;
+    fn from_f64(v: f64) -> Self {
+        v
+    }
+    fn to_f64(self) -> f64 {
+        self
+    }
+    fn from_u32(v: u32) -> Self {
+        v as f64
+    }
+    fn is_finite(self) -> bool {
+        f64::is_finite(self)
+    }
+}

@@ -1,0 +1,847 @@
+//! The tessellation service: a long-lived [`Tessellator`] owns the kernels and specialised
+//! pipelines; each batch becomes a [`Job`] that owns its input and output buffers and its
+//! descriptor sets. A job can be recorded into a caller's command buffer
+//! ([`Tessellator::record`]) or submitted on curvetess's own queue ([`Tessellator::submit`])
+//! and waited for or polled; its output buffers have `VERTEX_BUFFER | STORAGE_BUFFER`
+//! usage so a renderer draws them directly.
+//!
+//! Output layout: `positions[v] = (x, y, z, t)` as 4 f32 (16 bytes) or 4 f64, vertex `v`
+//! of curve `i` at `curve_first[i] + k`, `k < curve_count[i]`; derivatives in their own
+//! buffers, `(dx, dy, dz, 0)`.
+//!
+//! Before a renderer reads the positions as vertex input it must make the compute writes
+//! visible: a pipeline barrier from `COMPUTE_SHADER` / `SHADER_WRITE` to `VERTEX_INPUT` /
+//! `VERTEX_ATTRIBUTE_READ` (see [`VERTEX_INPUT_BARRIER`]).
+
+use super::batch::{Family, PackedBatch, pack};
+use super::context::GpuContext;
+use super::error::{GpuError, GpuResult, vk_error};
+use super::interface::{CurveRecord, DispatchParams, FLAG_WRITE_D1, FLAG_WRITE_D2, Mapping};
+use super::kernels::Outputs;
+use super::memory::GpuBuffer;
+use super::pipelines::Kernel;
+use super::real::Real;
+use super::shaders::{self, Precision};
+use crate::Curve;
+use crate::tessellate::Tessellation;
+use ash::vk;
+use glam::DVec3;
+use gpu_allocator::MemoryLocation;
+use std::collections::HashMap;
+use std::sync::Arc;
+
+/// The barrier between the tessellation's compute writes and a renderer's vertex input
+/// (`srcStageMask`, `srcAccessMask`, `dstStageMask`, `dstAccessMask`).
+pub const VERTEX_INPUT_BARRIER: (
+    vk::PipelineStageFlags,
+    vk::AccessFlags,
+    vk::PipelineStageFlags,
+    vk::AccessFlags,
+) = (
+    vk::PipelineStageFlags::COMPUTE_SHADER,
+    vk::AccessFlags::SHADER_WRITE,
+    vk::PipelineStageFlags::VERTEX_INPUT,
+    vk::AccessFlags::VERTEX_ATTRIBUTE_READ,
+);
+
+/// Number of storage bindings of every kernel (records, controls, knots, three outputs).
+const BINDINGS: u32 = 6;
+
+/// How to tessellate.
+#[derive(Clone, Debug, PartialEq)]
+pub struct TessellateOptions {
+    /// f32 (default) or f64 (needs `shaderFloat64`).
+    pub precision: Precision,
+    /// 0 positions, 1 also first derivatives, 2 also second derivatives.
+    pub derivatives: u8,
+    /// Work-to-invocation mapping; default: [`Tessellator::default_mapping`].
+    pub mapping: Option<Mapping>,
+    /// Largest range bound to one storage descriptor; default and maximum: the device's
+    /// `maxStorageBufferRange`. Smaller values force the chunked path (tests).
+    pub max_binding_bytes: Option<u64>,
+}
+
+impl Default for TessellateOptions {
+    fn default() -> Self {
+        Self {
+            precision: Precision::F32,
+            derivatives: 0,
+            mapping: None,
+            max_binding_bytes: None,
+        }
+    }
+}
+
+/// One dispatch of a job: a run of records of one group whose bound ranges fit the limits.
+#[derive(Clone, Debug)]
+struct Dispatch {
+    pipeline: vk::Pipeline,
+    layout: vk::PipelineLayout,
+    set: vk::DescriptorSet,
+    params: DispatchParams,
+    groups: [u32; 2],
+}
+
+/// A dispatch before its pipeline and descriptor set exist: the group's kernel and degree,
+/// its push constants, and the (offset, range) in bytes bound to each binding.
+struct Plan {
+    family: Family,
+    degree: u32,
+    params: DispatchParams,
+    ranges: [(u64, u64); BINDINGS as usize],
+}
+
+/// A batch on the GPU: inputs, outputs, descriptor sets, and its own command buffer,
+/// fence and timestamp queries for [`Tessellator::submit`]. Dropping it waits for its
+/// submission and frees everything.
+pub struct Job {
+    ctx: Arc<GpuContext>,
+    precision: Precision,
+    derivatives: u8,
+    inputs: Vec<GpuBuffer>,
+    outputs: Vec<GpuBuffer>,
+    readback: Option<GpuBuffer>,
+    pool: vk::DescriptorPool,
+    dispatches: Vec<Dispatch>,
+    command_pool: vk::CommandPool,
+    command_buffer: vk::CommandBuffer,
+    fence: vk::Fence,
+    queries: vk::QueryPool,
+    submitted: bool,
+    /// First vertex of each input curve.
+    pub curve_first: Vec<u32>,
+    /// Vertex count of each input curve.
+    pub curve_count: Vec<u32>,
+    /// Dimension of each input curve.
+    pub dims: Vec<u8>,
+    /// Vertices of the batch.
+    pub total_vertices: u64,
+}
+
+impl Job {
+    /// The positions buffer, `(x, y, z, t)` per vertex; bind it as a vertex buffer.
+    pub fn positions(&self) -> vk::Buffer {
+        self.outputs[0].buffer
+    }
+
+    /// The first-derivative buffer, when requested.
+    pub fn first_derivatives(&self) -> Option<vk::Buffer> {
+        (self.derivatives >= 1).then(|| self.outputs[1].buffer)
+    }
+
+    /// The second-derivative buffer, when requested.
+    pub fn second_derivatives(&self) -> Option<vk::Buffer> {
+        (self.derivatives >= 2).then(|| self.outputs[2].buffer)
+    }
+
+    /// Bytes per output element (16 for f32, 32 for f64).
+    pub fn vertex_stride(&self) -> u64 {
+        match self.precision {
+            Precision::F32 => 16,
+            Precision::F64 => 32,
+        }
+    }
+
+    /// Dispatches the job records (more than one per (kind, degree) group when buffers
+    /// exceed a descriptor's range or the grid limit).
+    pub fn dispatch_count(&self) -> usize {
+        self.dispatches.len()
+    }
+
+    /// Waits up to `timeout_ns` for the last [`Tessellator::submit`]; true when done (or
+    /// never submitted).
+    pub fn wait(&self, timeout_ns: u64) -> GpuResult<bool> {
+        if !self.submitted {
+            return Ok(true);
+        }
+        // SAFETY: the fence belongs to this job's device.
+        match unsafe {
+            self.ctx
+                .device()
+                .wait_for_fences(&[self.fence], true, timeout_ns)
+        } {
+            Ok(()) => Ok(true),
+            Err(vk::Result::TIMEOUT) => Ok(false),
+            Err(e) => Err(vk_error("vkWaitForFences")(e)),
+        }
+    }
+
+    /// Whether the last submission has finished, without blocking.
+    pub fn is_done(&self) -> GpuResult<bool> {
+        if !self.submitted {
+            return Ok(true);
+        }
+        // SAFETY: the fence belongs to this job's device.
+        unsafe { self.ctx.device().get_fence_status(self.fence) }
+            .map_err(vk_error("vkGetFenceStatus"))
+    }
+
+    /// Seconds between the timestamps around the dispatches of the last finished
+    /// submission, if the queue has timestamps.
+    pub fn kernel_seconds(&self) -> GpuResult<Option<f64>> {
+        if !self.submitted || self.ctx.info().timestamp_valid_bits == 0 {
+            return Ok(None);
+        }
+        let mut stamps = [0u64; 2];
+        // SAFETY: both queries were written by the finished submission.
+        unsafe {
+            self.ctx.device().get_query_pool_results(
+                self.queries,
+                0,
+                &mut stamps,
+                vk::QueryResultFlags::TYPE_64 | vk::QueryResultFlags::WAIT,
+            )
+        }
+        .map_err(vk_error("vkGetQueryPoolResults"))?;
+        let ticks = stamps[1].wrapping_sub(stamps[0]) as f64;
+        Ok(Some(ticks * self.ctx.info().timestamp_period as f64 * 1e-9))
+    }
+
+    /// Copies the outputs (read back by the last `submit(.., true)`) into host vectors.
+    pub fn read_back<R: Real>(&self) -> GpuResult<Outputs<R>> {
+        let expected = if R::NAME == "f64" {
+            Precision::F64
+        } else {
+            Precision::F32
+        };
+        if expected != self.precision {
+            return Err(GpuError::Vulkan {
+                call: "read_back: precision does not match the job",
+                result: vk::Result::ERROR_FORMAT_NOT_SUPPORTED,
+            });
+        }
+        self.wait(u64::MAX)?;
+        let staging = self
+            .readback
+            .as_ref()
+            .and_then(|b| b.mapped())
+            .ok_or(GpuError::Vulkan {
+                call: "read_back: the job was not submitted with readback",
+                result: vk::Result::ERROR_INITIALIZATION_FAILED,
+            })?;
+        let n = self.total_vertices as usize;
+        let bytes = n * self.vertex_stride() as usize;
+        let part = |k: usize| -> Vec<[R; 4]> {
+            if k <= self.derivatives as usize {
+                bytemuck::pod_collect_to_vec::<u8, [R; 4]>(&staging[k * bytes..(k + 1) * bytes])
+            } else {
+                Vec::new()
+            }
+        };
+        Ok(Outputs {
+            positions: part(0),
+            first_derivatives: part(1),
+            second_derivatives: part(2),
+        })
+    }
+
+    /// The read-back outputs as a [`Tessellation`] (f64, the parameter of each vertex from
+    /// the kernel's own `t`).
+    pub fn to_tessellation(&self) -> GpuResult<Tessellation> {
+        fn convert<R: Real>(job: &Job) -> GpuResult<Tessellation> {
+            let out = job.read_back::<R>()?;
+            let v3 = |v: &[R; 4]| DVec3::new(v[0].to_f64(), v[1].to_f64(), v[2].to_f64());
+            Ok(Tessellation {
+                dims: job.dims.clone(),
+                first: job.curve_first.iter().map(|&f| f as usize).collect(),
+                count: job.curve_count.iter().map(|&c| c as usize).collect(),
+                params: out.positions.iter().map(|p| p[3].to_f64()).collect(),
+                points: out.positions.iter().map(v3).collect(),
+                d1: out.first_derivatives.iter().map(v3).collect(),
+                d2: out.second_derivatives.iter().map(v3).collect(),
+            })
+        }
+        match self.precision {
+            Precision::F32 => convert::<f32>(self),
+            Precision::F64 => convert::<f64>(self),
+        }
+    }
+}
+
+impl Drop for Job {
+    fn drop(&mut self) {
+        let _ = self.wait(u64::MAX);
+        let ctx = self.ctx.clone();
+        let device = ctx.device();
+        // SAFETY: the job's submission has finished (waited above) and the caller's command
+        // buffers that recorded the job must have completed before the job is dropped (the
+        // documented contract of `record`).
+        unsafe {
+            device.destroy_query_pool(self.queries, None);
+            device.destroy_fence(self.fence, None);
+            device.destroy_command_pool(self.command_pool, None);
+            device.destroy_descriptor_pool(self.pool, None);
+            for b in self
+                .outputs
+                .drain(..)
+                .chain(self.inputs.drain(..))
+                .chain(self.readback.take())
+            {
+                b.destroy(&ctx);
+            }
+        }
+    }
+}
+
+/// The tessellation service on one device.
+pub struct Tessellator {
+    ctx: Arc<GpuContext>,
+    kernels: HashMap<(Family, Precision), Kernel>,
+}
+
+impl Tessellator {
+    /// A tessellator on `ctx` (its own device, or a renderer's through
+    /// [`GpuContext::from_external`]).
+    pub fn new(ctx: Arc<GpuContext>) -> GpuResult<Tessellator> {
+        Ok(Tessellator {
+            ctx,
+            kernels: HashMap::new(),
+        })
+    }
+
+    /// The context.
+    pub fn context(&self) -> &Arc<GpuContext> {
+        &self.ctx
+    }
+
+    /// The mapping measured to be fastest for this kind of device: one invocation per curve
+    /// on CPU devices (lavapipe), one per sample elsewhere.
+    pub fn default_mapping(&self) -> Mapping {
+        if self.ctx.info().is_software() {
+            Mapping::PerCurve
+        } else {
+            Mapping::PerSample
+        }
+    }
+
+    fn kernel(&mut self, family: Family, precision: Precision) -> GpuResult<&mut Kernel> {
+        if !self.kernels.contains_key(&(family, precision)) {
+            let info = match (family, precision) {
+                (Family::Bezier, Precision::F32) => &shaders::BEZIER_F32,
+                (Family::Bezier, Precision::F64) => &shaders::BEZIER_F64,
+                (Family::BSpline, Precision::F32) => &shaders::BSPLINE_F32,
+                (Family::BSpline, Precision::F64) => &shaders::BSPLINE_F64,
+            };
+            let k = Kernel::new(&self.ctx, info)?;
+            self.kernels.insert((family, precision), k);
+        }
+        Ok(self
+            .kernels
+            .get_mut(&(family, precision))
+            .expect("kernel inserted above"))
+    }
+
+    /// Packs and uploads a batch, allocates its outputs, and builds its dispatches.
+    pub fn prepare(
+        &mut self,
+        curves: &[Curve],
+        samples: &[u32],
+        options: &TessellateOptions,
+    ) -> GpuResult<Job> {
+        match options.precision {
+            Precision::F32 => {
+                let batch = pack::<f32>(curves, samples)?;
+                self.prepare_packed(&batch, options)
+            }
+            Precision::F64 => {
+                if !self.ctx.float64_enabled() {
+                    return Err(GpuError::Unsupported {
+                        device: self.ctx.info().name.clone(),
+                        feature: "shaderFloat64 (f64 kernels)",
+                    });
+                }
+                let batch = pack::<f64>(curves, samples)?;
+                self.prepare_packed(&batch, options)
+            }
+        }
+    }
+
+    /// [`Tessellator::prepare`] for a batch packed already.
+    pub fn prepare_packed<R: Real>(
+        &mut self,
+        batch: &PackedBatch<R>,
+        options: &TessellateOptions,
+    ) -> GpuResult<Job> {
+        let precision = if R::NAME == "f64" {
+            Precision::F64
+        } else {
+            Precision::F32
+        };
+        if options.derivatives > 2 {
+            return Err(GpuError::Pack(super::batch::PackError::TooLarge {
+                what: "derivative order",
+                count: options.derivatives as u64,
+                max: 2,
+            }));
+        }
+        let ctx = self.ctx.clone();
+        let info = ctx.info().clone();
+        let mapping = options.mapping.unwrap_or_else(|| self.default_mapping());
+        let limit = options
+            .max_binding_bytes
+            .unwrap_or(info.max_storage_buffer_range)
+            .min(info.max_storage_buffer_range);
+        let align = info.min_storage_buffer_offset_alignment.max(1);
+        let real = std::mem::size_of::<R>() as u64;
+        let vstride = 4 * real;
+        let rstride = std::mem::size_of::<CurveRecord>() as u64;
+
+        // Inputs: host-visible buffers written once.
+        let upload = |name, bytes: &[u8]| -> GpuResult<GpuBuffer> {
+            let mut b = GpuBuffer::new(
+                &ctx,
+                name,
+                bytes.len() as u64,
+                vk::BufferUsageFlags::STORAGE_BUFFER,
+                MemoryLocation::CpuToGpu,
+            )?;
+            if let Some(dst) = b.mapped_mut() {
+                dst[..bytes.len()].copy_from_slice(bytes);
+            }
+            Ok(b)
+        };
+        let records = upload("curve records", bytemuck::cast_slice(&batch.records))?;
+        let controls = upload("control points", bytemuck::cast_slice(&batch.controls))?;
+        let knots = upload("knots", bytemuck::cast_slice(&batch.knots))?;
+
+        // Outputs: device-local, drawable, readable back.
+        let out_usage = vk::BufferUsageFlags::STORAGE_BUFFER
+            | vk::BufferUsageFlags::VERTEX_BUFFER
+            | vk::BufferUsageFlags::TRANSFER_SRC;
+        let out_bytes = batch.total_vertices * vstride;
+        let mut outputs = Vec::with_capacity(3);
+        for (k, name) in ["positions", "first derivatives", "second derivatives"]
+            .into_iter()
+            .enumerate()
+        {
+            let size = if k <= options.derivatives as usize {
+                out_bytes
+            } else {
+                16
+            };
+            outputs.push(GpuBuffer::new(
+                &ctx,
+                name,
+                size,
+                out_usage,
+                MemoryLocation::GpuOnly,
+            )?);
+        }
+
+        // Split every group into dispatches whose bound ranges fit `limit`.
+        let flags = match options.derivatives {
+            0 => 0,
+            1 => FLAG_WRITE_D1,
+            _ => FLAG_WRITE_D1 | FLAG_WRITE_D2,
+        };
+        let base_of = |first: u64, stride: u64| (first * stride / align * align) / stride;
+        let mut plans: Vec<Plan> = Vec::new();
+        for g in &batch.groups {
+            let recs =
+                &batch.records[g.first_record as usize..(g.first_record + g.record_count) as usize];
+            let controls_of = |r: &CurveRecord| match g.family {
+                Family::Bezier => r.span_count as u64 * (g.degree as u64 + 1),
+                Family::BSpline => r.span_count as u64,
+            };
+            let knots_of = |r: &CurveRecord| match g.family {
+                Family::Bezier => r.span_count as u64 + 1,
+                Family::BSpline => r.span_count as u64 + g.degree as u64 + 1,
+            };
+            let mut start = 0usize;
+            while start < recs.len() {
+                let first = &recs[start];
+                let vb = base_of(first.first_vertex as u64, vstride);
+                let cb = base_of(first.first_control as u64, 4 * real);
+                let kb = base_of(first.first_knot as u64, real);
+                let rb = base_of(g.first_record as u64 + start as u64, rstride);
+                let mut end = start;
+                // Largest run from `start` whose ranges all fit (at least one record).
+                while end < recs.len() {
+                    let r = &recs[end];
+                    let v_end = (r.first_vertex as u64 + r.samples as u64 - vb) * vstride;
+                    let c_end = (r.first_control as u64 + controls_of(r) - cb) * 4 * real;
+                    let k_end = (r.first_knot as u64 + knots_of(r) - kb) * real;
+                    let r_end = (g.first_record as u64 + end as u64 + 1 - rb) * rstride;
+                    if v_end.max(c_end).max(k_end).max(r_end) > limit {
+                        break;
+                    }
+                    end += 1;
+                }
+                if end == start {
+                    return Err(GpuError::Pack(super::batch::PackError::TooLarge {
+                        what: "bytes in one curve's output (more than one storage-buffer range)",
+                        count: first.samples as u64 * vstride,
+                        max: limit,
+                    }));
+                }
+                let last = &recs[end - 1];
+                let params = DispatchParams {
+                    first_record: g.first_record + start as u32,
+                    record_count: (end - start) as u32,
+                    flags,
+                    vertex_base: vb as u32,
+                    record_base: rb as u32,
+                    control_base: cb as u32,
+                    knot_base: kb as u32,
+                    reserved: 0,
+                };
+                let v_range = (last.first_vertex as u64 + last.samples as u64 - vb) * vstride;
+                let ranges = [
+                    (
+                        rb * rstride,
+                        (g.first_record as u64 + end as u64 - rb) * rstride,
+                    ),
+                    (
+                        cb * 4 * real,
+                        (last.first_control as u64 + controls_of(last) - cb) * 4 * real,
+                    ),
+                    (
+                        kb * real,
+                        (last.first_knot as u64 + knots_of(last) - kb) * real,
+                    ),
+                    (vb * vstride, v_range),
+                    (vb * vstride, v_range),
+                    (vb * vstride, v_range),
+                ];
+                plans.push(Plan {
+                    family: g.family,
+                    degree: g.degree,
+                    params,
+                    ranges,
+                });
+                start = end;
+            }
+        }
+
+        // Descriptor sets, one per dispatch.
+        let sets_needed = plans.len().max(1) as u32;
+        let sizes = [vk::DescriptorPoolSize {
+            ty: vk::DescriptorType::STORAGE_BUFFER,
+            descriptor_count: sets_needed * BINDINGS,
+        }];
+        let pool_info = vk::DescriptorPoolCreateInfo::default()
+            .max_sets(sets_needed)
+            .pool_sizes(&sizes);
+        // SAFETY: valid create info; destroyed when the job drops.
+        let pool = unsafe { ctx.device().create_descriptor_pool(&pool_info, None) }
+            .map_err(vk_error("vkCreateDescriptorPool"))?;
+        let mut job = Job {
+            ctx: ctx.clone(),
+            precision,
+            derivatives: options.derivatives,
+            inputs: vec![records, controls, knots],
+            outputs,
+            readback: None,
+            pool,
+            dispatches: Vec::with_capacity(plans.len()),
+            command_pool: vk::CommandPool::null(),
+            command_buffer: vk::CommandBuffer::null(),
+            fence: vk::Fence::null(),
+            queries: vk::QueryPool::null(),
+            submitted: false,
+            curve_first: batch
+                .record_of_curve
+                .iter()
+                .map(|&r| batch.records[r as usize].first_vertex)
+                .collect(),
+            curve_count: batch
+                .record_of_curve
+                .iter()
+                .map(|&r| batch.records[r as usize].samples)
+                .collect(),
+            dims: batch.dims.clone(),
+            total_vertices: batch.total_vertices,
+        };
+        let max_x = info.max_compute_work_group_count[0].max(1) as u64;
+        let max_y = info.max_compute_work_group_count[1].max(1) as u64;
+        for Plan {
+            family,
+            degree,
+            params,
+            ranges,
+        } in plans
+        {
+            let kernel = self.kernel(family, precision)?;
+            let pipeline = kernel.pipeline(&ctx, degree, mapping)?;
+            let (layout, set_layout, local) = (
+                kernel.layout,
+                kernel.set_layout,
+                kernel.info.workgroup_size[0].max(1) as u64,
+            );
+            let layouts = [set_layout];
+            let alloc = vk::DescriptorSetAllocateInfo::default()
+                .descriptor_pool(job.pool)
+                .set_layouts(&layouts);
+            // SAFETY: the pool was sized for one set per dispatch.
+            let set = unsafe { ctx.device().allocate_descriptor_sets(&alloc) }
+                .map_err(vk_error("vkAllocateDescriptorSets"))?[0];
+            let buffers = [
+                job.inputs[0].buffer,
+                job.inputs[1].buffer,
+                job.inputs[2].buffer,
+                job.outputs[0].buffer,
+                job.outputs[1].buffer,
+                job.outputs[2].buffer,
+            ];
+            let infos: Vec<[vk::DescriptorBufferInfo; 1]> = (0..BINDINGS as usize)
+                .map(|b| {
+                    let (offset, range) = if b >= 4 && b - 3 > options.derivatives as usize {
+                        (0, 16)
+                    } else {
+                        ranges[b]
+                    };
+                    [vk::DescriptorBufferInfo {
+                        buffer: buffers[b],
+                        offset,
+                        range: range.max(4),
+                    }]
+                })
+                .collect();
+            let writes: Vec<vk::WriteDescriptorSet> = infos
+                .iter()
+                .enumerate()
+                .map(|(b, info)| {
+                    vk::WriteDescriptorSet::default()
+                        .dst_set(set)
+                        .dst_binding(b as u32)
+                        .descriptor_type(vk::DescriptorType::STORAGE_BUFFER)
+                        .buffer_info(info)
+                })
+                .collect();
+            // SAFETY: the set and buffers are valid; ranges lie within the buffers.
+            unsafe { ctx.device().update_descriptor_sets(&writes, &[]) };
+            let items = match mapping {
+                Mapping::PerCurve => params.record_count as u64,
+                Mapping::PerSample => {
+                    let first = &batch.records[params.first_record as usize];
+                    let last =
+                        &batch.records[(params.first_record + params.record_count - 1) as usize];
+                    (last.sample_offset + last.samples - first.sample_offset) as u64
+                }
+            };
+            let groups = items.div_ceil(local);
+            let gx = groups.min(max_x);
+            let gy = groups.div_ceil(gx);
+            if gy > max_y {
+                return Err(GpuError::Pack(super::batch::PackError::TooLarge {
+                    what: "workgroups in one dispatch",
+                    count: groups,
+                    max: max_x * max_y,
+                }));
+            }
+            job.dispatches.push(Dispatch {
+                pipeline,
+                layout,
+                set,
+                params,
+                groups: [gx as u32, gy as u32],
+            });
+        }
+        self.create_submission_objects(&mut job)?;
+        Ok(job)
+    }
+
+    fn create_submission_objects(&self, job: &mut Job) -> GpuResult<()> {
+        let device = self.ctx.device();
+        let (_, family) = self.ctx.queue();
+        let pool_info = vk::CommandPoolCreateInfo::default()
+            .queue_family_index(family)
+            .flags(vk::CommandPoolCreateFlags::RESET_COMMAND_BUFFER);
+        // SAFETY (all three creations): valid create infos; the job destroys them on drop.
+        job.command_pool = unsafe { device.create_command_pool(&pool_info, None) }
+            .map_err(vk_error("vkCreateCommandPool"))?;
+        let alloc = vk::CommandBufferAllocateInfo::default()
+            .command_pool(job.command_pool)
+            .level(vk::CommandBufferLevel::PRIMARY)
+            .command_buffer_count(1);
+        job.command_buffer = unsafe { device.allocate_command_buffers(&alloc) }
+            .map_err(vk_error("vkAllocateCommandBuffers"))?[0];
+        job.fence = unsafe { device.create_fence(&vk::FenceCreateInfo::default(), None) }
+            .map_err(vk_error("vkCreateFence"))?;
+        let q = vk::QueryPoolCreateInfo::default()
+            .query_type(vk::QueryType::TIMESTAMP)
+            .query_count(2);
+        job.queries =
+            unsafe { device.create_query_pool(&q, None) }.map_err(vk_error("vkCreateQueryPool"))?;
+        Ok(())
+    }
+
+    /// Records the job's dispatches into `cmd` (no submit, no barrier after: see
+    /// [`VERTEX_INPUT_BARRIER`]). The inputs were written by the host before this call and
+    /// need no barrier.
+    ///
+    /// # Safety
+    /// `cmd` must be a primary command buffer in the recording state on this context's
+    /// device, from a pool of a compute-capable family; the job must outlive the
+    /// command buffer's execution.
+    pub unsafe fn record(&self, job: &Job, cmd: vk::CommandBuffer) {
+        let device = self.ctx.device();
+        for d in &job.dispatches {
+            // SAFETY: the caller guarantees `cmd` is recording; all handles belong to the job.
+            unsafe {
+                device.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::COMPUTE, d.pipeline);
+                device.cmd_bind_descriptor_sets(
+                    cmd,
+                    vk::PipelineBindPoint::COMPUTE,
+                    d.layout,
+                    0,
+                    &[d.set],
+                    &[],
+                );
+                device.cmd_push_constants(
+                    cmd,
+                    d.layout,
+                    vk::ShaderStageFlags::COMPUTE,
+                    0,
+                    bytemuck::bytes_of(&d.params),
+                );
+                device.cmd_dispatch(cmd, d.groups[0], d.groups[1], 1);
+            }
+        }
+    }
+
+    /// Submits the job on curvetess's queue, with timestamps around the dispatches, and
+    /// with `readback` a copy of the outputs into host memory for [`Job::read_back`].
+    /// Returns at once; wait with [`Job::wait`] or poll with [`Job::is_done`].
+    pub fn submit(&self, job: &mut Job, readback: bool) -> GpuResult<()> {
+        job.wait(u64::MAX)?;
+        let ctx = &self.ctx;
+        let device = ctx.device();
+        let bytes = job.total_vertices * job.vertex_stride();
+        if readback && job.readback.is_none() {
+            let total = bytes * (1 + job.derivatives as u64);
+            job.readback = Some(GpuBuffer::new(
+                ctx,
+                "readback",
+                total,
+                vk::BufferUsageFlags::TRANSFER_DST,
+                MemoryLocation::GpuToCpu,
+            )?);
+        }
+        let cmd = job.command_buffer;
+        let timestamps = ctx.info().timestamp_valid_bits > 0;
+        // SAFETY: the job's previous submission finished (waited above), so its command
+        // buffer and fence may be reset and reused.
+        unsafe {
+            device
+                .reset_fences(&[job.fence])
+                .map_err(vk_error("vkResetFences"))?;
+            device
+                .reset_command_buffer(cmd, vk::CommandBufferResetFlags::empty())
+                .map_err(vk_error("vkResetCommandBuffer"))?;
+            let begin = vk::CommandBufferBeginInfo::default()
+                .flags(vk::CommandBufferUsageFlags::ONE_TIME_SUBMIT);
+            device
+                .begin_command_buffer(cmd, &begin)
+                .map_err(vk_error("vkBeginCommandBuffer"))?;
+            if timestamps {
+                device.cmd_reset_query_pool(cmd, job.queries, 0, 2);
+                device.cmd_write_timestamp(
+                    cmd,
+                    vk::PipelineStageFlags::TOP_OF_PIPE,
+                    job.queries,
+                    0,
+                );
+            }
+            self.record(job, cmd);
+            if timestamps {
+                device.cmd_write_timestamp(
+                    cmd,
+                    vk::PipelineStageFlags::BOTTOM_OF_PIPE,
+                    job.queries,
+                    1,
+                );
+            }
+            if let Some(staging) = &job.readback {
+                let to_transfer = vk::MemoryBarrier::default()
+                    .src_access_mask(vk::AccessFlags::SHADER_WRITE)
+                    .dst_access_mask(vk::AccessFlags::TRANSFER_READ);
+                device.cmd_pipeline_barrier(
+                    cmd,
+                    vk::PipelineStageFlags::COMPUTE_SHADER,
+                    vk::PipelineStageFlags::TRANSFER,
+                    vk::DependencyFlags::empty(),
+                    &[to_transfer],
+                    &[],
+                    &[],
+                );
+                for k in 0..=job.derivatives as usize {
+                    let region = vk::BufferCopy {
+                        src_offset: 0,
+                        dst_offset: k as u64 * bytes,
+                        size: bytes.max(1),
+                    };
+                    if bytes > 0 {
+                        device.cmd_copy_buffer(
+                            cmd,
+                            job.outputs[k].buffer,
+                            staging.buffer,
+                            &[region],
+                        );
+                    }
+                }
+                let to_host = vk::MemoryBarrier::default()
+                    .src_access_mask(vk::AccessFlags::TRANSFER_WRITE)
+                    .dst_access_mask(vk::AccessFlags::HOST_READ);
+                device.cmd_pipeline_barrier(
+                    cmd,
+                    vk::PipelineStageFlags::TRANSFER,
+                    vk::PipelineStageFlags::HOST,
+                    vk::DependencyFlags::empty(),
+                    &[to_host],
+                    &[],
+                    &[],
+                );
+            }
+            device
+                .end_command_buffer(cmd)
+                .map_err(vk_error("vkEndCommandBuffer"))?;
+            let cmds = [cmd];
+            let submit = vk::SubmitInfo::default().command_buffers(&cmds);
+            let (queue, _) = ctx.queue();
+            device
+                .queue_submit(queue, &[submit], job.fence)
+                .map_err(vk_error("vkQueueSubmit"))?;
+        }
+        job.submitted = true;
+        Ok(())
+    }
+
+    /// Tessellates and reads back in one call: prepare, submit, wait.
+    pub fn tessellate(
+        &mut self,
+        curves: &[Curve],
+        samples: &[u32],
+        options: &TessellateOptions,
+    ) -> GpuResult<Tessellation> {
+        let mut job = self.prepare(curves, samples, options)?;
+        self.submit(&mut job, true)?;
+        job.wait(u64::MAX)?;
+        self.check_validation()?;
+        job.to_tessellation()
+    }
+
+    /// With validation on: the messages reported since the last check, as an error.
+    pub fn check_validation(&self) -> GpuResult<()> {
+        let messages = self.ctx.take_validation_messages();
+        if messages.is_empty() {
+            Ok(())
+        } else {
+            Err(GpuError::Validation(messages))
+        }
+    }
+}
+
+impl Drop for Tessellator {
+    fn drop(&mut self) {
+        // SAFETY: jobs hold their own resources; pipelines are only used by command
+        // buffers of jobs, which wait for their submissions when dropped, and jobs recorded
+        // into a caller's command buffer must have completed (the contract of `record`).
+        unsafe {
+            let _ = self.ctx.device().device_wait_idle();
+            for (_, mut k) in self.kernels.drain() {
+                k.destroy(&self.ctx);
+            }
+        }
+    }
+}

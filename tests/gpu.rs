@@ -1,0 +1,481 @@
+//! The GPU kernels on a real Vulkan device (lavapipe in CI), under the validation layer,
+//! against the f64 CPU reference evaluated at the kernel's own parameter t.
+//!
+//! Error bound asserted for every vertex and coordinate (u = 2⁻²⁴ for f32, 2⁻⁵³ for f64):
+//!
+//! `|p_gpu − p(t)| ≤ 8·(n+1)·u·S·κ`
+//!
+//! - `n` the degree, `S` the largest coordinate magnitude of the (projected) control
+//!   points the kernel evaluates: de Casteljau and de Boor are backward stable with error
+//!   about `2n·u·S`, and rounding the control points to f32 adds `u·S`;
+//! - `κ = 1 + W·max|t| / h_min` the parameter conditioning: the kernel forms the local
+//!   parameter `(t − t_i)/(t_{i+1} − t_i)` (or de Boor's ratios) from knots rounded to the
+//!   kernel's precision, an error of about `u·max|t|/h_min` in the local parameter that the
+//!   derivative (at most `2n·S` per unit, `W` times more for rational curves, `W` the weight
+//!   ratio `max w / min w`) turns into position error. `h_min` is the shortest non-empty
+//!   piece or knot span. A (rational) Bézier curve is one piece on [0, 1] whose local
+//!   parameter is t itself: κ = 1, and the bound is the plain `8·(n+1)·u·max|P_i|`.
+//!
+//! Derivatives are checked with the same form, `S` then being the largest coordinate of the
+//! derivative's control points (`n·|Δb|/h`, and for d2 `n(n−1)·|Δ²b|/h²`), times κ once more
+//! for the extra rounded span they divide by, and rational curves by `W` (the quotient
+//! rule).
+//!
+//! No Vulkan device makes these tests fail, never skip.
+
+use curvetess::gpu::interface::Mapping;
+use curvetess::gpu::shaders::Precision;
+use curvetess::gpu::{ContextOptions, GpuContext, TessellateOptions, Tessellator, batch, kernels};
+use curvetess::{Curve, CurveKind};
+use glam::{DVec3, DVec4};
+use std::sync::{Arc, OnceLock};
+
+/// One validated context for the whole test binary (creating instances is slow).
+fn context() -> Arc<GpuContext> {
+    static CTX: OnceLock<Arc<GpuContext>> = OnceLock::new();
+    CTX.get_or_init(|| {
+        let ctx = GpuContext::new(&ContextOptions {
+            device: None,
+            validation: Some(true),
+        })
+        .unwrap_or_else(|e| {
+            panic!("these tests need a Vulkan device (lavapipe: mesa-vulkan-drivers): {e}")
+        });
+        assert!(ctx.validation_enabled());
+        Arc::new(ctx)
+    })
+    .clone()
+}
+
+struct Lcg(u64);
+
+impl Lcg {
+    fn next(&mut self) -> f64 {
+        self.0 = self
+            .0
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        (self.0 >> 11) as f64 / (1u64 << 53) as f64
+    }
+    fn range(&mut self, lo: f64, hi: f64) -> f64 {
+        lo + (hi - lo) * self.next()
+    }
+    fn points(&mut self, n: usize, dim: usize, scale: f64) -> Vec<Vec<f64>> {
+        (0..n)
+            .map(|_| (0..dim).map(|_| self.range(-scale, scale)).collect())
+            .collect()
+    }
+    /// `n` increasing values from `start`, some steps tiny (clustered knots).
+    fn increasing(&mut self, n: usize, start: f64, clustered: bool) -> Vec<f64> {
+        let mut acc = start;
+        (0..n)
+            .map(|_| {
+                let v = acc;
+                acc += if clustered && self.next() < 0.3 {
+                    self.range(1e-3, 2e-3)
+                } else {
+                    self.range(0.2, 1.5)
+                };
+                v
+            })
+            .collect()
+    }
+}
+
+/// A knot vector for `n` control points of degree `p`: clamped or not, with clustered and
+/// repeated interior knots.
+fn knots(r: &mut Lcg, n: usize, p: usize, clamped: bool, clustered: bool) -> Vec<f64> {
+    let start = r.range(-2.0, 2.0);
+    let mut k = r.increasing(n + p + 1, start, clustered);
+    if clamped {
+        let (a, b) = (k[p], k[n]);
+        k.iter_mut().take(p).for_each(|x| *x = a);
+        k.iter_mut().skip(n + 1).for_each(|x| *x = b);
+    }
+    if p >= 2 && n > p + 2 {
+        // A double interior knot.
+        k[p + 2] = k[p + 1];
+    }
+    k
+}
+
+/// Curves of every kind and every degree the kernels take, at several scales, with
+/// coincident points and extreme weights mixed in.
+fn test_curves(seed: u64) -> Vec<Curve> {
+    let mut r = Lcg(seed);
+    let mut out = Vec::new();
+    let scales = [1e-6, 1.0, 1e3, 1e6];
+    for n in 1..=batch::MAX_BEZIER_DEGREE {
+        let dim = 2 + n % 2;
+        let s = scales[n % scales.len()];
+        let mut pts = r.points(n + 1, dim, s);
+        if n % 5 == 0 {
+            pts[1] = pts[0].clone(); // coincident control points
+        }
+        out.push(Curve::bezier(pts.clone()).unwrap());
+        let w: Vec<f64> = (0..=n)
+            .map(|i| {
+                if i % 3 == 0 {
+                    1e-3
+                } else {
+                    10f64.powf(r.range(-3.0, 3.0))
+                }
+            })
+            .collect();
+        out.push(Curve::rational_bezier(pts, w).unwrap());
+    }
+    for p in 1..=batch::MAX_BSPLINE_DEGREE {
+        let dim = 3 - p % 2;
+        let n = p + 1 + (p % 4) * 2;
+        let s = scales[p % scales.len()];
+        let k = knots(&mut r, n, p, p % 2 == 0, p % 3 == 0);
+        out.push(Curve::bspline(p, k.clone(), r.points(n, dim, s)).unwrap());
+        let w: Vec<f64> = (0..n).map(|_| 10f64.powf(r.range(-3.0, 3.0))).collect();
+        out.push(Curve::nurbs(p, k, r.points(n, dim, s), w).unwrap());
+    }
+    for m in 2..8 {
+        let dim = 2 + m % 2;
+        let start = r.range(-3.0, 3.0);
+        let params = r.increasing(m, start, m % 2 == 0);
+        out.push(
+            Curve::hermite(
+                params.clone(),
+                r.points(m, dim, 10.0),
+                r.points(m, dim, 10.0),
+            )
+            .unwrap(),
+        );
+        out.push(Curve::lagrange(r.increasing(m, 0.0, false), r.points(m, dim, 10.0)).unwrap());
+        out.push(Curve::catmull_rom(r.points(m + 1, dim, 10.0), [0.0, 0.5, 1.0][m % 3]).unwrap());
+        let a = r.range(-2.0, 0.0);
+        out.push(Curve::polynomial(r.points(m, dim, 3.0), [a, a + r.range(0.5, 3.0)]).unwrap());
+    }
+    // The Bézier form of a B-spline above the de Boor kernel's degree limit.
+    out.push(Curve::bspline(20, knots(&mut r, 24, 20, true, false), r.points(24, 2, 1.0)).unwrap());
+    out
+}
+
+/// Bound data of one curve: (degree, S for positions, S for d1, S for d2, κ, weight ratio).
+fn bound_data(curve: &Curve) -> (usize, f64, f64, f64, f64, f64) {
+    let pieces = curve.to_bezier_pieces();
+    let (mut s0, mut s1, mut s2) = (0.0f64, 0.0f64, 0.0f64);
+    let project = |h: &DVec4| h.truncate() / h.w;
+    let mut n = 1;
+    let mut h_min = f64::INFINITY;
+    for (piece, w) in pieces.pieces.iter().zip(pieces.breaks.windows(2)) {
+        let h = w[1] - w[0];
+        h_min = h_min.min(h);
+        n = piece.len() - 1;
+        let pts: Vec<DVec3> = piece.iter().map(project).collect();
+        for p in &pts {
+            s0 = s0.max(p.abs().max_element());
+        }
+        for d in pts.windows(2) {
+            s1 = s1.max(((d[1] - d[0]) * n as f64 / h).abs().max_element());
+        }
+        for d in pts.windows(3) {
+            s2 = s2.max(
+                ((d[2] - d[1] * 2.0 + d[0]) * (n * n.saturating_sub(1)) as f64 / (h * h))
+                    .abs()
+                    .max_element(),
+            );
+        }
+    }
+    if let Some(k) = curve.knots() {
+        // de Boor's ratios divide by knot spans.
+        for w in k.windows(2) {
+            if w[1] > w[0] {
+                h_min = h_min.min(w[1] - w[0]);
+            }
+        }
+    }
+    let (a, b) = curve.domain();
+    let ratio = curve.weights().map_or(1.0, |w| {
+        let (lo, hi) = w.iter().fold((f64::INFINITY, 0.0f64), |(lo, hi), &x| {
+            (lo.min(x), hi.max(x))
+        });
+        hi / lo
+    });
+    // A rational curve moves up to `ratio` times faster per unit of local parameter than its
+    // control polygon (R'(0) = n·(w1/w0)·(b1 − b0)), so parameter rounding costs that much more.
+    // A single piece on [0, 1] takes t itself as local parameter: no conditioning term.
+    let single_unit_piece = pieces.breaks == [0.0, 1.0] && curve.knots().is_none();
+    let kappa = if single_unit_piece {
+        1.0
+    } else {
+        1.0 + ratio * a.abs().max(b.abs()).max(1.0) / h_min
+    };
+    (n, s0, s1, s2, kappa, ratio)
+}
+
+struct Worst {
+    ratio: [f64; 3],
+}
+
+/// Tessellates on the GPU and checks every vertex against the reference; returns the worst
+/// error / bound ratio for positions, d1, d2.
+fn check(
+    curves: &[Curve],
+    samples: &[u32],
+    precision: Precision,
+    mapping: Mapping,
+    derivatives: u8,
+) -> Worst {
+    let ctx = context();
+    let mut tess = Tessellator::new(ctx).unwrap();
+    let options = TessellateOptions {
+        precision,
+        derivatives,
+        mapping: Some(mapping),
+        max_binding_bytes: None,
+    };
+    let out = tess.tessellate(curves, samples, &options).unwrap();
+    let u = match precision {
+        Precision::F32 => 2f64.powi(-24),
+        Precision::F64 => 2f64.powi(-53),
+    };
+    let mut worst = Worst { ratio: [0.0; 3] };
+    for (i, c) in curves.iter().enumerate() {
+        let (n, s0, s1, s2, kappa, weights) = bound_data(c);
+        let base = 8.0 * (n as f64 + 1.0) * u * kappa;
+        let bounds = [
+            base * s0,
+            base * kappa * weights * s1.max(s0),
+            base * kappa * kappa * weights * weights * s2.max(s1).max(s0),
+        ];
+        assert_eq!(out.count[i], samples[i] as usize);
+        for v in out.range(i) {
+            let t = out.params[v];
+            // t lies in the domain up to the rounding of its ends to the kernel's precision.
+            let (a, b) = c.domain();
+            let slack = 2.0 * u * a.abs().max(b.abs());
+            assert!(
+                t >= a - slack && t <= b + slack,
+                "curves[{i}]: t = {t} outside [{a}, {b}]"
+            );
+            let d = c.eval_derivs(t);
+            let got = [
+                Some(out.points[v]),
+                out.d1.get(v).copied(),
+                out.d2.get(v).copied(),
+            ];
+            let want = [d.point, d.d1, d.d2];
+            for k in 0..3 {
+                let Some(g) = got[k] else { continue };
+                let err = (g - want[k]).abs().max_element();
+                let ratio = err / bounds[k];
+                worst.ratio[k] = worst.ratio[k].max(ratio);
+                assert!(
+                    err <= bounds[k],
+                    "curves[{i}] ({}, degree {n}) {precision:?} {mapping:?} {}: |{g:?} − {:?}| = {err:e} > bound {:e} at t = {t}",
+                    c.kind(),
+                    ["point", "d1", "d2"][k],
+                    want[k],
+                    bounds[k]
+                );
+            }
+        }
+    }
+    worst
+}
+
+#[test]
+fn every_kind_and_degree_within_the_f32_bound_both_mappings() {
+    let curves = test_curves(1);
+    let samples: Vec<u32> = (0..curves.len())
+        .map(|i| 17 + (i as u32 * 7) % 50)
+        .collect();
+    for mapping in [Mapping::PerCurve, Mapping::PerSample] {
+        let w = check(&curves, &samples, Precision::F32, mapping, 2);
+        println!(
+            "f32 {mapping:?}: worst error/bound point {:.3} d1 {:.3} d2 {:.3}",
+            w.ratio[0], w.ratio[1], w.ratio[2]
+        );
+    }
+}
+
+#[test]
+fn every_kind_and_degree_within_the_f64_bound() {
+    let curves = test_curves(2);
+    let samples: Vec<u32> = (0..curves.len()).map(|i| 9 + (i as u32 * 5) % 40).collect();
+    for mapping in [Mapping::PerCurve, Mapping::PerSample] {
+        let w = check(&curves, &samples, Precision::F64, mapping, 2);
+        println!(
+            "f64 {mapping:?}: worst error/bound point {:.3} d1 {:.3} d2 {:.3}",
+            w.ratio[0], w.ratio[1], w.ratio[2]
+        );
+    }
+}
+
+#[test]
+fn gpu_matches_its_cpu_counterpart() {
+    // Same inputs, same arithmetic: the kernels and src/gpu/kernels.rs agree to a few ulps
+    // (only fused multiply-adds may differ).
+    let curves = test_curves(3);
+    let samples: Vec<u32> = (0..curves.len()).map(|i| 5 + i as u32 % 30).collect();
+    let packed = batch::pack::<f32>(&curves, &samples).unwrap();
+    let cpu = kernels::run_batch(&packed, 2);
+    let mut tess = Tessellator::new(context()).unwrap();
+    let mut job = tess
+        .prepare_packed(
+            &packed,
+            &TessellateOptions {
+                derivatives: 2,
+                ..Default::default()
+            },
+        )
+        .unwrap();
+    tess.submit(&mut job, true).unwrap();
+    let gpu = job.read_back::<f32>().unwrap();
+    tess.check_validation().unwrap();
+    let ulps = |a: f32, b: f32| {
+        let scale = a.abs().max(b.abs()).max(f32::MIN_POSITIVE);
+        ((a - b).abs() / (scale * f32::EPSILON)) as f64
+    };
+    let mut worst = 0.0f64;
+    for (c, g) in cpu.positions.iter().zip(&gpu.positions) {
+        assert_eq!(c[3], g[3], "the parameter t is computed identically");
+        for k in 0..3 {
+            worst = worst.max(ulps(c[k], g[k]).min(1e9));
+        }
+    }
+    println!("worst position difference: {worst} ulps");
+    // Cancellation can make the relative difference of a small coordinate large; bound it
+    // against the curve's scale instead.
+    for (i, c) in curves.iter().enumerate() {
+        let (_, s0, _, _, kappa, _) = bound_data(c);
+        let r = packed.records[packed.record_of_curve[i] as usize];
+        for v in r.first_vertex..r.first_vertex + r.samples {
+            let (a, b) = (cpu.positions[v as usize], gpu.positions[v as usize]);
+            for k in 0..3 {
+                assert!(
+                    ((a[k] - b[k]).abs() as f64) <= 16.0 * f32::EPSILON as f64 * s0 * kappa,
+                    "curves[{i}] vertex {v}: cpu {a:?} gpu {b:?}"
+                );
+            }
+        }
+    }
+}
+
+#[test]
+fn chunked_output_above_256_mib() {
+    // 2.2 M vertices of 16 bytes per output buffer: positions and both derivatives are
+    // 3 × 35 MB here; binding ranges are limited to 8 MiB to force many chunks, and one run
+    // without the limit writes more than 256 MiB of positions.
+    let ctx = context();
+    let mut r = Lcg(9);
+    let curves: Vec<Curve> = (0..2000)
+        .map(|i| match i % 3 {
+            0 => Curve::bezier(r.points(4, 3, 1.0)).unwrap(),
+            1 => Curve::bspline(3, knots(&mut r, 8, 3, true, false), r.points(8, 3, 1.0)).unwrap(),
+            _ => Curve::catmull_rom(r.points(6, 2, 1.0), 0.5).unwrap(),
+        })
+        .collect();
+    let samples = vec![1100u32; curves.len()];
+    let mut tess = Tessellator::new(ctx.clone()).unwrap();
+    let options = TessellateOptions {
+        derivatives: 2,
+        max_binding_bytes: Some(8 << 20),
+        ..Default::default()
+    };
+    let mut job = tess.prepare(&curves, &samples, &options).unwrap();
+    assert!(
+        job.dispatch_count() >= 6,
+        "only {} dispatches",
+        job.dispatch_count()
+    );
+    tess.submit(&mut job, true).unwrap();
+    let out = job.to_tessellation().unwrap();
+    tess.check_validation().unwrap();
+    for (i, c) in curves.iter().enumerate().step_by(97) {
+        for v in out.range(i).step_by(101) {
+            let d = c.eval_derivs(out.params[v]);
+            assert!(
+                (d.point - out.points[v]).abs().max_element() < 1e-5,
+                "curves[{i}]"
+            );
+        }
+    }
+
+    // More than 256 MiB of positions through the device's own limit (128 MiB on lavapipe).
+    let big_samples = vec![8500u32; curves.len()];
+    let mut job = tess
+        .prepare(&curves, &big_samples, &TessellateOptions::default())
+        .unwrap();
+    let bytes = job.total_vertices * job.vertex_stride();
+    assert!(bytes > 256 << 20, "{bytes} bytes");
+    if ctx.info().max_storage_buffer_range < bytes {
+        assert!(job.dispatch_count() > 3);
+    }
+    tess.submit(&mut job, true).unwrap();
+    let out = job.read_back::<f32>().unwrap();
+    tess.check_validation().unwrap();
+    // Samples from every chunk: every curve, first, middle and last vertex.
+    for (i, c) in curves.iter().enumerate() {
+        let first = job.curve_first[i] as usize;
+        for k in [0, 4249, 8499] {
+            let p = out.positions[first + k];
+            let want = c.eval(p[3] as f64);
+            let got = DVec3::new(p[0] as f64, p[1] as f64, p[2] as f64);
+            assert!(
+                (got - want).abs().max_element() < 1e-5,
+                "curves[{i}] vertex {k}: {got:?} vs {want:?}"
+            );
+        }
+    }
+}
+
+#[test]
+fn kernels_reject_what_they_cannot_evaluate() {
+    let mut tess = Tessellator::new(context()).unwrap();
+    let huge = Curve::bezier((0..40).map(|i| vec![i as f64, 0.0]).collect()).unwrap();
+    let e = tess
+        .prepare(&[huge], &[8], &TessellateOptions::default())
+        .err()
+        .unwrap();
+    assert_eq!(
+        e.to_string(),
+        "curves[0] (bezier): degree 39 is above the GPU limit of 31 (use the cpu backend)"
+    );
+    let far = Curve::bezier(vec![vec![0.0, 0.0], vec![1e39, 1.0]]).unwrap();
+    let e = tess
+        .prepare(
+            std::slice::from_ref(&far),
+            &[8],
+            &TessellateOptions::default(),
+        )
+        .err()
+        .unwrap();
+    assert!(e.to_string().contains("does not fit in f32"), "{e}");
+    assert!(
+        tess.prepare(
+            &[far],
+            &[8],
+            &TessellateOptions {
+                precision: Precision::F64,
+                ..Default::default()
+            }
+        )
+        .is_ok()
+    );
+    let close_knots = Curve::bspline(
+        1,
+        vec![0.0, 0.0, 1.0, 1.0 + 1e-12, 2.0, 2.0],
+        vec![vec![0.0, 0.0]; 4],
+    )
+    .unwrap();
+    let e = tess
+        .prepare(&[close_knots], &[8], &TessellateOptions::default())
+        .err()
+        .unwrap();
+    assert!(e.to_string().contains("coincide in f32"), "{e}");
+    tess.check_validation().unwrap();
+}
+
+#[test]
+fn kind_coverage_of_the_test_set() {
+    let curves = test_curves(1);
+    for kind in CurveKind::ALL {
+        assert!(curves.iter().any(|c| c.kind() == kind), "{kind}");
+    }
+}
