@@ -479,3 +479,31 @@ fn kind_coverage_of_the_test_set() {
         assert!(curves.iter().any(|c| c.kind() == kind), "{kind}");
     }
 }
+
+#[test]
+fn the_validation_layer_reports_into_the_tests() {
+    // A deliberately invalid call (a zero-sized buffer) must surface as a message, or the
+    // clean runs above would prove nothing.
+    let ctx = GpuContext::new(&ContextOptions {
+        device: None,
+        validation: Some(true),
+    })
+    .unwrap();
+    let info = ash::vk::BufferCreateInfo::default()
+        .size(0)
+        .usage(ash::vk::BufferUsageFlags::STORAGE_BUFFER);
+    // SAFETY: the call is invalid on purpose; the layer reports it before the driver sees
+    // it, and the buffer (if any) is destroyed right away.
+    unsafe {
+        if let Ok(b) = ctx.device().create_buffer(&info, None) {
+            ctx.device().destroy_buffer(b, None);
+        }
+    }
+    let messages = ctx.take_validation_messages();
+    assert!(
+        messages
+            .iter()
+            .any(|m| m.contains("VUID-VkBufferCreateInfo-size")),
+        "{messages:?}"
+    );
+}

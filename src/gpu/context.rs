@@ -283,17 +283,35 @@ impl GpuContext {
             Vec::new()
         };
         let extensions = if validation {
-            vec![ash::ext::debug_utils::NAME.as_ptr()]
+            vec![
+                ash::ext::debug_utils::NAME.as_ptr(),
+                ash::ext::validation_features::NAME.as_ptr(),
+            ]
         } else {
             Vec::new()
         };
-        let info = vk::InstanceCreateInfo::default()
+        // With validation, synchronization validation too (hazards between dispatches,
+        // copies and host access).
+        let enables = [vk::ValidationFeatureEnableEXT::SYNCHRONIZATION_VALIDATION];
+        let mut features =
+            vk::ValidationFeaturesEXT::default().enabled_validation_features(&enables);
+        let mut info = vk::InstanceCreateInfo::default()
             .application_info(&app)
             .enabled_layer_names(&layers)
             .enabled_extension_names(&extensions);
+        if validation {
+            info = info.push_next(&mut features);
+        }
         // SAFETY: valid create info with static strings; destroyed in Drop (or below on error).
-        let instance =
-            unsafe { entry.create_instance(&info, None) }.map_err(vk_error("vkCreateInstance"))?;
+        let instance = unsafe { entry.create_instance(&info, None) }.map_err(|e| match e {
+            vk::Result::ERROR_LAYER_NOT_PRESENT | vk::Result::ERROR_EXTENSION_NOT_PRESENT => {
+                GpuError::Unsupported {
+                    device: "the Vulkan loader".into(),
+                    feature: "VK_LAYER_KHRONOS_validation (install vulkan-validationlayers)",
+                }
+            }
+            e => vk_error("vkCreateInstance")(e),
+        })?;
         let mut guard = InstanceGuard {
             instance: Some(instance),
             messenger: None,

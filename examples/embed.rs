@@ -1,0 +1,247 @@
+//! Embedding curvetess in a renderer that owns its Vulkan device.
+//!
+//! The "renderer" here creates its own instance, device, queue and command buffer, lends
+//! them to curvetess through [`GpuContext::from_external`], records the tessellation into
+//! its own command buffer, adds the barrier a vertex-input stage would need, copies the
+//! positions into its own host-visible buffer and checks a few vertices. It draws nothing,
+//! and uses only curvetess's public embedding API. Run: `cargo run --example embed`.
+
+use ash::vk;
+use curvetess::Curve;
+use curvetess::gpu::context::ExternalHandles;
+use curvetess::gpu::tessellator::VERTEX_INPUT_BARRIER;
+use curvetess::gpu::{GpuContext, TessellateOptions, Tessellator};
+use std::error::Error;
+use std::sync::Arc;
+
+/// The renderer's own Vulkan objects.
+struct Renderer {
+    entry: ash::Entry,
+    instance: ash::Instance,
+    physical: vk::PhysicalDevice,
+    device: ash::Device,
+    family: u32,
+    queue: vk::Queue,
+    pool: vk::CommandPool,
+}
+
+impl Renderer {
+    fn new() -> Result<Renderer, Box<dyn Error>> {
+        // SAFETY: loading the system loader; every object below is destroyed in Drop.
+        unsafe {
+            let entry = ash::Entry::load()?;
+            let app = vk::ApplicationInfo::default().api_version(vk::API_VERSION_1_2);
+            let instance = entry.create_instance(
+                &vk::InstanceCreateInfo::default().application_info(&app),
+                None,
+            )?;
+            let physical = *instance
+                .enumerate_physical_devices()?
+                .first()
+                .ok_or("no Vulkan device")?;
+            let family = instance
+                .get_physical_device_queue_family_properties(physical)
+                .iter()
+                .position(|f| {
+                    f.queue_flags
+                        .contains(vk::QueueFlags::COMPUTE | vk::QueueFlags::GRAPHICS)
+                })
+                .ok_or("no graphics+compute queue")? as u32;
+            let priorities = [1.0];
+            let queues = [vk::DeviceQueueCreateInfo::default()
+                .queue_family_index(family)
+                .queue_priorities(&priorities)];
+            let device = instance.create_device(
+                physical,
+                &vk::DeviceCreateInfo::default().queue_create_infos(&queues),
+                None,
+            )?;
+            let queue = device.get_device_queue(family, 0);
+            let pool = device.create_command_pool(
+                &vk::CommandPoolCreateInfo::default().queue_family_index(family),
+                None,
+            )?;
+            Ok(Renderer {
+                entry,
+                instance,
+                physical,
+                device,
+                family,
+                queue,
+                pool,
+            })
+        }
+    }
+
+    /// A host-visible buffer (the renderer's own allocation, without gpu-allocator).
+    fn host_buffer(&self, size: u64) -> Result<(vk::Buffer, vk::DeviceMemory), Box<dyn Error>> {
+        // SAFETY: plain creation and binding on the renderer's device; freed by the caller.
+        unsafe {
+            let buffer = self.device.create_buffer(
+                &vk::BufferCreateInfo::default()
+                    .size(size)
+                    .usage(vk::BufferUsageFlags::TRANSFER_DST),
+                None,
+            )?;
+            let req = self.device.get_buffer_memory_requirements(buffer);
+            let props = self
+                .instance
+                .get_physical_device_memory_properties(self.physical);
+            let wanted =
+                vk::MemoryPropertyFlags::HOST_VISIBLE | vk::MemoryPropertyFlags::HOST_COHERENT;
+            let index = (0..props.memory_type_count)
+                .find(|&i| {
+                    req.memory_type_bits & (1 << i) != 0
+                        && props.memory_types[i as usize]
+                            .property_flags
+                            .contains(wanted)
+                })
+                .ok_or("no host-visible memory")?;
+            let memory = self.device.allocate_memory(
+                &vk::MemoryAllocateInfo::default()
+                    .allocation_size(req.size)
+                    .memory_type_index(index),
+                None,
+            )?;
+            self.device.bind_buffer_memory(buffer, memory, 0)?;
+            Ok((buffer, memory))
+        }
+    }
+}
+
+impl Drop for Renderer {
+    fn drop(&mut self) {
+        // SAFETY: the device is idle (waited for below) and nothing else uses these objects.
+        unsafe {
+            let _ = self.device.device_wait_idle();
+            self.device.destroy_command_pool(self.pool, None);
+            self.device.destroy_device(None);
+            self.instance.destroy_instance(None);
+        }
+    }
+}
+
+fn main() -> Result<(), Box<dyn Error>> {
+    let renderer = Renderer::new()?;
+    // Lend the renderer's handles; curvetess destroys none of them.
+    let handles = ExternalHandles {
+        entry: renderer.entry.clone(),
+        instance: renderer.instance.clone(),
+        physical_device: renderer.physical,
+        device: renderer.device.clone(),
+        queue_family: renderer.family,
+        queue: renderer.queue,
+        allocator: None,
+    };
+    // SAFETY: the handles are valid and outlive the context (it is dropped before `renderer`).
+    let ctx = Arc::new(unsafe { GpuContext::from_external(handles, false)? });
+    let mut tess = Tessellator::new(ctx)?;
+
+    let curves = vec![
+        Curve::bezier(vec![
+            vec![0.0, 0.0],
+            vec![1.0, 2.0],
+            vec![3.0, 2.0],
+            vec![4.0, 0.0],
+        ])?,
+        Curve::nurbs(
+            2,
+            vec![0.0, 0.0, 0.0, 1.0, 1.0, 1.0],
+            vec![vec![1.0, 0.0], vec![1.0, 1.0], vec![0.0, 1.0]],
+            vec![1.0, std::f64::consts::FRAC_1_SQRT_2, 1.0],
+        )?,
+    ];
+    let samples = [33, 65];
+    let job = tess.prepare(&curves, &samples, &TessellateOptions::default())?;
+    let bytes = job.total_vertices * job.vertex_stride();
+    let (staging, memory) = renderer.host_buffer(bytes)?;
+
+    // SAFETY: the renderer's command buffer records curvetess's dispatches, the documented
+    // barrier, and a copy; the job and buffers outlive the submission (waited for below).
+    unsafe {
+        let device = &renderer.device;
+        let alloc = vk::CommandBufferAllocateInfo::default()
+            .command_pool(renderer.pool)
+            .level(vk::CommandBufferLevel::PRIMARY)
+            .command_buffer_count(1);
+        let cmd = device.allocate_command_buffers(&alloc)?[0];
+        device.begin_command_buffer(cmd, &vk::CommandBufferBeginInfo::default())?;
+        tess.record(&job, cmd);
+        // Before drawing job.positions() as a vertex buffer, a renderer inserts:
+        let (src_stage, src_access, dst_stage, dst_access) = VERTEX_INPUT_BARRIER;
+        let to_vertex = vk::MemoryBarrier::default()
+            .src_access_mask(src_access)
+            .dst_access_mask(dst_access | vk::AccessFlags::TRANSFER_READ);
+        device.cmd_pipeline_barrier(
+            cmd,
+            src_stage,
+            dst_stage | vk::PipelineStageFlags::TRANSFER,
+            vk::DependencyFlags::empty(),
+            &[to_vertex],
+            &[],
+            &[],
+        );
+        // Here it copies the positions to look at them instead of drawing.
+        device.cmd_copy_buffer(
+            cmd,
+            job.positions(),
+            staging,
+            &[vk::BufferCopy {
+                src_offset: 0,
+                dst_offset: 0,
+                size: bytes,
+            }],
+        );
+        let to_host = vk::MemoryBarrier::default()
+            .src_access_mask(vk::AccessFlags::TRANSFER_WRITE)
+            .dst_access_mask(vk::AccessFlags::HOST_READ);
+        device.cmd_pipeline_barrier(
+            cmd,
+            vk::PipelineStageFlags::TRANSFER,
+            vk::PipelineStageFlags::HOST,
+            vk::DependencyFlags::empty(),
+            &[to_host],
+            &[],
+            &[],
+        );
+        device.end_command_buffer(cmd)?;
+        let fence = device.create_fence(&vk::FenceCreateInfo::default(), None)?;
+        let cmds = [cmd];
+        device.queue_submit(
+            renderer.queue,
+            &[vk::SubmitInfo::default().command_buffers(&cmds)],
+            fence,
+        )?;
+        device.wait_for_fences(&[fence], true, u64::MAX)?;
+        device.destroy_fence(fence, None);
+
+        let mapped =
+            device.map_memory(memory, 0, bytes, vk::MemoryMapFlags::empty())? as *const [f32; 4];
+        let positions = std::slice::from_raw_parts(mapped, job.total_vertices as usize);
+        for (i, curve) in curves.iter().enumerate() {
+            let first = job.curve_first[i] as usize;
+            let count = job.curve_count[i] as usize;
+            let mut worst = 0.0f64;
+            for p in &positions[first..first + count] {
+                let want = curve.eval(p[3] as f64);
+                worst = worst.max(
+                    (want.x - p[0] as f64)
+                        .abs()
+                        .max((want.y - p[1] as f64).abs()),
+                );
+            }
+            println!(
+                "curve {i} ({}): {count} vertices from {first}, largest difference to the f64 reference {worst:.2e}",
+                curve.kind()
+            );
+            assert!(worst < 1e-5);
+        }
+        device.unmap_memory(memory);
+        device.destroy_buffer(staging, None);
+        device.free_memory(memory, None);
+    }
+    // curvetess's objects go first; the renderer's device after.
+    drop(job);
+    drop(tess);
+    Ok(())
+}
