@@ -13,6 +13,7 @@
 //! assert_eq!(out.points[1].y, 1.0);
 //! ```
 
+pub mod adaptive;
 pub mod cpu;
 pub mod error;
 pub mod gpu;

@@ -507,3 +507,46 @@ fn the_validation_layer_reports_into_the_tests() {
         "{messages:?}"
     );
 }
+
+#[test]
+fn long_curves_are_complete_on_every_mapping() {
+    // lavapipe silently ends loops once an invocation has run 65535 loop iterations; a
+    // curve of 200,000 samples must still be complete (every vertex on the curve, in
+    // order), for low and high degrees, on both mappings.
+    let mut r = Lcg(11);
+    let curves = vec![
+        Curve::bezier(r.points(4, 2, 1.0)).unwrap(),
+        Curve::bezier(r.points(32, 3, 1.0)).unwrap(),
+        Curve::bspline(3, knots(&mut r, 9, 3, true, false), r.points(9, 2, 1.0)).unwrap(),
+        Curve::bspline(15, knots(&mut r, 20, 15, true, false), r.points(20, 3, 1.0)).unwrap(),
+    ];
+    let samples = vec![200_000u32; curves.len()];
+    let mut tess = Tessellator::new(context()).unwrap();
+    for mapping in [Mapping::PerCurve, Mapping::PerSample] {
+        let options = TessellateOptions {
+            mapping: Some(mapping),
+            ..Default::default()
+        };
+        let out = tess.tessellate(&curves, &samples, &options).unwrap();
+        for (i, c) in curves.iter().enumerate() {
+            let range = out.range(i);
+            let (a, b) = c.domain();
+            // Every 13th vertex and the last hundred: a truncated loop leaves long runs wrong.
+            for v in range.clone().step_by(13).chain(range.end - 100..range.end) {
+                let expected_t = a + (b - a) * (v - range.start) as f64 / 199_999.0;
+                assert!(
+                    (out.params[v] - expected_t).abs() <= 1e-6 * (1.0 + b.abs()),
+                    "curves[{i}] {mapping:?} vertex {}: t = {}",
+                    v - range.start,
+                    out.params[v]
+                );
+                let err = (c.eval(out.params[v]) - out.points[v]).abs().max_element();
+                assert!(
+                    err < 1e-4,
+                    "curves[{i}] {mapping:?} vertex {}: off by {err}",
+                    v - range.start
+                );
+            }
+        }
+    }
+}

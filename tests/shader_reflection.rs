@@ -37,7 +37,7 @@ fn curve_record_fields() -> Vec<Field> {
         first_vertex,
         sample_offset,
         flags,
-        reserved,
+        curve,
     })
 }
 
@@ -50,7 +50,7 @@ fn dispatch_params_fields() -> Vec<Field> {
         record_base,
         control_base,
         knot_base,
-        reserved,
+        max_vertices,
     })
 }
 
@@ -121,6 +121,36 @@ fn kernels() -> impl Iterator<Item = &'static ShaderModuleInfo> {
     ALL.iter().filter(|m| m.stage == ShaderStage::Compute)
 }
 
+/// The uniform tessellation kernels (bindings 0–5: records, controls, knots, 3 outputs).
+fn uniform_kernels() -> impl Iterator<Item = &'static ShaderModuleInfo> {
+    kernels().filter(|m| m.source == "shaders/bezier.comp" || m.source == "shaders/bspline.comp")
+}
+
+/// Kernels that read curve records: the uniform ones and the adaptive one.
+fn record_kernels() -> impl Iterator<Item = &'static ShaderModuleInfo> {
+    kernels().filter(|m| {
+        [
+            "shaders/bezier.comp",
+            "shaders/bspline.comp",
+            "shaders/adaptive.comp",
+        ]
+        .contains(&m.source)
+    })
+}
+
+/// Kernels whose push constants are DispatchParams.
+fn dispatch_kernels() -> impl Iterator<Item = &'static ShaderModuleInfo> {
+    kernels().filter(|m| {
+        [
+            "shaders/bezier.comp",
+            "shaders/bspline.comp",
+            "shaders/adaptive.comp",
+            "shaders/scan.comp",
+        ]
+        .contains(&m.source)
+    })
+}
+
 #[test]
 fn table_lists_both_precisions_of_every_kernel() {
     assert!(
@@ -178,7 +208,12 @@ fn every_module_is_spirv_1_5() {
 #[test]
 fn curve_record_matches_rust() {
     let rust = curve_record_fields();
-    for module in kernels() {
+    assert_eq!(
+        record_kernels().count(),
+        6,
+        "bezier, bspline, adaptive in f32 and f64"
+    );
+    for module in record_kernels() {
         assert_layout(module, "CurveRecord", size_of::<CurveRecord>(), &rust);
     }
 }
@@ -186,7 +221,7 @@ fn curve_record_matches_rust() {
 #[test]
 fn dispatch_params_match_rust_and_fill_the_push_constants() {
     let rust = dispatch_params_fields();
-    for module in kernels() {
+    for module in dispatch_kernels() {
         assert_layout(module, "DispatchParams", size_of::<DispatchParams>(), &rust);
         assert_eq!(
             module.push_constant_size as usize,
@@ -208,7 +243,7 @@ fn kernels_bind_inputs_read_only_and_outputs_read_write() {
         (4, StorageReadWrite),
         (5, StorageReadWrite),
     ];
-    for module in kernels() {
+    for module in uniform_kernels() {
         for (binding, kind) in expected {
             let info = module
                 .binding(0, binding)
@@ -230,7 +265,7 @@ fn kernels_bind_inputs_read_only_and_outputs_read_write() {
 
 #[test]
 fn record_stride_is_the_rust_record_size() {
-    for module in kernels() {
+    for module in record_kernels() {
         let records = module.binding(0, 0).unwrap();
         let array = records.array.expect("records are a runtime array");
         assert_eq!(array.element, "CurveRecord", "{}", module.name);
@@ -247,7 +282,7 @@ fn record_stride_is_the_rust_record_size() {
 
 #[test]
 fn real_buffers_follow_the_precision() {
-    for module in kernels() {
+    for module in uniform_kernels() {
         let (real, stride) = match module.precision {
             Precision::F32 => ("f32", 4),
             Precision::F64 => ("f64", 8),
@@ -288,11 +323,71 @@ fn real_buffers_follow_the_precision() {
 
 #[test]
 fn spec_constant_ids_match_the_interface() {
-    for module in kernels() {
+    for module in dispatch_kernels() {
+        let id = |name| module.spec_constant(name).map(|c| c.id);
+        // Every declared constant of the shared interface keeps its id.
+        for (name, want) in [
+            ("DEGREE", spec::DEGREE),
+            ("MAPPING", spec::MAPPING),
+            ("PASS", spec::PASS),
+            ("SAMPLES_PER_ITEM", spec::SAMPLES_PER_ITEM),
+        ] {
+            if let Some(got) = id(name) {
+                assert_eq!(got, want, "{}: {name}", module.name);
+            }
+        }
+    }
+    for module in uniform_kernels() {
         let id = |name| module.spec_constant(name).map(|c| c.id);
         assert_eq!(id("DEGREE"), Some(spec::DEGREE), "{}", module.name);
-        assert_eq!(id("MAPPING"), Some(spec::MAPPING), "{}", module.name);
+        assert_eq!(
+            id("SAMPLES_PER_ITEM"),
+            Some(spec::SAMPLES_PER_ITEM),
+            "{}",
+            module.name
+        );
     }
+}
+
+#[test]
+fn adaptive_and_scan_bindings() {
+    use BindingKind::{StorageReadOnly, StorageReadWrite};
+    for module in [&shaders::ADAPTIVE_F32, &shaders::ADAPTIVE_F64] {
+        for (binding, kind) in [
+            (0, StorageReadOnly),
+            (1, StorageReadOnly),
+            (2, StorageReadOnly),
+            (3, StorageReadOnly),
+            (9, StorageReadOnly),
+        ]
+        .into_iter()
+        .chain((4..=8).map(|b| (b, StorageReadWrite)))
+        {
+            assert_eq!(
+                module.binding(0, binding).map(|b| b.kind),
+                Some(kind),
+                "{}: binding {binding}",
+                module.name
+            );
+        }
+        assert_eq!(
+            module.binding(0, 7).unwrap().array.unwrap().stride,
+            16,
+            "one VkDrawIndirectCommand per curve"
+        );
+        assert_eq!(module.spec_constant("PASS").map(|c| c.id), Some(spec::PASS));
+    }
+    for binding in 0..2 {
+        assert_eq!(
+            shaders::SCAN_F32.binding(0, binding).map(|b| b.kind),
+            Some(StorageReadWrite)
+        );
+    }
+    assert_eq!(
+        shaders::SCAN_F32.workgroup_size,
+        [256, 1, 1],
+        "the scan's block size"
+    );
 }
 
 #[test]

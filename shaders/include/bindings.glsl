@@ -71,28 +71,30 @@ uint record_of_sample(uint s) {
 // (the previous sample's piece or span) and the result the next sample's hint.
 uint eval_sample(CurveRecord rec, uint i, uint hint);
 
-// The work-to-invocation mappings (MAPPING specialisation constant).
+// The work-to-invocation mapping: each invocation evaluates SAMPLES_PER_ITEM consecutive
+// samples of the dispatch (crossing from one curve to the next where they end). Many per
+// invocation (MAPPING 0) is fast on lavapipe; one (MAPPING 1) makes adjacent invocations
+// write adjacent vertices. The count is bounded because lavapipe (gallivm) gives each
+// invocation a budget of 65535 loop iterations in all and silently ends loops beyond it.
 void run_kernel(uint first_hint) {
     uint item = work_item();
-    if (MAPPING == 0u) {
-        // One invocation per curve, looping over its samples.
-        if (item >= params.record_count) {
-            return;
+    CurveRecord first = RECORD(params.first_record);
+    CurveRecord last = RECORD(params.first_record + params.record_count - 1u);
+    uint begin = first.sample_offset + item * SAMPLES_PER_ITEM;
+    uint end = min(begin + SAMPLES_PER_ITEM, last.sample_offset + last.samples);
+    if (begin >= end) {
+        return;
+    }
+    uint r = record_of_sample(begin);
+    CurveRecord rec = RECORD(r);
+    uint hint = first_hint;
+    for (uint s = begin; s < end; s++) {
+        if (s >= rec.sample_offset + rec.samples) {
+            // Every curve has at least two samples, so the next record holds s.
+            r++;
+            rec = RECORD(r);
+            hint = first_hint;
         }
-        CurveRecord rec = RECORD(params.first_record + item);
-        uint hint = first_hint;
-        for (uint i = 0u; i < rec.samples; i++) {
-            hint = eval_sample(rec, i, hint);
-        }
-    } else {
-        // One invocation per sample: adjacent invocations write adjacent vertices.
-        CurveRecord first = RECORD(params.first_record);
-        CurveRecord last = RECORD(params.first_record + params.record_count - 1u);
-        uint s = first.sample_offset + item;
-        if (s >= last.sample_offset + last.samples) {
-            return;
-        }
-        CurveRecord rec = RECORD(record_of_sample(s));
-        eval_sample(rec, s - rec.sample_offset, first_hint);
+        hint = eval_sample(rec, s - rec.sample_offset, hint);
     }
 }

@@ -27,7 +27,7 @@ struct CurveRecord {
     uint first_vertex;
     uint sample_offset;
     uint flags;
-    uint reserved;
+    uint curve;
 };
 
 // Per-dispatch constants. Each buffer is bound as a range starting at element
@@ -41,7 +41,7 @@ struct DispatchParams {
     uint record_base;
     uint control_base;
     uint knot_base;
-    uint reserved;
+    uint max_vertices;
 };
 
 // flags bits (DispatchParams.flags)
@@ -53,3 +53,9 @@ layout(constant_id = 0) const uint DEGREE = 3;
 // 0: one invocation per curve, looping over its samples (fast on lavapipe);
 // 1: one invocation per sample (adjacent lanes write adjacent vertices; discrete GPUs).
 layout(constant_id = 1) const uint MAPPING = 0;
+// Samples one invocation evaluates (see run_kernel); set by the host from the degree and
+// the mapping (interface::samples_per_item).
+layout(constant_id = 3) const uint SAMPLES_PER_ITEM = 1;
+
+// Multi-pass kernels (adaptive, scan): which pass.
+layout(constant_id = 2) const uint PASS = 0;

@@ -118,9 +118,11 @@ struct Prepared {
     span_count: usize,
 }
 
-fn prepare(curve: &Curve) -> Prepared {
+fn prepare(curve: &Curve, pieces_only: bool) -> Prepared {
     match curve.kind() {
-        CurveKind::Bspline | CurveKind::Nurbs if curve.degree() <= MAX_BSPLINE_DEGREE => {
+        CurveKind::Bspline | CurveKind::Nurbs
+            if curve.degree() <= MAX_BSPLINE_DEGREE && !pieces_only =>
+        {
             let weights = curve.weights();
             let controls: Vec<DVec4> = curve
                 .control_points()
@@ -201,6 +203,20 @@ fn check_rounded_knots<R: Real>(
 
 /// Packs `curves` with `samples[i]` uniform samples each.
 pub fn pack<R: Real>(curves: &[Curve], samples: &[u32]) -> Result<PackedBatch<R>, PackError> {
+    pack_with(curves, samples, false)
+}
+
+/// Packs every curve as (rational) Bézier pieces, B-splines included (the adaptive kernels
+/// work piece by piece); sample counts are irrelevant there and set to 2.
+pub fn pack_pieces<R: Real>(curves: &[Curve]) -> Result<PackedBatch<R>, PackError> {
+    pack_with(curves, &vec![2; curves.len()], true)
+}
+
+fn pack_with<R: Real>(
+    curves: &[Curve],
+    samples: &[u32],
+    pieces_only: bool,
+) -> Result<PackedBatch<R>, PackError> {
     if samples.len() != curves.len() {
         return Err(PackError::SampleCountMismatch {
             curves: curves.len(),
@@ -217,7 +233,7 @@ pub fn pack<R: Real>(curves: &[Curve], samples: &[u32]) -> Result<PackedBatch<R>
                 samples: n,
             });
         }
-        let p = prepare(curve);
+        let p = prepare(curve, pieces_only);
         let max = match p.family {
             Family::Bezier => MAX_BEZIER_DEGREE,
             Family::BSpline => MAX_BSPLINE_DEGREE,
@@ -287,6 +303,7 @@ pub fn pack<R: Real>(curves: &[Curve], samples: &[u32]) -> Result<PackedBatch<R>
             samples: samples[i],
             first_vertex: first_vertex[i] as u32,
             sample_offset: group.samples as u32,
+            curve: i as u32,
             ..Default::default()
         };
         for c in &p.controls {

@@ -50,6 +50,9 @@ pub enum GpuError {
     /// The batch cannot be packed for the kernels.
     #[error(transparent)]
     Pack(#[from] PackError),
+    /// An adaptive request the kernels cannot satisfy (tolerance, size).
+    #[error(transparent)]
+    Adaptive(#[from] crate::adaptive::AdaptiveError),
     /// The validation layer reported errors or warnings (when validation is enabled).
     #[error("Vulkan validation reported {} message(s); first: {}", .0.len(), .0.first().map(String::as_str).unwrap_or(""))]
     Validation(Vec<String>),

@@ -22,8 +22,8 @@ pub struct CurveRecord {
     pub sample_offset: u32,
     /// Per-curve flags (reserved, 0).
     pub flags: u32,
-    /// Padding to 32 bytes.
-    pub reserved: u32,
+    /// Index of the curve in the caller's input order.
+    pub curve: u32,
 }
 
 /// Push constants of every compute kernel.
@@ -44,8 +44,8 @@ pub struct DispatchParams {
     pub control_base: u32,
     /// Knot index of element 0 of the bound knot range.
     pub knot_base: u32,
-    /// Padding to 32 bytes.
-    pub reserved: u32,
+    /// Adaptive kernels: the most vertices a curve may get (0: no limit).
+    pub max_vertices: u32,
 }
 
 /// Write first derivatives.
@@ -59,6 +59,21 @@ pub mod spec {
     pub const DEGREE: u32 = 0;
     /// Work-to-invocation mapping, see [`super::Mapping`].
     pub const MAPPING: u32 = 1;
+    /// Pass of a multi-pass kernel (adaptive: count or emit; scan: block scan or add).
+    pub const PASS: u32 = 2;
+    /// Samples one invocation of a uniform kernel evaluates, [`super::samples_per_item`].
+    pub const SAMPLES_PER_ITEM: u32 = 3;
+}
+
+/// Samples one invocation evaluates: 1 for [`Mapping::PerSample`]; for
+/// [`Mapping::PerCurve`] as many as keep the invocation well inside lavapipe's budget of
+/// 65535 loop iterations per invocation (which it enforces by silently ending loops):
+/// about `16384 / (degree + 1)²`, at most 1024.
+pub fn samples_per_item(degree: u32, mapping: Mapping) -> u32 {
+    match mapping {
+        Mapping::PerSample => 1,
+        Mapping::PerCurve => (16384 / ((degree + 1) * (degree + 1))).clamp(1, 1024),
+    }
 }
 
 /// How work maps to invocations; the fastest choice depends on the device.

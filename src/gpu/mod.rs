@@ -6,6 +6,7 @@
 //! curvetess's queue → vertex buffers, or read back to the host. Every kernel has a CPU
 //! counterpart in [`kernels`] with the same inputs.
 
+pub mod adaptive;
 pub mod batch;
 pub mod context;
 pub mod error;

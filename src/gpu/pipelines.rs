@@ -4,7 +4,7 @@
 
 use super::context::GpuContext;
 use super::error::{GpuResult, vk_error};
-use super::interface::{Mapping, spec};
+use super::interface::{Mapping, samples_per_item, spec};
 use super::shaders::{BindingKind, ShaderModuleInfo};
 use ash::vk;
 use std::collections::HashMap;
@@ -19,7 +19,7 @@ pub struct Kernel {
     pub set_layout: vk::DescriptorSetLayout,
     /// Pipeline layout (set 0 + push constants).
     pub layout: vk::PipelineLayout,
-    pipelines: HashMap<(u32, Mapping), vk::Pipeline>,
+    pipelines: HashMap<(u32, Mapping, u32), vk::Pipeline>,
     entry: CString,
 }
 
@@ -90,29 +90,39 @@ impl Kernel {
         })
     }
 
-    /// The pipeline specialised for `degree` and `mapping`, created on first use.
+    /// The pipeline specialised for `degree`, `mapping` and `pass`, created on first use.
+    /// Only the specialisation constants the module declares are passed.
     pub fn pipeline(
         &mut self,
         ctx: &GpuContext,
         degree: u32,
         mapping: Mapping,
+        pass: u32,
     ) -> GpuResult<vk::Pipeline> {
-        if let Some(&p) = self.pipelines.get(&(degree, mapping)) {
+        if let Some(&p) = self.pipelines.get(&(degree, mapping, pass)) {
             return Ok(p);
         }
-        let data: [u32; 2] = [degree, mapping as u32];
-        let entries = [
-            vk::SpecializationMapEntry {
-                constant_id: spec::DEGREE,
-                offset: 0,
-                size: 4,
-            },
-            vk::SpecializationMapEntry {
-                constant_id: spec::MAPPING,
-                offset: 4,
-                size: 4,
-            },
+        let data: [u32; 4] = [
+            degree,
+            mapping as u32,
+            pass,
+            samples_per_item(degree, mapping),
         ];
+        let entries: Vec<vk::SpecializationMapEntry> = [
+            spec::DEGREE,
+            spec::MAPPING,
+            spec::PASS,
+            spec::SAMPLES_PER_ITEM,
+        ]
+        .iter()
+        .enumerate()
+        .filter(|(_, id)| self.info.spec_constants.iter().any(|c| c.id == **id))
+        .map(|(i, &id)| vk::SpecializationMapEntry {
+            constant_id: id,
+            offset: 4 * i as u32,
+            size: 4,
+        })
+        .collect();
         let spec_info = vk::SpecializationInfo::default()
             .map_entries(&entries)
             .data(bytemuck::cast_slice(&data));
@@ -130,7 +140,7 @@ impl Kernel {
                 .create_compute_pipelines(vk::PipelineCache::null(), &[create], None)
         }
         .map_err(|(_, e)| vk_error("vkCreateComputePipelines")(e))?[0];
-        self.pipelines.insert((degree, mapping), pipeline);
+        self.pipelines.insert((degree, mapping, pass), pipeline);
         Ok(pipeline)
     }
 

@@ -24,6 +24,8 @@ pub trait Real:
     fn from_u32(v: u32) -> Self;
     /// Not NaN or infinite.
     fn is_finite(self) -> bool;
+    /// Square root (correctly rounded, as GLSL's `sqrt` is within the Vulkan precision).
+    fn sqrt(self) -> Self;
     /// Unit roundoff 2^-24 or 2^-53, for error bounds.
     const UNIT_ROUNDOFF: f64;
 }
@@ -43,6 +45,9 @@ impl Real for f32 {
     fn is_finite(self) -> bool {
         f32::is_finite(self)
     }
+    fn sqrt(self) -> Self {
+        f32::sqrt(self)
+    }
 }
 
 impl Real for f64 {
@@ -59,5 +64,8 @@ impl Real for f64 {
     }
     fn is_finite(self) -> bool {
         f64::is_finite(self)
+    }
+    fn sqrt(self) -> Self {
+        f64::sqrt(self)
     }
 }

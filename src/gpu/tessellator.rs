@@ -286,7 +286,7 @@ impl Drop for Job {
 /// The tessellation service on one device.
 pub struct Tessellator {
     ctx: Arc<GpuContext>,
-    kernels: HashMap<(Family, Precision), Kernel>,
+    kernels: HashMap<&'static str, Kernel>,
 }
 
 impl Tessellator {
@@ -315,19 +315,27 @@ impl Tessellator {
     }
 
     fn kernel(&mut self, family: Family, precision: Precision) -> GpuResult<&mut Kernel> {
-        if !self.kernels.contains_key(&(family, precision)) {
-            let info = match (family, precision) {
-                (Family::Bezier, Precision::F32) => &shaders::BEZIER_F32,
-                (Family::Bezier, Precision::F64) => &shaders::BEZIER_F64,
-                (Family::BSpline, Precision::F32) => &shaders::BSPLINE_F32,
-                (Family::BSpline, Precision::F64) => &shaders::BSPLINE_F64,
-            };
+        let info = match (family, precision) {
+            (Family::Bezier, Precision::F32) => &shaders::BEZIER_F32,
+            (Family::Bezier, Precision::F64) => &shaders::BEZIER_F64,
+            (Family::BSpline, Precision::F32) => &shaders::BSPLINE_F32,
+            (Family::BSpline, Precision::F64) => &shaders::BSPLINE_F64,
+        };
+        self.kernel_for(info)
+    }
+
+    /// The kernel of a shader module, created on first use and kept.
+    pub(crate) fn kernel_for(
+        &mut self,
+        info: &'static shaders::ShaderModuleInfo,
+    ) -> GpuResult<&mut Kernel> {
+        if !self.kernels.contains_key(info.name) {
             let k = Kernel::new(&self.ctx, info)?;
-            self.kernels.insert((family, precision), k);
+            self.kernels.insert(info.name, k);
         }
         Ok(self
             .kernels
-            .get_mut(&(family, precision))
+            .get_mut(info.name)
             .expect("kernel inserted above"))
     }
 
@@ -483,7 +491,7 @@ impl Tessellator {
                     record_base: rb as u32,
                     control_base: cb as u32,
                     knot_base: kb as u32,
-                    reserved: 0,
+                    max_vertices: 0,
                 };
                 let v_range = (last.first_vertex as u64 + last.samples as u64 - vb) * vstride;
                 let ranges = [
@@ -562,7 +570,7 @@ impl Tessellator {
         } in plans
         {
             let kernel = self.kernel(family, precision)?;
-            let pipeline = kernel.pipeline(&ctx, degree, mapping)?;
+            let pipeline = kernel.pipeline(&ctx, degree, mapping, 0)?;
             let (layout, set_layout, local) = (
                 kernel.layout,
                 kernel.set_layout,
@@ -610,14 +618,11 @@ impl Tessellator {
                 .collect();
             // SAFETY: the set and buffers are valid; ranges lie within the buffers.
             unsafe { ctx.device().update_descriptor_sets(&writes, &[]) };
-            let items = match mapping {
-                Mapping::PerCurve => params.record_count as u64,
-                Mapping::PerSample => {
-                    let first = &batch.records[params.first_record as usize];
-                    let last =
-                        &batch.records[(params.first_record + params.record_count - 1) as usize];
-                    (last.sample_offset + last.samples - first.sample_offset) as u64
-                }
+            let items = {
+                let first = &batch.records[params.first_record as usize];
+                let last = &batch.records[(params.first_record + params.record_count - 1) as usize];
+                let samples = (last.sample_offset + last.samples - first.sample_offset) as u64;
+                samples.div_ceil(super::interface::samples_per_item(degree, mapping) as u64)
             };
             let groups = items.div_ceil(local);
             let gx = groups.min(max_x);

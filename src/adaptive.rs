@@ -1,0 +1,405 @@
+//! Adaptive tessellation with a guaranteed tolerance: every curve gets few segments such
+//! that, between consecutive vertices, the curve stays within `tol` of the segment.
+//!
+//! Every kind is first converted exactly to (rational) Bézier pieces. Each piece is then
+//! walked from s = 0 to 1 with the longest steps whose sub-curve passes a proven test
+//! ([`segment_within`]); a step is never shorter than the uniform step that Wang's formula
+//! (or its rational counterpart, [`uniform_segments`]) guarantees for the whole piece, so
+//! the walk ends after at most that many steps, and every step is certified one way or the
+//! other. The walk is written once, generic over the precision, and is both the f64 CPU
+//! reference and the CPU counterpart of `shaders/adaptive.comp`.
+//!
+//! The bounds (`q_i` the homogeneous control points of a sub-curve of degree n, `Δ²` the
+//! second difference, `|·|` the Euclidean norm):
+//! - polynomial, any degree (Wang): `|p(s) − ℓ(s)| ≤ n(n−1)/8 · max|Δ²q_i|` for the linear
+//!   interpolant ℓ of the ends, which lies on the segment;
+//! - polynomial, sharper: when the control polygon advances along the chord direction ĉ
+//!   (`ĉ·Δq_i ≥ 0` for all i), the curve's projection onto the chord stays within the
+//!   segment, so the distance to the segment is the distance to its line, at most
+//!   `n(n−1)/8 · max|Δ²q_i − ĉ(ĉ·Δ²q_i)|`;
+//! - rational: with `c = b_0`, `r = max|b_i − c|` and `w_min = min w_i`, the homogeneous
+//!   linear interpolant projects onto the chord, and
+//!   `|R(s) − Π(ℓ(s))| ≤ n(n−1)/8 · (max|Δ²(w_i(b_i − c))| + r·max|Δ²w_i|) / w_min`
+//!   (the Zheng–Sederberg form).
+//!
+//! In finite precision the test runs against `tol − margin`, the margin covering the
+//! rounding of the control points, of the evaluation and of the test itself
+//! ([`margin`]); a tolerance below the margin is refused rather than silently missed.
+
+use crate::Curve;
+use crate::cpu::convert::PiecewiseBezier;
+use crate::gpu::real::Real;
+use glam::{DVec3, DVec4};
+use thiserror::Error;
+
+type V4<R> = [R; 4];
+
+/// Most segments one Bézier piece may get: keeps every step above the precision of the
+/// local parameter (2⁻²⁰ ≫ the f32 ulp of 1), so the walk always advances.
+pub const MAX_SEGMENTS_PER_PIECE: u32 = 1 << 20;
+
+/// Most shortenings of one step before the walk takes the uniform step instead (bounds the
+/// work per step; the uniform step is certified anyway).
+pub const MAX_SHRINKS: u32 = 8;
+
+/// What went wrong with an adaptive request.
+#[derive(Clone, Debug, Error, PartialEq)]
+pub enum AdaptiveError {
+    /// The tolerance is not a positive finite number.
+    #[error("tolerance = {0} must be a positive number")]
+    BadTolerance(f64),
+    /// The tolerance is below what the precision can certify for this curve.
+    #[error(
+        "curves[{curve}]: tolerance {tol:e} is below the {precision} rounding margin {margin:e} at these coordinates (use --precision f64 or a larger tolerance)"
+    )]
+    BelowPrecision {
+        curve: usize,
+        tol: f64,
+        margin: f64,
+        precision: &'static str,
+    },
+    /// The device ended a kernel loop early (lavapipe's loop budget), so the walk of this
+    /// curve is incomplete; nothing was written.
+    #[error(
+        "curves[{curve}]: the device ended the adaptive kernel's loop early; report this with the curve"
+    )]
+    DeviceLoopLimit { curve: usize },
+    /// The output would exceed 32-bit vertex indices.
+    #[error(
+        "the adaptive tessellation may need {count} vertices, more than 32-bit indices allow; split the batch"
+    )]
+    TooManyVertices { count: u64 },
+}
+
+fn zero<R: Real>() -> V4<R> {
+    [R::from_f64(0.0); 4]
+}
+
+fn lerp<R: Real>(a: V4<R>, b: V4<R>, s: R) -> V4<R> {
+    let one_minus = R::from_f64(1.0) - s;
+    std::array::from_fn(|k| a[k] * one_minus + b[k] * s)
+}
+
+fn norm3<R: Real>(v: [R; 3]) -> R {
+    (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt()
+}
+
+/// The control polygon of `q` restricted to `[s0, s1] ⊆ [0, 1]`, by two de Casteljau
+/// subdivisions.
+pub fn restrict<R: Real>(q: &[V4<R>], s0: R, s1: R, out: &mut Vec<V4<R>>) {
+    let n = q.len();
+    out.clear();
+    out.extend_from_slice(q);
+    let one = R::from_f64(1.0);
+    let zero_r = R::from_f64(0.0);
+    // Left part [0, s1]: the first point of each de Casteljau level.
+    if s1 < one {
+        let mut work = out.clone();
+        for (level, slot) in out.iter_mut().enumerate().skip(1) {
+            for k in 0..n - level {
+                work[k] = lerp(work[k], work[k + 1], s1);
+            }
+            *slot = work[0];
+        }
+    }
+    // Right part [s0/s1, 1] of that: the last point of each level, reversed.
+    if s0 > zero_r {
+        let u = s0 / s1;
+        let mut work = out.clone();
+        let mut right = vec![zero(); n];
+        right[n - 1] = work[n - 1];
+        for level in 1..n {
+            for k in 0..n - level {
+                work[k] = lerp(work[k], work[k + 1], u);
+            }
+            right[n - 1 - level] = work[n - 1 - level];
+        }
+        out.copy_from_slice(&right);
+    }
+}
+
+fn second_differences<R: Real>(q: &[V4<R>]) -> impl Iterator<Item = V4<R>> + '_ {
+    let two = R::from_f64(2.0);
+    q.windows(3)
+        .map(move |w| std::array::from_fn(|k| w[2][k] - w[1][k] * two + w[0][k]))
+}
+
+/// The deviation bound of the sub-curve with homogeneous control points `q` from the
+/// segment between its ends (module docs), `sharp` choosing the chord-normal form for
+/// polynomial curves when it applies.
+pub fn deviation_bound<R: Real>(q: &[V4<R>], sharp: bool) -> R {
+    let n = q.len() - 1;
+    let zero_r = R::from_f64(0.0);
+    if n < 2 {
+        return zero_r;
+    }
+    let factor = R::from_f64((n * (n - 1)) as f64 / 8.0);
+    let one = R::from_f64(1.0);
+    let polynomial = q.iter().all(|p| p[3] == one);
+    if polynomial {
+        let chord = [q[n][0] - q[0][0], q[n][1] - q[0][1], q[n][2] - q[0][2]];
+        let len = norm3(chord);
+        let advancing = sharp
+            && len > zero_r
+            && q.windows(2).all(|w| {
+                (w[1][0] - w[0][0]) * chord[0]
+                    + (w[1][1] - w[0][1]) * chord[1]
+                    + (w[1][2] - w[0][2]) * chord[2]
+                    >= zero_r
+            });
+        let mut m = zero_r;
+        for d in second_differences(q) {
+            let v = if advancing {
+                let along = (d[0] * chord[0] + d[1] * chord[1] + d[2] * chord[2]) / (len * len);
+                norm3([
+                    d[0] - chord[0] * along,
+                    d[1] - chord[1] * along,
+                    d[2] - chord[2] * along,
+                ])
+            } else {
+                norm3([d[0], d[1], d[2]])
+            };
+            if v > m {
+                m = v;
+            }
+        }
+        factor * m
+    } else {
+        let c = [q[0][0] / q[0][3], q[0][1] / q[0][3], q[0][2] / q[0][3]];
+        let shifted: Vec<V4<R>> = q
+            .iter()
+            .map(|p| {
+                [
+                    p[0] - p[3] * c[0],
+                    p[1] - p[3] * c[1],
+                    p[2] - p[3] * c[2],
+                    p[3],
+                ]
+            })
+            .collect();
+        let (mut mp, mut mw, mut r, mut wmin) = (zero_r, zero_r, zero_r, q[0][3]);
+        for d in second_differences(&shifted) {
+            let v = norm3([d[0], d[1], d[2]]);
+            if v > mp {
+                mp = v;
+            }
+            let w = if d[3] < zero_r { zero_r - d[3] } else { d[3] };
+            if w > mw {
+                mw = w;
+            }
+        }
+        for p in &shifted {
+            let v = norm3([p[0] / p[3], p[1] / p[3], p[2] / p[3]]);
+            if v > r {
+                r = v;
+            }
+            if p[3] < wmin {
+                wmin = p[3];
+            }
+        }
+        factor * (mp + r * mw) / wmin
+    }
+}
+
+/// Whether the sub-curve `q` is within `tol` of its chord segment.
+pub fn segment_within<R: Real>(q: &[V4<R>], tol: R) -> bool {
+    deviation_bound(q, true) <= tol
+}
+
+/// Segments that make the whole piece certified when spaced uniformly (Wang's formula, or
+/// its rational form), capped at [`MAX_SEGMENTS_PER_PIECE`]; and whether the cap bound.
+pub fn uniform_segments<R: Real>(q: &[V4<R>], tol: R) -> (u32, bool) {
+    // In the kernel's precision, as the shader computes it.
+    let n = (deviation_bound(q, false) / tol).sqrt().to_f64().ceil();
+    // NaN (a degenerate bound) counts as too many, like the shader's `!(n <= MAX)`.
+    if n.is_nan() || n > MAX_SEGMENTS_PER_PIECE as f64 {
+        return (MAX_SEGMENTS_PER_PIECE, true);
+    }
+    ((n as u32).max(1), false)
+}
+
+/// Walks one piece: calls `emit(s)` for the start of every segment (s = 0 first, the end
+/// s = 1 not included) and returns the number of segments and whether the cap bound.
+pub fn walk_piece<R: Real>(
+    q: &[V4<R>],
+    tol: R,
+    scratch: &mut Vec<V4<R>>,
+    mut emit: impl FnMut(R),
+) -> (u32, bool) {
+    let (uniform, capped) = uniform_segments(q, tol);
+    let one = R::from_f64(1.0);
+    let shrink = R::from_f64(0.75);
+    let hw = one / R::from_u32(uniform);
+    let (mut s, mut h, mut count) = (R::from_f64(0.0), one, 0u32);
+    while s < one {
+        emit(s);
+        count += 1;
+        let rest = one - s;
+        let two_h = h + h;
+        let mut step = if two_h < rest { two_h } else { rest };
+        let mut shrinks = 0;
+        loop {
+            if step <= hw || shrinks == MAX_SHRINKS {
+                // The uniform step is certified for any sub-interval of the piece.
+                step = if hw < rest { hw } else { rest };
+                break;
+            }
+            restrict(q, s, s + step, scratch);
+            if segment_within(scratch, tol) {
+                break;
+            }
+            step = step * shrink;
+            shrinks += 1;
+        }
+        s = if step == rest { one } else { s + step };
+        h = step;
+    }
+    (count, capped)
+}
+
+/// How far a vertex computed in precision `R` may be from where the f64 curve is, plus how
+/// much the certification test may misjudge: `(8(n+1) + 1)·u·S_abs + 4n²·u·S_piece`, with
+/// `S_abs` the largest absolute control coordinate and `S_piece` the piece's extent.
+pub fn margin<R: Real>(pieces: &PiecewiseBezier<DVec4>) -> f64 {
+    let u = R::UNIT_ROUNDOFF;
+    let mut worst: f64 = 0.0;
+    for q in &pieces.pieces {
+        let n = (q.len() - 1) as f64;
+        let pts: Vec<DVec3> = q.iter().map(|h| h.truncate() / h.w).collect();
+        let s_abs = pts
+            .iter()
+            .map(|p| p.abs().max_element())
+            .fold(0.0, f64::max);
+        let s_piece = pts
+            .iter()
+            .map(|p| (*p - pts[0]).length())
+            .fold(0.0, f64::max);
+        let weights = q
+            .iter()
+            .map(|h| h.w)
+            .fold((f64::INFINITY, 0.0f64), |(lo, hi), w| {
+                (lo.min(w), hi.max(w))
+            });
+        let ratio = weights.1 / weights.0;
+        worst =
+            worst.max(((8.0 * (n + 1.0) + 1.0) * u * s_abs + 4.0 * n * n * u * s_piece) * ratio);
+    }
+    worst
+}
+
+/// An adaptive tessellation: per curve its vertices' parameters and points.
+#[derive(Clone, Debug, PartialEq)]
+pub struct AdaptiveCurve {
+    /// Global parameter of each vertex.
+    pub params: Vec<f64>,
+    /// The vertices.
+    pub points: Vec<DVec3>,
+    /// Whether the per-piece cap bound (the tolerance is then not guaranteed).
+    pub capped: bool,
+}
+
+/// The f64 reference: tessellates one curve adaptively to `tol`.
+pub fn tessellate_curve(
+    curve: &Curve,
+    index: usize,
+    tol: f64,
+) -> Result<AdaptiveCurve, AdaptiveError> {
+    if !(tol > 0.0 && tol.is_finite()) {
+        return Err(AdaptiveError::BadTolerance(tol));
+    }
+    let pieces = curve.to_bezier_pieces();
+    let m = margin::<f64>(&pieces);
+    if m >= 0.5 * tol {
+        return Err(AdaptiveError::BelowPrecision {
+            curve: index,
+            tol,
+            margin: m,
+            precision: "f64",
+        });
+    }
+    let tol_eff = tol - m;
+    let mut out = AdaptiveCurve {
+        params: Vec::new(),
+        points: Vec::new(),
+        capped: false,
+    };
+    let mut scratch = Vec::new();
+    for (q, w) in pieces.pieces.iter().zip(pieces.breaks.windows(2)) {
+        let arr: Vec<V4<f64>> = q.iter().map(|h| h.to_array()).collect();
+        let (_, capped) = walk_piece(&arr, tol_eff, &mut scratch, |s| {
+            let t = if s == 0.0 {
+                w[0]
+            } else {
+                w[0] + (w[1] - w[0]) * s
+            };
+            out.params.push(t);
+            let h = crate::cpu::bezier::de_casteljau(q, s);
+            out.points.push(h.truncate() / h.w);
+        });
+        out.capped |= capped;
+    }
+    let end = *pieces
+        .breaks
+        .last()
+        .expect("a curve has at least one piece");
+    out.params.push(end);
+    out.points.push(curve.eval(end));
+    Ok(out)
+}
+
+/// The f64 reference for a batch.
+pub fn tessellate(curves: &[Curve], tol: f64) -> Result<Vec<AdaptiveCurve>, AdaptiveError> {
+    curves
+        .iter()
+        .enumerate()
+        .map(|(i, c)| tessellate_curve(c, i, tol))
+        .collect()
+}
+
+/// Distance from `p` to the segment `[a, b]`.
+pub fn distance_to_segment(p: DVec3, a: DVec3, b: DVec3) -> f64 {
+    let ab = b - a;
+    let len2 = ab.length_squared();
+    let s = if len2 > 0.0 {
+        ((p - a).dot(ab) / len2).clamp(0.0, 1.0)
+    } else {
+        0.0
+    };
+    (p - (a + ab * s)).length()
+}
+
+/// The true largest distance between `curve` and the polyline with vertices `points` at
+/// parameters `params`: each segment's parameter range is sampled densely (32 points),
+/// and around the worst sample the maximum is refined by golden-section search.
+pub fn max_deviation(curve: &Curve, params: &[f64], points: &[DVec3]) -> f64 {
+    let mut worst: f64 = 0.0;
+    for j in 0..params.len().saturating_sub(1) {
+        let (t0, t1, a, b) = (params[j], params[j + 1], points[j], points[j + 1]);
+        let dist = |t: f64| distance_to_segment(curve.eval(t), a, b);
+        const SAMPLES: usize = 32;
+        let (mut best_k, mut best) = (0, -1.0);
+        for k in 0..=SAMPLES {
+            let d = dist(t0 + (t1 - t0) * k as f64 / SAMPLES as f64);
+            if d > best {
+                (best_k, best) = (k, d);
+            }
+        }
+        // Golden-section refinement in the two cells around the best sample.
+        let h = (t1 - t0) / SAMPLES as f64;
+        let (mut lo, mut hi) = (
+            (t0 + h * (best_k as f64 - 1.0)).max(t0),
+            (t0 + h * (best_k as f64 + 1.0)).min(t1),
+        );
+        let g = 0.618_033_988_749_894_9;
+        for _ in 0..40 {
+            let (m1, m2) = (hi - g * (hi - lo), lo + g * (hi - lo));
+            if dist(m1) > dist(m2) {
+                hi = m2;
+            } else {
+                lo = m1;
+            }
+        }
+        worst = worst.max(best).max(dist(0.5 * (lo + hi)));
+    }
+    worst
+}

@@ -1,0 +1,1004 @@
+//! Adaptive tessellation on the GPU: a counting pass per curve (`shaders/adaptive.comp`,
+//! PASS 0), a multi-level exclusive scan of the counts (`shaders/scan.comp`), the total
+//! read back so the output is allocated at its exact size (no fixed cap, nothing dropped),
+//! and an emitting pass (PASS 1) that writes exactly the counted vertices and one
+//! `VkDrawIndirectCommand` per curve, plus the draw count, so a renderer draws the result
+//! without reading counts back. The algorithm and its bounds are in [`crate::adaptive`],
+//! whose walk is also this kernel's CPU counterpart.
+
+use super::batch::{MAX_BEZIER_DEGREE, PackError};
+use super::error::{GpuError, GpuResult, vk_error};
+use super::interface::CurveRecord;
+use super::interface::{DispatchParams, Mapping};
+use super::memory::GpuBuffer;
+use super::pipelines::Kernel;
+use super::real::Real;
+use super::shaders::{self, Precision};
+use super::tessellator::Tessellator;
+use crate::Curve;
+use crate::adaptive::{AdaptiveError, deviation_bound};
+use crate::cpu::bezier;
+use crate::cpu::convert::PiecewiseBezier;
+use crate::tessellate::Tessellation;
+use ash::vk;
+use glam::DVec3;
+use glam::DVec4;
+use gpu_allocator::MemoryLocation;
+
+/// The tolerance, for all curves or one per curve (model units).
+#[derive(Clone, Debug, PartialEq)]
+pub enum Tolerance {
+    /// The same for every curve.
+    Uniform(f64),
+    /// One per curve.
+    PerCurve(Vec<f64>),
+}
+
+/// How to tessellate adaptively.
+#[derive(Clone, Debug, PartialEq)]
+pub struct AdaptiveOptions {
+    /// Kernel precision (f32 default).
+    pub precision: Precision,
+    /// The tolerance.
+    pub tolerance: Tolerance,
+}
+
+impl Default for AdaptiveOptions {
+    fn default() -> Self {
+        Self {
+            precision: Precision::F32,
+            tolerance: Tolerance::Uniform(1e-3),
+        }
+    }
+}
+
+/// `VkDrawIndirectCommand`, as the kernel writes it.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, bytemuck::Pod, bytemuck::Zeroable)]
+pub struct DrawIndirect {
+    /// Vertices of the curve.
+    pub vertex_count: u32,
+    /// 1.
+    pub instance_count: u32,
+    /// Its first vertex.
+    pub first_vertex: u32,
+    /// The curve index (usable as a per-curve colour index).
+    pub first_instance: u32,
+}
+
+/// Why a curve did not get its guarantee.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum ClampReason {
+    /// A piece needed more than [`crate::adaptive::MAX_SEGMENTS_PER_PIECE`] segments.
+    SegmentCap,
+}
+
+/// The result read back to the host.
+#[derive(Clone, Debug)]
+pub struct AdaptiveOutput {
+    /// The vertices (parameters from the kernel's own t).
+    pub tessellation: Tessellation,
+    /// The indirect draws the GPU wrote, one per curve.
+    pub draws: Vec<DrawIndirect>,
+    /// Curves whose tolerance is not guaranteed, and why.
+    pub clamped: Vec<(usize, ClampReason)>,
+    /// GPU seconds of the counting pass with the scan, and of the emitting pass.
+    pub kernel_seconds: Option<(f64, f64)>,
+}
+
+/// Uniform segments a piece may need before it is split for the kernel: keeps a walk of
+/// degree `n` (at most [`crate::adaptive::MAX_SHRINKS`] tries per step, each about
+/// `n² + 7n + 6` loop iterations) well inside lavapipe's 65535 loop iterations per
+/// invocation.
+pub fn max_uniform_segments(n: usize) -> f64 {
+    (40_000.0 / (8.0 * (n * n + 7 * n + 6) as f64))
+        .floor()
+        .max(1.0)
+}
+
+/// The batch as the adaptive kernel reads it.
+struct AdaptiveBatch<R> {
+    records: Vec<CurveRecord>,
+    controls: Vec<[R; 4]>,
+    knots: Vec<R>,
+    tolerances: Vec<R>,
+    /// (record, piece) per work item, grouped by degree.
+    pieces: Vec<[u32; 2]>,
+    /// (degree, first work item, work items).
+    groups: Vec<(u32, u32, u32)>,
+    slots: u64,
+    dims: Vec<u8>,
+}
+
+/// Converts every curve to Bézier pieces, subtracts the rounding margin from its tolerance,
+/// and splits pieces (exactly, by de Casteljau) whose uniform count exceeds
+/// [`max_uniform_segments`].
+fn pack_adaptive<R: Real>(
+    curves: &[Curve],
+    tolerance: &Tolerance,
+) -> Result<AdaptiveBatch<R>, GpuError> {
+    let mut order: Vec<usize> = (0..curves.len()).collect();
+    let converted: Vec<PiecewiseBezier<DVec4>> =
+        curves.iter().map(Curve::to_bezier_pieces).collect();
+    let degree_of = |i: usize| converted[i].pieces.first().map_or(1, |p| p.len() - 1);
+    if let Some(i) = (0..curves.len()).find(|&i| degree_of(i) > MAX_BEZIER_DEGREE) {
+        return Err(GpuError::Pack(PackError::DegreeTooHigh {
+            curve: i,
+            kind: curves[i].kind(),
+            degree: degree_of(i),
+            max: MAX_BEZIER_DEGREE,
+        }));
+    }
+    order.sort_by_key(|&i| degree_of(i));
+    let mut b = AdaptiveBatch {
+        records: vec![CurveRecord::default(); curves.len()],
+        controls: Vec::new(),
+        knots: Vec::new(),
+        tolerances: vec![R::from_f64(0.0); curves.len()],
+        pieces: Vec::new(),
+        groups: Vec::new(),
+        slots: 0,
+        dims: curves.iter().map(|c| c.dim() as u8).collect(),
+    };
+    // Slots in input order; records (and their data) in degree order.
+    let mut split_pieces: Vec<PiecewiseBezier<DVec4>> = Vec::with_capacity(curves.len());
+    for (i, pw) in converted.iter().enumerate() {
+        let tol = match tolerance {
+            Tolerance::Uniform(t) => *t,
+            Tolerance::PerCurve(v) => v.get(i).copied().unwrap_or(f64::NAN),
+        };
+        if !(tol > 0.0 && tol.is_finite()) {
+            return Err(GpuError::Adaptive(AdaptiveError::BadTolerance(tol)));
+        }
+        let margin = crate::adaptive::margin::<R>(pw);
+        if margin >= 0.5 * tol {
+            return Err(GpuError::Adaptive(AdaptiveError::BelowPrecision {
+                curve: i,
+                tol,
+                margin,
+                precision: R::NAME,
+            }));
+        }
+        let tol_eff = tol - margin;
+        b.tolerances[i] = R::from_f64(tol_eff);
+        let n = degree_of(i);
+        let limit = max_uniform_segments(n);
+        let mut out = PiecewiseBezier {
+            breaks: vec![pw.breaks[0]],
+            pieces: Vec::new(),
+        };
+        for (q, w) in pw.pieces.iter().zip(pw.breaks.windows(2)) {
+            let qa: Vec<[f64; 4]> = q.iter().map(|h| h.to_array()).collect();
+            let need = (deviation_bound(&qa, false) / tol_eff).sqrt().ceil();
+            let parts = if need > limit {
+                (need / limit).ceil().min(1e6) as usize
+            } else {
+                1
+            };
+            for k in 0..parts {
+                let (s0, s1) = (k as f64 / parts as f64, (k + 1) as f64 / parts as f64);
+                out.pieces.push(if parts == 1 {
+                    q.clone()
+                } else {
+                    bezier::restrict(q, s0, s1)
+                });
+                out.breaks.push(if k + 1 == parts {
+                    w[1]
+                } else {
+                    w[0] + (w[1] - w[0]) * s1
+                });
+            }
+        }
+        split_pieces.push(out);
+    }
+    let mut slot = 0u64;
+    let mut first_slot = vec![0u32; curves.len()];
+    for (i, pw) in split_pieces.iter().enumerate() {
+        first_slot[i] = slot as u32;
+        slot += pw.pieces.len() as u64;
+    }
+    if slot > u32::MAX as u64 {
+        return Err(GpuError::Adaptive(AdaptiveError::TooManyVertices {
+            count: slot,
+        }));
+    }
+    b.slots = slot;
+    let conv = |v: f64, i: usize, what| -> Result<R, GpuError> {
+        let r = R::from_f64(v);
+        if r.is_finite() {
+            Ok(r)
+        } else {
+            Err(GpuError::Pack(PackError::OutOfRange {
+                curve: i,
+                kind: curves[i].kind(),
+                what,
+                value: v,
+            }))
+        }
+    };
+    for (rec_index, &i) in order.iter().enumerate() {
+        let pw = &split_pieces[i];
+        let n = degree_of(i) as u32;
+        if b.groups.last().is_none_or(|g| g.0 != n) {
+            b.groups.push((n, b.pieces.len() as u32, 0));
+        }
+        let knots: Vec<R> = pw
+            .breaks
+            .iter()
+            .map(|&t| conv(t, i, "parameter"))
+            .collect::<Result<_, _>>()?;
+        if let Some(k) = knots.windows(2).position(|w| w[0] >= w[1]) {
+            return Err(GpuError::Pack(PackError::CollapsedKnots {
+                curve: i,
+                kind: curves[i].kind(),
+                what: "piece boundaries",
+                index: k,
+            }));
+        }
+        b.records[rec_index] = CurveRecord {
+            first_control: b.controls.len() as u32,
+            first_knot: b.knots.len() as u32,
+            span_count: pw.pieces.len() as u32,
+            samples: 2,
+            first_vertex: 0,
+            sample_offset: first_slot[i],
+            flags: 0,
+            curve: i as u32,
+        };
+        for q in &pw.pieces {
+            for h in q {
+                let a = h.to_array();
+                b.controls.push([
+                    conv(a[0], i, "control point coordinate")?,
+                    conv(a[1], i, "control point coordinate")?,
+                    conv(a[2], i, "control point coordinate")?,
+                    conv(a[3], i, "weight")?,
+                ]);
+            }
+        }
+        b.knots.extend(knots);
+        for p in 0..pw.pieces.len() as u32 {
+            b.pieces.push([rec_index as u32, p]);
+        }
+        let g = b.groups.last_mut().expect("group pushed above");
+        g.2 = b.pieces.len() as u32 - g.1;
+    }
+    if b.controls.len() as u64 > u32::MAX as u64 {
+        return Err(GpuError::Pack(PackError::TooLarge {
+            what: "control points",
+            count: b.controls.len() as u64,
+            max: u32::MAX as u64,
+        }));
+    }
+    Ok(b)
+}
+
+/// Descriptor sets for one kernel's dispatches, from a pool the caller destroys.
+fn descriptor_set(
+    ctx: &super::GpuContext,
+    pool: vk::DescriptorPool,
+    kernel: &Kernel,
+    buffers: &[(vk::Buffer, u64)],
+) -> GpuResult<vk::DescriptorSet> {
+    let layouts = [kernel.set_layout];
+    let alloc = vk::DescriptorSetAllocateInfo::default()
+        .descriptor_pool(pool)
+        .set_layouts(&layouts);
+    // SAFETY: the pool has room for the sets allocated by `tessellate`.
+    let set = unsafe { ctx.device().allocate_descriptor_sets(&alloc) }
+        .map_err(vk_error("vkAllocateDescriptorSets"))?[0];
+    let infos: Vec<[vk::DescriptorBufferInfo; 1]> = buffers
+        .iter()
+        .map(|&(buffer, range)| {
+            [vk::DescriptorBufferInfo {
+                buffer,
+                offset: 0,
+                range: range.max(4),
+            }]
+        })
+        .collect();
+    let writes: Vec<vk::WriteDescriptorSet> = infos
+        .iter()
+        .enumerate()
+        .map(|(b, info)| {
+            vk::WriteDescriptorSet::default()
+                .dst_set(set)
+                .dst_binding(b as u32)
+                .descriptor_type(vk::DescriptorType::STORAGE_BUFFER)
+                .buffer_info(info)
+        })
+        .collect();
+    // SAFETY: set and buffers are valid; every range lies within its buffer.
+    unsafe { ctx.device().update_descriptor_sets(&writes, &[]) };
+    Ok(set)
+}
+
+fn grid(items: u64, local: u64, max_x: u64) -> [u32; 2] {
+    let groups = items.div_ceil(local).max(1);
+    let x = groups.min(max_x);
+    [x as u32, groups.div_ceil(x) as u32]
+}
+
+/// Command buffer, fence and timestamps for the two submissions.
+struct Submitter {
+    pool: vk::CommandPool,
+    cmd: vk::CommandBuffer,
+    fence: vk::Fence,
+    queries: vk::QueryPool,
+}
+
+impl Submitter {
+    fn new(ctx: &super::GpuContext) -> GpuResult<Submitter> {
+        let device = ctx.device();
+        let (_, family) = ctx.queue();
+        // SAFETY (whole block): valid create infos; `destroy` frees everything.
+        unsafe {
+            let pool = device
+                .create_command_pool(
+                    &vk::CommandPoolCreateInfo::default()
+                        .queue_family_index(family)
+                        .flags(vk::CommandPoolCreateFlags::RESET_COMMAND_BUFFER),
+                    None,
+                )
+                .map_err(vk_error("vkCreateCommandPool"))?;
+            let alloc = vk::CommandBufferAllocateInfo::default()
+                .command_pool(pool)
+                .level(vk::CommandBufferLevel::PRIMARY)
+                .command_buffer_count(1);
+            let cmd = device
+                .allocate_command_buffers(&alloc)
+                .map_err(vk_error("vkAllocateCommandBuffers"))?[0];
+            let fence = device
+                .create_fence(&vk::FenceCreateInfo::default(), None)
+                .map_err(vk_error("vkCreateFence"))?;
+            let queries = device
+                .create_query_pool(
+                    &vk::QueryPoolCreateInfo::default()
+                        .query_type(vk::QueryType::TIMESTAMP)
+                        .query_count(2),
+                    None,
+                )
+                .map_err(vk_error("vkCreateQueryPool"))?;
+            Ok(Submitter {
+                pool,
+                cmd,
+                fence,
+                queries,
+            })
+        }
+    }
+
+    /// Records `body` between timestamps, submits, waits; returns the GPU seconds.
+    fn run(
+        &self,
+        ctx: &super::GpuContext,
+        body: impl FnOnce(vk::CommandBuffer),
+    ) -> GpuResult<Option<f64>> {
+        let device = ctx.device();
+        let stamps = ctx.info().timestamp_valid_bits > 0;
+        // SAFETY: the previous submission (if any) was waited for, so the command buffer
+        // and fence can be reset; `body` records only commands on objects that outlive
+        // the wait below.
+        unsafe {
+            device
+                .reset_fences(&[self.fence])
+                .map_err(vk_error("vkResetFences"))?;
+            device
+                .reset_command_buffer(self.cmd, vk::CommandBufferResetFlags::empty())
+                .map_err(vk_error("vkResetCommandBuffer"))?;
+            device
+                .begin_command_buffer(
+                    self.cmd,
+                    &vk::CommandBufferBeginInfo::default()
+                        .flags(vk::CommandBufferUsageFlags::ONE_TIME_SUBMIT),
+                )
+                .map_err(vk_error("vkBeginCommandBuffer"))?;
+            if stamps {
+                device.cmd_reset_query_pool(self.cmd, self.queries, 0, 2);
+                device.cmd_write_timestamp(
+                    self.cmd,
+                    vk::PipelineStageFlags::TOP_OF_PIPE,
+                    self.queries,
+                    0,
+                );
+            }
+            body(self.cmd);
+            if stamps {
+                device.cmd_write_timestamp(
+                    self.cmd,
+                    vk::PipelineStageFlags::BOTTOM_OF_PIPE,
+                    self.queries,
+                    1,
+                );
+            }
+            device
+                .end_command_buffer(self.cmd)
+                .map_err(vk_error("vkEndCommandBuffer"))?;
+            let cmds = [self.cmd];
+            device
+                .queue_submit(
+                    ctx.queue().0,
+                    &[vk::SubmitInfo::default().command_buffers(&cmds)],
+                    self.fence,
+                )
+                .map_err(vk_error("vkQueueSubmit"))?;
+            device
+                .wait_for_fences(&[self.fence], true, u64::MAX)
+                .map_err(vk_error("vkWaitForFences"))?;
+            if !stamps {
+                return Ok(None);
+            }
+            let mut t = [0u64; 2];
+            device
+                .get_query_pool_results(
+                    self.queries,
+                    0,
+                    &mut t,
+                    vk::QueryResultFlags::TYPE_64 | vk::QueryResultFlags::WAIT,
+                )
+                .map_err(vk_error("vkGetQueryPoolResults"))?;
+            Ok(Some(
+                t[1].wrapping_sub(t[0]) as f64 * ctx.info().timestamp_period as f64 * 1e-9,
+            ))
+        }
+    }
+
+    /// # Safety
+    /// No submission may be pending.
+    unsafe fn destroy(self, ctx: &super::GpuContext) {
+        let device = ctx.device();
+        // SAFETY: the caller guarantees the last submission finished.
+        unsafe {
+            device.destroy_query_pool(self.queries, None);
+            device.destroy_fence(self.fence, None);
+            device.destroy_command_pool(self.pool, None);
+        }
+    }
+}
+
+/// A barrier making compute and transfer writes visible to the next compute and transfer
+/// work.
+fn barrier(ctx: &super::GpuContext, cmd: vk::CommandBuffer) {
+    let all = vk::AccessFlags::SHADER_WRITE | vk::AccessFlags::TRANSFER_WRITE;
+    let b = vk::MemoryBarrier::default()
+        .src_access_mask(all)
+        .dst_access_mask(
+            vk::AccessFlags::SHADER_READ
+                | vk::AccessFlags::SHADER_WRITE
+                | vk::AccessFlags::TRANSFER_READ
+                | vk::AccessFlags::TRANSFER_WRITE,
+        );
+    let stages = vk::PipelineStageFlags::COMPUTE_SHADER | vk::PipelineStageFlags::TRANSFER;
+    // SAFETY: `cmd` is recording (called from inside Submitter::run).
+    unsafe {
+        ctx.device().cmd_pipeline_barrier(
+            cmd,
+            stages,
+            stages,
+            vk::DependencyFlags::empty(),
+            &[b],
+            &[],
+            &[],
+        )
+    };
+}
+
+/// Tessellates adaptively on the GPU and reads the result back.
+pub fn tessellate(
+    tess: &mut Tessellator,
+    curves: &[Curve],
+    options: &AdaptiveOptions,
+) -> GpuResult<AdaptiveOutput> {
+    match options.precision {
+        Precision::F32 => run::<f32>(
+            tess,
+            curves,
+            options,
+            &shaders::ADAPTIVE_F32,
+            &shaders::SCAN_F32,
+        ),
+        Precision::F64 => {
+            if !tess.context().float64_enabled() {
+                return Err(GpuError::Unsupported {
+                    device: tess.context().info().name.clone(),
+                    feature: "shaderFloat64 (f64 kernels)",
+                });
+            }
+            run::<f64>(
+                tess,
+                curves,
+                options,
+                &shaders::ADAPTIVE_F64,
+                &shaders::SCAN_F32,
+            )
+        }
+    }
+}
+
+fn run<R: Real>(
+    tess: &mut Tessellator,
+    curves: &[Curve],
+    options: &AdaptiveOptions,
+    adaptive: &'static shaders::ShaderModuleInfo,
+    scan: &'static shaders::ShaderModuleInfo,
+) -> GpuResult<AdaptiveOutput> {
+    if curves.is_empty() {
+        let tessellation = Tessellation::default();
+        return Ok(AdaptiveOutput {
+            tessellation,
+            draws: Vec::new(),
+            clamped: Vec::new(),
+            kernel_seconds: None,
+        });
+    }
+    let batch = pack_adaptive::<R>(curves, &options.tolerance)?;
+    let ctx = tess.context().clone();
+    let info = ctx.info().clone();
+    let n = curves.len() as u64;
+    let slots = batch.slots;
+    let host = |name, bytes: &[u8], usage| -> GpuResult<GpuBuffer> {
+        let mut b = GpuBuffer::new(
+            &ctx,
+            name,
+            bytes.len() as u64,
+            usage | vk::BufferUsageFlags::STORAGE_BUFFER,
+            MemoryLocation::CpuToGpu,
+        )?;
+        if let Some(dst) = b.mapped_mut() {
+            dst[..bytes.len()].copy_from_slice(bytes);
+        }
+        Ok(b)
+    };
+    let zeros = vec![0u8; (n * 4) as usize];
+    let slot_zeros = vec![0u8; (slots * 4) as usize];
+    let mut buffers = vec![
+        host(
+            "curve records",
+            bytemuck::cast_slice(&batch.records),
+            vk::BufferUsageFlags::empty(),
+        )?,
+        host(
+            "control points",
+            bytemuck::cast_slice(&batch.controls),
+            vk::BufferUsageFlags::empty(),
+        )?,
+        host(
+            "knots",
+            bytemuck::cast_slice(&batch.knots),
+            vk::BufferUsageFlags::empty(),
+        )?,
+        host(
+            "tolerances",
+            bytemuck::cast_slice(&batch.tolerances),
+            vk::BufferUsageFlags::empty(),
+        )?,
+        host(
+            "vertex counts",
+            &slot_zeros,
+            vk::BufferUsageFlags::TRANSFER_SRC,
+        )?,
+        host(
+            "first vertices",
+            &slot_zeros,
+            vk::BufferUsageFlags::TRANSFER_DST,
+        )?,
+    ];
+    let piece_table = host(
+        "piece table",
+        bytemuck::cast_slice(&batch.pieces),
+        vk::BufferUsageFlags::empty(),
+    )?;
+    // Scan levels over the piece slots: level k has ceil(slots / 256^k) values; at least
+    // one block-scan step, also for a single slot.
+    let mut level_sizes = vec![slots];
+    loop {
+        let next = level_sizes.last().expect("one level").div_ceil(256);
+        level_sizes.push(next);
+        if next <= 1 {
+            break;
+        }
+    }
+    let mut sums: Vec<GpuBuffer> = Vec::new();
+    for &size in &level_sizes[1..] {
+        sums.push(GpuBuffer::new(
+            &ctx,
+            "scan block sums",
+            size.max(1) * 4,
+            vk::BufferUsageFlags::STORAGE_BUFFER,
+            MemoryLocation::GpuOnly,
+        )?);
+    }
+    let spare = GpuBuffer::new(
+        &ctx,
+        "scan spare",
+        16,
+        vk::BufferUsageFlags::STORAGE_BUFFER,
+        MemoryLocation::GpuOnly,
+    )?;
+    let clamped = host("clamp flags", &zeros, vk::BufferUsageFlags::empty())?;
+    let submitter = Submitter::new(&ctx)?;
+
+    let result = (|| -> GpuResult<AdaptiveOutput> {
+        // Pipelines and descriptor sets for both submissions.
+        let groups: Vec<(u32, DispatchParams)> = batch
+            .groups
+            .iter()
+            .map(|&(degree, first, count)| {
+                (
+                    degree,
+                    DispatchParams {
+                        first_record: first,
+                        record_count: count,
+                        ..Default::default()
+                    },
+                )
+            })
+            .collect();
+        let sets_needed = (level_sizes.len() as u32) * 2 + 2;
+        let sizes = [vk::DescriptorPoolSize {
+            ty: vk::DescriptorType::STORAGE_BUFFER,
+            descriptor_count: sets_needed * 10,
+        }];
+        // SAFETY: valid create info; destroyed at the end of this function.
+        let pool = unsafe {
+            ctx.device().create_descriptor_pool(
+                &vk::DescriptorPoolCreateInfo::default()
+                    .max_sets(sets_needed)
+                    .pool_sizes(&sizes),
+                None,
+            )
+        }
+        .map_err(vk_error("vkCreateDescriptorPool"))?;
+        let out = (|| -> GpuResult<AdaptiveOutput> {
+            let mut scan_steps = Vec::new();
+            for (k, &size) in level_sizes.iter().enumerate().take(level_sizes.len() - 1) {
+                let values = if k == 0 {
+                    (buffers[5].buffer, buffers[5].size)
+                } else {
+                    (sums[k - 1].buffer, sums[k - 1].size)
+                };
+                let block_sums = (sums[k].buffer, sums[k].size);
+                let kernel = tess.kernel_for(scan)?;
+                let set = descriptor_set(&ctx, pool, kernel, &[values, block_sums])?;
+                let scan_pipe = kernel.pipeline(&ctx, 0, Mapping::PerCurve, 0)?;
+                let add_pipe = kernel.pipeline(&ctx, 0, Mapping::PerCurve, 1)?;
+                scan_steps.push((set, scan_pipe, add_pipe, kernel.layout, size));
+            }
+            let adaptive_layout;
+            let mut count_pipes = Vec::new();
+            let mut emit_pipes = Vec::new();
+            {
+                let kernel = tess.kernel_for(adaptive)?;
+                adaptive_layout = (
+                    kernel.layout,
+                    kernel.set_layout,
+                    kernel.info.workgroup_size[0] as u64,
+                );
+                for (degree, _) in &groups {
+                    count_pipes.push(kernel.pipeline(&ctx, *degree, Mapping::PerCurve, 0)?);
+                    emit_pipes.push(kernel.pipeline(&ctx, *degree, Mapping::PerCurve, 1)?);
+                }
+            }
+            let max_x = info.max_compute_work_group_count[0] as u64;
+            let count_set = {
+                let kernel = tess.kernel_for(adaptive)?;
+                let list: Vec<(vk::Buffer, u64)> = buffers
+                    .iter()
+                    .map(|b| (b.buffer, b.size))
+                    .chain([
+                        (spare.buffer, 16),
+                        (spare.buffer, 16),
+                        (clamped.buffer, clamped.size),
+                        (piece_table.buffer, piece_table.size),
+                    ])
+                    .collect();
+                descriptor_set(&ctx, pool, kernel, &list)?
+            };
+
+            // Submission 1: count, copy counts to firsts, scan down and up.
+            let count_seconds = submitter.run(&ctx, |cmd| {
+                let device = ctx.device();
+                // SAFETY: `cmd` is recording; every handle lives until the wait in `run`.
+                unsafe {
+                    for ((_, params), pipe) in groups.iter().zip(&count_pipes) {
+                        device.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::COMPUTE, *pipe);
+                        device.cmd_bind_descriptor_sets(
+                            cmd,
+                            vk::PipelineBindPoint::COMPUTE,
+                            adaptive_layout.0,
+                            0,
+                            &[count_set],
+                            &[],
+                        );
+                        device.cmd_push_constants(
+                            cmd,
+                            adaptive_layout.0,
+                            vk::ShaderStageFlags::COMPUTE,
+                            0,
+                            bytemuck::bytes_of(params),
+                        );
+                        let g = grid(params.record_count as u64, adaptive_layout.2, max_x);
+                        device.cmd_dispatch(cmd, g[0], g[1], 1);
+                    }
+                    barrier(&ctx, cmd);
+                    device.cmd_copy_buffer(
+                        cmd,
+                        buffers[4].buffer,
+                        buffers[5].buffer,
+                        &[vk::BufferCopy {
+                            src_offset: 0,
+                            dst_offset: 0,
+                            size: slots * 4,
+                        }],
+                    );
+                    barrier(&ctx, cmd);
+                    for &(set, scan_pipe, _, layout, size) in &scan_steps {
+                        let params = DispatchParams {
+                            record_count: size as u32,
+                            ..Default::default()
+                        };
+                        device.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::COMPUTE, scan_pipe);
+                        device.cmd_bind_descriptor_sets(
+                            cmd,
+                            vk::PipelineBindPoint::COMPUTE,
+                            layout,
+                            0,
+                            &[set],
+                            &[],
+                        );
+                        device.cmd_push_constants(
+                            cmd,
+                            layout,
+                            vk::ShaderStageFlags::COMPUTE,
+                            0,
+                            bytemuck::bytes_of(&params),
+                        );
+                        let g = grid(size, 256, max_x);
+                        device.cmd_dispatch(cmd, g[0], g[1], 1);
+                        barrier(&ctx, cmd);
+                    }
+                    // The top level's single block needs no offset; every lower level adds the
+                    // scanned sums of the level above.
+                    for &(set, _, add_pipe, layout, size) in scan_steps.iter().rev().skip(1) {
+                        let params = DispatchParams {
+                            record_count: size as u32,
+                            ..Default::default()
+                        };
+                        device.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::COMPUTE, add_pipe);
+                        device.cmd_bind_descriptor_sets(
+                            cmd,
+                            vk::PipelineBindPoint::COMPUTE,
+                            layout,
+                            0,
+                            &[set],
+                            &[],
+                        );
+                        device.cmd_push_constants(
+                            cmd,
+                            layout,
+                            vk::ShaderStageFlags::COMPUTE,
+                            0,
+                            bytemuck::bytes_of(&params),
+                        );
+                        let g = grid(size, 256, max_x);
+                        device.cmd_dispatch(cmd, g[0], g[1], 1);
+                        barrier(&ctx, cmd);
+                    }
+                    let to_host = vk::MemoryBarrier::default()
+                        .src_access_mask(
+                            vk::AccessFlags::SHADER_WRITE | vk::AccessFlags::TRANSFER_WRITE,
+                        )
+                        .dst_access_mask(vk::AccessFlags::HOST_READ);
+                    device.cmd_pipeline_barrier(
+                        cmd,
+                        vk::PipelineStageFlags::COMPUTE_SHADER | vk::PipelineStageFlags::TRANSFER,
+                        vk::PipelineStageFlags::HOST,
+                        vk::DependencyFlags::empty(),
+                        &[to_host],
+                        &[],
+                        &[],
+                    );
+                }
+            })?;
+            let read_u32 = |b: &GpuBuffer| -> Vec<u32> {
+                b.mapped()
+                    .map(bytemuck::pod_collect_to_vec::<u8, u32>)
+                    .unwrap_or_default()
+            };
+            let counts = read_u32(&buffers[4]);
+            let firsts = read_u32(&buffers[5]);
+            let flags = read_u32(&clamped);
+            if let Some(curve) = flags.iter().position(|&f| f == 3) {
+                return Err(GpuError::Adaptive(AdaptiveError::DeviceLoopLimit { curve }));
+            }
+            let total = firsts.last().copied().unwrap_or(0) as u64
+                + counts.last().copied().unwrap_or(0) as u64;
+            // Per curve: its first slot's first vertex and all its slots' counts.
+            let mut curve_first = vec![0usize; curves.len()];
+            let mut curve_count = vec![0usize; curves.len()];
+            for r in &batch.records {
+                let (s0, s1) = (
+                    r.sample_offset as usize,
+                    (r.sample_offset + r.span_count) as usize,
+                );
+                curve_first[r.curve as usize] = firsts[s0] as usize;
+                curve_count[r.curve as usize] = counts[s0..s1].iter().map(|&c| c as usize).sum();
+            }
+            let stride = 4 * std::mem::size_of::<R>() as u64;
+            if total * stride > info.max_storage_buffer_range {
+                return Err(GpuError::Pack(PackError::TooLarge {
+                    what: "bytes of adaptive output (one storage-buffer range)",
+                    count: total * stride,
+                    max: info.max_storage_buffer_range,
+                }));
+            }
+
+            // Submission 2: allocate exactly `total` vertices, emit them and the draws.
+            let out_usage = vk::BufferUsageFlags::STORAGE_BUFFER
+                | vk::BufferUsageFlags::VERTEX_BUFFER
+                | vk::BufferUsageFlags::TRANSFER_SRC;
+            let positions = GpuBuffer::new(
+                &ctx,
+                "adaptive positions",
+                total * stride,
+                out_usage,
+                MemoryLocation::GpuOnly,
+            )?;
+            let draws = GpuBuffer::new(
+                &ctx,
+                "indirect draws",
+                n * 16,
+                vk::BufferUsageFlags::STORAGE_BUFFER
+                    | vk::BufferUsageFlags::INDIRECT_BUFFER
+                    | vk::BufferUsageFlags::TRANSFER_SRC,
+                MemoryLocation::GpuOnly,
+            )?;
+            let readback = GpuBuffer::new(
+                &ctx,
+                "adaptive readback",
+                total * stride + n * 16,
+                vk::BufferUsageFlags::TRANSFER_DST,
+                MemoryLocation::GpuToCpu,
+            )?;
+            let emitted = (|| -> GpuResult<AdaptiveOutput> {
+                let emit_set = {
+                    let kernel = tess.kernel_for(adaptive)?;
+                    let list: Vec<(vk::Buffer, u64)> = buffers
+                        .iter()
+                        .map(|b| (b.buffer, b.size))
+                        .chain([
+                            (positions.buffer, positions.size),
+                            (draws.buffer, draws.size),
+                            (clamped.buffer, clamped.size),
+                            (piece_table.buffer, piece_table.size),
+                        ])
+                        .collect();
+                    descriptor_set(&ctx, pool, kernel, &list)?
+                };
+                let emit_seconds = submitter.run(&ctx, |cmd| {
+                    let device = ctx.device();
+                    // SAFETY: as for the first submission.
+                    unsafe {
+                        for ((_, params), pipe) in groups.iter().zip(&emit_pipes) {
+                            device.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::COMPUTE, *pipe);
+                            device.cmd_bind_descriptor_sets(
+                                cmd,
+                                vk::PipelineBindPoint::COMPUTE,
+                                adaptive_layout.0,
+                                0,
+                                &[emit_set],
+                                &[],
+                            );
+                            device.cmd_push_constants(
+                                cmd,
+                                adaptive_layout.0,
+                                vk::ShaderStageFlags::COMPUTE,
+                                0,
+                                bytemuck::bytes_of(params),
+                            );
+                            let g = grid(params.record_count as u64, adaptive_layout.2, max_x);
+                            device.cmd_dispatch(cmd, g[0], g[1], 1);
+                        }
+                        let to_transfer = vk::MemoryBarrier::default()
+                            .src_access_mask(vk::AccessFlags::SHADER_WRITE)
+                            .dst_access_mask(vk::AccessFlags::TRANSFER_READ);
+                        device.cmd_pipeline_barrier(
+                            cmd,
+                            vk::PipelineStageFlags::COMPUTE_SHADER,
+                            vk::PipelineStageFlags::TRANSFER,
+                            vk::DependencyFlags::empty(),
+                            &[to_transfer],
+                            &[],
+                            &[],
+                        );
+                        if total > 0 {
+                            device.cmd_copy_buffer(
+                                cmd,
+                                positions.buffer,
+                                readback.buffer,
+                                &[vk::BufferCopy {
+                                    src_offset: 0,
+                                    dst_offset: 0,
+                                    size: total * stride,
+                                }],
+                            );
+                        }
+                        device.cmd_copy_buffer(
+                            cmd,
+                            draws.buffer,
+                            readback.buffer,
+                            &[vk::BufferCopy {
+                                src_offset: 0,
+                                dst_offset: total * stride,
+                                size: n * 16,
+                            }],
+                        );
+                        let to_host = vk::MemoryBarrier::default()
+                            .src_access_mask(vk::AccessFlags::TRANSFER_WRITE)
+                            .dst_access_mask(vk::AccessFlags::HOST_READ);
+                        device.cmd_pipeline_barrier(
+                            cmd,
+                            vk::PipelineStageFlags::TRANSFER,
+                            vk::PipelineStageFlags::HOST,
+                            vk::DependencyFlags::empty(),
+                            &[to_host],
+                            &[],
+                            &[],
+                        );
+                    }
+                })?;
+                let bytes = readback.mapped().unwrap_or(&[]);
+                let verts: Vec<[R; 4]> =
+                    bytemuck::pod_collect_to_vec(&bytes[..(total * stride) as usize]);
+                let draw_list: Vec<DrawIndirect> =
+                    bytemuck::pod_collect_to_vec(&bytes[(total * stride) as usize..]);
+                let v3 = |v: &[R; 4]| DVec3::new(v[0].to_f64(), v[1].to_f64(), v[2].to_f64());
+                let tessellation = Tessellation {
+                    dims: batch.dims.clone(),
+                    first: curve_first,
+                    count: curve_count,
+                    params: verts.iter().map(|v| v[3].to_f64()).collect(),
+                    points: verts.iter().map(v3).collect(),
+                    d1: Vec::new(),
+                    d2: Vec::new(),
+                };
+                let clamped_list = flags
+                    .iter()
+                    .enumerate()
+                    .filter_map(|(i, &f)| (f == 2).then_some((i, ClampReason::SegmentCap)))
+                    .collect();
+                let kernel_seconds = count_seconds.zip(emit_seconds);
+                Ok(AdaptiveOutput {
+                    tessellation,
+                    draws: draw_list,
+                    clamped: clamped_list,
+                    kernel_seconds,
+                })
+            })();
+            // SAFETY: both submissions were waited for.
+            unsafe {
+                positions.destroy(&ctx);
+                draws.destroy(&ctx);
+                readback.destroy(&ctx);
+            }
+            emitted
+        })();
+        // SAFETY: no submission is pending (Submitter::run waits).
+        unsafe { ctx.device().destroy_descriptor_pool(pool, None) };
+        out
+    })();
+    // SAFETY: no submission is pending.
+    unsafe {
+        submitter.destroy(&ctx);
+        for b in buffers
+            .drain(..)
+            .chain(sums)
+            .chain([spare, clamped, piece_table])
+        {
+            b.destroy(&ctx);
+        }
+    }
+    let result = result?;
+    tess.check_validation()?;
+    Ok(result)
+}

@@ -1,0 +1,389 @@
+//! Adaptive tessellation: the maximum deviation of the polyline from its curve, measured by
+//! dense sampling with refinement, stays within the tolerance for every curve of a hard set,
+//! at tolerances from 1e-1 to 1e-6 of the curve's size, on the CPU reference and on the GPU
+//! (lavapipe, under the validation layer); every vertex lies on the curve; and cubic Béziers
+//! get at most 1.3× the vertices of kurbo's flattening.
+
+use curvetess::Curve;
+use curvetess::adaptive::{self, max_deviation};
+use curvetess::gpu::shaders::Precision;
+use curvetess::gpu::{ContextOptions, GpuContext, Tessellator, adaptive as gpu_adaptive};
+use glam::DVec3;
+use std::sync::Arc;
+
+struct Lcg(u64);
+
+impl Lcg {
+    fn next(&mut self) -> f64 {
+        self.0 = self
+            .0
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        (self.0 >> 11) as f64 / (1u64 << 53) as f64
+    }
+    fn points(&mut self, n: usize, dim: usize) -> Vec<Vec<f64>> {
+        (0..n)
+            .map(|_| (0..dim).map(|_| self.next() * 2.0 - 1.0).collect())
+            .collect()
+    }
+}
+
+fn p2(x: f64, y: f64) -> Vec<f64> {
+    vec![x, y]
+}
+
+/// The hard cases of the specification, plus random curves of every kind.
+fn hard_curves() -> Vec<(&'static str, Curve)> {
+    let mut r = Lcg(42);
+    let mut v: Vec<(&'static str, Curve)> = vec![
+        (
+            "cusp",
+            Curve::bezier(vec![p2(0.0, 0.0), p2(1.0, 1.0), p2(0.0, 1.0), p2(1.0, 0.0)]).unwrap(),
+        ),
+        (
+            "near cusp",
+            Curve::bezier(vec![
+                p2(0.0, 0.0),
+                p2(1.0, 1.0),
+                p2(0.01, 1.0),
+                p2(1.0, 0.0),
+            ])
+            .unwrap(),
+        ),
+        (
+            "inflection",
+            Curve::bezier(vec![
+                p2(0.0, 0.0),
+                p2(1.0, 1.0),
+                p2(2.0, -1.0),
+                p2(3.0, 0.0),
+            ])
+            .unwrap(),
+        ),
+        (
+            "coincident controls",
+            Curve::bezier(vec![p2(0.0, 0.0), p2(0.0, 0.0), p2(1.0, 1.0), p2(1.0, 1.0)]).unwrap(),
+        ),
+        (
+            "single point",
+            Curve::bezier(vec![p2(0.5, 0.5); 4]).unwrap(),
+        ),
+        (
+            "collinear turning back",
+            Curve::bezier(vec![
+                p2(0.0, 0.0),
+                p2(2.0, 0.0),
+                p2(-1.0, 0.0),
+                p2(1.0, 0.0),
+            ])
+            .unwrap(),
+        ),
+        ("degree 9", Curve::bezier(r.points(10, 2)).unwrap()),
+        ("degree 15, 3D", Curve::bezier(r.points(16, 3)).unwrap()),
+        (
+            "rational, weights 1e-2 to 50",
+            Curve::rational_bezier(r.points(5, 2), vec![1.0, 50.0, 0.01, 20.0, 1.0]).unwrap(),
+        ),
+        (
+            "quarter circle",
+            Curve::rational_bezier(
+                vec![p2(1.0, 0.0), p2(1.0, 1.0), p2(0.0, 1.0)],
+                vec![1.0, std::f64::consts::FRAC_1_SQRT_2, 1.0],
+            )
+            .unwrap(),
+        ),
+        (
+            "bspline, clustered knots",
+            Curve::bspline(
+                3,
+                vec![
+                    0.0, 0.0, 0.0, 0.0, 0.3, 0.301, 0.302, 0.7, 1.0, 1.0, 1.0, 1.0,
+                ],
+                r.points(8, 2),
+            )
+            .unwrap(),
+        ),
+        (
+            "nurbs circle",
+            Curve::nurbs(
+                2,
+                vec![
+                    0.0, 0.0, 0.0, 0.25, 0.25, 0.5, 0.5, 0.75, 0.75, 1.0, 1.0, 1.0,
+                ],
+                vec![
+                    p2(1.0, 0.0),
+                    p2(1.0, 1.0),
+                    p2(0.0, 1.0),
+                    p2(-1.0, 1.0),
+                    p2(-1.0, 0.0),
+                    p2(-1.0, -1.0),
+                    p2(0.0, -1.0),
+                    p2(1.0, -1.0),
+                    p2(1.0, 0.0),
+                ],
+                vec![
+                    1.0,
+                    0.5f64.sqrt(),
+                    1.0,
+                    0.5f64.sqrt(),
+                    1.0,
+                    0.5f64.sqrt(),
+                    1.0,
+                    0.5f64.sqrt(),
+                    1.0,
+                ],
+            )
+            .unwrap(),
+        ),
+        (
+            "nurbs, weights 1e-2 to 50",
+            Curve::nurbs(
+                3,
+                vec![0.0, 0.0, 0.0, 0.0, 0.4, 0.5, 1.0, 1.0, 1.0, 1.0],
+                r.points(6, 3),
+                vec![1.0, 0.01, 50.0, 3.0, 0.2, 1.0],
+            )
+            .unwrap(),
+        ),
+        (
+            "hermite, uneven params",
+            Curve::hermite(vec![0.0, 0.001, 1.0, 100.0], r.points(4, 2), r.points(4, 2)).unwrap(),
+        ),
+        (
+            "catmull-rom",
+            Curve::catmull_rom(r.points(7, 2), 0.5).unwrap(),
+        ),
+        (
+            "polynomial",
+            Curve::polynomial(r.points(6, 2), [-1.0, 1.5]).unwrap(),
+        ),
+        (
+            "lagrange",
+            Curve::lagrange(vec![0.0, 0.2, 0.5, 0.6, 1.0], r.points(5, 3)).unwrap(),
+        ),
+    ];
+    for _ in 0..5 {
+        v.push(("random cubic", Curve::bezier(r.points(4, 2)).unwrap()));
+    }
+    v
+}
+
+/// The curve's size: the diagonal of its control points' bounding box; 1 for a curve that
+/// is a single point (whose size gives no scale).
+fn size(c: &Curve) -> f64 {
+    let pts = c.control_points();
+    let (lo, hi) = pts.iter().fold(
+        (DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY)),
+        |(lo, hi), p| (lo.min(*p), hi.max(*p)),
+    );
+    let d = (hi - lo).length();
+    if d > 0.0 { d } else { 1.0 }
+}
+
+const TOLERANCES: [f64; 6] = [1e-1, 1e-2, 1e-3, 1e-4, 1e-5, 1e-6];
+
+/// `param_slack`: how far the end parameters may be from the domain ends, relative to
+/// their magnitude (their rounding to the kernel's precision).
+fn check_polyline(
+    name: &str,
+    c: &Curve,
+    tol: f64,
+    params: &[f64],
+    points: &[DVec3],
+    on_curve: f64,
+    param_slack: f64,
+) {
+    assert!(params.len() >= 2, "{name}: {} vertices", params.len());
+    let (a, b) = c.domain();
+    let slack = param_slack * a.abs().max(b.abs());
+    assert!(
+        (params[0] - a).abs() <= slack,
+        "{name}: first vertex at {} not at the domain start {a}",
+        params[0]
+    );
+    let last = params[params.len() - 1];
+    assert!(
+        (last - b).abs() <= slack,
+        "{name}: last vertex at {last} not at the domain end {b}"
+    );
+    assert!(
+        params.windows(2).all(|w| w[0] < w[1]),
+        "{name}: parameters increase"
+    );
+    for (t, p) in params.iter().zip(points) {
+        assert!(
+            (c.eval(*t) - *p).length() <= on_curve,
+            "{name}: vertex at t = {t} is {} off the curve",
+            (c.eval(*t) - *p).length()
+        );
+    }
+    let dev = max_deviation(c, params, points);
+    assert!(
+        dev <= tol,
+        "{name}: deviation {dev:e} > tolerance {tol:e} ({} vertices)",
+        params.len()
+    );
+}
+
+#[test]
+fn cpu_reference_stays_within_tolerance() {
+    for (name, c) in hard_curves() {
+        let s = size(&c);
+        for rel in TOLERANCES {
+            let tol = rel * s;
+            let out = adaptive::tessellate_curve(&c, 0, tol).unwrap();
+            check_polyline(name, &c, tol, &out.params, &out.points, 1e-12 * s, 0.0);
+        }
+    }
+}
+
+#[test]
+fn gpu_stays_within_tolerance_f32_and_f64() {
+    let ctx = Arc::new(
+        GpuContext::new(&ContextOptions {
+            device: None,
+            validation: Some(true),
+        })
+        .expect("a Vulkan device (lavapipe)"),
+    );
+    let mut tess = Tessellator::new(ctx).unwrap();
+    let every = hard_curves();
+    for precision in [Precision::F32, Precision::F64] {
+        for &rel in &TOLERANCES {
+            // The GPU certifies a tolerance only above its rounding margin (f32 coordinates,
+            // weight ratios); a curve below it must be refused with a typed error naming it,
+            // and the rest of the batch must meet the tolerance.
+            let margin_of = |c: &Curve| match precision {
+                Precision::F32 => adaptive::margin::<f32>(&c.to_bezier_pieces()),
+                Precision::F64 => adaptive::margin::<f64>(&c.to_bezier_pieces()),
+            };
+            let (all, refused): (Vec<_>, Vec<_>) = every
+                .iter()
+                .cloned()
+                .partition(|(_, c)| 2.0 * margin_of(c) < rel * size(c));
+            for (name, c) in &refused {
+                let options = gpu_adaptive::AdaptiveOptions {
+                    precision,
+                    tolerance: gpu_adaptive::Tolerance::Uniform(rel * size(c)),
+                };
+                let e =
+                    gpu_adaptive::tessellate(&mut tess, std::slice::from_ref(c), &options).err();
+                assert!(
+                    matches!(
+                        e,
+                        Some(curvetess::gpu::GpuError::Adaptive(
+                            adaptive::AdaptiveError::BelowPrecision { curve: 0, .. }
+                        ))
+                    ),
+                    "{name} at {rel:e} in {precision:?}: {e:?}"
+                );
+            }
+            if precision == Precision::F64 {
+                assert!(
+                    refused.is_empty(),
+                    "f64 refuses {:?} at {rel:e}",
+                    refused.iter().map(|r| r.0).collect::<Vec<_>>()
+                );
+            }
+            if rel >= 1e-3 && precision == Precision::F32 {
+                // The polynomial curves all fit f32 at these tolerances.
+                assert!(
+                    refused.iter().all(|(name, _)| name.contains("rational")
+                        || name.contains("nurbs")
+                        || name.contains("hermite")),
+                    "{:?}",
+                    refused.iter().map(|r| r.0).collect::<Vec<_>>()
+                );
+            }
+            println!(
+                "{precision:?} {rel:e}: {} curves checked, {} refused as below the rounding margin",
+                all.len(),
+                refused.len()
+            );
+            let curves: Vec<Curve> = all.iter().map(|(_, c)| c.clone()).collect();
+            let tols: Vec<f64> = curves.iter().map(|c| rel * size(c)).collect();
+            let options = gpu_adaptive::AdaptiveOptions {
+                precision,
+                tolerance: gpu_adaptive::Tolerance::PerCurve(tols.clone()),
+            };
+            let out = gpu_adaptive::tessellate(&mut tess, &curves, &options).unwrap();
+            tess.check_validation().unwrap();
+            assert!(out.clamped.is_empty());
+            let (on_curve, slack) = if precision == Precision::F32 {
+                (1e-6, 2f64.powi(-23))
+            } else {
+                (1e-13, 2f64.powi(-52))
+            };
+            for (i, (name, c)) in all.iter().enumerate() {
+                let r = out.tessellation.range(i);
+                check_polyline(
+                    name,
+                    c,
+                    tols[i],
+                    &out.tessellation.params[r.clone()],
+                    &out.tessellation.points[r],
+                    on_curve * size(c).max(1.0) * 8.0,
+                    slack,
+                );
+            }
+            // The indirect draws describe exactly the written vertices.
+            for (i, d) in out.draws.iter().enumerate() {
+                assert_eq!(
+                    (
+                        d.first_vertex as usize,
+                        d.vertex_count as usize,
+                        d.first_instance as usize
+                    ),
+                    (out.tessellation.first[i], out.tessellation.count[i], i)
+                );
+            }
+        }
+    }
+}
+
+#[test]
+fn cubic_vertex_counts_are_close_to_kurbo() {
+    let mut r = Lcg(7);
+    for rel in [1e-2, 1e-3, 1e-4] {
+        let (mut ours, mut theirs) = (0usize, 0usize);
+        for _ in 0..300 {
+            let p = r.points(4, 2);
+            let c = Curve::bezier(p.clone()).unwrap();
+            let tol = rel * size(&c);
+            ours += adaptive::tessellate_curve(&c, 0, tol).unwrap().params.len() - 1;
+            let pt = |q: &Vec<f64>| kurbo::Point::new(q[0], q[1]);
+            let mut path = kurbo::BezPath::new();
+            path.move_to(pt(&p[0]));
+            path.curve_to(pt(&p[1]), pt(&p[2]), pt(&p[3]));
+            kurbo::flatten(path.iter(), tol, |el| {
+                if let kurbo::PathEl::LineTo(_) = el {
+                    theirs += 1;
+                }
+            });
+        }
+        let ratio = ours as f64 / theirs as f64;
+        println!("tolerance {rel:e} of size: {ours} segments, kurbo {theirs}: {ratio:.3}x");
+        assert!(ratio <= 1.3, "{ratio}");
+    }
+}
+
+#[test]
+fn tolerance_errors_are_typed() {
+    let c = Curve::bezier(vec![p2(0.0, 0.0), p2(1.0, 1.0), p2(2.0, 0.0)]).unwrap();
+    assert_eq!(
+        adaptive::tessellate_curve(&c, 0, 0.0)
+            .unwrap_err()
+            .to_string(),
+        "tolerance = 0 must be a positive number"
+    );
+    assert!(matches!(
+        adaptive::tessellate_curve(&c, 0, f64::NAN),
+        Err(adaptive::AdaptiveError::BadTolerance(_))
+    ));
+    let far = Curve::bezier(vec![p2(1e6, 0.0), p2(1e6 + 1.0, 1.0), p2(1e6 + 2.0, 0.0)]).unwrap();
+    let e = adaptive::tessellate_curve(&far, 3, 1e-12).unwrap_err();
+    assert!(
+        matches!(e, adaptive::AdaptiveError::BelowPrecision { curve: 3, .. }),
+        "{e}"
+    );
+}
