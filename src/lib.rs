@@ -19,6 +19,7 @@ pub mod error;
 pub mod gpu;
 pub mod model;
 pub mod output;
+pub mod render;
 pub mod scene;
 pub mod tessellate;
 pub mod validate;

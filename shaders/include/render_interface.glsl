@@ -1,0 +1,73 @@
+// Shader side of the renderer's interface structs. The Rust side is
+// src/render/interface.rs, the single definition; a test checks both against naga's
+// reflection of the SPIR-V.
+
+// A run of one polyline to stroke. The polyline: vertices first_vertex .. first_vertex +
+// count - 1 of the source positions buffer, output slots slot .. slot + count - 1 (one slot
+// per polyline vertex), coloured with paints[paint]. This record expands its local
+// vertices run_begin .. run_end - 1: runs are short enough for lavapipe's limit of 65535
+// loop iterations per invocation (src/render/frame.rs, run_slots).
+struct StrokeCurve {
+    uint first_vertex;
+    uint count;
+    uint slot;
+    uint paint;
+    uint run_begin;
+    uint run_end;
+    uint reserved0;
+    uint reserved1;
+};
+
+// Push constants of one stroke-expansion dispatch (one chunk of output slots).
+struct StrokeParams {
+    // World (x, y, z, 1) to clip space; 2D views have w = 1.
+    mat4 world_to_clip;
+    // Target size in pixels.
+    vec2 viewport;
+    // Half the stroke width, in pixels.
+    float half_width;
+    // Longest miter, in half widths, before a miter join becomes a bevel.
+    float miter_limit;
+    // STROKE_* bits.
+    uint flags;
+    // Triangles of a join or cap fan (a half circle for caps); slots have fan + 6 vertices
+    // and fan + 2 triangles.
+    uint fan;
+    // The dispatch's curves: curves[first_curve .. first_curve + curve_count - 1].
+    uint first_curve;
+    uint curve_count;
+    // The chunk: slots slot_begin .. slot_end - 1; the bound output range starts at
+    // slot_begin.
+    uint slot_begin;
+    uint slot_end;
+    // The bound positions range: vertices vertex_base .. vertex_end - 1.
+    uint vertex_base;
+    uint vertex_end;
+    // Points with clip w at most this are behind the camera (0 for 2D views).
+    float near_w;
+    uint reserved0;
+    uint reserved1;
+    uint reserved2;
+};
+
+// StrokeParams.flags
+#define STROKE_ROUND_JOIN 1u
+#define STROKE_ROUND_CAP 2u
+
+// A run of vertices of one paint, for hairlines: vertices from first_vertex up to the next
+// run's first_vertex.
+struct PaintRun {
+    uint first_vertex;
+    uint paint;
+};
+
+// Push constants of a hairline draw.
+struct HairlineParams {
+    mat4 world_to_clip;
+    // Source vertex of index 0 (the vertex buffer is bound at this vertex).
+    uint vertex_base;
+    // Entries of Runs.
+    uint run_count;
+    uint reserved0;
+    uint reserved1;
+};

@@ -1,0 +1,321 @@
+#version 460
+// Stroke expansion: turns polylines (the tessellator's positions, or the renderer's
+// overlay) into triangles of a given width in pixels, with round or miter joins and round
+// or butt caps. One invocation per run of a polyline (at most a thousand or so vertices,
+// see StrokeCurve), looping over its vertices in the dispatch's chunk of slots: the fast
+// mapping on lavapipe, and it gives each vertex its neighbours' directions without a
+// search. Every loop is bounded so an invocation stays within lavapipe's 65535 loop
+// iterations.
+//
+// Every polyline vertex owns one fixed-size slot of fan + 6 output vertices, drawn by a
+// static index pattern (src/render/frame.rs, stroke_indices):
+//   0..3  the quad of the segment to the next vertex (left and right at this vertex, left
+//         and right at the next), triangles (0, 1, 2) and (2, 1, 3);
+//   4     the vertex itself, centre of the fan;
+//   5..   fan + 1 points of the join or cap, triangles (4, 5 + j, 6 + j).
+// Unused geometry collapses onto one point (zero-area triangles, which rasterise nothing):
+// at smooth vertices (most of a finely tessellated curve) the quads meet at the mitre of
+// their offsets and the fan is unused, so a smooth stroke costs two triangles a segment.
+// Output vertex: (x, y) in normalised device coordinates and the paint, 3 words.
+#extension GL_GOOGLE_include_directive : require
+#include "render_interface.glsl"
+
+layout(local_size_x = 64, local_size_y = 1, local_size_z = 1) in;
+
+#ifdef CURVETESS_F64
+layout(set = 0, binding = 0, std430) readonly buffer Positions { dvec4 positions[]; };
+#define POSITION(v) vec3(positions[(v) - params.vertex_base].xyz)
+#else
+layout(set = 0, binding = 0, std430) readonly buffer Positions { vec4 positions[]; };
+#define POSITION(v) positions[(v) - params.vertex_base].xyz
+#endif
+layout(set = 0, binding = 1, std430) readonly buffer Curves { StrokeCurve curves[]; };
+layout(set = 0, binding = 2, std430) buffer Geometry { uint geometry[]; };
+
+layout(push_constant) uniform Push { StrokeParams params; };
+
+const float PI = 3.14159265358979;
+// Segments shorter than this (pixels) have no direction.
+const float MIN_LENGTH = 1e-4;
+// Longest run of coincident vertices searched through for a direction.
+const uint MAX_SCAN = 16u;
+
+// The projected vertex v in pixels; false behind the camera.
+bool project(uint v, out vec2 px) {
+    vec4 clip = params.world_to_clip * vec4(POSITION(v), 1.0);
+    if (clip.w <= params.near_w || clip.w <= 0.0) {
+        px = vec2(0.0);
+        return false;
+    }
+    px = (clip.xy / clip.w * 0.5 + 0.5) * params.viewport;
+    return true;
+}
+
+vec2 left_normal(vec2 d) {
+    return vec2(-d.y, d.x);
+}
+
+vec2 rotate(vec2 v, float angle) {
+    float c = cos(angle);
+    float s = sin(angle);
+    return vec2(v.x * c - v.y * s, v.x * s + v.y * c);
+}
+
+// Output vertex j of the slot starting at output vertex `base`.
+void put(uint base, uint j, vec2 px, uint paint) {
+    vec2 ndc = px / params.viewport * 2.0 - 1.0;
+    uint w = (base + j) * 3u;
+    geometry[w] = floatBitsToUint(ndc.x);
+    geometry[w + 1u] = floatBitsToUint(ndc.y);
+    geometry[w + 2u] = paint;
+}
+
+// Direction of the first segment of at least MIN_LENGTH from local vertex k onwards
+// (vertices below `hi`); false when there is none.
+bool direction_after(StrokeCurve c, uint k, uint hi, out vec2 d) {
+    d = vec2(0.0);
+    vec2 a;
+    if (!project(c.first_vertex + k, a)) {
+        return false;
+    }
+    for (uint j = k; j + 1u < hi && j < k + MAX_SCAN; j++) {
+        vec2 b;
+        if (!project(c.first_vertex + j + 1u, b)) {
+            return false;
+        }
+        vec2 e = b - a;
+        float len = length(e);
+        if (len > MIN_LENGTH) {
+            d = e / len;
+            return true;
+        }
+    }
+    return false;
+}
+
+// Direction of the last segment of at least MIN_LENGTH ending at local vertex k or before
+// (vertices from `lo`); false when there is none.
+bool direction_before(StrokeCurve c, uint k, uint lo, out vec2 d) {
+    d = vec2(0.0);
+    vec2 b;
+    if (!project(c.first_vertex + k, b)) {
+        return false;
+    }
+    for (uint j = k; j > lo && j + MAX_SCAN > k; j--) {
+        vec2 a;
+        if (!project(c.first_vertex + j - 1u, a)) {
+            return false;
+        }
+        vec2 e = b - a;
+        float len = length(e);
+        if (len > MIN_LENGTH) {
+            d = e / len;
+            return true;
+        }
+    }
+    return false;
+}
+
+// What the stroke needs to know about one vertex: its pixel position, the directions of
+// the last segment into it and the first one out of it (of at least MIN_LENGTH), the
+// lengths of its two adjacent segments, and whether it is smooth: an interior vertex
+// whose two segments' outlines can simply meet at the mitre of their offsets (within
+// SMOOTH_PX of a round join, or within the miter limit, and short enough not to fold the
+// quads over), so that it needs no join triangles.
+struct Vertex {
+    vec2 p;
+    bool ok;
+    vec2 d_in;
+    bool has_in;
+    vec2 d_out;
+    bool has_out;
+    float len_in;
+    float len_out;
+    vec2 next;
+    bool next_ok;
+    bool is_smooth;
+    vec2 offset;
+};
+
+// Largest distance, in pixels, of a mitre from the round join it stands for.
+const float SMOOTH_PX = 0.1;
+
+Vertex vertex_at(StrokeCurve c, uint k, uint hi, vec2 p, bool ok, vec2 d_in, bool has_in, float len_in) {
+    Vertex v;
+    v.p = p;
+    v.ok = ok;
+    v.d_in = d_in;
+    v.has_in = has_in;
+    v.len_in = len_in;
+    v.d_out = vec2(0.0);
+    v.has_out = false;
+    v.len_out = 0.0;
+    v.next = p;
+    v.next_ok = false;
+    v.is_smooth = false;
+    v.offset = vec2(0.0);
+    if (!ok || k + 1u >= c.count || k + 1u >= hi) {
+        return v;
+    }
+    v.next_ok = project(c.first_vertex + k + 1u, v.next);
+    if (!v.next_ok) {
+        return v;
+    }
+    vec2 seg = v.next - p;
+    v.len_out = length(seg);
+    if (v.len_out > MIN_LENGTH) {
+        v.d_out = seg / v.len_out;
+        v.has_out = true;
+    } else {
+        v.has_out = direction_after(c, k, hi, v.d_out);
+    }
+    if (k == 0u || !has_in || !v.has_out || len_in <= MIN_LENGTH || v.len_out <= MIN_LENGTH) {
+        return v;
+    }
+    float h = params.half_width;
+    float dt = dot(d_in, v.d_out);
+    if (dt <= -0.9) {
+        return v;
+    }
+    float cr = d_in.x * v.d_out.y - d_in.y * v.d_out.x;
+    float tan_half = abs(cr) / (1.0 + dt);
+    float inv_cos_half = sqrt(2.0 / (1.0 + dt));
+    bool fits = h * tan_half <= 0.5 * min(len_in, v.len_out);
+    bool close = (params.flags & STROKE_ROUND_JOIN) != 0u
+        ? h * (inv_cos_half - 1.0) <= SMOOTH_PX
+        : inv_cos_half <= params.miter_limit;
+    if (fits && close) {
+        v.is_smooth = true;
+        v.offset = h * (left_normal(d_in) + left_normal(v.d_out)) / (1.0 + dt);
+    }
+    return v;
+}
+
+void main() {
+    uint item = gl_GlobalInvocationID.x + gl_GlobalInvocationID.y * gl_NumWorkGroups.x * gl_WorkGroupSize.x;
+    if (item >= params.curve_count) {
+        return;
+    }
+    StrokeCurve c = curves[params.first_curve + item];
+    uint begin = max(c.slot + c.run_begin, params.slot_begin);
+    uint end = min(c.slot + c.run_end, params.slot_end);
+    if (begin >= end) {
+        return;
+    }
+    // Local vertices readable through the bound range.
+    uint lo = max(c.first_vertex, params.vertex_base) - c.first_vertex;
+    uint hi = min(c.first_vertex + c.count, params.vertex_end) - c.first_vertex;
+    float h = params.half_width;
+    uint fan = params.fan;
+    uint per_slot = fan + 6u;
+    bool round_join = (params.flags & STROKE_ROUND_JOIN) != 0u;
+    bool round_cap = (params.flags & STROKE_ROUND_CAP) != 0u;
+
+    uint k0 = begin - c.slot;
+    vec2 d_in;
+    bool has_in = direction_before(c, k0, lo, d_in);
+    vec2 p0;
+    bool ok0 = project(c.first_vertex + k0, p0);
+    float len_in = 0.0;
+    if (ok0 && k0 > lo) {
+        vec2 a;
+        if (project(c.first_vertex + k0 - 1u, a)) {
+            len_in = length(p0 - a);
+        }
+    }
+    Vertex cur = vertex_at(c, k0, hi, p0, ok0, d_in, has_in, len_in);
+    for (uint s = begin; s < end; s++) {
+        uint k = s - c.slot;
+        uint base = (s - params.slot_begin) * per_slot;
+        // The next vertex, with the incoming direction it sees.
+        bool in_next = cur.has_out || cur.has_in;
+        vec2 d_next = cur.has_out ? cur.d_out : cur.d_in;
+        Vertex nxt = vertex_at(c, k + 1u, hi, cur.next, cur.next_ok, d_next, in_next && cur.ok,
+                               cur.len_out);
+        if (!cur.ok) {
+            // Behind the camera: the whole slot collapses.
+            for (uint j = 0u; j < per_slot; j++) {
+                put(base, j, vec2(-1e4), c.paint);
+            }
+            cur = nxt;
+            cur.has_in = false;
+            continue;
+        }
+        vec2 p = cur.p;
+        bool last = k + 1u >= c.count;
+        // The quad of the segment to the next vertex: its ends at the mitre of a smooth
+        // vertex, else square to the segment.
+        if (cur.next_ok && cur.len_out > MIN_LENGTH) {
+            vec2 n = left_normal(cur.d_out) * h;
+            vec2 o0 = cur.is_smooth ? cur.offset : n;
+            vec2 o1 = nxt.is_smooth ? nxt.offset : n;
+            put(base, 0u, p + o0, c.paint);
+            put(base, 1u, p - o0, c.paint);
+            put(base, 2u, cur.next + o1, c.paint);
+            put(base, 3u, cur.next - o1, c.paint);
+        } else {
+            for (uint j = 0u; j < 4u; j++) {
+                put(base, j, p, c.paint);
+            }
+        }
+        put(base, 4u, p, c.paint);
+
+        // Join or cap.
+        vec2 di = cur.d_in;
+        vec2 dout = cur.d_out;
+        if (!cur.has_in && !cur.has_out) {
+            di = vec2(1.0, 0.0);
+            dout = di;
+        } else if (!cur.has_in) {
+            di = dout;
+        } else if (!cur.has_out) {
+            dout = di;
+        }
+        bool first = k == 0u;
+        if (cur.is_smooth) {
+            for (uint j = 0u; j <= fan; j++) {
+                put(base, 5u + j, p, c.paint);
+            }
+        } else if (first || last) {
+            // Caps: a half circle behind the first vertex, ahead of the last one (a single
+            // vertex gets only the first; the tessellator and the overlay give polylines
+            // at least two vertices).
+            vec2 d = first ? -dout : di;
+            vec2 n = first ? left_normal(dout) : left_normal(di);
+            for (uint j = 0u; j <= fan; j++) {
+                float phi = PI * float(j) / float(fan);
+                vec2 a = round_cap ? p + h * (cos(phi) * n + sin(phi) * d) : p;
+                put(base, 5u + j, a, c.paint);
+            }
+        } else {
+            float cr = di.x * dout.y - di.y * dout.x;
+            float dt = dot(di, dout);
+            // Outer side: opposite the turn.
+            float side = cr > 0.0 ? -1.0 : 1.0;
+            vec2 a0 = side * left_normal(di);
+            vec2 a1 = side * left_normal(dout);
+            float theta = atan(abs(cr), dt);
+            if (round_join) {
+                float turn = cr > 0.0 ? theta : -theta;
+                for (uint j = 0u; j <= fan; j++) {
+                    put(base, 5u + j, p + h * rotate(a0, turn * float(j) / float(fan)), c.paint);
+                }
+            } else {
+                float cos_half = sqrt(max(0.5 * (1.0 + dt), 0.0));
+                vec2 tip;
+                if (cos_half * params.miter_limit >= 1.0 && cos_half > 1e-4) {
+                    tip = p + h * normalize(a0 + a1) / cos_half;
+                } else {
+                    // Bevel.
+                    tip = p + h * 0.5 * (a0 + a1);
+                }
+                put(base, 5u, p + h * a0, c.paint);
+                put(base, 6u, tip, c.paint);
+                for (uint j = 2u; j <= fan; j++) {
+                    put(base, 5u + j, p + h * a1, c.paint);
+                }
+            }
+        }
+        cur = nxt;
+    }
+}

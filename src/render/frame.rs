@@ -1,0 +1,1942 @@
+//! The renderer: one command buffer per picture that tessellates (the tessellator's
+//! dispatches recorded through its public embedding API), expands strokes, draws, resolves
+//! and copies the pixels to the host.
+//!
+//! ```text
+//! Tessellator::record ── VERTEX_INPUT_BARRIER (+ compute read) ──┐
+//!   round 0..R:  stroke_expand dispatches (one per chunk)         │ positions read as a
+//!                ── compute write → vertex attribute read ──      │ storage buffer (strokes)
+//!                render pass (clear in round 0, load after):      │ or bound as the vertex
+//!                  fills, hairlines, stroke chunks, in order      │ buffer (hairlines)
+//!                ── vertex read → compute write (next round) ──  ─┘
+//! resolve (4× → 1×) ── copy to host buffer ── host read
+//! ```
+//!
+//! Stroke geometry: every polyline vertex owns a fixed slot of `fan + 6` vertices and
+//! `fan + 2` triangles (the quad to the next vertex and a join or cap fan), drawn through
+//! one static index pattern, so no count or scan pass is needed and the output order is
+//! deterministic. At smooth vertices the quads meet at the mitre of their offsets and the
+//! fan collapses to a point, so a finely tessellated curve costs two real triangles per
+//! segment. The expansion runs one invocation per run of at most 1024 vertices of a
+//! polyline (`run_slots`): lavapipe silently ends an invocation's loops after 65535
+//! iterations in all.
+//!
+//! The geometry lives in an arena of at most 256 MiB (split into chunks each bindable as
+//! one storage range): when a scene needs more, the frame runs in rounds, each expanding
+//! what fits and drawing it before the arena is reused. Painter's order is kept: hulls,
+//! then control polygons, then the curves in input order, then markers. Opaque paints are
+//! drawn without blending (blending a multisampled target costs lavapipe three times as
+//! much).
+
+use super::framing::{Aabb, Projection};
+use super::interface::{
+    DrawVertex, HairlineParams, PaintRun, STROKE_ROUND_CAP, STROKE_ROUND_JOIN, StrokeCurve,
+    StrokeParams, slot_triangles, slot_vertices,
+};
+use super::options::{Cap, Join, RenderError, RenderOptions, ResolvedStyle, Rgba, Sampling};
+use super::overlay::{MarkerSizes, Overlay, Triangles, hull_triangles, marker_triangles};
+use super::pipelines::Pipelines;
+use super::sampling::samples_for_tolerance;
+use super::target::{COLOR_RANGE, FORMAT, Target};
+use crate::Curve;
+use crate::gpu::error::{GpuResult, vk_error};
+use crate::gpu::memory::GpuBuffer;
+use crate::gpu::tessellator::VERTEX_INPUT_BARRIER;
+use crate::gpu::{GpuContext, Job, TessellateOptions, Tessellator};
+use ash::vk;
+use glam::DVec3;
+use gpu_allocator::MemoryLocation;
+use std::collections::HashMap;
+use std::ops::Range;
+use std::path::Path;
+use std::sync::Arc;
+use std::time::Instant;
+
+/// Largest stroke chunk (one storage range) in bytes, besides the device's limit.
+const CHUNK_MAX_BYTES: u64 = 64 << 20;
+/// Largest stroke arena; scenes needing more are drawn in rounds.
+pub const ARENA_MAX_BYTES: u64 = 256 << 20;
+/// Join and cap fans stay within this many pixels of the circle.
+const ARC_TOLERANCE_PX: f64 = 0.15;
+/// Index values stay below this (`maxDrawIndexedIndexValue` without `fullDrawIndexUint32`).
+const MAX_INDEX: u64 = (1 << 24) - 1;
+/// Primitive restart index.
+const RESTART: u32 = u32::MAX;
+/// Scenes with at most this many curves are framed by sampling them; larger ones by the
+/// control points of their Bézier pieces.
+const SAMPLED_BOUNDS_MAX_CURVES: usize = 4096;
+/// Samples per curve for framing.
+const BOUNDS_SAMPLES: usize = 129;
+/// Alignment of chunks in the arena.
+const CHUNK_ALIGN: u64 = 256;
+
+/// Where a stroke or hairline layer's vertices come from.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Source {
+    /// The tessellator's positions.
+    Job,
+    /// The overlay's polylines.
+    Overlay,
+}
+
+struct StrokeLayer {
+    source: Source,
+    records: Range<usize>,
+    half_width: f32,
+    fan: u32,
+    flags: u32,
+    slots: u64,
+}
+
+struct HairLayer {
+    source: Source,
+    /// (first vertex, count, paint) per polyline.
+    lines: Vec<(u32, u32, u32)>,
+}
+
+#[derive(Clone, Debug, PartialEq)]
+enum Draw {
+    Fill(Range<u32>),
+    Stroke(usize),
+    Hair(usize),
+}
+
+/// A run of slots of one stroke layer expanded by one dispatch into one arena range.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+struct Chunk {
+    layer: usize,
+    first_record: u32,
+    record_count: u32,
+    slot_begin: u32,
+    slot_end: u32,
+    vertex_base: u32,
+    vertex_end: u32,
+    offset: u64,
+    bytes: u64,
+}
+
+#[derive(Clone, Debug, PartialEq)]
+enum Item {
+    Fill(Range<u32>),
+    Hair(usize),
+    Chunk(usize),
+}
+
+#[derive(Clone, Debug, Default, PartialEq)]
+struct Round {
+    chunks: Vec<usize>,
+    items: Vec<Item>,
+}
+
+/// A hairline draw: indices `first .. first + count` relative to vertex `base`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+struct HairBatch {
+    first: u32,
+    count: u32,
+    base: u32,
+}
+
+/// Interned paints (linear colours in the paints buffer).
+#[derive(Default)]
+struct Paints {
+    list: Vec<Rgba>,
+    index: HashMap<Rgba, u32>,
+}
+
+impl Paints {
+    fn get(&mut self, c: Rgba) -> u32 {
+        *self.index.entry(c).or_insert_with(|| {
+            self.list.push(c);
+            self.list.len() as u32 - 1
+        })
+    }
+}
+
+/// Seconds spent in each part of a frame.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct FrameTimings {
+    /// Host: framing, sample counts, overlay.
+    pub setup_s: f64,
+    /// Host: [`Tessellator::prepare`] (packing, upload, output buffers, descriptor sets).
+    pub tessellator_prepare_s: f64,
+    /// Host: layers, chunks, uploads, command recording.
+    pub record_s: f64,
+    /// GPU (timestamps): the tessellation dispatches.
+    pub tessellate_s: Option<f64>,
+    /// GPU: stroke expansion.
+    pub expand_s: Option<f64>,
+    /// GPU: the render passes (vertex processing, rasterisation, blending).
+    pub raster_s: Option<f64>,
+    /// GPU: resolve and copy to the host buffer.
+    pub resolve_s: Option<f64>,
+    /// Host: submit until the fence signalled.
+    pub gpu_wall_s: f64,
+    /// Host: copying the pixels out of the mapped buffer.
+    pub readback_s: f64,
+}
+
+impl FrameTimings {
+    /// GPU time of drawing: expansion, render passes, resolve and copy.
+    pub fn draw_s(&self) -> Option<f64> {
+        Some(self.expand_s? + self.raster_s? + self.resolve_s?)
+    }
+}
+
+/// Sizes of a frame.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct FrameStats {
+    /// Vertices the tessellator produced.
+    pub curve_vertices: u64,
+    /// Stroke slots (one per stroked polyline vertex).
+    pub stroke_slots: u64,
+    /// Triangles and line segments submitted.
+    pub primitives: u64,
+    /// Stroke-expansion dispatches.
+    pub chunks: u32,
+    /// Render passes.
+    pub rounds: u32,
+    /// Samples per pixel.
+    pub samples_per_pixel: u32,
+}
+
+/// A finished picture: RGBA8, sRGB, straight alpha, top row first.
+#[derive(Clone, Debug)]
+pub struct RenderedImage {
+    /// Width in pixels.
+    pub width: u32,
+    /// Height in pixels.
+    pub height: u32,
+    /// `width · height · 4` bytes.
+    pub pixels: Vec<u8>,
+    /// Where the time went.
+    pub timings: FrameTimings,
+    /// How big the frame was.
+    pub stats: FrameStats,
+}
+
+impl RenderedImage {
+    /// The pixel at column `x`, row `y` (from the top).
+    pub fn pixel(&self, x: u32, y: u32) -> [u8; 4] {
+        let i = ((y as usize) * self.width as usize + x as usize) * 4;
+        [
+            self.pixels[i],
+            self.pixels[i + 1],
+            self.pixels[i + 2],
+            self.pixels[i + 3],
+        ]
+    }
+
+    /// The picture as a PNG file's bytes.
+    pub fn to_png(&self) -> Result<Vec<u8>, RenderError> {
+        use image::ImageEncoder;
+        use image::codecs::png::{CompressionType, FilterType, PngEncoder};
+        let mut out = Vec::new();
+        PngEncoder::new_with_quality(&mut out, CompressionType::Best, FilterType::Adaptive)
+            .write_image(
+                &self.pixels,
+                self.width,
+                self.height,
+                image::ExtendedColorType::Rgba8,
+            )
+            .map_err(|e| RenderError::Encode(e.to_string()))?;
+        Ok(out)
+    }
+
+    /// Writes the PNG atomically (a temporary file renamed into place).
+    pub fn save_png(&self, path: &Path) -> Result<(), RenderError> {
+        use std::io::Write;
+        let bytes = self.to_png()?;
+        crate::output::write_atomically(path, |w| w.write_all(&bytes))?;
+        Ok(())
+    }
+}
+
+/// Headless renderer on a [`GpuContext`] whose queue family has graphics and compute.
+/// Uses the tessellator only through its public embedding API: `prepare`, `record` into
+/// the renderer's command buffer, the documented barrier, and the job's buffers.
+pub struct Renderer {
+    ctx: Arc<GpuContext>,
+    tess: Tessellator,
+    pipes: Pipelines,
+    samples: vk::SampleCountFlags,
+    limits: vk::PhysicalDeviceLimits,
+    command_pool: vk::CommandPool,
+    /// Command buffers: the first records every frame; profiling uses one per phase.
+    cmds: Vec<vk::CommandBuffer>,
+    fence: vk::Fence,
+    queries: vk::QueryPool,
+    query_capacity: u32,
+    target: Option<Target>,
+    arena: Option<GpuBuffer>,
+    /// Static stroke index patterns by fan size.
+    indices: HashMap<u32, GpuBuffer>,
+}
+
+/// Buffers and descriptor sets of one frame, freed once its fence signalled.
+#[derive(Default)]
+struct FrameResources {
+    buffers: Vec<GpuBuffer>,
+    pool: vk::DescriptorPool,
+}
+
+impl FrameResources {
+    /// # Safety
+    /// The GPU must be done with the frame.
+    unsafe fn destroy(&mut self, ctx: &GpuContext) {
+        // SAFETY: the caller guarantees the frame's submission finished.
+        unsafe {
+            for b in self.buffers.drain(..) {
+                b.destroy(ctx);
+            }
+            if self.pool != vk::DescriptorPool::null() {
+                ctx.device().destroy_descriptor_pool(self.pool, None);
+                self.pool = vk::DescriptorPool::null();
+            }
+        }
+    }
+
+    fn upload(
+        &mut self,
+        ctx: &GpuContext,
+        name: &'static str,
+        bytes: &[u8],
+        usage: vk::BufferUsageFlags,
+    ) -> GpuResult<vk::Buffer> {
+        let b = upload(ctx, name, bytes, usage)?;
+        let handle = b.buffer;
+        self.buffers.push(b);
+        Ok(handle)
+    }
+}
+
+/// A host-visible buffer holding `bytes`.
+fn upload(
+    ctx: &GpuContext,
+    name: &'static str,
+    bytes: &[u8],
+    usage: vk::BufferUsageFlags,
+) -> GpuResult<GpuBuffer> {
+    let mut b = GpuBuffer::new(
+        ctx,
+        name,
+        (bytes.len() as u64).max(16),
+        usage,
+        MemoryLocation::CpuToGpu,
+    )?;
+    match b.mapped_mut() {
+        Some(m) => {
+            m[..bytes.len()].copy_from_slice(bytes);
+            Ok(b)
+        }
+        None => {
+            // SAFETY: the buffer was never used by the GPU.
+            unsafe { b.destroy(ctx) };
+            Err(vk_error("mapping an upload buffer")(
+                vk::Result::ERROR_MEMORY_MAP_FAILED,
+            ))
+        }
+    }
+}
+
+impl Renderer {
+    /// A renderer on `ctx` (its own device from [`GpuContext::new`], or a host renderer's
+    /// through [`GpuContext::from_external`]). The context's queue family must support
+    /// graphics as well as compute.
+    pub fn new(ctx: Arc<GpuContext>) -> Result<Renderer, RenderError> {
+        let (_, family) = ctx.queue();
+        // SAFETY: plain queries on the context's physical device.
+        let (families, props) = unsafe {
+            (
+                ctx.instance()
+                    .get_physical_device_queue_family_properties(ctx.physical_device()),
+                ctx.instance()
+                    .get_physical_device_properties(ctx.physical_device()),
+            )
+        };
+        let unsupported = |feature: &str| RenderError::Unsupported {
+            device: ctx.info().name.clone(),
+            feature: feature.to_string(),
+        };
+        if !families
+            .get(family as usize)
+            .is_some_and(|f| f.queue_flags.contains(vk::QueueFlags::GRAPHICS))
+        {
+            return Err(unsupported(
+                "graphics on the tessellator's compute queue family",
+            ));
+        }
+        // SAFETY: plain query on the context's physical device.
+        let format = unsafe {
+            ctx.instance().get_physical_device_image_format_properties(
+                ctx.physical_device(),
+                FORMAT,
+                vk::ImageType::TYPE_2D,
+                vk::ImageTiling::OPTIMAL,
+                vk::ImageUsageFlags::COLOR_ATTACHMENT | vk::ImageUsageFlags::TRANSFER_SRC,
+                vk::ImageCreateFlags::empty(),
+            )
+        }
+        .map_err(|_| unsupported("RGBA8 sRGB colour attachments"))?;
+        let counts = format.sample_counts & props.limits.framebuffer_color_sample_counts;
+        if !counts.contains(vk::SampleCountFlags::TYPE_4) {
+            return Err(unsupported("4× multisampling of RGBA8 sRGB"));
+        }
+        let samples = vk::SampleCountFlags::TYPE_4;
+        let tess = Tessellator::new(ctx.clone())?;
+        let mut pipes = Pipelines::new(&ctx, samples)?;
+        let device = ctx.device();
+        let pool_info = vk::CommandPoolCreateInfo::default()
+            .queue_family_index(family)
+            .flags(vk::CommandPoolCreateFlags::RESET_COMMAND_BUFFER);
+        let objects = (|| -> GpuResult<_> {
+            // SAFETY (the three creations): valid create infos; destroyed in Drop, or
+            // below when a later one fails.
+            let pool = unsafe { device.create_command_pool(&pool_info, None) }
+                .map_err(vk_error("vkCreateCommandPool"))?;
+            let alloc = vk::CommandBufferAllocateInfo::default()
+                .command_pool(pool)
+                .level(vk::CommandBufferLevel::PRIMARY)
+                .command_buffer_count(1);
+            let fence = unsafe { device.allocate_command_buffers(&alloc) }
+                .map_err(vk_error("vkAllocateCommandBuffers"))
+                .and_then(|cmds| {
+                    unsafe { device.create_fence(&vk::FenceCreateInfo::default(), None) }
+                        .map(|f| (cmds[0], f))
+                        .map_err(vk_error("vkCreateFence"))
+                });
+            match fence {
+                Ok((cmd, fence)) => Ok((pool, cmd, fence)),
+                Err(e) => {
+                    // SAFETY: nothing was recorded.
+                    unsafe { device.destroy_command_pool(pool, None) };
+                    Err(e)
+                }
+            }
+        })();
+        let (command_pool, cmd, fence) = match objects {
+            Ok(o) => o,
+            Err(e) => {
+                // SAFETY: nothing was recorded with the pipelines.
+                unsafe { pipes.destroy(&ctx) };
+                return Err(e.into());
+            }
+        };
+        Ok(Renderer {
+            ctx,
+            tess,
+            pipes,
+            samples,
+            limits: props.limits,
+            command_pool,
+            cmds: vec![cmd],
+            fence,
+            queries: vk::QueryPool::null(),
+            query_capacity: 0,
+            target: None,
+            arena: None,
+            indices: HashMap::new(),
+        })
+    }
+
+    /// The context.
+    pub fn context(&self) -> &Arc<GpuContext> {
+        &self.ctx
+    }
+
+    /// Largest image side this device renders.
+    pub fn max_size(&self) -> (u32, u32) {
+        let l = &self.limits;
+        (
+            l.max_image_dimension2_d.min(l.max_framebuffer_width),
+            l.max_image_dimension2_d.min(l.max_framebuffer_height),
+        )
+    }
+
+    /// With validation on: the messages reported since the last check, as an error.
+    pub fn check_validation(&self) -> Result<(), RenderError> {
+        self.tess.check_validation().map_err(RenderError::from)
+    }
+
+    /// Renders `curves` with `options`.
+    pub fn render(
+        &mut self,
+        curves: &[Curve],
+        options: &RenderOptions,
+    ) -> Result<RenderedImage, RenderError> {
+        let start = Instant::now();
+        self.check(curves, options)?;
+        let styles: Vec<ResolvedStyle> = (0..curves.len()).map(|i| options.style(i)).collect();
+        let overlay = Overlay::build(curves, &styles, options.hull_color);
+        let proj = projection(curves, &overlay, options);
+        let samples = match &options.sampling {
+            Sampling::Counts(c) => c.clone(),
+            Sampling::Tolerance(tol) => curves
+                .iter()
+                .map(|c| samples_for_tolerance(c, &proj, *tol))
+                .collect(),
+        };
+        let mut timings = FrameTimings {
+            setup_s: start.elapsed().as_secs_f64(),
+            ..Default::default()
+        };
+        let t = Instant::now();
+        let job = self
+            .tess
+            .prepare(curves, &samples, &TessellateOptions::default())?;
+        timings.tessellator_prepare_s = t.elapsed().as_secs_f64();
+        let mut frame = FrameResources::default();
+        let result = self.draw(
+            &job,
+            &overlay,
+            &styles,
+            &proj,
+            options,
+            &mut frame,
+            &mut timings,
+        );
+        if result.is_err() {
+            // SAFETY: waiting for the device makes any partial submission finish before
+            // the frame's resources go.
+            let _ = unsafe { self.ctx.device().device_wait_idle() };
+        }
+        // SAFETY: the frame's submission finished (draw waited for its fence) or never
+        // happened, or the device is idle (above).
+        unsafe { frame.destroy(&self.ctx) };
+        drop(job);
+        let stats = result?;
+        let t = Instant::now();
+        let target = self.target.as_ref().expect("draw made the target");
+        let pixels = target
+            .readback
+            .as_ref()
+            .and_then(|b| b.mapped())
+            .map(|m| m.to_vec())
+            .ok_or_else(|| {
+                RenderError::Gpu(vk_error("mapping the readback buffer")(
+                    vk::Result::ERROR_MEMORY_MAP_FAILED,
+                ))
+            })?;
+        timings.readback_s = t.elapsed().as_secs_f64();
+        Ok(RenderedImage {
+            width: options.width,
+            height: options.height,
+            pixels,
+            timings,
+            stats,
+        })
+    }
+
+    fn check(&self, curves: &[Curve], options: &RenderOptions) -> Result<(), RenderError> {
+        let input = |m: String| Err(RenderError::Input(m));
+        if curves.is_empty() {
+            return input("nothing to draw: no curves".into());
+        }
+        let (max_w, max_h) = self.max_size();
+        if options.width == 0 || options.height == 0 {
+            return input(format!(
+                "image size {}×{}: width and height must be at least 1",
+                options.width, options.height
+            ));
+        }
+        if options.width > max_w || options.height > max_h {
+            return input(format!(
+                "image size {}×{}: this device renders at most {max_w}×{max_h}",
+                options.width, options.height
+            ));
+        }
+        if !(options.stroke.is_finite() && (0.0..=4096.0).contains(&options.stroke)) {
+            return input(format!(
+                "stroke width {}: must be from 0 (hairline) to 4096 pixels",
+                options.stroke
+            ));
+        }
+        if let Some((i, w)) = options
+            .styles
+            .iter()
+            .enumerate()
+            .filter_map(|(i, s)| s.width.map(|w| (i, w)))
+            .find(|(_, w)| !(w.is_finite() && (0.0..=4096.0).contains(w)))
+        {
+            return input(format!(
+                "styles[{i}]: stroke width {w}: must be from 0 (hairline) to 4096 pixels"
+            ));
+        }
+        if !(options.miter_limit.is_finite() && options.miter_limit >= 1.0) {
+            return input(format!(
+                "miter limit {}: must be at least 1",
+                options.miter_limit
+            ));
+        }
+        if let Some(v) = &options.view {
+            v.check().map_err(RenderError::Input)?;
+        }
+        let cam = &options.camera;
+        if ![cam.azimuth_deg, cam.elevation_deg, cam.fov_y_deg]
+            .iter()
+            .all(|v| v.is_finite())
+        {
+            return input("camera angles must be finite".into());
+        }
+        match &options.sampling {
+            Sampling::Counts(c) => {
+                if c.len() != curves.len() {
+                    return input(format!(
+                        "{} sample counts for {} curves",
+                        c.len(),
+                        curves.len()
+                    ));
+                }
+                if let Some(i) = c.iter().position(|&n| n < 2) {
+                    return input(format!(
+                        "curves[{i}]: {} samples; at least 2 are needed",
+                        c[i]
+                    ));
+                }
+            }
+            Sampling::Tolerance(t) => {
+                if !(t.is_finite() && *t >= 1e-3) {
+                    return input(format!("tolerance {t}: must be at least 0.001 pixels"));
+                }
+            }
+        }
+        Ok(())
+    }
+
+    fn ensure_target(&mut self, width: u32, height: u32) -> GpuResult<()> {
+        let extent = vk::Extent2D { width, height };
+        if self.target.as_ref().is_some_and(|t| t.extent == extent) {
+            return Ok(());
+        }
+        if let Some(mut old) = self.target.take() {
+            // SAFETY: every frame waits for its fence, so the GPU is done with the target.
+            unsafe { old.destroy(&self.ctx) };
+        }
+        self.target = Some(Target::new(
+            &self.ctx,
+            extent,
+            self.samples,
+            self.pipes.clear_pass,
+        )?);
+        Ok(())
+    }
+
+    fn ensure_arena(&mut self, bytes: u64) -> GpuResult<()> {
+        if bytes == 0 || self.arena.as_ref().is_some_and(|a| a.size >= bytes) {
+            return Ok(());
+        }
+        if let Some(old) = self.arena.take() {
+            // SAFETY: every frame waits for its fence, so the GPU is done with the arena.
+            unsafe { old.destroy(&self.ctx) };
+        }
+        self.arena = Some(GpuBuffer::new(
+            &self.ctx,
+            "stroke arena",
+            bytes,
+            vk::BufferUsageFlags::STORAGE_BUFFER | vk::BufferUsageFlags::VERTEX_BUFFER,
+            MemoryLocation::GpuOnly,
+        )?);
+        Ok(())
+    }
+
+    /// The static index pattern of `slots` slots of fan `fan`.
+    fn ensure_indices(&mut self, fan: u32, slots: u32) -> GpuResult<vk::Buffer> {
+        let per_slot = 3 * slot_triangles(fan) as u64 * 4;
+        if let Some(b) = self.indices.get(&fan)
+            && b.size >= slots as u64 * per_slot
+        {
+            return Ok(b.buffer);
+        }
+        if let Some(old) = self.indices.remove(&fan) {
+            // SAFETY: every frame waits for its fence, so the GPU is done with it.
+            unsafe { old.destroy(&self.ctx) };
+        }
+        let indices = stroke_indices(fan, slots);
+        let b = upload(
+            &self.ctx,
+            "stroke indices",
+            bytemuck::cast_slice(&indices),
+            vk::BufferUsageFlags::INDEX_BUFFER,
+        )?;
+        let handle = b.buffer;
+        self.indices.insert(fan, b);
+        Ok(handle)
+    }
+
+    fn ensure_queries(&mut self, count: u32) -> GpuResult<()> {
+        if self.query_capacity >= count {
+            return Ok(());
+        }
+        let device = self.ctx.device();
+        if self.queries != vk::QueryPool::null() {
+            // SAFETY: every frame waits for its fence, so no submission uses the pool.
+            unsafe { device.destroy_query_pool(self.queries, None) };
+            self.queries = vk::QueryPool::null();
+            self.query_capacity = 0;
+        }
+        let capacity = count.next_power_of_two().max(16);
+        let info = vk::QueryPoolCreateInfo::default()
+            .query_type(vk::QueryType::TIMESTAMP)
+            .query_count(capacity);
+        // SAFETY: valid create info; destroyed in Drop or when it grows.
+        self.queries = unsafe { device.create_query_pool(&info, None) }
+            .map_err(vk_error("vkCreateQueryPool"))?;
+        self.query_capacity = capacity;
+        Ok(())
+    }
+
+    #[allow(clippy::too_many_arguments)]
+    fn draw(
+        &mut self,
+        job: &Job,
+        overlay: &Overlay,
+        styles: &[ResolvedStyle],
+        proj: &Projection,
+        options: &RenderOptions,
+        frame: &mut FrameResources,
+        timings: &mut FrameTimings,
+    ) -> Result<FrameStats, RenderError> {
+        let t_record = Instant::now();
+        let ctx = self.ctx.clone();
+        let info = ctx.info().clone();
+        let mut paints = Paints::default();
+        let mut records: Vec<StrokeCurve> = Vec::new();
+        let mut strokes: Vec<StrokeLayer> = Vec::new();
+        let mut hairs: Vec<HairLayer> = Vec::new();
+        let mut fill: Vec<DrawVertex> = Vec::new();
+        let mut draws: Vec<Draw> = Vec::new();
+        let stroke = options.stroke as f64;
+        let sizes = MarkerSizes::for_stroke(stroke.max(1.0));
+
+        let mut add_fill = |tris: &Triangles, color: Rgba, fill: &mut Vec<DrawVertex>| {
+            let paint = paints.get(color);
+            for t in tris {
+                for p in t {
+                    fill.push(DrawVertex {
+                        ndc: proj.pixels_to_ndc(*p),
+                        paint,
+                    });
+                }
+            }
+        };
+        // Hulls below everything.
+        let first = fill.len() as u32;
+        for (points, color) in &overlay.hulls {
+            let mut tris = Triangles::new();
+            hull_triangles(points, proj, &mut tris);
+            add_fill(&tris, *color, &mut fill);
+        }
+        if fill.len() as u32 > first {
+            draws.push(Draw::Fill(first..fill.len() as u32));
+        }
+
+        // Control polygons, then curves.
+        let control_lines: Vec<(u32, u32, u32)> = overlay
+            .lines
+            .iter()
+            .map(|l| (l.first, l.count, paints.get(l.color)))
+            .collect();
+        let flags = match options.join {
+            Join::Round => STROKE_ROUND_JOIN,
+            Join::Miter => 0,
+        } | match options.cap {
+            Cap::Round => STROKE_ROUND_CAP,
+            Cap::Butt => 0,
+        };
+        let control_width = if stroke == 0.0 {
+            0.0
+        } else {
+            (stroke * 0.5).clamp(1.0, 2.0)
+        };
+        let mut layers = vec![(
+            Source::Overlay,
+            control_lines,
+            control_width,
+            STROKE_ROUND_JOIN | STROKE_ROUND_CAP,
+        )];
+        // The curves in input order, one layer per run of equal widths.
+        for (i, style) in styles.iter().enumerate() {
+            let line = (
+                job.curve_first[i],
+                job.curve_count[i],
+                paints.get(style.color),
+            );
+            let width = style.width as f64;
+            match layers.last_mut() {
+                Some((Source::Job, lines, w, _)) if *w == width => lines.push(line),
+                _ => layers.push((Source::Job, vec![line], width, flags)),
+            }
+        }
+        for (source, lines, width, flags) in layers {
+            if lines.is_empty() {
+                continue;
+            }
+            if width == 0.0 {
+                draws.push(Draw::Hair(hairs.len()));
+                hairs.push(HairLayer { source, lines });
+                continue;
+            }
+            let start = records.len();
+            let half = width * 0.5;
+            let fan = fan_for(half);
+            let run = run_slots(fan);
+            let mut slot = 0u64;
+            for (first, count, paint) in lines {
+                if slot + count as u64 > u32::MAX as u64 {
+                    return Err(RenderError::Input(format!(
+                        "more than {} stroked vertices in one layer",
+                        u32::MAX
+                    )));
+                }
+                for run_begin in (0..count).step_by(run as usize) {
+                    records.push(StrokeCurve {
+                        first_vertex: first,
+                        count,
+                        slot: slot as u32,
+                        paint,
+                        run_begin,
+                        run_end: (run_begin + run).min(count),
+                        reserved: [0; 2],
+                    });
+                }
+                slot += count as u64;
+            }
+            draws.push(Draw::Stroke(strokes.len()));
+            strokes.push(StrokeLayer {
+                source,
+                records: start..records.len(),
+                half_width: half as f32,
+                fan,
+                flags,
+                slots: slot,
+            });
+        }
+
+        // Markers on top.
+        let first = fill.len() as u32;
+        let mut by_color: Vec<(Rgba, Triangles)> = Vec::new();
+        for m in &overlay.markers {
+            let mut tris = Triangles::new();
+            marker_triangles(m, proj, &sizes, &mut tris);
+            by_color.push((m.color, tris));
+        }
+        for (color, tris) in &by_color {
+            let paint = paints.get(*color);
+            for t in tris {
+                for p in t {
+                    fill.push(DrawVertex {
+                        ndc: proj.pixels_to_ndc(*p),
+                        paint,
+                    });
+                }
+            }
+        }
+        if fill.len() as u32 > first {
+            draws.push(Draw::Fill(first..fill.len() as u32));
+        }
+
+        // Chunks and rounds.
+        let storage_limit = info.max_storage_buffer_range;
+        let arena_max = options.arena_bytes.max(4096).next_multiple_of(CHUNK_ALIGN);
+        let chunk_limit = storage_limit.min(CHUNK_MAX_BYTES).min(arena_max);
+        let align_vertices = (info.min_storage_buffer_offset_alignment.max(16) / 16) as u32;
+        let source_vertices = |s: Source| match s {
+            Source::Job => job.total_vertices,
+            Source::Overlay => overlay.points.len() as u64,
+        };
+        let mut chunks: Vec<Chunk> = Vec::new();
+        let mut layer_chunks: Vec<Range<usize>> = Vec::new();
+        for (l, layer) in strokes.iter().enumerate() {
+            let per_slot = slot_vertices(layer.fan) as u64 * 12;
+            let cap = (chunk_limit / per_slot)
+                .min(MAX_INDEX / slot_vertices(layer.fan) as u64)
+                .max(1) as u32;
+            let total = source_vertices(layer.source);
+            let window = if total * 16 <= storage_limit {
+                None
+            } else {
+                Some((storage_limit / 16) as u32)
+            };
+            let start = chunks.len();
+            for c in plan_chunks(
+                &records[layer.records.clone()],
+                cap,
+                total as u32,
+                window,
+                align_vertices,
+            ) {
+                chunks.push(Chunk {
+                    layer: l,
+                    first_record: c.first_record + layer.records.start as u32,
+                    bytes: (c.slot_end - c.slot_begin) as u64 * per_slot,
+                    ..c
+                });
+            }
+            layer_chunks.push(start..chunks.len());
+        }
+        let needed: u64 = chunks
+            .iter()
+            .map(|c| c.bytes.next_multiple_of(CHUNK_ALIGN))
+            .sum();
+        let arena_size = needed.min(arena_max);
+        let mut rounds = vec![Round::default()];
+        let mut used = 0u64;
+        for d in &draws {
+            match d {
+                Draw::Fill(r) => rounds.last_mut().unwrap().items.push(Item::Fill(r.clone())),
+                Draw::Hair(h) => rounds.last_mut().unwrap().items.push(Item::Hair(*h)),
+                Draw::Stroke(l) => {
+                    for id in layer_chunks[*l].clone() {
+                        let bytes = chunks[id].bytes.next_multiple_of(CHUNK_ALIGN);
+                        if used + bytes > arena_size && !rounds.last().unwrap().chunks.is_empty() {
+                            rounds.push(Round::default());
+                            used = 0;
+                        }
+                        chunks[id].offset = used;
+                        used += bytes;
+                        let round = rounds.last_mut().unwrap();
+                        round.chunks.push(id);
+                        round.items.push(Item::Chunk(id));
+                    }
+                }
+            }
+        }
+
+        // Cached objects.
+        self.ensure_target(options.width, options.height)?;
+        self.ensure_arena(arena_size)?;
+        let mut index_buffers: HashMap<u32, vk::Buffer> = HashMap::new();
+        for layer in &strokes {
+            let most = chunks
+                .iter()
+                .filter(|c| strokes[c.layer].fan == layer.fan)
+                .map(|c| c.slot_end - c.slot_begin)
+                .max()
+                .unwrap_or(0);
+            if most > 0 {
+                let b = self.ensure_indices(layer.fan, most)?;
+                index_buffers.insert(layer.fan, b);
+            }
+        }
+        let query_count = 3 + 2 * rounds.len() as u32;
+        self.ensure_queries(query_count)?;
+
+        // Per-frame uploads.
+        let linear: Vec<[f32; 4]> = paints.list.iter().map(|c| c.to_linear()).collect();
+        let storage = vk::BufferUsageFlags::STORAGE_BUFFER;
+        let vertex = vk::BufferUsageFlags::VERTEX_BUFFER;
+        let paints_buffer = frame.upload(&ctx, "paints", bytemuck::cast_slice(&linear), storage)?;
+        let records_buffer = if records.is_empty() {
+            vk::Buffer::null()
+        } else {
+            frame.upload(
+                &ctx,
+                "stroke curves",
+                bytemuck::cast_slice(&records),
+                storage,
+            )?
+        };
+        let overlay_buffer = if overlay.points.is_empty() {
+            vk::Buffer::null()
+        } else {
+            let pts: Vec<[f32; 4]> = overlay
+                .points
+                .iter()
+                .map(|p| [p.x as f32, p.y as f32, p.z as f32, 0.0])
+                .collect();
+            frame.upload(
+                &ctx,
+                "overlay points",
+                bytemuck::cast_slice(&pts),
+                storage | vertex,
+            )?
+        };
+        let fill_buffer = if fill.is_empty() {
+            vk::Buffer::null()
+        } else {
+            frame.upload(&ctx, "fills", bytemuck::cast_slice(&fill), vertex)?
+        };
+        let source_buffer = |s: Source| match s {
+            Source::Job => job.positions(),
+            Source::Overlay => overlay_buffer,
+        };
+        let mut hair_draws: Vec<(vk::Buffer, vk::Buffer, Vec<HairBatch>, u32)> = Vec::new();
+        for layer in &hairs {
+            let (indices, batches) = hairline_batches(&layer.lines);
+            let mut runs: Vec<PaintRun> = layer
+                .lines
+                .iter()
+                .map(|&(first, _, paint)| PaintRun {
+                    first_vertex: first,
+                    paint,
+                })
+                .collect();
+            runs.sort_by_key(|r| r.first_vertex);
+            let ib = frame.upload(
+                &ctx,
+                "hairline indices",
+                bytemuck::cast_slice(&indices),
+                vk::BufferUsageFlags::INDEX_BUFFER,
+            )?;
+            let rb = frame.upload(&ctx, "paint runs", bytemuck::cast_slice(&runs), storage)?;
+            hair_draws.push((ib, rb, batches, runs.len() as u32));
+        }
+
+        // Descriptor sets.
+        let device = ctx.device();
+        let sets = chunks.len() as u32 + 1 + hairs.len() as u32;
+        let sizes_pool = [vk::DescriptorPoolSize {
+            ty: vk::DescriptorType::STORAGE_BUFFER,
+            descriptor_count: 3 * chunks.len() as u32 + 1 + 2 * hairs.len() as u32,
+        }];
+        let pool_info = vk::DescriptorPoolCreateInfo::default()
+            .max_sets(sets)
+            .pool_sizes(&sizes_pool);
+        // SAFETY: valid create info; destroyed with the frame.
+        frame.pool = unsafe { device.create_descriptor_pool(&pool_info, None) }
+            .map_err(vk_error("vkCreateDescriptorPool"))?;
+        let allocate =
+            |layout: vk::DescriptorSetLayout, n: usize| -> GpuResult<Vec<vk::DescriptorSet>> {
+                if n == 0 {
+                    return Ok(Vec::new());
+                }
+                let layouts = vec![layout; n];
+                let alloc = vk::DescriptorSetAllocateInfo::default()
+                    .descriptor_pool(frame.pool)
+                    .set_layouts(&layouts);
+                // SAFETY: the pool was sized for every set of the frame.
+                unsafe { device.allocate_descriptor_sets(&alloc) }
+                    .map_err(vk_error("vkAllocateDescriptorSets"))
+            };
+        let tri_set = allocate(self.pipes.triangles.set_layout, 1)?[0];
+        let hair_sets = allocate(self.pipes.hairlines.set_layout, hairs.len())?;
+        let chunk_sets = allocate(self.pipes.expand.set_layout, chunks.len())?;
+        let arena = self.arena.as_ref().map_or(vk::Buffer::null(), |a| a.buffer);
+        let mut infos: Vec<[vk::DescriptorBufferInfo; 1]> = Vec::new();
+        let mut targets: Vec<(vk::DescriptorSet, u32)> = Vec::new();
+        let whole = |buffer| {
+            [vk::DescriptorBufferInfo {
+                buffer,
+                offset: 0,
+                range: vk::WHOLE_SIZE,
+            }]
+        };
+        infos.push(whole(paints_buffer));
+        targets.push((tri_set, 0));
+        for (i, (_, runs, _, _)) in hair_draws.iter().enumerate() {
+            infos.push(whole(paints_buffer));
+            targets.push((hair_sets[i], 0));
+            infos.push(whole(*runs));
+            targets.push((hair_sets[i], 1));
+        }
+        for (i, c) in chunks.iter().enumerate() {
+            let source = source_buffer(strokes[c.layer].source);
+            infos.push([vk::DescriptorBufferInfo {
+                buffer: source,
+                offset: c.vertex_base as u64 * 16,
+                range: ((c.vertex_end - c.vertex_base) as u64 * 16).max(16),
+            }]);
+            targets.push((chunk_sets[i], 0));
+            infos.push(whole(records_buffer));
+            targets.push((chunk_sets[i], 1));
+            infos.push([vk::DescriptorBufferInfo {
+                buffer: arena,
+                offset: c.offset,
+                range: c.bytes,
+            }]);
+            targets.push((chunk_sets[i], 2));
+        }
+        let writes: Vec<vk::WriteDescriptorSet> = infos
+            .iter()
+            .zip(&targets)
+            .map(|(info, &(set, binding))| {
+                vk::WriteDescriptorSet::default()
+                    .dst_set(set)
+                    .dst_binding(binding)
+                    .descriptor_type(vk::DescriptorType::STORAGE_BUFFER)
+                    .buffer_info(info)
+            })
+            .collect();
+        // SAFETY: every set and buffer is valid; ranges lie within their buffers.
+        unsafe { device.update_descriptor_sets(&writes, &[]) };
+
+        // Opaque paints draw without blending (three times faster on lavapipe).
+        let translucent = |paint: u32| paints.list[paint as usize].0[3] < 255;
+        let stroke_blend: Vec<bool> = strokes
+            .iter()
+            .map(|l| {
+                records[l.records.clone()]
+                    .iter()
+                    .any(|r| translucent(r.paint))
+            })
+            .collect();
+        let hair_blend: Vec<bool> = hairs
+            .iter()
+            .map(|l| l.lines.iter().any(|&(_, _, p)| translucent(p)))
+            .collect();
+        let fill_blend = |r: &Range<u32>| {
+            fill[r.start as usize..r.end as usize]
+                .iter()
+                .any(|v| translucent(v.paint))
+        };
+
+        // Record.
+        let target = self.target.as_ref().expect("target made above");
+        let (queue, _) = ctx.queue();
+        let queries = self.queries;
+        let matrix = proj.matrix_f32();
+        let viewport = [options.width as f32, options.height as f32];
+        let extent = target.extent;
+        let bg = options.background.to_linear();
+        let mut seg = Segments {
+            device,
+            queue,
+            fence: self.fence,
+            pool: self.command_pool,
+            buffers: &mut self.cmds,
+            used: 0,
+            profile: options.profile,
+            phases: Vec::new(),
+        };
+        let barrier = |cmd, src_stage, src_access, dst_stage, dst_access| {
+            let b = vk::MemoryBarrier::default()
+                .src_access_mask(src_access)
+                .dst_access_mask(dst_access);
+            // SAFETY: `cmd` is recording (every caller passes the current segment's).
+            unsafe {
+                device.cmd_pipeline_barrier(
+                    cmd,
+                    src_stage,
+                    dst_stage,
+                    vk::DependencyFlags::empty(),
+                    &[b],
+                    &[],
+                    &[],
+                )
+            };
+        };
+        let mut primitives = 0u64;
+        // SAFETY (whole block): the command buffers are this renderer's, none pending (every
+        // frame and every profiled phase waits for its fence); every handle recorded
+        // belongs to this device and lives until the last fence signalled: the job and
+        // frame resources are freed by `render` after this returns, the cached objects
+        // when the renderer drops. Phases are cut only outside render passes.
+        unsafe {
+            let mut cmd = seg.begin()?;
+            device.cmd_reset_query_pool(cmd, queries, 0, query_count);
+            device.cmd_write_timestamp(cmd, vk::PipelineStageFlags::TOP_OF_PIPE, queries, 0);
+            self.tess.record(job, cmd);
+            device.cmd_write_timestamp(cmd, vk::PipelineStageFlags::BOTTOM_OF_PIPE, queries, 1);
+            seg.cut(&mut cmd)?;
+            // The documented barrier for drawing the positions as vertices (hairlines),
+            // plus compute reads (stroke expansion reads them as a storage buffer).
+            let (src_stage, src_access, dst_stage, dst_access) = VERTEX_INPUT_BARRIER;
+            barrier(
+                cmd,
+                src_stage,
+                src_access,
+                dst_stage | vk::PipelineStageFlags::COMPUTE_SHADER,
+                dst_access | vk::AccessFlags::SHADER_READ,
+            );
+            let mut query = 2;
+            for (r, round) in rounds.iter().enumerate() {
+                if !round.chunks.is_empty() {
+                    // The arena's previous readers (the last round, or the last frame)
+                    // finish before it is written again.
+                    barrier(
+                        cmd,
+                        vk::PipelineStageFlags::VERTEX_INPUT,
+                        vk::AccessFlags::empty(),
+                        vk::PipelineStageFlags::COMPUTE_SHADER,
+                        vk::AccessFlags::empty(),
+                    );
+                    device.cmd_bind_pipeline(
+                        cmd,
+                        vk::PipelineBindPoint::COMPUTE,
+                        self.pipes.expand.pipeline,
+                    );
+                    for &id in &round.chunks {
+                        let c = &chunks[id];
+                        let layer = &strokes[c.layer];
+                        let params = StrokeParams {
+                            world_to_clip: matrix,
+                            viewport,
+                            half_width: layer.half_width,
+                            miter_limit: options.miter_limit,
+                            flags: layer.flags,
+                            fan: layer.fan,
+                            first_curve: c.first_record,
+                            curve_count: c.record_count,
+                            slot_begin: c.slot_begin,
+                            slot_end: c.slot_end,
+                            vertex_base: c.vertex_base,
+                            vertex_end: c.vertex_end,
+                            near_w: proj.near_w as f32,
+                            reserved: [0; 3],
+                        };
+                        device.cmd_bind_descriptor_sets(
+                            cmd,
+                            vk::PipelineBindPoint::COMPUTE,
+                            self.pipes.expand.layout,
+                            0,
+                            &[chunk_sets[id]],
+                            &[],
+                        );
+                        device.cmd_push_constants(
+                            cmd,
+                            self.pipes.expand.layout,
+                            vk::ShaderStageFlags::COMPUTE,
+                            0,
+                            bytemuck::bytes_of(&params),
+                        );
+                        let local = self.pipes.expand.info.workgroup_size[0].max(1);
+                        let groups = c.record_count.div_ceil(local);
+                        let gx = groups.min(info.max_compute_work_group_count[0].max(1));
+                        device.cmd_dispatch(cmd, gx, groups.div_ceil(gx), 1);
+                    }
+                    barrier(
+                        cmd,
+                        vk::PipelineStageFlags::COMPUTE_SHADER,
+                        vk::AccessFlags::SHADER_WRITE,
+                        vk::PipelineStageFlags::VERTEX_INPUT,
+                        vk::AccessFlags::VERTEX_ATTRIBUTE_READ,
+                    );
+                }
+                device.cmd_write_timestamp(
+                    cmd,
+                    vk::PipelineStageFlags::BOTTOM_OF_PIPE,
+                    queries,
+                    query,
+                );
+                query += 1;
+                seg.cut(&mut cmd)?;
+                let clear = [vk::ClearValue {
+                    color: vk::ClearColorValue { float32: bg },
+                }];
+                let pass = vk::RenderPassBeginInfo::default()
+                    .render_pass(if r == 0 {
+                        self.pipes.clear_pass
+                    } else {
+                        self.pipes.load_pass
+                    })
+                    .framebuffer(target.framebuffer)
+                    .render_area(vk::Rect2D {
+                        offset: vk::Offset2D { x: 0, y: 0 },
+                        extent,
+                    })
+                    .clear_values(&clear);
+                device.cmd_begin_render_pass(cmd, &pass, vk::SubpassContents::INLINE);
+                device.cmd_set_viewport(
+                    cmd,
+                    0,
+                    &[vk::Viewport {
+                        x: 0.0,
+                        y: 0.0,
+                        width: extent.width as f32,
+                        height: extent.height as f32,
+                        min_depth: 0.0,
+                        max_depth: 1.0,
+                    }],
+                );
+                device.cmd_set_scissor(
+                    cmd,
+                    0,
+                    &[vk::Rect2D {
+                        offset: vk::Offset2D { x: 0, y: 0 },
+                        extent,
+                    }],
+                );
+                let mut bound = vk::Pipeline::null();
+                let mut bind = |pipeline: vk::Pipeline, layout, set| {
+                    if bound != pipeline {
+                        device.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::GRAPHICS, pipeline);
+                        bound = pipeline;
+                    }
+                    device.cmd_bind_descriptor_sets(
+                        cmd,
+                        vk::PipelineBindPoint::GRAPHICS,
+                        layout,
+                        0,
+                        &[set],
+                        &[],
+                    );
+                };
+                for item in &round.items {
+                    match item {
+                        Item::Fill(range) => {
+                            let tri = &self.pipes.triangles;
+                            bind(
+                                if fill_blend(range) {
+                                    tri.blended
+                                } else {
+                                    tri.pipeline
+                                },
+                                self.pipes.triangles.layout,
+                                tri_set,
+                            );
+                            device.cmd_bind_vertex_buffers(cmd, 0, &[fill_buffer], &[0]);
+                            device.cmd_draw(cmd, range.end - range.start, 1, range.start, 0);
+                            primitives += (range.end - range.start) as u64 / 3;
+                        }
+                        Item::Chunk(id) => {
+                            let c = &chunks[*id];
+                            let fan = strokes[c.layer].fan;
+                            let tri = &self.pipes.triangles;
+                            bind(
+                                if stroke_blend[c.layer] {
+                                    tri.blended
+                                } else {
+                                    tri.pipeline
+                                },
+                                self.pipes.triangles.layout,
+                                tri_set,
+                            );
+                            device.cmd_bind_vertex_buffers(cmd, 0, &[arena], &[c.offset]);
+                            device.cmd_bind_index_buffer(
+                                cmd,
+                                index_buffers[&fan],
+                                0,
+                                vk::IndexType::UINT32,
+                            );
+                            let triangles = (c.slot_end - c.slot_begin) * slot_triangles(fan);
+                            device.cmd_draw_indexed(cmd, 3 * triangles, 1, 0, 0, 0);
+                            primitives += triangles as u64;
+                        }
+                        Item::Hair(h) => {
+                            let (ib, _, batches, run_count) = &hair_draws[*h];
+                            let source = source_buffer(hairs[*h].source);
+                            let hair = &self.pipes.hairlines;
+                            bind(
+                                if hair_blend[*h] {
+                                    hair.blended
+                                } else {
+                                    hair.pipeline
+                                },
+                                self.pipes.hairlines.layout,
+                                hair_sets[*h],
+                            );
+                            device.cmd_bind_index_buffer(cmd, *ib, 0, vk::IndexType::UINT32);
+                            for b in batches {
+                                let params = HairlineParams {
+                                    world_to_clip: matrix,
+                                    vertex_base: b.base,
+                                    run_count: *run_count,
+                                    reserved: [0; 2],
+                                };
+                                device.cmd_push_constants(
+                                    cmd,
+                                    self.pipes.hairlines.layout,
+                                    vk::ShaderStageFlags::VERTEX,
+                                    0,
+                                    bytemuck::bytes_of(&params),
+                                );
+                                device.cmd_bind_vertex_buffers(
+                                    cmd,
+                                    0,
+                                    &[source],
+                                    &[b.base as u64 * 16],
+                                );
+                                device.cmd_draw_indexed(cmd, b.count, 1, b.first, 0, 0);
+                            }
+                            primitives += hairs[*h]
+                                .lines
+                                .iter()
+                                .map(|l| l.1.saturating_sub(1) as u64)
+                                .sum::<u64>();
+                        }
+                    }
+                }
+                device.cmd_end_render_pass(cmd);
+                device.cmd_write_timestamp(
+                    cmd,
+                    vk::PipelineStageFlags::BOTTOM_OF_PIPE,
+                    queries,
+                    query,
+                );
+                query += 1;
+                seg.cut(&mut cmd)?;
+            }
+            // Resolve and copy out.
+            let to_src = vk::ImageMemoryBarrier::default()
+                .src_access_mask(vk::AccessFlags::COLOR_ATTACHMENT_WRITE)
+                .dst_access_mask(vk::AccessFlags::TRANSFER_READ)
+                .old_layout(vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL)
+                .new_layout(vk::ImageLayout::TRANSFER_SRC_OPTIMAL)
+                .src_queue_family_index(vk::QUEUE_FAMILY_IGNORED)
+                .dst_queue_family_index(vk::QUEUE_FAMILY_IGNORED)
+                .image(target.msaa.image)
+                .subresource_range(COLOR_RANGE);
+            // The resolved image's previous readers (last frame's copy) come first.
+            let to_dst = vk::ImageMemoryBarrier::default()
+                .src_access_mask(vk::AccessFlags::empty())
+                .dst_access_mask(vk::AccessFlags::TRANSFER_WRITE)
+                .old_layout(vk::ImageLayout::UNDEFINED)
+                .new_layout(vk::ImageLayout::TRANSFER_DST_OPTIMAL)
+                .src_queue_family_index(vk::QUEUE_FAMILY_IGNORED)
+                .dst_queue_family_index(vk::QUEUE_FAMILY_IGNORED)
+                .image(target.resolved.image)
+                .subresource_range(COLOR_RANGE);
+            device.cmd_pipeline_barrier(
+                cmd,
+                vk::PipelineStageFlags::COLOR_ATTACHMENT_OUTPUT | vk::PipelineStageFlags::TRANSFER,
+                vk::PipelineStageFlags::TRANSFER,
+                vk::DependencyFlags::empty(),
+                &[],
+                &[],
+                &[to_src, to_dst],
+            );
+            let layers = vk::ImageSubresourceLayers {
+                aspect_mask: vk::ImageAspectFlags::COLOR,
+                mip_level: 0,
+                base_array_layer: 0,
+                layer_count: 1,
+            };
+            let whole = vk::Extent3D {
+                width: extent.width,
+                height: extent.height,
+                depth: 1,
+            };
+            device.cmd_resolve_image(
+                cmd,
+                target.msaa.image,
+                vk::ImageLayout::TRANSFER_SRC_OPTIMAL,
+                target.resolved.image,
+                vk::ImageLayout::TRANSFER_DST_OPTIMAL,
+                &[vk::ImageResolve {
+                    src_subresource: layers,
+                    src_offset: vk::Offset3D::default(),
+                    dst_subresource: layers,
+                    dst_offset: vk::Offset3D::default(),
+                    extent: whole,
+                }],
+            );
+            let to_copy = vk::ImageMemoryBarrier::default()
+                .src_access_mask(vk::AccessFlags::TRANSFER_WRITE)
+                .dst_access_mask(vk::AccessFlags::TRANSFER_READ)
+                .old_layout(vk::ImageLayout::TRANSFER_DST_OPTIMAL)
+                .new_layout(vk::ImageLayout::TRANSFER_SRC_OPTIMAL)
+                .src_queue_family_index(vk::QUEUE_FAMILY_IGNORED)
+                .dst_queue_family_index(vk::QUEUE_FAMILY_IGNORED)
+                .image(target.resolved.image)
+                .subresource_range(COLOR_RANGE);
+            // The MSAA image goes back to COLOR_ATTACHMENT_OPTIMAL only through the next
+            // frame's clear pass (initial layout UNDEFINED).
+            device.cmd_pipeline_barrier(
+                cmd,
+                vk::PipelineStageFlags::TRANSFER,
+                vk::PipelineStageFlags::TRANSFER,
+                vk::DependencyFlags::empty(),
+                &[],
+                &[],
+                &[to_copy],
+            );
+            let readback = target.readback.as_ref().expect("target has a readback");
+            device.cmd_copy_image_to_buffer(
+                cmd,
+                target.resolved.image,
+                vk::ImageLayout::TRANSFER_SRC_OPTIMAL,
+                readback.buffer,
+                &[vk::BufferImageCopy {
+                    buffer_offset: 0,
+                    buffer_row_length: 0,
+                    buffer_image_height: 0,
+                    image_subresource: layers,
+                    image_offset: vk::Offset3D::default(),
+                    image_extent: whole,
+                }],
+            );
+            barrier(
+                cmd,
+                vk::PipelineStageFlags::TRANSFER,
+                vk::AccessFlags::TRANSFER_WRITE,
+                vk::PipelineStageFlags::HOST,
+                vk::AccessFlags::HOST_READ,
+            );
+            device.cmd_write_timestamp(cmd, vk::PipelineStageFlags::BOTTOM_OF_PIPE, queries, query);
+            // Host time spent recording, not waiting for profiled phases.
+            timings.record_s = t_record.elapsed().as_secs_f64() - seg.phases.iter().sum::<f64>();
+            let t = Instant::now();
+            seg.finish(cmd)?;
+            timings.gpu_wall_s = t.elapsed().as_secs_f64();
+        }
+        if info.timestamp_valid_bits > 0 {
+            let mut stamps = vec![0u64; query_count as usize];
+            // SAFETY: every query was written by the finished submission.
+            unsafe {
+                device.get_query_pool_results(
+                    queries,
+                    0,
+                    &mut stamps,
+                    vk::QueryResultFlags::TYPE_64 | vk::QueryResultFlags::WAIT,
+                )
+            }
+            .map_err(vk_error("vkGetQueryPoolResults"))?;
+            let secs =
+                |a: u64, b: u64| b.wrapping_sub(a) as f64 * info.timestamp_period as f64 * 1e-9;
+            timings.tessellate_s = Some(secs(stamps[0], stamps[1]));
+            let (mut expand, mut raster) = (0.0, 0.0);
+            let mut prev = stamps[1];
+            for r in 0..rounds.len() {
+                let (e, d) = (stamps[2 + 2 * r], stamps[3 + 2 * r]);
+                expand += secs(prev, e);
+                raster += secs(e, d);
+                prev = d;
+            }
+            timings.expand_s = Some(expand);
+            timings.raster_s = Some(raster);
+            timings.resolve_s = Some(secs(prev, stamps[query_count as usize - 1]));
+        }
+        if options.profile {
+            // Phases: tessellation, then expansion and drawing per round, then resolve.
+            let p = &seg.phases;
+            timings.tessellate_s = Some(p[0]);
+            timings.expand_s = Some((0..rounds.len()).map(|r| p[1 + 2 * r]).sum());
+            timings.raster_s = Some((0..rounds.len()).map(|r| p[2 + 2 * r]).sum());
+            timings.resolve_s = p.last().copied();
+            timings.gpu_wall_s = p.iter().sum();
+        }
+        Ok(FrameStats {
+            curve_vertices: job.total_vertices,
+            stroke_slots: strokes.iter().map(|l| l.slots).sum(),
+            primitives,
+            chunks: chunks.len() as u32,
+            rounds: rounds.len() as u32,
+            samples_per_pixel: self.samples.as_raw(),
+        })
+    }
+}
+
+/// Records a frame into one command buffer, or, when profiling, into one per phase, each
+/// submitted and waited for before the next so that the host clock times the phases.
+struct Segments<'a> {
+    device: &'a ash::Device,
+    queue: vk::Queue,
+    fence: vk::Fence,
+    pool: vk::CommandPool,
+    buffers: &'a mut Vec<vk::CommandBuffer>,
+    used: usize,
+    profile: bool,
+    /// Seconds of each submitted phase (profiling).
+    phases: Vec<f64>,
+}
+
+impl Segments<'_> {
+    /// Begins the next command buffer (allocated when there is none yet).
+    ///
+    /// # Safety
+    /// No earlier submission of the renderer's command buffers may be pending.
+    unsafe fn begin(&mut self) -> GpuResult<vk::CommandBuffer> {
+        if self.used == self.buffers.len() {
+            let alloc = vk::CommandBufferAllocateInfo::default()
+                .command_pool(self.pool)
+                .level(vk::CommandBufferLevel::PRIMARY)
+                .command_buffer_count(1);
+            // SAFETY: the pool belongs to this device; buffers go with it.
+            let more = unsafe { self.device.allocate_command_buffers(&alloc) }
+                .map_err(vk_error("vkAllocateCommandBuffers"))?;
+            self.buffers.extend(more);
+        }
+        let cmd = self.buffers[self.used];
+        self.used += 1;
+        let begin = vk::CommandBufferBeginInfo::default()
+            .flags(vk::CommandBufferUsageFlags::ONE_TIME_SUBMIT);
+        // SAFETY: the caller guarantees the buffer is not pending.
+        unsafe {
+            self.device
+                .reset_command_buffer(cmd, vk::CommandBufferResetFlags::empty())
+                .map_err(vk_error("vkResetCommandBuffer"))?;
+            self.device
+                .begin_command_buffer(cmd, &begin)
+                .map_err(vk_error("vkBeginCommandBuffer"))?;
+        }
+        Ok(cmd)
+    }
+
+    /// Ends `cmd`, submits it and waits for it.
+    ///
+    /// # Safety
+    /// `cmd` is recording, outside a render pass, and everything it uses stays alive.
+    unsafe fn submit(&mut self, cmd: vk::CommandBuffer) -> GpuResult<()> {
+        let t = Instant::now();
+        let cmds = [cmd];
+        let submit = vk::SubmitInfo::default().command_buffers(&cmds);
+        // SAFETY: as the caller guarantees; the fence is not in use (waited for below).
+        unsafe {
+            self.device
+                .end_command_buffer(cmd)
+                .map_err(vk_error("vkEndCommandBuffer"))?;
+            self.device
+                .reset_fences(&[self.fence])
+                .map_err(vk_error("vkResetFences"))?;
+            self.device
+                .queue_submit(self.queue, &[submit], self.fence)
+                .map_err(vk_error("vkQueueSubmit"))?;
+            self.device
+                .wait_for_fences(&[self.fence], true, u64::MAX)
+                .map_err(vk_error("vkWaitForFences"))?;
+        }
+        self.phases.push(t.elapsed().as_secs_f64());
+        Ok(())
+    }
+
+    /// When profiling: submits the phase recorded so far and begins the next.
+    ///
+    /// # Safety
+    /// As [`Segments::submit`].
+    unsafe fn cut(&mut self, cmd: &mut vk::CommandBuffer) -> GpuResult<()> {
+        if self.profile {
+            // SAFETY: as the caller guarantees.
+            unsafe {
+                self.submit(*cmd)?;
+                *cmd = self.begin()?;
+            }
+        }
+        Ok(())
+    }
+
+    /// Submits the last (or only) command buffer and waits for it.
+    ///
+    /// # Safety
+    /// As [`Segments::submit`].
+    unsafe fn finish(&mut self, cmd: vk::CommandBuffer) -> GpuResult<()> {
+        // SAFETY: as the caller guarantees.
+        unsafe { self.submit(cmd) }
+    }
+}
+
+impl Drop for Renderer {
+    fn drop(&mut self) {
+        let ctx = self.ctx.clone();
+        let device = ctx.device();
+        // SAFETY: after waiting for the device nothing uses the renderer's objects; the
+        // tessellator (a field) is dropped after this and frees its own.
+        unsafe {
+            let _ = device.device_wait_idle();
+            if let Some(mut t) = self.target.take() {
+                t.destroy(&ctx);
+            }
+            if let Some(a) = self.arena.take() {
+                a.destroy(&ctx);
+            }
+            for (_, b) in self.indices.drain() {
+                b.destroy(&ctx);
+            }
+            self.pipes.destroy(&ctx);
+            if self.queries != vk::QueryPool::null() {
+                device.destroy_query_pool(self.queries, None);
+            }
+            device.destroy_fence(self.fence, None);
+            device.destroy_command_pool(self.command_pool, None);
+        }
+    }
+}
+
+/// The projection of a picture: the given view, else a camera for 3D scenes, else the
+/// view fitted to the curves and the overlay.
+fn projection(curves: &[Curve], overlay: &Overlay, options: &RenderOptions) -> Projection {
+    let (w, h) = (options.width, options.height);
+    if let Some(v) = &options.view {
+        return Projection::view(v, w, h);
+    }
+    let mut points = scene_points(curves);
+    points.extend_from_slice(&overlay.points);
+    points.extend(overlay.markers.iter().map(|m| m.at));
+    points.extend(overlay.hulls.iter().flat_map(|(p, _)| p.iter().copied()));
+    if curves.iter().any(|c| c.dim() == 3) {
+        return Projection::camera_fit(&points, &options.camera, w, h);
+    }
+    let mut bounds = Aabb::EMPTY;
+    for &p in &points {
+        bounds.extend(p);
+    }
+    let stroke = options.stroke as f64;
+    let sizes = MarkerSizes::for_stroke(stroke.max(1.0));
+    let marker = if overlay.markers.is_empty() {
+        0.0
+    } else {
+        sizes.disc.max(sizes.square)
+    };
+    // Miter tips reach up to miter_limit half widths from the curve.
+    let reach = match options.join {
+        Join::Round => 1.0,
+        Join::Miter => options.miter_limit as f64,
+    };
+    let pad = 0.05 * w.min(h) as f64 + stroke * 0.5 * reach + marker;
+    Projection::fit(&bounds, w, h, pad)
+}
+
+/// Points the curves pass near, for framing: samples of each curve (and its breakpoints)
+/// for small scenes; for large ones the control points of the (rational) Bézier pieces,
+/// whose convex hulls hold the curves.
+fn scene_points(curves: &[Curve]) -> Vec<DVec3> {
+    let mut points = Vec::new();
+    if curves.len() <= SAMPLED_BOUNDS_MAX_CURVES {
+        for c in curves {
+            let (lo, hi) = c.domain();
+            points.extend(c.breakpoints().into_iter().map(|t| c.eval(t)));
+            points.extend(
+                (0..BOUNDS_SAMPLES)
+                    .map(|i| c.eval(lo + (hi - lo) * i as f64 / (BOUNDS_SAMPLES - 1) as f64)),
+            );
+        }
+    } else {
+        for c in curves {
+            for piece in c.to_bezier_pieces().pieces {
+                points.extend(piece.iter().map(|h| DVec3::new(h.x, h.y, h.z) / h.w));
+            }
+        }
+    }
+    points.retain(|p| p.is_finite());
+    points
+}
+
+/// Triangles per join or cap fan for a half width `half` in pixels: a half circle within
+/// [`ARC_TOLERANCE_PX`] of the true one, 2 to 32 triangles.
+fn fan_for(half: f64) -> u32 {
+    if half <= ARC_TOLERANCE_PX {
+        return 2;
+    }
+    let step = 2.0 * (1.0 - ARC_TOLERANCE_PX / half).acos();
+    ((std::f64::consts::PI / step).ceil() as u32).clamp(2, 32)
+}
+
+/// Slots one invocation of the stroke expansion handles: lavapipe ends an invocation's
+/// loops after 65535 iterations in all (silently), and a slot costs at most `fan + 26` of
+/// them (the fan, the quad, a search through 16 coincident vertices); half the budget is
+/// kept in reserve.
+fn run_slots(fan: u32) -> u32 {
+    (32768 / (fan + 26)).clamp(16, 1024)
+}
+
+/// The static index pattern of `slots` stroke slots with fan `fan` (see
+/// `shaders/stroke_expand.comp`): per slot the quad (0, 1, 2), (2, 1, 3) and the fan
+/// (4, 5 + j, 6 + j).
+fn stroke_indices(fan: u32, slots: u32) -> Vec<u32> {
+    let per = slot_vertices(fan);
+    let mut out = Vec::with_capacity(slots as usize * 3 * slot_triangles(fan) as usize);
+    for s in 0..slots {
+        let b = s * per;
+        out.extend_from_slice(&[b, b + 1, b + 2, b + 2, b + 1, b + 3]);
+        for j in 0..fan {
+            out.extend_from_slice(&[b + 4, b + 5 + j, b + 6 + j]);
+        }
+    }
+    out
+}
+
+/// Splits a run of stroke records (slots consecutive from 0) into chunks of at most `cap`
+/// slots whose vertices, with one neighbour before and two after (the shader looks that
+/// far for directions), fit in a window of `window`
+/// vertices (`None`: the whole source is bound), the window's start a multiple of `align`.
+fn plan_chunks(
+    records: &[StrokeCurve],
+    cap: u32,
+    source_vertices: u32,
+    window: Option<u32>,
+    align: u32,
+) -> Vec<Chunk> {
+    // Slots of a record: its run of its polyline's slots.
+    let range = |r: &StrokeCurve| (r.slot + r.run_begin, r.slot + r.run_end);
+    let Some(last) = records.last() else {
+        return Vec::new();
+    };
+    let total = range(last).1;
+    let align = align.max(1);
+    let mut chunks = Vec::new();
+    let mut begin = 0u32;
+    let mut r0 = 0usize;
+    while begin < total {
+        while range(&records[r0]).1 <= begin {
+            r0 += 1;
+        }
+        let mut end = begin.saturating_add(cap).min(total);
+        loop {
+            let mut r1 = r0;
+            let (mut lo, mut hi) = (u32::MAX, 0u32);
+            loop {
+                let rec = &records[r1];
+                let (rs, re) = range(rec);
+                // Local vertices of the polyline this chunk expands through this record.
+                let a = rs.max(begin) - rec.slot;
+                let b = re.min(end) - rec.slot;
+                lo = lo.min(rec.first_vertex + a.saturating_sub(1));
+                hi = hi.max(rec.first_vertex + (b + 2).min(rec.count));
+                if r1 + 1 >= records.len() || range(&records[r1 + 1]).0 >= end {
+                    break;
+                }
+                r1 += 1;
+            }
+            let (lo, hi) = match window {
+                None => (0, source_vertices),
+                Some(_) => (lo / align * align, hi),
+            };
+            let fits = window.is_none_or(|w| hi - lo <= w);
+            if fits || end - begin <= 1 {
+                chunks.push(Chunk {
+                    layer: 0,
+                    first_record: r0 as u32,
+                    record_count: (r1 - r0 + 1) as u32,
+                    slot_begin: begin,
+                    slot_end: end,
+                    vertex_base: lo,
+                    vertex_end: hi,
+                    offset: 0,
+                    bytes: 0,
+                });
+                break;
+            }
+            end = begin + (end - begin) / 2;
+        }
+        begin = end;
+    }
+    chunks
+}
+
+/// Indices of hairline strips (each polyline, then the restart index), in batches whose
+/// indices relative to the batch's lowest vertex stay below [`MAX_INDEX`].
+fn hairline_batches(lines: &[(u32, u32, u32)]) -> (Vec<u32>, Vec<HairBatch>) {
+    let mut indices: Vec<u32> = Vec::new();
+    let mut batches: Vec<HairBatch> = Vec::new();
+    let mut start = 0usize;
+    let (mut lo, mut hi) = (u32::MAX, 0u32);
+    let mut close = |indices: &mut Vec<u32>, start: usize, lo: u32| {
+        for i in &mut indices[start..] {
+            if *i != RESTART {
+                *i -= lo;
+            }
+        }
+        batches.push(HairBatch {
+            first: start as u32,
+            count: (indices.len() - start) as u32,
+            base: lo,
+        });
+    };
+    for &(first, count, _) in lines {
+        if count < 2 {
+            continue;
+        }
+        let (a, b) = (first, first + count - 1);
+        if indices.len() > start && (hi.max(b) - lo.min(a)) as u64 >= MAX_INDEX {
+            close(&mut indices, start, lo);
+            start = indices.len();
+            (lo, hi) = (u32::MAX, 0);
+        }
+        lo = lo.min(a);
+        hi = hi.max(b);
+        indices.extend(first..first + count);
+        indices.push(RESTART);
+    }
+    if indices.len() > start {
+        close(&mut indices, start, lo);
+    }
+    (indices, batches)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Records of polylines with these counts and first vertices, in runs of `run`.
+    fn records(counts: &[u32], firsts: &[u32], run: u32) -> Vec<StrokeCurve> {
+        let mut slot = 0;
+        let mut out = Vec::new();
+        for (&count, &first_vertex) in counts.iter().zip(firsts) {
+            for run_begin in (0..count).step_by(run as usize) {
+                out.push(StrokeCurve {
+                    first_vertex,
+                    count,
+                    slot,
+                    paint: 0,
+                    run_begin,
+                    run_end: (run_begin + run).min(count),
+                    reserved: [0; 2],
+                });
+            }
+            slot += count;
+        }
+        out
+    }
+
+    #[test]
+    fn chunks_cover_every_slot_once() {
+        for run in [1, 3, 1024] {
+            let recs = records(&[5, 3, 10, 2], &[100, 0, 20, 5], run);
+            for cap in [1, 2, 4, 7, 100] {
+                let chunks = plan_chunks(&recs, cap, 200, None, 1);
+                let mut next = 0;
+                for c in &chunks {
+                    assert_eq!(c.slot_begin, next);
+                    assert!(c.slot_end - c.slot_begin <= cap);
+                    assert!(c.slot_end > c.slot_begin);
+                    // Its records are exactly those whose runs overlap its slots.
+                    let first = &recs[c.first_record as usize];
+                    let (fs, fe) = (first.slot + first.run_begin, first.slot + first.run_end);
+                    assert!(fs <= c.slot_begin && c.slot_begin < fe);
+                    let last = &recs[(c.first_record + c.record_count - 1) as usize];
+                    let (ls, le) = (last.slot + last.run_begin, last.slot + last.run_end);
+                    assert!(ls < c.slot_end && c.slot_end <= le);
+                    assert_eq!((c.vertex_base, c.vertex_end), (0, 200));
+                    next = c.slot_end;
+                }
+                assert_eq!(next, 20);
+            }
+        }
+    }
+
+    #[test]
+    fn windows_hold_each_chunks_vertices() {
+        // Vertices far apart: polylines 0 and 2 cannot share a window of 64.
+        let recs = records(&[30, 30, 30], &[0, 1000, 40], 8);
+        let chunks = plan_chunks(&recs, 100, 2000, Some(64), 16);
+        let mut next = 0;
+        for c in &chunks {
+            assert!(c.vertex_end - c.vertex_base <= 64, "{c:?}");
+            assert_eq!(c.vertex_base % 16, 0);
+            for r in &recs[c.first_record as usize..(c.first_record + c.record_count) as usize] {
+                let a = (r.slot + r.run_begin).max(c.slot_begin) - r.slot;
+                let b = (r.slot + r.run_end).min(c.slot_end) - r.slot;
+                assert!(r.first_vertex + a.saturating_sub(1) >= c.vertex_base);
+                assert!(r.first_vertex + (b + 2).min(r.count) <= c.vertex_end);
+            }
+            next = c.slot_end;
+        }
+        assert_eq!(next, 90);
+    }
+
+    #[test]
+    fn runs_stay_within_lavapipes_loop_budget() {
+        for fan in 2..=32 {
+            let run = run_slots(fan);
+            // A slot: the loop itself, the quad, the fan, one search; plus the first
+            // search of the run.
+            assert!(run as u64 * (fan as u64 + 26) <= 32768, "fan {fan}");
+            assert!(run >= 16);
+        }
+        assert_eq!(run_slots(3), 1024);
+    }
+
+    #[test]
+    fn index_patterns_and_fans() {
+        let i = stroke_indices(2, 2);
+        assert_eq!(i.len(), 2 * 3 * 4);
+        assert_eq!(&i[..12], &[0, 1, 2, 2, 1, 3, 4, 5, 6, 4, 6, 7]);
+        assert_eq!(i[12], 8);
+        assert_eq!(fan_for(0.5), 2);
+        assert_eq!(fan_for(1.0), 3);
+        assert!(fan_for(50.0) > 10);
+        assert_eq!(fan_for(1e6), 32);
+    }
+
+    #[test]
+    fn hairline_batches_rebase_and_restart() {
+        let lines = [(10, 3, 0), (0, 2, 1), (1 << 25, 2, 2)];
+        let (indices, batches) = hairline_batches(&lines);
+        assert_eq!(batches.len(), 2);
+        assert_eq!(batches[0].base, 0);
+        assert_eq!(
+            &indices[..batches[0].count as usize],
+            &[10, 11, 12, RESTART, 0, 1, RESTART]
+        );
+        assert_eq!(batches[1].base, 1 << 25);
+        assert_eq!(&indices[batches[1].first as usize..], &[0, 1, RESTART]);
+    }
+}

@@ -1,0 +1,216 @@
+//! Structs shared with the render shaders, defined once here and mirrored in
+//! `shaders/include/render_interface.glsl`. A test below checks size and field offsets of
+//! each against naga's reflection of the compiled SPIR-V.
+
+use bytemuck::{Pod, Zeroable};
+
+/// A run of one polyline to stroke (see the shader file).
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Pod, Zeroable)]
+pub struct StrokeCurve {
+    /// First vertex of the polyline in the source positions buffer.
+    pub first_vertex: u32,
+    /// Vertices of the polyline (at least 1).
+    pub count: u32,
+    /// Output slot of the polyline's first vertex (one slot per vertex).
+    pub slot: u32,
+    /// Index into the paints buffer.
+    pub paint: u32,
+    /// First local vertex this record expands.
+    pub run_begin: u32,
+    /// One past the last local vertex this record expands.
+    pub run_end: u32,
+    /// Padding.
+    pub reserved: [u32; 2],
+}
+
+/// Push constants of one stroke-expansion dispatch.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
+pub struct StrokeParams {
+    /// World to clip space, column-major.
+    pub world_to_clip: [[f32; 4]; 4],
+    /// Target size in pixels.
+    pub viewport: [f32; 2],
+    /// Half the stroke width in pixels.
+    pub half_width: f32,
+    /// Longest miter in half widths before a miter join becomes a bevel.
+    pub miter_limit: f32,
+    /// [`STROKE_ROUND_JOIN`] | [`STROKE_ROUND_CAP`].
+    pub flags: u32,
+    /// Triangles per join or cap fan.
+    pub fan: u32,
+    /// First curve of the dispatch in the curves buffer.
+    pub first_curve: u32,
+    /// Curves of the dispatch.
+    pub curve_count: u32,
+    /// First slot of the chunk (the output range starts there).
+    pub slot_begin: u32,
+    /// One past the last slot of the chunk.
+    pub slot_end: u32,
+    /// First vertex of the bound positions range.
+    pub vertex_base: u32,
+    /// One past the last vertex of the bound positions range.
+    pub vertex_end: u32,
+    /// Clip w at or below which a point is behind the camera.
+    pub near_w: f32,
+    /// Padding.
+    pub reserved: [u32; 3],
+}
+
+/// Round joins (else miter joins).
+pub const STROKE_ROUND_JOIN: u32 = 1;
+/// Round caps (else butt caps).
+pub const STROKE_ROUND_CAP: u32 = 2;
+
+/// A run of hairline vertices of one paint.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Pod, Zeroable)]
+pub struct PaintRun {
+    /// First vertex of the run (absolute, in the source buffer).
+    pub first_vertex: u32,
+    /// Index into the paints buffer.
+    pub paint: u32,
+}
+
+/// Push constants of a hairline draw.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
+pub struct HairlineParams {
+    /// World to clip space, column-major.
+    pub world_to_clip: [[f32; 4]; 4],
+    /// Source vertex of index 0.
+    pub vertex_base: u32,
+    /// Entries of the runs buffer.
+    pub run_count: u32,
+    /// Padding.
+    pub reserved: [u32; 2],
+}
+
+/// One vertex of the stroke and fill triangles: normalised device coordinates and a paint.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
+pub struct DrawVertex {
+    /// x, y in normalised device coordinates.
+    pub ndc: [f32; 2],
+    /// Index into the paints buffer.
+    pub paint: u32,
+}
+
+/// Output vertices of one stroke slot for a fan of `fan` triangles.
+pub const fn slot_vertices(fan: u32) -> u32 {
+    fan + 6
+}
+
+/// Triangles of one stroke slot for a fan of `fan` triangles.
+pub const fn slot_triangles(fan: u32) -> u32 {
+    fan + 2
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::gpu::shaders::{self, ShaderModuleInfo};
+    use std::mem::{offset_of, size_of};
+
+    fn check(module: &ShaderModuleInfo, name: &str, size: usize, offsets: &[(&str, usize)]) {
+        let s = module
+            .struct_info(name)
+            .unwrap_or_else(|| panic!("{} reflects no struct {name}", module.name));
+        assert_eq!(s.size as usize, size, "{name} size in {}", module.name);
+        for (member, offset) in offsets {
+            let m = s
+                .members
+                .iter()
+                .find(|m| m.name == *member)
+                .unwrap_or_else(|| panic!("{name}.{member} not in {}", module.name));
+            assert_eq!(
+                m.offset as usize, *offset,
+                "{name}.{member} in {}",
+                module.name
+            );
+        }
+        assert_eq!(s.members.len(), offsets.len(), "{name} member count");
+    }
+
+    #[test]
+    fn layouts_match_the_shaders() {
+        for module in [&shaders::STROKE_EXPAND_F32, &shaders::STROKE_EXPAND_F64] {
+            check(
+                module,
+                "StrokeCurve",
+                size_of::<StrokeCurve>(),
+                &[
+                    ("first_vertex", offset_of!(StrokeCurve, first_vertex)),
+                    ("count", offset_of!(StrokeCurve, count)),
+                    ("slot", offset_of!(StrokeCurve, slot)),
+                    ("paint", offset_of!(StrokeCurve, paint)),
+                    ("run_begin", offset_of!(StrokeCurve, run_begin)),
+                    ("run_end", offset_of!(StrokeCurve, run_end)),
+                    ("reserved0", offset_of!(StrokeCurve, reserved)),
+                    ("reserved1", offset_of!(StrokeCurve, reserved) + 4),
+                ],
+            );
+            check(
+                module,
+                "StrokeParams",
+                size_of::<StrokeParams>(),
+                &[
+                    ("world_to_clip", offset_of!(StrokeParams, world_to_clip)),
+                    ("viewport", offset_of!(StrokeParams, viewport)),
+                    ("half_width", offset_of!(StrokeParams, half_width)),
+                    ("miter_limit", offset_of!(StrokeParams, miter_limit)),
+                    ("flags", offset_of!(StrokeParams, flags)),
+                    ("fan", offset_of!(StrokeParams, fan)),
+                    ("first_curve", offset_of!(StrokeParams, first_curve)),
+                    ("curve_count", offset_of!(StrokeParams, curve_count)),
+                    ("slot_begin", offset_of!(StrokeParams, slot_begin)),
+                    ("slot_end", offset_of!(StrokeParams, slot_end)),
+                    ("vertex_base", offset_of!(StrokeParams, vertex_base)),
+                    ("vertex_end", offset_of!(StrokeParams, vertex_end)),
+                    ("near_w", offset_of!(StrokeParams, near_w)),
+                    ("reserved0", offset_of!(StrokeParams, reserved)),
+                    ("reserved1", offset_of!(StrokeParams, reserved) + 4),
+                    ("reserved2", offset_of!(StrokeParams, reserved) + 8),
+                ],
+            );
+            assert_eq!(
+                module.push_constant_size as usize,
+                size_of::<StrokeParams>()
+            );
+        }
+        let hair = &shaders::RENDER_HAIRLINE_VERT;
+        check(
+            hair,
+            "PaintRun",
+            size_of::<PaintRun>(),
+            &[
+                ("first_vertex", offset_of!(PaintRun, first_vertex)),
+                ("paint", offset_of!(PaintRun, paint)),
+            ],
+        );
+        check(
+            hair,
+            "HairlineParams",
+            size_of::<HairlineParams>(),
+            &[
+                ("world_to_clip", offset_of!(HairlineParams, world_to_clip)),
+                ("vertex_base", offset_of!(HairlineParams, vertex_base)),
+                ("run_count", offset_of!(HairlineParams, run_count)),
+                ("reserved0", offset_of!(HairlineParams, reserved)),
+                ("reserved1", offset_of!(HairlineParams, reserved) + 4),
+            ],
+        );
+        assert_eq!(
+            hair.push_constant_size as usize,
+            size_of::<HairlineParams>()
+        );
+        assert_eq!(size_of::<DrawVertex>(), 12);
+        // The stroke vertex shader reads no push constants; paints are vec4.
+        assert_eq!(shaders::RENDER_STROKE_VERT.push_constant_size, 0);
+        let paints = shaders::RENDER_STROKE_VERT
+            .binding(0, 0)
+            .expect("paints binding");
+        assert_eq!(paints.array.map(|a| a.stride), Some(16));
+    }
+}

@@ -1,0 +1,46 @@
+//! Headless rendering of tessellated curves to PNG, on any Vulkan device (lavapipe in
+//! CI), and the proof that the tessellator's embedding API is enough for a renderer: the
+//! [`Renderer`] owns its command buffer, render passes, pipelines and images on the
+//! context's device and queue, records the tessellation with
+//! [`crate::gpu::Tessellator::record`], adds
+//! [`crate::gpu::tessellator::VERTEX_INPUT_BARRIER`] and draws the job's positions buffer
+//! directly — no CPU round trip.
+//!
+//! - Thick strokes: `shaders/stroke_expand.comp` expands each polyline into triangles of a
+//!   width in pixels, with round or miter joins and round or butt caps
+//!   ([`frame`] describes the chunked, bounded-memory layout).
+//! - Hairlines (`stroke = 0`): the positions buffer bound as the vertex buffer of a line
+//!   strip pipeline (`shaders/render_hairline.vert`).
+//! - Target: RGBA8 sRGB, 4× multisampled, resolved, copied to a host buffer, written as
+//!   PNG with the `image` crate.
+//! - Framing: 2D scenes fitted at equal scale, or a [`ViewRect`] mapped exactly; 3D scenes
+//!   through a perspective [`Camera`].
+//! - Overlay ([`overlay`]): control polygons and points, B-spline knots, Hermite tangents,
+//!   convex hulls, as in the figures of the lecture notes.
+//!
+//! ```no_run
+//! use curvetess::render::{Renderer, RenderOptions};
+//! use curvetess::gpu::{GpuContext, ContextOptions};
+//! let ctx = std::sync::Arc::new(GpuContext::new(&ContextOptions::default())?);
+//! let mut renderer = Renderer::new(ctx)?;
+//! let scene = curvetess::Scene::default_scene();
+//! let image = renderer.render(&scene.curve_list(), &RenderOptions { show_control: true, ..Default::default() })?;
+//! image.save_png(std::path::Path::new("out/default.png"))?;
+//! # Ok::<(), Box<dyn std::error::Error>>(())
+//! ```
+
+pub mod frame;
+pub mod framing;
+pub mod interface;
+pub mod options;
+pub mod overlay;
+mod pipelines;
+pub mod sampling;
+mod target;
+
+pub use frame::{ARENA_MAX_BYTES, FrameStats, FrameTimings, RenderedImage, Renderer};
+pub use framing::{Aabb, Projection};
+pub use options::{
+    Camera, Cap, CurveStyle, DEFAULT_TOLERANCE_PX, Join, PALETTE, RenderError, RenderOptions,
+    ResolvedStyle, Rgba, Sampling, ViewRect,
+};

@@ -1,0 +1,436 @@
+//! The renderer's Vulkan objects that live as long as it does: two compatible render
+//! passes (one clears the target, one keeps what earlier passes drew), the stroke
+//! expansion compute pipeline, and the graphics pipelines (triangles with a paint per
+//! vertex: strokes and fills; line strips straight from a positions buffer: hairlines),
+//! each twice: opaque (no blending) and blended (straight alpha). Opaque paints use the
+//! first: blending multisampled targets costs lavapipe three times the time.
+//! Descriptor set layouts and push-constant ranges come from the reflected shader table,
+//! never restated by hand.
+
+use super::interface::DrawVertex;
+use super::target::FORMAT;
+use crate::gpu::GpuContext;
+use crate::gpu::error::{GpuResult, vk_error};
+use crate::gpu::pipelines::descriptor_type;
+use crate::gpu::shaders::{self, ShaderModuleInfo};
+use ash::vk;
+use std::ffi::CString;
+
+/// A pipeline with its layouts.
+pub struct Pipe {
+    /// The pipeline (graphics: without blending).
+    pub pipeline: vk::Pipeline,
+    /// Graphics: the same with straight-alpha blending (null for compute).
+    pub blended: vk::Pipeline,
+    /// Its layout (set 0 + push constants).
+    pub layout: vk::PipelineLayout,
+    /// Layout of set 0.
+    pub set_layout: vk::DescriptorSetLayout,
+    /// The reflected module whose bindings set 0 has.
+    pub info: &'static ShaderModuleInfo,
+}
+
+/// Everything [`super::Renderer`] creates once.
+pub struct Pipelines {
+    /// Clears the target, then draws.
+    pub clear_pass: vk::RenderPass,
+    /// Draws over what the target holds.
+    pub load_pass: vk::RenderPass,
+    /// Stroke expansion (f32 positions).
+    pub expand: Pipe,
+    /// Triangles of [`DrawVertex`].
+    pub triangles: Pipe,
+    /// Line strips of `(x, y, z, t)` vertices.
+    pub hairlines: Pipe,
+    modules: Vec<vk::ShaderModule>,
+}
+
+/// Objects created so far, destroyed if a later step fails.
+#[derive(Default)]
+struct Partial {
+    passes: Vec<vk::RenderPass>,
+    modules: Vec<vk::ShaderModule>,
+    set_layouts: Vec<vk::DescriptorSetLayout>,
+    layouts: Vec<vk::PipelineLayout>,
+    pipelines: Vec<vk::Pipeline>,
+}
+
+impl Partial {
+    /// # Safety
+    /// None of the objects may be in use.
+    unsafe fn destroy(self, device: &ash::Device) {
+        // SAFETY: the caller guarantees nothing uses these objects.
+        unsafe {
+            for p in self.pipelines {
+                device.destroy_pipeline(p, None);
+            }
+            for l in self.layouts {
+                device.destroy_pipeline_layout(l, None);
+            }
+            for l in self.set_layouts {
+                device.destroy_descriptor_set_layout(l, None);
+            }
+            for m in self.modules {
+                device.destroy_shader_module(m, None);
+            }
+            for p in self.passes {
+                device.destroy_render_pass(p, None);
+            }
+        }
+    }
+}
+
+impl Pipelines {
+    /// Creates the render passes and pipelines for `samples` samples per pixel.
+    pub fn new(ctx: &GpuContext, samples: vk::SampleCountFlags) -> GpuResult<Pipelines> {
+        let mut partial = Partial::default();
+        match build(ctx, samples, &mut partial) {
+            Ok(p) => Ok(p),
+            Err(e) => {
+                // SAFETY: nothing was recorded with these objects.
+                unsafe { partial.destroy(ctx.device()) };
+                Err(e)
+            }
+        }
+    }
+
+    /// Destroys everything.
+    ///
+    /// # Safety
+    /// No command buffer using these objects may be pending.
+    pub unsafe fn destroy(&mut self, ctx: &GpuContext) {
+        let device = ctx.device();
+        // SAFETY: the caller guarantees the GPU no longer uses these objects.
+        unsafe {
+            for pipe in [&self.expand, &self.triangles, &self.hairlines] {
+                device.destroy_pipeline(pipe.pipeline, None);
+                if pipe.blended != vk::Pipeline::null() {
+                    device.destroy_pipeline(pipe.blended, None);
+                }
+                device.destroy_pipeline_layout(pipe.layout, None);
+                device.destroy_descriptor_set_layout(pipe.set_layout, None);
+            }
+            for m in self.modules.drain(..) {
+                device.destroy_shader_module(m, None);
+            }
+            device.destroy_render_pass(self.clear_pass, None);
+            device.destroy_render_pass(self.load_pass, None);
+        }
+    }
+}
+
+fn build(
+    ctx: &GpuContext,
+    samples: vk::SampleCountFlags,
+    partial: &mut Partial,
+) -> GpuResult<Pipelines> {
+    let device = ctx.device();
+    let clear_pass = render_pass(device, true, samples)?;
+    partial.passes.push(clear_pass);
+    let load_pass = render_pass(device, false, samples)?;
+    partial.passes.push(load_pass);
+
+    let module = |partial: &mut Partial, info: &ShaderModuleInfo| -> GpuResult<vk::ShaderModule> {
+        let code = vk::ShaderModuleCreateInfo::default().code(info.spirv);
+        // SAFETY: the SPIR-V was produced by glslang and validated by naga at build time.
+        let m = unsafe { device.create_shader_module(&code, None) }
+            .map_err(vk_error("vkCreateShaderModule"))?;
+        partial.modules.push(m);
+        Ok(m)
+    };
+
+    // Stroke expansion.
+    let expand_info = &shaders::STROKE_EXPAND_F32;
+    let expand_module = module(partial, expand_info)?;
+    let (expand_set, expand_layout) =
+        layouts(device, partial, expand_info, vk::ShaderStageFlags::COMPUTE)?;
+    let entry = CString::new(expand_info.entry_point).unwrap_or_else(|_| c"main".to_owned());
+    let stage = vk::PipelineShaderStageCreateInfo::default()
+        .stage(vk::ShaderStageFlags::COMPUTE)
+        .module(expand_module)
+        .name(&entry);
+    let create = vk::ComputePipelineCreateInfo::default()
+        .stage(stage)
+        .layout(expand_layout);
+    // SAFETY: module and layout are valid for the call.
+    let expand_pipeline =
+        unsafe { device.create_compute_pipelines(vk::PipelineCache::null(), &[create], None) }
+            .map_err(|(_, e)| vk_error("vkCreateComputePipelines")(e))?[0];
+    partial.pipelines.push(expand_pipeline);
+
+    // Graphics.
+    let frag_info = &shaders::RENDER_CURVE_FRAG;
+    let frag = module(partial, frag_info)?;
+    let tri_info = &shaders::RENDER_STROKE_VERT;
+    let tri_vert = module(partial, tri_info)?;
+    let (tri_set, tri_layout) = layouts(device, partial, tri_info, vk::ShaderStageFlags::VERTEX)?;
+    let hair_info = &shaders::RENDER_HAIRLINE_VERT;
+    let hair_vert = module(partial, hair_info)?;
+    let (hair_set, hair_layout) =
+        layouts(device, partial, hair_info, vk::ShaderStageFlags::VERTEX)?;
+
+    let tri_bindings = [vk::VertexInputBindingDescription {
+        binding: 0,
+        stride: std::mem::size_of::<DrawVertex>() as u32,
+        input_rate: vk::VertexInputRate::VERTEX,
+    }];
+    let tri_attributes = [
+        vk::VertexInputAttributeDescription {
+            location: 0,
+            binding: 0,
+            format: vk::Format::R32G32_SFLOAT,
+            offset: std::mem::offset_of!(DrawVertex, ndc) as u32,
+        },
+        vk::VertexInputAttributeDescription {
+            location: 1,
+            binding: 0,
+            format: vk::Format::R32_UINT,
+            offset: std::mem::offset_of!(DrawVertex, paint) as u32,
+        },
+    ];
+    let hair_bindings = [vk::VertexInputBindingDescription {
+        binding: 0,
+        stride: 16,
+        input_rate: vk::VertexInputRate::VERTEX,
+    }];
+    let hair_attributes = [vk::VertexInputAttributeDescription {
+        location: 0,
+        binding: 0,
+        format: vk::Format::R32G32B32A32_SFLOAT,
+        offset: 0,
+    }];
+    let tri_desc = |blend| GraphicsDesc {
+        vertex: tri_vert,
+        vertex_entry: tri_info.entry_point,
+        fragment: frag,
+        fragment_entry: frag_info.entry_point,
+        layout: tri_layout,
+        bindings: &tri_bindings,
+        attributes: &tri_attributes,
+        topology: vk::PrimitiveTopology::TRIANGLE_LIST,
+        restart: false,
+        blend,
+    };
+    let hair_desc = |blend| GraphicsDesc {
+        vertex: hair_vert,
+        vertex_entry: hair_info.entry_point,
+        fragment: frag,
+        fragment_entry: frag_info.entry_point,
+        layout: hair_layout,
+        bindings: &hair_bindings,
+        attributes: &hair_attributes,
+        topology: vk::PrimitiveTopology::LINE_STRIP,
+        restart: true,
+        blend,
+    };
+    let mut make = |desc: GraphicsDesc| -> GpuResult<vk::Pipeline> {
+        let p = graphics(device, clear_pass, samples, desc)?;
+        partial.pipelines.push(p);
+        Ok(p)
+    };
+    let triangles = make(tri_desc(false))?;
+    let triangles_blended = make(tri_desc(true))?;
+    let hairlines = make(hair_desc(false))?;
+    let hairlines_blended = make(hair_desc(true))?;
+    Ok(Pipelines {
+        clear_pass,
+        load_pass,
+        expand: Pipe {
+            pipeline: expand_pipeline,
+            blended: vk::Pipeline::null(),
+            layout: expand_layout,
+            set_layout: expand_set,
+            info: expand_info,
+        },
+        triangles: Pipe {
+            pipeline: triangles,
+            blended: triangles_blended,
+            layout: tri_layout,
+            set_layout: tri_set,
+            info: tri_info,
+        },
+        hairlines: Pipe {
+            pipeline: hairlines,
+            blended: hairlines_blended,
+            layout: hair_layout,
+            set_layout: hair_set,
+            info: hair_info,
+        },
+        modules: std::mem::take(&mut partial.modules),
+    })
+}
+
+/// Set 0 and pipeline layout of a module, from its reflected bindings and push constants.
+fn layouts(
+    device: &ash::Device,
+    partial: &mut Partial,
+    info: &ShaderModuleInfo,
+    stage: vk::ShaderStageFlags,
+) -> GpuResult<(vk::DescriptorSetLayout, vk::PipelineLayout)> {
+    let bindings: Vec<vk::DescriptorSetLayoutBinding> = info
+        .bindings
+        .iter()
+        .filter(|b| b.set == 0)
+        .map(|b| {
+            vk::DescriptorSetLayoutBinding::default()
+                .binding(b.binding)
+                .descriptor_type(descriptor_type(b.kind))
+                .descriptor_count(1)
+                .stage_flags(stage)
+        })
+        .collect();
+    let set_info = vk::DescriptorSetLayoutCreateInfo::default().bindings(&bindings);
+    // SAFETY: valid create info; destroyed with the pipelines.
+    let set_layout = unsafe { device.create_descriptor_set_layout(&set_info, None) }
+        .map_err(vk_error("vkCreateDescriptorSetLayout"))?;
+    partial.set_layouts.push(set_layout);
+    let ranges = [vk::PushConstantRange {
+        stage_flags: stage,
+        offset: 0,
+        size: info.push_constant_size,
+    }];
+    let set_layouts = [set_layout];
+    let layout_info = vk::PipelineLayoutCreateInfo::default()
+        .set_layouts(&set_layouts)
+        .push_constant_ranges(if info.push_constant_size > 0 {
+            &ranges
+        } else {
+            &[]
+        });
+    // SAFETY: valid create info; destroyed with the pipelines.
+    let layout = unsafe { device.create_pipeline_layout(&layout_info, None) }
+        .map_err(vk_error("vkCreatePipelineLayout"))?;
+    partial.layouts.push(layout);
+    Ok((set_layout, layout))
+}
+
+/// One colour attachment of [`FORMAT`]: cleared (`clear`) or loaded, stored, left in
+/// `COLOR_ATTACHMENT_OPTIMAL` for the next pass or the resolve.
+fn render_pass(
+    device: &ash::Device,
+    clear: bool,
+    samples: vk::SampleCountFlags,
+) -> GpuResult<vk::RenderPass> {
+    let attachments = [vk::AttachmentDescription::default()
+        .format(FORMAT)
+        .samples(samples)
+        .load_op(if clear {
+            vk::AttachmentLoadOp::CLEAR
+        } else {
+            vk::AttachmentLoadOp::LOAD
+        })
+        .store_op(vk::AttachmentStoreOp::STORE)
+        .stencil_load_op(vk::AttachmentLoadOp::DONT_CARE)
+        .stencil_store_op(vk::AttachmentStoreOp::DONT_CARE)
+        .initial_layout(if clear {
+            vk::ImageLayout::UNDEFINED
+        } else {
+            vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL
+        })
+        .final_layout(vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL)];
+    let colour = [vk::AttachmentReference {
+        attachment: 0,
+        layout: vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL,
+    }];
+    let subpasses = [vk::SubpassDescription::default()
+        .pipeline_bind_point(vk::PipelineBindPoint::GRAPHICS)
+        .color_attachments(&colour)];
+    // Earlier passes' colour writes and the previous frame's resolve (a transfer read)
+    // come before this pass's load, clear and writes.
+    let dependencies = [vk::SubpassDependency {
+        src_subpass: vk::SUBPASS_EXTERNAL,
+        dst_subpass: 0,
+        src_stage_mask: vk::PipelineStageFlags::COLOR_ATTACHMENT_OUTPUT
+            | vk::PipelineStageFlags::TRANSFER,
+        dst_stage_mask: vk::PipelineStageFlags::COLOR_ATTACHMENT_OUTPUT,
+        src_access_mask: vk::AccessFlags::COLOR_ATTACHMENT_WRITE,
+        dst_access_mask: vk::AccessFlags::COLOR_ATTACHMENT_READ
+            | vk::AccessFlags::COLOR_ATTACHMENT_WRITE,
+        dependency_flags: vk::DependencyFlags::empty(),
+    }];
+    let info = vk::RenderPassCreateInfo::default()
+        .attachments(&attachments)
+        .subpasses(&subpasses)
+        .dependencies(&dependencies);
+    // SAFETY: valid create info; destroyed with the pipelines.
+    unsafe { device.create_render_pass(&info, None) }.map_err(vk_error("vkCreateRenderPass"))
+}
+
+struct GraphicsDesc<'a> {
+    vertex: vk::ShaderModule,
+    vertex_entry: &'static str,
+    fragment: vk::ShaderModule,
+    fragment_entry: &'static str,
+    layout: vk::PipelineLayout,
+    bindings: &'a [vk::VertexInputBindingDescription],
+    attributes: &'a [vk::VertexInputAttributeDescription],
+    topology: vk::PrimitiveTopology,
+    restart: bool,
+    blend: bool,
+}
+
+/// A graphics pipeline: no culling, no depth, straight-alpha blending or none, dynamic
+/// viewport and scissor, `samples` samples.
+fn graphics(
+    device: &ash::Device,
+    render_pass: vk::RenderPass,
+    samples: vk::SampleCountFlags,
+    d: GraphicsDesc,
+) -> GpuResult<vk::Pipeline> {
+    let vertex_entry = CString::new(d.vertex_entry).unwrap_or_else(|_| c"main".to_owned());
+    let fragment_entry = CString::new(d.fragment_entry).unwrap_or_else(|_| c"main".to_owned());
+    let stages = [
+        vk::PipelineShaderStageCreateInfo::default()
+            .stage(vk::ShaderStageFlags::VERTEX)
+            .module(d.vertex)
+            .name(&vertex_entry),
+        vk::PipelineShaderStageCreateInfo::default()
+            .stage(vk::ShaderStageFlags::FRAGMENT)
+            .module(d.fragment)
+            .name(&fragment_entry),
+    ];
+    let vertex_input = vk::PipelineVertexInputStateCreateInfo::default()
+        .vertex_binding_descriptions(d.bindings)
+        .vertex_attribute_descriptions(d.attributes);
+    let assembly = vk::PipelineInputAssemblyStateCreateInfo::default()
+        .topology(d.topology)
+        .primitive_restart_enable(d.restart);
+    let viewport = vk::PipelineViewportStateCreateInfo::default()
+        .viewport_count(1)
+        .scissor_count(1);
+    let raster = vk::PipelineRasterizationStateCreateInfo::default()
+        .polygon_mode(vk::PolygonMode::FILL)
+        .cull_mode(vk::CullModeFlags::NONE)
+        .front_face(vk::FrontFace::COUNTER_CLOCKWISE)
+        .line_width(1.0);
+    let multisample =
+        vk::PipelineMultisampleStateCreateInfo::default().rasterization_samples(samples);
+    let blend = [vk::PipelineColorBlendAttachmentState::default()
+        .blend_enable(d.blend)
+        .src_color_blend_factor(vk::BlendFactor::SRC_ALPHA)
+        .dst_color_blend_factor(vk::BlendFactor::ONE_MINUS_SRC_ALPHA)
+        .color_blend_op(vk::BlendOp::ADD)
+        .src_alpha_blend_factor(vk::BlendFactor::ONE)
+        .dst_alpha_blend_factor(vk::BlendFactor::ONE_MINUS_SRC_ALPHA)
+        .alpha_blend_op(vk::BlendOp::ADD)
+        .color_write_mask(vk::ColorComponentFlags::RGBA)];
+    let blend_state = vk::PipelineColorBlendStateCreateInfo::default().attachments(&blend);
+    let dynamic = [vk::DynamicState::VIEWPORT, vk::DynamicState::SCISSOR];
+    let dynamic_state = vk::PipelineDynamicStateCreateInfo::default().dynamic_states(&dynamic);
+    let create = vk::GraphicsPipelineCreateInfo::default()
+        .stages(&stages)
+        .vertex_input_state(&vertex_input)
+        .input_assembly_state(&assembly)
+        .viewport_state(&viewport)
+        .rasterization_state(&raster)
+        .multisample_state(&multisample)
+        .color_blend_state(&blend_state)
+        .dynamic_state(&dynamic_state)
+        .layout(d.layout)
+        .render_pass(render_pass)
+        .subpass(0);
+    // SAFETY: every handle and pointer in the create info is valid for the call.
+    unsafe { device.create_graphics_pipelines(vk::PipelineCache::null(), &[create], None) }
+        .map(|p| p[0])
+        .map_err(|(_, e)| vk_error("vkCreateGraphicsPipelines")(e))
+}
