@@ -14,6 +14,7 @@
 //! ```
 
 pub mod adaptive;
+pub mod bench;
 pub mod cpu;
 pub mod error;
 pub mod gpu;
