@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # The two quick-start commands of the README:
-#   ./dev.sh demo   tessellate the embedded default scene into out/default.{svg,json}
+#   ./dev.sh demo   render the embedded default scene on the GPU (lavapipe where there is
+#                   none) to out/default.png, and write its vertices to out/default.json
 #   ./dev.sh test   run every test
 # Both first install what a fresh Debian 12 machine lacks: the Vulkan loader, Mesa's
 # lavapipe driver and the Khronos validation layer (the GPU backend runs on them), a C/C++
@@ -55,9 +56,9 @@ install_rust
 case "${1:-}" in
     demo)
         mkdir -p out
-        cargo run --release --quiet -- tessellate --default-scene -o out/default.svg
+        cargo run --release --quiet -- render --default-scene --show-control -o out/default.png
         cargo run --release --quiet -- tessellate --default-scene --derivatives 2 -o out/default.json
-        echo "wrote out/default.svg (open it in a browser) and out/default.json"
+        echo "wrote out/default.png (the curves with their control polygons) and out/default.json"
         ;;
     test)
         cargo test

@@ -2,6 +2,7 @@
 //! stderr names the curve and field; no output file is written), 1 any other failure.
 
 use clap::{Args, Parser, Subcommand, ValueEnum};
+use curvetess::gpu::adaptive::{AdaptiveOptions, Tolerance};
 use curvetess::gpu::shaders::Precision as ShaderPrecision;
 use curvetess::gpu::{ContextOptions, GpuContext, GpuError, TessellateOptions, Tessellator};
 use curvetess::output::{self, OutputError};
@@ -30,6 +31,54 @@ enum Command {
     DefaultScene,
     /// Lists the Vulkan devices, the one chosen, its limits and features.
     Info(InfoArgs),
+    /// Times the GPU kernels against the f64 CPU reference and memset of the same bytes.
+    Bench(BenchArgs),
+    /// Renders a scene headlessly (GPU tessellation, strokes, 4× MSAA) to a PNG.
+    Render(RenderArgs),
+}
+
+#[derive(Args)]
+struct BenchArgs {
+    /// The curves: random cubic Béziers or random cubic B-splines (16 control points,
+    /// clamped non-uniform knots), in 3D.
+    #[arg(long, value_enum)]
+    workload: BenchWorkload,
+    /// Number of curves.
+    #[arg(long)]
+    curves: usize,
+    /// Samples per curve.
+    #[arg(long)]
+    samples: u32,
+    /// Print one JSON array of rows on stdout instead of the table.
+    #[arg(long)]
+    json: bool,
+    /// Steady-state runs of the gpu rows (use at least 10 for numbers to report).
+    #[arg(long, default_value_t = 10)]
+    runs: usize,
+    /// Vulkan device: a name substring or an index from `curvetess info`
+    /// (default: CURVETESS_DEVICE, else the best device).
+    #[arg(long)]
+    device: Option<String>,
+    /// Kernel precision (the cpu reference is always f64).
+    #[arg(long, value_enum, default_value_t = Precision::F32)]
+    precision: Precision,
+    /// Work-to-invocation mapping (default: the device's, per-curve on lavapipe).
+    #[arg(long, value_enum)]
+    mapping: Option<BenchMapping>,
+}
+
+#[derive(Clone, Copy, PartialEq, ValueEnum)]
+enum BenchWorkload {
+    CubicBezier,
+    Bspline,
+}
+
+#[derive(Clone, Copy, PartialEq, ValueEnum)]
+enum BenchMapping {
+    /// One invocation per curve, looping over its samples.
+    PerCurve,
+    /// One invocation per sample.
+    PerSample,
 }
 
 #[derive(Args)]
@@ -67,6 +116,24 @@ struct TessellateArgs {
     /// (default: CURVETESS_DEVICE, else the best device).
     #[arg(long)]
     device: Option<String>,
+    /// Adaptive tessellation: every curve gets few segments such that the curve stays
+    /// within TOL (model units) of each segment, guaranteed (instead of uniform samples).
+    #[arg(long, conflicts_with_all = ["samples", "derivatives"])]
+    tolerance: Option<f64>,
+    /// With --tolerance-px: the world rectangle XMIN,YMIN,XMAX,YMAX shown on the image.
+    #[arg(
+        long,
+        value_delimiter = ',',
+        requires = "tolerance_px",
+        allow_hyphen_values = true
+    )]
+    view: Option<Vec<f64>>,
+    /// Adaptive tolerance in pixels of a WIDTHxHEIGHT image showing --view (2D).
+    #[arg(long, requires = "view", conflicts_with_all = ["tolerance", "samples", "derivatives"])]
+    tolerance_px: Option<f64>,
+    /// Image size for --tolerance-px, WIDTHxHEIGHT.
+    #[arg(long, default_value = "1920x1080")]
+    image_size: String,
     /// Also write first (1) or first and second (2) derivatives.
     #[arg(long, default_value_t = 0, value_parser = clap::value_parser!(u8).range(0..=2))]
     derivatives: u8,
@@ -125,7 +192,7 @@ impl From<OutputError> for Failure {
 impl From<GpuError> for Failure {
     fn from(e: GpuError) -> Self {
         match e {
-            GpuError::Pack(_) => Failure::Input(e.to_string()),
+            GpuError::Pack(_) | GpuError::Adaptive(_) => Failure::Input(e.to_string()),
             _ => Failure::Other(e.to_string()),
         }
     }
@@ -174,6 +241,30 @@ fn run_tessellate(args: TessellateArgs) -> Result<(), Failure> {
         Some(path) => Scene::from_file(path)?,
         None => Scene::default_scene(),
     };
+    if let Some(tol) = adaptive_tolerance(&args)? {
+        let curves = scene.curve_list();
+        let tess = match ctx {
+            None => adaptive_on_cpu(&curves, tol)?,
+            Some(ctx) => {
+                let options = AdaptiveOptions {
+                    precision: match precision {
+                        Precision::F32 => ShaderPrecision::F32,
+                        Precision::F64 => ShaderPrecision::F64,
+                    },
+                    tolerance: Tolerance::Uniform(tol),
+                };
+                let mut tessellator = Tessellator::new(ctx)?;
+                let out =
+                    curvetess::gpu::adaptive::tessellate(&mut tessellator, &curves, &options)?;
+                for (curve, reason) in &out.clamped {
+                    eprintln!("note: curves[{curve}] is not within the tolerance ({reason:?})");
+                }
+                out.tessellation
+            }
+        };
+        output::write(&tess, &args.output)?;
+        return Ok(());
+    }
     let request = Request {
         samples: scene.sample_counts(args.samples),
         derivatives: args.derivatives,
@@ -196,6 +287,59 @@ fn run_tessellate(args: TessellateArgs) -> Result<(), Failure> {
     };
     output::write(&tess, &args.output)?;
     Ok(())
+}
+
+/// The tolerance in model units from --tolerance, or from --tolerance-px and --view.
+fn adaptive_tolerance(args: &TessellateArgs) -> Result<Option<f64>, Failure> {
+    if let Some(tol) = args.tolerance {
+        return Ok(Some(tol));
+    }
+    let (Some(px), Some(view)) = (args.tolerance_px, &args.view) else {
+        return Ok(None);
+    };
+    let bad = |what: String| Failure::Input(what);
+    let (w, h) = args
+        .image_size
+        .split_once('x')
+        .and_then(|(w, h)| Some((w.parse::<u32>().ok()?, h.parse::<u32>().ok()?)))
+        .filter(|&(w, h)| w > 0 && h > 0)
+        .ok_or_else(|| {
+            bad(format!(
+                "--image-size {}: expected WIDTHxHEIGHT",
+                args.image_size
+            ))
+        })?;
+    if view.len() != 4 {
+        return Err(bad(format!(
+            "--view {view:?}: expected XMIN,YMIN,XMAX,YMAX"
+        )));
+    }
+    let (dx, dy) = (view[2] - view[0], view[3] - view[1]);
+    if !(dx > 0.0 && dy > 0.0 && dx.is_finite() && dy.is_finite()) {
+        return Err(bad(format!(
+            "--view {view:?}: expected XMIN,YMIN,XMAX,YMAX with XMIN < XMAX, YMIN < YMAX"
+        )));
+    }
+    // One pixel covers at most this many model units along either axis.
+    Ok(Some(px * (dx / w as f64).max(dy / h as f64)))
+}
+
+/// The f64 reference of adaptive tessellation, as a Tessellation.
+fn adaptive_on_cpu(
+    curves: &[curvetess::Curve],
+    tol: f64,
+) -> Result<tessellate::Tessellation, Failure> {
+    let per_curve =
+        curvetess::adaptive::tessellate(curves, tol).map_err(|e| Failure::Input(e.to_string()))?;
+    let mut out = tessellate::Tessellation::default();
+    for (c, a) in curves.iter().zip(per_curve) {
+        out.dims.push(c.dim() as u8);
+        out.first.push(out.params.len());
+        out.count.push(a.params.len());
+        out.params.extend(a.params);
+        out.points.extend(a.points);
+    }
+    Ok(out)
 }
 
 fn run_info(args: InfoArgs) -> Result<(), Failure> {
@@ -250,6 +394,226 @@ fn run_info(args: InfoArgs) -> Result<(), Failure> {
     Ok(())
 }
 
+fn run_bench(args: BenchArgs) -> Result<(), Failure> {
+    use curvetess::bench::{self, BenchOptions, Workload};
+    use curvetess::gpu::interface::Mapping;
+    let options = BenchOptions {
+        workload: match args.workload {
+            BenchWorkload::CubicBezier => Workload::CubicBezier,
+            BenchWorkload::Bspline => Workload::BSpline,
+        },
+        curves: args.curves,
+        samples: args.samples,
+        runs: args.runs,
+        device: args.device,
+        precision: match args.precision {
+            Precision::F32 => ShaderPrecision::F32,
+            Precision::F64 => ShaderPrecision::F64,
+        },
+        mapping: args.mapping.map(|m| match m {
+            BenchMapping::PerCurve => Mapping::PerCurve,
+            BenchMapping::PerSample => Mapping::PerSample,
+        }),
+        ..Default::default()
+    };
+    let rows = bench::run(&options).map_err(|e| {
+        if e.is_invalid_input() {
+            Failure::Input(e.to_string())
+        } else {
+            Failure::Other(e.to_string())
+        }
+    })?;
+    if args.json {
+        let json = serde_json::to_string_pretty(&rows)
+            .map_err(|e| Failure::Other(format!("serialising the rows: {e}")))?;
+        println!("{json}");
+    } else {
+        print!("{}", bench::render_table(&rows));
+    }
+    Ok(())
+}
+
+#[derive(Args)]
+struct RenderArgs {
+    /// Scene file (JSON); see the README for the format.
+    #[arg(
+        required_unless_present = "default_scene",
+        conflicts_with = "default_scene"
+    )]
+    scene: Option<PathBuf>,
+    /// Use the embedded default scene instead of a file.
+    #[arg(long)]
+    default_scene: bool,
+    /// Output file (.png).
+    #[arg(short, long)]
+    output: PathBuf,
+    /// Image width in pixels.
+    #[arg(long, default_value_t = 1024)]
+    width: u32,
+    /// Image height in pixels.
+    #[arg(long, default_value_t = 768)]
+    height: u32,
+    /// World rectangle XMIN,YMIN,XMAX,YMAX mapped exactly onto the image (x right, y up);
+    /// default: fitted to the scene (2D) or a perspective camera (3D).
+    #[arg(long, allow_hyphen_values = true)]
+    view: Option<String>,
+    /// 3D scenes: camera AZIMUTH,ELEVATION in degrees (z up).
+    #[arg(long, allow_hyphen_values = true)]
+    camera: Option<String>,
+    /// Stroke width in pixels; 0 draws one-pixel hairlines.
+    #[arg(long, default_value_t = 2.0)]
+    stroke: f32,
+    /// Joins of thick strokes.
+    #[arg(long, default_value = "round", value_parser = ["round", "miter"])]
+    join: String,
+    /// Caps of thick strokes.
+    #[arg(long, default_value = "round", value_parser = ["round", "butt"])]
+    cap: String,
+    /// Draw control polygons and points (and knots of B-splines and NURBS).
+    #[arg(long)]
+    show_control: bool,
+    /// Shade the convex hull of each curve's control points.
+    #[arg(long)]
+    show_hull: bool,
+    /// Curve colours, cycled: #rrggbb[aa],...
+    #[arg(long)]
+    colors: Option<String>,
+    /// Samples per curve from a tolerance in pixels (the default, 0.25).
+    #[arg(long, conflicts_with = "samples")]
+    tolerance: Option<f64>,
+    /// Uniform samples per curve instead, for curves without their own `samples`
+    /// (overrides the scene's).
+    #[arg(long)]
+    samples: Option<u32>,
+    /// Vulkan device: a name substring or an index from `curvetess info`
+    /// (default: CURVETESS_DEVICE, else the best device).
+    #[arg(long)]
+    device: Option<String>,
+    /// Print the frame time split (tessellation, stroke expansion, drawing) on stderr.
+    #[arg(long)]
+    timings: bool,
+}
+
+fn run_render(args: RenderArgs) -> Result<(), Failure> {
+    use curvetess::render::{
+        Camera, Cap, DEFAULT_TOLERANCE_PX, Join, PALETTE, RenderError, RenderOptions, Renderer,
+        Rgba, Sampling, ViewRect,
+    };
+    let failure = |e: RenderError| {
+        if e.is_invalid_input() {
+            Failure::Input(e.to_string())
+        } else {
+            Failure::Other(e.to_string())
+        }
+    };
+    let is_png = args
+        .output
+        .extension()
+        .and_then(|e| e.to_str())
+        .is_some_and(|e| e.eq_ignore_ascii_case("png"));
+    if !is_png {
+        return Err(Failure::Input(format!(
+            "{}: the output of render must be a .png file",
+            args.output.display()
+        )));
+    }
+    let view = args.view.as_deref().map(ViewRect::parse).transpose();
+    let view = view.map_err(Failure::Input)?;
+    let palette = args.colors.as_deref().map(Rgba::parse_list).transpose();
+    let palette = palette.map_err(|e| Failure::Input(format!("--colors: {e}")))?;
+    let mut camera = Camera::default();
+    if let Some(text) = &args.camera {
+        let angles: Vec<f64> = text
+            .split(',')
+            .map(|v| v.trim().parse::<f64>())
+            .collect::<Result<_, _>>()
+            .ok()
+            .filter(|a: &Vec<f64>| a.len() == 2 && a.iter().all(|v| v.is_finite()))
+            .ok_or_else(|| {
+                Failure::Input(format!(
+                    "--camera {text}: expected AZIMUTH,ELEVATION in degrees"
+                ))
+            })?;
+        camera.azimuth_deg = angles[0];
+        camera.elevation_deg = angles[1];
+    }
+    if args.samples.is_some_and(|s| s < 2) {
+        return Err(Failure::Input(format!(
+            "--samples {}: at least 2 samples are needed",
+            args.samples.unwrap_or(0)
+        )));
+    }
+    let scene = match &args.scene {
+        Some(path) => Scene::from_file(path)?,
+        None => Scene::default_scene(),
+    };
+    let sampling = match (args.tolerance, args.samples) {
+        (Some(tol), _) => Sampling::Tolerance(tol),
+        (None, Some(n)) => Sampling::Counts(scene.sample_counts(Some(n))),
+        (None, None) => Sampling::Tolerance(DEFAULT_TOLERANCE_PX),
+    };
+    let options = RenderOptions {
+        width: args.width,
+        height: args.height,
+        view,
+        camera,
+        stroke: args.stroke,
+        join: if args.join == "miter" {
+            Join::Miter
+        } else {
+            Join::Round
+        },
+        cap: if args.cap == "butt" {
+            Cap::Butt
+        } else {
+            Cap::Round
+        },
+        show_control: args.show_control,
+        show_hull: args.show_hull,
+        sampling,
+        palette: palette.unwrap_or_else(|| PALETTE.to_vec()),
+        ..Default::default()
+    };
+    let ctx = gpu_context(args.device)?;
+    let mut renderer = Renderer::new(ctx).map_err(failure)?;
+    let image = renderer
+        .render(&scene.curve_list(), &options)
+        .map_err(failure)?;
+    renderer.check_validation().map_err(failure)?;
+    image.save_png(&args.output).map_err(failure)?;
+    if args.timings {
+        let t = &image.timings;
+        let ms = |s: Option<f64>| s.map_or("-".to_string(), |s| format!("{:.2} ms", s * 1e3));
+        eprintln!(
+            "{}×{}, {} curves, {} vertices, {} primitives, {} chunks, {} pass(es), {}× MSAA",
+            image.width,
+            image.height,
+            scene.curves.len(),
+            image.stats.curve_vertices,
+            image.stats.primitives,
+            image.stats.chunks,
+            image.stats.rounds,
+            image.stats.samples_per_pixel
+        );
+        eprintln!(
+            "gpu: tessellate {}, expand {}, raster {}, resolve+copy {}; submit→fence {:.2} ms",
+            ms(t.tessellate_s),
+            ms(t.expand_s),
+            ms(t.raster_s),
+            ms(t.resolve_s),
+            t.gpu_wall_s * 1e3
+        );
+        eprintln!(
+            "host: setup {:.2} ms, tessellator prepare {:.2} ms, record {:.2} ms, readback {:.2} ms",
+            t.setup_s * 1e3,
+            t.tessellator_prepare_s * 1e3,
+            t.record_s * 1e3,
+            t.readback_s * 1e3
+        );
+    }
+    Ok(())
+}
+
 fn vk_version(v: u32) -> (u32, u32, u32) {
     (v >> 22 & 0x7f, v >> 12 & 0x3ff, v & 0xfff)
 }
@@ -259,6 +623,8 @@ fn main() -> ExitCode {
     let result = match cli.command {
         Command::Tessellate(args) => run_tessellate(args),
         Command::Info(args) => run_info(args),
+        Command::Bench(args) => run_bench(args),
+        Command::Render(args) => run_render(args),
         Command::DefaultScene => {
             print!("{DEFAULT_SCENE_JSON}");
             Ok(())

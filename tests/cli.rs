@@ -930,3 +930,70 @@ fn output_files_get_the_permissions_of_any_new_file() {
     let mode = |p: &std::path::Path| std::fs::metadata(p).unwrap().permissions().mode() & 0o777;
     assert_eq!(mode(&out), mode(&reference));
 }
+
+#[test]
+fn tolerance_gives_polylines_within_it_on_both_backends() {
+    let scene = Scene::default_scene();
+    for backend in ["cpu", "gpu"] {
+        let dir = tempdir();
+        let d = dir.path();
+        ok(
+            d,
+            &[
+                "tessellate",
+                "--backend",
+                backend,
+                "--default-scene",
+                "--tolerance",
+                "1e-3",
+                "-o",
+                "out.json",
+            ],
+        );
+        let json = read_json(&d.join("out.json"));
+        let curves = json["curves"].as_array().unwrap();
+        assert_eq!(curves.len(), scene.curves.len());
+        for (i, (entry, sc)) in curves.iter().zip(&scene.curves).enumerate() {
+            let params: Vec<f64> = entry["params"]
+                .as_array()
+                .unwrap()
+                .iter()
+                .map(|v| v.as_f64().unwrap())
+                .collect();
+            let points: Vec<DVec3> = entry["points"]
+                .as_array()
+                .unwrap()
+                .iter()
+                .map(|v| vec_of(v, 2))
+                .collect();
+            let dev = curvetess::adaptive::max_deviation(&sc.curve, &params, &points);
+            assert!(dev <= 1e-3, "{backend} curves[{i}]: deviation {dev}");
+            assert!(
+                params.len() >= 2 && params.len() < 200,
+                "{backend} curves[{i}]: {} vertices",
+                params.len()
+            );
+        }
+    }
+}
+
+#[test]
+fn bad_tolerances_exit_2_and_write_nothing() {
+    for (args, needle) in [
+        (&["--tolerance", "0"][..], "tolerance = 0"),
+        (&["--tolerance=-1"][..], "tolerance = -1"),
+        (
+            &["--backend", "gpu", "--tolerance", "1e-12"][..],
+            "below the f32 rounding margin",
+        ),
+        (&["--tolerance-px", "1", "--view", "0,0,0,1"][..], "--view"),
+    ] {
+        let dir = tempdir();
+        let d = dir.path();
+        let mut full = vec!["tessellate", "--default-scene", "-o", "out.json"];
+        full.extend_from_slice(args);
+        let line = fails(d, &full, 2);
+        assert!(line.contains(needle), "{args:?}: {line}");
+        assert!(listing(d).is_empty(), "{args:?}");
+    }
+}
