@@ -59,6 +59,9 @@ pub enum Workload {
     CubicBezier,
     /// Random clamped non-uniform cubic B-splines in 3D with 16 control points.
     BSpline,
+    /// The cubic-bezier curves tessellated adaptively to 1e-3 of each curve's size, against
+    /// the uniform kernel producing the same number of vertices.
+    Adaptive,
 }
 
 impl Workload {
@@ -67,6 +70,7 @@ impl Workload {
         match self {
             Workload::CubicBezier => "cubic-bezier",
             Workload::BSpline => "bspline",
+            Workload::Adaptive => "adaptive",
         }
     }
 
@@ -82,8 +86,9 @@ impl FromStr for Workload {
         match s {
             "cubic-bezier" => Ok(Workload::CubicBezier),
             "bspline" => Ok(Workload::BSpline),
+            "adaptive" => Ok(Workload::Adaptive),
             _ => Err(format!(
-                "unknown workload `{s}` (expected cubic-bezier or bspline)"
+                "unknown workload `{s}` (expected cubic-bezier, bspline or adaptive)"
             )),
         }
     }
@@ -288,7 +293,7 @@ pub fn workload_curves(workload: Workload, n: usize, seed: u64) -> Vec<Curve> {
     let mut rng = Rng(seed);
     (0..n)
         .map(|_| match workload {
-            Workload::CubicBezier => {
+            Workload::CubicBezier | Workload::Adaptive => {
                 let points = (0..4).map(|_| rng.point3()).collect();
                 Curve::bezier(points).expect("random cubic Béziers are valid")
             }
@@ -543,6 +548,9 @@ fn tolerance(p: Precision) -> f64 {
 /// gpu-first, gpu-wall, cpu, memset.
 pub fn run(options: &BenchOptions) -> Result<Vec<BenchRow>, BenchError> {
     check_options(options)?;
+    if options.workload == Workload::Adaptive {
+        return run_adaptive(options);
+    }
     let ctx = GpuContext::new(&ContextOptions {
         device: options.device.clone(),
         validation: options.validation,
@@ -608,6 +616,93 @@ pub fn run(options: &BenchOptions) -> Result<Vec<BenchRow>, BenchError> {
         row("gpu-wall", m, p, &gpu.wall, gpu_bytes, &device),
         row("cpu", None, Some(Precision::F64), &cpu, cpu_bytes, &host),
         row("memset", None, None, &memset, gpu_bytes, &host),
+    ])
+}
+
+/// Relative tolerance of the adaptive workload: of each curve's control-box diagonal.
+pub const ADAPTIVE_RELATIVE_TOLERANCE: f64 = 1e-3;
+
+/// The adaptive workload: GPU kernel time of adaptive tessellation (counting pass with the
+/// scan, plus the emitting pass) against the uniform kernel writing as many vertices (the
+/// average adaptive count per curve as every curve's sample count), and memset of the
+/// adaptive output. `samples` in its rows is that average.
+pub fn run_adaptive(options: &BenchOptions) -> Result<Vec<BenchRow>, BenchError> {
+    use crate::gpu::adaptive::{AdaptiveOptions, Tolerance, tessellate as adaptive};
+    let ctx = GpuContext::new(&ContextOptions {
+        device: options.device.clone(),
+        validation: options.validation,
+    })?;
+    let device = format!("{} — {}", ctx.info().name, ctx.info().driver);
+    let mut tess = Tessellator::new(Arc::new(ctx))?;
+    let curves = workload_curves(Workload::CubicBezier, options.curves, options.seed);
+    let tols: Vec<f64> = curves
+        .iter()
+        .map(|c| {
+            let pts = c.control_points();
+            let (lo, hi) = pts.iter().fold(
+                (
+                    glam::DVec3::splat(f64::INFINITY),
+                    glam::DVec3::splat(f64::NEG_INFINITY),
+                ),
+                |(lo, hi), p| (lo.min(*p), hi.max(*p)),
+            );
+            ADAPTIVE_RELATIVE_TOLERANCE * (hi - lo).length().max(f64::MIN_POSITIVE)
+        })
+        .collect();
+    let adaptive_options = AdaptiveOptions {
+        precision: options.precision,
+        tolerance: Tolerance::PerCurve(tols),
+    };
+    let mut adaptive_times = Vec::with_capacity(options.runs);
+    let mut vertices = 0u64;
+    for run in 0..=options.runs {
+        let out = adaptive(&mut tess, &curves, &adaptive_options)?;
+        vertices = out.tessellation.params.len() as u64;
+        // The first run pays pipeline creation and page faults; steady state after it.
+        if let (Some((count, emit)), true) = (out.kernel_seconds, run > 0) {
+            adaptive_times.push(count + emit);
+        }
+    }
+    let samples = (vertices as f64 / curves.len() as f64).round().max(2.0) as u32;
+    let uniform = bench_gpu(
+        &mut tess,
+        &curves,
+        samples,
+        options.runs,
+        options.precision,
+        Some(Mapping::PerCurve),
+    )?;
+    let bytes = vertices * vertex_bytes(options.precision);
+    let memset = bench_memset(bytes, options.runs.max(MIN_MEMSET_RUNS));
+    let host = host_description();
+    let row = |backend: &str,
+               mapping: Option<Mapping>,
+               precision: Option<Precision>,
+               t: &Timing,
+               device: &str| {
+        let median = t.median();
+        BenchRow {
+            workload: Workload::Adaptive.name().into(),
+            backend: backend.into(),
+            mapping: mapping.map(|m| mapping_name(m).into()),
+            precision: precision.map(|p| precision_name(p).into()),
+            curves: options.curves as u64,
+            samples,
+            degree: 3,
+            runs: t.0.len(),
+            median_s: median,
+            min_s: t.min(),
+            max_s: t.max(),
+            vertices_per_s: vertices as f64 / median,
+            bytes_written: bytes,
+            device: device.into(),
+        }
+    };
+    let p = Some(options.precision);
+    Ok(vec![
+        row("gpu-adaptive", None, p, &Timing(adaptive_times), &device),
+        row("gpu", Some(Mapping::PerCurve), p, &uniform.kernel, &device),
+        row("memset", None, None, &memset, &host),
     ])
 }
 

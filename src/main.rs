@@ -71,6 +71,9 @@ struct BenchArgs {
 enum BenchWorkload {
     CubicBezier,
     Bspline,
+    /// The cubic-bezier curves tessellated adaptively to 1e-3 of their size, against the
+    /// uniform kernel writing as many vertices.
+    Adaptive,
 }
 
 #[derive(Clone, Copy, PartialEq, ValueEnum)]
@@ -401,6 +404,7 @@ fn run_bench(args: BenchArgs) -> Result<(), Failure> {
         workload: match args.workload {
             BenchWorkload::CubicBezier => Workload::CubicBezier,
             BenchWorkload::Bspline => Workload::BSpline,
+            BenchWorkload::Adaptive => Workload::Adaptive,
         },
         curves: args.curves,
         samples: args.samples,

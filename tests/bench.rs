@@ -264,3 +264,18 @@ fn cli_unknown_device_exits_1() {
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert!(stderr.starts_with("error: "), "{stderr}");
 }
+
+#[test]
+fn adaptive_rows_compare_with_the_uniform_kernel() {
+    let rows = bench::run(&options(Workload::Adaptive)).unwrap();
+    let names: Vec<&str> = rows.iter().map(|r| r.backend.as_str()).collect();
+    assert_eq!(names, ["gpu-adaptive", "gpu", "memset"]);
+    for r in &rows {
+        assert_eq!(r.workload, "adaptive");
+        assert!(r.median_s.is_finite() && r.median_s > 0.0, "{r:?}");
+        assert!(r.min_s <= r.median_s && r.median_s <= r.max_s, "{r:?}");
+        // All three rows write the same vertices: the adaptive ones.
+        assert_eq!(r.bytes_written, rows[0].bytes_written);
+        assert!(r.samples >= 2);
+    }
+}
