@@ -273,44 +273,83 @@ fn pack_adaptive<R: Real>(
     Ok(b)
 }
 
-/// Descriptor sets for one kernel's dispatches, from a pool the caller destroys.
+/// A descriptor set binding whole buffers `(buffer, size)` in order.
 fn descriptor_set(
     ctx: &super::GpuContext,
     pool: vk::DescriptorPool,
     kernel: &Kernel,
     buffers: &[(vk::Buffer, u64)],
 ) -> GpuResult<vk::DescriptorSet> {
-    let layouts = [kernel.set_layout];
-    let alloc = vk::DescriptorSetAllocateInfo::default()
-        .descriptor_pool(pool)
-        .set_layouts(&layouts);
-    // SAFETY: the pool has room for the sets allocated by `tessellate`.
-    let set = unsafe { ctx.device().allocate_descriptor_sets(&alloc) }
-        .map_err(vk_error("vkAllocateDescriptorSets"))?[0];
-    let infos: Vec<[vk::DescriptorBufferInfo; 1]> = buffers
-        .iter()
-        .map(|&(buffer, range)| {
-            [vk::DescriptorBufferInfo {
-                buffer,
-                offset: 0,
-                range: range.max(4),
-            }]
-        })
-        .collect();
-    let writes: Vec<vk::WriteDescriptorSet> = infos
-        .iter()
-        .enumerate()
-        .map(|(b, info)| {
-            vk::WriteDescriptorSet::default()
-                .dst_set(set)
-                .dst_binding(b as u32)
-                .descriptor_type(vk::DescriptorType::STORAGE_BUFFER)
-                .buffer_info(info)
-        })
-        .collect();
-    // SAFETY: set and buffers are valid; every range lies within its buffer.
-    unsafe { ctx.device().update_descriptor_sets(&writes, &[]) };
-    Ok(set)
+    let ranges: Vec<(vk::Buffer, u64, u64)> =
+        buffers.iter().map(|&(b, size)| (b, 0, size)).collect();
+    kernel.storage_set(ctx, pool, &ranges)
+}
+
+/// Records one dispatch per degree group, each with its pipeline of the pass.
+///
+/// # Safety
+/// `cmd` must be recording, and every handle must live until its submission finished.
+#[allow(clippy::too_many_arguments)] // the handles of one dispatch sequence
+unsafe fn record_groups(
+    ctx: &super::GpuContext,
+    cmd: vk::CommandBuffer,
+    groups: &[(u32, DispatchParams)],
+    pipes: &[vk::Pipeline],
+    layout: vk::PipelineLayout,
+    set: vk::DescriptorSet,
+    local: u64,
+    max_x: u64,
+) {
+    for ((_, params), pipe) in groups.iter().zip(pipes) {
+        // SAFETY: guaranteed by the caller.
+        unsafe {
+            record_dispatch(
+                ctx,
+                cmd,
+                *pipe,
+                layout,
+                set,
+                params,
+                grid(params.record_count as u64, local, max_x),
+            )
+        };
+    }
+}
+
+/// Records one dispatch: pipeline, descriptor set, push constants, workgroup grid.
+///
+/// # Safety
+/// `cmd` must be recording, and every handle must live until its submission finished.
+unsafe fn record_dispatch(
+    ctx: &super::GpuContext,
+    cmd: vk::CommandBuffer,
+    pipe: vk::Pipeline,
+    layout: vk::PipelineLayout,
+    set: vk::DescriptorSet,
+    params: &DispatchParams,
+    groups: [u32; 2],
+) {
+    let device = ctx.device();
+    // SAFETY: guaranteed by the caller.
+    unsafe {
+        device.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::COMPUTE, pipe);
+        device.cmd_bind_descriptor_sets(
+            cmd,
+            vk::PipelineBindPoint::COMPUTE,
+            layout,
+            0,
+            &[set],
+            &[],
+        );
+        device.cmd_push_constants(
+            cmd,
+            layout,
+            vk::ShaderStageFlags::COMPUTE,
+            0,
+            bytemuck::bytes_of(params),
+        );
+        device.cmd_dispatch(cmd, groups[0], groups[1], 1);
+    }
 }
 
 fn grid(items: u64, local: u64, max_x: u64) -> [u32; 2] {
@@ -700,26 +739,16 @@ fn run<R: Real>(
                 let device = ctx.device();
                 // SAFETY: `cmd` is recording; every handle lives until the wait in `run`.
                 unsafe {
-                    for ((_, params), pipe) in groups.iter().zip(&count_pipes) {
-                        device.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::COMPUTE, *pipe);
-                        device.cmd_bind_descriptor_sets(
-                            cmd,
-                            vk::PipelineBindPoint::COMPUTE,
-                            adaptive_layout.0,
-                            0,
-                            &[count_set],
-                            &[],
-                        );
-                        device.cmd_push_constants(
-                            cmd,
-                            adaptive_layout.0,
-                            vk::ShaderStageFlags::COMPUTE,
-                            0,
-                            bytemuck::bytes_of(params),
-                        );
-                        let g = grid(params.record_count as u64, adaptive_layout.2, max_x);
-                        device.cmd_dispatch(cmd, g[0], g[1], 1);
-                    }
+                    record_groups(
+                        &ctx,
+                        cmd,
+                        &groups,
+                        &count_pipes,
+                        adaptive_layout.0,
+                        count_set,
+                        adaptive_layout.2,
+                        max_x,
+                    );
                     barrier(&ctx, cmd);
                     device.cmd_copy_buffer(
                         cmd,
@@ -737,24 +766,15 @@ fn run<R: Real>(
                             record_count: size as u32,
                             ..Default::default()
                         };
-                        device.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::COMPUTE, scan_pipe);
-                        device.cmd_bind_descriptor_sets(
+                        record_dispatch(
+                            &ctx,
                             cmd,
-                            vk::PipelineBindPoint::COMPUTE,
+                            scan_pipe,
                             layout,
-                            0,
-                            &[set],
-                            &[],
+                            set,
+                            &params,
+                            grid(size, 256, max_x),
                         );
-                        device.cmd_push_constants(
-                            cmd,
-                            layout,
-                            vk::ShaderStageFlags::COMPUTE,
-                            0,
-                            bytemuck::bytes_of(&params),
-                        );
-                        let g = grid(size, 256, max_x);
-                        device.cmd_dispatch(cmd, g[0], g[1], 1);
                         barrier(&ctx, cmd);
                     }
                     // The top level's single block needs no offset; every lower level adds the
@@ -764,24 +784,15 @@ fn run<R: Real>(
                             record_count: size as u32,
                             ..Default::default()
                         };
-                        device.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::COMPUTE, add_pipe);
-                        device.cmd_bind_descriptor_sets(
+                        record_dispatch(
+                            &ctx,
                             cmd,
-                            vk::PipelineBindPoint::COMPUTE,
+                            add_pipe,
                             layout,
-                            0,
-                            &[set],
-                            &[],
+                            set,
+                            &params,
+                            grid(size, 256, max_x),
                         );
-                        device.cmd_push_constants(
-                            cmd,
-                            layout,
-                            vk::ShaderStageFlags::COMPUTE,
-                            0,
-                            bytemuck::bytes_of(&params),
-                        );
-                        let g = grid(size, 256, max_x);
-                        device.cmd_dispatch(cmd, g[0], g[1], 1);
                         barrier(&ctx, cmd);
                     }
                     let to_host = vk::MemoryBarrier::default()
@@ -879,26 +890,16 @@ fn run<R: Real>(
                     let device = ctx.device();
                     // SAFETY: as for the first submission.
                     unsafe {
-                        for ((_, params), pipe) in groups.iter().zip(&emit_pipes) {
-                            device.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::COMPUTE, *pipe);
-                            device.cmd_bind_descriptor_sets(
-                                cmd,
-                                vk::PipelineBindPoint::COMPUTE,
-                                adaptive_layout.0,
-                                0,
-                                &[emit_set],
-                                &[],
-                            );
-                            device.cmd_push_constants(
-                                cmd,
-                                adaptive_layout.0,
-                                vk::ShaderStageFlags::COMPUTE,
-                                0,
-                                bytemuck::bytes_of(params),
-                            );
-                            let g = grid(params.record_count as u64, adaptive_layout.2, max_x);
-                            device.cmd_dispatch(cmd, g[0], g[1], 1);
-                        }
+                        record_groups(
+                            &ctx,
+                            cmd,
+                            &groups,
+                            &emit_pipes,
+                            adaptive_layout.0,
+                            emit_set,
+                            adaptive_layout.2,
+                            max_x,
+                        );
                         let to_transfer = vk::MemoryBarrier::default()
                             .src_access_mask(vk::AccessFlags::SHADER_WRITE)
                             .dst_access_mask(vk::AccessFlags::TRANSFER_READ);

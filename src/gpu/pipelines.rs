@@ -144,6 +144,47 @@ impl Kernel {
         Ok(pipeline)
     }
 
+    /// Allocates a descriptor set of this kernel's layout from `pool` and points binding `b`
+    /// at `ranges[b] = (buffer, offset, range)` (storage buffers).
+    pub fn storage_set(
+        &self,
+        ctx: &GpuContext,
+        pool: vk::DescriptorPool,
+        ranges: &[(vk::Buffer, u64, u64)],
+    ) -> GpuResult<vk::DescriptorSet> {
+        let layouts = [self.set_layout];
+        let alloc = vk::DescriptorSetAllocateInfo::default()
+            .descriptor_pool(pool)
+            .set_layouts(&layouts);
+        // SAFETY: the caller sized the pool for the sets it allocates.
+        let set = unsafe { ctx.device().allocate_descriptor_sets(&alloc) }
+            .map_err(vk_error("vkAllocateDescriptorSets"))?[0];
+        let infos: Vec<[vk::DescriptorBufferInfo; 1]> = ranges
+            .iter()
+            .map(|&(buffer, offset, range)| {
+                [vk::DescriptorBufferInfo {
+                    buffer,
+                    offset,
+                    range: range.max(4),
+                }]
+            })
+            .collect();
+        let writes: Vec<vk::WriteDescriptorSet> = infos
+            .iter()
+            .enumerate()
+            .map(|(b, info)| {
+                vk::WriteDescriptorSet::default()
+                    .dst_set(set)
+                    .dst_binding(b as u32)
+                    .descriptor_type(vk::DescriptorType::STORAGE_BUFFER)
+                    .buffer_info(info)
+            })
+            .collect();
+        // SAFETY: the set and buffers are valid; the caller keeps every range inside its buffer.
+        unsafe { ctx.device().update_descriptor_sets(&writes, &[]) };
+        Ok(set)
+    }
+
     /// Destroys the pipelines, layouts and module.
     ///
     /// # Safety

@@ -571,18 +571,7 @@ impl Tessellator {
         {
             let kernel = self.kernel(family, precision)?;
             let pipeline = kernel.pipeline(&ctx, degree, mapping, 0)?;
-            let (layout, set_layout, local) = (
-                kernel.layout,
-                kernel.set_layout,
-                kernel.info.workgroup_size[0].max(1) as u64,
-            );
-            let layouts = [set_layout];
-            let alloc = vk::DescriptorSetAllocateInfo::default()
-                .descriptor_pool(job.pool)
-                .set_layouts(&layouts);
-            // SAFETY: the pool was sized for one set per dispatch.
-            let set = unsafe { ctx.device().allocate_descriptor_sets(&alloc) }
-                .map_err(vk_error("vkAllocateDescriptorSets"))?[0];
+            let (layout, local) = (kernel.layout, kernel.info.workgroup_size[0].max(1) as u64);
             let buffers = [
                 job.inputs[0].buffer,
                 job.inputs[1].buffer,
@@ -591,33 +580,18 @@ impl Tessellator {
                 job.outputs[1].buffer,
                 job.outputs[2].buffer,
             ];
-            let infos: Vec<[vk::DescriptorBufferInfo; 1]> = (0..BINDINGS as usize)
+            // Derivative outputs that were not requested bind their 16-byte placeholder.
+            let bound: Vec<(vk::Buffer, u64, u64)> = (0..BINDINGS as usize)
                 .map(|b| {
                     let (offset, range) = if b >= 4 && b - 3 > options.derivatives as usize {
                         (0, 16)
                     } else {
                         ranges[b]
                     };
-                    [vk::DescriptorBufferInfo {
-                        buffer: buffers[b],
-                        offset,
-                        range: range.max(4),
-                    }]
+                    (buffers[b], offset, range)
                 })
                 .collect();
-            let writes: Vec<vk::WriteDescriptorSet> = infos
-                .iter()
-                .enumerate()
-                .map(|(b, info)| {
-                    vk::WriteDescriptorSet::default()
-                        .dst_set(set)
-                        .dst_binding(b as u32)
-                        .descriptor_type(vk::DescriptorType::STORAGE_BUFFER)
-                        .buffer_info(info)
-                })
-                .collect();
-            // SAFETY: the set and buffers are valid; ranges lie within the buffers.
-            unsafe { ctx.device().update_descriptor_sets(&writes, &[]) };
+            let set = kernel.storage_set(&ctx, job.pool, &bound)?;
             let items = {
                 let first = &batch.records[params.first_record as usize];
                 let last = &batch.records[(params.first_record + params.record_count - 1) as usize];
