@@ -498,28 +498,11 @@ impl Submitter {
 /// A barrier making compute and transfer writes visible to the next compute and transfer
 /// work.
 fn barrier(ctx: &super::GpuContext, cmd: vk::CommandBuffer) {
-    let all = vk::AccessFlags::SHADER_WRITE | vk::AccessFlags::TRANSFER_WRITE;
-    let b = vk::MemoryBarrier::default()
-        .src_access_mask(all)
-        .dst_access_mask(
-            vk::AccessFlags::SHADER_READ
-                | vk::AccessFlags::SHADER_WRITE
-                | vk::AccessFlags::TRANSFER_READ
-                | vk::AccessFlags::TRANSFER_WRITE,
-        );
     let stages = vk::PipelineStageFlags::COMPUTE_SHADER | vk::PipelineStageFlags::TRANSFER;
+    let writes = vk::AccessFlags::SHADER_WRITE | vk::AccessFlags::TRANSFER_WRITE;
+    let all = writes | vk::AccessFlags::SHADER_READ | vk::AccessFlags::TRANSFER_READ;
     // SAFETY: `cmd` is recording (called from inside Submitter::run).
-    unsafe {
-        ctx.device().cmd_pipeline_barrier(
-            cmd,
-            stages,
-            stages,
-            vk::DependencyFlags::empty(),
-            &[b],
-            &[],
-            &[],
-        )
-    };
+    unsafe { super::memory::memory_barrier(ctx.device(), cmd, (stages, writes), (stages, all)) };
 }
 
 /// Tessellates adaptively on the GPU and reads the result back.
@@ -795,19 +778,15 @@ fn run<R: Real>(
                         );
                         barrier(&ctx, cmd);
                     }
-                    let to_host = vk::MemoryBarrier::default()
-                        .src_access_mask(
-                            vk::AccessFlags::SHADER_WRITE | vk::AccessFlags::TRANSFER_WRITE,
-                        )
-                        .dst_access_mask(vk::AccessFlags::HOST_READ);
-                    device.cmd_pipeline_barrier(
+                    super::memory::memory_barrier(
+                        device,
                         cmd,
-                        vk::PipelineStageFlags::COMPUTE_SHADER | vk::PipelineStageFlags::TRANSFER,
-                        vk::PipelineStageFlags::HOST,
-                        vk::DependencyFlags::empty(),
-                        &[to_host],
-                        &[],
-                        &[],
+                        (
+                            vk::PipelineStageFlags::COMPUTE_SHADER
+                                | vk::PipelineStageFlags::TRANSFER,
+                            vk::AccessFlags::SHADER_WRITE | vk::AccessFlags::TRANSFER_WRITE,
+                        ),
+                        (vk::PipelineStageFlags::HOST, vk::AccessFlags::HOST_READ),
                     );
                 }
             })?;
@@ -900,17 +879,17 @@ fn run<R: Real>(
                             adaptive_layout.2,
                             max_x,
                         );
-                        let to_transfer = vk::MemoryBarrier::default()
-                            .src_access_mask(vk::AccessFlags::SHADER_WRITE)
-                            .dst_access_mask(vk::AccessFlags::TRANSFER_READ);
-                        device.cmd_pipeline_barrier(
+                        super::memory::memory_barrier(
+                            device,
                             cmd,
-                            vk::PipelineStageFlags::COMPUTE_SHADER,
-                            vk::PipelineStageFlags::TRANSFER,
-                            vk::DependencyFlags::empty(),
-                            &[to_transfer],
-                            &[],
-                            &[],
+                            (
+                                vk::PipelineStageFlags::COMPUTE_SHADER,
+                                vk::AccessFlags::SHADER_WRITE,
+                            ),
+                            (
+                                vk::PipelineStageFlags::TRANSFER,
+                                vk::AccessFlags::TRANSFER_READ,
+                            ),
                         );
                         if total > 0 {
                             device.cmd_copy_buffer(
@@ -934,17 +913,14 @@ fn run<R: Real>(
                                 size: n * 16,
                             }],
                         );
-                        let to_host = vk::MemoryBarrier::default()
-                            .src_access_mask(vk::AccessFlags::TRANSFER_WRITE)
-                            .dst_access_mask(vk::AccessFlags::HOST_READ);
-                        device.cmd_pipeline_barrier(
+                        super::memory::memory_barrier(
+                            device,
                             cmd,
-                            vk::PipelineStageFlags::TRANSFER,
-                            vk::PipelineStageFlags::HOST,
-                            vk::DependencyFlags::empty(),
-                            &[to_host],
-                            &[],
-                            &[],
+                            (
+                                vk::PipelineStageFlags::TRANSFER,
+                                vk::AccessFlags::TRANSFER_WRITE,
+                            ),
+                            (vk::PipelineStageFlags::HOST, vk::AccessFlags::HOST_READ),
                         );
                     }
                 })?;

@@ -106,3 +106,30 @@ impl GpuBuffer {
         unsafe { ctx.device().destroy_buffer(self.buffer, None) };
     }
 }
+
+/// Records a global memory barrier: writes of `src` (stage, access) made visible to `dst`.
+///
+/// # Safety
+/// `cmd` must be in the recording state on `device`.
+pub unsafe fn memory_barrier(
+    device: &ash::Device,
+    cmd: vk::CommandBuffer,
+    src: (vk::PipelineStageFlags, vk::AccessFlags),
+    dst: (vk::PipelineStageFlags, vk::AccessFlags),
+) {
+    let barrier = vk::MemoryBarrier::default()
+        .src_access_mask(src.1)
+        .dst_access_mask(dst.1);
+    // SAFETY: guaranteed by the caller.
+    unsafe {
+        device.cmd_pipeline_barrier(
+            cmd,
+            src.0,
+            dst.0,
+            vk::DependencyFlags::empty(),
+            &[barrier],
+            &[],
+            &[],
+        )
+    };
+}
