@@ -31,54 +31,15 @@ impl Kernel {
         // SAFETY: the SPIR-V was produced by glslang and validated by naga at build time.
         let module = unsafe { device.create_shader_module(&code, None) }
             .map_err(vk_error("vkCreateShaderModule"))?;
-        let bindings: Vec<vk::DescriptorSetLayoutBinding> = info
-            .bindings
-            .iter()
-            .filter(|b| b.set == 0)
-            .map(|b| {
-                vk::DescriptorSetLayoutBinding::default()
-                    .binding(b.binding)
-                    .descriptor_type(descriptor_type(b.kind))
-                    .descriptor_count(1)
-                    .stage_flags(vk::ShaderStageFlags::COMPUTE)
-            })
-            .collect();
-        let set_info = vk::DescriptorSetLayoutCreateInfo::default().bindings(&bindings);
-        // SAFETY: valid create info; destroyed in `destroy`.
-        let set_layout = unsafe { device.create_descriptor_set_layout(&set_info, None) };
-        let set_layout = match set_layout {
-            Ok(l) => l,
-            Err(e) => {
-                // SAFETY: the module is not used by anything yet.
-                unsafe { device.destroy_shader_module(module, None) };
-                return Err(vk_error("vkCreateDescriptorSetLayout")(e));
-            }
-        };
-        let ranges = [vk::PushConstantRange {
-            stage_flags: vk::ShaderStageFlags::COMPUTE,
-            offset: 0,
-            size: info.push_constant_size,
-        }];
-        let layouts = [set_layout];
-        let layout_info = vk::PipelineLayoutCreateInfo::default()
-            .set_layouts(&layouts)
-            .push_constant_ranges(if info.push_constant_size > 0 {
-                &ranges
-            } else {
-                &[]
-            });
-        // SAFETY: valid create info; destroyed in `destroy`.
-        let layout = match unsafe { device.create_pipeline_layout(&layout_info, None) } {
-            Ok(l) => l,
-            Err(e) => {
-                // SAFETY: neither object is in use.
-                unsafe {
-                    device.destroy_descriptor_set_layout(set_layout, None);
-                    device.destroy_shader_module(module, None);
+        let (set_layout, layout) =
+            match reflected_layouts(device, info, vk::ShaderStageFlags::COMPUTE) {
+                Ok(l) => l,
+                Err(e) => {
+                    // SAFETY: the module is not used by anything yet.
+                    unsafe { device.destroy_shader_module(module, None) };
+                    return Err(e);
                 }
-                return Err(vk_error("vkCreatePipelineLayout")(e));
-            }
-        };
+            };
         let entry = CString::new(info.entry_point).unwrap_or_else(|_| c"main".to_owned());
         Ok(Kernel {
             info,
@@ -199,6 +160,54 @@ impl Kernel {
             device.destroy_pipeline_layout(self.layout, None);
             device.destroy_descriptor_set_layout(self.set_layout, None);
             device.destroy_shader_module(self.module, None);
+        }
+    }
+}
+
+/// The descriptor set layout of set 0 and the pipeline layout (set 0 + the push-constant
+/// range) of a module, both from its reflected bindings and push-constant size, for the
+/// shader stages `stage`. The caller destroys both.
+pub fn reflected_layouts(
+    device: &ash::Device,
+    info: &ShaderModuleInfo,
+    stage: vk::ShaderStageFlags,
+) -> GpuResult<(vk::DescriptorSetLayout, vk::PipelineLayout)> {
+    let bindings: Vec<vk::DescriptorSetLayoutBinding> = info
+        .bindings
+        .iter()
+        .filter(|b| b.set == 0)
+        .map(|b| {
+            vk::DescriptorSetLayoutBinding::default()
+                .binding(b.binding)
+                .descriptor_type(descriptor_type(b.kind))
+                .descriptor_count(1)
+                .stage_flags(stage)
+        })
+        .collect();
+    let set_info = vk::DescriptorSetLayoutCreateInfo::default().bindings(&bindings);
+    // SAFETY: valid create info; the caller destroys the layout.
+    let set_layout = unsafe { device.create_descriptor_set_layout(&set_info, None) }
+        .map_err(vk_error("vkCreateDescriptorSetLayout"))?;
+    let ranges = [vk::PushConstantRange {
+        stage_flags: stage,
+        offset: 0,
+        size: info.push_constant_size,
+    }];
+    let layouts = [set_layout];
+    let layout_info = vk::PipelineLayoutCreateInfo::default()
+        .set_layouts(&layouts)
+        .push_constant_ranges(if info.push_constant_size > 0 {
+            &ranges
+        } else {
+            &[]
+        });
+    // SAFETY: valid create info; the caller destroys the layout.
+    match unsafe { device.create_pipeline_layout(&layout_info, None) } {
+        Ok(layout) => Ok((set_layout, layout)),
+        Err(e) => {
+            // SAFETY: the set layout is not used by anything yet.
+            unsafe { device.destroy_descriptor_set_layout(set_layout, None) };
+            Err(vk_error("vkCreatePipelineLayout")(e))
         }
     }
 }

@@ -11,7 +11,7 @@ use super::interface::DrawVertex;
 use super::target::FORMAT;
 use crate::gpu::GpuContext;
 use crate::gpu::error::{GpuResult, vk_error};
-use crate::gpu::pipelines::descriptor_type;
+use crate::gpu::pipelines::reflected_layouts;
 use crate::gpu::shaders::{self, ShaderModuleInfo};
 use ash::vk;
 use std::ffi::CString;
@@ -267,39 +267,8 @@ fn layouts(
     info: &ShaderModuleInfo,
     stage: vk::ShaderStageFlags,
 ) -> GpuResult<(vk::DescriptorSetLayout, vk::PipelineLayout)> {
-    let bindings: Vec<vk::DescriptorSetLayoutBinding> = info
-        .bindings
-        .iter()
-        .filter(|b| b.set == 0)
-        .map(|b| {
-            vk::DescriptorSetLayoutBinding::default()
-                .binding(b.binding)
-                .descriptor_type(descriptor_type(b.kind))
-                .descriptor_count(1)
-                .stage_flags(stage)
-        })
-        .collect();
-    let set_info = vk::DescriptorSetLayoutCreateInfo::default().bindings(&bindings);
-    // SAFETY: valid create info; destroyed with the pipelines.
-    let set_layout = unsafe { device.create_descriptor_set_layout(&set_info, None) }
-        .map_err(vk_error("vkCreateDescriptorSetLayout"))?;
+    let (set_layout, layout) = reflected_layouts(device, info, stage)?;
     partial.set_layouts.push(set_layout);
-    let ranges = [vk::PushConstantRange {
-        stage_flags: stage,
-        offset: 0,
-        size: info.push_constant_size,
-    }];
-    let set_layouts = [set_layout];
-    let layout_info = vk::PipelineLayoutCreateInfo::default()
-        .set_layouts(&set_layouts)
-        .push_constant_ranges(if info.push_constant_size > 0 {
-            &ranges
-        } else {
-            &[]
-        });
-    // SAFETY: valid create info; destroyed with the pipelines.
-    let layout = unsafe { device.create_pipeline_layout(&layout_info, None) }
-        .map_err(vk_error("vkCreatePipelineLayout"))?;
     partial.layouts.push(layout);
     Ok((set_layout, layout))
 }
