@@ -583,29 +583,15 @@ pub fn run(options: &BenchOptions) -> Result<Vec<BenchRow>, BenchError> {
     let memset = bench_memset(gpu_bytes, options.runs.max(MIN_MEMSET_RUNS));
 
     let host = host_description();
-    let row = |backend: &str,
-               mapping: Option<Mapping>,
-               precision: Option<Precision>,
-               t: &Timing,
-               bytes: u64,
-               device: &str| {
-        let median = t.median();
-        BenchRow {
-            workload: options.workload.name().into(),
-            backend: backend.into(),
-            mapping: mapping.map(|m| mapping_name(m).into()),
-            precision: precision.map(|p| precision_name(p).into()),
-            curves: options.curves as u64,
-            samples: options.samples,
-            degree: options.workload.degree(),
-            runs: t.0.len(),
-            median_s: median,
-            min_s: t.min(),
-            max_s: t.max(),
-            vertices_per_s: vertices as f64 / median,
-            bytes_written: bytes,
-            device: device.into(),
-        }
+    let shape = RowShape {
+        workload: options.workload,
+        curves: options.curves as u64,
+        samples: options.samples,
+        degree: options.workload.degree(),
+        vertices,
+    };
+    let row = |backend: &str, mapping, precision, t: &Timing, bytes, device: &str| {
+        shape.row(backend, mapping, precision, t, bytes, device)
     };
     let p = Some(options.precision);
     let m = Some(gpu.mapping);
@@ -617,6 +603,46 @@ pub fn run(options: &BenchOptions) -> Result<Vec<BenchRow>, BenchError> {
         row("cpu", None, Some(Precision::F64), &cpu, cpu_bytes, &host),
         row("memset", None, None, &memset, gpu_bytes, &host),
     ])
+}
+
+/// What the rows of one workload share.
+struct RowShape {
+    workload: Workload,
+    curves: u64,
+    samples: u32,
+    degree: u32,
+    vertices: u64,
+}
+
+impl RowShape {
+    /// A row of `backend` with the statistics of `t`.
+    fn row(
+        &self,
+        backend: &str,
+        mapping: Option<Mapping>,
+        precision: Option<Precision>,
+        t: &Timing,
+        bytes: u64,
+        device: &str,
+    ) -> BenchRow {
+        let median = t.median();
+        BenchRow {
+            workload: self.workload.name().into(),
+            backend: backend.into(),
+            mapping: mapping.map(|m| mapping_name(m).into()),
+            precision: precision.map(|p| precision_name(p).into()),
+            curves: self.curves,
+            samples: self.samples,
+            degree: self.degree,
+            runs: t.0.len(),
+            median_s: median,
+            min_s: t.min(),
+            max_s: t.max(),
+            vertices_per_s: self.vertices as f64 / median,
+            bytes_written: bytes,
+            device: device.into(),
+        }
+    }
 }
 
 /// Relative tolerance of the adaptive workload: of each curve's control-box diagonal.
@@ -675,28 +701,15 @@ pub fn run_adaptive(options: &BenchOptions) -> Result<Vec<BenchRow>, BenchError>
     let bytes = vertices * vertex_bytes(options.precision);
     let memset = bench_memset(bytes, options.runs.max(MIN_MEMSET_RUNS));
     let host = host_description();
-    let row = |backend: &str,
-               mapping: Option<Mapping>,
-               precision: Option<Precision>,
-               t: &Timing,
-               device: &str| {
-        let median = t.median();
-        BenchRow {
-            workload: Workload::Adaptive.name().into(),
-            backend: backend.into(),
-            mapping: mapping.map(|m| mapping_name(m).into()),
-            precision: precision.map(|p| precision_name(p).into()),
-            curves: options.curves as u64,
-            samples,
-            degree: 3,
-            runs: t.0.len(),
-            median_s: median,
-            min_s: t.min(),
-            max_s: t.max(),
-            vertices_per_s: vertices as f64 / median,
-            bytes_written: bytes,
-            device: device.into(),
-        }
+    let shape = RowShape {
+        workload: Workload::Adaptive,
+        curves: options.curves as u64,
+        samples,
+        degree: 3,
+        vertices,
+    };
+    let row = |backend: &str, mapping, precision, t: &Timing, device: &str| {
+        shape.row(backend, mapping, precision, t, bytes, device)
     };
     let p = Some(options.precision);
     Ok(vec![

@@ -702,18 +702,22 @@ fn run<R: Real>(
                 }
             }
             let max_x = info.max_compute_work_group_count[0] as u64;
-            let count_set = {
-                let kernel = tess.kernel_for(adaptive)?;
-                let list: Vec<(vk::Buffer, u64)> = buffers
+            // Bindings 0–9: the inputs and counts, positions and draws (placeholders in the
+            // counting pass), the clamp flags and the piece table.
+            let bindings = |outputs: [(vk::Buffer, u64); 2]| -> Vec<(vk::Buffer, u64)> {
+                buffers
                     .iter()
                     .map(|b| (b.buffer, b.size))
+                    .chain(outputs)
                     .chain([
-                        (spare.buffer, 16),
-                        (spare.buffer, 16),
                         (clamped.buffer, clamped.size),
                         (piece_table.buffer, piece_table.size),
                     ])
-                    .collect();
+                    .collect()
+            };
+            let count_set = {
+                let kernel = tess.kernel_for(adaptive)?;
+                let list = bindings([(spare.buffer, 16), (spare.buffer, 16)]);
                 descriptor_set(&ctx, pool, kernel, &list)?
             };
 
@@ -853,16 +857,10 @@ fn run<R: Real>(
             let emitted = (|| -> GpuResult<AdaptiveOutput> {
                 let emit_set = {
                     let kernel = tess.kernel_for(adaptive)?;
-                    let list: Vec<(vk::Buffer, u64)> = buffers
-                        .iter()
-                        .map(|b| (b.buffer, b.size))
-                        .chain([
-                            (positions.buffer, positions.size),
-                            (draws.buffer, draws.size),
-                            (clamped.buffer, clamped.size),
-                            (piece_table.buffer, piece_table.size),
-                        ])
-                        .collect();
+                    let list = bindings([
+                        (positions.buffer, positions.size),
+                        (draws.buffer, draws.size),
+                    ]);
                     descriptor_set(&ctx, pool, kernel, &list)?
                 };
                 let emit_seconds = submitter.run(&ctx, |cmd| {
