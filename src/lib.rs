@@ -20,6 +20,7 @@ pub mod error;
 pub mod gpu;
 pub mod model;
 pub mod output;
+pub mod parallel;
 pub mod render;
 pub mod scene;
 pub mod tessellate;

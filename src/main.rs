@@ -39,17 +39,33 @@ enum Command {
 
 #[derive(Args)]
 struct BenchArgs {
-    /// The curves: random cubic Béziers or random cubic B-splines (16 control points,
-    /// clamped non-uniform knots), in 3D.
+    /// The curves (all random, seeded; see BENCHMARKS.md for each workload).
     #[arg(long, value_enum)]
     workload: BenchWorkload,
-    /// Number of curves.
-    #[arg(long)]
+    /// Number of curves (of every case but those of --sweep curves).
+    #[arg(long, default_value_t = 100_000)]
     curves: usize,
-    /// Samples per curve.
-    #[arg(long)]
+    /// Samples per curve (uniform workloads; of every case but those of --sweep samples).
+    #[arg(long, default_value_t = 64)]
     samples: u32,
-    /// Print one JSON array of rows on stdout instead of the table.
+    /// One degree instead of the workload's (bezier-degree: 7, 15 and 31; rational: 2;
+    /// bspline, nurbs: 3).
+    #[arg(long)]
+    degree: Option<u32>,
+    /// Adaptive workload: one tolerance (a fraction of each curve's size) instead of
+    /// 1e-2, 1e-3 and 1e-4.
+    #[arg(long)]
+    tolerance: Option<f64>,
+    /// Vary one quantity: curves (1e3 to 1e6), samples (8 to 1024) or degree.
+    #[arg(long, value_enum)]
+    sweep: Option<BenchSweep>,
+    /// Write PNG plots of throughput against the varied quantity into this folder.
+    #[arg(long)]
+    plot: Option<PathBuf>,
+    /// Leave out the peer libraries (kurbo, lyon, curvo).
+    #[arg(long)]
+    no_peers: bool,
+    /// Print one JSON array of rows on stdout instead of the table (no progress bar).
     #[arg(long)]
     json: bool,
     /// Steady-state runs of the gpu rows (use at least 10 for numbers to report).
@@ -59,21 +75,42 @@ struct BenchArgs {
     /// (default: CURVETESS_DEVICE, else the best device).
     #[arg(long)]
     device: Option<String>,
-    /// Kernel precision (the cpu reference is always f64).
+    /// Precision of the gpu kernels and the cpu-parallel backend (the cpu reference is
+    /// always f64).
     #[arg(long, value_enum, default_value_t = Precision::F32)]
     precision: Precision,
     /// Work-to-invocation mapping (default: the device's, per-curve on lavapipe).
     #[arg(long, value_enum)]
     mapping: Option<BenchMapping>,
+    /// Seed of the random curves.
+    #[arg(long, default_value_t = curvetess::bench::DEFAULT_SEED)]
+    seed: u64,
 }
 
 #[derive(Clone, Copy, PartialEq, ValueEnum)]
 enum BenchWorkload {
+    /// Cubic Béziers in 3D.
     CubicBezier,
+    /// Béziers of degree 7, 15 and 31 (or --degree) in 3D.
+    BezierDegree,
+    /// Conics: rational quadratic Béziers (or --degree) in 3D.
+    Rational,
+    /// Cubic B-splines (or --degree), 16 control points, non-uniform knots, in 3D.
     Bspline,
-    /// The cubic-bezier curves tessellated adaptively to 1e-3 of their size, against the
-    /// uniform kernel writing as many vertices.
+    /// The B-splines with random weights.
+    Nurbs,
+    /// Every kind in one batch.
+    Mixed,
+    /// 2D cubic Béziers tessellated adaptively to 1e-2, 1e-3, 1e-4 of their size (or
+    /// --tolerance), against the uniform kernel writing as many vertices.
     Adaptive,
+}
+
+#[derive(Clone, Copy, PartialEq, ValueEnum)]
+enum BenchSweep {
+    Curves,
+    Samples,
+    Degree,
 }
 
 #[derive(Clone, Copy, PartialEq, ValueEnum)]
@@ -109,10 +146,11 @@ struct TessellateArgs {
     #[arg(long)]
     samples: Option<u32>,
     /// Which implementation evaluates the curves (default: gpu when a Vulkan device exists,
-    /// lavapipe included, else cpu).
+    /// lavapipe included, else cpu-parallel).
     #[arg(long, value_enum)]
     backend: Option<Backend>,
-    /// Arithmetic precision (default: f32 on the gpu, f64 on the cpu).
+    /// Arithmetic precision (default: f64 on the cpu and for adaptive tessellation on
+    /// cpu-parallel, else f32).
     #[arg(long, value_enum)]
     precision: Option<Precision>,
     /// Vulkan device: a name substring or an index from `curvetess info`
@@ -149,8 +187,10 @@ struct TessellateArgs {
 enum Backend {
     /// Vulkan compute kernels (a GPU, or lavapipe).
     Gpu,
-    /// The f64 reference implementation.
+    /// The f64 reference implementation (one thread).
     Cpu,
+    /// Every core of this machine, f32 or f64 (the automatic fallback without a device).
+    CpuParallel,
 }
 
 #[derive(Clone, Copy, PartialEq, ValueEnum)]
@@ -192,6 +232,12 @@ impl From<OutputError> for Failure {
     }
 }
 
+impl From<curvetess::gpu::batch::PackError> for Failure {
+    fn from(e: curvetess::gpu::batch::PackError) -> Self {
+        Failure::Input(e.to_string())
+    }
+}
+
 impl From<GpuError> for Failure {
     fn from(e: GpuError) -> Self {
         match e {
@@ -212,26 +258,39 @@ fn gpu_context(device: Option<String>) -> Result<Arc<GpuContext>, GpuError> {
 fn run_tessellate(args: TessellateArgs) -> Result<(), Failure> {
     // The gpu backend is the default where a device exists; say so when falling back.
     let (backend, ctx) = match args.backend {
-        Some(Backend::Cpu) => (Backend::Cpu, None),
         Some(Backend::Gpu) => (Backend::Gpu, Some(gpu_context(args.device.clone())?)),
+        Some(other) => (other, None),
         None => match gpu_context(args.device.clone()) {
             Ok(ctx) => (Backend::Gpu, Some(ctx)),
             Err(e) => {
-                eprintln!("note: {e}; using the cpu backend");
-                (Backend::Cpu, None)
+                eprintln!(
+                    "note: no GPU backend ({e}); using the cpu-parallel backend on {} threads",
+                    curvetess::parallel::threads()
+                );
+                (Backend::CpuParallel, None)
             }
         },
     };
-    let precision = args.precision.unwrap_or(if backend == Backend::Gpu {
-        Precision::F32
-    } else {
+    let adaptive = args.tolerance.is_some() || args.tolerance_px.is_some();
+    let f64_only = match backend {
+        Backend::Cpu => Some("the cpu backend computes in f64"),
+        Backend::CpuParallel if adaptive => {
+            Some("adaptive tessellation on cpu-parallel computes in f64")
+        }
+        _ => None,
+    };
+    let precision = args.precision.unwrap_or(if f64_only.is_some() {
         Precision::F64
+    } else {
+        Precision::F32
     });
-    if backend == Backend::Cpu && precision == Precision::F32 {
-        return Err(Failure::Input(
-            "--precision f32: the cpu backend computes in f64".into(),
-        ));
+    if let (Some(why), Precision::F32) = (f64_only, precision) {
+        return Err(Failure::Input(format!("--precision f32: {why}")));
     }
+    let shader_precision = match precision {
+        Precision::F32 => ShaderPrecision::F32,
+        Precision::F64 => ShaderPrecision::F64,
+    };
     if args.samples.is_some_and(|s| s < 2) {
         return Err(Failure::Input(format!(
             "--samples {}: at least 2 samples are needed",
@@ -247,13 +306,10 @@ fn run_tessellate(args: TessellateArgs) -> Result<(), Failure> {
     if let Some(tol) = adaptive_tolerance(&args)? {
         let curves = scene.curve_list();
         let tess = match ctx {
-            None => adaptive_on_cpu(&curves, tol)?,
+            None => adaptive_on_cpu(&curves, tol, backend == Backend::CpuParallel)?,
             Some(ctx) => {
                 let options = AdaptiveOptions {
-                    precision: match precision {
-                        Precision::F32 => ShaderPrecision::F32,
-                        Precision::F64 => ShaderPrecision::F64,
-                    },
+                    precision: shader_precision,
                     tolerance: Tolerance::Uniform(tol),
                 };
                 let mut tessellator = Tessellator::new(ctx)?;
@@ -275,13 +331,16 @@ fn run_tessellate(args: TessellateArgs) -> Result<(), Failure> {
     };
     tessellate::check_request(&scene.curve_list(), &request)?;
     let tess = match ctx {
+        None if backend == Backend::CpuParallel => curvetess::parallel::tessellate(
+            &scene.curve_list(),
+            &request.samples,
+            shader_precision,
+            args.derivatives,
+        )?,
         None => tessellate::tessellate(&scene.curve_list(), &request)?,
         Some(ctx) => {
             let options = TessellateOptions {
-                precision: match precision {
-                    Precision::F32 => ShaderPrecision::F32,
-                    Precision::F64 => ShaderPrecision::F64,
-                },
+                precision: shader_precision,
                 derivatives: args.derivatives,
                 ..Default::default()
             };
@@ -327,13 +386,19 @@ fn adaptive_tolerance(args: &TessellateArgs) -> Result<Option<f64>, Failure> {
     Ok(Some(px * (dx / w as f64).max(dy / h as f64)))
 }
 
-/// The f64 reference of adaptive tessellation, as a Tessellation.
+/// The f64 reference of adaptive tessellation (on one thread or on every core), as a
+/// Tessellation.
 fn adaptive_on_cpu(
     curves: &[curvetess::Curve],
     tol: f64,
+    parallel: bool,
 ) -> Result<tessellate::Tessellation, Failure> {
-    let per_curve =
-        curvetess::adaptive::tessellate(curves, tol).map_err(|e| Failure::Input(e.to_string()))?;
+    let per_curve = if parallel {
+        curvetess::parallel::tessellate_adaptive(curves, tol)
+    } else {
+        curvetess::adaptive::tessellate(curves, tol)
+    }
+    .map_err(|e| Failure::Input(e.to_string()))?;
     let mut out = tessellate::Tessellation::default();
     for (c, a) in curves.iter().zip(per_curve) {
         out.dims.push(c.dim() as u8);
@@ -398,16 +463,27 @@ fn run_info(args: InfoArgs) -> Result<(), Failure> {
 }
 
 fn run_bench(args: BenchArgs) -> Result<(), Failure> {
-    use curvetess::bench::{self, BenchOptions, Workload};
+    use curvetess::bench::{self, BenchOptions, Sweep, Workload};
     use curvetess::gpu::interface::Mapping;
     let options = BenchOptions {
         workload: match args.workload {
             BenchWorkload::CubicBezier => Workload::CubicBezier,
+            BenchWorkload::BezierDegree => Workload::BezierDegree,
+            BenchWorkload::Rational => Workload::Rational,
             BenchWorkload::Bspline => Workload::BSpline,
+            BenchWorkload::Nurbs => Workload::Nurbs,
+            BenchWorkload::Mixed => Workload::Mixed,
             BenchWorkload::Adaptive => Workload::Adaptive,
         },
         curves: args.curves,
         samples: args.samples,
+        degree: args.degree,
+        tolerance: args.tolerance,
+        sweep: args.sweep.map(|s| match s {
+            BenchSweep::Curves => Sweep::Curves,
+            BenchSweep::Samples => Sweep::Samples,
+            BenchSweep::Degree => Sweep::Degree,
+        }),
         runs: args.runs,
         device: args.device,
         precision: match args.precision {
@@ -418,8 +494,18 @@ fn run_bench(args: BenchArgs) -> Result<(), Failure> {
             BenchMapping::PerCurve => Mapping::PerCurve,
             BenchMapping::PerSample => Mapping::PerSample,
         }),
+        seed: args.seed,
+        peers: !args.no_peers,
+        progress: !args.json,
         ..Default::default()
     };
+    // Refuse bad options, and --plot without several cases, before measuring anything.
+    let cases = bench::cases(&options).map_err(|e| Failure::Input(e.to_string()))?;
+    if args.plot.is_some() && cases.len() < 2 {
+        return Err(Failure::Input(
+            bench::report::PlotError::OneCase.to_string(),
+        ));
+    }
     let rows = bench::run(&options).map_err(|e| {
         if e.is_invalid_input() {
             Failure::Input(e.to_string())
@@ -433,6 +519,13 @@ fn run_bench(args: BenchArgs) -> Result<(), Failure> {
         println!("{json}");
     } else {
         print!("{}", bench::render_table(&rows));
+    }
+    if let Some(dir) = &args.plot {
+        let files = bench::write_plots(&rows, dir, options.sweep)
+            .map_err(|e| Failure::Other(e.to_string()))?;
+        for f in files {
+            eprintln!("wrote {}", f.display());
+        }
     }
     Ok(())
 }

@@ -691,7 +691,7 @@ const EXTENSIONS: [&str; 4] = ["json", "npy", "npz", "svg"];
 
 #[test]
 fn malformed_scene_exits_2_and_writes_nothing() {
-    for backend in ["cpu", "gpu"] {
+    for backend in ["cpu", "gpu", "cpu-parallel"] {
         for bad in bad_scenes() {
             for ext in EXTENSIONS {
                 let dir = tempdir();
@@ -705,7 +705,8 @@ fn malformed_scene_exits_2_and_writes_nothing() {
                 );
                 // The gpu refuses the overflow case earlier, when packing (its f32 parameters
                 // collapse); the curve is named all the same.
-                let contains: &[&str] = if backend == "gpu" && bad.name == "evaluation overflow" {
+                // So does cpu-parallel, which packs as the gpu does.
+                let contains: &[&str] = if backend != "cpu" && bad.name == "evaluation overflow" {
                     &["curves[1]"]
                 } else {
                     bad.contains
@@ -813,6 +814,87 @@ fn output_path_that_is_a_directory_exits_1_and_leaves_no_temporary_file() {
     assert!(line.contains("cannot write out.json"), "{line}");
     assert_eq!(listing(d), names(&["out.json", "scene.json"]));
     assert!(listing(&d.join("out.json")).is_empty());
+}
+
+#[test]
+fn without_a_vulkan_device_cpu_parallel_takes_over_with_a_note() {
+    let dir = tempdir();
+    let d = dir.path();
+    // No driver manifest: the Vulkan loader finds no device.
+    let out = Command::new(BIN)
+        .current_dir(d)
+        .env("VK_ICD_FILENAMES", d.join("none.json"))
+        .env("VK_DRIVER_FILES", d.join("none.json"))
+        .args(["tessellate", "--default-scene", "-o", "fallback.json"])
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(0), "{}", stderr(&out));
+    let note = stderr(&out);
+    assert!(note.contains("using the cpu-parallel backend"), "{note}");
+    ok(
+        d,
+        &[
+            "tessellate",
+            "--backend",
+            "cpu-parallel",
+            "--default-scene",
+            "-o",
+            "chosen.json",
+        ],
+    );
+    assert_eq!(
+        read_json(&d.join("fallback.json")),
+        read_json(&d.join("chosen.json"))
+    );
+}
+
+/// Whether two JSON documents have the same shape and numbers within `rel` of each other.
+fn close_json(a: &serde_json::Value, b: &serde_json::Value, rel: f64) -> bool {
+    use serde_json::Value;
+    match (a, b) {
+        (Value::Number(x), Value::Number(y)) => {
+            let (x, y) = (x.as_f64().unwrap(), y.as_f64().unwrap());
+            (x - y).abs() <= rel * (1.0 + x.abs().max(y.abs()))
+        }
+        (Value::Array(x), Value::Array(y)) => {
+            x.len() == y.len() && x.iter().zip(y).all(|(x, y)| close_json(x, y, rel))
+        }
+        (Value::Object(x), Value::Object(y)) => {
+            x.len() == y.len()
+                && x.iter()
+                    .all(|(k, v)| y.get(k).is_some_and(|w| close_json(v, w, rel)))
+        }
+        _ => a == b,
+    }
+}
+
+#[test]
+fn cpu_parallel_agrees_with_the_gpu_on_the_default_scene() {
+    // Both evaluate the same packed batch with the same f32 operations (bit-identical on
+    // lavapipe; a GPU that fuses multiply-adds may differ in the last bits).
+    let dir = tempdir();
+    let d = dir.path();
+    for backend in ["gpu", "cpu-parallel"] {
+        let out = format!("{backend}.json");
+        ok(
+            d,
+            &[
+                "tessellate",
+                "--backend",
+                backend,
+                "--default-scene",
+                "-o",
+                &out,
+                "--derivatives",
+                "2",
+            ],
+        );
+    }
+    let (gpu, par) = (
+        read_json(&d.join("gpu.json")),
+        read_json(&d.join("cpu-parallel.json")),
+    );
+    assert!(close_json(&gpu, &par, 1e-5));
 }
 
 #[test]
@@ -932,9 +1014,9 @@ fn output_files_get_the_permissions_of_any_new_file() {
 }
 
 #[test]
-fn tolerance_gives_polylines_within_it_on_both_backends() {
+fn tolerance_gives_polylines_within_it_on_every_backend() {
     let scene = Scene::default_scene();
-    for backend in ["cpu", "gpu"] {
+    for backend in ["cpu", "gpu", "cpu-parallel"] {
         let dir = tempdir();
         let d = dir.path();
         ok(

@@ -7,9 +7,11 @@
 //! `shaders/bspline.comp`, `project_and_store` and `uniform_param` mirror
 //! `shaders/include/bindings.glsl`.
 
-use super::batch::{Family, PackedBatch};
+use super::batch::{Family, MAX_BEZIER_DEGREE, MAX_BSPLINE_DEGREE, PackedBatch};
 use super::interface::{CurveRecord, DispatchParams, FLAG_WRITE_D1, FLAG_WRITE_D2};
 use super::real::Real;
+use crate::tessellate::Tessellation;
+use glam::DVec3;
 
 type V4<R> = [R; 4];
 
@@ -46,6 +48,85 @@ pub struct Outputs<R> {
     pub second_derivatives: Vec<V4<R>>,
 }
 
+impl<R: Real> Outputs<R> {
+    /// Zeroed outputs for `vertices` vertices, derivatives up to order `derivatives`.
+    pub fn zeroed(vertices: usize, derivatives: u8) -> Self {
+        let with = |k: u8| {
+            if derivatives >= k {
+                vec![zero(); vertices]
+            } else {
+                Vec::new()
+            }
+        };
+        Outputs {
+            positions: vec![zero(); vertices],
+            first_derivatives: with(1),
+            second_derivatives: with(2),
+        }
+    }
+
+    /// The whole outputs as one view, element 0 being batch vertex `base`.
+    pub fn view(&mut self, base: u32) -> OutputView<'_, R> {
+        OutputView {
+            positions: &mut self.positions,
+            first_derivatives: &mut self.first_derivatives,
+            second_derivatives: &mut self.second_derivatives,
+            base,
+        }
+    }
+
+    /// As a [`Tessellation`] (in f64) of curves with the given dimensions, first vertices
+    /// and counts.
+    pub fn to_tessellation(&self, dims: &[u8], first: &[u32], count: &[u32]) -> Tessellation {
+        let v3 = |v: &V4<R>| DVec3::new(v[0].to_f64(), v[1].to_f64(), v[2].to_f64());
+        Tessellation {
+            dims: dims.to_vec(),
+            first: first.iter().map(|&f| f as usize).collect(),
+            count: count.iter().map(|&c| c as usize).collect(),
+            params: self.positions.iter().map(|p| p[3].to_f64()).collect(),
+            points: self.positions.iter().map(v3).collect(),
+            d1: self.first_derivatives.iter().map(v3).collect(),
+            d2: self.second_derivatives.iter().map(v3).collect(),
+        }
+    }
+}
+
+/// Output ranges of consecutive vertices, element 0 being batch vertex `base` (the
+/// counterpart of the bound sub-ranges of a dispatch; derivative slices are empty when not
+/// requested).
+pub struct OutputView<'a, R> {
+    /// `(x, y, z, t)` per vertex.
+    pub positions: &'a mut [V4<R>],
+    /// First derivatives, or empty.
+    pub first_derivatives: &'a mut [V4<R>],
+    /// Second derivatives, or empty.
+    pub second_derivatives: &'a mut [V4<R>],
+    /// Batch vertex index of element 0.
+    pub base: u32,
+}
+
+impl<'a, R> OutputView<'a, R> {
+    /// Splits off the first `n` vertices: returns them, `self` keeps the rest.
+    pub fn split_off_front(&mut self, n: usize) -> OutputView<'a, R> {
+        fn front<'a, T>(s: &mut &'a mut [T], n: usize) -> &'a mut [T] {
+            if s.is_empty() {
+                return &mut [];
+            }
+            let (head, tail) = std::mem::take(s).split_at_mut(n);
+            *s = tail;
+            head
+        }
+        let head = OutputView {
+            positions: front(&mut self.positions, n),
+            first_derivatives: front(&mut self.first_derivatives, n),
+            second_derivatives: front(&mut self.second_derivatives, n),
+            base: self.base,
+        };
+        self.base += n as u32;
+        head
+    }
+}
+
 /// `uniform_param` of bindings.glsl.
 pub fn uniform_param<R: Real>(a: R, b: R, i: u32, n: u32) -> R {
     if i + 1 == n {
@@ -60,28 +141,28 @@ type Homogeneous<R> = (V4<R>, V4<R>, V4<R>);
 
 /// `project_and_store` of bindings.glsl.
 fn project_and_store<R: Real>(
-    out: &mut Outputs<R>,
-    params: &DispatchParams,
+    out: &mut OutputView<'_, R>,
+    flags: u32,
     v: u32,
     t: R,
     (h, dh, ddh): Homogeneous<R>,
     s: R,
 ) {
-    let slot = (v - params.vertex_base) as usize;
+    let slot = (v - out.base) as usize;
     let w = h[3];
     let p = [h[0] / w, h[1] / w, h[2] / w, t];
     out.positions[slot] = p;
-    if params.flags & (FLAG_WRITE_D1 | FLAG_WRITE_D2) != 0 {
+    if flags & (FLAG_WRITE_D1 | FLAG_WRITE_D2) != 0 {
         let d1 = [
             (dh[0] - p[0] * dh[3]) / w,
             (dh[1] - p[1] * dh[3]) / w,
             (dh[2] - p[2] * dh[3]) / w,
             R::from_f64(0.0),
         ];
-        if params.flags & FLAG_WRITE_D1 != 0 {
+        if flags & FLAG_WRITE_D1 != 0 {
             out.first_derivatives[slot] = scale(d1, s);
         }
-        if params.flags & FLAG_WRITE_D2 != 0 {
+        if flags & FLAG_WRITE_D2 != 0 {
             let two = R::from_f64(2.0);
             let d2: V4<R> = std::array::from_fn(|k| {
                 if k == 3 {
@@ -103,7 +184,8 @@ fn de_casteljau<R: Real>(
     s: R,
 ) -> (V4<R>, V4<R>, V4<R>) {
     let d = degree as usize;
-    let mut b: Vec<V4<R>> = controls[first..=first + d].to_vec();
+    let mut b = [zero::<R>(); MAX_BEZIER_DEGREE + 1];
+    b[..=d].copy_from_slice(&controls[first..=first + d]);
     let mut level = d;
     while level > 2 {
         for k in 0..level {
@@ -134,8 +216,8 @@ pub fn bezier_sample<R: Real>(
     rec: &CurveRecord,
     i: u32,
     mut piece: u32,
-    params: &DispatchParams,
-    out: &mut Outputs<R>,
+    flags: u32,
+    out: &mut OutputView<'_, R>,
 ) -> u32 {
     let k = |j: u32| batch.knots[(rec.first_knot + j) as usize];
     let (a, b) = (k(0), k(rec.span_count));
@@ -149,7 +231,7 @@ pub fn bezier_sample<R: Real>(
     let point = de_casteljau(&batch.controls, first, degree, (t - t0) / h);
     project_and_store(
         out,
-        params,
+        flags,
         rec.first_vertex + i,
         t,
         point,
@@ -183,8 +265,8 @@ pub fn bspline_sample<R: Real>(
     rec: &CurveRecord,
     i: u32,
     hint: u32,
-    params: &DispatchParams,
-    out: &mut Outputs<R>,
+    flags: u32,
+    out: &mut OutputView<'_, R>,
 ) -> u32 {
     let knot = |j: u32| batch.knots[(rec.first_knot + j) as usize];
     let (a, b) = (knot(degree), knot(rec.span_count));
@@ -192,7 +274,8 @@ pub fn bspline_sample<R: Real>(
     let l = find_span(&knot, rec, degree, t, hint);
     let p = degree as usize;
     let base = (rec.first_control + l - degree) as usize;
-    let mut d: Vec<V4<R>> = batch.controls[base..=base + p].to_vec();
+    let mut d = [zero::<R>(); MAX_BSPLINE_DEGREE + 1];
+    d[..=p].copy_from_slice(&batch.controls[base..=base + p]);
     let (mut e0, mut e1, mut e2) = (zero(), zero(), zero());
     let (mut f0, mut f1) = (d[0], d[1]);
     for k in 1..=degree {
@@ -220,13 +303,38 @@ pub fn bspline_sample<R: Real>(
     };
     project_and_store(
         out,
-        params,
+        flags,
         rec.first_vertex + i,
         t,
         (d[0], dp, ddp),
         R::from_f64(1.0),
     );
     l
+}
+
+/// The samples of one record, as an invocation of the per-curve mapping evaluates them.
+pub fn run_record<R: Real>(
+    batch: &PackedBatch<R>,
+    family: Family,
+    degree: u32,
+    rec: &CurveRecord,
+    flags: u32,
+    out: &mut OutputView<'_, R>,
+) {
+    match family {
+        Family::Bezier => {
+            let mut piece = 0;
+            for i in 0..rec.samples {
+                piece = bezier_sample(batch, degree, rec, i, piece, flags, out);
+            }
+        }
+        Family::BSpline => {
+            let mut l = degree;
+            for i in 0..rec.samples {
+                l = bspline_sample(batch, degree, rec, i, l, flags, out);
+            }
+        }
+    }
 }
 
 /// Runs one dispatch (records `params.first_record ..`) as the per-curve mapping does.
@@ -238,49 +346,29 @@ pub fn run_dispatch<R: Real>(
     out: &mut Outputs<R>,
 ) {
     let first = params.first_record as usize;
+    let mut view = out.view(params.vertex_base);
     for rec in &batch.records[first..first + params.record_count as usize] {
-        match family {
-            Family::Bezier => {
-                let mut piece = 0;
-                for i in 0..rec.samples {
-                    piece = bezier_sample(batch, degree, rec, i, piece, params, out);
-                }
-            }
-            Family::BSpline => {
-                let mut l = degree;
-                for i in 0..rec.samples {
-                    l = bspline_sample(batch, degree, rec, i, l, params, out);
-                }
-            }
-        }
+        run_record(batch, family, degree, rec, params.flags, &mut view);
+    }
+}
+
+/// The [`FLAG_WRITE_D1`] / [`FLAG_WRITE_D2`] flags of a derivative order.
+pub fn derivative_flags(derivatives: u8) -> u32 {
+    match derivatives {
+        0 => 0,
+        1 => FLAG_WRITE_D1,
+        _ => FLAG_WRITE_D1 | FLAG_WRITE_D2,
     }
 }
 
 /// Runs every group of the batch into fresh outputs (one dispatch per group, no chunking).
 pub fn run_batch<R: Real>(batch: &PackedBatch<R>, derivatives: u8) -> Outputs<R> {
-    let n = batch.total_vertices as usize;
-    let with = |k: u8| {
-        if derivatives >= k {
-            vec![zero(); n]
-        } else {
-            Vec::new()
-        }
-    };
-    let mut out = Outputs {
-        positions: vec![zero(); n],
-        first_derivatives: with(1),
-        second_derivatives: with(2),
-    };
-    let flags = match derivatives {
-        0 => 0,
-        1 => FLAG_WRITE_D1,
-        _ => FLAG_WRITE_D1 | FLAG_WRITE_D2,
-    };
+    let mut out = Outputs::zeroed(batch.total_vertices as usize, derivatives);
     for g in &batch.groups {
         let params = DispatchParams {
             first_record: g.first_record,
             record_count: g.record_count,
-            flags,
+            flags: derivative_flags(derivatives),
             ..Default::default()
         };
         run_dispatch(batch, g.family, g.degree, &params, &mut out);

@@ -7,6 +7,8 @@ use std::ops::{Add, Div, Mul, Sub};
 /// f32 or f64: the arithmetic of one kernel variant and of its CPU counterpart.
 pub trait Real:
     Pod
+    + Send
+    + Sync
     + Debug
     + PartialOrd
     + Add<Output = Self>

@@ -16,7 +16,7 @@
 use super::batch::{Family, PackedBatch, pack};
 use super::context::GpuContext;
 use super::error::{GpuError, GpuResult, vk_error};
-use super::interface::{CurveRecord, DispatchParams, FLAG_WRITE_D1, FLAG_WRITE_D2, Mapping};
+use super::interface::{CurveRecord, DispatchParams, Mapping};
 use super::kernels::Outputs;
 use super::memory::GpuBuffer;
 use super::pipelines::Kernel;
@@ -25,7 +25,6 @@ use super::shaders::{self, Precision};
 use crate::Curve;
 use crate::tessellate::Tessellation;
 use ash::vk;
-use glam::DVec3;
 use gpu_allocator::MemoryLocation;
 use std::collections::HashMap;
 use std::sync::Arc;
@@ -240,16 +239,7 @@ impl Job {
     pub fn to_tessellation(&self) -> GpuResult<Tessellation> {
         fn convert<R: Real>(job: &Job) -> GpuResult<Tessellation> {
             let out = job.read_back::<R>()?;
-            let v3 = |v: &[R; 4]| DVec3::new(v[0].to_f64(), v[1].to_f64(), v[2].to_f64());
-            Ok(Tessellation {
-                dims: job.dims.clone(),
-                first: job.curve_first.iter().map(|&f| f as usize).collect(),
-                count: job.curve_count.iter().map(|&c| c as usize).collect(),
-                params: out.positions.iter().map(|p| p[3].to_f64()).collect(),
-                points: out.positions.iter().map(v3).collect(),
-                d1: out.first_derivatives.iter().map(v3).collect(),
-                d2: out.second_derivatives.iter().map(v3).collect(),
-            })
+            Ok(out.to_tessellation(&job.dims, &job.curve_first, &job.curve_count))
         }
         match self.precision {
             Precision::F32 => convert::<f32>(self),
@@ -437,11 +427,7 @@ impl Tessellator {
         }
 
         // Split every group into dispatches whose bound ranges fit `limit`.
-        let flags = match options.derivatives {
-            0 => 0,
-            1 => FLAG_WRITE_D1,
-            _ => FLAG_WRITE_D1 | FLAG_WRITE_D2,
-        };
+        let flags = super::kernels::derivative_flags(options.derivatives);
         let base_of = |first: u64, stride: u64| (first * stride / align * align) / stride;
         let mut plans: Vec<Plan> = Vec::new();
         for g in &batch.groups {

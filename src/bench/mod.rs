@@ -1,0 +1,922 @@
+//! `curvetess bench`: every backend on the same curves in one process and run, against
+//! `memset` of the same number of output bytes (the physical limit of producing them).
+//!
+//! A run is one or more *cases* (curve count, samples, degree, tolerance): one case, or
+//! the workload's own series (`bezier-degree`: degrees 7, 15, 31; `adaptive`: tolerances
+//! 1e-2, 1e-3, 1e-4 of each curve's size), or a sweep ([`Sweep`]) of one quantity. Each
+//! case gives one row per backend ([`measure`] says how each is timed):
+//!
+//! Uniform workloads (see [`workloads`]):
+//! - `gpu`: steady-state kernel time from the job's timestamp queries of one job submitted
+//!   again and again (its output pages mapped already): median of `runs`;
+//! - `gpu-first`: the same job's first submission (pays the fresh buffer's page faults);
+//! - `gpu-wall`: a full round trip, `prepare` (packing, upload, fresh output buffers) +
+//!   submit + wait + `read_back`: median of `runs`;
+//! - `cpu`: the f64 reference, one thread, allocating its output (its API);
+//! - `cpu-parallel`: the [`crate::parallel`] backend on every core, in the kernel precision,
+//!   packed once, into preallocated outputs;
+//! - `kurbo`, `lyon`: `CubicBez::eval` (f64) and `CubicBezierSegment::<f32>::sample`, one
+//!   thread, into preallocated arrays, on the (x, y) of the curves (both are 2D) — only
+//!   where every curve is a cubic Bézier;
+//! - `curvo`: `NurbsCurve3D::<f64>::point_at`, one thread, where every curve is a
+//!   (rational) Bézier, B-spline or NURBS;
+//! - `memset`: `fill` of the bytes the gpu row writes into a preallocated, touched buffer.
+//!
+//! The `adaptive` workload (2D cubic Béziers, tolerance relative to each curve's control
+//! box diagonal): `gpu-adaptive` (counting pass + scan + emitting pass, timestamps),
+//! `gpu` (the uniform kernel writing as many vertices: the adaptive count per curve on
+//! average as every curve's sample count), `cpu` and `cpu-parallel` (the f64 adaptive
+//! reference walk on one and on every core), `kurbo` and `lyon` (their flattening at the
+//! same tolerance, one thread), `memset` of the adaptive output.
+//!
+//! Single-threaded rows run `runs` times or stop after [`measure::CPU_TIME_BUDGET_S`]
+//! (with at least `min(3, runs)` runs); the `runs` field says how many. Before a case's
+//! rows are returned, every backend's vertices are checked against the f64 reference (the
+//! peers' in the coordinates they have), so a broken path cannot produce a fast number.
+
+pub mod measure;
+pub mod report;
+pub mod workloads;
+
+pub use measure::CPU_TIME_BUDGET_S;
+pub use report::{render_table, write_plots};
+pub use workloads::{BSPLINE_CONTROL_POINTS, DEFAULT_SEED, Workload, workload_curves};
+
+use crate::gpu::interface::Mapping;
+use crate::gpu::shaders::Precision;
+use crate::gpu::{ContextOptions, GpuContext, GpuError, Tessellator};
+use crate::tessellate::{self, DEFAULT_MAX_OUTPUT_BYTES, TessellateError, Tessellation};
+use crate::{Curve, parallel};
+use indicatif::{ProgressBar, ProgressStyle};
+use serde::Serialize;
+use std::str::FromStr;
+use std::sync::Arc;
+use thiserror::Error;
+
+/// Fewest runs of the memset row.
+pub const MIN_MEMSET_RUNS: usize = 10;
+/// Tolerances of the `adaptive` workload unless one is given (relative to each curve's
+/// control-box diagonal).
+pub const ADAPTIVE_TOLERANCES: [f64; 3] = [1e-2, 1e-3, 1e-4];
+/// Curve counts of `--sweep curves`.
+pub const SWEEP_CURVES: [usize; 4] = [1_000, 10_000, 100_000, 1_000_000];
+/// Sample counts of `--sweep samples`.
+pub const SWEEP_SAMPLES: [u32; 6] = [8, 32, 64, 128, 512, 1024];
+/// Degrees of `--sweep degree` (those within the workload's range).
+pub const SWEEP_DEGREES: [u32; 10] = [1, 2, 3, 5, 7, 10, 15, 20, 25, 31];
+
+/// The quantity a sweep varies.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Sweep {
+    /// [`SWEEP_CURVES`], at the given samples.
+    Curves,
+    /// [`SWEEP_SAMPLES`], at the given curve count.
+    Samples,
+    /// [`SWEEP_DEGREES`] within the workload's degrees (`bezier-degree`, `rational`,
+    /// `bspline`, `nurbs`).
+    Degree,
+}
+
+impl Sweep {
+    /// The name used on the command line and in plot file names.
+    pub fn name(self) -> &'static str {
+        match self {
+            Sweep::Curves => "curves",
+            Sweep::Samples => "samples",
+            Sweep::Degree => "degree",
+        }
+    }
+}
+
+impl FromStr for Sweep {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        match s {
+            "curves" => Ok(Sweep::Curves),
+            "samples" => Ok(Sweep::Samples),
+            "degree" => Ok(Sweep::Degree),
+            _ => Err(format!(
+                "unknown sweep `{s}` (expected curves, samples or degree)"
+            )),
+        }
+    }
+}
+
+/// The name of a mapping in the rows.
+pub fn mapping_name(m: Mapping) -> &'static str {
+    match m {
+        Mapping::PerCurve => "per-curve",
+        Mapping::PerSample => "per-sample",
+    }
+}
+
+fn precision_name(p: Precision) -> &'static str {
+    match p {
+        Precision::F32 => "f32",
+        Precision::F64 => "f64",
+    }
+}
+
+/// Bytes per GPU output vertex (`vec4` of the precision).
+pub fn vertex_bytes(p: Precision) -> u64 {
+    match p {
+        Precision::F32 => 16,
+        Precision::F64 => 32,
+    }
+}
+
+/// What [`run`] measures.
+#[derive(Clone, Debug, PartialEq)]
+pub struct BenchOptions {
+    /// The curves.
+    pub workload: Workload,
+    /// Number of curves (of every case but those of a curve sweep).
+    pub curves: usize,
+    /// Samples per curve (≥ 2; not used by `adaptive`).
+    pub samples: u32,
+    /// The one degree to run (`bezier-degree`, `rational`, `bspline`, `nurbs`); default:
+    /// the workload's ([`Workload::default_degree`]; `bezier-degree`: 7, 15 and 31).
+    pub degree: Option<u32>,
+    /// The one relative tolerance to run (`adaptive`); default [`ADAPTIVE_TOLERANCES`].
+    pub tolerance: Option<f64>,
+    /// Vary one quantity instead.
+    pub sweep: Option<Sweep>,
+    /// Steady-state runs of the gpu rows (≥ 1; 10 by default, use at least 10 for numbers
+    /// to report); the other rows derive theirs from it.
+    pub runs: usize,
+    /// Vulkan device (name substring or index); default: CURVETESS_DEVICE, else the best.
+    pub device: Option<String>,
+    /// Kernel precision of the gpu and cpu-parallel rows (the cpu reference is f64).
+    pub precision: Precision,
+    /// Work-to-invocation mapping; default: the tessellator's for the device.
+    pub mapping: Option<Mapping>,
+    /// Enable the validation layer (default: CURVETESS_VALIDATION = 1).
+    pub validation: Option<bool>,
+    /// Seed of the random curves.
+    pub seed: u64,
+    /// Also time the peer libraries (kurbo, lyon, curvo) where they do the same job.
+    pub peers: bool,
+    /// Draw a progress bar on stderr (when it is a terminal).
+    pub progress: bool,
+}
+
+impl Default for BenchOptions {
+    fn default() -> Self {
+        Self {
+            workload: Workload::CubicBezier,
+            curves: 100_000,
+            samples: 64,
+            degree: None,
+            tolerance: None,
+            sweep: None,
+            runs: 10,
+            device: None,
+            precision: Precision::F32,
+            mapping: None,
+            validation: None,
+            seed: DEFAULT_SEED,
+            peers: true,
+            progress: false,
+        }
+    }
+}
+
+/// One measured configuration of a run.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Case {
+    /// Number of curves.
+    pub curves: usize,
+    /// Samples per curve (uniform workloads).
+    pub samples: u32,
+    /// Degree of the curves.
+    pub degree: u32,
+    /// Relative tolerance (adaptive).
+    pub tolerance: Option<f64>,
+}
+
+/// One measured row.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct BenchRow {
+    /// The workload's name.
+    pub workload: String,
+    /// `gpu`, `gpu-first`, `gpu-wall`, `gpu-adaptive`, `cpu`, `cpu-parallel`, `kurbo`,
+    /// `lyon`, `curvo` or `memset`.
+    pub backend: String,
+    /// `per-curve` or `per-sample` for the uniform gpu rows, else null.
+    pub mapping: Option<String>,
+    /// Arithmetic precision (`f32`, `f64`), null for memset.
+    pub precision: Option<String>,
+    /// Number of curves.
+    pub curves: u64,
+    /// Samples per curve (adaptive: the row's vertices per curve, rounded).
+    pub samples: u32,
+    /// Degree of the curves (mixed: the highest).
+    pub degree: u32,
+    /// Relative tolerance of the adaptive rows, else null.
+    pub tolerance: Option<f64>,
+    /// Vertices one run produces.
+    pub vertices: u64,
+    /// Measured runs the statistics are over.
+    pub runs: usize,
+    /// Median seconds of a run.
+    pub median_s: f64,
+    /// Fastest run.
+    pub min_s: f64,
+    /// Slowest run.
+    pub max_s: f64,
+    /// Vertices per second of the median run.
+    pub vertices_per_s: f64,
+    /// Bytes one run writes.
+    pub bytes_written: u64,
+    /// What ran it: the Vulkan device for the gpu rows, the host CPU (and threads)
+    /// otherwise.
+    pub device: String,
+    /// What differs from the other rows (2D only, …), else null.
+    pub note: Option<String>,
+}
+
+/// Why a benchmark could not run.
+#[derive(Debug, Error)]
+pub enum BenchError {
+    /// Bad options.
+    #[error("{0}")]
+    Input(String),
+    /// The GPU side failed (no device, packing, Vulkan).
+    #[error(transparent)]
+    Gpu(#[from] GpuError),
+    /// The CPU reference refused the request.
+    #[error(transparent)]
+    Tessellate(#[from] TessellateError),
+    /// A backend's vertices disagree with the reference.
+    #[error("{0}")]
+    Mismatch(String),
+}
+
+impl BenchError {
+    /// Whether the options (not the machine) are at fault: exit code 2.
+    pub fn is_invalid_input(&self) -> bool {
+        matches!(
+            self,
+            BenchError::Input(_) | BenchError::Tessellate(_) | BenchError::Gpu(GpuError::Pack(_))
+        )
+    }
+}
+
+/// Times of the runs of one row.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Timing(pub Vec<f64>);
+
+impl Timing {
+    /// Median (mean of the middle two for an even count).
+    pub fn median(&self) -> f64 {
+        let mut v = self.0.clone();
+        v.sort_by(f64::total_cmp);
+        let n = v.len();
+        match n {
+            0 => f64::NAN,
+            _ if n % 2 == 1 => v[n / 2],
+            _ => 0.5 * (v[n / 2 - 1] + v[n / 2]),
+        }
+    }
+
+    /// Fastest run.
+    pub fn min(&self) -> f64 {
+        self.0.iter().copied().fold(f64::INFINITY, f64::min)
+    }
+
+    /// Slowest run.
+    pub fn max(&self) -> f64 {
+        self.0.iter().copied().fold(f64::NEG_INFINITY, f64::max)
+    }
+}
+
+/// The cases of a run, checked before anything is generated or allocated.
+pub fn cases(options: &BenchOptions) -> Result<Vec<Case>, BenchError> {
+    let w = options.workload;
+    let input = |s: String| Err(BenchError::Input(s));
+    if options.runs == 0 {
+        return input("--runs 0: at least 1 run is needed".into());
+    }
+    if let Some(d) = options.degree
+        && !w.degrees().contains(&d)
+    {
+        let r = w.degrees();
+        return input(format!(
+            "--degree {d}: the {} workload has degrees {} to {}",
+            w.name(),
+            r.start(),
+            r.end()
+        ));
+    }
+    if let Some(tol) = options.tolerance {
+        if w != Workload::Adaptive {
+            return input("--tolerance: only the adaptive workload has a tolerance".into());
+        }
+        if !(tol > 0.0 && tol < 1.0) {
+            return input(format!(
+                "--tolerance {tol}: expected a fraction of the curve size in (0, 1)"
+            ));
+        }
+    }
+    let degree = options.degree.unwrap_or(w.default_degree());
+    let tolerance =
+        (w == Workload::Adaptive).then(|| options.tolerance.unwrap_or(ADAPTIVE_TOLERANCES[1]));
+    let base = Case {
+        curves: options.curves,
+        samples: options.samples,
+        degree,
+        tolerance,
+    };
+    let cases: Vec<Case> = match options.sweep {
+        None => match w {
+            Workload::BezierDegree if options.degree.is_none() => workloads::BEZIER_DEGREES
+                .iter()
+                .map(|&degree| Case { degree, ..base })
+                .collect(),
+            Workload::Adaptive if options.tolerance.is_none() => ADAPTIVE_TOLERANCES
+                .iter()
+                .map(|&t| Case {
+                    tolerance: Some(t),
+                    ..base
+                })
+                .collect(),
+            _ => vec![base],
+        },
+        Some(Sweep::Curves) => SWEEP_CURVES
+            .iter()
+            .map(|&curves| Case { curves, ..base })
+            .collect(),
+        Some(Sweep::Samples) => {
+            if w == Workload::Adaptive {
+                return input(
+                    "--sweep samples: the adaptive workload's samples follow from the tolerance"
+                        .into(),
+                );
+            }
+            SWEEP_SAMPLES
+                .iter()
+                .map(|&samples| Case { samples, ..base })
+                .collect()
+        }
+        Some(Sweep::Degree) => {
+            let range = w.degrees();
+            if range.start() == range.end() {
+                return input(format!(
+                    "--sweep degree: the {} workload has one degree (use bezier-degree, rational, bspline or nurbs)",
+                    w.name()
+                ));
+            }
+            SWEEP_DEGREES
+                .iter()
+                .filter(|d| range.contains(d))
+                .map(|&degree| Case { degree, ..base })
+                .collect()
+        }
+    };
+    for c in &cases {
+        check_case(w, c)?;
+    }
+    Ok(cases)
+}
+
+fn check_case(w: Workload, c: &Case) -> Result<(), BenchError> {
+    let input = |s: String| Err(BenchError::Input(s));
+    if c.curves == 0 {
+        return input("--curves 0: at least 1 curve is needed".into());
+    }
+    if w == Workload::Adaptive {
+        return Ok(());
+    }
+    if c.samples < 2 {
+        return input(format!(
+            "--samples {}: at least 2 samples are needed",
+            c.samples
+        ));
+    }
+    let vertices = c.curves as u64 * c.samples as u64;
+    if vertices > u32::MAX as u64 {
+        return input(format!(
+            "{} curves × {} samples = {vertices} vertices, more than the GPU's 32-bit indices allow ({})",
+            c.curves,
+            c.samples,
+            u32::MAX
+        ));
+    }
+    let cpu_bytes = vertices * tessellate::bytes_per_vertex(0);
+    if cpu_bytes > DEFAULT_MAX_OUTPUT_BYTES {
+        return input(format!(
+            "{} curves × {} samples: the cpu reference would hold {cpu_bytes} bytes, more than {DEFAULT_MAX_OUTPUT_BYTES}",
+            c.curves, c.samples
+        ));
+    }
+    Ok(())
+}
+
+/// The host CPU, for the device field of the CPU rows.
+pub fn host_description(threads: usize) -> String {
+    let model = std::fs::read_to_string("/proc/cpuinfo")
+        .ok()
+        .and_then(|s| {
+            s.lines()
+                .find(|l| l.starts_with("model name"))
+                .and_then(|l| l.split_once(':'))
+                .map(|(_, v)| v.trim().to_string())
+        })
+        .unwrap_or_else(|| std::env::consts::ARCH.to_string());
+    let unit = if threads == 1 { "thread" } else { "threads" };
+    format!("{model} ({threads} {unit})")
+}
+
+/// Largest coordinate difference between two tessellations of the same curves (NaN when
+/// any coordinate is NaN).
+pub fn max_position_error(a: &Tessellation, b: &Tessellation) -> f64 {
+    let mut err = 0.0f64;
+    for i in 0..a.first.len() {
+        for (p, q) in a.points[a.range(i)].iter().zip(&b.points[b.range(i)]) {
+            let d = (*p - *q).abs();
+            if d.is_nan() {
+                return f64::NAN;
+            }
+            err = err.max(d.max_element());
+        }
+    }
+    err
+}
+
+/// Largest difference of the first `D` coordinates between a peer's points (curve after
+/// curve, the same samples) and the reference (NaN when any is NaN).
+fn max_peer_error<const D: usize>(points: &[[f64; D]], reference: &Tessellation) -> f64 {
+    let mut err = 0.0f64;
+    for (p, q) in points.iter().zip(&reference.points) {
+        let q = q.to_array();
+        for k in 0..D {
+            let d = (p[k] - q[k]).abs();
+            if d.is_nan() {
+                return f64::NAN;
+            }
+            err = err.max(d);
+        }
+    }
+    err
+}
+
+/// Tolerance of a backend's check against the reference: the workloads' coordinates are
+/// in [-1, 1], weights in [0.1, 10] and knot spans at least 1/40 of the domain, so
+/// rounding errors stay far below (degree 31 in f32 included).
+fn tolerance(p: Precision) -> f64 {
+    match p {
+        Precision::F32 => 1e-3,
+        Precision::F64 => 1e-9,
+    }
+}
+
+fn check(backend: &str, error: f64, tol: f64) -> Result<(), BenchError> {
+    // NaN fails too.
+    if error.is_nan() || error > tol {
+        return Err(BenchError::Mismatch(format!(
+            "the {backend} vertices differ from the cpu reference by up to {error:e} (tolerance {tol:e})"
+        )));
+    }
+    Ok(())
+}
+
+/// What the rows of one case share.
+struct RowShape<'a> {
+    workload: Workload,
+    case: &'a Case,
+}
+
+impl RowShape<'_> {
+    /// A row of `backend` with the statistics of `t`.
+    #[allow(clippy::too_many_arguments)]
+    fn row(
+        &self,
+        backend: &str,
+        mapping: Option<Mapping>,
+        precision: Option<Precision>,
+        t: &Timing,
+        vertices: u64,
+        bytes: u64,
+        device: &str,
+        note: Option<&str>,
+    ) -> BenchRow {
+        let median = t.median();
+        let samples = match self.case.tolerance {
+            Some(_) => (vertices as f64 / self.case.curves as f64).round() as u32,
+            None => self.case.samples,
+        };
+        BenchRow {
+            workload: self.workload.name().into(),
+            backend: backend.into(),
+            mapping: mapping.map(|m| mapping_name(m).into()),
+            precision: precision.map(|p| precision_name(p).into()),
+            curves: self.case.curves as u64,
+            samples,
+            degree: self.case.degree,
+            tolerance: self.case.tolerance,
+            vertices,
+            runs: t.0.len(),
+            median_s: median,
+            min_s: t.min(),
+            max_s: t.max(),
+            vertices_per_s: vertices as f64 / median,
+            bytes_written: bytes,
+            device: device.into(),
+            note: note.map(Into::into),
+        }
+    }
+}
+
+/// The GPU of a run, or why there is none.
+struct Gpu {
+    tess: Option<Tessellator>,
+    device: String,
+}
+
+/// Rows (backends) a case of `workload` produces, for the progress bar.
+fn backends_per_case(workload: Workload, peers: bool) -> u64 {
+    match workload {
+        Workload::Adaptive => 5 + 2 * peers as u64,
+        _ => 6 + 2 * peers as u64,
+    }
+}
+
+/// Runs every case of the options (see the module docs) and returns their rows, case
+/// after case. Without a Vulkan device the gpu rows are left out and a note says so on
+/// stderr.
+pub fn run(options: &BenchOptions) -> Result<Vec<BenchRow>, BenchError> {
+    let cases = cases(options)?;
+    let ctx = GpuContext::new(&ContextOptions {
+        device: options.device.clone(),
+        validation: options.validation,
+    });
+    let mut gpu = match ctx {
+        Ok(ctx) => Gpu {
+            device: format!("{} — {}", ctx.info().name, ctx.info().driver),
+            tess: Some(Tessellator::new(Arc::new(ctx))?),
+        },
+        // A device that was asked for by name must exist.
+        Err(e) if options.device.is_some() => return Err(e.into()),
+        Err(e) => {
+            eprintln!("note: {e}; the gpu rows are left out");
+            Gpu {
+                tess: None,
+                device: String::new(),
+            }
+        }
+    };
+    let progress = if options.progress {
+        let bar = ProgressBar::new(
+            cases.len() as u64 * backends_per_case(options.workload, options.peers),
+        );
+        bar.set_style(
+            ProgressStyle::with_template("{bar:30} {pos}/{len} rows, {elapsed} {msg}")
+                .expect("a valid template"),
+        );
+        bar
+    } else {
+        ProgressBar::hidden()
+    };
+    let mut rows = Vec::new();
+    for case in &cases {
+        let shape = RowShape {
+            workload: options.workload,
+            case,
+        };
+        let case_rows = match options.workload {
+            Workload::Adaptive => run_adaptive_case(options, &shape, &mut gpu, &progress)?,
+            _ => run_uniform_case(options, &shape, &mut gpu, &progress)?,
+        };
+        rows.extend(case_rows);
+    }
+    progress.finish_and_clear();
+    Ok(rows)
+}
+
+fn run_uniform_case(
+    options: &BenchOptions,
+    shape: &RowShape,
+    gpu: &mut Gpu,
+    progress: &ProgressBar,
+) -> Result<Vec<BenchRow>, BenchError> {
+    let case = shape.case;
+    let step = |what: &str| {
+        progress.set_message(format!(
+            "{} {} curves × {} samples, degree {}: {what}",
+            shape.workload.name(),
+            case.curves,
+            case.samples,
+            case.degree
+        ));
+    };
+    let curves = workload_curves(shape.workload, case.curves, case.degree, options.seed);
+    let vertices = case.curves as u64 * case.samples as u64;
+    let gpu_bytes = vertices * vertex_bytes(options.precision);
+    let p = Some(options.precision);
+    let single = host_description(1);
+    let all = host_description(parallel::threads());
+    let row = |backend: &str, m, p, t: &Timing, bytes, device: &str, note| {
+        shape.row(backend, m, p, t, vertices, bytes, device, note)
+    };
+    let mut rows = Vec::new();
+
+    step("cpu");
+    let (cpu, reference) = measure::bench_cpu(&curves, case.samples, options.runs)?;
+    progress.inc(1);
+    if let Some(tess) = gpu.tess.as_mut() {
+        step("gpu");
+        let g = measure::bench_gpu(
+            tess,
+            &curves,
+            case.samples,
+            options.runs,
+            options.precision,
+            options.mapping,
+        )?;
+        check(
+            "gpu",
+            max_position_error(&g.output, &reference),
+            tolerance(options.precision),
+        )?;
+        let m = Some(g.mapping);
+        let timer = if g.timestamps {
+            None
+        } else {
+            Some("no timestamps: host submit-to-signal time")
+        };
+        rows.push(row("gpu", m, p, &g.kernel, gpu_bytes, &gpu.device, timer));
+        rows.push(row(
+            "gpu-first",
+            m,
+            p,
+            &g.first,
+            gpu_bytes,
+            &gpu.device,
+            timer,
+        ));
+        rows.push(row("gpu-wall", m, p, &g.wall, gpu_bytes, &gpu.device, None));
+    }
+    progress.inc(3);
+    let cpu_bytes = vertices * tessellate::bytes_per_vertex(0);
+    rows.push(row(
+        "cpu",
+        None,
+        Some(Precision::F64),
+        &cpu,
+        cpu_bytes,
+        &single,
+        None,
+    ));
+
+    step("cpu-parallel");
+    let (par, out) =
+        measure::bench_cpu_parallel(&curves, case.samples, options.runs, options.precision)?;
+    check(
+        "cpu-parallel",
+        max_position_error(&out, &reference),
+        tolerance(options.precision),
+    )?;
+    drop(out);
+    rows.push(row("cpu-parallel", None, p, &par, gpu_bytes, &all, None));
+    progress.inc(1);
+
+    if options.peers {
+        if measure::all_cubic_beziers(&curves) {
+            let note = Some("2D: the curves' (x, y)");
+            step("kurbo");
+            let (t, pts) = measure::bench_kurbo_eval(&curves, case.samples, options.runs)?;
+            check("kurbo", max_peer_error(&pts, &reference), 1e-12)?;
+            rows.push(row(
+                "kurbo",
+                None,
+                Some(Precision::F64),
+                &t,
+                vertices * 16,
+                &single,
+                note,
+            ));
+            progress.inc(1);
+            step("lyon");
+            let (t, pts) = measure::bench_lyon_eval(&curves, case.samples, options.runs)?;
+            check("lyon", max_peer_error(&pts, &reference), 1e-5)?;
+            rows.push(row(
+                "lyon",
+                None,
+                Some(Precision::F32),
+                &t,
+                vertices * 8,
+                &single,
+                note,
+            ));
+            progress.inc(1);
+        } else if measure::curvo_can_hold(&curves) {
+            step("curvo");
+            let (t, pts) = measure::bench_curvo_eval(&curves, case.samples, options.runs)?;
+            check("curvo", max_peer_error(&pts, &reference), 1e-9)?;
+            rows.push(row(
+                "curvo",
+                None,
+                Some(Precision::F64),
+                &t,
+                vertices * 24,
+                &single,
+                None,
+            ));
+            progress.inc(2);
+        } else {
+            progress.inc(2);
+        }
+    }
+    drop(reference);
+
+    step("memset");
+    let memset = measure::bench_memset(gpu_bytes, options.runs.max(MIN_MEMSET_RUNS));
+    rows.push(row("memset", None, None, &memset, gpu_bytes, &single, None));
+    progress.inc(1);
+    Ok(rows)
+}
+
+/// Each curve's tolerance: `relative` × its control-box diagonal.
+fn size_tolerances(curves: &[Curve], relative: f64) -> Vec<f64> {
+    curves
+        .iter()
+        .map(|c| {
+            let pts = c.control_points();
+            let (lo, hi) = pts.iter().fold(
+                (
+                    glam::DVec3::splat(f64::INFINITY),
+                    glam::DVec3::splat(f64::NEG_INFINITY),
+                ),
+                |(lo, hi), p| (lo.min(*p), hi.max(*p)),
+            );
+            relative * (hi - lo).length().max(f64::MIN_POSITIVE)
+        })
+        .collect()
+}
+
+fn run_adaptive_case(
+    options: &BenchOptions,
+    shape: &RowShape,
+    gpu: &mut Gpu,
+    progress: &ProgressBar,
+) -> Result<Vec<BenchRow>, BenchError> {
+    let case = shape.case;
+    let relative = case.tolerance.expect("adaptive cases have a tolerance");
+    let step = |what: &str| {
+        progress.set_message(format!(
+            "adaptive {} curves at {relative:e}: {what}",
+            case.curves
+        ));
+    };
+    let curves = workload_curves(Workload::Adaptive, case.curves, 3, options.seed);
+    let tols = size_tolerances(&curves, relative);
+    let p = Some(options.precision);
+    let single = host_description(1);
+    let all = host_description(parallel::threads());
+    let mut rows = Vec::new();
+    let row = |backend: &str,
+               m,
+               p,
+               t: &Timing,
+               vertices: u64,
+               bytes_per_vertex: u64,
+               device: &str,
+               note| {
+        shape.row(
+            backend,
+            m,
+            p,
+            t,
+            vertices,
+            vertices * bytes_per_vertex,
+            device,
+            note,
+        )
+    };
+    let stride = vertex_bytes(options.precision);
+
+    step("cpu");
+    let (cpu, counts) = measure::bench_cpu_adaptive(&curves, &tols, options.runs, false)?;
+    let cpu_vertices: u64 = counts.iter().map(|&c| c as u64).sum();
+    progress.inc(1);
+    if let Some(tess) = gpu.tess.as_mut() {
+        step("gpu-adaptive");
+        let (t, out) =
+            measure::bench_gpu_adaptive(tess, &curves, &tols, options.runs, options.precision)?;
+        let vertices = out.params.len() as u64;
+        rows.push(row(
+            "gpu-adaptive",
+            None,
+            p,
+            &t,
+            vertices,
+            stride,
+            &gpu.device,
+            None,
+        ));
+        drop(out);
+        step("gpu (uniform, same vertices)");
+        let samples = (vertices as f64 / curves.len() as f64).round().max(2.0) as u32;
+        let g = measure::bench_gpu(
+            tess,
+            &curves,
+            samples,
+            options.runs,
+            options.precision,
+            Some(Mapping::PerCurve),
+        )?;
+        let uniform = curves.len() as u64 * samples as u64;
+        let note = Some("uniform samples, as many vertices as gpu-adaptive");
+        rows.push(row(
+            "gpu",
+            Some(Mapping::PerCurve),
+            p,
+            &g.kernel,
+            uniform,
+            stride,
+            &gpu.device,
+            note,
+        ));
+    }
+    progress.inc(2);
+    rows.push(row(
+        "cpu",
+        None,
+        Some(Precision::F64),
+        &cpu,
+        cpu_vertices,
+        32,
+        &single,
+        None,
+    ));
+
+    step("cpu-parallel");
+    let (par, par_counts) = measure::bench_cpu_adaptive(&curves, &tols, options.runs, true)?;
+    if par_counts != counts {
+        return Err(BenchError::Mismatch(
+            "the cpu-parallel adaptive vertex counts differ from the cpu reference's".into(),
+        ));
+    }
+    rows.push(row(
+        "cpu-parallel",
+        None,
+        Some(Precision::F64),
+        &par,
+        cpu_vertices,
+        32,
+        &all,
+        None,
+    ));
+    progress.inc(1);
+
+    if options.peers {
+        let note = Some("2D flattening at the same tolerance, its own vertex count");
+        step("kurbo");
+        let (t, c) = measure::bench_kurbo_flatten(&curves, &tols, options.runs)?;
+        let v = c.iter().map(|&c| c as u64).sum();
+        rows.push(row(
+            "kurbo",
+            None,
+            Some(Precision::F64),
+            &t,
+            v,
+            16,
+            &single,
+            note,
+        ));
+        progress.inc(1);
+        step("lyon");
+        let (t, c) = measure::bench_lyon_flatten(&curves, &tols, options.runs)?;
+        let v = c.iter().map(|&c| c as u64).sum();
+        rows.push(row(
+            "lyon",
+            None,
+            Some(Precision::F32),
+            &t,
+            v,
+            8,
+            &single,
+            note,
+        ));
+        progress.inc(1);
+    }
+
+    step("memset");
+    let gpu_vertices = rows
+        .iter()
+        .find(|r| r.backend == "gpu-adaptive")
+        .map_or(cpu_vertices, |r| r.vertices);
+    let memset = measure::bench_memset(gpu_vertices * stride, options.runs.max(MIN_MEMSET_RUNS));
+    rows.push(row(
+        "memset",
+        None,
+        None,
+        &memset,
+        gpu_vertices,
+        stride,
+        &single,
+        None,
+    ));
+    progress.inc(1);
+    Ok(rows)
+}

@@ -1,0 +1,395 @@
+//! The `cpu-parallel` backend: uniform tessellation on every core of the host (rayon), in
+//! f32 or f64, from the same [`PackedBatch`] the GPU kernels read and into the same vertex
+//! layout they write (`(x, y, z, t)` per vertex, derivatives in arrays of their own).
+//!
+//! It is the baseline a user would otherwise write, so it is made fast rather than
+//! literal: whole curves go to tasks of about [`TASK_VERTICES`] vertices; positions of
+//! (rational) Bézier pieces are evaluated with the piece held in locals across samples,
+//! polynomial pieces [`LANES`] samples at a time (vector instructions; AVX2 where the CPU
+//! has it), by a de Casteljau whose loops the compiler unrolls up to degree
+//! [`MAX_UNROLLED_DEGREE`]; outputs of [`STREAM_MIN_BYTES`] and more are written with
+//! non-temporal stores. Every value is computed with exactly the operations, in the same
+//! order, of the kernels' CPU counterparts ([`crate::gpu::kernels`]), so the output is
+//! bit-identical to them (and so meets the GPU's documented error bound); B-splines and
+//! derivatives run the counterparts themselves.
+//!
+//! Adaptive tessellation ([`tessellate_adaptive`]) runs the f64 reference walk
+//! ([`crate::adaptive::tessellate_curve`]) curve by curve in parallel.
+//!
+//! ```
+//! use curvetess::{Curve, gpu::shaders::Precision, parallel};
+//! let curve = Curve::bezier(vec![vec![0.0, 0.0], vec![1.0, 2.0], vec![2.0, 0.0]]).unwrap();
+//! let out = parallel::tessellate(&[curve], &[5], Precision::F32, 0).unwrap();
+//! assert_eq!(out.count, vec![5]);
+//! assert_eq!(out.points[2].y, 1.0); // the apex at t = 0.5
+//! ```
+
+use crate::Curve;
+use crate::adaptive::{AdaptiveCurve, AdaptiveError};
+use crate::gpu::batch::{Family, MAX_BEZIER_DEGREE, PackError, PackedBatch, pack};
+use crate::gpu::interface::CurveRecord;
+use crate::gpu::kernels::{self, OutputView, Outputs, uniform_param};
+use crate::gpu::real::Real;
+use crate::gpu::shaders::Precision;
+use crate::tessellate::Tessellation;
+use rayon::prelude::*;
+
+/// Vertices a task aims at (whole curves: a task may get more).
+pub const TASK_VERTICES: usize = 1 << 14;
+/// Highest degree evaluated by the unrolled de Casteljau.
+pub const MAX_UNROLLED_DEGREE: u32 = 7;
+
+type V4<R> = [R; 4];
+
+/// Threads the backend runs on (rayon's global pool: one per core unless
+/// `RAYON_NUM_THREADS` says otherwise).
+pub fn threads() -> usize {
+    rayon::current_num_threads()
+}
+
+/// Packs and tessellates `curves` with `samples[i]` uniform samples each, in `precision`,
+/// with derivatives up to order `derivatives` (0, 1 or 2).
+pub fn tessellate(
+    curves: &[Curve],
+    samples: &[u32],
+    precision: Precision,
+    derivatives: u8,
+) -> Result<Tessellation, PackError> {
+    fn run<R: Real>(
+        curves: &[Curve],
+        samples: &[u32],
+        derivatives: u8,
+    ) -> Result<Tessellation, PackError> {
+        let batch = pack::<R>(curves, samples)?;
+        let mut out = Outputs::zeroed(batch.total_vertices as usize, derivatives);
+        run_batch_into(&batch, derivatives, &mut out);
+        let first: Vec<u32> = batch
+            .record_of_curve
+            .iter()
+            .map(|&r| batch.records[r as usize].first_vertex)
+            .collect();
+        Ok(out.to_tessellation(&batch.dims, &first, samples))
+    }
+    match precision {
+        Precision::F32 => run::<f32>(curves, samples, derivatives),
+        Precision::F64 => run::<f64>(curves, samples, derivatives),
+    }
+}
+
+/// Evaluates every curve of `batch` into `out`, which holds `batch.total_vertices`
+/// vertices and the derivative arrays `derivatives` asks for (see [`Outputs::zeroed`]).
+///
+/// # Panics
+/// If `out` does not have those sizes (a caller's bug, not an input error).
+pub fn run_batch_into<R: Real>(batch: &PackedBatch<R>, derivatives: u8, out: &mut Outputs<R>) {
+    let n = batch.total_vertices as usize;
+    let size = |k: u8| if derivatives >= k { n } else { 0 };
+    assert!(
+        out.positions.len() == n
+            && out.first_derivatives.len() == size(1)
+            && out.second_derivatives.len() == size(2),
+        "output arrays do not match the batch"
+    );
+    let flags = kernels::derivative_flags(derivatives);
+    // Curves in input order own consecutive vertex ranges; cut them into tasks.
+    let bytes = std::mem::size_of_val(out.positions.as_slice());
+    let stream = cfg!(target_arch = "x86_64")
+        && bytes >= STREAM_MIN_BYTES
+        && (out.positions.as_ptr() as usize).is_multiple_of(16);
+    let mut rest = out.view(0);
+    let mut tasks: Vec<(std::ops::Range<usize>, OutputView<'_, R>)> = Vec::new();
+    let mut start = 0;
+    let mut vertices = 0;
+    for (i, &r) in batch.record_of_curve.iter().enumerate() {
+        vertices += batch.records[r as usize].samples as usize;
+        if vertices >= TASK_VERTICES || i + 1 == batch.record_of_curve.len() {
+            tasks.push((start..i + 1, rest.split_off_front(vertices)));
+            start = i + 1;
+            vertices = 0;
+        }
+    }
+    let avx2 = has_avx2();
+    tasks.into_par_iter().for_each(|(curves, mut view)| {
+        let records = &batch.record_of_curve[curves];
+        #[cfg(target_arch = "x86_64")]
+        if avx2 {
+            // SAFETY: the CPU has AVX2 (`has_avx2`), the one requirement of the function.
+            unsafe { run_task_avx2(batch, records, flags, &mut view, stream) };
+            return;
+        }
+        run_task(batch, records, flags, &mut view, stream);
+    });
+}
+
+/// Whether the host has AVX2 (twice the lanes of the x86-64 baseline's SSE2).
+fn has_avx2() -> bool {
+    #[cfg(target_arch = "x86_64")]
+    {
+        std::is_x86_feature_detected!("avx2")
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    {
+        false
+    }
+}
+
+/// The records of one task, in input order.
+#[inline(always)]
+fn run_task<R: Real>(
+    batch: &PackedBatch<R>,
+    records: &[u32],
+    flags: u32,
+    view: &mut OutputView<'_, R>,
+    stream: bool,
+) {
+    for &r in records {
+        let group = batch
+            .groups
+            .partition_point(|g| g.first_record + g.record_count <= r);
+        let g = batch.groups[group];
+        let rec = &batch.records[r as usize];
+        run_record(batch, g.family, g.degree, rec, flags, view, stream);
+    }
+    #[cfg(target_arch = "x86_64")]
+    if stream {
+        // SAFETY: SSE is part of x86-64. The fence orders this task's non-temporal stores
+        // before the task's completion is signalled to the thread that reads the output.
+        unsafe { std::arch::x86_64::_mm_sfence() };
+    }
+}
+
+/// [`run_task`] compiled for AVX2. Only AVX2 (no FMA: Rust never fuses a multiply and an
+/// add on its own), so the results are the same bits as [`run_task`]'s.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+fn run_task_avx2<R: Real>(
+    batch: &PackedBatch<R>,
+    records: &[u32],
+    flags: u32,
+    view: &mut OutputView<'_, R>,
+    stream: bool,
+) {
+    run_task(batch, records, flags, view, stream);
+}
+
+/// One curve: the unrolled path where it applies, else the kernels' counterpart.
+#[inline(always)]
+fn run_record<R: Real>(
+    batch: &PackedBatch<R>,
+    family: Family,
+    degree: u32,
+    rec: &CurveRecord,
+    flags: u32,
+    out: &mut OutputView<'_, R>,
+    stream: bool,
+) {
+    if family == Family::Bezier && flags == 0 {
+        match degree {
+            1 => return bezier_positions::<R, 2>(batch, rec, out, stream, 2),
+            2 => return bezier_positions::<R, 3>(batch, rec, out, stream, 3),
+            3 => return bezier_positions::<R, 4>(batch, rec, out, stream, 4),
+            4 => return bezier_positions::<R, 5>(batch, rec, out, stream, 5),
+            5 => return bezier_positions::<R, 6>(batch, rec, out, stream, 6),
+            6 => return bezier_positions::<R, 7>(batch, rec, out, stream, 7),
+            7 => return bezier_positions::<R, 8>(batch, rec, out, stream, 8),
+            // Loops bounded at run time over arrays of the largest size.
+            d => {
+                return bezier_positions::<R, { MAX_BEZIER_DEGREE + 1 }>(
+                    batch,
+                    rec,
+                    out,
+                    stream,
+                    d as usize + 1,
+                );
+            }
+        }
+    }
+    kernels::run_record(batch, family, degree, rec, flags, out);
+}
+
+/// Samples evaluated together by the polynomial path (in lanes the compiler vectorises).
+pub const LANES: usize = 8;
+
+/// Positions of a piecewise (rational) Bézier curve of degree `N − 1`: the arithmetic of
+/// [`kernels::bezier_sample`] with the piece's data loaded once per piece.
+///
+/// Polynomial pieces (every weight exactly 1) skip the weight: de Casteljau keeps it at
+/// exactly 1 (`(1 − s) + s` rounds to 1 for every s in [0, 1], in f32 and f64), so the
+/// projection divides by 1 and dropping both changes no bit. They are evaluated
+/// [`LANES`] samples at a time, coordinates apart, which the compiler turns into vector
+/// instructions.
+#[inline(always)]
+fn bezier_positions<R: Real, const N: usize>(
+    batch: &PackedBatch<R>,
+    rec: &CurveRecord,
+    out: &mut OutputView<'_, R>,
+    stream: bool,
+    count: usize,
+) {
+    let knot = |j: u32| batch.knots[(rec.first_knot + j) as usize];
+    let (a, b) = (knot(0), knot(rec.span_count));
+    let one = R::from_f64(1.0);
+    let load = |piece: u32| -> Piece<R, N> {
+        let first = (rec.first_control + piece * count as u32) as usize;
+        let mut points = [[R::from_f64(0.0); 4]; N];
+        points[..count].copy_from_slice(&batch.controls[first..first + count]);
+        let t0 = knot(piece);
+        Piece {
+            polynomial: points[..count].iter().all(|p| p[3] == one),
+            points,
+            count,
+            t0,
+            h: knot(piece + 1) - t0,
+            end: if piece + 1 < rec.span_count {
+                Some(knot(piece + 1))
+            } else {
+                None
+            },
+        }
+    };
+    let mut index = 0;
+    let mut piece = load(0);
+    let first = (rec.first_vertex - out.base) as usize;
+    let slots = &mut out.positions[first..first + rec.samples as usize];
+    let n = rec.samples;
+    let lanes = LANES as u32;
+    let mut i = 0u32;
+    while i < n {
+        let t = uniform_param(a, b, i, n);
+        if piece.end.is_some_and(|e| t >= e) {
+            while index + 1 < rec.span_count && t >= knot(index + 1) {
+                index += 1;
+            }
+            piece = load(index);
+        }
+        // The vector path takes a whole block in this piece; a curve's tail block starts
+        // early (evaluating a few samples twice, to the same bits) when those samples are
+        // in this piece too.
+        let start = if i + lanes > n && n >= lanes && uniform_param(a, b, n - lanes, n) >= piece.t0
+        {
+            n - lanes
+        } else {
+            i
+        };
+        let end = start + lanes;
+        if piece.polynomial
+            && end <= n
+            && piece
+                .end
+                .is_none_or(|e| uniform_param(a, b, end - 1, n) < e)
+        {
+            let block: &mut [V4<R>; LANES] = (&mut slots[start as usize..end as usize])
+                .try_into()
+                .expect("a block of LANES slots");
+            let mut values = polynomial_block(&piece, a, b, start, n);
+            if end == n {
+                // The last sample is exactly at the domain's end (uniform_param's branch).
+                values[LANES - 1] = piece.eval(b);
+            }
+            store_block(block, &values, stream);
+            i = end;
+            continue;
+        }
+        slots[i as usize] = piece.eval(t);
+        i += 1;
+    }
+}
+
+/// A Bézier piece's control points and parameter range.
+struct Piece<R, const N: usize> {
+    /// The first `count` entries are the control points.
+    points: [V4<R>; N],
+    count: usize,
+    t0: R,
+    h: R,
+    /// The next piece's first parameter (none for the last piece).
+    end: Option<R>,
+    polynomial: bool,
+}
+
+impl<R: Real, const N: usize> Piece<R, N> {
+    /// The projected point at global parameter `t`, with `t` as the fourth coordinate.
+    #[inline(always)]
+    fn eval(&self, t: R) -> V4<R> {
+        let s = (t - self.t0) / self.h;
+        let one_minus = R::from_f64(1.0) - s;
+        let mut p = self.points;
+        for level in (1..self.count).rev() {
+            for k in 0..level {
+                p[k] = std::array::from_fn(|c| p[k][c] * one_minus + p[k + 1][c] * s);
+            }
+        }
+        let w = p[0][3];
+        [p[0][0] / w, p[0][1] / w, p[0][2] / w, t]
+    }
+}
+
+/// Samples `i .. i + LANES` of a polynomial piece, coordinate by coordinate, with the
+/// parameters of [`uniform_param`] without its branch for the last sample (the caller
+/// redoes that one).
+#[inline(always)]
+fn polynomial_block<R: Real, const N: usize>(
+    piece: &Piece<R, N>,
+    a: R,
+    b: R,
+    i: u32,
+    n: u32,
+) -> [V4<R>; LANES] {
+    let one = R::from_f64(1.0);
+    let last = R::from_u32(n - 1);
+    let t: [R; LANES] = std::array::from_fn(|l| a + (b - a) * (R::from_u32(i + l as u32) / last));
+    let s: [R; LANES] = std::array::from_fn(|l| (t[l] - piece.t0) / piece.h);
+    let one_minus: [R; LANES] = std::array::from_fn(|l| one - s[l]);
+    let mut xyz = [[R::from_f64(0.0); LANES]; 3];
+    for (c, coord) in xyz.iter_mut().enumerate() {
+        let mut p: [[R; LANES]; N] = std::array::from_fn(|k| [piece.points[k][c]; LANES]);
+        for level in (1..piece.count).rev() {
+            for k in 0..level {
+                for l in 0..LANES {
+                    p[k][l] = p[k][l] * one_minus[l] + p[k + 1][l] * s[l];
+                }
+            }
+        }
+        *coord = p[0];
+    }
+    std::array::from_fn(|l| [xyz[0][l], xyz[1][l], xyz[2][l], t[l]])
+}
+
+/// Writes a block of vertices; with `stream`, by non-temporal stores (they skip reading
+/// the destination's cache lines first, which halves the memory traffic of outputs far
+/// larger than the caches).
+#[inline(always)]
+fn store_block<R: Real>(dst: &mut [V4<R>; LANES], values: &[V4<R>; LANES], stream: bool) {
+    #[cfg(target_arch = "x86_64")]
+    if stream {
+        use std::arch::x86_64::{_mm_loadu_ps, _mm_stream_ps};
+        let floats = std::mem::size_of::<[V4<R>; LANES]>() / 4;
+        let d = dst.as_mut_ptr().cast::<f32>();
+        let v = values.as_ptr().cast::<f32>();
+        for k in (0..floats).step_by(4) {
+            // SAFETY: `stream` is set only for 16-byte aligned output arrays, and every
+            // vertex is 16 (f32) or 32 (f64) bytes, so `d + k` is 16-byte aligned; `k + 4 ≤
+            // floats` keeps both pointers inside `dst` and `values`; SSE is part of x86-64.
+            // The bits are moved, not interpreted, so f64 vertices are copied exactly.
+            unsafe { _mm_stream_ps(d.add(k), _mm_loadu_ps(v.add(k))) };
+        }
+        return;
+    }
+    *dst = *values;
+}
+
+/// Outputs at least this large are written with non-temporal stores.
+pub const STREAM_MIN_BYTES: usize = 16 << 20;
+
+/// Adaptive tessellation of every curve to `tol` by the f64 reference walk, curves in
+/// parallel; the result is the same as [`crate::adaptive::tessellate`]'s.
+pub fn tessellate_adaptive(
+    curves: &[Curve],
+    tol: f64,
+) -> Result<Vec<AdaptiveCurve>, AdaptiveError> {
+    curves
+        .par_iter()
+        .enumerate()
+        .map(|(i, c)| crate::adaptive::tessellate_curve(c, i, tol))
+        .collect()
+}
