@@ -142,13 +142,26 @@ fn run_task<R: Real>(
     view: &mut OutputView<'_, R>,
     stream: bool,
 ) {
+    let mut fractions = Fractions {
+        n: 0,
+        q: Vec::new(),
+    };
     for &r in records {
         let group = batch
             .groups
             .partition_point(|g| g.first_record + g.record_count <= r);
         let g = batch.groups[group];
         let rec = &batch.records[r as usize];
-        run_record(batch, g.family, g.degree, rec, flags, view, stream);
+        run_record(
+            batch,
+            g.family,
+            g.degree,
+            rec,
+            flags,
+            view,
+            stream,
+            &mut fractions,
+        );
     }
     #[cfg(target_arch = "x86_64")]
     if stream {
@@ -172,8 +185,35 @@ fn run_task_avx2<R: Real>(
     run_task(batch, records, flags, view, stream);
 }
 
+/// The fractions `i / (n − 1)` of [`uniform_param`] for one sample count, kept while
+/// consecutive curves share it (divisions are the slowest step of a cubic's sample).
+struct Fractions<R> {
+    n: u32,
+    q: Vec<R>,
+}
+
+/// Sample counts up to this get a table of fractions; longer curves divide per sample.
+const MAX_TABLE_SAMPLES: u32 = 1 << 16;
+
+impl<R: Real> Fractions<R> {
+    /// `fl(i / (n − 1))` for `i < n`, or none for a curve longer than the table takes.
+    fn of(&mut self, n: u32) -> Option<&[R]> {
+        if n > MAX_TABLE_SAMPLES {
+            return None;
+        }
+        if self.n != n {
+            let last = R::from_u32(n - 1);
+            self.q.clear();
+            self.q.extend((0..n).map(|i| R::from_u32(i) / last));
+            self.n = n;
+        }
+        Some(&self.q)
+    }
+}
+
 /// One curve: the unrolled path where it applies, else the kernels' counterpart.
 #[inline(always)]
+#[allow(clippy::too_many_arguments)]
 fn run_record<R: Real>(
     batch: &PackedBatch<R>,
     family: Family,
@@ -182,16 +222,17 @@ fn run_record<R: Real>(
     flags: u32,
     out: &mut OutputView<'_, R>,
     stream: bool,
+    fractions: &mut Fractions<R>,
 ) {
     if family == Family::Bezier && flags == 0 {
         match degree {
-            1 => return bezier_positions::<R, 2>(batch, rec, out, stream, 2),
-            2 => return bezier_positions::<R, 3>(batch, rec, out, stream, 3),
-            3 => return bezier_positions::<R, 4>(batch, rec, out, stream, 4),
-            4 => return bezier_positions::<R, 5>(batch, rec, out, stream, 5),
-            5 => return bezier_positions::<R, 6>(batch, rec, out, stream, 6),
-            6 => return bezier_positions::<R, 7>(batch, rec, out, stream, 7),
-            7 => return bezier_positions::<R, 8>(batch, rec, out, stream, 8),
+            1 => return bezier_positions::<R, 2>(batch, rec, out, stream, 2, fractions),
+            2 => return bezier_positions::<R, 3>(batch, rec, out, stream, 3, fractions),
+            3 => return bezier_positions::<R, 4>(batch, rec, out, stream, 4, fractions),
+            4 => return bezier_positions::<R, 5>(batch, rec, out, stream, 5, fractions),
+            5 => return bezier_positions::<R, 6>(batch, rec, out, stream, 6, fractions),
+            6 => return bezier_positions::<R, 7>(batch, rec, out, stream, 7, fractions),
+            7 => return bezier_positions::<R, 8>(batch, rec, out, stream, 8, fractions),
             // Loops bounded at run time over arrays of the largest size.
             d => {
                 return bezier_positions::<R, { MAX_BEZIER_DEGREE + 1 }>(
@@ -200,6 +241,7 @@ fn run_record<R: Real>(
                     out,
                     stream,
                     d as usize + 1,
+                    fractions,
                 );
             }
         }
@@ -225,6 +267,7 @@ fn bezier_positions<R: Real, const N: usize>(
     out: &mut OutputView<'_, R>,
     stream: bool,
     count: usize,
+    fractions: &mut Fractions<R>,
 ) {
     let knot = |j: u32| batch.knots[(rec.first_knot + j) as usize];
     let (a, b) = (knot(0), knot(rec.span_count));
@@ -253,9 +296,15 @@ fn bezier_positions<R: Real, const N: usize>(
     let slots = &mut out.positions[first..first + rec.samples as usize];
     let n = rec.samples;
     let lanes = LANES as u32;
+    let table = fractions.of(n);
+    // uniform_param, with the table's fraction where there is one (the same bits).
+    let param = |i: u32| match table {
+        Some(q) if i + 1 < n => a + (b - a) * q[i as usize],
+        _ => uniform_param(a, b, i, n),
+    };
     let mut i = 0u32;
     while i < n {
-        let t = uniform_param(a, b, i, n);
+        let t = param(i);
         if piece.end.is_some_and(|e| t >= e) {
             while index + 1 < rec.span_count && t >= knot(index + 1) {
                 index += 1;
@@ -281,12 +330,17 @@ fn bezier_positions<R: Real, const N: usize>(
             let block: &mut [V4<R>; LANES] = (&mut slots[start as usize..end as usize])
                 .try_into()
                 .expect("a block of LANES slots");
-            let mut values = polynomial_block(&piece, a, b, start, n);
+            let q = table.map(|q| &q[start as usize..end as usize]);
+            let (mut xyz, mut ts) = polynomial_block(&piece, a, b, start, n, q);
             if end == n {
                 // The last sample is exactly at the domain's end (uniform_param's branch).
-                values[LANES - 1] = piece.eval(b);
+                let p = piece.eval(b);
+                for (coord, v) in xyz.iter_mut().zip(p) {
+                    coord[LANES - 1] = v;
+                }
+                ts[LANES - 1] = b;
             }
-            store_block(block, &values, stream);
+            store_interleaved(block, &xyz, &ts, stream);
             i = end;
             continue;
         }
@@ -308,13 +362,24 @@ struct Piece<R, const N: usize> {
 }
 
 impl<R: Real, const N: usize> Piece<R, N> {
+    /// Control points: `N` itself in the unrolled instantiations, so that their loops have
+    /// constant bounds.
+    #[inline(always)]
+    fn len(&self) -> usize {
+        if N <= MAX_UNROLLED_DEGREE as usize + 1 {
+            N
+        } else {
+            self.count
+        }
+    }
+
     /// The projected point at global parameter `t`, with `t` as the fourth coordinate.
     #[inline(always)]
     fn eval(&self, t: R) -> V4<R> {
         let s = (t - self.t0) / self.h;
         let one_minus = R::from_f64(1.0) - s;
         let mut p = self.points;
-        for level in (1..self.count).rev() {
+        for level in (1..self.len()).rev() {
             for k in 0..level {
                 p[k] = std::array::from_fn(|c| p[k][c] * one_minus + p[k + 1][c] * s);
             }
@@ -325,8 +390,8 @@ impl<R: Real, const N: usize> Piece<R, N> {
 }
 
 /// Samples `i .. i + LANES` of a polynomial piece, coordinate by coordinate, with the
-/// parameters of [`uniform_param`] without its branch for the last sample (the caller
-/// redoes that one).
+/// parameters of [`uniform_param`] (from `fractions[l] = fl((i + l) / (n − 1))` where
+/// given) without its branch for the last sample (the caller redoes that one).
 #[inline(always)]
 fn polynomial_block<R: Real, const N: usize>(
     piece: &Piece<R, N>,
@@ -334,16 +399,28 @@ fn polynomial_block<R: Real, const N: usize>(
     b: R,
     i: u32,
     n: u32,
-) -> [V4<R>; LANES] {
+    fractions: Option<&[R]>,
+) -> ([[R; LANES]; 3], [R; LANES]) {
     let one = R::from_f64(1.0);
-    let last = R::from_u32(n - 1);
-    let t: [R; LANES] = std::array::from_fn(|l| a + (b - a) * (R::from_u32(i + l as u32) / last));
-    let s: [R; LANES] = std::array::from_fn(|l| (t[l] - piece.t0) / piece.h);
+    let zero = R::from_f64(0.0);
+    let t: [R; LANES] = match fractions {
+        Some(q) => std::array::from_fn(|l| a + (b - a) * q[l]),
+        None => {
+            let last = R::from_u32(n - 1);
+            std::array::from_fn(|l| a + (b - a) * (R::from_u32(i + l as u32) / last))
+        }
+    };
+    // On [0, 1] the local parameter is t itself: (t − 0)/1 is exact.
+    let s: [R; LANES] = if piece.t0 == zero && piece.h == one {
+        t
+    } else {
+        std::array::from_fn(|l| (t[l] - piece.t0) / piece.h)
+    };
     let one_minus: [R; LANES] = std::array::from_fn(|l| one - s[l]);
     let mut xyz = [[R::from_f64(0.0); LANES]; 3];
     for (c, coord) in xyz.iter_mut().enumerate() {
         let mut p: [[R; LANES]; N] = std::array::from_fn(|k| [piece.points[k][c]; LANES]);
-        for level in (1..piece.count).rev() {
+        for level in (1..piece.len()).rev() {
             for k in 0..level {
                 for l in 0..LANES {
                     p[k][l] = p[k][l] * one_minus[l] + p[k + 1][l] * s[l];
@@ -352,7 +429,70 @@ fn polynomial_block<R: Real, const N: usize>(
         }
         *coord = p[0];
     }
-    std::array::from_fn(|l| [xyz[0][l], xyz[1][l], xyz[2][l], t[l]])
+    (xyz, t)
+}
+
+/// Writes a block given coordinate by coordinate as `(x, y, z, t)` vertices (see
+/// [`store_block`] for `stream`). f32 on x86-64 transposes in SSE registers (built from
+/// the lanes element by element, the compiler goes through the stack and stalls on it).
+#[inline(always)]
+fn store_interleaved<R: Real>(
+    dst: &mut [V4<R>; LANES],
+    xyz: &[[R; LANES]; 3],
+    t: &[R; LANES],
+    stream: bool,
+) {
+    #[cfg(target_arch = "x86_64")]
+    if std::mem::size_of::<R>() == 4 {
+        // f32 is the one 4-byte Real: the casts reinterpret the same floats.
+        store_interleaved_f32(
+            bytemuck::cast_mut(dst),
+            bytemuck::cast_ref(xyz),
+            bytemuck::cast_ref(t),
+            stream,
+        );
+        return;
+    }
+    let values = std::array::from_fn(|l| [xyz[0][l], xyz[1][l], xyz[2][l], t[l]]);
+    store_block(dst, &values, stream);
+}
+
+#[cfg(target_arch = "x86_64")]
+#[inline(always)]
+fn store_interleaved_f32(
+    dst: &mut [[f32; 4]; LANES],
+    xyz: &[[f32; LANES]; 3],
+    t: &[f32; LANES],
+    stream: bool,
+) {
+    use std::arch::x86_64::*;
+    for h in 0..LANES / 4 {
+        // SAFETY: SSE is part of x86-64. Each load reads 4 floats at 4h of a LANES-long
+        // array (4h + 4 ≤ LANES); each store writes one 16-byte vertex of `dst`, and
+        // `stream` (an aligned store) is set only for 16-byte aligned outputs.
+        unsafe {
+            let x = _mm_loadu_ps(xyz[0].as_ptr().add(4 * h));
+            let y = _mm_loadu_ps(xyz[1].as_ptr().add(4 * h));
+            let z = _mm_loadu_ps(xyz[2].as_ptr().add(4 * h));
+            let w = _mm_loadu_ps(t.as_ptr().add(4 * h));
+            let (xy_lo, xy_hi) = (_mm_unpacklo_ps(x, y), _mm_unpackhi_ps(x, y));
+            let (zw_lo, zw_hi) = (_mm_unpacklo_ps(z, w), _mm_unpackhi_ps(z, w));
+            let vertices = [
+                _mm_movelh_ps(xy_lo, zw_lo),
+                _mm_movehl_ps(zw_lo, xy_lo),
+                _mm_movelh_ps(xy_hi, zw_hi),
+                _mm_movehl_ps(zw_hi, xy_hi),
+            ];
+            for (k, v) in vertices.into_iter().enumerate() {
+                let p = dst[4 * h + k].as_mut_ptr();
+                if stream {
+                    _mm_stream_ps(p, v);
+                } else {
+                    _mm_storeu_ps(p, v);
+                }
+            }
+        }
+    }
 }
 
 /// Writes a block of vertices; with `stream`, by non-temporal stores (they skip reading
