@@ -2,7 +2,8 @@
 // Piecewise (rational) Bézier curves of degree DEGREE by de Casteljau, in homogeneous
 // coordinates. Plain Bézier and rational Bézier curves are one piece; Hermite,
 // Catmull–Rom, polynomial and Lagrange curves arrive converted to pieces on the CPU.
-// CPU counterpart: src/gpu/kernels.rs (bezier_kernel).
+// CPU counterpart: src/gpu/kernels.rs (bezier_sample: the arithmetic of one sample, which
+// every mapping and loop structure below performs in the same order).
 #extension GL_GOOGLE_include_directive : require
 #include "bindings.glsl"
 
@@ -53,78 +54,137 @@ uint eval_sample(CurveRecord rec, uint i, uint piece) {
     return piece;
 }
 
-// The per-invocation loop of run_kernel with the record's and the piece's data held in
-// locals across samples: loading them from the buffers for every sample cost more than the
-// evaluation on lavapipe.
-void run_bezier() {
+// Control points of the piece from `first`: the first min(DEGREE, 3) + 1 of them in named
+// variables (the rest zero), for the degree ≤ 3 path below.
+void load_low(uint first, out VEC4 c0, out VEC4 c1, out VEC4 c2, out VEC4 c3) {
+    c0 = CONTROL(first);
+    c1 = CONTROL(first + 1u);
+    c2 = VEC4(0.0);
+    c3 = VEC4(0.0);
+    if (DEGREE >= 2u) {
+        c2 = CONTROL(first + 2u);
+    }
+    if (DEGREE >= 3u) {
+        c3 = CONTROL(first + 3u);
+    }
+}
+
+// de_casteljau for DEGREE ≤ 3 on named variables: the same operations in the same order,
+// with no private array (lavapipe turns arrays indexed by loop counters into per-lane
+// memory accesses). DEGREE is a specialisation constant, so the branches fold away.
+void de_casteljau_low(VEC4 c0, VEC4 c1, VEC4 c2, VEC4 c3, REAL s, out VEC4 p, out VEC4 dp,
+                      out VEC4 ddp) {
+    VEC4 b0 = c0, b1 = c1, b2 = c2;
+    if (DEGREE == 3u) {
+        b0 = mix(c0, c1, s);
+        b1 = mix(c1, c2, s);
+        b2 = mix(c2, c3, s);
+    }
+    REAL n = REAL(DEGREE);
+    if (DEGREE == 1u) {
+        p = mix(b0, b1, s);
+        dp = (b1 - b0) * n;
+        ddp = VEC4(0.0);
+    } else {
+        VEC4 ab = mix(b0, b1, s);
+        VEC4 bc = mix(b1, b2, s);
+        p = mix(ab, bc, s);
+        dp = (bc - ab) * n;
+        ddp = (b2 - b1 * 2.0 + b0) * (n * (n - 1.0));
+    }
+}
+
+// The per-curve mapping (MAPPING 0): the invocation's run of SAMPLES_PER_ITEM consecutive
+// samples of the dispatch, as three loops: over the records the run touches, over the
+// pieces of a record that get samples, and over the samples of one piece. The record, its
+// domain and the piece's breaks and control points are loaded where their loop begins and
+// held in locals (degrees ≤ 3 in named variables), so the sample loop holds no branch and
+// reads no buffer. That matters on lavapipe, which runs both sides of every branch under
+// an execution mask, loads and stores included. `derivatives` is a constant at each call
+// (main), so with none requested the sample loop has no derivative code at all. Loop
+// iterations per invocation: the samples, plus one per record and per piece visited.
+void run_bezier(bool derivatives) {
     uint item = work_item();
     CurveRecord first = RECORD(params.first_record);
     CurveRecord last = RECORD(params.first_record + params.record_count - 1u);
     uint begin = first.sample_offset + item * SAMPLES_PER_ITEM;
     uint end = min(begin + SAMPLES_PER_ITEM, last.sample_offset + last.samples);
-    if (begin >= end) {
-        return;
-    }
-    uint r = record_of_sample(begin);
-    CurveRecord rec = RECORD(r);
-    REAL a = KNOT_AT(rec.first_knot);
-    REAL b = KNOT_AT(rec.first_knot + rec.span_count);
-    uint piece = 0xffffffffu;
-    REAL t0 = REAL(0.0), t1 = REAL(0.0), inv_h = REAL(0.0);
-    VEC4 pts[MAX_POINTS];
-    for (uint s = begin; s < end; s++) {
-        if (s >= rec.sample_offset + rec.samples) {
-            r++;
-            rec = RECORD(r);
-            a = KNOT_AT(rec.first_knot);
-            b = KNOT_AT(rec.first_knot + rec.span_count);
-            piece = 0xffffffffu;
-        }
+    uint r = begin < end ? record_of_sample(begin) : 0u;
+    uint s = begin;
+    while (s < end) {
+        CurveRecord rec = RECORD(r);
         uint i = s - rec.sample_offset;
-        REAL t = uniform_param(a, b, i, rec.samples);
-        uint want = piece == 0xffffffffu ? 0u : piece;
-        while (want + 1u < rec.span_count && t >= KNOT_AT(rec.first_knot + want + 1u)) {
-            want++;
-        }
-        if (want != piece) {
-            piece = want;
-            t0 = KNOT_AT(rec.first_knot + piece);
-            t1 = KNOT_AT(rec.first_knot + piece + 1u);
-            inv_h = REAL(1.0) / (t1 - t0);
-            for (uint k = 0u; k <= DEGREE; k++) {
-                pts[k] = CONTROL(rec.first_control + piece * (DEGREE + 1u) + k);
+        uint i_end = min(end, rec.sample_offset + rec.samples) - rec.sample_offset;
+        REAL a = KNOT_AT(rec.first_knot);
+        REAL b = KNOT_AT(rec.first_knot + rec.span_count);
+        uint piece = 0u;
+        while (i < i_end) {
+            REAL t = uniform_param(a, b, i, rec.samples);
+            // Piece j covers [breaks[j], breaks[j+1]); the last piece also takes t = b.
+            while (all(bvec2(piece + 1u < rec.span_count,
+                             t >= KNOT_AT(rec.first_knot + piece + 1u)))) {
+                piece++;
             }
-        }
-        REAL u = (t - t0) / (t1 - t0);
-        VEC4 bb[MAX_POINTS];
-        for (uint k = 0u; k <= DEGREE; k++) {
-            bb[k] = pts[k];
-        }
-        for (uint level = DEGREE; level > 2u; level--) {
-            for (uint k = 0u; k < level; k++) {
-                bb[k] = mix(bb[k], bb[k + 1u], u);
+            REAL t0 = KNOT_AT(rec.first_knot + piece);
+            REAL t1 = KNOT_AT(rec.first_knot + piece + 1u);
+            REAL h = t1 - t0;
+            bool last_piece = piece + 1u == rec.span_count;
+            uint base = rec.first_control + piece * (DEGREE + 1u);
+            VEC4 c0, c1, c2, c3;
+            VEC4 pts[MAX_POINTS];
+            if (DEGREE <= 3u) {
+                load_low(base, c0, c1, c2, c3);
+            } else {
+                for (uint k = 0u; k <= DEGREE; k++) {
+                    pts[k] = CONTROL(base + k);
+                }
             }
+            // The samples of this piece: from i until the run ends or t leaves the piece.
+            do {
+                REAL u = (t - t0) / h;
+                VEC4 p, dp, ddp;
+                if (DEGREE <= 3u) {
+                    de_casteljau_low(c0, c1, c2, c3, u, p, dp, ddp);
+                } else {
+                    VEC4 bb[MAX_POINTS];
+                    for (uint k = 0u; k <= DEGREE; k++) {
+                        bb[k] = pts[k];
+                    }
+                    for (uint level = DEGREE; level > 2u; level--) {
+                        for (uint k = 0u; k < level; k++) {
+                            bb[k] = mix(bb[k], bb[k + 1u], u);
+                        }
+                    }
+                    REAL n = REAL(DEGREE);
+                    VEC4 ab = mix(bb[0], bb[1], u);
+                    VEC4 bc = mix(bb[1], bb[2], u);
+                    p = mix(ab, bc, u);
+                    dp = (bc - ab) * n;
+                    ddp = (bb[2] - bb[1] * 2.0 + bb[0]) * (n * (n - 1.0));
+                }
+                uint v = rec.first_vertex + i;
+                if (derivatives) {
+                    project_and_store(v, t, p, dp, ddp, REAL(1.0) / h);
+                } else {
+                    positions[v - params.vertex_base] = VEC4(p.xyz / p.w, t);
+                }
+                i++;
+                t = uniform_param(a, b, i, rec.samples);
+            } while (all(bvec2(i < i_end, any(bvec2(last_piece, t < t1)))));
         }
-        REAL n = REAL(DEGREE);
-        VEC4 p, dp, ddp;
-        if (DEGREE == 1u) {
-            p = mix(bb[0], bb[1], u);
-            dp = (bb[1] - bb[0]) * n;
-            ddp = VEC4(0.0);
-        } else {
-            VEC4 ab = mix(bb[0], bb[1], u);
-            VEC4 bc = mix(bb[1], bb[2], u);
-            p = mix(ab, bc, u);
-            dp = (bc - ab) * n;
-            ddp = (bb[2] - bb[1] * 2.0 + bb[0]) * (n * (n - 1.0));
-        }
-        project_and_store(rec.first_vertex + i, t, p, dp, ddp, inv_h);
+        s = rec.sample_offset + i_end;
+        r++;
     }
 }
 
 void main() {
     if (MAPPING == 0u) {
-        run_bezier();
+        // Uniform in the dispatch: lavapipe runs the other call with no lane active, once.
+        if ((params.flags & (FLAG_WRITE_D1 | FLAG_WRITE_D2)) == 0u) {
+            run_bezier(false);
+        } else {
+            run_bezier(true);
+        }
     } else {
         run_kernel(0u);
     }
