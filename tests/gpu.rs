@@ -358,6 +358,64 @@ fn gpu_matches_its_cpu_counterpart() {
 }
 
 #[test]
+fn gpu_matches_its_cpu_counterpart_with_fewer_outputs() {
+    // The kernels pick a loop without derivative code when none are requested: positions
+    // (and first derivatives, when only those are requested) still agree with the CPU
+    // counterpart, on both mappings.
+    let curves = test_curves(4);
+    let samples: Vec<u32> = (0..curves.len()).map(|i| 5 + i as u32 % 30).collect();
+    let packed = batch::pack::<f32>(&curves, &samples).unwrap();
+    let mut tess = Tessellator::new(context()).unwrap();
+    for derivatives in [0u8, 1] {
+        let cpu = kernels::run_batch(&packed, derivatives);
+        for mapping in [Mapping::PerCurve, Mapping::PerSample] {
+            let options = TessellateOptions {
+                derivatives,
+                mapping: Some(mapping),
+                ..Default::default()
+            };
+            let mut job = tess.prepare_packed(&packed, &options).unwrap();
+            tess.submit(&mut job, true).unwrap();
+            let gpu = job.read_back::<f32>().unwrap();
+            tess.check_validation().unwrap();
+            assert_eq!(gpu.first_derivatives.len(), cpu.first_derivatives.len());
+            for (i, c) in curves.iter().enumerate() {
+                let (_, s0, _, _, kappa, _) = bound_data(c);
+                let r = packed.records[packed.record_of_curve[i] as usize];
+                let range = r.first_vertex as usize..(r.first_vertex + r.samples) as usize;
+                let d1_scale = cpu
+                    .first_derivatives
+                    .get(range.clone())
+                    .unwrap_or_default()
+                    .iter()
+                    .flat_map(|d| d[..3].iter().map(|x| x.abs()))
+                    .fold(0.0f32, f32::max) as f64;
+                for v in range {
+                    let (a, b) = (cpu.positions[v], gpu.positions[v]);
+                    assert_eq!(a[3], b[3], "curves[{i}] vertex {v}: the same t");
+                    for k in 0..3 {
+                        assert!(
+                            ((a[k] - b[k]).abs() as f64) <= 16.0 * f32::EPSILON as f64 * s0 * kappa,
+                            "curves[{i}] {mapping:?} d{derivatives} vertex {v}: cpu {a:?} gpu {b:?}"
+                        );
+                    }
+                    if derivatives >= 1 {
+                        let (a, b) = (cpu.first_derivatives[v], gpu.first_derivatives[v]);
+                        for k in 0..3 {
+                            assert!(
+                                ((a[k] - b[k]).abs() as f64)
+                                    <= 16.0 * f32::EPSILON as f64 * d1_scale * kappa,
+                                "curves[{i}] {mapping:?} d1 vertex {v}: cpu {a:?} gpu {b:?}"
+                            );
+                        }
+                    }
+                }
+            }
+        }
+    }
+}
+
+#[test]
 fn chunked_output_above_256_mib() {
     // 2.2 M vertices of 16 bytes per output buffer: positions and both derivatives are
     // 3 × 35 MB here; binding ranges are limited to 8 MiB to force many chunks, and one run
