@@ -11,8 +11,54 @@
 // so after specialisation every index is a constant (dynamically indexed arrays are slow).
 const uint MAX_POINTS = 32u;
 
+// Control points of the piece from `first`: the first min(DEGREE, 3) + 1 of them in named
+// variables (the rest zero), for the degree ≤ 3 path below.
+void load_low(uint first, out VEC4 c0, out VEC4 c1, out VEC4 c2, out VEC4 c3) {
+    c0 = CONTROL(first);
+    c1 = CONTROL(first + 1u);
+    c2 = VEC4(0.0);
+    c3 = VEC4(0.0);
+    if (DEGREE >= 2u) {
+        c2 = CONTROL(first + 2u);
+    }
+    if (DEGREE >= 3u) {
+        c3 = CONTROL(first + 3u);
+    }
+}
+
+// de_casteljau for DEGREE ≤ 3 on named variables: the same operations in the same order,
+// with no private array (lavapipe turns arrays indexed by loop counters into per-lane
+// memory accesses). DEGREE is a specialisation constant, so the branches fold away.
+void de_casteljau_low(VEC4 c0, VEC4 c1, VEC4 c2, VEC4 c3, REAL s, out VEC4 p, out VEC4 dp,
+                      out VEC4 ddp) {
+    VEC4 b0 = c0, b1 = c1, b2 = c2;
+    if (DEGREE == 3u) {
+        b0 = mix(c0, c1, s);
+        b1 = mix(c1, c2, s);
+        b2 = mix(c2, c3, s);
+    }
+    REAL n = REAL(DEGREE);
+    if (DEGREE == 1u) {
+        p = mix(b0, b1, s);
+        dp = (b1 - b0) * n;
+        ddp = VEC4(0.0);
+    } else {
+        VEC4 ab = mix(b0, b1, s);
+        VEC4 bc = mix(b1, b2, s);
+        p = mix(ab, bc, s);
+        dp = (bc - ab) * n;
+        ddp = (b2 - b1 * 2.0 + b0) * (n * (n - 1.0));
+    }
+}
+
 // p(s), dp/ds, d²p/ds² of one piece, its control points from `first`.
 void de_casteljau(uint first, REAL s, out VEC4 p, out VEC4 dp, out VEC4 ddp) {
+    if (DEGREE <= 3u) {
+        VEC4 c0, c1, c2, c3;
+        load_low(first, c0, c1, c2, c3);
+        de_casteljau_low(c0, c1, c2, c3, s, p, dp, ddp);
+        return;
+    }
     VEC4 b[MAX_POINTS];
     for (uint k = 0u; k <= DEGREE; k++) {
         b[k] = CONTROL(first + k);
@@ -52,46 +98,6 @@ uint eval_sample(CurveRecord rec, uint i, uint piece) {
     de_casteljau(rec.first_control + piece * (DEGREE + 1u), (t - t0) / h, p, dp, ddp);
     project_and_store(rec.first_vertex + i, t, p, dp, ddp, REAL(1.0) / h);
     return piece;
-}
-
-// Control points of the piece from `first`: the first min(DEGREE, 3) + 1 of them in named
-// variables (the rest zero), for the degree ≤ 3 path below.
-void load_low(uint first, out VEC4 c0, out VEC4 c1, out VEC4 c2, out VEC4 c3) {
-    c0 = CONTROL(first);
-    c1 = CONTROL(first + 1u);
-    c2 = VEC4(0.0);
-    c3 = VEC4(0.0);
-    if (DEGREE >= 2u) {
-        c2 = CONTROL(first + 2u);
-    }
-    if (DEGREE >= 3u) {
-        c3 = CONTROL(first + 3u);
-    }
-}
-
-// de_casteljau for DEGREE ≤ 3 on named variables: the same operations in the same order,
-// with no private array (lavapipe turns arrays indexed by loop counters into per-lane
-// memory accesses). DEGREE is a specialisation constant, so the branches fold away.
-void de_casteljau_low(VEC4 c0, VEC4 c1, VEC4 c2, VEC4 c3, REAL s, out VEC4 p, out VEC4 dp,
-                      out VEC4 ddp) {
-    VEC4 b0 = c0, b1 = c1, b2 = c2;
-    if (DEGREE == 3u) {
-        b0 = mix(c0, c1, s);
-        b1 = mix(c1, c2, s);
-        b2 = mix(c2, c3, s);
-    }
-    REAL n = REAL(DEGREE);
-    if (DEGREE == 1u) {
-        p = mix(b0, b1, s);
-        dp = (b1 - b0) * n;
-        ddp = VEC4(0.0);
-    } else {
-        VEC4 ab = mix(b0, b1, s);
-        VEC4 bc = mix(b1, b2, s);
-        p = mix(ab, bc, s);
-        dp = (bc - ab) * n;
-        ddp = (b2 - b1 * 2.0 + b0) * (n * (n - 1.0));
-    }
 }
 
 // The per-curve mapping (MAPPING 0): the invocation's run of SAMPLES_PER_ITEM consecutive
