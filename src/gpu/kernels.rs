@@ -5,7 +5,11 @@
 //!
 //! `bezier_sample` mirrors `shaders/bezier.comp`, `bspline_sample` mirrors
 //! `shaders/bspline.comp`, `project_and_store` and `uniform_param` mirror
-//! `shaders/include/bindings.glsl`.
+//! `shaders/include/bindings.glsl`. The kernels' per-curve loops (`run_bezier`,
+//! `run_bspline`) keep a piece's or span's data in locals (degrees up to 3 in named
+//! variables) and visit the samples piece by piece, but every sample gets the operations of
+//! these functions in the same order; the B-spline loop's span search is
+//! `capped_span`, which [`run_dispatch`] uses as well.
 
 use super::batch::{Family, PackedBatch};
 use super::interface::{CurveRecord, DispatchParams, FLAG_WRITE_D1, FLAG_WRITE_D2};
@@ -176,6 +180,26 @@ fn find_span<R: Real>(
     l
 }
 
+/// The last non-empty span of a record (`l_last` of bspline.comp's per-curve loop): the
+/// span [`find_span`] gives at the end of the domain.
+fn last_nonempty_span<R: Real>(knot: &impl Fn(u32) -> R, rec: &CurveRecord, degree: u32) -> u32 {
+    let mut l = rec.span_count - 1;
+    while l > degree && knot(l) == knot(l + 1) {
+        l -= 1;
+    }
+    l
+}
+
+/// The span search of bspline.comp's per-curve loop: forward from `l`, capped at `l_last`
+/// instead of stepping back at the end. For t below the end of the domain both searches
+/// stop at the first span with t < t_{l+1} (a non-empty one); at the end both give `l_last`.
+fn capped_span<R: Real>(knot: &impl Fn(u32) -> R, t: R, mut l: u32, l_last: u32) -> u32 {
+    while l < l_last && t >= knot(l + 1) {
+        l += 1;
+    }
+    l
+}
+
 /// `eval_sample` of bspline.comp; returns the span (the next sample's search hint).
 pub fn bspline_sample<R: Real>(
     batch: &PackedBatch<R>,
@@ -247,8 +271,13 @@ pub fn run_dispatch<R: Real>(
                 }
             }
             Family::BSpline => {
+                // The per-curve loop's span search gives the hint; find_span keeps it.
+                let knot = |j: u32| batch.knots[(rec.first_knot + j) as usize];
+                let (a, b) = (knot(degree), knot(rec.span_count));
+                let l_last = last_nonempty_span(&knot, rec, degree);
                 let mut l = degree;
                 for i in 0..rec.samples {
+                    l = capped_span(&knot, uniform_param(a, b, i, rec.samples), l, l_last);
                     l = bspline_sample(batch, degree, rec, i, l, params, out);
                 }
             }
@@ -286,4 +315,56 @@ pub fn run_batch<R: Real>(batch: &PackedBatch<R>, derivatives: u8) -> Outputs<R>
         run_dispatch(batch, g.family, g.degree, &params, &mut out);
     }
     out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_capped_span_search_is_find_span() {
+        // Knot vectors with repeated interior and end knots, clamped and not, every degree
+        // the kernels take; every uniform parameter of several sample counts.
+        let mut seed = 7u64;
+        let mut next = move || {
+            seed = seed
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (seed >> 33) as f64 / (1u64 << 31) as f64
+        };
+        for degree in 1..=15u32 {
+            for case in 0..40 {
+                let n = degree + 1 + case % 7;
+                let mut knots: Vec<f32> = Vec::new();
+                let mut t = 0.0f32;
+                for k in 0..n + degree + 1 {
+                    let clamped = case % 2 == 0 && (k <= degree || k >= n);
+                    if k > 0 && !clamped && next() > 0.3 {
+                        t += next() as f32;
+                    }
+                    knots.push(t);
+                }
+                // The domain [t_p, t_n] must be non-empty.
+                if knots[degree as usize] >= knots[n as usize] {
+                    continue;
+                }
+                let rec = CurveRecord {
+                    span_count: n,
+                    ..Default::default()
+                };
+                let knot = |j: u32| knots[j as usize];
+                let (a, b) = (knot(degree), knot(n));
+                let l_last = last_nonempty_span(&knot, &rec, degree);
+                for samples in [2u32, 3, 17, 64] {
+                    let (mut l, mut hint) = (degree, degree);
+                    for i in 0..samples {
+                        let t = uniform_param(a, b, i, samples);
+                        l = capped_span(&knot, t, l, l_last);
+                        hint = find_span(&knot, &rec, degree, t, hint);
+                        assert_eq!(l, hint, "degree {degree} knots {knots:?} t {t}");
+                    }
+                }
+            }
+        }
+    }
 }
