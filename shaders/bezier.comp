@@ -145,8 +145,29 @@ void run_bezier(bool derivatives) {
                     pts[k] = CONTROL(base + k);
                 }
             }
+            // A polynomial piece on [0, 1] (every single-piece Bézier curve): u = (t - 0) / 1
+            // is t, and every de Casteljau level of weights 1 is exactly 1 (fl(fl(1 - u) + u)
+            // = 1 in round-to-nearest), so w = 1 and the projection's divisions return
+            // their dividends. This loop skips the four divisions and gives the same bits;
+            // the general loop below then runs one pass with no lane active.
+            bool plain = false;
+            if (!derivatives && DEGREE <= 3u) {
+                plain = all(bvec4(t0 == REAL(0.0), t1 == REAL(1.0), c0.w == REAL(1.0),
+                                  c1.w == REAL(1.0)))
+                        && (DEGREE < 2u || c2.w == REAL(1.0))
+                        && (DEGREE < 3u || c3.w == REAL(1.0));
+                if (plain) {
+                    do {
+                        VEC4 p, dp, ddp;
+                        de_casteljau_low(c0, c1, c2, c3, t, p, dp, ddp);
+                        positions[rec.first_vertex + i - params.vertex_base] = VEC4(p.xyz, t);
+                        i++;
+                        t = uniform_param(a, b, i, rec.samples);
+                    } while (all(bvec2(i < i_end, any(bvec2(last_piece, t < t1)))));
+                }
+            }
             // The samples of this piece: from i until the run ends or t leaves the piece.
-            do {
+            if (!plain) do {
                 REAL u = (t - t0) / h;
                 VEC4 p, dp, ddp;
                 if (DEGREE <= 3u) {
