@@ -366,6 +366,10 @@ fn gpu_matches_its_cpu_counterpart_with_fewer_outputs() {
     let samples: Vec<u32> = (0..curves.len()).map(|i| 5 + i as u32 % 30).collect();
     let packed = batch::pack::<f32>(&curves, &samples).unwrap();
     let mut tess = Tessellator::new(context()).unwrap();
+    let ulps = |a: f32, b: f32| {
+        let scale = a.abs().max(b.abs()).max(f32::MIN_POSITIVE);
+        ((a - b).abs() / (scale * f32::EPSILON)) as f64
+    };
     for derivatives in [0u8, 1] {
         let cpu = kernels::run_batch(&packed, derivatives);
         for mapping in [Mapping::PerCurve, Mapping::PerSample] {
@@ -379,6 +383,12 @@ fn gpu_matches_its_cpu_counterpart_with_fewer_outputs() {
             let gpu = job.read_back::<f32>().unwrap();
             tess.check_validation().unwrap();
             assert_eq!(gpu.first_derivatives.len(), cpu.first_derivatives.len());
+            let worst = (cpu.positions.iter().zip(&gpu.positions))
+                .flat_map(|(c, g)| (0..3).map(move |k| ulps(c[k], g[k]).min(1e9)))
+                .fold(0.0f64, f64::max);
+            println!(
+                "{mapping:?} derivatives {derivatives}: worst position difference {worst} ulps"
+            );
             for (i, c) in curves.iter().enumerate() {
                 let (_, s0, _, _, kappa, _) = bound_data(c);
                 let r = packed.records[packed.record_of_curve[i] as usize];
