@@ -1,7 +1,8 @@
 #version 460
 // (Rational) B-splines of degree DEGREE by de Boor's algorithm in homogeneous coordinates,
 // derivatives read off the last levels of the scheme. CPU counterpart: src/gpu/kernels.rs
-// (bspline_kernel).
+// (bspline_sample: the arithmetic of one sample; capped_span: the per-curve loop's span
+// search).
 #extension GL_GOOGLE_include_directive : require
 #include "bindings.glsl"
 
@@ -79,7 +80,9 @@ VEC4 boor(VEC4 d, VEC4 d_next, REAL t, REAL lo, REAL hi) {
 // operations in the same order. Higher degrees load the span's points into a private
 // array. The span search is find_span's, capped at the record's last non-empty span
 // `l_last` instead of stepping back at the end: for t < b both stop at the first span with
-// t < t_{l+1}, and for t = b both give l_last, so the span is the same.
+// t < t_{l+1}, and for t = b both give l_last, so the span is the same. Loop iterations per
+// invocation: the samples (times the scheme's loops above degree 3, which the run length
+// samples_per_item accounts for), plus one per record and per span visited.
 void run_bspline(bool derivatives) {
     uint item = work_item();
     CurveRecord first = RECORD(params.first_record);
