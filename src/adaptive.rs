@@ -257,6 +257,18 @@ pub fn walk_piece<R: Real>(
     (count, capped)
 }
 
+/// The vertex `(x, y, z, t)` at local parameter `s` of the piece `q`, as the kernel writes
+/// it: de Casteljau in homogeneous coordinates, divided last.
+pub fn point_at<R: Real>(q: &[V4<R>], s: R, t: R) -> V4<R> {
+    let mut b = q.to_vec();
+    for len in (1..q.len()).rev() {
+        for k in 0..len {
+            b[k] = lerp(b[k], b[k + 1], s);
+        }
+    }
+    [b[0][0] / b[0][3], b[0][1] / b[0][3], b[0][2] / b[0][3], t]
+}
+
 /// How far a vertex computed in precision `R` may be from where the f64 curve is, plus how
 /// much the certification test may misjudge: `(8(n+1) + 1)·u·S_abs + 4n²·u·S_piece`, with
 /// `S_abs` the largest absolute control coordinate and `S_piece` the piece's extent.

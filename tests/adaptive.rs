@@ -387,3 +387,59 @@ fn tolerance_errors_are_typed() {
         "{e}"
     );
 }
+
+/// The kernel and its CPU counterpart (`gpu::adaptive::emit_cpu`) take the same steps and
+/// write the same vertices, bit for bit, in both precisions.
+#[test]
+fn gpu_matches_its_cpu_counterpart() {
+    let ctx = Arc::new(
+        GpuContext::new(&ContextOptions {
+            device: None,
+            validation: Some(true),
+        })
+        .expect("a Vulkan device (lavapipe)"),
+    );
+    let mut tess = Tessellator::new(ctx).unwrap();
+    let mut r = Lcg(11);
+    let mut curves: Vec<Curve> = hard_curves().into_iter().map(|(_, c)| c).collect();
+    for _ in 0..300 {
+        curves.push(Curve::bezier(r.points(4, 3)).unwrap());
+    }
+    for precision in [Precision::F32, Precision::F64] {
+        for rel in [1e-2, 1e-3] {
+            let fits = |c: &Curve| {
+                let m = match precision {
+                    Precision::F32 => adaptive::margin::<f32>(&c.to_bezier_pieces()),
+                    Precision::F64 => adaptive::margin::<f64>(&c.to_bezier_pieces()),
+                };
+                2.0 * m < rel * size(c)
+            };
+            let batch: Vec<Curve> = curves.iter().filter(|c| fits(c)).cloned().collect();
+            let tolerance =
+                gpu_adaptive::Tolerance::PerCurve(batch.iter().map(|c| rel * size(c)).collect());
+            let options = gpu_adaptive::AdaptiveOptions {
+                precision,
+                tolerance: tolerance.clone(),
+            };
+            let out = gpu_adaptive::tessellate(&mut tess, &batch, &options).unwrap();
+            let cpu: Vec<[f64; 4]> = match precision {
+                Precision::F32 => gpu_adaptive::emit_cpu::<f32>(&batch, &tolerance)
+                    .unwrap()
+                    .iter()
+                    .map(|v| v.map(f64::from))
+                    .collect(),
+                Precision::F64 => gpu_adaptive::emit_cpu::<f64>(&batch, &tolerance).unwrap(),
+            };
+            let t = &out.tessellation;
+            assert_eq!(
+                t.params.len(),
+                cpu.len(),
+                "{precision:?} {rel:e}: vertex count"
+            );
+            for (k, v) in cpu.iter().enumerate() {
+                let gpu = [t.points[k].x, t.points[k].y, t.points[k].z, t.params[k]];
+                assert_eq!(gpu, *v, "{precision:?} {rel:e}: vertex {k}");
+            }
+        }
+    }
+}

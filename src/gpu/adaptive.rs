@@ -273,6 +273,49 @@ fn pack_adaptive<R: Real>(
     Ok(b)
 }
 
+/// The CPU counterpart of both passes: the vertices `(x, y, z, t)` the kernel writes for
+/// `curves`, in the kernel's precision and output order, from the same packed batch and the
+/// same walk ([`crate::adaptive::walk_piece`]); the GPU must match it exactly.
+pub fn emit_cpu<R: Real>(curves: &[Curve], tolerance: &Tolerance) -> GpuResult<Vec<[R; 4]>> {
+    let batch = pack_adaptive::<R>(curves, tolerance)?;
+    let mut degree = vec![0u32; batch.records.len()];
+    for &(n, first, count) in &batch.groups {
+        for item in &batch.pieces[first as usize..(first + count) as usize] {
+            degree[item[0] as usize] = n;
+        }
+    }
+    let mut order: Vec<usize> = (0..batch.records.len()).collect();
+    order.sort_by_key(|&r| batch.records[r].sample_offset);
+    let mut out = Vec::new();
+    let mut scratch = Vec::new();
+    for r in order {
+        let (rec, n) = (&batch.records[r], degree[r]);
+        let tol = batch.tolerances[rec.curve as usize];
+        let knot = |k: u32| batch.knots[(rec.first_knot + k) as usize];
+        for piece in 0..rec.span_count {
+            let first = (rec.first_control + piece * (n + 1)) as usize;
+            let q = &batch.controls[first..first + n as usize + 1];
+            let (t0, t1) = (knot(piece), knot(piece + 1));
+            crate::adaptive::walk_piece(q, tol, &mut scratch, |s| {
+                let t = if s == R::from_f64(0.0) {
+                    t0
+                } else {
+                    t0 + (t1 - t0) * s
+                };
+                out.push(crate::adaptive::point_at(q, s, t));
+            });
+        }
+        let last = (rec.first_control + (rec.span_count - 1) * (n + 1)) as usize;
+        let q = &batch.controls[last..last + n as usize + 1];
+        out.push(crate::adaptive::point_at(
+            q,
+            R::from_f64(1.0),
+            knot(rec.span_count),
+        ));
+    }
+    Ok(out)
+}
+
 /// A descriptor set binding whole buffers `(buffer, size)` in order.
 fn descriptor_set(
     ctx: &super::GpuContext,
