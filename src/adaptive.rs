@@ -218,43 +218,205 @@ pub fn uniform_segments<R: Real>(q: &[V4<R>], tol: R) -> (u32, bool) {
     ((n as u32).max(1), false)
 }
 
+/// Most growth of the step from one segment to the next.
+pub const MAX_GROW: f64 = 4.0;
+/// Bounds on the shortening of a failed trial.
+pub const SHRINK_RANGE: (f64, f64) = (0.5, 0.875);
+/// The first trial is the rest of the piece once the prediction reaches `1/FINISH` of it
+/// (no sliver of a last segment).
+pub const FINISH: f64 = 1.5;
+
+/// The sharp deviation bound of sub-curves `[s, t]` of one piece, as the walk asks for them.
+trait SubCurves<R: Real> {
+    /// The bound of `[s, t]`, `h = t − s` (as the walk computed it).
+    fn bound(&mut self, s: R, t: R, h: R) -> R;
+    /// The walk moved to `s`: the last trial's `t` when `tested`, else the uniform step.
+    fn moved(&mut self, s: R, tested: bool);
+}
+
+/// Any degree and weights: restrict by de Casteljau, then [`deviation_bound`].
+struct Restricted<'a, R> {
+    q: &'a [V4<R>],
+    scratch: &'a mut Vec<V4<R>>,
+}
+
+impl<R: Real> SubCurves<R> for Restricted<'_, R> {
+    fn bound(&mut self, s: R, t: R, _h: R) -> R {
+        restrict(self.q, s, t, self.scratch);
+        deviation_bound(self.scratch, true)
+    }
+    fn moved(&mut self, _s: R, _tested: bool) {}
+}
+
+fn sub3<R: Real>(a: [R; 3], b: [R; 3]) -> [R; 3] {
+    [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
+}
+
+fn add3<R: Real>(a: [R; 3], b: [R; 3]) -> [R; 3] {
+    [a[0] + b[0], a[1] + b[1], a[2] + b[2]]
+}
+
+fn scale3<R: Real>(a: [R; 3], k: R) -> [R; 3] {
+    [a[0] * k, a[1] * k, a[2] * k]
+}
+
+fn dot3<R: Real>(a: [R; 3], b: [R; 3]) -> R {
+    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+}
+
+fn lerp3<R: Real>(a: [R; 3], b: [R; 3], s: R) -> [R; 3] {
+    let one_minus = R::from_f64(1.0) - s;
+    std::array::from_fn(|k| a[k] * one_minus + b[k] * s)
+}
+
+/// A polynomial cubic in closed form, from its control polygon's first differences `Δb_i`
+/// and second differences `Δ²b_i`. At a parameter t it needs `H(t) = p'(t)/3` (the
+/// quadratic Bézier of the `Δb_i`) and `D(t) = p''(t)/6 = lerp(Δ²b_0, Δ²b_1, t)`. The
+/// restriction of the cubic to `[s, t]`, `h = t − s`, has first differences `h·H(s)`,
+/// `h·(H(s) + h·D(s))`, `h·H(t)` (their sum is the chord) and second differences `h²·D(s)`,
+/// `h²·D(t)` — exactly, so the bound is [`deviation_bound`]'s sharp bound of that
+/// restriction, computed without restricting: no arrays, one evaluation of `H` and `D` per
+/// trial (the start's are kept), and differences only, so the rounding scales with the
+/// piece's extent, not with its distance from the origin.
+struct Cubic<R> {
+    d1: [[R; 3]; 3],
+    d2: [[R; 3]; 2],
+    /// `(H, D)` at the walk's position and at the last trial's end.
+    start: ([R; 3], [R; 3]),
+    end: ([R; 3], [R; 3]),
+}
+
+impl<R: Real> Cubic<R> {
+    fn new(q: &[V4<R>]) -> Self {
+        let p = |k: usize| [q[k][0], q[k][1], q[k][2]];
+        let d1 = [sub3(p(1), p(0)), sub3(p(2), p(1)), sub3(p(3), p(2))];
+        let d2 = [sub3(d1[1], d1[0]), sub3(d1[2], d1[1])];
+        let mut c = Cubic {
+            d1,
+            d2,
+            start: (d1[0], d2[0]),
+            end: (d1[0], d2[0]),
+        };
+        c.start = c.at(R::from_f64(0.0));
+        c
+    }
+
+    fn at(&self, t: R) -> ([R; 3], [R; 3]) {
+        let l0 = lerp3(self.d1[0], self.d1[1], t);
+        let l1 = lerp3(self.d1[1], self.d1[2], t);
+        (lerp3(l0, l1, t), lerp3(self.d2[0], self.d2[1], t))
+    }
+}
+
+impl<R: Real> SubCurves<R> for Cubic<R> {
+    fn bound(&mut self, _s: R, t: R, h: R) -> R {
+        let zero = R::from_f64(0.0);
+        self.end = self.at(t);
+        let (ha, da) = self.start;
+        let (hb, db) = self.end;
+        let mid = add3(ha, scale3(da, h));
+        let chord = add3(add3(ha, mid), hb);
+        let len2 = dot3(chord, chord);
+        let advancing = len2 > zero
+            && dot3(ha, chord) >= zero
+            && dot3(mid, chord) >= zero
+            && dot3(hb, chord) >= zero;
+        let off = |d: [R; 3]| {
+            if advancing {
+                let along = dot3(d, chord) / len2;
+                norm3(sub3(d, scale3(chord, along)))
+            } else {
+                norm3(d)
+            }
+        };
+        let (va, vb) = (off(da), off(db));
+        let m = if vb > va { vb } else { va };
+        R::from_f64(0.75) * (h * h) * m
+    }
+    fn moved(&mut self, s: R, tested: bool) {
+        self.start = if tested { self.end } else { self.at(s) };
+    }
+}
+
+/// Whether every weight of `q` is 1 (a polynomial piece).
+pub fn is_polynomial<R: Real>(q: &[V4<R>]) -> bool {
+    q.iter().all(|p| p[3] == R::from_f64(1.0))
+}
+
 /// Walks one piece: calls `emit(s)` for the start of every segment (s = 0 first, the end
 /// s = 1 not included) and returns the number of segments and whether the cap bound.
+/// Polynomial cubics take the closed form ([`Cubic`]), everything else restricts.
 pub fn walk_piece<R: Real>(
     q: &[V4<R>],
     tol: R,
     scratch: &mut Vec<V4<R>>,
-    mut emit: impl FnMut(R),
+    emit: impl FnMut(R),
 ) -> (u32, bool) {
     let (uniform, capped) = uniform_segments(q, tol);
+    let count = if q.len() == 4 && is_polynomial(q) {
+        walk(&mut Cubic::new(q), uniform, tol, emit)
+    } else {
+        walk(&mut Restricted { q, scratch }, uniform, tol, emit)
+    };
+    (count, capped)
+}
+
+/// The walk over `[0, 1]` with at most `uniform` steps: each step is the first trial that
+/// passes the test, or the uniform step after [`MAX_SHRINKS`] failed trials (or once a
+/// trial would be shorter than it). Trials are predictions: the bound of a short sub-curve
+/// scales with the square of its length, so the longest step passing is about
+/// `step·sqrt(tol/bound)`. The first trial is that prediction from the last passed trial
+/// (at most [`MAX_GROW`] times the last step, or the rest, see [`FINISH`]); a failed trial
+/// predicts the next within [`SHRINK_RANGE`]. Only the test decides what is taken.
+fn walk<R: Real>(
+    sub: &mut impl SubCurves<R>,
+    uniform: u32,
+    tol: R,
+    mut emit: impl FnMut(R),
+) -> u32 {
     let one = R::from_f64(1.0);
-    let shrink = R::from_f64(0.75);
+    let zero = R::from_f64(0.0);
+    let max_grow = R::from_f64(MAX_GROW);
+    let (least, most) = (R::from_f64(SHRINK_RANGE.0), R::from_f64(SHRINK_RANGE.1));
+    let finish = R::from_f64(FINISH);
     let hw = one / R::from_u32(uniform);
-    let (mut s, mut h, mut count) = (R::from_f64(0.0), one, 0u32);
+    let (mut s, mut h, mut grow, mut count) = (zero, one, R::from_f64(2.0), 0u32);
     while s < one {
         emit(s);
         count += 1;
         let rest = one - s;
-        let two_h = h + h;
-        let mut step = if two_h < rest { two_h } else { rest };
+        let first = h * grow;
+        let mut step = if first * finish < rest { first } else { rest };
         let mut shrinks = 0;
-        loop {
+        let tested = loop {
             if step <= hw || shrinks == MAX_SHRINKS {
                 // The uniform step is certified for any sub-interval of the piece.
                 step = if hw < rest { hw } else { rest };
-                break;
+                grow = R::from_f64(2.0);
+                break false;
             }
-            restrict(q, s, s + step, scratch);
-            if segment_within(scratch, tol) {
-                break;
+            let t = if step == rest { one } else { s + step };
+            let bound = sub.bound(s, t, step);
+            if bound <= tol {
+                let g = if bound > zero {
+                    (tol / bound).sqrt()
+                } else {
+                    max_grow
+                };
+                grow = if g < max_grow { g } else { max_grow };
+                break true;
             }
-            step = step * shrink;
+            // `f > least` is false for NaN: a NaN bound shortens by `least`.
+            let f = (tol / bound).sqrt();
+            let f = if f > least { f } else { least };
+            step = step * if f < most { f } else { most };
             shrinks += 1;
-        }
+        };
         s = if step == rest { one } else { s + step };
+        sub.moved(s, tested);
         h = step;
     }
-    (count, capped)
+    count
 }
 
 /// The vertex `(x, y, z, t)` at local parameter `s` of the piece `q`, as the kernel writes
@@ -266,7 +428,11 @@ pub fn point_at<R: Real>(q: &[V4<R>], s: R, t: R) -> V4<R> {
             b[k] = lerp(b[k], b[k + 1], s);
         }
     }
-    [b[0][0] / b[0][3], b[0][1] / b[0][3], b[0][2] / b[0][3], t]
+    if is_polynomial(q) {
+        [b[0][0], b[0][1], b[0][2], t]
+    } else {
+        [b[0][0] / b[0][3], b[0][1] / b[0][3], b[0][2] / b[0][3], t]
+    }
 }
 
 /// How far a vertex computed in precision `R` may be from where the f64 curve is, plus how
@@ -414,4 +580,38 @@ pub fn max_deviation(curve: &Curve, params: &[f64], points: &[DVec3]) -> f64 {
         worst = worst.max(best).max(dist(0.5 * (lo + hi)));
     }
     worst
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The closed form of a cubic's sub-curve bound is the bound of its restriction.
+    #[test]
+    fn cubic_closed_form_is_the_restricted_bound() {
+        let mut seed = 5u64;
+        let mut next = || {
+            seed = seed
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (seed >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let mut scratch = Vec::new();
+        for _ in 0..2000 {
+            let q: Vec<V4<f64>> = (0..4)
+                .map(|_| [next() * 2.0 - 1.0, next() * 2.0 - 1.0, next() - 0.5, 1.0])
+                .collect();
+            let (a, b) = (next(), next());
+            let (s, t) = if a < b { (a, b) } else { (b, a) };
+            let mut cubic = Cubic::new(&q);
+            cubic.moved(s, false);
+            let closed = cubic.bound(s, t, t - s);
+            restrict(&q, s, t, &mut scratch);
+            let restricted = deviation_bound(&scratch, true);
+            assert!(
+                (closed - restricted).abs() <= 1e-9 * restricted.max(1e-3),
+                "{closed} vs {restricted} on [{s}, {t}]"
+            );
+        }
+    }
 }

@@ -126,13 +126,14 @@ fn uniform_kernels() -> impl Iterator<Item = &'static ShaderModuleInfo> {
     kernels().filter(|m| m.source == "shaders/bezier.comp" || m.source == "shaders/bspline.comp")
 }
 
-/// Kernels that read curve records: the uniform ones and the adaptive one.
+/// Kernels that read curve records: the uniform ones and the adaptive ones.
 fn record_kernels() -> impl Iterator<Item = &'static ShaderModuleInfo> {
     kernels().filter(|m| {
         [
             "shaders/bezier.comp",
             "shaders/bspline.comp",
             "shaders/adaptive.comp",
+            "shaders/adaptive_cubic.comp",
         ]
         .contains(&m.source)
     })
@@ -145,6 +146,7 @@ fn dispatch_kernels() -> impl Iterator<Item = &'static ShaderModuleInfo> {
             "shaders/bezier.comp",
             "shaders/bspline.comp",
             "shaders/adaptive.comp",
+            "shaders/adaptive_cubic.comp",
             "shaders/scan.comp",
         ]
         .contains(&m.source)
@@ -210,8 +212,8 @@ fn curve_record_matches_rust() {
     let rust = curve_record_fields();
     assert_eq!(
         record_kernels().count(),
-        6,
-        "bezier, bspline, adaptive in f32 and f64"
+        8,
+        "bezier, bspline, adaptive, adaptive_cubic in f32 and f64"
     );
     for module in record_kernels() {
         assert_layout(module, "CurveRecord", size_of::<CurveRecord>(), &rust);
@@ -352,7 +354,12 @@ fn spec_constant_ids_match_the_interface() {
 #[test]
 fn adaptive_and_scan_bindings() {
     use BindingKind::{StorageReadOnly, StorageReadWrite};
-    for module in [&shaders::ADAPTIVE_F32, &shaders::ADAPTIVE_F64] {
+    for module in [
+        &shaders::ADAPTIVE_F32,
+        &shaders::ADAPTIVE_F64,
+        &shaders::ADAPTIVE_CUBIC_F32,
+        &shaders::ADAPTIVE_CUBIC_F64,
+    ] {
         for (binding, kind) in [
             (0, StorageReadOnly),
             (1, StorageReadOnly),

@@ -102,10 +102,10 @@ struct AdaptiveBatch<R> {
     controls: Vec<[R; 4]>,
     knots: Vec<R>,
     tolerances: Vec<R>,
-    /// (record, piece) per work item, grouped by degree.
+    /// (record, piece) per work item, grouped by degree and kernel.
     pieces: Vec<[u32; 2]>,
-    /// (degree, first work item, work items).
-    groups: Vec<(u32, u32, u32)>,
+    /// (degree, polynomial cubic: the `adaptive_cubic` kernel, first work item, work items).
+    groups: Vec<(u32, bool, u32, u32)>,
     slots: u64,
     dims: Vec<u8>,
 }
@@ -216,12 +216,11 @@ fn pack_adaptive<R: Real>(
             }))
         }
     };
+    // Work items keyed by (degree, polynomial cubic), each group one dispatch.
+    let mut items: Vec<((u32, bool), [u32; 2])> = Vec::new();
     for (rec_index, &i) in order.iter().enumerate() {
         let pw = &split_pieces[i];
         let n = degree_of(i) as u32;
-        if b.groups.last().is_none_or(|g| g.0 != n) {
-            b.groups.push((n, b.pieces.len() as u32, 0));
-        }
         let knots: Vec<R> = pw
             .breaks
             .iter()
@@ -245,7 +244,8 @@ fn pack_adaptive<R: Real>(
             flags: 0,
             curve: i as u32,
         };
-        for q in &pw.pieces {
+        for (p, q) in pw.pieces.iter().enumerate() {
+            let first = b.controls.len();
             for h in q {
                 let a = h.to_array();
                 b.controls.push([
@@ -255,13 +255,20 @@ fn pack_adaptive<R: Real>(
                     conv(a[3], i, "weight")?,
                 ]);
             }
+            // As walk_piece decides, in the kernel's precision.
+            let cubic = n == 3 && crate::adaptive::is_polynomial(&b.controls[first..]);
+            items.push(((n, cubic), [rec_index as u32, p as u32]));
         }
         b.knots.extend(knots);
-        for p in 0..pw.pieces.len() as u32 {
-            b.pieces.push([rec_index as u32, p]);
+    }
+    items.sort_by_key(|&(key, _)| key);
+    for (key, item) in items {
+        if b.groups.last().is_none_or(|g| (g.0, g.1) != key) {
+            b.groups.push((key.0, key.1, b.pieces.len() as u32, 0));
         }
+        b.pieces.push(item);
         let g = b.groups.last_mut().expect("group pushed above");
-        g.2 = b.pieces.len() as u32 - g.1;
+        g.3 = b.pieces.len() as u32 - g.2;
     }
     if b.controls.len() as u64 > u32::MAX as u64 {
         return Err(GpuError::Pack(PackError::TooLarge {
@@ -279,7 +286,7 @@ fn pack_adaptive<R: Real>(
 pub fn emit_cpu<R: Real>(curves: &[Curve], tolerance: &Tolerance) -> GpuResult<Vec<[R; 4]>> {
     let batch = pack_adaptive::<R>(curves, tolerance)?;
     let mut degree = vec![0u32; batch.records.len()];
-    for &(n, first, count) in &batch.groups {
+    for &(n, _, first, count) in &batch.groups {
         for item in &batch.pieces[first as usize..(first + count) as usize] {
             degree[item[0] as usize] = n;
         }
@@ -328,32 +335,37 @@ fn descriptor_set(
     kernel.storage_set(ctx, pool, &ranges)
 }
 
-/// Records one dispatch per degree group, each with its pipeline of the pass.
+/// One group's dispatch of one pass: its parameters, pipeline, layout, set and workgroup
+/// size.
+type GroupDispatch = (
+    DispatchParams,
+    vk::Pipeline,
+    vk::PipelineLayout,
+    vk::DescriptorSet,
+    u64,
+);
+
+/// Records one dispatch per group, each with its kernel's pipeline of the pass.
 ///
 /// # Safety
 /// `cmd` must be recording, and every handle must live until its submission finished.
-#[allow(clippy::too_many_arguments)] // the handles of one dispatch sequence
 unsafe fn record_groups(
     ctx: &super::GpuContext,
     cmd: vk::CommandBuffer,
-    groups: &[(u32, DispatchParams)],
-    pipes: &[vk::Pipeline],
-    layout: vk::PipelineLayout,
-    set: vk::DescriptorSet,
-    local: u64,
+    groups: &[GroupDispatch],
     max_x: u64,
 ) {
-    for ((_, params), pipe) in groups.iter().zip(pipes) {
+    for (params, pipe, layout, set, local) in groups {
         // SAFETY: guaranteed by the caller.
         unsafe {
             record_dispatch(
                 ctx,
                 cmd,
                 *pipe,
-                layout,
-                set,
+                *layout,
+                *set,
                 params,
-                grid(params.record_count as u64, local, max_x),
+                grid(params.record_count as u64, *local, max_x),
             )
         };
     }
@@ -559,7 +571,7 @@ pub fn tessellate(
             tess,
             curves,
             options,
-            &shaders::ADAPTIVE_F32,
+            [&shaders::ADAPTIVE_F32, &shaders::ADAPTIVE_CUBIC_F32],
             &shaders::SCAN_F32,
         ),
         Precision::F64 => {
@@ -573,7 +585,7 @@ pub fn tessellate(
                 tess,
                 curves,
                 options,
-                &shaders::ADAPTIVE_F64,
+                [&shaders::ADAPTIVE_F64, &shaders::ADAPTIVE_CUBIC_F64],
                 &shaders::SCAN_F32,
             )
         }
@@ -584,7 +596,7 @@ fn run<R: Real>(
     tess: &mut Tessellator,
     curves: &[Curve],
     options: &AdaptiveOptions,
-    adaptive: &'static shaders::ShaderModuleInfo,
+    kernels: [&'static shaders::ShaderModuleInfo; 2],
     scan: &'static shaders::ShaderModuleInfo,
 ) -> GpuResult<AdaptiveOutput> {
     if curves.is_empty() {
@@ -685,12 +697,13 @@ fn run<R: Real>(
 
     let result = (|| -> GpuResult<AdaptiveOutput> {
         // Pipelines and descriptor sets for both submissions.
-        let groups: Vec<(u32, DispatchParams)> = batch
+        let groups: Vec<(u32, bool, DispatchParams)> = batch
             .groups
             .iter()
-            .map(|&(degree, first, count)| {
+            .map(|&(degree, cubic, first, count)| {
                 (
                     degree,
+                    cubic,
                     DispatchParams {
                         first_record: first,
                         record_count: count,
@@ -699,7 +712,8 @@ fn run<R: Real>(
                 )
             })
             .collect();
-        let sets_needed = (level_sizes.len() as u32) * 2 + 2;
+        // Scan steps, and a counting and an emitting set for each adaptive kernel.
+        let sets_needed = (level_sizes.len() as u32) * 2 + 4;
         let sizes = [vk::DescriptorPoolSize {
             ty: vk::DescriptorType::STORAGE_BUFFER,
             descriptor_count: sets_needed * 10,
@@ -729,21 +743,6 @@ fn run<R: Real>(
                 let add_pipe = kernel.pipeline(&ctx, 0, Mapping::PerCurve, 1)?;
                 scan_steps.push((set, scan_pipe, add_pipe, kernel.layout, size));
             }
-            let adaptive_layout;
-            let mut count_pipes = Vec::new();
-            let mut emit_pipes = Vec::new();
-            {
-                let kernel = tess.kernel_for(adaptive)?;
-                adaptive_layout = (
-                    kernel.layout,
-                    kernel.set_layout,
-                    kernel.info.workgroup_size[0] as u64,
-                );
-                for (degree, _) in &groups {
-                    count_pipes.push(kernel.pipeline(&ctx, *degree, Mapping::PerCurve, 0)?);
-                    emit_pipes.push(kernel.pipeline(&ctx, *degree, Mapping::PerCurve, 1)?);
-                }
-            }
             let max_x = info.max_compute_work_group_count[0] as u64;
             // Bindings 0–9: the inputs and counts, positions and draws (placeholders in the
             // counting pass), the clamp flags and the piece table.
@@ -758,27 +757,38 @@ fn run<R: Real>(
                     ])
                     .collect()
             };
-            let count_set = {
-                let kernel = tess.kernel_for(adaptive)?;
-                let list = bindings([(spare.buffer, 16), (spare.buffer, 16)]);
-                descriptor_set(&ctx, pool, kernel, &list)?
+            // Each group's dispatch of `pass`, with the kernel's set from `sets` (generic,
+            // cubic).
+            let dispatches = |tess: &mut Tessellator,
+                              pass: u32,
+                              sets: [vk::DescriptorSet; 2]|
+             -> GpuResult<Vec<GroupDispatch>> {
+                let mut out = Vec::new();
+                for &(degree, cubic, params) in &groups {
+                    let kernel = tess.kernel_for(kernels[cubic as usize])?;
+                    let pipe = kernel.pipeline(&ctx, degree, Mapping::PerCurve, pass)?;
+                    let local = kernel.info.workgroup_size[0] as u64;
+                    out.push((params, pipe, kernel.layout, sets[cubic as usize], local));
+                }
+                Ok(out)
             };
+            let sets_for = |tess: &mut Tessellator,
+                            outputs: [(vk::Buffer, u64); 2]|
+             -> GpuResult<[vk::DescriptorSet; 2]> {
+                let list = bindings(outputs);
+                let generic = descriptor_set(&ctx, pool, tess.kernel_for(kernels[0])?, &list)?;
+                let cubic = descriptor_set(&ctx, pool, tess.kernel_for(kernels[1])?, &list)?;
+                Ok([generic, cubic])
+            };
+            let count_sets = sets_for(tess, [(spare.buffer, 16), (spare.buffer, 16)])?;
+            let count_groups = dispatches(tess, 0, count_sets)?;
 
             // Submission 1: count, copy counts to firsts, scan down and up.
             let count_seconds = submitter.run(&ctx, |cmd| {
                 let device = ctx.device();
                 // SAFETY: `cmd` is recording; every handle lives until the wait in `run`.
                 unsafe {
-                    record_groups(
-                        &ctx,
-                        cmd,
-                        &groups,
-                        &count_pipes,
-                        adaptive_layout.0,
-                        count_set,
-                        adaptive_layout.2,
-                        max_x,
-                    );
+                    record_groups(&ctx, cmd, &count_groups, max_x);
                     barrier(&ctx, cmd);
                     device.cmd_copy_buffer(
                         cmd,
@@ -898,28 +908,19 @@ fn run<R: Real>(
                 MemoryLocation::GpuToCpu,
             )?;
             let emitted = (|| -> GpuResult<AdaptiveOutput> {
-                let emit_set = {
-                    let kernel = tess.kernel_for(adaptive)?;
-                    let list = bindings([
+                let emit_sets = sets_for(
+                    tess,
+                    [
                         (positions.buffer, positions.size),
                         (draws.buffer, draws.size),
-                    ]);
-                    descriptor_set(&ctx, pool, kernel, &list)?
-                };
+                    ],
+                )?;
+                let emit_groups = dispatches(tess, 1, emit_sets)?;
                 let emit_seconds = submitter.run(&ctx, |cmd| {
                     let device = ctx.device();
                     // SAFETY: as for the first submission.
                     unsafe {
-                        record_groups(
-                            &ctx,
-                            cmd,
-                            &groups,
-                            &emit_pipes,
-                            adaptive_layout.0,
-                            emit_set,
-                            adaptive_layout.2,
-                            max_x,
-                        );
+                        record_groups(&ctx, cmd, &emit_groups, max_x);
                         super::memory::memory_barrier(
                             device,
                             cmd,

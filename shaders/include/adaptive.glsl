@@ -1,0 +1,395 @@
+// The adaptive kernels' shared body: shaders/adaptive.comp (any degree and weights,
+// private arrays) and shaders/adaptive_cubic.comp (polynomial cubics in named variables)
+// define ADAPTIVE_CUBIC and include it. See adaptive.comp for the algorithm.
+#include "interface.glsl"
+
+layout(local_size_x = 64, local_size_y = 1, local_size_z = 1) in;
+
+layout(set = 0, binding = 0, std430) readonly buffer Records { CurveRecord records[]; };
+layout(set = 0, binding = 1, std430) readonly buffer Controls { VEC4 controls[]; };
+layout(set = 0, binding = 2, std430) readonly buffer Knots { REAL knots[]; };
+// Tolerance of each curve (input order), less the rounding margin.
+layout(set = 0, binding = 3, std430) readonly buffer Tolerances { REAL tolerances[]; };
+// Vertex count of each piece slot (curves in input order, their pieces in order; the last
+// piece counts the curve's end point); PASS 0 writes it. Records hold their first slot in
+// `sample_offset`.
+layout(set = 0, binding = 4, std430) buffer Counts { uint counts[]; };
+// First vertex of each piece slot: the exclusive scan of counts.
+layout(set = 0, binding = 5, std430) buffer Firsts { uint firsts[]; };
+// (x, y, z, t) per vertex; PASS 1 writes it.
+layout(set = 0, binding = 6, std430) buffer Positions { VEC4 positions[]; };
+// VkDrawIndirectCommand per curve: vertexCount, instanceCount, firstVertex, firstInstance.
+layout(set = 0, binding = 7, std430) buffer Draws { uvec4 draws[]; };
+// Per curve: 2 when a piece hit the segment cap, 3 when a walk ended early (device limit).
+layout(set = 0, binding = 8, std430) buffer Clamped { uint clamped[]; };
+// The dispatch's work items: (record, piece) per invocation.
+layout(set = 0, binding = 9, std430) readonly buffer Pieces { uvec2 pieces[]; };
+
+layout(push_constant) uniform Push { DispatchParams params; };
+
+const uint MAX_POINTS = 32u;
+const uint MAX_SEGMENTS_PER_PIECE = 1048576u;
+const uint MAX_SHRINKS = 8u;
+// adaptive::{MAX_GROW, SHRINK_RANGE, FINISH} (exact binary fractions, the same in f32/f64).
+const REAL MAX_GROW = REAL(4.0);
+const REAL LEAST_SHRINK = REAL(0.5);
+const REAL MOST_SHRINK = REAL(0.875);
+const REAL FINISH = REAL(1.5);
+
+#ifdef CURVETESS_F64
+#define VEC3 dvec3
+#else
+#define VEC3 vec3
+#endif
+
+#if !ADAPTIVE_CUBIC
+// The counting and the emitting pass are separate pipelines and must take the same steps:
+// everything the walk decides on is `precise` (no fused multiply-adds the compiler might
+// use in one pipeline and not the other), which also makes it match the CPU counterpart.
+VEC4 q[MAX_POINTS];
+VEC4 sub[MAX_POINTS];
+VEC4 work[MAX_POINTS];
+
+REAL norm3(VEC4 v) {
+    precise REAL sq = v.x * v.x + v.y * v.y + v.z * v.z;
+    return sqrt(sq);
+}
+
+// sub = q restricted to [s0, s1] (two de Casteljau subdivisions), as adaptive::restrict.
+void restrict_piece(REAL s0, REAL s1) {
+    for (uint k = 0u; k <= DEGREE; k++) {
+        sub[k] = q[k];
+    }
+    if (s1 < REAL(1.0)) {
+        for (uint k = 0u; k <= DEGREE; k++) {
+            work[k] = sub[k];
+        }
+        for (uint len = DEGREE; len > 0u; len--) {
+            for (uint k = 0u; k < len; k++) {
+                precise VEC4 m = mix(work[k], work[k + 1u], s1);
+                work[k] = m;
+            }
+            sub[DEGREE + 1u - len] = work[0];
+        }
+    }
+    if (s0 > REAL(0.0)) {
+        precise REAL u = s0 / s1;
+        for (uint k = 0u; k <= DEGREE; k++) {
+            work[k] = sub[k];
+        }
+        VEC4 last = work[DEGREE];
+        for (uint len = DEGREE; len > 0u; len--) {
+            for (uint k = 0u; k < len; k++) {
+                precise VEC4 m = mix(work[k], work[k + 1u], u);
+                work[k] = m;
+            }
+            sub[len - 1u] = work[len - 1u];
+        }
+        sub[DEGREE] = last;
+    }
+}
+
+// adaptive::deviation_bound of sub[0..=DEGREE] (sharp) or q (not sharp).
+REAL deviation_bound(bool use_sub, bool sharp) {
+    if (DEGREE < 2u) {
+        return REAL(0.0);
+    }
+    for (uint k = 0u; k <= DEGREE; k++) {
+        work[k] = use_sub ? sub[k] : q[k];
+    }
+    precise REAL factor = REAL(DEGREE * (DEGREE - 1u)) / REAL(8.0);
+    bool polynomial = true;
+    for (uint k = 0u; k <= DEGREE; k++) {
+        polynomial = polynomial && work[k].w == REAL(1.0);
+    }
+    if (polynomial) {
+        VEC4 chord = work[DEGREE] - work[0];
+        chord.w = REAL(0.0);
+        precise REAL len = norm3(chord);
+        bool advancing = sharp && len > REAL(0.0);
+        for (uint k = 0u; k < DEGREE; k++) {
+            VEC4 d = work[k + 1u] - work[k];
+            precise REAL dot_c = d.x * chord.x + d.y * chord.y + d.z * chord.z;
+            advancing = advancing && dot_c >= REAL(0.0);
+        }
+        precise REAL m = REAL(0.0);
+        for (uint k = 0u; k < DEGREE - 1u; k++) {
+            precise VEC4 d = work[k + 2u] - work[k + 1u] * REAL(2.0) + work[k];
+            precise REAL v;
+            if (advancing) {
+                precise REAL along = (d.x * chord.x + d.y * chord.y + d.z * chord.z) / (len * len);
+                v = norm3(d - chord * along);
+            } else {
+                v = norm3(d);
+            }
+            m = max(m, v);
+        }
+        precise REAL polynomial_bound = factor * m;
+        return polynomial_bound;
+    }
+    precise VEC4 c = VEC4(work[0].xyz / work[0].w, REAL(0.0));
+    for (uint k = 0u; k <= DEGREE; k++) {
+        precise VEC4 centred = VEC4(work[k].xyz - c.xyz * work[k].w, work[k].w);
+        work[k] = centred;
+    }
+    precise REAL mp = REAL(0.0), mw = REAL(0.0), r = REAL(0.0), wmin = work[0].w;
+    for (uint k = 0u; k < DEGREE - 1u; k++) {
+        precise VEC4 d = work[k + 2u] - work[k + 1u] * REAL(2.0) + work[k];
+        mp = max(mp, norm3(d));
+        mw = max(mw, abs(d.w));
+    }
+    for (uint k = 0u; k <= DEGREE; k++) {
+        r = max(r, norm3(VEC4(work[k].xyz / work[k].w, REAL(0.0))));
+        wmin = min(wmin, work[k].w);
+    }
+    precise REAL rational_bound = factor * (mp + r * mw) / wmin;
+    return rational_bound;
+}
+
+#endif
+
+#if ADAPTIVE_CUBIC
+// A polynomial cubic in closed form, in named variables (lavapipe turns private arrays
+// indexed by loop counters into per-lane gathers and scatters): adaptive::Cubic. The
+// control points, their first differences d1_k and second differences d2_k, and
+// H = p'/3, D = p''/6 at the walk's position (start) and at the last trial's end (end).
+VEC3 c0, c1, c2, c3;
+VEC3 d1_0, d1_1, d1_2, d2_0, d2_1;
+VEC3 h_start, d_start, h_end, d_end;
+
+VEC3 lerp3(VEC3 a, VEC3 b, REAL s) {
+    precise REAL one_minus = REAL(1.0) - s;
+    precise VEC3 r = a * one_minus + b * s;
+    return r;
+}
+
+REAL dot3(VEC3 a, VEC3 b) {
+    precise REAL d = a.x * b.x + a.y * b.y + a.z * b.z;
+    return d;
+}
+
+REAL length3(VEC3 a) {
+    precise REAL sq = a.x * a.x + a.y * a.y + a.z * a.z;
+    return sqrt(sq);
+}
+
+void cubic_load(uint first) {
+    c0 = controls[first].xyz;
+    c1 = controls[first + 1u].xyz;
+    c2 = controls[first + 2u].xyz;
+    c3 = controls[first + 3u].xyz;
+    precise VEC3 a = c1 - c0, b = c2 - c1, c = c3 - c2;
+    d1_0 = a;
+    d1_1 = b;
+    d1_2 = c;
+    precise VEC3 e = d1_1 - d1_0, f = d1_2 - d1_1;
+    d2_0 = e;
+    d2_1 = f;
+}
+
+// (H, D) at t into (h_end, d_end).
+void cubic_end(REAL t) {
+    precise VEC3 h = lerp3(lerp3(d1_0, d1_1, t), lerp3(d1_1, d1_2, t), t);
+    precise VEC3 d = lerp3(d2_0, d2_1, t);
+    h_end = h;
+    d_end = d;
+}
+
+// deviation_bound(q, false) of the cubic, as the generic function computes it.
+REAL cubic_uniform_bound() {
+    precise VEC3 a = c2 - c1 * REAL(2.0) + c0;
+    precise VEC3 b = c3 - c2 * REAL(2.0) + c1;
+    precise REAL m = max(max(REAL(0.0), length3(a)), length3(b));
+    precise REAL bound = REAL(0.75) * m;
+    return bound;
+}
+
+// The sharp bound of the cubic restricted to [s, t], h = t - s (Cubic::bound).
+REAL cubic_bound(REAL t, REAL h) {
+    cubic_end(t);
+    precise VEC3 mid = h_start + d_start * h;
+    precise VEC3 chord = h_start + mid + h_end;
+    precise REAL len2 = dot3(chord, chord);
+    bool advancing = len2 > REAL(0.0) && dot3(h_start, chord) >= REAL(0.0)
+        && dot3(mid, chord) >= REAL(0.0) && dot3(h_end, chord) >= REAL(0.0);
+    precise REAL va, vb;
+    if (advancing) {
+        precise REAL along_a = dot3(d_start, chord) / len2;
+        precise REAL along_b = dot3(d_end, chord) / len2;
+        va = length3(d_start - chord * along_a);
+        vb = length3(d_end - chord * along_b);
+    } else {
+        va = length3(d_start);
+        vb = length3(d_end);
+    }
+    precise REAL m = vb > va ? vb : va;
+    precise REAL bound = REAL(0.75) * (h * h) * m;
+    return bound;
+}
+
+// de Casteljau of the cubic at s (polynomial: no division).
+VEC3 cubic_point(REAL s) {
+    precise VEC3 a = lerp3(c0, c1, s), b = lerp3(c1, c2, s), c = lerp3(c2, c3, s);
+    precise VEC3 d = lerp3(a, b, s), e = lerp3(b, c, s);
+    precise VEC3 p = lerp3(d, e, s);
+    return p;
+}
+
+#endif
+
+// The global parameter of local s in piece `piece` of `rec`.
+REAL global_param(CurveRecord rec, uint piece, REAL s) {
+    REAL t0 = knots[rec.first_knot + piece];
+    REAL t1 = knots[rec.first_knot + piece + 1u];
+    return s == REAL(0.0) ? t0 : t0 + (t1 - t0) * s;
+}
+
+// de Casteljau of the piece at s, projected (adaptive::point_at).
+VEC4 point_at(REAL s, REAL t) {
+#if ADAPTIVE_CUBIC
+    return VEC4(cubic_point(s), t);
+#else
+    bool polynomial = true;
+    for (uint k = 0u; k <= DEGREE; k++) {
+        polynomial = polynomial && q[k].w == REAL(1.0);
+    }
+    precise VEC4 b[MAX_POINTS];
+    for (uint k = 0u; k <= DEGREE; k++) {
+        b[k] = q[k];
+    }
+    for (uint len = DEGREE; len > 0u; len--) {
+        for (uint k = 0u; k < len; k++) {
+            precise VEC4 m = mix(b[k], b[k + 1u], s);
+            b[k] = m;
+        }
+    }
+    return polynomial ? VEC4(b[0].xyz, t) : VEC4(b[0].xyz / b[0].w, t);
+#endif
+}
+
+void load_piece(CurveRecord rec, uint piece) {
+#if ADAPTIVE_CUBIC
+    cubic_load(rec.first_control + piece * 4u);
+#else
+    uint first = rec.first_control + piece * (DEGREE + 1u);
+    for (uint k = 0u; k <= DEGREE; k++) {
+        q[k] = controls[first + k];
+    }
+#endif
+}
+
+// adaptive::walk_piece and walk: counts the segments of the loaded piece and, when
+// `emit`, writes the start of every segment from vertex `v`. Returns the count; sets
+// `capped`. Trials are predicted from the bound's scaling; only passed trials or the
+// certified uniform step are taken.
+uint walk_piece(CurveRecord rec, uint piece, REAL tol, bool emit, uint v, uint limit, inout bool capped, inout bool incomplete) {
+#if ADAPTIVE_CUBIC
+    precise REAL bound0 = cubic_uniform_bound();
+#else
+    precise REAL bound0 = deviation_bound(false, false);
+#endif
+    precise REAL n = ceil(sqrt(bound0 / tol));
+    uint uniform_count;
+    if (!(n <= REAL(MAX_SEGMENTS_PER_PIECE))) {
+        uniform_count = MAX_SEGMENTS_PER_PIECE;
+        capped = true;
+    } else {
+        uniform_count = max(uint(n), 1u);
+    }
+    precise REAL hw = REAL(1.0) / REAL(uniform_count);
+    precise REAL s = REAL(0.0), h = REAL(1.0), grow = REAL(2.0);
+#if ADAPTIVE_CUBIC
+    cubic_end(REAL(0.0));
+    h_start = h_end;
+    d_start = d_end;
+#endif
+    uint count = 0u;
+    while (s < REAL(1.0)) {
+        // `limit` keeps the writes inside the curve's counted range even if the passes ever
+        // disagreed (they take the same steps: see `precise` above).
+        if (emit && v + count < limit) {
+            positions[v + count] = point_at(s, global_param(rec, piece, s));
+        }
+        count++;
+        precise REAL rest = REAL(1.0) - s;
+        precise REAL first = h * grow;
+        precise REAL step = first * FINISH < rest ? first : rest;
+        uint shrinks = 0u;
+        bool tested;
+        while (true) {
+            if (step <= hw || shrinks == MAX_SHRINKS) {
+                step = min(hw, rest);
+                grow = REAL(2.0);
+                tested = false;
+                break;
+            }
+            precise REAL t = step == rest ? REAL(1.0) : s + step;
+            precise REAL bound;
+#if ADAPTIVE_CUBIC
+            bound = cubic_bound(t, step);
+#else
+            restrict_piece(s, t);
+            bound = deviation_bound(true, true);
+#endif
+            if (bound <= tol) {
+                precise REAL g = bound > REAL(0.0) ? sqrt(tol / bound) : MAX_GROW;
+                grow = g < MAX_GROW ? g : MAX_GROW;
+                tested = true;
+                break;
+            }
+            // `f > LEAST_SHRINK` is false for NaN: a NaN bound shortens by LEAST_SHRINK.
+            precise REAL f = sqrt(tol / bound);
+            precise REAL f_low = f > LEAST_SHRINK ? f : LEAST_SHRINK;
+            precise REAL shrink = f_low < MOST_SHRINK ? f_low : MOST_SHRINK;
+            step = step * shrink;
+            shrinks++;
+        }
+        s = step == rest ? REAL(1.0) : s + step;
+#if ADAPTIVE_CUBIC
+        if (!tested) {
+            cubic_end(s);
+        }
+        h_start = h_end;
+        d_start = d_end;
+#endif
+        h = step;
+    }
+    // Only a loop the device ended leaves the walk short of the piece's end.
+    incomplete = incomplete || s < REAL(1.0);
+    return count;
+}
+
+void main() {
+    uint item = gl_GlobalInvocationID.x + gl_GlobalInvocationID.y * gl_NumWorkGroups.x * gl_WorkGroupSize.x;
+    if (item >= params.record_count) {
+        return;
+    }
+    uvec2 work_item = pieces[params.first_record + item];
+    CurveRecord rec = records[work_item.x];
+    uint piece = work_item.y;
+    uint slot = rec.sample_offset + piece;
+    bool last_piece = piece + 1u == rec.span_count;
+    REAL tol = tolerances[rec.curve];
+    bool capped = false;
+    bool incomplete = false;
+    load_piece(rec, piece);
+    if (PASS == 0u) {
+        uint count = walk_piece(rec, piece, tol, false, 0u, 0u, capped, incomplete);
+        counts[slot] = count + (last_piece ? 1u : 0u);
+    } else {
+        uint first = firsts[slot];
+        uint count = counts[slot];
+        uint limit = first + count - (last_piece ? 1u : 0u);
+        walk_piece(rec, piece, tol, true, first, limit, capped, incomplete);
+        if (last_piece) {
+            positions[first + count - 1u] = point_at(REAL(1.0), knots[rec.first_knot + rec.span_count]);
+            uint curve_first = firsts[rec.sample_offset];
+            draws[rec.curve] = uvec4(first + count - curve_first, 1u, curve_first, rec.curve);
+        }
+    }
+    if (incomplete) {
+        atomicMax(clamped[rec.curve], 3u);
+    } else if (capped) {
+        atomicMax(clamped[rec.curve], 2u);
+    }
+}
