@@ -509,13 +509,10 @@ impl Submitter {
                 .end_command_buffer(self.cmd)
                 .map_err(vk_error("vkEndCommandBuffer"))?;
             let cmds = [self.cmd];
-            device
-                .queue_submit(
-                    ctx.queue().0,
-                    &[vk::SubmitInfo::default().command_buffers(&cmds)],
-                    self.fence,
-                )
-                .map_err(vk_error("vkQueueSubmit"))?;
+            ctx.submit(
+                &[vk::SubmitInfo::default().command_buffers(&cmds)],
+                self.fence,
+            )?;
             device
                 .wait_for_fences(&[self.fence], true, u64::MAX)
                 .map_err(vk_error("vkWaitForFences"))?;

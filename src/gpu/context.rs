@@ -255,6 +255,10 @@ pub struct GpuContext {
     allocator: ManuallyDrop<Arc<Mutex<Allocator>>>,
     device: ash::Device,
     queue: vk::Queue,
+    /// Held for every submission to `queue` and every wait for the device to go idle:
+    /// Vulkan requires both to be externally synchronised, and one context may be used
+    /// from several threads.
+    queue_lock: Mutex<()>,
     queue_family: u32,
     physical_device: vk::PhysicalDevice,
     info: DeviceInfo,
@@ -412,6 +416,7 @@ impl GpuContext {
             instance,
             _entry: entry,
             owns_device: true,
+            queue_lock: Mutex::new(()),
         })
     }
 
@@ -457,6 +462,7 @@ impl GpuContext {
             instance: handles.instance,
             _entry: handles.entry,
             owns_device: false,
+            queue_lock: Mutex::new(()),
         })
     }
 
@@ -478,6 +484,30 @@ impl GpuContext {
     /// The compute queue and its family.
     pub fn queue(&self) -> (vk::Queue, u32) {
         (self.queue, self.queue_family)
+    }
+
+    /// Submits to the context's queue, serialised with every other submission and idle
+    /// wait made through this context. (A renderer that lent its queue must not submit to
+    /// it from another thread at the same time: Vulkan requires queue access to be
+    /// externally synchronised.)
+    ///
+    /// # Safety
+    /// The command buffers of `submits` must be fully recorded, and everything they use
+    /// must stay alive until `fence` (or a later wait) says they finished.
+    pub unsafe fn submit(&self, submits: &[vk::SubmitInfo<'_>], fence: vk::Fence) -> GpuResult<()> {
+        let _queue = self.queue_lock.lock().unwrap_or_else(|e| e.into_inner());
+        // SAFETY: the caller's contract; the lock gives the queue's external synchronisation.
+        unsafe { self.device.queue_submit(self.queue, submits, fence) }
+            .map_err(vk_error("vkQueueSubmit"))
+    }
+
+    /// Waits until the device is idle (errors are ignored: it is used before destroying
+    /// objects, where nothing else can be done), holding the queue lock as
+    /// vkDeviceWaitIdle requires.
+    pub fn wait_idle(&self) {
+        let _queue = self.queue_lock.lock().unwrap_or_else(|e| e.into_inner());
+        // SAFETY: a valid device; the lock synchronises the one queue this context uses.
+        let _ = unsafe { self.device.device_wait_idle() };
     }
 
     /// The memory allocator (shared with an embedding renderer when it lent one).

@@ -760,10 +760,7 @@ impl Tessellator {
                 .map_err(vk_error("vkEndCommandBuffer"))?;
             let cmds = [cmd];
             let submit = vk::SubmitInfo::default().command_buffers(&cmds);
-            let (queue, _) = ctx.queue();
-            device
-                .queue_submit(queue, &[submit], job.fence)
-                .map_err(vk_error("vkQueueSubmit"))?;
+            ctx.submit(&[submit], job.fence)?;
         }
         job.submitted = true;
         Ok(())
@@ -799,8 +796,8 @@ impl Drop for Tessellator {
         // SAFETY: jobs hold their own resources; pipelines are only used by command
         // buffers of jobs, which wait for their submissions when dropped, and jobs recorded
         // into a caller's command buffer must have completed (the contract of `record`).
+        self.ctx.wait_idle();
         unsafe {
-            let _ = self.ctx.device().device_wait_idle();
             for (_, mut k) in self.kernels.drain() {
                 k.destroy(&self.ctx);
             }

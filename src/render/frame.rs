@@ -497,7 +497,7 @@ impl Renderer {
         if result.is_err() {
             // SAFETY: waiting for the device makes any partial submission finish before
             // the frame's resources go.
-            let _ = unsafe { self.ctx.device().device_wait_idle() };
+            self.ctx.wait_idle();
         }
         // SAFETY: the frame's submission finished (draw waited for its fence) or never
         // happened, or the device is idle (above).
@@ -1081,7 +1081,6 @@ impl Renderer {
 
         // Record.
         let target = self.target.as_ref().expect("target made above");
-        let (queue, _) = ctx.queue();
         let queries = self.queries;
         let matrix = proj.matrix_f32();
         let viewport = [options.width as f32, options.height as f32];
@@ -1089,7 +1088,7 @@ impl Renderer {
         let bg = options.background.to_linear();
         let mut seg = Segments {
             device,
-            queue,
+            ctx: &ctx,
             fence: self.fence,
             pool: self.command_pool,
             buffers: &mut self.cmds,
@@ -1509,7 +1508,8 @@ impl Renderer {
 /// submitted and waited for before the next so that the host clock times the phases.
 struct Segments<'a> {
     device: &'a ash::Device,
-    queue: vk::Queue,
+    /// Submissions go through the context (it serialises access to the queue).
+    ctx: &'a GpuContext,
     fence: vk::Fence,
     pool: vk::CommandPool,
     buffers: &'a mut Vec<vk::CommandBuffer>,
@@ -1567,9 +1567,7 @@ impl Segments<'_> {
             self.device
                 .reset_fences(&[self.fence])
                 .map_err(vk_error("vkResetFences"))?;
-            self.device
-                .queue_submit(self.queue, &[submit], self.fence)
-                .map_err(vk_error("vkQueueSubmit"))?;
+            self.ctx.submit(&[submit], self.fence)?;
             self.device
                 .wait_for_fences(&[self.fence], true, u64::MAX)
                 .map_err(vk_error("vkWaitForFences"))?;
@@ -1609,8 +1607,8 @@ impl Drop for Renderer {
         let device = ctx.device();
         // SAFETY: after waiting for the device nothing uses the renderer's objects; the
         // tessellator (a field) is dropped after this and frees its own.
+        ctx.wait_idle();
         unsafe {
-            let _ = device.device_wait_idle();
             if let Some(mut t) = self.target.take() {
                 t.destroy(&ctx);
             }
