@@ -5,7 +5,7 @@
 //! It is the baseline a user would otherwise write, so it is made fast rather than
 //! literal: whole curves go to tasks of about [`TASK_VERTICES`] vertices; positions of
 //! (rational) Bézier pieces are evaluated with the piece held in locals across samples,
-//! polynomial pieces [`LANES`] samples at a time (vector instructions; AVX2 where the CPU
+//! pieces [`LANES`] samples at a time (vector instructions; AVX2 where the CPU
 //! has it), by a de Casteljau whose loops the compiler unrolls up to degree
 //! [`MAX_UNROLLED_DEGREE`]; outputs of [`STREAM_MIN_BYTES`] and more are written with
 //! non-temporal stores. Every value is computed with exactly the operations, in the same
@@ -255,11 +255,10 @@ pub const LANES: usize = 8;
 /// Positions of a piecewise (rational) Bézier curve of degree `N − 1`: the arithmetic of
 /// [`kernels::bezier_sample`] with the piece's data loaded once per piece.
 ///
-/// Polynomial pieces (every weight exactly 1) skip the weight: de Casteljau keeps it at
-/// exactly 1 (`(1 − s) + s` rounds to 1 for every s in [0, 1], in f32 and f64), so the
-/// projection divides by 1 and dropping both changes no bit. They are evaluated
-/// [`LANES`] samples at a time, coordinates apart, which the compiler turns into vector
-/// instructions.
+/// Samples are evaluated [`LANES`] at a time, coordinates apart, which the compiler turns
+/// into vector instructions. Polynomial pieces (every weight exactly 1) skip the weight:
+/// de Casteljau keeps it at exactly 1 (`(1 − s) + s` rounds to 1 for every s in [0, 1],
+/// in f32 and f64), so the projection divides by 1 and dropping both changes no bit.
 #[inline(always)]
 fn bezier_positions<R: Real, const N: usize>(
     batch: &PackedBatch<R>,
@@ -321,8 +320,7 @@ fn bezier_positions<R: Real, const N: usize>(
             i
         };
         let end = start + lanes;
-        if piece.polynomial
-            && end <= n
+        if end <= n
             && piece
                 .end
                 .is_none_or(|e| uniform_param(a, b, end - 1, n) < e)
@@ -331,7 +329,7 @@ fn bezier_positions<R: Real, const N: usize>(
                 .try_into()
                 .expect("a block of LANES slots");
             let q = table.map(|q| &q[start as usize..end as usize]);
-            let (mut xyz, mut ts) = polynomial_block(&piece, a, b, start, n, q);
+            let (mut xyz, mut ts) = bezier_block(&piece, a, b, start, n, q);
             if end == n {
                 // The last sample is exactly at the domain's end (uniform_param's branch).
                 let p = piece.eval(b);
@@ -389,11 +387,11 @@ impl<R: Real, const N: usize> Piece<R, N> {
     }
 }
 
-/// Samples `i .. i + LANES` of a polynomial piece, coordinate by coordinate, with the
+/// Samples `i .. i + LANES` of a piece, coordinate by coordinate, projected, with the
 /// parameters of [`uniform_param`] (from `fractions[l] = fl((i + l) / (n − 1))` where
 /// given) without its branch for the last sample (the caller redoes that one).
 #[inline(always)]
-fn polynomial_block<R: Real, const N: usize>(
+fn bezier_block<R: Real, const N: usize>(
     piece: &Piece<R, N>,
     a: R,
     b: R,
@@ -417,8 +415,11 @@ fn polynomial_block<R: Real, const N: usize>(
         std::array::from_fn(|l| (t[l] - piece.t0) / piece.h)
     };
     let one_minus: [R; LANES] = std::array::from_fn(|l| one - s[l]);
-    let mut xyz = [[R::from_f64(0.0); LANES]; 3];
-    for (c, coord) in xyz.iter_mut().enumerate() {
+    // Homogeneous coordinates; a polynomial piece's weight stays exactly 1 (see
+    // bezier_positions) and is left out.
+    let coords = if piece.polynomial { 3 } else { 4 };
+    let mut h = [[zero; LANES]; 4];
+    for (c, coord) in h.iter_mut().enumerate().take(coords) {
         let mut p: [[R; LANES]; N] = std::array::from_fn(|k| [piece.points[k][c]; LANES]);
         for level in (1..piece.len()).rev() {
             for k in 0..level {
@@ -428,6 +429,15 @@ fn polynomial_block<R: Real, const N: usize>(
             }
         }
         *coord = p[0];
+    }
+    let [x, y, z, w] = h;
+    let mut xyz = [x, y, z];
+    if !piece.polynomial {
+        for coord in &mut xyz {
+            for l in 0..LANES {
+                coord[l] = coord[l] / w[l];
+            }
+        }
     }
     (xyz, t)
 }
