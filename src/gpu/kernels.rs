@@ -264,7 +264,11 @@ fn find_span<R: Real>(
 
 /// The last non-empty span of a record (`l_last` of bspline.comp's per-curve loop): the
 /// span [`find_span`] gives at the end of the domain.
-fn last_nonempty_span<R: Real>(knot: &impl Fn(u32) -> R, rec: &CurveRecord, degree: u32) -> u32 {
+pub(crate) fn last_nonempty_span<R: Real>(
+    knot: &impl Fn(u32) -> R,
+    rec: &CurveRecord,
+    degree: u32,
+) -> u32 {
     let mut l = rec.span_count - 1;
     while l > degree && knot(l) == knot(l + 1) {
         l -= 1;
@@ -275,7 +279,7 @@ fn last_nonempty_span<R: Real>(knot: &impl Fn(u32) -> R, rec: &CurveRecord, degr
 /// The span search of bspline.comp's per-curve loop: forward from `l`, capped at `l_last`
 /// instead of stepping back at the end. For t below the end of the domain both searches
 /// stop at the first span with t < t_{l+1} (a non-empty one); at the end both give `l_last`.
-fn capped_span<R: Real>(knot: &impl Fn(u32) -> R, t: R, mut l: u32, l_last: u32) -> u32 {
+pub(crate) fn capped_span<R: Real>(knot: &impl Fn(u32) -> R, t: R, mut l: u32, l_last: u32) -> u32 {
     while l < l_last && t >= knot(l + 1) {
         l += 1;
     }
