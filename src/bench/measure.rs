@@ -241,6 +241,22 @@ fn xy(curve: &Curve) -> [(f64, f64); 4] {
     std::array::from_fn(|k| (p[k].x, p[k].y))
 }
 
+/// The curves' (x, y) as lyon's f32 cubics.
+fn lyon_cubics(curves: &[Curve]) -> Vec<lyon_geom::CubicBezierSegment<f32>> {
+    curves
+        .iter()
+        .map(|c| {
+            let [from, ctrl1, ctrl2, to] = xy(c).map(|(x, y)| lyon_geom::point(x as f32, y as f32));
+            lyon_geom::CubicBezierSegment {
+                from,
+                ctrl1,
+                ctrl2,
+                to,
+            }
+        })
+        .collect()
+}
+
 /// The peers' uniform samples as the reference's, in (x, y), for checking.
 pub type PeerPoints = Vec<[f64; 2]>;
 
@@ -280,19 +296,8 @@ pub fn bench_lyon_eval(
     samples: u32,
     runs: usize,
 ) -> Result<(Timing, PeerPoints), BenchError> {
-    use lyon_geom::{CubicBezierSegment, Point, point};
-    let cubics: Vec<CubicBezierSegment<f32>> = curves
-        .iter()
-        .map(|c| {
-            let [a, b, c, d] = xy(c).map(|(x, y)| point(x as f32, y as f32));
-            CubicBezierSegment {
-                from: a,
-                ctrl1: b,
-                ctrl2: c,
-                to: d,
-            }
-        })
-        .collect();
+    use lyon_geom::Point;
+    let cubics = lyon_cubics(curves);
     let n = samples as usize;
     let mut out = vec![Point::new(0.0f32, 0.0); cubics.len() * n];
     let (timing, ()) = repeat_within_budget(runs, || {
@@ -468,19 +473,8 @@ pub fn bench_lyon_flatten(
     tolerances: &[f64],
     runs: usize,
 ) -> Result<(Timing, Vec<usize>), BenchError> {
-    use lyon_geom::{CubicBezierSegment, Point, point};
-    let cubics: Vec<CubicBezierSegment<f32>> = curves
-        .iter()
-        .map(|c| {
-            let [a, b, c, d] = xy(c).map(|(x, y)| point(x as f32, y as f32));
-            CubicBezierSegment {
-                from: a,
-                ctrl1: b,
-                ctrl2: c,
-                to: d,
-            }
-        })
-        .collect();
+    use lyon_geom::Point;
+    let cubics = lyon_cubics(curves);
     let mut points: Vec<Point<f32>> = Vec::new();
     repeat_within_budget(runs, || {
         let mut counts = Vec::with_capacity(cubics.len());

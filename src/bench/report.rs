@@ -281,7 +281,7 @@ pub fn write_plots(
             .y_desc("vertices per second")
             .y_label_formatter(&|y| format!("{y:.0e}"))
             .x_label_formatter(&|x| {
-                if x.fract() == 0.0 && x.abs() < 1e5 {
+                if x.fract() == 0.0 && x.abs() < 1e7 {
                     format!("{x}")
                 } else {
                     format!("{x:e}")
