@@ -22,8 +22,12 @@ layout(set = 0, binding = 6, std430) buffer Positions { VEC4 positions[]; };
 layout(set = 0, binding = 7, std430) buffer Draws { uvec4 draws[]; };
 // Per curve: 2 when a piece hit the segment cap, 3 when a walk ended early (device limit).
 layout(set = 0, binding = 8, std430) buffer Clamped { uint clamped[]; };
-// The dispatch's work items: (record, piece) per invocation.
-layout(set = 0, binding = 9, std430) readonly buffer Pieces { uvec2 pieces[]; };
+// The dispatch's work items: (record, piece, first stored parameter, stored parameters it
+// may hold) per invocation.
+layout(set = 0, binding = 9, std430) readonly buffer Pieces { uvec4 pieces[]; };
+// The local parameter of every vertex but the first of each walk (the end of every segment
+// but the last), written by PASS 0 at the work item's range, read by PASS 1.
+layout(set = 0, binding = 10, std430) buffer SegmentEnds { REAL segment_ends[]; };
 
 layout(push_constant) uniform Push { DispatchParams params; };
 
@@ -237,11 +241,14 @@ VEC3 cubic_point(REAL s) {
 
 #endif
 
+// The global parameter of local s in a piece spanning [t0, t1].
+REAL piece_param(REAL t0, REAL t1, REAL s) {
+    return s == REAL(0.0) ? t0 : t0 + (t1 - t0) * s;
+}
+
 // The global parameter of local s in piece `piece` of `rec`.
 REAL global_param(CurveRecord rec, uint piece, REAL s) {
-    REAL t0 = knots[rec.first_knot + piece];
-    REAL t1 = knots[rec.first_knot + piece + 1u];
-    return s == REAL(0.0) ? t0 : t0 + (t1 - t0) * s;
+    return piece_param(knots[rec.first_knot + piece], knots[rec.first_knot + piece + 1u], s);
 }
 
 // de Casteljau of the piece at s, projected (adaptive::point_at).
@@ -279,10 +286,11 @@ void load_piece(CurveRecord rec, uint piece) {
 }
 
 // adaptive::walk_piece and walk: counts the segments of the loaded piece and, when
-// `emit`, writes the start of every segment from vertex `v`. Returns the count; sets
-// `capped`. Trials are predicted from the bound's scaling; only passed trials or the
-// certified uniform step are taken.
-uint walk_piece(CurveRecord rec, uint piece, REAL tol, bool emit, uint v, uint limit, inout bool capped, inout bool incomplete) {
+// `emit`, writes the start of every segment from vertex `v`; when `store`, writes the end
+// of every segment but the last to segment_ends[ends..] (at most `room` of them). Returns
+// the count; sets `capped`. Trials are predicted from the bound's scaling; only passed
+// trials or the certified uniform step are taken.
+uint walk_piece(CurveRecord rec, uint piece, REAL tol, bool emit, uint v, uint limit, bool store, uint ends, uint room, inout bool capped, inout bool incomplete) {
 #if ADAPTIVE_CUBIC
     precise REAL bound0 = cubic_uniform_bound();
 #else
@@ -345,6 +353,11 @@ uint walk_piece(CurveRecord rec, uint piece, REAL tol, bool emit, uint v, uint l
             shrinks++;
         }
         s = step == rest ? REAL(1.0) : s + step;
+        // `count - 1` segments end before this one: `room` bounds the writes, the count
+        // tells PASS 1 whether they all fit.
+        if (store && s < REAL(1.0) && count - 1u < room) {
+            segment_ends[ends + count - 1u] = s;
+        }
 #if ADAPTIVE_CUBIC
         if (!tested) {
             cubic_end(s);
@@ -364,9 +377,11 @@ void main() {
     if (item >= params.record_count) {
         return;
     }
-    uvec2 work_item = pieces[params.first_record + item];
+    uvec4 work_item = pieces[params.first_record + item];
     CurveRecord rec = records[work_item.x];
     uint piece = work_item.y;
+    uint ends = work_item.z;
+    uint room = work_item.w;
     uint slot = rec.sample_offset + piece;
     bool last_piece = piece + 1u == rec.span_count;
     REAL tol = tolerances[rec.curve];
@@ -374,13 +389,27 @@ void main() {
     bool incomplete = false;
     load_piece(rec, piece);
     if (PASS == 0u) {
-        uint count = walk_piece(rec, piece, tol, false, 0u, 0u, capped, incomplete);
+        uint count = walk_piece(rec, piece, tol, false, 0u, 0u, true, ends, room, capped, incomplete);
         counts[slot] = count + (last_piece ? 1u : 0u);
     } else {
         uint first = firsts[slot];
         uint count = counts[slot];
-        uint limit = first + count - (last_piece ? 1u : 0u);
-        walk_piece(rec, piece, tol, true, first, limit, capped, incomplete);
+        uint walked = count - (last_piece ? 1u : 0u);
+        uint limit = first + walked;
+        if (walked - 1u <= room) {
+            // The walk's vertices at the parameters PASS 0 stored: no second walk.
+            REAL t0 = knots[rec.first_knot + piece];
+            REAL t1 = knots[rec.first_knot + piece + 1u];
+            positions[first] = point_at(REAL(0.0), t0);
+            for (uint k = 1u; k < walked; k++) {
+                REAL s = segment_ends[ends + k - 1u];
+                positions[first + k] = point_at(s, piece_param(t0, t1, s));
+            }
+        } else {
+            // More segments than the room the host gave the piece: walk again (the same
+            // steps: see `precise` above).
+            walk_piece(rec, piece, tol, true, first, limit, false, 0u, 0u, capped, incomplete);
+        }
         if (last_piece) {
             positions[first + count - 1u] = point_at(REAL(1.0), knots[rec.first_knot + rec.span_count]);
             uint curve_first = firsts[rec.sample_offset];

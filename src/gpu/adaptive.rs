@@ -1,9 +1,13 @@
-//! Adaptive tessellation on the GPU: a counting pass per curve (`shaders/adaptive.comp`,
-//! PASS 0), a multi-level exclusive scan of the counts (`shaders/scan.comp`), the total
-//! read back so the output is allocated at its exact size (no fixed cap, nothing dropped),
-//! and an emitting pass (PASS 1) that writes exactly the counted vertices and one
+//! Adaptive tessellation on the GPU: a counting pass per piece (`shaders/adaptive.comp`,
+//! PASS 0) that walks the piece and stores the local parameter of each vertex in the
+//! piece's room (sized by the host from the piece's uniform count, the walk's most
+//! segments), a multi-level exclusive scan of the counts (`shaders/scan.comp`), the total
+//! read back so the output is at least its exact size (no fixed cap, nothing dropped), and
+//! an emitting pass (PASS 1) that evaluates exactly the counted vertices at the stored
+//! parameters (walking again only a piece whose walk outgrew its room) and writes one
 //! `VkDrawIndirectCommand` per curve, plus the draw count, so a renderer draws the result
-//! without reading counts back. The algorithm and its bounds are in [`crate::adaptive`],
+//! without reading counts back. Every buffer is kept in the [`Tessellator`] for the next
+//! call (`AdaptiveResources`). The algorithm and its bounds are in [`crate::adaptive`],
 //! whose walk is also this kernel's CPU counterpart.
 
 use super::batch::{MAX_BEZIER_DEGREE, PackError};
@@ -24,6 +28,7 @@ use ash::vk;
 use glam::DVec3;
 use glam::DVec4;
 use gpu_allocator::MemoryLocation;
+use std::sync::Arc;
 
 /// The tolerance, for all curves or one per curve (model units).
 #[derive(Clone, Debug, PartialEq)]
@@ -82,8 +87,11 @@ pub struct AdaptiveOutput {
     pub draws: Vec<DrawIndirect>,
     /// Curves whose tolerance is not guaranteed, and why.
     pub clamped: Vec<(usize, ClampReason)>,
-    /// GPU seconds of the counting pass with the scan, and of the emitting pass.
+    /// GPU seconds of the counting pass with the scan, and of the emitting pass (writing
+    /// the vertices and draws into the device buffers, as the uniform kernels' time).
     pub kernel_seconds: Option<(f64, f64)>,
+    /// GPU seconds of copying the vertices and draws to the host-visible buffer.
+    pub readback_seconds: Option<f64>,
 }
 
 /// Uniform segments a piece may need before it is split for the kernel: keeps a walk of
@@ -102,20 +110,53 @@ struct AdaptiveBatch<R> {
     controls: Vec<[R; 4]>,
     knots: Vec<R>,
     tolerances: Vec<R>,
-    /// (record, piece) per work item, grouped by degree and kernel.
-    pieces: Vec<[u32; 2]>,
+    /// (record, piece, first stored parameter, room for stored parameters) per work item,
+    /// grouped by degree and kernel.
+    pieces: Vec<[u32; 4]>,
+    /// Stored parameters of all work items (the sum of their rooms).
+    segment_ends: u64,
     /// (degree, polynomial cubic: the `adaptive_cubic` kernel, first work item, work items).
     groups: Vec<(u32, bool, u32, u32)>,
     slots: u64,
     dims: Vec<u8>,
 }
 
+/// How many parameters the counting pass may store for the emitting pass.
+#[derive(Clone, Copy, Debug)]
+struct Room {
+    /// In all (the storage-buffer range, in values of the precision).
+    budget: u64,
+    /// Per piece, below what its walk may need (to exercise the emitting pass's second
+    /// walk in tests).
+    most: u32,
+}
+
+impl Room {
+    const UNLIMITED: Room = Room {
+        budget: u32::MAX as u64,
+        most: u32::MAX,
+    };
+}
+
+/// The room for the stored parameters of a piece whose uniform count (in the kernel's
+/// precision, as the kernel computes it) is `uniform`: the walk takes at most `uniform`
+/// steps of at least the uniform step, one more for the rounding of the local parameter,
+/// and stores the end of all but its last segment. Pieces the host did not split below
+/// [`max_uniform_segments`] (capped ones) get no more than that bound's room; a walk
+/// outgrowing its room is walked again by the emitting pass.
+fn piece_room(uniform: u32, degree: usize) -> u32 {
+    uniform.min(max_uniform_segments(degree) as u32 + 1)
+}
+
 /// Converts every curve to Bézier pieces, subtracts the rounding margin from its tolerance,
 /// and splits pieces (exactly, by de Casteljau) whose uniform count exceeds
-/// [`max_uniform_segments`].
+/// [`max_uniform_segments`]; gives every piece its room for stored parameters
+/// ([`piece_room`]), consecutive in work-item order, as long as `room.budget` lasts (the
+/// pieces beyond it get none and are walked twice).
 fn pack_adaptive<R: Real>(
     curves: &[Curve],
     tolerance: &Tolerance,
+    room: Room,
 ) -> Result<AdaptiveBatch<R>, GpuError> {
     let mut order: Vec<usize> = (0..curves.len()).collect();
     let converted: Vec<PiecewiseBezier<DVec4>> =
@@ -136,6 +177,7 @@ fn pack_adaptive<R: Real>(
         knots: Vec::new(),
         tolerances: vec![R::from_f64(0.0); curves.len()],
         pieces: Vec::new(),
+        segment_ends: 0,
         groups: Vec::new(),
         slots: 0,
         dims: curves.iter().map(|c| c.dim() as u8).collect(),
@@ -217,7 +259,7 @@ fn pack_adaptive<R: Real>(
         }
     };
     // Work items keyed by (degree, polynomial cubic), each group one dispatch.
-    let mut items: Vec<((u32, bool), [u32; 2])> = Vec::new();
+    let mut items: Vec<((u32, bool), [u32; 4])> = Vec::new();
     for (rec_index, &i) in order.iter().enumerate() {
         let pw = &split_pieces[i];
         let n = degree_of(i) as u32;
@@ -257,12 +299,20 @@ fn pack_adaptive<R: Real>(
             }
             // As walk_piece decides, in the kernel's precision.
             let cubic = n == 3 && crate::adaptive::is_polynomial(&b.controls[first..]);
-            items.push(((n, cubic), [rec_index as u32, p as u32]));
+            let (uniform, _) =
+                crate::adaptive::uniform_segments(&b.controls[first..], b.tolerances[i]);
+            let piece_room = piece_room(uniform, n as usize).min(room.most);
+            items.push(((n, cubic), [rec_index as u32, p as u32, 0, piece_room]));
         }
         b.knots.extend(knots);
     }
     items.sort_by_key(|&(key, _)| key);
-    for (key, item) in items {
+    for (key, mut item) in items {
+        if b.segment_ends + item[3] as u64 > room.budget {
+            item[3] = 0;
+        }
+        item[2] = b.segment_ends as u32;
+        b.segment_ends += item[3] as u64;
         if b.groups.last().is_none_or(|g| (g.0, g.1) != key) {
             b.groups.push((key.0, key.1, b.pieces.len() as u32, 0));
         }
@@ -282,19 +332,39 @@ fn pack_adaptive<R: Real>(
 
 /// The CPU counterpart of both passes: the vertices `(x, y, z, t)` the kernel writes for
 /// `curves`, in the kernel's precision and output order, from the same packed batch and the
-/// same walk ([`crate::adaptive::walk_piece`]); the GPU must match it exactly.
+/// same walk ([`crate::adaptive::walk_piece`]); the GPU must match it exactly. As the
+/// kernel does, the counting walk stores the local parameter of every vertex but the first
+/// (at most the piece's room) and the emitting pass evaluates the vertices there, or walks
+/// again when the walk outgrew the room.
 pub fn emit_cpu<R: Real>(curves: &[Curve], tolerance: &Tolerance) -> GpuResult<Vec<[R; 4]>> {
-    let batch = pack_adaptive::<R>(curves, tolerance)?;
+    emit_cpu_with_room(curves, tolerance, Room::UNLIMITED)
+}
+
+fn emit_cpu_with_room<R: Real>(
+    curves: &[Curve],
+    tolerance: &Tolerance,
+    room: Room,
+) -> GpuResult<Vec<[R; 4]>> {
+    let batch = pack_adaptive::<R>(curves, tolerance, room)?;
     let mut degree = vec![0u32; batch.records.len()];
+    // Each (record, piece)'s room.
+    let mut rooms = vec![Vec::new(); batch.records.len()];
     for &(n, _, first, count) in &batch.groups {
         for item in &batch.pieces[first as usize..(first + count) as usize] {
             degree[item[0] as usize] = n;
+            let r = &mut rooms[item[0] as usize];
+            if r.len() <= item[1] as usize {
+                r.resize(item[1] as usize + 1, 0u32);
+            }
+            r[item[1] as usize] = item[3];
         }
     }
     let mut order: Vec<usize> = (0..batch.records.len()).collect();
     order.sort_by_key(|&r| batch.records[r].sample_offset);
     let mut out = Vec::new();
     let mut scratch = Vec::new();
+    let mut ends: Vec<R> = Vec::new();
+    let zero = R::from_f64(0.0);
     for r in order {
         let (rec, n) = (&batch.records[r], degree[r]);
         let tol = batch.tolerances[rec.curve as usize];
@@ -303,14 +373,26 @@ pub fn emit_cpu<R: Real>(curves: &[Curve], tolerance: &Tolerance) -> GpuResult<V
             let first = (rec.first_control + piece * (n + 1)) as usize;
             let q = &batch.controls[first..first + n as usize + 1];
             let (t0, t1) = (knot(piece), knot(piece + 1));
-            crate::adaptive::walk_piece(q, tol, &mut scratch, |s| {
-                let t = if s == R::from_f64(0.0) {
-                    t0
-                } else {
-                    t0 + (t1 - t0) * s
-                };
-                out.push(crate::adaptive::point_at(q, s, t));
+            let global = |s: R| if s == zero { t0 } else { t0 + (t1 - t0) * s };
+            // The counting pass: the walk, storing what fits.
+            let room = rooms[r][piece as usize] as usize;
+            ends.clear();
+            let (count, _) = crate::adaptive::walk_piece(q, tol, &mut scratch, |s| {
+                if s != zero && ends.len() < room {
+                    ends.push(s);
+                }
             });
+            // The emitting pass.
+            if count as usize - 1 <= room {
+                out.push(crate::adaptive::point_at(q, zero, global(zero)));
+                for &s in &ends {
+                    out.push(crate::adaptive::point_at(q, s, global(s)));
+                }
+            } else {
+                crate::adaptive::walk_piece(q, tol, &mut scratch, |s| {
+                    out.push(crate::adaptive::point_at(q, s, global(s)));
+                });
+            }
         }
         let last = (rec.first_control + (rec.span_count - 1) * (n + 1)) as usize;
         let q = &batch.controls[last..last + n as usize + 1];
@@ -413,7 +495,8 @@ fn grid(items: u64, local: u64, max_x: u64) -> [u32; 2] {
     [x as u32, groups.div_ceil(x) as u32]
 }
 
-/// Command buffer, fence and timestamps for the two submissions.
+/// Command buffer, fence and timestamps for the two submissions: start, a mark the body
+/// sets ([`Submitter::mark`]), end.
 struct Submitter {
     pool: vk::CommandPool,
     cmd: vk::CommandBuffer,
@@ -449,7 +532,7 @@ impl Submitter {
                 .create_query_pool(
                     &vk::QueryPoolCreateInfo::default()
                         .query_type(vk::QueryType::TIMESTAMP)
-                        .query_count(2),
+                        .query_count(3),
                     None,
                 )
                 .map_err(vk_error("vkCreateQueryPool"))?;
@@ -462,12 +545,28 @@ impl Submitter {
         }
     }
 
-    /// Records `body` between timestamps, submits, waits; returns the GPU seconds.
+    /// Writes the middle timestamp; `body` of [`Submitter::run`] calls it once.
+    fn mark(&self, ctx: &super::GpuContext, cmd: vk::CommandBuffer) {
+        if ctx.info().timestamp_valid_bits > 0 {
+            // SAFETY: `cmd` is recording (inside `run`), and the query was reset there.
+            unsafe {
+                ctx.device().cmd_write_timestamp(
+                    cmd,
+                    vk::PipelineStageFlags::BOTTOM_OF_PIPE,
+                    self.queries,
+                    1,
+                )
+            };
+        }
+    }
+
+    /// Records `body` between timestamps, submits, waits; returns the GPU seconds from the
+    /// start to the mark and from the mark to the end.
     fn run(
         &self,
         ctx: &super::GpuContext,
         body: impl FnOnce(vk::CommandBuffer),
-    ) -> GpuResult<Option<f64>> {
+    ) -> GpuResult<Option<(f64, f64)>> {
         let device = ctx.device();
         let stamps = ctx.info().timestamp_valid_bits > 0;
         // SAFETY: the previous submission (if any) was waited for, so the command buffer
@@ -488,7 +587,7 @@ impl Submitter {
                 )
                 .map_err(vk_error("vkBeginCommandBuffer"))?;
             if stamps {
-                device.cmd_reset_query_pool(self.cmd, self.queries, 0, 2);
+                device.cmd_reset_query_pool(self.cmd, self.queries, 0, 3);
                 device.cmd_write_timestamp(
                     self.cmd,
                     vk::PipelineStageFlags::TOP_OF_PIPE,
@@ -502,7 +601,7 @@ impl Submitter {
                     self.cmd,
                     vk::PipelineStageFlags::BOTTOM_OF_PIPE,
                     self.queries,
-                    1,
+                    2,
                 );
             }
             device
@@ -519,7 +618,7 @@ impl Submitter {
             if !stamps {
                 return Ok(None);
             }
-            let mut t = [0u64; 2];
+            let mut t = [0u64; 3];
             device
                 .get_query_pool_results(
                     self.queries,
@@ -528,9 +627,10 @@ impl Submitter {
                     vk::QueryResultFlags::TYPE_64 | vk::QueryResultFlags::WAIT,
                 )
                 .map_err(vk_error("vkGetQueryPoolResults"))?;
-            Ok(Some(
-                t[1].wrapping_sub(t[0]) as f64 * ctx.info().timestamp_period as f64 * 1e-9,
-            ))
+            let seconds = |a: u64, b: u64| {
+                b.wrapping_sub(a) as f64 * ctx.info().timestamp_period as f64 * 1e-9
+            };
+            Ok(Some((seconds(t[0], t[1]), seconds(t[1], t[2]))))
         }
     }
 
@@ -557,11 +657,22 @@ fn barrier(ctx: &super::GpuContext, cmd: vk::CommandBuffer) {
     unsafe { super::memory::memory_barrier(ctx.device(), cmd, (stages, writes), (stages, all)) };
 }
 
-/// Tessellates adaptively on the GPU and reads the result back.
+/// Tessellates adaptively on the GPU and reads the result back. The buffers stay in `tess`
+/// for the next call (see `AdaptiveResources`: nothing is allocated while batches fit
+/// what earlier ones needed); [`Tessellator::release_adaptive_buffers`] frees them.
 pub fn tessellate(
     tess: &mut Tessellator,
     curves: &[Curve],
     options: &AdaptiveOptions,
+) -> GpuResult<AdaptiveOutput> {
+    dispatch_precision(tess, curves, options, u32::MAX)
+}
+
+fn dispatch_precision(
+    tess: &mut Tessellator,
+    curves: &[Curve],
+    options: &AdaptiveOptions,
+    most: u32,
 ) -> GpuResult<AdaptiveOutput> {
     match options.precision {
         Precision::F32 => run::<f32>(
@@ -570,6 +681,7 @@ pub fn tessellate(
             options,
             [&shaders::ADAPTIVE_F32, &shaders::ADAPTIVE_CUBIC_F32],
             &shaders::SCAN_F32,
+            most,
         ),
         Precision::F64 => {
             if !tess.context().float64_enabled() {
@@ -584,35 +696,51 @@ pub fn tessellate(
                 options,
                 [&shaders::ADAPTIVE_F64, &shaders::ADAPTIVE_CUBIC_F64],
                 &shaders::SCAN_F32,
+                most,
             )
         }
     }
 }
 
-fn run<R: Real>(
-    tess: &mut Tessellator,
-    curves: &[Curve],
-    options: &AdaptiveOptions,
-    kernels: [&'static shaders::ShaderModuleInfo; 2],
-    scan: &'static shaders::ShaderModuleInfo,
-) -> GpuResult<AdaptiveOutput> {
-    if curves.is_empty() {
-        let tessellation = Tessellation::default();
-        return Ok(AdaptiveOutput {
-            tessellation,
-            draws: Vec::new(),
-            clamped: Vec::new(),
-            kernel_seconds: None,
-        });
+/// A buffer the adaptive path keeps between calls, grown when a batch needs more.
+#[derive(Debug, Default)]
+struct Kept(Option<GpuBuffer>);
+
+impl Kept {
+    /// The buffer with at least `size` bytes: the kept one when it is large enough, else a
+    /// new one with a quarter more (the kept one is destroyed). No submission may be
+    /// pending (every call waits for its submissions).
+    fn ensure(
+        &mut self,
+        ctx: &super::GpuContext,
+        name: &'static str,
+        size: u64,
+        usage: vk::BufferUsageFlags,
+        location: MemoryLocation,
+    ) -> GpuResult<&mut GpuBuffer> {
+        let size = size.max(4);
+        if self.0.as_ref().is_some_and(|b| b.size < size)
+            && let Some(old) = self.0.take()
+        {
+            // SAFETY: no submission is pending (see above).
+            unsafe { old.destroy(ctx) };
+        }
+        if self.0.is_none() {
+            self.0 = Some(GpuBuffer::new(ctx, name, size + size / 4, usage, location)?);
+        }
+        Ok(self.0.as_mut().expect("ensured above"))
     }
-    let batch = pack_adaptive::<R>(curves, &options.tolerance)?;
-    let ctx = tess.context().clone();
-    let info = ctx.info().clone();
-    let n = curves.len() as u64;
-    let slots = batch.slots;
-    let host = |name, bytes: &[u8], usage| -> GpuResult<GpuBuffer> {
-        let mut b = GpuBuffer::new(
-            &ctx,
+
+    /// A host-visible buffer holding `bytes` at its start.
+    fn upload(
+        &mut self,
+        ctx: &super::GpuContext,
+        name: &'static str,
+        bytes: &[u8],
+        usage: vk::BufferUsageFlags,
+    ) -> GpuResult<&mut GpuBuffer> {
+        let b = self.ensure(
+            ctx,
             name,
             bytes.len() as u64,
             usage | vk::BufferUsageFlags::STORAGE_BUFFER,
@@ -622,45 +750,243 @@ fn run<R: Real>(
             dst[..bytes.len()].copy_from_slice(bytes);
         }
         Ok(b)
+    }
+
+    fn get(&self) -> &GpuBuffer {
+        self.0.as_ref().expect("ensured before use")
+    }
+
+    fn bytes(&self) -> u64 {
+        self.0.as_ref().map_or(0, |b| b.size)
+    }
+
+    /// # Safety
+    /// The GPU must have finished every use of the buffer.
+    unsafe fn destroy(&mut self, ctx: &super::GpuContext) {
+        if let Some(b) = self.0.take() {
+            // SAFETY: guaranteed by the caller.
+            unsafe { b.destroy(ctx) };
+        }
+    }
+}
+
+/// What [`tessellate`] keeps in the [`Tessellator`] from one call to the next, so that a
+/// renderer tessellating every frame allocates nothing in the steady state (and, on CPU
+/// devices such as lavapipe, whose kernels pay the page faults of fresh memory, touches
+/// only mapped pages): the uploaded inputs (records, control points, knots, tolerances,
+/// work items), the per-piece counts and first vertices, the scan's block sums, the stored
+/// parameters, the clamp flags, the vertices, the indirect draws, the readback buffer, and
+/// the command buffer, fence and timestamp queries. Each buffer grows (to a quarter more
+/// than the batch needs) only when a batch needs more than it holds, and is freed with the
+/// Tessellator or by [`Tessellator::release_adaptive_buffers`].
+#[derive(Debug, Default)]
+pub(crate) struct AdaptiveResources {
+    records: Kept,
+    controls: Kept,
+    knots: Kept,
+    tolerances: Kept,
+    counts: Kept,
+    firsts: Kept,
+    clamped: Kept,
+    pieces: Kept,
+    segment_ends: Kept,
+    spare: Kept,
+    sums: Vec<Kept>,
+    positions: Kept,
+    draws: Kept,
+    readback: Kept,
+    submitter: Option<Submitter>,
+}
+
+impl std::fmt::Debug for Submitter {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Submitter").finish_non_exhaustive()
+    }
+}
+
+impl AdaptiveResources {
+    fn all(&mut self) -> impl Iterator<Item = &mut Kept> {
+        [
+            &mut self.records,
+            &mut self.controls,
+            &mut self.knots,
+            &mut self.tolerances,
+            &mut self.counts,
+            &mut self.firsts,
+            &mut self.clamped,
+            &mut self.pieces,
+            &mut self.segment_ends,
+            &mut self.spare,
+            &mut self.positions,
+            &mut self.draws,
+            &mut self.readback,
+        ]
+        .into_iter()
+        .chain(self.sums.iter_mut())
+    }
+
+    /// Bytes of all kept buffers.
+    pub(crate) fn bytes(&mut self) -> u64 {
+        self.all().map(|k| k.bytes()).sum()
+    }
+
+    /// Frees everything.
+    ///
+    /// # Safety
+    /// No submission may be pending.
+    pub(crate) unsafe fn destroy(mut self, ctx: &super::GpuContext) {
+        for k in self.all() {
+            // SAFETY: guaranteed by the caller.
+            unsafe { k.destroy(ctx) };
+        }
+        if let Some(s) = self.submitter.take() {
+            // SAFETY: guaranteed by the caller.
+            unsafe { s.destroy(ctx) };
+        }
+    }
+}
+
+/// [`tessellate`] with at most `most` stored parameters per piece, so that the emitting
+/// pass walks again every piece with more segments (its fallback, otherwise taken only by
+/// pieces the host could not split into the uniform bound); the vertices are the same.
+#[doc(hidden)]
+pub fn tessellate_with_room(
+    tess: &mut Tessellator,
+    curves: &[Curve],
+    options: &AdaptiveOptions,
+    most: u32,
+) -> GpuResult<AdaptiveOutput> {
+    dispatch_precision(tess, curves, options, most)
+}
+
+/// [`emit_cpu`] with at most `most` stored parameters per piece, as
+/// [`tessellate_with_room`].
+#[doc(hidden)]
+pub fn emit_cpu_with_most<R: Real>(
+    curves: &[Curve],
+    tolerance: &Tolerance,
+    most: u32,
+) -> GpuResult<Vec<[R; 4]>> {
+    emit_cpu_with_room(
+        curves,
+        tolerance,
+        Room {
+            most,
+            ..Room::UNLIMITED
+        },
+    )
+}
+
+fn run<R: Real>(
+    tess: &mut Tessellator,
+    curves: &[Curve],
+    options: &AdaptiveOptions,
+    kernels: [&'static shaders::ShaderModuleInfo; 2],
+    scan: &'static shaders::ShaderModuleInfo,
+    most: u32,
+) -> GpuResult<AdaptiveOutput> {
+    if curves.is_empty() {
+        let tessellation = Tessellation::default();
+        return Ok(AdaptiveOutput {
+            tessellation,
+            draws: Vec::new(),
+            clamped: Vec::new(),
+            kernel_seconds: None,
+            readback_seconds: None,
+        });
+    }
+    let ctx = tess.context().clone();
+    let info = ctx.info().clone();
+    let real = std::mem::size_of::<R>() as u64;
+    let room = Room {
+        budget: (info.max_storage_buffer_range / real).min(u32::MAX as u64),
+        most,
     };
-    let zeros = vec![0u8; (n * 4) as usize];
-    let slot_zeros = vec![0u8; (slots * 4) as usize];
-    let mut buffers = vec![
-        host(
-            "curve records",
-            bytemuck::cast_slice(&batch.records),
-            vk::BufferUsageFlags::empty(),
-        )?,
-        host(
-            "control points",
-            bytemuck::cast_slice(&batch.controls),
-            vk::BufferUsageFlags::empty(),
-        )?,
-        host(
-            "knots",
-            bytemuck::cast_slice(&batch.knots),
-            vk::BufferUsageFlags::empty(),
-        )?,
-        host(
-            "tolerances",
-            bytemuck::cast_slice(&batch.tolerances),
-            vk::BufferUsageFlags::empty(),
-        )?,
-        host(
-            "vertex counts",
-            &slot_zeros,
-            vk::BufferUsageFlags::TRANSFER_SRC,
-        )?,
-        host(
-            "first vertices",
-            &slot_zeros,
-            vk::BufferUsageFlags::TRANSFER_DST,
-        )?,
-    ];
-    let piece_table = host(
+    let batch = pack_adaptive::<R>(curves, &options.tolerance, room)?;
+    let mut res = tess.take_adaptive_resources();
+    let result = run_with(tess, &ctx, &mut res, &batch, kernels, scan);
+    tess.keep_adaptive_resources(res);
+    let result = result?;
+    tess.check_validation()?;
+    Ok(result)
+}
+
+fn run_with<R: Real>(
+    tess: &mut Tessellator,
+    ctx: &Arc<super::GpuContext>,
+    res: &mut AdaptiveResources,
+    batch: &AdaptiveBatch<R>,
+    kernels: [&'static shaders::ShaderModuleInfo; 2],
+    scan: &'static shaders::ShaderModuleInfo,
+) -> GpuResult<AdaptiveOutput> {
+    let info = ctx.info().clone();
+    let n = batch.records.len() as u64;
+    let slots = batch.slots;
+    let real = std::mem::size_of::<R>() as u64;
+    let none = vk::BufferUsageFlags::empty();
+    // Uploads, and the buffers the passes write; `range` is each binding's used bytes.
+    res.records.upload(
+        ctx,
+        "curve records",
+        bytemuck::cast_slice(&batch.records),
+        none,
+    )?;
+    res.controls.upload(
+        ctx,
+        "control points",
+        bytemuck::cast_slice(&batch.controls),
+        none,
+    )?;
+    res.knots
+        .upload(ctx, "knots", bytemuck::cast_slice(&batch.knots), none)?;
+    res.tolerances.upload(
+        ctx,
+        "tolerances",
+        bytemuck::cast_slice(&batch.tolerances),
+        none,
+    )?;
+    res.pieces.upload(
+        ctx,
         "piece table",
         bytemuck::cast_slice(&batch.pieces),
-        vk::BufferUsageFlags::empty(),
+        none,
+    )?;
+    let zeros = vec![0u8; (n * 4) as usize];
+    res.clamped.upload(ctx, "clamp flags", &zeros, none)?;
+    let host_rw = |k: &mut Kept, name, usage| {
+        k.ensure(
+            ctx,
+            name,
+            slots * 4,
+            usage | vk::BufferUsageFlags::STORAGE_BUFFER,
+            MemoryLocation::CpuToGpu,
+        )
+        .map(|_| ())
+    };
+    host_rw(
+        &mut res.counts,
+        "vertex counts",
+        vk::BufferUsageFlags::TRANSFER_SRC,
+    )?;
+    host_rw(
+        &mut res.firsts,
+        "first vertices",
+        vk::BufferUsageFlags::TRANSFER_DST,
+    )?;
+    let ends_bytes = batch.segment_ends * real;
+    res.segment_ends.ensure(
+        ctx,
+        "stored parameters",
+        ends_bytes,
+        vk::BufferUsageFlags::STORAGE_BUFFER,
+        MemoryLocation::GpuOnly,
+    )?;
+    res.spare.ensure(
+        ctx,
+        "scan spare",
+        16,
+        vk::BufferUsageFlags::STORAGE_BUFFER,
+        MemoryLocation::GpuOnly,
     )?;
     // Scan levels over the piece slots: level k has ceil(slots / 256^k) values; at least
     // one block-scan step, also for a single slot.
@@ -672,349 +998,341 @@ fn run<R: Real>(
             break;
         }
     }
-    let mut sums: Vec<GpuBuffer> = Vec::new();
-    for &size in &level_sizes[1..] {
-        sums.push(GpuBuffer::new(
-            &ctx,
+    if res.sums.len() < level_sizes.len() - 1 {
+        res.sums.resize_with(level_sizes.len() - 1, Kept::default);
+    }
+    for (k, &size) in level_sizes[1..].iter().enumerate() {
+        res.sums[k].ensure(
+            ctx,
             "scan block sums",
             size.max(1) * 4,
             vk::BufferUsageFlags::STORAGE_BUFFER,
             MemoryLocation::GpuOnly,
-        )?);
+        )?;
     }
-    let spare = GpuBuffer::new(
-        &ctx,
-        "scan spare",
-        16,
-        vk::BufferUsageFlags::STORAGE_BUFFER,
-        MemoryLocation::GpuOnly,
-    )?;
-    let clamped = host("clamp flags", &zeros, vk::BufferUsageFlags::empty())?;
-    let submitter = Submitter::new(&ctx)?;
+    if res.submitter.is_none() {
+        res.submitter = Some(Submitter::new(ctx)?);
+    }
+    let used = |k: &Kept, bytes: u64| (k.get().buffer, bytes.max(4));
+    let counts_range = used(&res.counts, slots * 4);
+    let firsts_range = used(&res.firsts, slots * 4);
+    // Bindings 0–5 and 8–10 (6 and 7, the vertices and draws, come per pass).
+    let inputs = [
+        used(
+            &res.records,
+            std::mem::size_of_val(batch.records.as_slice()) as u64,
+        ),
+        used(
+            &res.controls,
+            std::mem::size_of_val(batch.controls.as_slice()) as u64,
+        ),
+        used(
+            &res.knots,
+            std::mem::size_of_val(batch.knots.as_slice()) as u64,
+        ),
+        used(&res.tolerances, n * real),
+        counts_range,
+        firsts_range,
+    ];
+    let tail = [
+        used(&res.clamped, n * 4),
+        used(
+            &res.pieces,
+            std::mem::size_of_val(batch.pieces.as_slice()) as u64,
+        ),
+        used(&res.segment_ends, ends_bytes),
+    ];
+    let spare = used(&res.spare, 16);
+    let sums: Vec<(vk::Buffer, u64)> = level_sizes[1..]
+        .iter()
+        .enumerate()
+        .map(|(k, &size)| used(&res.sums[k], size.max(1) * 4))
+        .collect();
 
-    let result = (|| -> GpuResult<AdaptiveOutput> {
-        // Pipelines and descriptor sets for both submissions.
-        let groups: Vec<(u32, bool, DispatchParams)> = batch
-            .groups
-            .iter()
-            .map(|&(degree, cubic, first, count)| {
-                (
-                    degree,
-                    cubic,
-                    DispatchParams {
-                        first_record: first,
-                        record_count: count,
-                        ..Default::default()
-                    },
-                )
-            })
-            .collect();
-        // Scan steps, and a counting and an emitting set for each adaptive kernel.
-        let sets_needed = (level_sizes.len() as u32) * 2 + 4;
-        let sizes = [vk::DescriptorPoolSize {
-            ty: vk::DescriptorType::STORAGE_BUFFER,
-            descriptor_count: sets_needed * 10,
-        }];
-        // SAFETY: valid create info; destroyed at the end of this function.
-        let pool = unsafe {
-            ctx.device().create_descriptor_pool(
-                &vk::DescriptorPoolCreateInfo::default()
-                    .max_sets(sets_needed)
-                    .pool_sizes(&sizes),
-                None,
+    // Pipelines and descriptor sets for both submissions.
+    let groups: Vec<(u32, bool, DispatchParams)> = batch
+        .groups
+        .iter()
+        .map(|&(degree, cubic, first, count)| {
+            (
+                degree,
+                cubic,
+                DispatchParams {
+                    first_record: first,
+                    record_count: count,
+                    ..Default::default()
+                },
             )
+        })
+        .collect();
+    // Scan steps, and a counting and an emitting set for each adaptive kernel.
+    let sets_needed = (level_sizes.len() as u32) * 2 + 4;
+    let sizes = [vk::DescriptorPoolSize {
+        ty: vk::DescriptorType::STORAGE_BUFFER,
+        descriptor_count: sets_needed * 11,
+    }];
+    // SAFETY: valid create info; destroyed at the end of this function.
+    let pool = unsafe {
+        ctx.device().create_descriptor_pool(
+            &vk::DescriptorPoolCreateInfo::default()
+                .max_sets(sets_needed)
+                .pool_sizes(&sizes),
+            None,
+        )
+    }
+    .map_err(vk_error("vkCreateDescriptorPool"))?;
+    let submitter = res.submitter.as_ref().expect("created above");
+    let out = (|| -> GpuResult<AdaptiveOutput> {
+        let mut scan_steps = Vec::new();
+        for (k, &size) in level_sizes.iter().enumerate().take(level_sizes.len() - 1) {
+            let values = if k == 0 { firsts_range } else { sums[k - 1] };
+            let kernel = tess.kernel_for(scan)?;
+            let set = descriptor_set(ctx, pool, kernel, &[values, sums[k]])?;
+            let scan_pipe = kernel.pipeline(ctx, 0, Mapping::PerCurve, 0)?;
+            let add_pipe = kernel.pipeline(ctx, 0, Mapping::PerCurve, 1)?;
+            scan_steps.push((set, scan_pipe, add_pipe, kernel.layout, size));
         }
-        .map_err(vk_error("vkCreateDescriptorPool"))?;
-        let out = (|| -> GpuResult<AdaptiveOutput> {
-            let mut scan_steps = Vec::new();
-            for (k, &size) in level_sizes.iter().enumerate().take(level_sizes.len() - 1) {
-                let values = if k == 0 {
-                    (buffers[5].buffer, buffers[5].size)
-                } else {
-                    (sums[k - 1].buffer, sums[k - 1].size)
-                };
-                let block_sums = (sums[k].buffer, sums[k].size);
-                let kernel = tess.kernel_for(scan)?;
-                let set = descriptor_set(&ctx, pool, kernel, &[values, block_sums])?;
-                let scan_pipe = kernel.pipeline(&ctx, 0, Mapping::PerCurve, 0)?;
-                let add_pipe = kernel.pipeline(&ctx, 0, Mapping::PerCurve, 1)?;
-                scan_steps.push((set, scan_pipe, add_pipe, kernel.layout, size));
+        let max_x = info.max_compute_work_group_count[0] as u64;
+        // Bindings 0–10: the inputs and counts, positions and draws (placeholders in the
+        // counting pass), the clamp flags, the piece table and the stored parameters.
+        let bindings = |outputs: [(vk::Buffer, u64); 2]| -> Vec<(vk::Buffer, u64)> {
+            inputs.iter().copied().chain(outputs).chain(tail).collect()
+        };
+        // Each group's dispatch of `pass`, with the kernel's set from `sets` (generic,
+        // cubic).
+        let dispatches = |tess: &mut Tessellator,
+                          pass: u32,
+                          sets: [vk::DescriptorSet; 2]|
+         -> GpuResult<Vec<GroupDispatch>> {
+            let mut out = Vec::new();
+            for &(degree, cubic, params) in &groups {
+                let kernel = tess.kernel_for(kernels[cubic as usize])?;
+                let pipe = kernel.pipeline(ctx, degree, Mapping::PerCurve, pass)?;
+                let local = kernel.info.workgroup_size[0] as u64;
+                out.push((params, pipe, kernel.layout, sets[cubic as usize], local));
             }
-            let max_x = info.max_compute_work_group_count[0] as u64;
-            // Bindings 0–9: the inputs and counts, positions and draws (placeholders in the
-            // counting pass), the clamp flags and the piece table.
-            let bindings = |outputs: [(vk::Buffer, u64); 2]| -> Vec<(vk::Buffer, u64)> {
-                buffers
-                    .iter()
-                    .map(|b| (b.buffer, b.size))
-                    .chain(outputs)
-                    .chain([
-                        (clamped.buffer, clamped.size),
-                        (piece_table.buffer, piece_table.size),
-                    ])
-                    .collect()
-            };
-            // Each group's dispatch of `pass`, with the kernel's set from `sets` (generic,
-            // cubic).
-            let dispatches = |tess: &mut Tessellator,
-                              pass: u32,
-                              sets: [vk::DescriptorSet; 2]|
-             -> GpuResult<Vec<GroupDispatch>> {
-                let mut out = Vec::new();
-                for &(degree, cubic, params) in &groups {
-                    let kernel = tess.kernel_for(kernels[cubic as usize])?;
-                    let pipe = kernel.pipeline(&ctx, degree, Mapping::PerCurve, pass)?;
-                    let local = kernel.info.workgroup_size[0] as u64;
-                    out.push((params, pipe, kernel.layout, sets[cubic as usize], local));
-                }
-                Ok(out)
-            };
-            let sets_for = |tess: &mut Tessellator,
-                            outputs: [(vk::Buffer, u64); 2]|
-             -> GpuResult<[vk::DescriptorSet; 2]> {
-                let list = bindings(outputs);
-                let generic = descriptor_set(&ctx, pool, tess.kernel_for(kernels[0])?, &list)?;
-                let cubic = descriptor_set(&ctx, pool, tess.kernel_for(kernels[1])?, &list)?;
-                Ok([generic, cubic])
-            };
-            let count_sets = sets_for(tess, [(spare.buffer, 16), (spare.buffer, 16)])?;
-            let count_groups = dispatches(tess, 0, count_sets)?;
+            Ok(out)
+        };
+        let sets_for = |tess: &mut Tessellator,
+                        outputs: [(vk::Buffer, u64); 2]|
+         -> GpuResult<[vk::DescriptorSet; 2]> {
+            let list = bindings(outputs);
+            let generic = descriptor_set(ctx, pool, tess.kernel_for(kernels[0])?, &list)?;
+            let cubic = descriptor_set(ctx, pool, tess.kernel_for(kernels[1])?, &list)?;
+            Ok([generic, cubic])
+        };
+        let count_sets = sets_for(tess, [spare, spare])?;
+        let count_groups = dispatches(tess, 0, count_sets)?;
 
-            // Submission 1: count, copy counts to firsts, scan down and up.
-            let count_seconds = submitter.run(&ctx, |cmd| {
-                let device = ctx.device();
-                // SAFETY: `cmd` is recording; every handle lives until the wait in `run`.
-                unsafe {
-                    record_groups(&ctx, cmd, &count_groups, max_x);
-                    barrier(&ctx, cmd);
+        // Submission 1: count, copy counts to firsts, scan down and up.
+        let count_seconds = submitter.run(ctx, |cmd| {
+            let device = ctx.device();
+            // SAFETY: `cmd` is recording; every handle lives until the wait in `run`.
+            unsafe {
+                record_groups(ctx, cmd, &count_groups, max_x);
+                barrier(ctx, cmd);
+                device.cmd_copy_buffer(
+                    cmd,
+                    counts_range.0,
+                    firsts_range.0,
+                    &[vk::BufferCopy {
+                        src_offset: 0,
+                        dst_offset: 0,
+                        size: slots * 4,
+                    }],
+                );
+                barrier(ctx, cmd);
+                for &(set, scan_pipe, _, layout, size) in &scan_steps {
+                    let params = DispatchParams {
+                        record_count: size as u32,
+                        ..Default::default()
+                    };
+                    record_dispatch(
+                        ctx,
+                        cmd,
+                        scan_pipe,
+                        layout,
+                        set,
+                        &params,
+                        grid(size, 256, max_x),
+                    );
+                    barrier(ctx, cmd);
+                }
+                // The top level's single block needs no offset; every lower level adds the
+                // scanned sums of the level above.
+                for &(set, _, add_pipe, layout, size) in scan_steps.iter().rev().skip(1) {
+                    let params = DispatchParams {
+                        record_count: size as u32,
+                        ..Default::default()
+                    };
+                    record_dispatch(
+                        ctx,
+                        cmd,
+                        add_pipe,
+                        layout,
+                        set,
+                        &params,
+                        grid(size, 256, max_x),
+                    );
+                    barrier(ctx, cmd);
+                }
+                submitter.mark(ctx, cmd);
+                super::memory::memory_barrier(
+                    device,
+                    cmd,
+                    (
+                        vk::PipelineStageFlags::COMPUTE_SHADER | vk::PipelineStageFlags::TRANSFER,
+                        vk::AccessFlags::SHADER_WRITE | vk::AccessFlags::TRANSFER_WRITE,
+                    ),
+                    (vk::PipelineStageFlags::HOST, vk::AccessFlags::HOST_READ),
+                );
+            }
+        })?;
+        let read_u32 = |b: &GpuBuffer, len: u64| -> Vec<u32> {
+            b.mapped()
+                .map(|bytes| bytemuck::pod_collect_to_vec::<u8, u32>(&bytes[..(len * 4) as usize]))
+                .unwrap_or_default()
+        };
+        let counts = read_u32(res.counts.get(), slots);
+        let firsts = read_u32(res.firsts.get(), slots);
+        let flags = read_u32(res.clamped.get(), n);
+        if let Some(curve) = flags.iter().position(|&f| f == 3) {
+            return Err(GpuError::Adaptive(AdaptiveError::DeviceLoopLimit { curve }));
+        }
+        let total =
+            firsts.last().copied().unwrap_or(0) as u64 + counts.last().copied().unwrap_or(0) as u64;
+        // Per curve: its first slot's first vertex and all its slots' counts.
+        let mut curve_first = vec![0usize; n as usize];
+        let mut curve_count = vec![0usize; n as usize];
+        for r in &batch.records {
+            let (s0, s1) = (
+                r.sample_offset as usize,
+                (r.sample_offset + r.span_count) as usize,
+            );
+            curve_first[r.curve as usize] = firsts[s0] as usize;
+            curve_count[r.curve as usize] = counts[s0..s1].iter().map(|&c| c as usize).sum();
+        }
+        let stride = 4 * real;
+        if total * stride > info.max_storage_buffer_range {
+            return Err(GpuError::Pack(PackError::TooLarge {
+                what: "bytes of adaptive output (one storage-buffer range)",
+                count: total * stride,
+                max: info.max_storage_buffer_range,
+            }));
+        }
+
+        // Submission 2: emit exactly `total` vertices and the draws (into buffers of at
+        // least that size), copy them to the readback buffer.
+        let positions = res.positions.ensure(
+            ctx,
+            "adaptive positions",
+            total * stride,
+            vk::BufferUsageFlags::STORAGE_BUFFER
+                | vk::BufferUsageFlags::VERTEX_BUFFER
+                | vk::BufferUsageFlags::TRANSFER_SRC,
+            MemoryLocation::GpuOnly,
+        )?;
+        let positions = (positions.buffer, (total * stride).max(4));
+        let draws = res.draws.ensure(
+            ctx,
+            "indirect draws",
+            n * 16,
+            vk::BufferUsageFlags::STORAGE_BUFFER
+                | vk::BufferUsageFlags::INDIRECT_BUFFER
+                | vk::BufferUsageFlags::TRANSFER_SRC,
+            MemoryLocation::GpuOnly,
+        )?;
+        let draws = (draws.buffer, n * 16);
+        let readback = res.readback.ensure(
+            ctx,
+            "adaptive readback",
+            total * stride + n * 16,
+            vk::BufferUsageFlags::TRANSFER_DST,
+            MemoryLocation::GpuToCpu,
+        )?;
+        let readback_buffer = readback.buffer;
+        let emit_sets = sets_for(tess, [positions, draws])?;
+        let emit_groups = dispatches(tess, 1, emit_sets)?;
+        let emit_seconds = submitter.run(ctx, |cmd| {
+            let device = ctx.device();
+            // SAFETY: as for the first submission.
+            unsafe {
+                record_groups(ctx, cmd, &emit_groups, max_x);
+                submitter.mark(ctx, cmd);
+                super::memory::memory_barrier(
+                    device,
+                    cmd,
+                    (
+                        vk::PipelineStageFlags::COMPUTE_SHADER,
+                        vk::AccessFlags::SHADER_WRITE,
+                    ),
+                    (
+                        vk::PipelineStageFlags::TRANSFER,
+                        vk::AccessFlags::TRANSFER_READ,
+                    ),
+                );
+                if total > 0 {
                     device.cmd_copy_buffer(
                         cmd,
-                        buffers[4].buffer,
-                        buffers[5].buffer,
+                        positions.0,
+                        readback_buffer,
                         &[vk::BufferCopy {
                             src_offset: 0,
                             dst_offset: 0,
-                            size: slots * 4,
+                            size: total * stride,
                         }],
                     );
-                    barrier(&ctx, cmd);
-                    for &(set, scan_pipe, _, layout, size) in &scan_steps {
-                        let params = DispatchParams {
-                            record_count: size as u32,
-                            ..Default::default()
-                        };
-                        record_dispatch(
-                            &ctx,
-                            cmd,
-                            scan_pipe,
-                            layout,
-                            set,
-                            &params,
-                            grid(size, 256, max_x),
-                        );
-                        barrier(&ctx, cmd);
-                    }
-                    // The top level's single block needs no offset; every lower level adds the
-                    // scanned sums of the level above.
-                    for &(set, _, add_pipe, layout, size) in scan_steps.iter().rev().skip(1) {
-                        let params = DispatchParams {
-                            record_count: size as u32,
-                            ..Default::default()
-                        };
-                        record_dispatch(
-                            &ctx,
-                            cmd,
-                            add_pipe,
-                            layout,
-                            set,
-                            &params,
-                            grid(size, 256, max_x),
-                        );
-                        barrier(&ctx, cmd);
-                    }
-                    super::memory::memory_barrier(
-                        device,
-                        cmd,
-                        (
-                            vk::PipelineStageFlags::COMPUTE_SHADER
-                                | vk::PipelineStageFlags::TRANSFER,
-                            vk::AccessFlags::SHADER_WRITE | vk::AccessFlags::TRANSFER_WRITE,
-                        ),
-                        (vk::PipelineStageFlags::HOST, vk::AccessFlags::HOST_READ),
-                    );
                 }
-            })?;
-            let read_u32 = |b: &GpuBuffer| -> Vec<u32> {
-                b.mapped()
-                    .map(bytemuck::pod_collect_to_vec::<u8, u32>)
-                    .unwrap_or_default()
-            };
-            let counts = read_u32(&buffers[4]);
-            let firsts = read_u32(&buffers[5]);
-            let flags = read_u32(&clamped);
-            if let Some(curve) = flags.iter().position(|&f| f == 3) {
-                return Err(GpuError::Adaptive(AdaptiveError::DeviceLoopLimit { curve }));
-            }
-            let total = firsts.last().copied().unwrap_or(0) as u64
-                + counts.last().copied().unwrap_or(0) as u64;
-            // Per curve: its first slot's first vertex and all its slots' counts.
-            let mut curve_first = vec![0usize; curves.len()];
-            let mut curve_count = vec![0usize; curves.len()];
-            for r in &batch.records {
-                let (s0, s1) = (
-                    r.sample_offset as usize,
-                    (r.sample_offset + r.span_count) as usize,
+                device.cmd_copy_buffer(
+                    cmd,
+                    draws.0,
+                    readback_buffer,
+                    &[vk::BufferCopy {
+                        src_offset: 0,
+                        dst_offset: total * stride,
+                        size: n * 16,
+                    }],
                 );
-                curve_first[r.curve as usize] = firsts[s0] as usize;
-                curve_count[r.curve as usize] = counts[s0..s1].iter().map(|&c| c as usize).sum();
+                super::memory::memory_barrier(
+                    device,
+                    cmd,
+                    (
+                        vk::PipelineStageFlags::TRANSFER,
+                        vk::AccessFlags::TRANSFER_WRITE,
+                    ),
+                    (vk::PipelineStageFlags::HOST, vk::AccessFlags::HOST_READ),
+                );
             }
-            let stride = 4 * std::mem::size_of::<R>() as u64;
-            if total * stride > info.max_storage_buffer_range {
-                return Err(GpuError::Pack(PackError::TooLarge {
-                    what: "bytes of adaptive output (one storage-buffer range)",
-                    count: total * stride,
-                    max: info.max_storage_buffer_range,
-                }));
-            }
-
-            // Submission 2: allocate exactly `total` vertices, emit them and the draws.
-            let out_usage = vk::BufferUsageFlags::STORAGE_BUFFER
-                | vk::BufferUsageFlags::VERTEX_BUFFER
-                | vk::BufferUsageFlags::TRANSFER_SRC;
-            let positions = GpuBuffer::new(
-                &ctx,
-                "adaptive positions",
-                total * stride,
-                out_usage,
-                MemoryLocation::GpuOnly,
-            )?;
-            let draws = GpuBuffer::new(
-                &ctx,
-                "indirect draws",
-                n * 16,
-                vk::BufferUsageFlags::STORAGE_BUFFER
-                    | vk::BufferUsageFlags::INDIRECT_BUFFER
-                    | vk::BufferUsageFlags::TRANSFER_SRC,
-                MemoryLocation::GpuOnly,
-            )?;
-            let readback = GpuBuffer::new(
-                &ctx,
-                "adaptive readback",
-                total * stride + n * 16,
-                vk::BufferUsageFlags::TRANSFER_DST,
-                MemoryLocation::GpuToCpu,
-            )?;
-            let emitted = (|| -> GpuResult<AdaptiveOutput> {
-                let emit_sets = sets_for(
-                    tess,
-                    [
-                        (positions.buffer, positions.size),
-                        (draws.buffer, draws.size),
-                    ],
-                )?;
-                let emit_groups = dispatches(tess, 1, emit_sets)?;
-                let emit_seconds = submitter.run(&ctx, |cmd| {
-                    let device = ctx.device();
-                    // SAFETY: as for the first submission.
-                    unsafe {
-                        record_groups(&ctx, cmd, &emit_groups, max_x);
-                        super::memory::memory_barrier(
-                            device,
-                            cmd,
-                            (
-                                vk::PipelineStageFlags::COMPUTE_SHADER,
-                                vk::AccessFlags::SHADER_WRITE,
-                            ),
-                            (
-                                vk::PipelineStageFlags::TRANSFER,
-                                vk::AccessFlags::TRANSFER_READ,
-                            ),
-                        );
-                        if total > 0 {
-                            device.cmd_copy_buffer(
-                                cmd,
-                                positions.buffer,
-                                readback.buffer,
-                                &[vk::BufferCopy {
-                                    src_offset: 0,
-                                    dst_offset: 0,
-                                    size: total * stride,
-                                }],
-                            );
-                        }
-                        device.cmd_copy_buffer(
-                            cmd,
-                            draws.buffer,
-                            readback.buffer,
-                            &[vk::BufferCopy {
-                                src_offset: 0,
-                                dst_offset: total * stride,
-                                size: n * 16,
-                            }],
-                        );
-                        super::memory::memory_barrier(
-                            device,
-                            cmd,
-                            (
-                                vk::PipelineStageFlags::TRANSFER,
-                                vk::AccessFlags::TRANSFER_WRITE,
-                            ),
-                            (vk::PipelineStageFlags::HOST, vk::AccessFlags::HOST_READ),
-                        );
-                    }
-                })?;
-                let bytes = readback.mapped().unwrap_or(&[]);
-                let verts: Vec<[R; 4]> =
-                    bytemuck::pod_collect_to_vec(&bytes[..(total * stride) as usize]);
-                let draw_list: Vec<DrawIndirect> =
-                    bytemuck::pod_collect_to_vec(&bytes[(total * stride) as usize..]);
-                let v3 = |v: &[R; 4]| DVec3::new(v[0].to_f64(), v[1].to_f64(), v[2].to_f64());
-                let tessellation = Tessellation {
-                    dims: batch.dims.clone(),
-                    first: curve_first,
-                    count: curve_count,
-                    params: verts.iter().map(|v| v[3].to_f64()).collect(),
-                    points: verts.iter().map(v3).collect(),
-                    d1: Vec::new(),
-                    d2: Vec::new(),
-                };
-                let clamped_list = flags
-                    .iter()
-                    .enumerate()
-                    .filter_map(|(i, &f)| (f == 2).then_some((i, ClampReason::SegmentCap)))
-                    .collect();
-                let kernel_seconds = count_seconds.zip(emit_seconds);
-                Ok(AdaptiveOutput {
-                    tessellation,
-                    draws: draw_list,
-                    clamped: clamped_list,
-                    kernel_seconds,
-                })
-            })();
-            // SAFETY: both submissions were waited for.
-            unsafe {
-                positions.destroy(&ctx);
-                draws.destroy(&ctx);
-                readback.destroy(&ctx);
-            }
-            emitted
-        })();
-        // SAFETY: no submission is pending (Submitter::run waits).
-        unsafe { ctx.device().destroy_descriptor_pool(pool, None) };
-        out
+        })?;
+        let bytes = res.readback.get().mapped().unwrap_or(&[]);
+        let verts: Vec<[R; 4]> = bytemuck::pod_collect_to_vec(&bytes[..(total * stride) as usize]);
+        let draw_list: Vec<DrawIndirect> = bytemuck::pod_collect_to_vec(
+            &bytes[(total * stride) as usize..(total * stride + n * 16) as usize],
+        );
+        let v3 = |v: &[R; 4]| DVec3::new(v[0].to_f64(), v[1].to_f64(), v[2].to_f64());
+        let tessellation = Tessellation {
+            dims: batch.dims.clone(),
+            first: curve_first,
+            count: curve_count,
+            params: verts.iter().map(|v| v[3].to_f64()).collect(),
+            points: verts.iter().map(v3).collect(),
+            d1: Vec::new(),
+            d2: Vec::new(),
+        };
+        let clamped_list = flags
+            .iter()
+            .enumerate()
+            .filter_map(|(i, &f)| (f == 2).then_some((i, ClampReason::SegmentCap)))
+            .collect();
+        Ok(AdaptiveOutput {
+            tessellation,
+            draws: draw_list,
+            clamped: clamped_list,
+            kernel_seconds: count_seconds.zip(emit_seconds).map(|(c, e)| (c.0, e.0)),
+            readback_seconds: emit_seconds.map(|e| e.1),
+        })
     })();
-    // SAFETY: no submission is pending.
-    unsafe {
-        submitter.destroy(&ctx);
-        for b in buffers
-            .drain(..)
-            .chain(sums)
-            .chain([spare, clamped, piece_table])
-        {
-            b.destroy(&ctx);
-        }
-    }
-    let result = result?;
-    tess.check_validation()?;
-    Ok(result)
+    // SAFETY: no submission is pending (Submitter::run waits).
+    unsafe { ctx.device().destroy_descriptor_pool(pool, None) };
+    out
 }

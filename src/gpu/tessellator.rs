@@ -277,6 +277,8 @@ impl Drop for Job {
 pub struct Tessellator {
     ctx: Arc<GpuContext>,
     kernels: HashMap<&'static str, Kernel>,
+    /// The adaptive path's buffers, kept between calls (see `gpu::adaptive::tessellate`).
+    adaptive: Option<super::adaptive::AdaptiveResources>,
 }
 
 impl Tessellator {
@@ -286,7 +288,32 @@ impl Tessellator {
         Ok(Tessellator {
             ctx,
             kernels: HashMap::new(),
+            adaptive: None,
         })
+    }
+
+    /// Frees the buffers that adaptive tessellation keeps from one call to the next (inputs,
+    /// counts, scan levels, stored parameters, vertices, draws, readback; see
+    /// [`super::adaptive::tessellate`]); the next call allocates them again.
+    pub fn release_adaptive_buffers(&mut self) {
+        if let Some(r) = self.adaptive.take() {
+            // SAFETY: every adaptive call waits for its submissions before returning.
+            unsafe { r.destroy(&self.ctx) };
+        }
+    }
+
+    /// Bytes of the buffers adaptive tessellation keeps (0 before the first call and after
+    /// [`Tessellator::release_adaptive_buffers`]).
+    pub fn adaptive_buffer_bytes(&mut self) -> u64 {
+        self.adaptive.as_mut().map_or(0, |r| r.bytes())
+    }
+
+    pub(crate) fn take_adaptive_resources(&mut self) -> super::adaptive::AdaptiveResources {
+        self.adaptive.take().unwrap_or_default()
+    }
+
+    pub(crate) fn keep_adaptive_resources(&mut self, r: super::adaptive::AdaptiveResources) {
+        self.adaptive = Some(r);
     }
 
     /// The context.
@@ -798,6 +825,9 @@ impl Drop for Tessellator {
         // into a caller's command buffer must have completed (the contract of `record`).
         self.ctx.wait_idle();
         unsafe {
+            if let Some(r) = self.adaptive.take() {
+                r.destroy(&self.ctx);
+            }
             for (_, mut k) in self.kernels.drain() {
                 k.destroy(&self.ctx);
             }
