@@ -443,3 +443,127 @@ fn gpu_matches_its_cpu_counterpart() {
         }
     }
 }
+
+/// Random cubics (some 3D, some of degree 5 and rational, to use both kernels) for the
+/// reuse and stored-parameter tests.
+fn mixed_batch(seed: u64, n: usize) -> Vec<Curve> {
+    let mut r = Lcg(seed);
+    (0..n)
+        .map(|k| match k % 7 {
+            5 => Curve::bezier(r.points(6, 2)).unwrap(),
+            6 => Curve::rational_bezier(r.points(3, 2), vec![1.0, 0.5 + r.next(), 1.0]).unwrap(),
+            _ => Curve::bezier(r.points(4, 2 + k % 2)).unwrap(),
+        })
+        .collect()
+}
+
+fn uniform_options(rel: f64, curves: &[Curve]) -> gpu_adaptive::AdaptiveOptions {
+    gpu_adaptive::AdaptiveOptions {
+        precision: Precision::F32,
+        tolerance: gpu_adaptive::Tolerance::PerCurve(
+            curves.iter().map(|c| rel * size(c)).collect(),
+        ),
+    }
+}
+
+fn validated_tessellator() -> Tessellator {
+    let ctx = Arc::new(
+        GpuContext::new(&ContextOptions {
+            device: None,
+            validation: Some(true),
+        })
+        .expect("a Vulkan device (lavapipe)"),
+    );
+    Tessellator::new(ctx).unwrap()
+}
+
+/// The buffers kept in the Tessellator between calls give the same vertices and draws as
+/// fresh ones, for batches growing, shrinking and growing past what was kept.
+#[test]
+fn reused_buffers_give_what_fresh_ones_give() {
+    let mut kept = validated_tessellator();
+    let mut bytes = Vec::new();
+    for (seed, n, rel) in [
+        (1u64, 200usize, 1e-3),
+        (2, 30, 1e-2),
+        (3, 200, 1e-4),
+        (1, 200, 1e-3),
+        (4, 700, 1e-3),
+        (5, 1, 1e-3),
+    ] {
+        let curves = mixed_batch(seed, n);
+        let options = uniform_options(rel, &curves);
+        let reused = gpu_adaptive::tessellate(&mut kept, &curves, &options).unwrap();
+        bytes.push(kept.adaptive_buffer_bytes());
+        let mut fresh_tess = validated_tessellator();
+        let fresh = gpu_adaptive::tessellate(&mut fresh_tess, &curves, &options).unwrap();
+        let t = (&reused.tessellation, &fresh.tessellation);
+        assert_eq!(
+            t.0.first, t.1.first,
+            "{n} curves at {rel:e}: first vertices"
+        );
+        assert_eq!(t.0.count, t.1.count, "{n} curves at {rel:e}: counts");
+        assert_eq!(t.0.params, t.1.params, "{n} curves at {rel:e}: parameters");
+        assert_eq!(t.0.points, t.1.points, "{n} curves at {rel:e}: points");
+        assert_eq!(reused.draws, fresh.draws, "{n} curves at {rel:e}: draws");
+        let cpu = gpu_adaptive::emit_cpu::<f32>(&curves, &options.tolerance).unwrap();
+        assert_eq!(cpu.len(), t.0.params.len());
+    }
+    kept.check_validation().unwrap();
+    // Kept buffers only grow, and only when a batch needs more.
+    assert!(bytes.windows(2).all(|w| w[0] <= w[1]), "{bytes:?}");
+    assert_eq!(bytes[3], bytes[2], "a batch that fits allocates nothing");
+    kept.release_adaptive_buffers();
+    assert_eq!(kept.adaptive_buffer_bytes(), 0);
+    let curves = mixed_batch(6, 50);
+    let out = gpu_adaptive::tessellate(&mut kept, &curves, &uniform_options(1e-3, &curves));
+    assert!(out.is_ok() && kept.adaptive_buffer_bytes() > 0);
+}
+
+/// The emitting pass evaluates the vertices at the parameters the counting pass stored, or
+/// walks again when a piece's walk outgrew its room; both give the counterpart's vertices
+/// bit for bit, in both precisions.
+#[test]
+fn stored_parameters_and_second_walk_match_the_counterpart() {
+    let mut tess = validated_tessellator();
+    let curves = mixed_batch(9, 150);
+    for precision in [Precision::F32, Precision::F64] {
+        let mut options = uniform_options(1e-3, &curves);
+        options.precision = precision;
+        let full = gpu_adaptive::tessellate(&mut tess, &curves, &options).unwrap();
+        // No room, some room (a mix of both paths in one dispatch), and all of it.
+        for most in [0u32, 5, 12, u32::MAX] {
+            let out =
+                gpu_adaptive::tessellate_with_room(&mut tess, &curves, &options, most).unwrap();
+            let cpu: Vec<[f64; 4]> = match precision {
+                Precision::F32 => {
+                    gpu_adaptive::emit_cpu_with_most::<f32>(&curves, &options.tolerance, most)
+                        .unwrap()
+                        .iter()
+                        .map(|v| v.map(f64::from))
+                        .collect()
+                }
+                Precision::F64 => {
+                    gpu_adaptive::emit_cpu_with_most::<f64>(&curves, &options.tolerance, most)
+                        .unwrap()
+                }
+            };
+            let t = &out.tessellation;
+            assert_eq!(t.params.len(), cpu.len(), "{precision:?}, room {most}");
+            for (k, v) in cpu.iter().enumerate() {
+                let gpu = [t.points[k].x, t.points[k].y, t.points[k].z, t.params[k]];
+                assert_eq!(gpu, *v, "{precision:?}, room {most}: vertex {k}");
+            }
+            assert_eq!(
+                t.params, full.tessellation.params,
+                "{precision:?}, room {most}"
+            );
+            assert_eq!(
+                t.points, full.tessellation.points,
+                "{precision:?}, room {most}"
+            );
+            assert_eq!(out.draws, full.draws, "{precision:?}, room {most}");
+        }
+    }
+    tess.check_validation().unwrap();
+}

@@ -368,7 +368,7 @@ fn adaptive_and_scan_bindings() {
             (9, StorageReadOnly),
         ]
         .into_iter()
-        .chain((4..=8).map(|b| (b, StorageReadWrite)))
+        .chain((4..=8).chain([10]).map(|b| (b, StorageReadWrite)))
         {
             assert_eq!(
                 module.binding(0, binding).map(|b| b.kind),
@@ -381,6 +381,18 @@ fn adaptive_and_scan_bindings() {
             module.binding(0, 7).unwrap().array.unwrap().stride,
             16,
             "one VkDrawIndirectCommand per curve"
+        );
+        assert_eq!(
+            module.binding(0, 9).unwrap().array.unwrap().stride,
+            16,
+            "(record, piece, first stored parameter, room) per work item"
+        );
+        let real = if module.name.ends_with("f64") { 8 } else { 4 };
+        assert_eq!(
+            module.binding(0, 10).unwrap().array.unwrap().stride,
+            real,
+            "{}: one stored parameter per vertex",
+            module.name
         );
         assert_eq!(module.spec_constant("PASS").map(|c| c.id), Some(spec::PASS));
     }
