@@ -370,8 +370,12 @@ pub fn bench_curvo_eval(
     Ok((timing, out.iter().map(|p| [p.x, p.y, p.z]).collect()))
 }
 
-/// Adaptive tessellation on the GPU (counting pass with the scan, plus the emitting pass,
-/// from the timestamps) after one untimed run that pays pipeline creation and page faults.
+/// Adaptive tessellation on the GPU in the steady state of a renderer re-tessellating every
+/// frame: the same curves submitted `runs` times after one untimed run that pays pipeline
+/// creation and allocates the buffers the Tessellator then keeps (so the timed runs touch
+/// only mapped pages, as the uniform row's resubmitted job does). Times the counting pass
+/// with the scan plus the emitting pass from the timestamps; the copy of the vertices to the
+/// host is not timed, as the uniform row's kernels write no readback either.
 pub fn bench_gpu_adaptive(
     tess: &mut Tessellator,
     curves: &[Curve],
