@@ -58,7 +58,8 @@ pub struct DeviceInfo {
     pub timestamp_period: f32,
     /// `shaderFloat64`: the f64 kernels can run.
     pub shader_float64: bool,
-    /// Queue family with compute support, and whether it has timestamps.
+    /// Queue family with compute support (with graphics too where the device has such a
+    /// family, so that the renderer can use it).
     pub compute_queue_family: Option<u32>,
     /// Valid bits of timestamps on that queue (0: no timestamps).
     pub timestamp_valid_bits: u32,
@@ -104,9 +105,18 @@ unsafe fn describe(
         let props = props2.properties;
         let features = instance.get_physical_device_features(physical);
         let families = instance.get_physical_device_queue_family_properties(physical);
+        // A family with graphics too where there is one: the renderer records its draws
+        // and the tessellator's dispatches on the same queue (every Vulkan device with
+        // graphics has such a family); else any compute family.
+        let has = |f: &vk::QueueFamilyProperties, flags| f.queue_flags.contains(flags);
         let compute = families
             .iter()
-            .position(|f| f.queue_flags.contains(vk::QueueFlags::COMPUTE));
+            .position(|f| has(f, vk::QueueFlags::COMPUTE | vk::QueueFlags::GRAPHICS))
+            .or_else(|| {
+                families
+                    .iter()
+                    .position(|f| has(f, vk::QueueFlags::COMPUTE))
+            });
         let limits = props.limits;
         let name = props
             .device_name_as_c_str()
