@@ -11,22 +11,8 @@ use curvetess::gpu::{ContextOptions, GpuContext, Tessellator, adaptive as gpu_ad
 use glam::DVec3;
 use std::sync::Arc;
 
-struct Lcg(u64);
-
-impl Lcg {
-    fn next(&mut self) -> f64 {
-        self.0 = self
-            .0
-            .wrapping_mul(6364136223846793005)
-            .wrapping_add(1442695040888963407);
-        (self.0 >> 11) as f64 / (1u64 << 53) as f64
-    }
-    fn points(&mut self, n: usize, dim: usize) -> Vec<Vec<f64>> {
-        (0..n)
-            .map(|_| (0..dim).map(|_| self.next() * 2.0 - 1.0).collect())
-            .collect()
-    }
-}
+mod common;
+use common::Lcg;
 
 fn p2(x: f64, y: f64) -> Vec<f64> {
     vec![x, y]
@@ -78,11 +64,14 @@ fn hard_curves() -> Vec<(&'static str, Curve)> {
             ])
             .unwrap(),
         ),
-        ("degree 9", Curve::bezier(r.points(10, 2)).unwrap()),
-        ("degree 15, 3D", Curve::bezier(r.points(16, 3)).unwrap()),
+        ("degree 9", Curve::bezier(r.points(10, 2, 1.0)).unwrap()),
+        (
+            "degree 15, 3D",
+            Curve::bezier(r.points(16, 3, 1.0)).unwrap(),
+        ),
         (
             "rational, weights 1e-2 to 50",
-            Curve::rational_bezier(r.points(5, 2), vec![1.0, 50.0, 0.01, 20.0, 1.0]).unwrap(),
+            Curve::rational_bezier(r.points(5, 2, 1.0), vec![1.0, 50.0, 0.01, 20.0, 1.0]).unwrap(),
         ),
         (
             "quarter circle",
@@ -99,7 +88,7 @@ fn hard_curves() -> Vec<(&'static str, Curve)> {
                 vec![
                     0.0, 0.0, 0.0, 0.0, 0.3, 0.301, 0.302, 0.7, 1.0, 1.0, 1.0, 1.0,
                 ],
-                r.points(8, 2),
+                r.points(8, 2, 1.0),
             )
             .unwrap(),
         ),
@@ -140,30 +129,35 @@ fn hard_curves() -> Vec<(&'static str, Curve)> {
             Curve::nurbs(
                 3,
                 vec![0.0, 0.0, 0.0, 0.0, 0.4, 0.5, 1.0, 1.0, 1.0, 1.0],
-                r.points(6, 3),
+                r.points(6, 3, 1.0),
                 vec![1.0, 0.01, 50.0, 3.0, 0.2, 1.0],
             )
             .unwrap(),
         ),
         (
             "hermite, uneven params",
-            Curve::hermite(vec![0.0, 0.001, 1.0, 100.0], r.points(4, 2), r.points(4, 2)).unwrap(),
+            Curve::hermite(
+                vec![0.0, 0.001, 1.0, 100.0],
+                r.points(4, 2, 1.0),
+                r.points(4, 2, 1.0),
+            )
+            .unwrap(),
         ),
         (
             "catmull-rom",
-            Curve::catmull_rom(r.points(7, 2), 0.5).unwrap(),
+            Curve::catmull_rom(r.points(7, 2, 1.0), 0.5).unwrap(),
         ),
         (
             "polynomial",
-            Curve::polynomial(r.points(6, 2), [-1.0, 1.5]).unwrap(),
+            Curve::polynomial(r.points(6, 2, 1.0), [-1.0, 1.5]).unwrap(),
         ),
         (
             "lagrange",
-            Curve::lagrange(vec![0.0, 0.2, 0.5, 0.6, 1.0], r.points(5, 3)).unwrap(),
+            Curve::lagrange(vec![0.0, 0.2, 0.5, 0.6, 1.0], r.points(5, 3, 1.0)).unwrap(),
         ),
     ];
     for _ in 0..5 {
-        v.push(("random cubic", Curve::bezier(r.points(4, 2)).unwrap()));
+        v.push(("random cubic", Curve::bezier(r.points(4, 2, 1.0)).unwrap()));
     }
     v
 }
@@ -347,7 +341,7 @@ fn cubic_vertex_counts_are_close_to_kurbo() {
     for rel in [1e-2, 1e-3, 1e-4] {
         let (mut ours, mut theirs) = (0usize, 0usize);
         for _ in 0..300 {
-            let p = r.points(4, 2);
+            let p = r.points(4, 2, 1.0);
             let c = Curve::bezier(p.clone()).unwrap();
             let tol = rel * size(&c);
             ours += adaptive::tessellate_curve(&c, 0, tol).unwrap().params.len() - 1;
@@ -403,7 +397,7 @@ fn gpu_matches_its_cpu_counterpart() {
     let mut r = Lcg(11);
     let mut curves: Vec<Curve> = hard_curves().into_iter().map(|(_, c)| c).collect();
     for _ in 0..300 {
-        curves.push(Curve::bezier(r.points(4, 3)).unwrap());
+        curves.push(Curve::bezier(r.points(4, 3, 1.0)).unwrap());
     }
     for precision in [Precision::F32, Precision::F64] {
         for rel in [1e-2, 1e-3] {
@@ -450,9 +444,11 @@ fn mixed_batch(seed: u64, n: usize) -> Vec<Curve> {
     let mut r = Lcg(seed);
     (0..n)
         .map(|k| match k % 7 {
-            5 => Curve::bezier(r.points(6, 2)).unwrap(),
-            6 => Curve::rational_bezier(r.points(3, 2), vec![1.0, 0.5 + r.next(), 1.0]).unwrap(),
-            _ => Curve::bezier(r.points(4, 2 + k % 2)).unwrap(),
+            5 => Curve::bezier(r.points(6, 2, 1.0)).unwrap(),
+            6 => {
+                Curve::rational_bezier(r.points(3, 2, 1.0), vec![1.0, 0.5 + r.next(), 1.0]).unwrap()
+            }
+            _ => Curve::bezier(r.points(4, 2 + k % 2, 1.0)).unwrap(),
         })
         .collect()
 }

@@ -9,36 +9,8 @@ use serde_json::{Value, json};
 use std::path::Path;
 use std::process::Command;
 
-/// Deterministic pseudo-random numbers in [0, 1) (no seed file, same curves every run).
-struct Lcg(u64);
-
-impl Lcg {
-    fn next(&mut self) -> f64 {
-        self.0 = self
-            .0
-            .wrapping_mul(6364136223846793005)
-            .wrapping_add(1442695040888963407);
-        (self.0 >> 11) as f64 / (1u64 << 53) as f64
-    }
-    fn range(&mut self, lo: f64, hi: f64) -> f64 {
-        lo + (hi - lo) * self.next()
-    }
-    fn points(&mut self, n: usize, dim: usize, scale: f64) -> Vec<Vec<f64>> {
-        (0..n)
-            .map(|_| (0..dim).map(|_| self.range(-scale, scale)).collect())
-            .collect()
-    }
-    fn increasing(&mut self, n: usize, start: f64) -> Vec<f64> {
-        let mut acc = start;
-        (0..n)
-            .map(|_| {
-                let v = acc;
-                acc += self.range(0.1, 2.0);
-                v
-            })
-            .collect()
-    }
-}
+mod common;
+use common::Lcg;
 
 /// A scene with several curves of every kind, 2D and 3D, degrees 1 to 12, clamped and
 /// unclamped knots with repeated interior knots, weights from 0.05 to 20, coordinates up to 1e3.
@@ -55,7 +27,7 @@ fn scene() -> Value {
         let p = [1, 2, 3, 3, 4, 5][case];
         let n = p + 1 + 2 + case;
         let start = r.range(-3.0, 3.0);
-        let mut knots = r.increasing(n + p + 1, start);
+        let mut knots = r.increasing_by(n + p + 1, start, 0.1, 2.0);
         if case % 2 == 0 {
             // Clamped ends and a double interior knot.
             let (a, b) = (knots[p], knots[n]);
@@ -70,11 +42,11 @@ fn scene() -> Value {
         curves.push(json!({"kind": "nurbs", "degree": p, "knots": knots, "points": r.points(n, dim, scale), "weights": w}));
         let m = 2 + case;
         let start = r.range(-2.0, 2.0);
-        let params = r.increasing(m, start);
+        let params = r.increasing_by(m, start, 0.1, 2.0);
         curves.push(json!({"kind": "hermite", "params": params, "points": r.points(m, dim, scale), "tangents": r.points(m, dim, scale)}));
         curves.push(json!({"kind": "catmull_rom", "points": r.points(m + 1, dim, scale), "alpha": ([0.0, 0.5, 1.0][case % 3])}));
         curves.push(json!({"kind": "polynomial", "coefficients": r.points(deg + 1, dim, scale), "domain": [r.range(-2.0, -0.5), r.range(0.5, 2.0)]}));
-        curves.push(json!({"kind": "lagrange", "params": r.increasing(m + 1, 0.0), "points": r.points(m + 1, dim, scale)}));
+        curves.push(json!({"kind": "lagrange", "params": r.increasing_by(m + 1, 0.0, 0.1, 2.0), "points": r.points(m + 1, dim, scale)}));
     }
     json!({"samples": 101, "curves": curves})
 }

@@ -23,6 +23,17 @@ impl Lcg {
             .map(|_| (0..dim).map(|_| self.range(-scale, scale)).collect())
             .collect()
     }
+    /// `n` increasing values from `start`, steps uniform in [lo, hi).
+    pub fn increasing_by(&mut self, n: usize, start: f64, lo: f64, hi: f64) -> Vec<f64> {
+        let mut acc = start;
+        (0..n)
+            .map(|_| {
+                let v = acc;
+                acc += self.range(lo, hi);
+                v
+            })
+            .collect()
+    }
     /// `n` increasing values from `start`, some steps tiny (clustered knots).
     pub fn increasing(&mut self, n: usize, start: f64, clustered: bool) -> Vec<f64> {
         let mut acc = start;
