@@ -398,7 +398,7 @@ fn kernels_reject_what_they_cannot_evaluate() {
         .unwrap();
     assert_eq!(
         e.to_string(),
-        "curves[0] (bezier): degree 39 is above the GPU limit of 31 (use the cpu backend)"
+        "curves[0] (bezier): degree 39 is above the limit of 31 of the gpu and cpu-parallel backends (use the cpu backend)"
     );
     let far = Curve::bezier(vec![vec![0.0, 0.0], vec![1e39, 1.0]]).unwrap();
     let e = tess

@@ -140,6 +140,12 @@ fn bad_input_is_refused_as_the_gpu_refuses_it() {
     let c = Curve::bezier(vec![vec![0.0, 0.0], vec![1.0, 0.0]]).unwrap();
     let e = parallel::tessellate(&[c], &[1], Precision::F32, 0).unwrap_err();
     assert!(e.to_string().contains("samples = 1"), "{e}");
+    let high = Curve::bezier((0..40).map(|i| vec![i as f64, 0.0]).collect()).unwrap();
+    let e = parallel::tessellate(&[high], &[4], Precision::F64, 0).unwrap_err();
+    assert_eq!(
+        e.to_string(),
+        "curves[0] (bezier): degree 39 is above the limit of 31 of the gpu and cpu-parallel backends (use the cpu backend)"
+    );
 }
 
 #[test]

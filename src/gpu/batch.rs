@@ -49,7 +49,7 @@ pub struct Group {
 pub enum PackError {
     /// The degree exceeds what the kernels evaluate.
     #[error(
-        "curves[{curve}] ({kind}): degree {degree} is above the GPU limit of {max} (use the cpu backend)"
+        "curves[{curve}] ({kind}): degree {degree} is above the limit of {max} of the gpu and cpu-parallel backends (use the cpu backend)"
     )]
     DegreeTooHigh {
         curve: usize,
