@@ -7,7 +7,10 @@
 
 use super::error::{GpuError, GpuResult, vk_error};
 use ash::vk;
-use gpu_allocator::vulkan::{Allocator, AllocatorCreateDesc};
+use gpu_allocator::MemoryLocation;
+use gpu_allocator::vulkan::{
+    Allocation, AllocationCreateDesc, AllocationScheme, Allocator, AllocatorCreateDesc,
+};
 use std::ffi::{CStr, c_void};
 use std::mem::ManuallyDrop;
 use std::sync::{Arc, Mutex};
@@ -518,6 +521,40 @@ impl GpuContext {
         let _queue = self.queue_lock.lock().unwrap_or_else(|e| e.into_inner());
         // SAFETY: a valid device; the lock synchronises the one queue this context uses.
         let _ = unsafe { self.device.device_wait_idle() };
+    }
+
+    /// Allocates memory for a resource with `requirements` (`linear`: a buffer or linear
+    /// image) from the context's allocator.
+    pub fn allocate(
+        &self,
+        name: &'static str,
+        requirements: vk::MemoryRequirements,
+        location: MemoryLocation,
+        linear: bool,
+    ) -> GpuResult<Allocation> {
+        let poisoned = || GpuError::Allocation {
+            what: name,
+            source: gpu_allocator::AllocationError::Internal("allocator mutex poisoned".into()),
+        };
+        self.allocator
+            .lock()
+            .map_err(|_| poisoned())?
+            .allocate(&AllocationCreateDesc {
+                name,
+                requirements,
+                location,
+                linear,
+                allocation_scheme: AllocationScheme::GpuAllocatorManaged,
+            })
+            .map_err(|source| GpuError::Allocation { what: name, source })
+    }
+
+    /// Returns an allocation to the allocator (errors are ignored: it is used while
+    /// destroying, where nothing else can be done).
+    pub fn free(&self, allocation: Allocation) {
+        if let Ok(mut allocator) = self.allocator.lock() {
+            let _ = allocator.free(allocation);
+        }
     }
 
     /// The memory allocator (shared with an embedding renderer when it lent one).

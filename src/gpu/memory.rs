@@ -3,10 +3,10 @@
 //! the fence of the last submission that used it), as piet-gpu's runner does.
 
 use super::context::GpuContext;
-use super::error::{GpuError, GpuResult, vk_error};
+use super::error::{GpuResult, vk_error};
 use ash::vk;
 use gpu_allocator::MemoryLocation;
-use gpu_allocator::vulkan::{Allocation, AllocationCreateDesc, AllocationScheme};
+use gpu_allocator::vulkan::Allocation;
 
 /// A buffer and its memory.
 #[derive(Debug)]
@@ -37,33 +37,19 @@ impl GpuBuffer {
             unsafe { device.create_buffer(&info, None) }.map_err(vk_error("vkCreateBuffer"))?;
         // SAFETY: the buffer was just created on this device.
         let requirements = unsafe { device.get_buffer_memory_requirements(buffer) };
-        let allocation = ctx
-            .allocator()
-            .lock()
-            .map_err(|_| GpuError::Allocation {
-                what: name,
-                source: gpu_allocator::AllocationError::Internal("allocator mutex poisoned".into()),
-            })?
-            .allocate(&AllocationCreateDesc {
-                name,
-                requirements,
-                location,
-                linear: true,
-                allocation_scheme: AllocationScheme::GpuAllocatorManaged,
-            });
-        let allocation = match allocation {
+        let allocation = match ctx.allocate(name, requirements, location, true) {
             Ok(a) => a,
-            Err(source) => {
+            Err(e) => {
                 // SAFETY: the buffer has no memory bound and is not in use.
                 unsafe { device.destroy_buffer(buffer, None) };
-                return Err(GpuError::Allocation { what: name, source });
+                return Err(e);
             }
         };
         // SAFETY: memory and offset come from an allocation made for these requirements.
         if let Err(e) =
             unsafe { device.bind_buffer_memory(buffer, allocation.memory(), allocation.offset()) }
         {
-            let _ = ctx.allocator().lock().map(|mut a| a.free(allocation));
+            ctx.free(allocation);
             // SAFETY: as above.
             unsafe { device.destroy_buffer(buffer, None) };
             return Err(vk_error("vkBindBufferMemory")(e));
@@ -97,10 +83,8 @@ impl GpuBuffer {
     /// # Safety
     /// The GPU must have finished every use of the buffer.
     pub unsafe fn destroy(mut self, ctx: &GpuContext) {
-        if let Some(a) = self.allocation.take()
-            && let Ok(mut alloc) = ctx.allocator().lock()
-        {
-            let _ = alloc.free(a);
+        if let Some(a) = self.allocation.take() {
+            ctx.free(a);
         }
         // SAFETY: the caller guarantees the buffer is no longer in use.
         unsafe { ctx.device().destroy_buffer(self.buffer, None) };

@@ -3,11 +3,11 @@
 //! pixels are copied to. Kept by the renderer and reused while the size stays the same.
 
 use crate::gpu::GpuContext;
-use crate::gpu::error::{GpuError, GpuResult, vk_error};
+use crate::gpu::error::{GpuResult, vk_error};
 use crate::gpu::memory::GpuBuffer;
 use ash::vk;
 use gpu_allocator::MemoryLocation;
-use gpu_allocator::vulkan::{Allocation, AllocationCreateDesc, AllocationScheme};
+use gpu_allocator::vulkan::Allocation;
 
 /// The colour format of every target.
 pub const FORMAT: vk::Format = vk::Format::R8G8B8A8_SRGB;
@@ -67,21 +67,7 @@ impl GpuImage {
         let device = ctx.device();
         // SAFETY: the image was just created on this device.
         let requirements = unsafe { device.get_image_memory_requirements(self.image) };
-        let allocation = ctx
-            .allocator()
-            .lock()
-            .map_err(|_| GpuError::Allocation {
-                what: name,
-                source: gpu_allocator::AllocationError::Internal("allocator mutex poisoned".into()),
-            })?
-            .allocate(&AllocationCreateDesc {
-                name,
-                requirements,
-                location: MemoryLocation::GpuOnly,
-                linear: false,
-                allocation_scheme: AllocationScheme::GpuAllocatorManaged,
-            })
-            .map_err(|source| GpuError::Allocation { what: name, source })?;
+        let allocation = ctx.allocate(name, requirements, MemoryLocation::GpuOnly, false)?;
         // SAFETY: memory and offset come from an allocation made for these requirements.
         let bound = unsafe {
             device.bind_image_memory(self.image, allocation.memory(), allocation.offset())
@@ -116,10 +102,8 @@ impl GpuImage {
             device.destroy_image(self.image, None);
         }
         self.image = vk::Image::null();
-        if let Some(a) = self.allocation.take()
-            && let Ok(mut alloc) = ctx.allocator().lock()
-        {
-            let _ = alloc.free(a);
+        if let Some(a) = self.allocation.take() {
+            ctx.free(a);
         }
     }
 }
