@@ -63,12 +63,8 @@ pub fn tessellate(
         let batch = pack::<R>(curves, samples)?;
         let mut out = Outputs::zeroed(batch.total_vertices as usize, derivatives);
         run_batch_into(&batch, derivatives, &mut out);
-        let first: Vec<u32> = batch
-            .record_of_curve
-            .iter()
-            .map(|&r| batch.records[r as usize].first_vertex)
-            .collect();
-        Ok(out.to_tessellation(&batch.dims, &first, samples))
+        let (first, count) = batch.curve_vertices();
+        Ok(out.to_tessellation(&batch.dims, &first, &count))
     }
     match precision {
         Precision::F32 => run::<f32>(curves, samples, derivatives),

@@ -107,14 +107,10 @@ pub fn bench_cpu_parallel(
                 s
             })
             .collect();
-        let first: Vec<u32> = packed
-            .record_of_curve
-            .iter()
-            .map(|&r| packed.records[r as usize].first_vertex)
-            .collect();
+        let (first, count) = packed.curve_vertices();
         Ok((
             Timing(times),
-            out.to_tessellation(&packed.dims, &first, &counts),
+            out.to_tessellation(&packed.dims, &first, &count),
         ))
     }
     match precision {

@@ -109,6 +109,19 @@ pub struct PackedBatch<R> {
     pub total_vertices: u64,
 }
 
+impl<R> PackedBatch<R> {
+    /// Each input curve's first vertex and vertex count, in input order.
+    pub fn curve_vertices(&self) -> (Vec<u32>, Vec<u32>) {
+        self.record_of_curve
+            .iter()
+            .map(|&r| {
+                let rec = &self.records[r as usize];
+                (rec.first_vertex, rec.samples)
+            })
+            .unzip()
+    }
+}
+
 /// A curve converted for a kernel, before it is placed in the arrays.
 struct Prepared {
     family: Family,

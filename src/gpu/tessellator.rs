@@ -546,6 +546,7 @@ impl Tessellator {
         // SAFETY: valid create info; destroyed when the job drops.
         let pool = unsafe { ctx.device().create_descriptor_pool(&pool_info, None) }
             .map_err(vk_error("vkCreateDescriptorPool"))?;
+        let (curve_first, curve_count) = batch.curve_vertices();
         let mut job = Job {
             ctx: ctx.clone(),
             precision,
@@ -560,16 +561,8 @@ impl Tessellator {
             fence: vk::Fence::null(),
             queries: vk::QueryPool::null(),
             submitted: false,
-            curve_first: batch
-                .record_of_curve
-                .iter()
-                .map(|&r| batch.records[r as usize].first_vertex)
-                .collect(),
-            curve_count: batch
-                .record_of_curve
-                .iter()
-                .map(|&r| batch.records[r as usize].samples)
-                .collect(),
+            curve_first,
+            curve_count,
             dims: batch.dims.clone(),
             total_vertices: batch.total_vertices,
         };
