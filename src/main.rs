@@ -199,6 +199,15 @@ enum Precision {
     F64,
 }
 
+impl From<Precision> for ShaderPrecision {
+    fn from(p: Precision) -> Self {
+        match p {
+            Precision::F32 => ShaderPrecision::F32,
+            Precision::F64 => ShaderPrecision::F64,
+        }
+    }
+}
+
 /// A failure with its exit code.
 enum Failure {
     /// Exit 2: the input is wrong.
@@ -287,10 +296,7 @@ fn run_tessellate(args: TessellateArgs) -> Result<(), Failure> {
     if let (Some(why), Precision::F32) = (f64_only, precision) {
         return Err(Failure::Input(format!("--precision f32: {why}")));
     }
-    let shader_precision = match precision {
-        Precision::F32 => ShaderPrecision::F32,
-        Precision::F64 => ShaderPrecision::F64,
-    };
+    let shader_precision = ShaderPrecision::from(precision);
     if args.samples.is_some_and(|s| s < 2) {
         return Err(Failure::Input(format!(
             "--samples {}: at least 2 samples are needed",
@@ -486,10 +492,7 @@ fn run_bench(args: BenchArgs) -> Result<(), Failure> {
         }),
         runs: args.runs,
         device: args.device,
-        precision: match args.precision {
-            Precision::F32 => ShaderPrecision::F32,
-            Precision::F64 => ShaderPrecision::F64,
-        },
+        precision: args.precision.into(),
         mapping: args.mapping.map(|m| match m {
             BenchMapping::PerCurve => Mapping::PerCurve,
             BenchMapping::PerSample => Mapping::PerSample,
