@@ -1,12 +1,16 @@
 #version 460
-// Exclusive prefix sum of u32 counts, one level of a multi-level scan (host drives the
-// levels). PASS 0: each workgroup scans its block of 256 values in place (exclusive) and
-// writes the block's total to sums[block]. PASS 1: adds sums[block] (scanned by the next
-// level) to every value of the block. CPU counterpart: src/gpu/adaptive.rs (scan_cpu).
+// Exclusive prefix sum of u32 counts, one level of a multi-level scan (the host drives the
+// levels). A block is SCAN_BLOCK = 64 invocations × 16 consecutive values. PASS 0: each
+// workgroup scans its block in place (exclusive) and writes the block's total to
+// sums[block]. PASS 1: adds sums[block] (scanned by the next level) to every value of the
+// block. Each invocation runs over its own 16 values sequentially and the workgroup meets at
+// two barriers only: on lavapipe a barrier suspends and resumes the whole workgroup, and a
+// tree scan over 256 values (17 barriers) took 5–9 ms for 100,000 values. CPU counterpart:
+// gpu::adaptive::exclusive_scan_cpu.
 #extension GL_GOOGLE_include_directive : require
 #include "interface.glsl"
 
-layout(local_size_x = 256, local_size_y = 1, local_size_z = 1) in;
+layout(local_size_x = 64, local_size_y = 1, local_size_z = 1) in;
 
 layout(set = 0, binding = 0, std430) buffer Values { uint values[]; };
 layout(set = 0, binding = 1, std430) buffer BlockSums { uint sums[]; };
@@ -14,33 +18,50 @@ layout(set = 0, binding = 1, std430) buffer BlockSums { uint sums[]; };
 // record_count: number of values.
 layout(push_constant) uniform Push { DispatchParams params; };
 
-shared uint partial[256];
+const uint PER_INVOCATION = 16u;
+
+// Per invocation: the sum of its values, then the sum of the values before them.
+shared uint run_offsets[64];
 
 void main() {
     uint local = gl_LocalInvocationID.x;
     uint block = gl_WorkGroupID.x + gl_WorkGroupID.y * gl_NumWorkGroups.x;
-    uint i = block * 256u + local;
-    bool inside = i < params.record_count;
+    uint first = (block * 64u + local) * PER_INVOCATION;
+    uint count = params.record_count;
     if (PASS == 0u) {
-        uint own = inside ? values[i] : 0u;
-        partial[local] = own;
+        uint total = 0u;
+        for (uint k = 0u; k < PER_INVOCATION; k++) {
+            uint i = first + k;
+            total += i < count ? values[i] : 0u;
+        }
+        run_offsets[local] = total;
         barrier();
-        // Hillis–Steele inclusive scan in shared memory.
-        for (uint offset = 1u; offset < 256u; offset *= 2u) {
-            uint add = local >= offset ? partial[local - offset] : 0u;
-            barrier();
-            partial[local] += add;
-            barrier();
+        if (local == 0u) {
+            uint acc = 0u;
+            for (uint k = 0u; k < 64u; k++) {
+                uint own = run_offsets[k];
+                run_offsets[k] = acc;
+                acc += own;
+            }
+            sums[block] = acc;
         }
-        if (inside) {
-            values[i] = partial[local] - own;
-        }
-        if (local == 255u) {
-            sums[block] = partial[255];
+        barrier();
+        uint acc = run_offsets[local];
+        for (uint k = 0u; k < PER_INVOCATION; k++) {
+            uint i = first + k;
+            if (i < count) {
+                uint own = values[i];
+                values[i] = acc;
+                acc += own;
+            }
         }
     } else {
-        if (inside) {
-            values[i] += sums[block];
+        uint offset = sums[block];
+        for (uint k = 0u; k < PER_INVOCATION; k++) {
+            uint i = first + k;
+            if (i < count) {
+                values[i] += offset;
+            }
         }
     }
 }

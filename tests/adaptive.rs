@@ -516,6 +516,24 @@ fn reused_buffers_give_what_fresh_ones_give() {
     assert!(out.is_ok() && kept.adaptive_buffer_bytes() > 0);
 }
 
+/// The scan kernel alone against its CPU counterpart, at sizes of one, two and three
+/// levels and at the block edges.
+#[test]
+fn scan_matches_its_cpu_counterpart() {
+    let mut tess = validated_tessellator();
+    let block = gpu_adaptive::SCAN_BLOCK as usize;
+    let mut r = Lcg(3);
+    for n in [1, 5, block - 1, block, block + 1, 70_000, block * block + 3] {
+        let values: Vec<u32> = (0..n).map(|_| (r.next() * 60.0) as u32).collect();
+        let gpu = gpu_adaptive::exclusive_scan(&mut tess, &values).unwrap();
+        assert_eq!(gpu, gpu_adaptive::exclusive_scan_cpu(&values), "{n} values");
+    }
+    // Sums past 2³² wrap as the kernel's adds do.
+    let values = vec![u32::MAX / 2; 5];
+    let gpu = gpu_adaptive::exclusive_scan(&mut tess, &values).unwrap();
+    assert_eq!(gpu, gpu_adaptive::exclusive_scan_cpu(&values));
+}
+
 /// The emitting pass evaluates the vertices at the parameters the counting pass stored, or
 /// walks again when a piece's walk outgrew its room; both give the counterpart's vertices
 /// bit for bit, in both precisions.

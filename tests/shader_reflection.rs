@@ -403,8 +403,9 @@ fn adaptive_and_scan_bindings() {
         );
     }
     assert_eq!(
-        shaders::SCAN_F32.workgroup_size,
-        [256, 1, 1],
+        shaders::SCAN_F32.workgroup_size[0] as u64
+            * curvetess::gpu::adaptive::SCAN_VALUES_PER_INVOCATION,
+        curvetess::gpu::adaptive::SCAN_BLOCK,
         "the scan's block size"
     );
 }

@@ -94,6 +94,12 @@ pub struct AdaptiveOutput {
     pub readback_seconds: Option<f64>,
 }
 
+/// Consecutive values each invocation of `shaders/scan.comp` scans.
+pub const SCAN_VALUES_PER_INVOCATION: u64 = 16;
+
+/// Values one workgroup of `shaders/scan.comp` scans (its 64 invocations).
+pub const SCAN_BLOCK: u64 = 64 * SCAN_VALUES_PER_INVOCATION;
+
 /// Uniform segments a piece may need before it is split for the kernel: keeps a walk of
 /// degree `n` (at most [`crate::adaptive::MAX_SHRINKS`] tries per step, each about
 /// `n² + 7n + 6` loop iterations) well inside lavapipe's 65535 loop iterations per
@@ -493,6 +499,209 @@ fn grid(items: u64, local: u64, max_x: u64) -> [u32; 2] {
     let groups = items.div_ceil(local).max(1);
     let x = groups.min(max_x);
     [x as u32, groups.div_ceil(x) as u32]
+}
+
+/// The sizes of the scan's levels over `values` values: level k holds
+/// ceil(values / SCAN_BLOCK^k) values, down to a level of one block (at least one
+/// block-scan step, also for a single value).
+fn scan_level_sizes(values: u64) -> Vec<u64> {
+    let mut sizes = vec![values];
+    loop {
+        let next = sizes.last().expect("one level").div_ceil(SCAN_BLOCK);
+        sizes.push(next);
+        if next <= 1 {
+            return sizes;
+        }
+    }
+}
+
+/// The block-sum buffers of every level above the first, grown as needed; their bindings.
+fn ensure_scan_sums(
+    ctx: &super::GpuContext,
+    sums: &mut Vec<Kept>,
+    level_sizes: &[u64],
+) -> GpuResult<Vec<(vk::Buffer, u64)>> {
+    if sums.len() < level_sizes.len() - 1 {
+        sums.resize_with(level_sizes.len() - 1, Kept::default);
+    }
+    level_sizes[1..]
+        .iter()
+        .zip(sums.iter_mut())
+        .map(|(&size, kept)| {
+            let bytes = size.max(1) * 4;
+            let b = kept.ensure(
+                ctx,
+                "scan block sums",
+                bytes,
+                vk::BufferUsageFlags::STORAGE_BUFFER,
+                MemoryLocation::GpuOnly,
+            )?;
+            Ok((b.buffer, bytes))
+        })
+        .collect()
+}
+
+/// One level of the scan: its descriptor set (values, block sums), the block-scan and the
+/// add pipelines, their layout, and how many values the level holds.
+struct ScanStep {
+    set: vk::DescriptorSet,
+    scan: vk::Pipeline,
+    add: vk::Pipeline,
+    layout: vk::PipelineLayout,
+    values: u64,
+}
+
+/// The scan's steps over `values` (level 0) and the block sums of the levels above.
+fn scan_steps(
+    tess: &mut Tessellator,
+    ctx: &super::GpuContext,
+    pool: vk::DescriptorPool,
+    module: &'static shaders::ShaderModuleInfo,
+    values: (vk::Buffer, u64),
+    sums: &[(vk::Buffer, u64)],
+    level_sizes: &[u64],
+) -> GpuResult<Vec<ScanStep>> {
+    let kernel = tess.kernel_for(module)?;
+    let (scan, add) = (
+        kernel.pipeline(ctx, 0, Mapping::PerCurve, 0)?,
+        kernel.pipeline(ctx, 0, Mapping::PerCurve, 1)?,
+    );
+    let mut steps = Vec::with_capacity(sums.len());
+    for (k, &size) in level_sizes.iter().enumerate().take(level_sizes.len() - 1) {
+        let input = if k == 0 { values } else { sums[k - 1] };
+        steps.push(ScanStep {
+            set: descriptor_set(ctx, pool, kernel, &[input, sums[k]])?,
+            scan,
+            add,
+            layout: kernel.layout,
+            values: size,
+        });
+    }
+    Ok(steps)
+}
+
+/// Records the multi-level exclusive scan: block scans from the bottom level up, then the
+/// adds from the top down (the top level's single block needs no offset; every lower
+/// level adds the scanned sums of the level above), a barrier after each dispatch.
+///
+/// # Safety
+/// `cmd` must be recording, and every handle must live until its submission finished.
+unsafe fn record_scan(
+    ctx: &super::GpuContext,
+    cmd: vk::CommandBuffer,
+    steps: &[ScanStep],
+    max_x: u64,
+) {
+    let up = steps.iter().map(|s| (s, s.scan));
+    let down = steps.iter().rev().skip(1).map(|s| (s, s.add));
+    for (step, pipe) in up.chain(down) {
+        let params = DispatchParams {
+            record_count: step.values as u32,
+            ..Default::default()
+        };
+        let groups = grid(step.values, SCAN_BLOCK, max_x);
+        // SAFETY: guaranteed by the caller.
+        unsafe { record_dispatch(ctx, cmd, pipe, step.layout, step.set, &params, groups) };
+        barrier(ctx, cmd);
+    }
+}
+
+/// The exclusive prefix sums of `values` (wrapping at 2³², as the kernel adds): the CPU
+/// counterpart of `shaders/scan.comp`.
+pub fn exclusive_scan_cpu(values: &[u32]) -> Vec<u32> {
+    values
+        .iter()
+        .scan(0u32, |acc, &v| {
+            let first = *acc;
+            *acc = acc.wrapping_add(v);
+            Some(first)
+        })
+        .collect()
+}
+
+/// Runs the scan kernel alone on `values` and reads back their exclusive prefix sums, so
+/// that the scan can be checked on its own against [`exclusive_scan_cpu`] at sizes the
+/// tessellation tests do not reach (one, two and three levels).
+#[doc(hidden)]
+pub fn exclusive_scan(tess: &mut Tessellator, values: &[u32]) -> GpuResult<Vec<u32>> {
+    if values.is_empty() {
+        return Ok(Vec::new());
+    }
+    let ctx = tess.context().clone();
+    let max_x = ctx.info().max_compute_work_group_count[0] as u64;
+    let level_sizes = scan_level_sizes(values.len() as u64);
+    let mut data = Kept::default();
+    let mut sums = Vec::new();
+    let mut submitter = None;
+    let sets = level_sizes.len() as u32;
+    let pool_sizes = [vk::DescriptorPoolSize {
+        ty: vk::DescriptorType::STORAGE_BUFFER,
+        descriptor_count: sets * 2,
+    }];
+    // SAFETY: valid create info; destroyed below.
+    let pool = unsafe {
+        ctx.device().create_descriptor_pool(
+            &vk::DescriptorPoolCreateInfo::default()
+                .max_sets(sets)
+                .pool_sizes(&pool_sizes),
+            None,
+        )
+    }
+    .map_err(vk_error("vkCreateDescriptorPool"))?;
+    let result = (|| -> GpuResult<Vec<u32>> {
+        let bytes = std::mem::size_of_val(values) as u64;
+        let buffer = data
+            .upload(
+                &ctx,
+                "scan values",
+                bytemuck::cast_slice(values),
+                vk::BufferUsageFlags::empty(),
+            )?
+            .buffer;
+        let sum_ranges = ensure_scan_sums(&ctx, &mut sums, &level_sizes)?;
+        let steps = scan_steps(
+            tess,
+            &ctx,
+            pool,
+            &shaders::SCAN_F32,
+            (buffer, bytes),
+            &sum_ranges,
+            &level_sizes,
+        )?;
+        let sub: &Submitter = submitter.insert(Submitter::new(&ctx)?);
+        sub.run(&ctx, |cmd| {
+            // SAFETY: `cmd` is recording; every handle lives until the wait in `run`.
+            unsafe {
+                record_scan(&ctx, cmd, &steps, max_x);
+                sub.mark(&ctx, cmd);
+                super::memory::memory_barrier(
+                    ctx.device(),
+                    cmd,
+                    (
+                        vk::PipelineStageFlags::COMPUTE_SHADER,
+                        vk::AccessFlags::SHADER_WRITE,
+                    ),
+                    (vk::PipelineStageFlags::HOST, vk::AccessFlags::HOST_READ),
+                );
+            }
+        })?;
+        let mapped = data.get().mapped().unwrap_or(&[]);
+        Ok(bytemuck::pod_collect_to_vec(&mapped[..bytes as usize]))
+    })();
+    // SAFETY: no submission is pending (Submitter::run waits before it returns).
+    unsafe {
+        ctx.device().destroy_descriptor_pool(pool, None);
+        if let Some(sub) = submitter {
+            sub.destroy(&ctx);
+        }
+        data.destroy(&ctx);
+        for mut kept in sums {
+            kept.destroy(&ctx);
+        }
+    }
+    let out = result?;
+    tess.check_validation()?;
+    Ok(out)
 }
 
 /// Command buffer, fence and timestamps for the two submissions: start, a mark the body
@@ -988,28 +1197,8 @@ fn run_with<R: Real>(
         vk::BufferUsageFlags::STORAGE_BUFFER,
         MemoryLocation::GpuOnly,
     )?;
-    // Scan levels over the piece slots: level k has ceil(slots / 256^k) values; at least
-    // one block-scan step, also for a single slot.
-    let mut level_sizes = vec![slots];
-    loop {
-        let next = level_sizes.last().expect("one level").div_ceil(256);
-        level_sizes.push(next);
-        if next <= 1 {
-            break;
-        }
-    }
-    if res.sums.len() < level_sizes.len() - 1 {
-        res.sums.resize_with(level_sizes.len() - 1, Kept::default);
-    }
-    for (k, &size) in level_sizes[1..].iter().enumerate() {
-        res.sums[k].ensure(
-            ctx,
-            "scan block sums",
-            size.max(1) * 4,
-            vk::BufferUsageFlags::STORAGE_BUFFER,
-            MemoryLocation::GpuOnly,
-        )?;
-    }
+    let level_sizes = scan_level_sizes(slots);
+    let sums = ensure_scan_sums(ctx, &mut res.sums, &level_sizes)?;
     if res.submitter.is_none() {
         res.submitter = Some(Submitter::new(ctx)?);
     }
@@ -1043,11 +1232,6 @@ fn run_with<R: Real>(
         used(&res.segment_ends, ends_bytes),
     ];
     let spare = used(&res.spare, 16);
-    let sums: Vec<(vk::Buffer, u64)> = level_sizes[1..]
-        .iter()
-        .enumerate()
-        .map(|(k, &size)| used(&res.sums[k], size.max(1) * 4))
-        .collect();
 
     // Pipelines and descriptor sets for both submissions.
     let groups: Vec<(u32, bool, DispatchParams)> = batch
@@ -1083,15 +1267,7 @@ fn run_with<R: Real>(
     .map_err(vk_error("vkCreateDescriptorPool"))?;
     let submitter = res.submitter.as_ref().expect("created above");
     let out = (|| -> GpuResult<AdaptiveOutput> {
-        let mut scan_steps = Vec::new();
-        for (k, &size) in level_sizes.iter().enumerate().take(level_sizes.len() - 1) {
-            let values = if k == 0 { firsts_range } else { sums[k - 1] };
-            let kernel = tess.kernel_for(scan)?;
-            let set = descriptor_set(ctx, pool, kernel, &[values, sums[k]])?;
-            let scan_pipe = kernel.pipeline(ctx, 0, Mapping::PerCurve, 0)?;
-            let add_pipe = kernel.pipeline(ctx, 0, Mapping::PerCurve, 1)?;
-            scan_steps.push((set, scan_pipe, add_pipe, kernel.layout, size));
-        }
+        let scan_steps = scan_steps(tess, ctx, pool, scan, firsts_range, &sums, &level_sizes)?;
         let max_x = info.max_compute_work_group_count[0] as u64;
         // Bindings 0–10: the inputs and counts, positions and draws (placeholders in the
         // counting pass), the clamp flags, the piece table and the stored parameters.
@@ -1142,40 +1318,7 @@ fn run_with<R: Real>(
                     }],
                 );
                 barrier(ctx, cmd);
-                for &(set, scan_pipe, _, layout, size) in &scan_steps {
-                    let params = DispatchParams {
-                        record_count: size as u32,
-                        ..Default::default()
-                    };
-                    record_dispatch(
-                        ctx,
-                        cmd,
-                        scan_pipe,
-                        layout,
-                        set,
-                        &params,
-                        grid(size, 256, max_x),
-                    );
-                    barrier(ctx, cmd);
-                }
-                // The top level's single block needs no offset; every lower level adds the
-                // scanned sums of the level above.
-                for &(set, _, add_pipe, layout, size) in scan_steps.iter().rev().skip(1) {
-                    let params = DispatchParams {
-                        record_count: size as u32,
-                        ..Default::default()
-                    };
-                    record_dispatch(
-                        ctx,
-                        cmd,
-                        add_pipe,
-                        layout,
-                        set,
-                        &params,
-                        grid(size, 256, max_x),
-                    );
-                    barrier(ctx, cmd);
-                }
+                record_scan(ctx, cmd, &scan_steps, max_x);
                 submitter.mark(ctx, cmd);
                 super::memory::memory_barrier(
                     device,
