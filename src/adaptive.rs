@@ -264,11 +264,6 @@ fn dot3<R: Real>(a: [R; 3], b: [R; 3]) -> R {
     a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
 }
 
-fn lerp3<R: Real>(a: [R; 3], b: [R; 3], s: R) -> [R; 3] {
-    let one_minus = R::from_f64(1.0) - s;
-    std::array::from_fn(|k| a[k] * one_minus + b[k] * s)
-}
-
 /// A polynomial cubic in closed form, from its control polygon's first differences `Δb_i`
 /// and second differences `Δ²b_i`. At a parameter t it needs `H(t) = p'(t)/3` (the
 /// quadratic Bézier of the `Δb_i`) and `D(t) = p''(t)/6 = lerp(Δ²b_0, Δ²b_1, t)`. The
@@ -281,6 +276,7 @@ fn lerp3<R: Real>(a: [R; 3], b: [R; 3], s: R) -> [R; 3] {
 struct Cubic<R> {
     d1: [[R; 3]; 3],
     d2: [[R; 3]; 2],
+    d3: [R; 3],
     /// `(H, D)` at the walk's position and at the last trial's end.
     start: ([R; 3], [R; 3]),
     end: ([R; 3], [R; 3]),
@@ -294,6 +290,7 @@ impl<R: Real> Cubic<R> {
         let mut c = Cubic {
             d1,
             d2,
+            d3: sub3(d2[1], d2[0]),
             start: (d1[0], d2[0]),
             end: (d1[0], d2[0]),
         };
@@ -301,10 +298,12 @@ impl<R: Real> Cubic<R> {
         c
     }
 
+    /// `(H(t), D(t))` in power form: `D(t) = Δ²b_0 + t·Δ³b_0`,
+    /// `H(t) = Δb_0 + t·(Δ²b_0 + D(t))` (five operations per coordinate).
     fn at(&self, t: R) -> ([R; 3], [R; 3]) {
-        let l0 = lerp3(self.d1[0], self.d1[1], t);
-        let l1 = lerp3(self.d1[1], self.d1[2], t);
-        (lerp3(l0, l1, t), lerp3(self.d2[0], self.d2[1], t))
+        let d = add3(self.d2[0], scale3(self.d3, t));
+        let h = add3(self.d1[0], scale3(add3(self.d2[0], d), t));
+        (h, d)
     }
 }
 

@@ -158,7 +158,7 @@ REAL deviation_bound(bool use_sub, bool sharp) {
 // control points, their first differences d1_k and second differences d2_k, and
 // H = p'/3, D = p''/6 at the walk's position (start) and at the last trial's end (end).
 VEC3 c0, c1, c2, c3;
-VEC3 d1_0, d1_1, d1_2, d2_0, d2_1;
+VEC3 d1_0, d1_1, d1_2, d2_0, d2_1, d3;
 VEC3 h_start, d_start, h_end, d_end;
 
 VEC3 lerp3(VEC3 a, VEC3 b, REAL s) {
@@ -189,12 +189,15 @@ void cubic_load(uint first) {
     precise VEC3 e = d1_1 - d1_0, f = d1_2 - d1_1;
     d2_0 = e;
     d2_1 = f;
+    precise VEC3 g = f - e;
+    d3 = g;
 }
 
-// (H, D) at t into (h_end, d_end).
+// (H, D) at t into (h_end, d_end), in power form: D(t) = Δ²b_0 + t·Δ³b_0 and
+// H(t) = Δb_0 + t·(Δ²b_0 + D(t)).
 void cubic_end(REAL t) {
-    precise VEC3 h = lerp3(lerp3(d1_0, d1_1, t), lerp3(d1_1, d1_2, t), t);
-    precise VEC3 d = lerp3(d2_0, d2_1, t);
+    precise VEC3 d = d2_0 + d3 * t;
+    precise VEC3 h = d1_0 + (d2_0 + d) * t;
     h_end = h;
     d_end = d;
 }
