@@ -320,16 +320,17 @@ impl<R: Real> SubCurves<R> for Cubic<R> {
             && dot3(ha, chord) >= zero
             && dot3(mid, chord) >= zero
             && dot3(hb, chord) >= zero;
-        let off = |d: [R; 3]| {
-            if advancing {
-                let along = dot3(d, chord) / len2;
-                norm3(sub3(d, scale3(chord, along)))
-            } else {
-                norm3(d)
-            }
+        // The second differences' parts normal to the chord (all of them when the polygon
+        // does not advance): one division and one square root for both, as the kernel.
+        let (a, b) = if advancing {
+            let inv = R::from_f64(1.0) / len2;
+            let normal = |d: [R; 3]| sub3(d, scale3(chord, dot3(d, chord) * inv));
+            (normal(da), normal(db))
+        } else {
+            (da, db)
         };
-        let (va, vb) = (off(da), off(db));
-        let m = if vb > va { vb } else { va };
+        let (sa, sb) = (dot3(a, a), dot3(b, b));
+        let m = (if sb > sa { sb } else { sa }).sqrt();
         R::from_f64(0.75) * (h * h) * m
     }
     fn moved(&mut self, s: R, tested: bool) {

@@ -219,17 +219,18 @@ REAL cubic_bound(REAL t, REAL h) {
     precise REAL len2 = dot3(chord, chord);
     bool advancing = len2 > REAL(0.0) && dot3(h_start, chord) >= REAL(0.0)
         && dot3(mid, chord) >= REAL(0.0) && dot3(h_end, chord) >= REAL(0.0);
-    precise REAL va, vb;
+    // The second differences' parts normal to the chord (all of them when the polygon
+    // does not advance); one division and one square root for both.
+    precise VEC3 a = d_start, b = d_end;
     if (advancing) {
-        precise REAL along_a = dot3(d_start, chord) / len2;
-        precise REAL along_b = dot3(d_end, chord) / len2;
-        va = length3(d_start - chord * along_a);
-        vb = length3(d_end - chord * along_b);
-    } else {
-        va = length3(d_start);
-        vb = length3(d_end);
+        precise REAL inv = REAL(1.0) / len2;
+        precise VEC3 pa = d_start - chord * (dot3(d_start, chord) * inv);
+        precise VEC3 pb = d_end - chord * (dot3(d_end, chord) * inv);
+        a = pa;
+        b = pb;
     }
-    precise REAL m = vb > va ? vb : va;
+    precise REAL sa = dot3(a, a), sb = dot3(b, b);
+    precise REAL m = sqrt(sb > sa ? sb : sa);
     precise REAL bound = REAL(0.75) * (h * h) * m;
     return bound;
 }
