@@ -327,14 +327,8 @@ uint walk_piece(CurveRecord rec, uint piece, REAL tol, bool emit, uint v, uint l
         precise REAL first = h * grow;
         precise REAL step = first * FINISH < rest ? first : rest;
         uint shrinks = 0u;
-        bool tested;
-        while (true) {
-            if (step <= hw || shrinks == MAX_SHRINKS) {
-                step = min(hw, rest);
-                grow = REAL(2.0);
-                tested = false;
-                break;
-            }
+        bool tested = false;
+        while (!(step <= hw) && shrinks < MAX_SHRINKS) {
             precise REAL t = step == rest ? REAL(1.0) : s + step;
             precise REAL bound;
 #if ADAPTIVE_CUBIC
@@ -355,6 +349,11 @@ uint walk_piece(CurveRecord rec, uint piece, REAL tol, bool emit, uint v, uint l
             precise REAL shrink = f_low < MOST_SHRINK ? f_low : MOST_SHRINK;
             step = step * shrink;
             shrinks++;
+        }
+        if (!tested) {
+            // The uniform step, certified for any sub-interval of the piece.
+            step = min(hw, rest);
+            grow = REAL(2.0);
         }
         s = step == rest ? REAL(1.0) : s + step;
         // `count - 1` segments end before this one: `room` bounds the writes, the count
