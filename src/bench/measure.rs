@@ -383,23 +383,43 @@ pub fn bench_gpu_adaptive(
     tolerances: &[f64],
     runs: usize,
     precision: Precision,
-) -> Result<(Timing, Tessellation), BenchError> {
+) -> Result<GpuAdaptiveTimings, BenchError> {
     use crate::gpu::adaptive::{AdaptiveOptions, Tolerance, tessellate as adaptive};
     let options = AdaptiveOptions {
         precision,
         tolerance: Tolerance::PerCurve(tolerances.to_vec()),
     };
-    let mut times = Vec::with_capacity(runs);
+    let (mut total, mut counting, mut emitting) = (Vec::new(), Vec::new(), Vec::new());
     let mut output = None;
     for run in 0..=runs {
         let out = adaptive(tess, curves, &options)?;
         if let (Some((count, emit)), true) = (out.kernel_seconds, run > 0) {
-            times.push(count + emit);
+            total.push(count + emit);
+            counting.push(count);
+            emitting.push(emit);
         }
         output = Some(out.tessellation);
     }
     tess.check_validation()?;
-    Ok((Timing(times), output.expect("runs ≥ 1")))
+    Ok(GpuAdaptiveTimings {
+        total: Timing(total),
+        counting: Timing(counting),
+        emitting: Timing(emitting),
+        output: output.expect("runs ≥ 1"),
+    })
+}
+
+/// What [`bench_gpu_adaptive`] measured: both submissions together and each alone (empty
+/// where the device has no timestamps), and the last run's vertices.
+pub struct GpuAdaptiveTimings {
+    /// The counting pass with the scan plus the emitting pass.
+    pub total: Timing,
+    /// The counting pass with the scan.
+    pub counting: Timing,
+    /// The emitting pass.
+    pub emitting: Timing,
+    /// The vertices of the last run.
+    pub output: Tessellation,
 }
 
 /// The f64 adaptive reference, one thread (`parallel: false`) or every core; returns the

@@ -781,7 +781,7 @@ fn run_adaptive_case(
                vertices: u64,
                bytes_per_vertex: u64,
                device: &str,
-               note| {
+               note: Option<&str>| {
         shape.row(
             backend,
             m,
@@ -801,20 +801,27 @@ fn run_adaptive_case(
     progress.inc(1);
     if let Some(tess) = gpu.tess.as_mut() {
         step("gpu-adaptive");
-        let (t, out) =
+        let timings =
             measure::bench_gpu_adaptive(tess, &curves, &tols, options.runs, options.precision)?;
-        let vertices = out.params.len() as u64;
+        let vertices = timings.output.params.len() as u64;
+        let split = (!timings.total.0.is_empty()).then(|| {
+            format!(
+                "counting pass with scan {:.2} ms, emitting pass {:.2} ms (medians)",
+                timings.counting.median() * 1e3,
+                timings.emitting.median() * 1e3
+            )
+        });
         rows.push(row(
             "gpu-adaptive",
             None,
             p,
-            &t,
+            &timings.total,
             vertices,
             stride,
             &gpu.device,
-            None,
+            split.as_deref(),
         ));
-        drop(out);
+        drop(timings);
         step("gpu (uniform, same vertices)");
         let samples = (vertices as f64 / curves.len() as f64).round().max(2.0) as u32;
         let g = measure::bench_gpu(
