@@ -232,6 +232,11 @@ trait SubCurves<R: Real> {
     fn bound(&mut self, s: R, t: R, h: R) -> R;
     /// The walk moved to `s`: the last trial's `t` when `tested`, else the uniform step.
     fn moved(&mut self, s: R, tested: bool);
+    /// The walk's first trial, where the sub-curves can predict it from the start alone
+    /// (else the walk tries the whole piece first).
+    fn first_step(&self, _tol: R) -> Option<R> {
+        None
+    }
 }
 
 /// Any degree and weights: restrict by de Casteljau, then [`deviation_bound`].
@@ -336,6 +341,25 @@ impl<R: Real> SubCurves<R> for Cubic<R> {
     fn moved(&mut self, s: R, tested: bool) {
         self.start = if tested { self.end } else { self.at(s) };
     }
+    /// The step whose bound from the start alone (`0.75·h²·|D(0)|` normal to `H(0)`)
+    /// would just reach `tol`; 1 (the whole piece) when that is zero. A prediction only:
+    /// the walk still tests it.
+    fn first_step(&self, tol: R) -> Option<R> {
+        let zero = R::from_f64(0.0);
+        let (h, d) = self.start;
+        let hh = dot3(h, h);
+        let n = if hh > zero {
+            sub3(d, scale3(h, dot3(d, h) / hh))
+        } else {
+            d
+        };
+        let b = R::from_f64(0.75) * dot3(n, n).sqrt();
+        Some(if b > zero {
+            (tol / b).sqrt()
+        } else {
+            R::from_f64(1.0)
+        })
+    }
 }
 
 /// Whether every weight of `q` is 1 (a polynomial piece).
@@ -380,7 +404,11 @@ fn walk<R: Real>(
     let (least, most) = (R::from_f64(SHRINK_RANGE.0), R::from_f64(SHRINK_RANGE.1));
     let finish = R::from_f64(FINISH);
     let hw = one / R::from_u32(uniform);
-    let (mut s, mut h, mut grow, mut count) = (zero, one, R::from_f64(2.0), 0u32);
+    let (mut h, mut grow) = match sub.first_step(tol) {
+        Some(first) => (first, one),
+        None => (one, R::from_f64(2.0)),
+    };
+    let (mut s, mut count) = (zero, 0u32);
     while s < one {
         emit(s);
         count += 1;

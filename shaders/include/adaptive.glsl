@@ -235,6 +235,21 @@ REAL cubic_bound(REAL t, REAL h) {
     return bound;
 }
 
+// The first trial of a walk: the step whose bound, from the walk's start alone
+// (0.75·h²·|D(0)| normal to H(0)), would just reach tol; 1 (the whole piece) when that
+// is zero (Cubic::first_step).
+REAL cubic_first_step(REAL tol) {
+    precise REAL hh = dot3(h_start, h_start);
+    precise VEC3 n = d_start;
+    if (hh > REAL(0.0)) {
+        precise VEC3 normal = d_start - h_start * (dot3(d_start, h_start) / hh);
+        n = normal;
+    }
+    precise REAL b = REAL(0.75) * sqrt(dot3(n, n));
+    precise REAL step = b > REAL(0.0) ? sqrt(tol / b) : REAL(1.0);
+    return step;
+}
+
 // de Casteljau of the cubic at s (polynomial: no division).
 VEC3 cubic_point(REAL s) {
     precise VEC3 a = lerp3(c0, c1, s), b = lerp3(c1, c2, s), c = lerp3(c2, c3, s);
@@ -314,6 +329,8 @@ uint walk_piece(CurveRecord rec, uint piece, REAL tol, bool emit, uint v, uint l
     cubic_end(REAL(0.0));
     h_start = h_end;
     d_start = d_end;
+    h = cubic_first_step(tol);
+    grow = REAL(1.0);
 #endif
     uint count = 0u;
     while (s < REAL(1.0)) {
