@@ -391,7 +391,9 @@ pub fn walk_piece<R: Real>(
 /// scales with the square of its length, so the longest step passing is about
 /// `step·sqrt(tol/bound)`. The first trial is that prediction from the last passed trial
 /// (at most [`MAX_GROW`] times the last step, or the rest, see [`FINISH`]); a failed trial
-/// predicts the next within [`SHRINK_RANGE`]. Only the test decides what is taken.
+/// predicts the next within [`SHRINK_RANGE`]. A piece's first trial comes from
+/// `SubCurves::first_step` where the sub-curves predict it (the cubic's local bound at
+/// s = 0), else it is the whole piece. Only the test decides what is taken.
 fn walk<R: Real>(
     sub: &mut impl SubCurves<R>,
     uniform: u32,
