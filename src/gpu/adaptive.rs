@@ -633,21 +633,8 @@ pub fn exclusive_scan(tess: &mut Tessellator, values: &[u32]) -> GpuResult<Vec<u
     let mut data = Kept::default();
     let mut sums = Vec::new();
     let mut submitter = None;
-    let sets = level_sizes.len() as u32;
-    let pool_sizes = [vk::DescriptorPoolSize {
-        ty: vk::DescriptorType::STORAGE_BUFFER,
-        descriptor_count: sets * 2,
-    }];
-    // SAFETY: valid create info; destroyed below.
-    let pool = unsafe {
-        ctx.device().create_descriptor_pool(
-            &vk::DescriptorPoolCreateInfo::default()
-                .max_sets(sets)
-                .pool_sizes(&pool_sizes),
-            None,
-        )
-    }
-    .map_err(vk_error("vkCreateDescriptorPool"))?;
+    // One set (values, block sums) per level; destroyed below.
+    let pool = ctx.storage_descriptor_pool(level_sizes.len() as u32, 2)?;
     let result = (|| -> GpuResult<Vec<u32>> {
         let bytes = std::mem::size_of_val(values) as u64;
         let buffer = data
@@ -1249,22 +1236,9 @@ fn run_with<R: Real>(
             )
         })
         .collect();
-    // Scan steps, and a counting and an emitting set for each adaptive kernel.
-    let sets_needed = (level_sizes.len() as u32) * 2 + 4;
-    let sizes = [vk::DescriptorPoolSize {
-        ty: vk::DescriptorType::STORAGE_BUFFER,
-        descriptor_count: sets_needed * 11,
-    }];
-    // SAFETY: valid create info; destroyed at the end of this function.
-    let pool = unsafe {
-        ctx.device().create_descriptor_pool(
-            &vk::DescriptorPoolCreateInfo::default()
-                .max_sets(sets_needed)
-                .pool_sizes(&sizes),
-            None,
-        )
-    }
-    .map_err(vk_error("vkCreateDescriptorPool"))?;
+    // Scan steps, and a counting and an emitting set for each adaptive kernel (11
+    // bindings); destroyed at the end of this function.
+    let pool = ctx.storage_descriptor_pool((level_sizes.len() as u32) * 2 + 4, 11)?;
     let submitter = res.submitter.as_ref().expect("created above");
     let out = (|| -> GpuResult<AdaptiveOutput> {
         let scan_steps = scan_steps(tess, ctx, pool, scan, firsts_range, &sums, &level_sizes)?;

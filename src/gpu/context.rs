@@ -523,6 +523,26 @@ impl GpuContext {
         let _ = unsafe { self.device.device_wait_idle() };
     }
 
+    /// A descriptor pool for `sets` sets of up to `buffers_per_set` storage buffers each
+    /// (the only descriptors the kernels use). The caller destroys it once no submission
+    /// that uses its sets is pending.
+    pub fn storage_descriptor_pool(
+        &self,
+        sets: u32,
+        buffers_per_set: u32,
+    ) -> GpuResult<vk::DescriptorPool> {
+        let sizes = [vk::DescriptorPoolSize {
+            ty: vk::DescriptorType::STORAGE_BUFFER,
+            descriptor_count: sets * buffers_per_set,
+        }];
+        let info = vk::DescriptorPoolCreateInfo::default()
+            .max_sets(sets)
+            .pool_sizes(&sizes);
+        // SAFETY: a valid device and create info.
+        unsafe { self.device.create_descriptor_pool(&info, None) }
+            .map_err(vk_error("vkCreateDescriptorPool"))
+    }
+
     /// Allocates memory for a resource with `requirements` (`linear`: a buffer or linear
     /// image) from the context's allocator.
     pub fn allocate(

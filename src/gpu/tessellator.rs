@@ -535,17 +535,8 @@ impl Tessellator {
         }
 
         // Descriptor sets, one per dispatch.
-        let sets_needed = plans.len().max(1) as u32;
-        let sizes = [vk::DescriptorPoolSize {
-            ty: vk::DescriptorType::STORAGE_BUFFER,
-            descriptor_count: sets_needed * BINDINGS,
-        }];
-        let pool_info = vk::DescriptorPoolCreateInfo::default()
-            .max_sets(sets_needed)
-            .pool_sizes(&sizes);
-        // SAFETY: valid create info; destroyed when the job drops.
-        let pool = unsafe { ctx.device().create_descriptor_pool(&pool_info, None) }
-            .map_err(vk_error("vkCreateDescriptorPool"))?;
+        // Destroyed when the job drops.
+        let pool = ctx.storage_descriptor_pool(plans.len().max(1) as u32, BINDINGS)?;
         let (curve_first, curve_count) = batch.curve_vertices();
         let mut job = Job {
             ctx: ctx.clone(),
