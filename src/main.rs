@@ -169,8 +169,18 @@ struct TessellateArgs {
         allow_hyphen_values = true
     )]
     view: Option<Vec<f64>>,
-    /// Adaptive tolerance in pixels of a WIDTHxHEIGHT image showing --view (2D).
-    #[arg(long, requires = "view", conflicts_with_all = ["tolerance", "samples", "derivatives"])]
+    /// With --tolerance-px on a 3D scene: the render command's perspective camera
+    /// AZIMUTH,ELEVATION in degrees (z up; default -60,25), framed on the scene.
+    #[arg(
+        long,
+        requires = "tolerance_px",
+        conflicts_with = "view",
+        allow_hyphen_values = true
+    )]
+    camera: Option<String>,
+    /// Adaptive tolerance in pixels of a WIDTHxHEIGHT image: of --view (2D), or of the
+    /// scene through the camera (3D scenes), guaranteed on the image.
+    #[arg(long, conflicts_with_all = ["tolerance", "samples", "derivatives"])]
     tolerance_px: Option<f64>,
     /// Image size for --tolerance-px, WIDTHxHEIGHT.
     #[arg(long, default_value = "1920x1080")]
@@ -309,14 +319,14 @@ fn run_tessellate(args: TessellateArgs) -> Result<(), Failure> {
         Some(path) => Scene::from_file(path)?,
         None => Scene::default_scene(),
     };
-    if let Some(tol) = adaptive_tolerance(&args)? {
-        let curves = scene.curve_list();
+    let curves = scene.curve_list();
+    if let Some(tolerance) = adaptive_tolerance(&args, &curves)? {
         let tess = match ctx {
-            None => adaptive_on_cpu(&curves, tol, backend == Backend::CpuParallel)?,
+            None => adaptive_on_cpu(&curves, &tolerance, backend == Backend::CpuParallel)?,
             Some(ctx) => {
                 let options = AdaptiveOptions {
                     precision: shader_precision,
-                    tolerance: Tolerance::Uniform(tol),
+                    tolerance,
                 };
                 let mut tessellator = Tessellator::new(ctx)?;
                 let out =
@@ -357,15 +367,27 @@ fn run_tessellate(args: TessellateArgs) -> Result<(), Failure> {
     Ok(())
 }
 
-/// The tolerance in model units from --tolerance, or from --tolerance-px and --view.
-fn adaptive_tolerance(args: &TessellateArgs) -> Result<Option<f64>, Failure> {
+/// The tolerance in model units: --tolerance for every curve, or from --tolerance-px one
+/// per curve, so that it holds in pixels on the image of --view (2D) or of the camera
+/// (3D scenes): each curve's tolerance is the pixel tolerance over the largest stretch of
+/// the projection across its control points' box (`Projection::model_tolerance`).
+fn adaptive_tolerance(
+    args: &TessellateArgs,
+    curves: &[curvetess::Curve],
+) -> Result<Option<Tolerance>, Failure> {
+    use curvetess::render::{Aabb, Projection, ViewRect};
     if let Some(tol) = args.tolerance {
-        return Ok(Some(tol));
+        return Ok(Some(Tolerance::Uniform(tol)));
     }
-    let (Some(px), Some(view)) = (args.tolerance_px, &args.view) else {
+    let Some(px) = args.tolerance_px else {
         return Ok(None);
     };
     let bad = |what: String| Failure::Input(what);
+    if !(px > 0.0 && px.is_finite()) {
+        return Err(bad(format!(
+            "--tolerance-px {px}: must be a positive number"
+        )));
+    }
     let (w, h) = args
         .image_size
         .split_once('x')
@@ -377,32 +399,102 @@ fn adaptive_tolerance(args: &TessellateArgs) -> Result<Option<f64>, Failure> {
                 args.image_size
             ))
         })?;
-    if view.len() != 4 {
-        return Err(bad(format!(
-            "--view {view:?}: expected XMIN,YMIN,XMAX,YMAX"
-        )));
+    let projection = if let Some(view) = &args.view {
+        if view.len() != 4 {
+            return Err(bad(format!(
+                "--view {view:?}: expected XMIN,YMIN,XMAX,YMAX"
+            )));
+        }
+        let (dx, dy) = (view[2] - view[0], view[3] - view[1]);
+        if !(dx > 0.0 && dy > 0.0 && dx.is_finite() && dy.is_finite()) {
+            return Err(bad(format!(
+                "--view {view:?}: expected XMIN,YMIN,XMAX,YMAX with XMIN < XMAX, YMIN < YMAX"
+            )));
+        }
+        let rect = ViewRect {
+            xmin: view[0],
+            ymin: view[1],
+            xmax: view[2],
+            ymax: view[3],
+        };
+        Projection::view(&rect, w, h)
+    } else if curves.iter().any(|c| c.dim() == 3) {
+        let camera = parse_camera(args.camera.as_deref())?;
+        curvetess::render::frame::scene_camera(curves, &camera, w, h)
+    } else {
+        return Err(bad(
+            "--tolerance-px: a 2D scene needs --view XMIN,YMIN,XMAX,YMAX (the image's world rectangle)"
+                .into(),
+        ));
+    };
+    let mut tolerances = Vec::with_capacity(curves.len());
+    for (i, c) in curves.iter().enumerate() {
+        let mut bounds = Aabb::EMPTY;
+        for piece in c.to_bezier_pieces().pieces {
+            for q in piece {
+                bounds.extend(q.truncate() / q.w);
+            }
+        }
+        match projection.model_tolerance(&bounds, px) {
+            Some(tol) if tol.is_finite() => tolerances.push(tol),
+            Some(_) => {
+                return Err(bad(format!(
+                    "curves[{i}] ({}): the projection collapses it, so --tolerance-px gives no tolerance",
+                    c.kind()
+                )));
+            }
+            None => {
+                return Err(bad(format!(
+                    "curves[{i}] ({}): its control points reach behind the camera, where --tolerance-px means nothing",
+                    c.kind()
+                )));
+            }
+        }
     }
-    let (dx, dy) = (view[2] - view[0], view[3] - view[1]);
-    if !(dx > 0.0 && dy > 0.0 && dx.is_finite() && dy.is_finite()) {
-        return Err(bad(format!(
-            "--view {view:?}: expected XMIN,YMIN,XMAX,YMAX with XMIN < XMAX, YMIN < YMAX"
-        )));
+    Ok(Some(Tolerance::PerCurve(tolerances)))
+}
+
+/// `--camera AZIMUTH,ELEVATION` (degrees), else the default camera.
+fn parse_camera(text: Option<&str>) -> Result<curvetess::render::Camera, Failure> {
+    let mut camera = curvetess::render::Camera::default();
+    if let Some(text) = text {
+        let angles: Vec<f64> = text
+            .split(',')
+            .map(|v| v.trim().parse::<f64>())
+            .collect::<Result<_, _>>()
+            .ok()
+            .filter(|a: &Vec<f64>| a.len() == 2 && a.iter().all(|v| v.is_finite()))
+            .ok_or_else(|| {
+                Failure::Input(format!(
+                    "--camera {text}: expected AZIMUTH,ELEVATION in degrees"
+                ))
+            })?;
+        camera.azimuth_deg = angles[0];
+        camera.elevation_deg = angles[1];
     }
-    // One pixel covers at most this many model units along either axis.
-    Ok(Some(px * (dx / w as f64).max(dy / h as f64)))
+    Ok(camera)
 }
 
 /// The f64 reference of adaptive tessellation (on one thread or on every core), as a
 /// Tessellation.
 fn adaptive_on_cpu(
     curves: &[curvetess::Curve],
-    tol: f64,
+    tolerance: &Tolerance,
     parallel: bool,
 ) -> Result<tessellate::Tessellation, Failure> {
+    let tolerances: Vec<f64> = match tolerance {
+        Tolerance::Uniform(t) => vec![*t; curves.len()],
+        Tolerance::PerCurve(v) => v.clone(),
+    };
     let per_curve = if parallel {
-        curvetess::parallel::tessellate_adaptive(curves, tol)
+        curvetess::parallel::tessellate_adaptive_per_curve(curves, &tolerances)
     } else {
-        curvetess::adaptive::tessellate(curves, tol)
+        curves
+            .iter()
+            .zip(&tolerances)
+            .enumerate()
+            .map(|(i, (c, &tol))| curvetess::adaptive::tessellate_curve(c, i, tol))
+            .collect()
     }
     .map_err(|e| Failure::Input(e.to_string()))?;
     let mut out = tessellate::Tessellation::default();
@@ -596,8 +688,8 @@ struct RenderArgs {
 
 fn run_render(args: RenderArgs) -> Result<(), Failure> {
     use curvetess::render::{
-        Camera, Cap, DEFAULT_TOLERANCE_PX, Join, PALETTE, RenderError, RenderOptions, Renderer,
-        Rgba, Sampling, ViewRect,
+        Cap, DEFAULT_TOLERANCE_PX, Join, PALETTE, RenderError, RenderOptions, Renderer, Rgba,
+        Sampling, ViewRect,
     };
     let failure = |e: RenderError| {
         if e.is_invalid_input() {
@@ -621,22 +713,7 @@ fn run_render(args: RenderArgs) -> Result<(), Failure> {
     let view = view.map_err(Failure::Input)?;
     let palette = args.colors.as_deref().map(Rgba::parse_list).transpose();
     let palette = palette.map_err(|e| Failure::Input(format!("--colors: {e}")))?;
-    let mut camera = Camera::default();
-    if let Some(text) = &args.camera {
-        let angles: Vec<f64> = text
-            .split(',')
-            .map(|v| v.trim().parse::<f64>())
-            .collect::<Result<_, _>>()
-            .ok()
-            .filter(|a: &Vec<f64>| a.len() == 2 && a.iter().all(|v| v.is_finite()))
-            .ok_or_else(|| {
-                Failure::Input(format!(
-                    "--camera {text}: expected AZIMUTH,ELEVATION in degrees"
-                ))
-            })?;
-        camera.azimuth_deg = angles[0];
-        camera.elevation_deg = angles[1];
-    }
+    let camera = parse_camera(args.camera.as_deref())?;
     if args.samples.is_some_and(|s| s < 2) {
         return Err(Failure::Input(format!(
             "--samples {}: at least 2 samples are needed",

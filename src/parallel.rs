@@ -630,9 +630,18 @@ pub fn tessellate_adaptive(
     curves: &[Curve],
     tol: f64,
 ) -> Result<Vec<AdaptiveCurve>, AdaptiveError> {
+    tessellate_adaptive_per_curve(curves, &vec![tol; curves.len()])
+}
+
+/// [`tessellate_adaptive`] with one tolerance per curve (`tolerances[i]` for curve i).
+pub fn tessellate_adaptive_per_curve(
+    curves: &[Curve],
+    tolerances: &[f64],
+) -> Result<Vec<AdaptiveCurve>, AdaptiveError> {
     curves
         .par_iter()
+        .zip(tolerances)
         .enumerate()
-        .map(|(i, c)| crate::adaptive::tessellate_curve(c, i, tol))
+        .map(|(i, (c, &tol))| crate::adaptive::tessellate_curve(c, i, tol))
         .collect()
 }

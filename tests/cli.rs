@@ -1036,18 +1036,7 @@ fn tolerance_gives_polylines_within_it_on_every_backend() {
         let curves = json["curves"].as_array().unwrap();
         assert_eq!(curves.len(), scene.curves.len());
         for (i, (entry, sc)) in curves.iter().zip(&scene.curves).enumerate() {
-            let params: Vec<f64> = entry["params"]
-                .as_array()
-                .unwrap()
-                .iter()
-                .map(|v| v.as_f64().unwrap())
-                .collect();
-            let points: Vec<DVec3> = entry["points"]
-                .as_array()
-                .unwrap()
-                .iter()
-                .map(|v| vec_of(v, 2))
-                .collect();
+            let (params, points) = polyline(entry, 2);
             let dev = curvetess::adaptive::max_deviation(&sc.curve, &params, &points);
             assert!(dev <= 1e-3, "{backend} curves[{i}]: deviation {dev}");
             assert!(
@@ -1057,6 +1046,102 @@ fn tolerance_gives_polylines_within_it_on_every_backend() {
             );
         }
     }
+}
+
+/// The parameters and points of one curve's entry in a .json output.
+fn polyline(entry: &Value, dim: usize) -> (Vec<f64>, Vec<DVec3>) {
+    let params = entry["params"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|v| v.as_f64().unwrap())
+        .collect();
+    let points = entry["points"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|v| vec_of(v, dim))
+        .collect();
+    (params, points)
+}
+
+/// Every segment of every curve of `json` within `px` pixels of the curve on the image of
+/// `projection` (the curve sampled 65 times per segment).
+fn check_pixel_deviation(
+    json: &Value,
+    curves: &[curvetess::Curve],
+    projection: &curvetess::render::Projection,
+    px: f64,
+) {
+    let entries = json["curves"].as_array().unwrap();
+    assert_eq!(entries.len(), curves.len());
+    let image = |p: DVec3| projection.to_pixels(p).unwrap().extend(0.0);
+    for (i, (entry, c)) in entries.iter().zip(curves).enumerate() {
+        let (params, points) = polyline(entry, c.dim());
+        assert!(params.len() >= 2, "curves[{i}]");
+        for j in 0..params.len() - 1 {
+            let (a, b) = (image(points[j]), image(points[j + 1]));
+            for k in 0..=64 {
+                let t = params[j] + (params[j + 1] - params[j]) * k as f64 / 64.0;
+                let d = curvetess::adaptive::distance_to_segment(image(c.eval(t)), a, b);
+                assert!(d <= px * (1.0 + 1e-9), "curves[{i}] segment {j}: {d} px");
+            }
+        }
+    }
+}
+
+/// `--tolerance-px` holds in pixels on the image: through the render command's camera for
+/// a 3D scene of every kind, and through a `--view` whose aspect is far from the image's
+/// (64× more pixels per unit in y than in x), where the tolerance must follow the larger
+/// scale.
+#[test]
+fn pixel_tolerance_holds_on_the_image() {
+    use curvetess::render::{Camera, Projection, ViewRect, frame::scene_camera};
+    let dir = tempdir();
+    let d = dir.path();
+    let path = write_scene(d, SCENE_3D);
+    let curves = Scene::from_file(&path).unwrap().curve_list();
+    let args = ["--tolerance-px", "0.5", "--image-size", "320x240"];
+    let mut full = vec!["tessellate", "scene.json", "-o", "camera.json"];
+    full.extend_from_slice(&args);
+    ok(d, &full);
+    let camera = scene_camera(&curves, &Camera::default(), 320, 240);
+    check_pixel_deviation(&read_json(&d.join("camera.json")), &curves, &camera, 0.5);
+    full.extend_from_slice(&["--camera", "150,-30"]);
+    full[3] = "turned.json";
+    ok(d, &full);
+    let turned = Camera {
+        azimuth_deg: 150.0,
+        elevation_deg: -30.0,
+        ..Camera::default()
+    };
+    let camera = scene_camera(&curves, &turned, 320, 240);
+    check_pixel_deviation(&read_json(&d.join("turned.json")), &curves, &camera, 0.5);
+
+    let default = Scene::default_scene().curve_list();
+    ok(
+        d,
+        &[
+            "tessellate",
+            "--default-scene",
+            "--tolerance-px",
+            "0.5",
+            "--view",
+            "-20,-2,20,2",
+            "--image-size",
+            "100x100",
+            "-o",
+            "view.json",
+        ],
+    );
+    let rect = ViewRect {
+        xmin: -20.0,
+        ymin: -2.0,
+        xmax: 20.0,
+        ymax: 2.0,
+    };
+    let view = Projection::view(&rect, 100, 100);
+    check_pixel_deviation(&read_json(&d.join("view.json")), &default, &view, 0.5);
 }
 
 #[test]
@@ -1069,6 +1154,11 @@ fn bad_tolerances_exit_2_and_write_nothing() {
             "below the f32 rounding margin",
         ),
         (&["--tolerance-px", "1", "--view", "0,0,0,1"][..], "--view"),
+        (&["--tolerance-px", "1"][..], "a 2D scene needs --view"),
+        (
+            &["--tolerance-px", "0", "--view", "0,0,1,1"][..],
+            "--tolerance-px 0",
+        ),
     ] {
         let dir = tempdir();
         let d = dir.path();

@@ -1628,6 +1628,17 @@ impl Drop for Renderer {
     }
 }
 
+/// The perspective camera `render` frames on `curves` (without overlays) for a
+/// `width`×`height` image.
+pub fn scene_camera(
+    curves: &[Curve],
+    camera: &super::Camera,
+    width: u32,
+    height: u32,
+) -> Projection {
+    Projection::camera_fit(&scene_points(curves), camera, width, height)
+}
+
 /// The projection of a picture: the given view, else a camera for 3D scenes, else the
 /// view fitted to the curves and the overlay.
 fn projection(curves: &[Curve], overlay: &Overlay, options: &RenderOptions) -> Projection {

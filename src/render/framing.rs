@@ -58,6 +58,18 @@ impl Aabb {
         }
     }
 
+    /// The eight corners (x varying fastest, then y, then z).
+    pub fn corners(&self) -> [DVec3; 8] {
+        std::array::from_fn(|k| {
+            let pick = |bit: usize, lo: f64, hi: f64| if k & bit == 0 { lo } else { hi };
+            DVec3::new(
+                pick(1, self.min.x, self.max.x),
+                pick(2, self.min.y, self.max.y),
+                pick(4, self.min.z, self.max.z),
+            )
+        })
+    }
+
     /// Edge lengths (zero when empty).
     pub fn size(&self) -> DVec3 {
         if self.is_empty() {
@@ -116,26 +128,9 @@ impl Projection {
     /// at the smallest distance from which every corner of the box is in view (with a
     /// margin of 8 % of the field of view).
     pub fn camera(bounds: &Aabb, camera: &Camera, width: u32, height: u32) -> Projection {
-        let corners: Vec<DVec3> = (0..8)
-            .map(|i| {
-                DVec3::new(
-                    if i & 1 == 0 {
-                        bounds.min.x
-                    } else {
-                        bounds.max.x
-                    },
-                    if i & 2 == 0 {
-                        bounds.min.y
-                    } else {
-                        bounds.max.y
-                    },
-                    if i & 4 == 0 {
-                        bounds.min.z
-                    } else {
-                        bounds.max.z
-                    },
-                )
-            })
+        let corners: Vec<DVec3> = bounds
+            .corners()
+            .into_iter()
             .filter(|p| p.is_finite())
             .collect();
         Projection::camera_fit(&corners, camera, width, height)
@@ -208,6 +203,59 @@ impl Projection {
             return None;
         }
         Some((DVec2::new(c.x, c.y) / c.w * 0.5 + 0.5) * self.size())
+    }
+
+    /// The model-space tolerance that keeps a curve whose (rational) Bézier control points
+    /// span `bounds` within `tol_px` pixels on this image: `tol_px / L`, with `L` a bound on
+    /// how much the projection stretches any displacement inside the box (the largest
+    /// singular value of its Jacobian there). A curve and its chords stay inside the box
+    /// (the convex hull of the control points, weights positive), and the projection maps
+    /// segments in front of the camera to segments, so a polyline within `δ` of the curve
+    /// in the model is within `L·δ` of it on the image. `None` when part of the box is not
+    /// in front of the camera (`w` at or below [`Projection::near_w`]).
+    ///
+    /// With pixel rows `r_X`, `r_Y`, `r_W` (linear parts) the Jacobian at a point with clip
+    /// `w` and pixel `p` is `([r_X; r_Y] − p·r_Wᵀ)/w`; over the box `w` is smallest at a
+    /// corner and `p` stays in the convex hull of the corners' pixels, so
+    /// `L = (‖[r_X; r_Y] − p_c·r_Wᵀ‖ + max_corner |p − p_c|·|r_W|) / min_corner w` for any
+    /// `p_c` (here the corners' mean).
+    pub fn model_tolerance(&self, bounds: &Aabb, tol_px: f64) -> Option<f64> {
+        if bounds.is_empty() {
+            return Some(f64::INFINITY);
+        }
+        let corners = bounds.corners();
+        let mut pixels = Vec::with_capacity(8);
+        let mut w_min = f64::INFINITY;
+        for c in &corners {
+            let h = self.pixel_homogeneous(c.extend(1.0));
+            if !(h.z > self.near_w && h.z > 0.0) {
+                return None;
+            }
+            w_min = w_min.min(h.z);
+            pixels.push(DVec2::new(h.x, h.y) / h.z);
+        }
+        let centre = pixels.iter().copied().sum::<DVec2>() / 8.0;
+        let spread = pixels
+            .iter()
+            .map(|p| (*p - centre).length())
+            .fold(0.0, f64::max);
+        // The linear parts of the pixel rows: images of the unit vectors (w = 0).
+        let axes = [DVec4::X, DVec4::Y, DVec4::Z].map(|e| self.pixel_homogeneous(e));
+        let r_x = DVec3::new(axes[0].x, axes[1].x, axes[2].x);
+        let r_y = DVec3::new(axes[0].y, axes[1].y, axes[2].y);
+        let r_w = DVec3::new(axes[0].z, axes[1].z, axes[2].z);
+        let (a, b) = (r_x - r_w * centre.x, r_y - r_w * centre.y);
+        // Largest singular value of the 2×3 matrix [a; b]: the larger eigenvalue of
+        // [[a·a, a·b], [a·b, b·b]].
+        let (aa, ab, bb) = (a.dot(a), a.dot(b), b.dot(b));
+        let half = 0.5 * (aa - bb);
+        let largest = (0.5 * (aa + bb) + (half * half + ab * ab).sqrt()).sqrt();
+        let stretch = (largest + spread * r_w.length()) / w_min;
+        Some(if stretch > 0.0 {
+            tol_px / stretch
+        } else {
+            f64::INFINITY
+        })
     }
 
     /// Image size in pixels.
@@ -302,6 +350,72 @@ pub fn fitted_rect(bounds: &Aabb, width: u32, height: u32, pad_px: f64) -> ViewR
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// `model_tolerance` bounds the stretch of every displacement inside the box: finite
+    /// differences at random points and directions never exceed `tol_px / δ`.
+    #[test]
+    fn model_tolerance_bounds_the_projections_stretch() {
+        let mut seed = 17u64;
+        let mut next = || {
+            seed = seed
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (seed >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let mut scene = Aabb::EMPTY;
+        scene.extend(DVec3::new(-1.0, -2.0, -0.5));
+        scene.extend(DVec3::new(3.0, 1.0, 2.0));
+        let view = ViewRect {
+            xmin: 0.0,
+            ymin: 0.0,
+            xmax: 10.0,
+            ymax: 1.0,
+        };
+        let projections = [
+            Projection::camera(&scene, &Camera::default(), 640, 480),
+            Projection::camera(
+                &scene,
+                &Camera {
+                    azimuth_deg: 200.0,
+                    elevation_deg: -40.0,
+                    fov_y_deg: 60.0,
+                },
+                300,
+                900,
+            ),
+            // Not the image's aspect: 64 pixels per unit in x, 480 in y.
+            Projection::view(&view, 640, 480),
+        ];
+        for p in &projections {
+            for _ in 0..50 {
+                let lo = scene.min + (scene.max - scene.min) * DVec3::new(next(), next(), next());
+                let size = (scene.max - scene.min) * 0.3 * DVec3::new(next(), next(), next());
+                let mut b = Aabb::EMPTY;
+                b.extend(lo);
+                b.extend(lo + size);
+                let delta = p.model_tolerance(&b, 1.0).expect("in front of the camera");
+                for _ in 0..40 {
+                    let x = b.min + (b.max - b.min) * DVec3::new(next(), next(), next());
+                    let d = DVec3::new(next() - 0.5, next() - 0.5, next() - 0.5).normalize();
+                    let eps = 1e-6 * (b.max - b.min).length().max(1e-3);
+                    let (a, c) = (p.to_pixels(x).unwrap(), p.to_pixels(x + d * eps).unwrap());
+                    let stretch = (c - a).length() / eps;
+                    assert!(stretch * delta <= 1.0 + 1e-5, "{stretch} × {delta}");
+                }
+            }
+        }
+        // The anisotropic view is bounded by its larger scale, exactly.
+        let mut b = Aabb::EMPTY;
+        b.extend(DVec3::new(1.0, 0.2, 0.0));
+        b.extend(DVec3::new(2.0, 0.4, 0.0));
+        let delta = projections[2].model_tolerance(&b, 1.0).unwrap();
+        assert!((delta - 1.0 / 480.0).abs() < 1e-12, "{delta}");
+        // A box reaching behind the camera has no pixel tolerance.
+        let mut behind = scene;
+        behind.extend(DVec3::new(-1.0e3, 1.0e3, 0.0));
+        behind.extend(DVec3::new(1.0e3, -1.0e3, 0.0));
+        assert_eq!(projections[0].model_tolerance(&behind, 1.0), None);
+    }
 
     #[test]
     fn a_view_maps_its_corners_to_the_image_corners() {
