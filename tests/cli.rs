@@ -1092,7 +1092,7 @@ fn check_pixel_deviation(
 
 /// `--tolerance-px` holds in pixels on the image: through the render command's camera for
 /// a 3D scene of every kind, and through a `--view` whose aspect is far from the image's
-/// (64× more pixels per unit in y than in x), where the tolerance must follow the larger
+/// (10× more pixels per unit in y than in x), where the tolerance must follow the larger
 /// scale.
 #[test]
 fn pixel_tolerance_holds_on_the_image() {
