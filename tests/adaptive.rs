@@ -320,7 +320,10 @@ fn gpu_stays_within_tolerance_f32_and_f64() {
                     slack,
                 );
             }
-            // The indirect draws describe exactly the written vertices.
+            // The indirect draws describe exactly the written vertices, and their count
+            // follows them.
+            assert_eq!(out.draws.len(), curves.len());
+            assert_eq!(out.draw_count as usize, curves.len());
             for (i, d) in out.draws.iter().enumerate() {
                 assert_eq!(
                     (

@@ -5,9 +5,10 @@
 //! read back so the output is at least its exact size (no fixed cap, nothing dropped), and
 //! an emitting pass (PASS 1) that evaluates exactly the counted vertices at the stored
 //! parameters (walking again only a piece whose walk outgrew its room) and writes one
-//! `VkDrawIndirectCommand` per curve, plus the draw count, so a renderer draws the result
-//! without reading counts back. Every buffer is kept in the [`Tessellator`] for the next
-//! call (`AdaptiveResources`). The algorithm and its bounds are in [`crate::adaptive`],
+//! `VkDrawIndirectCommand` per curve; the draw count follows them in the draws buffer (the
+//! layout `vkCmdDrawIndirectCount` reads). [`tessellate`] reads the vertices, the draws
+//! and the count back. Every buffer is kept in the [`Tessellator`] for the next call
+//! (`AdaptiveResources`). The algorithm and its bounds are in [`crate::adaptive`],
 //! whose walk is also this kernel's CPU counterpart.
 
 use super::batch::{MAX_BEZIER_DEGREE, PackError};
@@ -85,6 +86,9 @@ pub struct AdaptiveOutput {
     pub tessellation: Tessellation,
     /// The indirect draws the GPU wrote, one per curve.
     pub draws: Vec<DrawIndirect>,
+    /// The draw count the GPU wrote after the draws (byte `16·draws.len()` of the draws
+    /// buffer: the layout `vkCmdDrawIndirectCount` reads).
+    pub draw_count: u32,
     /// Curves whose tolerance is not guaranteed, and why.
     pub clamped: Vec<(usize, ClampReason)>,
     /// GPU seconds of the counting pass with the scan, and of the emitting pass (writing
@@ -1086,6 +1090,7 @@ fn run<R: Real>(
         return Ok(AdaptiveOutput {
             tessellation,
             draws: Vec::new(),
+            draw_count: 0,
             clamped: Vec::new(),
             kernel_seconds: None,
             readback_seconds: None,
@@ -1350,20 +1355,22 @@ fn run_with<R: Real>(
             MemoryLocation::GpuOnly,
         )?;
         let positions = (positions.buffer, (total * stride).max(4));
+        // The draws, then their count.
         let draws = res.draws.ensure(
             ctx,
             "indirect draws",
-            n * 16,
+            n * 16 + 4,
             vk::BufferUsageFlags::STORAGE_BUFFER
                 | vk::BufferUsageFlags::INDIRECT_BUFFER
-                | vk::BufferUsageFlags::TRANSFER_SRC,
+                | vk::BufferUsageFlags::TRANSFER_SRC
+                | vk::BufferUsageFlags::TRANSFER_DST,
             MemoryLocation::GpuOnly,
         )?;
         let draws = (draws.buffer, n * 16);
         let readback = res.readback.ensure(
             ctx,
             "adaptive readback",
-            total * stride + n * 16,
+            total * stride + n * 16 + 4,
             vk::BufferUsageFlags::TRANSFER_DST,
             MemoryLocation::GpuToCpu,
         )?;
@@ -1374,14 +1381,15 @@ fn run_with<R: Real>(
             let device = ctx.device();
             // SAFETY: as for the first submission.
             unsafe {
+                device.cmd_fill_buffer(cmd, draws.0, n * 16, 4, n as u32);
                 record_groups(ctx, cmd, &emit_groups, max_x);
                 submitter.mark(ctx, cmd);
                 super::memory::memory_barrier(
                     device,
                     cmd,
                     (
-                        vk::PipelineStageFlags::COMPUTE_SHADER,
-                        vk::AccessFlags::SHADER_WRITE,
+                        vk::PipelineStageFlags::COMPUTE_SHADER | vk::PipelineStageFlags::TRANSFER,
+                        vk::AccessFlags::SHADER_WRITE | vk::AccessFlags::TRANSFER_WRITE,
                     ),
                     (
                         vk::PipelineStageFlags::TRANSFER,
@@ -1407,7 +1415,7 @@ fn run_with<R: Real>(
                     &[vk::BufferCopy {
                         src_offset: 0,
                         dst_offset: total * stride,
-                        size: n * 16,
+                        size: n * 16 + 4,
                     }],
                 );
                 super::memory::memory_barrier(
@@ -1423,9 +1431,10 @@ fn run_with<R: Real>(
         })?;
         let bytes = res.readback.get().mapped().unwrap_or(&[]);
         let verts: Vec<[R; 4]> = bytemuck::pod_collect_to_vec(&bytes[..(total * stride) as usize]);
-        let draw_list: Vec<DrawIndirect> = bytemuck::pod_collect_to_vec(
-            &bytes[(total * stride) as usize..(total * stride + n * 16) as usize],
-        );
+        let draws_at = (total * stride) as usize;
+        let count_at = draws_at + (n * 16) as usize;
+        let draw_list: Vec<DrawIndirect> = bytemuck::pod_collect_to_vec(&bytes[draws_at..count_at]);
+        let draw_count = bytemuck::pod_read_unaligned::<u32>(&bytes[count_at..count_at + 4]);
         let v3 = |v: &[R; 4]| DVec3::new(v[0].to_f64(), v[1].to_f64(), v[2].to_f64());
         let tessellation = Tessellation {
             dims: batch.dims.clone(),
@@ -1444,6 +1453,7 @@ fn run_with<R: Real>(
         Ok(AdaptiveOutput {
             tessellation,
             draws: draw_list,
+            draw_count,
             clamped: clamped_list,
             kernel_seconds: count_seconds.zip(emit_seconds).map(|(c, e)| (c.0, e.0)),
             readback_seconds: emit_seconds.map(|e| e.1),
