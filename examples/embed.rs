@@ -3,8 +3,12 @@
 //! The "renderer" here creates its own instance, device, queue and command buffer, lends
 //! them to curvetess through [`GpuContext::from_external`], records the tessellation into
 //! its own command buffer, adds the barrier a vertex-input stage would need, copies the
-//! positions into its own host-visible buffer and checks a few vertices. It draws nothing,
-//! and uses only curvetess's public embedding API. Run: `cargo run --example embed`.
+//! positions into its own host-visible buffer and checks a few vertices. Then it
+//! tessellates adaptively and copies the vertices, indirect draws and draw count from
+//! where `Tessellator::adaptive_device_output` says they are (what it would bind for
+//! `vkCmdDrawIndirectCount`), and checks them against what curvetess read back. It draws
+//! nothing, and uses only curvetess's public embedding API. Run:
+//! `cargo run --example embed`.
 
 use ash::vk;
 use curvetess::Curve;
@@ -109,6 +113,137 @@ impl Renderer {
     }
 }
 
+impl Renderer {
+    /// A command buffer from the renderer's pool, recording.
+    fn begin_commands(&self) -> Result<vk::CommandBuffer, Box<dyn Error>> {
+        let alloc = vk::CommandBufferAllocateInfo::default()
+            .command_pool(self.pool)
+            .level(vk::CommandBufferLevel::PRIMARY)
+            .command_buffer_count(1);
+        // SAFETY: a valid pool; the buffer is freed with it.
+        unsafe {
+            let cmd = self.device.allocate_command_buffers(&alloc)?[0];
+            self.device
+                .begin_command_buffer(cmd, &vk::CommandBufferBeginInfo::default())?;
+            Ok(cmd)
+        }
+    }
+
+    /// Ends `cmd` with a barrier making its copies visible to the host, submits it to the
+    /// renderer's queue and waits for it.
+    ///
+    /// # Safety
+    /// `cmd` must come from [`Renderer::begin_commands`], and everything it uses must be
+    /// alive.
+    unsafe fn finish_copies_and_wait(&self, cmd: vk::CommandBuffer) -> Result<(), Box<dyn Error>> {
+        // SAFETY: guaranteed by the caller; the fence is waited for before it is destroyed.
+        unsafe {
+            let to_host = vk::MemoryBarrier::default()
+                .src_access_mask(vk::AccessFlags::TRANSFER_WRITE)
+                .dst_access_mask(vk::AccessFlags::HOST_READ);
+            self.device.cmd_pipeline_barrier(
+                cmd,
+                vk::PipelineStageFlags::TRANSFER,
+                vk::PipelineStageFlags::HOST,
+                vk::DependencyFlags::empty(),
+                &[to_host],
+                &[],
+                &[],
+            );
+            self.device.end_command_buffer(cmd)?;
+            let fence = self
+                .device
+                .create_fence(&vk::FenceCreateInfo::default(), None)?;
+            let cmds = [cmd];
+            let submitted = self.device.queue_submit(
+                self.queue,
+                &[vk::SubmitInfo::default().command_buffers(&cmds)],
+                fence,
+            );
+            let waited =
+                submitted.and_then(|_| self.device.wait_for_fences(&[fence], true, u64::MAX));
+            self.device.destroy_fence(fence, None);
+            waited?;
+        }
+        Ok(())
+    }
+}
+
+/// Adaptive tessellation, then the renderer's copy of the output from the device buffers
+/// curvetess reports (instead of binding them for an indirect draw): the same vertices,
+/// draws and count as curvetess read back.
+fn adaptive_from_the_device(
+    renderer: &Renderer,
+    tess: &mut Tessellator,
+    curves: &[Curve],
+) -> Result<(), Box<dyn Error>> {
+    use curvetess::gpu::adaptive::{AdaptiveOptions, Tolerance, tessellate};
+    let options = AdaptiveOptions {
+        tolerance: Tolerance::Uniform(1e-3),
+        ..Default::default()
+    };
+    let out = tessellate(tess, curves, &options)?;
+    let dev = tess
+        .adaptive_device_output()
+        .ok_or("no adaptive output on the device")?;
+    let vertex_bytes = dev.vertices * dev.vertex_stride;
+    let draw_bytes = dev.draw_count_offset + 4;
+    let (staging, memory) = renderer.host_buffer(vertex_bytes + draw_bytes)?;
+    // SAFETY: the copies read buffers curvetess keeps until its next adaptive call and write
+    // the renderer's staging buffer; the submission is waited for before anything is read
+    // or destroyed.
+    unsafe {
+        let device = &renderer.device;
+        let cmd = renderer.begin_commands()?;
+        device.cmd_copy_buffer(
+            cmd,
+            dev.positions,
+            staging,
+            &[vk::BufferCopy {
+                src_offset: 0,
+                dst_offset: 0,
+                size: vertex_bytes,
+            }],
+        );
+        device.cmd_copy_buffer(
+            cmd,
+            dev.draws,
+            staging,
+            &[vk::BufferCopy {
+                src_offset: 0,
+                dst_offset: vertex_bytes,
+                size: draw_bytes,
+            }],
+        );
+        renderer.finish_copies_and_wait(cmd)?;
+        let size = vertex_bytes + draw_bytes;
+        let mapped = device.map_memory(memory, 0, size, vk::MemoryMapFlags::empty())? as *const u8;
+        let bytes = std::slice::from_raw_parts(mapped, size as usize);
+        let vertices: Vec<[f32; 4]> = bytemuck::pod_collect_to_vec(&bytes[..vertex_bytes as usize]);
+        let draws: Vec<curvetess::gpu::adaptive::DrawIndirect> = bytemuck::pod_collect_to_vec(
+            &bytes[vertex_bytes as usize..(vertex_bytes + dev.draw_count_offset) as usize],
+        );
+        let count = bytemuck::pod_read_unaligned::<u32>(&bytes[(size - 4) as usize..]);
+        device.unmap_memory(memory);
+        device.destroy_buffer(staging, None);
+        device.free_memory(memory, None);
+        let t = &out.tessellation;
+        assert_eq!(vertices.len(), t.points.len());
+        for (v, (p, &param)) in vertices.iter().zip(t.points.iter().zip(&t.params)) {
+            let read_back = [p.x as f32, p.y as f32, p.z as f32, param as f32];
+            assert_eq!(*v, read_back);
+        }
+        assert_eq!(draws, out.draws);
+        assert_eq!(count, out.draw_count);
+        assert_eq!(count as usize, curves.len());
+        println!(
+            "adaptive: {} vertices and {count} indirect draws on the device, as read back",
+            vertices.len()
+        );
+    }
+    Ok(())
+}
+
 impl Drop for Renderer {
     fn drop(&mut self) {
         // SAFETY: the device is idle (waited for below) and nothing else uses these objects.
@@ -160,12 +295,7 @@ fn main() -> Result<(), Box<dyn Error>> {
     // barrier, and a copy; the job and buffers outlive the submission (waited for below).
     unsafe {
         let device = &renderer.device;
-        let alloc = vk::CommandBufferAllocateInfo::default()
-            .command_pool(renderer.pool)
-            .level(vk::CommandBufferLevel::PRIMARY)
-            .command_buffer_count(1);
-        let cmd = device.allocate_command_buffers(&alloc)?[0];
-        device.begin_command_buffer(cmd, &vk::CommandBufferBeginInfo::default())?;
+        let cmd = renderer.begin_commands()?;
         tess.record(&job, cmd);
         // Before drawing job.positions() as a vertex buffer, a renderer inserts:
         let (src_stage, src_access, dst_stage, dst_access) = VERTEX_INPUT_BARRIER;
@@ -192,28 +322,7 @@ fn main() -> Result<(), Box<dyn Error>> {
                 size: bytes,
             }],
         );
-        let to_host = vk::MemoryBarrier::default()
-            .src_access_mask(vk::AccessFlags::TRANSFER_WRITE)
-            .dst_access_mask(vk::AccessFlags::HOST_READ);
-        device.cmd_pipeline_barrier(
-            cmd,
-            vk::PipelineStageFlags::TRANSFER,
-            vk::PipelineStageFlags::HOST,
-            vk::DependencyFlags::empty(),
-            &[to_host],
-            &[],
-            &[],
-        );
-        device.end_command_buffer(cmd)?;
-        let fence = device.create_fence(&vk::FenceCreateInfo::default(), None)?;
-        let cmds = [cmd];
-        device.queue_submit(
-            renderer.queue,
-            &[vk::SubmitInfo::default().command_buffers(&cmds)],
-            fence,
-        )?;
-        device.wait_for_fences(&[fence], true, u64::MAX)?;
-        device.destroy_fence(fence, None);
+        renderer.finish_copies_and_wait(cmd)?;
 
         let mapped =
             device.map_memory(memory, 0, bytes, vk::MemoryMapFlags::empty())? as *const [f32; 4];
@@ -240,8 +349,9 @@ fn main() -> Result<(), Box<dyn Error>> {
         device.destroy_buffer(staging, None);
         device.free_memory(memory, None);
     }
-    // curvetess's objects go first; the renderer's device after.
     drop(job);
+    adaptive_from_the_device(&renderer, &mut tess, &curves)?;
+    // curvetess's objects go first; the renderer's device after.
     drop(tess);
     Ok(())
 }

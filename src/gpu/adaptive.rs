@@ -996,6 +996,33 @@ pub(crate) struct AdaptiveResources {
     draws: Kept,
     readback: Kept,
     submitter: Option<Submitter>,
+    /// What the last call left in `positions` and `draws`.
+    last: Option<AdaptiveDeviceOutput>,
+}
+
+/// Where the last adaptive tessellation left its output on the device, for a renderer
+/// that draws it from there: bind `positions` as the vertex buffer (`(x, y, z, t)` per
+/// vertex, `vertex_stride` bytes each; f32 or f64 as asked) and call
+/// `vkCmdDrawIndirectCount(draws, 0, draws, draw_count_offset, draw_count, 16)` or
+/// `vkCmdDrawIndirect(draws, 0, draw_count, 16)`. The buffers belong to the
+/// [`Tessellator`] and stay valid, their contents unchanged, until its next adaptive call,
+/// [`Tessellator::release_adaptive_buffers`] or its drop; the call that wrote them has
+/// finished, so no barrier is needed before a later submission reads them (besides the
+/// queue-family rules when another queue reads them).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct AdaptiveDeviceOutput {
+    /// The vertices (`VERTEX_BUFFER` usage).
+    pub positions: vk::Buffer,
+    /// Bytes per vertex.
+    pub vertex_stride: u64,
+    /// Vertices written.
+    pub vertices: u64,
+    /// One `VkDrawIndirectCommand` per curve, then the draw count (`INDIRECT_BUFFER` usage).
+    pub draws: vk::Buffer,
+    /// Draws written (the number of curves).
+    pub draw_count: u32,
+    /// Byte offset of the draw count in `draws`.
+    pub draw_count_offset: u64,
 }
 
 impl std::fmt::Debug for Submitter {
@@ -1023,6 +1050,11 @@ impl AdaptiveResources {
         ]
         .into_iter()
         .chain(self.sums.iter_mut())
+    }
+
+    /// Where the last call left its output, if it succeeded.
+    pub(crate) fn last(&self) -> Option<AdaptiveDeviceOutput> {
+        self.last
     }
 
     /// Bytes of all kept buffers.
@@ -1105,6 +1137,8 @@ fn run<R: Real>(
     };
     let batch = pack_adaptive::<R>(curves, &options.tolerance, room)?;
     let mut res = tess.take_adaptive_resources();
+    // The buffers are about to change: the last output is gone unless this call succeeds.
+    res.last = None;
     let result = run_with(tess, &ctx, &mut res, &batch, kernels, scan);
     tess.keep_adaptive_resources(res);
     let result = result?;
@@ -1429,6 +1463,14 @@ fn run_with<R: Real>(
                 );
             }
         })?;
+        res.last = Some(AdaptiveDeviceOutput {
+            positions: positions.0,
+            vertex_stride: stride,
+            vertices: total,
+            draws: draws.0,
+            draw_count: n as u32,
+            draw_count_offset: n * 16,
+        });
         let bytes = res.readback.get().mapped().unwrap_or(&[]);
         let verts: Vec<[R; 4]> = bytemuck::pod_collect_to_vec(&bytes[..(total * stride) as usize]);
         let draws_at = (total * stride) as usize;

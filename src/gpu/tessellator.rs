@@ -302,6 +302,15 @@ impl Tessellator {
         }
     }
 
+    /// Where the last adaptive tessellation ([`super::adaptive::tessellate`]) left its
+    /// vertices and indirect draws on the device, to draw them without reading them back;
+    /// `None` before the first call, after one that failed once it had packed its batch,
+    /// and after [`Tessellator::release_adaptive_buffers`] (a call refused while packing
+    /// leaves the previous output as it was).
+    pub fn adaptive_device_output(&self) -> Option<super::adaptive::AdaptiveDeviceOutput> {
+        self.adaptive.as_ref().and_then(|r| r.last())
+    }
+
     /// Bytes of the buffers adaptive tessellation keeps (0 before the first call and after
     /// [`Tessellator::release_adaptive_buffers`]).
     pub fn adaptive_buffer_bytes(&mut self) -> u64 {
