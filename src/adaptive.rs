@@ -269,9 +269,9 @@ fn dot3<R: Real>(a: [R; 3], b: [R; 3]) -> R {
     a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
 }
 
-/// A polynomial cubic in closed form, from its control polygon's first differences `Δb_i`
-/// and second differences `Δ²b_i`. At a parameter t it needs `H(t) = p'(t)/3` (the
-/// quadratic Bézier of the `Δb_i`) and `D(t) = p''(t)/6 = lerp(Δ²b_0, Δ²b_1, t)`. The
+/// A polynomial cubic in closed form, from its control polygon's differences `Δb_0`,
+/// `Δ²b_0` and `Δ³b_0`. At a parameter t it needs `H(t) = p'(t)/3` (the quadratic Bézier
+/// of the `Δb_i`) and `D(t) = p''(t)/6 = lerp(Δ²b_0, Δ²b_1, t)`, in power form. The
 /// restriction of the cubic to `[s, t]`, `h = t − s`, has first differences `h·H(s)`,
 /// `h·(H(s) + h·D(s))`, `h·H(t)` (their sum is the chord) and second differences `h²·D(s)`,
 /// `h²·D(t)` — exactly, so the bound is [`deviation_bound`]'s sharp bound of that
@@ -279,8 +279,9 @@ fn dot3<R: Real>(a: [R; 3], b: [R; 3]) -> R {
 /// trial (the start's are kept), and differences only, so the rounding scales with the
 /// piece's extent, not with its distance from the origin.
 struct Cubic<R> {
-    d1: [[R; 3]; 3],
-    d2: [[R; 3]; 2],
+    /// `Δb_0`, `Δ²b_0`, `Δ³b_0`.
+    d1: [R; 3],
+    d2: [R; 3],
     d3: [R; 3],
     /// `(H, D)` at the walk's position and at the last trial's end.
     start: ([R; 3], [R; 3]),
@@ -293,8 +294,8 @@ impl<R: Real> Cubic<R> {
         let d1 = [sub3(p(1), p(0)), sub3(p(2), p(1)), sub3(p(3), p(2))];
         let d2 = [sub3(d1[1], d1[0]), sub3(d1[2], d1[1])];
         let mut c = Cubic {
-            d1,
-            d2,
+            d1: d1[0],
+            d2: d2[0],
             d3: sub3(d2[1], d2[0]),
             start: (d1[0], d2[0]),
             end: (d1[0], d2[0]),
@@ -306,8 +307,8 @@ impl<R: Real> Cubic<R> {
     /// `(H(t), D(t))` in power form: `D(t) = Δ²b_0 + t·Δ³b_0`,
     /// `H(t) = Δb_0 + t·(Δ²b_0 + D(t))` (five operations per coordinate).
     fn at(&self, t: R) -> ([R; 3], [R; 3]) {
-        let d = add3(self.d2[0], scale3(self.d3, t));
-        let h = add3(self.d1[0], scale3(add3(self.d2[0], d), t));
+        let d = add3(self.d2, scale3(self.d3, t));
+        let h = add3(self.d1, scale3(add3(self.d2, d), t));
         (h, d)
     }
 }

@@ -155,10 +155,10 @@ REAL deviation_bound(bool use_sub, bool sharp) {
 #if ADAPTIVE_CUBIC
 // A polynomial cubic in closed form, in named variables (lavapipe turns private arrays
 // indexed by loop counters into per-lane gathers and scatters): adaptive::Cubic. The
-// control points, their first differences d1_k and second differences d2_k, and
+// control points, their differences Δb_0 (d1_0), Δ²b_0 (d2_0) and Δ³b_0 (d3), and
 // H = p'/3, D = p''/6 at the walk's position (start) and at the last trial's end (end).
 VEC3 c0, c1, c2, c3;
-VEC3 d1_0, d1_1, d1_2, d2_0, d2_1, d3;
+VEC3 d1_0, d2_0, d3;
 VEC3 h_start, d_start, h_end, d_end;
 
 VEC3 lerp3(VEC3 a, VEC3 b, REAL s) {
@@ -183,13 +183,10 @@ void cubic_load(uint first) {
     c2 = controls[first + 2u].xyz;
     c3 = controls[first + 3u].xyz;
     precise VEC3 a = c1 - c0, b = c2 - c1, c = c3 - c2;
-    d1_0 = a;
-    d1_1 = b;
-    d1_2 = c;
-    precise VEC3 e = d1_1 - d1_0, f = d1_2 - d1_1;
-    d2_0 = e;
-    d2_1 = f;
+    precise VEC3 e = b - a, f = c - b;
     precise VEC3 g = f - e;
+    d1_0 = a;
+    d2_0 = e;
     d3 = g;
 }
 
