@@ -1418,18 +1418,8 @@ fn run_with<R: Real>(
                 device.cmd_fill_buffer(cmd, draws.0, n * 16, 4, n as u32);
                 record_groups(ctx, cmd, &emit_groups, max_x);
                 submitter.mark(ctx, cmd);
-                super::memory::memory_barrier(
-                    device,
-                    cmd,
-                    (
-                        vk::PipelineStageFlags::COMPUTE_SHADER | vk::PipelineStageFlags::TRANSFER,
-                        vk::AccessFlags::SHADER_WRITE | vk::AccessFlags::TRANSFER_WRITE,
-                    ),
-                    (
-                        vk::PipelineStageFlags::TRANSFER,
-                        vk::AccessFlags::TRANSFER_READ,
-                    ),
-                );
+                // The kernel's vertices and draws and the filled count, for the copies.
+                barrier(ctx, cmd);
                 if total > 0 {
                     device.cmd_copy_buffer(
                         cmd,
