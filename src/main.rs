@@ -405,18 +405,13 @@ fn adaptive_tolerance(
                 "--view {view:?}: expected XMIN,YMIN,XMAX,YMAX"
             )));
         }
-        let (dx, dy) = (view[2] - view[0], view[3] - view[1]);
-        if !(dx > 0.0 && dy > 0.0 && dx.is_finite() && dy.is_finite()) {
-            return Err(bad(format!(
-                "--view {view:?}: expected XMIN,YMIN,XMAX,YMAX with XMIN < XMAX, YMIN < YMAX"
-            )));
-        }
         let rect = ViewRect {
             xmin: view[0],
             ymin: view[1],
             xmax: view[2],
             ymax: view[3],
         };
+        rect.check().map_err(bad)?;
         Projection::view(&rect, w, h)
     } else if curves.iter().any(|c| c.dim() == 3) {
         let camera = parse_camera(args.camera.as_deref())?;
