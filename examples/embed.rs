@@ -4,10 +4,12 @@
 //! them to curvetess through [`GpuContext::from_external`], records the tessellation into
 //! its own command buffer, adds the barrier a vertex-input stage would need, copies the
 //! positions into its own host-visible buffer and checks a few vertices. Then it
-//! tessellates adaptively and copies the vertices, indirect draws and draw count from
-//! where `Tessellator::adaptive_device_output` says they are (what it would bind for
-//! `vkCmdDrawIndirectCount`), and checks them against what curvetess read back. It draws
-//! nothing, and uses only curvetess's public embedding API. Run:
+//! tessellates adaptively, once read back and once left on the device
+//! (`adaptive::tessellate_on_device`), records `INDIRECT_DRAW_BARRIER`'s source scope and
+//! copies the vertices, indirect draws and draw count from where the device output says
+//! they are (what it would bind for `vkCmdDrawIndirectCount`), and checks them bit for bit
+//! against what curvetess read back. It draws nothing (`curvetess render --adaptive`
+//! draws them), and uses only curvetess's public embedding API. Run:
 //! `cargo run --example embed`.
 
 use ash::vk;
@@ -177,15 +179,24 @@ fn adaptive_from_the_device(
     tess: &mut Tessellator,
     curves: &[Curve],
 ) -> Result<(), Box<dyn Error>> {
-    use curvetess::gpu::adaptive::{AdaptiveOptions, Tolerance, tessellate};
+    use curvetess::gpu::adaptive::{
+        AdaptiveOptions, INDIRECT_DRAW_BARRIER, Tolerance, tessellate, tessellate_on_device,
+    };
     let options = AdaptiveOptions {
         tolerance: Tolerance::Uniform(1e-3),
         ..Default::default()
     };
+    // Once read back, as the reference; then again leaving the output on the device only.
     let out = tessellate(tess, curves, &options)?;
+    let run = tessellate_on_device(tess, curves, &options)?;
     let dev = tess
         .adaptive_device_output()
         .ok_or("no adaptive output on the device")?;
+    assert_eq!(dev, run.device);
+    let t = &out.tessellation;
+    let as_u32 = |v: &[usize]| v.iter().map(|&x| x as u32).collect::<Vec<u32>>();
+    assert_eq!(run.curve_first, as_u32(&t.first));
+    assert_eq!(run.curve_count, as_u32(&t.count));
     let vertex_bytes = dev.vertices * dev.vertex_stride;
     let draw_bytes = dev.draw_count_offset + 4;
     let (staging, memory) = renderer.host_buffer(vertex_bytes + draw_bytes)?;
@@ -195,6 +206,20 @@ fn adaptive_from_the_device(
     unsafe {
         let device = &renderer.device;
         let cmd = renderer.begin_commands()?;
+        // The barrier a renderer records before its indirect draws, with transfer reads
+        // (these copies) in its second scope.
+        let (src_stage, src_access, _, _) = INDIRECT_DRAW_BARRIER;
+        device.cmd_pipeline_barrier(
+            cmd,
+            src_stage,
+            vk::PipelineStageFlags::TRANSFER,
+            vk::DependencyFlags::empty(),
+            &[vk::MemoryBarrier::default()
+                .src_access_mask(src_access)
+                .dst_access_mask(vk::AccessFlags::TRANSFER_READ)],
+            &[],
+            &[],
+        );
         device.cmd_copy_buffer(
             cmd,
             dev.positions,
@@ -227,7 +252,6 @@ fn adaptive_from_the_device(
         device.unmap_memory(memory);
         device.destroy_buffer(staging, None);
         device.free_memory(memory, None);
-        let t = &out.tessellation;
         assert_eq!(vertices.len(), t.points.len());
         for (v, (p, &param)) in vertices.iter().zip(t.points.iter().zip(&t.params)) {
             let read_back = [p.x as f32, p.y as f32, p.z as f32, param as f32];

@@ -72,6 +72,31 @@ pub struct DrawIndirect {
     pub first_instance: u32,
 }
 
+/// The barrier between the emitting pass's writes and a renderer's indirect draws of them
+/// (`srcStageMask`, `srcAccessMask`, `dstStageMask`, `dstAccessMask`).
+pub const INDIRECT_DRAW_BARRIER: (
+    vk::PipelineStageFlags,
+    vk::AccessFlags,
+    vk::PipelineStageFlags,
+    vk::AccessFlags,
+) = (
+    vk::PipelineStageFlags::from_raw(
+        vk::PipelineStageFlags::COMPUTE_SHADER.as_raw() | vk::PipelineStageFlags::TRANSFER.as_raw(),
+    ),
+    // The draws are shader writes, the draw count a fill.
+    vk::AccessFlags::from_raw(
+        vk::AccessFlags::SHADER_WRITE.as_raw() | vk::AccessFlags::TRANSFER_WRITE.as_raw(),
+    ),
+    vk::PipelineStageFlags::from_raw(
+        vk::PipelineStageFlags::DRAW_INDIRECT.as_raw()
+            | vk::PipelineStageFlags::VERTEX_INPUT.as_raw(),
+    ),
+    vk::AccessFlags::from_raw(
+        vk::AccessFlags::INDIRECT_COMMAND_READ.as_raw()
+            | vk::AccessFlags::VERTEX_ATTRIBUTE_READ.as_raw(),
+    ),
+);
+
 /// Why a curve did not get its guarantee.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum ClampReason {
@@ -865,7 +890,21 @@ pub fn tessellate(
     curves: &[Curve],
     options: &AdaptiveOptions,
 ) -> GpuResult<AdaptiveOutput> {
-    dispatch_precision(tess, curves, options, u32::MAX)
+    let emitted = dispatch_precision(tess, curves, options, u32::MAX, true)?;
+    Ok(emitted.into_output())
+}
+
+/// Tessellates adaptively on the GPU and leaves the vertices and draws on the device, for a
+/// renderer to draw with `vkCmdDrawIndirect(Count)`: as [`tessellate`] without copying
+/// them to the host. The host still learns each curve's first vertex and count, which it
+/// reads back with the total to size the output. The buffers stay valid until the next
+/// adaptive call on `tess` or [`Tessellator::release_adaptive_buffers`].
+pub fn tessellate_on_device(
+    tess: &mut Tessellator,
+    curves: &[Curve],
+    options: &AdaptiveOptions,
+) -> GpuResult<AdaptiveDeviceRun> {
+    Ok(dispatch_precision(tess, curves, options, u32::MAX, false)?.run)
 }
 
 fn dispatch_precision(
@@ -873,7 +912,8 @@ fn dispatch_precision(
     curves: &[Curve],
     options: &AdaptiveOptions,
     most: u32,
-) -> GpuResult<AdaptiveOutput> {
+    readback: bool,
+) -> GpuResult<Emitted> {
     match options.precision {
         Precision::F32 => run::<f32>(
             tess,
@@ -882,6 +922,7 @@ fn dispatch_precision(
             [&shaders::ADAPTIVE_F32, &shaders::ADAPTIVE_CUBIC_F32],
             &shaders::SCAN_F32,
             most,
+            readback,
         ),
         Precision::F64 => {
             if !tess.context().float64_enabled() {
@@ -897,6 +938,7 @@ fn dispatch_precision(
                 [&shaders::ADAPTIVE_F64, &shaders::ADAPTIVE_CUBIC_F64],
                 &shaders::SCAN_F32,
                 most,
+                readback,
             )
         }
     }
@@ -1006,9 +1048,10 @@ pub(crate) struct AdaptiveResources {
 /// `vkCmdDrawIndirectCount(draws, 0, draws, draw_count_offset, draw_count, 16)` or
 /// `vkCmdDrawIndirect(draws, 0, draw_count, 16)`. The buffers belong to the
 /// [`Tessellator`] and stay valid, their contents unchanged, until its next adaptive call,
-/// [`Tessellator::release_adaptive_buffers`] or its drop; the call that wrote them has
-/// finished, so no barrier is needed before a later submission reads them (besides the
-/// queue-family rules when another queue reads them).
+/// [`Tessellator::release_adaptive_buffers`] or its drop. The call that wrote them has
+/// finished; before drawing, record [`INDIRECT_DRAW_BARRIER`] on the same queue (a pipeline
+/// barrier also orders earlier submissions), which makes the kernel's writes visible to the
+/// indirect-command and vertex-input reads.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct AdaptiveDeviceOutput {
     /// The vertices (`VERTEX_BUFFER` usage).
@@ -1023,6 +1066,63 @@ pub struct AdaptiveDeviceOutput {
     pub draw_count: u32,
     /// Byte offset of the draw count in `draws`.
     pub draw_count_offset: u64,
+}
+
+/// The result of [`tessellate_on_device`]: the output on the device and the per-curve
+/// layout the host read back with the total.
+#[derive(Clone, Debug)]
+pub struct AdaptiveDeviceRun {
+    /// Where the vertices and draws lie.
+    pub device: AdaptiveDeviceOutput,
+    /// Each curve's first vertex in [`AdaptiveDeviceOutput::positions`].
+    pub curve_first: Vec<u32>,
+    /// Each curve's vertex count (the `vertexCount` of its draw).
+    pub curve_count: Vec<u32>,
+    /// Curves whose tolerance is not guaranteed, and why.
+    pub clamped: Vec<(usize, ClampReason)>,
+    /// GPU seconds of the counting pass with the scan, and of the emitting pass.
+    pub kernel_seconds: Option<(f64, f64)>,
+}
+
+/// What the emitting submission copied to the host, when asked to.
+#[derive(Debug, Default)]
+struct HostCopy {
+    params: Vec<f64>,
+    points: Vec<DVec3>,
+    draws: Vec<DrawIndirect>,
+    draw_count: u32,
+    seconds: Option<f64>,
+}
+
+/// One adaptive call's result.
+struct Emitted {
+    run: AdaptiveDeviceRun,
+    dims: Vec<u8>,
+    host: Option<HostCopy>,
+}
+
+impl Emitted {
+    /// The read-back output ([`tessellate`]; called only when the host copy was made).
+    fn into_output(self) -> AdaptiveOutput {
+        let host = self.host.unwrap_or_default();
+        let run = self.run;
+        AdaptiveOutput {
+            tessellation: Tessellation {
+                dims: self.dims,
+                first: run.curve_first.iter().map(|&f| f as usize).collect(),
+                count: run.curve_count.iter().map(|&c| c as usize).collect(),
+                params: host.params,
+                points: host.points,
+                d1: Vec::new(),
+                d2: Vec::new(),
+            },
+            draws: host.draws,
+            draw_count: host.draw_count,
+            clamped: run.clamped,
+            kernel_seconds: run.kernel_seconds,
+            readback_seconds: host.seconds,
+        }
+    }
 }
 
 impl std::fmt::Debug for Submitter {
@@ -1088,7 +1188,7 @@ pub fn tessellate_with_room(
     options: &AdaptiveOptions,
     most: u32,
 ) -> GpuResult<AdaptiveOutput> {
-    dispatch_precision(tess, curves, options, most)
+    Ok(dispatch_precision(tess, curves, options, most, true)?.into_output())
 }
 
 /// [`emit_cpu`] with at most `most` stored parameters per piece, as
@@ -1116,16 +1216,26 @@ fn run<R: Real>(
     kernels: [&'static shaders::ShaderModuleInfo; 2],
     scan: &'static shaders::ShaderModuleInfo,
     most: u32,
-) -> GpuResult<AdaptiveOutput> {
+    readback: bool,
+) -> GpuResult<Emitted> {
     if curves.is_empty() {
-        let tessellation = Tessellation::default();
-        return Ok(AdaptiveOutput {
-            tessellation,
-            draws: Vec::new(),
-            draw_count: 0,
-            clamped: Vec::new(),
-            kernel_seconds: None,
-            readback_seconds: None,
+        return Ok(Emitted {
+            run: AdaptiveDeviceRun {
+                device: AdaptiveDeviceOutput {
+                    positions: vk::Buffer::null(),
+                    vertex_stride: 4 * std::mem::size_of::<R>() as u64,
+                    vertices: 0,
+                    draws: vk::Buffer::null(),
+                    draw_count: 0,
+                    draw_count_offset: 0,
+                },
+                curve_first: Vec::new(),
+                curve_count: Vec::new(),
+                clamped: Vec::new(),
+                kernel_seconds: None,
+            },
+            dims: Vec::new(),
+            host: Some(HostCopy::default()),
         });
     }
     let ctx = tess.context().clone();
@@ -1139,7 +1249,7 @@ fn run<R: Real>(
     let mut res = tess.take_adaptive_resources();
     // The buffers are about to change: the last output is gone unless this call succeeds.
     res.last = None;
-    let result = run_with(tess, &ctx, &mut res, &batch, kernels, scan);
+    let result = run_with(tess, &ctx, &mut res, &batch, kernels, scan, readback);
     tess.keep_adaptive_resources(res);
     let result = result?;
     tess.check_validation()?;
@@ -1153,7 +1263,8 @@ fn run_with<R: Real>(
     batch: &AdaptiveBatch<R>,
     kernels: [&'static shaders::ShaderModuleInfo; 2],
     scan: &'static shaders::ShaderModuleInfo,
-) -> GpuResult<AdaptiveOutput> {
+    readback: bool,
+) -> GpuResult<Emitted> {
     let info = ctx.info().clone();
     let n = batch.records.len() as u64;
     let slots = batch.slots;
@@ -1279,7 +1390,7 @@ fn run_with<R: Real>(
     // bindings); destroyed at the end of this function.
     let pool = ctx.storage_descriptor_pool((level_sizes.len() as u32) * 2 + 4, 11)?;
     let submitter = res.submitter.as_ref().expect("created above");
-    let out = (|| -> GpuResult<AdaptiveOutput> {
+    let out = (|| -> GpuResult<Emitted> {
         let scan_steps = scan_steps(tess, ctx, pool, scan, firsts_range, &sums, &level_sizes)?;
         let max_x = info.max_compute_work_group_count[0] as u64;
         // Bindings 0–10: the inputs and counts, positions and draws (placeholders in the
@@ -1358,15 +1469,15 @@ fn run_with<R: Real>(
         let total =
             firsts.last().copied().unwrap_or(0) as u64 + counts.last().copied().unwrap_or(0) as u64;
         // Per curve: its first slot's first vertex and all its slots' counts.
-        let mut curve_first = vec![0usize; n as usize];
-        let mut curve_count = vec![0usize; n as usize];
+        let mut curve_first = vec![0u32; n as usize];
+        let mut curve_count = vec![0u32; n as usize];
         for r in &batch.records {
             let (s0, s1) = (
                 r.sample_offset as usize,
                 (r.sample_offset + r.span_count) as usize,
             );
-            curve_first[r.curve as usize] = firsts[s0] as usize;
-            curve_count[r.curve as usize] = counts[s0..s1].iter().map(|&c| c as usize).sum();
+            curve_first[r.curve as usize] = firsts[s0];
+            curve_count[r.curve as usize] = counts[s0..s1].iter().sum();
         }
         let stride = 4 * real;
         if total * stride > info.max_storage_buffer_range {
@@ -1401,14 +1512,19 @@ fn run_with<R: Real>(
             MemoryLocation::GpuOnly,
         )?;
         let draws = (draws.buffer, n * 16);
-        let readback = res.readback.ensure(
-            ctx,
-            "adaptive readback",
-            total * stride + n * 16 + 4,
-            vk::BufferUsageFlags::TRANSFER_DST,
-            MemoryLocation::GpuToCpu,
-        )?;
-        let readback_buffer = readback.buffer;
+        let readback_buffer = if readback {
+            res.readback
+                .ensure(
+                    ctx,
+                    "adaptive readback",
+                    total * stride + n * 16 + 4,
+                    vk::BufferUsageFlags::TRANSFER_DST,
+                    MemoryLocation::GpuToCpu,
+                )?
+                .buffer
+        } else {
+            vk::Buffer::null()
+        };
         let emit_sets = sets_for(tess, [positions, draws])?;
         let emit_groups = dispatches(tess, 1, emit_sets)?;
         let emit_seconds = submitter.run(ctx, |cmd| {
@@ -1418,6 +1534,10 @@ fn run_with<R: Real>(
                 device.cmd_fill_buffer(cmd, draws.0, n * 16, 4, n as u32);
                 record_groups(ctx, cmd, &emit_groups, max_x);
                 submitter.mark(ctx, cmd);
+                if !readback {
+                    // A renderer's own barrier makes the writes visible to its draws.
+                    return;
+                }
                 // The kernel's vertices and draws and the filled count, for the copies.
                 barrier(ctx, cmd);
                 if total > 0 {
@@ -1453,42 +1573,47 @@ fn run_with<R: Real>(
                 );
             }
         })?;
-        res.last = Some(AdaptiveDeviceOutput {
+        let device = AdaptiveDeviceOutput {
             positions: positions.0,
             vertex_stride: stride,
             vertices: total,
             draws: draws.0,
             draw_count: n as u32,
             draw_count_offset: n * 16,
-        });
-        let bytes = res.readback.get().mapped().unwrap_or(&[]);
-        let verts: Vec<[R; 4]> = bytemuck::pod_collect_to_vec(&bytes[..(total * stride) as usize]);
-        let draws_at = (total * stride) as usize;
-        let count_at = draws_at + (n * 16) as usize;
-        let draw_list: Vec<DrawIndirect> = bytemuck::pod_collect_to_vec(&bytes[draws_at..count_at]);
-        let draw_count = bytemuck::pod_read_unaligned::<u32>(&bytes[count_at..count_at + 4]);
-        let v3 = |v: &[R; 4]| DVec3::new(v[0].to_f64(), v[1].to_f64(), v[2].to_f64());
-        let tessellation = Tessellation {
-            dims: batch.dims.clone(),
-            first: curve_first,
-            count: curve_count,
-            params: verts.iter().map(|v| v[3].to_f64()).collect(),
-            points: verts.iter().map(v3).collect(),
-            d1: Vec::new(),
-            d2: Vec::new(),
         };
-        let clamped_list = flags
+        res.last = Some(device);
+        let host = readback.then(|| {
+            let bytes = res.readback.get().mapped().unwrap_or(&[]);
+            let vertices: Vec<[R; 4]> =
+                bytemuck::pod_collect_to_vec(&bytes[..(total * stride) as usize]);
+            let draws_at = (total * stride) as usize;
+            let count_at = draws_at + (n * 16) as usize;
+            HostCopy {
+                params: vertices.iter().map(|v| v[3].to_f64()).collect(),
+                points: vertices
+                    .iter()
+                    .map(|v| DVec3::new(v[0].to_f64(), v[1].to_f64(), v[2].to_f64()))
+                    .collect(),
+                draws: bytemuck::pod_collect_to_vec(&bytes[draws_at..count_at]),
+                draw_count: bytemuck::pod_read_unaligned::<u32>(&bytes[count_at..count_at + 4]),
+                seconds: emit_seconds.map(|e| e.1),
+            }
+        });
+        let clamped = flags
             .iter()
             .enumerate()
             .filter_map(|(i, &f)| (f == 2).then_some((i, ClampReason::SegmentCap)))
             .collect();
-        Ok(AdaptiveOutput {
-            tessellation,
-            draws: draw_list,
-            draw_count,
-            clamped: clamped_list,
-            kernel_seconds: count_seconds.zip(emit_seconds).map(|(c, e)| (c.0, e.0)),
-            readback_seconds: emit_seconds.map(|e| e.1),
+        Ok(Emitted {
+            run: AdaptiveDeviceRun {
+                device,
+                curve_first,
+                curve_count,
+                clamped,
+                kernel_seconds: count_seconds.zip(emit_seconds).map(|(c, e)| (c.0, e.0)),
+            },
+            dims: batch.dims.clone(),
+            host,
         })
     })();
     // SAFETY: no submission is pending (Submitter::run waits).

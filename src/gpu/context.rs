@@ -66,6 +66,22 @@ pub struct DeviceInfo {
     pub compute_queue_family: Option<u32>,
     /// Valid bits of timestamps on that queue (0: no timestamps).
     pub timestamp_valid_bits: u32,
+    /// The indirect-draw features the device supports.
+    pub indirect_draws: IndirectDrawFeatures,
+}
+
+/// Features for drawing the adaptive output's indirect draws
+/// ([`super::adaptive::AdaptiveDeviceOutput`]).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct IndirectDrawFeatures {
+    /// `multiDrawIndirect`: one `vkCmdDrawIndirect` reads many draws.
+    pub multi_draw: bool,
+    /// `drawIndirectFirstInstance`: a draw's `firstInstance` (there the curve index) may be
+    /// non-zero.
+    pub first_instance: bool,
+    /// `drawIndirectCount` (Vulkan 1.2): `vkCmdDrawIndirectCount`, the draw count read from
+    /// a buffer.
+    pub count: bool,
 }
 
 impl DeviceInfo {
@@ -107,6 +123,12 @@ unsafe fn describe(
         instance.get_physical_device_properties2(physical, &mut props2);
         let props = props2.properties;
         let features = instance.get_physical_device_features(physical);
+        // `drawIndirectCount` is a Vulkan 1.2 feature.
+        let mut v12 = vk::PhysicalDeviceVulkan12Features::default();
+        if props.api_version >= vk::API_VERSION_1_2 {
+            let mut features2 = vk::PhysicalDeviceFeatures2::default().push_next(&mut v12);
+            instance.get_physical_device_features2(physical, &mut features2);
+        }
         let families = instance.get_physical_device_queue_family_properties(physical);
         // A family with graphics too where there is one: the renderer records its draws
         // and the tessellator's dispatches on the same queue (every Vulkan device with
@@ -148,6 +170,11 @@ unsafe fn describe(
             shader_float64: features.shader_float64 == vk::TRUE,
             compute_queue_family: compute.map(|i| i as u32),
             timestamp_valid_bits: compute.map_or(0, |i| families[i].timestamp_valid_bits),
+            indirect_draws: IndirectDrawFeatures {
+                multi_draw: features.multi_draw_indirect == vk::TRUE,
+                first_instance: features.draw_indirect_first_instance == vk::TRUE,
+                count: v12.draw_indirect_count == vk::TRUE,
+            },
         }
     }
 }
@@ -282,6 +309,8 @@ pub struct GpuContext {
     owns_device: bool,
     /// Whether `shaderFloat64` is enabled on the device.
     float64_enabled: bool,
+    /// The indirect-draw features enabled on the device.
+    indirect_draws: IndirectDrawFeatures,
 }
 
 impl GpuContext {
@@ -381,17 +410,21 @@ impl GpuContext {
         let queues = [vk::DeviceQueueCreateInfo::default()
             .queue_family_index(queue_family)
             .queue_priorities(&priorities)];
+        let on = |supported: bool| if supported { vk::TRUE } else { vk::FALSE };
+        let indirect = info.indirect_draws;
         let features = vk::PhysicalDeviceFeatures {
-            shader_float64: if info.shader_float64 {
-                vk::TRUE
-            } else {
-                vk::FALSE
-            },
+            shader_float64: on(info.shader_float64),
+            multi_draw_indirect: on(indirect.multi_draw),
+            draw_indirect_first_instance: on(indirect.first_instance),
             ..Default::default()
         };
-        let create = vk::DeviceCreateInfo::default()
+        let mut v12 = vk::PhysicalDeviceVulkan12Features::default().draw_indirect_count(true);
+        let mut create = vk::DeviceCreateInfo::default()
             .queue_create_infos(&queues)
             .enabled_features(&features);
+        if indirect.count {
+            create = create.push_next(&mut v12);
+        }
         // SAFETY: valid physical device of this instance and a valid create info; the device
         // is destroyed in Drop before the instance.
         let device = unsafe { instance.create_device(physical_device, &create, None) }
@@ -424,6 +457,7 @@ impl GpuContext {
             queue_family,
             physical_device,
             float64_enabled: info.shader_float64,
+            indirect_draws: info.indirect_draws,
             info,
             messenger,
             instance,
@@ -470,6 +504,8 @@ impl GpuContext {
             queue_family: handles.queue_family,
             physical_device: handles.physical_device,
             float64_enabled: float64_enabled && info.shader_float64,
+            // Not known for a borrowed device: the renderer that created it draws.
+            indirect_draws: IndirectDrawFeatures::default(),
             info,
             messenger: None,
             instance: handles.instance,
@@ -590,6 +626,12 @@ impl GpuContext {
     /// Whether the f64 kernels can run.
     pub fn float64_enabled(&self) -> bool {
         self.float64_enabled
+    }
+
+    /// The indirect-draw features enabled on the device (none on a borrowed device, whose
+    /// features curvetess does not know).
+    pub fn indirect_draws(&self) -> IndirectDrawFeatures {
+        self.indirect_draws
     }
 
     /// Takes the validation messages collected so far (empty without validation).

@@ -18,6 +18,6 @@ pub mod real;
 pub mod shaders;
 pub mod tessellator;
 
-pub use context::{ContextOptions, DeviceInfo, GpuContext};
+pub use context::{ContextOptions, DeviceInfo, GpuContext, IndirectDrawFeatures};
 pub use error::GpuError;
 pub use tessellator::{Job, TessellateOptions, Tessellator};
