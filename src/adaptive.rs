@@ -370,7 +370,7 @@ pub fn is_polynomial<R: Real>(q: &[V4<R>]) -> bool {
 
 /// Walks one piece: calls `emit(s)` for the start of every segment (s = 0 first, the end
 /// s = 1 not included) and returns the number of segments and whether the cap bound.
-/// Polynomial cubics take the closed form ([`Cubic`]), everything else restricts.
+/// Polynomial cubics take the closed form (`Cubic`), everything else restricts.
 pub fn walk_piece<R: Real>(
     q: &[V4<R>],
     tol: R,

@@ -375,7 +375,7 @@ fn adaptive_tolerance(
     args: &TessellateArgs,
     curves: &[curvetess::Curve],
 ) -> Result<Option<Tolerance>, Failure> {
-    use curvetess::render::{Aabb, Projection, ViewRect};
+    use curvetess::render::{Projection, ViewRect};
     if let Some(tol) = args.tolerance {
         return Ok(Some(Tolerance::Uniform(tol)));
     }
@@ -422,30 +422,8 @@ fn adaptive_tolerance(
                 .into(),
         ));
     };
-    let mut tolerances = Vec::with_capacity(curves.len());
-    for (i, c) in curves.iter().enumerate() {
-        let mut bounds = Aabb::EMPTY;
-        for piece in c.to_bezier_pieces().pieces {
-            for q in piece {
-                bounds.extend(q.truncate() / q.w);
-            }
-        }
-        match projection.model_tolerance(&bounds, px) {
-            Some(tol) if tol.is_finite() => tolerances.push(tol),
-            Some(_) => {
-                return Err(bad(format!(
-                    "curves[{i}] ({}): the projection collapses it, so --tolerance-px gives no tolerance",
-                    c.kind()
-                )));
-            }
-            None => {
-                return Err(bad(format!(
-                    "curves[{i}] ({}): its control points reach behind the camera, where --tolerance-px means nothing",
-                    c.kind()
-                )));
-            }
-        }
-    }
+    let tolerances = curvetess::render::sampling::model_tolerances(curves, &projection, px)
+        .map_err(|e| bad(format!("--tolerance-px: {e}")))?;
     Ok(Some(Tolerance::PerCurve(tolerances)))
 }
 
@@ -668,6 +646,10 @@ struct RenderArgs {
     /// Samples per curve from a tolerance in pixels (the default, 0.25).
     #[arg(long, conflicts_with = "samples")]
     tolerance: Option<f64>,
+    /// Adaptive tessellation on the GPU within --tolerance pixels, guaranteed on the image
+    /// (rational curves and perspective included), drawn from the GPU's indirect draws.
+    #[arg(long, conflicts_with = "samples")]
+    adaptive: bool,
     /// Uniform samples per curve instead, for curves without their own `samples`
     /// (overrides the scene's).
     #[arg(long)]
@@ -720,6 +702,7 @@ fn run_render(args: RenderArgs) -> Result<(), Failure> {
         None => Scene::default_scene(),
     };
     let sampling = match (args.tolerance, args.samples) {
+        _ if args.adaptive => Sampling::Adaptive(args.tolerance.unwrap_or(DEFAULT_TOLERANCE_PX)),
         (Some(tol), _) => Sampling::Tolerance(tol),
         (None, Some(n)) => Sampling::Counts(scene.sample_counts(Some(n))),
         (None, None) => Sampling::Tolerance(DEFAULT_TOLERANCE_PX),
@@ -752,6 +735,9 @@ fn run_render(args: RenderArgs) -> Result<(), Failure> {
         .render(&scene.curve_list(), &options)
         .map_err(failure)?;
     renderer.check_validation().map_err(failure)?;
+    for curve in &image.clamped {
+        eprintln!("note: curves[{curve}] is not within the tolerance (segment cap)");
+    }
     image.save_png(&args.output).map_err(failure)?;
     if args.timings {
         let t = &image.timings;

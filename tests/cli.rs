@@ -1169,3 +1169,43 @@ fn bad_tolerances_exit_2_and_write_nothing() {
         assert!(listing(d).is_empty(), "{args:?}");
     }
 }
+
+/// `render --adaptive` draws the GPU's adaptive output (a PNG of the requested size);
+/// bad tolerances and conflicting options exit 2 and write nothing.
+#[test]
+fn render_adaptive_writes_the_picture_and_refuses_bad_options() {
+    let dir = tempdir();
+    let d = dir.path();
+    ok(
+        d,
+        &[
+            "render",
+            "--default-scene",
+            "--adaptive",
+            "--tolerance",
+            "0.5",
+            "--width",
+            "200",
+            "--height",
+            "150",
+            "-o",
+            "a.png",
+        ],
+    );
+    let image = image::open(d.join("a.png")).expect("a PNG");
+    assert_eq!((image.width(), image.height()), (200, 150));
+    let rgb = image.to_rgb8();
+    let ink = rgb
+        .pixels()
+        .filter(|p| p.0.iter().any(|&c| c < 192))
+        .count();
+    assert!(ink > 500, "{ink} ink pixels");
+    let render = ["render", "--default-scene", "--adaptive", "-o", "b.png"];
+    let line = fails(d, &[&render[..], &["--tolerance", "0"]].concat(), 2);
+    assert!(line.contains("tolerance 0"), "{line}");
+    // A usage error (clap's, several lines).
+    let out = run_in(d, &[&render[..], &["--samples", "8"]].concat());
+    assert_eq!(out.status.code(), Some(2));
+    assert!(stderr(&out).contains("'--samples"), "{}", stderr(&out));
+    assert_eq!(listing(d), names(&["a.png"]));
+}

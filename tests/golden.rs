@@ -635,6 +635,116 @@ fn long_polylines_are_drawn_whole() {
     assert_eq!(fine.stats.curve_vertices, 200_000);
 }
 
+/// Adaptive sampling (the GPU's adaptive tessellation, drawn from its indirect draws) gives
+/// the picture of uniform sampling at the same pixel tolerance, for 2D curves of every
+/// kind and for space curves through the perspective camera, in hairlines (one
+/// `vkCmdDrawIndirectCount`) and with some curves stroked (the hairline curves then drawn
+/// by `vkCmdDrawIndirect` over their range): no ink of either is more than a pixel from
+/// ink of the other. It draws exactly the vertices of `gpu::adaptive::tessellate` at the
+/// model tolerances `model_tolerances` gives, fewer than the uniform sampling. A coarse
+/// pixel tolerance breaks the picture, so the comparison can tell.
+#[test]
+fn adaptive_sampling_draws_the_curves() {
+    use curvetess::gpu::adaptive::{AdaptiveOptions, Tolerance, tessellate};
+    use curvetess::render::{frame::image_projection, sampling::model_tolerances};
+    let width = |w: f32| CurveStyle {
+        width: Some(w),
+        ..Default::default()
+    };
+    let cases = [
+        (
+            "default scene, hairlines",
+            Scene::default_scene().curve_list(),
+            0.0,
+            vec![],
+        ),
+        (
+            "default scene, mixed widths",
+            Scene::default_scene().curve_list(),
+            2.0,
+            vec![width(2.0), width(0.0), width(0.0), width(0.0), width(2.0)],
+        ),
+        ("space curves, hairlines", scene("space_curve"), 0.0, vec![]),
+        (
+            "rational circle, strokes",
+            scene("rational_circle"),
+            2.0,
+            vec![],
+        ),
+    ];
+    let ctx = renderer().context().clone();
+    let mut tess = curvetess::gpu::Tessellator::new(ctx).expect("a tessellator");
+    for (name, curves, stroke, styles) in cases {
+        let options = |sampling| RenderOptions {
+            stroke,
+            styles: styles.clone(),
+            sampling,
+            ..base(320, 240)
+        };
+        let adaptive = render(&curves, &options(Sampling::Adaptive(0.25)));
+        let uniform = render(&curves, &options(Sampling::Tolerance(0.25)));
+        let (stray, missing) = (
+            stray_ink(&adaptive, &uniform),
+            stray_ink(&uniform, &adaptive),
+        );
+        assert!(
+            stray <= 2 && missing <= 2,
+            "{name}: {stray} stray, {missing} missing ink pixels"
+        );
+        assert!(adaptive.clamped.is_empty(), "{name}");
+        // The vertices drawn are those of the adaptive tessellation at the same tolerances.
+        let proj = image_projection(&curves, &options(Sampling::Adaptive(0.25)));
+        let tolerances = model_tolerances(&curves, &proj, 0.25).expect("tolerances");
+        let adaptive_options = AdaptiveOptions {
+            tolerance: Tolerance::PerCurve(tolerances),
+            ..Default::default()
+        };
+        let out = tessellate(&mut tess, &curves, &adaptive_options).expect("adaptive");
+        assert_eq!(
+            adaptive.stats.curve_vertices,
+            out.tessellation.points.len() as u64,
+            "{name}"
+        );
+        assert!(
+            adaptive.stats.curve_vertices < uniform.stats.curve_vertices,
+            "{name}: {:?} against {:?}",
+            adaptive.stats,
+            uniform.stats
+        );
+    }
+    // 12 pixels off the curve shows.
+    let curves = Scene::default_scene().curve_list();
+    let coarse = |sampling| RenderOptions {
+        stroke: 0.0,
+        sampling,
+        ..base(320, 240)
+    };
+    let rough = render(&curves, &coarse(Sampling::Adaptive(12.0)));
+    let uniform = render(&curves, &coarse(Sampling::Tolerance(0.25)));
+    assert!(stray_ink(&rough, &uniform) > 100);
+}
+
+/// Pixels of ink (a channel 64 or more below white) in `a` with no ink of `b` within one
+/// pixel (the eight neighbours).
+fn stray_ink(a: &RenderedImage, b: &RenderedImage) -> usize {
+    let ink = |img: &RenderedImage, x: i64, y: i64| {
+        x >= 0
+            && y >= 0
+            && x < img.width as i64
+            && y < img.height as i64
+            && img.pixel(x as u32, y as u32)[..3].iter().any(|&c| c < 192)
+    };
+    let mut stray = 0;
+    for y in 0..a.height as i64 {
+        for x in 0..a.width as i64 {
+            if ink(a, x, y) && !(-1..=1).any(|dy| (-1..=1).any(|dx| ink(b, x + dx, y + dy))) {
+                stray += 1;
+            }
+        }
+    }
+    stray
+}
+
 /// Sizes beyond the device's limits are refused as invalid input.
 #[test]
 fn sizes_are_checked() {

@@ -121,7 +121,7 @@ pub fn eval_derivs<V: Vector>(points: &[V], t: f64) -> Derivs<V> {
 }
 
 /// Splits the curve at `t` into the control polygons of `p|[0,t]` and `p|[t,1]`: the lower
-/// and upper edges of the de Casteljau scheme. Any `t` works (outside [0,1] it extrapolates).
+/// and upper edges of the de Casteljau scheme. Any `t` works (outside `[0, 1]` it extrapolates).
 pub fn subdivide<V: Vector>(points: &[V], t: f64) -> (Vec<V>, Vec<V>) {
     let scheme = de_casteljau_scheme(points, t);
     let left = scheme.iter().map(|row| row[0]).collect();

@@ -12,6 +12,12 @@
 //! resolve (4× → 1×) ── copy to host buffer ── host read
 //! ```
 //!
+//! With [`Sampling::Adaptive`] the adaptive passes run first, in their own submissions
+//! ([`crate::gpu::adaptive::tessellate_on_device`]); the frame then starts with
+//! [`INDIRECT_DRAW_BARRIER`] instead of recording a tessellation, expands strokes from the
+//! adaptive vertex buffer (the curves' first vertices and counts came back with the total)
+//! and draws hairlines with the GPU's indirect draws (`record_indirect_draws`).
+//!
 //! Stroke geometry: every polyline vertex owns a fixed slot of `fan + 6` vertices and
 //! `fan + 2` triangles (the quad to the next vertex and a join or cap fan), drawn through
 //! one static index pattern, so no count or scan pass is needed and the output order is
@@ -39,8 +45,10 @@ use super::pipelines::Pipelines;
 use super::sampling::samples_for_tolerance;
 use super::target::{COLOR_RANGE, FORMAT, Target};
 use crate::Curve;
+use crate::gpu::adaptive::{AdaptiveOptions, INDIRECT_DRAW_BARRIER, Tolerance};
 use crate::gpu::error::{GpuResult, vk_error};
 use crate::gpu::memory::GpuBuffer;
+use crate::gpu::shaders::Precision;
 use crate::gpu::tessellator::VERTEX_INPUT_BARRIER;
 use crate::gpu::{GpuContext, Job, TessellateOptions, Tessellator};
 use ash::vk;
@@ -70,6 +78,20 @@ const BOUNDS_SAMPLES: usize = 129;
 /// Alignment of chunks in the arena.
 const CHUNK_ALIGN: u64 = 256;
 
+/// The curves' polylines in a frame: a uniform job the frame records, or the adaptive
+/// output already on the device with its GPU-written indirect draws.
+struct CurveVertices<'a> {
+    positions: vk::Buffer,
+    first: &'a [u32],
+    count: &'a [u32],
+    total: u64,
+    /// The uniform tessellation, recorded at the start of the frame.
+    job: Option<&'a Job>,
+    /// The adaptive draws: one `VkDrawIndirectCommand` per curve, then the draw count at
+    /// this byte offset.
+    indirect: Option<(vk::Buffer, u64)>,
+}
+
 /// Where a stroke or hairline layer's vertices come from.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 enum Source {
@@ -92,6 +114,8 @@ struct HairLayer {
     source: Source,
     /// (first vertex, count, paint) per polyline.
     lines: Vec<(u32, u32, u32)>,
+    /// Index of the first curve (a job layer's lines are consecutive curves).
+    first_curve: usize,
 }
 
 #[derive(Clone, Debug, PartialEq)]
@@ -212,6 +236,9 @@ pub struct RenderedImage {
     pub timings: FrameTimings,
     /// How big the frame was.
     pub stats: FrameStats,
+    /// With [`Sampling::Adaptive`]: curves that did not get the tolerance (a piece needed
+    /// more than [`crate::adaptive::MAX_SEGMENTS_PER_PIECE`] segments).
+    pub clamped: Vec<usize>,
 }
 
 impl RenderedImage {
@@ -468,12 +495,16 @@ impl Renderer {
         let styles: Vec<ResolvedStyle> = (0..curves.len()).map(|i| options.style(i)).collect();
         let overlay = Overlay::build(curves, &styles, options.hull_color);
         let proj = projection(curves, &overlay, options);
+        if let Sampling::Adaptive(tol_px) = options.sampling {
+            return self.render_adaptive(curves, options, &styles, &overlay, &proj, tol_px, start);
+        }
         let samples = match &options.sampling {
             Sampling::Counts(c) => c.clone(),
             Sampling::Tolerance(tol) => curves
                 .iter()
                 .map(|c| samples_for_tolerance(c, &proj, *tol))
                 .collect(),
+            Sampling::Adaptive(_) => unreachable!("drawn by render_adaptive"),
         };
         let mut timings = FrameTimings {
             setup_s: start.elapsed().as_secs_f64(),
@@ -484,9 +515,17 @@ impl Renderer {
             .tess
             .prepare(curves, &samples, &TessellateOptions::default())?;
         timings.tessellator_prepare_s = t.elapsed().as_secs_f64();
+        let verts = CurveVertices {
+            positions: job.positions(),
+            first: &job.curve_first,
+            count: &job.curve_count,
+            total: job.total_vertices,
+            job: Some(&job),
+            indirect: None,
+        };
         let mut frame = FrameResources::default();
         let result = self.draw(
-            &job,
+            &verts,
             &overlay,
             &styles,
             &proj,
@@ -503,7 +542,81 @@ impl Renderer {
         // happened, or the device is idle (above).
         unsafe { frame.destroy(&self.ctx) };
         drop(job);
+        self.finish(result?, timings, options, Vec::new())
+    }
+
+    /// [`Renderer::render`] with [`Sampling::Adaptive`]: the adaptive passes run first
+    /// (their own submissions), then the frame draws their output in place.
+    #[allow(clippy::too_many_arguments)]
+    fn render_adaptive(
+        &mut self,
+        curves: &[Curve],
+        options: &RenderOptions,
+        styles: &[ResolvedStyle],
+        overlay: &Overlay,
+        proj: &Projection,
+        tol_px: f64,
+        start: Instant,
+    ) -> Result<RenderedImage, RenderError> {
+        if !self.ctx.indirect_draws().first_instance {
+            return Err(RenderError::Unsupported {
+                device: self.ctx.info().name.clone(),
+                feature:
+                    "drawIndirectFirstInstance (adaptive sampling draws each curve as an instance)"
+                        .into(),
+            });
+        }
+        let tolerances = super::sampling::model_tolerances(curves, proj, tol_px)
+            .map_err(|e| RenderError::Input(format!("adaptive sampling: {e}")))?;
+        let mut timings = FrameTimings {
+            setup_s: start.elapsed().as_secs_f64(),
+            ..Default::default()
+        };
+        let t = Instant::now();
+        let adaptive = AdaptiveOptions {
+            precision: Precision::F32,
+            tolerance: Tolerance::PerCurve(tolerances),
+        };
+        let run = crate::gpu::adaptive::tessellate_on_device(&mut self.tess, curves, &adaptive)?;
+        timings.tessellator_prepare_s = t.elapsed().as_secs_f64();
+        let verts = CurveVertices {
+            positions: run.device.positions,
+            first: &run.curve_first,
+            count: &run.curve_count,
+            total: run.device.vertices,
+            job: None,
+            indirect: Some((run.device.draws, run.device.draw_count_offset)),
+        };
+        let mut frame = FrameResources::default();
+        let result = self.draw(
+            &verts,
+            overlay,
+            styles,
+            proj,
+            options,
+            &mut frame,
+            &mut timings,
+        );
+        if result.is_err() {
+            // SAFETY: as in `render`.
+            self.ctx.wait_idle();
+        }
+        // SAFETY: as in `render`.
+        unsafe { frame.destroy(&self.ctx) };
         let stats = result?;
+        timings.tessellate_s = run.kernel_seconds.map(|(count, emit)| count + emit);
+        let clamped = run.clamped.iter().map(|&(curve, _)| curve).collect();
+        self.finish(stats, timings, options, clamped)
+    }
+
+    /// The picture of a drawn frame, from the readback buffer.
+    fn finish(
+        &self,
+        stats: FrameStats,
+        mut timings: FrameTimings,
+        options: &RenderOptions,
+        clamped: Vec<usize>,
+    ) -> Result<RenderedImage, RenderError> {
         let t = Instant::now();
         let target = self.target.as_ref().expect("draw made the target");
         let pixels = target
@@ -523,6 +636,7 @@ impl Renderer {
             pixels,
             timings,
             stats,
+            clamped,
         })
     }
 
@@ -593,7 +707,7 @@ impl Renderer {
                     ));
                 }
             }
-            Sampling::Tolerance(t) => {
+            Sampling::Tolerance(t) | Sampling::Adaptive(t) => {
                 if !(t.is_finite() && *t >= 1e-3) {
                     return input(format!("tolerance {t}: must be at least 0.001 pixels"));
                 }
@@ -687,7 +801,7 @@ impl Renderer {
     #[allow(clippy::too_many_arguments)]
     fn draw(
         &mut self,
-        job: &Job,
+        verts: &CurveVertices,
         overlay: &Overlay,
         styles: &[ResolvedStyle],
         proj: &Projection,
@@ -752,27 +866,28 @@ impl Renderer {
             control_lines,
             control_width,
             STROKE_ROUND_JOIN | STROKE_ROUND_CAP,
+            0,
         )];
         // The curves in input order, one layer per run of equal widths.
         for (i, style) in styles.iter().enumerate() {
-            let line = (
-                job.curve_first[i],
-                job.curve_count[i],
-                paints.get(style.color),
-            );
+            let line = (verts.first[i], verts.count[i], paints.get(style.color));
             let width = style.width as f64;
             match layers.last_mut() {
-                Some((Source::Job, lines, w, _)) if *w == width => lines.push(line),
-                _ => layers.push((Source::Job, vec![line], width, flags)),
+                Some((Source::Job, lines, w, _, _)) if *w == width => lines.push(line),
+                _ => layers.push((Source::Job, vec![line], width, flags, i)),
             }
         }
-        for (source, lines, width, flags) in layers {
+        for (source, lines, width, flags, first_curve) in layers {
             if lines.is_empty() {
                 continue;
             }
             if width == 0.0 {
                 draws.push(Draw::Hair(hairs.len()));
-                hairs.push(HairLayer { source, lines });
+                hairs.push(HairLayer {
+                    source,
+                    lines,
+                    first_curve,
+                });
                 continue;
             }
             let start = records.len();
@@ -840,7 +955,7 @@ impl Renderer {
         let chunk_limit = storage_limit.min(CHUNK_MAX_BYTES).min(arena_max);
         let align_vertices = (info.min_storage_buffer_offset_alignment.max(16) / 16) as u32;
         let source_vertices = |s: Source| match s {
-            Source::Job => job.total_vertices,
+            Source::Job => verts.total,
             Source::Overlay => overlay.points.len() as u64,
         };
         let mut chunks: Vec<Chunk> = Vec::new();
@@ -956,12 +1071,19 @@ impl Renderer {
             frame.upload(&ctx, "fills", bytemuck::cast_slice(&fill), vertex)?
         };
         let source_buffer = |s: Source| match s {
-            Source::Job => job.positions(),
+            Source::Job => verts.positions,
             Source::Overlay => overlay_buffer,
         };
         let mut hair_draws: Vec<(vk::Buffer, vk::Buffer, Vec<HairBatch>, u32)> = Vec::new();
+        let drawn_indirect =
+            |layer: &HairLayer| layer.source == Source::Job && verts.indirect.is_some();
         for layer in &hairs {
-            let (indices, batches) = hairline_batches(&layer.lines);
+            // Indirect layers draw straight from the GPU's draws, without indices.
+            let (indices, batches) = if drawn_indirect(layer) {
+                (Vec::new(), Vec::new())
+            } else {
+                hairline_batches(&layer.lines)
+            };
             let mut runs: Vec<PaintRun> = layer
                 .lines
                 .iter()
@@ -971,12 +1093,16 @@ impl Renderer {
                 })
                 .collect();
             runs.sort_by_key(|r| r.first_vertex);
-            let ib = frame.upload(
-                &ctx,
-                "hairline indices",
-                bytemuck::cast_slice(&indices),
-                vk::BufferUsageFlags::INDEX_BUFFER,
-            )?;
+            let ib = if indices.is_empty() {
+                vk::Buffer::null()
+            } else {
+                frame.upload(
+                    &ctx,
+                    "hairline indices",
+                    bytemuck::cast_slice(&indices),
+                    vk::BufferUsageFlags::INDEX_BUFFER,
+                )?
+            };
             let rb = frame.upload(&ctx, "paint runs", bytemuck::cast_slice(&runs), storage)?;
             hair_draws.push((ib, rb, batches, runs.len() as u32));
         }
@@ -1123,12 +1249,19 @@ impl Renderer {
             let mut cmd = seg.begin()?;
             device.cmd_reset_query_pool(cmd, queries, 0, query_count);
             device.cmd_write_timestamp(cmd, vk::PipelineStageFlags::TOP_OF_PIPE, queries, 0);
-            self.tess.record(job, cmd);
+            if let Some(job) = verts.job {
+                self.tess.record(job, cmd);
+            }
             device.cmd_write_timestamp(cmd, vk::PipelineStageFlags::BOTTOM_OF_PIPE, queries, 1);
             seg.cut(&mut cmd)?;
-            // The documented barrier for drawing the positions as vertices (hairlines),
-            // plus compute reads (stroke expansion reads them as a storage buffer).
-            let (src_stage, src_access, dst_stage, dst_access) = VERTEX_INPUT_BARRIER;
+            // The documented barrier for drawing the positions as vertices (hairlines), or
+            // the adaptive output with its indirect draws, plus compute reads (stroke
+            // expansion reads the positions as a storage buffer).
+            let (src_stage, src_access, dst_stage, dst_access) = if verts.indirect.is_some() {
+                INDIRECT_DRAW_BARRIER
+            } else {
+                VERTEX_INPUT_BARRIER
+            };
             barrier(
                 cmd,
                 src_stage,
@@ -1313,7 +1446,39 @@ impl Renderer {
                                 self.pipes.hairlines.layout,
                                 hair_sets[*h],
                             );
-                            device.cmd_bind_index_buffer(cmd, *ib, 0, vk::IndexType::UINT32);
+                            if let (Source::Job, Some((draws, count_offset))) =
+                                (hairs[*h].source, verts.indirect)
+                            {
+                                let params = HairlineParams {
+                                    world_to_clip: matrix,
+                                    vertex_base: 0,
+                                    run_count: *run_count,
+                                    reserved: [0; 2],
+                                };
+                                device.cmd_push_constants(
+                                    cmd,
+                                    self.pipes.hairlines.layout,
+                                    vk::ShaderStageFlags::VERTEX,
+                                    0,
+                                    bytemuck::bytes_of(&params),
+                                );
+                                device.cmd_bind_vertex_buffers(cmd, 0, &[verts.positions], &[0]);
+                                let layer = &hairs[*h];
+                                let curves =
+                                    layer.first_curve..layer.first_curve + layer.lines.len();
+                                record_indirect_draws(
+                                    device,
+                                    cmd,
+                                    (draws, count_offset),
+                                    curves,
+                                    verts.count.len(),
+                                    self.ctx.indirect_draws(),
+                                    self.limits.max_draw_indirect_count,
+                                );
+                            }
+                            if !batches.is_empty() {
+                                device.cmd_bind_index_buffer(cmd, *ib, 0, vk::IndexType::UINT32);
+                            }
                             for b in batches {
                                 let params = HairlineParams {
                                     world_to_clip: matrix,
@@ -1494,13 +1659,63 @@ impl Renderer {
             timings.gpu_wall_s = p.iter().sum();
         }
         Ok(FrameStats {
-            curve_vertices: job.total_vertices,
+            curve_vertices: verts.total,
             stroke_slots: strokes.iter().map(|l| l.slots).sum(),
             primitives,
             chunks: chunks.len() as u32,
             rounds: rounds.len() as u32,
             samples_per_pixel: self.samples.as_raw(),
         })
+    }
+}
+
+/// Draws `curves` of the adaptive output with the GPU's indirect draws (16 bytes each, the
+/// draw count at `count_offset`): with `vkCmdDrawIndirectCount` when they are all `total`
+/// curves and the device has it, else `vkCmdDrawIndirect` in runs of at most
+/// `max_draws` (`maxDrawIndirectCount`, 1 without `multiDrawIndirect`).
+///
+/// # Safety
+/// `cmd` is recording inside a render pass with the hairline pipeline, its set, push
+/// constants and the positions bound; `draws` holds at least `total` draws and the count.
+unsafe fn record_indirect_draws(
+    device: &ash::Device,
+    cmd: vk::CommandBuffer,
+    (draws, count_offset): (vk::Buffer, u64),
+    curves: Range<usize>,
+    total: usize,
+    features: crate::gpu::IndirectDrawFeatures,
+    max_draws: u32,
+) {
+    const STRIDE: u32 = std::mem::size_of::<crate::gpu::adaptive::DrawIndirect>() as u32;
+    // SAFETY: guaranteed by the caller.
+    unsafe {
+        if features.count
+            && curves.start == 0
+            && curves.end == total
+            && total as u64 <= max_draws as u64
+        {
+            device.cmd_draw_indirect_count(
+                cmd,
+                draws,
+                0,
+                draws,
+                count_offset,
+                total as u32,
+                STRIDE,
+            );
+            return;
+        }
+        let run = if features.multi_draw {
+            max_draws.max(1) as usize
+        } else {
+            1
+        };
+        let mut first = curves.start;
+        while first < curves.end {
+            let n = run.min(curves.end - first);
+            device.cmd_draw_indirect(cmd, draws, first as u64 * STRIDE as u64, n as u32, STRIDE);
+            first += n;
+        }
     }
 }
 
@@ -1641,6 +1856,14 @@ pub fn scene_camera(
 
 /// The projection of a picture: the given view, else a camera for 3D scenes, else the
 /// view fitted to the curves and the overlay.
+/// The projection [`Renderer::render`] draws `curves` with under `options` (framed on the
+/// curves and the overlay the options show), e.g. for [`super::sampling::model_tolerances`].
+pub fn image_projection(curves: &[Curve], options: &RenderOptions) -> Projection {
+    let styles: Vec<ResolvedStyle> = (0..curves.len()).map(|i| options.style(i)).collect();
+    let overlay = Overlay::build(curves, &styles, options.hull_color);
+    projection(curves, &overlay, options)
+}
+
 fn projection(curves: &[Curve], overlay: &Overlay, options: &RenderOptions) -> Projection {
     let (w, h) = (options.width, options.height);
     if let Some(v) = &options.view {

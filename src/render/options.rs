@@ -94,6 +94,13 @@ pub enum Sampling {
     Tolerance(f64),
     /// These counts, one per curve.
     Counts(Vec<u32>),
+    /// Adaptive tessellation on the GPU ([`crate::gpu::adaptive`]) within this many pixels
+    /// on the image, guaranteed: each curve gets the model tolerance
+    /// [`super::sampling::model_tolerances`] derives from the projection, and the curves
+    /// are drawn from the device buffers with the indirect draws the GPU wrote
+    /// (`vkCmdDrawIndirectCount` where the device has it), without reading their vertices
+    /// back. Needs `drawIndirectFirstInstance`.
+    Adaptive(f64),
 }
 
 /// Default of [`Sampling::Tolerance`], in pixels.

@@ -18,10 +18,51 @@
 //! count so that samples fall on the breaks and kinks (degree-1 B-splines, multiple knots)
 //! stay sharp; then `J` does not count.
 
-use super::framing::Projection;
+use super::framing::{Aabb, Projection};
 use crate::Curve;
 use crate::cpu::{bezier, rational};
 use glam::{DVec3, DVec4};
+
+/// One tolerance per curve in model units, for adaptive tessellation within `tol_px`
+/// pixels on the image of `projection`: the pixel tolerance over the largest stretch of the
+/// projection across the box of the curve's Bézier control points
+/// ([`Projection::model_tolerance`]). The curve and every chord between its points lie in
+/// that box, and the projection maps segments in front of the camera to segments, so a
+/// polyline within the model tolerance stays within `tol_px` on the image.
+///
+/// Errors name the first curve the projection collapses (no finite tolerance) or whose box
+/// reaches behind the camera.
+pub fn model_tolerances(
+    curves: &[Curve],
+    projection: &Projection,
+    tol_px: f64,
+) -> Result<Vec<f64>, String> {
+    let mut tolerances = Vec::with_capacity(curves.len());
+    for (i, c) in curves.iter().enumerate() {
+        let mut bounds = Aabb::EMPTY;
+        for piece in c.to_bezier_pieces().pieces {
+            for q in piece {
+                bounds.extend(q.truncate() / q.w);
+            }
+        }
+        match projection.model_tolerance(&bounds, tol_px) {
+            Some(tol) if tol.is_finite() => tolerances.push(tol),
+            Some(_) => {
+                return Err(format!(
+                    "curves[{i}] ({}): the projection collapses it, so a tolerance in pixels gives none in model units",
+                    c.kind()
+                ));
+            }
+            None => {
+                return Err(format!(
+                    "curves[{i}] ({}): its control points reach behind the camera, where a tolerance in pixels means nothing",
+                    c.kind()
+                ));
+            }
+        }
+    }
+    Ok(tolerances)
+}
 
 /// Most segments a curve gets from a tolerance.
 pub const MAX_SEGMENTS: u64 = 1 << 16;
