@@ -830,8 +830,10 @@ fn scenes_match_the_algorithms() {
 // Benchmark (not a test): `cargo test --release --test golden -- --ignored --nocapture
 // benchmark`. CURVETESS_BENCH_CURVES (default 100000), CURVETESS_BENCH_STROKE (default 2),
 // CURVETESS_BENCH_FRAMES (default 5), CURVETESS_BENCH_SAMPLES (default 64; 0: from the
-// default tolerance of 0.25 px) change the workload; CURVETESS_BENCH_PROFILE=0 times
-// the phases by timestamps in one submission instead of one submission per phase.
+// default tolerance of 0.25 px), CURVETESS_BENCH_ADAPTIVE=PX (adaptive sampling within PX
+// pixels instead) change the workload; CURVETESS_BENCH_PROFILE=0 times the phases by
+// timestamps in one submission instead of one submission per phase. With adaptive sampling
+// "tessellate" is the adaptive passes' GPU time (their own submissions, before the frame).
 
 fn env_or<T: std::str::FromStr>(name: &str, default: T) -> T {
     std::env::var(name)
@@ -868,6 +870,7 @@ fn benchmark() {
     let frames: usize = env_or("CURVETESS_BENCH_FRAMES", 5);
     let profile: bool = env_or("CURVETESS_BENCH_PROFILE", 1u8) == 1;
     let samples: u32 = env_or("CURVETESS_BENCH_SAMPLES", 64);
+    let adaptive: f64 = env_or("CURVETESS_BENCH_ADAPTIVE", 0.0);
     let ctx = GpuContext::new(&ContextOptions {
         device: None,
         validation: Some(false),
@@ -886,7 +889,9 @@ fn benchmark() {
             ymax: 1080.0,
         }),
         stroke,
-        sampling: if samples >= 2 {
+        sampling: if adaptive > 0.0 {
+            Sampling::Adaptive(adaptive)
+        } else if samples >= 2 {
             Sampling::Counts(vec![samples; curves_n])
         } else {
             Sampling::Tolerance(curvetess::render::DEFAULT_TOLERANCE_PX)
@@ -896,7 +901,9 @@ fn benchmark() {
     };
     println!(
         "{curves_n} cubic Béziers × {}, 1920×1080, stroke {stroke} px, phases timed by {}",
-        if samples >= 2 {
+        if adaptive > 0.0 {
+            format!("adaptive within {adaptive} px")
+        } else if samples >= 2 {
             format!("{samples} samples")
         } else {
             "samples for 0.25 px".into()

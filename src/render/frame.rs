@@ -181,11 +181,13 @@ impl Paints {
 pub struct FrameTimings {
     /// Host: framing, sample counts, overlay.
     pub setup_s: f64,
-    /// Host: [`Tessellator::prepare`] (packing, upload, output buffers, descriptor sets).
+    /// Host: [`Tessellator::prepare`] (packing, upload, output buffers, descriptor sets);
+    /// with adaptive sampling the whole adaptive tessellation, its GPU passes included.
     pub tessellator_prepare_s: f64,
     /// Host: layers, chunks, uploads, command recording.
     pub record_s: f64,
-    /// GPU (timestamps): the tessellation dispatches.
+    /// GPU (timestamps): the tessellation dispatches. `None` with adaptive sampling, whose
+    /// passes run in their own submissions, waited for within `tessellator_prepare_s`.
     pub tessellate_s: Option<f64>,
     /// GPU: stroke expansion.
     pub expand_s: Option<f64>,
@@ -604,7 +606,10 @@ impl Renderer {
         // SAFETY: as in `render`.
         unsafe { frame.destroy(&self.ctx) };
         let stats = result?;
-        timings.tessellate_s = run.kernel_seconds.map(|(count, emit)| count + emit);
+        // The passes ran within `tessellator_prepare_s`. Their timestamps are not reported:
+        // after a graphics frame, lavapipe's compute timestamps come out 10–1000× below the
+        // passes' host-clocked time.
+        timings.tessellate_s = None;
         let clamped = run.clamped.iter().map(|&(curve, _)| curve).collect();
         self.finish(stats, timings, options, clamped)
     }
