@@ -23,7 +23,6 @@ use super::tessellator::Tessellator;
 use crate::Curve;
 use crate::adaptive::{AdaptiveError, deviation_bound};
 use crate::cpu::bezier;
-use crate::cpu::convert::PiecewiseBezier;
 use crate::tessellate::Tessellation;
 use ash::vk;
 use glam::DVec3;
@@ -188,29 +187,164 @@ fn piece_room(uniform: u32, degree: usize) -> u32 {
 /// [`max_uniform_segments`]; gives every piece its room for stored parameters
 /// ([`piece_room`]), consecutive in work-item order, as long as `room.budget` lasts (the
 /// pieces beyond it get none and are walked twice).
+/// One curve packed on its own: its pieces (split so that none needs more than
+/// [`max_uniform_segments`]) in the kernel's precision, their boundaries, and per piece
+/// whether the cubic kernel takes it and the room for its stored parameters.
+struct PackedCurve<R> {
+    degree: usize,
+    tolerance: R,
+    controls: Vec<[R; 4]>,
+    knots: Vec<R>,
+    /// (polynomial cubic, room) per piece.
+    pieces: Vec<(bool, u32)>,
+}
+
+/// Converts, checks and splits curve `i` (the per-curve part of [`pack_adaptive`], run in
+/// parallel).
+fn pack_curve<R: Real>(
+    i: usize,
+    curve: &Curve,
+    tol: f64,
+    most: u32,
+) -> Result<PackedCurve<R>, GpuError> {
+    let pw = curve.to_bezier_pieces();
+    let degree = pw.pieces.first().map_or(1, |p| p.len() - 1);
+    if degree > MAX_BEZIER_DEGREE {
+        return Err(GpuError::Pack(PackError::DegreeTooHigh {
+            curve: i,
+            kind: curve.kind(),
+            degree,
+            max: MAX_BEZIER_DEGREE,
+        }));
+    }
+    if !(tol > 0.0 && tol.is_finite()) {
+        return Err(GpuError::Adaptive(AdaptiveError::BadTolerance(tol)));
+    }
+    let margin = crate::adaptive::margin::<R>(&pw);
+    if margin >= 0.5 * tol {
+        return Err(GpuError::Adaptive(AdaptiveError::BelowPrecision {
+            curve: i,
+            tol,
+            margin,
+            precision: R::NAME,
+        }));
+    }
+    let conv = |v: f64, what| -> Result<R, GpuError> {
+        let r = R::from_f64(v);
+        if r.is_finite() {
+            Ok(r)
+        } else {
+            Err(GpuError::Pack(PackError::OutOfRange {
+                curve: i,
+                kind: curve.kind(),
+                what,
+                value: v,
+            }))
+        }
+    };
+    let tolerance = R::from_f64(tol - margin);
+    let limit = max_uniform_segments(degree);
+    let mut packed = PackedCurve {
+        degree,
+        tolerance,
+        controls: Vec::with_capacity(pw.pieces.len() * (degree + 1)),
+        knots: Vec::with_capacity(pw.breaks.len()),
+        pieces: Vec::with_capacity(pw.pieces.len()),
+    };
+    packed.knots.push(conv(pw.breaks[0], "parameter")?);
+    let mut push_piece = |q: &[DVec4], end: f64| -> Result<(), GpuError> {
+        let first = packed.controls.len();
+        for h in q {
+            packed.controls.push([
+                conv(h.x, "control point coordinate")?,
+                conv(h.y, "control point coordinate")?,
+                conv(h.z, "control point coordinate")?,
+                conv(h.w, "weight")?,
+            ]);
+        }
+        let controls = &packed.controls[first..];
+        // As walk_piece decides, in the kernel's precision.
+        let cubic = degree == 3 && crate::adaptive::is_polynomial(controls);
+        let (uniform, _) = crate::adaptive::uniform_segments(controls, tolerance);
+        packed
+            .pieces
+            .push((cubic, piece_room(uniform, degree).min(most)));
+        packed.knots.push(conv(end, "parameter")?);
+        Ok(())
+    };
+    let mut corners = [[0.0f64; 4]; MAX_BEZIER_DEGREE + 1];
+    for (q, w) in pw.pieces.iter().zip(pw.breaks.windows(2)) {
+        for (c, h) in corners.iter_mut().zip(q) {
+            *c = h.to_array();
+        }
+        let need = (deviation_bound(&corners[..q.len()], false) / (tol - margin))
+            .sqrt()
+            .ceil();
+        let parts = if need > limit {
+            (need / limit).ceil().min(1e6) as usize
+        } else {
+            1
+        };
+        if parts == 1 {
+            push_piece(q, w[1])?;
+            continue;
+        }
+        for k in 0..parts {
+            let (s0, s1) = (k as f64 / parts as f64, (k + 1) as f64 / parts as f64);
+            let end = if k + 1 == parts {
+                w[1]
+            } else {
+                w[0] + (w[1] - w[0]) * s1
+            };
+            push_piece(&bezier::restrict(q, s0, s1), end)?;
+        }
+    }
+    if let Some(k) = packed.knots.windows(2).position(|w| w[0] >= w[1]) {
+        return Err(GpuError::Pack(PackError::CollapsedKnots {
+            curve: i,
+            kind: curve.kind(),
+            what: "piece boundaries",
+            index: k,
+        }));
+    }
+    Ok(packed)
+}
+
 fn pack_adaptive<R: Real>(
     curves: &[Curve],
     tolerance: &Tolerance,
     room: Room,
 ) -> Result<AdaptiveBatch<R>, GpuError> {
-    let mut order: Vec<usize> = (0..curves.len()).collect();
-    let converted: Vec<PiecewiseBezier<DVec4>> =
-        curves.iter().map(Curve::to_bezier_pieces).collect();
-    let degree_of = |i: usize| converted[i].pieces.first().map_or(1, |p| p.len() - 1);
-    if let Some(i) = (0..curves.len()).find(|&i| degree_of(i) > MAX_BEZIER_DEGREE) {
-        return Err(GpuError::Pack(PackError::DegreeTooHigh {
-            curve: i,
-            kind: curves[i].kind(),
-            degree: degree_of(i),
-            max: MAX_BEZIER_DEGREE,
-        }));
+    use rayon::prelude::*;
+    let tol_of = |i: usize| match tolerance {
+        Tolerance::Uniform(t) => *t,
+        Tolerance::PerCurve(v) => v.get(i).copied().unwrap_or(f64::NAN),
+    };
+    let mut packed: Vec<Result<PackedCurve<R>, GpuError>> = curves
+        .par_iter()
+        .enumerate()
+        .map(|(i, c)| pack_curve(i, c, tol_of(i), room.most))
+        .collect();
+    // The first error in curve order, a degree beyond the kernels' before any other.
+    let degree_error = packed
+        .iter()
+        .position(|r| matches!(r, Err(GpuError::Pack(PackError::DegreeTooHigh { .. }))));
+    if let Some(at) = degree_error.or_else(|| packed.iter().position(Result::is_err)) {
+        return Err(packed
+            .swap_remove(at)
+            .err()
+            .expect("an error at this index"));
     }
-    order.sort_by_key(|&i| degree_of(i));
+    let packed: Vec<PackedCurve<R>> = packed
+        .into_iter()
+        .map(|r| r.unwrap_or_else(|_| unreachable!("errors are returned above")))
+        .collect();
+
     let mut b = AdaptiveBatch {
         records: vec![CurveRecord::default(); curves.len()],
-        controls: Vec::new(),
-        knots: Vec::new(),
-        tolerances: vec![R::from_f64(0.0); curves.len()],
+        controls: Vec::with_capacity(packed.iter().map(|p| p.controls.len()).sum()),
+        knots: Vec::with_capacity(packed.iter().map(|p| p.knots.len()).sum()),
+        tolerances: packed.iter().map(|p| p.tolerance).collect(),
         pieces: Vec::new(),
         segment_ends: 0,
         groups: Vec::new(),
@@ -218,61 +352,11 @@ fn pack_adaptive<R: Real>(
         dims: curves.iter().map(|c| c.dim() as u8).collect(),
     };
     // Slots in input order; records (and their data) in degree order.
-    let mut split_pieces: Vec<PiecewiseBezier<DVec4>> = Vec::with_capacity(curves.len());
-    for (i, pw) in converted.iter().enumerate() {
-        let tol = match tolerance {
-            Tolerance::Uniform(t) => *t,
-            Tolerance::PerCurve(v) => v.get(i).copied().unwrap_or(f64::NAN),
-        };
-        if !(tol > 0.0 && tol.is_finite()) {
-            return Err(GpuError::Adaptive(AdaptiveError::BadTolerance(tol)));
-        }
-        let margin = crate::adaptive::margin::<R>(pw);
-        if margin >= 0.5 * tol {
-            return Err(GpuError::Adaptive(AdaptiveError::BelowPrecision {
-                curve: i,
-                tol,
-                margin,
-                precision: R::NAME,
-            }));
-        }
-        let tol_eff = tol - margin;
-        b.tolerances[i] = R::from_f64(tol_eff);
-        let n = degree_of(i);
-        let limit = max_uniform_segments(n);
-        let mut out = PiecewiseBezier {
-            breaks: vec![pw.breaks[0]],
-            pieces: Vec::new(),
-        };
-        for (q, w) in pw.pieces.iter().zip(pw.breaks.windows(2)) {
-            let qa: Vec<[f64; 4]> = q.iter().map(|h| h.to_array()).collect();
-            let need = (deviation_bound(&qa, false) / tol_eff).sqrt().ceil();
-            let parts = if need > limit {
-                (need / limit).ceil().min(1e6) as usize
-            } else {
-                1
-            };
-            for k in 0..parts {
-                let (s0, s1) = (k as f64 / parts as f64, (k + 1) as f64 / parts as f64);
-                out.pieces.push(if parts == 1 {
-                    q.clone()
-                } else {
-                    bezier::restrict(q, s0, s1)
-                });
-                out.breaks.push(if k + 1 == parts {
-                    w[1]
-                } else {
-                    w[0] + (w[1] - w[0]) * s1
-                });
-            }
-        }
-        split_pieces.push(out);
-    }
     let mut slot = 0u64;
     let mut first_slot = vec![0u32; curves.len()];
-    for (i, pw) in split_pieces.iter().enumerate() {
+    for (i, p) in packed.iter().enumerate() {
         first_slot[i] = slot as u32;
-        slot += pw.pieces.len() as u64;
+        slot += p.pieces.len() as u64;
     }
     if slot > u32::MAX as u64 {
         return Err(GpuError::Adaptive(AdaptiveError::TooManyVertices {
@@ -280,66 +364,28 @@ fn pack_adaptive<R: Real>(
         }));
     }
     b.slots = slot;
-    let conv = |v: f64, i: usize, what| -> Result<R, GpuError> {
-        let r = R::from_f64(v);
-        if r.is_finite() {
-            Ok(r)
-        } else {
-            Err(GpuError::Pack(PackError::OutOfRange {
-                curve: i,
-                kind: curves[i].kind(),
-                what,
-                value: v,
-            }))
-        }
-    };
+    let mut order: Vec<usize> = (0..curves.len()).collect();
+    order.sort_by_key(|&i| packed[i].degree);
     // Work items keyed by (degree, polynomial cubic), each group one dispatch.
-    let mut items: Vec<((u32, bool), [u32; 4])> = Vec::new();
+    let mut items: Vec<((u32, bool), [u32; 4])> = Vec::with_capacity(slot as usize);
     for (rec_index, &i) in order.iter().enumerate() {
-        let pw = &split_pieces[i];
-        let n = degree_of(i) as u32;
-        let knots: Vec<R> = pw
-            .breaks
-            .iter()
-            .map(|&t| conv(t, i, "parameter"))
-            .collect::<Result<_, _>>()?;
-        if let Some(k) = knots.windows(2).position(|w| w[0] >= w[1]) {
-            return Err(GpuError::Pack(PackError::CollapsedKnots {
-                curve: i,
-                kind: curves[i].kind(),
-                what: "piece boundaries",
-                index: k,
-            }));
-        }
+        let p = &packed[i];
         b.records[rec_index] = CurveRecord {
             first_control: b.controls.len() as u32,
             first_knot: b.knots.len() as u32,
-            span_count: pw.pieces.len() as u32,
+            span_count: p.pieces.len() as u32,
             samples: 2,
             first_vertex: 0,
             sample_offset: first_slot[i],
             flags: 0,
             curve: i as u32,
         };
-        for (p, q) in pw.pieces.iter().enumerate() {
-            let first = b.controls.len();
-            for h in q {
-                let a = h.to_array();
-                b.controls.push([
-                    conv(a[0], i, "control point coordinate")?,
-                    conv(a[1], i, "control point coordinate")?,
-                    conv(a[2], i, "control point coordinate")?,
-                    conv(a[3], i, "weight")?,
-                ]);
-            }
-            // As walk_piece decides, in the kernel's precision.
-            let cubic = n == 3 && crate::adaptive::is_polynomial(&b.controls[first..]);
-            let (uniform, _) =
-                crate::adaptive::uniform_segments(&b.controls[first..], b.tolerances[i]);
-            let piece_room = piece_room(uniform, n as usize).min(room.most);
-            items.push(((n, cubic), [rec_index as u32, p as u32, 0, piece_room]));
+        b.controls.extend_from_slice(&p.controls);
+        b.knots.extend_from_slice(&p.knots);
+        for (k, &(cubic, piece_room)) in p.pieces.iter().enumerate() {
+            let key = (p.degree as u32, cubic);
+            items.push((key, [rec_index as u32, k as u32, 0, piece_room]));
         }
-        b.knots.extend(knots);
     }
     items.sort_by_key(|&(key, _)| key);
     for (key, mut item) in items {
