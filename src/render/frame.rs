@@ -336,6 +336,20 @@ impl FrameResources {
         self.buffers.push(b);
         Ok(handle)
     }
+
+    /// [`FrameResources::upload`], or no buffer for no bytes.
+    fn upload_any(
+        &mut self,
+        ctx: &GpuContext,
+        name: &'static str,
+        bytes: &[u8],
+        usage: vk::BufferUsageFlags,
+    ) -> GpuResult<vk::Buffer> {
+        if bytes.is_empty() {
+            return Ok(vk::Buffer::null());
+        }
+        self.upload(ctx, name, bytes, usage)
+    }
 }
 
 /// A host-visible buffer holding `bytes`.
@@ -525,16 +539,23 @@ impl Renderer {
             job: Some(&job),
             indirect: None,
         };
+        let stats = self.draw_frame(&verts, &overlay, &styles, &proj, options, &mut timings);
+        drop(job);
+        self.finish(stats?, timings, options, Vec::new())
+    }
+
+    /// [`Renderer::draw`] with the frame's resources, freed once its submission finished.
+    fn draw_frame(
+        &mut self,
+        verts: &CurveVertices,
+        overlay: &Overlay,
+        styles: &[ResolvedStyle],
+        proj: &Projection,
+        options: &RenderOptions,
+        timings: &mut FrameTimings,
+    ) -> Result<FrameStats, RenderError> {
         let mut frame = FrameResources::default();
-        let result = self.draw(
-            &verts,
-            &overlay,
-            &styles,
-            &proj,
-            options,
-            &mut frame,
-            &mut timings,
-        );
+        let result = self.draw(verts, overlay, styles, proj, options, &mut frame, timings);
         if result.is_err() {
             // SAFETY: waiting for the device makes any partial submission finish before
             // the frame's resources go.
@@ -543,8 +564,7 @@ impl Renderer {
         // SAFETY: the frame's submission finished (draw waited for its fence) or never
         // happened, or the device is idle (above).
         unsafe { frame.destroy(&self.ctx) };
-        drop(job);
-        self.finish(result?, timings, options, Vec::new())
+        result
     }
 
     /// [`Renderer::render`] with [`Sampling::Adaptive`]: the adaptive passes run first
@@ -589,23 +609,7 @@ impl Renderer {
             job: None,
             indirect: Some((run.device.draws, run.device.draw_count_offset)),
         };
-        let mut frame = FrameResources::default();
-        let result = self.draw(
-            &verts,
-            overlay,
-            styles,
-            proj,
-            options,
-            &mut frame,
-            &mut timings,
-        );
-        if result.is_err() {
-            // SAFETY: as in `render`.
-            self.ctx.wait_idle();
-        }
-        // SAFETY: as in `render`.
-        unsafe { frame.destroy(&self.ctx) };
-        let stats = result?;
+        let stats = self.draw_frame(&verts, overlay, styles, proj, options, &mut timings)?;
         // The passes ran within `tessellator_prepare_s`. Their timestamps are not reported:
         // after a graphics frame, lavapipe's compute timestamps come out 10–1000× below the
         // passes' host-clocked time.
@@ -1045,36 +1049,24 @@ impl Renderer {
         let storage = vk::BufferUsageFlags::STORAGE_BUFFER;
         let vertex = vk::BufferUsageFlags::VERTEX_BUFFER;
         let paints_buffer = frame.upload(&ctx, "paints", bytemuck::cast_slice(&linear), storage)?;
-        let records_buffer = if records.is_empty() {
-            vk::Buffer::null()
-        } else {
-            frame.upload(
-                &ctx,
-                "stroke curves",
-                bytemuck::cast_slice(&records),
-                storage,
-            )?
-        };
-        let overlay_buffer = if overlay.points.is_empty() {
-            vk::Buffer::null()
-        } else {
-            let pts: Vec<[f32; 4]> = overlay
-                .points
-                .iter()
-                .map(|p| [p.x as f32, p.y as f32, p.z as f32, 0.0])
-                .collect();
-            frame.upload(
-                &ctx,
-                "overlay points",
-                bytemuck::cast_slice(&pts),
-                storage | vertex,
-            )?
-        };
-        let fill_buffer = if fill.is_empty() {
-            vk::Buffer::null()
-        } else {
-            frame.upload(&ctx, "fills", bytemuck::cast_slice(&fill), vertex)?
-        };
+        let records_buffer = frame.upload_any(
+            &ctx,
+            "stroke curves",
+            bytemuck::cast_slice(&records),
+            storage,
+        )?;
+        let pts: Vec<[f32; 4]> = overlay
+            .points
+            .iter()
+            .map(|p| [p.x as f32, p.y as f32, p.z as f32, 0.0])
+            .collect();
+        let overlay_buffer = frame.upload_any(
+            &ctx,
+            "overlay points",
+            bytemuck::cast_slice(&pts),
+            storage | vertex,
+        )?;
+        let fill_buffer = frame.upload_any(&ctx, "fills", bytemuck::cast_slice(&fill), vertex)?;
         let source_buffer = |s: Source| match s {
             Source::Job => verts.positions,
             Source::Overlay => overlay_buffer,
@@ -1098,16 +1090,12 @@ impl Renderer {
                 })
                 .collect();
             runs.sort_by_key(|r| r.first_vertex);
-            let ib = if indices.is_empty() {
-                vk::Buffer::null()
-            } else {
-                frame.upload(
-                    &ctx,
-                    "hairline indices",
-                    bytemuck::cast_slice(&indices),
-                    vk::BufferUsageFlags::INDEX_BUFFER,
-                )?
-            };
+            let ib = frame.upload_any(
+                &ctx,
+                "hairline indices",
+                bytemuck::cast_slice(&indices),
+                vk::BufferUsageFlags::INDEX_BUFFER,
+            )?;
             let rb = frame.upload(&ctx, "paint runs", bytemuck::cast_slice(&runs), storage)?;
             hair_draws.push((ib, rb, batches, runs.len() as u32));
         }
@@ -1451,12 +1439,10 @@ impl Renderer {
                                 self.pipes.hairlines.layout,
                                 hair_sets[*h],
                             );
-                            if let (Source::Job, Some((draws, count_offset))) =
-                                (hairs[*h].source, verts.indirect)
-                            {
+                            let push_params = |vertex_base: u32| {
                                 let params = HairlineParams {
                                     world_to_clip: matrix,
-                                    vertex_base: 0,
+                                    vertex_base,
                                     run_count: *run_count,
                                     reserved: [0; 2],
                                 };
@@ -1467,6 +1453,11 @@ impl Renderer {
                                     0,
                                     bytemuck::bytes_of(&params),
                                 );
+                            };
+                            if let (Source::Job, Some((draws, count_offset))) =
+                                (hairs[*h].source, verts.indirect)
+                            {
+                                push_params(0);
                                 device.cmd_bind_vertex_buffers(cmd, 0, &[verts.positions], &[0]);
                                 let layer = &hairs[*h];
                                 let curves =
@@ -1485,19 +1476,7 @@ impl Renderer {
                                 device.cmd_bind_index_buffer(cmd, *ib, 0, vk::IndexType::UINT32);
                             }
                             for b in batches {
-                                let params = HairlineParams {
-                                    world_to_clip: matrix,
-                                    vertex_base: b.base,
-                                    run_count: *run_count,
-                                    reserved: [0; 2],
-                                };
-                                device.cmd_push_constants(
-                                    cmd,
-                                    self.pipes.hairlines.layout,
-                                    vk::ShaderStageFlags::VERTEX,
-                                    0,
-                                    bytemuck::bytes_of(&params),
-                                );
+                                push_params(b.base);
                                 device.cmd_bind_vertex_buffers(
                                     cmd,
                                     0,
