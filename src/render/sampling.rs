@@ -37,8 +37,8 @@ pub fn model_tolerances(
     projection: &Projection,
     tol_px: f64,
 ) -> Result<Vec<f64>, String> {
-    let mut tolerances = Vec::with_capacity(curves.len());
-    for (i, c) in curves.iter().enumerate() {
+    use rayon::prelude::*;
+    let tolerance = |(i, c): (usize, &Curve)| {
         let mut bounds = Aabb::EMPTY;
         for piece in c.to_bezier_pieces().pieces {
             for q in piece {
@@ -46,22 +46,21 @@ pub fn model_tolerances(
             }
         }
         match projection.model_tolerance(&bounds, tol_px) {
-            Some(tol) if tol.is_finite() => tolerances.push(tol),
-            Some(_) => {
-                return Err(format!(
-                    "curves[{i}] ({}): the projection collapses it, so a tolerance in pixels gives none in model units",
-                    c.kind()
-                ));
-            }
-            None => {
-                return Err(format!(
-                    "curves[{i}] ({}): its control points reach behind the camera, where a tolerance in pixels means nothing",
-                    c.kind()
-                ));
-            }
+            Some(tol) if tol.is_finite() => Ok(tol),
+            Some(_) => Err(format!(
+                "curves[{i}] ({}): the projection collapses it, so a tolerance in pixels gives none in model units",
+                c.kind()
+            )),
+            None => Err(format!(
+                "curves[{i}] ({}): its control points reach behind the camera, where a tolerance in pixels means nothing",
+                c.kind()
+            )),
         }
-    }
-    Ok(tolerances)
+    };
+    // In parallel; the first failing curve in order is the one named.
+    let tolerances: Vec<Result<f64, String>> =
+        curves.par_iter().enumerate().map(tolerance).collect();
+    tolerances.into_iter().collect()
 }
 
 /// Most segments a curve gets from a tolerance.
