@@ -376,7 +376,9 @@ pub fn bench_curvo_eval(
 /// creation and allocates the buffers the Tessellator then keeps (so the timed runs touch
 /// only mapped pages, as the uniform row's resubmitted job does). Times the counting pass
 /// with the scan plus the emitting pass from the timestamps; the copy of the vertices to the
-/// host is not timed, as the uniform row's kernels write no readback either.
+/// host is not timed, as the uniform row's kernels write no readback either. Also times each
+/// whole call on the host clock (packing, uploads, both submissions, the read back), as a
+/// caller waits for it.
 pub fn bench_gpu_adaptive(
     tess: &mut Tessellator,
     curves: &[Curve],
@@ -390,9 +392,14 @@ pub fn bench_gpu_adaptive(
         tolerance: Tolerance::PerCurve(tolerances.to_vec()),
     };
     let (mut total, mut counting, mut emitting) = (Vec::new(), Vec::new(), Vec::new());
+    let mut call = Vec::new();
     let mut output = None;
     for run in 0..=runs {
-        let out = adaptive(tess, curves, &options)?;
+        let (seconds, out) = time(|| adaptive(tess, curves, &options));
+        let out = out?;
+        if run > 0 {
+            call.push(seconds);
+        }
         if let (Some((count, emit)), true) = (out.kernel_seconds, run > 0) {
             total.push(count + emit);
             counting.push(count);
@@ -405,6 +412,7 @@ pub fn bench_gpu_adaptive(
         total: Timing(total),
         counting: Timing(counting),
         emitting: Timing(emitting),
+        call: Timing(call),
         output: output.expect("runs ≥ 1"),
     })
 }
@@ -418,6 +426,8 @@ pub struct GpuAdaptiveTimings {
     pub counting: Timing,
     /// The emitting pass.
     pub emitting: Timing,
+    /// Whole calls on the host clock, read back included.
+    pub call: Timing,
     /// The vertices of the last run.
     pub output: Tessellation,
 }

@@ -804,9 +804,15 @@ fn run_adaptive_case(
         let timings =
             measure::bench_gpu_adaptive(tess, &curves, &tols, options.runs, options.precision)?;
         let vertices = timings.output.params.len() as u64;
-        let split = (!timings.total.0.is_empty()).then(|| {
+        let call = format!(
+            "whole call (packing, passes, read back) {:.2} ms",
+            timings.call.median() * 1e3
+        );
+        let split = Some(if timings.total.0.is_empty() {
+            format!("{call} (median)")
+        } else {
             format!(
-                "counting pass with scan {:.2} ms, emitting pass {:.2} ms (medians)",
+                "counting pass with scan {:.2} ms, emitting pass {:.2} ms, {call} (medians)",
                 timings.counting.median() * 1e3,
                 timings.emitting.median() * 1e3
             )
@@ -833,7 +839,12 @@ fn run_adaptive_case(
             Some(Mapping::PerCurve),
         )?;
         let uniform = curves.len() as u64 * samples as u64;
-        let note = Some("uniform samples, as many vertices as gpu-adaptive");
+        let note = format!(
+            "uniform samples, as many vertices as gpu-adaptive; whole call (packing, kernel, \
+             read back) {:.2} ms (median)",
+            g.wall.median() * 1e3
+        );
+        let note = Some(note.as_str());
         rows.push(row(
             "gpu",
             Some(Mapping::PerCurve),
