@@ -21,9 +21,10 @@
 //! rewrites the references instead of comparing. No Vulkan device makes these tests fail,
 //! never skip.
 
-use curvetess::gpu::{ContextOptions, GpuContext};
+use curvetess::gpu::{ContextOptions, GpuContext, IndirectDrawFeatures};
 use curvetess::render::{
-    Cap, CurveStyle, Join, RenderOptions, RenderedImage, Renderer, Rgba, Sampling, ViewRect,
+    Cap, CurveStyle, Join, RenderError, RenderOptions, RenderedImage, Renderer, Rgba, Sampling,
+    ViewRect,
 };
 use curvetess::{Curve, Scene};
 use std::path::{Path, PathBuf};
@@ -999,40 +1000,94 @@ fn renders_on_a_borrowed_device() {
         let queues = [vk::DeviceQueueCreateInfo::default()
             .queue_family_index(family)
             .queue_priorities(&priorities)];
+        // The features adaptive sampling draws with, but not drawIndirectCount.
+        let features = vk::PhysicalDeviceFeatures::default()
+            .multi_draw_indirect(true)
+            .draw_indirect_first_instance(true);
         let device = instance
             .create_device(
                 physical,
-                &vk::DeviceCreateInfo::default().queue_create_infos(&queues),
+                &vk::DeviceCreateInfo::default()
+                    .queue_create_infos(&queues)
+                    .enabled_features(&features),
                 None,
             )
             .expect("a device");
         let queue = device.get_device_queue(family, 0);
-        let ctx = GpuContext::from_external(
-            ExternalHandles {
-                entry: entry.clone(),
-                instance: instance.clone(),
-                physical_device: physical,
-                device: device.clone(),
-                queue_family: family,
-                queue,
-                allocator: None,
-            },
-            false,
-        )
-        .expect("a borrowed context");
-        let mut renderer = Renderer::new(Arc::new(ctx)).expect("a renderer");
+        let borrow = || {
+            GpuContext::from_external(
+                ExternalHandles {
+                    entry: entry.clone(),
+                    instance: instance.clone(),
+                    physical_device: physical,
+                    device: device.clone(),
+                    queue_family: family,
+                    queue,
+                    allocator: None,
+                },
+                false,
+            )
+            .expect("a borrowed context")
+        };
+        let curves = Scene::default_scene().curve_list();
+        let hairlines = |sampling| RenderOptions {
+            stroke: 0.0,
+            sampling,
+            ..base(320, 240)
+        };
+        let mut renderer = Renderer::new(Arc::new(borrow())).expect("a renderer");
         let image = renderer
             .render(
-                &Scene::default_scene().curve_list(),
+                &curves,
                 &RenderOptions {
                     show_control: true,
                     ..base(320, 240)
                 },
             )
             .expect("render");
+        // Undeclared features: adaptive sampling is refused, naming the feature.
+        let refused = renderer.render(&curves, &hairlines(Sampling::Adaptive(0.25)));
+        assert!(
+            matches!(&refused, Err(RenderError::Unsupported { feature, .. }) if feature.contains("drawIndirectFirstInstance")),
+            "{refused:?}"
+        );
         drop(renderer);
+        // Declared: the adaptive curves drawn by one vkCmdDrawIndirect (no draw count).
+        let declared = borrow().with_indirect_draws(IndirectDrawFeatures {
+            multi_draw: true,
+            first_instance: true,
+            count: false,
+        });
+        assert!(!declared.indirect_draws().count);
+        let mut renderer = Renderer::new(Arc::new(declared)).expect("a renderer");
+        let adaptive = renderer
+            .render(&curves, &hairlines(Sampling::Adaptive(0.25)))
+            .expect("adaptive render");
+        let uniform = renderer
+            .render(&curves, &hairlines(Sampling::Tolerance(0.25)))
+            .expect("uniform render");
+        drop(renderer);
+        // Without multiDrawIndirect: one vkCmdDrawIndirect per curve, the same picture.
+        let single = borrow().with_indirect_draws(IndirectDrawFeatures {
+            first_instance: true,
+            ..Default::default()
+        });
+        let mut renderer = Renderer::new(Arc::new(single)).expect("a renderer");
+        let one_by_one = renderer
+            .render(&curves, &hairlines(Sampling::Adaptive(0.25)))
+            .expect("adaptive render");
+        drop(renderer);
+        assert_eq!(one_by_one.pixels, adaptive.pixels);
         device.destroy_device(None);
         instance.destroy_instance(None);
         check_golden("default_scene", &image);
+        let (stray, missing) = (
+            stray_ink(&adaptive, &uniform),
+            stray_ink(&uniform, &adaptive),
+        );
+        assert!(
+            stray <= 2 && missing <= 2,
+            "{stray} stray, {missing} missing"
+        );
     }
 }

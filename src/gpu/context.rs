@@ -504,7 +504,7 @@ impl GpuContext {
             queue_family: handles.queue_family,
             physical_device: handles.physical_device,
             float64_enabled: float64_enabled && info.shader_float64,
-            // Not known for a borrowed device: the renderer that created it draws.
+            // Unknown on a borrowed device until declared (with_indirect_draws).
             indirect_draws: IndirectDrawFeatures::default(),
             info,
             messenger: None,
@@ -628,8 +628,24 @@ impl GpuContext {
         self.float64_enabled
     }
 
-    /// The indirect-draw features enabled on the device (none on a borrowed device, whose
-    /// features curvetess does not know).
+    /// Declares the indirect-draw features a renderer enabled on the device it lent
+    /// ([`GpuContext::from_external`] assumes none); each is kept only where the device
+    /// supports it. [`crate::render::Sampling::Adaptive`] needs `first_instance`.
+    ///
+    /// # Safety
+    /// The features must be enabled on the borrowed device, as declared.
+    pub unsafe fn with_indirect_draws(mut self, enabled: IndirectDrawFeatures) -> GpuContext {
+        let supported = self.info.indirect_draws;
+        self.indirect_draws = IndirectDrawFeatures {
+            multi_draw: enabled.multi_draw && supported.multi_draw,
+            first_instance: enabled.first_instance && supported.first_instance,
+            count: enabled.count && supported.count,
+        };
+        self
+    }
+
+    /// The indirect-draw features enabled on the device (on a borrowed device, those
+    /// declared with [`GpuContext::with_indirect_draws`]).
     pub fn indirect_draws(&self) -> IndirectDrawFeatures {
         self.indirect_draws
     }
