@@ -128,8 +128,9 @@ struct InfoArgs {
     device: Option<String>,
 }
 
+/// The scene a command reads: a file, or the embedded default.
 #[derive(Args)]
-struct TessellateArgs {
+struct SceneArgs {
     /// Scene file (JSON); see the README for the format.
     #[arg(
         required_unless_present = "default_scene",
@@ -139,6 +140,21 @@ struct TessellateArgs {
     /// Use the embedded default scene instead of a file.
     #[arg(long)]
     default_scene: bool,
+}
+
+impl SceneArgs {
+    fn load(&self) -> Result<Scene, Failure> {
+        Ok(match &self.scene {
+            Some(path) => Scene::from_file(path)?,
+            None => Scene::default_scene(),
+        })
+    }
+}
+
+#[derive(Args)]
+struct TessellateArgs {
+    #[command(flatten)]
+    scene: SceneArgs,
     /// Output file; its extension picks the format: .json, .npy, .npz or .svg.
     #[arg(short, long)]
     output: PathBuf,
@@ -315,10 +331,7 @@ fn run_tessellate(args: TessellateArgs) -> Result<(), Failure> {
     }
     // Reject a bad extension before doing any work.
     output::Format::from_path(&args.output)?;
-    let scene = match &args.scene {
-        Some(path) => Scene::from_file(path)?,
-        None => Scene::default_scene(),
-    };
+    let scene = args.scene.load()?;
     let curves = scene.curve_list();
     if let Some(tolerance) = adaptive_tolerance(&args, &curves)? {
         let tess = match ctx {
@@ -600,15 +613,8 @@ fn run_bench(args: BenchArgs) -> Result<(), Failure> {
 
 #[derive(Args)]
 struct RenderArgs {
-    /// Scene file (JSON); see the README for the format.
-    #[arg(
-        required_unless_present = "default_scene",
-        conflicts_with = "default_scene"
-    )]
-    scene: Option<PathBuf>,
-    /// Use the embedded default scene instead of a file.
-    #[arg(long)]
-    default_scene: bool,
+    #[command(flatten)]
+    scene: SceneArgs,
     /// Output file (.png).
     #[arg(short, long)]
     output: PathBuf,
@@ -697,10 +703,7 @@ fn run_render(args: RenderArgs) -> Result<(), Failure> {
             args.samples.unwrap_or(0)
         )));
     }
-    let scene = match &args.scene {
-        Some(path) => Scene::from_file(path)?,
-        None => Scene::default_scene(),
-    };
+    let scene = args.scene.load()?;
     let sampling = match (args.tolerance, args.samples) {
         _ if args.adaptive => Sampling::Adaptive(args.tolerance.unwrap_or(DEFAULT_TOLERANCE_PX)),
         (Some(tol), _) => Sampling::Tolerance(tol),
