@@ -1504,25 +1504,26 @@ impl Renderer {
                 seg.cut(&mut cmd)?;
             }
             // Resolve and copy out.
-            let to_src = vk::ImageMemoryBarrier::default()
-                .src_access_mask(vk::AccessFlags::COLOR_ATTACHMENT_WRITE)
-                .dst_access_mask(vk::AccessFlags::TRANSFER_READ)
-                .old_layout(vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL)
-                .new_layout(vk::ImageLayout::TRANSFER_SRC_OPTIMAL)
-                .src_queue_family_index(vk::QUEUE_FAMILY_IGNORED)
-                .dst_queue_family_index(vk::QUEUE_FAMILY_IGNORED)
-                .image(target.msaa.image)
-                .subresource_range(COLOR_RANGE);
+            let to_src = layout_barrier(
+                target.msaa.image,
+                (
+                    vk::AccessFlags::COLOR_ATTACHMENT_WRITE,
+                    vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL,
+                ),
+                (
+                    vk::AccessFlags::TRANSFER_READ,
+                    vk::ImageLayout::TRANSFER_SRC_OPTIMAL,
+                ),
+            );
             // The resolved image's previous readers (last frame's copy) come first.
-            let to_dst = vk::ImageMemoryBarrier::default()
-                .src_access_mask(vk::AccessFlags::empty())
-                .dst_access_mask(vk::AccessFlags::TRANSFER_WRITE)
-                .old_layout(vk::ImageLayout::UNDEFINED)
-                .new_layout(vk::ImageLayout::TRANSFER_DST_OPTIMAL)
-                .src_queue_family_index(vk::QUEUE_FAMILY_IGNORED)
-                .dst_queue_family_index(vk::QUEUE_FAMILY_IGNORED)
-                .image(target.resolved.image)
-                .subresource_range(COLOR_RANGE);
+            let to_dst = layout_barrier(
+                target.resolved.image,
+                (vk::AccessFlags::empty(), vk::ImageLayout::UNDEFINED),
+                (
+                    vk::AccessFlags::TRANSFER_WRITE,
+                    vk::ImageLayout::TRANSFER_DST_OPTIMAL,
+                ),
+            );
             device.cmd_pipeline_barrier(
                 cmd,
                 vk::PipelineStageFlags::COLOR_ATTACHMENT_OUTPUT | vk::PipelineStageFlags::TRANSFER,
@@ -1557,15 +1558,17 @@ impl Renderer {
                     extent: whole,
                 }],
             );
-            let to_copy = vk::ImageMemoryBarrier::default()
-                .src_access_mask(vk::AccessFlags::TRANSFER_WRITE)
-                .dst_access_mask(vk::AccessFlags::TRANSFER_READ)
-                .old_layout(vk::ImageLayout::TRANSFER_DST_OPTIMAL)
-                .new_layout(vk::ImageLayout::TRANSFER_SRC_OPTIMAL)
-                .src_queue_family_index(vk::QUEUE_FAMILY_IGNORED)
-                .dst_queue_family_index(vk::QUEUE_FAMILY_IGNORED)
-                .image(target.resolved.image)
-                .subresource_range(COLOR_RANGE);
+            let to_copy = layout_barrier(
+                target.resolved.image,
+                (
+                    vk::AccessFlags::TRANSFER_WRITE,
+                    vk::ImageLayout::TRANSFER_DST_OPTIMAL,
+                ),
+                (
+                    vk::AccessFlags::TRANSFER_READ,
+                    vk::ImageLayout::TRANSFER_SRC_OPTIMAL,
+                ),
+            );
             // The MSAA image goes back to COLOR_ATTACHMENT_OPTIMAL only through the next
             // frame's clear pass (initial layout UNDEFINED).
             device.cmd_pipeline_barrier(
@@ -1651,6 +1654,24 @@ impl Renderer {
             samples_per_pixel: self.samples.as_raw(),
         })
     }
+}
+
+/// A layout transition of the colour `image` on this queue, from (access, layout) to
+/// (access, layout).
+fn layout_barrier(
+    image: vk::Image,
+    (src_access, old_layout): (vk::AccessFlags, vk::ImageLayout),
+    (dst_access, new_layout): (vk::AccessFlags, vk::ImageLayout),
+) -> vk::ImageMemoryBarrier<'static> {
+    vk::ImageMemoryBarrier::default()
+        .src_access_mask(src_access)
+        .dst_access_mask(dst_access)
+        .old_layout(old_layout)
+        .new_layout(new_layout)
+        .src_queue_family_index(vk::QUEUE_FAMILY_IGNORED)
+        .dst_queue_family_index(vk::QUEUE_FAMILY_IGNORED)
+        .image(image)
+        .subresource_range(COLOR_RANGE)
 }
 
 /// Draws `curves` of the adaptive output with the GPU's indirect draws (16 bytes each, the
