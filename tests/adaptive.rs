@@ -519,6 +519,51 @@ fn reused_buffers_give_what_fresh_ones_give() {
     assert!(out.is_ok() && kept.adaptive_buffer_bytes() > 0);
 }
 
+/// `tessellate_on_device` runs the same passes without the read back: the same per-curve
+/// layout as `tessellate`, the output where `adaptive_device_output` says, for batches of
+/// both kernels and for none.
+#[test]
+fn on_device_runs_lay_out_what_read_back_runs_do() {
+    let mut tess = validated_tessellator();
+    for (seed, n, rel) in [(7u64, 300usize, 1e-3), (8, 1, 1e-2)] {
+        let curves = mixed_batch(seed, n);
+        let options = uniform_options(rel, &curves);
+        let read = gpu_adaptive::tessellate(&mut tess, &curves, &options).unwrap();
+        let run = gpu_adaptive::tessellate_on_device(&mut tess, &curves, &options).unwrap();
+        let t = &read.tessellation;
+        let widen = |v: &[u32]| v.iter().map(|&x| x as usize).collect::<Vec<_>>();
+        assert_eq!(
+            widen(&run.curve_first),
+            t.first,
+            "{n} curves: first vertices"
+        );
+        assert_eq!(widen(&run.curve_count), t.count, "{n} curves: counts");
+        assert_eq!(run.device.vertices as usize, t.params.len());
+        assert_eq!(run.device.draw_count as usize, n);
+        assert_eq!(run.device.draw_count_offset, 16 * n as u64);
+        assert_eq!(run.device.vertex_stride, 16);
+        assert_eq!(tess.adaptive_device_output(), Some(run.device));
+        assert_eq!(run.clamped, read.clamped);
+        let first_draws: Vec<(u32, u32, u32)> = read
+            .draws
+            .iter()
+            .map(|d| (d.first_vertex, d.vertex_count, d.first_instance))
+            .collect();
+        let expected: Vec<(u32, u32, u32)> = (0..n)
+            .map(|i| (run.curve_first[i], run.curve_count[i], i as u32))
+            .collect();
+        assert_eq!(
+            first_draws, expected,
+            "{n} curves: the draws name the same ranges"
+        );
+    }
+    let none = gpu_adaptive::tessellate_on_device(&mut tess, &[], &uniform_options(1e-3, &[]));
+    let none = none.unwrap();
+    assert_eq!((none.device.vertices, none.device.draw_count), (0, 0));
+    assert!(none.curve_first.is_empty());
+    tess.check_validation().unwrap();
+}
+
 /// The scan kernel alone against its CPU counterpart, at sizes of one, two and three
 /// levels and at the block edges.
 #[test]
