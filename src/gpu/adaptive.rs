@@ -1265,6 +1265,10 @@ fn run<R: Real>(
     readback: bool,
 ) -> GpuResult<Emitted> {
     if curves.is_empty() {
+        // Nothing on the device: the last output is gone, as after any other call.
+        let mut res = tess.take_adaptive_resources();
+        res.last = None;
+        tess.keep_adaptive_resources(res);
         return Ok(Emitted {
             run: AdaptiveDeviceRun {
                 device: AdaptiveDeviceOutput {
