@@ -561,7 +561,11 @@ fn on_device_runs_lay_out_what_read_back_runs_do() {
     let none = none.unwrap();
     assert_eq!((none.device.vertices, none.device.draw_count), (0, 0));
     assert!(none.curve_first.is_empty());
-    assert_eq!(tess.adaptive_device_output(), None, "no output after an empty batch");
+    assert_eq!(
+        tess.adaptive_device_output(),
+        None,
+        "no output after an empty batch"
+    );
     tess.check_validation().unwrap();
 }
 
