@@ -1208,4 +1208,25 @@ fn render_adaptive_writes_the_picture_and_refuses_bad_options() {
     assert_eq!(out.status.code(), Some(2));
     assert!(stderr(&out).contains("'--samples"), "{}", stderr(&out));
     assert_eq!(listing(d), names(&["a.png"]));
+    // Far from the origin, a thousandth of a pixel is below what f32 can hold: refused,
+    // naming the curve, as invalid input.
+    write_scene(
+        d,
+        r#"{"curves": [{"kind": "bezier", "points": [[1e7, 0], [1e7, 1], [10000001, 1]]}]}"#,
+    );
+    let line = fails(
+        d,
+        &[
+            "render",
+            "scene.json",
+            "--adaptive",
+            "--tolerance",
+            "0.001",
+            "-o",
+            "c.png",
+        ],
+        2,
+    );
+    assert!(line.contains("curves[0]"), "{line}");
+    assert_eq!(listing(d), names(&["a.png", "scene.json"]));
 }

@@ -346,7 +346,9 @@ impl RenderError {
     pub fn is_invalid_input(&self) -> bool {
         matches!(
             self,
-            RenderError::Input(_) | RenderError::Gpu(GpuError::Pack(_))
+            RenderError::Input(_)
+                | RenderError::Gpu(GpuError::Pack(_))
+                | RenderError::Gpu(GpuError::Adaptive(_))
         )
     }
 }
