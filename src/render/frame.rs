@@ -45,6 +45,8 @@ use super::pipelines::Pipelines;
 use super::sampling::samples_for_tolerance;
 use super::target::{COLOR_RANGE, FORMAT, Target};
 use crate::Curve;
+use crate::adaptive::AdaptiveError;
+use crate::gpu::GpuError;
 use crate::gpu::adaptive::{AdaptiveOptions, INDIRECT_DRAW_BARRIER, Tolerance};
 use crate::gpu::error::{GpuResult, vk_error};
 use crate::gpu::memory::GpuBuffer;
@@ -599,7 +601,18 @@ impl Renderer {
             precision: Precision::F32,
             tolerance: Tolerance::PerCurve(tolerances),
         };
-        let run = crate::gpu::adaptive::tessellate_on_device(&mut self.tess, curves, &adaptive)?;
+        let run = crate::gpu::adaptive::tessellate_on_device(&mut self.tess, curves, &adaptive)
+            .map_err(|e| match e {
+                // The renderer draws f32 vertices: only a larger tolerance helps.
+                GpuError::Adaptive(AdaptiveError::BelowPrecision { curve, margin, .. }) => {
+                    RenderError::Input(format!(
+                        "curves[{curve}]: a tolerance of {tol_px} px is below the f32 rounding \
+                         margin at these coordinates ({margin:.3e} model units); use a \
+                         larger tolerance"
+                    ))
+                }
+                e => RenderError::Gpu(e),
+            })?;
         timings.tessellator_prepare_s = t.elapsed().as_secs_f64();
         let verts = CurveVertices {
             positions: run.device.positions,
