@@ -182,11 +182,6 @@ fn piece_room(uniform: u32, degree: usize) -> u32 {
     uniform.min(max_uniform_segments(degree) as u32 + 1)
 }
 
-/// Converts every curve to Bézier pieces, subtracts the rounding margin from its tolerance,
-/// and splits pieces (exactly, by de Casteljau) whose uniform count exceeds
-/// [`max_uniform_segments`]; gives every piece its room for stored parameters
-/// ([`piece_room`]), consecutive in work-item order, as long as `room.budget` lasts (the
-/// pieces beyond it get none and are walked twice).
 /// One curve packed on its own: its pieces (split so that none needs more than
 /// [`max_uniform_segments`]) in the kernel's precision, their boundaries, and per piece
 /// whether the cubic kernel takes it and the room for its stored parameters.
@@ -310,6 +305,11 @@ fn pack_curve<R: Real>(
     Ok(packed)
 }
 
+/// Converts every curve to Bézier pieces, subtracts the rounding margin from its tolerance,
+/// and splits pieces (exactly, by de Casteljau) whose uniform count exceeds
+/// [`max_uniform_segments`] (per curve, in parallel: [`pack_curve`]); gives every piece its room for stored parameters
+/// ([`piece_room`]), consecutive in work-item order, as long as `room.budget` lasts (the
+/// pieces beyond it get none and are walked twice).
 fn pack_adaptive<R: Real>(
     curves: &[Curve],
     tolerance: &Tolerance,
