@@ -510,9 +510,7 @@ impl Renderer {
     ) -> Result<RenderedImage, RenderError> {
         let start = Instant::now();
         self.check(curves, options)?;
-        let styles: Vec<ResolvedStyle> = (0..curves.len()).map(|i| options.style(i)).collect();
-        let overlay = Overlay::build(curves, &styles, options.hull_color);
-        let proj = projection(curves, &overlay, options);
+        let (styles, overlay, proj) = frame_layout(curves, options);
         if let Sampling::Adaptive(tol_px) = options.sampling {
             return self.render_adaptive(curves, options, &styles, &overlay, &proj, tol_px, start);
         }
@@ -1467,8 +1465,8 @@ impl Renderer {
                                     bytemuck::bytes_of(&params),
                                 );
                             };
-                            if let (Source::Job, Some((draws, count_offset))) =
-                                (hairs[*h].source, verts.indirect)
+                            if let Some((draws, count_offset)) =
+                                verts.indirect.filter(|_| drawn_indirect(&hairs[*h]))
                             {
                                 push_params(0);
                                 device.cmd_bind_vertex_buffers(cmd, 0, &[verts.positions], &[0]);
@@ -1872,16 +1870,25 @@ pub fn scene_camera(
     Projection::camera_fit(&scene_points(curves), camera, width, height)
 }
 
-/// The projection of a picture: the given view, else a camera for 3D scenes, else the
-/// view fitted to the curves and the overlay.
 /// The projection [`Renderer::render`] draws `curves` with under `options` (framed on the
 /// curves and the overlay the options show), e.g. for [`super::sampling::model_tolerances`].
 pub fn image_projection(curves: &[Curve], options: &RenderOptions) -> Projection {
-    let styles: Vec<ResolvedStyle> = (0..curves.len()).map(|i| options.style(i)).collect();
-    let overlay = Overlay::build(curves, &styles, options.hull_color);
-    projection(curves, &overlay, options)
+    frame_layout(curves, options).2
 }
 
+/// Each curve's style, the overlay `options` show, and the projection of the picture.
+fn frame_layout(
+    curves: &[Curve],
+    options: &RenderOptions,
+) -> (Vec<ResolvedStyle>, Overlay, Projection) {
+    let styles: Vec<ResolvedStyle> = (0..curves.len()).map(|i| options.style(i)).collect();
+    let overlay = Overlay::build(curves, &styles, options.hull_color);
+    let proj = projection(curves, &overlay, options);
+    (styles, overlay, proj)
+}
+
+/// The projection of a picture: the given view, else a camera for 3D scenes, else the
+/// view fitted to the curves and the overlay.
 fn projection(curves: &[Curve], overlay: &Overlay, options: &RenderOptions) -> Projection {
     let (w, h) = (options.width, options.height);
     if let Some(v) = &options.view {
