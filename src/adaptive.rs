@@ -620,13 +620,7 @@ mod tests {
     /// The closed form of a cubic's sub-curve bound is the bound of its restriction.
     #[test]
     fn cubic_closed_form_is_the_restricted_bound() {
-        let mut seed = 5u64;
-        let mut next = || {
-            seed = seed
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            (seed >> 11) as f64 / (1u64 << 53) as f64
-        };
+        let mut next = crate::test_uniforms(5);
         let mut scratch = Vec::new();
         for _ in 0..2000 {
             let q: Vec<V4<f64>> = (0..4)

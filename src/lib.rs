@@ -26,6 +26,17 @@ pub mod scene;
 pub mod tessellate;
 pub mod validate;
 
+/// Uniform numbers in [0, 1) from a seeded LCG, for the unit tests' random cases.
+#[cfg(test)]
+pub(crate) fn test_uniforms(mut seed: u64) -> impl FnMut() -> f64 {
+    move || {
+        seed = seed
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        (seed >> 11) as f64 / (1u64 << 53) as f64
+    }
+}
+
 pub use error::{CurveError, CurveKind, Field, Loc};
 pub use model::{Curve, CurveSpec};
 pub use scene::{Scene, SceneError};

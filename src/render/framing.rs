@@ -355,13 +355,7 @@ mod tests {
     /// differences at random points and directions never exceed `tol_px / δ`.
     #[test]
     fn model_tolerance_bounds_the_projections_stretch() {
-        let mut seed = 17u64;
-        let mut next = || {
-            seed = seed
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            (seed >> 11) as f64 / (1u64 << 53) as f64
-        };
+        let mut next = crate::test_uniforms(17);
         let mut scene = Aabb::EMPTY;
         scene.extend(DVec3::new(-1.0, -2.0, -0.5));
         scene.extend(DVec3::new(3.0, 1.0, 2.0));
