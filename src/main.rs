@@ -178,13 +178,8 @@ struct TessellateArgs {
     #[arg(long, conflicts_with_all = ["samples", "derivatives"])]
     tolerance: Option<f64>,
     /// With --tolerance-px: the world rectangle XMIN,YMIN,XMAX,YMAX shown on the image.
-    #[arg(
-        long,
-        value_delimiter = ',',
-        requires = "tolerance_px",
-        allow_hyphen_values = true
-    )]
-    view: Option<Vec<f64>>,
+    #[arg(long, requires = "tolerance_px", allow_hyphen_values = true)]
+    view: Option<String>,
     /// With --tolerance-px on a 3D scene: the render command's perspective camera
     /// AZIMUTH,ELEVATION in degrees (z up; default -60,25), framed on the scene.
     #[arg(
@@ -358,22 +353,22 @@ fn run_tessellate(args: TessellateArgs) -> Result<(), Failure> {
         derivatives: args.derivatives,
         max_output_bytes: args.max_output_bytes,
     };
-    tessellate::check_request(&scene.curve_list(), &request)?;
+    tessellate::check_request(&curves, &request)?;
     let tess = match ctx {
         None if backend == Backend::CpuParallel => curvetess::parallel::tessellate(
-            &scene.curve_list(),
+            &curves,
             &request.samples,
             shader_precision,
             args.derivatives,
         )?,
-        None => tessellate::tessellate(&scene.curve_list(), &request)?,
+        None => tessellate::tessellate(&curves, &request)?,
         Some(ctx) => {
             let options = TessellateOptions {
                 precision: shader_precision,
                 derivatives: args.derivatives,
                 ..Default::default()
             };
-            Tessellator::new(ctx)?.tessellate(&scene.curve_list(), &request.samples, &options)?
+            Tessellator::new(ctx)?.tessellate(&curves, &request.samples, &options)?
         }
     };
     output::write(&tess, &args.output)?;
@@ -413,19 +408,7 @@ fn adaptive_tolerance(
             ))
         })?;
     let projection = if let Some(view) = &args.view {
-        if view.len() != 4 {
-            return Err(bad(format!(
-                "--view {view:?}: expected XMIN,YMIN,XMAX,YMAX"
-            )));
-        }
-        let rect = ViewRect {
-            xmin: view[0],
-            ymin: view[1],
-            xmax: view[2],
-            ymax: view[3],
-        };
-        rect.check().map_err(bad)?;
-        Projection::view(&rect, w, h)
+        Projection::view(&ViewRect::parse(view).map_err(bad)?, w, h)
     } else if curves.iter().any(|c| c.dim() == 3) {
         let camera = parse_camera(args.camera.as_deref())?;
         curvetess::render::frame::scene_camera(curves, &camera, w, h)
