@@ -808,7 +808,7 @@ fn run_adaptive_case(
             "whole call (packing, passes, read back) {:.2} ms",
             timings.call.median() * 1e3
         );
-        let split = Some(if timings.total.0.is_empty() {
+        let split = if timings.total.0.is_empty() {
             format!("{call} (median)")
         } else {
             format!(
@@ -816,7 +816,7 @@ fn run_adaptive_case(
                 timings.counting.median() * 1e3,
                 timings.emitting.median() * 1e3
             )
-        });
+        };
         rows.push(row(
             "gpu-adaptive",
             None,
@@ -825,7 +825,7 @@ fn run_adaptive_case(
             vertices,
             stride,
             &gpu.device,
-            split.as_deref(),
+            Some(split.as_str()),
         ));
         drop(timings);
         step("gpu (uniform, same vertices)");
