@@ -61,6 +61,26 @@ fn adaptive(c: &mut Criterion) {
             })
         });
     }
+    // Each kernel's kinds: polynomial cubics (adaptive_cubic, above), quadratics, conics
+    // and NURBS pieces (adaptive_unrolled), quintics (adaptive, private arrays). The
+    // random NURBS weights put some curves' f32 rounding margin above half of 1e-3.
+    for (name, workload, degree, curves, tol) in [
+        ("quadratic", Workload::BezierDegree, 2, 5_000, 1e-3),
+        ("conic", Workload::Rational, 2, 5_000, 1e-3),
+        ("nurbs-cubic", Workload::Nurbs, 3, 1_000, 1e-2),
+        ("quintic", Workload::BezierDegree, 5, 1_000, 1e-3),
+    ] {
+        let list = workload_curves(workload, curves, degree, 1);
+        let options = AdaptiveOptions {
+            precision: Precision::F32,
+            tolerance: Tolerance::Uniform(tol),
+        };
+        group.bench_function(BenchmarkId::new(format!("f32/{tol:e}"), name), |b| {
+            b.iter(|| {
+                curvetess::gpu::adaptive::tessellate(&mut tess, &list, &options).expect("runs")
+            })
+        });
+    }
     group.finish();
 }
 

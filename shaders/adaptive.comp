@@ -19,7 +19,9 @@
 // src/gpu/adaptive.rs (emit_cpu).
 #extension GL_GOOGLE_include_directive : require
 // Any degree and weights; the host sends polynomial cubic pieces to adaptive_cubic.comp
-// instead (lavapipe makes the private arrays here about 15× slower than named variables,
+// and every other piece of degree 1 to 3 to adaptive_unrolled.comp (this file's walk in
+// named variables) instead (lavapipe makes the private arrays here about 50× slower,
 // even on a path not taken).
 #define ADAPTIVE_CUBIC 0
+#define ADAPTIVE_UNROLLED 0
 #include "adaptive.glsl"

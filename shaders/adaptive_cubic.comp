@@ -4,4 +4,5 @@
 // (adaptive::Cubic), no private arrays. The host routes every polynomial cubic piece here.
 #extension GL_GOOGLE_include_directive : require
 #define ADAPTIVE_CUBIC 1
+#define ADAPTIVE_UNROLLED 0
 #include "adaptive.glsl"

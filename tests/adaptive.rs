@@ -402,6 +402,16 @@ fn gpu_matches_its_cpu_counterpart() {
     for _ in 0..300 {
         curves.push(Curve::bezier(r.points(4, 3, 1.0)).unwrap());
     }
+    // Every degree of the unrolled kernel, polynomial and rational, 2D and 3D.
+    for k in 0..60 {
+        let dim = 2 + k % 2;
+        curves.push(Curve::bezier(r.points(2, dim, 1.0)).unwrap());
+        curves.push(Curve::bezier(r.points(3, dim, 1.0)).unwrap());
+        let w: Vec<f64> = (0..3).map(|_| r.range(0.1, 5.0)).collect();
+        curves.push(Curve::rational_bezier(r.points(3, dim, 1.0), w).unwrap());
+        let w: Vec<f64> = (0..4).map(|_| r.range(0.1, 5.0)).collect();
+        curves.push(Curve::rational_bezier(r.points(4, dim, 1.0), w).unwrap());
+    }
     for precision in [Precision::F32, Precision::F64] {
         for rel in [1e-2, 1e-3] {
             let fits = |c: &Curve| {
@@ -441,8 +451,8 @@ fn gpu_matches_its_cpu_counterpart() {
     }
 }
 
-/// Random cubics (some 3D, some of degree 5 and rational, to use both kernels) for the
-/// reuse and stored-parameter tests.
+/// Random cubics (some 3D), quintics and conics, for every kernel, for the reuse and
+/// stored-parameter tests.
 fn mixed_batch(seed: u64, n: usize) -> Vec<Curve> {
     let mut r = Lcg(seed);
     (0..n)

@@ -1,5 +1,7 @@
-//! Adaptive tessellation on the GPU: a counting pass per piece (`shaders/adaptive.comp`,
-//! PASS 0) that walks the piece and stores the local parameter of each vertex in the
+//! Adaptive tessellation on the GPU: a counting pass per piece (PASS 0 of one of three
+//! kernels, [`WalkKernel`]: `shaders/adaptive_cubic.comp` for polynomial cubics,
+//! `shaders/adaptive_unrolled.comp` for every other piece of degree 1 to 3,
+//! `shaders/adaptive.comp` for the rest) that walks the piece and stores the local parameter of each vertex in the
 //! piece's room (sized by the host from the piece's uniform count, the walk's most
 //! segments), a multi-level exclusive scan of the counts (`shaders/scan.comp`), the total
 //! read back so the output is at least its exact size (no fixed cap, nothing dropped), and
@@ -149,8 +151,8 @@ struct AdaptiveBatch<R> {
     pieces: Vec<[u32; 4]>,
     /// Stored parameters of all work items (the sum of their rooms).
     segment_ends: u64,
-    /// (degree, polynomial cubic: the `adaptive_cubic` kernel, first work item, work items).
-    groups: Vec<(u32, bool, u32, u32)>,
+    /// (degree, kernel, first work item, work items).
+    groups: Vec<(u32, WalkKernel, u32, u32)>,
     slots: u64,
     dims: Vec<u8>,
 }
@@ -182,16 +184,48 @@ fn piece_room(uniform: u32, degree: usize) -> u32 {
     uniform.min(max_uniform_segments(degree) as u32 + 1)
 }
 
+/// Which adaptive kernel walks a piece (one dispatch group each, in this order); lavapipe
+/// runs the named variables of the last two about 50× faster than the first one's private
+/// arrays.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord)]
+enum WalkKernel {
+    /// `adaptive.comp`: any degree and weights, in private arrays (degree 0 and above 3).
+    Arrays = 0,
+    /// `adaptive_unrolled.comp`: degree 1 to 3, any weights, the same walk in named
+    /// variables (all but polynomial cubics).
+    Unrolled = 1,
+    /// `adaptive_cubic.comp`: polynomial cubics, their bound in closed form.
+    Cubic = 2,
+}
+
+impl WalkKernel {
+    /// The kernel for a piece of `degree` with the homogeneous control points `controls`
+    /// (in the kernel's precision), as the CPU walk decides between its two forms.
+    fn of<R: Real>(degree: usize, controls: &[[R; 4]]) -> Self {
+        match degree {
+            3 if crate::adaptive::is_polynomial(controls) => Self::Cubic,
+            1..=3 => Self::Unrolled,
+            _ => Self::Arrays,
+        }
+    }
+}
+
+/// How many [`WalkKernel`]s there are.
+const WALK_KERNELS: usize = 3;
+
+/// The kernel modules of one precision, indexed by [`WalkKernel`].
+type WalkModules = [&'static shaders::ShaderModuleInfo; WALK_KERNELS];
+
 /// One curve packed on its own: its pieces (split so that none needs more than
 /// [`max_uniform_segments`]) in the kernel's precision, their boundaries, and per piece
-/// whether the cubic kernel takes it and the room for its stored parameters.
+/// the kernel that walks it and the room for its stored parameters.
 struct PackedCurve<R> {
     degree: usize,
     tolerance: R,
     controls: Vec<[R; 4]>,
     knots: Vec<R>,
-    /// (polynomial cubic, room) per piece.
-    pieces: Vec<(bool, u32)>,
+    /// (kernel, room) per piece.
+    pieces: Vec<(WalkKernel, u32)>,
 }
 
 /// Converts, checks and splits curve `i` (the per-curve part of [`pack_adaptive`], run in
@@ -259,11 +293,11 @@ fn pack_curve<R: Real>(
         }
         let controls = &packed.controls[first..];
         // As walk_piece decides, in the kernel's precision.
-        let cubic = degree == 3 && crate::adaptive::is_polynomial(controls);
+        let kernel = WalkKernel::of(degree, controls);
         let (uniform, _) = crate::adaptive::uniform_segments(controls, tolerance);
         packed
             .pieces
-            .push((cubic, piece_room(uniform, degree).min(most)));
+            .push((kernel, piece_room(uniform, degree).min(most)));
         packed.knots.push(conv(end, "parameter")?);
         Ok(())
     };
@@ -366,8 +400,8 @@ fn pack_adaptive<R: Real>(
     b.slots = slot;
     let mut order: Vec<usize> = (0..curves.len()).collect();
     order.sort_by_key(|&i| packed[i].degree);
-    // Work items keyed by (degree, polynomial cubic), each group one dispatch.
-    let mut items: Vec<((u32, bool), [u32; 4])> = Vec::with_capacity(slot as usize);
+    // Work items keyed by (degree, kernel), each group one dispatch.
+    let mut items: Vec<((u32, WalkKernel), [u32; 4])> = Vec::with_capacity(slot as usize);
     for (rec_index, &i) in order.iter().enumerate() {
         let p = &packed[i];
         b.records[rec_index] = CurveRecord {
@@ -382,8 +416,8 @@ fn pack_adaptive<R: Real>(
         };
         b.controls.extend_from_slice(&p.controls);
         b.knots.extend_from_slice(&p.knots);
-        for (k, &(cubic, piece_room)) in p.pieces.iter().enumerate() {
-            let key = (p.degree as u32, cubic);
+        for (k, &(kernel, piece_room)) in p.pieces.iter().enumerate() {
+            let key = (p.degree as u32, kernel);
             items.push((key, [rec_index as u32, k as u32, 0, piece_room]));
         }
     }
@@ -965,7 +999,11 @@ fn dispatch_precision(
             tess,
             curves,
             options,
-            [&shaders::ADAPTIVE_F32, &shaders::ADAPTIVE_CUBIC_F32],
+            [
+                &shaders::ADAPTIVE_F32,
+                &shaders::ADAPTIVE_UNROLLED_F32,
+                &shaders::ADAPTIVE_CUBIC_F32,
+            ],
             &shaders::SCAN_F32,
             most,
             readback,
@@ -981,7 +1019,11 @@ fn dispatch_precision(
                 tess,
                 curves,
                 options,
-                [&shaders::ADAPTIVE_F64, &shaders::ADAPTIVE_CUBIC_F64],
+                [
+                    &shaders::ADAPTIVE_F64,
+                    &shaders::ADAPTIVE_UNROLLED_F64,
+                    &shaders::ADAPTIVE_CUBIC_F64,
+                ],
                 &shaders::SCAN_F32,
                 most,
                 readback,
@@ -1259,7 +1301,7 @@ fn run<R: Real>(
     tess: &mut Tessellator,
     curves: &[Curve],
     options: &AdaptiveOptions,
-    kernels: [&'static shaders::ShaderModuleInfo; 2],
+    kernels: WalkModules,
     scan: &'static shaders::ShaderModuleInfo,
     most: u32,
     readback: bool,
@@ -1311,7 +1353,7 @@ fn run_with<R: Real>(
     ctx: &Arc<super::GpuContext>,
     res: &mut AdaptiveResources,
     batch: &AdaptiveBatch<R>,
-    kernels: [&'static shaders::ShaderModuleInfo; 2],
+    kernels: WalkModules,
     scan: &'static shaders::ShaderModuleInfo,
     readback: bool,
 ) -> GpuResult<Emitted> {
@@ -1421,13 +1463,13 @@ fn run_with<R: Real>(
     let spare = used(&res.spare, 16);
 
     // Pipelines and descriptor sets for both submissions.
-    let groups: Vec<(u32, bool, DispatchParams)> = batch
+    let groups: Vec<(u32, WalkKernel, DispatchParams)> = batch
         .groups
         .iter()
-        .map(|&(degree, cubic, first, count)| {
+        .map(|&(degree, kernel, first, count)| {
             (
                 degree,
-                cubic,
+                kernel,
                 DispatchParams {
                     first_record: first,
                     record_count: count,
@@ -1438,7 +1480,7 @@ fn run_with<R: Real>(
         .collect();
     // Scan steps, and a counting and an emitting set for each adaptive kernel (11
     // bindings); destroyed at the end of this function.
-    let pool = ctx.storage_descriptor_pool((level_sizes.len() as u32) * 2 + 4, 11)?;
+    let pool = ctx.storage_descriptor_pool((level_sizes.len() * 2 + 2 * WALK_KERNELS) as u32, 11)?;
     let submitter = res.submitter.as_ref().expect("created above");
     let out = (|| -> GpuResult<Emitted> {
         let scan_steps = scan_steps(tess, ctx, pool, scan, firsts_range, &sums, &level_sizes)?;
@@ -1448,28 +1490,30 @@ fn run_with<R: Real>(
         let bindings = |outputs: [(vk::Buffer, u64); 2]| -> Vec<(vk::Buffer, u64)> {
             inputs.iter().copied().chain(outputs).chain(tail).collect()
         };
-        // Each group's dispatch of `pass`, with the kernel's set from `sets` (generic,
-        // cubic).
+        // Each group's dispatch of `pass`, with its kernel's set from `sets` (indexed by
+        // `WalkKernel`).
         let dispatches = |tess: &mut Tessellator,
                           pass: u32,
-                          sets: [vk::DescriptorSet; 2]|
+                          sets: [vk::DescriptorSet; WALK_KERNELS]|
          -> GpuResult<Vec<GroupDispatch>> {
             let mut out = Vec::new();
-            for &(degree, cubic, params) in &groups {
-                let kernel = tess.kernel_for(kernels[cubic as usize])?;
+            for &(degree, walk, params) in &groups {
+                let kernel = tess.kernel_for(kernels[walk as usize])?;
                 let pipe = kernel.pipeline(ctx, degree, Mapping::PerCurve, pass)?;
                 let local = kernel.info.workgroup_size[0] as u64;
-                out.push((params, pipe, kernel.layout, sets[cubic as usize], local));
+                out.push((params, pipe, kernel.layout, sets[walk as usize], local));
             }
             Ok(out)
         };
         let sets_for = |tess: &mut Tessellator,
                         outputs: [(vk::Buffer, u64); 2]|
-         -> GpuResult<[vk::DescriptorSet; 2]> {
+         -> GpuResult<[vk::DescriptorSet; WALK_KERNELS]> {
             let list = bindings(outputs);
-            let generic = descriptor_set(ctx, pool, tess.kernel_for(kernels[0])?, &list)?;
-            let cubic = descriptor_set(ctx, pool, tess.kernel_for(kernels[1])?, &list)?;
-            Ok([generic, cubic])
+            let mut sets = [vk::DescriptorSet::null(); WALK_KERNELS];
+            for (set, &module) in sets.iter_mut().zip(&kernels) {
+                *set = descriptor_set(ctx, pool, tess.kernel_for(module)?, &list)?;
+            }
+            Ok(sets)
         };
         let count_sets = sets_for(tess, [spare, spare])?;
         let count_groups = dispatches(tess, 0, count_sets)?;
