@@ -878,19 +878,7 @@ impl Submitter {
         // and fence can be reset; `body` records only commands on objects that outlive
         // the wait below.
         unsafe {
-            device
-                .reset_fences(&[self.fence])
-                .map_err(vk_error("vkResetFences"))?;
-            device
-                .reset_command_buffer(self.cmd, vk::CommandBufferResetFlags::empty())
-                .map_err(vk_error("vkResetCommandBuffer"))?;
-            device
-                .begin_command_buffer(
-                    self.cmd,
-                    &vk::CommandBufferBeginInfo::default()
-                        .flags(vk::CommandBufferUsageFlags::ONE_TIME_SUBMIT),
-                )
-                .map_err(vk_error("vkBeginCommandBuffer"))?;
+            ctx.begin_one_time(self.cmd)?;
             if stamps {
                 device.cmd_reset_query_pool(self.cmd, self.queries, 0, 3);
                 device.cmd_write_timestamp(
@@ -909,17 +897,7 @@ impl Submitter {
                     2,
                 );
             }
-            device
-                .end_command_buffer(self.cmd)
-                .map_err(vk_error("vkEndCommandBuffer"))?;
-            let cmds = [self.cmd];
-            ctx.submit(
-                &[vk::SubmitInfo::default().command_buffers(&cmds)],
-                self.fence,
-            )?;
-            device
-                .wait_for_fences(&[self.fence], true, u64::MAX)
-                .map_err(vk_error("vkWaitForFences"))?;
+            ctx.end_submit_and_wait(self.cmd, self.fence)?;
             if !stamps {
                 return Ok(None);
             }
@@ -1480,7 +1458,8 @@ fn run_with<R: Real>(
         .collect();
     // Scan steps, and a counting and an emitting set for each adaptive kernel (11
     // bindings); destroyed at the end of this function.
-    let pool = ctx.storage_descriptor_pool((level_sizes.len() * 2 + 2 * WALK_KERNELS) as u32, 11)?;
+    let pool =
+        ctx.storage_descriptor_pool((level_sizes.len() * 2 + 2 * WALK_KERNELS) as u32, 11)?;
     let submitter = res.submitter.as_ref().expect("created above");
     let out = (|| -> GpuResult<Emitted> {
         let scan_steps = scan_steps(tess, ctx, pool, scan, firsts_range, &sums, &level_sizes)?;

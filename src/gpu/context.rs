@@ -550,6 +550,62 @@ impl GpuContext {
             .map_err(vk_error("vkQueueSubmit"))
     }
 
+    /// Resets `cmd` and begins recording it for one submission.
+    ///
+    /// # Safety
+    /// `cmd` was allocated from a pool of this device created with
+    /// `RESET_COMMAND_BUFFER`, and no submission of it is pending.
+    pub unsafe fn begin_one_time(&self, cmd: vk::CommandBuffer) -> GpuResult<()> {
+        let begin = vk::CommandBufferBeginInfo::default()
+            .flags(vk::CommandBufferUsageFlags::ONE_TIME_SUBMIT);
+        // SAFETY: the caller's contract.
+        unsafe {
+            self.device
+                .reset_command_buffer(cmd, vk::CommandBufferResetFlags::empty())
+                .map_err(vk_error("vkResetCommandBuffer"))?;
+            self.device
+                .begin_command_buffer(cmd, &begin)
+                .map_err(vk_error("vkBeginCommandBuffer"))
+        }
+    }
+
+    /// Ends `cmd` and submits it alone, `fence` (reset first) signalling its end.
+    ///
+    /// # Safety
+    /// `cmd` is recording, outside a render pass; no submission waiting on `fence` is
+    /// pending; everything `cmd` uses stays alive until `fence` says it finished.
+    pub unsafe fn end_and_submit(&self, cmd: vk::CommandBuffer, fence: vk::Fence) -> GpuResult<()> {
+        let cmds = [cmd];
+        // SAFETY: the caller's contract.
+        unsafe {
+            self.device
+                .end_command_buffer(cmd)
+                .map_err(vk_error("vkEndCommandBuffer"))?;
+            self.device
+                .reset_fences(&[fence])
+                .map_err(vk_error("vkResetFences"))?;
+            self.submit(&[vk::SubmitInfo::default().command_buffers(&cmds)], fence)
+        }
+    }
+
+    /// [`GpuContext::end_and_submit`], then waits for `fence`.
+    ///
+    /// # Safety
+    /// As [`GpuContext::end_and_submit`].
+    pub unsafe fn end_submit_and_wait(
+        &self,
+        cmd: vk::CommandBuffer,
+        fence: vk::Fence,
+    ) -> GpuResult<()> {
+        // SAFETY: the caller's contract; the wait ends the submission's use of `cmd`.
+        unsafe {
+            self.end_and_submit(cmd, fence)?;
+            self.device
+                .wait_for_fences(&[fence], true, u64::MAX)
+                .map_err(vk_error("vkWaitForFences"))
+        }
+    }
+
     /// Waits until the device is idle (errors are ignored: it is used before destroying
     /// objects, where nothing else can be done), holding the queue lock as
     /// vkDeviceWaitIdle requires.

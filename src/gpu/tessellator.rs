@@ -708,17 +708,7 @@ impl Tessellator {
         // SAFETY: the job's previous submission finished (waited above), so its command
         // buffer and fence may be reset and reused.
         unsafe {
-            device
-                .reset_fences(&[job.fence])
-                .map_err(vk_error("vkResetFences"))?;
-            device
-                .reset_command_buffer(cmd, vk::CommandBufferResetFlags::empty())
-                .map_err(vk_error("vkResetCommandBuffer"))?;
-            let begin = vk::CommandBufferBeginInfo::default()
-                .flags(vk::CommandBufferUsageFlags::ONE_TIME_SUBMIT);
-            device
-                .begin_command_buffer(cmd, &begin)
-                .map_err(vk_error("vkBeginCommandBuffer"))?;
+            ctx.begin_one_time(cmd)?;
             if timestamps {
                 device.cmd_reset_query_pool(cmd, job.queries, 0, 2);
                 device.cmd_write_timestamp(
@@ -775,12 +765,7 @@ impl Tessellator {
                     (vk::PipelineStageFlags::HOST, vk::AccessFlags::HOST_READ),
                 );
             }
-            device
-                .end_command_buffer(cmd)
-                .map_err(vk_error("vkEndCommandBuffer"))?;
-            let cmds = [cmd];
-            let submit = vk::SubmitInfo::default().command_buffers(&cmds);
-            ctx.submit(&[submit], job.fence)?;
+            ctx.end_and_submit(cmd, job.fence)?;
         }
         job.submitted = true;
         Ok(())

@@ -1768,17 +1768,8 @@ impl Segments<'_> {
         }
         let cmd = self.buffers[self.used];
         self.used += 1;
-        let begin = vk::CommandBufferBeginInfo::default()
-            .flags(vk::CommandBufferUsageFlags::ONE_TIME_SUBMIT);
-        // SAFETY: the caller guarantees the buffer is not pending.
-        unsafe {
-            self.device
-                .reset_command_buffer(cmd, vk::CommandBufferResetFlags::empty())
-                .map_err(vk_error("vkResetCommandBuffer"))?;
-            self.device
-                .begin_command_buffer(cmd, &begin)
-                .map_err(vk_error("vkBeginCommandBuffer"))?;
-        }
+        // SAFETY: the caller guarantees the buffer is not pending; the pool resets buffers.
+        unsafe { self.ctx.begin_one_time(cmd)? };
         Ok(cmd)
     }
 
@@ -1788,21 +1779,8 @@ impl Segments<'_> {
     /// `cmd` is recording, outside a render pass, and everything it uses stays alive.
     unsafe fn submit(&mut self, cmd: vk::CommandBuffer) -> GpuResult<()> {
         let t = Instant::now();
-        let cmds = [cmd];
-        let submit = vk::SubmitInfo::default().command_buffers(&cmds);
-        // SAFETY: as the caller guarantees; the fence is not in use (waited for below).
-        unsafe {
-            self.device
-                .end_command_buffer(cmd)
-                .map_err(vk_error("vkEndCommandBuffer"))?;
-            self.device
-                .reset_fences(&[self.fence])
-                .map_err(vk_error("vkResetFences"))?;
-            self.ctx.submit(&[submit], self.fence)?;
-            self.device
-                .wait_for_fences(&[self.fence], true, u64::MAX)
-                .map_err(vk_error("vkWaitForFences"))?;
-        }
+        // SAFETY: as the caller guarantees; the fence is not in use (waited for here).
+        unsafe { self.ctx.end_submit_and_wait(cmd, self.fence)? };
         self.phases.push(t.elapsed().as_secs_f64());
         Ok(())
     }
