@@ -1,5 +1,5 @@
 //! Adaptive tessellation on the GPU: a counting pass per piece (PASS 0 of one of three
-//! kernels, [`WalkKernel`]: `shaders/adaptive_cubic.comp` for polynomial cubics,
+//! kernels, `WalkKernel`: `shaders/adaptive_cubic.comp` for polynomial cubics,
 //! `shaders/adaptive_unrolled.comp` for every other piece of degree 1 to 3,
 //! `shaders/adaptive.comp` for the rest) that walks the piece and stores the local parameter of each vertex in the
 //! piece's room (sized by the host from the piece's uniform count, the walk's most
