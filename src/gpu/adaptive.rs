@@ -1,17 +1,17 @@
 //! Adaptive tessellation on the GPU: a counting pass per piece (PASS 0 of one of three
 //! kernels, `WalkKernel`: `shaders/adaptive_cubic.comp` for polynomial cubics,
 //! `shaders/adaptive_unrolled.comp` for every other piece of degree 1 to 3,
-//! `shaders/adaptive.comp` for the rest) that walks the piece and stores the local parameter of each vertex in the
-//! piece's room (sized by the host from the piece's uniform count, the walk's most
-//! segments), a multi-level exclusive scan of the counts (`shaders/scan.comp`), the total
-//! read back so the output is at least its exact size (no fixed cap, nothing dropped), and
-//! an emitting pass (PASS 1) that evaluates exactly the counted vertices at the stored
-//! parameters (walking again only a piece whose walk outgrew its room) and writes one
-//! `VkDrawIndirectCommand` per curve; the draw count follows them in the draws buffer (the
-//! layout `vkCmdDrawIndirectCount` reads). [`tessellate`] reads the vertices, the draws
-//! and the count back. Every buffer is kept in the [`Tessellator`] for the next call
-//! (`AdaptiveResources`). The algorithm and its bounds are in [`crate::adaptive`],
-//! whose walk is also this kernel's CPU counterpart.
+//! `shaders/adaptive.comp` for the rest) that walks the piece and stores the local
+//! parameter of each vertex in the piece's room (sized by the host from the piece's uniform
+//! count, the walk's most segments), a multi-level exclusive scan of the counts
+//! (`shaders/scan.comp`), the total read back so the output is at least its exact size (no
+//! fixed cap, nothing dropped), and an emitting pass (PASS 1) that evaluates exactly the
+//! counted vertices at the stored parameters (walking again only a piece whose walk outgrew
+//! its room) and writes one `VkDrawIndirectCommand` per curve; the draw count follows them
+//! in the draws buffer (the layout `vkCmdDrawIndirectCount` reads). [`tessellate`] reads
+//! the vertices, the draws and the count back. Every buffer is kept in the [`Tessellator`]
+//! for the next call (`AdaptiveResources`). The algorithm and its bounds are in
+//! [`crate::adaptive`], whose walk is also this kernel's CPU counterpart.
 
 use super::batch::{MAX_BEZIER_DEGREE, PackError};
 use super::error::{GpuError, GpuResult, vk_error};
