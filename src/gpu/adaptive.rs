@@ -1693,3 +1693,44 @@ fn run_with<R: Real>(
     unsafe { ctx.device().destroy_descriptor_pool(pool, None) };
     out
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Every kernel gives the same vertices (the counterpart test checks them), so only this
+    /// test notices a piece sent to a slower kernel than its own.
+    #[test]
+    fn pieces_go_to_their_kernels() {
+        let p = |x: f64, y: f64| vec![x, y];
+        let curves = vec![
+            Curve::bezier(vec![p(0.0, 0.0), p(1.0, 1.0)]).unwrap(),
+            Curve::bezier(vec![p(0.0, 0.0), p(1.0, 1.0), p(2.0, 0.0)]).unwrap(),
+            Curve::rational_bezier(
+                vec![p(1.0, 0.0), p(1.0, 1.0), p(0.0, 1.0)],
+                vec![1.0, 0.5, 1.0],
+            )
+            .unwrap(),
+            Curve::rational_bezier(
+                vec![p(0.0, 0.0), p(1.0, 2.0), p(2.0, -1.0), p(3.0, 0.0)],
+                vec![1.0, 2.0, 0.5, 1.0],
+            )
+            .unwrap(),
+            Curve::bezier(vec![p(0.0, 0.0), p(1.0, 2.0), p(2.0, -1.0), p(3.0, 0.0)]).unwrap(),
+            Curve::bezier((0..6).map(|k| p(k as f64, (k % 2) as f64)).collect()).unwrap(),
+        ];
+        let batch =
+            pack_adaptive::<f32>(&curves, &Tolerance::Uniform(1e-3), Room::UNLIMITED).unwrap();
+        let groups: Vec<(u32, WalkKernel)> = batch.groups.iter().map(|g| (g.0, g.1)).collect();
+        assert_eq!(
+            groups,
+            [
+                (1, WalkKernel::Unrolled),
+                (2, WalkKernel::Unrolled),
+                (3, WalkKernel::Unrolled),
+                (3, WalkKernel::Cubic),
+                (5, WalkKernel::Arrays),
+            ]
+        );
+    }
+}
