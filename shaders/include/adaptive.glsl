@@ -48,6 +48,14 @@ const REAL FINISH = REAL(1.5);
 #define VEC3 vec3
 #endif
 
+#if !ADAPTIVE_CUBIC
+// The length of v's xyz, for the kernels that restrict (arrays and unrolled).
+REAL norm3(VEC4 v) {
+    precise REAL sq = v.x * v.x + v.y * v.y + v.z * v.z;
+    return sqrt(sq);
+}
+#endif
+
 #if !ADAPTIVE_CUBIC && !ADAPTIVE_UNROLLED
 // The counting and the emitting pass are separate pipelines and must take the same steps:
 // everything the walk decides on is `precise` (no fused multiply-adds the compiler might
@@ -55,11 +63,6 @@ const REAL FINISH = REAL(1.5);
 VEC4 q[MAX_POINTS];
 VEC4 sub[MAX_POINTS];
 VEC4 work[MAX_POINTS];
-
-REAL norm3(VEC4 v) {
-    precise REAL sq = v.x * v.x + v.y * v.y + v.z * v.z;
-    return sqrt(sq);
-}
 
 // sub = q restricted to [s0, s1] (two de Casteljau subdivisions), as adaptive::restrict.
 void restrict_piece(REAL s0, REAL s1) {
@@ -158,15 +161,11 @@ REAL deviation_bound(bool use_sub, bool sharp) {
 // The array kernel's restrict_piece, deviation_bound and point_at for DEGREE ≤ 3, unrolled
 // into named variables (lavapipe turns private arrays indexed by loop counters into
 // per-lane gathers and scatters, about 50× slower here). Every operation is the array
-// kernel's, in its order, so both match the CPU counterpart bit for bit; points past
-// DEGREE are never read.
+// kernel's, in its order, so both match the CPU counterpart bit for bit. Below degree 3
+// the unused variables hold copies of the last point (load_piece reads nothing past the
+// piece) and no result depends on them.
 VEC4 q0, q1, q2, q3;
 VEC4 sub0, sub1, sub2, sub3;
-
-REAL norm3(VEC4 v) {
-    precise REAL sq = v.x * v.x + v.y * v.y + v.z * v.z;
-    return sqrt(sq);
-}
 
 VEC4 lerp4(VEC4 a, VEC4 b, REAL s) {
     precise VEC4 m = mix(a, b, s);
