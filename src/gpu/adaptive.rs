@@ -210,8 +210,8 @@ impl WalkKernel {
     }
 }
 
-/// How many [`WalkKernel`]s there are.
-const WALK_KERNELS: usize = 3;
+/// How many [`WalkKernel`]s there are (`Cubic` is the last).
+const WALK_KERNELS: usize = WalkKernel::Cubic as usize + 1;
 
 /// The kernel modules of one precision, indexed by [`WalkKernel`].
 type WalkModules = [&'static shaders::ShaderModuleInfo; WALK_KERNELS];
@@ -341,9 +341,9 @@ fn pack_curve<R: Real>(
 
 /// Converts every curve to Bézier pieces, subtracts the rounding margin from its tolerance,
 /// and splits pieces (exactly, by de Casteljau) whose uniform count exceeds
-/// [`max_uniform_segments`] (per curve, in parallel: [`pack_curve`]); gives every piece its room for stored parameters
-/// ([`piece_room`]), consecutive in work-item order, as long as `room.budget` lasts (the
-/// pieces beyond it get none and are walked twice).
+/// [`max_uniform_segments`] (per curve, in parallel: [`pack_curve`]); gives every piece its
+/// room for stored parameters ([`piece_room`]), consecutive in work-item order, as long as
+/// `room.budget` lasts (the pieces beyond it get none and are walked twice).
 fn pack_adaptive<R: Real>(
     curves: &[Curve],
     tolerance: &Tolerance,
