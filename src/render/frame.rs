@@ -1217,7 +1217,6 @@ impl Renderer {
         let extent = target.extent;
         let bg = options.background.to_linear();
         let mut seg = Segments {
-            device,
             ctx: &ctx,
             fence: self.fence,
             pool: self.command_pool,
@@ -1738,8 +1737,7 @@ unsafe fn record_indirect_draws(
 /// Records a frame into one command buffer, or, when profiling, into one per phase, each
 /// submitted and waited for before the next so that the host clock times the phases.
 struct Segments<'a> {
-    device: &'a ash::Device,
-    /// Submissions go through the context (it serialises access to the queue).
+    /// The device, and submissions (the context serialises access to the queue).
     ctx: &'a GpuContext,
     fence: vk::Fence,
     pool: vk::CommandPool,
@@ -1762,7 +1760,7 @@ impl Segments<'_> {
                 .level(vk::CommandBufferLevel::PRIMARY)
                 .command_buffer_count(1);
             // SAFETY: the pool belongs to this device; buffers go with it.
-            let more = unsafe { self.device.allocate_command_buffers(&alloc) }
+            let more = unsafe { self.ctx.device().allocate_command_buffers(&alloc) }
                 .map_err(vk_error("vkAllocateCommandBuffers"))?;
             self.buffers.extend(more);
         }
