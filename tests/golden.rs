@@ -684,14 +684,7 @@ fn adaptive_sampling_draws_the_curves() {
         };
         let adaptive = render(&curves, &options(Sampling::Adaptive(0.25)));
         let uniform = render(&curves, &options(Sampling::Tolerance(0.25)));
-        let (stray, missing) = (
-            stray_ink(&adaptive, &uniform),
-            stray_ink(&uniform, &adaptive),
-        );
-        assert!(
-            stray <= 2 && missing <= 2,
-            "{name}: {stray} stray, {missing} missing ink pixels"
-        );
+        assert_same_ink(&adaptive, &uniform, name);
         assert!(adaptive.clamped.is_empty(), "{name}");
         // The vertices drawn are those of the adaptive tessellation at the same tolerances.
         let proj = image_projection(&curves, &options(Sampling::Adaptive(0.25)));
@@ -723,6 +716,16 @@ fn adaptive_sampling_draws_the_curves() {
     let rough = render(&curves, &coarse(Sampling::Adaptive(12.0)));
     let uniform = render(&curves, &coarse(Sampling::Tolerance(0.25)));
     assert!(stray_ink(&rough, &uniform) > 100);
+}
+
+/// The adaptive picture has ink where the uniform one has, within a pixel, both ways (at
+/// most 2 pixels without a counterpart each way).
+fn assert_same_ink(adaptive: &RenderedImage, uniform: &RenderedImage, what: &str) {
+    let (stray, missing) = (stray_ink(adaptive, uniform), stray_ink(uniform, adaptive));
+    assert!(
+        stray <= 2 && missing <= 2,
+        "{what}: {stray} stray, {missing} missing ink pixels"
+    );
 }
 
 /// Pixels of ink (a channel 64 or more below white) in `a` with no ink of `b` within one
@@ -1081,13 +1084,6 @@ fn renders_on_a_borrowed_device() {
         device.destroy_device(None);
         instance.destroy_instance(None);
         check_golden("default_scene", &image);
-        let (stray, missing) = (
-            stray_ink(&adaptive, &uniform),
-            stray_ink(&uniform, &adaptive),
-        );
-        assert!(
-            stray <= 2 && missing <= 2,
-            "{stray} stray, {missing} missing"
-        );
+        assert_same_ink(&adaptive, &uniform, "borrowed device");
     }
 }
