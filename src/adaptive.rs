@@ -27,7 +27,6 @@
 //! ([`margin`]); a tolerance below the margin is refused rather than silently missed.
 
 use crate::Curve;
-use crate::cpu::convert::PiecewiseBezier;
 use crate::gpu::real::Real;
 use glam::{DVec3, DVec4};
 use thiserror::Error;
@@ -469,20 +468,17 @@ pub fn point_at<R: Real>(q: &[V4<R>], s: R, t: R) -> V4<R> {
 /// How far a vertex computed in precision `R` may be from where the f64 curve is, plus how
 /// much the certification test may misjudge: `(8(n+1) + 1)·u·S_abs + 4n²·u·S_piece`, with
 /// `S_abs` the largest absolute control coordinate and `S_piece` the piece's extent.
-pub fn margin<R: Real>(pieces: &PiecewiseBezier<DVec4>) -> f64 {
+pub fn margin<R: Real>(pieces: &[impl AsRef<[DVec4]>]) -> f64 {
     let u = R::UNIT_ROUNDOFF;
     let mut worst: f64 = 0.0;
-    for q in &pieces.pieces {
+    for q in pieces {
+        let q = q.as_ref();
         let n = (q.len() - 1) as f64;
-        let pts: Vec<DVec3> = q.iter().map(|h| h.truncate() / h.w).collect();
-        let s_abs = pts
-            .iter()
-            .map(|p| p.abs().max_element())
-            .fold(0.0, f64::max);
-        let s_piece = pts
-            .iter()
-            .map(|p| (*p - pts[0]).length())
-            .fold(0.0, f64::max);
+        let point = |h: &DVec4| h.truncate() / h.w;
+        let start = point(&q[0]);
+        let (s_abs, s_piece) = q.iter().map(point).fold((0.0f64, 0.0f64), |(a, e), p| {
+            (a.max(p.abs().max_element()), e.max((p - start).length()))
+        });
         let weights = q
             .iter()
             .map(|h| h.w)
@@ -517,7 +513,7 @@ pub fn tessellate_curve(
         return Err(AdaptiveError::BadTolerance(tol));
     }
     let pieces = curve.to_bezier_pieces();
-    let m = margin::<f64>(&pieces);
+    let m = margin::<f64>(&pieces.pieces);
     if m >= 0.5 * tol {
         return Err(AdaptiveError::BelowPrecision {
             curve: index,

@@ -557,6 +557,35 @@ impl Curve {
         }
     }
 
+    /// The homogeneous control points of a (rational) Bézier curve, written into `out`: its
+    /// one Bézier piece on `[0, 1]`, as [`Curve::to_bezier_pieces`] gives it, without
+    /// allocating. `None` for the other kinds, and when `out` is too short.
+    ///
+    /// ```
+    /// use curvetess::Curve;
+    /// use glam::DVec4;
+    ///
+    /// let c = Curve::bezier(vec![vec![0.0, 0.0], vec![1.0, 2.0], vec![2.0, 0.0]]).unwrap();
+    /// let mut out = [DVec4::ZERO; 8];
+    /// let piece = c.single_bezier_piece(&mut out).unwrap();
+    /// assert_eq!(piece, c.to_bezier_pieces().pieces[0].as_slice());
+    /// ```
+    pub fn single_bezier_piece<'a>(&self, out: &'a mut [DVec4]) -> Option<&'a [DVec4]> {
+        match &self.repr {
+            Repr::Bezier(p) if p.len() <= out.len() => {
+                for (o, q) in out.iter_mut().zip(p) {
+                    *o = q.extend(1.0);
+                }
+                Some(&out[..p.len()])
+            }
+            Repr::RationalBezier { homogeneous, .. } if homogeneous.len() <= out.len() => {
+                out[..homogeneous.len()].copy_from_slice(homogeneous);
+                Some(&out[..homogeneous.len()])
+            }
+            _ => None,
+        }
+    }
+
     /// The curve as (rational) Bézier pieces in homogeneous coordinates `(w·x, w·y, w·z, w)`,
     /// `w = 1` for polynomial kinds: the exact conversion every kind admits, and the form the
     /// GPU kernels evaluate.

@@ -248,8 +248,8 @@ fn gpu_stays_within_tolerance_f32_and_f64() {
             // weight ratios); a curve below it must be refused with a typed error naming it,
             // and the rest of the batch must meet the tolerance.
             let margin_of = |c: &Curve| match precision {
-                Precision::F32 => adaptive::margin::<f32>(&c.to_bezier_pieces()),
-                Precision::F64 => adaptive::margin::<f64>(&c.to_bezier_pieces()),
+                Precision::F32 => adaptive::margin::<f32>(&c.to_bezier_pieces().pieces),
+                Precision::F64 => adaptive::margin::<f64>(&c.to_bezier_pieces().pieces),
             };
             let (all, refused): (Vec<_>, Vec<_>) = every
                 .iter()
@@ -416,8 +416,8 @@ fn gpu_matches_its_cpu_counterpart() {
         for rel in [1e-2, 1e-3] {
             let fits = |c: &Curve| {
                 let m = match precision {
-                    Precision::F32 => adaptive::margin::<f32>(&c.to_bezier_pieces()),
-                    Precision::F64 => adaptive::margin::<f64>(&c.to_bezier_pieces()),
+                    Precision::F32 => adaptive::margin::<f32>(&c.to_bezier_pieces().pieces),
+                    Precision::F64 => adaptive::margin::<f64>(&c.to_bezier_pieces().pieces),
                 };
                 2.0 * m < rel * size(c)
             };

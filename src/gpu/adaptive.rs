@@ -157,6 +157,35 @@ struct AdaptiveBatch<R> {
     dims: Vec<u8>,
 }
 
+impl<R> AdaptiveBatch<R> {
+    fn empty() -> Self {
+        Self {
+            records: Vec::new(),
+            controls: Vec::new(),
+            knots: Vec::new(),
+            tolerances: Vec::new(),
+            pieces: Vec::new(),
+            segment_ends: 0,
+            groups: Vec::new(),
+            slots: 0,
+            dims: Vec::new(),
+        }
+    }
+
+    /// Empties the batch, keeping its vectors' capacity.
+    fn clear(&mut self) {
+        self.records.clear();
+        self.controls.clear();
+        self.knots.clear();
+        self.tolerances.clear();
+        self.pieces.clear();
+        self.segment_ends = 0;
+        self.groups.clear();
+        self.slots = 0;
+        self.dims.clear();
+    }
+}
+
 /// How many parameters the counting pass may store for the emitting pass.
 #[derive(Clone, Copy, Debug)]
 struct Room {
@@ -216,28 +245,94 @@ const WALK_KERNELS: usize = WalkKernel::Cubic as usize + 1;
 /// The kernel modules of one precision, indexed by [`WalkKernel`].
 type WalkModules = [&'static shaders::ShaderModuleInfo; WALK_KERNELS];
 
-/// One curve packed on its own: its pieces (split so that none needs more than
-/// [`max_uniform_segments`]) in the kernel's precision, their boundaries, and per piece
-/// the kernel that walks it and the room for its stored parameters.
-struct PackedCurve<R> {
+/// Consecutive curves packed by one parallel job of [`pack_adaptive`]: enough that each
+/// job's vectors amortise their allocations, few enough that both cores get many jobs.
+const PACK_CHUNK: usize = 1024;
+
+/// Where one curve's data ends in its [`PackedChunk`]'s vectors (it begins where the
+/// previous curve's ends).
+#[derive(Clone, Copy, Debug)]
+struct PackedCurve {
     degree: usize,
-    tolerance: R,
-    controls: Vec<[R; 4]>,
-    knots: Vec<R>,
-    /// (kernel, room) per piece.
-    pieces: Vec<(WalkKernel, u32)>,
+    controls_end: usize,
+    knots_end: usize,
+    pieces_end: usize,
 }
 
-/// Converts, checks and splits curve `i` (the per-curve part of [`pack_adaptive`], run in
-/// parallel).
+/// Consecutive curves packed one after another: their pieces (split so that none needs
+/// more than [`max_uniform_segments`]) in the kernel's precision, their boundaries, their
+/// tolerances less the rounding margin, and per piece the kernel that walks it and the
+/// room for its stored parameters.
+#[derive(Debug)]
+struct PackedChunk<R> {
+    controls: Vec<[R; 4]>,
+    knots: Vec<R>,
+    tolerances: Vec<R>,
+    /// (kernel, room) per piece.
+    pieces: Vec<(WalkKernel, u32)>,
+    curves: Vec<PackedCurve>,
+}
+
+impl<R> PackedChunk<R> {
+    fn new() -> Self {
+        Self {
+            controls: Vec::new(),
+            knots: Vec::new(),
+            tolerances: Vec::new(),
+            pieces: Vec::new(),
+            curves: Vec::new(),
+        }
+    }
+
+    /// The ranges of curve `local`'s controls, knots and pieces.
+    fn ranges(&self, local: usize) -> [std::ops::Range<usize>; 3] {
+        let end = self.curves[local];
+        let start = local.checked_sub(1).map_or(
+            PackedCurve {
+                degree: 0,
+                controls_end: 0,
+                knots_end: 0,
+                pieces_end: 0,
+            },
+            |prev| self.curves[prev],
+        );
+        [
+            start.controls_end..end.controls_end,
+            start.knots_end..end.knots_end,
+            start.pieces_end..end.pieces_end,
+        ]
+    }
+}
+
+/// Converts, checks and splits curve `i` and appends it to `out` (the per-curve part of
+/// [`pack_adaptive`]). On an error `out` holds part of the curve and is to be dropped.
 fn pack_curve<R: Real>(
     i: usize,
     curve: &Curve,
     tol: f64,
     most: u32,
-) -> Result<PackedCurve<R>, GpuError> {
+    out: &mut PackedChunk<R>,
+) -> Result<(), GpuError> {
+    // A (rational) Bézier curve is its own piece: no conversion, no allocation.
+    let mut single = [DVec4::ZERO; MAX_BEZIER_DEGREE + 1];
+    if let Some(q) = curve.single_bezier_piece(&mut single) {
+        return pack_pieces(i, curve, &[0.0, 1.0], &[q], tol, most, out);
+    }
     let pw = curve.to_bezier_pieces();
-    let degree = pw.pieces.first().map_or(1, |p| p.len() - 1);
+    pack_pieces(i, curve, &pw.breaks, &pw.pieces, tol, most, out)
+}
+
+/// [`pack_curve`] for curve `i` as Bézier `pieces` between `breaks`.
+fn pack_pieces<R: Real>(
+    i: usize,
+    curve: &Curve,
+    breaks: &[f64],
+    pieces: &[impl AsRef<[DVec4]>],
+    tol: f64,
+    most: u32,
+    out: &mut PackedChunk<R>,
+) -> Result<(), GpuError> {
+    let degree = pieces.first().map_or(1, |p| p.as_ref().len() - 1);
     if degree > MAX_BEZIER_DEGREE {
         return Err(GpuError::Pack(PackError::DegreeTooHigh {
             curve: i,
@@ -249,7 +344,7 @@ fn pack_curve<R: Real>(
     if !(tol > 0.0 && tol.is_finite()) {
         return Err(GpuError::Adaptive(AdaptiveError::BadTolerance(tol)));
     }
-    let margin = crate::adaptive::margin::<R>(&pw);
+    let margin = crate::adaptive::margin::<R>(pieces);
     if margin >= 0.5 * tol {
         return Err(GpuError::Adaptive(AdaptiveError::BelowPrecision {
             curve: i,
@@ -273,36 +368,30 @@ fn pack_curve<R: Real>(
     };
     let tolerance = R::from_f64(tol - margin);
     let limit = max_uniform_segments(degree);
-    let mut packed = PackedCurve {
-        degree,
-        tolerance,
-        controls: Vec::with_capacity(pw.pieces.len() * (degree + 1)),
-        knots: Vec::with_capacity(pw.breaks.len()),
-        pieces: Vec::with_capacity(pw.pieces.len()),
-    };
-    packed.knots.push(conv(pw.breaks[0], "parameter")?);
+    let first_knot = out.knots.len();
+    out.knots.push(conv(breaks[0], "parameter")?);
     let mut push_piece = |q: &[DVec4], end: f64| -> Result<(), GpuError> {
-        let first = packed.controls.len();
+        let first = out.controls.len();
         for h in q {
-            packed.controls.push([
+            out.controls.push([
                 conv(h.x, "control point coordinate")?,
                 conv(h.y, "control point coordinate")?,
                 conv(h.z, "control point coordinate")?,
                 conv(h.w, "weight")?,
             ]);
         }
-        let controls = &packed.controls[first..];
+        let controls = &out.controls[first..];
         // As walk_piece decides, in the kernel's precision.
         let kernel = WalkKernel::of(degree, controls);
         let (uniform, _) = crate::adaptive::uniform_segments(controls, tolerance);
-        packed
-            .pieces
+        out.pieces
             .push((kernel, piece_room(uniform, degree).min(most)));
-        packed.knots.push(conv(end, "parameter")?);
+        out.knots.push(conv(end, "parameter")?);
         Ok(())
     };
     let mut corners = [[0.0f64; 4]; MAX_BEZIER_DEGREE + 1];
-    for (q, w) in pw.pieces.iter().zip(pw.breaks.windows(2)) {
+    for (q, w) in pieces.iter().zip(breaks.windows(2)) {
+        let q = q.as_ref();
         for (c, h) in corners.iter_mut().zip(q) {
             *c = h.to_array();
         }
@@ -328,7 +417,10 @@ fn pack_curve<R: Real>(
             push_piece(&bezier::restrict(q, s0, s1), end)?;
         }
     }
-    if let Some(k) = packed.knots.windows(2).position(|w| w[0] >= w[1]) {
+    if let Some(k) = out.knots[first_knot..]
+        .windows(2)
+        .position(|w| w[0] >= w[1])
+    {
         return Err(GpuError::Pack(PackError::CollapsedKnots {
             curve: i,
             kind: curve.kind(),
@@ -336,61 +428,102 @@ fn pack_curve<R: Real>(
             index: k,
         }));
     }
-    Ok(packed)
+    out.tolerances.push(tolerance);
+    out.curves.push(PackedCurve {
+        degree,
+        controls_end: out.controls.len(),
+        knots_end: out.knots.len(),
+        pieces_end: out.pieces.len(),
+    });
+    Ok(())
+}
+
+/// The curves from index `first` packed into one chunk; or the chunk's first error, and
+/// whether it is a degree beyond the kernels' (the first of those when the chunk has one,
+/// since that error comes before any other).
+fn pack_chunk<R: Real>(
+    first: usize,
+    curves: &[Curve],
+    tol_of: impl Fn(usize) -> f64,
+    most: u32,
+) -> Result<PackedChunk<R>, (bool, GpuError)> {
+    let mut out = PackedChunk::new();
+    let mut first_error = None;
+    for (k, curve) in curves.iter().enumerate() {
+        let i = first + k;
+        if first_error.is_some() {
+            // Only a degree error can still take precedence; the data is dropped.
+            out = PackedChunk::new();
+        }
+        match pack_curve(i, curve, tol_of(i), most, &mut out) {
+            Ok(()) => {}
+            Err(e @ GpuError::Pack(PackError::DegreeTooHigh { .. })) => return Err((true, e)),
+            Err(e) => {
+                first_error.get_or_insert(e);
+            }
+        }
+    }
+    match first_error {
+        Some(e) => Err((false, e)),
+        None => Ok(out),
+    }
 }
 
 /// Converts every curve to Bézier pieces, subtracts the rounding margin from its tolerance,
 /// and splits pieces (exactly, by de Casteljau) whose uniform count exceeds
-/// [`max_uniform_segments`] (per curve, in parallel: [`pack_curve`]); gives every piece its
-/// room for stored parameters ([`piece_room`]), consecutive in work-item order, as long as
-/// `room.budget` lasts (the pieces beyond it get none and are walked twice).
+/// [`max_uniform_segments`] (in parallel, [`PACK_CHUNK`] curves per job: [`pack_curve`]);
+/// gives every piece its room for stored parameters ([`piece_room`]), consecutive in
+/// work-item order, as long as `room.budget` lasts (the pieces beyond it get none and are
+/// walked twice). Of several bad curves the first in curve order is named, a degree beyond
+/// the kernels' before any other error. `reuse`, an earlier batch, lends its vectors.
 fn pack_adaptive<R: Real>(
     curves: &[Curve],
     tolerance: &Tolerance,
     room: Room,
+    reuse: Option<AdaptiveBatch<R>>,
 ) -> Result<AdaptiveBatch<R>, GpuError> {
     use rayon::prelude::*;
     let tol_of = |i: usize| match tolerance {
         Tolerance::Uniform(t) => *t,
         Tolerance::PerCurve(v) => v.get(i).copied().unwrap_or(f64::NAN),
     };
-    let mut packed: Vec<Result<PackedCurve<R>, GpuError>> = curves
-        .par_iter()
+    let mut chunks: Vec<Result<PackedChunk<R>, (bool, GpuError)>> = curves
+        .par_chunks(PACK_CHUNK)
         .enumerate()
-        .map(|(i, c)| pack_curve(i, c, tol_of(i), room.most))
+        .map(|(c, list)| pack_chunk(c * PACK_CHUNK, list, tol_of, room.most))
         .collect();
-    // The first error in curve order, a degree beyond the kernels' before any other.
-    let degree_error = packed
-        .iter()
-        .position(|r| matches!(r, Err(GpuError::Pack(PackError::DegreeTooHigh { .. }))));
-    if let Some(at) = degree_error.or_else(|| packed.iter().position(Result::is_err)) {
-        return Err(packed
+    let degree_error = chunks.iter().position(|r| matches!(r, Err((true, _))));
+    if let Some(at) = degree_error.or_else(|| chunks.iter().position(Result::is_err)) {
+        return Err(chunks
             .swap_remove(at)
-            .err()
-            .expect("an error at this index"));
+            .expect_err("an error at this index")
+            .1);
     }
-    let packed: Vec<PackedCurve<R>> = packed
+    let chunks: Vec<PackedChunk<R>> = chunks
         .into_iter()
         .map(|r| r.unwrap_or_else(|_| unreachable!("errors are returned above")))
         .collect();
 
-    let mut b = AdaptiveBatch {
-        records: vec![CurveRecord::default(); curves.len()],
-        controls: Vec::with_capacity(packed.iter().map(|p| p.controls.len()).sum()),
-        knots: Vec::with_capacity(packed.iter().map(|p| p.knots.len()).sum()),
-        tolerances: packed.iter().map(|p| p.tolerance).collect(),
-        pieces: Vec::new(),
-        segment_ends: 0,
-        groups: Vec::new(),
-        slots: 0,
-        dims: curves.iter().map(|c| c.dim() as u8).collect(),
-    };
-    // Slots in input order; records (and their data) in degree order.
+    let mut b = reuse.unwrap_or_else(AdaptiveBatch::empty);
+    b.clear();
+    b.records.reserve(curves.len());
+    b.controls
+        .reserve(chunks.iter().map(|c| c.controls.len()).sum());
+    b.knots.reserve(chunks.iter().map(|c| c.knots.len()).sum());
+    b.tolerances.reserve(curves.len());
+    b.dims.extend(curves.iter().map(|c| c.dim() as u8));
+    for c in &chunks {
+        b.tolerances.extend_from_slice(&c.tolerances);
+    }
+    // Slots in input order; records (and their data) in degree order: (degree, chunk,
+    // curve in the chunk, its first slot) per curve, sorted stably by degree.
     let mut slot = 0u64;
-    let mut first_slot = vec![0u32; curves.len()];
-    for (i, p) in packed.iter().enumerate() {
-        first_slot[i] = slot as u32;
-        slot += p.pieces.len() as u64;
+    let mut order = Vec::with_capacity(curves.len());
+    for (c, chunk) in chunks.iter().enumerate() {
+        for (local, p) in chunk.curves.iter().enumerate() {
+            order.push((p.degree, c, local, slot));
+            slot += chunk.ranges(local)[2].len() as u64;
+        }
     }
     if slot > u32::MAX as u64 {
         return Err(GpuError::Adaptive(AdaptiveError::TooManyVertices {
@@ -398,26 +531,27 @@ fn pack_adaptive<R: Real>(
         }));
     }
     b.slots = slot;
-    let mut order: Vec<usize> = (0..curves.len()).collect();
-    order.sort_by_key(|&i| packed[i].degree);
+    order.sort_by_key(|&(degree, ..)| degree);
     // Work items keyed by (degree, kernel), each group one dispatch.
     let mut items: Vec<((u32, WalkKernel), [u32; 4])> = Vec::with_capacity(slot as usize);
-    for (rec_index, &i) in order.iter().enumerate() {
-        let p = &packed[i];
-        b.records[rec_index] = CurveRecord {
+    b.pieces.reserve(slot as usize);
+    for (rec_index, &(degree, c, local, first_slot)) in order.iter().enumerate() {
+        let chunk = &chunks[c];
+        let [controls, knots, pieces] = chunk.ranges(local);
+        b.records.push(CurveRecord {
             first_control: b.controls.len() as u32,
             first_knot: b.knots.len() as u32,
-            span_count: p.pieces.len() as u32,
+            span_count: pieces.len() as u32,
             samples: 2,
             first_vertex: 0,
-            sample_offset: first_slot[i],
+            sample_offset: first_slot as u32,
             flags: 0,
-            curve: i as u32,
-        };
-        b.controls.extend_from_slice(&p.controls);
-        b.knots.extend_from_slice(&p.knots);
-        for (k, &(kernel, piece_room)) in p.pieces.iter().enumerate() {
-            let key = (p.degree as u32, kernel);
+            curve: (c * PACK_CHUNK + local) as u32,
+        });
+        b.controls.extend_from_slice(&chunk.controls[controls]);
+        b.knots.extend_from_slice(&chunk.knots[knots]);
+        for (k, &(kernel, piece_room)) in chunk.pieces[pieces].iter().enumerate() {
+            let key = (degree as u32, kernel);
             items.push((key, [rec_index as u32, k as u32, 0, piece_room]));
         }
     }
@@ -460,7 +594,7 @@ fn emit_cpu_with_room<R: Real>(
     tolerance: &Tolerance,
     room: Room,
 ) -> GpuResult<Vec<[R; 4]>> {
-    let batch = pack_adaptive::<R>(curves, tolerance, room)?;
+    let batch = pack_adaptive::<R>(curves, tolerance, room, None)?;
     let mut degree = vec![0u32; batch.records.len()];
     // Each (record, piece)'s room.
     let mut rooms = vec![Vec::new(); batch.records.len()];
@@ -1084,7 +1218,8 @@ impl Kept {
 /// only mapped pages): the uploaded inputs (records, control points, knots, tolerances,
 /// work items), the per-piece counts and first vertices, the scan's block sums, the stored
 /// parameters, the clamp flags, the vertices, the indirect draws, the readback buffer, and
-/// the command buffer, fence and timestamp queries. Each buffer grows (to a quarter more
+/// the command buffer, fence and timestamp queries, and on the host the last packed batch.
+/// Each buffer grows (to a quarter more
 /// than the batch needs) only when a batch needs more than it holds, and is freed with the
 /// Tessellator or by [`Tessellator::release_adaptive_buffers`].
 #[derive(Debug, Default)]
@@ -1106,6 +1241,10 @@ pub(crate) struct AdaptiveResources {
     submitter: Option<Submitter>,
     /// What the last call left in `positions` and `draws`.
     last: Option<AdaptiveDeviceOutput>,
+    /// The last call's packed batch (an `AdaptiveBatch` of its precision), whose vectors
+    /// the next call of that precision refills: fresh ones would page-fault on every call
+    /// (about 5 ms of a 100,000-curve call here).
+    spare_batch: Option<Box<dyn std::any::Any + Send + Sync>>,
 }
 
 /// Where the last adaptive tessellation left its output on the device, for a renderer
@@ -1315,11 +1454,23 @@ fn run<R: Real>(
         budget: (info.max_storage_buffer_range / real).min(u32::MAX as u64),
         most,
     };
-    let batch = pack_adaptive::<R>(curves, &options.tolerance, room)?;
     let mut res = tess.take_adaptive_resources();
+    let spare = res
+        .spare_batch
+        .take()
+        .and_then(|b| b.downcast::<AdaptiveBatch<R>>().ok());
+    let batch = match pack_adaptive::<R>(curves, &options.tolerance, room, spare.map(|b| *b)) {
+        Ok(batch) => batch,
+        Err(e) => {
+            // Refused before anything changed on the device: the last output stays.
+            tess.keep_adaptive_resources(res);
+            return Err(e);
+        }
+    };
     // The buffers are about to change: the last output is gone unless this call succeeds.
     res.last = None;
     let result = run_with(tess, &ctx, &mut res, &batch, kernels, scan, readback);
+    res.spare_batch = Some(Box::new(batch));
     tess.keep_adaptive_resources(res);
     let result = result?;
     tess.check_validation()?;
@@ -1698,6 +1849,132 @@ fn run_with<R: Real>(
 mod tests {
     use super::*;
 
+    /// Curves of every degree from 1 to 6 (every third a clamped B-spline of 2 to 4 spans,
+    /// every fifth rational), `n` of them, within [0, 11] × [0, 0.4].
+    fn varied_curves(n: usize) -> Vec<Curve> {
+        (0..n)
+            .map(|i| {
+                let degree = 1 + i % 6;
+                let x = (i % 10) as f64;
+                let point = |k: usize| vec![x + k as f64 * 0.1, ((i + k) % 3) as f64 * 0.2];
+                if i % 3 == 0 {
+                    let spans = 2 + i % 3;
+                    let points: Vec<Vec<f64>> = (0..degree + spans).map(point).collect();
+                    let mut knots = vec![0.0; degree];
+                    knots.extend((0..=spans).map(|k| k as f64));
+                    knots.extend(vec![spans as f64; degree]);
+                    Curve::bspline(degree, knots, points).unwrap()
+                } else if i % 5 == 0 {
+                    let points: Vec<Vec<f64>> = (0..=degree).map(point).collect();
+                    let weights = (0..=degree).map(|k| 1.0 + (k % 2) as f64).collect();
+                    Curve::rational_bezier(points, weights).unwrap()
+                } else {
+                    Curve::bezier((0..=degree).map(point).collect()).unwrap()
+                }
+            })
+            .collect()
+    }
+
+    /// Packing in chunks, in parallel, gives every curve what packing it alone gives: the
+    /// same control points, breaks, tolerance, kernels and rooms; records in degree order
+    /// (curve order within a degree), slots in curve order.
+    #[test]
+    fn chunked_packing_matches_one_curve_at_a_time() {
+        let curves = varied_curves(2 * PACK_CHUNK + 300);
+        let tol = |i: usize| 1e-3 * (1 + i % 7) as f64;
+        let tolerance = Tolerance::PerCurve((0..curves.len()).map(tol).collect());
+        let batch = pack_adaptive::<f32>(&curves, &tolerance, Room::UNLIMITED, None).unwrap();
+        assert_eq!(batch.records.len(), curves.len());
+        let alone: Vec<AdaptiveBatch<f32>> = (0..curves.len())
+            .map(|i| {
+                let tolerance = Tolerance::Uniform(tol(i));
+                pack_adaptive::<f32>(&curves[i..=i], &tolerance, Room::UNLIMITED, None).unwrap()
+            })
+            .collect();
+        let mut slot = vec![0u32; curves.len()];
+        for i in 1..curves.len() {
+            slot[i] = slot[i - 1] + alone[i - 1].records[0].span_count;
+        }
+        let degree = |i: usize| curves[i].to_bezier_pieces().pieces[0].len() - 1;
+        for (r, rec) in batch.records.iter().enumerate() {
+            let i = rec.curve as usize;
+            if r > 0 {
+                let prev = batch.records[r - 1].curve as usize;
+                assert!(
+                    (degree(prev), prev) < (degree(i), i),
+                    "record {r}: curve {i} after {prev}"
+                );
+            }
+            let alone = &alone[i];
+            let one = alone.records[0];
+            let n = one.span_count as usize;
+            assert_eq!(rec.span_count, one.span_count, "curve {i}");
+            assert_eq!(rec.sample_offset, slot[i], "curve {i}");
+            let controls = |b: &AdaptiveBatch<f32>, rec: &CurveRecord| {
+                let first = rec.first_control as usize;
+                b.controls[first..first + n * (degree(i) + 1)].to_vec()
+            };
+            assert_eq!(controls(&batch, rec), controls(alone, &one), "curve {i}");
+            let knots = |b: &AdaptiveBatch<f32>, rec: &CurveRecord| {
+                let first = rec.first_knot as usize;
+                b.knots[first..=first + n].to_vec()
+            };
+            assert_eq!(knots(&batch, rec), knots(alone, &one), "curve {i}");
+            assert_eq!(batch.tolerances[i], alone.tolerances[0], "curve {i}");
+            let pieces = |b: &AdaptiveBatch<f32>, r: u32| -> Vec<(u32, u32, u32)> {
+                let mut v: Vec<(u32, u32, u32)> = b
+                    .groups
+                    .iter()
+                    .flat_map(|g| {
+                        let items = &b.pieces[g.2 as usize..(g.2 + g.3) as usize];
+                        items
+                            .iter()
+                            .filter(|it| it[0] == r)
+                            .map(|it| (it[1], g.1 as u32, it[3]))
+                    })
+                    .collect();
+                v.sort();
+                v
+            };
+            assert_eq!(pieces(&batch, r as u32), pieces(alone, 0), "curve {i}");
+        }
+    }
+
+    /// Of several bad curves in several chunks, the first in curve order is named, and a
+    /// degree beyond the kernels' before any other error, wherever it lies.
+    #[test]
+    fn packing_names_the_first_bad_curve_across_chunks() {
+        let n = 3 * PACK_CHUNK;
+        let first_error = |too_fine: &[usize], too_high: &[usize]| {
+            let mut curves = varied_curves(n);
+            for &i in too_high {
+                curves[i] = Curve::bezier(
+                    (0..=MAX_BEZIER_DEGREE + 1)
+                        .map(|k| vec![k as f64, 0.0])
+                        .collect(),
+                )
+                .unwrap();
+            }
+            // Below what f32 can certify at these coordinates.
+            let tol = (0..n)
+                .map(|i| if too_fine.contains(&i) { 1e-9 } else { 1e-3 })
+                .collect();
+            match pack_adaptive::<f32>(&curves, &Tolerance::PerCurve(tol), Room::UNLIMITED, None) {
+                Err(GpuError::Pack(PackError::DegreeTooHigh { curve, .. })) => ("degree", curve),
+                Err(GpuError::Adaptive(AdaptiveError::BelowPrecision { curve, .. })) => {
+                    ("precision", curve)
+                }
+                Err(e) => panic!("{e}"),
+                Ok(_) => panic!("packed"),
+            }
+        };
+        assert_eq!(first_error(&[2500, 1200], &[]), ("precision", 1200));
+        assert_eq!(first_error(&[5], &[2100]), ("degree", 2100));
+        assert_eq!(first_error(&[100], &[2500, 2100]), ("degree", 2100));
+        assert_eq!(first_error(&[3], &[700]), ("degree", 700));
+        assert_eq!(first_error(&[3, 1500], &[700, 1400]), ("degree", 700));
+    }
+
     /// Every kernel gives the same vertices (the counterpart test checks them), so only this
     /// test notices a piece sent to a slower kernel than its own.
     #[test]
@@ -1719,8 +1996,8 @@ mod tests {
             Curve::bezier(vec![p(0.0, 0.0), p(1.0, 2.0), p(2.0, -1.0), p(3.0, 0.0)]).unwrap(),
             Curve::bezier((0..6).map(|k| p(k as f64, (k % 2) as f64)).collect()).unwrap(),
         ];
-        let batch =
-            pack_adaptive::<f32>(&curves, &Tolerance::Uniform(1e-3), Room::UNLIMITED).unwrap();
+        let batch = pack_adaptive::<f32>(&curves, &Tolerance::Uniform(1e-3), Room::UNLIMITED, None)
+            .unwrap();
         let groups: Vec<(u32, WalkKernel)> = batch.groups.iter().map(|g| (g.0, g.1)).collect();
         assert_eq!(
             groups,

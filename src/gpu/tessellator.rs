@@ -293,8 +293,9 @@ impl Tessellator {
     }
 
     /// Frees the buffers that adaptive tessellation keeps from one call to the next (inputs,
-    /// counts, scan levels, stored parameters, vertices, draws, readback; see
-    /// [`super::adaptive::tessellate`]); the next call allocates them again.
+    /// counts, scan levels, stored parameters, vertices, draws, readback, and the host's
+    /// last packed batch; see [`super::adaptive::tessellate`]); the next call allocates
+    /// them again.
     pub fn release_adaptive_buffers(&mut self) {
         if let Some(r) = self.adaptive.take() {
             // SAFETY: every adaptive call waits for its submissions before returning.
