@@ -44,9 +44,15 @@ pub const MAX_SHRINKS: u32 = 8;
 /// What went wrong with an adaptive request.
 #[derive(Clone, Debug, Error, PartialEq)]
 pub enum AdaptiveError {
-    /// The tolerance is not a positive finite number.
+    /// The tolerance (one for every curve) is not a positive finite number.
     #[error("tolerance = {0} must be a positive number")]
     BadTolerance(f64),
+    /// A curve's own tolerance is not a positive finite number.
+    #[error("curves[{curve}]: tolerance = {tol} must be a positive number")]
+    BadCurveTolerance { curve: usize, tol: f64 },
+    /// Per-curve tolerances that are not one per curve.
+    #[error("{tolerances} tolerances for {curves} curves: give one per curve")]
+    ToleranceCount { tolerances: usize, curves: usize },
     /// The tolerance is below what the precision can certify for this curve.
     #[error(
         "curves[{curve}]: tolerance {tol:e} is below the {precision} rounding margin {margin:e} at these coordinates (use --precision f64 or a larger tolerance)"
@@ -509,8 +515,8 @@ pub fn tessellate_curve(
     index: usize,
     tol: f64,
 ) -> Result<AdaptiveCurve, AdaptiveError> {
-    if !(tol > 0.0 && tol.is_finite()) {
-        return Err(AdaptiveError::BadTolerance(tol));
+    if !is_valid_tolerance(tol) {
+        return Err(AdaptiveError::BadCurveTolerance { curve: index, tol });
     }
     let pieces = curve.to_bezier_pieces();
     let m = margin::<f64>(&pieces.pieces);
@@ -552,13 +558,47 @@ pub fn tessellate_curve(
     Ok(out)
 }
 
-/// The f64 reference for a batch.
+/// The f64 reference for a batch, every curve to `tol`.
 pub fn tessellate(curves: &[Curve], tol: f64) -> Result<Vec<AdaptiveCurve>, AdaptiveError> {
+    if !is_valid_tolerance(tol) {
+        return Err(AdaptiveError::BadTolerance(tol));
+    }
     curves
         .iter()
         .enumerate()
         .map(|(i, c)| tessellate_curve(c, i, tol))
         .collect()
+}
+
+/// The f64 reference for a batch, curve i to `tolerances[i]`.
+pub fn tessellate_per_curve(
+    curves: &[Curve],
+    tolerances: &[f64],
+) -> Result<Vec<AdaptiveCurve>, AdaptiveError> {
+    check_tolerance_count(curves, tolerances)?;
+    curves
+        .iter()
+        .zip(tolerances)
+        .enumerate()
+        .map(|(i, (c, &tol))| tessellate_curve(c, i, tol))
+        .collect()
+}
+
+/// Whether `tol` can be a tolerance: positive and finite.
+pub fn is_valid_tolerance(tol: f64) -> bool {
+    tol > 0.0 && tol.is_finite()
+}
+
+/// Per-curve tolerances must be one per curve.
+pub fn check_tolerance_count(curves: &[Curve], tolerances: &[f64]) -> Result<(), AdaptiveError> {
+    if tolerances.len() == curves.len() {
+        Ok(())
+    } else {
+        Err(AdaptiveError::ToleranceCount {
+            tolerances: tolerances.len(),
+            curves: curves.len(),
+        })
+    }
 }
 
 /// Distance from `p` to the segment `[a, b]`.

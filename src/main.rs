@@ -451,19 +451,12 @@ fn adaptive_on_cpu(
     tolerance: &Tolerance,
     parallel: bool,
 ) -> Result<tessellate::Tessellation, Failure> {
-    let tolerances: Vec<f64> = match tolerance {
-        Tolerance::Uniform(t) => vec![*t; curves.len()],
-        Tolerance::PerCurve(v) => v.clone(),
-    };
-    let per_curve = if parallel {
-        curvetess::parallel::tessellate_adaptive_per_curve(curves, &tolerances)
-    } else {
-        curves
-            .iter()
-            .zip(&tolerances)
-            .enumerate()
-            .map(|(i, (c, &tol))| curvetess::adaptive::tessellate_curve(c, i, tol))
-            .collect()
+    use curvetess::{adaptive, parallel as par};
+    let per_curve = match (tolerance, parallel) {
+        (Tolerance::Uniform(t), true) => par::tessellate_adaptive(curves, *t),
+        (Tolerance::Uniform(t), false) => adaptive::tessellate(curves, *t),
+        (Tolerance::PerCurve(v), true) => par::tessellate_adaptive_per_curve(curves, v),
+        (Tolerance::PerCurve(v), false) => adaptive::tessellate_per_curve(curves, v),
     }
     .map_err(|e| Failure::Input(e.to_string()))?;
     let mut out = tessellate::Tessellation::default();

@@ -630,6 +630,9 @@ pub fn tessellate_adaptive(
     curves: &[Curve],
     tol: f64,
 ) -> Result<Vec<AdaptiveCurve>, AdaptiveError> {
+    if !crate::adaptive::is_valid_tolerance(tol) {
+        return Err(AdaptiveError::BadTolerance(tol));
+    }
     tessellate_adaptive_per_curve(curves, &vec![tol; curves.len()])
 }
 
@@ -638,6 +641,7 @@ pub fn tessellate_adaptive_per_curve(
     curves: &[Curve],
     tolerances: &[f64],
 ) -> Result<Vec<AdaptiveCurve>, AdaptiveError> {
+    crate::adaptive::check_tolerance_count(curves, tolerances)?;
     curves
         .par_iter()
         .zip(tolerances)

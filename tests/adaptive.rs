@@ -366,17 +366,81 @@ fn cubic_vertex_counts_are_close_to_kurbo() {
 
 #[test]
 fn tolerance_errors_are_typed() {
+    use adaptive::AdaptiveError as E;
     let c = Curve::bezier(vec![p2(0.0, 0.0), p2(1.0, 1.0), p2(2.0, 0.0)]).unwrap();
     assert_eq!(
-        adaptive::tessellate_curve(&c, 0, 0.0)
+        adaptive::tessellate_curve(&c, 4, 0.0)
             .unwrap_err()
             .to_string(),
-        "tolerance = 0 must be a positive number"
+        "curves[4]: tolerance = 0 must be a positive number"
     );
     assert!(matches!(
         adaptive::tessellate_curve(&c, 0, f64::NAN),
-        Err(adaptive::AdaptiveError::BadTolerance(_))
+        Err(E::BadCurveTolerance { curve: 0, .. })
     ));
+    let three = vec![c.clone(), c.clone(), c.clone()];
+    assert_eq!(
+        adaptive::tessellate(&three, -1.0).unwrap_err().to_string(),
+        "tolerance = -1 must be a positive number"
+    );
+    assert_eq!(
+        curvetess::parallel::tessellate_adaptive(&three, f64::INFINITY).unwrap_err(),
+        E::BadTolerance(f64::INFINITY)
+    );
+    // Per-curve tolerances: one per curve, each named where it is bad, on every backend.
+    let count = E::ToleranceCount {
+        tolerances: 2,
+        curves: 3,
+    };
+    assert_eq!(
+        count.to_string(),
+        "2 tolerances for 3 curves: give one per curve"
+    );
+    let bad_second = E::BadCurveTolerance { curve: 1, tol: 0.0 };
+    for (tolerances, expected) in [
+        (vec![1e-3, 1e-3], &count),
+        (vec![1e-3, 0.0, 1e-3], &bad_second),
+    ] {
+        assert_eq!(
+            adaptive::tessellate_per_curve(&three, &tolerances)
+                .as_ref()
+                .unwrap_err(),
+            expected
+        );
+        assert_eq!(
+            curvetess::parallel::tessellate_adaptive_per_curve(&three, &tolerances)
+                .as_ref()
+                .unwrap_err(),
+            expected
+        );
+    }
+    let mut tess = Tessellator::new(Arc::new(
+        GpuContext::new(&ContextOptions::default()).expect("a Vulkan device (lavapipe)"),
+    ))
+    .unwrap();
+    for (tolerance, expected) in [
+        (gpu_adaptive::Tolerance::Uniform(0.0), E::BadTolerance(0.0)),
+        (
+            gpu_adaptive::Tolerance::PerCurve(vec![1e-3; 4]),
+            E::ToleranceCount {
+                tolerances: 4,
+                curves: 3,
+            },
+        ),
+        (
+            gpu_adaptive::Tolerance::PerCurve(vec![1e-3, 0.0, 1e-3]),
+            bad_second.clone(),
+        ),
+    ] {
+        let options = gpu_adaptive::AdaptiveOptions {
+            precision: Precision::F32,
+            tolerance,
+        };
+        match gpu_adaptive::tessellate(&mut tess, &three, &options) {
+            Err(curvetess::gpu::GpuError::Adaptive(e)) => assert_eq!(e, expected),
+            other => panic!("{:?}", other.err()),
+        }
+    }
     let far = Curve::bezier(vec![p2(1e6, 0.0), p2(1e6 + 1.0, 1.0), p2(1e6 + 2.0, 0.0)]).unwrap();
     let e = adaptive::tessellate_curve(&far, 3, 1e-12).unwrap_err();
     assert!(

@@ -341,8 +341,11 @@ fn pack_pieces<R: Real>(
             max: MAX_BEZIER_DEGREE,
         }));
     }
-    if !(tol > 0.0 && tol.is_finite()) {
-        return Err(GpuError::Adaptive(AdaptiveError::BadTolerance(tol)));
+    if !crate::adaptive::is_valid_tolerance(tol) {
+        return Err(GpuError::Adaptive(AdaptiveError::BadCurveTolerance {
+            curve: i,
+            tol,
+        }));
     }
     let margin = crate::adaptive::margin::<R>(pieces);
     if margin >= 0.5 * tol {
@@ -483,9 +486,16 @@ fn pack_adaptive<R: Real>(
     reuse: Option<AdaptiveBatch<R>>,
 ) -> Result<AdaptiveBatch<R>, GpuError> {
     use rayon::prelude::*;
+    match tolerance {
+        Tolerance::Uniform(t) if !crate::adaptive::is_valid_tolerance(*t) => {
+            return Err(GpuError::Adaptive(AdaptiveError::BadTolerance(*t)));
+        }
+        Tolerance::PerCurve(v) => crate::adaptive::check_tolerance_count(curves, v)?,
+        Tolerance::Uniform(_) => {}
+    }
     let tol_of = |i: usize| match tolerance {
         Tolerance::Uniform(t) => *t,
-        Tolerance::PerCurve(v) => v.get(i).copied().unwrap_or(f64::NAN),
+        Tolerance::PerCurve(v) => v[i],
     };
     let mut chunks: Vec<Result<PackedChunk<R>, (bool, GpuError)>> = curves
         .par_chunks(PACK_CHUNK)
