@@ -6,10 +6,7 @@
 // every mapping and loop structure below performs in the same order).
 #extension GL_GOOGLE_include_directive : require
 #include "bindings.glsl"
-
-// Largest degree + 1 a dispatch may use. Loops run to the specialisation constant DEGREE,
-// so after specialisation every index is a constant (dynamically indexed arrays are slow).
-const uint MAX_POINTS = 32u;
+#include "named_points.glsl"
 
 // Control points of the piece from `first`: the first min(DEGREE, 3) + 1 of them in named
 // variables (the rest zero), for the degree ≤ 3 path below.
@@ -59,28 +56,8 @@ void de_casteljau(uint first, REAL s, out VEC4 p, out VEC4 dp, out VEC4 ddp) {
         de_casteljau_low(c0, c1, c2, c3, s, p, dp, ddp);
         return;
     }
-    VEC4 b[MAX_POINTS];
-    for (uint k = 0u; k <= DEGREE; k++) {
-        b[k] = CONTROL(first + k);
-    }
-    // Reduce to the last three levels; they give the point and both derivatives.
-    for (uint level = DEGREE; level > 2u; level--) {
-        for (uint k = 0u; k < level; k++) {
-            b[k] = mix(b[k], b[k + 1u], s);
-        }
-    }
-    REAL n = REAL(DEGREE);
-    if (DEGREE == 1u) {
-        p = mix(b[0], b[1], s);
-        dp = (b[1] - b[0]) * n;
-        ddp = VEC4(0.0);
-    } else {
-        VEC4 ab = mix(b[0], b[1], s);
-        VEC4 bc = mix(b[1], b[2], s);
-        p = mix(ab, bc, s);
-        dp = (bc - ab) * n;
-        ddp = (b[2] - b[1] * 2.0 + b[0]) * (n * (n - 1.0));
-    }
+    load_named(first);
+    de_casteljau_named(s, p, dp, ddp);
 }
 
 // Sample i of record r; `piece` is a search hint (the piece of the previous sample).
@@ -104,9 +81,9 @@ uint eval_sample(CurveRecord rec, uint i, uint piece) {
 // samples of the dispatch, as three loops: over the records the run touches, over the
 // pieces of a record that get samples, and over the samples of one piece. The record, its
 // domain and the piece's breaks and control points are loaded where their loop begins and
-// held in locals (degrees ≤ 3 in named variables), so the sample loop holds no branch and
-// reads no buffer. That matters on lavapipe, which runs both sides of every branch under
-// an execution mask, loads and stores included. `derivatives` is a constant at each call
+// held in named variables, so the sample loop holds no branch and reads no buffer. That
+// matters on lavapipe, which runs both sides of every branch under an execution mask,
+// loads and stores included. `derivatives` is a constant at each call
 // (main), so with none requested the sample loop has no derivative code at all. Loop
 // iterations per invocation: the samples, plus one per record and per piece visited.
 void run_bezier(bool derivatives) {
@@ -137,13 +114,10 @@ void run_bezier(bool derivatives) {
             bool last_piece = piece + 1u == rec.span_count;
             uint base = rec.first_control + piece * (DEGREE + 1u);
             VEC4 c0, c1, c2, c3;
-            VEC4 pts[MAX_POINTS];
             if (DEGREE <= 3u) {
                 load_low(base, c0, c1, c2, c3);
             } else {
-                for (uint k = 0u; k <= DEGREE; k++) {
-                    pts[k] = CONTROL(base + k);
-                }
+                load_named(base);
             }
             // A polynomial piece on [0, 1] (every single-piece Bézier curve): u = (t - 0) / 1
             // is t, and every de Casteljau level of weights 1 is exactly 1 (fl(fl(1 - u) + u)
@@ -173,21 +147,7 @@ void run_bezier(bool derivatives) {
                 if (DEGREE <= 3u) {
                     de_casteljau_low(c0, c1, c2, c3, u, p, dp, ddp);
                 } else {
-                    VEC4 bb[MAX_POINTS];
-                    for (uint k = 0u; k <= DEGREE; k++) {
-                        bb[k] = pts[k];
-                    }
-                    for (uint level = DEGREE; level > 2u; level--) {
-                        for (uint k = 0u; k < level; k++) {
-                            bb[k] = mix(bb[k], bb[k + 1u], u);
-                        }
-                    }
-                    REAL n = REAL(DEGREE);
-                    VEC4 ab = mix(bb[0], bb[1], u);
-                    VEC4 bc = mix(bb[1], bb[2], u);
-                    p = mix(ab, bc, u);
-                    dp = (bc - ab) * n;
-                    ddp = (bb[2] - bb[1] * 2.0 + bb[0]) * (n * (n - 1.0));
+                    de_casteljau_named(u, p, dp, ddp);
                 }
                 uint v = rec.first_vertex + i;
                 if (derivatives) {
