@@ -1,7 +1,4 @@
 #version 460
-// Loops run `for (len = DEGREE; len > 0; len--)`: the form `k + level <= DEGREE` was
-// miscompiled by lavapipe (LLVM 15) here and left the arrays unchanged.
-//
 // Adaptive tessellation of (rational) Bézier pieces to a guaranteed tolerance. Each piece
 // is walked with steps whose sub-curve passes a proven deviation test (trials predicted
 // from the bound's scaling with the step), never shorter than the uniform step Wang's
@@ -18,10 +15,11 @@
 // CPU counterpart: src/adaptive.rs (walk_piece, deviation_bound) and
 // src/gpu/adaptive.rs (emit_cpu).
 #extension GL_GOOGLE_include_directive : require
-// Any degree and weights; the host sends polynomial cubic pieces to adaptive_cubic.comp
-// and every other piece of degree 1 to 3 to adaptive_unrolled.comp (this file's walk in
-// named variables) instead (lavapipe makes the private arrays here about 50× slower,
-// even on a path not taken).
+// Any degree and weights, the piece in named variables written out for up to 32 points
+// (adaptive.glsl, point_lists.glsl); the host sends polynomial cubic pieces to
+// adaptive_cubic.comp and every other piece of degree 1 to 3 to adaptive_unrolled.comp
+// (the same walk written out for those degrees, whose pipelines lavapipe creates several
+// times faster).
 #define ADAPTIVE_CUBIC 0
 #define ADAPTIVE_UNROLLED 0
 #include "adaptive.glsl"

@@ -476,6 +476,14 @@ fn gpu_matches_its_cpu_counterpart() {
         let w: Vec<f64> = (0..4).map(|_| r.range(0.1, 5.0)).collect();
         curves.push(Curve::rational_bezier(r.points(4, dim, 1.0), w).unwrap());
     }
+    // The general kernel's points written out for every degree: a few of its low ones,
+    // polynomial and rational (the hard set has degrees 9 and 15).
+    for k in 0..12 {
+        let (dim, points) = (2 + k % 2, [5, 6, 8][k % 3]);
+        curves.push(Curve::bezier(r.points(points, dim, 1.0)).unwrap());
+        let w: Vec<f64> = (0..points).map(|_| r.range(0.1, 5.0)).collect();
+        curves.push(Curve::rational_bezier(r.points(points, dim, 1.0), w).unwrap());
+    }
     for precision in [Precision::F32, Precision::F64] {
         for rel in [1e-2, 1e-3] {
             let fits = |c: &Curve| {

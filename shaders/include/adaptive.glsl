@@ -1,8 +1,8 @@
-// The adaptive kernels' shared body: shaders/adaptive.comp (any degree and weights,
-// private arrays), shaders/adaptive_unrolled.comp (degree 1 to 3, any weights, the same
-// operations in named variables) and shaders/adaptive_cubic.comp (polynomial cubics in
-// closed form) define ADAPTIVE_UNROLLED and ADAPTIVE_CUBIC and include it. See
-// adaptive.comp for the algorithm.
+// The adaptive kernels' shared body: shaders/adaptive.comp (any degree and weights, the
+// points in named variables for up to 32), shaders/adaptive_unrolled.comp (degree 1 to 3,
+// any weights, the same operations written out for those degrees) and
+// shaders/adaptive_cubic.comp (polynomial cubics in closed form) define ADAPTIVE_UNROLLED
+// and ADAPTIVE_CUBIC and include it. See adaptive.comp for the algorithm.
 #include "interface.glsl"
 
 layout(local_size_x = 64, local_size_y = 1, local_size_z = 1) in;
@@ -33,7 +33,6 @@ layout(set = 0, binding = 10, std430) buffer SegmentEnds { REAL segment_ends[]; 
 
 layout(push_constant) uniform Push { DispatchParams params; };
 
-const uint MAX_POINTS = 32u;
 const uint MAX_SEGMENTS_PER_PIECE = 1048576u;
 const uint MAX_SHRINKS = 8u;
 // adaptive::{MAX_GROW, SHRINK_RANGE, FINISH} (exact binary fractions, the same in f32/f64).
@@ -49,7 +48,7 @@ const REAL FINISH = REAL(1.5);
 #endif
 
 #if !ADAPTIVE_CUBIC
-// The length of v's xyz, for the kernels that restrict (arrays and unrolled).
+// The length of v's xyz, for the kernels that restrict (general and unrolled).
 REAL norm3(VEC4 v) {
     precise REAL sq = v.x * v.x + v.y * v.y + v.z * v.z;
     return sqrt(sq);
@@ -60,97 +59,117 @@ REAL norm3(VEC4 v) {
 // The counting and the emitting pass are separate pipelines and must take the same steps:
 // everything the walk decides on is `precise` (no fused multiply-adds the compiler might
 // use in one pipeline and not the other), which also makes it match the CPU counterpart.
-VEC4 q[MAX_POINTS];
-VEC4 sub[MAX_POINTS];
-VEC4 work[MAX_POINTS];
+// The piece (q), its restriction (sub) and a working copy (w) are named variables, the
+// loops over their indices written out statement by statement (point_lists.glsl), each
+// statement guarded by DEGREE, in the loops' order: the CPU counterpart's loops.
+#include "point_lists.glsl"
+VEC4 q0, q1, q2, q3, q4, q5, q6, q7, q8, q9, q10, q11, q12, q13, q14, q15,
+     q16, q17, q18, q19, q20, q21, q22, q23, q24, q25, q26, q27, q28, q29, q30, q31;
+VEC4 sub0, sub1, sub2, sub3, sub4, sub5, sub6, sub7, sub8, sub9, sub10, sub11, sub12,
+     sub13, sub14, sub15, sub16, sub17, sub18, sub19, sub20, sub21, sub22, sub23, sub24,
+     sub25, sub26, sub27, sub28, sub29, sub30, sub31;
+VEC4 w0, w1, w2, w3, w4, w5, w6, w7, w8, w9, w10, w11, w12, w13, w14, w15,
+     w16, w17, w18, w19, w20, w21, w22, w23, w24, w25, w26, w27, w28, w29, w30, w31;
+
+#define SUB_FROM_Q(k) if (DEGREE >= uint(k)) { sub##k = q##k; }
+#define W_FROM_SUB(k) if (DEGREE >= uint(k)) { w##k = sub##k; }
+#define W_FROM_Q(k) if (DEGREE >= uint(k)) { w##k = q##k; }
+#define LAST_OF_W(k) if (DEGREE == uint(k)) { last = w##k; }
+#define SUB_LAST(k) if (DEGREE == uint(k)) { sub##k = last; }
+// Level j of the left subdivision at s1: w[k] for k ≤ DEGREE − j, then sub[j] = w[0].
+#define LEFT_STEP(k, l) \
+    if (DEGREE >= uint(k) + level) { precise VEC4 m = mix(w##k, w##l, s1); w##k = m; }
+#define LEFT_LEVEL(j) \
+    if (DEGREE >= uint(j)) { const uint level = uint(j); EACH_PAIR(LEFT_STEP) sub##j = w0; }
+// The level of `steps` = DEGREE … 1 points of the right subdivision at u: w[k] for
+// k < steps, then sub[steps − 1] = w[steps − 1].
+#define RIGHT_STEP(k, l) \
+    if (uint(k) < steps) { precise VEC4 m = mix(w##k, w##l, u); w##k = m; }
+#define RIGHT_LEVEL(k, l) \
+    if (DEGREE >= uint(l)) { const uint steps = uint(l); EACH_PAIR(RIGHT_STEP) sub##k = w##k; }
 
 // sub = q restricted to [s0, s1] (two de Casteljau subdivisions), as adaptive::restrict.
 void restrict_piece(REAL s0, REAL s1) {
-    for (uint k = 0u; k <= DEGREE; k++) {
-        sub[k] = q[k];
-    }
+    EACH_POINT(SUB_FROM_Q)
     if (s1 < REAL(1.0)) {
-        for (uint k = 0u; k <= DEGREE; k++) {
-            work[k] = sub[k];
-        }
-        for (uint len = DEGREE; len > 0u; len--) {
-            for (uint k = 0u; k < len; k++) {
-                precise VEC4 m = mix(work[k], work[k + 1u], s1);
-                work[k] = m;
-            }
-            sub[DEGREE + 1u - len] = work[0];
-        }
+        EACH_POINT(W_FROM_SUB)
+        EACH_LEVEL(LEFT_LEVEL)
     }
     if (s0 > REAL(0.0)) {
         precise REAL u = s0 / s1;
-        for (uint k = 0u; k <= DEGREE; k++) {
-            work[k] = sub[k];
-        }
-        VEC4 last = work[DEGREE];
-        for (uint len = DEGREE; len > 0u; len--) {
-            for (uint k = 0u; k < len; k++) {
-                precise VEC4 m = mix(work[k], work[k + 1u], u);
-                work[k] = m;
-            }
-            sub[len - 1u] = work[len - 1u];
-        }
-        sub[DEGREE] = last;
+        EACH_POINT(W_FROM_SUB)
+        VEC4 last = w0;
+        EACH_POINT(LAST_OF_W)
+        EACH_PAIR_DOWN(RIGHT_LEVEL)
+        EACH_POINT(SUB_LAST)
     }
 }
+
+#define W_FROM_SUB_OR_Q(k) if (DEGREE >= uint(k)) { w##k = use_sub ? sub##k : q##k; }
+#define W_IS_POLYNOMIAL(k) \
+    if (DEGREE >= uint(k)) { polynomial = polynomial && w##k.w == REAL(1.0); }
+#define ADVANCES(k, l) \
+    if (DEGREE >= uint(l)) { \
+        VEC4 d = w##l - w##k; \
+        precise REAL dot_c = d.x * chord.x + d.y * chord.y + d.z * chord.z; \
+        advancing = advancing && dot_c >= REAL(0.0); \
+    }
+#define POLYNOMIAL_MAX(i0, i1, i2) \
+    if (DEGREE >= uint(i2)) { \
+        precise VEC4 d = w##i2 - w##i1 * REAL(2.0) + w##i0; \
+        precise REAL v; \
+        if (advancing) { \
+            precise REAL along = (d.x * chord.x + d.y * chord.y + d.z * chord.z) / (len * len); \
+            v = norm3(d - chord * along); \
+        } else { \
+            v = norm3(d); \
+        } \
+        m = max(m, v); \
+    }
+#define CENTRE(k) \
+    if (DEGREE >= uint(k)) { \
+        precise VEC4 centred = VEC4(w##k.xyz - c.xyz * w##k.w, w##k.w); \
+        w##k = centred; \
+    }
+#define RATIONAL_MAX(i0, i1, i2) \
+    if (DEGREE >= uint(i2)) { \
+        precise VEC4 d = w##i2 - w##i1 * REAL(2.0) + w##i0; \
+        mp = max(mp, norm3(d)); \
+        mw = max(mw, abs(d.w)); \
+    }
+#define RADIUS(k) \
+    if (DEGREE >= uint(k)) { \
+        r = max(r, norm3(VEC4(w##k.xyz / w##k.w, REAL(0.0)))); \
+        wmin = min(wmin, w##k.w); \
+    }
 
 // adaptive::deviation_bound of sub[0..=DEGREE] (sharp) or q (not sharp).
 REAL deviation_bound(bool use_sub, bool sharp) {
     if (DEGREE < 2u) {
         return REAL(0.0);
     }
-    for (uint k = 0u; k <= DEGREE; k++) {
-        work[k] = use_sub ? sub[k] : q[k];
-    }
+    EACH_POINT(W_FROM_SUB_OR_Q)
     precise REAL factor = REAL(DEGREE * (DEGREE - 1u)) / REAL(8.0);
     bool polynomial = true;
-    for (uint k = 0u; k <= DEGREE; k++) {
-        polynomial = polynomial && work[k].w == REAL(1.0);
-    }
+    EACH_POINT(W_IS_POLYNOMIAL)
     if (polynomial) {
-        VEC4 chord = work[DEGREE] - work[0];
+        VEC4 last = w0;
+        EACH_POINT(LAST_OF_W)
+        VEC4 chord = last - w0;
         chord.w = REAL(0.0);
         precise REAL len = norm3(chord);
         bool advancing = sharp && len > REAL(0.0);
-        for (uint k = 0u; k < DEGREE; k++) {
-            VEC4 d = work[k + 1u] - work[k];
-            precise REAL dot_c = d.x * chord.x + d.y * chord.y + d.z * chord.z;
-            advancing = advancing && dot_c >= REAL(0.0);
-        }
+        EACH_PAIR(ADVANCES)
         precise REAL m = REAL(0.0);
-        for (uint k = 0u; k < DEGREE - 1u; k++) {
-            precise VEC4 d = work[k + 2u] - work[k + 1u] * REAL(2.0) + work[k];
-            precise REAL v;
-            if (advancing) {
-                precise REAL along = (d.x * chord.x + d.y * chord.y + d.z * chord.z) / (len * len);
-                v = norm3(d - chord * along);
-            } else {
-                v = norm3(d);
-            }
-            m = max(m, v);
-        }
+        EACH_TRIPLE(POLYNOMIAL_MAX)
         precise REAL polynomial_bound = factor * m;
         return polynomial_bound;
     }
-    precise VEC4 c = VEC4(work[0].xyz / work[0].w, REAL(0.0));
-    for (uint k = 0u; k <= DEGREE; k++) {
-        precise VEC4 centred = VEC4(work[k].xyz - c.xyz * work[k].w, work[k].w);
-        work[k] = centred;
-    }
-    precise REAL mp = REAL(0.0), mw = REAL(0.0), r = REAL(0.0), wmin = work[0].w;
-    for (uint k = 0u; k < DEGREE - 1u; k++) {
-        precise VEC4 d = work[k + 2u] - work[k + 1u] * REAL(2.0) + work[k];
-        mp = max(mp, norm3(d));
-        mw = max(mw, abs(d.w));
-    }
-    for (uint k = 0u; k <= DEGREE; k++) {
-        r = max(r, norm3(VEC4(work[k].xyz / work[k].w, REAL(0.0))));
-        wmin = min(wmin, work[k].w);
-    }
+    precise VEC4 c = VEC4(w0.xyz / w0.w, REAL(0.0));
+    EACH_POINT(CENTRE)
+    precise REAL mp = REAL(0.0), mw = REAL(0.0), r = REAL(0.0), wmin = w0.w;
+    EACH_TRIPLE(RATIONAL_MAX)
+    EACH_POINT(RADIUS)
     precise REAL rational_bound = factor * (mp + r * mw) / wmin;
     return rational_bound;
 }
@@ -158,12 +177,12 @@ REAL deviation_bound(bool use_sub, bool sharp) {
 #endif
 
 #if ADAPTIVE_UNROLLED
-// The array kernel's restrict_piece, deviation_bound and point_at for DEGREE ≤ 3, unrolled
-// into named variables (lavapipe turns private arrays indexed by loop counters into
-// per-lane gathers and scatters, about 50× slower here). Every operation is the array
-// kernel's, in its order, so both match the CPU counterpart bit for bit. Below degree 3
-// the unused variables hold copies of the last point (load_piece reads nothing past the
-// piece) and no result depends on them.
+// The general kernel's restrict_piece, deviation_bound and point_at for DEGREE ≤ 3, written
+// out for those degrees only (lavapipe creates these pipelines in well under a second,
+// the general kernel's in a few). Every operation is the general kernel's, in its order,
+// so both match the CPU counterpart bit for bit. Below degree 3 the unused variables hold
+// copies of the last point (load_piece reads nothing past the piece) and no result
+// depends on them.
 VEC4 q0, q1, q2, q3;
 VEC4 sub0, sub1, sub2, sub3;
 
@@ -231,7 +250,7 @@ void restrict_piece(REAL s0, REAL s1) {
     }
 }
 
-// The second difference p2 - 2·p1 + p0, as the array kernel computes it.
+// The second difference p2 - 2·p1 + p0, as the general kernel computes it.
 VEC4 second_difference(VEC4 p0, VEC4 p1, VEC4 p2) {
     precise VEC4 d = p2 - p1 * REAL(2.0) + p0;
     return d;
@@ -243,7 +262,7 @@ REAL dot_chord(VEC4 a, VEC4 b, VEC4 chord) {
     return dot_c;
 }
 
-// The part of d normal to the chord (of squared length len2), as the array kernel does it.
+// The part of d normal to the chord (of squared length len2), as the general kernel does it.
 REAL normal_part(VEC4 d, VEC4 chord, REAL len) {
     precise REAL along = (d.x * chord.x + d.y * chord.y + d.z * chord.z) / (len * len);
     precise REAL v = norm3(d - chord * along);
@@ -444,21 +463,18 @@ VEC4 point_at(REAL s, REAL t) {
     b0 = lerp4(b0, b1, s);
     return polynomial ? VEC4(b0.xyz, t) : VEC4(b0.xyz / b0.w, t);
 #else
+    // In w (restrict_piece and deviation_bound fill it before each use).
     bool polynomial = true;
-    for (uint k = 0u; k <= DEGREE; k++) {
-        polynomial = polynomial && q[k].w == REAL(1.0);
-    }
-    precise VEC4 b[MAX_POINTS];
-    for (uint k = 0u; k <= DEGREE; k++) {
-        b[k] = q[k];
-    }
-    for (uint len = DEGREE; len > 0u; len--) {
-        for (uint k = 0u; k < len; k++) {
-            precise VEC4 m = mix(b[k], b[k + 1u], s);
-            b[k] = m;
-        }
-    }
-    return polynomial ? VEC4(b[0].xyz, t) : VEC4(b[0].xyz / b[0].w, t);
+#define Q_IS_POLYNOMIAL(k) \
+    if (DEGREE >= uint(k)) { polynomial = polynomial && q##k.w == REAL(1.0); }
+#define POINT_STEP(k, l) \
+    if (uint(k) < steps) { precise VEC4 m = mix(w##k, w##l, s); w##k = m; }
+#define POINT_LEVEL(k, l) \
+    if (DEGREE >= uint(l)) { const uint steps = uint(l); EACH_PAIR(POINT_STEP) }
+    EACH_POINT(Q_IS_POLYNOMIAL)
+    EACH_POINT(W_FROM_Q)
+    EACH_PAIR_DOWN(POINT_LEVEL)
+    return polynomial ? VEC4(w0.xyz, t) : VEC4(w0.xyz / w0.w, t);
 #endif
 }
 
@@ -473,9 +489,8 @@ void load_piece(CurveRecord rec, uint piece) {
     q3 = DEGREE == 3u ? controls[first + min(3u, DEGREE)] : q2;
 #else
     uint first = rec.first_control + piece * (DEGREE + 1u);
-    for (uint k = 0u; k <= DEGREE; k++) {
-        q[k] = controls[first + k];
-    }
+#define Q_LOAD(k) if (DEGREE >= uint(k)) { q##k = controls[first + uint(k)]; }
+    EACH_POINT(Q_LOAD)
 #endif
 }
 

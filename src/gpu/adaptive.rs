@@ -213,15 +213,16 @@ fn piece_room(uniform: u32, degree: usize) -> u32 {
     uniform.min(max_uniform_segments(degree) as u32 + 1)
 }
 
-/// Which adaptive kernel walks a piece (one dispatch group each, in this order); lavapipe
-/// runs the named variables of the last two about 50× faster than the first one's private
-/// arrays.
+/// Which adaptive kernel walks a piece (one dispatch group each, in this order). All three
+/// keep the piece in named variables (lavapipe made private arrays about 30× slower); the
+/// general one is written for up to 32 points, so lavapipe takes a few seconds to create
+/// its pipelines, against well under one for the other two.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord)]
 enum WalkKernel {
-    /// `adaptive.comp`: any degree and weights, in private arrays (degree 0 and above 3).
-    Arrays = 0,
-    /// `adaptive_unrolled.comp`: degree 1 to 3, any weights, the same walk in named
-    /// variables (all but polynomial cubics).
+    /// `adaptive.comp`: any degree and weights (degree 0 and above 3).
+    General = 0,
+    /// `adaptive_unrolled.comp`: degree 1 to 3, any weights, the same walk written out for
+    /// those degrees (all but polynomial cubics).
     Unrolled = 1,
     /// `adaptive_cubic.comp`: polynomial cubics, their bound in closed form.
     Cubic = 2,
@@ -234,7 +235,7 @@ impl WalkKernel {
         match degree {
             3 if crate::adaptive::is_polynomial(controls) => Self::Cubic,
             1..=3 => Self::Unrolled,
-            _ => Self::Arrays,
+            _ => Self::General,
         }
     }
 }
@@ -2016,7 +2017,7 @@ mod tests {
                 (2, WalkKernel::Unrolled),
                 (3, WalkKernel::Unrolled),
                 (3, WalkKernel::Cubic),
-                (5, WalkKernel::Arrays),
+                (5, WalkKernel::General),
             ]
         );
     }
