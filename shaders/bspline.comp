@@ -6,11 +6,118 @@
 #extension GL_GOOGLE_include_directive : require
 #include "bindings.glsl"
 
-// Largest degree + 1 a dispatch may use (see bezier.comp).
-const uint MAX_POINTS = 16u;
-
 // Knot k of the record.
 #define KNOT(k) KNOT_AT(rec.first_knot + (k))
+
+// Span l's de Boor points P[l-p+j] (bp), the scheme's current level (bd), and per step j
+// the knots t_{l-p+1+j} (kn) and t_{l+1+j} (hi) in named variables, for degrees up to 15
+// (lavapipe turns private arrays indexed by loop counters into per-lane memory accesses).
+// The loops are written out by macros, each level a chain of the one before plus a step,
+// guarded by DEGREE: level k of the scheme has p − k + 1 steps, so the levels run from
+// p steps down to one. sk holds the left knots t_{l-p+j+k} of the current level k and
+// slides by one per level.
+VEC4 bp0, bp1, bp2, bp3, bp4, bp5, bp6, bp7, bp8, bp9, bp10, bp11,
+     bp12, bp13, bp14, bp15;
+VEC4 bd0, bd1, bd2, bd3, bd4, bd5, bd6, bd7, bd8, bd9, bd10, bd11,
+     bd12, bd13, bd14, bd15;
+REAL kn0, kn1, kn2, kn3, kn4, kn5, kn6, kn7, kn8, kn9, kn10, kn11,
+     kn12, kn13, kn14;
+REAL hi0, hi1, hi2, hi3, hi4, hi5, hi6, hi7, hi8, hi9, hi10, hi11,
+     hi12, hi13, hi14;
+REAL sk0, sk1, sk2, sk3, sk4, sk5, sk6, sk7, sk8, sk9, sk10, sk11,
+     sk12, sk13, sk14;
+
+#define WINDOW_POINT(j) \
+    if (DEGREE >= uint(j)) { bp##j = CONTROL(rec.first_control + l - DEGREE + uint(j)); }
+#define WINDOW_KNOTS(j) \
+    if (DEGREE > uint(j)) { \
+        kn##j = KNOT(l - DEGREE + 1u + uint(j)); \
+        hi##j = KNOT(l + 1u + uint(j)); \
+    }
+#define BOOR_START(j) if (DEGREE >= uint(j)) { bd##j = bp##j; }
+#define KNOT_START(j) if (DEGREE > uint(j)) { sk##j = kn##j; }
+// Step j of a level: alpha = (t − t_{idx+k}) / (t_{idx+p+1} − t_{idx+k}), idx = l − p + j.
+#define BOOR_STEP(j, jn) \
+    { REAL alpha = (t - sk##j) / (hi##j - sk##j); bd##j = mix(bd##j, bd##jn, alpha); }
+// The level of n steps (j = 0 … n − 1), then t_{idx+k} slid to the next level's.
+#define BOOR_LEVEL_1 BOOR_STEP(0, 1)
+#define BOOR_LEVEL_2 BOOR_LEVEL_1 BOOR_STEP(1, 2)
+#define BOOR_LEVEL_3 BOOR_LEVEL_2 BOOR_STEP(2, 3)
+#define BOOR_LEVEL_4 BOOR_LEVEL_3 BOOR_STEP(3, 4)
+#define BOOR_LEVEL_5 BOOR_LEVEL_4 BOOR_STEP(4, 5)
+#define BOOR_LEVEL_6 BOOR_LEVEL_5 BOOR_STEP(5, 6)
+#define BOOR_LEVEL_7 BOOR_LEVEL_6 BOOR_STEP(6, 7)
+#define BOOR_LEVEL_8 BOOR_LEVEL_7 BOOR_STEP(7, 8)
+#define BOOR_LEVEL_9 BOOR_LEVEL_8 BOOR_STEP(8, 9)
+#define BOOR_LEVEL_10 BOOR_LEVEL_9 BOOR_STEP(9, 10)
+#define BOOR_LEVEL_11 BOOR_LEVEL_10 BOOR_STEP(10, 11)
+#define BOOR_LEVEL_12 BOOR_LEVEL_11 BOOR_STEP(11, 12)
+#define BOOR_LEVEL_13 BOOR_LEVEL_12 BOOR_STEP(12, 13)
+#define BOOR_LEVEL_14 BOOR_LEVEL_13 BOOR_STEP(13, 14)
+#define BOOR_LEVEL_15 BOOR_LEVEL_14 BOOR_STEP(14, 15)
+#define SLIDE_2 sk0 = sk1;
+#define SLIDE_3 SLIDE_2 sk1 = sk2;
+#define SLIDE_4 SLIDE_3 sk2 = sk3;
+#define SLIDE_5 SLIDE_4 sk3 = sk4;
+#define SLIDE_6 SLIDE_5 sk4 = sk5;
+#define SLIDE_7 SLIDE_6 sk5 = sk6;
+#define SLIDE_8 SLIDE_7 sk6 = sk7;
+#define SLIDE_9 SLIDE_8 sk7 = sk8;
+#define SLIDE_10 SLIDE_9 sk8 = sk9;
+#define SLIDE_11 SLIDE_10 sk9 = sk10;
+#define SLIDE_12 SLIDE_11 sk10 = sk11;
+#define SLIDE_13 SLIDE_12 sk11 = sk12;
+#define SLIDE_14 SLIDE_13 sk12 = sk13;
+#define SLIDE_15 SLIDE_14 sk13 = sk14;
+
+// Loads span l's points and knots.
+void load_window(CurveRecord rec, uint l) {
+    WINDOW_POINT(0) WINDOW_POINT(1) WINDOW_POINT(2) WINDOW_POINT(3) WINDOW_POINT(4) WINDOW_POINT(5)
+    WINDOW_POINT(6) WINDOW_POINT(7) WINDOW_POINT(8) WINDOW_POINT(9)
+    WINDOW_POINT(10) WINDOW_POINT(11)
+    WINDOW_POINT(12) WINDOW_POINT(13) WINDOW_POINT(14) WINDOW_POINT(15)
+    WINDOW_KNOTS(0) WINDOW_KNOTS(1) WINDOW_KNOTS(2) WINDOW_KNOTS(3)
+    WINDOW_KNOTS(4) WINDOW_KNOTS(5) WINDOW_KNOTS(6) WINDOW_KNOTS(7)
+    WINDOW_KNOTS(8) WINDOW_KNOTS(9) WINDOW_KNOTS(10) WINDOW_KNOTS(11)
+    WINDOW_KNOTS(12) WINDOW_KNOTS(13) WINDOW_KNOTS(14)
+}
+
+// de Boor's scheme at t on the loaded window: the point d0, the last level's two points
+// (f0, f1, the first derivative's) and the level before's three (e0, e1, e2, the second
+// derivative's), in the order of the loops `for k = 1 … p: for j = 0 … p − k`.
+void de_boor_window(REAL t, out VEC4 d0, out VEC4 f0, out VEC4 f1, out VEC4 e0, out VEC4 e1,
+                    out VEC4 e2) {
+    BOOR_START(0) BOOR_START(1) BOOR_START(2) BOOR_START(3) BOOR_START(4) BOOR_START(5)
+    BOOR_START(6) BOOR_START(7) BOOR_START(8) BOOR_START(9) BOOR_START(10) BOOR_START(11)
+    BOOR_START(12) BOOR_START(13) BOOR_START(14) BOOR_START(15)
+    KNOT_START(0) KNOT_START(1) KNOT_START(2) KNOT_START(3) KNOT_START(4) KNOT_START(5)
+    KNOT_START(6) KNOT_START(7) KNOT_START(8) KNOT_START(9) KNOT_START(10) KNOT_START(11)
+    KNOT_START(12) KNOT_START(13) KNOT_START(14)
+    e0 = VEC4(0.0);
+    e1 = VEC4(0.0);
+    e2 = VEC4(0.0);
+    if (DEGREE >= 15u) { BOOR_LEVEL_15 SLIDE_15 }
+    if (DEGREE >= 14u) { BOOR_LEVEL_14 SLIDE_14 }
+    if (DEGREE >= 13u) { BOOR_LEVEL_13 SLIDE_13 }
+    if (DEGREE >= 12u) { BOOR_LEVEL_12 SLIDE_12 }
+    if (DEGREE >= 11u) { BOOR_LEVEL_11 SLIDE_11 }
+    if (DEGREE >= 10u) { BOOR_LEVEL_10 SLIDE_10 }
+    if (DEGREE >= 9u) { BOOR_LEVEL_9 SLIDE_9 }
+    if (DEGREE >= 8u) { BOOR_LEVEL_8 SLIDE_8 }
+    if (DEGREE >= 7u) { BOOR_LEVEL_7 SLIDE_7 }
+    if (DEGREE >= 6u) { BOOR_LEVEL_6 SLIDE_6 }
+    if (DEGREE >= 5u) { BOOR_LEVEL_5 SLIDE_5 }
+    if (DEGREE >= 4u) { BOOR_LEVEL_4 SLIDE_4 }
+    if (DEGREE >= 3u) { BOOR_LEVEL_3 SLIDE_3 }
+    if (DEGREE >= 2u) {
+        e0 = bd0; e1 = bd1; e2 = bd2;
+        BOOR_LEVEL_2 SLIDE_2
+    }
+    f0 = bd0;
+    f1 = bd1;
+    BOOR_LEVEL_1
+    d0 = bd0;
+}
 
 // The span l, DEGREE <= l <= m, with t_l <= t < t_{l+1} and t_l < t_{l+1}; at the end of the
 // domain the last non-empty span. `l` is a search hint no greater than the answer.
@@ -30,25 +137,9 @@ uint eval_sample(CurveRecord rec, uint i, uint hint) {
     REAL b = KNOT(rec.span_count);
     REAL t = uniform_param(a, b, i, rec.samples);
     uint l = find_span(rec, t, hint);
-    VEC4 d[MAX_POINTS];
-    for (uint j = 0u; j <= DEGREE; j++) {
-        d[j] = CONTROL(rec.first_control + l - DEGREE + j);
-    }
-    VEC4 e0 = VEC4(0.0), e1 = VEC4(0.0), e2 = VEC4(0.0), f0 = d[0], f1 = d[1];
-    for (uint k = 1u; k <= DEGREE; k++) {
-        if (k + 2u == DEGREE + 1u) {
-            // Level DEGREE - 2: three points, the second derivative's inputs.
-            e0 = d[0]; e1 = d[1]; e2 = d[2];
-        }
-        if (k == DEGREE) {
-            f0 = d[0]; f1 = d[1];
-        }
-        for (uint j = 0u; j <= DEGREE - k; j++) {
-            uint idx = l - DEGREE + j;
-            REAL alpha = (t - KNOT(idx + k)) / (KNOT(idx + DEGREE + 1u) - KNOT(idx + k));
-            d[j] = mix(d[j], d[j + 1u], alpha);
-        }
-    }
+    load_window(rec, l);
+    VEC4 d0, f0, f1, e0, e1, e2;
+    de_boor_window(t, d0, f0, f1, e0, e1, e2);
     REAL p = REAL(DEGREE);
     REAL span = KNOT(l + 1u) - KNOT(l);
     VEC4 dp = (f1 - f0) * (p / span);
@@ -56,7 +147,7 @@ uint eval_sample(CurveRecord rec, uint i, uint hint) {
     if (DEGREE >= 2u) {
         ddp = ((e2 - e1) / (KNOT(l + 2u) - KNOT(l)) - (e1 - e0) / (KNOT(l + 1u) - KNOT(l - 1u))) * (p * (p - 1.0) / span);
     }
-    project_and_store(rec.first_vertex + i, t, d[0], dp, ddp, REAL(1.0));
+    project_and_store(rec.first_vertex + i, t, d0, dp, ddp, REAL(1.0));
     return l;
 }
 
@@ -77,8 +168,7 @@ VEC4 boor(VEC4 d, VEC4 d_next, REAL t, REAL lo, REAL hi) {
 // executes every branch under a mask). For DEGREE ≤ 3 the span's de Boor points
 // P[l-p .. l] and knots t_{l-p+1} .. t_{l+p} sit in named variables c0..c3, k0..k5 and
 // slide by one point and one knot per span; the scheme below performs eval_sample's
-// operations in the same order. Higher degrees load the span's points into a private
-// array. The span search is find_span's, capped at the record's last non-empty span
+// operations in the same order. Higher degrees load each span's window (load_window). The span search is find_span's, capped at the record's last non-empty span
 // `l_last` instead of stepping back at the end: for t < b both stop at the first span with
 // t < t_{l+1}, and for t = b both give l_last, so the span is the same. Loop iterations per
 // invocation: the samples (times the scheme's loops above degree 3, which the run length
@@ -124,8 +214,8 @@ void run_bspline(bool derivatives) {
         }
         while (i < i_end) {
             REAL t = uniform_param(a, b, i, rec.samples);
-            VEC4 pts[MAX_POINTS];
             REAL t_next;
+            REAL t_l = REAL(0.0), t_l2 = REAL(0.0), t_lm1 = REAL(0.0);
             if (DEGREE <= 3u) {
                 // t_{l+1} is window knot p - 1 + 1 = p.
                 while (all(bvec2(l < l_last, t >= pick(DEGREE, k0, k1, k2, k3, k4, k5)))) {
@@ -148,10 +238,11 @@ void run_bspline(bool derivatives) {
                 while (all(bvec2(l < l_last, t >= KNOT(l + 1u)))) {
                     l++;
                 }
-                for (uint j = 0u; j <= DEGREE; j++) {
-                    pts[j] = CONTROL(rec.first_control + l - DEGREE + j);
-                }
+                load_window(rec, l);
                 t_next = KNOT(l + 1u);
+                t_l = KNOT(l);
+                t_l2 = KNOT(l + 2u);
+                t_lm1 = KNOT(l - 1u);
             }
             bool last_span = l == l_last;
             // The samples of span l: from i until the run ends or t leaves the span.
@@ -190,28 +281,10 @@ void run_bspline(bool derivatives) {
                     left = k4 - k2;
                     right = k3 - k1;
                 } else {
-                    VEC4 d[MAX_POINTS];
-                    for (uint j = 0u; j <= DEGREE; j++) {
-                        d[j] = pts[j];
-                    }
-                    f0 = d[0]; f1 = d[1];
-                    for (uint k = 1u; k <= DEGREE; k++) {
-                        if (k + 2u == DEGREE + 1u) {
-                            e0 = d[0]; e1 = d[1]; e2 = d[2];
-                        }
-                        if (k == DEGREE) {
-                            f0 = d[0]; f1 = d[1];
-                        }
-                        for (uint j = 0u; j <= DEGREE - k; j++) {
-                            uint idx = l - DEGREE + j;
-                            REAL alpha = (t - KNOT(idx + k)) / (KNOT(idx + DEGREE + 1u) - KNOT(idx + k));
-                            d[j] = mix(d[j], d[j + 1u], alpha);
-                        }
-                    }
-                    d0 = d[0];
-                    span = t_next - KNOT(l);
-                    left = KNOT(l + 2u) - KNOT(l);
-                    right = KNOT(l + 1u) - KNOT(l - 1u);
+                    de_boor_window(t, d0, f0, f1, e0, e1, e2);
+                    span = t_next - t_l;
+                    left = t_l2 - t_l;
+                    right = t_next - t_lm1;
                 }
                 uint v = rec.first_vertex + i;
                 if (derivatives) {
