@@ -5,6 +5,7 @@
 // constant, so every `DEGREE >= k` test folds away and a pipeline of degree d keeps points
 // 0 to d only. Module-scope variables are private to each invocation.
 // Include after bindings.glsl (CONTROL) in a shader with the DEGREE constant.
+#include "point_lists.glsl"
 
 // The piece's control points.
 VEC4 pt0, pt1, pt2, pt3, pt4, pt5, pt6, pt7,
@@ -56,28 +57,14 @@ VEC4 lv0, lv1, lv2, lv3, lv4, lv5, lv6, lv7,
 
 // pt0 … ptDEGREE = the DEGREE + 1 control points from `first`.
 void load_named(uint first) {
-    NAMED_LOAD(0) NAMED_LOAD(1) NAMED_LOAD(2) NAMED_LOAD(3)
-    NAMED_LOAD(4) NAMED_LOAD(5) NAMED_LOAD(6) NAMED_LOAD(7)
-    NAMED_LOAD(8) NAMED_LOAD(9) NAMED_LOAD(10) NAMED_LOAD(11)
-    NAMED_LOAD(12) NAMED_LOAD(13) NAMED_LOAD(14) NAMED_LOAD(15)
-    NAMED_LOAD(16) NAMED_LOAD(17) NAMED_LOAD(18) NAMED_LOAD(19)
-    NAMED_LOAD(20) NAMED_LOAD(21) NAMED_LOAD(22) NAMED_LOAD(23)
-    NAMED_LOAD(24) NAMED_LOAD(25) NAMED_LOAD(26) NAMED_LOAD(27)
-    NAMED_LOAD(28) NAMED_LOAD(29) NAMED_LOAD(30) NAMED_LOAD(31)
+    EACH_POINT(NAMED_LOAD)
 }
 
 // p(s), dp/ds, d²p/ds² of the piece in pt (DEGREE ≥ 3): the levels reduced down to the
 // last three, which give the point and both derivatives; the array loop
 // `for level = DEGREE … 3: for k < level: b[k] = mix(b[k], b[k + 1], s)`, in its order.
 void de_casteljau_named(REAL s, out VEC4 p, out VEC4 dp, out VEC4 ddp) {
-    NAMED_COPY(0) NAMED_COPY(1) NAMED_COPY(2) NAMED_COPY(3)
-    NAMED_COPY(4) NAMED_COPY(5) NAMED_COPY(6) NAMED_COPY(7)
-    NAMED_COPY(8) NAMED_COPY(9) NAMED_COPY(10) NAMED_COPY(11)
-    NAMED_COPY(12) NAMED_COPY(13) NAMED_COPY(14) NAMED_COPY(15)
-    NAMED_COPY(16) NAMED_COPY(17) NAMED_COPY(18) NAMED_COPY(19)
-    NAMED_COPY(20) NAMED_COPY(21) NAMED_COPY(22) NAMED_COPY(23)
-    NAMED_COPY(24) NAMED_COPY(25) NAMED_COPY(26) NAMED_COPY(27)
-    NAMED_COPY(28) NAMED_COPY(29) NAMED_COPY(30) NAMED_COPY(31)
+    EACH_POINT(NAMED_COPY)
     if (DEGREE >= 31u) { NAMED_LEVEL_31(s) }
     if (DEGREE >= 30u) { NAMED_LEVEL_30(s) }
     if (DEGREE >= 29u) { NAMED_LEVEL_29(s) }
