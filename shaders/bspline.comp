@@ -5,6 +5,7 @@
 // search).
 #extension GL_GOOGLE_include_directive : require
 #include "bindings.glsl"
+#include "point_lists.glsl"
 
 // Knot k of the record.
 #define KNOT(k) KNOT_AT(rec.first_knot + (k))
@@ -39,36 +40,11 @@ REAL sk0, sk1, sk2, sk3, sk4, sk5, sk6, sk7, sk8, sk9, sk10, sk11,
 // Step j of a level: alpha = (t − t_{idx+k}) / (t_{idx+p+1} − t_{idx+k}), idx = l − p + j.
 #define BOOR_STEP(j, jn) \
     { REAL alpha = (t - sk##j) / (hi##j - sk##j); bd##j = mix(bd##j, bd##jn, alpha); }
-// The level of n steps (j = 0 … n − 1), then t_{idx+k} slid to the next level's.
-#define BOOR_LEVEL_1 BOOR_STEP(0, 1)
-#define BOOR_LEVEL_2 BOOR_LEVEL_1 BOOR_STEP(1, 2)
-#define BOOR_LEVEL_3 BOOR_LEVEL_2 BOOR_STEP(2, 3)
-#define BOOR_LEVEL_4 BOOR_LEVEL_3 BOOR_STEP(3, 4)
-#define BOOR_LEVEL_5 BOOR_LEVEL_4 BOOR_STEP(4, 5)
-#define BOOR_LEVEL_6 BOOR_LEVEL_5 BOOR_STEP(5, 6)
-#define BOOR_LEVEL_7 BOOR_LEVEL_6 BOOR_STEP(6, 7)
-#define BOOR_LEVEL_8 BOOR_LEVEL_7 BOOR_STEP(7, 8)
-#define BOOR_LEVEL_9 BOOR_LEVEL_8 BOOR_STEP(8, 9)
-#define BOOR_LEVEL_10 BOOR_LEVEL_9 BOOR_STEP(9, 10)
-#define BOOR_LEVEL_11 BOOR_LEVEL_10 BOOR_STEP(10, 11)
-#define BOOR_LEVEL_12 BOOR_LEVEL_11 BOOR_STEP(11, 12)
-#define BOOR_LEVEL_13 BOOR_LEVEL_12 BOOR_STEP(12, 13)
-#define BOOR_LEVEL_14 BOOR_LEVEL_13 BOOR_STEP(13, 14)
-#define BOOR_LEVEL_15 BOOR_LEVEL_14 BOOR_STEP(14, 15)
-#define SLIDE_2 sk0 = sk1;
-#define SLIDE_3 SLIDE_2 sk1 = sk2;
-#define SLIDE_4 SLIDE_3 sk2 = sk3;
-#define SLIDE_5 SLIDE_4 sk3 = sk4;
-#define SLIDE_6 SLIDE_5 sk4 = sk5;
-#define SLIDE_7 SLIDE_6 sk5 = sk6;
-#define SLIDE_8 SLIDE_7 sk6 = sk7;
-#define SLIDE_9 SLIDE_8 sk7 = sk8;
-#define SLIDE_10 SLIDE_9 sk8 = sk9;
-#define SLIDE_11 SLIDE_10 sk9 = sk10;
-#define SLIDE_12 SLIDE_11 sk10 = sk11;
-#define SLIDE_13 SLIDE_12 sk11 = sk12;
-#define SLIDE_14 SLIDE_13 sk12 = sk13;
-#define SLIDE_15 SLIDE_14 sk13 = sk14;
+// The knot of step j + 1 moved to step j: t_{idx+k} slid to the next level's.
+#define SLIDE_STEP(j, jn) sk##j = sk##jn;
+// The level of n steps (j = 0 … n − 1), then its left knots slid for the next level
+// (FIRST_PAIRS_n: point_lists.glsl).
+#define BOOR_LEVEL(n, n_less) FIRST_PAIRS_##n(BOOR_STEP) FIRST_PAIRS_##n_less(SLIDE_STEP)
 
 // Loads span l's points and knots.
 void load_window(CurveRecord rec, uint l) {
@@ -96,26 +72,26 @@ void de_boor_window(REAL t, out VEC4 d0, out VEC4 f0, out VEC4 f1, out VEC4 e0, 
     e0 = VEC4(0.0);
     e1 = VEC4(0.0);
     e2 = VEC4(0.0);
-    if (DEGREE >= 15u) { BOOR_LEVEL_15 SLIDE_15 }
-    if (DEGREE >= 14u) { BOOR_LEVEL_14 SLIDE_14 }
-    if (DEGREE >= 13u) { BOOR_LEVEL_13 SLIDE_13 }
-    if (DEGREE >= 12u) { BOOR_LEVEL_12 SLIDE_12 }
-    if (DEGREE >= 11u) { BOOR_LEVEL_11 SLIDE_11 }
-    if (DEGREE >= 10u) { BOOR_LEVEL_10 SLIDE_10 }
-    if (DEGREE >= 9u) { BOOR_LEVEL_9 SLIDE_9 }
-    if (DEGREE >= 8u) { BOOR_LEVEL_8 SLIDE_8 }
-    if (DEGREE >= 7u) { BOOR_LEVEL_7 SLIDE_7 }
-    if (DEGREE >= 6u) { BOOR_LEVEL_6 SLIDE_6 }
-    if (DEGREE >= 5u) { BOOR_LEVEL_5 SLIDE_5 }
-    if (DEGREE >= 4u) { BOOR_LEVEL_4 SLIDE_4 }
-    if (DEGREE >= 3u) { BOOR_LEVEL_3 SLIDE_3 }
+    if (DEGREE >= 15u) { BOOR_LEVEL(15, 14) }
+    if (DEGREE >= 14u) { BOOR_LEVEL(14, 13) }
+    if (DEGREE >= 13u) { BOOR_LEVEL(13, 12) }
+    if (DEGREE >= 12u) { BOOR_LEVEL(12, 11) }
+    if (DEGREE >= 11u) { BOOR_LEVEL(11, 10) }
+    if (DEGREE >= 10u) { BOOR_LEVEL(10, 9) }
+    if (DEGREE >= 9u) { BOOR_LEVEL(9, 8) }
+    if (DEGREE >= 8u) { BOOR_LEVEL(8, 7) }
+    if (DEGREE >= 7u) { BOOR_LEVEL(7, 6) }
+    if (DEGREE >= 6u) { BOOR_LEVEL(6, 5) }
+    if (DEGREE >= 5u) { BOOR_LEVEL(5, 4) }
+    if (DEGREE >= 4u) { BOOR_LEVEL(4, 3) }
+    if (DEGREE >= 3u) { BOOR_LEVEL(3, 2) }
     if (DEGREE >= 2u) {
         e0 = bd0; e1 = bd1; e2 = bd2;
-        BOOR_LEVEL_2 SLIDE_2
+        BOOR_LEVEL(2, 1)
     }
     f0 = bd0;
     f1 = bd1;
-    BOOR_LEVEL_1
+    FIRST_PAIRS_1(BOOR_STEP)
     d0 = bd0;
 }
 

@@ -81,12 +81,10 @@ VEC4 w0, w1, w2, w3, w4, w5, w6, w7, w8, w9, w10, w11, w12, w13, w14, w15,
     if (DEGREE >= uint(k) + level) { precise VEC4 m = mix(w##k, w##l, s1); w##k = m; }
 #define LEFT_LEVEL(j) \
     if (DEGREE >= uint(j)) { const uint level = uint(j); EACH_PAIR(LEFT_STEP) sub##j = w0; }
-// The level of `steps` = DEGREE … 1 points of the right subdivision at u: w[k] for
-// k < steps, then sub[steps − 1] = w[steps − 1].
-#define RIGHT_STEP(k, l) \
-    if (uint(k) < steps) { precise VEC4 m = mix(w##k, w##l, u); w##k = m; }
-#define RIGHT_LEVEL(k, l) \
-    if (DEGREE >= uint(l)) { const uint steps = uint(l); EACH_PAIR(RIGHT_STEP) sub##k = w##k; }
+// The level of l = DEGREE … 1 steps of the right subdivision at u: w[k] for k < l, then
+// sub[l − 1] = w[l − 1].
+#define RIGHT_STEP(k, l) { precise VEC4 m = mix(w##k, w##l, u); w##k = m; }
+#define RIGHT_LEVEL(k, l) if (DEGREE >= uint(l)) { FIRST_PAIRS_##l(RIGHT_STEP) sub##k = w##k; }
 
 // sub = q restricted to [s0, s1] (two de Casteljau subdivisions), as adaptive::restrict.
 void restrict_piece(REAL s0, REAL s1) {
@@ -467,10 +465,8 @@ VEC4 point_at(REAL s, REAL t) {
     bool polynomial = true;
 #define Q_IS_POLYNOMIAL(k) \
     if (DEGREE >= uint(k)) { polynomial = polynomial && q##k.w == REAL(1.0); }
-#define POINT_STEP(k, l) \
-    if (uint(k) < steps) { precise VEC4 m = mix(w##k, w##l, s); w##k = m; }
-#define POINT_LEVEL(k, l) \
-    if (DEGREE >= uint(l)) { const uint steps = uint(l); EACH_PAIR(POINT_STEP) }
+#define POINT_STEP(k, l) { precise VEC4 m = mix(w##k, w##l, s); w##k = m; }
+#define POINT_LEVEL(k, l) if (DEGREE >= uint(l)) { FIRST_PAIRS_##l(POINT_STEP) }
     EACH_POINT(Q_IS_POLYNOMIAL)
     EACH_POINT(W_FROM_Q)
     EACH_PAIR_DOWN(POINT_LEVEL)
