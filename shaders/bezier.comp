@@ -83,9 +83,9 @@ uint eval_sample(CurveRecord rec, uint i, uint piece) {
 // domain and the piece's breaks and control points are loaded where their loop begins and
 // held in named variables, so the sample loop holds no branch and reads no buffer. That
 // matters on lavapipe, which runs both sides of every branch under an execution mask,
-// loads and stores included. `derivatives` is a constant at each call
-// (main), so with none requested the sample loop has no derivative code at all. Loop
-// iterations per invocation: the samples, plus one per record and per piece visited.
+// loads and stores included. `derivatives` is a constant at each call (main), so with
+// none requested the sample loop has no derivative code at all. Loop iterations per
+// invocation: the samples, plus one per record and per piece visited.
 void run_bezier(bool derivatives) {
     uint item = work_item();
     CurveRecord first = RECORD(params.first_record);

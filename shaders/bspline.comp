@@ -48,9 +48,9 @@ REAL sk0, sk1, sk2, sk3, sk4, sk5, sk6, sk7, sk8, sk9, sk10, sk11,
 
 // Loads span l's points and knots.
 void load_window(CurveRecord rec, uint l) {
-    WINDOW_POINT(0) WINDOW_POINT(1) WINDOW_POINT(2) WINDOW_POINT(3) WINDOW_POINT(4) WINDOW_POINT(5)
-    WINDOW_POINT(6) WINDOW_POINT(7) WINDOW_POINT(8) WINDOW_POINT(9)
-    WINDOW_POINT(10) WINDOW_POINT(11)
+    WINDOW_POINT(0) WINDOW_POINT(1) WINDOW_POINT(2) WINDOW_POINT(3)
+    WINDOW_POINT(4) WINDOW_POINT(5) WINDOW_POINT(6) WINDOW_POINT(7)
+    WINDOW_POINT(8) WINDOW_POINT(9) WINDOW_POINT(10) WINDOW_POINT(11)
     WINDOW_POINT(12) WINDOW_POINT(13) WINDOW_POINT(14) WINDOW_POINT(15)
     WINDOW_KNOTS(0) WINDOW_KNOTS(1) WINDOW_KNOTS(2) WINDOW_KNOTS(3)
     WINDOW_KNOTS(4) WINDOW_KNOTS(5) WINDOW_KNOTS(6) WINDOW_KNOTS(7)
@@ -63,11 +63,13 @@ void load_window(CurveRecord rec, uint l) {
 // derivative's), in the order of the loops `for k = 1 … p: for j = 0 … p − k`.
 void de_boor_window(REAL t, out VEC4 d0, out VEC4 f0, out VEC4 f1, out VEC4 e0, out VEC4 e1,
                     out VEC4 e2) {
-    BOOR_START(0) BOOR_START(1) BOOR_START(2) BOOR_START(3) BOOR_START(4) BOOR_START(5)
-    BOOR_START(6) BOOR_START(7) BOOR_START(8) BOOR_START(9) BOOR_START(10) BOOR_START(11)
+    BOOR_START(0) BOOR_START(1) BOOR_START(2) BOOR_START(3)
+    BOOR_START(4) BOOR_START(5) BOOR_START(6) BOOR_START(7)
+    BOOR_START(8) BOOR_START(9) BOOR_START(10) BOOR_START(11)
     BOOR_START(12) BOOR_START(13) BOOR_START(14) BOOR_START(15)
-    KNOT_START(0) KNOT_START(1) KNOT_START(2) KNOT_START(3) KNOT_START(4) KNOT_START(5)
-    KNOT_START(6) KNOT_START(7) KNOT_START(8) KNOT_START(9) KNOT_START(10) KNOT_START(11)
+    KNOT_START(0) KNOT_START(1) KNOT_START(2) KNOT_START(3)
+    KNOT_START(4) KNOT_START(5) KNOT_START(6) KNOT_START(7)
+    KNOT_START(8) KNOT_START(9) KNOT_START(10) KNOT_START(11)
     KNOT_START(12) KNOT_START(13) KNOT_START(14)
     e0 = VEC4(0.0);
     e1 = VEC4(0.0);
@@ -144,8 +146,9 @@ VEC4 boor(VEC4 d, VEC4 d_next, REAL t, REAL lo, REAL hi) {
 // executes every branch under a mask). For DEGREE ≤ 3 the span's de Boor points
 // P[l-p .. l] and knots t_{l-p+1} .. t_{l+p} sit in named variables c0..c3, k0..k5 and
 // slide by one point and one knot per span; the scheme below performs eval_sample's
-// operations in the same order. Higher degrees load each span's window (load_window). The span search is find_span's, capped at the record's last non-empty span
-// `l_last` instead of stepping back at the end: for t < b both stop at the first span with
+// operations in the same order. Higher degrees load each span's window (load_window).
+// The span search is find_span's, capped at the record's last non-empty span `l_last`
+// instead of stepping back at the end: for t < b both stop at the first span with
 // t < t_{l+1}, and for t = b both give l_last, so the span is the same. Loop iterations per
 // invocation: the samples (times the scheme's loops above degree 3, which the run length
 // samples_per_item accounts for), plus one per record and per span visited.

@@ -287,21 +287,12 @@ impl<R> PackedChunk<R> {
 
     /// The ranges of curve `local`'s controls, knots and pieces.
     fn ranges(&self, local: usize) -> [std::ops::Range<usize>; 3] {
-        let end = self.curves[local];
-        let start = local.checked_sub(1).map_or(
-            PackedCurve {
-                degree: 0,
-                controls_end: 0,
-                knots_end: 0,
-                pieces_end: 0,
-            },
-            |prev| self.curves[prev],
-        );
-        [
-            start.controls_end..end.controls_end,
-            start.knots_end..end.knots_end,
-            start.pieces_end..end.pieces_end,
-        ]
+        let ends = |c: &PackedCurve| [c.controls_end, c.knots_end, c.pieces_end];
+        let end = ends(&self.curves[local]);
+        let start = local
+            .checked_sub(1)
+            .map_or([0; 3], |prev| ends(&self.curves[prev]));
+        std::array::from_fn(|k| start[k]..end[k])
     }
 }
 
@@ -1230,9 +1221,9 @@ impl Kept {
 /// work items), the per-piece counts and first vertices, the scan's block sums, the stored
 /// parameters, the clamp flags, the vertices, the indirect draws, the readback buffer, and
 /// the command buffer, fence and timestamp queries, and on the host the last packed batch.
-/// Each buffer grows (to a quarter more
-/// than the batch needs) only when a batch needs more than it holds, and is freed with the
-/// Tessellator or by [`Tessellator::release_adaptive_buffers`].
+/// Each buffer grows (to a quarter more than the batch needs) only when a batch needs more
+/// than it holds, and is freed with the Tessellator or by
+/// [`Tessellator::release_adaptive_buffers`].
 #[derive(Debug, Default)]
 pub(crate) struct AdaptiveResources {
     records: Kept,
