@@ -275,21 +275,31 @@ impl<V: Vector> BSpline<V> {
     /// Splits the curve into its polynomial pieces as Bézier control polygons, by inserting
     /// every breakpoint (domain ends included) up to multiplicity `p`. Returns the
     /// breakpoints and one control polygon of `p+1` points per non-empty span.
+    ///
+    /// Each span is refined on its own: only its `p + 1` de Boor points and the `2p + 2`
+    /// knots around them take part in inserting its two ends (Boehm), so a curve of `n`
+    /// spans costs `O(n·p²)` rather than the `O(n²)` of refining the whole curve once per
+    /// breakpoint.
     pub fn to_bezier_pieces(&self) -> (Vec<f64>, Vec<Vec<V>>) {
         let breaks = self.breakpoints();
-        let mut refined = self.clone();
-        for &u in &breaks {
-            // Cannot fail: u is in the domain and the target is at most p.
-            if let Ok(r) = refined.insert_knot_to_multiplicity(u, self.degree) {
-                refined = r;
-            }
-        }
-        let p = refined.degree;
+        let p = self.degree;
         let pieces = breaks
             .windows(2)
             .map(|w| {
-                let l = refined.find_span(w[0]);
-                refined.points[l - p..=l].to_vec()
+                let l = self.find_span(w[0]);
+                let mut span = BSpline::from_valid_parts(
+                    p,
+                    self.knots[l - p..=l + p + 1].to_vec(),
+                    self.points[l - p..=l].to_vec(),
+                );
+                for u in [w[0], w[1]] {
+                    // Cannot fail: u is an end of the span's domain and the target is p.
+                    if let Ok(r) = span.insert_knot_to_multiplicity(u, p) {
+                        span = r;
+                    }
+                }
+                let j = span.find_span(w[0]);
+                span.points[j - p..=j].to_vec()
             })
             .collect();
         (breaks, pieces)
