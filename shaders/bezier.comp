@@ -66,9 +66,7 @@ uint eval_sample(CurveRecord rec, uint i, uint piece) {
     REAL b = KNOT_AT(rec.first_knot + rec.span_count);
     REAL t = uniform_param(a, b, i, rec.samples);
     // Piece j covers [breaks[j], breaks[j+1]); the last piece also takes t = b.
-    while (piece + 1u < rec.span_count && t >= KNOT_AT(rec.first_knot + piece + 1u)) {
-        piece++;
-    }
+    piece = gallop(rec.first_knot, t, piece, rec.span_count - 1u);
     REAL t0 = KNOT_AT(rec.first_knot + piece);
     REAL h = KNOT_AT(rec.first_knot + piece + 1u) - t0;
     VEC4 p, dp, ddp;
@@ -84,8 +82,10 @@ uint eval_sample(CurveRecord rec, uint i, uint piece) {
 // held in named variables, so the sample loop holds no branch and reads no buffer. That
 // matters on lavapipe, which runs both sides of every branch under an execution mask,
 // loads and stores included. `derivatives` is a constant at each call (main), so with
-// none requested the sample loop has no derivative code at all. Loop iterations per
-// invocation: the samples, plus one per record and per piece visited.
+// none requested the sample loop has no derivative code at all. The piece of a sample is
+// found by `gallop` from the piece after the last one, so a piece costs one search
+// iteration however many pieces the sampling skips; the host sizes SAMPLES_PER_ITEM from
+// the loops' bound (gpu::interface::per_curve_loop_bound).
 void run_bezier(bool derivatives) {
     uint item = work_item();
     CurveRecord first = RECORD(params.first_record);
@@ -104,10 +104,8 @@ void run_bezier(bool derivatives) {
         while (i < i_end) {
             REAL t = uniform_param(a, b, i, rec.samples);
             // Piece j covers [breaks[j], breaks[j+1]); the last piece also takes t = b.
-            while (all(bvec2(piece + 1u < rec.span_count,
-                             t >= KNOT_AT(rec.first_knot + piece + 1u)))) {
-                piece++;
-            }
+            // `piece` is a lower bound: 0, or one past the piece the last sample left.
+            piece = gallop(rec.first_knot, t, piece, rec.span_count - 1u);
             REAL t0 = KNOT_AT(rec.first_knot + piece);
             REAL t1 = KNOT_AT(rec.first_knot + piece + 1u);
             REAL h = t1 - t0;
@@ -158,6 +156,9 @@ void run_bezier(bool derivatives) {
                 i++;
                 t = uniform_param(a, b, i, rec.samples);
             } while (all(bvec2(i < i_end, any(bvec2(last_piece, t < t1)))));
+            // Either the run ended (and so does this loop) or t >= t1 left a piece that is
+            // not the last: the next sample's piece is a later one.
+            piece++;
         }
         s = rec.sample_offset + i_end;
         r++;

@@ -97,17 +97,28 @@ void de_boor_window(REAL t, out VEC4 d0, out VEC4 f0, out VEC4 f1, out VEC4 e0, 
     d0 = bd0;
 }
 
+// The last non-empty span of the record: the largest l in [DEGREE, m] with t_l < t_{m+1}
+// (the domain [t_p, t_{m+1}] is not empty), by bisection: at most ceil(log2(m − p + 1))
+// iterations.
+uint last_nonempty_span(CurveRecord rec) {
+    REAL b = KNOT(rec.span_count);
+    uint lo = DEGREE;
+    uint hi = rec.span_count - 1u;
+    while (lo < hi) {
+        uint mid = hi - (hi - lo) / 2u;
+        if (KNOT(mid) < b) {
+            lo = mid;
+        } else {
+            hi = mid - 1u;
+        }
+    }
+    return lo;
+}
+
 // The span l, DEGREE <= l <= m, with t_l <= t < t_{l+1} and t_l < t_{l+1}; at the end of the
 // domain the last non-empty span. `l` is a search hint no greater than the answer.
 uint find_span(CurveRecord rec, REAL t, uint l) {
-    uint m = rec.span_count - 1u;
-    while (l < m && t >= KNOT(l + 1u)) {
-        l++;
-    }
-    while (l > DEGREE && KNOT(l) == KNOT(l + 1u)) {
-        l--;
-    }
-    return l;
+    return gallop(rec.first_knot, t, l, last_nonempty_span(rec));
 }
 
 uint eval_sample(CurveRecord rec, uint i, uint hint) {
@@ -143,15 +154,14 @@ VEC4 boor(VEC4 d, VEC4 d_next, REAL t, REAL lo, REAL hi) {
 // The per-curve mapping (MAPPING 0), as for the Bézier kernel: the invocation's run of
 // samples as loops over records, over the spans that get samples, and over the samples of
 // one span, with nothing but arithmetic and the store in the sample loop (lavapipe
-// executes every branch under a mask). For DEGREE ≤ 3 the span's de Boor points
-// P[l-p .. l] and knots t_{l-p+1} .. t_{l+p} sit in named variables c0..c3, k0..k5 and
-// slide by one point and one knot per span; the scheme below performs eval_sample's
-// operations in the same order. Higher degrees load each span's window (load_window).
-// The span search is find_span's, capped at the record's last non-empty span `l_last`
-// instead of stepping back at the end: for t < b both stop at the first span with
-// t < t_{l+1}, and for t = b both give l_last, so the span is the same. Loop iterations per
-// invocation: the samples (times the scheme's loops above degree 3, which the run length
-// samples_per_item accounts for), plus one per record and per span visited.
+// executes every branch under a mask). The span of a sample is found by `gallop` from the
+// span after the last one, capped at the record's last non-empty span `l_last` instead of
+// stepping back at the end: for t < b both searches stop at the first span with
+// t < t_{l+1}, and for t = b both give l_last, so the span is find_span's. Each span's
+// window is loaded where the span begins; for DEGREE ≤ 3 its de Boor points
+// P[l-p .. l] and knots t_{l-p+1} .. t_{l+p} sit in named variables c0..c3, k0..k5, and
+// the scheme below performs eval_sample's operations in the same order. The host sizes
+// SAMPLES_PER_ITEM from the loops' bound (gpu::interface::per_curve_loop_bound).
 void run_bspline(bool derivatives) {
     uint item = work_item();
     CurveRecord first = RECORD(params.first_record);
@@ -167,56 +177,38 @@ void run_bspline(bool derivatives) {
         uint i_end = min(end, rec.sample_offset + rec.samples) - rec.sample_offset;
         REAL a = KNOT(DEGREE);
         REAL b = KNOT(rec.span_count);
-        uint l_last = rec.span_count - 1u;
-        while (all(bvec2(l_last > DEGREE, KNOT(l_last) == KNOT(l_last + 1u)))) {
-            l_last--;
-        }
+        uint l_last = last_nonempty_span(rec);
+        // A lower bound of the next sample's span: DEGREE, or one past the span the last
+        // sample left.
         uint l = DEGREE;
         VEC4 c0 = VEC4(0.0), c1 = VEC4(0.0), c2 = VEC4(0.0), c3 = VEC4(0.0);
         REAL k0 = 0.0, k1 = 0.0, k2 = 0.0, k3 = 0.0, k4 = 0.0, k5 = 0.0;
-        if (DEGREE <= 3u) {
-            // The window of span DEGREE: points 0..p, knots 1..2p.
-            c0 = CONTROL(rec.first_control);
-            c1 = CONTROL(rec.first_control + 1u);
-            k0 = KNOT(1u);
-            k1 = KNOT(2u);
-            if (DEGREE >= 2u) {
-                c2 = CONTROL(rec.first_control + 2u);
-                k2 = KNOT(3u);
-                k3 = KNOT(4u);
-            }
-            if (DEGREE >= 3u) {
-                c3 = CONTROL(rec.first_control + 3u);
-                k4 = KNOT(5u);
-                k5 = KNOT(6u);
-            }
-        }
         while (i < i_end) {
             REAL t = uniform_param(a, b, i, rec.samples);
+            l = gallop(rec.first_knot, t, l, l_last);
             REAL t_next;
             REAL t_l = REAL(0.0), t_l2 = REAL(0.0), t_lm1 = REAL(0.0);
             if (DEGREE <= 3u) {
-                // t_{l+1} is window knot p - 1 + 1 = p.
-                while (all(bvec2(l < l_last, t >= pick(DEGREE, k0, k1, k2, k3, k4, k5)))) {
-                    l++;
-                    uint np = rec.first_control + l;
-                    uint nk = l + DEGREE;
-                    if (DEGREE == 1u) {
-                        c0 = c1; c1 = CONTROL(np);
-                        k0 = k1; k1 = KNOT(nk);
-                    } else if (DEGREE == 2u) {
-                        c0 = c1; c1 = c2; c2 = CONTROL(np);
-                        k0 = k1; k1 = k2; k2 = k3; k3 = KNOT(nk);
-                    } else {
-                        c0 = c1; c1 = c2; c2 = c3; c3 = CONTROL(np);
-                        k0 = k1; k1 = k2; k2 = k3; k3 = k4; k4 = k5; k5 = KNOT(nk);
-                    }
+                // The window of span l: points l-p .. l, knots l-p+1 .. l+p.
+                uint cp = rec.first_control + l - DEGREE;
+                uint kk = l - DEGREE + 1u;
+                c0 = CONTROL(cp);
+                c1 = CONTROL(cp + 1u);
+                k0 = KNOT(kk);
+                k1 = KNOT(kk + 1u);
+                if (DEGREE >= 2u) {
+                    c2 = CONTROL(cp + 2u);
+                    k2 = KNOT(kk + 2u);
+                    k3 = KNOT(kk + 3u);
                 }
+                if (DEGREE >= 3u) {
+                    c3 = CONTROL(cp + 3u);
+                    k4 = KNOT(kk + 4u);
+                    k5 = KNOT(kk + 5u);
+                }
+                // t_{l+1} is window knot p.
                 t_next = pick(DEGREE, k0, k1, k2, k3, k4, k5);
             } else {
-                while (all(bvec2(l < l_last, t >= KNOT(l + 1u)))) {
-                    l++;
-                }
                 load_window(rec, l);
                 t_next = KNOT(l + 1u);
                 t_l = KNOT(l);
@@ -279,6 +271,9 @@ void run_bspline(bool derivatives) {
                 i++;
                 t = uniform_param(a, b, i, rec.samples);
             } while (all(bvec2(i < i_end, any(bvec2(last_span, t < t_next)))));
+            // Either the run ended (and so does this loop) or t >= t_{l+1} left a span below
+            // l_last: the next sample's span is a later one.
+            l++;
         }
         s = rec.sample_offset + i_end;
         r++;

@@ -295,7 +295,7 @@ fn bspline_positions<R: Real, const P: usize, const N: usize>(
     let slots = &mut out.positions[first..first + n as usize];
     for (i, slot) in (0u32..).zip(slots.iter_mut()) {
         let t = param(i);
-        l = kernels::capped_span(&knot, t, l, l_last);
+        l = kernels::gallop(&knot, t, l, l_last);
         if l != loaded {
             let base = (rec.first_control + l - degree) as usize;
             points.copy_from_slice(&batch.controls[base..base + N]);
@@ -398,9 +398,9 @@ fn bezier_positions<R: Real, const N: usize>(
     while i < n {
         let t = param(i);
         if piece.end.is_some_and(|e| t >= e) {
-            while index + 1 < rec.span_count && t >= knot(index + 1) {
-                index += 1;
-            }
+            // The kernels' bounded search: a curve of many pieces sampled sparsely costs
+            // a logarithm of its pieces per sample, not a walk over them.
+            index = kernels::gallop(&knot, t, index + 1, rec.span_count - 1);
             piece = load(index);
         }
         // The vector path takes a whole block in this piece; a curve's tail block starts

@@ -513,3 +513,236 @@ fn long_curves_are_complete_on_every_mapping() {
         }
     }
 }
+
+/// Runs `curves` on the GPU as one batch in precision `R` with `mapping` and checks every
+/// vertex against the kernels' CPU counterpart: the same parameter t, and positions equal
+/// up to a few roundings of the curve's largest coordinate (fused multiply-adds are the only
+/// freedom the device has). A sample evaluated on the wrong piece or span, or not at all,
+/// is off by the size of the curve.
+fn check_counterpart<R: curvetess::gpu::real::Real + std::fmt::Debug>(
+    curves: &[Curve],
+    samples: &[u32],
+    mapping: Mapping,
+    scales: &[(usize, f64)],
+) {
+    let packed = batch::pack::<R>(curves, samples).unwrap();
+    let cpu = kernels::run_batch(&packed, 0);
+    let mut tess = Tessellator::new(context()).unwrap();
+    let options = TessellateOptions {
+        precision: if std::mem::size_of::<R>() == 4 {
+            Precision::F32
+        } else {
+            Precision::F64
+        },
+        mapping: Some(mapping),
+        ..Default::default()
+    };
+    let mut job = tess.prepare_packed(&packed, &options).unwrap();
+    tess.submit(&mut job, true).unwrap();
+    let gpu = job.read_back::<R>().unwrap();
+    tess.check_validation().unwrap();
+    let eps = if std::mem::size_of::<R>() == 4 {
+        f32::EPSILON as f64
+    } else {
+        f64::EPSILON
+    };
+    let mut wrong = Vec::new();
+    for (i, &(n, s0)) in scales.iter().enumerate() {
+        let tol = 8.0 * (n as f64 + 1.0) * eps * s0;
+        let r = packed.records[packed.record_of_curve[i] as usize];
+        for v in r.first_vertex..r.first_vertex + r.samples {
+            let (a, b) = (cpu.positions[v as usize], gpu.positions[v as usize]);
+            // `all` with `<=` counts a NaN on either side as wrong.
+            let close = (0..3).all(|k| (a[k].to_f64() - b[k].to_f64()).abs() <= tol);
+            if a[3] != b[3] || !close {
+                wrong.push(format!(
+                    "curves[{i}] vertex {}: cpu {a:?} gpu {b:?}",
+                    v - r.first_vertex
+                ));
+            }
+        }
+    }
+    assert!(
+        wrong.is_empty(),
+        "{mapping:?}, {} wrong vertices, the first: {:#?}",
+        wrong.len(),
+        &wrong[..wrong.len().min(5)]
+    );
+}
+
+/// Both precisions, both mappings, against the counterpart; and f64 on the per-curve
+/// mapping against the f64 reference within the documented bound.
+fn check_everywhere(curves: &[Curve], samples: &[u32]) {
+    let scales = degrees_and_scales(curves);
+    for mapping in [Mapping::PerCurve, Mapping::PerSample] {
+        check_counterpart::<f32>(curves, samples, mapping, &scales);
+        check_counterpart::<f64>(curves, samples, mapping, &scales);
+    }
+    check(curves, samples, Precision::F64, Mapping::PerCurve, 2);
+}
+
+/// Per curve the degree and the largest coordinate of its Bézier points ([`bound_data`]).
+fn degrees_and_scales(curves: &[Curve]) -> Vec<(usize, f64)> {
+    curves
+        .iter()
+        .map(|c| {
+            let (n, s0, ..) = bound_data(c);
+            (n, s0)
+        })
+        .collect()
+}
+
+/// A clamped uniform knot vector on [0, spans] for `n` points of degree `p`.
+fn uniform_knots(n: usize, p: usize) -> Vec<f64> {
+    let spans = n - p;
+    (0..n + p + 1)
+        .map(|k| k.saturating_sub(p).min(spans) as f64)
+        .collect()
+}
+
+#[test]
+fn many_curves_of_hundreds_of_pieces_with_few_samples() {
+    // Each invocation of the per-curve mapping covers a run of consecutive samples across
+    // many records; with 2 or 3 samples a curve and hundreds of pieces each, a search that
+    // walked the pieces one by one added up past lavapipe's loop budget, and lavapipe
+    // silently ended the loops (574 of these 1,000 curves were wrong).
+    let mut r = Lcg(21);
+    let curves: Vec<Curve> = (0..1000)
+        .map(|_| Curve::bspline(3, uniform_knots(300, 3), r.points(300, 2, 1.0)).unwrap())
+        .collect();
+    check_everywhere(&curves, &vec![2; curves.len()]);
+
+    // Mixed: B-splines, NURBS, Catmull–Rom and Hermite curves of 100 to 400 pieces with 2
+    // or 3 samples, next to curves of 10^5 samples.
+    let mut curves = Vec::new();
+    let mut samples = Vec::new();
+    for i in 0..600usize {
+        let n = 100 + (i * 37) % 300;
+        let curve = match i % 4 {
+            0 => Curve::bspline(
+                2 + i % 2,
+                knots(&mut r, n, 2 + i % 2, i % 3 == 0, false),
+                r.points(n, 2, 1.0),
+            ),
+            1 => {
+                let w = (0..n).map(|_| r.range(0.5, 2.0)).collect();
+                Curve::nurbs(2, knots(&mut r, n, 2, true, false), r.points(n, 3, 1.0), w)
+            }
+            2 => Curve::catmull_rom(r.points(n, 2, 1.0), 0.5),
+            _ => Curve::hermite(
+                r.increasing(n, 0.0, false),
+                r.points(n, 2, 1.0),
+                r.points(n, 2, 1.0),
+            ),
+        };
+        curves.push(curve.unwrap());
+        samples.push(2 + (i % 2) as u32);
+        if i % 150 == 0 {
+            curves.push(Curve::bezier(r.points(4, 2, 1.0)).unwrap());
+            samples.push(100_000);
+        }
+    }
+    check_everywhere(&curves, &samples);
+}
+
+#[test]
+fn curves_of_up_to_a_million_pieces_with_few_samples() {
+    // One curve of 10^5 to 10^6 pieces or spans, 2 to 5 samples: the search for a sample's
+    // piece must not depend on the piece count (a walk from piece 0 ended early: x = 70016
+    // for 70000, zeros, NaN).
+    let mut r = Lcg(22);
+    let points = |r: &mut Lcg, n: usize| r.points(n, 2, 1.0);
+    let cases: Vec<(Curve, u32)> = vec![
+        (
+            Curve::bspline(1, uniform_knots(70_001, 1), points(&mut r, 70_001)).unwrap(),
+            3,
+        ),
+        (
+            Curve::bspline(1, uniform_knots(140_001, 1), points(&mut r, 140_001)).unwrap(),
+            3,
+        ),
+        (
+            Curve::bspline(1, uniform_knots(200_001, 1), points(&mut r, 200_001)).unwrap(),
+            5,
+        ),
+        (
+            Curve::bspline(3, uniform_knots(1_000_003, 3), points(&mut r, 1_000_003)).unwrap(),
+            2,
+        ),
+        (
+            Curve::bspline(5, uniform_knots(100_005, 5), points(&mut r, 100_005)).unwrap(),
+            4,
+        ),
+        (
+            Curve::nurbs(
+                2,
+                uniform_knots(300_002, 2),
+                r.points(300_002, 3, 1.0),
+                (0..300_002).map(|_| r.range(0.5, 2.0)).collect(),
+            )
+            .unwrap(),
+            5,
+        ),
+        (
+            Curve::hermite(
+                (0..150_001).map(|i| i as f64).collect(),
+                points(&mut r, 150_001),
+                points(&mut r, 150_001),
+            )
+            .unwrap(),
+            5,
+        ),
+        (Curve::catmull_rom(points(&mut r, 100_003), 0.5).unwrap(), 3),
+    ];
+    // Each alone (its samples in one invocation), then all of them in one batch, each next
+    // to short curves, on both precisions and mappings.
+    for (curve, samples) in &cases {
+        let one = std::slice::from_ref(curve);
+        check_counterpart::<f32>(
+            one,
+            &[*samples],
+            Mapping::PerCurve,
+            &degrees_and_scales(one),
+        );
+    }
+    let mut curves = Vec::new();
+    let mut samples = Vec::new();
+    for (curve, s) in cases {
+        curves.push(curve);
+        samples.push(s);
+        curves.push(Curve::bezier(r.points(3, 2, 1.0)).unwrap());
+        samples.push(2);
+    }
+    check_everywhere(&curves, &samples);
+}
+
+#[test]
+fn staggered_runs_of_many_pieces_stay_within_the_loop_budget() {
+    // The worst case of masked loops: the eight lanes of a vector each meet their one busy
+    // curve at a different record, so the vector's passes add up over all of them. Lane j
+    // of a vector first evaluates j two-sample curves, then a curve of 2^16 spans with the
+    // rest of its run, one sample a span, at the run length the plan picks for this batch.
+    let lanes = context().info().subgroup_size;
+    let shape = curvetess::gpu::interface::RunShape {
+        max_spans: 1 << 16,
+        min_samples: 2,
+    };
+    let run = curvetess::gpu::interface::samples_per_item(1, Mapping::PerCurve, shape, lanes);
+    let mut r = Lcg(23);
+    let n = (1 << 16) + 1;
+    let mut curves = Vec::new();
+    let mut samples = Vec::new();
+    for _vector in 0..2 {
+        for lane in 0..lanes {
+            for _ in 0..lane {
+                curves.push(Curve::bspline(1, uniform_knots(2, 1), r.points(2, 2, 1.0)).unwrap());
+                samples.push(2);
+            }
+            curves.push(Curve::bspline(1, uniform_knots(n, 1), r.points(n, 2, 1.0)).unwrap());
+            samples.push(run - 2 * lane);
+        }
+    }
+    let scales = degrees_and_scales(&curves);
+    check_counterpart::<f32>(&curves, &samples, Mapping::PerCurve, &scales);
+    check_counterpart::<f64>(&curves, &samples, Mapping::PerCurve, &scales);
+}

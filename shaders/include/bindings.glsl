@@ -67,6 +67,31 @@ uint record_of_sample(uint s) {
     return lo;
 }
 
+// The smallest j in [lo, hi] with t < KNOT_AT(base + j + 1), or hi where there is none:
+// the piece of a sample (base: the record's first break) or its span (base: the record's
+// first knot, hi: its last non-empty span), for breaks and knots that never decrease.
+// A galloping search from `lo`: probes at lo, lo + 2, lo + 6, lo + 14, … until one holds,
+// then bisection of the last gap, so the next piece costs one iteration and any other at
+// most 2·floor(log2(hi − lo + 1)) + 1 (gpu::interface::search_iterations; the kernels'
+// CPU counterpart is gpu::kernels::gallop). The bound is what keeps the kernels inside
+// lavapipe's loop budget however many pieces a curve has (a walk one piece at a time
+// could need hundreds of thousands of iterations).
+uint gallop(uint base, REAL t, uint lo, uint hi) {
+    uint width = 1u;
+    while (lo < hi) {
+        // lo <= mid < hi, written so that no sum can wrap.
+        uint mid = lo + (width != 0u ? min(width - 1u, hi - 1u - lo) : (hi - lo) / 2u);
+        if (t < KNOT_AT(base + mid + 1u)) {
+            hi = mid;
+            width = 0u;
+        } else {
+            lo = mid + 1u;
+            width = width * 2u;
+        }
+    }
+    return lo;
+}
+
 // Each kernel defines how to evaluate sample i of a record; `hint` is the search start
 // (the previous sample's piece or span) and the result the next sample's hint.
 uint eval_sample(CurveRecord rec, uint i, uint hint);

@@ -53,8 +53,9 @@ layout(constant_id = 0) const uint DEGREE = 3;
 // 0: one invocation per curve, looping over its samples (fast on lavapipe);
 // 1: one invocation per sample (adjacent lanes write adjacent vertices; discrete GPUs).
 layout(constant_id = 1) const uint MAPPING = 0;
-// Samples one invocation evaluates (see run_kernel); set by the host from the degree and
-// the mapping (interface::samples_per_item).
+// Samples one invocation evaluates (see run_kernel); set by the host from the degree, the
+// mapping, the dispatch's curves and the subgroup size, so that no vector of invocations
+// can exhaust lavapipe's loop budget (interface::samples_per_item).
 layout(constant_id = 3) const uint SAMPLES_PER_ITEM = 1;
 
 // Multi-pass kernels (adaptive, scan): which pass.

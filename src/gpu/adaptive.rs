@@ -16,9 +16,9 @@
 use super::batch::{MAX_BEZIER_DEGREE, PackError};
 use super::error::{GpuError, GpuResult, vk_error};
 use super::interface::CurveRecord;
-use super::interface::{DispatchParams, Mapping};
+use super::interface::DispatchParams;
 use super::memory::GpuBuffer;
-use super::pipelines::Kernel;
+use super::pipelines::{Kernel, Specialization};
 use super::real::Real;
 use super::shaders::{self, Precision};
 use super::tessellator::Tessellator;
@@ -808,8 +808,8 @@ fn scan_steps(
 ) -> GpuResult<Vec<ScanStep>> {
     let kernel = tess.kernel_for(module)?;
     let (scan, add) = (
-        kernel.pipeline(ctx, 0, Mapping::PerCurve, 0)?,
-        kernel.pipeline(ctx, 0, Mapping::PerCurve, 1)?,
+        kernel.pipeline(ctx, Specialization::for_pass(0, 0))?,
+        kernel.pipeline(ctx, Specialization::for_pass(0, 1))?,
     );
     let mut steps = Vec::with_capacity(sums.len());
     for (k, &size) in level_sizes.iter().enumerate().take(level_sizes.len() - 1) {
@@ -1631,7 +1631,7 @@ fn run_with<R: Real>(
             let mut out = Vec::new();
             for &(degree, walk, params) in &groups {
                 let kernel = tess.kernel_for(kernels[walk as usize])?;
-                let pipe = kernel.pipeline(ctx, degree, Mapping::PerCurve, pass)?;
+                let pipe = kernel.pipeline(ctx, Specialization::for_pass(degree, pass))?;
                 let local = kernel.info.workgroup_size[0] as u64;
                 out.push((params, pipe, kernel.layout, sets[walk as usize], local));
             }

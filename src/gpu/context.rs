@@ -59,6 +59,9 @@ pub struct DeviceInfo {
     pub max_push_constants_size: u32,
     /// Nanoseconds per timestamp tick.
     pub timestamp_period: f32,
+    /// Invocations per subgroup (lavapipe: the lanes of one SIMD vector, which share one
+    /// loop budget; see [`super::interface::LOOP_BUDGET`]).
+    pub subgroup_size: u32,
     /// `shaderFloat64`: the f64 kernels can run.
     pub shader_float64: bool,
     /// Queue family with compute support (with graphics too where the device has such a
@@ -119,7 +122,10 @@ unsafe fn describe(
     // SAFETY (whole body): plain queries on a valid physical device of this instance.
     unsafe {
         let mut driver = vk::PhysicalDeviceDriverProperties::default();
-        let mut props2 = vk::PhysicalDeviceProperties2::default().push_next(&mut driver);
+        let mut subgroup = vk::PhysicalDeviceSubgroupProperties::default();
+        let mut props2 = vk::PhysicalDeviceProperties2::default()
+            .push_next(&mut driver)
+            .push_next(&mut subgroup);
         instance.get_physical_device_properties2(physical, &mut props2);
         let props = props2.properties;
         let features = instance.get_physical_device_features(physical);
@@ -167,6 +173,7 @@ unsafe fn describe(
             max_compute_work_group_invocations: limits.max_compute_work_group_invocations,
             max_push_constants_size: limits.max_push_constants_size,
             timestamp_period: limits.timestamp_period,
+            subgroup_size: subgroup.subgroup_size.max(1),
             shader_float64: features.shader_float64 == vk::TRUE,
             compute_queue_family: compute.map(|i| i as u32),
             timestamp_valid_bits: compute.map_or(0, |i| families[i].timestamp_valid_bits),

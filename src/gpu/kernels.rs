@@ -8,8 +8,8 @@
 //! `shaders/include/bindings.glsl`. The kernels' per-curve loops (`run_bezier`,
 //! `run_bspline`) keep a piece's or span's data in locals (degrees up to 3 in named
 //! variables) and visit the samples piece by piece, but every sample gets the operations of
-//! these functions in the same order; the B-spline loop's span search is
-//! `capped_span`, which [`run_dispatch`] uses as well.
+//! these functions in the same order. Pieces and spans are found by [`gallop`], whose
+//! iterations are bounded by the logarithm of the piece count (lavapipe's loop budget).
 
 use super::batch::{Family, MAX_BEZIER_DEGREE, MAX_BSPLINE_DEGREE, PackedBatch};
 use super::interface::{CurveRecord, DispatchParams, FLAG_WRITE_D1, FLAG_WRITE_D2};
@@ -219,16 +219,14 @@ pub fn bezier_sample<R: Real>(
     degree: u32,
     rec: &CurveRecord,
     i: u32,
-    mut piece: u32,
+    piece: u32,
     flags: u32,
     out: &mut OutputView<'_, R>,
 ) -> u32 {
     let k = |j: u32| batch.knots[(rec.first_knot + j) as usize];
     let (a, b) = (k(0), k(rec.span_count));
     let t = uniform_param(a, b, i, rec.samples);
-    while piece + 1 < rec.span_count && t >= k(piece + 1) {
-        piece += 1;
-    }
+    let piece = gallop(&k, t, piece, rec.span_count - 1);
     let t0 = k(piece);
     let h = k(piece + 1) - t0;
     let first = (rec.first_control + piece * (degree + 1)) as usize;
@@ -244,46 +242,67 @@ pub fn bezier_sample<R: Real>(
     piece
 }
 
+/// `gallop` of bindings.glsl: the smallest `j` in `[lo, hi]` with `t < key(j + 1)`, or
+/// `hi` where there is none (`key` never decreasing), in at most
+/// [`search_iterations`]`(hi − lo + 1)` iterations.
+///
+/// [`search_iterations`]: super::interface::search_iterations
+pub(crate) fn gallop<R: Real>(key: &impl Fn(u32) -> R, t: R, lo: u32, hi: u32) -> u32 {
+    gallop_counted(key, t, lo, hi).0
+}
+
+/// [`gallop`] and the iterations its loop took.
+fn gallop_counted<R: Real>(key: &impl Fn(u32) -> R, t: R, mut lo: u32, mut hi: u32) -> (u32, u32) {
+    let (mut width, mut iterations) = (1u32, 0u32);
+    while lo < hi {
+        iterations += 1;
+        let mid = lo
+            + if width != 0 {
+                (width - 1).min(hi - 1 - lo)
+            } else {
+                (hi - lo) / 2
+            };
+        if t < key(mid + 1) {
+            hi = mid;
+            width = 0;
+        } else {
+            lo = mid + 1;
+            width = width.wrapping_mul(2);
+        }
+    }
+    (lo, iterations)
+}
+
 /// `find_span` of bspline.comp.
 fn find_span<R: Real>(
     knot: &impl Fn(u32) -> R,
     rec: &CurveRecord,
     degree: u32,
     t: R,
-    mut l: u32,
+    l: u32,
 ) -> u32 {
-    let m = rec.span_count - 1;
-    while l < m && t >= knot(l + 1) {
-        l += 1;
-    }
-    while l > degree && knot(l) == knot(l + 1) {
-        l -= 1;
-    }
-    l
+    gallop(knot, t, l, last_nonempty_span(knot, rec, degree))
 }
 
-/// The last non-empty span of a record (`l_last` of bspline.comp's per-curve loop): the
-/// span [`find_span`] gives at the end of the domain.
+/// `last_nonempty_span` of bspline.comp: the largest `l` in `[degree, span_count − 1]` with
+/// `t_l < t_{span_count}`, by bisection (the span [`find_span`] gives at the end of the
+/// domain).
 pub(crate) fn last_nonempty_span<R: Real>(
     knot: &impl Fn(u32) -> R,
     rec: &CurveRecord,
     degree: u32,
 ) -> u32 {
-    let mut l = rec.span_count - 1;
-    while l > degree && knot(l) == knot(l + 1) {
-        l -= 1;
+    let b = knot(rec.span_count);
+    let (mut lo, mut hi) = (degree, rec.span_count - 1);
+    while lo < hi {
+        let mid = hi - (hi - lo) / 2;
+        if knot(mid) < b {
+            lo = mid;
+        } else {
+            hi = mid - 1;
+        }
     }
-    l
-}
-
-/// The span search of bspline.comp's per-curve loop: forward from `l`, capped at `l_last`
-/// instead of stepping back at the end. For t below the end of the domain both searches
-/// stop at the first span with t < t_{l+1} (a non-empty one); at the end both give `l_last`.
-pub(crate) fn capped_span<R: Real>(knot: &impl Fn(u32) -> R, t: R, mut l: u32, l_last: u32) -> u32 {
-    while l < l_last && t >= knot(l + 1) {
-        l += 1;
-    }
-    l
+    lo
 }
 
 /// `eval_sample` of bspline.comp; returns the span (the next sample's search hint).
@@ -357,13 +376,13 @@ pub fn run_record<R: Real>(
             }
         }
         Family::BSpline => {
-            // The per-curve loop's span search gives the hint; find_span keeps it.
+            // The per-curve loop's capped search gives the hint; find_span keeps it.
             let knot = |j: u32| batch.knots[(rec.first_knot + j) as usize];
             let (a, b) = (knot(degree), knot(rec.span_count));
             let l_last = last_nonempty_span(&knot, rec, degree);
             let mut l = degree;
             for i in 0..rec.samples {
-                l = capped_span(&knot, uniform_param(a, b, i, rec.samples), l, l_last);
+                l = gallop(&knot, uniform_param(a, b, i, rec.samples), l, l_last);
                 l = bspline_sample(batch, degree, rec, i, l, flags, out);
             }
         }
@@ -413,10 +432,63 @@ pub fn run_batch<R: Real>(batch: &PackedBatch<R>, derivatives: u8) -> Outputs<R>
 mod tests {
     use super::*;
 
+    /// The walks the kernels did before `gallop`, one piece or span at a time: the
+    /// specification the bounded searches must agree with.
+    fn walk_piece(breaks: &[f32], t: f32, mut piece: u32) -> u32 {
+        while piece + 1 < breaks.len() as u32 - 1 && t >= breaks[piece as usize + 1] {
+            piece += 1;
+        }
+        piece
+    }
+
+    fn walk_span(knots: &[f32], n: u32, degree: u32, t: f32, mut l: u32) -> u32 {
+        let knot = |j: u32| knots[j as usize];
+        while l < n - 1 && t >= knot(l + 1) {
+            l += 1;
+        }
+        while l > degree && knot(l) == knot(l + 1) {
+            l -= 1;
+        }
+        l
+    }
+
     #[test]
-    fn the_capped_span_search_is_find_span() {
+    fn gallop_is_the_walk_within_its_iteration_bound() {
+        // Every start and every parameter position (below, on and between breaks, repeated
+        // breaks included) for up to 70 pieces.
+        for pieces in 1..=70u32 {
+            for repeat in [1usize, 3] {
+                let breaks: Vec<f32> = (0..=pieces).map(|j| (j as usize / repeat) as f32).collect();
+                let last = *breaks.last().unwrap();
+                let key = |j: u32| breaks[j as usize];
+                for lo in 0..pieces {
+                    let mut t = -0.5f32;
+                    while t <= last + 0.5 {
+                        let expected = walk_piece(&breaks, t, lo);
+                        let (got, iterations) = gallop_counted(&key, t, lo, pieces - 1);
+                        assert_eq!(got, expected, "pieces {pieces} lo {lo} t {t}");
+                        let bound = crate::gpu::interface::search_iterations(pieces - lo);
+                        assert!(iterations <= bound, "{iterations} > {bound}");
+                        t += 0.25;
+                    }
+                }
+            }
+        }
+        // A curve of 2^31 pieces (breaks 0, 1, 2, …): no index arithmetic wraps.
+        let key = |j: u32| j as f64;
+        for t in [0.0, 1.5, 1e9, 2147483646.5, 3e9] {
+            let (got, iterations) = gallop_counted(&key, t, 0, (1 << 31) - 1);
+            assert_eq!(got as f64, t.floor().min(((1u64 << 31) - 1) as f64));
+            assert!(iterations <= 63);
+        }
+    }
+
+    #[test]
+    fn the_bounded_span_searches_are_the_walk() {
         // Knot vectors with repeated interior and end knots, clamped and not, every degree
-        // the kernels take; every uniform parameter of several sample counts.
+        // the kernels take; every uniform parameter of several sample counts, searched as
+        // the per-curve loop does (capped at the last non-empty span, from one past the
+        // span left) and as the per-sample mapping does (find_span from the previous span).
         let mut seed = 7u64;
         let mut next = move || {
             seed = seed
@@ -426,7 +498,7 @@ mod tests {
         };
         for degree in 1..=15u32 {
             for case in 0..40 {
-                let n = degree + 1 + case % 7;
+                let n = degree + 1 + case % 7 + if case % 5 == 0 { 60 } else { 0 };
                 let mut knots: Vec<f32> = Vec::new();
                 let mut t = 0.0f32;
                 for k in 0..n + degree + 1 {
@@ -447,13 +519,24 @@ mod tests {
                 let knot = |j: u32| knots[j as usize];
                 let (a, b) = (knot(degree), knot(n));
                 let l_last = last_nonempty_span(&knot, &rec, degree);
+                assert_eq!(l_last, walk_span(&knots, n, degree, b, degree));
                 for samples in [2u32, 3, 17, 64] {
-                    let (mut l, mut hint) = (degree, degree);
+                    let (mut lower, mut hint) = (degree, degree);
                     for i in 0..samples {
                         let t = uniform_param(a, b, i, samples);
-                        l = capped_span(&knot, t, l, l_last);
+                        let expected = walk_span(&knots, n, degree, t, degree);
+                        let l = gallop(&knot, t, lower, l_last);
                         hint = find_span(&knot, &rec, degree, t, hint);
-                        assert_eq!(l, hint, "degree {degree} knots {knots:?} t {t}");
+                        assert_eq!(l, expected, "degree {degree} knots {knots:?} t {t}");
+                        assert_eq!(hint, expected, "degree {degree} knots {knots:?} t {t}");
+                        // The next sample's lower bound, as run_bspline sets it when t
+                        // leaves span l.
+                        let t_next = uniform_param(a, b, i + 1, samples);
+                        if i + 1 < samples && l < l_last && t_next >= knot(l + 1) {
+                            lower = l + 1;
+                        } else {
+                            lower = l;
+                        }
                     }
                 }
             }

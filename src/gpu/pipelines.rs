@@ -4,11 +4,37 @@
 
 use super::context::GpuContext;
 use super::error::{GpuResult, vk_error};
-use super::interface::{Mapping, samples_per_item, spec};
+use super::interface::{Mapping, spec};
 use super::shaders::{BindingKind, ShaderModuleInfo};
 use ash::vk;
 use std::collections::HashMap;
 use std::ffi::CString;
+
+/// The specialisation constants of one pipeline (the ids of [`spec`]).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub struct Specialization {
+    /// Polynomial degree of the dispatch's curves.
+    pub degree: u32,
+    /// Work-to-invocation mapping.
+    pub mapping: Mapping,
+    /// Pass of a multi-pass kernel (0 otherwise).
+    pub pass: u32,
+    /// Samples per invocation of a uniform kernel
+    /// ([`super::interface::samples_per_item`]; 1 where the kernel has no such runs).
+    pub samples_per_item: u32,
+}
+
+impl Specialization {
+    /// Pass `pass` of a kernel that has no uniform sample runs (adaptive, scan).
+    pub fn for_pass(degree: u32, pass: u32) -> Self {
+        Specialization {
+            degree,
+            mapping: Mapping::PerCurve,
+            pass,
+            samples_per_item: 1,
+        }
+    }
+}
 
 /// One compute shader with its layouts and its specialised pipelines.
 pub struct Kernel {
@@ -19,7 +45,7 @@ pub struct Kernel {
     pub set_layout: vk::DescriptorSetLayout,
     /// Pipeline layout (set 0 + push constants).
     pub layout: vk::PipelineLayout,
-    pipelines: HashMap<(u32, Mapping, u32), vk::Pipeline>,
+    pipelines: HashMap<Specialization, vk::Pipeline>,
     entry: CString,
 }
 
@@ -51,23 +77,17 @@ impl Kernel {
         })
     }
 
-    /// The pipeline specialised for `degree`, `mapping` and `pass`, created on first use.
-    /// Only the specialisation constants the module declares are passed.
-    pub fn pipeline(
-        &mut self,
-        ctx: &GpuContext,
-        degree: u32,
-        mapping: Mapping,
-        pass: u32,
-    ) -> GpuResult<vk::Pipeline> {
-        if let Some(&p) = self.pipelines.get(&(degree, mapping, pass)) {
+    /// The pipeline specialised by `spec`, created on first use. Only the specialisation
+    /// constants the module declares are passed.
+    pub fn pipeline(&mut self, ctx: &GpuContext, spec: Specialization) -> GpuResult<vk::Pipeline> {
+        if let Some(&p) = self.pipelines.get(&spec) {
             return Ok(p);
         }
         let data: [u32; 4] = [
-            degree,
-            mapping as u32,
-            pass,
-            samples_per_item(degree, mapping),
+            spec.degree,
+            spec.mapping as u32,
+            spec.pass,
+            spec.samples_per_item,
         ];
         let entries: Vec<vk::SpecializationMapEntry> = [
             spec::DEGREE,
@@ -101,7 +121,7 @@ impl Kernel {
                 .create_compute_pipelines(vk::PipelineCache::null(), &[create], None)
         }
         .map_err(|(_, e)| vk_error("vkCreateComputePipelines")(e))?[0];
-        self.pipelines.insert((degree, mapping, pass), pipeline);
+        self.pipelines.insert(spec, pipeline);
         Ok(pipeline)
     }
 

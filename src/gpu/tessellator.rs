@@ -16,10 +16,10 @@
 use super::batch::{Family, PackedBatch, pack};
 use super::context::GpuContext;
 use super::error::{GpuError, GpuResult, vk_error};
-use super::interface::{CurveRecord, DispatchParams, Mapping};
+use super::interface::{CurveRecord, DispatchParams, Mapping, RunShape, samples_per_item};
 use super::kernels::Outputs;
 use super::memory::GpuBuffer;
-use super::pipelines::Kernel;
+use super::pipelines::{Kernel, Specialization};
 use super::real::Real;
 use super::shaders::{self, Precision};
 use crate::Curve;
@@ -88,6 +88,8 @@ struct Plan {
     degree: u32,
     params: DispatchParams,
     ranges: [(u64, u64); BINDINGS as usize],
+    /// The extremes of the dispatch's curves, which size the kernels' runs.
+    shape: RunShape,
 }
 
 /// A batch on the GPU: inputs, outputs, descriptor sets, and its own command buffer,
@@ -506,6 +508,7 @@ impl Tessellator {
                     }));
                 }
                 let last = &recs[end - 1];
+                let shape = RunShape::of(&recs[start..end]);
                 let params = DispatchParams {
                     first_record: g.first_record + start as u32,
                     record_count: (end - start) as u32,
@@ -539,6 +542,7 @@ impl Tessellator {
                     degree: g.degree,
                     params,
                     ranges,
+                    shape,
                 });
                 start = end;
             }
@@ -574,10 +578,20 @@ impl Tessellator {
             degree,
             params,
             ranges,
+            shape,
         } in plans
         {
+            let samples_per_item = samples_per_item(degree, mapping, shape, info.subgroup_size);
             let kernel = self.kernel(family, precision)?;
-            let pipeline = kernel.pipeline(&ctx, degree, mapping, 0)?;
+            let pipeline = kernel.pipeline(
+                &ctx,
+                Specialization {
+                    degree,
+                    mapping,
+                    pass: 0,
+                    samples_per_item,
+                },
+            )?;
             let (layout, local) = (kernel.layout, kernel.info.workgroup_size[0].max(1) as u64);
             let buffers = [
                 job.inputs[0].buffer,
@@ -603,7 +617,7 @@ impl Tessellator {
                 let first = &batch.records[params.first_record as usize];
                 let last = &batch.records[(params.first_record + params.record_count - 1) as usize];
                 let samples = (last.sample_offset + last.samples - first.sample_offset) as u64;
-                samples.div_ceil(super::interface::samples_per_item(degree, mapping) as u64)
+                samples.div_ceil(samples_per_item as u64)
             };
             let groups = items.div_ceil(local);
             let gx = groups.min(max_x);
