@@ -301,6 +301,19 @@ pub enum CurveError {
     /// Two consecutive Catmull–Rom points coincide, so their knot interval is zero.
     #[error("points[{index}] and points[{}] coincide, which gives a zero knot interval for alpha = {alpha} (use alpha = 0 or remove the duplicate)", index + 1, alpha = Num(*.alpha))]
     CoincidentPoints { index: usize, alpha: f64 },
+    /// A Catmull–Rom knot interval is lost when added to the parameter before it (the
+    /// points' distances span more than f64 resolves), so the knots stop increasing.
+    #[error("points[{index}] and points[{}] are too close for the parameter t = {param} they follow: their knot interval {interval:e} (alpha = {alpha}) is lost when added to it", index + 1, param = Num(*.param), alpha = Num(*.alpha))]
+    LostKnotInterval {
+        /// The first point of the interval.
+        index: usize,
+        /// The knot interval `|P[index+1] − P[index]|^alpha`.
+        interval: f64,
+        /// The parameter it was added to.
+        param: f64,
+        /// The parameterisation exponent.
+        alpha: f64,
+    },
     /// The domain field must hold exactly two numbers.
     #[error("`domain` has {found} entries; it must be [start, end]")]
     BadDomain { found: usize },

@@ -7,7 +7,7 @@ use curvetess::gpu::shaders::Precision as ShaderPrecision;
 use curvetess::gpu::{ContextOptions, GpuContext, GpuError, TessellateOptions, Tessellator};
 use curvetess::output::{self, OutputError};
 use curvetess::scene::{DEFAULT_SCENE_JSON, Scene, SceneError};
-use curvetess::tessellate::{self, DEFAULT_MAX_OUTPUT_BYTES, Request, TessellateError};
+use curvetess::tessellate::{self, Request, TessellateError};
 use std::path::PathBuf;
 use std::process::ExitCode;
 use std::sync::Arc;
@@ -199,8 +199,9 @@ struct TessellateArgs {
     /// Also write first (1) or first and second (2) derivatives.
     #[arg(long, default_value_t = 0, value_parser = clap::value_parser!(u8).range(0..=2))]
     derivatives: u8,
-    /// Refuse to produce more than this many bytes of vertices in memory.
-    #[arg(long, default_value_t = DEFAULT_MAX_OUTPUT_BYTES)]
+    /// Refuse to produce more than this many bytes of vertices in memory (a number, or
+    /// with a binary suffix: 512K, 512M, 4G, 1T).
+    #[arg(long, default_value = "4G", value_parser = parse_bytes)]
     max_output_bytes: u64,
 }
 
@@ -262,16 +263,56 @@ impl From<OutputError> for Failure {
     }
 }
 
+/// A byte count: digits, optionally followed by K, M, G or T (powers of 1024, optionally
+/// with "iB" or "B").
+fn parse_bytes(text: &str) -> Result<u64, String> {
+    let t = text.trim();
+    let t = t
+        .strip_suffix("iB")
+        .or_else(|| t.strip_suffix('B'))
+        .unwrap_or(t);
+    let (digits, shift) = match t.char_indices().last() {
+        Some((i, 'K' | 'k')) => (&t[..i], 10),
+        Some((i, 'M' | 'm')) => (&t[..i], 20),
+        Some((i, 'G' | 'g')) => (&t[..i], 30),
+        Some((i, 'T' | 't')) => (&t[..i], 40),
+        _ => (t, 0),
+    };
+    let n: u64 = digits
+        .parse()
+        .map_err(|_| format!("`{text}` is not a byte count (such as 4294967296, 512M or 4G)"))?;
+    n.checked_mul(1u64 << shift)
+        .ok_or_else(|| format!("`{text}` is more than {} bytes", u64::MAX))
+}
+
+/// What the user can do about a packing refusal, where there is something: a value that
+/// f32 cannot hold but f64 can.
+fn pack_hint(e: &curvetess::gpu::batch::PackError) -> &'static str {
+    use curvetess::gpu::batch::PackError;
+    match e {
+        PackError::OutOfRange {
+            value, precision, ..
+        } if *precision == "f32" && value.is_finite() => " (use --precision f64)",
+        PackError::CollapsedKnots { precision, .. } | PackError::WeightRange { precision, .. }
+            if *precision == "f32" =>
+        {
+            " (use --precision f64)"
+        }
+        _ => "",
+    }
+}
+
 impl From<curvetess::gpu::batch::PackError> for Failure {
     fn from(e: curvetess::gpu::batch::PackError) -> Self {
-        Failure::Input(e.to_string())
+        Failure::Input(format!("{e}{}", pack_hint(&e)))
     }
 }
 
 impl From<GpuError> for Failure {
     fn from(e: GpuError) -> Self {
         match e {
-            GpuError::Pack(_) | GpuError::Adaptive(_) => Failure::Input(e.to_string()),
+            GpuError::Pack(p) => p.into(),
+            GpuError::Adaptive(_) => Failure::Input(e.to_string()),
             _ => Failure::Other(e.to_string()),
         }
     }
@@ -286,10 +327,15 @@ fn gpu_context(device: Option<String>) -> Result<Arc<GpuContext>, GpuError> {
 }
 
 fn run_tessellate(args: TessellateArgs) -> Result<(), Failure> {
-    // The gpu backend is the default where a device exists; say so when falling back.
+    // The gpu backend is the default where a device exists; say so when falling back. A
+    // device the user named (--device, CURVETESS_DEVICE) is a request for the gpu backend:
+    // not getting it is an error, never a silent fallback.
+    let device_named =
+        args.device.is_some() || std::env::var_os(curvetess::gpu::context::DEVICE_ENV).is_some();
     let (backend, ctx) = match args.backend {
         Some(Backend::Gpu) => (Backend::Gpu, Some(gpu_context(args.device.clone())?)),
         Some(other) => (other, None),
+        None if device_named => (Backend::Gpu, Some(gpu_context(args.device.clone())?)),
         None => match gpu_context(args.device.clone()) {
             Ok(ctx) => (Backend::Gpu, Some(ctx)),
             Err(e) => {
@@ -777,5 +823,28 @@ fn main() -> ExitCode {
             eprintln!("error: {msg}");
             ExitCode::from(1)
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::parse_bytes;
+
+    #[test]
+    fn byte_counts_with_suffixes() {
+        assert_eq!(
+            parse_bytes("4G"),
+            Ok(curvetess::tessellate::DEFAULT_MAX_OUTPUT_BYTES)
+        );
+        assert_eq!(parse_bytes("4GiB"), Ok(4 << 30));
+        assert_eq!(parse_bytes("512M"), Ok(512 << 20));
+        assert_eq!(parse_bytes("512k"), Ok(512 << 10));
+        assert_eq!(parse_bytes("1T"), Ok(1 << 40));
+        assert_eq!(parse_bytes("1000"), Ok(1000));
+        assert_eq!(parse_bytes("18446744073709551615"), Ok(u64::MAX));
+        assert!(parse_bytes("16777216T").is_err());
+        assert!(parse_bytes("4X").is_err());
+        assert!(parse_bytes("").is_err());
+        assert!(parse_bytes("-1").is_err());
     }
 }

@@ -264,6 +264,7 @@ impl Curve {
                 let alpha = validate::alpha(spec.alpha.unwrap_or(DEFAULT_ALPHA))?;
                 validate::distinct_consecutive(&points, alpha)?;
                 let knots = catmull_rom::knots(&points, alpha);
+                validate::knots_increase(&points, &knots, alpha)?;
                 let tangents = catmull_rom::tangents(&points, alpha);
                 (
                     dim,

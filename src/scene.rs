@@ -57,7 +57,60 @@ impl<'de, T: Deserialize<'de> + Described> Deserialize<'de> for ObjectOnly<T> {
 }
 
 /// serde_path_to_error's path, with its placeholders for "not known yet" dropped.
+/// The most characters of user text a message quotes.
+pub const QUOTE_CHARS: usize = 60;
+
+/// User text as a message quotes it: control characters escaped (`\0`, `\n`, `\u{1b}`),
+/// and at most [`QUOTE_CHARS`] characters of it, the rest elided with "…".
+///
+/// ```
+/// use curvetess::scene::quote_user;
+/// assert_eq!(quote_user("a\0b"), "a\\0b");
+/// assert_eq!(quote_user(&"x".repeat(100)).chars().count(), 61);
+/// ```
+pub fn quote_user(text: &str) -> String {
+    match text.char_indices().nth(QUOTE_CHARS) {
+        Some((cut, _)) => escape_controls(&text[..cut]) + "…",
+        None => escape_controls(text),
+    }
+}
+
+/// `text` with its control characters escaped.
+fn escape_controls(text: &str) -> String {
+    let mut out = String::with_capacity(text.len());
+    for c in text.chars() {
+        if c.is_control() {
+            out.extend(c.escape_debug());
+        } else {
+            out.push(c);
+        }
+    }
+    out
+}
+
+/// A parser message with every `quoted` stretch (user text: a kind, a field name) shortened
+/// and escaped by [`quote_user`], and control characters escaped elsewhere.
+fn quote_message(message: &str) -> String {
+    message
+        .split('`')
+        .enumerate()
+        .map(|(i, part)| {
+            if i % 2 == 1 {
+                quote_user(part)
+            } else {
+                escape_controls(part)
+            }
+        })
+        .collect::<Vec<_>>()
+        .join("`")
+}
+
 fn readable_path(path: String) -> String {
+    let path = path
+        .split('.')
+        .map(quote_user)
+        .collect::<Vec<_>>()
+        .join(".");
     let mut p = path.as_str();
     while let Some(stripped) = p.strip_suffix(".?") {
         p = stripped;
@@ -134,8 +187,10 @@ impl Scene {
     pub fn from_json(text: &str) -> Result<Scene, SceneError> {
         let json_error = |path: String, e: serde_json::Error| SceneError::Json {
             path: readable_path(path),
-            message: e.to_string(),
+            message: quote_message(&e.to_string()),
         };
+        // A UTF-8 byte-order mark, as some editors write, is not part of the JSON.
+        let text = text.strip_prefix('\u{feff}').unwrap_or(text);
         let mut de = serde_json::Deserializer::from_str(text);
         let ObjectOnly(raw): ObjectOnly<RawScene> = serde_path_to_error::deserialize(&mut de)
             .map_err(|e| {

@@ -12,7 +12,7 @@
 //! | B-spline/NURBS degree p: a positive integer, at most points − 1 | [`CurveError::BadDegree`], [`CurveError::DegreeTooHigh`] |
 //! | knots: exactly points + p + 1, non-decreasing, no value more than p + 1 times (`t_i < t_{i+p+1}`), domain `[t_p, t_{m+1}]` not empty | [`CurveError::CountMismatch`], [`CurveError::DecreasingKnots`], [`CurveError::KnotMultiplicity`], [`CurveError::EmptyDomain`] |
 //! | Hermite and Lagrange params: one per point, strictly increasing; Hermite: one tangent per point; at least 2 points | [`CurveError::CountMismatch`], [`CurveError::NotIncreasing`], [`CurveError::TooFew`] |
-//! | Catmull–Rom: at least 2 points, alpha in [0, 1], no two consecutive points equal when alpha > 0 | [`CurveError::TooFew`], [`CurveError::BadAlpha`], [`CurveError::CoincidentPoints`] |
+//! | Catmull–Rom: at least 2 points, alpha in [0, 1], no two consecutive points equal when alpha > 0, knots (sums of intervals) strictly increasing and finite | [`CurveError::TooFew`], [`CurveError::BadAlpha`], [`CurveError::CoincidentPoints`], [`CurveError::LostKnotInterval`] |
 //! | polynomial: at least one coefficient, domain `[a, b]` with a < b | [`CurveError::BadDomain`], [`CurveError::EmptyDomain`] |
 //! | samples: an integer from 2 to [`MAX_SAMPLES_PER_CURVE`] | [`CurveError::BadSamples`] |
 //!
@@ -236,6 +236,28 @@ pub fn alpha(value: f64) -> Result<f64, CurveError> {
         return Err(CurveError::BadAlpha { value });
     }
     Ok(value)
+}
+
+/// Catmull–Rom knots built by summing intervals increase strictly and stay finite: an
+/// interval that rounding loses (or a sum that overflows) would make a segment of zero
+/// length, which no evaluation can divide by.
+pub fn knots_increase(points: &[DVec3], knots: &[f64], alpha: f64) -> Result<(), CurveError> {
+    match knots
+        .windows(2)
+        .position(|w| !(w[1] > w[0] && w[1].is_finite()))
+    {
+        Some(index) => Err(CurveError::LostKnotInterval {
+            index,
+            interval: crate::cpu::catmull_rom::knot_interval(
+                points[index],
+                points[index + 1],
+                alpha,
+            ),
+            param: knots[index],
+            alpha,
+        }),
+        None => Ok(()),
+    }
 }
 
 /// No two consecutive equal points (a zero knot interval) when alpha > 0.

@@ -1255,3 +1255,156 @@ fn unmutated_scenes_load_and_tessellate() {
     load_and_tessellate(SCENE_3D);
     assert!(Scene::from_json(SCENE_3D).is_ok());
 }
+
+#[test]
+fn weights_of_any_magnitude_reach_the_kernels_in_range() {
+    // Weights are scale-invariant: all 1e-300 is the same curve as all 1, and must not
+    // round to zero in f32 (0/0 for every vertex).
+    use curvetess::gpu::{batch, kernels};
+    let points = vec![vec![1.0, 0.0], vec![1.0, 1.0], vec![0.0, 1.0]];
+    let knots = vec![0.0, 0.0, 0.0, 1.0, 1.0, 1.0];
+    let unit = [
+        Curve::rational_bezier(points.clone(), vec![1.0, 0.5, 1.0]).unwrap(),
+        Curve::nurbs(2, knots.clone(), points.clone(), vec![1.0, 0.5, 1.0]).unwrap(),
+    ];
+    let reference = kernels::run_batch(&batch::pack::<f32>(&unit, &[9, 9]).unwrap(), 2);
+    for scale in [1e-300, 2f64.powi(-1000), 1e-40, 1e30, 2f64.powi(450), 1e140] {
+        let curves = vec![
+            Curve::rational_bezier(points.clone(), vec![scale, scale * 0.5, scale]).unwrap(),
+            Curve::nurbs(
+                2,
+                knots.clone(),
+                points.clone(),
+                vec![scale, scale * 0.5, scale],
+            )
+            .unwrap(),
+        ];
+        let out = kernels::run_batch(&batch::pack::<f32>(&curves, &[9, 9]).unwrap(), 2);
+        if scale.log2().fract() == 0.0 {
+            // A power-of-two scaling changes no bit of what the kernels compute.
+            assert_eq!(out, reference, "weights × {scale:e}");
+        }
+        let rows = |o: &kernels::Outputs<f32>| {
+            [
+                o.positions.clone(),
+                o.first_derivatives.clone(),
+                o.second_derivatives.clone(),
+            ]
+            .concat()
+        };
+        for (a, b) in rows(&out).iter().zip(&rows(&reference)) {
+            for k in 0..4 {
+                assert!(a[k].is_finite(), "weights × {scale:e}: {a:?}");
+                assert!(
+                    (a[k] - b[k]).abs() <= 1e-5,
+                    "weights × {scale:e}: {a:?} {b:?}"
+                );
+            }
+        }
+    }
+}
+
+#[test]
+fn weights_beyond_the_precision_are_refused_naming_the_curve_and_weight() {
+    use curvetess::gpu::batch::{self, PackError};
+    let points = vec![vec![1.0, 0.0], vec![1.0, 1.0], vec![0.0, 1.0]];
+    let curves = vec![
+        Curve::bezier(points.clone()).unwrap(),
+        Curve::rational_bezier(points.clone(), vec![1e30, 1.0, 1e-30]).unwrap(),
+    ];
+    let e = batch::pack::<f32>(&curves, &[5, 5]).unwrap_err();
+    assert!(
+        matches!(
+            e,
+            PackError::WeightRange {
+                curve: 1,
+                index: 2,
+                precision: "f32",
+                ..
+            }
+        ),
+        "{e:?}"
+    );
+    assert_eq!(
+        e.to_string(),
+        "curves[1] (rational_bezier): weights[2] is 1.000e-60 times the largest weight, less than f32 holds (2.351e-38)"
+    );
+    // f64 holds the ratio.
+    let packed = batch::pack::<f64>(&curves, &[5, 5]).unwrap();
+    let out = curvetess::gpu::kernels::run_batch(&packed, 2);
+    assert!(out.positions.iter().flatten().all(|v| v.is_finite()));
+}
+
+#[test]
+fn pack_messages_name_their_precision_and_leave_advice_to_the_cli() {
+    use curvetess::gpu::batch;
+    let curves = vec![Curve::bezier(vec![vec![0.0, 0.0], vec![1e39, 0.0]]).unwrap()];
+    let e = batch::pack::<f32>(&curves, &[3]).unwrap_err().to_string();
+    assert_eq!(
+        e,
+        "curves[0] (bezier): control point coordinate 1e39 does not fit in f32"
+    );
+    assert!(batch::pack::<f64>(&curves, &[3]).is_ok());
+}
+
+#[test]
+fn user_text_in_messages_is_shortened_and_escaped() {
+    let long = "x".repeat(50_000);
+    let text =
+        format!(r#"{{"curves": [{{"kind": "{long}\u0000y", "points": [[0, 0], [1, 1]]}}]}}"#);
+    let e = Scene::from_json(&text).unwrap_err().to_string();
+    let shown = format!("kind `{}…` is unknown", "x".repeat(60));
+    assert!(e.starts_with(&format!("curves[0].kind: {shown}")), "{e}");
+    assert!(e.len() < 400, "{} bytes", e.len());
+    // A control character is shown escaped, never raw.
+    let text = r#"{"curves": [{"kind": "be\u0000zier", "points": [[0, 0], [1, 1]]}]}"#;
+    let e = Scene::from_json(text).unwrap_err().to_string();
+    assert!(e.contains(r"kind `be\0zier` is unknown"), "{e}");
+    assert!(!e.contains('\0'));
+    // An unknown field of any length: shortened in the path and in the message.
+    let text =
+        format!(r#"{{"curves": [{{"kind": "bezier", "points": [[0, 0], [1, 1]], "{long}": 1}}]}}"#);
+    let e = Scene::from_json(&text).unwrap_err().to_string();
+    assert!(
+        e.starts_with(&format!(
+            "curves[0].{}…: unknown field `{}…`",
+            "x".repeat(60),
+            "x".repeat(60)
+        )),
+        "{e}"
+    );
+    assert!(e.len() < 600, "{} bytes", e.len());
+}
+
+#[test]
+fn a_byte_order_mark_before_the_scene_is_accepted() {
+    let text = "\u{feff}{\"curves\": [{\"kind\": \"bezier\", \"points\": [[0, 0], [1, 1]]}]}";
+    assert_eq!(Scene::from_json(text).unwrap().curves.len(), 1);
+}
+
+#[test]
+fn catmull_rom_knots_that_stop_increasing_are_refused() {
+    // A point at 1e39 makes the first centripetal interval 3.2e19; the unit intervals
+    // after it vanish when added (t₂ − t₁ would be exactly 0).
+    let text = r#"{"curves": [{"kind": "catmull_rom", "points": [[0, 0], [1e39, 0], [1e39, 1], [1e39, 2]]}]}"#;
+    let e = Scene::from_json(text).unwrap_err();
+    assert!(
+        matches!(
+            e,
+            S::Curve {
+                index: 0,
+                source: C::LostKnotInterval { index: 1, .. },
+                ..
+            }
+        ),
+        "{e:?}"
+    );
+    let message = e.to_string();
+    assert!(
+        message.starts_with("curves[0] (catmull_rom): points[1] and points[2] are too close"),
+        "{message}"
+    );
+    // Uniform parameters (alpha = 0) do not depend on the distances.
+    let text = r#"{"curves": [{"kind": "catmull_rom", "alpha": 0, "points": [[0, 0], [1e39, 0], [1e39, 1], [1e39, 2]]}]}"#;
+    assert!(Scene::from_json(text).is_ok());
+}

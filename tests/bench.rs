@@ -559,6 +559,10 @@ fn cli_bad_arguments_exit_2() {
         &["--curves", "10", "--sweep", "colour"],
         &["--curves", "10", "--degree", "5"],
         &["--curves", "10", "--tolerance", "1e-3"],
+        // Counts whose product wraps 64 bits, or that no 32-bit index reaches.
+        &["--curves", "288230376151711744", "--runs", "1"],
+        &["--curves", "4294967296", "--samples", "4294967295"],
+        &["--curves", "18446744073709551615", "--samples", "2"],
     ] {
         let args: Vec<&str> = base.iter().chain(extra).copied().collect();
         let out = run(&args);
@@ -567,6 +571,17 @@ fn cli_bad_arguments_exit_2() {
     }
     let out = run(&["bench", "--workload", "spiral", "--curves", "1"]);
     assert_eq!(out.status.code(), Some(2));
+    // The adaptive workload has no sample count but the same limit on curves.
+    let out = run(&[
+        "bench",
+        "--workload",
+        "adaptive",
+        "--curves",
+        "288230376151711744",
+    ]);
+    assert_eq!(out.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("--curves 288230376151711744"), "{err}");
 }
 
 #[test]

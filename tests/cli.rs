@@ -1230,3 +1230,100 @@ fn render_adaptive_writes_the_picture_and_refuses_bad_options() {
     assert!(line.contains("curves[0]"), "{line}");
     assert_eq!(listing(d), names(&["a.png", "scene.json"]));
 }
+
+#[test]
+fn precision_advice_only_where_it_helps() {
+    // A coordinate beyond f32: refused on the f32 gpu backend with the advice to use f64,
+    // which then works; weights of 1e-300 (the same curve as weights of 1) work in f32.
+    let dir = tempdir();
+    let d = dir.path();
+    write_scene(
+        d,
+        r#"{"curves": [{"kind": "bezier", "points": [[0, 0], [1e39, 0]]}]}"#,
+    );
+    let line = fails(
+        d,
+        &[
+            "tessellate",
+            "--backend",
+            "gpu",
+            "scene.json",
+            "-o",
+            "o.json",
+        ],
+        2,
+    );
+    assert_eq!(
+        line,
+        "error: curves[0] (bezier): control point coordinate 1e39 does not fit in f32 (use --precision f64)"
+    );
+    ok(
+        d,
+        &[
+            "tessellate",
+            "--backend",
+            "gpu",
+            "--precision",
+            "f64",
+            "scene.json",
+            "-o",
+            "o.json",
+        ],
+    );
+    write_scene(
+        d,
+        r#"{"curves": [{"kind": "rational_bezier", "points": [[1, 0], [1, 1], [0, 1]], "weights": [1e-300, 7.0710678e-301, 1e-300]}]}"#,
+    );
+    ok(
+        d,
+        &[
+            "tessellate",
+            "--backend",
+            "gpu",
+            "scene.json",
+            "-o",
+            "o.json",
+        ],
+    );
+    let v = read_json(&d.join("o.json"));
+    for p in v["curves"][0]["points"].as_array().unwrap() {
+        let (x, y) = (p[0].as_f64().unwrap(), p[1].as_f64().unwrap());
+        assert!((x.hypot(y) - 1.0).abs() < 1e-5, "{p}");
+    }
+}
+
+#[test]
+fn a_named_device_that_is_not_there_is_an_error_not_a_fallback() {
+    let dir = tempdir();
+    let d = dir.path();
+    // A device named on a machine that has lavapipe only: exit 1, the devices listed.
+    let out = Command::new(BIN)
+        .current_dir(d)
+        .args([
+            "tessellate",
+            "--default-scene",
+            "--device",
+            "nvidia",
+            "-o",
+            "o.json",
+        ])
+        .output()
+        .unwrap();
+    let err = stderr(&out);
+    assert_eq!(out.status.code(), Some(1), "{err}");
+    assert!(err.contains("nvidia") && err.contains("llvmpipe"), "{err}");
+    assert!(!d.join("o.json").exists());
+    // No Vulkan driver at all, with a device named: exit 1, not the cpu-parallel note.
+    let out = Command::new(BIN)
+        .current_dir(d)
+        .env("VK_ICD_FILENAMES", d.join("none.json"))
+        .env("VK_DRIVER_FILES", d.join("none.json"))
+        .env("CURVETESS_DEVICE", "0")
+        .args(["tessellate", "--default-scene", "-o", "o.json"])
+        .output()
+        .unwrap();
+    let err = stderr(&out);
+    assert_eq!(out.status.code(), Some(1), "{err}");
+    assert!(!err.contains("cpu-parallel"), "{err}");
+    assert!(!d.join("o.json").exists());
+}

@@ -384,6 +384,13 @@ fn check_case(w: Workload, c: &Case) -> Result<(), BenchError> {
     if c.curves == 0 {
         return input("--curves 0: at least 1 curve is needed".into());
     }
+    if c.curves as u64 > u32::MAX as u64 {
+        return input(format!(
+            "--curves {}: more curves than the GPU's 32-bit indices allow ({})",
+            c.curves,
+            u32::MAX
+        ));
+    }
     if w == Workload::Adaptive {
         return Ok(());
     }
@@ -393,15 +400,15 @@ fn check_case(w: Workload, c: &Case) -> Result<(), BenchError> {
             c.samples
         ));
     }
-    let vertices = c.curves as u64 * c.samples as u64;
-    if vertices > u32::MAX as u64 {
+    let vertices = (c.curves as u64).checked_mul(c.samples as u64);
+    let Some(vertices) = vertices.filter(|&v| v <= u32::MAX as u64) else {
         return input(format!(
-            "{} curves × {} samples = {vertices} vertices, more than the GPU's 32-bit indices allow ({})",
+            "{} curves × {} samples: more vertices than the GPU's 32-bit indices allow ({})",
             c.curves,
             c.samples,
             u32::MAX
         ));
-    }
+    };
     let cpu_bytes = vertices * tessellate::bytes_per_vertex(0);
     if cpu_bytes > DEFAULT_MAX_OUTPUT_BYTES {
         return input(format!(

@@ -358,6 +358,7 @@ fn pack_pieces<R: Real>(
                 kind: curve.kind(),
                 what,
                 value: v,
+                precision: R::NAME,
             }))
         }
     };
@@ -421,6 +422,7 @@ fn pack_pieces<R: Real>(
             kind: curve.kind(),
             what: "piece boundaries",
             index: k,
+            precision: R::NAME,
         }));
     }
     out.tolerances.push(tolerance);

@@ -58,20 +58,43 @@ pub enum PackError {
         max: usize,
     },
     /// A value does not fit the kernel's precision.
-    #[error("curves[{curve}] ({kind}): {what} {value:e} does not fit in f32 (use --precision f64)")]
+    #[error("curves[{curve}] ({kind}): {what} {value:e} does not fit in {precision}")]
     OutOfRange {
         curve: usize,
         kind: CurveKind,
         what: &'static str,
         value: f64,
+        /// `f32` or `f64`.
+        precision: &'static str,
     },
     /// Knots or breaks that are distinct in f64 coincide after rounding to f32.
-    #[error("curves[{curve}] ({kind}): {what} {index} and {} coincide in f32 (use --precision f64)", index + 1)]
+    #[error("curves[{curve}] ({kind}): {what} {index} and {} coincide in {precision}", index + 1)]
     CollapsedKnots {
         curve: usize,
         kind: CurveKind,
         what: &'static str,
         index: usize,
+        /// `f32` or `f64`.
+        precision: &'static str,
+    },
+    /// The weights of a rational curve span more than the kernel's precision holds: after
+    /// scaling the largest to 1, the smallest would be below its normal range (a weight
+    /// rounded to zero divides by zero).
+    #[error(
+        "curves[{curve}] ({kind}): weights[{index}] is {ratio:.3e} times the largest weight, less than {precision} holds ({min:.3e})"
+    )]
+    WeightRange {
+        curve: usize,
+        kind: CurveKind,
+        /// The input weight (or, for curves converted to Bézier pieces, the first
+        /// input weight) that is smallest relative to the largest.
+        index: usize,
+        /// That weight over the largest.
+        ratio: f64,
+        /// The smallest ratio the precision holds.
+        min: f64,
+        /// `f32` or `f64`.
+        precision: &'static str,
     },
     /// Sample count list does not match the curves.
     #[error("{samples} sample counts given for {curves} curves")]
@@ -131,7 +154,47 @@ struct Prepared {
     span_count: usize,
 }
 
+/// Scales homogeneous control points by the power of two that brings the largest weight
+/// into [1, 2). A rational curve does not change when all its weights are scaled, and a
+/// power of two changes no bit of what the kernels compute from them (unless a value
+/// leaves the normal range), so weights of any magnitude (all 1e-300, say) reach the
+/// kernels in range; polynomial curves (every weight 1) are left as they are.
+fn normalise_weights(controls: &mut [DVec4]) {
+    let largest = controls.iter().fold(0.0f64, |m, c| m.max(c.w));
+    if !(largest > 0.0 && largest.is_finite()) || (1.0..2.0).contains(&largest) {
+        return;
+    }
+    let exponent = largest.log2().floor() as i32;
+    // 2^-exponent in two steps, so neither factor leaves f64's range.
+    let (half, rest) = (-exponent / 2, -exponent - (-exponent / 2));
+    let (a, b) = (2f64.powi(half), 2f64.powi(rest));
+    for c in controls {
+        *c = *c * a * b;
+    }
+}
+
+/// The first weight, relative to the largest, that a precision with smallest normal value
+/// `min_normal` cannot hold after [`normalise_weights`]: `(index, ratio)` in the curve's
+/// input weights, or `None`.
+fn weight_out_of_range(curve: &Curve, min_normal: f64) -> Option<(usize, f64)> {
+    let weights = curve.weights()?;
+    let largest = weights.iter().fold(0.0f64, |m, &w| m.max(w));
+    // The scaled largest weight is at least 1, so a ratio at or above `min_normal` keeps
+    // every weight normal (twice that leaves room for the pieces' convex combinations).
+    weights
+        .iter()
+        .map(|&w| w / largest)
+        .enumerate()
+        .find(|&(_, ratio)| ratio < 2.0 * min_normal)
+}
+
 fn prepare(curve: &Curve, pieces_only: bool) -> Prepared {
+    let mut prepared = prepare_unscaled(curve, pieces_only);
+    normalise_weights(&mut prepared.controls);
+    prepared
+}
+
+fn prepare_unscaled(curve: &Curve, pieces_only: bool) -> Prepared {
     match curve.kind() {
         CurveKind::Bspline | CurveKind::Nurbs
             if curve.degree() <= MAX_BSPLINE_DEGREE && !pieces_only =>
@@ -184,6 +247,7 @@ fn to_real<R: Real>(
             kind,
             what,
             value: v,
+            precision: R::NAME,
         })
     }
 }
@@ -205,6 +269,7 @@ fn check_rounded_knots<R: Real>(
         kind,
         what,
         index,
+        precision: R::NAME,
     };
     for i in 0..knots.len().saturating_sub(1) {
         if p.knots[i] < p.knots[i + 1] && knots[i] >= knots[i + 1] {
@@ -244,6 +309,17 @@ fn pack_with<R: Real>(
             return Err(PackError::TooFewSamples {
                 curve: i,
                 samples: n,
+            });
+        }
+        let min_normal = R::MIN_POSITIVE.to_f64();
+        if let Some((index, ratio)) = weight_out_of_range(curve, min_normal) {
+            return Err(PackError::WeightRange {
+                curve: i,
+                kind: curve.kind(),
+                index,
+                ratio,
+                min: 2.0 * min_normal,
+                precision: R::NAME,
             });
         }
         let p = prepare(curve, pieces_only);
