@@ -1241,50 +1241,25 @@ fn precision_advice_only_where_it_helps() {
         d,
         r#"{"curves": [{"kind": "bezier", "points": [[0, 0], [1e39, 0]]}]}"#,
     );
-    let line = fails(
-        d,
-        &[
-            "tessellate",
-            "--backend",
-            "gpu",
-            "scene.json",
-            "-o",
-            "o.json",
-        ],
-        2,
-    );
+    let gpu = [
+        "tessellate",
+        "--backend",
+        "gpu",
+        "scene.json",
+        "-o",
+        "o.json",
+    ];
+    let line = fails(d, &gpu, 2);
     assert_eq!(
         line,
         "error: curves[0] (bezier): control point coordinate 1e39 does not fit in f32 (use --precision f64)"
     );
-    ok(
-        d,
-        &[
-            "tessellate",
-            "--backend",
-            "gpu",
-            "--precision",
-            "f64",
-            "scene.json",
-            "-o",
-            "o.json",
-        ],
-    );
+    ok(d, &[&gpu[..], &["--precision", "f64"]].concat());
     write_scene(
         d,
         r#"{"curves": [{"kind": "rational_bezier", "points": [[1, 0], [1, 1], [0, 1]], "weights": [1e-300, 7.0710678e-301, 1e-300]}]}"#,
     );
-    ok(
-        d,
-        &[
-            "tessellate",
-            "--backend",
-            "gpu",
-            "scene.json",
-            "-o",
-            "o.json",
-        ],
-    );
+    ok(d, &gpu);
     let v = read_json(&d.join("o.json"));
     for p in v["curves"][0]["points"].as_array().unwrap() {
         let (x, y) = (p[0].as_f64().unwrap(), p[1].as_f64().unwrap());
