@@ -746,3 +746,41 @@ fn staggered_runs_of_many_pieces_stay_within_the_loop_budget() {
     check_counterpart::<f32>(&curves, &samples, Mapping::PerCurve, &scales);
     check_counterpart::<f64>(&curves, &samples, Mapping::PerCurve, &scales);
 }
+
+#[test]
+fn derivatives_of_very_short_pieces_stay_finite() {
+    // A Hermite piece of length 1e-20: its second derivative (6e10 at the ends) fits f32,
+    // but 1/h² = 1e40 does not; the kernels scale by 1/h twice instead.
+    let curve = Curve::hermite(
+        vec![0.0, 1e-20, 1.0],
+        vec![vec![0.0, 0.0], vec![0.0, 1e-30], vec![1.0, 1e-30]],
+        vec![vec![0.0, 0.0]; 3],
+    )
+    .unwrap();
+    let mut tess = Tessellator::new(context()).unwrap();
+    for mapping in [Mapping::PerCurve, Mapping::PerSample] {
+        let options = TessellateOptions {
+            derivatives: 2,
+            mapping: Some(mapping),
+            ..Default::default()
+        };
+        let out = tess
+            .tessellate(std::slice::from_ref(&curve), &[5], &options)
+            .unwrap();
+        // t = 0 is on the short piece.
+        let want = curve.eval_derivs(out.params[0]);
+        assert!(want.d2.y.abs() > 1e10, "{:?}", want.d2);
+        for v in out.range(0) {
+            assert!(
+                out.d1[v].is_finite() && out.d2[v].is_finite(),
+                "{mapping:?} {v}"
+            );
+        }
+        let got = out.d2[0];
+        assert!(
+            (got - want.d2).abs().max_element() <= 1e-4 * want.d2.abs().max_element(),
+            "{mapping:?}: {got:?} against {:?}",
+            want.d2
+        );
+    }
+}

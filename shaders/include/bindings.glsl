@@ -40,7 +40,9 @@ void project_and_store(uint v, REAL t, VEC4 h, VEC4 dh, VEC4 ddh, REAL scale) {
         }
         if ((params.flags & FLAG_WRITE_D2) != 0u) {
             VEC4 d2 = VEC4((ddh.xyz - d1.xyz * (2.0 * dh.w) - p.xyz * ddh.w) / w, 0.0);
-            second_derivatives[slot] = d2 * (scale * scale);
+            // Scaled twice rather than by scale²: for pieces shorter than 1e-19 (f32)
+            // scale² would overflow where the second derivative itself fits.
+            second_derivatives[slot] = (d2 * scale) * scale;
         }
     }
 }

@@ -175,7 +175,9 @@ fn project_and_store<R: Real>(
                     (ddh[k] - d1[k] * (two * dh[3]) - p[k] * ddh[3]) / w
                 }
             });
-            out.second_derivatives[slot] = scale(d2, s * s);
+            // Scaled twice rather than by s²: for pieces shorter than 1e-19 (f32) s² would
+            // overflow where the second derivative itself fits.
+            out.second_derivatives[slot] = scale(scale(d2, s), s);
         }
     }
 }
