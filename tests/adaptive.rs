@@ -716,3 +716,57 @@ fn stored_parameters_and_second_walk_match_the_counterpart() {
     }
     tess.check_validation().unwrap();
 }
+
+#[test]
+fn weights_of_any_magnitude_tessellate_on_the_gpu() {
+    // All weights 1e-300 (or 2^-1000) describe the curve that weights of 1 do; in f32 they
+    // used to round to zero ("the device ended the adaptive kernel's loop early").
+    let mut tess = validated_tessellator();
+    let points = vec![p2(1.0, 0.0), p2(1.0, 1.0), p2(0.0, 1.0)];
+    let knots = vec![0.0, 0.0, 0.0, 1.0, 1.0, 1.0];
+    let curves_with = |s: f64| {
+        let w = vec![s, s * std::f64::consts::FRAC_1_SQRT_2, s];
+        vec![
+            Curve::rational_bezier(points.clone(), w.clone()).unwrap(),
+            Curve::nurbs(2, knots.clone(), points.clone(), w).unwrap(),
+        ]
+    };
+    let options = |curves: &[Curve]| uniform_options(1e-4, curves);
+    let unit = curves_with(1.0);
+    let reference = gpu_adaptive::tessellate(&mut tess, &unit, &options(&unit)).unwrap();
+    for scale in [1e-300, 2f64.powi(-1000), 1e140] {
+        let curves = curves_with(scale);
+        let out = gpu_adaptive::tessellate(&mut tess, &curves, &options(&curves)).unwrap();
+        tess.check_validation().unwrap();
+        if scale.log2().fract() == 0.0 {
+            // A power of two changes no bit.
+            assert_eq!(out.tessellation, reference.tessellation, "× {scale:e}");
+        }
+        for (i, c) in curves.iter().enumerate() {
+            let r = out.tessellation.range(i);
+            check_polyline(
+                &format!("weights × {scale:e}, curve {i}"),
+                c,
+                1e-4 * size(c),
+                &out.tessellation.params[r.clone()],
+                &out.tessellation.points[r],
+                1e-6,
+                2f64.powi(-23),
+            );
+        }
+    }
+    // Weights whose ratio f32 cannot hold are refused, naming the curve and the weight.
+    let wide = vec![Curve::rational_bezier(points.clone(), vec![1e30, 1.0, 1e-30]).unwrap()];
+    let e = gpu_adaptive::tessellate(&mut tess, &wide, &options(&wide)).unwrap_err();
+    assert!(
+        matches!(
+            e,
+            curvetess::gpu::GpuError::Pack(curvetess::gpu::batch::PackError::WeightRange {
+                curve: 0,
+                index: 2,
+                ..
+            })
+        ),
+        "{e:?}"
+    );
+}

@@ -339,6 +339,15 @@ fn pack_pieces<R: Real>(
             tol,
         }));
     }
+    super::batch::check_weights::<R>(i, curve)?;
+    // The weights scaled into range as for the uniform kernels (batch::weight_scale): the
+    // curve, the bound and the margin do not change, no weight rounds to zero.
+    let weight_factor = super::batch::weight_scale(
+        pieces
+            .iter()
+            .flat_map(|q| q.as_ref().iter().map(|h| h.w))
+            .fold(0.0f64, f64::max),
+    );
     let margin = crate::adaptive::margin::<R>(pieces);
     if margin >= 0.5 * tol {
         return Err(GpuError::Adaptive(AdaptiveError::BelowPrecision {
@@ -369,6 +378,7 @@ fn pack_pieces<R: Real>(
     let mut push_piece = |q: &[DVec4], end: f64| -> Result<(), GpuError> {
         let first = out.controls.len();
         for h in q {
+            let h = *h * weight_factor;
             out.controls.push([
                 conv(h.x, "control point coordinate")?,
                 conv(h.y, "control point coordinate")?,

@@ -154,28 +154,51 @@ struct Prepared {
     span_count: usize,
 }
 
-/// Scales homogeneous control points by the power of two that brings the largest weight
-/// into [1, 2). A rational curve does not change when all its weights are scaled, and a
-/// power of two changes no bit of what the kernels compute from them (unless a value
-/// leaves the normal range), so weights of any magnitude (all 1e-300, say) reach the
-/// kernels in range; polynomial curves (every weight 1) are left as they are.
-fn normalise_weights(controls: &mut [DVec4]) {
-    let largest = controls.iter().fold(0.0f64, |m, c| m.max(c.w));
+/// The power of two that brings `largest`, a curve's largest weight, into [1, 2) (1 where
+/// it is there already or is not a positive finite number). A rational curve does not
+/// change when all its weights are scaled, and a power of two changes no bit of what the
+/// kernels compute from them (unless a value leaves the normal range), so weights of any
+/// magnitude (all 1e-300, say) reach the kernels in range; polynomial curves (every
+/// weight 1) are left as they are.
+pub(crate) fn weight_scale(largest: f64) -> f64 {
     if !(largest > 0.0 && largest.is_finite()) || (1.0..2.0).contains(&largest) {
-        return;
+        return 1.0;
     }
-    let exponent = largest.log2().floor() as i32;
-    // 2^-exponent in two steps, so neither factor leaves f64's range.
-    let (half, rest) = (-exponent / 2, -exponent - (-exponent / 2));
-    let (a, b) = (2f64.powi(half), 2f64.powi(rest));
-    for c in controls {
-        *c = *c * a * b;
+    let exponent = -(largest.log2().floor() as i32);
+    // 2^exponent from two halves, so neither leaves f64's normal range.
+    2f64.powi(exponent / 2) * 2f64.powi(exponent - exponent / 2)
+}
+
+/// Scales homogeneous control points by [`weight_scale`] of their largest weight.
+fn normalise_weights(controls: &mut [DVec4]) {
+    let factor = weight_scale(controls.iter().fold(0.0f64, |m, c| m.max(c.w)));
+    if factor != 1.0 {
+        for c in controls {
+            *c *= factor;
+        }
     }
 }
 
 /// The first weight, relative to the largest, that a precision with smallest normal value
 /// `min_normal` cannot hold after [`normalise_weights`]: `(index, ratio)` in the curve's
 /// input weights, or `None`.
+/// Curve `index`'s weights hold in precision `R` once scaled by [`weight_scale`], or the
+/// [`PackError::WeightRange`] that names the first that does not.
+pub(crate) fn check_weights<R: Real>(index: usize, curve: &Curve) -> Result<(), PackError> {
+    let min_normal = R::MIN_POSITIVE.to_f64();
+    match weight_out_of_range(curve, min_normal) {
+        Some((weight, ratio)) => Err(PackError::WeightRange {
+            curve: index,
+            kind: curve.kind(),
+            index: weight,
+            ratio,
+            min: 2.0 * min_normal,
+            precision: R::NAME,
+        }),
+        None => Ok(()),
+    }
+}
+
 fn weight_out_of_range(curve: &Curve, min_normal: f64) -> Option<(usize, f64)> {
     let weights = curve.weights()?;
     let largest = weights.iter().fold(0.0f64, |m, &w| m.max(w));
@@ -311,17 +334,7 @@ fn pack_with<R: Real>(
                 samples: n,
             });
         }
-        let min_normal = R::MIN_POSITIVE.to_f64();
-        if let Some((index, ratio)) = weight_out_of_range(curve, min_normal) {
-            return Err(PackError::WeightRange {
-                curve: i,
-                kind: curve.kind(),
-                index,
-                ratio,
-                min: 2.0 * min_normal,
-                precision: R::NAME,
-            });
-        }
+        check_weights::<R>(i, curve)?;
         let p = prepare(curve, pieces_only);
         let max = match p.family {
             Family::Bezier => MAX_BEZIER_DEGREE,
