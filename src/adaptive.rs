@@ -55,7 +55,7 @@ pub enum AdaptiveError {
     ToleranceCount { tolerances: usize, curves: usize },
     /// The tolerance is below what the precision can certify for this curve.
     #[error(
-        "curves[{curve}]: tolerance {tol:e} is below the {precision} rounding margin {margin:e} at these coordinates (use --precision f64 or a larger tolerance)"
+        "curves[{curve}]: tolerance {tol:e} is below {smallest:.3e}, the smallest that {precision} guarantees at these coordinates (twice its rounding margin {margin:.3e})", smallest = 2.0 * .margin
     )]
     BelowPrecision {
         curve: usize,

@@ -302,6 +302,27 @@ fn pack_hint(e: &curvetess::gpu::batch::PackError) -> &'static str {
     }
 }
 
+/// What the user can do about an adaptive refusal: a larger tolerance, or f64 where the
+/// refusal was f32's.
+fn adaptive_hint(e: &curvetess::adaptive::AdaptiveError) -> &'static str {
+    match e {
+        curvetess::adaptive::AdaptiveError::BelowPrecision { precision, .. } => {
+            if *precision == "f32" {
+                " (use --precision f64 or a larger tolerance)"
+            } else {
+                " (use a larger tolerance)"
+            }
+        }
+        _ => "",
+    }
+}
+
+impl From<curvetess::adaptive::AdaptiveError> for Failure {
+    fn from(e: curvetess::adaptive::AdaptiveError) -> Self {
+        Failure::Input(format!("{e}{}", adaptive_hint(&e)))
+    }
+}
+
 impl From<curvetess::gpu::batch::PackError> for Failure {
     fn from(e: curvetess::gpu::batch::PackError) -> Self {
         Failure::Input(format!("{e}{}", pack_hint(&e)))
@@ -312,7 +333,7 @@ impl From<GpuError> for Failure {
     fn from(e: GpuError) -> Self {
         match e {
             GpuError::Pack(p) => p.into(),
-            GpuError::Adaptive(_) => Failure::Input(e.to_string()),
+            GpuError::Adaptive(a) => a.into(),
             _ => Failure::Other(e.to_string()),
         }
     }
@@ -504,7 +525,7 @@ fn adaptive_on_cpu(
         (Tolerance::PerCurve(v), true) => par::tessellate_adaptive_per_curve(curves, v),
         (Tolerance::PerCurve(v), false) => adaptive::tessellate_per_curve(curves, v),
     }
-    .map_err(|e| Failure::Input(e.to_string()))?;
+    .map_err(Failure::from)?;
     let mut out = tessellate::Tessellation::default();
     for (c, a) in curves.iter().zip(per_curve) {
         out.dims.push(c.dim() as u8);

@@ -1151,8 +1151,18 @@ fn bad_tolerances_exit_2_and_write_nothing() {
         (&["--tolerance=-1"][..], "tolerance = -1"),
         (
             &["--backend", "gpu", "--tolerance", "1e-12"][..],
-            "below the f32 rounding margin",
+            "the smallest that f32 guarantees at these coordinates",
         ),
+        (
+            &["--backend", "gpu", "--tolerance", "1e-12"][..],
+            "(use --precision f64 or a larger tolerance)",
+        ),
+        // The f64 reference: advice that fits it.
+        (
+            &["--tolerance", "1e-30"][..],
+            "the smallest that f64 guarantees",
+        ),
+        (&["--tolerance", "1e-30"][..], "(use a larger tolerance)"),
         (&["--tolerance-px", "1", "--view", "0,0,0,1"][..], "--view"),
         (&["--tolerance-px", "1"][..], "a 2D scene needs --view"),
         (
