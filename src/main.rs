@@ -250,7 +250,11 @@ impl From<SceneError> for Failure {
 
 impl From<TessellateError> for Failure {
     fn from(e: TessellateError) -> Self {
-        Failure::Input(e.to_string())
+        match e {
+            // Not the input's fault: the machine has less memory than the budget allows.
+            TessellateError::OutOfMemory { .. } => Failure::Other(e.to_string()),
+            _ => Failure::Input(e.to_string()),
+        }
     }
 }
 
@@ -325,7 +329,10 @@ impl From<curvetess::adaptive::AdaptiveError> for Failure {
 
 impl From<curvetess::gpu::batch::PackError> for Failure {
     fn from(e: curvetess::gpu::batch::PackError) -> Self {
-        Failure::Input(format!("{e}{}", pack_hint(&e)))
+        match e {
+            curvetess::gpu::batch::PackError::OutOfMemory { .. } => Failure::Other(e.to_string()),
+            _ => Failure::Input(format!("{e}{}", pack_hint(&e))),
+        }
     }
 }
 

@@ -61,7 +61,8 @@ pub fn tessellate(
         derivatives: u8,
     ) -> Result<Tessellation, PackError> {
         let batch = pack::<R>(curves, samples)?;
-        let mut out = Outputs::zeroed(batch.total_vertices as usize, derivatives);
+        let mut out = Outputs::try_zeroed(batch.total_vertices as usize, derivatives)
+            .map_err(|bytes| PackError::OutOfMemory { bytes })?;
         run_batch_into(&batch, derivatives, &mut out);
         let (first, count) = batch.curve_vertices();
         Ok(out.to_tessellation(&batch.dims, &first, &count))

@@ -81,6 +81,14 @@ pub enum TessellateError {
         bytes: u64,
         limit: u64,
     },
+    /// The budget allows the output but the machine cannot give the memory for it.
+    #[error("out of memory: {bytes} bytes for {what}")]
+    OutOfMemory {
+        /// The bytes asked for.
+        bytes: u64,
+        /// What they were for.
+        what: &'static str,
+    },
     /// An evaluated value overflowed f64 (inputs near the magnitude limit, or knot spans so
     /// short that derivatives overflow).
     #[error("curves[{curve}]: the {quantity} at t = {} overflowed f64", crate::error::Num(*.t))]
@@ -135,19 +143,32 @@ pub fn check_request(curves: &[Curve], request: &Request) -> Result<usize, Tesse
     })
 }
 
+/// An empty vector with room for `n` elements, or [`TessellateError::OutOfMemory`] where
+/// the allocator cannot give it (an allocation the budget allows may still be more than
+/// the machine has).
+pub fn reserve<T>(n: usize, what: &'static str) -> Result<Vec<T>, TessellateError> {
+    let mut v = Vec::new();
+    v.try_reserve_exact(n)
+        .map_err(|_| TessellateError::OutOfMemory {
+            bytes: (n as u64).saturating_mul(std::mem::size_of::<T>() as u64),
+            what,
+        })?;
+    Ok(v)
+}
+
 /// Tessellates every curve uniformly with the f64 reference.
 pub fn tessellate(curves: &[Curve], request: &Request) -> Result<Tessellation, TessellateError> {
     let total = check_request(curves, request)?;
     let with_d1 = request.derivatives >= 1;
     let with_d2 = request.derivatives >= 2;
     let mut out = Tessellation {
-        dims: Vec::with_capacity(curves.len()),
-        first: Vec::with_capacity(curves.len()),
-        count: Vec::with_capacity(curves.len()),
-        params: Vec::with_capacity(total),
-        points: Vec::with_capacity(total),
-        d1: Vec::with_capacity(if with_d1 { total } else { 0 }),
-        d2: Vec::with_capacity(if with_d2 { total } else { 0 }),
+        dims: reserve(curves.len(), "curve dimensions")?,
+        first: reserve(curves.len(), "curve ranges")?,
+        count: reserve(curves.len(), "curve ranges")?,
+        params: reserve(total, "parameters")?,
+        points: reserve(total, "points")?,
+        d1: reserve(if with_d1 { total } else { 0 }, "first derivatives")?,
+        d2: reserve(if with_d2 { total } else { 0 }, "second derivatives")?,
     };
     for (ci, (curve, &n)) in curves.iter().zip(&request.samples).enumerate() {
         let n = n as usize;

@@ -1312,3 +1312,54 @@ fn a_named_device_that_is_not_there_is_an_error_not_a_fallback() {
     assert!(!err.contains("cpu-parallel"), "{err}");
     assert!(!d.join("o.json").exists());
 }
+
+#[test]
+fn memory_the_machine_cannot_give_is_a_typed_error() {
+    // Two curves of 2^32 − 1 samples under an unlimited budget: 68 GB of parameters and
+    // points, more than this machine has. The allocation fails (Linux refuses it under its
+    // default overcommit heuristic) and is reported, exit 1; nothing aborts, nothing is
+    // written.
+    let overcommit = fs::read_to_string("/proc/sys/vm/overcommit_memory").unwrap_or_default();
+    assert_ne!(
+        overcommit.trim(),
+        "1",
+        "this test needs an allocator that can say no"
+    );
+    let dir = tempdir();
+    let d = dir.path();
+    let curve = r#"{"kind": "bezier", "points": [[0, 0], [1, 1]], "samples": 4294967295}"#;
+    write_scene(d, &format!(r#"{{"curves": [{curve}, {curve}]}}"#));
+    let limit = "18446744073709551615";
+    let line = fails(
+        d,
+        &[
+            "tessellate",
+            "scene.json",
+            "--max-output-bytes",
+            limit,
+            "-o",
+            "o.npy",
+        ],
+        1,
+    );
+    assert!(line.starts_with("error: out of memory: "), "{line}");
+    write_scene(d, &format!(r#"{{"curves": [{curve}]}}"#));
+    let line = fails(
+        d,
+        &[
+            "tessellate",
+            "scene.json",
+            "--backend",
+            "cpu-parallel",
+            "--precision",
+            "f64",
+            "--max-output-bytes",
+            limit,
+            "-o",
+            "o.npy",
+        ],
+        1,
+    );
+    assert!(line.starts_with("error: out of memory: "), "{line}");
+    assert_eq!(listing(d), names(&["scene.json"]));
+}

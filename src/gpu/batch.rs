@@ -102,6 +102,12 @@ pub enum PackError {
     /// A sample count below 2.
     #[error("curves[{curve}]: samples = {samples} is below 2")]
     TooFewSamples { curve: usize, samples: u32 },
+    /// The host cannot give the memory for the batch's vertices.
+    #[error("out of memory: {bytes} bytes for the vertices")]
+    OutOfMemory {
+        /// The bytes asked for.
+        bytes: u64,
+    },
     /// The batch has more vertices, control points or knots than 32-bit indices address.
     #[error(
         "the batch has {count} {what}, more than the GPU's 32-bit indices allow ({max}); split it"

@@ -69,6 +69,24 @@ impl<R: Real> Outputs<R> {
         }
     }
 
+    /// [`Outputs::zeroed`], or the bytes that could not be had where the allocator cannot
+    /// give them.
+    pub fn try_zeroed(vertices: usize, derivatives: u8) -> Result<Self, u64> {
+        let with = |k: u8| -> Result<Vec<V4<R>>, u64> {
+            let n = if derivatives >= k { vertices } else { 0 };
+            let mut v = Vec::new();
+            v.try_reserve_exact(n)
+                .map_err(|_| (n as u64).saturating_mul(std::mem::size_of::<V4<R>>() as u64))?;
+            v.resize(n, zero());
+            Ok(v)
+        };
+        Ok(Outputs {
+            positions: with(0)?,
+            first_derivatives: with(1)?,
+            second_derivatives: with(2)?,
+        })
+    }
+
     /// The whole outputs as one view, element 0 being batch vertex `base`.
     pub fn view(&mut self, base: u32) -> OutputView<'_, R> {
         OutputView {
