@@ -63,6 +63,22 @@ pub enum AdaptiveError {
         margin: f64,
         precision: &'static str,
     },
+    /// A tolerance or coordinates whose squares the precision cannot hold: the deviation
+    /// bounds are lengths computed from squared coordinate differences, which underflow to
+    /// zero (an unsafe bound) or overflow (an infinite one) outside `[min, max]`.
+    #[error(
+        "curves[{curve}]: {what} {value:.3e} is {relation} {limit:.3e}, beyond which {precision} adaptive tessellation cannot square lengths"
+    )]
+    OutOfRange {
+        curve: usize,
+        /// "the tolerance" or "the largest coordinate".
+        what: &'static str,
+        value: f64,
+        /// "below" or "above".
+        relation: &'static str,
+        limit: f64,
+        precision: &'static str,
+    },
     /// The device ended a kernel loop early (lavapipe's loop budget), so the walk of this
     /// curve is incomplete; nothing was written.
     #[error(
@@ -498,6 +514,49 @@ pub fn margin<R: Real>(pieces: &[impl AsRef<[DVec4]>]) -> f64 {
     worst
 }
 
+/// The range in which precision `R` can square the lengths of the deviation bounds:
+/// squares at least 2^20 times its smallest normal value (so rounding, not underflow,
+/// limits them) and at most 2^-20 times its largest.
+pub fn square_range<R: Real>() -> (f64, f64) {
+    let (tiny, huge) = (R::MIN_POSITIVE.to_f64(), R::MAX.to_f64());
+    (
+        (tiny * 2f64.powi(20)).sqrt(),
+        (huge * 2f64.powi(-20)).sqrt(),
+    )
+}
+
+/// [`AdaptiveError::OutOfRange`] for curve `curve` with `pieces` and tolerance `tol` in
+/// precision `R`, if either is outside [`square_range`].
+pub fn check_range<R: Real>(
+    curve: usize,
+    pieces: &[impl AsRef<[DVec4]>],
+    tol: f64,
+) -> Result<(), AdaptiveError> {
+    let (min, max) = square_range::<R>();
+    let largest = pieces
+        .iter()
+        .flat_map(|q| q.as_ref().iter())
+        .map(|h| (h.truncate() / h.w).abs().max_element())
+        .fold(0.0, f64::max);
+    let out = |what, value, relation, limit| {
+        Err(AdaptiveError::OutOfRange {
+            curve,
+            what,
+            value,
+            relation,
+            limit,
+            precision: R::NAME,
+        })
+    };
+    if tol < min {
+        return out("the tolerance", tol, "below", min);
+    }
+    if largest > max {
+        return out("the largest coordinate", largest, "above", max);
+    }
+    Ok(())
+}
+
 /// An adaptive tessellation: per curve its vertices' parameters and points.
 #[derive(Clone, Debug, PartialEq)]
 pub struct AdaptiveCurve {
@@ -519,6 +578,7 @@ pub fn tessellate_curve(
         return Err(AdaptiveError::BadCurveTolerance { curve: index, tol });
     }
     let pieces = curve.to_bezier_pieces();
+    check_range::<f64>(index, &pieces.pieces, tol)?;
     let m = margin::<f64>(&pieces.pieces);
     if m >= 0.5 * tol {
         return Err(AdaptiveError::BelowPrecision {

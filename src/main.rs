@@ -310,6 +310,9 @@ fn pack_hint(e: &curvetess::gpu::batch::PackError) -> &'static str {
 /// refusal was f32's.
 fn adaptive_hint(e: &curvetess::adaptive::AdaptiveError) -> &'static str {
     match e {
+        curvetess::adaptive::AdaptiveError::OutOfRange { precision, .. } if *precision == "f32" => {
+            " (use --precision f64)"
+        }
         curvetess::adaptive::AdaptiveError::BelowPrecision { precision, .. } => {
             if *precision == "f32" {
                 " (use --precision f64 or a larger tolerance)"

@@ -770,3 +770,56 @@ fn weights_of_any_magnitude_tessellate_on_the_gpu() {
         "{e:?}"
     );
 }
+
+#[test]
+fn f32_refuses_what_it_cannot_square_and_f64_meets_the_tolerance() {
+    // A Hermite curve at 1e-30 with a tolerance of 1e-33: f32's squared lengths underflow
+    // to zero there (3 vertices, the tolerance missed 32–179×), so f32 refuses it; f64
+    // meets it. Coordinates of 3e30 overflow f32's squares: refused too.
+    let mut tess = validated_tessellator();
+    let tiny = Curve::hermite(
+        vec![0.0, 1.0],
+        vec![p2(0.0, 0.0), p2(1e-30, 1e-30)],
+        vec![p2(3e-30, 0.0), p2(0.0, 3e-30)],
+    )
+    .unwrap();
+    let huge = Curve::bezier(vec![p2(0.0, 0.0), p2(1e30, 2e30), p2(3e30, 0.0)]).unwrap();
+    for (curve, tol, what) in [
+        (&tiny, 1e-33, "the tolerance"),
+        (&huge, 1e27, "the largest coordinate"),
+    ] {
+        let one = std::slice::from_ref(curve);
+        let f32_options = gpu_adaptive::AdaptiveOptions {
+            precision: Precision::F32,
+            tolerance: gpu_adaptive::Tolerance::Uniform(tol),
+        };
+        let e = gpu_adaptive::tessellate(&mut tess, one, &f32_options).unwrap_err();
+        assert!(
+            matches!(
+                &e,
+                curvetess::gpu::GpuError::Adaptive(adaptive::AdaptiveError::OutOfRange {
+                    curve: 0,
+                    what: w,
+                    precision: "f32",
+                    ..
+                }) if *w == what
+            ),
+            "{e:?}"
+        );
+        let f64_options = gpu_adaptive::AdaptiveOptions {
+            precision: Precision::F64,
+            tolerance: gpu_adaptive::Tolerance::Uniform(tol),
+        };
+        let out = gpu_adaptive::tessellate(&mut tess, one, &f64_options).unwrap();
+        let t = &out.tessellation;
+        check_polyline(
+            what,
+            curve,
+            tol,
+            &t.params,
+            &t.points,
+            1e-12 * size(curve),
+            2f64.powi(-52),
+        );
+    }
+}

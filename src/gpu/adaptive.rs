@@ -340,6 +340,7 @@ fn pack_pieces<R: Real>(
         }));
     }
     super::batch::check_weights::<R>(i, curve)?;
+    crate::adaptive::check_range::<R>(i, pieces, tol)?;
     // The weights scaled into range as for the uniform kernels (batch::weight_scale): the
     // curve, the bound and the margin do not change, no weight rounds to zero.
     let weight_factor = super::batch::weight_scale(

@@ -32,12 +32,15 @@ pub trait Real:
     const UNIT_ROUNDOFF: f64;
     /// The smallest positive normal value.
     const MIN_POSITIVE: Self;
+    /// The largest finite value.
+    const MAX: Self;
 }
 
 impl Real for f32 {
     const NAME: &'static str = "f32";
     const UNIT_ROUNDOFF: f64 = 5.960_464_477_539_063e-8;
     const MIN_POSITIVE: Self = f32::MIN_POSITIVE;
+    const MAX: Self = f32::MAX;
     fn from_f64(v: f64) -> Self {
         v as f32
     }
@@ -59,6 +62,7 @@ impl Real for f64 {
     const NAME: &'static str = "f64";
     const UNIT_ROUNDOFF: f64 = 1.110_223_024_625_156_5e-16;
     const MIN_POSITIVE: Self = f64::MIN_POSITIVE;
+    const MAX: Self = f64::MAX;
     fn from_f64(v: f64) -> Self {
         v
     }
