@@ -1363,3 +1363,42 @@ fn memory_the_machine_cannot_give_is_a_typed_error() {
     assert!(line.starts_with("error: out of memory: "), "{line}");
     assert_eq!(listing(d), names(&["scene.json"]));
 }
+
+#[test]
+fn render_sizes_the_device_cannot_allocate_are_refused_up_front() {
+    // 16384² is within lavapipe's image limits, but its 4× multisampled target (4 GiB) is
+    // more than one allocation may be (2 GiB): refused as invalid input with the largest
+    // size that works, nothing written.
+    let dir = tempdir();
+    let d = dir.path();
+    let line = fails(
+        d,
+        &[
+            "render",
+            "--default-scene",
+            "--width",
+            "16384",
+            "--height",
+            "16384",
+            "-o",
+            "a.png",
+        ],
+        2,
+    );
+    assert!(
+        line.contains("more than this device allocates at once"),
+        "{line}"
+    );
+    // "…; N×N fits": a square whose target is within the limit.
+    let n: u64 = line
+        .rsplit("; ")
+        .next()
+        .and_then(|t| t.split('×').next())
+        .and_then(|t| t.parse().ok())
+        .unwrap_or_else(|| panic!("no size in {line}"));
+    assert!(
+        (8192..16384).contains(&n) && n * n * 16 <= 1 << 31,
+        "{line}"
+    );
+    assert!(listing(d).is_empty());
+}

@@ -62,6 +62,8 @@ pub struct DeviceInfo {
     /// Invocations per subgroup (lavapipe: the lanes of one SIMD vector, which share one
     /// loop budget; see [`super::interface::LOOP_BUDGET`]).
     pub subgroup_size: u32,
+    /// `maxMemoryAllocationSize`: the largest single allocation (lavapipe: 2 GiB).
+    pub max_memory_allocation_size: u64,
     /// `shaderFloat64`: the f64 kernels can run.
     pub shader_float64: bool,
     /// Queue family with compute support (with graphics too where the device has such a
@@ -123,9 +125,11 @@ unsafe fn describe(
     unsafe {
         let mut driver = vk::PhysicalDeviceDriverProperties::default();
         let mut subgroup = vk::PhysicalDeviceSubgroupProperties::default();
+        let mut maintenance3 = vk::PhysicalDeviceMaintenance3Properties::default();
         let mut props2 = vk::PhysicalDeviceProperties2::default()
             .push_next(&mut driver)
-            .push_next(&mut subgroup);
+            .push_next(&mut subgroup)
+            .push_next(&mut maintenance3);
         instance.get_physical_device_properties2(physical, &mut props2);
         let props = props2.properties;
         let features = instance.get_physical_device_features(physical);
@@ -174,6 +178,11 @@ unsafe fn describe(
             max_push_constants_size: limits.max_push_constants_size,
             timestamp_period: limits.timestamp_period,
             subgroup_size: subgroup.subgroup_size.max(1),
+            max_memory_allocation_size: match maintenance3.max_memory_allocation_size {
+                // Vulkan 1.1 requires at least 2^30; 0 means the driver did not say.
+                0 => 1 << 30,
+                n => n,
+            },
             shader_float64: features.shader_float64 == vk::TRUE,
             compute_queue_family: compute.map(|i| i as u32),
             timestamp_valid_bits: compute.map_or(0, |i| families[i].timestamp_valid_bits),

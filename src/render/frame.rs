@@ -678,6 +678,36 @@ impl Renderer {
                 options.width, options.height
             ));
         }
+        // The multisampled target is the largest single allocation: it must fit the
+        // device's limit on one allocation, as the device sizes it (tiling padding too).
+        let max_alloc = self.ctx.info().max_memory_allocation_size;
+        let bytes = |w: u32, h: u32| {
+            let extent = vk::Extent2D {
+                width: w,
+                height: h,
+            };
+            super::target::msaa_bytes(&self.ctx, extent, self.samples)
+        };
+        let needed = bytes(options.width, options.height)?;
+        if needed > max_alloc {
+            // The largest square that fits, for the message.
+            let (mut lo, mut hi) = (1u32, options.width.max(options.height));
+            while lo < hi {
+                let mid = hi - (hi - lo) / 2;
+                if bytes(mid, mid)? <= max_alloc {
+                    lo = mid;
+                } else {
+                    hi = mid - 1;
+                }
+            }
+            return input(format!(
+                "image size {}×{}: its {}× multisampled target needs {needed} bytes, more than \
+                 this device allocates at once ({max_alloc}); {lo}×{lo} fits",
+                options.width,
+                options.height,
+                self.samples.as_raw(),
+            ));
+        }
         if !(options.stroke.is_finite() && (0.0..=4096.0).contains(&options.stroke)) {
             return input(format!(
                 "stroke width {}: must be from 0 (hairline) to 4096 pixels",

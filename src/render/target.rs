@@ -21,6 +21,55 @@ pub struct GpuImage {
     allocation: Option<Allocation>,
 }
 
+/// The create info of a 2D colour image of [`FORMAT`].
+fn image_info(
+    extent: vk::Extent2D,
+    samples: vk::SampleCountFlags,
+    usage: vk::ImageUsageFlags,
+) -> vk::ImageCreateInfo<'static> {
+    vk::ImageCreateInfo::default()
+        .image_type(vk::ImageType::TYPE_2D)
+        .format(FORMAT)
+        .extent(vk::Extent3D {
+            width: extent.width,
+            height: extent.height,
+            depth: 1,
+        })
+        .mip_levels(1)
+        .array_layers(1)
+        .samples(samples)
+        .tiling(vk::ImageTiling::OPTIMAL)
+        .usage(usage)
+        .sharing_mode(vk::SharingMode::EXCLUSIVE)
+        .initial_layout(vk::ImageLayout::UNDEFINED)
+}
+
+/// The usage of the multisampled target image.
+const MSAA_USAGE: vk::ImageUsageFlags = vk::ImageUsageFlags::from_raw(
+    vk::ImageUsageFlags::COLOR_ATTACHMENT.as_raw() | vk::ImageUsageFlags::TRANSFER_SRC.as_raw(),
+);
+
+/// The bytes of memory the device asks for a multisampled target of `extent` (its
+/// largest allocation; padding for the device's tiling included), found by creating the
+/// image without memory.
+pub fn msaa_bytes(
+    ctx: &GpuContext,
+    extent: vk::Extent2D,
+    samples: vk::SampleCountFlags,
+) -> GpuResult<u64> {
+    let device = ctx.device();
+    let info = image_info(extent, samples, MSAA_USAGE);
+    // SAFETY: valid create info; the image is destroyed before returning and never bound.
+    let image = unsafe { device.create_image(&info, None) }.map_err(vk_error("vkCreateImage"))?;
+    // SAFETY: the image was just created on this device and nothing else uses it.
+    let size = unsafe {
+        let size = device.get_image_memory_requirements(image).size;
+        device.destroy_image(image, None);
+        size
+    };
+    Ok(size)
+}
+
 impl GpuImage {
     /// A 2D colour image of [`FORMAT`].
     pub fn new(
@@ -32,21 +81,7 @@ impl GpuImage {
         with_view: bool,
     ) -> GpuResult<GpuImage> {
         let device = ctx.device();
-        let info = vk::ImageCreateInfo::default()
-            .image_type(vk::ImageType::TYPE_2D)
-            .format(FORMAT)
-            .extent(vk::Extent3D {
-                width: extent.width,
-                height: extent.height,
-                depth: 1,
-            })
-            .mip_levels(1)
-            .array_layers(1)
-            .samples(samples)
-            .tiling(vk::ImageTiling::OPTIMAL)
-            .usage(usage)
-            .sharing_mode(vk::SharingMode::EXCLUSIVE)
-            .initial_layout(vk::ImageLayout::UNDEFINED);
+        let info = image_info(extent, samples, usage);
         // SAFETY: valid create info; destroyed in `destroy` or below on error.
         let image =
             unsafe { device.create_image(&info, None) }.map_err(vk_error("vkCreateImage"))?;
@@ -144,7 +179,7 @@ impl Target {
             "render target (msaa)",
             extent,
             samples,
-            vk::ImageUsageFlags::COLOR_ATTACHMENT | vk::ImageUsageFlags::TRANSFER_SRC,
+            MSAA_USAGE,
             true,
         )?;
         let mut target = Target {
