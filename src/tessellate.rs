@@ -54,6 +54,18 @@ pub struct Tessellation {
 }
 
 impl Tessellation {
+    /// Appends `other`'s curves after this one's.
+    pub fn append(&mut self, other: Tessellation) {
+        let base = self.params.len();
+        self.dims.extend(other.dims);
+        self.first.extend(other.first.into_iter().map(|f| f + base));
+        self.count.extend(other.count);
+        self.params.extend(other.params);
+        self.points.extend(other.points);
+        self.d1.extend(other.d1);
+        self.d2.extend(other.d2);
+    }
+
     /// The vertex range of curve `i`.
     pub fn range(&self, i: usize) -> std::ops::Range<usize> {
         self.first[i]..self.first[i] + self.count[i]

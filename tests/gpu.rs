@@ -123,6 +123,7 @@ fn check(
         derivatives,
         mapping: Some(mapping),
         max_binding_bytes: None,
+        max_allocation_bytes: None,
     };
     let out = tess.tessellate(curves, samples, &options).unwrap();
     let u = match precision {
@@ -783,4 +784,44 @@ fn derivatives_of_very_short_pieces_stay_finite() {
             want.d2
         );
     }
+}
+
+#[test]
+fn outputs_larger_than_one_allocation_run_as_several_jobs() {
+    // lavapipe allocates at most 2 GiB at once; an f64 output of 70 M vertices (2.24 GB)
+    // failed with "allocating positions: Out of memory". Tessellator::tessellate now runs
+    // consecutive curves as jobs whose outputs fit; forced here with a small limit, the
+    // result is the one job's, bit for bit, and refusals still name the batch's curve.
+    let curves = test_curves(6);
+    let samples: Vec<u32> = (0..curves.len())
+        .map(|i| 3 + (i as u32 * 11) % 200)
+        .collect();
+    let mut tess = Tessellator::new(context()).unwrap();
+    for precision in [Precision::F32, Precision::F64] {
+        let options = TessellateOptions {
+            precision,
+            derivatives: 2,
+            ..Default::default()
+        };
+        let whole = tess.tessellate(&curves, &samples, &options).unwrap();
+        let split = TessellateOptions {
+            max_allocation_bytes: Some(8 << 10),
+            ..options
+        };
+        let jobs = curvetess::gpu::tessellator::split_by_output(
+            &samples,
+            4 * if precision == Precision::F32 { 4 } else { 8 },
+            8 << 10,
+        );
+        assert!(jobs.len() > 10, "{} jobs", jobs.len());
+        assert_eq!(tess.tessellate(&curves, &samples, &split).unwrap(), whole);
+    }
+    let mut bad = curves.clone();
+    bad[40] = Curve::bezier(vec![vec![0.0, 0.0], vec![1e39, 0.0]]).unwrap();
+    let options = TessellateOptions {
+        max_allocation_bytes: Some(8 << 10),
+        ..Default::default()
+    };
+    let e = tess.tessellate(&bad, &samples, &options).unwrap_err();
+    assert!(e.to_string().starts_with("curves[40] (bezier)"), "{e}");
 }

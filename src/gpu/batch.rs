@@ -119,6 +119,24 @@ pub enum PackError {
     },
 }
 
+impl PackError {
+    /// The error with its curve index moved by `offset` (for a batch packed as part of a
+    /// larger one, starting at curve `offset`).
+    pub fn with_curve_offset(mut self, offset: usize) -> Self {
+        match &mut self {
+            PackError::DegreeTooHigh { curve, .. }
+            | PackError::OutOfRange { curve, .. }
+            | PackError::CollapsedKnots { curve, .. }
+            | PackError::WeightRange { curve, .. }
+            | PackError::TooFewSamples { curve, .. } => *curve += offset,
+            PackError::SampleCountMismatch { .. }
+            | PackError::OutOfMemory { .. }
+            | PackError::TooLarge { .. } => {}
+        }
+        self
+    }
+}
+
 /// A batch ready for upload, in precision `R`.
 #[derive(Clone, Debug, PartialEq)]
 pub struct PackedBatch<R> {

@@ -72,3 +72,14 @@ pub fn vk_error(call: &'static str) -> impl Fn(vk::Result) -> GpuError {
 
 /// Shorthand for results of GPU operations.
 pub type GpuResult<T> = Result<T, GpuError>;
+
+impl GpuError {
+    /// The error with the curve index of a packing refusal moved by `offset` (for a job of
+    /// the curves from `offset` on).
+    pub fn with_curve_offset(self, offset: usize) -> Self {
+        match self {
+            GpuError::Pack(p) => GpuError::Pack(p.with_curve_offset(offset)),
+            e => e,
+        }
+    }
+}

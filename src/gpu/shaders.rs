@@ -35,6 +35,16 @@ pub enum Precision {
     F64,
 }
 
+impl Precision {
+    /// Bytes of one real.
+    pub fn bytes(self) -> usize {
+        match self {
+            Precision::F32 => 4,
+            Precision::F64 => 8,
+        }
+    }
+}
+
 /// How a shader accesses a buffer binding, i.e. its descriptor type and access.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub enum BindingKind {

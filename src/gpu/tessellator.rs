@@ -58,6 +58,10 @@ pub struct TessellateOptions {
     /// Largest range bound to one storage descriptor; default and maximum: the device's
     /// `maxStorageBufferRange`. Smaller values force the chunked path (tests).
     pub max_binding_bytes: Option<u64>,
+    /// Largest output buffer of one job in [`Tessellator::tessellate`]; default and
+    /// maximum: the device's `maxMemoryAllocationSize`. A batch whose output is larger
+    /// runs as several jobs of consecutive curves. Smaller values force that (tests).
+    pub max_allocation_bytes: Option<u64>,
 }
 
 impl Default for TessellateOptions {
@@ -67,6 +71,7 @@ impl Default for TessellateOptions {
             derivatives: 0,
             mapping: None,
             max_binding_bytes: None,
+            max_allocation_bytes: None,
         }
     }
 }
@@ -90,6 +95,29 @@ struct Plan {
     ranges: [(u64, u64); BINDINGS as usize],
     /// The extremes of the dispatch's curves, which size the kernels' runs.
     shape: RunShape,
+}
+
+/// Splits curves with `samples[i]` vertices of `vertex_bytes` each into runs of consecutive
+/// curves whose output fits `limit` bytes (at least one curve a run, and one run for an
+/// empty batch): the jobs of [`Tessellator::tessellate`] for outputs larger than one
+/// allocation may be.
+pub fn split_by_output(
+    samples: &[u32],
+    vertex_bytes: u64,
+    limit: u64,
+) -> Vec<std::ops::Range<usize>> {
+    let mut runs = Vec::new();
+    let (mut start, mut bytes) = (0usize, 0u64);
+    for (i, &n) in samples.iter().enumerate() {
+        let b = n as u64 * vertex_bytes;
+        if i > start && bytes + b > limit {
+            runs.push(start..i);
+            (start, bytes) = (i, 0);
+        }
+        bytes += b;
+    }
+    runs.push(start..samples.len());
+    runs
 }
 
 /// A batch on the GPU: inputs, outputs, descriptor sets, and its own command buffer,
@@ -793,11 +821,32 @@ impl Tessellator {
         samples: &[u32],
         options: &TessellateOptions,
     ) -> GpuResult<Tessellation> {
-        let mut job = self.prepare(curves, samples, options)?;
-        self.submit(&mut job, true)?;
-        job.wait(u64::MAX)?;
-        self.check_validation()?;
-        job.to_tessellation()
+        if samples.len() != curves.len() {
+            return Err(GpuError::Pack(
+                super::batch::PackError::SampleCountMismatch {
+                    curves: curves.len(),
+                    samples: samples.len(),
+                },
+            ));
+        }
+        let limit = options
+            .max_allocation_bytes
+            .unwrap_or(u64::MAX)
+            .min(self.ctx.info().max_memory_allocation_size);
+        let vertex_bytes = 4 * options.precision.bytes() as u64;
+        let jobs = split_by_output(samples, vertex_bytes, limit);
+        let mut out = Tessellation::default();
+        for range in jobs {
+            let start = range.start;
+            let mut job = self
+                .prepare(&curves[range.clone()], &samples[range], options)
+                .map_err(|e| e.with_curve_offset(start))?;
+            self.submit(&mut job, true)?;
+            job.wait(u64::MAX)?;
+            self.check_validation()?;
+            out.append(job.to_tessellation()?);
+        }
+        Ok(out)
     }
 
     /// With validation on: the messages reported since the last check, as an error.
@@ -825,5 +874,30 @@ impl Drop for Tessellator {
                 k.destroy(&self.ctx);
             }
         }
+    }
+}
+
+#[cfg(test)]
+mod split_tests {
+    use super::split_by_output;
+
+    #[test]
+    fn runs_cover_every_curve_once_within_the_limit() {
+        let samples = [5u32, 1000, 3, 3, 7000, 2, 2, 2];
+        for limit in [1u64, 100, 16 * 1000, 16 * 1010, 1 << 40] {
+            let runs = split_by_output(&samples, 16, limit);
+            let mut next = 0;
+            for r in &runs {
+                assert_eq!(r.start, next);
+                assert!(r.end > r.start);
+                let bytes: u64 = samples[r.clone()].iter().map(|&n| n as u64 * 16).sum();
+                // Within the limit, or a single curve that alone exceeds it.
+                assert!(bytes <= limit || r.len() == 1, "{limit}: {r:?}");
+                next = r.end;
+            }
+            assert_eq!(next, samples.len());
+        }
+        assert_eq!(split_by_output(&samples, 16, 1 << 40), vec![0..8]);
+        assert_eq!(split_by_output(&[], 16, 100), vec![0..0]);
     }
 }
