@@ -12,8 +12,9 @@
 //! - the reference's output is finite, or refused as `TessellateError::NonFinite`;
 //! - adaptive output on the GPU is finite and every curve has at least two vertices.
 //!
-//! The case count is `CURVETESS_FUZZ_CASES` (default 96), so CI runs it in a fixed budget;
-//! the seed is proptest's (`PROPTEST_RNG_SEED` replays one). Cases it found are kept as
+//! The case count is `CURVETESS_FUZZ_CASES` (default 96), so CI runs it in a fixed budget,
+//! and the seed `CURVETESS_FUZZ_SEED` (default fixed, so CI runs the same cases each time;
+//! `random` or another number explores further). Cases it found are kept as
 //! regression tests in `tests/bad_input.rs` and `tests/gpu.rs`.
 
 use curvetess::gpu::adaptive::{self as gpu_adaptive, AdaptiveOptions, Tolerance};
@@ -320,6 +321,17 @@ fn run_case(text: &str) {
     }
 }
 
+/// The seed: `CURVETESS_FUZZ_SEED` (a number, or `random`), else a fixed one, so that CI
+/// runs the same cases every time and a failure there replays anywhere.
+fn seed() -> proptest::test_runner::RngSeed {
+    use proptest::test_runner::RngSeed;
+    match std::env::var("CURVETESS_FUZZ_SEED").ok().as_deref() {
+        Some("random") => RngSeed::Random,
+        Some(s) => RngSeed::Fixed(s.parse().unwrap_or(0x6375_7276_6574)),
+        None => RngSeed::Fixed(0x6375_7276_6574),
+    }
+}
+
 fn cases() -> u32 {
     std::env::var("CURVETESS_FUZZ_CASES")
         .ok()
@@ -328,7 +340,12 @@ fn cases() -> u32 {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig { cases: cases(), failure_persistence: None, ..ProptestConfig::default() })]
+    #![proptest_config(ProptestConfig {
+        cases: cases(),
+        rng_seed: seed(),
+        failure_persistence: None,
+        ..ProptestConfig::default()
+    })]
 
     #[test]
     fn scenes_at_the_edges_never_panic_or_write_wrong_vertices(text in scene_text()) {
