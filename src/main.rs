@@ -297,7 +297,9 @@ fn pack_hint(e: &curvetess::gpu::batch::PackError) -> &'static str {
         PackError::OutOfRange {
             value, precision, ..
         } if *precision == "f32" && value.is_finite() => " (use --precision f64)",
-        PackError::CollapsedKnots { precision, .. } | PackError::WeightRange { precision, .. }
+        PackError::CollapsedKnots { precision, .. }
+        | PackError::WeightRange { precision, .. }
+        | PackError::BelowRange { precision, .. }
             if *precision == "f32" =>
         {
             " (use --precision f64)"

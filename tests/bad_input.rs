@@ -1408,3 +1408,39 @@ fn catmull_rom_knots_that_stop_increasing_are_refused() {
     let text = r#"{"curves": [{"kind": "catmull_rom", "alpha": 0, "points": [[0, 0], [1e39, 0], [1e39, 1], [1e39, 2]]}]}"#;
     assert!(Scene::from_json(text).is_ok());
 }
+
+#[test]
+fn curves_below_the_precisions_normal_range_are_refused() {
+    // A curve at 1e-35 in f32 lives in subnormals (or flushed zeros): refused, naming the
+    // curve; f64 holds it. A tiny coordinate on a curve of ordinary size is harmless.
+    use curvetess::gpu::batch::{self, PackError};
+    let tiny =
+        vec![Curve::bezier(vec![vec![0.0, 0.0], vec![1e-35, 2e-35], vec![3e-35, 0.0]]).unwrap()];
+    let e = batch::pack::<f32>(&tiny, &[5]).unwrap_err();
+    assert!(
+        matches!(
+            e,
+            PackError::BelowRange {
+                curve: 0,
+                precision: "f32",
+                ..
+            }
+        ),
+        "{e:?}"
+    );
+    assert!(
+        e.to_string()
+            .starts_with("curves[0] (bezier): its largest coordinate 3.000e-35 is below 1.972e-31"),
+        "{e}"
+    );
+    let out = curvetess::gpu::kernels::run_batch(&batch::pack::<f64>(&tiny, &[5]).unwrap(), 0);
+    assert!(
+        (out.positions[2][0] - 1.25e-35).abs() < 1e-48,
+        "{:?}",
+        out.positions[2]
+    );
+    let ordinary = vec![Curve::bezier(vec![vec![0.0, 1e-42], vec![1.0, 1.0]]).unwrap()];
+    assert!(batch::pack::<f32>(&ordinary, &[5]).is_ok());
+    let zero = vec![Curve::bezier(vec![vec![0.0, 0.0], vec![0.0, 0.0]]).unwrap()];
+    assert!(batch::pack::<f32>(&zero, &[5]).is_ok());
+}

@@ -146,6 +146,7 @@ fn pack_curve(e: &PackError) -> Option<usize> {
         | PackError::OutOfRange { curve, .. }
         | PackError::CollapsedKnots { curve, .. }
         | PackError::WeightRange { curve, .. }
+        | PackError::BelowRange { curve, .. }
         | PackError::TooFewSamples { curve, .. } => Some(*curve),
         _ => None,
     }

@@ -102,6 +102,23 @@ pub enum PackError {
     /// A sample count below 2.
     #[error("curves[{curve}]: samples = {samples} is below 2")]
     TooFewSamples { curve: usize, samples: u32 },
+    /// A curve so small that the precision's normal range cannot resolve it: values
+    /// below it are flushed or kept subnormal, with errors far above the rounding bound
+    /// relative to the curve.
+    #[error(
+        "curves[{curve}] ({kind}): its largest coordinate {largest:.3e} is below {min:.3e}, under which {precision} cannot hold the curve to its rounding bound"
+    )]
+    BelowRange {
+        curve: usize,
+        kind: CurveKind,
+        /// The largest coordinate magnitude of the curve's control points.
+        largest: f64,
+        /// The smallest the precision resolves: its smallest normal value over its unit
+        /// roundoff.
+        min: f64,
+        /// `f32` or `f64`.
+        precision: &'static str,
+    },
     /// The host cannot give the memory for the batch's vertices.
     #[error("out of memory: {bytes} bytes for the vertices")]
     OutOfMemory {
@@ -128,6 +145,7 @@ impl PackError {
             | PackError::OutOfRange { curve, .. }
             | PackError::CollapsedKnots { curve, .. }
             | PackError::WeightRange { curve, .. }
+            | PackError::BelowRange { curve, .. }
             | PackError::TooFewSamples { curve, .. } => *curve += offset,
             PackError::SampleCountMismatch { .. }
             | PackError::OutOfMemory { .. }
@@ -360,6 +378,23 @@ fn pack_with<R: Real>(
         }
         check_weights::<R>(i, curve)?;
         let p = prepare(curve, pieces_only);
+        // Coordinates that only subnormals (or zero) hold: the kernels' error would be the
+        // flush, not rounding. Zero curves are exact.
+        let largest = p
+            .controls
+            .iter()
+            .map(|h| (h.truncate() / h.w).abs().max_element())
+            .fold(0.0, f64::max);
+        let min = R::MIN_POSITIVE.to_f64() / R::UNIT_ROUNDOFF;
+        if largest > 0.0 && largest < min {
+            return Err(PackError::BelowRange {
+                curve: i,
+                kind: curve.kind(),
+                largest,
+                min,
+                precision: R::NAME,
+            });
+        }
         let max = match p.family {
             Family::Bezier => MAX_BEZIER_DEGREE,
             Family::BSpline => MAX_BSPLINE_DEGREE,
