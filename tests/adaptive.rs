@@ -823,3 +823,49 @@ fn f32_refuses_what_it_cannot_square_and_f64_meets_the_tolerance() {
         );
     }
 }
+
+#[test]
+fn curves_of_a_hundred_thousand_pieces_meet_the_tolerance_on_the_gpu() {
+    // One invocation walks one piece, so a curve's piece count only sizes the dispatch: a
+    // cubic B-spline of 10^5 spans (x = i, y = sin(i/10)) meets the tolerance everywhere,
+    // next to a short curve, in f64 and (with a tolerance above f32's margin at x = 10^5)
+    // in f32.
+    let mut tess = validated_tessellator();
+    let n: usize = 100_003;
+    let points: Vec<Vec<f64>> = (0..n)
+        .map(|i| p2(i as f64, (i as f64 / 10.0).sin()))
+        .collect();
+    let knots: Vec<f64> = (0..n + 4)
+        .map(|k: usize| k.saturating_sub(3).min(n - 3) as f64)
+        .collect();
+    let curves = vec![
+        Curve::bspline(3, knots, points).unwrap(),
+        Curve::bezier(vec![p2(0.0, 0.0), p2(1.0, 2.0), p2(3.0, 0.0)]).unwrap(),
+    ];
+    for (precision, tol, on_curve, slack) in [
+        (Precision::F64, 1e-3, 1e-8, 2f64.powi(-52)),
+        (Precision::F32, 1.0, 0.1, 2f64.powi(-23)),
+    ] {
+        let options = gpu_adaptive::AdaptiveOptions {
+            precision,
+            tolerance: gpu_adaptive::Tolerance::Uniform(tol),
+        };
+        let out = gpu_adaptive::tessellate(&mut tess, &curves, &options).unwrap();
+        tess.check_validation().unwrap();
+        assert!(out.clamped.is_empty());
+        let t = &out.tessellation;
+        assert!(t.count[0] > n / 2, "{precision:?}: {} vertices", t.count[0]);
+        for (i, c) in curves.iter().enumerate() {
+            let r = t.range(i);
+            check_polyline(
+                &format!("{precision:?} curve {i}"),
+                c,
+                tol,
+                &t.params[r.clone()],
+                &t.points[r],
+                on_curve,
+                slack,
+            );
+        }
+    }
+}
