@@ -536,7 +536,7 @@ pub fn check_range<R: Real>(
     let largest = pieces
         .iter()
         .flat_map(|q| q.as_ref().iter())
-        .map(|h| (h.truncate() / h.w).abs().max_element())
+        .map(|h| h.truncate().abs().max_element() / h.w)
         .fold(0.0, f64::max);
     let out = |what, value, relation, limit| {
         Err(AdaptiveError::OutOfRange {

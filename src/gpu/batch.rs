@@ -383,7 +383,7 @@ fn pack_with<R: Real>(
         let largest = p
             .controls
             .iter()
-            .map(|h| (h.truncate() / h.w).abs().max_element())
+            .map(|h| h.truncate().abs().max_element() / h.w)
             .fold(0.0, f64::max);
         let min = R::MIN_POSITIVE.to_f64() / R::UNIT_ROUNDOFF;
         if largest > 0.0 && largest < min {
