@@ -533,11 +533,7 @@ pub fn check_range<R: Real>(
     tol: f64,
 ) -> Result<(), AdaptiveError> {
     let (min, max) = square_range::<R>();
-    let largest = pieces
-        .iter()
-        .flat_map(|q| q.as_ref().iter())
-        .map(|h| h.truncate().abs().max_element() / h.w)
-        .fold(0.0, f64::max);
+    let largest = crate::cpu::rational::largest_coordinate(pieces.iter().flat_map(|q| q.as_ref()));
     let out = |what, value, relation, limit| {
         Err(AdaptiveError::OutOfRange {
             curve,

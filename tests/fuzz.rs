@@ -242,13 +242,8 @@ fn gpu_matches_counterpart<R: Real>(curves: &[Curve], samples: &[u32], mapping: 
 /// A thousandth of the largest coordinate of the curve's Bézier points (which bound the
 /// curve), so that vertex counts stay moderate whatever the coordinates.
 fn tolerance_of(c: &Curve) -> f64 {
-    let size = c
-        .to_bezier_pieces()
-        .pieces
-        .iter()
-        .flatten()
-        .map(|h| (h.truncate() / h.w).abs().max_element())
-        .fold(0.0, f64::max);
+    let size =
+        curvetess::cpu::rational::largest_coordinate(c.to_bezier_pieces().pieces.iter().flatten());
     (1e-3 * size).max(1e-12)
 }
 

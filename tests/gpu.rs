@@ -810,7 +810,7 @@ fn outputs_larger_than_one_allocation_run_as_several_jobs() {
         };
         let jobs = curvetess::gpu::tessellator::split_by_output(
             &samples,
-            4 * if precision == Precision::F32 { 4 } else { 8 },
+            4 * precision.bytes() as u64,
             8 << 10,
         );
         assert!(jobs.len() > 10, "{} jobs", jobs.len());

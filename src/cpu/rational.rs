@@ -12,6 +12,15 @@ pub fn homogeneous(point: DVec3, weight: f64) -> DVec4 {
     (point * weight).extend(weight)
 }
 
+/// The largest coordinate magnitude of the projected points of homogeneous `controls`
+/// (weights positive, as validated), 0 for none.
+pub fn largest_coordinate<'a>(controls: impl IntoIterator<Item = &'a DVec4>) -> f64 {
+    controls
+        .into_iter()
+        .map(|h| h.truncate().abs().max_element() / h.w)
+        .fold(0.0, f64::max)
+}
+
 /// Homogeneous control points of a weighted control polygon.
 pub fn homogeneous_points(points: &[DVec3], weights: &[f64]) -> Vec<DVec4> {
     points

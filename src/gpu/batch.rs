@@ -380,11 +380,7 @@ fn pack_with<R: Real>(
         let p = prepare(curve, pieces_only);
         // Coordinates that only subnormals (or zero) hold: the kernels' error would be the
         // flush, not rounding. Zero curves are exact.
-        let largest = p
-            .controls
-            .iter()
-            .map(|h| h.truncate().abs().max_element() / h.w)
-            .fold(0.0, f64::max);
+        let largest = crate::cpu::rational::largest_coordinate(&p.controls);
         let min = R::MIN_POSITIVE.to_f64() / R::UNIT_ROUNDOFF;
         if largest > 0.0 && largest < min {
             return Err(PackError::BelowRange {
