@@ -5,8 +5,8 @@
 
 use criterion::{BenchmarkId, Criterion, Throughput, criterion_group, criterion_main};
 use curvetess::bench::{Workload, workload_curves};
-use curvetess::gpu::batch::pack;
-use curvetess::gpu::kernels::Outputs;
+use curvetess::counterparts::Outputs;
+use curvetess::packing::batch::pack;
 use curvetess::parallel;
 use curvetess::tessellate::{Request, tessellate};
 use std::hint::black_box;

@@ -6,9 +6,9 @@
 
 use criterion::{BenchmarkId, Criterion, Throughput, criterion_group, criterion_main};
 use curvetess::bench::{Workload, workload_curves};
-use curvetess::gpu::adaptive::{AdaptiveOptions, Tolerance};
-use curvetess::gpu::shaders::Precision;
 use curvetess::gpu::{ContextOptions, GpuContext, TessellateOptions, Tessellator};
+use curvetess::packing::adaptive::{AdaptiveOptions, Tolerance};
+use curvetess::real::Precision;
 use std::sync::Arc;
 
 const SAMPLES: u32 = 64;

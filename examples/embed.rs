@@ -179,9 +179,8 @@ fn adaptive_from_the_device(
     tess: &mut Tessellator,
     curves: &[Curve],
 ) -> Result<(), Box<dyn Error>> {
-    use curvetess::gpu::adaptive::{
-        AdaptiveOptions, INDIRECT_DRAW_BARRIER, Tolerance, tessellate, tessellate_on_device,
-    };
+    use curvetess::gpu::adaptive::{INDIRECT_DRAW_BARRIER, tessellate, tessellate_on_device};
+    use curvetess::packing::adaptive::{AdaptiveOptions, Tolerance};
     let options = AdaptiveOptions {
         tolerance: Tolerance::Uniform(1e-3),
         ..Default::default()
@@ -245,7 +244,7 @@ fn adaptive_from_the_device(
         let mapped = device.map_memory(memory, 0, size, vk::MemoryMapFlags::empty())? as *const u8;
         let bytes = std::slice::from_raw_parts(mapped, size as usize);
         let vertices: Vec<[f32; 4]> = bytemuck::pod_collect_to_vec(&bytes[..vertex_bytes as usize]);
-        let draws: Vec<curvetess::gpu::adaptive::DrawIndirect> = bytemuck::pod_collect_to_vec(
+        let draws: Vec<curvetess::packing::adaptive::DrawIndirect> = bytemuck::pod_collect_to_vec(
             &bytes[vertex_bytes as usize..(vertex_bytes + dev.draw_count_offset) as usize],
         );
         let count = bytemuck::pod_read_unaligned::<u32>(&bytes[(size - 4) as usize..]);

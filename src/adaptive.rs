@@ -27,7 +27,7 @@
 //! ([`margin`]); a tolerance below the margin is refused rather than silently missed.
 
 use crate::Curve;
-use crate::gpu::real::Real;
+use crate::real::Real;
 use glam::{DVec3, DVec4};
 use thiserror::Error;
 

@@ -15,12 +15,15 @@
 
 pub mod adaptive;
 pub mod bench;
+pub mod counterparts;
 pub mod cpu;
 pub mod error;
 pub mod gpu;
 pub mod model;
 pub mod output;
+pub mod packing;
 pub mod parallel;
+pub mod real;
 pub mod render;
 pub mod scene;
 pub mod tessellate;

@@ -2,10 +2,10 @@
 //! stderr names the curve and field; no output file is written), 1 any other failure.
 
 use clap::{Args, Parser, Subcommand, ValueEnum};
-use curvetess::gpu::adaptive::{AdaptiveOptions, Tolerance};
-use curvetess::gpu::shaders::Precision as ShaderPrecision;
 use curvetess::gpu::{ContextOptions, GpuContext, GpuError, TessellateOptions, Tessellator};
 use curvetess::output::{self, OutputError};
+use curvetess::packing::adaptive::{AdaptiveOptions, Tolerance};
+use curvetess::real::Precision as ShaderPrecision;
 use curvetess::scene::{DEFAULT_SCENE_JSON, Scene, SceneError};
 use curvetess::tessellate::{self, Request, TessellateError};
 use std::path::PathBuf;
@@ -291,8 +291,8 @@ fn parse_bytes(text: &str) -> Result<u64, String> {
 
 /// What the user can do about a packing refusal, where there is something: a value that
 /// f32 cannot hold but f64 can.
-fn pack_hint(e: &curvetess::gpu::batch::PackError) -> &'static str {
-    use curvetess::gpu::batch::PackError;
+fn pack_hint(e: &curvetess::packing::batch::PackError) -> &'static str {
+    use curvetess::packing::batch::PackError;
     match e {
         PackError::OutOfRange {
             value, precision, ..
@@ -332,10 +332,12 @@ impl From<curvetess::adaptive::AdaptiveError> for Failure {
     }
 }
 
-impl From<curvetess::gpu::batch::PackError> for Failure {
-    fn from(e: curvetess::gpu::batch::PackError) -> Self {
+impl From<curvetess::packing::batch::PackError> for Failure {
+    fn from(e: curvetess::packing::batch::PackError) -> Self {
         match e {
-            curvetess::gpu::batch::PackError::OutOfMemory { .. } => Failure::Other(e.to_string()),
+            curvetess::packing::batch::PackError::OutOfMemory { .. } => {
+                Failure::Other(e.to_string())
+            }
             _ => Failure::Input(format!("{e}{}", pack_hint(&e))),
         }
     }
@@ -603,7 +605,7 @@ fn run_info(args: InfoArgs) -> Result<(), Failure> {
 
 fn run_bench(args: BenchArgs) -> Result<(), Failure> {
     use curvetess::bench::{self, BenchOptions, Sweep, Workload};
-    use curvetess::gpu::interface::Mapping;
+    use curvetess::packing::interface::Mapping;
     let options = BenchOptions {
         workload: match args.workload {
             BenchWorkload::CubicBezier => Workload::CubicBezier,

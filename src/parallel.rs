@@ -9,7 +9,7 @@
 //! has it), by a de Casteljau whose loops the compiler unrolls up to degree
 //! [`MAX_UNROLLED_DEGREE`]; outputs of [`STREAM_MIN_BYTES`] and more are written with
 //! non-temporal stores. Every value is computed with exactly the operations, in the same
-//! order, of the kernels' CPU counterparts ([`crate::gpu::kernels`]), so the output is
+//! order, of the kernels' CPU counterparts ([`crate::counterparts`]), so the output is
 //! bit-identical to them (and so meets the GPU's documented error bound); B-splines and
 //! derivatives run the counterparts themselves.
 //!
@@ -26,11 +26,11 @@
 
 use crate::Curve;
 use crate::adaptive::{AdaptiveCurve, AdaptiveError};
-use crate::gpu::batch::{Family, MAX_BEZIER_DEGREE, PackError, PackedBatch, pack};
-use crate::gpu::interface::CurveRecord;
-use crate::gpu::kernels::{self, OutputView, Outputs, uniform_param};
-use crate::gpu::real::Real;
-use crate::gpu::shaders::Precision;
+use crate::counterparts::{self as kernels, OutputView, Outputs, uniform_param};
+use crate::packing::batch::{Family, MAX_BEZIER_DEGREE, PackError, PackedBatch, pack};
+use crate::packing::interface::CurveRecord;
+use crate::real::Precision;
+use crate::real::Real;
 use crate::tessellate::Tessellation;
 use rayon::prelude::*;
 
@@ -263,7 +263,7 @@ fn run_record<R: Real>(
 const MAX_RATIOS: usize = 28;
 
 /// Positions of a (rational) B-spline of degree `P` (`N = P + 1` points per span): the
-/// arithmetic of [`kernels::bspline_sample`] and the span search of the kernel's per-curve
+/// arithmetic of [`kernels::bspline::bspline_sample`] and the span search of the kernel's per-curve
 /// loop, with the span's points, knots and ratio denominators loaded once per span and
 /// every ratio of a sample divided at once (they depend on t and the knots only). A
 /// polynomial span's weight stays exactly 1 (every ratio is in [0, 1]: fl(t − t_i) ≤
@@ -283,7 +283,7 @@ fn bspline_positions<R: Real, const P: usize, const N: usize>(
         Some(q) if i + 1 < n => a + (b - a) * q[i as usize],
         _ => uniform_param(a, b, i, n),
     };
-    let l_last = kernels::last_nonempty_span(&knot, rec, degree);
+    let l_last = kernels::bspline::last_nonempty_span(&knot, rec, degree);
     let one = R::from_f64(1.0);
     let zero = R::from_f64(0.0);
     let mut l = degree;
@@ -296,7 +296,7 @@ fn bspline_positions<R: Real, const P: usize, const N: usize>(
     let slots = &mut out.positions[first..first + n as usize];
     for (i, slot) in (0u32..).zip(slots.iter_mut()) {
         let t = param(i);
-        l = kernels::gallop(&knot, t, l, l_last);
+        l = kernels::bindings::gallop(&knot, t, l, l_last);
         if l != loaded {
             let base = (rec.first_control + l - degree) as usize;
             points.copy_from_slice(&batch.controls[base..base + N]);
@@ -347,7 +347,7 @@ fn bspline_positions<R: Real, const P: usize, const N: usize>(
 pub const LANES: usize = 8;
 
 /// Positions of a piecewise (rational) Bézier curve of degree `N − 1`: the arithmetic of
-/// [`kernels::bezier_sample`] with the piece's data loaded once per piece.
+/// [`kernels::bezier::bezier_sample`] with the piece's data loaded once per piece.
 ///
 /// Samples are evaluated [`LANES`] at a time, coordinates apart, which the compiler turns
 /// into vector instructions. Polynomial pieces (every weight exactly 1) skip the weight:
@@ -401,7 +401,7 @@ fn bezier_positions<R: Real, const N: usize>(
         if piece.end.is_some_and(|e| t >= e) {
             // The kernels' bounded search: a curve of many pieces sampled sparsely costs
             // a logarithm of its pieces per sample, not a walk over them.
-            index = kernels::gallop(&knot, t, index + 1, rec.span_count - 1);
+            index = kernels::bindings::gallop(&knot, t, index + 1, rec.span_count - 1);
             piece = load(index);
         }
         // The vector path takes a whole block in this piece; a curve's tail block starts

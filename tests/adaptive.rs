@@ -6,8 +6,10 @@
 
 use curvetess::Curve;
 use curvetess::adaptive::{self, max_deviation};
-use curvetess::gpu::shaders::Precision;
+use curvetess::counterparts;
 use curvetess::gpu::{ContextOptions, GpuContext, Tessellator, adaptive as gpu_adaptive};
+use curvetess::packing::adaptive as packing_adaptive;
+use curvetess::real::Precision;
 use glam::DVec3;
 use std::sync::Arc;
 
@@ -256,9 +258,9 @@ fn gpu_stays_within_tolerance_f32_and_f64() {
                 .cloned()
                 .partition(|(_, c)| 2.0 * margin_of(c) < rel * size(c));
             for (name, c) in &refused {
-                let options = gpu_adaptive::AdaptiveOptions {
+                let options = packing_adaptive::AdaptiveOptions {
                     precision,
-                    tolerance: gpu_adaptive::Tolerance::Uniform(rel * size(c)),
+                    tolerance: packing_adaptive::Tolerance::Uniform(rel * size(c)),
                 };
                 let e =
                     gpu_adaptive::tessellate(&mut tess, std::slice::from_ref(c), &options).err();
@@ -296,9 +298,9 @@ fn gpu_stays_within_tolerance_f32_and_f64() {
             );
             let curves: Vec<Curve> = all.iter().map(|(_, c)| c.clone()).collect();
             let tols: Vec<f64> = curves.iter().map(|c| rel * size(c)).collect();
-            let options = gpu_adaptive::AdaptiveOptions {
+            let options = packing_adaptive::AdaptiveOptions {
                 precision,
-                tolerance: gpu_adaptive::Tolerance::PerCurve(tols.clone()),
+                tolerance: packing_adaptive::Tolerance::PerCurve(tols.clone()),
             };
             let out = gpu_adaptive::tessellate(&mut tess, &curves, &options).unwrap();
             tess.check_validation().unwrap();
@@ -419,20 +421,23 @@ fn tolerance_errors_are_typed() {
     ))
     .unwrap();
     for (tolerance, expected) in [
-        (gpu_adaptive::Tolerance::Uniform(0.0), E::BadTolerance(0.0)),
         (
-            gpu_adaptive::Tolerance::PerCurve(vec![1e-3; 4]),
+            packing_adaptive::Tolerance::Uniform(0.0),
+            E::BadTolerance(0.0),
+        ),
+        (
+            packing_adaptive::Tolerance::PerCurve(vec![1e-3; 4]),
             E::ToleranceCount {
                 tolerances: 4,
                 curves: 3,
             },
         ),
         (
-            gpu_adaptive::Tolerance::PerCurve(vec![1e-3, 0.0, 1e-3]),
+            packing_adaptive::Tolerance::PerCurve(vec![1e-3, 0.0, 1e-3]),
             bad_second.clone(),
         ),
     ] {
-        let options = gpu_adaptive::AdaptiveOptions {
+        let options = packing_adaptive::AdaptiveOptions {
             precision: Precision::F32,
             tolerance,
         };
@@ -449,7 +454,7 @@ fn tolerance_errors_are_typed() {
     );
 }
 
-/// The kernel and its CPU counterpart (`gpu::adaptive::emit_cpu`) take the same steps and
+/// The kernel and its CPU counterpart (`counterparts::adaptive::emit_cpu`) take the same steps and
 /// write the same vertices, bit for bit, in both precisions.
 #[test]
 fn gpu_matches_its_cpu_counterpart() {
@@ -494,20 +499,23 @@ fn gpu_matches_its_cpu_counterpart() {
                 2.0 * m < rel * size(c)
             };
             let batch: Vec<Curve> = curves.iter().filter(|c| fits(c)).cloned().collect();
-            let tolerance =
-                gpu_adaptive::Tolerance::PerCurve(batch.iter().map(|c| rel * size(c)).collect());
-            let options = gpu_adaptive::AdaptiveOptions {
+            let tolerance = packing_adaptive::Tolerance::PerCurve(
+                batch.iter().map(|c| rel * size(c)).collect(),
+            );
+            let options = packing_adaptive::AdaptiveOptions {
                 precision,
                 tolerance: tolerance.clone(),
             };
             let out = gpu_adaptive::tessellate(&mut tess, &batch, &options).unwrap();
             let cpu: Vec<[f64; 4]> = match precision {
-                Precision::F32 => gpu_adaptive::emit_cpu::<f32>(&batch, &tolerance)
+                Precision::F32 => counterparts::adaptive::emit_cpu::<f32>(&batch, &tolerance)
                     .unwrap()
                     .iter()
                     .map(|v| v.map(f64::from))
                     .collect(),
-                Precision::F64 => gpu_adaptive::emit_cpu::<f64>(&batch, &tolerance).unwrap(),
+                Precision::F64 => {
+                    counterparts::adaptive::emit_cpu::<f64>(&batch, &tolerance).unwrap()
+                }
             };
             let t = &out.tessellation;
             assert_eq!(
@@ -538,10 +546,10 @@ fn mixed_batch(seed: u64, n: usize) -> Vec<Curve> {
         .collect()
 }
 
-fn uniform_options(rel: f64, curves: &[Curve]) -> gpu_adaptive::AdaptiveOptions {
-    gpu_adaptive::AdaptiveOptions {
+fn uniform_options(rel: f64, curves: &[Curve]) -> packing_adaptive::AdaptiveOptions {
+    packing_adaptive::AdaptiveOptions {
         precision: Precision::F32,
-        tolerance: gpu_adaptive::Tolerance::PerCurve(
+        tolerance: packing_adaptive::Tolerance::PerCurve(
             curves.iter().map(|c| rel * size(c)).collect(),
         ),
     }
@@ -587,7 +595,7 @@ fn reused_buffers_give_what_fresh_ones_give() {
         assert_eq!(t.0.params, t.1.params, "{n} curves at {rel:e}: parameters");
         assert_eq!(t.0.points, t.1.points, "{n} curves at {rel:e}: points");
         assert_eq!(reused.draws, fresh.draws, "{n} curves at {rel:e}: draws");
-        let cpu = gpu_adaptive::emit_cpu::<f32>(&curves, &options.tolerance).unwrap();
+        let cpu = counterparts::adaptive::emit_cpu::<f32>(&curves, &options.tolerance).unwrap();
         assert_eq!(cpu.len(), t.0.params.len());
     }
     kept.check_validation().unwrap();
@@ -656,17 +664,21 @@ fn on_device_runs_lay_out_what_read_back_runs_do() {
 #[test]
 fn scan_matches_its_cpu_counterpart() {
     let mut tess = validated_tessellator();
-    let block = gpu_adaptive::SCAN_BLOCK as usize;
+    let block = packing_adaptive::SCAN_BLOCK as usize;
     let mut r = Lcg(3);
     for n in [1, 5, block - 1, block, block + 1, 70_000, block * block + 3] {
         let values: Vec<u32> = (0..n).map(|_| (r.next() * 60.0) as u32).collect();
         let gpu = gpu_adaptive::exclusive_scan(&mut tess, &values).unwrap();
-        assert_eq!(gpu, gpu_adaptive::exclusive_scan_cpu(&values), "{n} values");
+        assert_eq!(
+            gpu,
+            counterparts::scan::exclusive_scan_cpu(&values),
+            "{n} values"
+        );
     }
     // Sums past 2³² wrap as the kernel's adds do.
     let values = vec![u32::MAX / 2; 5];
     let gpu = gpu_adaptive::exclusive_scan(&mut tess, &values).unwrap();
-    assert_eq!(gpu, gpu_adaptive::exclusive_scan_cpu(&values));
+    assert_eq!(gpu, counterparts::scan::exclusive_scan_cpu(&values));
 }
 
 /// The emitting pass evaluates the vertices at the parameters the counting pass stored, or
@@ -685,17 +697,21 @@ fn stored_parameters_and_second_walk_match_the_counterpart() {
             let out =
                 gpu_adaptive::tessellate_with_room(&mut tess, &curves, &options, most).unwrap();
             let cpu: Vec<[f64; 4]> = match precision {
-                Precision::F32 => {
-                    gpu_adaptive::emit_cpu_with_most::<f32>(&curves, &options.tolerance, most)
-                        .unwrap()
-                        .iter()
-                        .map(|v| v.map(f64::from))
-                        .collect()
-                }
-                Precision::F64 => {
-                    gpu_adaptive::emit_cpu_with_most::<f64>(&curves, &options.tolerance, most)
-                        .unwrap()
-                }
+                Precision::F32 => counterparts::adaptive::emit_cpu_with_most::<f32>(
+                    &curves,
+                    &options.tolerance,
+                    most,
+                )
+                .unwrap()
+                .iter()
+                .map(|v| v.map(f64::from))
+                .collect(),
+                Precision::F64 => counterparts::adaptive::emit_cpu_with_most::<f64>(
+                    &curves,
+                    &options.tolerance,
+                    most,
+                )
+                .unwrap(),
             };
             let t = &out.tessellation;
             assert_eq!(t.params.len(), cpu.len(), "{precision:?}, room {most}");
@@ -761,7 +777,7 @@ fn weights_of_any_magnitude_tessellate_on_the_gpu() {
     assert!(
         matches!(
             e,
-            curvetess::gpu::GpuError::Pack(curvetess::gpu::batch::PackError::WeightRange {
+            curvetess::gpu::GpuError::Pack(curvetess::packing::batch::PackError::WeightRange {
                 curve: 0,
                 index: 2,
                 ..
@@ -789,9 +805,9 @@ fn f32_refuses_what_it_cannot_square_and_f64_meets_the_tolerance() {
         (&huge, 1e27, "the largest coordinate"),
     ] {
         let one = std::slice::from_ref(curve);
-        let f32_options = gpu_adaptive::AdaptiveOptions {
+        let f32_options = packing_adaptive::AdaptiveOptions {
             precision: Precision::F32,
-            tolerance: gpu_adaptive::Tolerance::Uniform(tol),
+            tolerance: packing_adaptive::Tolerance::Uniform(tol),
         };
         let e = gpu_adaptive::tessellate(&mut tess, one, &f32_options).unwrap_err();
         assert!(
@@ -806,9 +822,9 @@ fn f32_refuses_what_it_cannot_square_and_f64_meets_the_tolerance() {
             ),
             "{e:?}"
         );
-        let f64_options = gpu_adaptive::AdaptiveOptions {
+        let f64_options = packing_adaptive::AdaptiveOptions {
             precision: Precision::F64,
-            tolerance: gpu_adaptive::Tolerance::Uniform(tol),
+            tolerance: packing_adaptive::Tolerance::Uniform(tol),
         };
         let out = gpu_adaptive::tessellate(&mut tess, one, &f64_options).unwrap();
         let t = &out.tessellation;
@@ -846,9 +862,9 @@ fn curves_of_a_hundred_thousand_pieces_meet_the_tolerance_on_the_gpu() {
         (Precision::F64, 1e-3, 1e-8, 2f64.powi(-52)),
         (Precision::F32, 1.0, 0.1, 2f64.powi(-23)),
     ] {
-        let options = gpu_adaptive::AdaptiveOptions {
+        let options = packing_adaptive::AdaptiveOptions {
             precision,
-            tolerance: gpu_adaptive::Tolerance::Uniform(tol),
+            tolerance: packing_adaptive::Tolerance::Uniform(tol),
         };
         let out = gpu_adaptive::tessellate(&mut tess, &curves, &options).unwrap();
         tess.check_validation().unwrap();

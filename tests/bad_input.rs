@@ -1260,7 +1260,8 @@ fn unmutated_scenes_load_and_tessellate() {
 fn weights_of_any_magnitude_reach_the_kernels_in_range() {
     // Weights are scale-invariant: all 1e-300 is the same curve as all 1, and must not
     // round to zero in f32 (0/0 for every vertex).
-    use curvetess::gpu::{batch, kernels};
+    use curvetess::counterparts as kernels;
+    use curvetess::packing::batch;
     let points = vec![vec![1.0, 0.0], vec![1.0, 1.0], vec![0.0, 1.0]];
     let knots = vec![0.0, 0.0, 0.0, 1.0, 1.0, 1.0];
     let unit = [
@@ -1306,7 +1307,7 @@ fn weights_of_any_magnitude_reach_the_kernels_in_range() {
 
 #[test]
 fn weights_beyond_the_precision_are_refused_naming_the_curve_and_weight() {
-    use curvetess::gpu::batch::{self, PackError};
+    use curvetess::packing::batch::{self, PackError};
     let points = vec![vec![1.0, 0.0], vec![1.0, 1.0], vec![0.0, 1.0]];
     let curves = vec![
         Curve::bezier(points.clone()).unwrap(),
@@ -1331,13 +1332,13 @@ fn weights_beyond_the_precision_are_refused_naming_the_curve_and_weight() {
     );
     // f64 holds the ratio.
     let packed = batch::pack::<f64>(&curves, &[5, 5]).unwrap();
-    let out = curvetess::gpu::kernels::run_batch(&packed, 2);
+    let out = curvetess::counterparts::run_batch(&packed, 2);
     assert!(out.positions.iter().flatten().all(|v| v.is_finite()));
 }
 
 #[test]
 fn pack_messages_name_their_precision_and_leave_advice_to_the_cli() {
-    use curvetess::gpu::batch;
+    use curvetess::packing::batch;
     let curves = vec![Curve::bezier(vec![vec![0.0, 0.0], vec![1e39, 0.0]]).unwrap()];
     let e = batch::pack::<f32>(&curves, &[3]).unwrap_err().to_string();
     assert_eq!(
@@ -1413,7 +1414,7 @@ fn catmull_rom_knots_that_stop_increasing_are_refused() {
 fn curves_below_the_precisions_normal_range_are_refused() {
     // A curve at 1e-35 in f32 lives in subnormals (or flushed zeros): refused, naming the
     // curve; f64 holds it. A tiny coordinate on a curve of ordinary size is harmless.
-    use curvetess::gpu::batch::{self, PackError};
+    use curvetess::packing::batch::{self, PackError};
     let tiny =
         vec![Curve::bezier(vec![vec![0.0, 0.0], vec![1e-35, 2e-35], vec![3e-35, 0.0]]).unwrap()];
     let e = batch::pack::<f32>(&tiny, &[5]).unwrap_err();
@@ -1433,7 +1434,7 @@ fn curves_below_the_precisions_normal_range_are_refused() {
             .starts_with("curves[0] (bezier): its largest coordinate 3.000e-35 is below 1.972e-31"),
         "{e}"
     );
-    let out = curvetess::gpu::kernels::run_batch(&batch::pack::<f64>(&tiny, &[5]).unwrap(), 0);
+    let out = curvetess::counterparts::run_batch(&batch::pack::<f64>(&tiny, &[5]).unwrap(), 0);
     assert!(
         (out.positions[2][0] - 1.25e-35).abs() < 1e-48,
         "{:?}",

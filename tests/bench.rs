@@ -5,8 +5,8 @@
 
 use curvetess::CurveKind;
 use curvetess::bench::{self, BenchOptions, BenchRow, Sweep, Workload};
-use curvetess::gpu::interface::Mapping;
-use curvetess::gpu::shaders::Precision;
+use curvetess::packing::interface::Mapping;
+use curvetess::real::Precision;
 use serde_json::Value;
 use std::process::{Command, Output};
 

@@ -17,14 +17,14 @@
 //! `random` or another number explores further). Cases it found are kept as
 //! regression tests in `tests/bad_input.rs` and `tests/gpu.rs`.
 
-use curvetess::gpu::adaptive::{self as gpu_adaptive, AdaptiveOptions, Tolerance};
-use curvetess::gpu::batch::{self, PackError};
-use curvetess::gpu::interface::Mapping;
-use curvetess::gpu::real::Real;
-use curvetess::gpu::shaders::Precision;
-use curvetess::gpu::{
-    ContextOptions, GpuContext, GpuError, TessellateOptions, Tessellator, kernels,
-};
+use curvetess::counterparts as kernels;
+use curvetess::gpu::adaptive as gpu_adaptive;
+use curvetess::gpu::{ContextOptions, GpuContext, GpuError, TessellateOptions, Tessellator};
+use curvetess::packing::adaptive::{AdaptiveOptions, Tolerance};
+use curvetess::packing::batch::{self, PackError};
+use curvetess::packing::interface::Mapping;
+use curvetess::real::Precision;
+use curvetess::real::Real;
 use curvetess::tessellate::{self, Request, TessellateError};
 use curvetess::{Curve, Scene, output, parallel};
 use proptest::prelude::*;

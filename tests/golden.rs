@@ -646,7 +646,8 @@ fn long_polylines_are_drawn_whole() {
 /// pixel tolerance breaks the picture, so the comparison can tell.
 #[test]
 fn adaptive_sampling_draws_the_curves() {
-    use curvetess::gpu::adaptive::{AdaptiveOptions, Tolerance, tessellate};
+    use curvetess::gpu::adaptive::tessellate;
+    use curvetess::packing::adaptive::{AdaptiveOptions, Tolerance};
     use curvetess::render::{frame::image_projection, sampling::model_tolerances};
     let width = |w: f32| CurveStyle {
         width: Some(w),

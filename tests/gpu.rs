@@ -23,9 +23,11 @@
 //!
 //! No Vulkan device makes these tests fail, never skip.
 
-use curvetess::gpu::interface::Mapping;
-use curvetess::gpu::shaders::Precision;
-use curvetess::gpu::{ContextOptions, GpuContext, TessellateOptions, Tessellator, batch, kernels};
+use curvetess::counterparts as kernels;
+use curvetess::gpu::{ContextOptions, GpuContext, TessellateOptions, Tessellator};
+use curvetess::packing::batch;
+use curvetess::packing::interface::Mapping;
+use curvetess::real::Precision;
 use curvetess::{Curve, CurveKind};
 use glam::{DVec3, DVec4};
 use std::sync::{Arc, OnceLock};
@@ -520,7 +522,7 @@ fn long_curves_are_complete_on_every_mapping() {
 /// up to a few roundings of the curve's largest coordinate (fused multiply-adds are the only
 /// freedom the device has). A sample evaluated on the wrong piece or span, or not at all,
 /// is off by the size of the curve.
-fn check_counterpart<R: curvetess::gpu::real::Real + std::fmt::Debug>(
+fn check_counterpart<R: curvetess::real::Real + std::fmt::Debug>(
     curves: &[Curve],
     samples: &[u32],
     mapping: Mapping,
@@ -724,11 +726,11 @@ fn staggered_runs_of_many_pieces_stay_within_the_loop_budget() {
     // of a vector first evaluates j two-sample curves, then a curve of 2^16 spans with the
     // rest of its run, one sample a span, at the run length the plan picks for this batch.
     let lanes = context().info().subgroup_size;
-    let shape = curvetess::gpu::interface::RunShape {
+    let shape = curvetess::packing::interface::RunShape {
         max_spans: 1 << 16,
         min_samples: 2,
     };
-    let run = curvetess::gpu::interface::samples_per_item(1, Mapping::PerCurve, shape, lanes);
+    let run = curvetess::packing::interface::samples_per_item(1, Mapping::PerCurve, shape, lanes);
     let mut r = Lcg(23);
     let n = (1 << 16) + 1;
     let mut curves = Vec::new();

@@ -3,10 +3,10 @@
 //! against the f64 reference in tests/gpu.rs), for every kind and degree, both precisions,
 //! derivatives 0 to 2, curves with different sample counts and batches cut into many tasks.
 
-use curvetess::gpu::batch::{self, PackedBatch};
-use curvetess::gpu::kernels::{self, Outputs};
-use curvetess::gpu::real::Real;
-use curvetess::gpu::shaders::Precision;
+use curvetess::counterparts::{self as kernels, Outputs};
+use curvetess::packing::batch::{self, PackedBatch};
+use curvetess::real::Precision;
+use curvetess::real::Real;
 use curvetess::tessellate::{self, Request};
 use curvetess::{Curve, parallel};
 

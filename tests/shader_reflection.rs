@@ -1,14 +1,14 @@
 //! The shader table that `build.rs` reflects with naga agrees with the Rust side of the
-//! interface (`curvetess::gpu::interface`): struct sizes and field offsets, push-constant
+//! interface (`curvetess::packing::interface`): struct sizes and field offsets, push-constant
 //! size, binding numbers and kinds, array strides per precision, spec constant ids.
 
 use std::mem::{offset_of, size_of};
 use std::ops::Range;
 
-use curvetess::gpu::interface::{CurveRecord, DispatchParams, spec};
 use curvetess::gpu::shaders::{
     self, ALL, BindingKind, Precision, ShaderModuleInfo, ShaderStage, StructInfo,
 };
+use curvetess::packing::interface::{CurveRecord, DispatchParams, spec};
 
 /// One field of a Rust struct: (name, offset, size).
 type Field = (&'static str, u32, u32);
@@ -404,8 +404,8 @@ fn adaptive_and_scan_bindings() {
     }
     assert_eq!(
         shaders::SCAN_F32.workgroup_size[0] as u64
-            * curvetess::gpu::adaptive::SCAN_VALUES_PER_INVOCATION,
-        curvetess::gpu::adaptive::SCAN_BLOCK,
+            * curvetess::packing::adaptive::SCAN_VALUES_PER_INVOCATION,
+        curvetess::packing::adaptive::SCAN_BLOCK,
         "the scan's block size"
     );
 }

@@ -5,11 +5,12 @@
 
 use super::{BenchError, Timing};
 use crate::Curve;
-use crate::gpu::interface::Mapping;
-use crate::gpu::kernels::Outputs;
-use crate::gpu::real::Real;
-use crate::gpu::shaders::Precision;
-use crate::gpu::{GpuError, TessellateOptions, Tessellator, batch};
+use crate::counterparts::Outputs;
+use crate::gpu::{GpuError, TessellateOptions, Tessellator};
+use crate::packing::batch;
+use crate::packing::interface::Mapping;
+use crate::real::Precision;
+use crate::real::Real;
 use crate::tessellate::{self, Request, Tessellation, uniform_param};
 use crate::{CurveKind, parallel};
 use std::hint::black_box;
@@ -386,7 +387,8 @@ pub fn bench_gpu_adaptive(
     runs: usize,
     precision: Precision,
 ) -> Result<GpuAdaptiveTimings, BenchError> {
-    use crate::gpu::adaptive::{AdaptiveOptions, Tolerance, tessellate as adaptive};
+    use crate::gpu::adaptive::tessellate as adaptive;
+    use crate::packing::adaptive::{AdaptiveOptions, Tolerance};
     let options = AdaptiveOptions {
         precision,
         tolerance: Tolerance::PerCurve(tolerances.to_vec()),

@@ -42,9 +42,9 @@ pub use measure::CPU_TIME_BUDGET_S;
 pub use report::{render_table, write_plots};
 pub use workloads::{BSPLINE_CONTROL_POINTS, DEFAULT_SEED, Workload, workload_curves};
 
-use crate::gpu::interface::Mapping;
-use crate::gpu::shaders::Precision;
 use crate::gpu::{ContextOptions, GpuContext, GpuError, Tessellator};
+use crate::packing::interface::Mapping;
+use crate::real::Precision;
 use crate::tessellate::{self, DEFAULT_MAX_OUTPUT_BYTES, TessellateError, Tessellation};
 use crate::{Curve, parallel};
 use indicatif::{ProgressBar, ProgressStyle};

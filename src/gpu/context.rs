@@ -60,7 +60,7 @@ pub struct DeviceInfo {
     /// Nanoseconds per timestamp tick.
     pub timestamp_period: f32,
     /// Invocations per subgroup (lavapipe: the lanes of one SIMD vector, which share one
-    /// loop budget; see [`super::interface::LOOP_BUDGET`]).
+    /// loop budget; see [`crate::packing::interface::LOOP_BUDGET`]).
     pub subgroup_size: u32,
     /// `maxMemoryAllocationSize`: the largest single allocation (lavapipe: 2 GiB).
     pub max_memory_allocation_size: u64,

@@ -1,7 +1,7 @@
 //! GPU errors. Every `vk::Result` goes through [`vk_error`], which names the call that
 //! failed and maps the codes a caller can act on to their own variants.
 
-use super::batch::PackError;
+use crate::packing::batch::PackError;
 use ash::vk;
 use thiserror::Error;
 
@@ -67,6 +67,15 @@ pub fn vk_error(call: &'static str) -> impl Fn(vk::Result) -> GpuError {
         vk::Result::ERROR_OUT_OF_DEVICE_MEMORY => GpuError::OutOfDeviceMemory { call },
         vk::Result::ERROR_DEVICE_LOST => GpuError::DeviceLost { call },
         result => GpuError::Vulkan { call, result },
+    }
+}
+
+impl From<crate::packing::PackingError> for GpuError {
+    fn from(e: crate::packing::PackingError) -> Self {
+        match e {
+            crate::packing::PackingError::Pack(p) => GpuError::Pack(p),
+            crate::packing::PackingError::Adaptive(a) => GpuError::Adaptive(a),
+        }
     }
 }
 

@@ -4,8 +4,8 @@
 
 use super::context::GpuContext;
 use super::error::{GpuResult, vk_error};
-use super::interface::{Mapping, spec};
 use super::shaders::{BindingKind, ShaderModuleInfo};
+use crate::packing::interface::{Mapping, spec};
 use ash::vk;
 use std::collections::HashMap;
 use std::ffi::CString;
@@ -20,7 +20,7 @@ pub struct Specialization {
     /// Pass of a multi-pass kernel (0 otherwise).
     pub pass: u32,
     /// Samples per invocation of a uniform kernel
-    /// ([`super::interface::samples_per_item`]; 1 where the kernel has no such runs).
+    /// ([`crate::packing::interface::samples_per_item`]; 1 where the kernel has no such runs).
     pub samples_per_item: u32,
 }
 

@@ -5,7 +5,7 @@
 //! module with naga and generates the table included below: one `pub const` per module
 //! (e.g. [`BEZIER_F32`]) and [`ALL`]. Host code builds descriptor set layouts, push-constant
 //! ranges and workgroup counts from this table and never restates a binding by hand; the
-//! specialisation constant ids are defined in [`super::interface::spec`] and reflected here
+//! specialisation constant ids are defined in [`crate::packing::interface::spec`] and reflected here
 //! as [`ShaderModuleInfo::spec_constants`] so tests can check the two agree.
 //!
 //! The SPIR-V is glslang's output unchanged and keeps its specialisation constants. naga's
@@ -14,6 +14,8 @@
 //! module specialised at its defaults and at several degrees and mappings, as a driver
 //! would specialise it (and with `OpCopyLogical` as `OpCopyObject`); the reflection comes
 //! from that module.
+
+pub use crate::real::Precision;
 
 /// The pipeline stage of a module.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
@@ -24,25 +26,6 @@ pub enum ShaderStage {
     Vertex,
     /// A fragment shader (headless rendering).
     Fragment,
-}
-
-/// The floating-point type of the reals in a module's buffers.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
-pub enum Precision {
-    /// `float` (no define).
-    F32,
-    /// `double` (compiled with `CURVETESS_F64`; needs `shaderFloat64`).
-    F64,
-}
-
-impl Precision {
-    /// Bytes of one real.
-    pub fn bytes(self) -> usize {
-        match self {
-            Precision::F32 => 4,
-            Precision::F64 => 8,
-        }
-    }
 }
 
 /// How a shader accesses a buffer binding, i.e. its descriptor type and access.

@@ -13,16 +13,16 @@
 //! visible: a pipeline barrier from `COMPUTE_SHADER` / `SHADER_WRITE` to `VERTEX_INPUT` /
 //! `VERTEX_ATTRIBUTE_READ` (see [`VERTEX_INPUT_BARRIER`]).
 
-use super::batch::{Family, PackedBatch, pack};
 use super::context::GpuContext;
 use super::error::{GpuError, GpuResult, vk_error};
-use super::interface::{CurveRecord, DispatchParams, Mapping, RunShape, samples_per_item};
-use super::kernels::Outputs;
 use super::memory::GpuBuffer;
 use super::pipelines::{Kernel, Specialization};
-use super::real::Real;
 use super::shaders::{self, Precision};
 use crate::Curve;
+use crate::counterparts::Outputs;
+use crate::packing::batch::{Family, PackedBatch, pack};
+use crate::packing::interface::{CurveRecord, DispatchParams, Mapping, RunShape, samples_per_item};
+use crate::real::Real;
 use crate::tessellate::Tessellation;
 use ash::vk;
 use gpu_allocator::MemoryLocation;
@@ -433,7 +433,7 @@ impl Tessellator {
             Precision::F32
         };
         if options.derivatives > 2 {
-            return Err(GpuError::Pack(super::batch::PackError::TooLarge {
+            return Err(GpuError::Pack(crate::packing::batch::PackError::TooLarge {
                 what: "derivative order",
                 count: options.derivatives as u64,
                 max: 2,
@@ -494,7 +494,7 @@ impl Tessellator {
         }
 
         // Split every group into dispatches whose bound ranges fit `limit`.
-        let flags = super::kernels::derivative_flags(options.derivatives);
+        let flags = crate::counterparts::derivative_flags(options.derivatives);
         let base_of = |first: u64, stride: u64| (first * stride / align * align) / stride;
         let mut plans: Vec<Plan> = Vec::new();
         for g in &batch.groups {
@@ -529,7 +529,7 @@ impl Tessellator {
                     end += 1;
                 }
                 if end == start {
-                    return Err(GpuError::Pack(super::batch::PackError::TooLarge {
+                    return Err(GpuError::Pack(crate::packing::batch::PackError::TooLarge {
                         what: "bytes in one curve's output (more than one storage-buffer range)",
                         count: first.samples as u64 * vstride,
                         max: limit,
@@ -651,7 +651,7 @@ impl Tessellator {
             let gx = groups.min(max_x);
             let gy = groups.div_ceil(gx);
             if gy > max_y {
-                return Err(GpuError::Pack(super::batch::PackError::TooLarge {
+                return Err(GpuError::Pack(crate::packing::batch::PackError::TooLarge {
                     what: "workgroups in one dispatch",
                     count: groups,
                     max: max_x * max_y,
@@ -823,7 +823,7 @@ impl Tessellator {
     ) -> GpuResult<Tessellation> {
         if samples.len() != curves.len() {
             return Err(GpuError::Pack(
-                super::batch::PackError::SampleCountMismatch {
+                crate::packing::batch::PackError::SampleCountMismatch {
                     curves: curves.len(),
                     samples: samples.len(),
                 },

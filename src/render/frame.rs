@@ -47,12 +47,13 @@ use super::target::{COLOR_RANGE, FORMAT, Target};
 use crate::Curve;
 use crate::adaptive::AdaptiveError;
 use crate::gpu::GpuError;
-use crate::gpu::adaptive::{AdaptiveOptions, INDIRECT_DRAW_BARRIER, Tolerance};
+use crate::gpu::adaptive::INDIRECT_DRAW_BARRIER;
 use crate::gpu::error::{GpuResult, vk_error};
 use crate::gpu::memory::GpuBuffer;
-use crate::gpu::shaders::Precision;
 use crate::gpu::tessellator::VERTEX_INPUT_BARRIER;
 use crate::gpu::{GpuContext, Job, TessellateOptions, Tessellator};
+use crate::packing::adaptive::{AdaptiveOptions, Tolerance};
+use crate::real::Precision;
 use ash::vk;
 use glam::DVec3;
 use gpu_allocator::MemoryLocation;
@@ -1731,7 +1732,7 @@ unsafe fn record_indirect_draws(
     features: crate::gpu::IndirectDrawFeatures,
     max_draws: u32,
 ) {
-    const STRIDE: u32 = std::mem::size_of::<crate::gpu::adaptive::DrawIndirect>() as u32;
+    const STRIDE: u32 = std::mem::size_of::<crate::packing::adaptive::DrawIndirect>() as u32;
     // SAFETY: guaranteed by the caller.
     unsafe {
         if features.count

@@ -3,7 +3,7 @@
 #![allow(dead_code)] // each test binary uses its own part
 
 use curvetess::Curve;
-use curvetess::gpu::batch;
+use curvetess::packing::batch;
 
 pub struct Lcg(pub u64);
 

@@ -1,4 +1,5 @@
-//! The two precisions the kernels are compiled in.
+//! The two precisions the kernels are compiled in: [`Precision`] names one, [`Real`] is
+//! its arithmetic on the host (the kernels' CPU counterparts, packing).
 
 use bytemuck::Pod;
 use std::fmt::Debug;
@@ -77,5 +78,24 @@ impl Real for f64 {
     }
     fn sqrt(self) -> Self {
         f64::sqrt(self)
+    }
+}
+
+/// The floating-point type of the reals in a module's buffers.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum Precision {
+    /// `float` (no define).
+    F32,
+    /// `double` (compiled with `CURVETESS_F64`; needs `shaderFloat64`).
+    F64,
+}
+
+impl Precision {
+    /// Bytes of one real.
+    pub fn bytes(self) -> usize {
+        match self {
+            Precision::F32 => 4,
+            Precision::F64 => 8,
+        }
     }
 }

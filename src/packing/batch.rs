@@ -8,10 +8,10 @@
 //! precision, knots that stay strictly ordered after rounding), so no input reaches a
 //! kernel that could make it read out of bounds or divide by a zero span.
 
-use super::interface::CurveRecord;
-use super::real::Real;
 use crate::Curve;
 use crate::error::CurveKind;
+use crate::packing::interface::CurveRecord;
+use crate::real::Real;
 use glam::DVec4;
 use thiserror::Error;
 

@@ -84,7 +84,7 @@ fn ceil_log2(n: u32) -> u32 {
 }
 
 /// The most iterations the kernels' piece search (`gallop` of
-/// `shaders/include/bindings.glsl`, [`super::kernels::gallop`]) takes over `n` candidates:
+/// `shaders/include/bindings.glsl`, [`crate::counterparts::bindings::gallop`]) takes over `n` candidates:
 /// `2·floor(log2 n) + 1` (0 for one candidate): at most `floor(log2 n)` probes that fail
 /// while galloping (each doubles the stride), one that holds, and a bisection of a gap no
 /// wider than the last stride.
@@ -148,7 +148,7 @@ pub fn per_curve_loop_bound(samples: u32, shape: RunShape, lanes: u32) -> u64 {
 /// left unwritten or wrong.
 ///
 /// ```
-/// use curvetess::gpu::interface::{Mapping, RunShape, samples_per_item};
+/// use curvetess::packing::interface::{Mapping, RunShape, samples_per_item};
 /// // Curves of 13 spans and 64 samples, or one-piece curves of 2, on an 8-lane device: the
 /// // longest run.
 /// let ordinary = RunShape { max_spans: 13, min_samples: 64 };

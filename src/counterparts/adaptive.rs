@@ -1,0 +1,105 @@
+//! Counterpart of the adaptive kernels (`shaders/adaptive.comp`, `adaptive_unrolled.comp`,
+//! `adaptive_cubic.comp`, all three `shaders/include/adaptive.glsl`): both passes, from the
+//! same packed batch ([`crate::packing::adaptive`]) and the same walk
+//! ([`crate::adaptive::walk_piece`]).
+
+use crate::Curve;
+use crate::packing::PackingError;
+use crate::packing::adaptive::{Room, Tolerance, pack_adaptive};
+use crate::real::Real;
+
+/// The CPU counterpart of both passes: the vertices `(x, y, z, t)` the kernel writes for
+/// `curves`, in the kernel's precision and output order, from the same packed batch and the
+/// same walk ([`crate::adaptive::walk_piece`]); the GPU must match it exactly. As the
+/// kernel does, the counting walk stores the local parameter of every vertex but the first
+/// (at most the piece's room) and the emitting pass evaluates the vertices there, or walks
+/// again when the walk outgrew the room.
+pub fn emit_cpu<R: Real>(
+    curves: &[Curve],
+    tolerance: &Tolerance,
+) -> Result<Vec<[R; 4]>, PackingError> {
+    emit_cpu_with_room(curves, tolerance, Room::UNLIMITED)
+}
+
+pub(crate) fn emit_cpu_with_room<R: Real>(
+    curves: &[Curve],
+    tolerance: &Tolerance,
+    room: Room,
+) -> Result<Vec<[R; 4]>, PackingError> {
+    let batch = pack_adaptive::<R>(curves, tolerance, room, None)?;
+    let mut degree = vec![0u32; batch.records.len()];
+    // Each (record, piece)'s room.
+    let mut rooms = vec![Vec::new(); batch.records.len()];
+    for &(n, _, first, count) in &batch.groups {
+        for item in &batch.pieces[first as usize..(first + count) as usize] {
+            degree[item[0] as usize] = n;
+            let r = &mut rooms[item[0] as usize];
+            if r.len() <= item[1] as usize {
+                r.resize(item[1] as usize + 1, 0u32);
+            }
+            r[item[1] as usize] = item[3];
+        }
+    }
+    let mut order: Vec<usize> = (0..batch.records.len()).collect();
+    order.sort_by_key(|&r| batch.records[r].sample_offset);
+    let mut out = Vec::new();
+    let mut scratch = Vec::new();
+    let mut ends: Vec<R> = Vec::new();
+    let zero = R::from_f64(0.0);
+    for r in order {
+        let (rec, n) = (&batch.records[r], degree[r]);
+        let tol = batch.tolerances[rec.curve as usize];
+        let knot = |k: u32| batch.knots[(rec.first_knot + k) as usize];
+        for piece in 0..rec.span_count {
+            let first = (rec.first_control + piece * (n + 1)) as usize;
+            let q = &batch.controls[first..first + n as usize + 1];
+            let (t0, t1) = (knot(piece), knot(piece + 1));
+            let global = |s: R| if s == zero { t0 } else { t0 + (t1 - t0) * s };
+            // The counting pass: the walk, storing what fits.
+            let room = rooms[r][piece as usize] as usize;
+            ends.clear();
+            let (count, _) = crate::adaptive::walk_piece(q, tol, &mut scratch, |s| {
+                if s != zero && ends.len() < room {
+                    ends.push(s);
+                }
+            });
+            // The emitting pass.
+            if count as usize - 1 <= room {
+                out.push(crate::adaptive::point_at(q, zero, global(zero)));
+                for &s in &ends {
+                    out.push(crate::adaptive::point_at(q, s, global(s)));
+                }
+            } else {
+                crate::adaptive::walk_piece(q, tol, &mut scratch, |s| {
+                    out.push(crate::adaptive::point_at(q, s, global(s)));
+                });
+            }
+        }
+        let last = (rec.first_control + (rec.span_count - 1) * (n + 1)) as usize;
+        let q = &batch.controls[last..last + n as usize + 1];
+        out.push(crate::adaptive::point_at(
+            q,
+            R::from_f64(1.0),
+            knot(rec.span_count),
+        ));
+    }
+    Ok(out)
+}
+
+/// [`emit_cpu`] with at most `most` stored parameters per piece, as
+/// `gpu::adaptive::tessellate_with_room`.
+#[doc(hidden)]
+pub fn emit_cpu_with_most<R: Real>(
+    curves: &[Curve],
+    tolerance: &Tolerance,
+    most: u32,
+) -> Result<Vec<[R; 4]>, PackingError> {
+    emit_cpu_with_room(
+        curves,
+        tolerance,
+        Room {
+            most,
+            ..Room::UNLIMITED
+        },
+    )
+}
