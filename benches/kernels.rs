@@ -56,9 +56,7 @@ fn adaptive(c: &mut Criterion) {
             tolerance: Tolerance::Uniform(tol),
         };
         group.bench_function(BenchmarkId::new("f32", format!("{tol:e}")), |b| {
-            b.iter(|| {
-                curvetess::gpu::adaptive::tessellate(&mut tess, &list, &options).expect("runs")
-            })
+            b.iter(|| tess.tessellate_adaptive(&list, &options).expect("runs"))
         });
     }
     // Each kernel's kinds: polynomial cubics (adaptive_cubic, above), quadratics, conics
@@ -76,9 +74,7 @@ fn adaptive(c: &mut Criterion) {
             tolerance: Tolerance::Uniform(tol),
         };
         group.bench_function(BenchmarkId::new(format!("f32/{tol:e}"), name), |b| {
-            b.iter(|| {
-                curvetess::gpu::adaptive::tessellate(&mut tess, &list, &options).expect("runs")
-            })
+            b.iter(|| tess.tessellate_adaptive(&list, &options).expect("runs"))
         });
     }
     group.finish();

@@ -5,7 +5,7 @@
 //! its own command buffer, adds the barrier a vertex-input stage would need, copies the
 //! positions into its own host-visible buffer and checks a few vertices. Then it
 //! tessellates adaptively, once read back and once left on the device
-//! (`adaptive::tessellate_on_device`), records `INDIRECT_DRAW_BARRIER`'s source scope and
+//! (`Tessellator::tessellate_adaptive_on_device`), records `INDIRECT_DRAW_BARRIER`'s source scope and
 //! copies the vertices, indirect draws and draw count from where the device output says
 //! they are (what it would bind for `vkCmdDrawIndirectCount`), and checks them bit for bit
 //! against what curvetess read back. It draws nothing (`curvetess render --adaptive`
@@ -179,19 +179,18 @@ fn adaptive_from_the_device(
     tess: &mut Tessellator,
     curves: &[Curve],
 ) -> Result<(), Box<dyn Error>> {
-    use curvetess::gpu::adaptive::{INDIRECT_DRAW_BARRIER, tessellate, tessellate_on_device};
+    use curvetess::gpu::adaptive::INDIRECT_DRAW_BARRIER;
     use curvetess::packing::adaptive::{AdaptiveOptions, Tolerance};
     let options = AdaptiveOptions {
         tolerance: Tolerance::Uniform(1e-3),
         ..Default::default()
     };
     // Once read back, as the reference; then again leaving the output on the device only.
-    let out = tessellate(tess, curves, &options)?;
-    let run = tessellate_on_device(tess, curves, &options)?;
-    let dev = tess
-        .adaptive_device_output()
-        .ok_or("no adaptive output on the device")?;
-    assert_eq!(dev, run.device);
+    let out = tess.tessellate_adaptive(curves, &options)?;
+    // `run` borrows `tess`: its buffers stay valid, and `tess` cannot be called, while the
+    // copies below read them.
+    let run = tess.tessellate_adaptive_on_device(curves, &options)?;
+    let dev = run.device;
     let t = &out.tessellation;
     let as_u32 = |v: &[usize]| v.iter().map(|&x| x as u32).collect::<Vec<u32>>();
     assert_eq!(run.curve_first, as_u32(&t.first));

@@ -418,8 +418,7 @@ fn run_tessellate(args: TessellateArgs) -> Result<(), Failure> {
                     tolerance,
                 };
                 let mut tessellator = Tessellator::new(ctx)?;
-                let out =
-                    curvetess::gpu::adaptive::tessellate(&mut tessellator, &curves, &options)?;
+                let out = tessellator.tessellate_adaptive(&curves, &options)?;
                 for (curve, reason) in &out.clamped {
                     eprintln!("note: curves[{curve}] is not within the tolerance ({reason:?})");
                 }

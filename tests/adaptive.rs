@@ -7,7 +7,8 @@
 use curvetess::Curve;
 use curvetess::adaptive::{self, max_deviation};
 use curvetess::counterparts;
-use curvetess::gpu::{ContextOptions, GpuContext, Tessellator, adaptive as gpu_adaptive};
+use curvetess::gpu::adaptive as gpu_adaptive;
+use curvetess::gpu::{ContextOptions, GpuContext, Tessellator};
 use curvetess::packing::adaptive as packing_adaptive;
 use curvetess::real::Precision;
 use glam::DVec3;
@@ -262,8 +263,9 @@ fn gpu_stays_within_tolerance_f32_and_f64() {
                     precision,
                     tolerance: packing_adaptive::Tolerance::Uniform(rel * size(c)),
                 };
-                let e =
-                    gpu_adaptive::tessellate(&mut tess, std::slice::from_ref(c), &options).err();
+                let e = tess
+                    .tessellate_adaptive(std::slice::from_ref(c), &options)
+                    .err();
                 assert!(
                     matches!(
                         e,
@@ -302,7 +304,7 @@ fn gpu_stays_within_tolerance_f32_and_f64() {
                 precision,
                 tolerance: packing_adaptive::Tolerance::PerCurve(tols.clone()),
             };
-            let out = gpu_adaptive::tessellate(&mut tess, &curves, &options).unwrap();
+            let out = tess.tessellate_adaptive(&curves, &options).unwrap();
             tess.check_validation().unwrap();
             assert!(out.clamped.is_empty());
             let (on_curve, slack) = if precision == Precision::F32 {
@@ -441,7 +443,7 @@ fn tolerance_errors_are_typed() {
             precision: Precision::F32,
             tolerance,
         };
-        match gpu_adaptive::tessellate(&mut tess, &three, &options) {
+        match tess.tessellate_adaptive(&three, &options) {
             Err(curvetess::gpu::GpuError::Adaptive(e)) => assert_eq!(e, expected),
             other => panic!("{:?}", other.err()),
         }
@@ -506,7 +508,7 @@ fn gpu_matches_its_cpu_counterpart() {
                 precision,
                 tolerance: tolerance.clone(),
             };
-            let out = gpu_adaptive::tessellate(&mut tess, &batch, &options).unwrap();
+            let out = tess.tessellate_adaptive(&batch, &options).unwrap();
             let cpu: Vec<[f64; 4]> = match precision {
                 Precision::F32 => counterparts::adaptive::emit_cpu::<f32>(&batch, &tolerance)
                     .unwrap()
@@ -582,10 +584,10 @@ fn reused_buffers_give_what_fresh_ones_give() {
     ] {
         let curves = mixed_batch(seed, n);
         let options = uniform_options(rel, &curves);
-        let reused = gpu_adaptive::tessellate(&mut kept, &curves, &options).unwrap();
+        let reused = kept.tessellate_adaptive(&curves, &options).unwrap();
         bytes.push(kept.adaptive_buffer_bytes());
         let mut fresh_tess = validated_tessellator();
-        let fresh = gpu_adaptive::tessellate(&mut fresh_tess, &curves, &options).unwrap();
+        let fresh = fresh_tess.tessellate_adaptive(&curves, &options).unwrap();
         let t = (&reused.tessellation, &fresh.tessellation);
         assert_eq!(
             t.0.first, t.1.first,
@@ -605,12 +607,12 @@ fn reused_buffers_give_what_fresh_ones_give() {
     kept.release_adaptive_buffers();
     assert_eq!(kept.adaptive_buffer_bytes(), 0);
     let curves = mixed_batch(6, 50);
-    let out = gpu_adaptive::tessellate(&mut kept, &curves, &uniform_options(1e-3, &curves));
+    let out = kept.tessellate_adaptive(&curves, &uniform_options(1e-3, &curves));
     assert!(out.is_ok() && kept.adaptive_buffer_bytes() > 0);
 }
 
-/// `tessellate_on_device` runs the same passes without the read back: the same per-curve
-/// layout as `tessellate`, the output where `adaptive_device_output` says, for batches of
+/// `tessellate_adaptive_on_device` runs the same passes without the read back: the same
+/// per-curve layout as `tessellate_adaptive`, the output where `adaptive_device_output` says, for batches of
 /// both kernels and for none.
 #[test]
 fn on_device_runs_lay_out_what_read_back_runs_do() {
@@ -618,8 +620,10 @@ fn on_device_runs_lay_out_what_read_back_runs_do() {
     for (seed, n, rel) in [(7u64, 300usize, 1e-3), (8, 1, 1e-2)] {
         let curves = mixed_batch(seed, n);
         let options = uniform_options(rel, &curves);
-        let read = gpu_adaptive::tessellate(&mut tess, &curves, &options).unwrap();
-        let run = gpu_adaptive::tessellate_on_device(&mut tess, &curves, &options).unwrap();
+        let read = tess.tessellate_adaptive(&curves, &options).unwrap();
+        let run = tess
+            .tessellate_adaptive_on_device(&curves, &options)
+            .unwrap();
         let t = &read.tessellation;
         let widen = |v: &[u32]| v.iter().map(|&x| x as usize).collect::<Vec<_>>();
         assert_eq!(
@@ -632,7 +636,6 @@ fn on_device_runs_lay_out_what_read_back_runs_do() {
         assert_eq!(run.device.draw_count as usize, n);
         assert_eq!(run.device.draw_count_offset, 16 * n as u64);
         assert_eq!(run.device.vertex_stride, 16);
-        assert_eq!(tess.adaptive_device_output(), Some(run.device));
         assert_eq!(run.clamped, read.clamped);
         let first_draws: Vec<(u32, u32, u32)> = read
             .draws
@@ -646,8 +649,24 @@ fn on_device_runs_lay_out_what_read_back_runs_do() {
             first_draws, expected,
             "{n} curves: the draws name the same ranges"
         );
+        // The run borrows `tess` until its last use: compare its handles after it.
+        let handles = |d: &gpu_adaptive::AdaptiveDeviceOutput| {
+            (
+                d.positions,
+                d.vertex_stride,
+                d.vertices,
+                d.draws,
+                d.draw_count,
+                d.draw_count_offset,
+            )
+        };
+        let on_device = handles(&run.device);
+        assert_eq!(
+            tess.adaptive_device_output().as_ref().map(handles),
+            Some(on_device)
+        );
     }
-    let none = gpu_adaptive::tessellate_on_device(&mut tess, &[], &uniform_options(1e-3, &[]));
+    let none = tess.tessellate_adaptive_on_device(&[], &uniform_options(1e-3, &[]));
     let none = none.unwrap();
     assert_eq!((none.device.vertices, none.device.draw_count), (0, 0));
     assert!(none.curve_first.is_empty());
@@ -668,7 +687,7 @@ fn scan_matches_its_cpu_counterpart() {
     let mut r = Lcg(3);
     for n in [1, 5, block - 1, block, block + 1, 70_000, block * block + 3] {
         let values: Vec<u32> = (0..n).map(|_| (r.next() * 60.0) as u32).collect();
-        let gpu = gpu_adaptive::exclusive_scan(&mut tess, &values).unwrap();
+        let gpu = tess.exclusive_scan(&values).unwrap();
         assert_eq!(
             gpu,
             counterparts::scan::exclusive_scan_cpu(&values),
@@ -677,7 +696,7 @@ fn scan_matches_its_cpu_counterpart() {
     }
     // Sums past 2³² wrap as the kernel's adds do.
     let values = vec![u32::MAX / 2; 5];
-    let gpu = gpu_adaptive::exclusive_scan(&mut tess, &values).unwrap();
+    let gpu = tess.exclusive_scan(&values).unwrap();
     assert_eq!(gpu, counterparts::scan::exclusive_scan_cpu(&values));
 }
 
@@ -691,11 +710,12 @@ fn stored_parameters_and_second_walk_match_the_counterpart() {
     for precision in [Precision::F32, Precision::F64] {
         let mut options = uniform_options(1e-3, &curves);
         options.precision = precision;
-        let full = gpu_adaptive::tessellate(&mut tess, &curves, &options).unwrap();
+        let full = tess.tessellate_adaptive(&curves, &options).unwrap();
         // No room, some room (a mix of both paths in one dispatch), and all of it.
         for most in [0u32, 5, 12, u32::MAX] {
-            let out =
-                gpu_adaptive::tessellate_with_room(&mut tess, &curves, &options, most).unwrap();
+            let out = tess
+                .tessellate_adaptive_with_room(&curves, &options, most)
+                .unwrap();
             let cpu: Vec<[f64; 4]> = match precision {
                 Precision::F32 => counterparts::adaptive::emit_cpu_with_most::<f32>(
                     &curves,
@@ -749,10 +769,12 @@ fn weights_of_any_magnitude_tessellate_on_the_gpu() {
     };
     let options = |curves: &[Curve]| uniform_options(1e-4, curves);
     let unit = curves_with(1.0);
-    let reference = gpu_adaptive::tessellate(&mut tess, &unit, &options(&unit)).unwrap();
+    let reference = tess.tessellate_adaptive(&unit, &options(&unit)).unwrap();
     for scale in [1e-300, 2f64.powi(-1000), 1e140] {
         let curves = curves_with(scale);
-        let out = gpu_adaptive::tessellate(&mut tess, &curves, &options(&curves)).unwrap();
+        let out = tess
+            .tessellate_adaptive(&curves, &options(&curves))
+            .unwrap();
         tess.check_validation().unwrap();
         if scale.log2().fract() == 0.0 {
             // A power of two changes no bit.
@@ -773,7 +795,9 @@ fn weights_of_any_magnitude_tessellate_on_the_gpu() {
     }
     // Weights whose ratio f32 cannot hold are refused, naming the curve and the weight.
     let wide = vec![Curve::rational_bezier(points.clone(), vec![1e30, 1.0, 1e-30]).unwrap()];
-    let e = gpu_adaptive::tessellate(&mut tess, &wide, &options(&wide)).unwrap_err();
+    let e = tess
+        .tessellate_adaptive(&wide, &options(&wide))
+        .unwrap_err();
     assert!(
         matches!(
             e,
@@ -809,7 +833,7 @@ fn f32_refuses_what_it_cannot_square_and_f64_meets_the_tolerance() {
             precision: Precision::F32,
             tolerance: packing_adaptive::Tolerance::Uniform(tol),
         };
-        let e = gpu_adaptive::tessellate(&mut tess, one, &f32_options).unwrap_err();
+        let e = tess.tessellate_adaptive(one, &f32_options).unwrap_err();
         assert!(
             matches!(
                 &e,
@@ -826,7 +850,7 @@ fn f32_refuses_what_it_cannot_square_and_f64_meets_the_tolerance() {
             precision: Precision::F64,
             tolerance: packing_adaptive::Tolerance::Uniform(tol),
         };
-        let out = gpu_adaptive::tessellate(&mut tess, one, &f64_options).unwrap();
+        let out = tess.tessellate_adaptive(one, &f64_options).unwrap();
         let t = &out.tessellation;
         check_polyline(
             what,
@@ -866,7 +890,7 @@ fn curves_of_a_hundred_thousand_pieces_meet_the_tolerance_on_the_gpu() {
             precision,
             tolerance: packing_adaptive::Tolerance::Uniform(tol),
         };
-        let out = gpu_adaptive::tessellate(&mut tess, &curves, &options).unwrap();
+        let out = tess.tessellate_adaptive(&curves, &options).unwrap();
         tess.check_validation().unwrap();
         assert!(out.clamped.is_empty());
         let t = &out.tessellation;

@@ -18,7 +18,6 @@
 //! regression tests in `tests/bad_input.rs` and `tests/gpu.rs`.
 
 use curvetess::counterparts as kernels;
-use curvetess::gpu::adaptive as gpu_adaptive;
 use curvetess::gpu::{ContextOptions, GpuContext, GpuError, TessellateOptions, Tessellator};
 use curvetess::packing::adaptive::{AdaptiveOptions, Tolerance};
 use curvetess::packing::batch::{self, PackError};
@@ -305,7 +304,7 @@ fn run_case(text: &str) {
             tolerance: Tolerance::PerCurve(tolerances.clone()),
         };
         let mut tess = tessellator().lock().unwrap();
-        match gpu_adaptive::tessellate(&mut tess, &curves, &options) {
+        match tess.tessellate_adaptive(&curves, &options) {
             Ok(out) => {
                 let t = &out.tessellation;
                 assert!(t.params.iter().all(|x| x.is_finite()), "{precision:?}");

@@ -641,12 +641,11 @@ fn long_polylines_are_drawn_whole() {
 /// kind and for space curves through the perspective camera, in hairlines (one
 /// `vkCmdDrawIndirectCount`) and with some curves stroked (the hairline curves then drawn
 /// by `vkCmdDrawIndirect` over their range): no ink of either is more than a pixel from
-/// ink of the other. It draws exactly the vertices of `gpu::adaptive::tessellate` at the
+/// ink of the other. It draws exactly the vertices of `Tessellator::tessellate_adaptive` at the
 /// model tolerances `model_tolerances` gives, fewer than the uniform sampling. A coarse
 /// pixel tolerance breaks the picture, so the comparison can tell.
 #[test]
 fn adaptive_sampling_draws_the_curves() {
-    use curvetess::gpu::adaptive::tessellate;
     use curvetess::packing::adaptive::{AdaptiveOptions, Tolerance};
     use curvetess::render::{frame::image_projection, sampling::model_tolerances};
     let width = |w: f32| CurveStyle {
@@ -694,7 +693,9 @@ fn adaptive_sampling_draws_the_curves() {
             tolerance: Tolerance::PerCurve(tolerances),
             ..Default::default()
         };
-        let out = tessellate(&mut tess, &curves, &adaptive_options).expect("adaptive");
+        let out = tess
+            .tessellate_adaptive(&curves, &adaptive_options)
+            .expect("adaptive");
         assert_eq!(
             adaptive.stats.curve_vertices,
             out.tessellation.points.len() as u64,

@@ -387,7 +387,6 @@ pub fn bench_gpu_adaptive(
     runs: usize,
     precision: Precision,
 ) -> Result<GpuAdaptiveTimings, BenchError> {
-    use crate::gpu::adaptive::tessellate as adaptive;
     use crate::packing::adaptive::{AdaptiveOptions, Tolerance};
     let options = AdaptiveOptions {
         precision,
@@ -397,7 +396,7 @@ pub fn bench_gpu_adaptive(
     let mut call = Vec::new();
     let mut output = None;
     for run in 0..=runs {
-        let (seconds, out) = time(|| adaptive(tess, curves, &options));
+        let (seconds, out) = time(|| tess.tessellate_adaptive(curves, &options));
         let out = out?;
         if run > 0 {
             call.push(seconds);

@@ -10,16 +10,16 @@
 //! its room) and writes one `VkDrawIndirectCommand` per curve; the draw count follows them
 //! in the draws buffer (the layout `vkCmdDrawIndirectCount` reads). [`tessellate`] reads
 //! the vertices, the draws and the count back. Every buffer is kept in the [`Tessellator`]
-//! for the next call (`AdaptiveResources`). The algorithm and its bounds are in
+//! for the next call (`AdaptivePath`). The algorithm and its bounds are in
 //! [`crate::adaptive`], the packing in [`crate::packing::adaptive`], the CPU counterpart
 //! of the kernels in [`crate::counterparts::adaptive`] and of the scan in
 //! [`crate::counterparts::scan`].
 
+use super::context::GpuContext;
 use super::error::{GpuError, GpuResult, vk_error};
 use super::memory::GpuBuffer;
-use super::pipelines::{Kernel, Specialization};
+use super::pipelines::{Kernel, KernelCache, Specialization};
 use super::shaders;
-use super::tessellator::Tessellator;
 use crate::Curve;
 use crate::adaptive::AdaptiveError;
 use crate::packing::adaptive::{
@@ -33,6 +33,7 @@ use crate::tessellate::Tessellation;
 use ash::vk;
 use glam::DVec3;
 use gpu_allocator::MemoryLocation;
+use std::marker::PhantomData;
 use std::sync::Arc;
 
 /// The barrier between the emitting pass's writes and a renderer's indirect draws of them
@@ -65,7 +66,7 @@ type WalkModules = [&'static shaders::ShaderModuleInfo; WALK_KERNELS];
 
 /// A descriptor set binding whole buffers `(buffer, size)` in order.
 fn descriptor_set(
-    ctx: &super::GpuContext,
+    ctx: &GpuContext,
     pool: vk::DescriptorPool,
     kernel: &Kernel,
     buffers: &[(vk::Buffer, u64)],
@@ -90,7 +91,7 @@ type GroupDispatch = (
 /// # Safety
 /// `cmd` must be recording, and every handle must live until its submission finished.
 unsafe fn record_groups(
-    ctx: &super::GpuContext,
+    ctx: &GpuContext,
     cmd: vk::CommandBuffer,
     groups: &[GroupDispatch],
     max_x: u64,
@@ -116,7 +117,7 @@ unsafe fn record_groups(
 /// # Safety
 /// `cmd` must be recording, and every handle must live until its submission finished.
 unsafe fn record_dispatch(
-    ctx: &super::GpuContext,
+    ctx: &GpuContext,
     cmd: vk::CommandBuffer,
     pipe: vk::Pipeline,
     layout: vk::PipelineLayout,
@@ -149,7 +150,7 @@ unsafe fn record_dispatch(
 
 /// The block-sum buffers of every level above the first, grown as needed; their bindings.
 fn ensure_scan_sums(
-    ctx: &super::GpuContext,
+    ctx: &GpuContext,
     sums: &mut Vec<Kept>,
     level_sizes: &[u64],
 ) -> GpuResult<Vec<(vk::Buffer, u64)>> {
@@ -185,15 +186,15 @@ struct ScanStep {
 
 /// The scan's steps over `values` (level 0) and the block sums of the levels above.
 fn scan_steps(
-    tess: &mut Tessellator,
-    ctx: &super::GpuContext,
+    kernels: &mut KernelCache,
+    ctx: &GpuContext,
     pool: vk::DescriptorPool,
     module: &'static shaders::ShaderModuleInfo,
     values: (vk::Buffer, u64),
     sums: &[(vk::Buffer, u64)],
     level_sizes: &[u64],
 ) -> GpuResult<Vec<ScanStep>> {
-    let kernel = tess.kernel_for(module)?;
+    let kernel = kernels.get(ctx, module)?;
     let (scan, add) = (
         kernel.pipeline(ctx, Specialization::for_pass(0, 0))?,
         kernel.pipeline(ctx, Specialization::for_pass(0, 1))?,
@@ -218,12 +219,7 @@ fn scan_steps(
 ///
 /// # Safety
 /// `cmd` must be recording, and every handle must live until its submission finished.
-unsafe fn record_scan(
-    ctx: &super::GpuContext,
-    cmd: vk::CommandBuffer,
-    steps: &[ScanStep],
-    max_x: u64,
-) {
+unsafe fn record_scan(ctx: &GpuContext, cmd: vk::CommandBuffer, steps: &[ScanStep], max_x: u64) {
     let up = steps.iter().map(|s| (s, s.scan));
     let down = steps.iter().rev().skip(1).map(|s| (s, s.add));
     for (step, pipe) in up.chain(down) {
@@ -239,14 +235,17 @@ unsafe fn record_scan(
 }
 
 /// Runs the scan kernel alone on `values` and reads back their exclusive prefix sums, so
-/// that the scan can be checked on its own against [`exclusive_scan_cpu`] at sizes the
-/// tessellation tests do not reach (one, two and three levels).
-#[doc(hidden)]
-pub fn exclusive_scan(tess: &mut Tessellator, values: &[u32]) -> GpuResult<Vec<u32>> {
+/// that the scan can be checked on its own against
+/// [`crate::counterparts::scan::exclusive_scan_cpu`] at sizes the tessellation tests do not
+/// reach (one, two and three levels).
+pub(crate) fn exclusive_scan(
+    ctx: &Arc<GpuContext>,
+    kernels: &mut KernelCache,
+    values: &[u32],
+) -> GpuResult<Vec<u32>> {
     if values.is_empty() {
         return Ok(Vec::new());
     }
-    let ctx = tess.context().clone();
     let max_x = ctx.info().max_compute_work_group_count[0] as u64;
     let level_sizes = scan_level_sizes(values.len() as u64);
     let mut data = Kept::default();
@@ -266,8 +265,8 @@ pub fn exclusive_scan(tess: &mut Tessellator, values: &[u32]) -> GpuResult<Vec<u
             .buffer;
         let sum_ranges = ensure_scan_sums(&ctx, &mut sums, &level_sizes)?;
         let steps = scan_steps(
-            tess,
-            &ctx,
+            kernels,
+            ctx,
             pool,
             &shaders::SCAN_F32,
             (buffer, bytes),
@@ -306,7 +305,7 @@ pub fn exclusive_scan(tess: &mut Tessellator, values: &[u32]) -> GpuResult<Vec<u
         }
     }
     let out = result?;
-    tess.check_validation()?;
+    ctx.check_validation()?;
     Ok(out)
 }
 
@@ -320,7 +319,7 @@ struct Submitter {
 }
 
 impl Submitter {
-    fn new(ctx: &super::GpuContext) -> GpuResult<Submitter> {
+    fn new(ctx: &GpuContext) -> GpuResult<Submitter> {
         let device = ctx.device();
         let (_, family) = ctx.queue();
         // SAFETY (whole block): valid create infos; `destroy` frees everything.
@@ -361,7 +360,7 @@ impl Submitter {
     }
 
     /// Writes the middle timestamp; `body` of [`Submitter::run`] calls it once.
-    fn mark(&self, ctx: &super::GpuContext, cmd: vk::CommandBuffer) {
+    fn mark(&self, ctx: &GpuContext, cmd: vk::CommandBuffer) {
         if ctx.info().timestamp_valid_bits > 0 {
             // SAFETY: `cmd` is recording (inside `run`), and the query was reset there.
             unsafe {
@@ -379,7 +378,7 @@ impl Submitter {
     /// start to the mark and from the mark to the end.
     fn run(
         &self,
-        ctx: &super::GpuContext,
+        ctx: &GpuContext,
         body: impl FnOnce(vk::CommandBuffer),
     ) -> GpuResult<Option<(f64, f64)>> {
         let device = ctx.device();
@@ -429,7 +428,7 @@ impl Submitter {
 
     /// # Safety
     /// No submission may be pending.
-    unsafe fn destroy(self, ctx: &super::GpuContext) {
+    unsafe fn destroy(self, ctx: &GpuContext) {
         let device = ctx.device();
         // SAFETY: the caller guarantees the last submission finished.
         unsafe {
@@ -442,7 +441,7 @@ impl Submitter {
 
 /// A barrier making compute and transfer writes visible to the next compute and transfer
 /// work.
-fn barrier(ctx: &super::GpuContext, cmd: vk::CommandBuffer) {
+fn barrier(ctx: &GpuContext, cmd: vk::CommandBuffer) {
     let stages = vk::PipelineStageFlags::COMPUTE_SHADER | vk::PipelineStageFlags::TRANSFER;
     let writes = vk::AccessFlags::SHADER_WRITE | vk::AccessFlags::TRANSFER_WRITE;
     let all = writes | vk::AccessFlags::SHADER_READ | vk::AccessFlags::TRANSFER_READ;
@@ -450,73 +449,115 @@ fn barrier(ctx: &super::GpuContext, cmd: vk::CommandBuffer) {
     unsafe { super::memory::memory_barrier(ctx.device(), cmd, (stages, writes), (stages, all)) };
 }
 
-/// Tessellates adaptively on the GPU and reads the result back. The buffers stay in `tess`
-/// for the next call (see `AdaptiveResources`: nothing is allocated while batches fit
-/// what earlier ones needed); [`Tessellator::release_adaptive_buffers`] frees them.
-pub fn tessellate(
-    tess: &mut Tessellator,
-    curves: &[Curve],
-    options: &AdaptiveOptions,
-) -> GpuResult<AdaptiveOutput> {
-    let emitted = dispatch_precision(tess, curves, options, u32::MAX, true)?;
-    Ok(emitted.into_output())
-}
-
-/// Tessellates adaptively on the GPU and leaves the vertices and draws on the device, for a
-/// renderer to draw with `vkCmdDrawIndirect(Count)`: as [`tessellate`] without copying
-/// them to the host. The host still learns each curve's first vertex and count, which it
-/// reads back with the total to size the output. The buffers stay valid until the next
-/// adaptive call on `tess` or [`Tessellator::release_adaptive_buffers`].
-pub fn tessellate_on_device(
-    tess: &mut Tessellator,
-    curves: &[Curve],
-    options: &AdaptiveOptions,
-) -> GpuResult<AdaptiveDeviceRun> {
-    Ok(dispatch_precision(tess, curves, options, u32::MAX, false)?.run)
-}
-
-fn dispatch_precision(
-    tess: &mut Tessellator,
-    curves: &[Curve],
-    options: &AdaptiveOptions,
-    most: u32,
-    readback: bool,
-) -> GpuResult<Emitted> {
-    match options.precision {
-        Precision::F32 => run::<f32>(
-            tess,
-            curves,
-            options,
-            [
-                &shaders::ADAPTIVE_F32,
-                &shaders::ADAPTIVE_UNROLLED_F32,
-                &shaders::ADAPTIVE_CUBIC_F32,
-            ],
-            &shaders::SCAN_F32,
-            most,
-            readback,
-        ),
-        Precision::F64 => {
-            if !tess.context().float64_enabled() {
-                return Err(GpuError::Unsupported {
-                    device: tess.context().info().name.clone(),
-                    feature: "shaderFloat64 (f64 kernels)",
-                });
-            }
-            run::<f64>(
-                tess,
+impl AdaptivePath {
+    /// Packs `curves`, runs both passes and the scan, and leaves the output on the device
+    /// (and, with `readback`, copies it to the host); at most `most` stored parameters per
+    /// piece. The buffers stay here for the next call: nothing is allocated while batches
+    /// fit what earlier ones needed.
+    pub(crate) fn tessellate(
+        &mut self,
+        ctx: &Arc<GpuContext>,
+        kernels: &mut KernelCache,
+        curves: &[Curve],
+        options: &AdaptiveOptions,
+        most: u32,
+        readback: bool,
+    ) -> GpuResult<Emitted> {
+        match options.precision {
+            Precision::F32 => self.run::<f32>(
+                ctx,
+                kernels,
                 curves,
                 options,
                 [
-                    &shaders::ADAPTIVE_F64,
-                    &shaders::ADAPTIVE_UNROLLED_F64,
-                    &shaders::ADAPTIVE_CUBIC_F64,
+                    &shaders::ADAPTIVE_F32,
+                    &shaders::ADAPTIVE_UNROLLED_F32,
+                    &shaders::ADAPTIVE_CUBIC_F32,
                 ],
-                &shaders::SCAN_F32,
                 most,
                 readback,
-            )
+            ),
+            Precision::F64 => {
+                if !ctx.float64_enabled() {
+                    return Err(GpuError::Unsupported {
+                        device: ctx.info().name.clone(),
+                        feature: "shaderFloat64 (f64 kernels)",
+                    });
+                }
+                self.run::<f64>(
+                    ctx,
+                    kernels,
+                    curves,
+                    options,
+                    [
+                        &shaders::ADAPTIVE_F64,
+                        &shaders::ADAPTIVE_UNROLLED_F64,
+                        &shaders::ADAPTIVE_CUBIC_F64,
+                    ],
+                    most,
+                    readback,
+                )
+            }
         }
+    }
+
+    #[allow(clippy::too_many_arguments)]
+    fn run<R: Real + SpareBatch>(
+        &mut self,
+        ctx: &Arc<GpuContext>,
+        kernels: &mut KernelCache,
+        curves: &[Curve],
+        options: &AdaptiveOptions,
+        walk_modules: WalkModules,
+        most: u32,
+        readback: bool,
+    ) -> GpuResult<Emitted> {
+        if curves.is_empty() {
+            // Nothing on the device: the last output is gone, as after any other call.
+            self.last = None;
+            return Ok(Emitted {
+                run: AdaptiveDeviceRun {
+                    device: AdaptiveDeviceOutput {
+                        positions: vk::Buffer::null(),
+                        vertex_stride: 4 * std::mem::size_of::<R>() as u64,
+                        vertices: 0,
+                        draws: vk::Buffer::null(),
+                        draw_count: 0,
+                        draw_count_offset: 0,
+                        tessellator: PhantomData,
+                    },
+                    curve_first: Vec::new(),
+                    curve_count: Vec::new(),
+                    clamped: Vec::new(),
+                    kernel_seconds: None,
+                },
+                dims: Vec::new(),
+                host: Some(HostCopy::default()),
+            });
+        }
+        let real = std::mem::size_of::<R>() as u64;
+        let room = Room {
+            budget: (ctx.info().max_storage_buffer_range / real).min(u32::MAX as u64),
+            most,
+        };
+        let spare = R::slot(&mut self.spare_batches).take();
+        // A refusal here comes before anything changed on the device: the last output stays.
+        let batch = pack_adaptive::<R>(curves, &options.tolerance, room, spare)?;
+        // The buffers are about to change: the last output is gone unless this call succeeds.
+        self.last = None;
+        let result = run_with(
+            ctx,
+            kernels,
+            self,
+            &batch,
+            walk_modules,
+            &shaders::SCAN_F32,
+            readback,
+        );
+        *R::slot(&mut self.spare_batches) = Some(batch);
+        let result = result?;
+        ctx.check_validation()?;
+        Ok(result)
     }
 }
 
@@ -530,7 +571,7 @@ impl Kept {
     /// pending (every call waits for its submissions).
     fn ensure(
         &mut self,
-        ctx: &super::GpuContext,
+        ctx: &GpuContext,
         name: &'static str,
         size: u64,
         usage: vk::BufferUsageFlags,
@@ -552,7 +593,7 @@ impl Kept {
     /// A host-visible buffer holding `bytes` at its start.
     fn upload(
         &mut self,
-        ctx: &super::GpuContext,
+        ctx: &GpuContext,
         name: &'static str,
         bytes: &[u8],
         usage: vk::BufferUsageFlags,
@@ -580,7 +621,7 @@ impl Kept {
 
     /// # Safety
     /// The GPU must have finished every use of the buffer.
-    unsafe fn destroy(&mut self, ctx: &super::GpuContext) {
+    unsafe fn destroy(&mut self, ctx: &GpuContext) {
         if let Some(b) = self.0.take() {
             // SAFETY: guaranteed by the caller.
             unsafe { b.destroy(ctx) };
@@ -588,7 +629,7 @@ impl Kept {
     }
 }
 
-/// What [`tessellate`] keeps in the [`Tessellator`] from one call to the next, so that a
+/// What adaptive tessellation keeps in the `Tessellator` from one call to the next, so that a
 /// renderer tessellating every frame allocates nothing in the steady state (and, on CPU
 /// devices such as lavapipe, whose kernels pay the page faults of fresh memory, touches
 /// only mapped pages): the uploaded inputs (records, control points, knots, tolerances,
@@ -596,10 +637,9 @@ impl Kept {
 /// parameters, the clamp flags, the vertices, the indirect draws, the readback buffer, and
 /// the command buffer, fence and timestamp queries, and on the host the last packed batch.
 /// Each buffer grows (to a quarter more than the batch needs) only when a batch needs more
-/// than it holds, and is freed with the Tessellator or by
-/// [`Tessellator::release_adaptive_buffers`].
+/// than it holds, and is freed with the Tessellator or by its `release_adaptive_buffers`.
 #[derive(Debug, Default)]
-pub(crate) struct AdaptiveResources {
+pub(crate) struct AdaptivePath {
     records: Kept,
     controls: Kept,
     knots: Kept,
@@ -616,11 +656,41 @@ pub(crate) struct AdaptiveResources {
     readback: Kept,
     submitter: Option<Submitter>,
     /// What the last call left in `positions` and `draws`.
-    last: Option<AdaptiveDeviceOutput>,
-    /// The last call's packed batch (an `AdaptiveBatch` of its precision), whose vectors
-    /// the next call of that precision refills: fresh ones would page-fault on every call
-    /// (about 5 ms of a 100,000-curve call here).
-    spare_batch: Option<Box<dyn std::any::Any + Send + Sync>>,
+    last: Option<AdaptiveDeviceOutput<'static>>,
+    /// The last call's packed batch of each precision, whose vectors the next call of that
+    /// precision refills: fresh ones would page-fault on every call (about 5 ms of a
+    /// 100,000-curve call here).
+    spare_batches: SpareBatches,
+}
+
+/// The last packed batch of each precision.
+#[derive(Default)]
+struct SpareBatches {
+    f32: Option<AdaptiveBatch<f32>>,
+    f64: Option<AdaptiveBatch<f64>>,
+}
+
+impl std::fmt::Debug for SpareBatches {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("SpareBatches").finish_non_exhaustive()
+    }
+}
+
+/// The precision's slot in [`SpareBatches`].
+trait SpareBatch: Sized {
+    fn slot(spares: &mut SpareBatches) -> &mut Option<AdaptiveBatch<Self>>;
+}
+
+impl SpareBatch for f32 {
+    fn slot(spares: &mut SpareBatches) -> &mut Option<AdaptiveBatch<f32>> {
+        &mut spares.f32
+    }
+}
+
+impl SpareBatch for f64 {
+    fn slot(spares: &mut SpareBatches) -> &mut Option<AdaptiveBatch<f64>> {
+        &mut spares.f64
+    }
 }
 
 /// Where the last adaptive tessellation left its output on the device, for a renderer
@@ -628,13 +698,14 @@ pub(crate) struct AdaptiveResources {
 /// vertex, `vertex_stride` bytes each; f32 or f64 as asked) and call
 /// `vkCmdDrawIndirectCount(draws, 0, draws, draw_count_offset, draw_count, 16)` or
 /// `vkCmdDrawIndirect(draws, 0, draw_count, 16)`. The buffers belong to the
-/// [`Tessellator`] and stay valid, their contents unchanged, until its next adaptive call,
-/// [`Tessellator::release_adaptive_buffers`] or its drop. The call that wrote them has
+/// `Tessellator` and stay valid, their contents unchanged, while this value borrows it:
+/// until its next adaptive call, `release_adaptive_buffers` or its drop, none of which
+/// compiles while the borrow lives. The call that wrote them has
 /// finished; before drawing, record [`INDIRECT_DRAW_BARRIER`] on the same queue (a pipeline
 /// barrier also orders earlier submissions), which makes the kernel's writes visible to the
 /// indirect-command and vertex-input reads.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub struct AdaptiveDeviceOutput {
+pub struct AdaptiveDeviceOutput<'t> {
     /// The vertices (`VERTEX_BUFFER` usage).
     pub positions: vk::Buffer,
     /// Bytes per vertex.
@@ -647,14 +718,26 @@ pub struct AdaptiveDeviceOutput {
     pub draw_count: u32,
     /// Byte offset of the draw count in `draws`.
     pub draw_count_offset: u64,
+    /// The borrow of the `Tessellator` that owns the buffers.
+    tessellator: PhantomData<&'t ()>,
+}
+
+impl<'t> AdaptiveDeviceOutput<'t> {
+    /// The same handles under the borrow `'b` of their owner.
+    pub(crate) fn borrowed<'b>(self) -> AdaptiveDeviceOutput<'b> {
+        AdaptiveDeviceOutput {
+            tessellator: PhantomData,
+            ..self
+        }
+    }
 }
 
 /// The result of [`tessellate_on_device`]: the output on the device and the per-curve
 /// layout the host read back with the total.
 #[derive(Clone, Debug)]
-pub struct AdaptiveDeviceRun {
+pub struct AdaptiveDeviceRun<'t> {
     /// Where the vertices and draws lie.
-    pub device: AdaptiveDeviceOutput,
+    pub device: AdaptiveDeviceOutput<'t>,
     /// Each curve's first vertex in [`AdaptiveDeviceOutput::positions`].
     pub curve_first: Vec<u32>,
     /// Each curve's vertex count (the `vertexCount` of its draw).
@@ -676,15 +759,15 @@ struct HostCopy {
 }
 
 /// One adaptive call's result.
-struct Emitted {
-    run: AdaptiveDeviceRun,
+pub(crate) struct Emitted {
+    pub(crate) run: AdaptiveDeviceRun<'static>,
     dims: Vec<u8>,
     host: Option<HostCopy>,
 }
 
 impl Emitted {
     /// The read-back output ([`tessellate`]; called only when the host copy was made).
-    fn into_output(self) -> AdaptiveOutput {
+    pub(crate) fn into_output(self) -> AdaptiveOutput {
         let host = self.host.unwrap_or_default();
         let run = self.run;
         AdaptiveOutput {
@@ -712,7 +795,7 @@ impl std::fmt::Debug for Submitter {
     }
 }
 
-impl AdaptiveResources {
+impl AdaptivePath {
     fn all(&mut self) -> impl Iterator<Item = &mut Kept> {
         [
             &mut self.records,
@@ -734,8 +817,8 @@ impl AdaptiveResources {
     }
 
     /// Where the last call left its output, if it succeeded.
-    pub(crate) fn last(&self) -> Option<AdaptiveDeviceOutput> {
-        self.last
+    pub(crate) fn last(&self) -> Option<AdaptiveDeviceOutput<'_>> {
+        self.last.map(AdaptiveDeviceOutput::borrowed)
     }
 
     /// Bytes of all kept buffers.
@@ -747,7 +830,7 @@ impl AdaptiveResources {
     ///
     /// # Safety
     /// No submission may be pending.
-    pub(crate) unsafe fn destroy(mut self, ctx: &super::GpuContext) {
+    pub(crate) unsafe fn destroy(&mut self, ctx: &GpuContext) {
         for k in self.all() {
             // SAFETY: guaranteed by the caller.
             unsafe { k.destroy(ctx) };
@@ -756,89 +839,15 @@ impl AdaptiveResources {
             // SAFETY: guaranteed by the caller.
             unsafe { s.destroy(ctx) };
         }
+        self.last = None;
+        self.spare_batches = SpareBatches::default();
     }
-}
-
-/// [`tessellate`] with at most `most` stored parameters per piece, so that the emitting
-/// pass walks again every piece with more segments (its fallback, otherwise taken only by
-/// pieces the host could not split into the uniform bound); the vertices are the same.
-#[doc(hidden)]
-pub fn tessellate_with_room(
-    tess: &mut Tessellator,
-    curves: &[Curve],
-    options: &AdaptiveOptions,
-    most: u32,
-) -> GpuResult<AdaptiveOutput> {
-    Ok(dispatch_precision(tess, curves, options, most, true)?.into_output())
-}
-
-fn run<R: Real>(
-    tess: &mut Tessellator,
-    curves: &[Curve],
-    options: &AdaptiveOptions,
-    kernels: WalkModules,
-    scan: &'static shaders::ShaderModuleInfo,
-    most: u32,
-    readback: bool,
-) -> GpuResult<Emitted> {
-    if curves.is_empty() {
-        // Nothing on the device: the last output is gone, as after any other call.
-        let mut res = tess.take_adaptive_resources();
-        res.last = None;
-        tess.keep_adaptive_resources(res);
-        return Ok(Emitted {
-            run: AdaptiveDeviceRun {
-                device: AdaptiveDeviceOutput {
-                    positions: vk::Buffer::null(),
-                    vertex_stride: 4 * std::mem::size_of::<R>() as u64,
-                    vertices: 0,
-                    draws: vk::Buffer::null(),
-                    draw_count: 0,
-                    draw_count_offset: 0,
-                },
-                curve_first: Vec::new(),
-                curve_count: Vec::new(),
-                clamped: Vec::new(),
-                kernel_seconds: None,
-            },
-            dims: Vec::new(),
-            host: Some(HostCopy::default()),
-        });
-    }
-    let ctx = tess.context().clone();
-    let info = ctx.info().clone();
-    let real = std::mem::size_of::<R>() as u64;
-    let room = Room {
-        budget: (info.max_storage_buffer_range / real).min(u32::MAX as u64),
-        most,
-    };
-    let mut res = tess.take_adaptive_resources();
-    let spare = res
-        .spare_batch
-        .take()
-        .and_then(|b| b.downcast::<AdaptiveBatch<R>>().ok());
-    let batch = match pack_adaptive::<R>(curves, &options.tolerance, room, spare.map(|b| *b)) {
-        Ok(batch) => batch,
-        Err(e) => {
-            // Refused before anything changed on the device: the last output stays.
-            tess.keep_adaptive_resources(res);
-            return Err(e.into());
-        }
-    };
-    // The buffers are about to change: the last output is gone unless this call succeeds.
-    res.last = None;
-    let result = run_with(tess, &ctx, &mut res, &batch, kernels, scan, readback);
-    res.spare_batch = Some(Box::new(batch));
-    tess.keep_adaptive_resources(res);
-    let result = result?;
-    tess.check_validation()?;
-    Ok(result)
 }
 
 fn run_with<R: Real>(
-    tess: &mut Tessellator,
-    ctx: &Arc<super::GpuContext>,
-    res: &mut AdaptiveResources,
+    ctx: &Arc<GpuContext>,
+    cache: &mut KernelCache,
+    res: &mut AdaptivePath,
     batch: &AdaptiveBatch<R>,
     kernels: WalkModules,
     scan: &'static shaders::ShaderModuleInfo,
@@ -971,7 +980,7 @@ fn run_with<R: Real>(
         ctx.storage_descriptor_pool((level_sizes.len() * 2 + 2 * WALK_KERNELS) as u32, 11)?;
     let submitter = res.submitter.as_ref().expect("created above");
     let out = (|| -> GpuResult<Emitted> {
-        let scan_steps = scan_steps(tess, ctx, pool, scan, firsts_range, &sums, &level_sizes)?;
+        let scan_steps = scan_steps(cache, ctx, pool, scan, firsts_range, &sums, &level_sizes)?;
         let max_x = info.max_compute_work_group_count[0] as u64;
         // Bindings 0–10: the inputs and counts, positions and draws (placeholders in the
         // counting pass), the clamp flags, the piece table and the stored parameters.
@@ -980,31 +989,31 @@ fn run_with<R: Real>(
         };
         // Each group's dispatch of `pass`, with its kernel's set from `sets` (indexed by
         // `WalkKernel`).
-        let dispatches = |tess: &mut Tessellator,
+        let dispatches = |cache: &mut KernelCache,
                           pass: u32,
                           sets: [vk::DescriptorSet; WALK_KERNELS]|
          -> GpuResult<Vec<GroupDispatch>> {
             let mut out = Vec::new();
             for &(degree, walk, params) in &groups {
-                let kernel = tess.kernel_for(kernels[walk as usize])?;
+                let kernel = cache.get(ctx, kernels[walk as usize])?;
                 let pipe = kernel.pipeline(ctx, Specialization::for_pass(degree, pass))?;
                 let local = kernel.info.workgroup_size[0] as u64;
                 out.push((params, pipe, kernel.layout, sets[walk as usize], local));
             }
             Ok(out)
         };
-        let sets_for = |tess: &mut Tessellator,
+        let sets_for = |cache: &mut KernelCache,
                         outputs: [(vk::Buffer, u64); 2]|
          -> GpuResult<[vk::DescriptorSet; WALK_KERNELS]> {
             let list = bindings(outputs);
             let mut sets = [vk::DescriptorSet::null(); WALK_KERNELS];
             for (set, &module) in sets.iter_mut().zip(&kernels) {
-                *set = descriptor_set(ctx, pool, tess.kernel_for(module)?, &list)?;
+                *set = descriptor_set(ctx, pool, cache.get(ctx, module)?, &list)?;
             }
             Ok(sets)
         };
-        let count_sets = sets_for(tess, [spare, spare])?;
-        let count_groups = dispatches(tess, 0, count_sets)?;
+        let count_sets = sets_for(cache, [spare, spare])?;
+        let count_groups = dispatches(cache, 0, count_sets)?;
 
         // Submission 1: count, copy counts to firsts, scan down and up.
         let count_seconds = submitter.run(ctx, |cmd| {
@@ -1107,8 +1116,8 @@ fn run_with<R: Real>(
         } else {
             vk::Buffer::null()
         };
-        let emit_sets = sets_for(tess, [positions, draws])?;
-        let emit_groups = dispatches(tess, 1, emit_sets)?;
+        let emit_sets = sets_for(cache, [positions, draws])?;
+        let emit_groups = dispatches(cache, 1, emit_sets)?;
         let emit_seconds = submitter.run(ctx, |cmd| {
             let device = ctx.device();
             // SAFETY: as for the first submission.
@@ -1162,6 +1171,7 @@ fn run_with<R: Real>(
             draws: draws.0,
             draw_count: n as u32,
             draw_count_offset: n * 16,
+            tessellator: PhantomData,
         };
         res.last = Some(device);
         let host = readback.then(|| {

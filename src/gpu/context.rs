@@ -730,6 +730,16 @@ impl GpuContext {
             .unwrap_or_default()
     }
 
+    /// With validation on: the messages reported since the last check, as an error.
+    pub fn check_validation(&self) -> GpuResult<()> {
+        let messages = self.take_validation_messages();
+        if messages.is_empty() {
+            Ok(())
+        } else {
+            Err(GpuError::Validation(messages))
+        }
+    }
+
     /// Whether the validation layer is on.
     pub fn validation_enabled(&self) -> bool {
         self.messenger.is_some()

@@ -36,6 +36,38 @@ impl Specialization {
     }
 }
 
+/// The kernels of one device, each created on first use and kept with its pipelines.
+#[derive(Default)]
+pub(crate) struct KernelCache {
+    kernels: HashMap<&'static str, Kernel>,
+}
+
+impl KernelCache {
+    /// The kernel of `info`, created now if this is its first use.
+    pub(crate) fn get(
+        &mut self,
+        ctx: &GpuContext,
+        info: &'static ShaderModuleInfo,
+    ) -> GpuResult<&mut Kernel> {
+        use std::collections::hash_map::Entry;
+        match self.kernels.entry(info.name) {
+            Entry::Occupied(e) => Ok(e.into_mut()),
+            Entry::Vacant(e) => Ok(e.insert(Kernel::new(ctx, info)?)),
+        }
+    }
+
+    /// Destroys every kernel.
+    ///
+    /// # Safety
+    /// No command buffer that uses one of their pipelines may be pending.
+    pub(crate) unsafe fn destroy(&mut self, ctx: &GpuContext) {
+        for (_, mut k) in self.kernels.drain() {
+            // SAFETY: guaranteed by the caller.
+            unsafe { k.destroy(ctx) };
+        }
+    }
+}
+
 /// One compute shader with its layouts and its specialised pipelines.
 pub struct Kernel {
     /// The reflected module.

@@ -13,20 +13,21 @@
 //! visible: a pipeline barrier from `COMPUTE_SHADER` / `SHADER_WRITE` to `VERTEX_INPUT` /
 //! `VERTEX_ATTRIBUTE_READ` (see [`VERTEX_INPUT_BARRIER`]).
 
+use super::adaptive::{AdaptiveDeviceOutput, AdaptiveDeviceRun, AdaptivePath};
 use super::context::GpuContext;
 use super::error::{GpuError, GpuResult, vk_error};
 use super::memory::GpuBuffer;
-use super::pipelines::{Kernel, Specialization};
+use super::pipelines::{Kernel, KernelCache, Specialization};
 use super::shaders::{self, Precision};
 use crate::Curve;
 use crate::counterparts::Outputs;
+use crate::packing::adaptive::{AdaptiveOptions, AdaptiveOutput};
 use crate::packing::batch::{Family, PackedBatch, pack};
 use crate::packing::interface::{CurveRecord, DispatchParams, Mapping, RunShape, samples_per_item};
 use crate::real::Real;
 use crate::tessellate::Tessellation;
 use ash::vk;
 use gpu_allocator::MemoryLocation;
-use std::collections::HashMap;
 use std::sync::Arc;
 
 /// The barrier between the tessellation's compute writes and a renderer's vertex input
@@ -303,12 +304,12 @@ impl Drop for Job {
     }
 }
 
-/// The tessellation service on one device.
+/// The tessellation service on one device: the kernels, created as batches need them,
+/// and the adaptive path's buffers, kept from one adaptive call to the next.
 pub struct Tessellator {
     ctx: Arc<GpuContext>,
-    kernels: HashMap<&'static str, Kernel>,
-    /// The adaptive path's buffers, kept between calls (see `gpu::adaptive::tessellate`).
-    adaptive: Option<super::adaptive::AdaptiveResources>,
+    kernels: KernelCache,
+    adaptive: AdaptivePath,
 }
 
 impl Tessellator {
@@ -317,43 +318,113 @@ impl Tessellator {
     pub fn new(ctx: Arc<GpuContext>) -> GpuResult<Tessellator> {
         Ok(Tessellator {
             ctx,
-            kernels: HashMap::new(),
-            adaptive: None,
+            kernels: KernelCache::default(),
+            adaptive: AdaptivePath::default(),
         })
+    }
+
+    /// Tessellates adaptively (the tolerance guaranteed per curve, see
+    /// [`crate::adaptive`]) and reads the result back. The device buffers stay in the
+    /// Tessellator for the next call: nothing is allocated while batches fit what earlier
+    /// ones needed; [`Tessellator::release_adaptive_buffers`] frees them.
+    pub fn tessellate_adaptive(
+        &mut self,
+        curves: &[Curve],
+        options: &AdaptiveOptions,
+    ) -> GpuResult<AdaptiveOutput> {
+        let emitted = self.adaptive.tessellate(
+            &self.ctx,
+            &mut self.kernels,
+            curves,
+            options,
+            u32::MAX,
+            true,
+        )?;
+        Ok(emitted.into_output())
+    }
+
+    /// Tessellates adaptively and leaves the vertices and draws on the device, for a
+    /// renderer to draw with `vkCmdDrawIndirect(Count)`: as
+    /// [`Tessellator::tessellate_adaptive`] without copying them to the host. The host
+    /// still learns each curve's first vertex and count, which it reads back with the total
+    /// to size the output. The result borrows the Tessellator: its buffers stay valid, and
+    /// no other call on the Tessellator compiles, while it lives.
+    ///
+    /// ```compile_fail,E0499
+    /// # use curvetess::{Curve, gpu::Tessellator, packing::adaptive::AdaptiveOptions};
+    /// # fn draw(tess: &mut Tessellator, curves: &[Curve]) {
+    /// let run = tess.tessellate_adaptive_on_device(curves, &AdaptiveOptions::default()).unwrap();
+    /// tess.release_adaptive_buffers(); // frees the buffers `run` names: does not compile
+    /// let _vertex_buffer = run.device.positions;
+    /// # }
+    /// ```
+    pub fn tessellate_adaptive_on_device(
+        &mut self,
+        curves: &[Curve],
+        options: &AdaptiveOptions,
+    ) -> GpuResult<AdaptiveDeviceRun<'_>> {
+        let emitted = self.adaptive.tessellate(
+            &self.ctx,
+            &mut self.kernels,
+            curves,
+            options,
+            u32::MAX,
+            false,
+        )?;
+        let run = emitted.run;
+        Ok(AdaptiveDeviceRun {
+            device: run.device.borrowed(),
+            ..run
+        })
+    }
+
+    /// [`Tessellator::tessellate_adaptive`] with at most `most` stored parameters per
+    /// piece, so that the emitting pass walks again every piece with more segments (its
+    /// fallback, otherwise taken only by pieces the host could not split into the uniform
+    /// bound); the vertices are the same.
+    #[doc(hidden)]
+    pub fn tessellate_adaptive_with_room(
+        &mut self,
+        curves: &[Curve],
+        options: &AdaptiveOptions,
+        most: u32,
+    ) -> GpuResult<AdaptiveOutput> {
+        let emitted =
+            self.adaptive
+                .tessellate(&self.ctx, &mut self.kernels, curves, options, most, true)?;
+        Ok(emitted.into_output())
+    }
+
+    /// Runs the adaptive path's scan kernel alone on `values` and reads back their
+    /// exclusive prefix sums, to check it against its counterpart at sizes the
+    /// tessellation tests do not reach.
+    #[doc(hidden)]
+    pub fn exclusive_scan(&mut self, values: &[u32]) -> GpuResult<Vec<u32>> {
+        super::adaptive::exclusive_scan(&self.ctx, &mut self.kernels, values)
     }
 
     /// Frees the buffers that adaptive tessellation keeps from one call to the next (inputs,
     /// counts, scan levels, stored parameters, vertices, draws, readback, and the host's
-    /// last packed batch; see [`super::adaptive::tessellate`]); the next call allocates
-    /// them again.
+    /// last packed batch); the next call allocates them again.
     pub fn release_adaptive_buffers(&mut self) {
-        if let Some(r) = self.adaptive.take() {
-            // SAFETY: every adaptive call waits for its submissions before returning.
-            unsafe { r.destroy(&self.ctx) };
-        }
+        // SAFETY: every adaptive call waits for its submissions before returning, and no
+        // borrow of the output (`AdaptiveDeviceOutput`) outlives `&mut self`.
+        unsafe { self.adaptive.destroy(&self.ctx) };
     }
 
-    /// Where the last adaptive tessellation ([`super::adaptive::tessellate`]) left its
-    /// vertices and indirect draws on the device, to draw them without reading them back;
-    /// `None` before the first call, after one that failed once it had packed its batch,
-    /// and after [`Tessellator::release_adaptive_buffers`] (a call refused while packing
-    /// leaves the previous output as it was).
-    pub fn adaptive_device_output(&self) -> Option<super::adaptive::AdaptiveDeviceOutput> {
-        self.adaptive.as_ref().and_then(|r| r.last())
+    /// Where the last adaptive tessellation left its vertices and indirect draws on the
+    /// device, to draw them without reading them back; `None` before the first call, after
+    /// one that failed once it had packed its batch, and after
+    /// [`Tessellator::release_adaptive_buffers`] (a call refused while packing leaves the
+    /// previous output as it was).
+    pub fn adaptive_device_output(&self) -> Option<AdaptiveDeviceOutput<'_>> {
+        self.adaptive.last()
     }
 
     /// Bytes of the buffers adaptive tessellation keeps (0 before the first call and after
     /// [`Tessellator::release_adaptive_buffers`]).
     pub fn adaptive_buffer_bytes(&mut self) -> u64 {
-        self.adaptive.as_mut().map_or(0, |r| r.bytes())
-    }
-
-    pub(crate) fn take_adaptive_resources(&mut self) -> super::adaptive::AdaptiveResources {
-        self.adaptive.take().unwrap_or_default()
-    }
-
-    pub(crate) fn keep_adaptive_resources(&mut self, r: super::adaptive::AdaptiveResources) {
-        self.adaptive = Some(r);
+        self.adaptive.bytes()
     }
 
     /// The context.
@@ -378,22 +449,7 @@ impl Tessellator {
             (Family::BSpline, Precision::F32) => &shaders::BSPLINE_F32,
             (Family::BSpline, Precision::F64) => &shaders::BSPLINE_F64,
         };
-        self.kernel_for(info)
-    }
-
-    /// The kernel of a shader module, created on first use and kept.
-    pub(crate) fn kernel_for(
-        &mut self,
-        info: &'static shaders::ShaderModuleInfo,
-    ) -> GpuResult<&mut Kernel> {
-        if !self.kernels.contains_key(info.name) {
-            let k = Kernel::new(&self.ctx, info)?;
-            self.kernels.insert(info.name, k);
-        }
-        Ok(self
-            .kernels
-            .get_mut(info.name)
-            .expect("kernel inserted above"))
+        self.kernels.get(&self.ctx, info)
     }
 
     /// Packs and uploads a batch, allocates its outputs, and builds its dispatches.
@@ -851,12 +907,7 @@ impl Tessellator {
 
     /// With validation on: the messages reported since the last check, as an error.
     pub fn check_validation(&self) -> GpuResult<()> {
-        let messages = self.ctx.take_validation_messages();
-        if messages.is_empty() {
-            Ok(())
-        } else {
-            Err(GpuError::Validation(messages))
-        }
+        self.ctx.check_validation()
     }
 }
 
@@ -867,12 +918,8 @@ impl Drop for Tessellator {
         // into a caller's command buffer must have completed (the contract of `record`).
         self.ctx.wait_idle();
         unsafe {
-            if let Some(r) = self.adaptive.take() {
-                r.destroy(&self.ctx);
-            }
-            for (_, mut k) in self.kernels.drain() {
-                k.destroy(&self.ctx);
-            }
+            self.adaptive.destroy(&self.ctx);
+            self.kernels.destroy(&self.ctx);
         }
     }
 }

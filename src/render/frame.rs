@@ -600,7 +600,9 @@ impl Renderer {
             precision: Precision::F32,
             tolerance: Tolerance::PerCurve(tolerances),
         };
-        let run = crate::gpu::adaptive::tessellate_on_device(&mut self.tess, curves, &adaptive)
+        let run = self
+            .tess
+            .tessellate_adaptive_on_device(curves, &adaptive)
             .map_err(|e| match e {
                 // The renderer draws f32 vertices: only a larger tolerance helps.
                 GpuError::Adaptive(AdaptiveError::BelowPrecision { curve, margin, .. }) => {
@@ -613,20 +615,30 @@ impl Renderer {
                 e => RenderError::Gpu(e),
             })?;
         timings.tessellator_prepare_s = t.elapsed().as_secs_f64();
+        // The handles leave the borrow of `self.tess` here so that the frame can be drawn
+        // with `&mut self`; they stay valid because drawing never calls the Tessellator's
+        // adaptive path, the only thing that changes or frees them.
+        let crate::gpu::adaptive::AdaptiveDeviceRun {
+            device,
+            curve_first,
+            curve_count,
+            clamped,
+            ..
+        } = run;
         let verts = CurveVertices {
-            positions: run.device.positions,
-            first: &run.curve_first,
-            count: &run.curve_count,
-            total: run.device.vertices,
+            positions: device.positions,
+            first: &curve_first,
+            count: &curve_count,
+            total: device.vertices,
             job: None,
-            indirect: Some((run.device.draws, run.device.draw_count_offset)),
+            indirect: Some((device.draws, device.draw_count_offset)),
         };
         let stats = self.draw_frame(&verts, overlay, styles, proj, options, &mut timings)?;
         // The passes ran within `tessellator_prepare_s`. Their timestamps are not reported:
         // after a graphics frame, lavapipe's compute timestamps come out 10–1000× below the
         // passes' host-clocked time.
         timings.tessellate_s = None;
-        let clamped = run.clamped.iter().map(|&(curve, _)| curve).collect();
+        let clamped = clamped.iter().map(|&(curve, _)| curve).collect();
         self.finish(stats, timings, options, clamped)
     }
 
