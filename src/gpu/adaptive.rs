@@ -257,13 +257,13 @@ pub(crate) fn exclusive_scan(
         let bytes = std::mem::size_of_val(values) as u64;
         let buffer = data
             .upload(
-                &ctx,
+                ctx,
                 "scan values",
                 bytemuck::cast_slice(values),
                 vk::BufferUsageFlags::empty(),
             )?
             .buffer;
-        let sum_ranges = ensure_scan_sums(&ctx, &mut sums, &level_sizes)?;
+        let sum_ranges = ensure_scan_sums(ctx, &mut sums, &level_sizes)?;
         let steps = scan_steps(
             kernels,
             ctx,
@@ -273,12 +273,12 @@ pub(crate) fn exclusive_scan(
             &sum_ranges,
             &level_sizes,
         )?;
-        let sub: &Submitter = submitter.insert(Submitter::new(&ctx)?);
-        sub.run(&ctx, |cmd| {
+        let sub: &Submitter = submitter.insert(Submitter::new(ctx)?);
+        sub.run(ctx, |cmd| {
             // SAFETY: `cmd` is recording; every handle lives until the wait in `run`.
             unsafe {
-                record_scan(&ctx, cmd, &steps, max_x);
-                sub.mark(&ctx, cmd);
+                record_scan(ctx, cmd, &steps, max_x);
+                sub.mark(ctx, cmd);
                 super::memory::memory_barrier(
                     ctx.device(),
                     cmd,
@@ -297,11 +297,11 @@ pub(crate) fn exclusive_scan(
     unsafe {
         ctx.device().destroy_descriptor_pool(pool, None);
         if let Some(sub) = submitter {
-            sub.destroy(&ctx);
+            sub.destroy(ctx);
         }
-        data.destroy(&ctx);
+        data.destroy(ctx);
         for mut kept in sums {
-            kept.destroy(&ctx);
+            kept.destroy(ctx);
         }
     }
     let out = result?;
