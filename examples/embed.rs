@@ -310,7 +310,7 @@ fn main() -> Result<(), Box<dyn Error>> {
     ];
     let samples = [33, 65];
     let job = tess.prepare(&curves, &samples, &TessellateOptions::default())?;
-    let bytes = job.total_vertices * job.vertex_stride();
+    let bytes = job.total_vertices() * job.vertex_stride();
     let (staging, memory) = renderer.host_buffer(bytes)?;
 
     // SAFETY: the renderer's command buffer records curvetess's dispatches, the documented
@@ -348,10 +348,10 @@ fn main() -> Result<(), Box<dyn Error>> {
 
         let mapped =
             device.map_memory(memory, 0, bytes, vk::MemoryMapFlags::empty())? as *const [f32; 4];
-        let positions = std::slice::from_raw_parts(mapped, job.total_vertices as usize);
+        let positions = std::slice::from_raw_parts(mapped, job.total_vertices() as usize);
         for (i, curve) in curves.iter().enumerate() {
-            let first = job.curve_first[i] as usize;
-            let count = job.curve_count[i] as usize;
+            let first = job.curve_first()[i] as usize;
+            let count = job.curve_count()[i] as usize;
             let mut worst = 0.0f64;
             for p in &positions[first..first + count] {
                 let want = curve.eval(p[3] as f64);

@@ -13,7 +13,7 @@
 // hundred steps, which keeps every invocation inside lavapipe's budget of 65535 loop
 // iterations (it silently ends loops beyond it); a walk that still ends early is flagged.
 // CPU counterpart: src/adaptive.rs (walk_piece, deviation_bound) and
-// src/gpu/adaptive.rs (emit_cpu).
+// src/counterparts/adaptive.rs (emit_cpu).
 #extension GL_GOOGLE_include_directive : require
 // Any degree and weights, the piece in named variables written out for up to 32 points
 // (adaptive.glsl, point_lists.glsl); the host sends polynomial cubic pieces to

@@ -85,7 +85,7 @@ uint eval_sample(CurveRecord rec, uint i, uint piece) {
 // none requested the sample loop has no derivative code at all. The piece of a sample is
 // found by `gallop` from the piece after the last one, so a piece costs one search
 // iteration however many pieces the sampling skips; the host sizes SAMPLES_PER_ITEM from
-// the loops' bound (gpu::interface::per_curve_loop_bound).
+// the loops' bound (packing::interface::per_curve_loop_bound).
 void run_bezier(bool derivatives) {
     uint item = work_item();
     CurveRecord first = RECORD(params.first_record);

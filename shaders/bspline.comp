@@ -161,7 +161,7 @@ VEC4 boor(VEC4 d, VEC4 d_next, REAL t, REAL lo, REAL hi) {
 // window is loaded where the span begins; for DEGREE ≤ 3 its de Boor points
 // P[l-p .. l] and knots t_{l-p+1} .. t_{l+p} sit in named variables c0..c3, k0..k5, and
 // the scheme below performs eval_sample's operations in the same order. The host sizes
-// SAMPLES_PER_ITEM from the loops' bound (gpu::interface::per_curve_loop_bound).
+// SAMPLES_PER_ITEM from the loops' bound (packing::interface::per_curve_loop_bound).
 void run_bspline(bool derivatives) {
     uint item = work_item();
     CurveRecord first = RECORD(params.first_record);

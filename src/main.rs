@@ -357,6 +357,7 @@ fn gpu_context(device: Option<String>) -> Result<Arc<GpuContext>, GpuError> {
     GpuContext::new(&ContextOptions {
         device,
         validation: None,
+        ..Default::default()
     })
     .map(Arc::new)
 }

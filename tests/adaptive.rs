@@ -240,6 +240,7 @@ fn gpu_stays_within_tolerance_f32_and_f64() {
         GpuContext::new(&ContextOptions {
             device: None,
             validation: Some(true),
+            ..Default::default()
         })
         .expect("a Vulkan device (lavapipe)"),
     );
@@ -464,6 +465,7 @@ fn gpu_matches_its_cpu_counterpart() {
         GpuContext::new(&ContextOptions {
             device: None,
             validation: Some(true),
+            ..Default::default()
         })
         .expect("a Vulkan device (lavapipe)"),
     );
@@ -562,6 +564,7 @@ fn validated_tessellator() -> Tessellator {
         GpuContext::new(&ContextOptions {
             device: None,
             validation: Some(true),
+            ..Default::default()
         })
         .expect("a Vulkan device (lavapipe)"),
     );

@@ -38,6 +38,7 @@ fn tessellator() -> &'static Mutex<Tessellator> {
         let ctx = GpuContext::new(&ContextOptions {
             device: None,
             validation: Some(false),
+            ..Default::default()
         })
         .unwrap_or_else(|e| panic!("the fuzzer needs a Vulkan device (lavapipe): {e}"));
         Mutex::new(Tessellator::new(Arc::new(ctx)).unwrap())

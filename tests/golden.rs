@@ -47,6 +47,7 @@ fn renderer() -> MutexGuard<'static, Renderer> {
             let ctx = GpuContext::new(&ContextOptions {
                 device: None,
                 validation: Some(true),
+                ..Default::default()
             })
             .unwrap_or_else(|e| {
                 panic!("these tests need a Vulkan device (lavapipe: mesa-vulkan-drivers): {e}")
@@ -880,6 +881,7 @@ fn benchmark() {
     let ctx = GpuContext::new(&ContextOptions {
         device: None,
         validation: Some(false),
+        ..Default::default()
     })
     .expect("a Vulkan device");
     println!("device: {} ({})", ctx.info().name, ctx.info().driver);

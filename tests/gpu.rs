@@ -42,6 +42,7 @@ fn context() -> Arc<GpuContext> {
         let ctx = GpuContext::new(&ContextOptions {
             device: None,
             validation: Some(true),
+            ..Default::default()
         })
         .unwrap_or_else(|e| {
             panic!("these tests need a Vulkan device (lavapipe: mesa-vulkan-drivers): {e}")
@@ -368,7 +369,7 @@ fn chunked_output_above_256_mib() {
     let mut job = tess
         .prepare(&curves, &big_samples, &TessellateOptions::default())
         .unwrap();
-    let bytes = job.total_vertices * job.vertex_stride();
+    let bytes = job.total_vertices() * job.vertex_stride();
     assert!(bytes > 256 << 20, "{bytes} bytes");
     if ctx.info().max_storage_buffer_range < bytes {
         assert!(job.dispatch_count() > 3);
@@ -378,7 +379,7 @@ fn chunked_output_above_256_mib() {
     tess.check_validation().unwrap();
     // Samples from every chunk: every curve, first, middle and last vertex.
     for (i, c) in curves.iter().enumerate() {
-        let first = job.curve_first[i] as usize;
+        let first = job.curve_first()[i] as usize;
         for k in [0, 4249, 8499] {
             let p = out.positions[first + k];
             let want = c.eval(p[3] as f64);
@@ -438,6 +439,96 @@ fn kernels_reject_what_they_cannot_evaluate() {
     tess.check_validation().unwrap();
 }
 
+/// A refusal after the inputs are uploaded (a curve whose output exceeds one binding's
+/// range) frees what the call created: the context's live allocations are the same before
+/// and after, call after call; and a job frees its buffers when dropped.
+#[test]
+fn refused_and_dropped_jobs_free_their_buffers() {
+    let ctx = context();
+    let mut tess = Tessellator::new(ctx.clone()).unwrap();
+    let curve = Curve::bezier(vec![vec![0.0, 0.0], vec![1.0, 2.0], vec![2.0, 0.0]]).unwrap();
+    let narrow = TessellateOptions {
+        max_binding_bytes: Some(1024),
+        ..Default::default()
+    };
+    let before = ctx.allocated_bytes();
+    for _ in 0..3 {
+        let e = tess
+            .prepare(std::slice::from_ref(&curve), &[1000], &narrow)
+            .err()
+            .expect("refused");
+        assert!(e.to_string().contains("one storage-buffer range"), "{e}");
+        assert_eq!(ctx.allocated_bytes(), before, "after: {e}");
+    }
+    let job = tess
+        .prepare(
+            std::slice::from_ref(&curve),
+            &[1000],
+            &TessellateOptions::default(),
+        )
+        .unwrap();
+    assert!(ctx.allocated_bytes() > before);
+    drop(job);
+    assert_eq!(ctx.allocated_bytes(), before);
+    tess.check_validation().unwrap();
+}
+
+/// The pipeline cache is written when a context is dropped and read by the next context
+/// on the same device; a damaged file is ignored (and named), then rewritten.
+#[test]
+fn the_pipeline_cache_persists_across_contexts() {
+    use curvetess::gpu::pipeline_cache::CacheStatus;
+    let dir = tempfile::tempdir().unwrap();
+    let open = || {
+        GpuContext::new(&ContextOptions {
+            pipeline_cache_dir: Some(Some(dir.path().to_path_buf())),
+            ..Default::default()
+        })
+        .map(Arc::new)
+        .expect("a Vulkan device (install mesa-vulkan-drivers for lavapipe)")
+    };
+    let curve = Curve::bezier(vec![vec![0.0, 0.0], vec![1.0, 2.0], vec![2.0, 0.0]]).unwrap();
+    let run = |ctx: &Arc<GpuContext>| {
+        let mut tess = Tessellator::new(ctx.clone()).unwrap();
+        let out = tess
+            .tessellate(
+                std::slice::from_ref(&curve),
+                &[5],
+                &TessellateOptions::default(),
+            )
+            .unwrap();
+        assert_eq!(out.points.len(), 5);
+    };
+    let first = open();
+    let path = match first.pipeline_cache_status() {
+        CacheStatus::Empty(p) => p.clone(),
+        other => panic!("a fresh directory holds no cache: {other:?}"),
+    };
+    run(&first);
+    drop(first);
+    assert!(path.exists(), "written on drop: {}", path.display());
+    let second = open();
+    assert_eq!(
+        second.pipeline_cache_status(),
+        &CacheStatus::Loaded(path.clone())
+    );
+    run(&second);
+    drop(second);
+    let mut damaged = std::fs::read(&path).unwrap();
+    let last = damaged.len() - 1;
+    damaged[last] ^= 1;
+    std::fs::write(&path, damaged).unwrap();
+    let third = open();
+    assert!(
+        matches!(third.pipeline_cache_status(), CacheStatus::Ignored(p, why) if *p == path && why.contains("damaged")),
+        "{:?}",
+        third.pipeline_cache_status()
+    );
+    run(&third);
+    drop(third);
+    assert_eq!(open().pipeline_cache_status(), &CacheStatus::Loaded(path));
+}
+
 #[test]
 fn kind_coverage_of_the_test_set() {
     let curves = test_curves(1);
@@ -453,6 +544,7 @@ fn the_validation_layer_reports_into_the_tests() {
     let ctx = GpuContext::new(&ContextOptions {
         device: None,
         validation: Some(true),
+        ..Default::default()
     })
     .unwrap();
     let info = ash::vk::BufferCreateInfo::default()

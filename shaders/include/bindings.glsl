@@ -74,8 +74,8 @@ uint record_of_sample(uint s) {
 // first knot, hi: its last non-empty span), for breaks and knots that never decrease.
 // A galloping search from `lo`: probes at lo, lo + 2, lo + 6, lo + 14, … until one holds,
 // then bisection of the last gap, so the next piece costs one iteration and any other at
-// most 2·floor(log2(hi − lo + 1)) + 1 (gpu::interface::search_iterations; the kernels'
-// CPU counterpart is gpu::kernels::gallop). The bound is what keeps the kernels inside
+// most 2·floor(log2(hi − lo + 1)) + 1 (packing::interface::search_iterations; the kernels'
+// CPU counterpart is counterparts::bindings::gallop). The bound is what keeps the kernels inside
 // lavapipe's loop budget however many pieces a curve has (a walk one piece at a time
 // could need hundreds of thousands of iterations).
 uint gallop(uint base, REAL t, uint lo, uint hi) {

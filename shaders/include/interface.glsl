@@ -1,4 +1,4 @@
-// Shader side of the interface structs. The Rust side is src/gpu/interface.rs, which is the
+// Shader side of the interface structs. The Rust side is src/packing/interface.rs, which is the
 // single definition; a test checks these layouts against naga's reflection of the SPIR-V.
 //
 // Precision: every kernel is compiled twice, with REAL = float (f32) and with REAL = double

@@ -556,6 +556,7 @@ pub fn run(options: &BenchOptions) -> Result<Vec<BenchRow>, BenchError> {
     let ctx = GpuContext::new(&ContextOptions {
         device: options.device.clone(),
         validation: options.validation,
+        ..Default::default()
     });
     let mut gpu = match ctx {
         Ok(ctx) => Gpu {

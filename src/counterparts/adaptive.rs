@@ -87,7 +87,7 @@ pub(crate) fn emit_cpu_with_room<R: Real>(
 }
 
 /// [`emit_cpu`] with at most `most` stored parameters per piece, as
-/// `gpu::adaptive::tessellate_with_room`.
+/// `Tessellator::tessellate_adaptive_with_room`.
 #[doc(hidden)]
 pub fn emit_cpu_with_most<R: Real>(
     curves: &[Curve],

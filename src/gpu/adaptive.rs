@@ -150,7 +150,7 @@ unsafe fn record_dispatch(
 
 /// The block-sum buffers of every level above the first, grown as needed; their bindings.
 fn ensure_scan_sums(
-    ctx: &GpuContext,
+    ctx: &Arc<GpuContext>,
     sums: &mut Vec<Kept>,
     level_sizes: &[u64],
 ) -> GpuResult<Vec<(vk::Buffer, u64)>> {
@@ -169,7 +169,7 @@ fn ensure_scan_sums(
                 vk::BufferUsageFlags::STORAGE_BUFFER,
                 MemoryLocation::GpuOnly,
             )?;
-            Ok((b.buffer, bytes))
+            Ok((b.buffer(), bytes))
         })
         .collect()
 }
@@ -262,7 +262,7 @@ pub(crate) fn exclusive_scan(
                 bytemuck::cast_slice(values),
                 vk::BufferUsageFlags::empty(),
             )?
-            .buffer;
+            .buffer();
         let sum_ranges = ensure_scan_sums(ctx, &mut sums, &level_sizes)?;
         let steps = scan_steps(
             kernels,
@@ -299,11 +299,9 @@ pub(crate) fn exclusive_scan(
         if let Some(sub) = submitter {
             sub.destroy(ctx);
         }
-        data.destroy(ctx);
-        for mut kept in sums {
-            kept.destroy(ctx);
-        }
     }
+    // Dropped after the wait, as above.
+    drop((data, sums));
     let out = result?;
     ctx.check_validation()?;
     Ok(out)
@@ -571,18 +569,16 @@ impl Kept {
     /// pending (every call waits for its submissions).
     fn ensure(
         &mut self,
-        ctx: &GpuContext,
+        ctx: &Arc<GpuContext>,
         name: &'static str,
         size: u64,
         usage: vk::BufferUsageFlags,
         location: MemoryLocation,
     ) -> GpuResult<&mut GpuBuffer> {
         let size = size.max(4);
-        if self.0.as_ref().is_some_and(|b| b.size < size)
-            && let Some(old) = self.0.take()
-        {
-            // SAFETY: no submission is pending (see above).
-            unsafe { old.destroy(ctx) };
+        if self.0.as_ref().is_some_and(|b| b.size() < size) {
+            // Dropped: no submission is pending (see above).
+            self.0 = None;
         }
         if self.0.is_none() {
             self.0 = Some(GpuBuffer::new(ctx, name, size + size / 4, usage, location)?);
@@ -593,7 +589,7 @@ impl Kept {
     /// A host-visible buffer holding `bytes` at its start.
     fn upload(
         &mut self,
-        ctx: &GpuContext,
+        ctx: &Arc<GpuContext>,
         name: &'static str,
         bytes: &[u8],
         usage: vk::BufferUsageFlags,
@@ -616,16 +612,12 @@ impl Kept {
     }
 
     fn bytes(&self) -> u64 {
-        self.0.as_ref().map_or(0, |b| b.size)
+        self.0.as_ref().map_or(0, |b| b.size())
     }
 
-    /// # Safety
-    /// The GPU must have finished every use of the buffer.
-    unsafe fn destroy(&mut self, ctx: &GpuContext) {
-        if let Some(b) = self.0.take() {
-            // SAFETY: guaranteed by the caller.
-            unsafe { b.destroy(ctx) };
-        }
+    /// Drops the buffer; the GPU must have finished every use of it.
+    fn release(&mut self) {
+        self.0 = None;
     }
 }
 
@@ -831,10 +823,11 @@ impl AdaptivePath {
     /// # Safety
     /// No submission may be pending.
     pub(crate) unsafe fn destroy(&mut self, ctx: &GpuContext) {
+        // Dropped: no submission is pending (the caller's contract).
         for k in self.all() {
-            // SAFETY: guaranteed by the caller.
-            unsafe { k.destroy(ctx) };
+            k.release();
         }
+        self.sums.clear();
         if let Some(s) = self.submitter.take() {
             // SAFETY: guaranteed by the caller.
             unsafe { s.destroy(ctx) };
@@ -927,7 +920,7 @@ fn run_with<R: Real>(
     if res.submitter.is_none() {
         res.submitter = Some(Submitter::new(ctx)?);
     }
-    let used = |k: &Kept, bytes: u64| (k.get().buffer, bytes.max(4));
+    let used = |k: &Kept, bytes: u64| (k.get().buffer(), bytes.max(4));
     let counts_range = used(&res.counts, slots * 4);
     let firsts_range = used(&res.firsts, slots * 4);
     // Bindings 0–5 and 8–10 (6 and 7, the vertices and draws, come per pass).
@@ -1090,7 +1083,7 @@ fn run_with<R: Real>(
                 | vk::BufferUsageFlags::TRANSFER_SRC,
             MemoryLocation::GpuOnly,
         )?;
-        let positions = (positions.buffer, (total * stride).max(4));
+        let positions = (positions.buffer(), (total * stride).max(4));
         // The draws, then their count.
         let draws = res.draws.ensure(
             ctx,
@@ -1102,7 +1095,7 @@ fn run_with<R: Real>(
                 | vk::BufferUsageFlags::TRANSFER_DST,
             MemoryLocation::GpuOnly,
         )?;
-        let draws = (draws.buffer, n * 16);
+        let draws = (draws.buffer(), n * 16);
         let readback_buffer = if readback {
             res.readback
                 .ensure(
@@ -1112,7 +1105,7 @@ fn run_with<R: Real>(
                     vk::BufferUsageFlags::TRANSFER_DST,
                     MemoryLocation::GpuToCpu,
                 )?
-                .buffer
+                .buffer()
         } else {
             vk::Buffer::null()
         };

@@ -2,10 +2,12 @@
 //! a logical device with one compute queue, and the memory allocator. Either owned (created
 //! here) or borrowed from an embedding renderer, which keeps ownership of its handles.
 //!
-//! Destruction order (see [`Drop`]): allocator, then device, then messenger, then instance;
-//! borrowed handles are never destroyed.
+//! Destruction order (see [`Drop`]): wait for an owned device to go idle, allocator, then
+//! device, then messenger, then instance; borrowed handles are never destroyed, and a
+//! borrowed device is never waited on as a whole.
 
 use super::error::{GpuError, GpuResult, vk_error};
+use super::pipeline_cache::{self, CacheKey, CacheStatus};
 use ash::vk;
 use gpu_allocator::MemoryLocation;
 use gpu_allocator::vulkan::{
@@ -32,6 +34,9 @@ pub struct ContextOptions {
     /// Enable the Khronos validation layer and collect its messages; default:
     /// [`VALIDATION_ENV`] = `1`.
     pub validation: Option<bool>,
+    /// The pipeline cache's directory; default: [`pipeline_cache::cache_dir`] (from the
+    /// environment); `Some(None)` disables the cache.
+    pub pipeline_cache_dir: Option<Option<std::path::PathBuf>>,
 }
 
 /// What a device is and what it offers.
@@ -327,6 +332,42 @@ pub struct GpuContext {
     float64_enabled: bool,
     /// The indirect-draw features enabled on the device.
     indirect_draws: IndirectDrawFeatures,
+    /// Every pipeline is created through it; saved on drop (see [`pipeline_cache`]).
+    pipeline_cache: vk::PipelineCache,
+    pipeline_cache_status: CacheStatus,
+}
+
+/// The context's pipeline cache on `device`, filled from its file when there is a valid one
+/// (a driver that refuses the data gets an empty cache).
+///
+/// # Safety
+/// `physical_device` belongs to `instance` and `device` was created on it.
+unsafe fn create_pipeline_cache(
+    instance: &ash::Instance,
+    physical_device: vk::PhysicalDevice,
+    device: &ash::Device,
+    dir: Option<&std::path::Path>,
+) -> GpuResult<(vk::PipelineCache, CacheStatus)> {
+    // SAFETY: the caller's contract.
+    let props = unsafe { instance.get_physical_device_properties(physical_device) };
+    let key = CacheKey::of(&props);
+    let (data, mut status) = pipeline_cache::load(dir, &key);
+    let create = |data: &[u8]| {
+        let info = vk::PipelineCacheCreateInfo::default().initial_data(data);
+        // SAFETY: a valid device and create info; destroyed in Drop.
+        unsafe { device.create_pipeline_cache(&info, None) }
+    };
+    match create(&data) {
+        Ok(cache) => Ok((cache, status)),
+        Err(_) if !data.is_empty() => {
+            if let CacheStatus::Loaded(path) = status {
+                status = CacheStatus::Ignored(path, "refused by the driver".into());
+            }
+            let cache = create(&[]).map_err(vk_error("vkCreatePipelineCache"))?;
+            Ok((cache, status))
+        }
+        Err(e) => Err(vk_error("vkCreatePipelineCache")(e)),
+    }
 }
 
 impl GpuContext {
@@ -465,8 +506,26 @@ impl GpuContext {
                 });
             }
         };
+        let cache_dir = options
+            .pipeline_cache_dir
+            .clone()
+            .unwrap_or_else(pipeline_cache::cache_dir);
+        let cache_dir = cache_dir.as_deref();
+        // SAFETY: the device was just created on this physical device of this instance.
+        let (pipeline_cache, pipeline_cache_status) =
+            match unsafe { create_pipeline_cache(instance, physical_device, &device, cache_dir) } {
+                Ok(c) => c,
+                Err(e) => {
+                    drop(allocator);
+                    // SAFETY: nothing else was created on the device yet.
+                    unsafe { device.destroy_device(None) };
+                    return Err(e);
+                }
+            };
         let (instance, messenger) = guard.release();
         Ok(GpuContext {
+            pipeline_cache,
+            pipeline_cache_status,
             allocator: ManuallyDrop::new(Arc::new(Mutex::new(allocator))),
             device,
             queue,
@@ -513,7 +572,18 @@ impl GpuContext {
                 })?,
             )),
         };
+        // SAFETY: the caller guarantees the handles belong together.
+        let (pipeline_cache, pipeline_cache_status) = unsafe {
+            create_pipeline_cache(
+                &handles.instance,
+                handles.physical_device,
+                &handles.device,
+                pipeline_cache::cache_dir().as_deref(),
+            )?
+        };
         Ok(GpuContext {
+            pipeline_cache,
+            pipeline_cache_status,
             allocator: ManuallyDrop::new(allocator),
             device: handles.device,
             queue: handles.queue,
@@ -534,6 +604,29 @@ impl GpuContext {
     /// The logical device.
     pub fn device(&self) -> &ash::Device {
         &self.device
+    }
+
+    /// The pipeline cache every pipeline of this context is created through.
+    pub fn pipeline_cache(&self) -> vk::PipelineCache {
+        self.pipeline_cache
+    }
+
+    /// Whether the pipeline cache came from its file, and which file.
+    pub fn pipeline_cache_status(&self) -> &CacheStatus {
+        &self.pipeline_cache_status
+    }
+
+    /// Writes the pipeline cache to its file now (it is also written when the context is
+    /// dropped); nothing to do when the cache is disabled.
+    pub fn save_pipeline_cache(&self) -> std::io::Result<()> {
+        let path = match &self.pipeline_cache_status {
+            CacheStatus::Disabled => return Ok(()),
+            CacheStatus::Empty(p) | CacheStatus::Loaded(p) | CacheStatus::Ignored(p, _) => p,
+        };
+        // SAFETY: the cache was created on this device and is not destroyed before drop.
+        let data = unsafe { self.device.get_pipeline_cache_data(self.pipeline_cache) }
+            .map_err(|e| std::io::Error::other(format!("vkGetPipelineCacheData: {e:?}")))?;
+        pipeline_cache::store(path, &data)
     }
 
     /// The instance.
@@ -622,12 +715,18 @@ impl GpuContext {
         }
     }
 
-    /// Waits until the device is idle (errors are ignored: it is used before destroying
-    /// objects, where nothing else can be done), holding the queue lock as
-    /// vkDeviceWaitIdle requires.
+    /// Waits until a device this context owns is idle (errors are ignored: it is used
+    /// before destroying objects, where nothing else can be done), holding the queue lock
+    /// as vkDeviceWaitIdle requires. On a borrowed device it does nothing:
+    /// vkDeviceWaitIdle needs every queue of the device externally synchronised, and the
+    /// renderer owns those; curvetess waits for its own submissions on their fences.
     pub fn wait_idle(&self) {
+        if !self.owns_device {
+            return;
+        }
         let _queue = self.queue_lock.lock().unwrap_or_else(|e| e.into_inner());
-        // SAFETY: a valid device; the lock synchronises the one queue this context uses.
+        // SAFETY: a device this context created, whose only queue is `queue`, which the
+        // lock synchronises.
         let _ = unsafe { self.device.device_wait_idle() };
     }
 
@@ -685,9 +784,12 @@ impl GpuContext {
         }
     }
 
-    /// The memory allocator (shared with an embedding renderer when it lent one).
-    pub fn allocator(&self) -> &Arc<Mutex<Allocator>> {
-        &self.allocator
+    /// Bytes of the allocations made through this context's allocator that are still
+    /// live (with a lent allocator, the renderer's too): what a leak would leave behind.
+    pub fn allocated_bytes(&self) -> u64 {
+        self.allocator
+            .lock()
+            .map_or(0, |a| a.generate_report().total_allocated_bytes)
     }
 
     /// What the device is and offers.
@@ -776,13 +878,26 @@ impl Drop for InstanceGuard {
 
 impl Drop for GpuContext {
     fn drop(&mut self) {
-        // SAFETY: every object created from the context (buffers, pipelines, pools) is owned
-        // by a Tessellator, which holds an Arc of the context and so is dropped first. The
-        // allocator must go before the device it allocates from.
+        // Every object created from the context (buffers, pipelines, pools) is owned by a
+        // value that holds an Arc of the context (a buffer, a Tessellator, a Renderer) and
+        // waited for its submissions, so it is gone by now. The device goes idle before the
+        // allocator frees its memory blocks, and the allocator before the device.
+        self.wait_idle();
+        // A cache that cannot be written costs the next run its compile time, nothing else.
+        let _ = self.save_pipeline_cache();
+        // SAFETY: created on this device; no pipeline creation is in flight (the context is
+        // being dropped, so nothing else holds it).
         unsafe {
-            ManuallyDrop::drop(&mut self.allocator);
+            self.device
+                .destroy_pipeline_cache(self.pipeline_cache, None)
+        };
+        // SAFETY: nothing allocated from the allocator is live (see above) and the allocator
+        // is not used again; a lent allocator only loses this reference.
+        unsafe { ManuallyDrop::drop(&mut self.allocator) };
+        // SAFETY: the device and instance were created by this context, and nothing created
+        // from them is live (see above).
+        unsafe {
             if self.owns_device {
-                let _ = self.device.device_wait_idle();
                 self.device.destroy_device(None);
                 if let Some(m) = self.messenger.take() {
                     m.loader.destroy_debug_utils_messenger(m.handle, None);

@@ -1,27 +1,37 @@
-//! Buffers with their memory from gpu-allocator. A [`GpuBuffer`] does not free itself: its
-//! owner calls [`GpuBuffer::destroy`] with the context once the GPU is done with it (after
-//! the fence of the last submission that used it), as piet-gpu's runner does.
+//! Buffers with their memory from gpu-allocator. A [`GpuBuffer`] holds its context and
+//! frees itself on drop, so that every early return frees what was created before it. Its
+//! owner drops it only once the GPU is done with it: after the fence of the last
+//! submission that used it (a `Job` waits in its own drop), or, for work recorded into a
+//! caller's command buffer, under the contract of `Tessellator::record`.
 
 use super::context::GpuContext;
 use super::error::{GpuResult, vk_error};
 use ash::vk;
 use gpu_allocator::MemoryLocation;
 use gpu_allocator::vulkan::Allocation;
+use std::sync::Arc;
 
-/// A buffer and its memory.
-#[derive(Debug)]
+/// A buffer and its memory, freed on drop.
 pub struct GpuBuffer {
-    /// The Vulkan buffer.
-    pub buffer: vk::Buffer,
-    /// Its size in bytes.
-    pub size: u64,
+    buffer: vk::Buffer,
+    size: u64,
     allocation: Option<Allocation>,
+    ctx: Arc<GpuContext>,
+}
+
+impl std::fmt::Debug for GpuBuffer {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("GpuBuffer")
+            .field("buffer", &self.buffer)
+            .field("size", &self.size)
+            .finish_non_exhaustive()
+    }
 }
 
 impl GpuBuffer {
     /// Creates a buffer of `size` bytes (at least 4) in memory for `location`.
     pub fn new(
-        ctx: &GpuContext,
+        ctx: &Arc<GpuContext>,
         name: &'static str,
         size: u64,
         usage: vk::BufferUsageFlags,
@@ -32,7 +42,7 @@ impl GpuBuffer {
             .size(size.max(4))
             .usage(usage)
             .sharing_mode(vk::SharingMode::EXCLUSIVE);
-        // SAFETY: valid create info; the buffer is destroyed in `destroy` or below on error.
+        // SAFETY: valid create info; the buffer is destroyed on drop, or below on error.
         let buffer =
             unsafe { device.create_buffer(&info, None) }.map_err(vk_error("vkCreateBuffer"))?;
         // SAFETY: the buffer was just created on this device.
@@ -58,7 +68,18 @@ impl GpuBuffer {
             buffer,
             size,
             allocation: Some(allocation),
+            ctx: ctx.clone(),
         })
+    }
+
+    /// The Vulkan buffer.
+    pub fn buffer(&self) -> vk::Buffer {
+        self.buffer
+    }
+
+    /// Its size in bytes, as asked for (the buffer has at least 4).
+    pub fn size(&self) -> u64 {
+        self.size
     }
 
     /// The host-visible bytes of a mapped buffer (upload and readback buffers).
@@ -77,17 +98,16 @@ impl GpuBuffer {
             .and_then(|a| a.mapped_slice_mut())
             .map(|s| &mut s[..size])
     }
+}
 
-    /// Frees the memory and destroys the buffer.
-    ///
-    /// # Safety
-    /// The GPU must have finished every use of the buffer.
-    pub unsafe fn destroy(mut self, ctx: &GpuContext) {
+impl Drop for GpuBuffer {
+    fn drop(&mut self) {
         if let Some(a) = self.allocation.take() {
-            ctx.free(a);
+            self.ctx.free(a);
         }
-        // SAFETY: the caller guarantees the buffer is no longer in use.
-        unsafe { ctx.device().destroy_buffer(self.buffer, None) };
+        // SAFETY: created on this device; its owner drops it only once the GPU finished
+        // every use of it (see the module documentation).
+        unsafe { self.ctx.device().destroy_buffer(self.buffer, None) };
     }
 }
 

@@ -11,6 +11,7 @@ pub mod adaptive;
 pub mod context;
 pub mod error;
 pub mod memory;
+pub mod pipeline_cache;
 pub mod pipelines;
 pub mod shaders;
 pub mod tessellator;

@@ -150,7 +150,7 @@ impl Kernel {
         // SAFETY: module, layout and specialisation data are valid for the call.
         let pipeline = unsafe {
             ctx.device()
-                .create_compute_pipelines(vk::PipelineCache::null(), &[create], None)
+                .create_compute_pipelines(ctx.pipeline_cache(), &[create], None)
         }
         .map_err(|(_, e)| vk_error("vkCreateComputePipelines")(e))?[0];
         self.pipelines.insert(spec, pipeline);

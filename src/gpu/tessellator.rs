@@ -138,30 +138,46 @@ pub struct Job {
     fence: vk::Fence,
     queries: vk::QueryPool,
     submitted: bool,
-    /// First vertex of each input curve.
-    pub curve_first: Vec<u32>,
-    /// Vertex count of each input curve.
-    pub curve_count: Vec<u32>,
-    /// Dimension of each input curve.
-    pub dims: Vec<u8>,
-    /// Vertices of the batch.
-    pub total_vertices: u64,
+    curve_first: Vec<u32>,
+    curve_count: Vec<u32>,
+    dims: Vec<u8>,
+    total_vertices: u64,
 }
 
 impl Job {
+    /// First vertex of each input curve.
+    pub fn curve_first(&self) -> &[u32] {
+        &self.curve_first
+    }
+
+    /// Vertex count of each input curve.
+    pub fn curve_count(&self) -> &[u32] {
+        &self.curve_count
+    }
+
+    /// Dimension of each input curve.
+    pub fn dims(&self) -> &[u8] {
+        &self.dims
+    }
+
+    /// Vertices of the batch (of each output buffer).
+    pub fn total_vertices(&self) -> u64 {
+        self.total_vertices
+    }
+
     /// The positions buffer, `(x, y, z, t)` per vertex; bind it as a vertex buffer.
     pub fn positions(&self) -> vk::Buffer {
-        self.outputs[0].buffer
+        self.outputs[0].buffer()
     }
 
     /// The first-derivative buffer, when requested.
     pub fn first_derivatives(&self) -> Option<vk::Buffer> {
-        (self.derivatives >= 1).then(|| self.outputs[1].buffer)
+        (self.derivatives >= 1).then(|| self.outputs[1].buffer())
     }
 
     /// The second-derivative buffer, when requested.
     pub fn second_derivatives(&self) -> Option<vk::Buffer> {
-        (self.derivatives >= 2).then(|| self.outputs[2].buffer)
+        (self.derivatives >= 2).then(|| self.outputs[2].buffer())
     }
 
     /// Bytes per output element (16 for f32, 32 for f64).
@@ -292,14 +308,9 @@ impl Drop for Job {
             device.destroy_fence(self.fence, None);
             device.destroy_command_pool(self.command_pool, None);
             device.destroy_descriptor_pool(self.pool, None);
-            for b in self
-                .outputs
-                .drain(..)
-                .chain(self.inputs.drain(..))
-                .chain(self.readback.take())
-            {
-                b.destroy(&ctx);
-            }
+            self.outputs.clear();
+            self.inputs.clear();
+            self.readback = None;
         }
     }
 }
@@ -678,12 +689,12 @@ impl Tessellator {
             )?;
             let (layout, local) = (kernel.layout, kernel.info.workgroup_size[0].max(1) as u64);
             let buffers = [
-                job.inputs[0].buffer,
-                job.inputs[1].buffer,
-                job.inputs[2].buffer,
-                job.outputs[0].buffer,
-                job.outputs[1].buffer,
-                job.outputs[2].buffer,
+                job.inputs[0].buffer(),
+                job.inputs[1].buffer(),
+                job.inputs[2].buffer(),
+                job.outputs[0].buffer(),
+                job.outputs[1].buffer(),
+                job.outputs[2].buffer(),
             ];
             // Derivative outputs that were not requested bind their 16-byte placeholder.
             let bound: Vec<(vk::Buffer, u64, u64)> = (0..BINDINGS as usize)
@@ -848,8 +859,8 @@ impl Tessellator {
                     if bytes > 0 {
                         device.cmd_copy_buffer(
                             cmd,
-                            job.outputs[k].buffer,
-                            staging.buffer,
+                            job.outputs[k].buffer(),
+                            staging.buffer(),
                             &[region],
                         );
                     }

@@ -317,9 +317,7 @@ impl FrameResources {
     unsafe fn destroy(&mut self, ctx: &GpuContext) {
         // SAFETY: the caller guarantees the frame's submission finished.
         unsafe {
-            for b in self.buffers.drain(..) {
-                b.destroy(ctx);
-            }
+            self.buffers.clear();
             if self.pool != vk::DescriptorPool::null() {
                 ctx.device().destroy_descriptor_pool(self.pool, None);
                 self.pool = vk::DescriptorPool::null();
@@ -329,13 +327,13 @@ impl FrameResources {
 
     fn upload(
         &mut self,
-        ctx: &GpuContext,
+        ctx: &Arc<GpuContext>,
         name: &'static str,
         bytes: &[u8],
         usage: vk::BufferUsageFlags,
     ) -> GpuResult<vk::Buffer> {
         let b = upload(ctx, name, bytes, usage)?;
-        let handle = b.buffer;
+        let handle = b.buffer();
         self.buffers.push(b);
         Ok(handle)
     }
@@ -343,7 +341,7 @@ impl FrameResources {
     /// [`FrameResources::upload`], or no buffer for no bytes.
     fn upload_any(
         &mut self,
-        ctx: &GpuContext,
+        ctx: &Arc<GpuContext>,
         name: &'static str,
         bytes: &[u8],
         usage: vk::BufferUsageFlags,
@@ -357,7 +355,7 @@ impl FrameResources {
 
 /// A host-visible buffer holding `bytes`.
 fn upload(
-    ctx: &GpuContext,
+    ctx: &Arc<GpuContext>,
     name: &'static str,
     bytes: &[u8],
     usage: vk::BufferUsageFlags,
@@ -375,8 +373,7 @@ fn upload(
             Ok(b)
         }
         None => {
-            // SAFETY: the buffer was never used by the GPU.
-            unsafe { b.destroy(ctx) };
+            drop(b);
             Err(vk_error("mapping an upload buffer")(
                 vk::Result::ERROR_MEMORY_MAP_FAILED,
             ))
@@ -534,9 +531,9 @@ impl Renderer {
         timings.tessellator_prepare_s = t.elapsed().as_secs_f64();
         let verts = CurveVertices {
             positions: job.positions(),
-            first: &job.curve_first,
-            count: &job.curve_count,
-            total: job.total_vertices,
+            first: job.curve_first(),
+            count: job.curve_count(),
+            total: job.total_vertices(),
             job: Some(&job),
             indirect: None,
         };
@@ -798,13 +795,11 @@ impl Renderer {
     }
 
     fn ensure_arena(&mut self, bytes: u64) -> GpuResult<()> {
-        if bytes == 0 || self.arena.as_ref().is_some_and(|a| a.size >= bytes) {
+        if bytes == 0 || self.arena.as_ref().is_some_and(|a| a.size() >= bytes) {
             return Ok(());
         }
-        if let Some(old) = self.arena.take() {
-            // SAFETY: every frame waits for its fence, so the GPU is done with the arena.
-            unsafe { old.destroy(&self.ctx) };
-        }
+        // Dropped: every frame waits for its fence, so the GPU is done with the arena.
+        self.arena = None;
         self.arena = Some(GpuBuffer::new(
             &self.ctx,
             "stroke arena",
@@ -819,14 +814,12 @@ impl Renderer {
     fn ensure_indices(&mut self, fan: u32, slots: u32) -> GpuResult<vk::Buffer> {
         let per_slot = 3 * slot_triangles(fan) as u64 * 4;
         if let Some(b) = self.indices.get(&fan)
-            && b.size >= slots as u64 * per_slot
+            && b.size() >= slots as u64 * per_slot
         {
-            return Ok(b.buffer);
+            return Ok(b.buffer());
         }
-        if let Some(old) = self.indices.remove(&fan) {
-            // SAFETY: every frame waits for its fence, so the GPU is done with it.
-            unsafe { old.destroy(&self.ctx) };
-        }
+        // Dropped: every frame waits for its fence, so the GPU is done with it.
+        self.indices.remove(&fan);
         let indices = stroke_indices(fan, slots);
         let b = upload(
             &self.ctx,
@@ -834,7 +827,7 @@ impl Renderer {
             bytemuck::cast_slice(&indices),
             vk::BufferUsageFlags::INDEX_BUFFER,
         )?;
-        let handle = b.buffer;
+        let handle = b.buffer();
         self.indices.insert(fan, b);
         Ok(handle)
     }
@@ -1183,7 +1176,10 @@ impl Renderer {
         let tri_set = allocate(self.pipes.triangles.set_layout, 1)?[0];
         let hair_sets = allocate(self.pipes.hairlines.set_layout, hairs.len())?;
         let chunk_sets = allocate(self.pipes.expand.set_layout, chunks.len())?;
-        let arena = self.arena.as_ref().map_or(vk::Buffer::null(), |a| a.buffer);
+        let arena = self
+            .arena
+            .as_ref()
+            .map_or(vk::Buffer::null(), |a| a.buffer());
         let mut infos: Vec<[vk::DescriptorBufferInfo; 1]> = Vec::new();
         let mut targets: Vec<(vk::DescriptorSet, u32)> = Vec::new();
         let whole = |buffer| {
@@ -1638,7 +1634,7 @@ impl Renderer {
                 cmd,
                 target.resolved.image,
                 vk::ImageLayout::TRANSFER_SRC_OPTIMAL,
-                readback.buffer,
+                readback.buffer(),
                 &[vk::BufferImageCopy {
                     buffer_offset: 0,
                     buffer_row_length: 0,
@@ -1862,12 +1858,8 @@ impl Drop for Renderer {
             if let Some(mut t) = self.target.take() {
                 t.destroy(&ctx);
             }
-            if let Some(a) = self.arena.take() {
-                a.destroy(&ctx);
-            }
-            for (_, b) in self.indices.drain() {
-                b.destroy(&ctx);
-            }
+            self.arena = None;
+            self.indices.clear();
             self.pipes.destroy(&ctx);
             if self.queries != vk::QueryPool::null() {
                 device.destroy_query_pool(self.queries, None);

@@ -154,7 +154,7 @@ fn build(
         .layout(expand_layout);
     // SAFETY: module and layout are valid for the call.
     let expand_pipeline =
-        unsafe { device.create_compute_pipelines(vk::PipelineCache::null(), &[create], None) }
+        unsafe { device.create_compute_pipelines(ctx.pipeline_cache(), &[create], None) }
             .map_err(|(_, e)| vk_error("vkCreateComputePipelines")(e))?[0];
     partial.pipelines.push(expand_pipeline);
 
@@ -224,7 +224,7 @@ fn build(
         blend,
     };
     let mut make = |desc: GraphicsDesc| -> GpuResult<vk::Pipeline> {
-        let p = graphics(device, clear_pass, samples, desc)?;
+        let p = graphics(device, ctx.pipeline_cache(), clear_pass, samples, desc)?;
         partial.pipelines.push(p);
         Ok(p)
     };
@@ -342,6 +342,7 @@ struct GraphicsDesc<'a> {
 /// viewport and scissor, `samples` samples.
 fn graphics(
     device: &ash::Device,
+    cache: vk::PipelineCache,
     render_pass: vk::RenderPass,
     samples: vk::SampleCountFlags,
     d: GraphicsDesc,
@@ -399,7 +400,7 @@ fn graphics(
         .render_pass(render_pass)
         .subpass(0);
     // SAFETY: every handle and pointer in the create info is valid for the call.
-    unsafe { device.create_graphics_pipelines(vk::PipelineCache::null(), &[create], None) }
+    unsafe { device.create_graphics_pipelines(cache, &[create], None) }
         .map(|p| p[0])
         .map_err(|(_, e)| vk_error("vkCreateGraphicsPipelines")(e))
 }

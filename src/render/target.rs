@@ -8,6 +8,7 @@ use crate::gpu::memory::GpuBuffer;
 use ash::vk;
 use gpu_allocator::MemoryLocation;
 use gpu_allocator::vulkan::Allocation;
+use std::sync::Arc;
 
 /// The colour format of every target.
 pub const FORMAT: vk::Format = vk::Format::R8G8B8A8_SRGB;
@@ -169,7 +170,7 @@ pub struct Target {
 impl Target {
     /// A target of `extent` for `render_pass` (and the passes compatible with it).
     pub fn new(
-        ctx: &GpuContext,
+        ctx: &Arc<GpuContext>,
         extent: vk::Extent2D,
         samples: vk::SampleCountFlags,
         render_pass: vk::RenderPass,
@@ -201,7 +202,7 @@ impl Target {
         Ok(target)
     }
 
-    fn finish(&mut self, ctx: &GpuContext, render_pass: vk::RenderPass) -> GpuResult<()> {
+    fn finish(&mut self, ctx: &Arc<GpuContext>, render_pass: vk::RenderPass) -> GpuResult<()> {
         self.resolved = GpuImage::new(
             ctx,
             "render target (resolved)",
@@ -242,9 +243,7 @@ impl Target {
                 ctx.device().destroy_framebuffer(self.framebuffer, None);
                 self.framebuffer = vk::Framebuffer::null();
             }
-            if let Some(b) = self.readback.take() {
-                b.destroy(ctx);
-            }
+            self.readback = None;
             if self.resolved.image != vk::Image::null() {
                 self.resolved.destroy(ctx);
             }
