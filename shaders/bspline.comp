@@ -1,8 +1,9 @@
 #version 460
 // (Rational) B-splines of degree DEGREE by de Boor's algorithm in homogeneous coordinates,
-// derivatives read off the last levels of the scheme. CPU counterpart: src/gpu/kernels.rs
-// (bspline_sample: the arithmetic of one sample; capped_span: the per-curve loop's span
-// search).
+// derivatives read off the last levels of the scheme. CPU counterpart:
+// src/counterparts/bspline.rs (bspline_sample: the arithmetic of one sample;
+// last_nonempty_span and bindings::gallop: the span search). Built for up to MAX_POINTS
+// points (shaders/modules.txt: 16, degree 15, and 8 for the small module).
 #extension GL_GOOGLE_include_directive : require
 #include "bindings.glsl"
 #include "point_lists.glsl"
@@ -17,16 +18,11 @@
 // guarded by DEGREE: level k of the scheme has p − k + 1 steps, so the levels run from
 // p steps down to one. sk holds the left knots t_{l-p+j+k} of the current level k and
 // slides by one per level.
-VEC4 bp0, bp1, bp2, bp3, bp4, bp5, bp6, bp7, bp8, bp9, bp10, bp11,
-     bp12, bp13, bp14, bp15;
-VEC4 bd0, bd1, bd2, bd3, bd4, bd5, bd6, bd7, bd8, bd9, bd10, bd11,
-     bd12, bd13, bd14, bd15;
-REAL kn0, kn1, kn2, kn3, kn4, kn5, kn6, kn7, kn8, kn9, kn10, kn11,
-     kn12, kn13, kn14;
-REAL hi0, hi1, hi2, hi3, hi4, hi5, hi6, hi7, hi8, hi9, hi10, hi11,
-     hi12, hi13, hi14;
-REAL sk0, sk1, sk2, sk3, sk4, sk5, sk6, sk7, sk8, sk9, sk10, sk11,
-     sk12, sk13, sk14;
+VEC4 POINT_VARIABLES(bp);
+VEC4 POINT_VARIABLES(bd);
+REAL POINT_VARIABLES(kn);
+REAL POINT_VARIABLES(hi);
+REAL POINT_VARIABLES(sk);
 
 #define WINDOW_POINT(j) \
     if (DEGREE >= uint(j)) { bp##j = CONTROL(rec.first_control + l - DEGREE + uint(j)); }
@@ -45,17 +41,15 @@ REAL sk0, sk1, sk2, sk3, sk4, sk5, sk6, sk7, sk8, sk9, sk10, sk11,
 // The level of n steps (j = 0 … n − 1), then its left knots slid for the next level
 // (FIRST_PAIRS_n: point_lists.glsl).
 #define BOOR_LEVEL(n, n_less) FIRST_PAIRS_##n(BOOR_STEP) FIRST_PAIRS_##n_less(SLIDE_STEP)
+// The levels of DEGREE … 3 steps, from the pairs (MAX_POINTS − 2, MAX_POINTS − 1) down;
+// the last two levels are written out below.
+#define BOOR_LEVEL_DOWN(n_less, n) \
+    if (DEGREE >= uint(n) && uint(n) >= 3u) { BOOR_LEVEL(n, n_less) }
 
 // Loads span l's points and knots.
 void load_window(CurveRecord rec, uint l) {
-    WINDOW_POINT(0) WINDOW_POINT(1) WINDOW_POINT(2) WINDOW_POINT(3)
-    WINDOW_POINT(4) WINDOW_POINT(5) WINDOW_POINT(6) WINDOW_POINT(7)
-    WINDOW_POINT(8) WINDOW_POINT(9) WINDOW_POINT(10) WINDOW_POINT(11)
-    WINDOW_POINT(12) WINDOW_POINT(13) WINDOW_POINT(14) WINDOW_POINT(15)
-    WINDOW_KNOTS(0) WINDOW_KNOTS(1) WINDOW_KNOTS(2) WINDOW_KNOTS(3)
-    WINDOW_KNOTS(4) WINDOW_KNOTS(5) WINDOW_KNOTS(6) WINDOW_KNOTS(7)
-    WINDOW_KNOTS(8) WINDOW_KNOTS(9) WINDOW_KNOTS(10) WINDOW_KNOTS(11)
-    WINDOW_KNOTS(12) WINDOW_KNOTS(13) WINDOW_KNOTS(14)
+    EACH_POINT(WINDOW_POINT)
+    EACH_POINT(WINDOW_KNOTS)
 }
 
 // de Boor's scheme at t on the loaded window: the point d0, the last level's two points
@@ -63,30 +57,12 @@ void load_window(CurveRecord rec, uint l) {
 // derivative's), in the order of the loops `for k = 1 … p: for j = 0 … p − k`.
 void de_boor_window(REAL t, out VEC4 d0, out VEC4 f0, out VEC4 f1, out VEC4 e0, out VEC4 e1,
                     out VEC4 e2) {
-    BOOR_START(0) BOOR_START(1) BOOR_START(2) BOOR_START(3)
-    BOOR_START(4) BOOR_START(5) BOOR_START(6) BOOR_START(7)
-    BOOR_START(8) BOOR_START(9) BOOR_START(10) BOOR_START(11)
-    BOOR_START(12) BOOR_START(13) BOOR_START(14) BOOR_START(15)
-    KNOT_START(0) KNOT_START(1) KNOT_START(2) KNOT_START(3)
-    KNOT_START(4) KNOT_START(5) KNOT_START(6) KNOT_START(7)
-    KNOT_START(8) KNOT_START(9) KNOT_START(10) KNOT_START(11)
-    KNOT_START(12) KNOT_START(13) KNOT_START(14)
+    EACH_POINT(BOOR_START)
+    EACH_POINT(KNOT_START)
     e0 = VEC4(0.0);
     e1 = VEC4(0.0);
     e2 = VEC4(0.0);
-    if (DEGREE >= 15u) { BOOR_LEVEL(15, 14) }
-    if (DEGREE >= 14u) { BOOR_LEVEL(14, 13) }
-    if (DEGREE >= 13u) { BOOR_LEVEL(13, 12) }
-    if (DEGREE >= 12u) { BOOR_LEVEL(12, 11) }
-    if (DEGREE >= 11u) { BOOR_LEVEL(11, 10) }
-    if (DEGREE >= 10u) { BOOR_LEVEL(10, 9) }
-    if (DEGREE >= 9u) { BOOR_LEVEL(9, 8) }
-    if (DEGREE >= 8u) { BOOR_LEVEL(8, 7) }
-    if (DEGREE >= 7u) { BOOR_LEVEL(7, 6) }
-    if (DEGREE >= 6u) { BOOR_LEVEL(6, 5) }
-    if (DEGREE >= 5u) { BOOR_LEVEL(5, 4) }
-    if (DEGREE >= 4u) { BOOR_LEVEL(4, 3) }
-    if (DEGREE >= 3u) { BOOR_LEVEL(3, 2) }
+    EACH_PAIR_DOWN(BOOR_LEVEL_DOWN)
     if (DEGREE >= 2u) {
         e0 = bd0; e1 = bd1; e2 = bd2;
         BOOR_LEVEL(2, 1)

@@ -28,18 +28,13 @@
 
 use crate::Curve;
 use crate::real::Real;
+pub use crate::shader_constants::{
+    FINISH, MAX_GROW, MAX_SEGMENTS_PER_PIECE, MAX_SHRINKS, SHRINK_RANGE,
+};
 use glam::{DVec3, DVec4};
 use thiserror::Error;
 
 type V4<R> = [R; 4];
-
-/// Most segments one Bézier piece may get: keeps every step above the precision of the
-/// local parameter (2⁻²⁰ ≫ the f32 ulp of 1), so the walk always advances.
-pub const MAX_SEGMENTS_PER_PIECE: u32 = 1 << 20;
-
-/// Most shortenings of one step before the walk takes the uniform step instead (bounds the
-/// work per step; the uniform step is certified anyway).
-pub const MAX_SHRINKS: u32 = 8;
 
 /// What went wrong with an adaptive request.
 #[derive(Clone, Debug, Error, PartialEq)]
@@ -238,14 +233,6 @@ pub fn uniform_segments<R: Real>(q: &[V4<R>], tol: R) -> (u32, bool) {
     }
     ((n as u32).max(1), false)
 }
-
-/// Most growth of the step from one segment to the next.
-pub const MAX_GROW: f64 = 4.0;
-/// Bounds on the shortening of a failed trial.
-pub const SHRINK_RANGE: (f64, f64) = (0.5, 0.875);
-/// The first trial is the rest of the piece once the prediction reaches `1/FINISH` of it
-/// (no sliver of a last segment).
-pub const FINISH: f64 = 1.5;
 
 /// The sharp deviation bound of sub-curves `[s, t]` of one piece, as the walk asks for them.
 trait SubCurves<R: Real> {

@@ -26,6 +26,7 @@ pub mod parallel;
 pub mod real;
 pub mod render;
 pub mod scene;
+pub mod shader_constants;
 pub mod tessellate;
 pub mod validate;
 

@@ -133,7 +133,6 @@ fn record_kernels() -> impl Iterator<Item = &'static ShaderModuleInfo> {
             "shaders/bezier.comp",
             "shaders/bspline.comp",
             "shaders/adaptive.comp",
-            "shaders/adaptive_cubic.comp",
         ]
         .contains(&m.source)
     })
@@ -146,7 +145,6 @@ fn dispatch_kernels() -> impl Iterator<Item = &'static ShaderModuleInfo> {
             "shaders/bezier.comp",
             "shaders/bspline.comp",
             "shaders/adaptive.comp",
-            "shaders/adaptive_cubic.comp",
             "shaders/scan.comp",
         ]
         .contains(&m.source)
@@ -164,7 +162,10 @@ fn table_lists_both_precisions_of_every_kernel() {
     }
     assert_eq!(shaders::BEZIER_F32.name, "bezier_f32");
     assert_eq!(shaders::BSPLINE_F64.precision, Precision::F64);
-    for module in kernels() {
+    // The scan (over u32) and the renderer's stroke expansion (which draws f32) exist in
+    // f32 only; every tessellation kernel exists in both precisions.
+    let f32_only = ["shaders/scan.comp", "shaders/stroke_expand.comp"];
+    for module in kernels().filter(|m| !f32_only.contains(&m.source)) {
         let suffix = match module.precision {
             Precision::F32 => "_f32",
             Precision::F64 => "_f64",
@@ -212,8 +213,8 @@ fn curve_record_matches_rust() {
     let rust = curve_record_fields();
     assert_eq!(
         record_kernels().count(),
-        8,
-        "bezier, bspline, adaptive, adaptive_cubic in f32 and f64"
+        16,
+        "bezier, bezier_small, bspline, bspline_small, adaptive, adaptive_small, adaptive_unrolled, adaptive_cubic in f32 and f64"
     );
     for module in record_kernels() {
         assert_layout(module, "CurveRecord", size_of::<CurveRecord>(), &rust);
@@ -357,6 +358,10 @@ fn adaptive_and_scan_bindings() {
     for module in [
         &shaders::ADAPTIVE_F32,
         &shaders::ADAPTIVE_F64,
+        &shaders::ADAPTIVE_SMALL_F32,
+        &shaders::ADAPTIVE_SMALL_F64,
+        &shaders::ADAPTIVE_UNROLLED_F32,
+        &shaders::ADAPTIVE_UNROLLED_F64,
         &shaders::ADAPTIVE_CUBIC_F32,
         &shaders::ADAPTIVE_CUBIC_F64,
     ] {
@@ -425,5 +430,28 @@ fn workgroups_are_one_dimensional_and_within_lavapipe_limits() {
             "{}: maxComputeWorkGroupInvocations",
             module.name
         );
+    }
+}
+
+/// The uniform kernel of every degree has room for its points, in its precision; the
+/// small modules are taken wherever they fit.
+#[test]
+fn uniform_kernels_have_room_for_their_degrees() {
+    use curvetess::packing::batch::{Family, MAX_BEZIER_DEGREE, MAX_BSPLINE_DEGREE};
+    for precision in [Precision::F32, Precision::F64] {
+        for (family, max) in [
+            (Family::Bezier, MAX_BEZIER_DEGREE),
+            (Family::BSpline, MAX_BSPLINE_DEGREE),
+        ] {
+            for degree in 1..=max as u32 {
+                let m = shaders::uniform_kernel(family, degree, precision);
+                assert!(m.max_points() > degree, "{} at degree {degree}", m.name);
+                assert_eq!(m.precision, precision);
+                assert_eq!(
+                    m.max_points() == shaders::SMALL_POINTS,
+                    degree < shaders::SMALL_POINTS
+                );
+            }
+        }
     }
 }

@@ -8,15 +8,9 @@
 #include "point_lists.glsl"
 
 // The piece's control points.
-VEC4 pt0, pt1, pt2, pt3, pt4, pt5, pt6, pt7,
-     pt8, pt9, pt10, pt11, pt12, pt13, pt14, pt15,
-     pt16, pt17, pt18, pt19, pt20, pt21, pt22, pt23,
-     pt24, pt25, pt26, pt27, pt28, pt29, pt30, pt31;
+VEC4 POINT_VARIABLES(pt);
 // De Casteljau's current level.
-VEC4 lv0, lv1, lv2, lv3, lv4, lv5, lv6, lv7,
-     lv8, lv9, lv10, lv11, lv12, lv13, lv14, lv15,
-     lv16, lv17, lv18, lv19, lv20, lv21, lv22, lv23,
-     lv24, lv25, lv26, lv27, lv28, lv29, lv30, lv31;
+VEC4 POINT_VARIABLES(lv);
 
 #define NAMED_LOAD(k) if (DEGREE >= uint(k)) { pt##k = CONTROL(first + uint(k)); }
 #define NAMED_COPY(k) if (DEGREE >= uint(k)) { lv##k = pt##k; }

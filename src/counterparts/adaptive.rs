@@ -1,5 +1,5 @@
-//! Counterpart of the adaptive kernels (`shaders/adaptive.comp`, `adaptive_unrolled.comp`,
-//! `adaptive_cubic.comp`, all three `shaders/include/adaptive.glsl`): both passes, from the
+//! Counterpart of the adaptive kernels (the three modules of `shaders/adaptive.comp`:
+//! general, `ADAPTIVE_UNROLLED`, `ADAPTIVE_CUBIC`): both passes, from the
 //! same packed batch ([`crate::packing::adaptive`]) and the same walk
 //! ([`crate::adaptive::walk_piece`]).
 

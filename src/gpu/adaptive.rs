@@ -1,7 +1,7 @@
 //! Adaptive tessellation on the GPU: a counting pass per piece (PASS 0 of one of three
-//! kernels, `WalkKernel`: `shaders/adaptive_cubic.comp` for polynomial cubics,
-//! `shaders/adaptive_unrolled.comp` for every other piece of degree 1 to 3,
-//! `shaders/adaptive.comp` for the rest) that walks the piece and stores the local
+//! modules of `shaders/adaptive.comp`, `WalkKernel`: `adaptive_cubic` for polynomial
+//! cubics, `adaptive_unrolled` for every other piece of degree 1 to 3, `adaptive` for the
+//! rest) that walks the piece and stores the local
 //! parameter of each vertex in the piece's room (sized by the host from the piece's uniform
 //! count, the walk's most segments), a multi-level exclusive scan of the counts
 //! (`shaders/scan.comp`), the total read back so the output is at least its exact size (no
@@ -29,6 +29,7 @@ use crate::packing::adaptive::{
 use crate::packing::batch::PackError;
 use crate::packing::interface::DispatchParams;
 use crate::real::{Precision, Real};
+use crate::shader_constants::{CLAMP_LOOP_LIMIT, CLAMP_SEGMENT_CAP};
 use crate::tessellate::Tessellation;
 use ash::vk;
 use glam::DVec3;
@@ -63,6 +64,24 @@ pub const INDIRECT_DRAW_BARRIER: (
 
 /// The kernel modules of one precision, indexed by [`WalkKernel`].
 type WalkModules = [&'static shaders::ShaderModuleInfo; WALK_KERNELS];
+
+/// The module of each [`WalkKernel`] in `precision`.
+fn walk_modules(precision: Precision) -> WalkModules {
+    match precision {
+        Precision::F32 => [
+            &shaders::ADAPTIVE_F32,
+            &shaders::ADAPTIVE_SMALL_F32,
+            &shaders::ADAPTIVE_UNROLLED_F32,
+            &shaders::ADAPTIVE_CUBIC_F32,
+        ],
+        Precision::F64 => [
+            &shaders::ADAPTIVE_F64,
+            &shaders::ADAPTIVE_SMALL_F64,
+            &shaders::ADAPTIVE_UNROLLED_F64,
+            &shaders::ADAPTIVE_CUBIC_F64,
+        ],
+    }
+}
 
 /// A descriptor set binding whole buffers `(buffer, size)` in order.
 fn descriptor_set(
@@ -467,11 +486,7 @@ impl AdaptivePath {
                 kernels,
                 curves,
                 options,
-                [
-                    &shaders::ADAPTIVE_F32,
-                    &shaders::ADAPTIVE_UNROLLED_F32,
-                    &shaders::ADAPTIVE_CUBIC_F32,
-                ],
+                walk_modules(Precision::F32),
                 most,
                 readback,
             ),
@@ -487,11 +502,7 @@ impl AdaptivePath {
                     kernels,
                     curves,
                     options,
-                    [
-                        &shaders::ADAPTIVE_F64,
-                        &shaders::ADAPTIVE_UNROLLED_F64,
-                        &shaders::ADAPTIVE_CUBIC_F64,
-                    ],
+                    walk_modules(Precision::F64),
                     most,
                     readback,
                 )
@@ -967,10 +978,18 @@ fn run_with<R: Real>(
             )
         })
         .collect();
-    // Scan steps, and a counting and an emitting set for each adaptive kernel (11
-    // bindings); destroyed at the end of this function.
-    let pool =
-        ctx.storage_descriptor_pool((level_sizes.len() * 2 + 2 * WALK_KERNELS) as u32, 11)?;
+    // Scan steps, and a counting and an emitting set for each adaptive kernel (as many
+    // bindings as the widest module reflects); destroyed at the end of this function.
+    let bindings_per_set = kernels
+        .iter()
+        .chain([&scan])
+        .map(|m| m.bindings.len() as u32)
+        .max()
+        .unwrap_or(0);
+    let pool = ctx.storage_descriptor_pool(
+        (level_sizes.len() * 2 + 2 * WALK_KERNELS) as u32,
+        bindings_per_set,
+    )?;
     let submitter = res.submitter.as_ref().expect("created above");
     let out = (|| -> GpuResult<Emitted> {
         let scan_steps = scan_steps(cache, ctx, pool, scan, firsts_range, &sums, &level_sizes)?;
@@ -1047,7 +1066,7 @@ fn run_with<R: Real>(
         let counts = read_u32(res.counts.get(), slots);
         let firsts = read_u32(res.firsts.get(), slots);
         let flags = read_u32(res.clamped.get(), n);
-        if let Some(curve) = flags.iter().position(|&f| f == 3) {
+        if let Some(curve) = flags.iter().position(|&f| f == CLAMP_LOOP_LIMIT) {
             return Err(GpuError::Adaptive(AdaptiveError::DeviceLoopLimit { curve }));
         }
         let total =
@@ -1187,7 +1206,7 @@ fn run_with<R: Real>(
         let clamped = flags
             .iter()
             .enumerate()
-            .filter_map(|(i, &f)| (f == 2).then_some((i, ClampReason::SegmentCap)))
+            .filter_map(|(i, &f)| (f == CLAMP_SEGMENT_CAP).then_some((i, ClampReason::SegmentCap)))
             .collect();
         Ok(Emitted {
             run: AdaptiveDeviceRun {
@@ -1204,4 +1223,48 @@ fn run_with<R: Real>(
     // SAFETY: no submission is pending (Submitter::run waits).
     unsafe { ctx.device().destroy_descriptor_pool(pool, None) };
     out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Every piece goes to a module built for its points, of its precision, and the three
+    /// special modules are the ones their kernel names.
+    #[test]
+    fn each_walk_kernel_has_room_for_its_pieces() {
+        let rational = [
+            [1.0f32, 0.0, 0.0, 1.0],
+            [1.0, 1.0, 0.0, 0.5],
+            [0.0, 1.0, 0.0, 1.0],
+            [0.0, 0.0, 0.0, 1.0],
+        ];
+        for precision in [Precision::F32, Precision::F64] {
+            let modules = walk_modules(precision);
+            for degree in 0..=crate::packing::batch::MAX_BEZIER_DEGREE {
+                let controls: Vec<[f32; 4]> = (0..=degree).map(|k| rational[k % 4]).collect();
+                let kernel = WalkKernel::of(degree, &controls);
+                let module = modules[kernel as usize];
+                assert!(
+                    module.max_points() as usize > degree,
+                    "{} at degree {degree}",
+                    module.name
+                );
+                assert_eq!(module.precision, precision, "{}", module.name);
+            }
+            assert_eq!(
+                modules[WalkKernel::Small as usize].max_points(),
+                shaders::SMALL_POINTS
+            );
+            assert_eq!(
+                modules[WalkKernel::Unrolled as usize].define("ADAPTIVE_UNROLLED"),
+                Some("1")
+            );
+            assert_eq!(
+                modules[WalkKernel::Cubic as usize].define("ADAPTIVE_CUBIC"),
+                Some("1")
+            );
+            assert_eq!(modules[WalkKernel::General as usize].max_points(), 32);
+        }
+    }
 }

@@ -124,6 +124,8 @@ pub struct ShaderModuleInfo {
     pub name: &'static str,
     /// Source path from the crate root, e.g. `"shaders/bezier.comp"`.
     pub source: &'static str,
+    /// The defines it was compiled with (`shaders/modules.txt`), `(NAME, value)`.
+    pub defines: &'static [(&'static str, &'static str)],
     /// Pipeline stage (also the push-constant range's stage).
     pub stage: ShaderStage,
     /// Precision of the reals in its buffers.
@@ -146,6 +148,19 @@ pub struct ShaderModuleInfo {
 }
 
 impl ShaderModuleInfo {
+    /// The value of the define `name`, if the module was compiled with it.
+    pub fn define(&self, name: &str) -> Option<&'static str> {
+        self.defines.iter().find(|d| d.0 == name).map(|d| d.1)
+    }
+
+    /// The most control points a piece may have in a kernel that keeps them in named
+    /// variables (`MAX_POINTS`, 32 where the module does not set it).
+    pub fn max_points(&self) -> u32 {
+        self.define("MAX_POINTS")
+            .and_then(|v| v.parse().ok())
+            .unwrap_or(32)
+    }
+
     /// The binding `binding` of set `set`.
     pub fn binding(&self, set: u32, binding: u32) -> Option<&'static BindingInfo> {
         self.bindings
@@ -168,6 +183,31 @@ impl ShaderModuleInfo {
         self.bindings.iter().map(|b| b.set + 1).max().unwrap_or(0)
     }
 }
+
+/// The uniform kernel for curves of `family` at `degree`: the small module (at most 8
+/// points, which lavapipe creates its pipelines for in a fraction of the time) up to
+/// degree 7, the full one above.
+pub fn uniform_kernel(
+    family: crate::packing::batch::Family,
+    degree: u32,
+    precision: Precision,
+) -> &'static ShaderModuleInfo {
+    use crate::packing::batch::Family;
+    let small = degree < SMALL_POINTS;
+    match (family, precision, small) {
+        (Family::Bezier, Precision::F32, true) => &BEZIER_SMALL_F32,
+        (Family::Bezier, Precision::F32, false) => &BEZIER_F32,
+        (Family::Bezier, Precision::F64, true) => &BEZIER_SMALL_F64,
+        (Family::Bezier, Precision::F64, false) => &BEZIER_F64,
+        (Family::BSpline, Precision::F32, true) => &BSPLINE_SMALL_F32,
+        (Family::BSpline, Precision::F32, false) => &BSPLINE_F32,
+        (Family::BSpline, Precision::F64, true) => &BSPLINE_SMALL_F64,
+        (Family::BSpline, Precision::F64, false) => &BSPLINE_F64,
+    }
+}
+
+/// The points of the small kernel modules (`MAX_POINTS=8` in `shaders/modules.txt`).
+pub const SMALL_POINTS: u32 = 8;
 
 /// The module called `name` (e.g. `"bspline_f64"`).
 pub fn by_name(name: &str) -> Option<&'static ShaderModuleInfo> {

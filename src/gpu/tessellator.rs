@@ -44,8 +44,10 @@ pub const VERTEX_INPUT_BARRIER: (
     vk::AccessFlags::VERTEX_ATTRIBUTE_READ,
 );
 
-/// Number of storage bindings of every kernel (records, controls, knots, three outputs).
-const BINDINGS: u32 = 6;
+/// Storage bindings of the uniform kernels (records, controls, knots, three outputs), as
+/// reflected from the compiled module (`tests/shader_reflection.rs` checks that every
+/// uniform kernel has these).
+const BINDINGS: u32 = shaders::BEZIER_F32.bindings.len() as u32;
 
 /// How to tessellate.
 #[derive(Clone, Debug, PartialEq)]
@@ -453,13 +455,13 @@ impl Tessellator {
         }
     }
 
-    fn kernel(&mut self, family: Family, precision: Precision) -> GpuResult<&mut Kernel> {
-        let info = match (family, precision) {
-            (Family::Bezier, Precision::F32) => &shaders::BEZIER_F32,
-            (Family::Bezier, Precision::F64) => &shaders::BEZIER_F64,
-            (Family::BSpline, Precision::F32) => &shaders::BSPLINE_F32,
-            (Family::BSpline, Precision::F64) => &shaders::BSPLINE_F64,
-        };
+    fn kernel(
+        &mut self,
+        family: Family,
+        degree: u32,
+        precision: Precision,
+    ) -> GpuResult<&mut Kernel> {
+        let info = shaders::uniform_kernel(family, degree, precision);
         self.kernels.get(&self.ctx, info)
     }
 
@@ -677,7 +679,7 @@ impl Tessellator {
         } in plans
         {
             let samples_per_item = samples_per_item(degree, mapping, shape, info.subgroup_size);
-            let kernel = self.kernel(family, precision)?;
+            let kernel = self.kernel(family, degree, precision)?;
             let pipeline = kernel.pipeline(
                 &ctx,
                 Specialization {

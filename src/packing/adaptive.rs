@@ -84,10 +84,12 @@ pub struct AdaptiveOutput {
 }
 
 /// Consecutive values each invocation of `shaders/scan.comp` scans.
-pub const SCAN_VALUES_PER_INVOCATION: u64 = 16;
+pub const SCAN_VALUES_PER_INVOCATION: u64 =
+    crate::shader_constants::SCAN_VALUES_PER_INVOCATION as u64;
 
-/// Values one workgroup of `shaders/scan.comp` scans (its 64 invocations).
-pub const SCAN_BLOCK: u64 = 64 * SCAN_VALUES_PER_INVOCATION;
+/// Values one workgroup of `shaders/scan.comp` scans.
+pub const SCAN_BLOCK: u64 =
+    crate::shader_constants::SCAN_WORKGROUP as u64 * SCAN_VALUES_PER_INVOCATION;
 
 /// Uniform segments a piece may need before it is split for the kernel: keeps a walk of
 /// degree `n` (at most [`crate::adaptive::MAX_SHRINKS`] tries per step, each about
@@ -172,19 +174,22 @@ pub(crate) fn piece_room(uniform: u32, degree: usize) -> u32 {
     uniform.min(max_uniform_segments(degree) as u32 + 1)
 }
 
-/// Which adaptive kernel walks a piece (one dispatch group each, in this order). All three
-/// keep the piece in named variables (lavapipe made private arrays about 30× slower); the
-/// general one is written for up to 32 points, so lavapipe takes a few seconds to create
-/// its pipelines, against well under one for the other two.
+/// Which adaptive kernel walks a piece (one dispatch group each, in this order): modules of
+/// `shaders/adaptive.comp`. All keep the piece in named variables (lavapipe made private
+/// arrays about 30× slower), so the statements they compile grow with the points they are
+/// written for, and with them the time lavapipe takes to create their pipelines: the
+/// general one is written for up to 32 points (about 1 s), the small one for 8.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord)]
 pub enum WalkKernel {
-    /// `adaptive.comp`: any degree and weights (degree 0 and above 3).
+    /// `adaptive`: any degree and weights (the pieces of degree 8 and above).
     General = 0,
-    /// `adaptive_unrolled.comp`: degree 1 to 3, any weights, the same walk written out for
-    /// those degrees (all but polynomial cubics).
-    Unrolled = 1,
-    /// `adaptive_cubic.comp`: polynomial cubics, their bound in closed form.
-    Cubic = 2,
+    /// `adaptive_small` (`MAX_POINTS=8`): the general walk for degree 0 and 4 to 7.
+    Small = 1,
+    /// `adaptive_unrolled` (`ADAPTIVE_UNROLLED=1`): degree 1 to 3, any weights, the same
+    /// walk written out for those degrees (all but polynomial cubics).
+    Unrolled = 2,
+    /// `adaptive_cubic` (`ADAPTIVE_CUBIC=1`): polynomial cubics, their bound in closed form.
+    Cubic = 3,
 }
 
 impl WalkKernel {
@@ -194,6 +199,7 @@ impl WalkKernel {
         match degree {
             3 if crate::adaptive::is_polynomial(controls) => Self::Cubic,
             1..=3 => Self::Unrolled,
+            0 | 4..=7 => Self::Small,
             _ => Self::General,
         }
     }
@@ -722,6 +728,8 @@ mod tests {
             .unwrap(),
             Curve::bezier(vec![p(0.0, 0.0), p(1.0, 2.0), p(2.0, -1.0), p(3.0, 0.0)]).unwrap(),
             Curve::bezier((0..6).map(|k| p(k as f64, (k % 2) as f64)).collect()).unwrap(),
+            Curve::bezier((0..8).map(|k| p(k as f64, (k % 2) as f64)).collect()).unwrap(),
+            Curve::bezier((0..9).map(|k| p(k as f64, (k % 2) as f64)).collect()).unwrap(),
         ];
         let batch = pack_adaptive::<f32>(&curves, &Tolerance::Uniform(1e-3), Room::UNLIMITED, None)
             .unwrap();
@@ -733,7 +741,9 @@ mod tests {
                 (2, WalkKernel::Unrolled),
                 (3, WalkKernel::Unrolled),
                 (3, WalkKernel::Cubic),
-                (5, WalkKernel::General),
+                (5, WalkKernel::Small),
+                (7, WalkKernel::Small),
+                (8, WalkKernel::General),
             ]
         );
     }

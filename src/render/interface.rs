@@ -135,7 +135,8 @@ mod tests {
 
     #[test]
     fn layouts_match_the_shaders() {
-        for module in [&shaders::STROKE_EXPAND_F32, &shaders::STROKE_EXPAND_F64] {
+        {
+            let module = &shaders::STROKE_EXPAND_F32;
             check(
                 module,
                 "StrokeCurve",
