@@ -55,6 +55,8 @@ pub(crate) struct Variant {
 pub(crate) fn run() -> Result<(), String> {
     let out_dir = PathBuf::from(env::var("OUT_DIR").map_err(|e| format!("OUT_DIR: {e}"))?);
     println!("cargo:rerun-if-changed=build.rs");
+    println!("cargo:rerun-if-changed=build");
+    println!("cargo:rerun-if-changed=src/shader_constants.rs");
     println!("cargo:rerun-if-changed={SHADER_DIR}");
     let mut files = Vec::new();
     list_files(Path::new(SHADER_DIR), &mut files)?;
