@@ -14,6 +14,7 @@
 //! ```
 
 pub mod adaptive;
+#[cfg(feature = "bench")]
 pub mod bench;
 pub mod counterparts;
 pub mod cpu;

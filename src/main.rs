@@ -261,7 +261,9 @@ impl From<TessellateError> for Failure {
 impl From<OutputError> for Failure {
     fn from(e: OutputError) -> Self {
         match e {
-            OutputError::UnknownFormat { .. } => Failure::Input(e.to_string()),
+            OutputError::UnknownFormat { .. } | OutputError::FormatDisabled { .. } => {
+                Failure::Input(e.to_string())
+            }
             OutputError::Io { .. } => Failure::Other(e.to_string()),
         }
     }

@@ -12,7 +12,6 @@
 
 use crate::tessellate::Tessellation;
 use glam::DVec3;
-use npyz::WriterBuilder;
 use serde::ser::{Serialize, SerializeSeq, SerializeStruct, Serializer};
 use std::io::{self, BufWriter, Write};
 use std::path::{Path, PathBuf};
@@ -37,6 +36,13 @@ pub enum OutputError {
     /// The extension names no known format.
     #[error("{}: unknown output format (use .json, .npy, .npz or .svg)", path.display())]
     UnknownFormat { path: PathBuf },
+    /// The format needs a feature this build of curvetess lacks.
+    #[error("{}: this build of curvetess writes no .{extension} files (enable the `{feature}` feature)", path.display())]
+    FormatDisabled {
+        path: PathBuf,
+        extension: &'static str,
+        feature: &'static str,
+    },
     /// Writing failed; nothing was left at the destination.
     #[error("cannot write {}: {source}", path.display())]
     Io { path: PathBuf, source: io::Error },
@@ -65,10 +71,22 @@ impl Format {
 /// Writes `tess` to `path` in the format its extension names, atomically.
 pub fn write(tess: &Tessellation, path: &Path) -> Result<(), OutputError> {
     let format = Format::from_path(path)?;
+    #[cfg(not(feature = "npy"))]
+    if let Format::Npy | Format::Npz = format {
+        return Err(OutputError::FormatDisabled {
+            path: path.to_path_buf(),
+            extension: if format == Format::Npy { "npy" } else { "npz" },
+            feature: "npy",
+        });
+    }
     write_atomically(path, |w| match format {
         Format::Json => write_json(tess, w),
+        #[cfg(feature = "npy")]
         Format::Npy => write_npy(tess, w),
+        #[cfg(feature = "npy")]
         Format::Npz => write_npz(tess, w),
+        #[cfg(not(feature = "npy"))]
+        Format::Npy | Format::Npz => unreachable!("refused above"),
         Format::Svg => write_svg(tess, w),
     })
 }
@@ -196,9 +214,11 @@ pub fn npy_columns(tess: &Tessellation) -> usize {
     5 + if tess.d1.is_empty() { 0 } else { 3 } + if tess.d2.is_empty() { 0 } else { 3 }
 }
 
+#[cfg(feature = "npy")]
 /// The `.npy` output: one row per vertex (see the module docs).
 pub fn write_npy(tess: &Tessellation, w: &mut impl Write) -> io::Result<()> {
     let cols = npy_columns(tess);
+    use npyz::WriterBuilder;
     let mut out = npyz::WriteOptions::<f64>::new()
         .default_dtype()
         .shape(&[tess.params.len() as u64, cols as u64])
@@ -221,11 +241,13 @@ pub fn write_npy(tess: &Tessellation, w: &mut impl Write) -> io::Result<()> {
     out.finish()
 }
 
+#[cfg(feature = "npy")]
 fn npy_bytes<T: npyz::Serialize + npyz::AutoSerialize + Copy>(
     shape: &[u64],
     data: impl IntoIterator<Item = T>,
 ) -> io::Result<Vec<u8>> {
     let mut buf = Vec::new();
+    use npyz::WriterBuilder;
     let mut w = npyz::WriteOptions::<T>::new()
         .default_dtype()
         .shape(shape)
@@ -236,10 +258,12 @@ fn npy_bytes<T: npyz::Serialize + npyz::AutoSerialize + Copy>(
     Ok(buf)
 }
 
+#[cfg(feature = "npy")]
 fn flat(v: &[DVec3]) -> impl Iterator<Item = f64> + '_ {
     v.iter().flat_map(|p| p.to_array())
 }
 
+#[cfg(feature = "npy")]
 /// The `.npz` output: named arrays (see the module docs).
 pub fn write_npz<W: Write>(tess: &Tessellation, w: &mut W) -> io::Result<()> {
     // The zip writer needs Seek; build the archive in memory, then copy it out.

@@ -59,7 +59,6 @@ use glam::DVec3;
 use gpu_allocator::MemoryLocation;
 use std::collections::HashMap;
 use std::ops::Range;
-use std::path::Path;
 use std::sync::Arc;
 use std::time::Instant;
 
@@ -259,6 +258,7 @@ impl RenderedImage {
     }
 
     /// The picture as a PNG file's bytes.
+    #[cfg(feature = "png")]
     pub fn to_png(&self) -> Result<Vec<u8>, RenderError> {
         use image::ImageEncoder;
         use image::codecs::png::{CompressionType, FilterType, PngEncoder};
@@ -275,7 +275,8 @@ impl RenderedImage {
     }
 
     /// Writes the PNG atomically (a temporary file renamed into place).
-    pub fn save_png(&self, path: &Path) -> Result<(), RenderError> {
+    #[cfg(feature = "png")]
+    pub fn save_png(&self, path: &std::path::Path) -> Result<(), RenderError> {
         use std::io::Write;
         let bytes = self.to_png()?;
         crate::output::write_atomically(path, |w| w.write_all(&bytes))?;
