@@ -44,18 +44,33 @@ pub enum AdaptiveError {
     BadTolerance(f64),
     /// A curve's own tolerance is not a positive finite number.
     #[error("curves[{curve}]: tolerance = {tol} must be a positive number")]
-    BadCurveTolerance { curve: usize, tol: f64 },
+    BadCurveTolerance {
+        /// Index of the curve in the input (`curves[i]`).
+        curve: usize,
+        /// Its tolerance.
+        tol: f64,
+    },
     /// Per-curve tolerances that are not one per curve.
     #[error("{tolerances} tolerances for {curves} curves: give one per curve")]
-    ToleranceCount { tolerances: usize, curves: usize },
+    ToleranceCount {
+        /// The number of tolerances given.
+        tolerances: usize,
+        /// The number of curves.
+        curves: usize,
+    },
     /// The tolerance is below what the precision can certify for this curve.
     #[error(
         "curves[{curve}]: tolerance {tol:e} is below {smallest:.3e}, the smallest that {precision} guarantees at these coordinates (twice its rounding margin {margin:.3e})", smallest = 2.0 * .margin
     )]
     BelowPrecision {
+        /// Index of the curve in the input (`curves[i]`).
         curve: usize,
+        /// Its tolerance.
         tol: f64,
+        /// The rounding margin of the precision at the curve's coordinates
+        /// ([`margin`]); the tolerance must be more than twice it.
         margin: f64,
+        /// The precision ("f32" or "f64").
         precision: &'static str,
     },
     /// A tolerance or coordinates whose squares the precision cannot hold: the deviation
@@ -65,13 +80,17 @@ pub enum AdaptiveError {
         "curves[{curve}]: {what} {value:.3e} is {relation} {limit:.3e}, beyond which {precision} adaptive tessellation cannot square lengths"
     )]
     OutOfRange {
+        /// Index of the curve in the input (`curves[i]`).
         curve: usize,
         /// "the tolerance" or "the largest coordinate".
         what: &'static str,
+        /// The tolerance or the largest coordinate magnitude.
         value: f64,
         /// "below" or "above".
         relation: &'static str,
+        /// The end of [`square_range`] that `value` is beyond.
         limit: f64,
+        /// The precision ("f32" or "f64").
         precision: &'static str,
     },
     /// The device ended a kernel loop early (lavapipe's loop budget), so the walk of this
@@ -79,12 +98,18 @@ pub enum AdaptiveError {
     #[error(
         "curves[{curve}]: the device ended the adaptive kernel's loop early; report this with the curve"
     )]
-    DeviceLoopLimit { curve: usize },
+    DeviceLoopLimit {
+        /// Index of the curve in the input (`curves[i]`).
+        curve: usize,
+    },
     /// The output would exceed 32-bit vertex indices.
     #[error(
         "the adaptive tessellation may need {count} vertices, more than 32-bit indices allow; split the batch"
     )]
-    TooManyVertices { count: u64 },
+    TooManyVertices {
+        /// The batch's vertex slots (one per Bézier piece), a lower bound on its vertices.
+        count: u64,
+    },
 }
 
 fn zero<R: Real>() -> V4<R> {

@@ -204,28 +204,59 @@ pub enum CurveError {
     #[error(
         "kind `{kind}` is unknown (one of bezier, rational_bezier, bspline, nurbs, hermite, catmull_rom, polynomial, lagrange)"
     )]
-    UnknownKind { kind: String },
+    UnknownKind {
+        /// The kind name as given.
+        kind: String,
+    },
     /// A field the kind needs is absent.
     #[error("missing field `{field}` (kind `{kind}` needs it)")]
-    MissingField { field: Field, kind: CurveKind },
+    MissingField {
+        /// The absent field.
+        field: Field,
+        /// The curve's kind.
+        kind: CurveKind,
+    },
     /// A field that means nothing for this kind is present (most likely a mistake).
     #[error("field `{field}` does not apply to kind `{kind}`")]
-    UnexpectedField { field: Field, kind: CurveKind },
+    UnexpectedField {
+        /// The field that does not apply.
+        field: Field,
+        /// The curve's kind.
+        kind: CurveKind,
+    },
     /// A list field is empty.
     #[error("`{field}` is empty")]
-    EmptyField { field: Field },
+    EmptyField {
+        /// The empty field.
+        field: Field,
+    },
     /// A number is NaN or infinite.
     #[error("{loc} is {value}, not a finite number", value = Num(*.value))]
-    NonFinite { loc: Loc, value: f64 },
+    NonFinite {
+        /// Where the number is.
+        loc: Loc,
+        /// The number (NaN or infinite).
+        value: f64,
+    },
     /// A number is so large that derived quantities (differences, products, squared
     /// lengths) would overflow.
     #[error("{loc} = {value:e} is larger in magnitude than the limit {limit:e}")]
-    TooLarge { loc: Loc, value: f64, limit: f64 },
+    TooLarge {
+        /// Where the number is.
+        loc: Loc,
+        /// The number.
+        value: f64,
+        /// The largest accepted magnitude ([`crate::validate::MAX_MAGNITUDE`]).
+        limit: f64,
+    },
     /// A point has a dimension other than 2 or 3.
     #[error("{field}[{index}] has {found} coordinates; points have 2 or 3")]
     BadDimension {
+        /// The list the point is in (`points`, `tangents` or `coefficients`).
         field: Field,
+        /// Index of the point in the list.
         index: usize,
+        /// Its number of coordinates.
         found: usize,
     },
     /// Points of one curve disagree in dimension.
@@ -233,42 +264,63 @@ pub enum CurveError {
         "{field}[{index}] has {found} coordinates but the curve is {expected}D (from its first point); all points of a curve share one dimension"
     )]
     MixedDimension {
+        /// The list the point is in (`points`, `tangents` or `coefficients`).
         field: Field,
+        /// Index of the point in the list.
         index: usize,
+        /// The curve's dimension, that of its first point.
         expected: usize,
+        /// The point's number of coordinates.
         found: usize,
     },
     /// Not enough points for the kind or degree.
     #[error("`{field}` has {found} entries but at least {needed} are needed{reason}")]
     TooFew {
+        /// The list that is too short.
         field: Field,
+        /// Its number of entries.
         found: usize,
+        /// The fewest entries allowed.
         needed: usize,
+        /// Why, appended to the message as is (e.g. `" (degree ≥ 1)"`).
         reason: &'static str,
     },
     /// A list must have exactly as many entries as another.
     #[error("`{field}` has {found} entries but {expected} are required ({rule})")]
     CountMismatch {
+        /// The list with the wrong number of entries.
         field: Field,
+        /// Its number of entries.
         found: usize,
+        /// The number of entries required.
         expected: usize,
+        /// The rule that sets that number (e.g. `"one weight per point"`).
         rule: &'static str,
     },
     /// The degree is not a positive integer.
     #[error("degree = {value} is not an integer from 1 to {}", u32::MAX, value = Num(*.value))]
-    BadDegree { value: f64 },
+    BadDegree {
+        /// The degree as given.
+        value: f64,
+    },
     /// The degree is too high for the number of control points.
     #[error("degree = {degree} needs at least {needed} control points but `points` has {found}")]
     DegreeTooHigh {
+        /// The degree.
         degree: usize,
+        /// The control points it needs (degree + 1).
         needed: usize,
+        /// The control points the curve has.
         found: usize,
     },
     /// Knots decrease.
     #[error("knots[{index}] = {value} is less than knots[{}] = {previous} (knots must not decrease)", index - 1, value = Num(*.value), previous = Num(*.previous))]
     DecreasingKnots {
+        /// Index of the knot that is less than the one before it.
         index: usize,
+        /// That knot (`knots[index]`).
         value: f64,
+        /// The knot before it (`knots[index - 1]`).
         previous: f64,
     },
     /// A knot value repeats more often than degree + 1 (needs `t_i < t_{i+p+1}`).
@@ -276,31 +328,59 @@ pub enum CurveError {
         "knot {value} at knots[{first}] has multiplicity {multiplicity}, more than degree + 1 = {max}"
     , value = Num(*.value))]
     KnotMultiplicity {
+        /// Index of the first knot with the value.
         first: usize,
+        /// The repeated knot value.
         value: f64,
+        /// How many times it occurs.
         multiplicity: usize,
+        /// The highest multiplicity allowed (degree + 1).
         max: usize,
     },
     /// The parameter domain is empty.
     #[error("the parameter domain [{start}, {end}] from `{field}` is empty", start = Num(*.start), end = Num(*.end))]
-    EmptyDomain { field: Field, start: f64, end: f64 },
+    EmptyDomain {
+        /// The field the domain comes from (`knots` or `domain`).
+        field: Field,
+        /// Start of the domain.
+        start: f64,
+        /// End of the domain, not greater than the start.
+        end: f64,
+    },
     /// A weight is zero or negative.
     #[error("weights[{index}] = {value} is not positive", value = Num(*.value))]
-    NonPositiveWeight { index: usize, value: f64 },
+    NonPositiveWeight {
+        /// Index of the weight (`weights[index]`).
+        index: usize,
+        /// The weight.
+        value: f64,
+    },
     /// Parameters are not strictly increasing.
     #[error("{field}[{index}] = {value} is not greater than {field}[{}] = {previous} (params must increase strictly)", index - 1, value = Num(*.value), previous = Num(*.previous))]
     NotIncreasing {
+        /// The parameter list (`params`).
         field: Field,
+        /// Index of the parameter that is not greater than the one before it.
         index: usize,
+        /// That parameter.
         value: f64,
+        /// The parameter before it.
         previous: f64,
     },
     /// Catmull–Rom alpha outside [0, 1].
     #[error("alpha = {value} is outside [0, 1] (0 uniform, 0.5 centripetal, 1 chordal)", value = Num(*.value))]
-    BadAlpha { value: f64 },
+    BadAlpha {
+        /// The alpha given.
+        value: f64,
+    },
     /// Two consecutive Catmull–Rom points coincide, so their knot interval is zero.
     #[error("points[{index}] and points[{}] coincide, which gives a zero knot interval for alpha = {alpha} (use alpha = 0 or remove the duplicate)", index + 1, alpha = Num(*.alpha))]
-    CoincidentPoints { index: usize, alpha: f64 },
+    CoincidentPoints {
+        /// Index of the first of the two equal points (`points[index]`).
+        index: usize,
+        /// The parameterisation exponent (greater than 0).
+        alpha: f64,
+    },
     /// A Catmull–Rom knot interval is lost when added to the parameter before it (the
     /// points' distances span more than f64 resolves), so the knots stop increasing.
     #[error("points[{index}] and points[{}] are too close for the parameter t = {param} they follow: their knot interval {interval:e} (alpha = {alpha}) is lost when added to it", index + 1, param = Num(*.param), alpha = Num(*.alpha))]
@@ -316,20 +396,38 @@ pub enum CurveError {
     },
     /// The domain field must hold exactly two numbers.
     #[error("`domain` has {found} entries; it must be [start, end]")]
-    BadDomain { found: usize },
+    BadDomain {
+        /// The number of entries `domain` has.
+        found: usize,
+    },
     /// A sample count is not an integer ≥ 2 (or too large to represent).
     #[error("samples = {value} is not an integer between 2 and {max}", value = Num(*.value))]
-    BadSamples { value: f64, max: u64 },
+    BadSamples {
+        /// The sample count as given.
+        value: f64,
+        /// The largest sample count allowed ([`crate::validate::MAX_SAMPLES_PER_CURVE`]).
+        max: u64,
+    },
     /// Knot insertion outside the domain.
     #[error("cannot insert knot {value} outside the domain [{start}, {end}]", value = Num(*.value), start = Num(*.start), end = Num(*.end))]
-    InsertOutsideDomain { value: f64, start: f64, end: f64 },
+    InsertOutsideDomain {
+        /// The knot to insert.
+        value: f64,
+        /// Start of the curve's domain.
+        start: f64,
+        /// End of the curve's domain.
+        end: f64,
+    },
     /// Knot insertion beyond full multiplicity.
     #[error(
         "cannot insert knot {value}: it already has multiplicity {multiplicity} > degree {degree}"
     , value = Num(*.value))]
     InsertAboveMultiplicity {
+        /// The knot to insert.
         value: f64,
+        /// Its multiplicity in the knot vector before the insertion.
         multiplicity: usize,
+        /// The curve's degree.
         degree: usize,
     },
 }

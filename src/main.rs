@@ -299,6 +299,8 @@ fn pack_hint(e: &curvetess::packing::batch::PackError) -> &'static str {
         PackError::OutOfRange {
             value, precision, ..
         } if *precision == "f32" && value.is_finite() => " (use --precision f64)",
+        PackError::DegreeTooHigh { .. } => " (use --backend cpu)",
+        PackError::CurveTooLarge { .. } => " (give it fewer samples)",
         PackError::CollapsedKnots { precision, .. }
         | PackError::WeightRange { precision, .. }
         | PackError::BelowRange { precision, .. }
@@ -491,7 +493,11 @@ fn adaptive_tolerance(
             ))
         })?;
     let projection = if let Some(view) = &args.view {
-        Projection::view(&ViewRect::parse(view).map_err(bad)?, w, h)
+        Projection::view(
+            &ViewRect::parse(view).map_err(|e| bad(format!("--{e}")))?,
+            w,
+            h,
+        )
     } else if curves.iter().any(|c| c.dim() == 3) {
         let camera = parse_camera(args.camera.as_deref())?;
         curvetess::render::frame::scene_camera(curves, &camera, w, h)
@@ -752,7 +758,7 @@ fn run_render(args: RenderArgs) -> Result<(), Failure> {
         )));
     }
     let view = args.view.as_deref().map(ViewRect::parse).transpose();
-    let view = view.map_err(Failure::Input)?;
+    let view = view.map_err(|e| Failure::Input(format!("--{e}")))?;
     let palette = args.colors.as_deref().map(Rgba::parse_list).transpose();
     let palette = palette.map_err(|e| Failure::Input(format!("--colors: {e}")))?;
     let camera = parse_camera(args.camera.as_deref())?;

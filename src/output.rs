@@ -35,17 +35,28 @@ pub enum Format {
 pub enum OutputError {
     /// The extension names no known format.
     #[error("{}: unknown output format (use .json, .npy, .npz or .svg)", path.display())]
-    UnknownFormat { path: PathBuf },
+    UnknownFormat {
+        /// The output path.
+        path: PathBuf,
+    },
     /// The format needs a feature this build of curvetess lacks.
     #[error("{}: this build of curvetess writes no .{extension} files (enable the `{feature}` feature)", path.display())]
     FormatDisabled {
+        /// The output path.
         path: PathBuf,
+        /// The format's extension, without the dot.
         extension: &'static str,
+        /// The Cargo feature that enables it.
         feature: &'static str,
     },
     /// Writing failed; nothing was left at the destination.
     #[error("cannot write {}: {source}", path.display())]
-    Io { path: PathBuf, source: io::Error },
+    Io {
+        /// The output path.
+        path: PathBuf,
+        /// The I/O error.
+        source: io::Error,
+    },
 }
 
 impl Format {

@@ -146,13 +146,20 @@ pub enum SceneError {
     /// The file could not be read.
     #[error("cannot read {}: {source}", path.display())]
     Io {
+        /// The scene file.
         path: PathBuf,
+        /// The I/O error.
         source: std::io::Error,
     },
     /// Not valid JSON, or not of the scene's shape (wrong type, unknown field or kind,
     /// a number that overflows f64). `path` is like `curves[2].knots[4]`.
     #[error("{path}: {message}")]
-    Json { path: String, message: String },
+    Json {
+        /// Where the error is, like `curves[2].knots[4]` (`scene` for the file as a whole).
+        path: String,
+        /// The parser's message.
+        message: String,
+    },
     /// `curves` is absent or empty.
     #[error("curves: the scene has no curves")]
     NoCurves,
@@ -162,8 +169,11 @@ pub enum SceneError {
     /// A curve breaks a validation rule.
     #[error("curves[{index}]{}: {source}", kind.map(|k| format!(" ({k})")).unwrap_or_default())]
     Curve {
+        /// Index of the curve in the file (`curves[index]`).
         index: usize,
+        /// The curve's kind, if it has one.
         kind: Option<CurveKind>,
+        /// The rule it breaks.
         source: CurveError,
     },
 }

@@ -77,10 +77,20 @@ impl Tessellation {
 pub enum TessellateError {
     /// The request's sample list does not match the curves.
     #[error("{samples} sample counts given for {curves} curves")]
-    SampleCountMismatch { curves: usize, samples: usize },
+    SampleCountMismatch {
+        /// The number of curves.
+        curves: usize,
+        /// The number of sample counts in the request.
+        samples: usize,
+    },
     /// A sample count below 2.
     #[error("curves[{curve}]: samples = {samples} is below 2")]
-    TooFewSamples { curve: usize, samples: u32 },
+    TooFewSamples {
+        /// Index of the curve in the input (`curves[i]`).
+        curve: usize,
+        /// Its sample count.
+        samples: u32,
+    },
     /// Derivative order above 2.
     #[error("derivatives = {0}: only 0, 1 or 2 are supported")]
     BadDerivatives(u8),
@@ -89,8 +99,11 @@ pub enum TessellateError {
         "the output would be {vertices} vertices ({bytes} bytes), more than the limit of {limit} bytes"
     )]
     OutputTooLarge {
+        /// The total vertex count of the request.
         vertices: u64,
+        /// The bytes those vertices would take in memory (saturating at `u64::MAX`).
         bytes: u64,
+        /// The request's byte budget (`max_output_bytes`).
         limit: u64,
     },
     /// The budget allows the output but the machine cannot give the memory for it.
@@ -105,8 +118,11 @@ pub enum TessellateError {
     /// short that derivatives overflow).
     #[error("curves[{curve}]: the {quantity} at t = {} overflowed f64", crate::error::Num(*.t))]
     NonFinite {
+        /// Index of the curve in the input (`curves[i]`).
         curve: usize,
+        /// The parameter at which it overflowed.
         t: f64,
+        /// "point", "first derivative" or "second derivative".
         quantity: &'static str,
     },
 }

@@ -402,7 +402,7 @@ fn kernels_reject_what_they_cannot_evaluate() {
         .unwrap();
     assert_eq!(
         e.to_string(),
-        "curves[0] (bezier): degree 39 is above the limit of 31 of the gpu and cpu-parallel backends (use the cpu backend)"
+        "curves[0] (bezier): degree 39 is above the limit of 31 of the gpu and cpu-parallel backends"
     );
     let far = Curve::bezier(vec![vec![0.0, 0.0], vec![1e39, 1.0]]).unwrap();
     let e = tess
@@ -439,9 +439,9 @@ fn kernels_reject_what_they_cannot_evaluate() {
     tess.check_validation().unwrap();
 }
 
-/// A refusal after the inputs are uploaded (a curve whose output exceeds one binding's
-/// range) frees what the call created: the context's live allocations are the same before
-/// and after, call after call; and a job frees its buffers when dropped.
+/// A refused batch (a curve whose output exceeds one binding's range) leaves nothing
+/// allocated: the context's live allocations are the same before and after, call after
+/// call; and a job frees its buffers when dropped.
 #[test]
 fn refused_and_dropped_jobs_free_their_buffers() {
     let ctx = context();
@@ -457,7 +457,7 @@ fn refused_and_dropped_jobs_free_their_buffers() {
             .prepare(std::slice::from_ref(&curve), &[1000], &narrow)
             .err()
             .expect("refused");
-        assert!(e.to_string().contains("one storage-buffer range"), "{e}");
+        assert!(e.to_string().contains("in one buffer binding"), "{e}");
         assert_eq!(ctx.allocated_bytes(), before, "after: {e}");
     }
     let job = tess

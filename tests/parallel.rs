@@ -144,7 +144,7 @@ fn bad_input_is_refused_as_the_gpu_refuses_it() {
     let e = parallel::tessellate(&[high], &[4], Precision::F64, 0).unwrap_err();
     assert_eq!(
         e.to_string(),
-        "curves[0] (bezier): degree 39 is above the limit of 31 of the gpu and cpu-parallel backends (use the cpu backend)"
+        "curves[0] (bezier): degree 39 is above the limit of 31 of the gpu and cpu-parallel backends"
     );
 }
 

@@ -194,7 +194,12 @@ pub enum PlotError {
     OneCase,
     /// The directory or a file could not be written.
     #[error("writing plots to {path}: {message}")]
-    Write { path: PathBuf, message: String },
+    Write {
+        /// The directory or file that could not be written.
+        path: PathBuf,
+        /// The error's message.
+        message: String,
+    },
 }
 
 /// Colours of the lines, in backend order.

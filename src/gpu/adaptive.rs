@@ -339,7 +339,7 @@ impl Submitter {
     fn new(ctx: &GpuContext) -> GpuResult<Submitter> {
         let device = ctx.device();
         let (_, family) = ctx.queue();
-        // SAFETY (whole block): valid create infos; `destroy` frees everything.
+        // SAFETY: (the whole block) valid create infos; `destroy` frees everything.
         unsafe {
             let pool = device
                 .create_command_pool(

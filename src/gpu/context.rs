@@ -126,7 +126,7 @@ unsafe fn describe(
     physical: vk::PhysicalDevice,
     index: usize,
 ) -> DeviceInfo {
-    // SAFETY (whole body): plain queries on a valid physical device of this instance.
+    // SAFETY: (the whole body) plain queries on a valid physical device of this instance.
     unsafe {
         let mut driver = vk::PhysicalDeviceDriverProperties::default();
         let mut subgroup = vk::PhysicalDeviceSubgroupProperties::default();
@@ -251,6 +251,7 @@ pub fn list_devices() -> GpuResult<Vec<DeviceInfo>> {
         .map(|pds| {
             pds.iter()
                 .enumerate()
+                // SAFETY: `pd` is a physical device of this instance.
                 .map(|(i, &pd)| unsafe { describe(&instance, pd, i) })
                 .collect()
         });
@@ -275,6 +276,7 @@ unsafe extern "system" fn collect_message(
         // call, and `user` is the MessageLog boxed in the GpuContext, which outlives the
         // messenger.
         let (data, log) = unsafe { (&*data, &*(user as *const MessageLog)) };
+        // SAFETY: the message is a NUL-terminated string the layer keeps for the call.
         let text = unsafe { data.message_as_c_str() }
             .map(|c| c.to_string_lossy().into_owned())
             .unwrap_or_default();
@@ -452,6 +454,7 @@ impl GpuContext {
         let devices: Vec<DeviceInfo> = physicals
             .iter()
             .enumerate()
+            // SAFETY: `pd` is a physical device of this instance.
             .map(|(i, &pd)| unsafe { describe(instance, pd, i) })
             .collect();
         let selection = options

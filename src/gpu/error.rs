@@ -17,34 +17,51 @@ pub enum GpuError {
     /// The device selection (CURVETESS_DEVICE or --device) matches no device.
     #[error("no Vulkan device matches `{selection}`; devices: {available}")]
     DeviceNotFound {
+        /// The selection: a device index or part of a device name.
         selection: String,
+        /// The devices there are, as `index: name` separated by commas.
         available: String,
     },
     /// A feature the request needs is missing (e.g. shaderFloat64 for f64 kernels).
     #[error("the device {device} lacks {feature}")]
     Unsupported {
+        /// The device's name (or "the Vulkan loader").
         device: String,
+        /// The missing feature.
         feature: &'static str,
     },
     /// Host memory ran out.
     #[error("{call}: out of host memory")]
-    OutOfHostMemory { call: &'static str },
+    OutOfHostMemory {
+        /// The call that failed.
+        call: &'static str,
+    },
     /// Device memory ran out.
     #[error("{call}: out of device memory")]
-    OutOfDeviceMemory { call: &'static str },
+    OutOfDeviceMemory {
+        /// The call that failed.
+        call: &'static str,
+    },
     /// The device was lost (driver crash, reset, timeout).
     #[error("{call}: the device was lost")]
-    DeviceLost { call: &'static str },
+    DeviceLost {
+        /// The call that failed.
+        call: &'static str,
+    },
     /// Any other Vulkan error code.
     #[error("{call} failed: {result:?}")]
     Vulkan {
+        /// The call that failed.
         call: &'static str,
+        /// The error code it returned.
         result: vk::Result,
     },
     /// Memory allocation through gpu-allocator failed.
     #[error("allocating {what}: {source}")]
     Allocation {
+        /// What the memory was for (or "the allocator" when creating it failed).
         what: &'static str,
+        /// The allocator's error.
         source: gpu_allocator::AllocationError,
     },
     /// The batch cannot be packed for the kernels.
@@ -53,6 +70,21 @@ pub enum GpuError {
     /// An adaptive request the kernels cannot satisfy (tolerance, size).
     #[error(transparent)]
     Adaptive(#[from] crate::adaptive::AdaptiveError),
+    /// A call that does not fit the job it is made on (a host-side condition, no Vulkan
+    /// call failed).
+    #[error("{call}: {why}")]
+    Misuse {
+        /// The call.
+        call: &'static str,
+        /// What does not fit.
+        why: &'static str,
+    },
+    /// Memory the host must write or read is not mapped.
+    #[error("{what}: the allocator gave memory the host cannot map")]
+    NotMapped {
+        /// The buffer.
+        what: &'static str,
+    },
     /// The validation layer reported errors or warnings (when validation is enabled).
     #[error("Vulkan validation reported {} message(s); first: {}", .0.len(), .0.first().map(String::as_str).unwrap_or(""))]
     Validation(Vec<String>),

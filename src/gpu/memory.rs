@@ -55,10 +55,10 @@ impl GpuBuffer {
                 return Err(e);
             }
         };
-        // SAFETY: memory and offset come from an allocation made for these requirements.
-        if let Err(e) =
-            unsafe { device.bind_buffer_memory(buffer, allocation.memory(), allocation.offset()) }
-        {
+        let bound =
+            // SAFETY: memory and offset come from an allocation made for these requirements.
+            unsafe { device.bind_buffer_memory(buffer, allocation.memory(), allocation.offset()) };
+        if let Err(e) = bound {
             ctx.free(allocation);
             // SAFETY: as above.
             unsafe { device.destroy_buffer(buffer, None) };

@@ -23,7 +23,8 @@ use crate::Curve;
 use crate::counterparts::Outputs;
 use crate::packing::adaptive::{AdaptiveOptions, AdaptiveOutput};
 use crate::packing::batch::{Family, PackedBatch, pack};
-use crate::packing::interface::{CurveRecord, DispatchParams, Mapping, RunShape, samples_per_item};
+use crate::packing::dispatch::{DispatchLimits, UNIFORM_BINDINGS, plan_dispatches};
+use crate::packing::interface::{DispatchParams, Mapping};
 use crate::real::Real;
 use crate::tessellate::Tessellation;
 use ash::vk;
@@ -45,9 +46,9 @@ pub const VERTEX_INPUT_BARRIER: (
 );
 
 /// Storage bindings of the uniform kernels (records, controls, knots, three outputs), as
-/// reflected from the compiled module (`tests/shader_reflection.rs` checks that every
-/// uniform kernel has these).
+/// reflected from the compiled module; the plan has a range for each.
 const BINDINGS: u32 = shaders::BEZIER_F32.bindings.len() as u32;
+const _: () = assert!(BINDINGS as usize == UNIFORM_BINDINGS);
 
 /// How to tessellate.
 #[derive(Clone, Debug, PartialEq)]
@@ -87,17 +88,6 @@ struct Dispatch {
     set: vk::DescriptorSet,
     params: DispatchParams,
     groups: [u32; 2],
-}
-
-/// A dispatch before its pipeline and descriptor set exist: the group's kernel and degree,
-/// its push constants, and the (offset, range) in bytes bound to each binding.
-struct Plan {
-    family: Family,
-    degree: u32,
-    params: DispatchParams,
-    ranges: [(u64, u64); BINDINGS as usize],
-    /// The extremes of the dispatch's curves, which size the kernels' runs.
-    shape: RunShape,
 }
 
 /// Splits curves with `samples[i]` vertices of `vertex_bytes` each into runs of consecutive
@@ -253,9 +243,9 @@ impl Job {
             Precision::F32
         };
         if expected != self.precision {
-            return Err(GpuError::Vulkan {
-                call: "read_back: precision does not match the job",
-                result: vk::Result::ERROR_FORMAT_NOT_SUPPORTED,
+            return Err(GpuError::Misuse {
+                call: "Job::read_back",
+                why: "the precision asked for is not the job's",
             });
         }
         self.wait(u64::MAX)?;
@@ -263,9 +253,9 @@ impl Job {
             .readback
             .as_ref()
             .and_then(|b| b.mapped())
-            .ok_or(GpuError::Vulkan {
-                call: "read_back: the job was not submitted with readback",
-                result: vk::Result::ERROR_INITIALIZATION_FAILED,
+            .ok_or(GpuError::Misuse {
+                call: "Job::read_back",
+                why: "the job was not submitted with readback",
             })?;
         let n = self.total_vertices as usize;
         let bytes = n * self.vertex_stride() as usize;
@@ -501,13 +491,6 @@ impl Tessellator {
         } else {
             Precision::F32
         };
-        if options.derivatives > 2 {
-            return Err(GpuError::Pack(crate::packing::batch::PackError::TooLarge {
-                what: "derivative order",
-                count: options.derivatives as u64,
-                max: 2,
-            }));
-        }
         let ctx = self.ctx.clone();
         let info = ctx.info().clone();
         let mapping = options.mapping.unwrap_or_else(|| self.default_mapping());
@@ -515,12 +498,26 @@ impl Tessellator {
             .max_binding_bytes
             .unwrap_or(info.max_storage_buffer_range)
             .min(info.max_storage_buffer_range);
-        let align = info.min_storage_buffer_offset_alignment.max(1);
-        let real = std::mem::size_of::<R>() as u64;
-        let vstride = 4 * real;
-        let rstride = std::mem::size_of::<CurveRecord>() as u64;
+        let vstride = 4 * std::mem::size_of::<R>() as u64;
 
-        // Inputs: host-visible buffers written once.
+        // Plan: the dispatches, without the device.
+        let plans = plan_dispatches(
+            batch,
+            options.derivatives,
+            &DispatchLimits {
+                max_binding_bytes: limit,
+                offset_alignment: info.min_storage_buffer_offset_alignment,
+                max_workgroups: [
+                    info.max_compute_work_group_count[0] as u64,
+                    info.max_compute_work_group_count[1] as u64,
+                ],
+                workgroup_size: shaders::BEZIER_F32.workgroup_size[0] as u64,
+                lanes: info.subgroup_size,
+                mapping,
+            },
+        )?;
+
+        // Allocate. Inputs: host-visible buffers written once.
         let upload = |name, bytes: &[u8]| -> GpuResult<GpuBuffer> {
             let mut b = GpuBuffer::new(
                 &ctx,
@@ -562,91 +559,8 @@ impl Tessellator {
             )?);
         }
 
-        // Split every group into dispatches whose bound ranges fit `limit`.
-        let flags = crate::counterparts::derivative_flags(options.derivatives);
-        let base_of = |first: u64, stride: u64| (first * stride / align * align) / stride;
-        let mut plans: Vec<Plan> = Vec::new();
-        for g in &batch.groups {
-            let recs =
-                &batch.records[g.first_record as usize..(g.first_record + g.record_count) as usize];
-            let controls_of = |r: &CurveRecord| match g.family {
-                Family::Bezier => r.span_count as u64 * (g.degree as u64 + 1),
-                Family::BSpline => r.span_count as u64,
-            };
-            let knots_of = |r: &CurveRecord| match g.family {
-                Family::Bezier => r.span_count as u64 + 1,
-                Family::BSpline => r.span_count as u64 + g.degree as u64 + 1,
-            };
-            let mut start = 0usize;
-            while start < recs.len() {
-                let first = &recs[start];
-                let vb = base_of(first.first_vertex as u64, vstride);
-                let cb = base_of(first.first_control as u64, 4 * real);
-                let kb = base_of(first.first_knot as u64, real);
-                let rb = base_of(g.first_record as u64 + start as u64, rstride);
-                let mut end = start;
-                // Largest run from `start` whose ranges all fit (at least one record).
-                while end < recs.len() {
-                    let r = &recs[end];
-                    let v_end = (r.first_vertex as u64 + r.samples as u64 - vb) * vstride;
-                    let c_end = (r.first_control as u64 + controls_of(r) - cb) * 4 * real;
-                    let k_end = (r.first_knot as u64 + knots_of(r) - kb) * real;
-                    let r_end = (g.first_record as u64 + end as u64 + 1 - rb) * rstride;
-                    if v_end.max(c_end).max(k_end).max(r_end) > limit {
-                        break;
-                    }
-                    end += 1;
-                }
-                if end == start {
-                    return Err(GpuError::Pack(crate::packing::batch::PackError::TooLarge {
-                        what: "bytes in one curve's output (more than one storage-buffer range)",
-                        count: first.samples as u64 * vstride,
-                        max: limit,
-                    }));
-                }
-                let last = &recs[end - 1];
-                let shape = RunShape::of(&recs[start..end]);
-                let params = DispatchParams {
-                    first_record: g.first_record + start as u32,
-                    record_count: (end - start) as u32,
-                    flags,
-                    vertex_base: vb as u32,
-                    record_base: rb as u32,
-                    control_base: cb as u32,
-                    knot_base: kb as u32,
-                    max_vertices: 0,
-                };
-                let v_range = (last.first_vertex as u64 + last.samples as u64 - vb) * vstride;
-                let ranges = [
-                    (
-                        rb * rstride,
-                        (g.first_record as u64 + end as u64 - rb) * rstride,
-                    ),
-                    (
-                        cb * 4 * real,
-                        (last.first_control as u64 + controls_of(last) - cb) * 4 * real,
-                    ),
-                    (
-                        kb * real,
-                        (last.first_knot as u64 + knots_of(last) - kb) * real,
-                    ),
-                    (vb * vstride, v_range),
-                    (vb * vstride, v_range),
-                    (vb * vstride, v_range),
-                ];
-                plans.push(Plan {
-                    family: g.family,
-                    degree: g.degree,
-                    params,
-                    ranges,
-                    shape,
-                });
-                start = end;
-            }
-        }
-
-        // Descriptor sets, one per dispatch.
-        // Destroyed when the job drops.
+        // Descriptor sets, one per dispatch, destroyed when the job drops; then the pipelines
+        // and sets each planned dispatch names.
         let pool = ctx.storage_descriptor_pool(plans.len().max(1) as u32, BINDINGS)?;
         let (curve_first, curve_count) = batch.curve_vertices();
         let mut job = Job {
@@ -668,28 +582,17 @@ impl Tessellator {
             dims: batch.dims.clone(),
             total_vertices: batch.total_vertices,
         };
-        let max_x = info.max_compute_work_group_count[0].max(1) as u64;
-        let max_y = info.max_compute_work_group_count[1].max(1) as u64;
-        for Plan {
-            family,
-            degree,
-            params,
-            ranges,
-            shape,
-        } in plans
-        {
-            let samples_per_item = samples_per_item(degree, mapping, shape, info.subgroup_size);
-            let kernel = self.kernel(family, degree, precision)?;
+        for plan in plans {
+            let kernel = self.kernel(plan.family, plan.degree, precision)?;
             let pipeline = kernel.pipeline(
                 &ctx,
                 Specialization {
-                    degree,
+                    degree: plan.degree,
                     mapping,
                     pass: 0,
-                    samples_per_item,
+                    samples_per_item: plan.samples_per_item,
                 },
             )?;
-            let (layout, local) = (kernel.layout, kernel.info.workgroup_size[0].max(1) as u64);
             let buffers = [
                 job.inputs[0].buffer(),
                 job.inputs[1].buffer(),
@@ -698,40 +601,18 @@ impl Tessellator {
                 job.outputs[1].buffer(),
                 job.outputs[2].buffer(),
             ];
-            // Derivative outputs that were not requested bind their 16-byte placeholder.
-            let bound: Vec<(vk::Buffer, u64, u64)> = (0..BINDINGS as usize)
-                .map(|b| {
-                    let (offset, range) = if b >= 4 && b - 3 > options.derivatives as usize {
-                        (0, 16)
-                    } else {
-                        ranges[b]
-                    };
-                    (buffers[b], offset, range)
-                })
+            let bound: Vec<(vk::Buffer, u64, u64)> = buffers
+                .iter()
+                .zip(plan.ranges)
+                .map(|(&b, r)| (b, r.offset, r.size))
                 .collect();
             let set = kernel.storage_set(&ctx, job.pool, &bound)?;
-            let items = {
-                let first = &batch.records[params.first_record as usize];
-                let last = &batch.records[(params.first_record + params.record_count - 1) as usize];
-                let samples = (last.sample_offset + last.samples - first.sample_offset) as u64;
-                samples.div_ceil(samples_per_item as u64)
-            };
-            let groups = items.div_ceil(local);
-            let gx = groups.min(max_x);
-            let gy = groups.div_ceil(gx);
-            if gy > max_y {
-                return Err(GpuError::Pack(crate::packing::batch::PackError::TooLarge {
-                    what: "workgroups in one dispatch",
-                    count: groups,
-                    max: max_x * max_y,
-                }));
-            }
             job.dispatches.push(Dispatch {
                 pipeline,
-                layout,
+                layout: kernel.layout,
                 set,
-                params,
-                groups: [gx as u32, gy as u32],
+                params: plan.params,
+                groups: plan.groups,
             });
         }
         self.create_submission_objects(&mut job)?;
@@ -744,20 +625,23 @@ impl Tessellator {
         let pool_info = vk::CommandPoolCreateInfo::default()
             .queue_family_index(family)
             .flags(vk::CommandPoolCreateFlags::RESET_COMMAND_BUFFER);
-        // SAFETY (all three creations): valid create infos; the job destroys them on drop.
+        // SAFETY: a valid create info; the job destroys the pool on drop.
         job.command_pool = unsafe { device.create_command_pool(&pool_info, None) }
             .map_err(vk_error("vkCreateCommandPool"))?;
         let alloc = vk::CommandBufferAllocateInfo::default()
             .command_pool(job.command_pool)
             .level(vk::CommandBufferLevel::PRIMARY)
             .command_buffer_count(1);
+        // SAFETY: the pool was just created on this device; freed with it.
         job.command_buffer = unsafe { device.allocate_command_buffers(&alloc) }
             .map_err(vk_error("vkAllocateCommandBuffers"))?[0];
+        // SAFETY: a valid create info; the job destroys the fence on drop.
         job.fence = unsafe { device.create_fence(&vk::FenceCreateInfo::default(), None) }
             .map_err(vk_error("vkCreateFence"))?;
         let q = vk::QueryPoolCreateInfo::default()
             .query_type(vk::QueryType::TIMESTAMP)
             .query_count(2);
+        // SAFETY: a valid create info; the job destroys the query pool on drop.
         job.queries =
             unsafe { device.create_query_pool(&q, None) }.map_err(vk_error("vkCreateQueryPool"))?;
         Ok(())
@@ -926,10 +810,10 @@ impl Tessellator {
 
 impl Drop for Tessellator {
     fn drop(&mut self) {
+        self.ctx.wait_idle();
         // SAFETY: jobs hold their own resources; pipelines are only used by command
         // buffers of jobs, which wait for their submissions when dropped, and jobs recorded
         // into a caller's command buffer must have completed (the contract of `record`).
-        self.ctx.wait_idle();
         unsafe {
             self.adaptive.destroy(&self.ctx);
             self.kernels.destroy(&self.ctx);

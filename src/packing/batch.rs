@@ -49,20 +49,29 @@ pub struct Group {
 pub enum PackError {
     /// The degree exceeds what the kernels evaluate.
     #[error(
-        "curves[{curve}] ({kind}): degree {degree} is above the limit of {max} of the gpu and cpu-parallel backends (use the cpu backend)"
+        "curves[{curve}] ({kind}): degree {degree} is above the limit of {max} of the gpu and cpu-parallel backends"
     )]
     DegreeTooHigh {
+        /// Index of the curve in the input (`curves[i]`).
         curve: usize,
+        /// The curve's kind.
         kind: CurveKind,
+        /// The degree the kernels would evaluate: the B-spline's, or that of the
+        /// Bézier pieces the curve converts to.
         degree: usize,
+        /// The highest degree the kernels for that form evaluate.
         max: usize,
     },
     /// A value does not fit the kernel's precision.
     #[error("curves[{curve}] ({kind}): {what} {value:e} does not fit in {precision}")]
     OutOfRange {
+        /// Index of the curve in the input (`curves[i]`).
         curve: usize,
+        /// The curve's kind.
         kind: CurveKind,
+        /// What the value is (e.g. "knot", "control point coordinate", "weight").
         what: &'static str,
+        /// The value, which is not finite once rounded to the precision.
         value: f64,
         /// `f32` or `f64`.
         precision: &'static str,
@@ -70,9 +79,13 @@ pub enum PackError {
     /// Knots or breaks that are distinct in f64 coincide after rounding to f32.
     #[error("curves[{curve}] ({kind}): {what} {index} and {} coincide in {precision}", index + 1)]
     CollapsedKnots {
+        /// Index of the curve in the input (`curves[i]`).
         curve: usize,
+        /// The curve's kind.
         kind: CurveKind,
+        /// "knots" or "piece boundaries".
         what: &'static str,
+        /// Index of the first of the two values that coincide (the other is `index + 1`).
         index: usize,
         /// `f32` or `f64`.
         precision: &'static str,
@@ -84,7 +97,9 @@ pub enum PackError {
         "curves[{curve}] ({kind}): weights[{index}] is {ratio:.3e} times the largest weight, less than {precision} holds ({min:.3e})"
     )]
     WeightRange {
+        /// Index of the curve in the input (`curves[i]`).
         curve: usize,
+        /// The curve's kind.
         kind: CurveKind,
         /// The input weight (or, for curves converted to Bézier pieces, the first
         /// input weight) that is smallest relative to the largest.
@@ -98,10 +113,20 @@ pub enum PackError {
     },
     /// Sample count list does not match the curves.
     #[error("{samples} sample counts given for {curves} curves")]
-    SampleCountMismatch { curves: usize, samples: usize },
+    SampleCountMismatch {
+        /// The number of curves.
+        curves: usize,
+        /// The number of sample counts given.
+        samples: usize,
+    },
     /// A sample count below 2.
     #[error("curves[{curve}]: samples = {samples} is below 2")]
-    TooFewSamples { curve: usize, samples: u32 },
+    TooFewSamples {
+        /// Index of the curve in the input (`curves[i]`).
+        curve: usize,
+        /// Its sample count.
+        samples: u32,
+    },
     /// A curve so small that the precision's normal range cannot resolve it: values
     /// below it are flushed or kept subnormal, with errors far above the rounding bound
     /// relative to the curve.
@@ -109,7 +134,9 @@ pub enum PackError {
         "curves[{curve}] ({kind}): its largest coordinate {largest:.3e} is below {min:.3e}, under which {precision} cannot hold the curve to its rounding bound"
     )]
     BelowRange {
+        /// Index of the curve in the input (`curves[i]`).
         curve: usize,
+        /// The curve's kind.
         kind: CurveKind,
         /// The largest coordinate magnitude of the curve's control points.
         largest: f64,
@@ -125,13 +152,45 @@ pub enum PackError {
         /// The bytes asked for.
         bytes: u64,
     },
+    /// A derivative order the kernels do not write (they write up to the second).
+    #[error("derivative order {order} is above 2, the highest the kernels write")]
+    DerivativeOrder {
+        /// The order asked for.
+        order: u8,
+    },
+    /// One curve needs more bytes in one binding (its vertices, control points or knots)
+    /// than one storage-buffer descriptor may see.
+    #[error(
+        "curves[{curve}]: needs {bytes} bytes in one buffer binding, more than the device's {max} (maxStorageBufferRange)"
+    )]
+    CurveTooLarge {
+        /// Index of the curve in the input (`curves[i]`).
+        curve: usize,
+        /// The bytes its largest binding would need.
+        bytes: u64,
+        /// The most one binding may see.
+        max: u64,
+    },
+    /// A run of curves needs more workgroups than one dispatch may have.
+    #[error(
+        "a dispatch needs {workgroups} workgroups, more than the device's {max}; split the batch"
+    )]
+    TooManyWorkgroups {
+        /// The workgroups needed.
+        workgroups: u64,
+        /// The most the device dispatches at once (x × y).
+        max: u64,
+    },
     /// The batch has more vertices, control points or knots than 32-bit indices address.
     #[error(
         "the batch has {count} {what}, more than the GPU's 32-bit indices allow ({max}); split it"
     )]
     TooLarge {
+        /// What is counted (e.g. "vertices", "control points or knots").
         what: &'static str,
+        /// How many there are.
         count: u64,
+        /// The most allowed.
         max: u64,
     },
 }
@@ -146,9 +205,12 @@ impl PackError {
             | PackError::CollapsedKnots { curve, .. }
             | PackError::WeightRange { curve, .. }
             | PackError::BelowRange { curve, .. }
-            | PackError::TooFewSamples { curve, .. } => *curve += offset,
+            | PackError::TooFewSamples { curve, .. }
+            | PackError::CurveTooLarge { curve, .. } => *curve += offset,
             PackError::SampleCountMismatch { .. }
             | PackError::OutOfMemory { .. }
+            | PackError::DerivativeOrder { .. }
+            | PackError::TooManyWorkgroups { .. }
             | PackError::TooLarge { .. } => {}
         }
         self

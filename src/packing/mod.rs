@@ -6,6 +6,7 @@
 
 pub mod adaptive;
 pub mod batch;
+pub mod dispatch;
 pub mod interface;
 
 use crate::adaptive::AdaptiveError;

@@ -35,13 +35,14 @@
 //! much).
 
 use super::framing::{Aabb, Projection};
-use super::interface::{
-    DrawVertex, HairlineParams, PaintRun, STROKE_ROUND_CAP, STROKE_ROUND_JOIN, StrokeCurve,
-    StrokeParams, slot_triangles, slot_vertices,
-};
-use super::options::{Cap, Join, RenderError, RenderOptions, ResolvedStyle, Rgba, Sampling};
-use super::overlay::{MarkerSizes, Overlay, Triangles, hull_triangles, marker_triangles};
+use super::interface::{HairlineParams, PaintRun, StrokeParams, slot_triangles};
+use super::options::{Join, RenderError, RenderOptions, ResolvedStyle, Sampling};
+use super::overlay::{MarkerSizes, Overlay};
 use super::pipelines::Pipelines;
+use super::plan::{
+    FrameLimits, FramePlan, HairBatch, HairLayer, Item, Source, VertexCounts, hairline_batches,
+    plan_frame, stroke_indices,
+};
 use super::sampling::samples_for_tolerance;
 use super::target::{COLOR_RANGE, FORMAT, Target};
 use crate::Curve;
@@ -62,24 +63,11 @@ use std::ops::Range;
 use std::sync::Arc;
 use std::time::Instant;
 
-/// Largest stroke chunk (one storage range) in bytes, besides the device's limit.
-const CHUNK_MAX_BYTES: u64 = 64 << 20;
-/// Largest stroke arena; scenes needing more are drawn in rounds.
-pub const ARENA_MAX_BYTES: u64 = 256 << 20;
-/// Join and cap fans stay within this many pixels of the circle.
-const ARC_TOLERANCE_PX: f64 = 0.15;
-/// Index values stay below this (`maxDrawIndexedIndexValue` without `fullDrawIndexUint32`).
-const MAX_INDEX: u64 = (1 << 24) - 1;
-/// Primitive restart index.
-const RESTART: u32 = u32::MAX;
 /// Scenes with at most this many curves are framed by sampling them; larger ones by the
 /// control points of their Bézier pieces.
 const SAMPLED_BOUNDS_MAX_CURVES: usize = 4096;
 /// Samples per curve for framing.
 const BOUNDS_SAMPLES: usize = 129;
-/// Alignment of chunks in the arena.
-const CHUNK_ALIGN: u64 = 256;
-
 /// The curves' polylines in a frame: a uniform job the frame records, or the adaptive
 /// output already on the device with its GPU-written indirect draws.
 struct CurveVertices<'a> {
@@ -94,88 +82,13 @@ struct CurveVertices<'a> {
     indirect: Option<(vk::Buffer, u64)>,
 }
 
-/// Where a stroke or hairline layer's vertices come from.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-enum Source {
-    /// The tessellator's positions.
-    Job,
-    /// The overlay's polylines.
-    Overlay,
-}
-
-struct StrokeLayer {
-    source: Source,
-    records: Range<usize>,
-    half_width: f32,
-    fan: u32,
-    flags: u32,
-    slots: u64,
-}
-
-struct HairLayer {
-    source: Source,
-    /// (first vertex, count, paint) per polyline.
-    lines: Vec<(u32, u32, u32)>,
-    /// Index of the first curve (a job layer's lines are consecutive curves).
-    first_curve: usize,
-}
-
-#[derive(Clone, Debug, PartialEq)]
-enum Draw {
-    Fill(Range<u32>),
-    Stroke(usize),
-    Hair(usize),
-}
-
-/// A run of slots of one stroke layer expanded by one dispatch into one arena range.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
-struct Chunk {
-    layer: usize,
-    first_record: u32,
-    record_count: u32,
-    slot_begin: u32,
-    slot_end: u32,
-    vertex_base: u32,
-    vertex_end: u32,
-    offset: u64,
-    bytes: u64,
-}
-
-#[derive(Clone, Debug, PartialEq)]
-enum Item {
-    Fill(Range<u32>),
-    Hair(usize),
-    Chunk(usize),
-}
-
-#[derive(Clone, Debug, Default, PartialEq)]
-struct Round {
-    chunks: Vec<usize>,
-    items: Vec<Item>,
-}
-
-/// A hairline draw: indices `first .. first + count` relative to vertex `base`.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-struct HairBatch {
-    first: u32,
-    count: u32,
-    base: u32,
-}
-
-/// Interned paints (linear colours in the paints buffer).
-#[derive(Default)]
-struct Paints {
-    list: Vec<Rgba>,
-    index: HashMap<Rgba, u32>,
-}
-
-impl Paints {
-    fn get(&mut self, c: Rgba) -> u32 {
-        *self.index.entry(c).or_insert_with(|| {
-            self.list.push(c);
-            self.list.len() as u32 - 1
-        })
-    }
+/// The buffers of one hairline layer's draws: its index buffer (empty for layers drawn
+/// indirectly), its paint runs, its index batches and how many runs there are.
+struct HairDraw {
+    indices: vk::Buffer,
+    runs: vk::Buffer,
+    batches: Vec<HairBatch>,
+    run_count: u32,
 }
 
 /// Seconds spent in each part of a frame.
@@ -375,9 +288,9 @@ fn upload(
         }
         None => {
             drop(b);
-            Err(vk_error("mapping an upload buffer")(
-                vk::Result::ERROR_MEMORY_MAP_FAILED,
-            ))
+            Err(GpuError::NotMapped {
+                what: "an upload buffer",
+            })
         }
     }
 }
@@ -433,17 +346,19 @@ impl Renderer {
             .queue_family_index(family)
             .flags(vk::CommandPoolCreateFlags::RESET_COMMAND_BUFFER);
         let objects = (|| -> GpuResult<_> {
-            // SAFETY (the three creations): valid create infos; destroyed in Drop, or
-            // below when a later one fails.
+            // SAFETY: a valid create info; destroyed in Drop, or below when a later
+            // creation fails.
             let pool = unsafe { device.create_command_pool(&pool_info, None) }
                 .map_err(vk_error("vkCreateCommandPool"))?;
             let alloc = vk::CommandBufferAllocateInfo::default()
                 .command_pool(pool)
                 .level(vk::CommandBufferLevel::PRIMARY)
                 .command_buffer_count(1);
+            // SAFETY: the pool was just created on this device; freed with it.
             let fence = unsafe { device.allocate_command_buffers(&alloc) }
                 .map_err(vk_error("vkAllocateCommandBuffers"))
                 .and_then(|cmds| {
+                    // SAFETY: a valid create info; destroyed in Drop or below.
                     unsafe { device.create_fence(&vk::FenceCreateInfo::default(), None) }
                         .map(|f| (cmds[0], f))
                         .map_err(vk_error("vkCreateFence"))
@@ -655,10 +570,10 @@ impl Renderer {
             .as_ref()
             .and_then(|b| b.mapped())
             .map(|m| m.to_vec())
-            .ok_or_else(|| {
-                RenderError::Gpu(vk_error("mapping the readback buffer")(
-                    vk::Result::ERROR_MEMORY_MAP_FAILED,
-                ))
+            .ok_or({
+                RenderError::Gpu(GpuError::NotMapped {
+                    what: "the readback buffer",
+                })
             })?;
         timings.readback_s = t.elapsed().as_secs_f64();
         Ok(RenderedImage {
@@ -869,209 +784,30 @@ impl Renderer {
         let t_record = Instant::now();
         let ctx = self.ctx.clone();
         let info = ctx.info().clone();
-        let mut paints = Paints::default();
-        let mut records: Vec<StrokeCurve> = Vec::new();
-        let mut strokes: Vec<StrokeLayer> = Vec::new();
-        let mut hairs: Vec<HairLayer> = Vec::new();
-        let mut fill: Vec<DrawVertex> = Vec::new();
-        let mut draws: Vec<Draw> = Vec::new();
-        let stroke = options.stroke as f64;
-        let sizes = MarkerSizes::for_stroke(stroke.max(1.0));
-
-        let mut add_fill = |tris: &Triangles, color: Rgba, fill: &mut Vec<DrawVertex>| {
-            let paint = paints.get(color);
-            for t in tris {
-                for p in t {
-                    fill.push(DrawVertex {
-                        ndc: proj.pixels_to_ndc(*p),
-                        paint,
-                    });
-                }
-            }
-        };
-        // Hulls below everything.
-        let first = fill.len() as u32;
-        for (points, color) in &overlay.hulls {
-            let mut tris = Triangles::new();
-            hull_triangles(points, proj, &mut tris);
-            add_fill(&tris, *color, &mut fill);
-        }
-        if fill.len() as u32 > first {
-            draws.push(Draw::Fill(first..fill.len() as u32));
-        }
-
-        // Control polygons, then curves.
-        let control_lines: Vec<(u32, u32, u32)> = overlay
-            .lines
-            .iter()
-            .map(|l| (l.first, l.count, paints.get(l.color)))
-            .collect();
-        let flags = match options.join {
-            Join::Round => STROKE_ROUND_JOIN,
-            Join::Miter => 0,
-        } | match options.cap {
-            Cap::Round => STROKE_ROUND_CAP,
-            Cap::Butt => 0,
-        };
-        let control_width = if stroke == 0.0 {
-            0.0
-        } else {
-            (stroke * 0.5).clamp(1.0, 2.0)
-        };
-        let mut layers = vec![(
-            Source::Overlay,
-            control_lines,
-            control_width,
-            STROKE_ROUND_JOIN | STROKE_ROUND_CAP,
-            0,
-        )];
-        // The curves in input order, one layer per run of equal widths.
-        for (i, style) in styles.iter().enumerate() {
-            let line = (verts.first[i], verts.count[i], paints.get(style.color));
-            let width = style.width as f64;
-            match layers.last_mut() {
-                Some((Source::Job, lines, w, _, _)) if *w == width => lines.push(line),
-                _ => layers.push((Source::Job, vec![line], width, flags, i)),
-            }
-        }
-        for (source, lines, width, flags, first_curve) in layers {
-            if lines.is_empty() {
-                continue;
-            }
-            if width == 0.0 {
-                draws.push(Draw::Hair(hairs.len()));
-                hairs.push(HairLayer {
-                    source,
-                    lines,
-                    first_curve,
-                });
-                continue;
-            }
-            let start = records.len();
-            let half = width * 0.5;
-            let fan = fan_for(half);
-            let run = run_slots(fan);
-            let mut slot = 0u64;
-            for (first, count, paint) in lines {
-                if slot + count as u64 > u32::MAX as u64 {
-                    return Err(RenderError::Input(format!(
-                        "more than {} stroked vertices in one layer",
-                        u32::MAX
-                    )));
-                }
-                for run_begin in (0..count).step_by(run as usize) {
-                    records.push(StrokeCurve {
-                        first_vertex: first,
-                        count,
-                        slot: slot as u32,
-                        paint,
-                        run_begin,
-                        run_end: (run_begin + run).min(count),
-                        reserved: [0; 2],
-                    });
-                }
-                slot += count as u64;
-            }
-            draws.push(Draw::Stroke(strokes.len()));
-            strokes.push(StrokeLayer {
-                source,
-                records: start..records.len(),
-                half_width: half as f32,
-                fan,
-                flags,
-                slots: slot,
-            });
-        }
-
-        // Markers on top.
-        let first = fill.len() as u32;
-        let mut by_color: Vec<(Rgba, Triangles)> = Vec::new();
-        for m in &overlay.markers {
-            let mut tris = Triangles::new();
-            marker_triangles(m, proj, &sizes, &mut tris);
-            by_color.push((m.color, tris));
-        }
-        for (color, tris) in &by_color {
-            let paint = paints.get(*color);
-            for t in tris {
-                for p in t {
-                    fill.push(DrawVertex {
-                        ndc: proj.pixels_to_ndc(*p),
-                        paint,
-                    });
-                }
-            }
-        }
-        if fill.len() as u32 > first {
-            draws.push(Draw::Fill(first..fill.len() as u32));
-        }
-
-        // Chunks and rounds.
-        let storage_limit = info.max_storage_buffer_range;
-        let arena_max = options.arena_bytes.max(4096).next_multiple_of(CHUNK_ALIGN);
-        let chunk_limit = storage_limit.min(CHUNK_MAX_BYTES).min(arena_max);
-        let align_vertices = (info.min_storage_buffer_offset_alignment.max(16) / 16) as u32;
-        let source_vertices = |s: Source| match s {
-            Source::Job => verts.total,
-            Source::Overlay => overlay.points.len() as u64,
-        };
-        let mut chunks: Vec<Chunk> = Vec::new();
-        let mut layer_chunks: Vec<Range<usize>> = Vec::new();
-        for (l, layer) in strokes.iter().enumerate() {
-            let per_slot = slot_vertices(layer.fan) as u64 * 12;
-            let cap = (chunk_limit / per_slot)
-                .min(MAX_INDEX / slot_vertices(layer.fan) as u64)
-                .max(1) as u32;
-            let total = source_vertices(layer.source);
-            let window = if total * 16 <= storage_limit {
-                None
-            } else {
-                Some((storage_limit / 16) as u32)
-            };
-            let start = chunks.len();
-            for c in plan_chunks(
-                &records[layer.records.clone()],
-                cap,
-                total as u32,
-                window,
-                align_vertices,
-            ) {
-                chunks.push(Chunk {
-                    layer: l,
-                    first_record: c.first_record + layer.records.start as u32,
-                    bytes: (c.slot_end - c.slot_begin) as u64 * per_slot,
-                    ..c
-                });
-            }
-            layer_chunks.push(start..chunks.len());
-        }
-        let needed: u64 = chunks
-            .iter()
-            .map(|c| c.bytes.next_multiple_of(CHUNK_ALIGN))
-            .sum();
-        let arena_size = needed.min(arena_max);
-        let mut rounds = vec![Round::default()];
-        let mut used = 0u64;
-        for d in &draws {
-            match d {
-                Draw::Fill(r) => rounds.last_mut().unwrap().items.push(Item::Fill(r.clone())),
-                Draw::Hair(h) => rounds.last_mut().unwrap().items.push(Item::Hair(*h)),
-                Draw::Stroke(l) => {
-                    for id in layer_chunks[*l].clone() {
-                        let bytes = chunks[id].bytes.next_multiple_of(CHUNK_ALIGN);
-                        if used + bytes > arena_size && !rounds.last().unwrap().chunks.is_empty() {
-                            rounds.push(Round::default());
-                            used = 0;
-                        }
-                        chunks[id].offset = used;
-                        used += bytes;
-                        let round = rounds.last_mut().unwrap();
-                        round.chunks.push(id);
-                        round.items.push(Item::Chunk(id));
-                    }
-                }
-            }
-        }
+        let FramePlan {
+            paints,
+            records,
+            strokes,
+            hairs,
+            fill,
+            chunks,
+            rounds,
+            arena_size,
+        } = plan_frame(
+            &VertexCounts {
+                first: verts.first,
+                count: verts.count,
+                total: verts.total,
+            },
+            overlay,
+            styles,
+            proj,
+            options,
+            &FrameLimits {
+                max_storage_buffer_range: info.max_storage_buffer_range,
+                min_storage_buffer_offset_alignment: info.min_storage_buffer_offset_alignment,
+            },
+        )?;
 
         // Cached objects.
         self.ensure_target(options.width, options.height)?;
@@ -1119,7 +855,7 @@ impl Renderer {
             Source::Job => verts.positions,
             Source::Overlay => overlay_buffer,
         };
-        let mut hair_draws: Vec<(vk::Buffer, vk::Buffer, Vec<HairBatch>, u32)> = Vec::new();
+        let mut hair_draws: Vec<HairDraw> = Vec::new();
         let drawn_indirect =
             |layer: &HairLayer| layer.source == Source::Job && verts.indirect.is_some();
         for layer in &hairs {
@@ -1145,7 +881,12 @@ impl Renderer {
                 vk::BufferUsageFlags::INDEX_BUFFER,
             )?;
             let rb = frame.upload(&ctx, "paint runs", bytemuck::cast_slice(&runs), storage)?;
-            hair_draws.push((ib, rb, batches, runs.len() as u32));
+            hair_draws.push(HairDraw {
+                indices: ib,
+                runs: rb,
+                batches,
+                run_count: runs.len() as u32,
+            });
         }
 
         // Descriptor sets.
@@ -1192,7 +933,7 @@ impl Renderer {
         };
         infos.push(whole(paints_buffer));
         targets.push((tri_set, 0));
-        for (i, (_, runs, _, _)) in hair_draws.iter().enumerate() {
+        for (i, HairDraw { runs, .. }) in hair_draws.iter().enumerate() {
             infos.push(whole(paints_buffer));
             targets.push((hair_sets[i], 0));
             infos.push(whole(*runs));
@@ -1283,7 +1024,7 @@ impl Renderer {
             };
         };
         let mut primitives = 0u64;
-        // SAFETY (whole block): the command buffers are this renderer's, none pending (every
+        // SAFETY: (the whole block) the command buffers are this renderer's, none pending (every
         // frame and every profiled phase waits for its fence); every handle recorded
         // belongs to this device and lives until the last fence signalled: the job and
         // frame resources are freed by `render` after this returns, the cached objects
@@ -1477,7 +1218,12 @@ impl Renderer {
                             primitives += triangles as u64;
                         }
                         Item::Hair(h) => {
-                            let (ib, _, batches, run_count) = &hair_draws[*h];
+                            let HairDraw {
+                                indices: ib,
+                                batches,
+                                run_count,
+                                ..
+                            } = &hair_draws[*h];
                             let source = source_buffer(hairs[*h].source);
                             let hair = &self.pipes.hairlines;
                             bind(
@@ -1852,9 +1598,10 @@ impl Drop for Renderer {
     fn drop(&mut self) {
         let ctx = self.ctx.clone();
         let device = ctx.device();
-        // SAFETY: after waiting for the device nothing uses the renderer's objects; the
-        // tessellator (a field) is dropped after this and frees its own.
         ctx.wait_idle();
+        // SAFETY: after waiting for the device (or, on a borrowed one, for every frame's
+        // fence) nothing uses the renderer's objects; the tessellator (a field) is dropped
+        // after this and frees its own.
         unsafe {
             if let Some(mut t) = self.target.take() {
                 t.destroy(&ctx);
@@ -1956,256 +1703,4 @@ fn scene_points(curves: &[Curve]) -> Vec<DVec3> {
     }
     points.retain(|p| p.is_finite());
     points
-}
-
-/// Triangles per join or cap fan for a half width `half` in pixels: a half circle within
-/// [`ARC_TOLERANCE_PX`] of the true one, 2 to 32 triangles.
-fn fan_for(half: f64) -> u32 {
-    if half <= ARC_TOLERANCE_PX {
-        return 2;
-    }
-    let step = 2.0 * (1.0 - ARC_TOLERANCE_PX / half).acos();
-    ((std::f64::consts::PI / step).ceil() as u32).clamp(2, 32)
-}
-
-/// Slots one invocation of the stroke expansion handles: lavapipe ends an invocation's
-/// loops after 65535 iterations in all (silently), and a slot costs at most `fan + 26` of
-/// them (the fan, the quad, a search through 16 coincident vertices); half the budget is
-/// kept in reserve.
-fn run_slots(fan: u32) -> u32 {
-    (32768 / (fan + 26)).clamp(16, 1024)
-}
-
-/// The static index pattern of `slots` stroke slots with fan `fan` (see
-/// `shaders/stroke_expand.comp`): per slot the quad (0, 1, 2), (2, 1, 3) and the fan
-/// (4, 5 + j, 6 + j).
-fn stroke_indices(fan: u32, slots: u32) -> Vec<u32> {
-    let per = slot_vertices(fan);
-    let mut out = Vec::with_capacity(slots as usize * 3 * slot_triangles(fan) as usize);
-    for s in 0..slots {
-        let b = s * per;
-        out.extend_from_slice(&[b, b + 1, b + 2, b + 2, b + 1, b + 3]);
-        for j in 0..fan {
-            out.extend_from_slice(&[b + 4, b + 5 + j, b + 6 + j]);
-        }
-    }
-    out
-}
-
-/// Splits a run of stroke records (slots consecutive from 0) into chunks of at most `cap`
-/// slots whose vertices, with one neighbour before and two after (the shader looks that
-/// far for directions), fit in a window of `window`
-/// vertices (`None`: the whole source is bound), the window's start a multiple of `align`.
-fn plan_chunks(
-    records: &[StrokeCurve],
-    cap: u32,
-    source_vertices: u32,
-    window: Option<u32>,
-    align: u32,
-) -> Vec<Chunk> {
-    // Slots of a record: its run of its polyline's slots.
-    let range = |r: &StrokeCurve| (r.slot + r.run_begin, r.slot + r.run_end);
-    let Some(last) = records.last() else {
-        return Vec::new();
-    };
-    let total = range(last).1;
-    let align = align.max(1);
-    let mut chunks = Vec::new();
-    let mut begin = 0u32;
-    let mut r0 = 0usize;
-    while begin < total {
-        while range(&records[r0]).1 <= begin {
-            r0 += 1;
-        }
-        let mut end = begin.saturating_add(cap).min(total);
-        loop {
-            let mut r1 = r0;
-            let (mut lo, mut hi) = (u32::MAX, 0u32);
-            loop {
-                let rec = &records[r1];
-                let (rs, re) = range(rec);
-                // Local vertices of the polyline this chunk expands through this record.
-                let a = rs.max(begin) - rec.slot;
-                let b = re.min(end) - rec.slot;
-                lo = lo.min(rec.first_vertex + a.saturating_sub(1));
-                hi = hi.max(rec.first_vertex + (b + 2).min(rec.count));
-                if r1 + 1 >= records.len() || range(&records[r1 + 1]).0 >= end {
-                    break;
-                }
-                r1 += 1;
-            }
-            let (lo, hi) = match window {
-                None => (0, source_vertices),
-                Some(_) => (lo / align * align, hi),
-            };
-            let fits = window.is_none_or(|w| hi - lo <= w);
-            if fits || end - begin <= 1 {
-                chunks.push(Chunk {
-                    layer: 0,
-                    first_record: r0 as u32,
-                    record_count: (r1 - r0 + 1) as u32,
-                    slot_begin: begin,
-                    slot_end: end,
-                    vertex_base: lo,
-                    vertex_end: hi,
-                    offset: 0,
-                    bytes: 0,
-                });
-                break;
-            }
-            end = begin + (end - begin) / 2;
-        }
-        begin = end;
-    }
-    chunks
-}
-
-/// Indices of hairline strips (each polyline, then the restart index), in batches whose
-/// indices relative to the batch's lowest vertex stay below [`MAX_INDEX`].
-fn hairline_batches(lines: &[(u32, u32, u32)]) -> (Vec<u32>, Vec<HairBatch>) {
-    let mut indices: Vec<u32> = Vec::new();
-    let mut batches: Vec<HairBatch> = Vec::new();
-    let mut start = 0usize;
-    let (mut lo, mut hi) = (u32::MAX, 0u32);
-    let mut close = |indices: &mut Vec<u32>, start: usize, lo: u32| {
-        for i in &mut indices[start..] {
-            if *i != RESTART {
-                *i -= lo;
-            }
-        }
-        batches.push(HairBatch {
-            first: start as u32,
-            count: (indices.len() - start) as u32,
-            base: lo,
-        });
-    };
-    for &(first, count, _) in lines {
-        if count < 2 {
-            continue;
-        }
-        let (a, b) = (first, first + count - 1);
-        if indices.len() > start && (hi.max(b) - lo.min(a)) as u64 >= MAX_INDEX {
-            close(&mut indices, start, lo);
-            start = indices.len();
-            (lo, hi) = (u32::MAX, 0);
-        }
-        lo = lo.min(a);
-        hi = hi.max(b);
-        indices.extend(first..first + count);
-        indices.push(RESTART);
-    }
-    if indices.len() > start {
-        close(&mut indices, start, lo);
-    }
-    (indices, batches)
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    /// Records of polylines with these counts and first vertices, in runs of `run`.
-    fn records(counts: &[u32], firsts: &[u32], run: u32) -> Vec<StrokeCurve> {
-        let mut slot = 0;
-        let mut out = Vec::new();
-        for (&count, &first_vertex) in counts.iter().zip(firsts) {
-            for run_begin in (0..count).step_by(run as usize) {
-                out.push(StrokeCurve {
-                    first_vertex,
-                    count,
-                    slot,
-                    paint: 0,
-                    run_begin,
-                    run_end: (run_begin + run).min(count),
-                    reserved: [0; 2],
-                });
-            }
-            slot += count;
-        }
-        out
-    }
-
-    #[test]
-    fn chunks_cover_every_slot_once() {
-        for run in [1, 3, 1024] {
-            let recs = records(&[5, 3, 10, 2], &[100, 0, 20, 5], run);
-            for cap in [1, 2, 4, 7, 100] {
-                let chunks = plan_chunks(&recs, cap, 200, None, 1);
-                let mut next = 0;
-                for c in &chunks {
-                    assert_eq!(c.slot_begin, next);
-                    assert!(c.slot_end - c.slot_begin <= cap);
-                    assert!(c.slot_end > c.slot_begin);
-                    // Its records are exactly those whose runs overlap its slots.
-                    let first = &recs[c.first_record as usize];
-                    let (fs, fe) = (first.slot + first.run_begin, first.slot + first.run_end);
-                    assert!(fs <= c.slot_begin && c.slot_begin < fe);
-                    let last = &recs[(c.first_record + c.record_count - 1) as usize];
-                    let (ls, le) = (last.slot + last.run_begin, last.slot + last.run_end);
-                    assert!(ls < c.slot_end && c.slot_end <= le);
-                    assert_eq!((c.vertex_base, c.vertex_end), (0, 200));
-                    next = c.slot_end;
-                }
-                assert_eq!(next, 20);
-            }
-        }
-    }
-
-    #[test]
-    fn windows_hold_each_chunks_vertices() {
-        // Vertices far apart: polylines 0 and 2 cannot share a window of 64.
-        let recs = records(&[30, 30, 30], &[0, 1000, 40], 8);
-        let chunks = plan_chunks(&recs, 100, 2000, Some(64), 16);
-        let mut next = 0;
-        for c in &chunks {
-            assert!(c.vertex_end - c.vertex_base <= 64, "{c:?}");
-            assert_eq!(c.vertex_base % 16, 0);
-            for r in &recs[c.first_record as usize..(c.first_record + c.record_count) as usize] {
-                let a = (r.slot + r.run_begin).max(c.slot_begin) - r.slot;
-                let b = (r.slot + r.run_end).min(c.slot_end) - r.slot;
-                assert!(r.first_vertex + a.saturating_sub(1) >= c.vertex_base);
-                assert!(r.first_vertex + (b + 2).min(r.count) <= c.vertex_end);
-            }
-            next = c.slot_end;
-        }
-        assert_eq!(next, 90);
-    }
-
-    #[test]
-    fn runs_stay_within_lavapipes_loop_budget() {
-        for fan in 2..=32 {
-            let run = run_slots(fan);
-            // A slot: the loop itself, the quad, the fan, one search; plus the first
-            // search of the run.
-            assert!(run as u64 * (fan as u64 + 26) <= 32768, "fan {fan}");
-            assert!(run >= 16);
-        }
-        assert_eq!(run_slots(3), 1024);
-    }
-
-    #[test]
-    fn index_patterns_and_fans() {
-        let i = stroke_indices(2, 2);
-        assert_eq!(i.len(), 2 * 3 * 4);
-        assert_eq!(&i[..12], &[0, 1, 2, 2, 1, 3, 4, 5, 6, 4, 6, 7]);
-        assert_eq!(i[12], 8);
-        assert_eq!(fan_for(0.5), 2);
-        assert_eq!(fan_for(1.0), 3);
-        assert!(fan_for(50.0) > 10);
-        assert_eq!(fan_for(1e6), 32);
-    }
-
-    #[test]
-    fn hairline_batches_rebase_and_restart() {
-        let lines = [(10, 3, 0), (0, 2, 1), (1 << 25, 2, 2)];
-        let (indices, batches) = hairline_batches(&lines);
-        assert_eq!(batches.len(), 2);
-        assert_eq!(batches[0].base, 0);
-        assert_eq!(
-            &indices[..batches[0].count as usize],
-            &[10, 11, 12, RESTART, 0, 1, RESTART]
-        );
-        assert_eq!(batches[1].base, 1 << 25);
-        assert_eq!(&indices[batches[1].first as usize..], &[0, 1, RESTART]);
-    }
 }

@@ -35,12 +35,14 @@ pub mod interface;
 pub mod options;
 pub mod overlay;
 mod pipelines;
+mod plan;
 pub mod sampling;
 mod target;
 
-pub use frame::{ARENA_MAX_BYTES, FrameStats, FrameTimings, RenderedImage, Renderer};
+pub use frame::{FrameStats, FrameTimings, RenderedImage, Renderer};
 pub use framing::{Aabb, Projection};
 pub use options::{
     Camera, Cap, CurveStyle, DEFAULT_TOLERANCE_PX, Join, PALETTE, RenderError, RenderOptions,
     ResolvedStyle, Rgba, Sampling, ViewRect,
 };
+pub use plan::ARENA_MAX_BYTES;

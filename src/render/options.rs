@@ -148,10 +148,10 @@ impl ViewRect {
             .split(',')
             .map(|v| v.trim().parse::<f64>())
             .collect::<Result<_, _>>()
-            .map_err(|_| format!("--view {text}: expected four numbers XMIN,YMIN,XMAX,YMAX"))?;
+            .map_err(|_| format!("view {text}: expected four numbers XMIN,YMIN,XMAX,YMAX"))?;
         let [xmin, ymin, xmax, ymax] = values[..] else {
             return Err(format!(
-                "--view {text}: expected four numbers XMIN,YMIN,XMAX,YMAX"
+                "view {text}: expected four numbers XMIN,YMIN,XMAX,YMAX"
             ));
         };
         let view = ViewRect {
@@ -169,11 +169,11 @@ impl ViewRect {
             .iter()
             .all(|v| v.is_finite() && v.abs() <= 1e150);
         if !ok {
-            return Err("--view: the numbers must be finite (magnitude at most 1e150)".into());
+            return Err("view: the numbers must be finite (magnitude at most 1e150)".into());
         }
         if self.xmin >= self.xmax || self.ymin >= self.ymax {
             return Err(format!(
-                "--view {},{},{},{}: need XMIN < XMAX and YMIN < YMAX",
+                "view {},{},{},{}: need XMIN < XMAX and YMIN < YMAX",
                 self.xmin, self.ymin, self.xmax, self.ymax
             ));
         }

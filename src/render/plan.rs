@@ -1,0 +1,734 @@
+//! A frame laid out without the device ([`plan_frame`]): layers, stroke records, chunks
+//! and rounds, fills, paints. `frame.rs` allocates what the plan names and records it.
+
+use super::framing::Projection;
+use super::interface::{
+    DrawVertex, STROKE_ROUND_CAP, STROKE_ROUND_JOIN, StrokeCurve, slot_triangles, slot_vertices,
+};
+use super::options::{Cap, Join, RenderError, RenderOptions, ResolvedStyle, Rgba};
+use super::overlay::{MarkerSizes, Overlay, Triangles, hull_triangles, marker_triangles};
+use std::collections::HashMap;
+use std::ops::Range;
+
+/// Largest stroke chunk (one storage range) in bytes, besides the device's limit.
+pub(super) const CHUNK_MAX_BYTES: u64 = 64 << 20;
+/// Largest stroke arena; scenes needing more are drawn in rounds.
+pub const ARENA_MAX_BYTES: u64 = 256 << 20;
+/// Join and cap fans stay within this many pixels of the circle.
+pub(super) const ARC_TOLERANCE_PX: f64 = 0.15;
+/// Index values stay below this (`maxDrawIndexedIndexValue` without `fullDrawIndexUint32`).
+pub(super) const MAX_INDEX: u64 = (1 << 24) - 1;
+/// Primitive restart index.
+pub(super) const RESTART: u32 = u32::MAX;
+
+/// Alignment of chunks in the arena.
+pub(super) const CHUNK_ALIGN: u64 = 256;
+
+/// Where a stroke or hairline layer's vertices come from.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(super) enum Source {
+    /// The tessellator's positions.
+    Job,
+    /// The overlay's polylines.
+    Overlay,
+}
+
+pub(super) struct StrokeLayer {
+    pub(super) source: Source,
+    pub(super) records: Range<usize>,
+    pub(super) half_width: f32,
+    pub(super) fan: u32,
+    pub(super) flags: u32,
+    pub(super) slots: u64,
+}
+
+pub(super) struct HairLayer {
+    pub(super) source: Source,
+    /// (first vertex, count, paint) per polyline.
+    pub(super) lines: Vec<(u32, u32, u32)>,
+    /// Index of the first curve (a job layer's lines are consecutive curves).
+    pub(super) first_curve: usize,
+}
+
+#[derive(Clone, Debug, PartialEq)]
+pub(super) enum Draw {
+    Fill(Range<u32>),
+    Stroke(usize),
+    Hair(usize),
+}
+
+/// A run of slots of one stroke layer expanded by one dispatch into one arena range.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub(super) struct Chunk {
+    pub(super) layer: usize,
+    pub(super) first_record: u32,
+    pub(super) record_count: u32,
+    pub(super) slot_begin: u32,
+    pub(super) slot_end: u32,
+    pub(super) vertex_base: u32,
+    pub(super) vertex_end: u32,
+    pub(super) offset: u64,
+    pub(super) bytes: u64,
+}
+
+#[derive(Clone, Debug, PartialEq)]
+pub(super) enum Item {
+    Fill(Range<u32>),
+    Hair(usize),
+    Chunk(usize),
+}
+
+#[derive(Clone, Debug, Default, PartialEq)]
+pub(super) struct Round {
+    pub(super) chunks: Vec<usize>,
+    pub(super) items: Vec<Item>,
+}
+
+/// A hairline draw: indices `first .. first + count` relative to vertex `base`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(super) struct HairBatch {
+    pub(super) first: u32,
+    pub(super) count: u32,
+    pub(super) base: u32,
+}
+
+/// Interned paints (linear colours in the paints buffer).
+#[derive(Default)]
+pub(super) struct Paints {
+    pub(super) list: Vec<Rgba>,
+    pub(super) index: HashMap<Rgba, u32>,
+}
+
+impl Paints {
+    fn get(&mut self, c: Rgba) -> u32 {
+        *self.index.entry(c).or_insert_with(|| {
+            self.list.push(c);
+            self.list.len() as u32 - 1
+        })
+    }
+}
+
+/// Triangles per join or cap fan for a half width `half` in pixels: a half circle within
+/// [`ARC_TOLERANCE_PX`] of the true one, 2 to 32 triangles.
+pub(super) fn fan_for(half: f64) -> u32 {
+    if half <= ARC_TOLERANCE_PX {
+        return 2;
+    }
+    let step = 2.0 * (1.0 - ARC_TOLERANCE_PX / half).acos();
+    ((std::f64::consts::PI / step).ceil() as u32).clamp(2, 32)
+}
+
+/// Slots one invocation of the stroke expansion handles: lavapipe ends an invocation's
+/// loops after 65535 iterations in all (silently), and a slot costs at most `fan + 26` of
+/// them (the fan, the quad, a search through 16 coincident vertices); half the budget is
+/// kept in reserve.
+pub(super) fn run_slots(fan: u32) -> u32 {
+    (32768 / (fan + 26)).clamp(16, 1024)
+}
+
+/// The static index pattern of `slots` stroke slots with fan `fan` (see
+/// `shaders/stroke_expand.comp`): per slot the quad (0, 1, 2), (2, 1, 3) and the fan
+/// (4, 5 + j, 6 + j).
+pub(super) fn stroke_indices(fan: u32, slots: u32) -> Vec<u32> {
+    let per = slot_vertices(fan);
+    let mut out = Vec::with_capacity(slots as usize * 3 * slot_triangles(fan) as usize);
+    for s in 0..slots {
+        let b = s * per;
+        out.extend_from_slice(&[b, b + 1, b + 2, b + 2, b + 1, b + 3]);
+        for j in 0..fan {
+            out.extend_from_slice(&[b + 4, b + 5 + j, b + 6 + j]);
+        }
+    }
+    out
+}
+
+/// Splits a run of stroke records (slots consecutive from 0) into chunks of at most `cap`
+/// slots whose vertices, with one neighbour before and two after (the shader looks that
+/// far for directions), fit in a window of `window`
+/// vertices (`None`: the whole source is bound), the window's start a multiple of `align`.
+pub(super) fn plan_chunks(
+    records: &[StrokeCurve],
+    cap: u32,
+    source_vertices: u32,
+    window: Option<u32>,
+    align: u32,
+) -> Vec<Chunk> {
+    // Slots of a record: its run of its polyline's slots.
+    let range = |r: &StrokeCurve| (r.slot + r.run_begin, r.slot + r.run_end);
+    let Some(last) = records.last() else {
+        return Vec::new();
+    };
+    let total = range(last).1;
+    let align = align.max(1);
+    let mut chunks = Vec::new();
+    let mut begin = 0u32;
+    let mut r0 = 0usize;
+    while begin < total {
+        while range(&records[r0]).1 <= begin {
+            r0 += 1;
+        }
+        let mut end = begin.saturating_add(cap).min(total);
+        loop {
+            let mut r1 = r0;
+            let (mut lo, mut hi) = (u32::MAX, 0u32);
+            loop {
+                let rec = &records[r1];
+                let (rs, re) = range(rec);
+                // Local vertices of the polyline this chunk expands through this record.
+                let a = rs.max(begin) - rec.slot;
+                let b = re.min(end) - rec.slot;
+                lo = lo.min(rec.first_vertex + a.saturating_sub(1));
+                hi = hi.max(rec.first_vertex + (b + 2).min(rec.count));
+                if r1 + 1 >= records.len() || range(&records[r1 + 1]).0 >= end {
+                    break;
+                }
+                r1 += 1;
+            }
+            let (lo, hi) = match window {
+                None => (0, source_vertices),
+                Some(_) => (lo / align * align, hi),
+            };
+            let fits = window.is_none_or(|w| hi - lo <= w);
+            if fits || end - begin <= 1 {
+                chunks.push(Chunk {
+                    layer: 0,
+                    first_record: r0 as u32,
+                    record_count: (r1 - r0 + 1) as u32,
+                    slot_begin: begin,
+                    slot_end: end,
+                    vertex_base: lo,
+                    vertex_end: hi,
+                    offset: 0,
+                    bytes: 0,
+                });
+                break;
+            }
+            end = begin + (end - begin) / 2;
+        }
+        begin = end;
+    }
+    chunks
+}
+
+/// Indices of hairline strips (each polyline, then the restart index), in batches whose
+/// indices relative to the batch's lowest vertex stay below [`MAX_INDEX`].
+pub(super) fn hairline_batches(lines: &[(u32, u32, u32)]) -> (Vec<u32>, Vec<HairBatch>) {
+    let mut indices: Vec<u32> = Vec::new();
+    let mut batches: Vec<HairBatch> = Vec::new();
+    let mut start = 0usize;
+    let (mut lo, mut hi) = (u32::MAX, 0u32);
+    let mut close = |indices: &mut Vec<u32>, start: usize, lo: u32| {
+        for i in &mut indices[start..] {
+            if *i != RESTART {
+                *i -= lo;
+            }
+        }
+        batches.push(HairBatch {
+            first: start as u32,
+            count: (indices.len() - start) as u32,
+            base: lo,
+        });
+    };
+    for &(first, count, _) in lines {
+        if count < 2 {
+            continue;
+        }
+        let (a, b) = (first, first + count - 1);
+        if indices.len() > start && (hi.max(b) - lo.min(a)) as u64 >= MAX_INDEX {
+            close(&mut indices, start, lo);
+            start = indices.len();
+            (lo, hi) = (u32::MAX, 0);
+        }
+        lo = lo.min(a);
+        hi = hi.max(b);
+        indices.extend(first..first + count);
+        indices.push(RESTART);
+    }
+    if indices.len() > start {
+        close(&mut indices, start, lo);
+    }
+    (indices, batches)
+}
+
+/// What the frame's layout needs of the curves' vertices.
+pub(super) struct VertexCounts<'a> {
+    /// Each curve's first vertex.
+    pub(super) first: &'a [u32],
+    /// Each curve's vertex count.
+    pub(super) count: &'a [u32],
+    /// Vertices of the source buffer.
+    pub(super) total: u64,
+}
+
+/// The device limits the layout depends on.
+pub(super) struct FrameLimits {
+    /// `maxStorageBufferRange`.
+    pub(super) max_storage_buffer_range: u64,
+    /// `minStorageBufferOffsetAlignment`.
+    pub(super) min_storage_buffer_offset_alignment: u64,
+}
+
+/// A frame laid out, before anything is allocated or recorded: the paints, the stroke
+/// records and layers, the hairline layers, the fill triangles, the draws in order, the
+/// stroke chunks and the rounds they are expanded and drawn in, and the arena they need.
+pub(super) struct FramePlan {
+    pub(super) paints: Paints,
+    pub(super) records: Vec<StrokeCurve>,
+    pub(super) strokes: Vec<StrokeLayer>,
+    pub(super) hairs: Vec<HairLayer>,
+    pub(super) fill: Vec<DrawVertex>,
+    pub(super) chunks: Vec<Chunk>,
+    pub(super) rounds: Vec<Round>,
+    pub(super) arena_size: u64,
+}
+
+/// The polylines of one layer, drawn with one width.
+pub(super) struct LineLayer {
+    pub(super) source: Source,
+    /// (first vertex, count, paint) per polyline.
+    pub(super) lines: Vec<(u32, u32, u32)>,
+    pub(super) width: f64,
+    pub(super) flags: u32,
+    pub(super) first_curve: usize,
+}
+
+/// Lays out a frame: hulls, control polygons, the curves in layers of equal width
+/// (stroked or hairline), markers on top; stroke layers cut into chunks that fit a storage
+/// range and the arena, and the chunks into rounds.
+pub(super) fn plan_frame(
+    verts: &VertexCounts<'_>,
+    overlay: &Overlay,
+    styles: &[ResolvedStyle],
+    proj: &Projection,
+    options: &RenderOptions,
+    limits: &FrameLimits,
+) -> Result<FramePlan, RenderError> {
+    let mut paints = Paints::default();
+    let mut records: Vec<StrokeCurve> = Vec::new();
+    let mut strokes: Vec<StrokeLayer> = Vec::new();
+    let mut hairs: Vec<HairLayer> = Vec::new();
+    let mut fill: Vec<DrawVertex> = Vec::new();
+    let mut draws: Vec<Draw> = Vec::new();
+    let stroke = options.stroke as f64;
+    let sizes = MarkerSizes::for_stroke(stroke.max(1.0));
+
+    let mut add_fill = |tris: &Triangles, color: Rgba, fill: &mut Vec<DrawVertex>| {
+        let paint = paints.get(color);
+        for t in tris {
+            for p in t {
+                fill.push(DrawVertex {
+                    ndc: proj.pixels_to_ndc(*p),
+                    paint,
+                });
+            }
+        }
+    };
+    // Hulls below everything.
+    let first = fill.len() as u32;
+    for (points, color) in &overlay.hulls {
+        let mut tris = Triangles::new();
+        hull_triangles(points, proj, &mut tris);
+        add_fill(&tris, *color, &mut fill);
+    }
+    if fill.len() as u32 > first {
+        draws.push(Draw::Fill(first..fill.len() as u32));
+    }
+
+    // Control polygons, then curves.
+    let control_lines: Vec<(u32, u32, u32)> = overlay
+        .lines
+        .iter()
+        .map(|l| (l.first, l.count, paints.get(l.color)))
+        .collect();
+    let flags = match options.join {
+        Join::Round => STROKE_ROUND_JOIN,
+        Join::Miter => 0,
+    } | match options.cap {
+        Cap::Round => STROKE_ROUND_CAP,
+        Cap::Butt => 0,
+    };
+    let control_width = if stroke == 0.0 {
+        0.0
+    } else {
+        (stroke * 0.5).clamp(1.0, 2.0)
+    };
+    let mut layers = vec![LineLayer {
+        source: Source::Overlay,
+        lines: control_lines,
+        width: control_width,
+        flags: STROKE_ROUND_JOIN | STROKE_ROUND_CAP,
+        first_curve: 0,
+    }];
+    // The curves in input order, one layer per run of equal widths.
+    for (i, style) in styles.iter().enumerate() {
+        let line = (verts.first[i], verts.count[i], paints.get(style.color));
+        let width = style.width as f64;
+        match layers.last_mut() {
+            Some(l) if l.source == Source::Job && l.width == width => l.lines.push(line),
+            _ => layers.push(LineLayer {
+                source: Source::Job,
+                lines: vec![line],
+                width,
+                flags,
+                first_curve: i,
+            }),
+        }
+    }
+    for LineLayer {
+        source,
+        lines,
+        width,
+        flags,
+        first_curve,
+    } in layers
+    {
+        if lines.is_empty() {
+            continue;
+        }
+        if width == 0.0 {
+            draws.push(Draw::Hair(hairs.len()));
+            hairs.push(HairLayer {
+                source,
+                lines,
+                first_curve,
+            });
+            continue;
+        }
+        let start = records.len();
+        let half = width * 0.5;
+        let fan = fan_for(half);
+        let run = run_slots(fan);
+        let mut slot = 0u64;
+        for (first, count, paint) in lines {
+            if slot + count as u64 > u32::MAX as u64 {
+                return Err(RenderError::Input(format!(
+                    "more than {} stroked vertices in one layer",
+                    u32::MAX
+                )));
+            }
+            for run_begin in (0..count).step_by(run as usize) {
+                records.push(StrokeCurve {
+                    first_vertex: first,
+                    count,
+                    slot: slot as u32,
+                    paint,
+                    run_begin,
+                    run_end: (run_begin + run).min(count),
+                    reserved: [0; 2],
+                });
+            }
+            slot += count as u64;
+        }
+        draws.push(Draw::Stroke(strokes.len()));
+        strokes.push(StrokeLayer {
+            source,
+            records: start..records.len(),
+            half_width: half as f32,
+            fan,
+            flags,
+            slots: slot,
+        });
+    }
+
+    // Markers on top.
+    let first = fill.len() as u32;
+    let mut by_color: Vec<(Rgba, Triangles)> = Vec::new();
+    for m in &overlay.markers {
+        let mut tris = Triangles::new();
+        marker_triangles(m, proj, &sizes, &mut tris);
+        by_color.push((m.color, tris));
+    }
+    for (color, tris) in &by_color {
+        let paint = paints.get(*color);
+        for t in tris {
+            for p in t {
+                fill.push(DrawVertex {
+                    ndc: proj.pixels_to_ndc(*p),
+                    paint,
+                });
+            }
+        }
+    }
+    if fill.len() as u32 > first {
+        draws.push(Draw::Fill(first..fill.len() as u32));
+    }
+
+    // Chunks and rounds.
+    let storage_limit = limits.max_storage_buffer_range;
+    let arena_max = options.arena_bytes.max(4096).next_multiple_of(CHUNK_ALIGN);
+    let chunk_limit = storage_limit.min(CHUNK_MAX_BYTES).min(arena_max);
+    let align_vertices = (limits.min_storage_buffer_offset_alignment.max(16) / 16) as u32;
+    let source_vertices = |s: Source| match s {
+        Source::Job => verts.total,
+        Source::Overlay => overlay.points.len() as u64,
+    };
+    let mut chunks: Vec<Chunk> = Vec::new();
+    let mut layer_chunks: Vec<Range<usize>> = Vec::new();
+    for (l, layer) in strokes.iter().enumerate() {
+        let per_slot = slot_vertices(layer.fan) as u64 * 12;
+        let cap = (chunk_limit / per_slot)
+            .min(MAX_INDEX / slot_vertices(layer.fan) as u64)
+            .max(1) as u32;
+        let total = source_vertices(layer.source);
+        let window = if total * 16 <= storage_limit {
+            None
+        } else {
+            Some((storage_limit / 16) as u32)
+        };
+        let start = chunks.len();
+        for c in plan_chunks(
+            &records[layer.records.clone()],
+            cap,
+            total as u32,
+            window,
+            align_vertices,
+        ) {
+            chunks.push(Chunk {
+                layer: l,
+                first_record: c.first_record + layer.records.start as u32,
+                bytes: (c.slot_end - c.slot_begin) as u64 * per_slot,
+                ..c
+            });
+        }
+        layer_chunks.push(start..chunks.len());
+    }
+    let needed: u64 = chunks
+        .iter()
+        .map(|c| c.bytes.next_multiple_of(CHUNK_ALIGN))
+        .sum();
+    let arena_size = needed.min(arena_max);
+    let mut rounds = vec![Round::default()];
+    let mut used = 0u64;
+    for d in &draws {
+        match d {
+            Draw::Fill(r) => rounds.last_mut().unwrap().items.push(Item::Fill(r.clone())),
+            Draw::Hair(h) => rounds.last_mut().unwrap().items.push(Item::Hair(*h)),
+            Draw::Stroke(l) => {
+                for id in layer_chunks[*l].clone() {
+                    let bytes = chunks[id].bytes.next_multiple_of(CHUNK_ALIGN);
+                    if used + bytes > arena_size && !rounds.last().unwrap().chunks.is_empty() {
+                        rounds.push(Round::default());
+                        used = 0;
+                    }
+                    chunks[id].offset = used;
+                    used += bytes;
+                    let round = rounds.last_mut().unwrap();
+                    round.chunks.push(id);
+                    round.items.push(Item::Chunk(id));
+                }
+            }
+        }
+    }
+
+    Ok(FramePlan {
+        paints,
+        records,
+        strokes,
+        hairs,
+        fill,
+        chunks,
+        rounds,
+        arena_size,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Records of polylines with these counts and first vertices, in runs of `run`.
+    fn records(counts: &[u32], firsts: &[u32], run: u32) -> Vec<StrokeCurve> {
+        let mut slot = 0;
+        let mut out = Vec::new();
+        for (&count, &first_vertex) in counts.iter().zip(firsts) {
+            for run_begin in (0..count).step_by(run as usize) {
+                out.push(StrokeCurve {
+                    first_vertex,
+                    count,
+                    slot,
+                    paint: 0,
+                    run_begin,
+                    run_end: (run_begin + run).min(count),
+                    reserved: [0; 2],
+                });
+            }
+            slot += count;
+        }
+        out
+    }
+
+    #[test]
+    fn chunks_cover_every_slot_once() {
+        for run in [1, 3, 1024] {
+            let recs = records(&[5, 3, 10, 2], &[100, 0, 20, 5], run);
+            for cap in [1, 2, 4, 7, 100] {
+                let chunks = plan_chunks(&recs, cap, 200, None, 1);
+                let mut next = 0;
+                for c in &chunks {
+                    assert_eq!(c.slot_begin, next);
+                    assert!(c.slot_end - c.slot_begin <= cap);
+                    assert!(c.slot_end > c.slot_begin);
+                    // Its records are exactly those whose runs overlap its slots.
+                    let first = &recs[c.first_record as usize];
+                    let (fs, fe) = (first.slot + first.run_begin, first.slot + first.run_end);
+                    assert!(fs <= c.slot_begin && c.slot_begin < fe);
+                    let last = &recs[(c.first_record + c.record_count - 1) as usize];
+                    let (ls, le) = (last.slot + last.run_begin, last.slot + last.run_end);
+                    assert!(ls < c.slot_end && c.slot_end <= le);
+                    assert_eq!((c.vertex_base, c.vertex_end), (0, 200));
+                    next = c.slot_end;
+                }
+                assert_eq!(next, 20);
+            }
+        }
+    }
+
+    #[test]
+    fn windows_hold_each_chunks_vertices() {
+        // Vertices far apart: polylines 0 and 2 cannot share a window of 64.
+        let recs = records(&[30, 30, 30], &[0, 1000, 40], 8);
+        let chunks = plan_chunks(&recs, 100, 2000, Some(64), 16);
+        let mut next = 0;
+        for c in &chunks {
+            assert!(c.vertex_end - c.vertex_base <= 64, "{c:?}");
+            assert_eq!(c.vertex_base % 16, 0);
+            for r in &recs[c.first_record as usize..(c.first_record + c.record_count) as usize] {
+                let a = (r.slot + r.run_begin).max(c.slot_begin) - r.slot;
+                let b = (r.slot + r.run_end).min(c.slot_end) - r.slot;
+                assert!(r.first_vertex + a.saturating_sub(1) >= c.vertex_base);
+                assert!(r.first_vertex + (b + 2).min(r.count) <= c.vertex_end);
+            }
+            next = c.slot_end;
+        }
+        assert_eq!(next, 90);
+    }
+
+    #[test]
+    fn runs_stay_within_lavapipes_loop_budget() {
+        for fan in 2..=32 {
+            let run = run_slots(fan);
+            // A slot: the loop itself, the quad, the fan, one search; plus the first
+            // search of the run.
+            assert!(run as u64 * (fan as u64 + 26) <= 32768, "fan {fan}");
+            assert!(run >= 16);
+        }
+        assert_eq!(run_slots(3), 1024);
+    }
+
+    #[test]
+    fn index_patterns_and_fans() {
+        let i = stroke_indices(2, 2);
+        assert_eq!(i.len(), 2 * 3 * 4);
+        assert_eq!(&i[..12], &[0, 1, 2, 2, 1, 3, 4, 5, 6, 4, 6, 7]);
+        assert_eq!(i[12], 8);
+        assert_eq!(fan_for(0.5), 2);
+        assert_eq!(fan_for(1.0), 3);
+        assert!(fan_for(50.0) > 10);
+        assert_eq!(fan_for(1e6), 32);
+    }
+
+    #[test]
+    fn hairline_batches_rebase_and_restart() {
+        let lines = [(10, 3, 0), (0, 2, 1), (1 << 25, 2, 2)];
+        let (indices, batches) = hairline_batches(&lines);
+        assert_eq!(batches.len(), 2);
+        assert_eq!(batches[0].base, 0);
+        assert_eq!(
+            &indices[..batches[0].count as usize],
+            &[10, 11, 12, RESTART, 0, 1, RESTART]
+        );
+        assert_eq!(batches[1].base, 1 << 25);
+        assert_eq!(&indices[batches[1].first as usize..], &[0, 1, RESTART]);
+    }
+
+    fn style(width: f32, color: Rgba) -> ResolvedStyle {
+        ResolvedStyle {
+            color,
+            control_color: color,
+            point_color: color,
+            show_control: false,
+            show_hull: false,
+            width,
+        }
+    }
+
+    /// Curves of equal widths share a layer, a width change starts one, width 0 draws a
+    /// hairline layer; every stroke chunk is in exactly one round, in draw order, within
+    /// the arena; the paints are interned.
+    #[test]
+    fn frames_are_laid_out_in_layers_chunks_and_rounds() {
+        use crate::render::options::ViewRect;
+        let red = Rgba::rgb(255, 0, 0);
+        let blue = Rgba::rgb(0, 0, 255);
+        let n = 6;
+        let first: Vec<u32> = (0..n).map(|i| i * 1000).collect();
+        let count = vec![1000u32; n as usize];
+        let styles = [
+            style(2.0, red),
+            style(2.0, blue),
+            style(0.0, red),
+            style(0.0, red),
+            style(5.0, blue),
+            style(2.0, red),
+        ];
+        let view = ViewRect {
+            xmin: 0.0,
+            ymin: 0.0,
+            xmax: 1.0,
+            ymax: 1.0,
+        };
+        let proj = Projection::view(&view, 64, 64);
+        let verts = VertexCounts {
+            first: &first,
+            count: &count,
+            total: (n * 1000) as u64,
+        };
+        let limits = FrameLimits {
+            max_storage_buffer_range: 1 << 27,
+            min_storage_buffer_offset_alignment: 64,
+        };
+        for arena in [ARENA_MAX_BYTES, 4096] {
+            let options = RenderOptions {
+                arena_bytes: arena,
+                ..RenderOptions::default()
+            };
+            let plan = plan_frame(
+                &verts,
+                &Overlay::default(),
+                &styles,
+                &proj,
+                &options,
+                &limits,
+            )
+            .unwrap();
+            // Widths 2, 2 | 0, 0 | 5 | 2: three stroke layers and one hairline layer.
+            let widths: Vec<f32> = plan.strokes.iter().map(|l| 2.0 * l.half_width).collect();
+            assert_eq!(widths, [2.0, 5.0, 2.0]);
+            assert_eq!(plan.hairs.len(), 1);
+            assert_eq!(plan.hairs[0].lines.len(), 2);
+            assert_eq!(plan.hairs[0].first_curve, 2);
+            assert_eq!(plan.paints.list, [red, blue]);
+            let mut seen = vec![0; plan.chunks.len()];
+            let mut layers_in_order = Vec::new();
+            for round in &plan.rounds {
+                let mut used = 0;
+                for &c in &round.chunks {
+                    seen[c] += 1;
+                    let chunk = &plan.chunks[c];
+                    assert!(chunk.offset >= used, "chunks of a round do not overlap");
+                    used = chunk.offset + chunk.bytes;
+                    layers_in_order.push(chunk.layer);
+                }
+                assert!(used <= plan.arena_size, "a round fits the arena");
+            }
+            assert!(seen.iter().all(|&k| k == 1), "every chunk in one round");
+            assert!(
+                layers_in_order.windows(2).all(|w| w[0] <= w[1]),
+                "draw order"
+            );
+            if arena == 4096 {
+                assert!(plan.rounds.len() > 1, "a small arena takes several rounds");
+            }
+        }
+    }
+}
