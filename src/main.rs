@@ -416,7 +416,11 @@ fn run_tessellate(args: TessellateArgs) -> Result<(), Failure> {
     let curves = scene.curve_list();
     if let Some(tolerance) = adaptive_tolerance(&args, &curves)? {
         let tess = match ctx {
-            None => adaptive_on_cpu(&curves, &tolerance, backend == Backend::CpuParallel)?,
+            None => curvetess::parallel::adaptive_tessellation(
+                &curves,
+                &tolerance,
+                backend == Backend::CpuParallel,
+            )?,
             Some(ctx) => {
                 let options = AdaptiveOptions {
                     precision: shader_precision,
@@ -531,32 +535,6 @@ fn parse_camera(text: Option<&str>) -> Result<curvetess::render::Camera, Failure
         camera.elevation_deg = angles[1];
     }
     Ok(camera)
-}
-
-/// The f64 reference of adaptive tessellation (on one thread or on every core), as a
-/// Tessellation.
-fn adaptive_on_cpu(
-    curves: &[curvetess::Curve],
-    tolerance: &Tolerance,
-    parallel: bool,
-) -> Result<tessellate::Tessellation, Failure> {
-    use curvetess::{adaptive, parallel as par};
-    let per_curve = match (tolerance, parallel) {
-        (Tolerance::Uniform(t), true) => par::tessellate_adaptive(curves, *t),
-        (Tolerance::Uniform(t), false) => adaptive::tessellate(curves, *t),
-        (Tolerance::PerCurve(v), true) => par::tessellate_adaptive_per_curve(curves, v),
-        (Tolerance::PerCurve(v), false) => adaptive::tessellate_per_curve(curves, v),
-    }
-    .map_err(Failure::from)?;
-    let mut out = tessellate::Tessellation::default();
-    for (c, a) in curves.iter().zip(per_curve) {
-        out.dims.push(c.dim() as u8);
-        out.first.push(out.params.len());
-        out.count.push(a.params.len());
-        out.params.extend(a.params);
-        out.points.extend(a.points);
-    }
-    Ok(out)
 }
 
 fn run_info(args: InfoArgs) -> Result<(), Failure> {

@@ -27,6 +27,7 @@
 use crate::Curve;
 use crate::adaptive::{AdaptiveCurve, AdaptiveError};
 use crate::counterparts::{self as kernels, OutputView, Outputs, uniform_param};
+use crate::packing::adaptive::Tolerance;
 use crate::packing::batch::{Family, MAX_BEZIER_DEGREE, PackError, PackedBatch, pack};
 use crate::packing::interface::CurveRecord;
 use crate::real::Precision;
@@ -649,4 +650,31 @@ pub fn tessellate_adaptive_per_curve(
         .enumerate()
         .map(|(i, (c, &tol))| crate::adaptive::tessellate_curve(c, i, tol))
         .collect()
+}
+
+/// Adaptive tessellation on the CPU by the f64 reference walk, as one [`Tessellation`]
+/// (curves in input order, parameters and points, no derivatives): on one thread
+/// ([`crate::adaptive::tessellate`]) or, with `every_core`, on every core (the same
+/// vertices).
+pub fn adaptive_tessellation(
+    curves: &[Curve],
+    tolerance: &Tolerance,
+    every_core: bool,
+) -> Result<Tessellation, AdaptiveError> {
+    use crate::adaptive;
+    let per_curve = match (tolerance, every_core) {
+        (Tolerance::Uniform(t), true) => tessellate_adaptive(curves, *t),
+        (Tolerance::Uniform(t), false) => adaptive::tessellate(curves, *t),
+        (Tolerance::PerCurve(v), true) => tessellate_adaptive_per_curve(curves, v),
+        (Tolerance::PerCurve(v), false) => adaptive::tessellate_per_curve(curves, v),
+    }?;
+    let mut out = Tessellation::default();
+    for (c, a) in curves.iter().zip(per_curve) {
+        out.dims.push(c.dim() as u8);
+        out.first.push(out.params.len());
+        out.count.push(a.params.len());
+        out.params.extend(a.params);
+        out.points.extend(a.points);
+    }
+    Ok(out)
 }

@@ -335,15 +335,7 @@ impl Tessellator {
         curves: &[Curve],
         options: &AdaptiveOptions,
     ) -> GpuResult<AdaptiveOutput> {
-        let emitted = self.adaptive.tessellate(
-            &self.ctx,
-            &mut self.kernels,
-            curves,
-            options,
-            u32::MAX,
-            true,
-        )?;
-        Ok(emitted.into_output())
+        self.tessellate_adaptive_with_room(curves, options, u32::MAX)
     }
 
     /// Tessellates adaptively and leaves the vertices and draws on the device, for a
