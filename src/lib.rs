@@ -43,5 +43,95 @@ pub(crate) fn test_uniforms(mut seed: u64) -> impl FnMut() -> f64 {
 }
 
 pub use error::{CurveError, CurveKind, Field, Loc};
+
+/// Any refusal or failure of curvetess, for callers that handle them in one place (the
+/// per-layer errors stay the precise types: [`SceneError`], [`CurveError`],
+/// [`tessellate::TessellateError`], [`packing::batch::PackError`],
+/// [`adaptive::AdaptiveError`], [`gpu::GpuError`], [`render::RenderError`],
+/// [`output::OutputError`]; each converts into this one).
+#[derive(Debug, thiserror::Error)]
+pub enum Error {
+    /// The scene file is malformed or names a bad curve.
+    #[error(transparent)]
+    Scene(#[from] SceneError),
+    /// A curve's data is invalid.
+    #[error(transparent)]
+    Curve(#[from] CurveError),
+    /// The uniform request (sample counts, derivatives, size) is invalid.
+    #[error(transparent)]
+    Tessellate(#[from] tessellate::TessellateError),
+    /// A curve the kernels cannot take in their precision.
+    #[error(transparent)]
+    Pack(#[from] packing::batch::PackError),
+    /// An adaptive request that cannot be satisfied.
+    #[error(transparent)]
+    Adaptive(#[from] adaptive::AdaptiveError),
+    /// The device failed.
+    #[error(transparent)]
+    Gpu(#[from] gpu::GpuError),
+    /// The picture could not be made.
+    #[error(transparent)]
+    Render(#[from] render::RenderError),
+    /// An output file could not be written.
+    #[error(transparent)]
+    Output(#[from] output::OutputError),
+}
+
+impl From<gpu::Error> for Error {
+    fn from(e: gpu::Error) -> Self {
+        match e {
+            gpu::Error::Pack(p) => Error::Pack(p),
+            gpu::Error::Adaptive(a) => Error::Adaptive(a),
+            gpu::Error::Device(d) => Error::Gpu(d),
+        }
+    }
+}
+
+impl From<packing::PackingError> for Error {
+    fn from(e: packing::PackingError) -> Self {
+        match e {
+            packing::PackingError::Pack(p) => Error::Pack(p),
+            packing::PackingError::Adaptive(a) => Error::Adaptive(a),
+        }
+    }
+}
+
+impl Error {
+    /// Whether the input is at fault (the scene, a curve, the request), not the machine:
+    /// the device, memory, or writing the output.
+    pub fn is_input(&self) -> bool {
+        match self {
+            Error::Scene(_) | Error::Curve(_) | Error::Adaptive(_) => true,
+            Error::Tessellate(e) => !matches!(e, tessellate::TessellateError::OutOfMemory { .. }),
+            Error::Pack(e) => !matches!(e, packing::batch::PackError::OutOfMemory { .. }),
+            Error::Render(e) => e.is_invalid_input(),
+            Error::Gpu(_) => false,
+            Error::Output(e) => !matches!(e, output::OutputError::Io { .. }),
+        }
+    }
+}
 pub use model::{Curve, CurveSpec};
+
 pub use scene::{Scene, SceneError};
+
+#[cfg(test)]
+mod error_tests {
+    use super::*;
+
+    #[test]
+    fn every_layer_converts_and_says_whose_fault_it_is() {
+        let pack = packing::batch::PackError::DerivativeOrder { order: 3 };
+        let e: Error = gpu::Error::Pack(pack.clone()).into();
+        assert!(matches!(&e, Error::Pack(p) if *p == pack) && e.is_input());
+        assert_eq!(e.to_string(), pack.to_string());
+        let e: Error = gpu::Error::Device(gpu::GpuError::NoDevice).into();
+        assert!(matches!(e, Error::Gpu(gpu::GpuError::NoDevice)) && !e.is_input());
+        let e: Error =
+            packing::PackingError::Adaptive(adaptive::AdaptiveError::BadTolerance(0.0)).into();
+        assert!(e.is_input());
+        let e: Error = packing::batch::PackError::OutOfMemory { bytes: 1 }.into();
+        assert!(!e.is_input());
+        let e: Error = render::RenderError::Input("bad".into()).into();
+        assert!(e.is_input());
+    }
+}

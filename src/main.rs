@@ -349,10 +349,16 @@ impl From<curvetess::packing::batch::PackError> for Failure {
 
 impl From<GpuError> for Failure {
     fn from(e: GpuError) -> Self {
+        Failure::Other(e.to_string())
+    }
+}
+
+impl From<curvetess::gpu::Error> for Failure {
+    fn from(e: curvetess::gpu::Error) -> Self {
         match e {
-            GpuError::Pack(p) => p.into(),
-            GpuError::Adaptive(a) => a.into(),
-            _ => Failure::Other(e.to_string()),
+            curvetess::gpu::Error::Pack(p) => p.into(),
+            curvetess::gpu::Error::Adaptive(a) => a.into(),
+            curvetess::gpu::Error::Device(d) => d.into(),
         }
     }
 }

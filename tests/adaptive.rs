@@ -270,7 +270,7 @@ fn gpu_stays_within_tolerance_f32_and_f64() {
                 assert!(
                     matches!(
                         e,
-                        Some(curvetess::gpu::GpuError::Adaptive(
+                        Some(curvetess::gpu::Error::Adaptive(
                             adaptive::AdaptiveError::BelowPrecision { curve: 0, .. }
                         ))
                     ),
@@ -445,7 +445,7 @@ fn tolerance_errors_are_typed() {
             tolerance,
         };
         match tess.tessellate_adaptive(&three, &options) {
-            Err(curvetess::gpu::GpuError::Adaptive(e)) => assert_eq!(e, expected),
+            Err(curvetess::gpu::Error::Adaptive(e)) => assert_eq!(e, expected),
             other => panic!("{:?}", other.err()),
         }
     }
@@ -804,7 +804,7 @@ fn weights_of_any_magnitude_tessellate_on_the_gpu() {
     assert!(
         matches!(
             e,
-            curvetess::gpu::GpuError::Pack(curvetess::packing::batch::PackError::WeightRange {
+            curvetess::gpu::Error::Pack(curvetess::packing::batch::PackError::WeightRange {
                 curve: 0,
                 index: 2,
                 ..
@@ -840,7 +840,7 @@ fn f32_refuses_what_it_cannot_square_and_f64_meets_the_tolerance() {
         assert!(
             matches!(
                 &e,
-                curvetess::gpu::GpuError::Adaptive(adaptive::AdaptiveError::OutOfRange {
+                curvetess::gpu::Error::Adaptive(adaptive::AdaptiveError::OutOfRange {
                     curve: 0,
                     what: w,
                     precision: "f32",

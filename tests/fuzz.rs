@@ -18,7 +18,7 @@
 //! regression tests in `tests/bad_input.rs` and `tests/gpu.rs`.
 
 use curvetess::counterparts as kernels;
-use curvetess::gpu::{ContextOptions, GpuContext, GpuError, TessellateOptions, Tessellator};
+use curvetess::gpu::{ContextOptions, GpuContext, TessellateOptions, Tessellator};
 use curvetess::packing::adaptive::{AdaptiveOptions, Tolerance};
 use curvetess::packing::batch::{self, PackError};
 use curvetess::packing::interface::Mapping;
@@ -152,14 +152,14 @@ fn pack_curve(e: &PackError) -> Option<usize> {
     }
 }
 
-fn check_gpu_error(e: &GpuError, curves: usize) {
+fn check_gpu_error(e: &curvetess::gpu::Error, curves: usize) {
     match e {
-        GpuError::Pack(p) => {
+        curvetess::gpu::Error::Pack(p) => {
             if let Some(c) = pack_curve(p) {
                 assert!(c < curves, "{e}");
             }
         }
-        GpuError::Adaptive(a) => {
+        curvetess::gpu::Error::Adaptive(a) => {
             let _ = a.to_string();
         }
         // The batches here are small: any other failure is the device's or ours.

@@ -98,7 +98,7 @@ pub fn bench_cpu_parallel(
         runs: usize,
     ) -> Result<(Timing, Tessellation), BenchError> {
         let counts = vec![samples; curves.len()];
-        let packed = batch::pack::<R>(curves, &counts).map_err(GpuError::Pack)?;
+        let packed = batch::pack::<R>(curves, &counts).map_err(crate::gpu::Error::Pack)?;
         let mut out = Outputs::zeroed(packed.total_vertices as usize, 0);
         parallel::run_batch_into(&packed, 0, &mut out);
         let times = (0..runs)
@@ -158,7 +158,7 @@ fn round_trip<R: Real>(
     options: &TessellateOptions,
     keep: bool,
 ) -> Result<(f64, Option<Tessellation>), BenchError> {
-    let (s, res) = time(|| -> Result<_, GpuError> {
+    let (s, res) = time(|| -> Result<_, crate::gpu::Error> {
         let mut job = tess.prepare(curves, samples, options)?;
         tess.submit(&mut job, true)?;
         job.wait(u64::MAX)?;

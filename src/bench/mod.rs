@@ -243,7 +243,7 @@ pub enum BenchError {
     Input(String),
     /// The GPU side failed (no device, packing, Vulkan).
     #[error(transparent)]
-    Gpu(#[from] GpuError),
+    Gpu(#[from] crate::gpu::Error),
     /// The CPU reference refused the request.
     #[error(transparent)]
     Tessellate(#[from] TessellateError),
@@ -252,12 +252,20 @@ pub enum BenchError {
     Mismatch(String),
 }
 
+impl From<GpuError> for BenchError {
+    fn from(e: GpuError) -> Self {
+        BenchError::Gpu(e.into())
+    }
+}
+
 impl BenchError {
     /// Whether the options (not the machine) are at fault: exit code 2.
     pub fn is_invalid_input(&self) -> bool {
         matches!(
             self,
-            BenchError::Input(_) | BenchError::Tessellate(_) | BenchError::Gpu(GpuError::Pack(_))
+            BenchError::Input(_)
+                | BenchError::Tessellate(_)
+                | BenchError::Gpu(crate::gpu::Error::Pack(_) | crate::gpu::Error::Adaptive(_))
         )
     }
 }

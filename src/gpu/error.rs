@@ -1,6 +1,10 @@
-//! GPU errors. Every `vk::Result` goes through [`vk_error`], which names the call that
-//! failed and maps the codes a caller can act on to their own variants.
+//! GPU errors. [`GpuError`] is the device's alone: every `vk::Result` goes through
+//! [`vk_error`], which names the call that failed and maps the codes a caller can act on
+//! to their own variants. [`enum@Error`], what the [`super::Tessellator`]'s calls return, adds
+//! the refusals of the input (packing, adaptive) to it.
 
+use crate::adaptive::AdaptiveError;
+use crate::packing::PackingError;
 use crate::packing::batch::PackError;
 use ash::vk;
 use thiserror::Error;
@@ -64,12 +68,6 @@ pub enum GpuError {
         /// The allocator's error.
         source: gpu_allocator::AllocationError,
     },
-    /// The batch cannot be packed for the kernels.
-    #[error(transparent)]
-    Pack(#[from] PackError),
-    /// An adaptive request the kernels cannot satisfy (tolerance, size).
-    #[error(transparent)]
-    Adaptive(#[from] crate::adaptive::AdaptiveError),
     /// A call that does not fit the job it is made on (a host-side condition, no Vulkan
     /// call failed).
     #[error("{call}: {why}")]
@@ -102,25 +100,43 @@ pub fn vk_error(call: &'static str) -> impl Fn(vk::Result) -> GpuError {
     }
 }
 
-impl From<crate::packing::PackingError> for GpuError {
-    fn from(e: crate::packing::PackingError) -> Self {
+/// Shorthand for results of GPU operations.
+pub type GpuResult<T> = std::result::Result<T, GpuError>;
+
+/// Why a tessellation on the GPU failed: the input cannot be packed for the kernels, an
+/// adaptive request they cannot satisfy, or the device.
+#[derive(Debug, Error)]
+pub enum Error {
+    /// The batch cannot be packed for the kernels.
+    #[error(transparent)]
+    Pack(#[from] PackError),
+    /// An adaptive request the kernels cannot satisfy (tolerance, size).
+    #[error(transparent)]
+    Adaptive(#[from] AdaptiveError),
+    /// The device failed.
+    #[error(transparent)]
+    Device(#[from] GpuError),
+}
+
+impl From<PackingError> for Error {
+    fn from(e: PackingError) -> Self {
         match e {
-            crate::packing::PackingError::Pack(p) => GpuError::Pack(p),
-            crate::packing::PackingError::Adaptive(a) => GpuError::Adaptive(a),
+            PackingError::Pack(p) => Error::Pack(p),
+            PackingError::Adaptive(a) => Error::Adaptive(a),
         }
     }
 }
 
-/// Shorthand for results of GPU operations.
-pub type GpuResult<T> = Result<T, GpuError>;
-
-impl GpuError {
+impl Error {
     /// The error with the curve index of a packing refusal moved by `offset` (for a job of
     /// the curves from `offset` on).
     pub fn with_curve_offset(self, offset: usize) -> Self {
         match self {
-            GpuError::Pack(p) => GpuError::Pack(p.with_curve_offset(offset)),
+            Error::Pack(p) => Error::Pack(p.with_curve_offset(offset)),
             e => e,
         }
     }
 }
+
+/// Shorthand for the results of the Tessellator's calls.
+pub type Result<T> = std::result::Result<T, Error>;

@@ -10,6 +10,7 @@
 pub mod adaptive;
 pub mod context;
 pub mod error;
+pub mod job;
 pub mod memory;
 pub mod pipeline_cache;
 pub mod pipelines;
@@ -17,5 +18,6 @@ pub mod shaders;
 pub mod tessellator;
 
 pub use context::{ContextOptions, DeviceInfo, GpuContext, IndirectDrawFeatures};
-pub use error::GpuError;
-pub use tessellator::{Job, TessellateOptions, Tessellator};
+pub use error::{Error, GpuError};
+pub use job::Job;
+pub use tessellator::{TessellateOptions, Tessellator};

@@ -13,7 +13,7 @@
 //! ```
 //!
 //! With [`Sampling::Adaptive`] the adaptive passes run first, in their own submissions
-//! ([`crate::gpu::adaptive::tessellate_on_device`]); the frame then starts with
+//! ([`crate::gpu::Tessellator::tessellate_adaptive_on_device`]); the frame then starts with
 //! [`INDIRECT_DRAW_BARRIER`] instead of recording a tessellation, expands strokes from the
 //! adaptive vertex buffer (the curves' first vertices and counts came back with the total)
 //! and draws hairlines with the GPU's indirect draws (`record_indirect_draws`).
@@ -518,14 +518,16 @@ impl Renderer {
             .tessellate_adaptive_on_device(curves, &adaptive)
             .map_err(|e| match e {
                 // The renderer draws f32 vertices: only a larger tolerance helps.
-                GpuError::Adaptive(AdaptiveError::BelowPrecision { curve, margin, .. }) => {
-                    RenderError::Input(format!(
-                        "curves[{curve}]: a tolerance of {tol_px} px is below the f32 rounding \
+                crate::gpu::Error::Adaptive(AdaptiveError::BelowPrecision {
+                    curve,
+                    margin,
+                    ..
+                }) => RenderError::Input(format!(
+                    "curves[{curve}]: a tolerance of {tol_px} px is below the f32 rounding \
                          margin at these coordinates ({margin:.3e} model units); use a \
                          larger tolerance"
-                    ))
-                }
-                e => RenderError::Gpu(e),
+                )),
+                e => e.into(),
             })?;
         timings.tessellator_prepare_s = t.elapsed().as_secs_f64();
         // The handles leave the borrow of `self.tess` here so that the frame can be drawn

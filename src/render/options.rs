@@ -330,9 +330,15 @@ pub enum RenderError {
         /// What is missing.
         feature: String,
     },
-    /// Vulkan, allocation or tessellation failed.
+    /// Vulkan or allocation failed.
     #[error(transparent)]
     Gpu(#[from] GpuError),
+    /// The curves cannot be packed for the kernels.
+    #[error(transparent)]
+    Pack(#[from] crate::packing::batch::PackError),
+    /// An adaptive request the kernels cannot satisfy.
+    #[error(transparent)]
+    Adaptive(#[from] crate::adaptive::AdaptiveError),
     /// The PNG could not be encoded.
     #[error("encoding the PNG: {0}")]
     Encode(String),
@@ -346,10 +352,18 @@ impl RenderError {
     pub fn is_invalid_input(&self) -> bool {
         matches!(
             self,
-            RenderError::Input(_)
-                | RenderError::Gpu(GpuError::Pack(_))
-                | RenderError::Gpu(GpuError::Adaptive(_))
+            RenderError::Input(_) | RenderError::Pack(_) | RenderError::Adaptive(_)
         )
+    }
+}
+
+impl From<crate::gpu::Error> for RenderError {
+    fn from(e: crate::gpu::Error) -> Self {
+        match e {
+            crate::gpu::Error::Pack(p) => RenderError::Pack(p),
+            crate::gpu::Error::Adaptive(a) => RenderError::Adaptive(a),
+            crate::gpu::Error::Device(d) => RenderError::Gpu(d),
+        }
     }
 }
 

@@ -8,23 +8,26 @@
 //! fixed cap, nothing dropped), and an emitting pass (PASS 1) that evaluates exactly the
 //! counted vertices at the stored parameters (walking again only a piece whose walk outgrew
 //! its room) and writes one `VkDrawIndirectCommand` per curve; the draw count follows them
-//! in the draws buffer (the layout `vkCmdDrawIndirectCount` reads). [`tessellate`] reads
-//! the vertices, the draws and the count back. Every buffer is kept in the [`Tessellator`]
+//! in the draws buffer (the layout `vkCmdDrawIndirectCount` reads). [`Tessellator::tessellate_adaptive`](super::Tessellator::tessellate_adaptive) reads
+//! the vertices, the draws and the count back. Every buffer is kept in the [`Tessellator`](super::Tessellator)
 //! for the next call (`AdaptivePath`). The algorithm and its bounds are in
 //! [`crate::adaptive`], the packing in [`crate::packing::adaptive`], the CPU counterpart
 //! of the kernels in [`crate::counterparts::adaptive`] and of the scan in
 //! [`crate::counterparts::scan`].
 
+mod record;
+mod scan;
+
 use super::context::GpuContext;
-use super::error::{GpuError, GpuResult, vk_error};
+use super::error::{Error, GpuError, GpuResult, Result};
 use super::memory::GpuBuffer;
-use super::pipelines::{Kernel, KernelCache, Specialization};
+use super::pipelines::{KernelCache, Specialization};
 use super::shaders;
 use crate::Curve;
 use crate::adaptive::AdaptiveError;
 use crate::packing::adaptive::{
-    AdaptiveBatch, AdaptiveOptions, AdaptiveOutput, ClampReason, DrawIndirect, Room, SCAN_BLOCK,
-    WALK_KERNELS, WalkKernel, grid, pack_adaptive, scan_level_sizes,
+    AdaptiveBatch, AdaptiveOptions, AdaptiveOutput, ClampReason, DrawIndirect, Room, WALK_KERNELS,
+    WalkKernel, pack_adaptive, scan_level_sizes,
 };
 use crate::packing::batch::PackError;
 use crate::packing::interface::DispatchParams;
@@ -34,6 +37,9 @@ use crate::tessellate::Tessellation;
 use ash::vk;
 use glam::DVec3;
 use gpu_allocator::MemoryLocation;
+use record::{GroupDispatch, Kept, Submitter, barrier, descriptor_set, record_groups};
+pub(crate) use scan::exclusive_scan;
+use scan::{ensure_scan_sums, record_scan, scan_steps};
 use std::marker::PhantomData;
 use std::sync::Arc;
 
@@ -83,389 +89,6 @@ fn walk_modules(precision: Precision) -> WalkModules {
     }
 }
 
-/// A descriptor set binding whole buffers `(buffer, size)` in order.
-fn descriptor_set(
-    ctx: &GpuContext,
-    pool: vk::DescriptorPool,
-    kernel: &Kernel,
-    buffers: &[(vk::Buffer, u64)],
-) -> GpuResult<vk::DescriptorSet> {
-    let ranges: Vec<(vk::Buffer, u64, u64)> =
-        buffers.iter().map(|&(b, size)| (b, 0, size)).collect();
-    kernel.storage_set(ctx, pool, &ranges)
-}
-
-/// One group's dispatch of one pass: its parameters, pipeline, layout, set and workgroup
-/// size.
-type GroupDispatch = (
-    DispatchParams,
-    vk::Pipeline,
-    vk::PipelineLayout,
-    vk::DescriptorSet,
-    u64,
-);
-
-/// Records one dispatch per group, each with its kernel's pipeline of the pass.
-///
-/// # Safety
-/// `cmd` must be recording, and every handle must live until its submission finished.
-unsafe fn record_groups(
-    ctx: &GpuContext,
-    cmd: vk::CommandBuffer,
-    groups: &[GroupDispatch],
-    max_x: u64,
-) {
-    for (params, pipe, layout, set, local) in groups {
-        // SAFETY: guaranteed by the caller.
-        unsafe {
-            record_dispatch(
-                ctx,
-                cmd,
-                *pipe,
-                *layout,
-                *set,
-                params,
-                grid(params.record_count as u64, *local, max_x),
-            )
-        };
-    }
-}
-
-/// Records one dispatch: pipeline, descriptor set, push constants, workgroup grid.
-///
-/// # Safety
-/// `cmd` must be recording, and every handle must live until its submission finished.
-unsafe fn record_dispatch(
-    ctx: &GpuContext,
-    cmd: vk::CommandBuffer,
-    pipe: vk::Pipeline,
-    layout: vk::PipelineLayout,
-    set: vk::DescriptorSet,
-    params: &DispatchParams,
-    groups: [u32; 2],
-) {
-    let device = ctx.device();
-    // SAFETY: guaranteed by the caller.
-    unsafe {
-        device.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::COMPUTE, pipe);
-        device.cmd_bind_descriptor_sets(
-            cmd,
-            vk::PipelineBindPoint::COMPUTE,
-            layout,
-            0,
-            &[set],
-            &[],
-        );
-        device.cmd_push_constants(
-            cmd,
-            layout,
-            vk::ShaderStageFlags::COMPUTE,
-            0,
-            bytemuck::bytes_of(params),
-        );
-        device.cmd_dispatch(cmd, groups[0], groups[1], 1);
-    }
-}
-
-/// The block-sum buffers of every level above the first, grown as needed; their bindings.
-fn ensure_scan_sums(
-    ctx: &Arc<GpuContext>,
-    sums: &mut Vec<Kept>,
-    level_sizes: &[u64],
-) -> GpuResult<Vec<(vk::Buffer, u64)>> {
-    if sums.len() < level_sizes.len() - 1 {
-        sums.resize_with(level_sizes.len() - 1, Kept::default);
-    }
-    level_sizes[1..]
-        .iter()
-        .zip(sums.iter_mut())
-        .map(|(&size, kept)| {
-            let bytes = size.max(1) * 4;
-            let b = kept.ensure(
-                ctx,
-                "scan block sums",
-                bytes,
-                vk::BufferUsageFlags::STORAGE_BUFFER,
-                MemoryLocation::GpuOnly,
-            )?;
-            Ok((b.buffer(), bytes))
-        })
-        .collect()
-}
-
-/// One level of the scan: its descriptor set (values, block sums), the block-scan and the
-/// add pipelines, their layout, and how many values the level holds.
-struct ScanStep {
-    set: vk::DescriptorSet,
-    scan: vk::Pipeline,
-    add: vk::Pipeline,
-    layout: vk::PipelineLayout,
-    values: u64,
-}
-
-/// The scan's steps over `values` (level 0) and the block sums of the levels above.
-fn scan_steps(
-    kernels: &mut KernelCache,
-    ctx: &GpuContext,
-    pool: vk::DescriptorPool,
-    module: &'static shaders::ShaderModuleInfo,
-    values: (vk::Buffer, u64),
-    sums: &[(vk::Buffer, u64)],
-    level_sizes: &[u64],
-) -> GpuResult<Vec<ScanStep>> {
-    let kernel = kernels.get(ctx, module)?;
-    let (scan, add) = (
-        kernel.pipeline(ctx, Specialization::for_pass(0, 0))?,
-        kernel.pipeline(ctx, Specialization::for_pass(0, 1))?,
-    );
-    let mut steps = Vec::with_capacity(sums.len());
-    for (k, &size) in level_sizes.iter().enumerate().take(level_sizes.len() - 1) {
-        let input = if k == 0 { values } else { sums[k - 1] };
-        steps.push(ScanStep {
-            set: descriptor_set(ctx, pool, kernel, &[input, sums[k]])?,
-            scan,
-            add,
-            layout: kernel.layout,
-            values: size,
-        });
-    }
-    Ok(steps)
-}
-
-/// Records the multi-level exclusive scan: block scans from the bottom level up, then the
-/// adds from the top down (the top level's single block needs no offset; every lower
-/// level adds the scanned sums of the level above), a barrier after each dispatch.
-///
-/// # Safety
-/// `cmd` must be recording, and every handle must live until its submission finished.
-unsafe fn record_scan(ctx: &GpuContext, cmd: vk::CommandBuffer, steps: &[ScanStep], max_x: u64) {
-    let up = steps.iter().map(|s| (s, s.scan));
-    let down = steps.iter().rev().skip(1).map(|s| (s, s.add));
-    for (step, pipe) in up.chain(down) {
-        let params = DispatchParams {
-            record_count: step.values as u32,
-            ..Default::default()
-        };
-        let groups = grid(step.values, SCAN_BLOCK, max_x);
-        // SAFETY: guaranteed by the caller.
-        unsafe { record_dispatch(ctx, cmd, pipe, step.layout, step.set, &params, groups) };
-        barrier(ctx, cmd);
-    }
-}
-
-/// Runs the scan kernel alone on `values` and reads back their exclusive prefix sums, so
-/// that the scan can be checked on its own against
-/// [`crate::counterparts::scan::exclusive_scan_cpu`] at sizes the tessellation tests do not
-/// reach (one, two and three levels).
-pub(crate) fn exclusive_scan(
-    ctx: &Arc<GpuContext>,
-    kernels: &mut KernelCache,
-    values: &[u32],
-) -> GpuResult<Vec<u32>> {
-    if values.is_empty() {
-        return Ok(Vec::new());
-    }
-    let max_x = ctx.info().max_compute_work_group_count[0] as u64;
-    let level_sizes = scan_level_sizes(values.len() as u64);
-    let mut data = Kept::default();
-    let mut sums = Vec::new();
-    let mut submitter = None;
-    // One set (values, block sums) per level; destroyed below.
-    let pool = ctx.storage_descriptor_pool(level_sizes.len() as u32, 2)?;
-    let result = (|| -> GpuResult<Vec<u32>> {
-        let bytes = std::mem::size_of_val(values) as u64;
-        let buffer = data
-            .upload(
-                ctx,
-                "scan values",
-                bytemuck::cast_slice(values),
-                vk::BufferUsageFlags::empty(),
-            )?
-            .buffer();
-        let sum_ranges = ensure_scan_sums(ctx, &mut sums, &level_sizes)?;
-        let steps = scan_steps(
-            kernels,
-            ctx,
-            pool,
-            &shaders::SCAN_F32,
-            (buffer, bytes),
-            &sum_ranges,
-            &level_sizes,
-        )?;
-        let sub: &Submitter = submitter.insert(Submitter::new(ctx)?);
-        sub.run(ctx, |cmd| {
-            // SAFETY: `cmd` is recording; every handle lives until the wait in `run`.
-            unsafe {
-                record_scan(ctx, cmd, &steps, max_x);
-                sub.mark(ctx, cmd);
-                super::memory::memory_barrier(
-                    ctx.device(),
-                    cmd,
-                    (
-                        vk::PipelineStageFlags::COMPUTE_SHADER,
-                        vk::AccessFlags::SHADER_WRITE,
-                    ),
-                    (vk::PipelineStageFlags::HOST, vk::AccessFlags::HOST_READ),
-                );
-            }
-        })?;
-        let mapped = data.get().mapped().unwrap_or(&[]);
-        Ok(bytemuck::pod_collect_to_vec(&mapped[..bytes as usize]))
-    })();
-    // SAFETY: no submission is pending (Submitter::run waits before it returns).
-    unsafe {
-        ctx.device().destroy_descriptor_pool(pool, None);
-        if let Some(sub) = submitter {
-            sub.destroy(ctx);
-        }
-    }
-    // Dropped after the wait, as above.
-    drop((data, sums));
-    let out = result?;
-    ctx.check_validation()?;
-    Ok(out)
-}
-
-/// Command buffer, fence and timestamps for the two submissions: start, a mark the body
-/// sets ([`Submitter::mark`]), end.
-struct Submitter {
-    pool: vk::CommandPool,
-    cmd: vk::CommandBuffer,
-    fence: vk::Fence,
-    queries: vk::QueryPool,
-}
-
-impl Submitter {
-    fn new(ctx: &GpuContext) -> GpuResult<Submitter> {
-        let device = ctx.device();
-        let (_, family) = ctx.queue();
-        // SAFETY: (the whole block) valid create infos; `destroy` frees everything.
-        unsafe {
-            let pool = device
-                .create_command_pool(
-                    &vk::CommandPoolCreateInfo::default()
-                        .queue_family_index(family)
-                        .flags(vk::CommandPoolCreateFlags::RESET_COMMAND_BUFFER),
-                    None,
-                )
-                .map_err(vk_error("vkCreateCommandPool"))?;
-            let alloc = vk::CommandBufferAllocateInfo::default()
-                .command_pool(pool)
-                .level(vk::CommandBufferLevel::PRIMARY)
-                .command_buffer_count(1);
-            let cmd = device
-                .allocate_command_buffers(&alloc)
-                .map_err(vk_error("vkAllocateCommandBuffers"))?[0];
-            let fence = device
-                .create_fence(&vk::FenceCreateInfo::default(), None)
-                .map_err(vk_error("vkCreateFence"))?;
-            let queries = device
-                .create_query_pool(
-                    &vk::QueryPoolCreateInfo::default()
-                        .query_type(vk::QueryType::TIMESTAMP)
-                        .query_count(3),
-                    None,
-                )
-                .map_err(vk_error("vkCreateQueryPool"))?;
-            Ok(Submitter {
-                pool,
-                cmd,
-                fence,
-                queries,
-            })
-        }
-    }
-
-    /// Writes the middle timestamp; `body` of [`Submitter::run`] calls it once.
-    fn mark(&self, ctx: &GpuContext, cmd: vk::CommandBuffer) {
-        if ctx.info().timestamp_valid_bits > 0 {
-            // SAFETY: `cmd` is recording (inside `run`), and the query was reset there.
-            unsafe {
-                ctx.device().cmd_write_timestamp(
-                    cmd,
-                    vk::PipelineStageFlags::BOTTOM_OF_PIPE,
-                    self.queries,
-                    1,
-                )
-            };
-        }
-    }
-
-    /// Records `body` between timestamps, submits, waits; returns the GPU seconds from the
-    /// start to the mark and from the mark to the end.
-    fn run(
-        &self,
-        ctx: &GpuContext,
-        body: impl FnOnce(vk::CommandBuffer),
-    ) -> GpuResult<Option<(f64, f64)>> {
-        let device = ctx.device();
-        let stamps = ctx.info().timestamp_valid_bits > 0;
-        // SAFETY: the previous submission (if any) was waited for, so the command buffer
-        // and fence can be reset; `body` records only commands on objects that outlive
-        // the wait below.
-        unsafe {
-            ctx.begin_one_time(self.cmd)?;
-            if stamps {
-                device.cmd_reset_query_pool(self.cmd, self.queries, 0, 3);
-                device.cmd_write_timestamp(
-                    self.cmd,
-                    vk::PipelineStageFlags::TOP_OF_PIPE,
-                    self.queries,
-                    0,
-                );
-            }
-            body(self.cmd);
-            if stamps {
-                device.cmd_write_timestamp(
-                    self.cmd,
-                    vk::PipelineStageFlags::BOTTOM_OF_PIPE,
-                    self.queries,
-                    2,
-                );
-            }
-            ctx.end_submit_and_wait(self.cmd, self.fence)?;
-            if !stamps {
-                return Ok(None);
-            }
-            let mut t = [0u64; 3];
-            device
-                .get_query_pool_results(
-                    self.queries,
-                    0,
-                    &mut t,
-                    vk::QueryResultFlags::TYPE_64 | vk::QueryResultFlags::WAIT,
-                )
-                .map_err(vk_error("vkGetQueryPoolResults"))?;
-            let seconds = |a: u64, b: u64| {
-                b.wrapping_sub(a) as f64 * ctx.info().timestamp_period as f64 * 1e-9
-            };
-            Ok(Some((seconds(t[0], t[1]), seconds(t[1], t[2]))))
-        }
-    }
-
-    /// # Safety
-    /// No submission may be pending.
-    unsafe fn destroy(self, ctx: &GpuContext) {
-        let device = ctx.device();
-        // SAFETY: the caller guarantees the last submission finished.
-        unsafe {
-            device.destroy_query_pool(self.queries, None);
-            device.destroy_fence(self.fence, None);
-            device.destroy_command_pool(self.pool, None);
-        }
-    }
-}
-
-/// A barrier making compute and transfer writes visible to the next compute and transfer
-/// work.
-fn barrier(ctx: &GpuContext, cmd: vk::CommandBuffer) {
-    let stages = vk::PipelineStageFlags::COMPUTE_SHADER | vk::PipelineStageFlags::TRANSFER;
-    let writes = vk::AccessFlags::SHADER_WRITE | vk::AccessFlags::TRANSFER_WRITE;
-    let all = writes | vk::AccessFlags::SHADER_READ | vk::AccessFlags::TRANSFER_READ;
-    // SAFETY: `cmd` is recording (called from inside Submitter::run).
-    unsafe { super::memory::memory_barrier(ctx.device(), cmd, (stages, writes), (stages, all)) };
-}
-
 impl AdaptivePath {
     /// Packs `curves`, runs both passes and the scan, and leaves the output on the device
     /// (and, with `readback`, copies it to the host); at most `most` stored parameters per
@@ -479,7 +102,7 @@ impl AdaptivePath {
         options: &AdaptiveOptions,
         most: u32,
         readback: bool,
-    ) -> GpuResult<Emitted> {
+    ) -> Result<Emitted> {
         match options.precision {
             Precision::F32 => self.run::<f32>(
                 ctx,
@@ -495,7 +118,8 @@ impl AdaptivePath {
                     return Err(GpuError::Unsupported {
                         device: ctx.info().name.clone(),
                         feature: "shaderFloat64 (f64 kernels)",
-                    });
+                    }
+                    .into());
                 }
                 self.run::<f64>(
                     ctx,
@@ -520,7 +144,7 @@ impl AdaptivePath {
         walk_modules: WalkModules,
         most: u32,
         readback: bool,
-    ) -> GpuResult<Emitted> {
+    ) -> Result<Emitted> {
         if curves.is_empty() {
             // Nothing on the device: the last output is gone, as after any other call.
             self.last = None;
@@ -567,68 +191,6 @@ impl AdaptivePath {
         let result = result?;
         ctx.check_validation()?;
         Ok(result)
-    }
-}
-
-/// A buffer the adaptive path keeps between calls, grown when a batch needs more.
-#[derive(Debug, Default)]
-struct Kept(Option<GpuBuffer>);
-
-impl Kept {
-    /// The buffer with at least `size` bytes: the kept one when it is large enough, else a
-    /// new one with a quarter more (the kept one is destroyed). No submission may be
-    /// pending (every call waits for its submissions).
-    fn ensure(
-        &mut self,
-        ctx: &Arc<GpuContext>,
-        name: &'static str,
-        size: u64,
-        usage: vk::BufferUsageFlags,
-        location: MemoryLocation,
-    ) -> GpuResult<&mut GpuBuffer> {
-        let size = size.max(4);
-        if self.0.as_ref().is_some_and(|b| b.size() < size) {
-            // Dropped: no submission is pending (see above).
-            self.0 = None;
-        }
-        if self.0.is_none() {
-            self.0 = Some(GpuBuffer::new(ctx, name, size + size / 4, usage, location)?);
-        }
-        Ok(self.0.as_mut().expect("ensured above"))
-    }
-
-    /// A host-visible buffer holding `bytes` at its start.
-    fn upload(
-        &mut self,
-        ctx: &Arc<GpuContext>,
-        name: &'static str,
-        bytes: &[u8],
-        usage: vk::BufferUsageFlags,
-    ) -> GpuResult<&mut GpuBuffer> {
-        let b = self.ensure(
-            ctx,
-            name,
-            bytes.len() as u64,
-            usage | vk::BufferUsageFlags::STORAGE_BUFFER,
-            MemoryLocation::CpuToGpu,
-        )?;
-        if let Some(dst) = b.mapped_mut() {
-            dst[..bytes.len()].copy_from_slice(bytes);
-        }
-        Ok(b)
-    }
-
-    fn get(&self) -> &GpuBuffer {
-        self.0.as_ref().expect("ensured before use")
-    }
-
-    fn bytes(&self) -> u64 {
-        self.0.as_ref().map_or(0, |b| b.size())
-    }
-
-    /// Drops the buffer; the GPU must have finished every use of it.
-    fn release(&mut self) {
-        self.0 = None;
     }
 }
 
@@ -735,7 +297,7 @@ impl<'t> AdaptiveDeviceOutput<'t> {
     }
 }
 
-/// The result of [`tessellate_on_device`]: the output on the device and the per-curve
+/// The result of [`super::Tessellator::tessellate_adaptive_on_device`]: the output on the device and the per-curve
 /// layout the host read back with the total.
 #[derive(Clone, Debug)]
 pub struct AdaptiveDeviceRun<'t> {
@@ -789,12 +351,6 @@ impl Emitted {
             kernel_seconds: run.kernel_seconds,
             readback_seconds: host.seconds,
         }
-    }
-}
-
-impl std::fmt::Debug for Submitter {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.debug_struct("Submitter").finish_non_exhaustive()
     }
 }
 
@@ -856,7 +412,7 @@ fn run_with<R: Real>(
     kernels: WalkModules,
     scan: &'static shaders::ShaderModuleInfo,
     readback: bool,
-) -> GpuResult<Emitted> {
+) -> Result<Emitted> {
     let info = ctx.info().clone();
     let n = batch.records.len() as u64;
     let slots = batch.slots;
@@ -991,7 +547,7 @@ fn run_with<R: Real>(
         bindings_per_set,
     )?;
     let submitter = res.submitter.as_ref().expect("created above");
-    let out = (|| -> GpuResult<Emitted> {
+    let out = (|| -> Result<Emitted> {
         let scan_steps = scan_steps(cache, ctx, pool, scan, firsts_range, &sums, &level_sizes)?;
         let max_x = info.max_compute_work_group_count[0] as u64;
         // Bindings 0–10: the inputs and counts, positions and draws (placeholders in the
@@ -1067,7 +623,7 @@ fn run_with<R: Real>(
         let firsts = read_u32(res.firsts.get(), slots);
         let flags = read_u32(res.clamped.get(), n);
         if let Some(curve) = flags.iter().position(|&f| f == CLAMP_LOOP_LIMIT) {
-            return Err(GpuError::Adaptive(AdaptiveError::DeviceLoopLimit { curve }));
+            return Err(Error::Adaptive(AdaptiveError::DeviceLoopLimit { curve }));
         }
         let total =
             firsts.last().copied().unwrap_or(0) as u64 + counts.last().copied().unwrap_or(0) as u64;
@@ -1084,7 +640,7 @@ fn run_with<R: Real>(
         }
         let stride = 4 * real;
         if total * stride > info.max_storage_buffer_range {
-            return Err(GpuError::Pack(PackError::TooLarge {
+            return Err(Error::Pack(PackError::TooLarge {
                 what: "bytes of adaptive output (one storage-buffer range)",
                 count: total * stride,
                 max: info.max_storage_buffer_range,
