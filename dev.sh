@@ -2,6 +2,7 @@
 # The two quick-start commands of the README:
 #   ./dev.sh demo   render the embedded default scene on the GPU (lavapipe where there is
 #                   none) to out/default.png, and write its vertices to out/default.json
+#                   and its polylines to out/default.svg
 #   ./dev.sh test   run every test
 # Both first install what a fresh Debian 12 machine lacks: the Vulkan loader, Mesa's
 # lavapipe driver and the Khronos validation layer (the GPU backend runs on them), a C/C++
@@ -58,7 +59,8 @@ case "${1:-}" in
         mkdir -p out
         cargo run --release --quiet -- render --default-scene --show-control -o out/default.png
         cargo run --release --quiet -- tessellate --default-scene --derivatives 2 -o out/default.json
-        echo "wrote out/default.png (the curves with their control polygons) and out/default.json"
+        cargo run --release --quiet -- tessellate --default-scene -o out/default.svg
+        echo "wrote out/default.png (the curves with their control polygons), out/default.json and out/default.svg"
         ;;
     test)
         cargo test

@@ -104,7 +104,7 @@ pub enum AdaptiveError {
     },
     /// The output would exceed 32-bit vertex indices.
     #[error(
-        "the adaptive tessellation may need {count} vertices, more than 32-bit indices allow; split the batch"
+        "the adaptive tessellation needs at least {count} vertices (one per Bézier piece after splitting), more than 32-bit indices allow; split the batch"
     )]
     TooManyVertices {
         /// The batch's vertex slots (one per Bézier piece), a lower bound on its vertices.
