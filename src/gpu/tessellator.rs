@@ -442,8 +442,10 @@ impl Tessellator {
     ///
     /// # Safety
     /// `cmd` must be a primary command buffer in the recording state on this context's
-    /// device, from a pool of a compute-capable family; the job must outlive the
-    /// command buffer's execution.
+    /// device, from a pool of a compute-capable family. The job (its buffers and
+    /// descriptor sets) and this Tessellator (its pipelines and layouts, bound by the
+    /// recorded commands) must both outlive the command buffer's execution: drop neither
+    /// until the caller's fence for that submission has signalled.
     pub unsafe fn record(&self, job: &Job, cmd: vk::CommandBuffer) {
         let device = self.ctx.device();
         for d in &job.dispatches {
