@@ -544,7 +544,7 @@ fn parse_camera(text: Option<&str>) -> Result<curvetess::render::Camera, Failure
 }
 
 fn run_info(args: InfoArgs) -> Result<(), Failure> {
-    let devices = curvetess::gpu::context::list_devices()?;
+    let devices = curvetess::gpu::list_devices()?;
     let ctx = gpu_context(args.device)?;
     for d in &devices {
         let mark = if d.name == ctx.info().name && d.index == ctx.info().index {

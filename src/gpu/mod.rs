@@ -9,6 +9,7 @@
 
 pub mod adaptive;
 pub mod context;
+pub mod device;
 pub mod error;
 pub mod job;
 pub mod memory;
@@ -17,7 +18,8 @@ pub mod pipelines;
 pub mod shaders;
 pub mod tessellator;
 
-pub use context::{ContextOptions, DeviceInfo, GpuContext, IndirectDrawFeatures};
+pub use context::{ContextOptions, GpuContext};
+pub use device::{DeviceInfo, IndirectDrawFeatures, list_devices};
 pub use error::{Error, GpuError};
 pub use job::Job;
 pub use tessellator::{TessellateOptions, Tessellator};
