@@ -88,7 +88,7 @@ pub fn run_batch_into<R: Real>(batch: &PackedBatch<R>, derivatives: u8, out: &mu
             && out.second_derivatives.len() == size(2),
         "output arrays do not match the batch"
     );
-    let flags = kernels::derivative_flags(derivatives);
+    let flags = crate::packing::interface::derivative_flags(derivatives);
     // Curves in input order own consecutive vertex ranges; cut them into tasks.
     let bytes = std::mem::size_of_val(out.positions.as_slice());
     let stream = cfg!(target_arch = "x86_64")

@@ -25,7 +25,7 @@ pub mod bspline;
 pub mod scan;
 
 use crate::packing::batch::{Family, PackedBatch};
-use crate::packing::interface::{CurveRecord, DispatchParams, FLAG_WRITE_D1, FLAG_WRITE_D2};
+use crate::packing::interface::{CurveRecord, DispatchParams, derivative_flags};
 use crate::real::Real;
 use crate::tessellate::Tessellation;
 use glam::DVec3;
@@ -206,15 +206,6 @@ pub fn run_dispatch<R: Real>(
     let mut view = out.view(params.vertex_base);
     for rec in &batch.records[first..first + params.record_count as usize] {
         run_record(batch, family, degree, rec, params.flags, &mut view);
-    }
-}
-
-/// The [`FLAG_WRITE_D1`] / [`FLAG_WRITE_D2`] flags of a derivative order.
-pub fn derivative_flags(derivatives: u8) -> u32 {
-    match derivatives {
-        0 => 0,
-        1 => FLAG_WRITE_D1,
-        _ => FLAG_WRITE_D1 | FLAG_WRITE_D2,
     }
 }
 

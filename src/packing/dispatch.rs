@@ -5,8 +5,9 @@
 //! side (`gpu::tessellator`) only creates what this plan names.
 
 use super::batch::{Family, PackError, PackedBatch};
-use super::interface::{CurveRecord, DispatchParams, Mapping, RunShape, samples_per_item};
-use crate::counterparts::derivative_flags;
+use super::interface::{
+    CurveRecord, DispatchParams, Mapping, RunShape, derivative_flags, samples_per_item,
+};
 use crate::real::Real;
 
 /// Bindings of the uniform kernels: records, control points, knots, positions, first and

@@ -53,6 +53,15 @@ pub const FLAG_WRITE_D1: u32 = 1;
 /// Write second derivatives.
 pub const FLAG_WRITE_D2: u32 = 2;
 
+/// The [`FLAG_WRITE_D1`] / [`FLAG_WRITE_D2`] flags of a derivative order.
+pub fn derivative_flags(derivatives: u8) -> u32 {
+    match derivatives {
+        0 => 0,
+        1 => FLAG_WRITE_D1,
+        _ => FLAG_WRITE_D1 | FLAG_WRITE_D2,
+    }
+}
+
 /// Specialisation constant ids shared by all kernels.
 pub mod spec {
     /// Polynomial degree of the curves of one dispatch.
