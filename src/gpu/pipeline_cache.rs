@@ -149,13 +149,18 @@ pub fn load(dir: Option<&Path>, key: &CacheKey) -> (Vec<u8>, CacheStatus) {
 }
 
 /// Writes the driver's `data` to `path` atomically (a temporary file in the same
-/// directory, then a rename).
+/// directory, then a rename), unless the file already holds exactly that: most runs
+/// compile nothing new, and then exit without a write and a sync.
 pub fn store(path: &Path, data: &[u8]) -> std::io::Result<()> {
     use std::io::Write;
+    let file = encode(data);
+    if std::fs::read(path).is_ok_and(|old| old == file) {
+        return Ok(());
+    }
     let dir = path.parent().unwrap_or(Path::new("."));
     std::fs::create_dir_all(dir)?;
     let mut tmp = tempfile::NamedTempFile::new_in(dir)?;
-    tmp.write_all(&encode(data))?;
+    tmp.write_all(&file)?;
     tmp.as_file().sync_all()?;
     tmp.persist(path).map_err(|e| e.error)?;
     Ok(())
@@ -244,5 +249,13 @@ mod tests {
         assert_eq!(load(None, &k), (Vec::new(), CacheStatus::Disabled));
         // Only the cache file is left: the temporary files were renamed.
         assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 1);
+        // Storing what the file holds leaves it alone (the same file, not a new one).
+        use std::os::unix::fs::MetadataExt;
+        let path = k.path_in(dir.path());
+        store(&path, &written).unwrap();
+        let inode = std::fs::metadata(&path).unwrap().ino();
+        store(&path, &written).unwrap();
+        assert_eq!(std::fs::metadata(&path).unwrap().ino(), inode);
+        assert_eq!(load(Some(dir.path()), &k).0, written);
     }
 }
