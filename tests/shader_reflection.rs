@@ -433,8 +433,8 @@ fn workgroups_are_one_dimensional_and_within_lavapipe_limits() {
     }
 }
 
-/// The uniform kernel of every degree has room for its points, in its precision; the
-/// small modules are taken wherever they fit.
+/// The uniform kernel of every degree has room for its points, in its precision, and the
+/// workgroup size the planner assumes; the small modules are taken wherever they fit.
 #[test]
 fn uniform_kernels_have_room_for_their_degrees() {
     use curvetess::packing::batch::{Family, MAX_BEZIER_DEGREE, MAX_BSPLINE_DEGREE};
@@ -450,6 +450,13 @@ fn uniform_kernels_have_room_for_their_degrees() {
                 assert_eq!(
                     m.max_points() == shaders::SMALL_POINTS,
                     degree < shaders::SMALL_POINTS
+                );
+                // The dispatch planner sizes every uniform dispatch with one workgroup size.
+                assert_eq!(
+                    m.workgroup_size,
+                    shaders::BEZIER_F32.workgroup_size,
+                    "{}",
+                    m.name
                 );
             }
         }

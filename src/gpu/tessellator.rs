@@ -300,6 +300,7 @@ impl Tessellator {
                     info.max_compute_work_group_count[0] as u64,
                     info.max_compute_work_group_count[1] as u64,
                 ],
+                // One size for every uniform kernel (tests/shader_reflection.rs checks).
                 workgroup_size: shaders::BEZIER_F32.workgroup_size[0] as u64,
                 lanes: info.subgroup_size,
                 mapping,
