@@ -1096,7 +1096,7 @@ fn check_pixel_deviation(
 /// scale.
 #[test]
 fn pixel_tolerance_holds_on_the_image() {
-    use curvetess::render::{Camera, Projection, ViewRect, frame::scene_camera};
+    use curvetess::render::{Camera, Projection, ViewRect, scene_camera};
     let dir = tempdir();
     let d = dir.path();
     let path = write_scene(d, SCENE_3D);

@@ -648,7 +648,7 @@ fn long_polylines_are_drawn_whole() {
 #[test]
 fn adaptive_sampling_draws_the_curves() {
     use curvetess::packing::adaptive::{AdaptiveOptions, Tolerance};
-    use curvetess::render::{frame::image_projection, sampling::model_tolerances};
+    use curvetess::render::{image_projection, sampling::model_tolerances};
     let width = |w: f32| CurveStyle {
         width: Some(w),
         ..Default::default()

@@ -8,7 +8,7 @@
 //!
 //! - Thick strokes: `shaders/stroke_expand.comp` expands each polyline into triangles of a
 //!   width in pixels, with round or miter joins and round or butt caps
-//!   ([`frame`] describes the chunked, bounded-memory layout).
+//!   (the `frame` module describes the chunked, bounded-memory layout).
 //! - Hairlines (`stroke = 0`): the positions buffer bound as the vertex buffer of a line
 //!   strip pipeline (`shaders/render_hairline.vert`).
 //! - Target: RGBA8 sRGB, 4× multisampled, resolved, copied to a host buffer, written as
@@ -29,20 +29,27 @@
 //! # Ok::<(), Box<dyn std::error::Error>>(())
 //! ```
 
-pub mod frame;
+mod check;
+mod frame;
 pub mod framing;
+mod image;
 pub mod interface;
 pub mod options;
 pub mod overlay;
 mod pipelines;
 mod plan;
+mod record;
+mod resources;
 pub mod sampling;
+mod scene;
 mod target;
 
-pub use frame::{FrameStats, FrameTimings, RenderedImage, Renderer};
+pub use frame::Renderer;
 pub use framing::{Aabb, Projection};
+pub use image::{FrameStats, FrameTimings, RenderedImage};
 pub use options::{
     Camera, Cap, CurveStyle, DEFAULT_TOLERANCE_PX, Join, PALETTE, RenderError, RenderOptions,
     ResolvedStyle, Rgba, Sampling, ViewRect,
 };
 pub use plan::ARENA_MAX_BYTES;
+pub use scene::{image_projection, scene_camera};

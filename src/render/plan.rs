@@ -532,6 +532,90 @@ pub(super) fn plan_frame(
     })
 }
 
+/// Which layers draw blended: those with a translucent paint. Opaque paints draw without
+/// blending (blending a multisampled target costs lavapipe three times as much).
+#[derive(Clone, Debug, Default, PartialEq, Eq)]
+pub(super) struct Blending {
+    /// Per stroke layer.
+    pub(super) strokes: Vec<bool>,
+    /// Per hairline layer.
+    pub(super) hairs: Vec<bool>,
+}
+
+impl FramePlan {
+    fn translucent(&self, paint: u32) -> bool {
+        self.paints.list[paint as usize].0[3] < 255
+    }
+
+    /// Which stroke and hairline layers draw blended.
+    pub(super) fn blending(&self) -> Blending {
+        Blending {
+            strokes: self
+                .strokes
+                .iter()
+                .map(|l| {
+                    self.records[l.records.clone()]
+                        .iter()
+                        .any(|r| self.translucent(r.paint))
+                })
+                .collect(),
+            hairs: self
+                .hairs
+                .iter()
+                .map(|l| l.lines.iter().any(|&(_, _, p)| self.translucent(p)))
+                .collect(),
+        }
+    }
+
+    /// Whether the fill triangles `range` draw blended.
+    pub(super) fn fill_blends(&self, range: &Range<u32>) -> bool {
+        self.fill[range.start as usize..range.end as usize]
+            .iter()
+            .any(|v| self.translucent(v.paint))
+    }
+
+    /// Triangles and line segments the frame's draws submit.
+    pub(super) fn primitives(&self) -> u64 {
+        let items = self.rounds.iter().flat_map(|r| &r.items);
+        items
+            .map(|item| match item {
+                Item::Fill(range) => (range.end - range.start) as u64 / 3,
+                Item::Chunk(id) => {
+                    let c = &self.chunks[*id];
+                    let fan = self.strokes[c.layer].fan;
+                    (c.slot_end - c.slot_begin) as u64 * slot_triangles(fan) as u64
+                }
+                Item::Hair(h) => self.hairs[*h]
+                    .lines
+                    .iter()
+                    .map(|l| l.1.saturating_sub(1) as u64)
+                    .sum(),
+            })
+            .sum()
+    }
+
+    /// Timestamps the frame writes: before and after the tessellation, after each round's
+    /// expansion and render pass, and after the resolve and copy.
+    pub(super) fn query_count(&self) -> u32 {
+        3 + 2 * self.rounds.len() as u32
+    }
+
+    /// The largest slot count of any chunk of each stroke fan (the static index pattern
+    /// of that fan must cover it).
+    pub(super) fn slots_per_fan(&self) -> Vec<(u32, u32)> {
+        let mut most: Vec<(u32, u32)> = Vec::new();
+        for c in &self.chunks {
+            let fan = self.strokes[c.layer].fan;
+            let slots = c.slot_end - c.slot_begin;
+            match most.iter_mut().find(|(f, _)| *f == fan) {
+                Some((_, m)) => *m = (*m).max(slots),
+                None => most.push((fan, slots)),
+            }
+        }
+        most
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -729,6 +813,31 @@ mod tests {
             if arena == 4096 {
                 assert!(plan.rounds.len() > 1, "a small arena takes several rounds");
             }
+            assert_eq!(plan.query_count(), 3 + 2 * plan.rounds.len() as u32);
+            // Every chunk's triangles and every hairline's segments, counted once.
+            let triangles: u64 = plan
+                .chunks
+                .iter()
+                .map(|c| {
+                    let fan = plan.strokes[c.layer].fan;
+                    (c.slot_end - c.slot_begin) as u64 * slot_triangles(fan) as u64
+                })
+                .sum();
+            assert_eq!(plan.primitives(), triangles + 2 * 999);
+            let fans = plan.slots_per_fan();
+            for c in &plan.chunks {
+                let fan = plan.strokes[c.layer].fan;
+                let (_, most) = fans.iter().find(|(f, _)| *f == fan).unwrap();
+                assert!(c.slot_end - c.slot_begin <= *most);
+            }
+            assert_eq!(
+                plan.blending(),
+                Blending {
+                    strokes: vec![false; 3],
+                    hairs: vec![false],
+                },
+                "opaque paints draw without blending"
+            );
         }
     }
 }
