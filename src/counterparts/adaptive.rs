@@ -30,9 +30,9 @@ pub(crate) fn emit_cpu_with_room<R: Real>(
     let mut degree = vec![0u32; batch.records.len()];
     // Each (record, piece)'s room.
     let mut rooms = vec![Vec::new(); batch.records.len()];
-    for &(n, _, first, count) in &batch.groups {
-        for item in &batch.pieces[first as usize..(first + count) as usize] {
-            degree[item[0] as usize] = n;
+    for g in &batch.groups {
+        for item in &batch.pieces[g.items_range()] {
+            degree[item[0] as usize] = g.degree;
             let r = &mut rooms[item[0] as usize];
             if r.len() <= item[1] as usize {
                 r.resize(item[1] as usize + 1, 0u32);

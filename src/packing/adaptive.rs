@@ -112,8 +112,8 @@ pub(crate) struct AdaptiveBatch<R> {
     pub(crate) pieces: Vec<[u32; 4]>,
     /// Stored parameters of all work items (the sum of their rooms).
     pub(crate) segment_ends: u64,
-    /// (degree, kernel, first work item, work items).
-    pub(crate) groups: Vec<(u32, WalkKernel, u32, u32)>,
+    /// The work items in runs of one degree and kernel.
+    pub(crate) groups: Vec<PieceGroup>,
     pub(crate) slots: u64,
     pub(crate) dims: Vec<u8>,
 }
@@ -539,12 +539,17 @@ pub(crate) fn pack_adaptive<R: Real>(
         }
         item[2] = b.segment_ends as u32;
         b.segment_ends += item[3] as u64;
-        if b.groups.last().is_none_or(|g| (g.0, g.1) != key) {
-            b.groups.push((key.0, key.1, b.pieces.len() as u32, 0));
+        if b.groups.last().is_none_or(|g| (g.degree, g.kernel) != key) {
+            b.groups.push(PieceGroup {
+                degree: key.0,
+                kernel: key.1,
+                first_item: b.pieces.len() as u32,
+                items: 0,
+            });
         }
         b.pieces.push(item);
         let g = b.groups.last_mut().expect("group pushed above");
-        g.3 = b.pieces.len() as u32 - g.2;
+        g.items = b.pieces.len() as u32 - g.first_item;
     }
     if b.controls.len() as u64 > u32::MAX as u64 {
         return Err(PackingError::Pack(PackError::TooLarge {
@@ -554,6 +559,153 @@ pub(crate) fn pack_adaptive<R: Real>(
         }));
     }
     Ok(b)
+}
+
+/// A run of work items of one degree and walk kernel, dispatched together in each pass.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(crate) struct PieceGroup {
+    /// Degree of the pieces.
+    pub(crate) degree: u32,
+    /// The kernel that walks them.
+    pub(crate) kernel: WalkKernel,
+    /// Index of the first work item in the piece table.
+    pub(crate) first_item: u32,
+    /// Work items in the group.
+    pub(crate) items: u32,
+}
+
+impl PieceGroup {
+    /// The group's work items in the piece table.
+    pub(crate) fn items_range(&self) -> std::ops::Range<usize> {
+        self.first_item as usize..(self.first_item + self.items) as usize
+    }
+}
+
+/// The bytes each buffer of an adaptive call binds (at least 4, the least a binding
+/// holds), planned from its batch before anything is allocated; the outputs follow from
+/// the counting pass's total ([`AdaptiveSizes::outputs`]).
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub(crate) struct AdaptiveSizes {
+    /// Records (one per curve).
+    pub(crate) curves: u64,
+    /// Count slots: one per piece or span of every record.
+    pub(crate) slots: u64,
+    /// Bytes of one real.
+    pub(crate) real: u64,
+    /// Bindings 0–5: records, control points, knots, tolerances, counts, first vertices.
+    pub(crate) records: u64,
+    pub(crate) controls: u64,
+    pub(crate) knots: u64,
+    pub(crate) tolerances: u64,
+    pub(crate) counts: u64,
+    pub(crate) firsts: u64,
+    /// Bindings 8–10: clamp flags, the piece table, the stored parameters.
+    pub(crate) clamped: u64,
+    pub(crate) pieces: u64,
+    pub(crate) segment_ends: u64,
+    /// Values of each level of the scan over the counts.
+    pub(crate) scan_levels: Vec<u64>,
+}
+
+/// The emitting pass's outputs for a counted total of vertices.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(crate) struct EmitSizes {
+    /// Vertices the pass writes.
+    pub(crate) vertices: u64,
+    /// Bytes of the vertices (binding 6).
+    pub(crate) positions: u64,
+    /// Bytes of the draws (binding 7); the draw count follows at this offset.
+    pub(crate) draws: u64,
+    /// Bytes of the draws buffer: the draws and their count.
+    pub(crate) draws_buffer: u64,
+    /// Bytes of the readback: the vertices, then the draws and their count.
+    pub(crate) readback: u64,
+    /// Draws: one per curve.
+    pub(crate) draw_count: u32,
+}
+
+impl AdaptiveSizes {
+    /// The sizes of `batch`'s buffers.
+    pub(crate) fn plan<R: Real>(batch: &AdaptiveBatch<R>) -> AdaptiveSizes {
+        let bytes = |b: usize| (b as u64).max(4);
+        let curves = batch.records.len() as u64;
+        let real = std::mem::size_of::<R>() as u64;
+        AdaptiveSizes {
+            curves,
+            slots: batch.slots,
+            real,
+            records: bytes(std::mem::size_of_val(batch.records.as_slice())),
+            controls: bytes(std::mem::size_of_val(batch.controls.as_slice())),
+            knots: bytes(std::mem::size_of_val(batch.knots.as_slice())),
+            tolerances: (curves * real).max(4),
+            counts: (batch.slots * 4).max(4),
+            firsts: (batch.slots * 4).max(4),
+            clamped: (curves * 4).max(4),
+            pieces: bytes(std::mem::size_of_val(batch.pieces.as_slice())),
+            segment_ends: (batch.segment_ends * real).max(4),
+            scan_levels: scan_level_sizes(batch.slots),
+        }
+    }
+
+    /// Descriptor sets of a call: two per scan level, and a counting and an emitting set
+    /// per walk kernel.
+    pub(crate) fn descriptor_sets(&self) -> u32 {
+        (2 * self.scan_levels.len() + 2 * WALK_KERNELS) as u32
+    }
+
+    /// The outputs of `vertices` counted vertices, refused when the vertices exceed one
+    /// storage-buffer range of `max_range` bytes.
+    pub(crate) fn outputs(&self, vertices: u64, max_range: u64) -> Result<EmitSizes, PackError> {
+        let positions = vertices * 4 * self.real;
+        if positions > max_range {
+            return Err(PackError::TooLarge {
+                what: "bytes of adaptive output (one storage-buffer range)",
+                count: positions,
+                max: max_range,
+            });
+        }
+        let draws = self.curves * std::mem::size_of::<DrawIndirect>() as u64;
+        Ok(EmitSizes {
+            vertices,
+            positions,
+            draws,
+            draws_buffer: draws + 4,
+            readback: positions + draws + 4,
+            draw_count: self.curves as u32,
+        })
+    }
+}
+
+/// Each curve's first vertex and vertex count, and the total, from the scan's per-slot
+/// counts and first vertices.
+#[derive(Clone, Debug, Default, PartialEq, Eq)]
+pub(crate) struct CurveVertexRanges {
+    /// First vertex of each curve (caller's order).
+    pub(crate) first: Vec<u32>,
+    /// Vertices of each curve.
+    pub(crate) count: Vec<u32>,
+    /// Vertices in all.
+    pub(crate) total: u64,
+}
+
+/// [`CurveVertexRanges`] of `records` from the counts and the exclusive scan of them.
+pub(crate) fn curve_vertex_ranges(
+    records: &[CurveRecord],
+    counts: &[u32],
+    firsts: &[u32],
+) -> CurveVertexRanges {
+    let total = firsts.last().map_or(0, |&f| f as u64) + counts.last().map_or(0, |&c| c as u64);
+    let mut ranges = CurveVertexRanges {
+        first: vec![0; records.len()],
+        count: vec![0; records.len()],
+        total,
+    };
+    for r in records {
+        let slots = r.sample_offset as usize..(r.sample_offset + r.span_count) as usize;
+        ranges.first[r.curve as usize] = firsts[slots.start];
+        ranges.count[r.curve as usize] = counts[slots].iter().sum();
+    }
+    ranges
 }
 
 pub(crate) fn grid(items: u64, local: u64, max_x: u64) -> [u32; 2] {
@@ -657,11 +809,11 @@ mod tests {
                     .groups
                     .iter()
                     .flat_map(|g| {
-                        let items = &b.pieces[g.2 as usize..(g.2 + g.3) as usize];
+                        let items = &b.pieces[g.items_range()];
                         items
                             .iter()
                             .filter(|it| it[0] == r)
-                            .map(|it| (it[1], g.1 as u32, it[3]))
+                            .map(|it| (it[1], g.kernel as u32, it[3]))
                     })
                     .collect();
                 v.sort();
@@ -733,7 +885,8 @@ mod tests {
         ];
         let batch = pack_adaptive::<f32>(&curves, &Tolerance::Uniform(1e-3), Room::UNLIMITED, None)
             .unwrap();
-        let groups: Vec<(u32, WalkKernel)> = batch.groups.iter().map(|g| (g.0, g.1)).collect();
+        let groups: Vec<(u32, WalkKernel)> =
+            batch.groups.iter().map(|g| (g.degree, g.kernel)).collect();
         assert_eq!(
             groups,
             [
@@ -745,6 +898,67 @@ mod tests {
                 (7, WalkKernel::Small),
                 (8, WalkKernel::General),
             ]
+        );
+    }
+    /// The planned sizes are the batch's bytes (at least 4), the outputs refused past one
+    /// storage range, and the curves' ranges sums of their slots.
+    #[test]
+    fn adaptive_sizes_and_curve_ranges() {
+        let p = |x: f64, y: f64| vec![x, y];
+        let curves = vec![
+            Curve::bezier(vec![p(0.0, 0.0), p(1.0, 2.0), p(2.0, -1.0), p(3.0, 0.0)]).unwrap(),
+            Curve::bezier(vec![p(0.0, 0.0), p(1.0, 1.0)]).unwrap(),
+        ];
+        let batch = pack_adaptive::<f32>(&curves, &Tolerance::Uniform(1e-3), Room::UNLIMITED, None)
+            .unwrap();
+        let sizes = AdaptiveSizes::plan(&batch);
+        assert_eq!(sizes.curves, 2);
+        assert_eq!(sizes.real, 4);
+        assert_eq!(sizes.records, 2 * std::mem::size_of::<CurveRecord>() as u64);
+        assert_eq!(sizes.controls, batch.controls.len() as u64 * 16);
+        assert_eq!(sizes.counts, batch.slots * 4);
+        assert_eq!(sizes.tolerances, 8);
+        assert_eq!(sizes.scan_levels, scan_level_sizes(batch.slots));
+        assert_eq!(
+            sizes.descriptor_sets(),
+            (2 * sizes.scan_levels.len() + 2 * WALK_KERNELS) as u32
+        );
+        let out = sizes.outputs(100, 1600).unwrap();
+        assert_eq!(
+            out,
+            EmitSizes {
+                vertices: 100,
+                positions: 1600,
+                draws: 32,
+                draws_buffer: 36,
+                readback: 1636,
+                draw_count: 2,
+            }
+        );
+        assert!(matches!(
+            sizes.outputs(101, 1600),
+            Err(PackError::TooLarge {
+                count: 1616,
+                max: 1600,
+                ..
+            })
+        ));
+        // Two records of 2 and 1 slots, the second curve first in the slots.
+        let record = |curve, sample_offset, span_count| CurveRecord {
+            curve,
+            sample_offset,
+            span_count,
+            ..CurveRecord::default()
+        };
+        let records = [record(0, 1, 2), record(1, 0, 1)];
+        let ranges = curve_vertex_ranges(&records, &[4, 5, 6], &[0, 4, 9]);
+        assert_eq!(
+            ranges,
+            CurveVertexRanges {
+                first: vec![4, 0],
+                count: vec![11, 4],
+                total: 15,
+            }
         );
     }
 }

@@ -24,15 +24,18 @@ pub(super) fn descriptor_set(
     kernel.storage_set(ctx, pool, &ranges)
 }
 
-/// One group's dispatch of one pass: its parameters, pipeline, layout, set and workgroup
-/// size.
-pub(super) type GroupDispatch = (
-    DispatchParams,
-    vk::Pipeline,
-    vk::PipelineLayout,
-    vk::DescriptorSet,
-    u64,
-);
+/// One group's dispatch of one pass.
+pub(super) struct GroupDispatch {
+    /// The group's records.
+    pub(super) params: DispatchParams,
+    /// Its kernel's pipeline, specialised for the group's degree and the pass.
+    pub(super) pipeline: vk::Pipeline,
+    pub(super) layout: vk::PipelineLayout,
+    /// Its kernel's set of the pass.
+    pub(super) set: vk::DescriptorSet,
+    /// Invocations per workgroup.
+    pub(super) workgroup_size: u64,
+}
 
 /// Records one dispatch per group, each with its kernel's pipeline of the pass.
 ///
@@ -44,19 +47,10 @@ pub(super) unsafe fn record_groups(
     groups: &[GroupDispatch],
     max_x: u64,
 ) {
-    for (params, pipe, layout, set, local) in groups {
+    for g in groups {
+        let grid = grid(g.params.record_count as u64, g.workgroup_size, max_x);
         // SAFETY: guaranteed by the caller.
-        unsafe {
-            record_dispatch(
-                ctx,
-                cmd,
-                *pipe,
-                *layout,
-                *set,
-                params,
-                grid(params.record_count as u64, *local, max_x),
-            )
-        };
+        unsafe { record_dispatch(ctx, cmd, g.pipeline, g.layout, g.set, &g.params, grid) };
     }
 }
 

@@ -1,0 +1,464 @@
+//! One adaptive call on the device, planned, allocated and recorded in that order: the
+//! buffer sizes from the packed batch ([`AdaptiveSizes`]); the kept buffers sized and the
+//! inputs uploaded ([`PassBuffers`]); the counting submission (count, copy the counts to
+//! the first vertices, scan them); the counts read back and the outputs sized to the exact
+//! total ([`EmitSizes`]); the emitting submission; the host copy.
+
+use super::record::{GroupDispatch, Kept, Submitter, barrier, descriptor_set, record_groups};
+use super::scan::{ScanStep, ensure_scan_sums, record_scan, scan_steps};
+use super::{
+    AdaptiveDeviceOutput, AdaptiveDeviceRun, AdaptivePath, Emitted, HostCopy, WalkModules,
+};
+use crate::adaptive::AdaptiveError;
+use crate::gpu::context::GpuContext;
+use crate::gpu::error::{Error, GpuResult, Result};
+use crate::gpu::memory::memory_barrier;
+use crate::gpu::pipelines::{KernelCache, Specialization};
+use crate::gpu::shaders::ShaderModuleInfo;
+use crate::packing::adaptive::{
+    AdaptiveBatch, AdaptiveSizes, ClampReason, EmitSizes, PieceGroup, curve_vertex_ranges,
+};
+use crate::packing::interface::DispatchParams;
+use crate::real::Real;
+use crate::shader_constants::{CLAMP_LOOP_LIMIT, CLAMP_SEGMENT_CAP};
+use ash::vk;
+use glam::DVec3;
+use gpu_allocator::MemoryLocation;
+use std::marker::PhantomData;
+use std::sync::Arc;
+
+/// A bound buffer range: the buffer and the bytes bound from its start.
+type Range = (vk::Buffer, u64);
+
+/// The ranges both passes bind, besides the vertices and draws.
+struct PassBuffers {
+    /// Bindings 0–5: records, control points, knots, tolerances, counts, first vertices.
+    inputs: [Range; 6],
+    /// Bindings 8–10: clamp flags, the piece table, the stored parameters.
+    tail: [Range; 3],
+    /// Stands in for bindings 6 and 7 (vertices and draws) in the counting pass.
+    spare: Range,
+}
+
+impl PassBuffers {
+    fn counts(&self) -> Range {
+        self.inputs[4]
+    }
+
+    fn firsts(&self) -> Range {
+        self.inputs[5]
+    }
+
+    /// Bindings 0–10, with `outputs` (the vertices and the draws) as 6 and 7.
+    fn bindings(&self, outputs: [Range; 2]) -> Vec<Range> {
+        self.inputs
+            .iter()
+            .copied()
+            .chain(outputs)
+            .chain(self.tail)
+            .collect()
+    }
+}
+
+/// The emitting pass's outputs: the vertices, the draws (their count follows them), and
+/// the readback buffer when the host reads them.
+struct EmitBuffers {
+    positions: Range,
+    draws: Range,
+    readback: Option<vk::Buffer>,
+}
+
+/// A descriptor pool for one call's sets, destroyed when the call returns. Every
+/// submission that uses its sets has been waited for by then: [`Submitter::run`] returns
+/// only after its fence signalled (or the submission failed).
+struct CallPool<'a> {
+    ctx: &'a GpuContext,
+    pool: vk::DescriptorPool,
+}
+
+impl Drop for CallPool<'_> {
+    fn drop(&mut self) {
+        // SAFETY: no submission using the pool's sets is pending (see the type).
+        unsafe { self.ctx.device().destroy_descriptor_pool(self.pool, None) };
+    }
+}
+
+/// What the two passes' dispatches are made from.
+struct Passes<'a> {
+    ctx: &'a GpuContext,
+    kernels: WalkModules,
+    groups: &'a [PieceGroup],
+    pool: vk::DescriptorPool,
+    buffers: &'a PassBuffers,
+}
+
+impl Passes<'_> {
+    /// One dispatch per group of pass `pass` (0 counts, 1 emits), with a set per kernel
+    /// binding `outputs` as the vertices and draws.
+    fn dispatches(
+        &self,
+        cache: &mut KernelCache,
+        pass: u32,
+        outputs: [Range; 2],
+    ) -> GpuResult<Vec<GroupDispatch>> {
+        let ctx = self.ctx;
+        let list = self.buffers.bindings(outputs);
+        let mut sets = Vec::with_capacity(self.kernels.len());
+        for &module in &self.kernels {
+            sets.push(descriptor_set(
+                ctx,
+                self.pool,
+                cache.get(ctx, module)?,
+                &list,
+            )?);
+        }
+        let mut out = Vec::with_capacity(self.groups.len());
+        for g in self.groups {
+            let kernel = cache.get(ctx, self.kernels[g.kernel as usize])?;
+            out.push(GroupDispatch {
+                params: DispatchParams {
+                    first_record: g.first_item,
+                    record_count: g.items,
+                    ..Default::default()
+                },
+                pipeline: kernel.pipeline(ctx, Specialization::for_pass(g.degree, pass))?,
+                layout: kernel.layout,
+                set: sets[g.kernel as usize],
+                workgroup_size: kernel.info.workgroup_size[0] as u64,
+            });
+        }
+        Ok(out)
+    }
+}
+
+/// Runs `batch` through both passes with `kernels` and the `scan` module, into the
+/// buffers `res` keeps; with `readback`, copies the output to the host.
+pub(super) fn run_with<R: Real>(
+    ctx: &Arc<GpuContext>,
+    cache: &mut KernelCache,
+    res: &mut AdaptivePath,
+    batch: &AdaptiveBatch<R>,
+    kernels: WalkModules,
+    scan: &'static ShaderModuleInfo,
+    readback: bool,
+) -> Result<Emitted> {
+    let info = ctx.info();
+    let sizes = AdaptiveSizes::plan(batch);
+    let buffers = upload_inputs(ctx, res, batch, &sizes)?;
+    let sums = ensure_scan_sums(ctx, &mut res.sums, &sizes.scan_levels)?;
+    if res.submitter.is_none() {
+        res.submitter = Some(Submitter::new(ctx)?);
+    }
+    let submitter = res.submitter.as_ref().expect("created above");
+    // As many bindings per set as the widest module reflects.
+    let bindings_per_set = kernels.iter().chain([&scan]).map(|m| m.bindings.len());
+    let pool = CallPool {
+        ctx,
+        pool: ctx.storage_descriptor_pool(
+            sizes.descriptor_sets(),
+            bindings_per_set.max().unwrap_or(0) as u32,
+        )?,
+    };
+    let passes = Passes {
+        ctx,
+        kernels,
+        groups: &batch.groups,
+        pool: pool.pool,
+        buffers: &buffers,
+    };
+    let levels = &sizes.scan_levels;
+    let steps = scan_steps(cache, ctx, pool.pool, scan, buffers.firsts(), &sums, levels)?;
+    let count_groups = passes.dispatches(cache, 0, [buffers.spare, buffers.spare])?;
+    let count_seconds = submitter.run(ctx, |cmd| {
+        // SAFETY: `cmd` is recording (inside `run`); every handle lives until its wait.
+        unsafe { record_counting(ctx, submitter, cmd, &count_groups, &steps, &buffers, &sizes) }
+    })?;
+
+    let read_u32 = |kept: &Kept, len: u64| -> Vec<u32> {
+        kept.get()
+            .mapped()
+            .map(|bytes| bytemuck::pod_collect_to_vec::<u8, u32>(&bytes[..(len * 4) as usize]))
+            .unwrap_or_default()
+    };
+    let counts = read_u32(&res.counts, sizes.slots);
+    let firsts = read_u32(&res.firsts, sizes.slots);
+    let flags = read_u32(&res.clamped, sizes.curves);
+    if let Some(curve) = flags.iter().position(|&f| f == CLAMP_LOOP_LIMIT) {
+        return Err(Error::Adaptive(AdaptiveError::DeviceLoopLimit { curve }));
+    }
+    let ranges = curve_vertex_ranges(&batch.records, &counts, &firsts);
+    let out = sizes
+        .outputs(ranges.total, info.max_storage_buffer_range)
+        .map_err(Error::Pack)?;
+    let readback_kept = readback.then_some(&mut res.readback);
+    let outputs = ensure_outputs(ctx, &mut res.positions, &mut res.draws, readback_kept, &out)?;
+    let emit_groups = passes.dispatches(cache, 1, [outputs.positions, outputs.draws])?;
+    let emit_seconds = submitter.run(ctx, |cmd| {
+        // SAFETY: as for the counting submission.
+        unsafe { record_emitting(ctx, submitter, cmd, &emit_groups, &outputs, &out) }
+    })?;
+
+    let device = AdaptiveDeviceOutput {
+        positions: outputs.positions.0,
+        vertex_stride: 4 * sizes.real,
+        vertices: out.vertices,
+        draws: outputs.draws.0,
+        draw_count: out.draw_count,
+        draw_count_offset: out.draws,
+        tessellator: PhantomData,
+    };
+    res.last = Some(device);
+    let host = readback.then(|| {
+        let bytes = res.readback.get().mapped().unwrap_or(&[]);
+        host_copy::<R>(bytes, &out, emit_seconds.map(|e| e.1))
+    });
+    let clamped = flags
+        .iter()
+        .enumerate()
+        .filter_map(|(i, &f)| (f == CLAMP_SEGMENT_CAP).then_some((i, ClampReason::SegmentCap)))
+        .collect();
+    Ok(Emitted {
+        run: AdaptiveDeviceRun {
+            device,
+            curve_first: ranges.first,
+            curve_count: ranges.count,
+            clamped,
+            kernel_seconds: count_seconds.zip(emit_seconds).map(|(c, e)| (c.0, e.0)),
+        },
+        dims: batch.dims.clone(),
+        host,
+    })
+}
+
+/// Sizes the kept buffers for `sizes`, uploads the batch's inputs (and zeroed clamp
+/// flags), and gives the ranges the passes bind.
+fn upload_inputs<R: Real>(
+    ctx: &Arc<GpuContext>,
+    res: &mut AdaptivePath,
+    batch: &AdaptiveBatch<R>,
+    sizes: &AdaptiveSizes,
+) -> GpuResult<PassBuffers> {
+    let none = vk::BufferUsageFlags::empty();
+    let upload = |k: &mut Kept, name, bytes: &[u8]| k.upload(ctx, name, bytes, none).map(|_| ());
+    upload(
+        &mut res.records,
+        "curve records",
+        bytemuck::cast_slice(&batch.records),
+    )?;
+    upload(
+        &mut res.controls,
+        "control points",
+        bytemuck::cast_slice(&batch.controls),
+    )?;
+    upload(&mut res.knots, "knots", bytemuck::cast_slice(&batch.knots))?;
+    upload(
+        &mut res.tolerances,
+        "tolerances",
+        bytemuck::cast_slice(&batch.tolerances),
+    )?;
+    upload(
+        &mut res.pieces,
+        "piece table",
+        bytemuck::cast_slice(&batch.pieces),
+    )?;
+    upload(
+        &mut res.clamped,
+        "clamp flags",
+        &vec![0u8; (sizes.curves * 4) as usize],
+    )?;
+    // Read and written by the host too: the counts are read back, the first vertices
+    // copied from the counts on the device before the scan.
+    let host_rw = |k: &mut Kept, name, usage| {
+        let usage = usage | vk::BufferUsageFlags::STORAGE_BUFFER;
+        k.ensure(ctx, name, sizes.counts, usage, MemoryLocation::CpuToGpu)
+            .map(|_| ())
+    };
+    host_rw(
+        &mut res.counts,
+        "vertex counts",
+        vk::BufferUsageFlags::TRANSFER_SRC,
+    )?;
+    host_rw(
+        &mut res.firsts,
+        "first vertices",
+        vk::BufferUsageFlags::TRANSFER_DST,
+    )?;
+    let device_only = |k: &mut Kept, name, size| {
+        let usage = vk::BufferUsageFlags::STORAGE_BUFFER;
+        k.ensure(ctx, name, size, usage, MemoryLocation::GpuOnly)
+            .map(|_| ())
+    };
+    device_only(
+        &mut res.segment_ends,
+        "stored parameters",
+        sizes.segment_ends,
+    )?;
+    device_only(&mut res.spare, "scan spare", 16)?;
+    let range = |k: &Kept, bytes: u64| (k.get().buffer(), bytes);
+    Ok(PassBuffers {
+        inputs: [
+            range(&res.records, sizes.records),
+            range(&res.controls, sizes.controls),
+            range(&res.knots, sizes.knots),
+            range(&res.tolerances, sizes.tolerances),
+            range(&res.counts, sizes.counts),
+            range(&res.firsts, sizes.firsts),
+        ],
+        tail: [
+            range(&res.clamped, sizes.clamped),
+            range(&res.pieces, sizes.pieces),
+            range(&res.segment_ends, sizes.segment_ends),
+        ],
+        spare: range(&res.spare, 16),
+    })
+}
+
+/// Sizes the emitting pass's outputs (and, when given, the readback buffer) for `out`.
+fn ensure_outputs(
+    ctx: &Arc<GpuContext>,
+    positions: &mut Kept,
+    draws: &mut Kept,
+    readback: Option<&mut Kept>,
+    out: &EmitSizes,
+) -> GpuResult<EmitBuffers> {
+    let usage = vk::BufferUsageFlags::STORAGE_BUFFER
+        | vk::BufferUsageFlags::VERTEX_BUFFER
+        | vk::BufferUsageFlags::TRANSFER_SRC;
+    let location = MemoryLocation::GpuOnly;
+    let positions = positions.ensure(ctx, "adaptive positions", out.positions, usage, location)?;
+    let positions = (positions.buffer(), out.positions.max(4));
+    let usage = vk::BufferUsageFlags::STORAGE_BUFFER
+        | vk::BufferUsageFlags::INDIRECT_BUFFER
+        | vk::BufferUsageFlags::TRANSFER_SRC
+        | vk::BufferUsageFlags::TRANSFER_DST;
+    let draws = draws.ensure(ctx, "indirect draws", out.draws_buffer, usage, location)?;
+    let draws = (draws.buffer(), out.draws);
+    let readback = match readback {
+        Some(k) => Some(
+            k.ensure(
+                ctx,
+                "adaptive readback",
+                out.readback,
+                vk::BufferUsageFlags::TRANSFER_DST,
+                MemoryLocation::GpuToCpu,
+            )?
+            .buffer(),
+        ),
+        None => None,
+    };
+    Ok(EmitBuffers {
+        positions,
+        draws,
+        readback,
+    })
+}
+
+/// The counting submission: count, copy the counts to the first vertices, scan them, and
+/// make the counts, first vertices and clamp flags visible to the host.
+///
+/// # Safety
+/// `cmd` is recording (inside [`Submitter::run`]), and every handle lives until its wait.
+unsafe fn record_counting(
+    ctx: &GpuContext,
+    submitter: &Submitter,
+    cmd: vk::CommandBuffer,
+    groups: &[GroupDispatch],
+    steps: &[ScanStep],
+    buffers: &PassBuffers,
+    sizes: &AdaptiveSizes,
+) {
+    let max_x = ctx.info().max_compute_work_group_count[0] as u64;
+    let copy = vk::BufferCopy {
+        src_offset: 0,
+        dst_offset: 0,
+        size: sizes.slots * 4,
+    };
+    let host_read = (vk::PipelineStageFlags::HOST, vk::AccessFlags::HOST_READ);
+    let writes = (
+        vk::PipelineStageFlags::COMPUTE_SHADER | vk::PipelineStageFlags::TRANSFER,
+        vk::AccessFlags::SHADER_WRITE | vk::AccessFlags::TRANSFER_WRITE,
+    );
+    // SAFETY: as the caller guarantees; every record has at least one slot, so the copy
+    // is not empty.
+    unsafe {
+        record_groups(ctx, cmd, groups, max_x);
+        barrier(ctx, cmd);
+        let (counts, firsts) = (buffers.counts().0, buffers.firsts().0);
+        ctx.device().cmd_copy_buffer(cmd, counts, firsts, &[copy]);
+        barrier(ctx, cmd);
+        record_scan(ctx, cmd, steps, max_x);
+        submitter.mark(ctx, cmd);
+        memory_barrier(ctx.device(), cmd, writes, host_read);
+    }
+}
+
+/// The emitting submission: the draw count filled in, the vertices and draws written,
+/// and with a readback buffer all three copied there for the host.
+///
+/// # Safety
+/// `cmd` is recording (inside [`Submitter::run`]), and every handle lives until its wait.
+unsafe fn record_emitting(
+    ctx: &GpuContext,
+    submitter: &Submitter,
+    cmd: vk::CommandBuffer,
+    groups: &[GroupDispatch],
+    outputs: &EmitBuffers,
+    out: &EmitSizes,
+) {
+    let device = ctx.device();
+    let max_x = ctx.info().max_compute_work_group_count[0] as u64;
+    let draws = outputs.draws.0;
+    // SAFETY: as the caller guarantees; the draws buffer holds the draws and the count.
+    unsafe {
+        device.cmd_fill_buffer(cmd, draws, out.draws, 4, out.draw_count);
+        record_groups(ctx, cmd, groups, max_x);
+        submitter.mark(ctx, cmd);
+    }
+    // Without one, a renderer's own barrier makes the writes visible to its draws.
+    let Some(readback) = outputs.readback else {
+        return;
+    };
+    let vertices = vk::BufferCopy {
+        src_offset: 0,
+        dst_offset: 0,
+        size: out.positions,
+    };
+    let draws_and_count = vk::BufferCopy {
+        src_offset: 0,
+        dst_offset: out.positions,
+        size: out.draws_buffer,
+    };
+    let transfer = (
+        vk::PipelineStageFlags::TRANSFER,
+        vk::AccessFlags::TRANSFER_WRITE,
+    );
+    let host_read = (vk::PipelineStageFlags::HOST, vk::AccessFlags::HOST_READ);
+    // SAFETY: as the caller guarantees; the readback buffer holds `out.readback` bytes.
+    unsafe {
+        // The kernel's vertices and draws and the filled count, for the copies.
+        barrier(ctx, cmd);
+        if out.positions > 0 {
+            device.cmd_copy_buffer(cmd, outputs.positions.0, readback, &[vertices]);
+        }
+        device.cmd_copy_buffer(cmd, draws, readback, &[draws_and_count]);
+        memory_barrier(device, cmd, transfer, host_read);
+    }
+}
+
+/// The host's copy of the output from the readback buffer's `bytes`: `(x, y, z, t)`
+/// vertices, then the draws, then their count.
+fn host_copy<R: Real>(bytes: &[u8], out: &EmitSizes, seconds: Option<f64>) -> HostCopy {
+    let draws_at = out.positions as usize;
+    let count_at = draws_at + out.draws as usize;
+    let vertices: Vec<[R; 4]> = bytemuck::pod_collect_to_vec(&bytes[..draws_at]);
+    HostCopy {
+        params: vertices.iter().map(|v| v[3].to_f64()).collect(),
+        points: vertices
+            .iter()
+            .map(|v| DVec3::new(v[0].to_f64(), v[1].to_f64(), v[2].to_f64()))
+            .collect(),
+        draws: bytemuck::pod_collect_to_vec(&bytes[draws_at..count_at]),
+        draw_count: bytemuck::pod_read_unaligned::<u32>(&bytes[count_at..count_at + 4]),
+        seconds,
+    }
+}
