@@ -91,77 +91,80 @@ pub(super) unsafe fn describe(
     physical: vk::PhysicalDevice,
     index: usize,
 ) -> DeviceInfo {
-    // SAFETY: (the whole body) plain queries on a valid physical device of this instance.
-    unsafe {
-        let mut driver = vk::PhysicalDeviceDriverProperties::default();
-        let mut subgroup = vk::PhysicalDeviceSubgroupProperties::default();
-        let mut maintenance3 = vk::PhysicalDeviceMaintenance3Properties::default();
-        let mut props2 = vk::PhysicalDeviceProperties2::default()
-            .push_next(&mut driver)
-            .push_next(&mut subgroup)
-            .push_next(&mut maintenance3);
+    let mut driver = vk::PhysicalDeviceDriverProperties::default();
+    let mut subgroup = vk::PhysicalDeviceSubgroupProperties::default();
+    let mut maintenance3 = vk::PhysicalDeviceMaintenance3Properties::default();
+    let mut props2 = vk::PhysicalDeviceProperties2::default()
+        .push_next(&mut driver)
+        .push_next(&mut subgroup)
+        .push_next(&mut maintenance3);
+    // SAFETY: plain queries on a physical device of this instance (the caller's promise).
+    let (features, families) = unsafe {
         instance.get_physical_device_properties2(physical, &mut props2);
-        let props = props2.properties;
-        let features = instance.get_physical_device_features(physical);
-        // `drawIndirectCount` is a Vulkan 1.2 feature.
-        let mut v12 = vk::PhysicalDeviceVulkan12Features::default();
-        if props.api_version >= vk::API_VERSION_1_2 {
-            let mut features2 = vk::PhysicalDeviceFeatures2::default().push_next(&mut v12);
-            instance.get_physical_device_features2(physical, &mut features2);
-        }
-        let families = instance.get_physical_device_queue_family_properties(physical);
-        // A family with graphics too where there is one: the renderer records its draws
-        // and the tessellator's dispatches on the same queue (every Vulkan device with
-        // graphics has such a family); else any compute family.
-        let has = |f: &vk::QueueFamilyProperties, flags| f.queue_flags.contains(flags);
-        let compute = families
-            .iter()
-            .position(|f| has(f, vk::QueueFlags::COMPUTE | vk::QueueFlags::GRAPHICS))
-            .or_else(|| {
-                families
-                    .iter()
-                    .position(|f| has(f, vk::QueueFlags::COMPUTE))
-            });
-        let limits = props.limits;
-        let name = props
-            .device_name_as_c_str()
-            .map(|c| c.to_string_lossy().into_owned())
-            .unwrap_or_default();
-        let driver_name = driver
-            .driver_name_as_c_str()
-            .map(|c| c.to_string_lossy().into_owned())
-            .unwrap_or_default();
-        let driver_info = driver
-            .driver_info_as_c_str()
-            .map(|c| c.to_string_lossy().into_owned())
-            .unwrap_or_default();
-        DeviceInfo {
-            index,
-            name,
-            device_type: props.device_type,
-            api_version: props.api_version,
-            driver: format!("{driver_name} {driver_info}").trim().to_string(),
-            max_storage_buffer_range: limits.max_storage_buffer_range as u64,
-            min_storage_buffer_offset_alignment: limits.min_storage_buffer_offset_alignment,
-            max_compute_work_group_count: limits.max_compute_work_group_count,
-            max_compute_work_group_invocations: limits.max_compute_work_group_invocations,
-            max_push_constants_size: limits.max_push_constants_size,
-            timestamp_period: limits.timestamp_period,
-            subgroup_size: subgroup.subgroup_size.max(1),
-            max_memory_allocation_size: match maintenance3.max_memory_allocation_size {
-                // Vulkan 1.1 requires at least 2^30; 0 means the driver did not say.
-                0 => 1 << 30,
-                n => n,
-            },
-            shader_float64: features.shader_float64 == vk::TRUE,
-            compute_queue_family: compute.map(|i| i as u32),
-            timestamp_valid_bits: compute.map_or(0, |i| families[i].timestamp_valid_bits),
-            indirect_draws: IndirectDrawFeatures {
-                multi_draw: features.multi_draw_indirect == vk::TRUE,
-                first_instance: features.draw_indirect_first_instance == vk::TRUE,
-                count: v12.draw_indirect_count == vk::TRUE,
-            },
-        }
+        (
+            instance.get_physical_device_features(physical),
+            instance.get_physical_device_queue_family_properties(physical),
+        )
+    };
+    let props = props2.properties;
+    // `drawIndirectCount` is a Vulkan 1.2 feature.
+    let mut v12 = vk::PhysicalDeviceVulkan12Features::default();
+    if props.api_version >= vk::API_VERSION_1_2 {
+        let mut features2 = vk::PhysicalDeviceFeatures2::default().push_next(&mut v12);
+        // SAFETY: as above; the device reports Vulkan 1.2, which has this structure.
+        unsafe { instance.get_physical_device_features2(physical, &mut features2) };
+    }
+    // A family with graphics too where there is one: the renderer records its draws
+    // and the tessellator's dispatches on the same queue (every Vulkan device with
+    // graphics has such a family); else any compute family.
+    let has = |f: &vk::QueueFamilyProperties, flags| f.queue_flags.contains(flags);
+    let compute = families
+        .iter()
+        .position(|f| has(f, vk::QueueFlags::COMPUTE | vk::QueueFlags::GRAPHICS))
+        .or_else(|| {
+            families
+                .iter()
+                .position(|f| has(f, vk::QueueFlags::COMPUTE))
+        });
+    let limits = props.limits;
+    let name = props
+        .device_name_as_c_str()
+        .map(|c| c.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    let driver_name = driver
+        .driver_name_as_c_str()
+        .map(|c| c.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    let driver_info = driver
+        .driver_info_as_c_str()
+        .map(|c| c.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    DeviceInfo {
+        index,
+        name,
+        device_type: props.device_type,
+        api_version: props.api_version,
+        driver: format!("{driver_name} {driver_info}").trim().to_string(),
+        max_storage_buffer_range: limits.max_storage_buffer_range as u64,
+        min_storage_buffer_offset_alignment: limits.min_storage_buffer_offset_alignment,
+        max_compute_work_group_count: limits.max_compute_work_group_count,
+        max_compute_work_group_invocations: limits.max_compute_work_group_invocations,
+        max_push_constants_size: limits.max_push_constants_size,
+        timestamp_period: limits.timestamp_period,
+        subgroup_size: subgroup.subgroup_size.max(1),
+        max_memory_allocation_size: match maintenance3.max_memory_allocation_size {
+            // Vulkan 1.1 requires at least 2^30; 0 means the driver did not say.
+            0 => 1 << 30,
+            n => n,
+        },
+        shader_float64: features.shader_float64 == vk::TRUE,
+        compute_queue_family: compute.map(|i| i as u32),
+        timestamp_valid_bits: compute.map_or(0, |i| families[i].timestamp_valid_bits),
+        indirect_draws: IndirectDrawFeatures {
+            multi_draw: features.multi_draw_indirect == vk::TRUE,
+            first_instance: features.draw_indirect_first_instance == vk::TRUE,
+            count: v12.draw_indirect_count == vk::TRUE,
+        },
     }
 }
 

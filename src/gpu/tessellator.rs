@@ -516,42 +516,7 @@ impl Tessellator {
                 );
             }
             if let Some(staging) = &job.readback {
-                super::memory::memory_barrier(
-                    device,
-                    cmd,
-                    (
-                        vk::PipelineStageFlags::COMPUTE_SHADER,
-                        vk::AccessFlags::SHADER_WRITE,
-                    ),
-                    (
-                        vk::PipelineStageFlags::TRANSFER,
-                        vk::AccessFlags::TRANSFER_READ,
-                    ),
-                );
-                for k in 0..=job.derivatives as usize {
-                    let region = vk::BufferCopy {
-                        src_offset: 0,
-                        dst_offset: k as u64 * bytes,
-                        size: bytes.max(1),
-                    };
-                    if bytes > 0 {
-                        device.cmd_copy_buffer(
-                            cmd,
-                            job.outputs[k].buffer(),
-                            staging.buffer(),
-                            &[region],
-                        );
-                    }
-                }
-                super::memory::memory_barrier(
-                    device,
-                    cmd,
-                    (
-                        vk::PipelineStageFlags::TRANSFER,
-                        vk::AccessFlags::TRANSFER_WRITE,
-                    ),
-                    (vk::PipelineStageFlags::HOST, vk::AccessFlags::HOST_READ),
-                );
+                record_readback(device, cmd, job, staging, bytes);
             }
             ctx.end_and_submit(cmd, job.fence)?;
         }
@@ -610,6 +575,56 @@ impl Drop for Tessellator {
             self.adaptive.destroy(&self.ctx);
             self.kernels.destroy(&self.ctx);
         }
+    }
+}
+
+/// Records the copy of the job's outputs (positions, then each derivative) into its
+/// staging buffer, after the dispatches and before the host reads it.
+///
+/// # Safety
+/// `cmd` is recording on `device`, after the job's dispatches; `staging` holds
+/// `derivatives + 1` outputs of `bytes` bytes each, and the job's buffers live until the
+/// submission finished.
+unsafe fn record_readback(
+    device: &ash::Device,
+    cmd: vk::CommandBuffer,
+    job: &Job,
+    staging: &GpuBuffer,
+    bytes: u64,
+) {
+    // SAFETY: as the caller guarantees.
+    unsafe {
+        super::memory::memory_barrier(
+            device,
+            cmd,
+            (
+                vk::PipelineStageFlags::COMPUTE_SHADER,
+                vk::AccessFlags::SHADER_WRITE,
+            ),
+            (
+                vk::PipelineStageFlags::TRANSFER,
+                vk::AccessFlags::TRANSFER_READ,
+            ),
+        );
+        for k in 0..=job.derivatives as usize {
+            let region = vk::BufferCopy {
+                src_offset: 0,
+                dst_offset: k as u64 * bytes,
+                size: bytes.max(1),
+            };
+            if bytes > 0 {
+                device.cmd_copy_buffer(cmd, job.outputs[k].buffer(), staging.buffer(), &[region]);
+            }
+        }
+        super::memory::memory_barrier(
+            device,
+            cmd,
+            (
+                vk::PipelineStageFlags::TRANSFER,
+                vk::AccessFlags::TRANSFER_WRITE,
+            ),
+            (vk::PipelineStageFlags::HOST, vk::AccessFlags::HOST_READ),
+        );
     }
 }
 
