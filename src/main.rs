@@ -1,14 +1,20 @@
 //! The `curvetess` command line. Exit codes: 0 success, 2 invalid input (the message on
 //! stderr names the curve and field; no output file is written), 1 any other failure.
 
-use clap::{Args, Parser, Subcommand, ValueEnum};
+mod cli;
+
+use clap::{Parser, Subcommand};
+use cli::args::{
+    Backend, BenchArgs, BenchMapping, BenchSweep, BenchWorkload, InfoArgs, Precision, RenderArgs,
+    TessellateArgs,
+};
+use cli::failure::Failure;
 use curvetess::gpu::{ContextOptions, GpuContext, GpuError, TessellateOptions, Tessellator};
-use curvetess::output::{self, OutputError};
+use curvetess::output;
 use curvetess::packing::adaptive::{AdaptiveOptions, Tolerance};
 use curvetess::real::Precision as ShaderPrecision;
-use curvetess::scene::{DEFAULT_SCENE_JSON, Scene, SceneError};
-use curvetess::tessellate::{self, Request, TessellateError};
-use std::path::PathBuf;
+use curvetess::scene::DEFAULT_SCENE_JSON;
+use curvetess::tessellate::{self, Request};
 use std::process::ExitCode;
 use std::sync::Arc;
 
@@ -35,332 +41,6 @@ enum Command {
     Bench(BenchArgs),
     /// Renders a scene headlessly (GPU tessellation, strokes, 4× MSAA) to a PNG.
     Render(RenderArgs),
-}
-
-#[derive(Args)]
-struct BenchArgs {
-    /// The curves (all random, seeded; see BENCHMARKS.md for each workload).
-    #[arg(long, value_enum)]
-    workload: BenchWorkload,
-    /// Number of curves (of every case but those of --sweep curves).
-    #[arg(long, default_value_t = 100_000)]
-    curves: usize,
-    /// Samples per curve (uniform workloads; of every case but those of --sweep samples).
-    #[arg(long, default_value_t = 64)]
-    samples: u32,
-    /// One degree instead of the workload's (bezier-degree: 7, 15 and 31; rational: 2;
-    /// bspline, nurbs: 3).
-    #[arg(long)]
-    degree: Option<u32>,
-    /// Adaptive workload: one tolerance (a fraction of each curve's size) instead of
-    /// 1e-2, 1e-3 and 1e-4.
-    #[arg(long)]
-    tolerance: Option<f64>,
-    /// Vary one quantity: curves (1e3 to 1e6), samples (8 to 1024) or degree.
-    #[arg(long, value_enum)]
-    sweep: Option<BenchSweep>,
-    /// Write PNG plots of throughput against the varied quantity into this folder.
-    #[arg(long)]
-    plot: Option<PathBuf>,
-    /// Leave out the peer libraries (kurbo, lyon, curvo).
-    #[arg(long)]
-    no_peers: bool,
-    /// Print one JSON array of rows on stdout instead of the table (no progress bar).
-    #[arg(long)]
-    json: bool,
-    /// Steady-state runs of the gpu rows (use at least 10 for numbers to report).
-    #[arg(long, default_value_t = 10)]
-    runs: usize,
-    /// Vulkan device: a name substring or an index from `curvetess info`
-    /// (default: CURVETESS_DEVICE, else the best device).
-    #[arg(long)]
-    device: Option<String>,
-    /// Precision of the gpu kernels and the cpu-parallel backend (the cpu reference is
-    /// always f64).
-    #[arg(long, value_enum, default_value_t = Precision::F32)]
-    precision: Precision,
-    /// Work-to-invocation mapping (default: the device's, per-curve on lavapipe).
-    #[arg(long, value_enum)]
-    mapping: Option<BenchMapping>,
-    /// Seed of the random curves.
-    #[arg(long, default_value_t = curvetess::bench::DEFAULT_SEED)]
-    seed: u64,
-}
-
-#[derive(Clone, Copy, PartialEq, ValueEnum)]
-enum BenchWorkload {
-    /// Cubic Béziers in 3D.
-    CubicBezier,
-    /// Béziers of degree 7, 15 and 31 (or --degree) in 3D.
-    BezierDegree,
-    /// Conics: rational quadratic Béziers (or --degree) in 3D.
-    Rational,
-    /// Cubic B-splines (or --degree), 16 control points, non-uniform knots, in 3D.
-    Bspline,
-    /// The B-splines with random weights.
-    Nurbs,
-    /// Every kind in one batch.
-    Mixed,
-    /// 2D cubic Béziers tessellated adaptively to 1e-2, 1e-3, 1e-4 of their size (or
-    /// --tolerance), against the uniform kernel writing as many vertices.
-    Adaptive,
-}
-
-#[derive(Clone, Copy, PartialEq, ValueEnum)]
-enum BenchSweep {
-    Curves,
-    Samples,
-    Degree,
-}
-
-#[derive(Clone, Copy, PartialEq, ValueEnum)]
-enum BenchMapping {
-    /// One invocation per curve, looping over its samples.
-    PerCurve,
-    /// One invocation per sample.
-    PerSample,
-}
-
-#[derive(Args)]
-struct InfoArgs {
-    /// Device to choose: a name substring or an index (default: CURVETESS_DEVICE, else the best).
-    #[arg(long)]
-    device: Option<String>,
-}
-
-/// The scene a command reads: a file, or the embedded default.
-#[derive(Args)]
-struct SceneArgs {
-    /// Scene file (JSON); see the README for the format.
-    #[arg(
-        required_unless_present = "default_scene",
-        conflicts_with = "default_scene"
-    )]
-    scene: Option<PathBuf>,
-    /// Use the embedded default scene instead of a file.
-    #[arg(long)]
-    default_scene: bool,
-}
-
-impl SceneArgs {
-    fn load(&self) -> Result<Scene, Failure> {
-        Ok(match &self.scene {
-            Some(path) => Scene::from_file(path)?,
-            None => Scene::default_scene(),
-        })
-    }
-}
-
-#[derive(Args)]
-struct TessellateArgs {
-    #[command(flatten)]
-    scene: SceneArgs,
-    /// Output file; its extension picks the format: .json, .npy, .npz or .svg.
-    #[arg(short, long)]
-    output: PathBuf,
-    /// Samples per curve for curves without their own `samples` (overrides the scene's).
-    #[arg(long)]
-    samples: Option<u32>,
-    /// Which implementation evaluates the curves (default: gpu when a Vulkan device exists,
-    /// lavapipe included, else cpu-parallel).
-    #[arg(long, value_enum)]
-    backend: Option<Backend>,
-    /// Arithmetic precision (default: f64 on the cpu and for adaptive tessellation on
-    /// cpu-parallel, else f32).
-    #[arg(long, value_enum)]
-    precision: Option<Precision>,
-    /// Vulkan device: a name substring or an index from `curvetess info`
-    /// (default: CURVETESS_DEVICE, else the best device).
-    #[arg(long)]
-    device: Option<String>,
-    /// Adaptive tessellation: every curve gets few segments such that the curve stays
-    /// within TOL (model units) of each segment, guaranteed (instead of uniform samples).
-    #[arg(long, conflicts_with_all = ["samples", "derivatives"])]
-    tolerance: Option<f64>,
-    /// With --tolerance-px: the world rectangle XMIN,YMIN,XMAX,YMAX shown on the image.
-    #[arg(long, requires = "tolerance_px", allow_hyphen_values = true)]
-    view: Option<String>,
-    /// With --tolerance-px on a 3D scene: the render command's perspective camera
-    /// AZIMUTH,ELEVATION in degrees (z up; default -60,25), framed on the scene.
-    #[arg(
-        long,
-        requires = "tolerance_px",
-        conflicts_with = "view",
-        allow_hyphen_values = true
-    )]
-    camera: Option<String>,
-    /// Adaptive tolerance in pixels of a WIDTHxHEIGHT image: of --view (2D), or of the
-    /// scene through the camera (3D scenes), guaranteed on the image.
-    #[arg(long, conflicts_with_all = ["tolerance", "samples", "derivatives"])]
-    tolerance_px: Option<f64>,
-    /// Image size for --tolerance-px, WIDTHxHEIGHT.
-    #[arg(long, default_value = "1920x1080")]
-    image_size: String,
-    /// Also write first (1) or first and second (2) derivatives.
-    #[arg(long, default_value_t = 0, value_parser = clap::value_parser!(u8).range(0..=2))]
-    derivatives: u8,
-    /// Refuse to produce more than this many bytes of vertices in memory (a number, or
-    /// with a binary suffix: 512K, 512M, 4G, 1T).
-    #[arg(long, default_value = "4G", value_parser = parse_bytes)]
-    max_output_bytes: u64,
-}
-
-#[derive(Clone, Copy, PartialEq, ValueEnum)]
-enum Backend {
-    /// Vulkan compute kernels (a GPU, or lavapipe).
-    Gpu,
-    /// The f64 reference implementation (one thread).
-    Cpu,
-    /// Every core of this machine, f32 or f64 (the automatic fallback without a device).
-    CpuParallel,
-}
-
-#[derive(Clone, Copy, PartialEq, ValueEnum)]
-enum Precision {
-    F32,
-    F64,
-}
-
-impl From<Precision> for ShaderPrecision {
-    fn from(p: Precision) -> Self {
-        match p {
-            Precision::F32 => ShaderPrecision::F32,
-            Precision::F64 => ShaderPrecision::F64,
-        }
-    }
-}
-
-/// A failure with its exit code.
-enum Failure {
-    /// Exit 2: the input is wrong.
-    Input(String),
-    /// Exit 1: anything else.
-    Other(String),
-}
-
-impl From<SceneError> for Failure {
-    fn from(e: SceneError) -> Self {
-        if e.is_invalid_input() {
-            Failure::Input(e.to_string())
-        } else {
-            Failure::Other(e.to_string())
-        }
-    }
-}
-
-impl From<TessellateError> for Failure {
-    fn from(e: TessellateError) -> Self {
-        match e {
-            // Not the input's fault: the machine has less memory than the budget allows.
-            TessellateError::OutOfMemory { .. } => Failure::Other(e.to_string()),
-            _ => Failure::Input(e.to_string()),
-        }
-    }
-}
-
-impl From<OutputError> for Failure {
-    fn from(e: OutputError) -> Self {
-        match e {
-            OutputError::UnknownFormat { .. } | OutputError::FormatDisabled { .. } => {
-                Failure::Input(e.to_string())
-            }
-            OutputError::Io { .. } => Failure::Other(e.to_string()),
-        }
-    }
-}
-
-/// A byte count: digits, optionally followed by K, M, G or T (powers of 1024, optionally
-/// with "iB" or "B").
-fn parse_bytes(text: &str) -> Result<u64, String> {
-    let t = text.trim();
-    let t = t
-        .strip_suffix("iB")
-        .or_else(|| t.strip_suffix('B'))
-        .unwrap_or(t);
-    let (digits, shift) = match t.char_indices().last() {
-        Some((i, 'K' | 'k')) => (&t[..i], 10),
-        Some((i, 'M' | 'm')) => (&t[..i], 20),
-        Some((i, 'G' | 'g')) => (&t[..i], 30),
-        Some((i, 'T' | 't')) => (&t[..i], 40),
-        _ => (t, 0),
-    };
-    let n: u64 = digits
-        .parse()
-        .map_err(|_| format!("`{text}` is not a byte count (such as 4294967296, 512M or 4G)"))?;
-    n.checked_mul(1u64 << shift)
-        .ok_or_else(|| format!("`{text}` is more than {} bytes", u64::MAX))
-}
-
-/// What the user can do about a packing refusal, where there is something: a value that
-/// f32 cannot hold but f64 can.
-fn pack_hint(e: &curvetess::packing::batch::PackError) -> &'static str {
-    use curvetess::packing::batch::PackError;
-    match e {
-        PackError::OutOfRange {
-            value, precision, ..
-        } if *precision == "f32" && value.is_finite() => " (use --precision f64)",
-        PackError::DegreeTooHigh { .. } => " (use --backend cpu)",
-        PackError::CurveTooLarge { .. } => " (give it fewer samples)",
-        PackError::CollapsedKnots { precision, .. }
-        | PackError::WeightRange { precision, .. }
-        | PackError::BelowRange { precision, .. }
-            if *precision == "f32" =>
-        {
-            " (use --precision f64)"
-        }
-        _ => "",
-    }
-}
-
-/// What the user can do about an adaptive refusal: a larger tolerance, or f64 where the
-/// refusal was f32's.
-fn adaptive_hint(e: &curvetess::adaptive::AdaptiveError) -> &'static str {
-    match e {
-        curvetess::adaptive::AdaptiveError::OutOfRange { precision, .. } if *precision == "f32" => {
-            " (use --precision f64)"
-        }
-        curvetess::adaptive::AdaptiveError::BelowPrecision { precision, .. } => {
-            if *precision == "f32" {
-                " (use --precision f64 or a larger tolerance)"
-            } else {
-                " (use a larger tolerance)"
-            }
-        }
-        _ => "",
-    }
-}
-
-impl From<curvetess::adaptive::AdaptiveError> for Failure {
-    fn from(e: curvetess::adaptive::AdaptiveError) -> Self {
-        Failure::Input(format!("{e}{}", adaptive_hint(&e)))
-    }
-}
-
-impl From<curvetess::packing::batch::PackError> for Failure {
-    fn from(e: curvetess::packing::batch::PackError) -> Self {
-        match e {
-            curvetess::packing::batch::PackError::OutOfMemory { .. } => {
-                Failure::Other(e.to_string())
-            }
-            _ => Failure::Input(format!("{e}{}", pack_hint(&e))),
-        }
-    }
-}
-
-impl From<GpuError> for Failure {
-    fn from(e: GpuError) -> Self {
-        Failure::Other(e.to_string())
-    }
-}
-
-impl From<curvetess::gpu::Error> for Failure {
-    fn from(e: curvetess::gpu::Error) -> Self {
-        match e {
-            curvetess::gpu::Error::Pack(p) => p.into(),
-            curvetess::gpu::Error::Adaptive(a) => a.into(),
-            curvetess::gpu::Error::Device(d) => d.into(),
-        }
-    }
 }
 
 fn gpu_context(device: Option<String>) -> Result<Arc<GpuContext>, GpuError> {
@@ -510,7 +190,7 @@ fn adaptive_tolerance(
         )
     } else if curves.iter().any(|c| c.dim() == 3) {
         let camera = parse_camera(args.camera.as_deref())?;
-        curvetess::render::frame::scene_camera(curves, &camera, w, h)
+        curvetess::render::scene_camera(curves, &camera, w, h)
     } else {
         return Err(bad(
             "--tolerance-px: a 2D scene needs --view XMIN,YMIN,XMAX,YMAX (the image's world rectangle)"
@@ -660,64 +340,6 @@ fn run_bench(args: BenchArgs) -> Result<(), Failure> {
     Ok(())
 }
 
-#[derive(Args)]
-struct RenderArgs {
-    #[command(flatten)]
-    scene: SceneArgs,
-    /// Output file (.png).
-    #[arg(short, long)]
-    output: PathBuf,
-    /// Image width in pixels.
-    #[arg(long, default_value_t = 1024)]
-    width: u32,
-    /// Image height in pixels.
-    #[arg(long, default_value_t = 768)]
-    height: u32,
-    /// World rectangle XMIN,YMIN,XMAX,YMAX mapped exactly onto the image (x right, y up);
-    /// default: fitted to the scene (2D) or a perspective camera (3D).
-    #[arg(long, allow_hyphen_values = true)]
-    view: Option<String>,
-    /// 3D scenes: camera AZIMUTH,ELEVATION in degrees (z up).
-    #[arg(long, allow_hyphen_values = true)]
-    camera: Option<String>,
-    /// Stroke width in pixels; 0 draws one-pixel hairlines.
-    #[arg(long, default_value_t = 2.0)]
-    stroke: f32,
-    /// Joins of thick strokes.
-    #[arg(long, default_value = "round", value_parser = ["round", "miter"])]
-    join: String,
-    /// Caps of thick strokes.
-    #[arg(long, default_value = "round", value_parser = ["round", "butt"])]
-    cap: String,
-    /// Draw control polygons and points (and knots of B-splines and NURBS).
-    #[arg(long)]
-    show_control: bool,
-    /// Shade the convex hull of each curve's control points.
-    #[arg(long)]
-    show_hull: bool,
-    /// Curve colours, cycled: #rrggbb[aa],...
-    #[arg(long)]
-    colors: Option<String>,
-    /// Samples per curve from a tolerance in pixels (the default, 0.25).
-    #[arg(long, conflicts_with = "samples")]
-    tolerance: Option<f64>,
-    /// Adaptive tessellation on the GPU within --tolerance pixels, guaranteed on the image
-    /// (rational curves and perspective included), drawn from the GPU's indirect draws.
-    #[arg(long, conflicts_with = "samples")]
-    adaptive: bool,
-    /// Uniform samples per curve instead, for curves without their own `samples`
-    /// (overrides the scene's).
-    #[arg(long)]
-    samples: Option<u32>,
-    /// Vulkan device: a name substring or an index from `curvetess info`
-    /// (default: CURVETESS_DEVICE, else the best device).
-    #[arg(long)]
-    device: Option<String>,
-    /// Print the frame time split (tessellation, stroke expansion, drawing) on stderr.
-    #[arg(long)]
-    timings: bool,
-}
-
 fn run_render(args: RenderArgs) -> Result<(), Failure> {
     use curvetess::render::{
         Cap, DEFAULT_TOLERANCE_PX, Join, PALETTE, RenderError, RenderOptions, Renderer, Rgba,
@@ -855,7 +477,7 @@ fn main() -> ExitCode {
 
 #[cfg(test)]
 mod tests {
-    use super::parse_bytes;
+    use super::cli::args::parse_bytes;
 
     #[test]
     fn byte_counts_with_suffixes() {

@@ -1,0 +1,280 @@
+//! The command line's arguments: one struct per subcommand, parsed by clap.
+
+use super::failure::Failure;
+use clap::{Args, ValueEnum};
+use curvetess::real::Precision as ShaderPrecision;
+use curvetess::scene::Scene;
+use std::path::PathBuf;
+
+#[derive(Args)]
+pub(crate) struct BenchArgs {
+    /// The curves (all random, seeded; see BENCHMARKS.md for each workload).
+    #[arg(long, value_enum)]
+    pub(crate) workload: BenchWorkload,
+    /// Number of curves (of every case but those of --sweep curves).
+    #[arg(long, default_value_t = 100_000)]
+    pub(crate) curves: usize,
+    /// Samples per curve (uniform workloads; of every case but those of --sweep samples).
+    #[arg(long, default_value_t = 64)]
+    pub(crate) samples: u32,
+    /// One degree instead of the workload's (bezier-degree: 7, 15 and 31; rational: 2;
+    /// bspline, nurbs: 3).
+    #[arg(long)]
+    pub(crate) degree: Option<u32>,
+    /// Adaptive workload: one tolerance (a fraction of each curve's size) instead of
+    /// 1e-2, 1e-3 and 1e-4.
+    #[arg(long)]
+    pub(crate) tolerance: Option<f64>,
+    /// Vary one quantity: curves (1e3 to 1e6), samples (8 to 1024) or degree.
+    #[arg(long, value_enum)]
+    pub(crate) sweep: Option<BenchSweep>,
+    /// Write PNG plots of throughput against the varied quantity into this folder.
+    #[arg(long)]
+    pub(crate) plot: Option<PathBuf>,
+    /// Leave out the peer libraries (kurbo, lyon, curvo).
+    #[arg(long)]
+    pub(crate) no_peers: bool,
+    /// Print one JSON array of rows on stdout instead of the table (no progress bar).
+    #[arg(long)]
+    pub(crate) json: bool,
+    /// Steady-state runs of the gpu rows (use at least 10 for numbers to report).
+    #[arg(long, default_value_t = 10)]
+    pub(crate) runs: usize,
+    /// Vulkan device: a name substring or an index from `curvetess info`
+    /// (default: CURVETESS_DEVICE, else the best device).
+    #[arg(long)]
+    pub(crate) device: Option<String>,
+    /// Precision of the gpu kernels and the cpu-parallel backend (the cpu reference is
+    /// always f64).
+    #[arg(long, value_enum, default_value_t = Precision::F32)]
+    pub(crate) precision: Precision,
+    /// Work-to-invocation mapping (default: the device's, per-curve on lavapipe).
+    #[arg(long, value_enum)]
+    pub(crate) mapping: Option<BenchMapping>,
+    /// Seed of the random curves.
+    #[arg(long, default_value_t = curvetess::bench::DEFAULT_SEED)]
+    pub(crate) seed: u64,
+}
+
+#[derive(Clone, Copy, PartialEq, ValueEnum)]
+pub(crate) enum BenchWorkload {
+    /// Cubic Béziers in 3D.
+    CubicBezier,
+    /// Béziers of degree 7, 15 and 31 (or --degree) in 3D.
+    BezierDegree,
+    /// Conics: rational quadratic Béziers (or --degree) in 3D.
+    Rational,
+    /// Cubic B-splines (or --degree), 16 control points, non-uniform knots, in 3D.
+    Bspline,
+    /// The B-splines with random weights.
+    Nurbs,
+    /// Every kind in one batch.
+    Mixed,
+    /// 2D cubic Béziers tessellated adaptively to 1e-2, 1e-3, 1e-4 of their size (or
+    /// --tolerance), against the uniform kernel writing as many vertices.
+    Adaptive,
+}
+
+#[derive(Clone, Copy, PartialEq, ValueEnum)]
+pub(crate) enum BenchSweep {
+    Curves,
+    Samples,
+    Degree,
+}
+
+#[derive(Clone, Copy, PartialEq, ValueEnum)]
+pub(crate) enum BenchMapping {
+    /// One invocation per curve, looping over its samples.
+    PerCurve,
+    /// One invocation per sample.
+    PerSample,
+}
+
+#[derive(Args)]
+pub(crate) struct InfoArgs {
+    /// Device to choose: a name substring or an index (default: CURVETESS_DEVICE, else the best).
+    #[arg(long)]
+    pub(crate) device: Option<String>,
+}
+
+/// The scene a command reads: a file, or the embedded default.
+#[derive(Args)]
+pub(crate) struct SceneArgs {
+    /// Scene file (JSON); see the README for the format.
+    #[arg(
+        required_unless_present = "default_scene",
+        conflicts_with = "default_scene"
+    )]
+    pub(crate) scene: Option<PathBuf>,
+    /// Use the embedded default scene instead of a file.
+    #[arg(long)]
+    pub(crate) default_scene: bool,
+}
+
+impl SceneArgs {
+    pub(crate) fn load(&self) -> Result<Scene, Failure> {
+        Ok(match &self.scene {
+            Some(path) => Scene::from_file(path)?,
+            None => Scene::default_scene(),
+        })
+    }
+}
+
+#[derive(Args)]
+pub(crate) struct TessellateArgs {
+    #[command(flatten)]
+    pub(crate) scene: SceneArgs,
+    /// Output file; its extension picks the format: .json, .npy, .npz or .svg.
+    #[arg(short, long)]
+    pub(crate) output: PathBuf,
+    /// Samples per curve for curves without their own `samples` (overrides the scene's).
+    #[arg(long)]
+    pub(crate) samples: Option<u32>,
+    /// Which implementation evaluates the curves (default: gpu when a Vulkan device exists,
+    /// lavapipe included, else cpu-parallel).
+    #[arg(long, value_enum)]
+    pub(crate) backend: Option<Backend>,
+    /// Arithmetic precision (default: f64 on the cpu and for adaptive tessellation on
+    /// cpu-parallel, else f32).
+    #[arg(long, value_enum)]
+    pub(crate) precision: Option<Precision>,
+    /// Vulkan device: a name substring or an index from `curvetess info`
+    /// (default: CURVETESS_DEVICE, else the best device).
+    #[arg(long)]
+    pub(crate) device: Option<String>,
+    /// Adaptive tessellation: every curve gets few segments such that the curve stays
+    /// within TOL (model units) of each segment, guaranteed (instead of uniform samples).
+    #[arg(long, conflicts_with_all = ["samples", "derivatives"])]
+    pub(crate) tolerance: Option<f64>,
+    /// With --tolerance-px: the world rectangle XMIN,YMIN,XMAX,YMAX shown on the image.
+    #[arg(long, requires = "tolerance_px", allow_hyphen_values = true)]
+    pub(crate) view: Option<String>,
+    /// With --tolerance-px on a 3D scene: the render command's perspective camera
+    /// AZIMUTH,ELEVATION in degrees (z up; default -60,25), framed on the scene.
+    #[arg(
+        long,
+        requires = "tolerance_px",
+        conflicts_with = "view",
+        allow_hyphen_values = true
+    )]
+    pub(crate) camera: Option<String>,
+    /// Adaptive tolerance in pixels of a WIDTHxHEIGHT image: of --view (2D), or of the
+    /// scene through the camera (3D scenes), guaranteed on the image.
+    #[arg(long, conflicts_with_all = ["tolerance", "samples", "derivatives"])]
+    pub(crate) tolerance_px: Option<f64>,
+    /// Image size for --tolerance-px, WIDTHxHEIGHT.
+    #[arg(long, default_value = "1920x1080")]
+    pub(crate) image_size: String,
+    /// Also write first (1) or first and second (2) derivatives.
+    #[arg(long, default_value_t = 0, value_parser = clap::value_parser!(u8).range(0..=2))]
+    pub(crate) derivatives: u8,
+    /// Refuse to produce more than this many bytes of vertices in memory (a number, or
+    /// with a binary suffix: 512K, 512M, 4G, 1T).
+    #[arg(long, default_value = "4G", value_parser = parse_bytes)]
+    pub(crate) max_output_bytes: u64,
+}
+
+#[derive(Clone, Copy, PartialEq, ValueEnum)]
+pub(crate) enum Backend {
+    /// Vulkan compute kernels (a GPU, or lavapipe).
+    Gpu,
+    /// The f64 reference implementation (one thread).
+    Cpu,
+    /// Every core of this machine, f32 or f64 (the automatic fallback without a device).
+    CpuParallel,
+}
+
+#[derive(Clone, Copy, PartialEq, ValueEnum)]
+pub(crate) enum Precision {
+    F32,
+    F64,
+}
+
+impl From<Precision> for ShaderPrecision {
+    fn from(p: Precision) -> Self {
+        match p {
+            Precision::F32 => ShaderPrecision::F32,
+            Precision::F64 => ShaderPrecision::F64,
+        }
+    }
+}
+
+#[derive(Args)]
+pub(crate) struct RenderArgs {
+    #[command(flatten)]
+    pub(crate) scene: SceneArgs,
+    /// Output file (.png).
+    #[arg(short, long)]
+    pub(crate) output: PathBuf,
+    /// Image width in pixels.
+    #[arg(long, default_value_t = 1024)]
+    pub(crate) width: u32,
+    /// Image height in pixels.
+    #[arg(long, default_value_t = 768)]
+    pub(crate) height: u32,
+    /// World rectangle XMIN,YMIN,XMAX,YMAX mapped exactly onto the image (x right, y up);
+    /// default: fitted to the scene (2D) or a perspective camera (3D).
+    #[arg(long, allow_hyphen_values = true)]
+    pub(crate) view: Option<String>,
+    /// 3D scenes: camera AZIMUTH,ELEVATION in degrees (z up).
+    #[arg(long, allow_hyphen_values = true)]
+    pub(crate) camera: Option<String>,
+    /// Stroke width in pixels; 0 draws one-pixel hairlines.
+    #[arg(long, default_value_t = 2.0)]
+    pub(crate) stroke: f32,
+    /// Joins of thick strokes.
+    #[arg(long, default_value = "round", value_parser = ["round", "miter"])]
+    pub(crate) join: String,
+    /// Caps of thick strokes.
+    #[arg(long, default_value = "round", value_parser = ["round", "butt"])]
+    pub(crate) cap: String,
+    /// Draw control polygons and points (and knots of B-splines and NURBS).
+    #[arg(long)]
+    pub(crate) show_control: bool,
+    /// Shade the convex hull of each curve's control points.
+    #[arg(long)]
+    pub(crate) show_hull: bool,
+    /// Curve colours, cycled: #rrggbb[aa],...
+    #[arg(long)]
+    pub(crate) colors: Option<String>,
+    /// Samples per curve from a tolerance in pixels (the default, 0.25).
+    #[arg(long, conflicts_with = "samples")]
+    pub(crate) tolerance: Option<f64>,
+    /// Adaptive tessellation on the GPU within --tolerance pixels, guaranteed on the image
+    /// (rational curves and perspective included), drawn from the GPU's indirect draws.
+    #[arg(long, conflicts_with = "samples")]
+    pub(crate) adaptive: bool,
+    /// Uniform samples per curve instead, for curves without their own `samples`
+    /// (overrides the scene's).
+    #[arg(long)]
+    pub(crate) samples: Option<u32>,
+    /// Vulkan device: a name substring or an index from `curvetess info`
+    /// (default: CURVETESS_DEVICE, else the best device).
+    #[arg(long)]
+    pub(crate) device: Option<String>,
+    /// Print the frame time split (tessellation, stroke expansion, drawing) on stderr.
+    #[arg(long)]
+    pub(crate) timings: bool,
+}
+
+/// A byte count: digits, optionally followed by K, M, G or T (powers of 1024, optionally
+/// with "iB" or "B").
+pub(crate) fn parse_bytes(text: &str) -> Result<u64, String> {
+    let t = text.trim();
+    let t = t
+        .strip_suffix("iB")
+        .or_else(|| t.strip_suffix('B'))
+        .unwrap_or(t);
+    let (digits, shift) = match t.char_indices().last() {
+        Some((i, 'K' | 'k')) => (&t[..i], 10),
+        Some((i, 'M' | 'm')) => (&t[..i], 20),
+        Some((i, 'G' | 'g')) => (&t[..i], 30),
+        Some((i, 'T' | 't')) => (&t[..i], 40),
+        _ => (t, 0),
+    };
+    let n: u64 = digits
+        .parse()
+        .map_err(|_| format!("`{text}` is not a byte count (such as 4294967296, 512M or 4G)"))?;
+    n.checked_mul(1u64 << shift)
+        .ok_or_else(|| format!("`{text}` is more than {} bytes", u64::MAX))
+}
