@@ -11,6 +11,7 @@
 //! | `shaders/bspline.comp` | [`bspline`] |
 //! | `shaders/adaptive*.comp` | [`adaptive`] |
 //! | `shaders/scan.comp` | [`scan`] |
+//! | `shaders/stroke_expand.comp` | [`crate::render::stroke_expand`] (with the renderer, whose interface it shares; agrees to a hundredth of a pixel, not bit for bit: it uses `sin`, `cos` and `atan`) |
 //!
 //! The uniform kernels' per-curve loops (`run_bezier`, `run_bspline`) keep a piece's or
 //! span's data in locals (degrees up to 3 in named variables) and visit the samples piece

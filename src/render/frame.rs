@@ -604,3 +604,163 @@ impl Drop for Renderer {
         }
     }
 }
+
+/// A device harness for the stroke-expansion kernel, for its check against the CPU
+/// counterpart (`super::stroke_expand`'s tests).
+#[cfg(test)]
+mod expansion {
+    use super::*;
+    use crate::gpu::memory::memory_barrier;
+    use crate::render::interface::{DrawVertex, StrokeCurve, StrokeParams, slot_vertices};
+    use crate::render::plan::run_slots;
+
+    impl Renderer {
+        /// Runs the stroke-expansion kernel alone: one dispatch of `params` over `curves`,
+        /// reading `positions` as the bound window (element 0 is vertex `params.vertex_base`),
+        /// and returns the chunk's slots (zero where no record writes). The kernel's check
+        /// against its CPU counterpart ([`super::stroke_expand::expand_dispatch`]) runs
+        /// through it. Refuses a dispatch that would read or write out of bounds.
+        pub(crate) fn expand_strokes(
+            &mut self,
+            params: &StrokeParams,
+            positions: &[[f32; 4]],
+            curves: &[StrokeCurve],
+        ) -> Result<Vec<DrawVertex>, RenderError> {
+            check_expansion(params, positions, curves).map_err(RenderError::Input)?;
+            let ctx = self.ctx.clone();
+            let vertices =
+                (params.slot_end - params.slot_begin) as u64 * slot_vertices(params.fan) as u64;
+            let mut frame = FrameResources::default();
+            let storage = vk::BufferUsageFlags::STORAGE_BUFFER;
+            let source =
+                frame.upload(&ctx, "positions", bytemuck::cast_slice(positions), storage)?;
+            let records =
+                frame.upload(&ctx, "stroke curves", bytemuck::cast_slice(curves), storage)?;
+            let bytes = vertices * std::mem::size_of::<DrawVertex>() as u64;
+            let zeros = vec![0u8; bytes as usize];
+            let mut output = upload(&ctx, "stroke geometry", &zeros, storage)?;
+            frame.pool = ctx.storage_descriptor_pool(1, 3)?;
+            let expand = &self.pipes.expand;
+            let set = frame.allocate_sets(&ctx, expand.set_layout, 1)?[0];
+            let infos = [source, records, output.buffer()].map(|buffer| vk::DescriptorBufferInfo {
+                buffer,
+                offset: 0,
+                range: vk::WHOLE_SIZE,
+            });
+            let writes: Vec<vk::WriteDescriptorSet> = (0..3)
+                .map(|binding| {
+                    vk::WriteDescriptorSet::default()
+                        .dst_set(set)
+                        .dst_binding(binding as u32)
+                        .descriptor_type(vk::DescriptorType::STORAGE_BUFFER)
+                        .buffer_info(std::slice::from_ref(&infos[binding]))
+                })
+                .collect();
+            let device = ctx.device();
+            let cmd = self.cmds[0];
+            let local = expand.info.workgroup_size[0].max(1);
+            let groups = params.curve_count.div_ceil(local).max(1);
+            let submitted = (|| -> GpuResult<()> {
+                // SAFETY: the set is new and unused; the buffers are alive. The command
+                // buffer is the renderer's, none of its submissions pending (each waits for
+                // its fence); every handle recorded lives until the wait below; the checks
+                // above keep the dispatch's reads and writes within the bound buffers.
+                unsafe {
+                    device.update_descriptor_sets(&writes, &[]);
+                    ctx.begin_one_time(cmd)?;
+                    device.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::COMPUTE, expand.pipeline);
+                    device.cmd_bind_descriptor_sets(
+                        cmd,
+                        vk::PipelineBindPoint::COMPUTE,
+                        expand.layout,
+                        0,
+                        &[set],
+                        &[],
+                    );
+                    device.cmd_push_constants(
+                        cmd,
+                        expand.layout,
+                        vk::ShaderStageFlags::COMPUTE,
+                        0,
+                        bytemuck::bytes_of(params),
+                    );
+                    device.cmd_dispatch(cmd, groups, 1, 1);
+                    memory_barrier(
+                        device,
+                        cmd,
+                        (
+                            vk::PipelineStageFlags::COMPUTE_SHADER,
+                            vk::AccessFlags::SHADER_WRITE,
+                        ),
+                        (vk::PipelineStageFlags::HOST, vk::AccessFlags::HOST_READ),
+                    );
+                    ctx.end_submit_and_wait(cmd, self.fence)
+                }
+            })();
+            if submitted.is_err() {
+                self.ctx.wait_idle();
+            }
+            let out = submitted.map(|()| {
+                output
+                    .mapped_mut()
+                    .map(|m| bytemuck::pod_collect_to_vec(&m[..bytes as usize]))
+                    .unwrap_or_default()
+            });
+            // SAFETY: the submission finished (waited for), never happened, or the device is
+            // idle (above).
+            unsafe { frame.destroy(&self.ctx) };
+            Ok(out?)
+        }
+    }
+    /// Why a stroke-expansion dispatch of `params` over `curves` with the window `positions`
+    /// would read or write out of bounds or past lavapipe's loop budget, if it would.
+    fn check_expansion(
+        params: &StrokeParams,
+        positions: &[[f32; 4]],
+        curves: &[StrokeCurve],
+    ) -> Result<(), String> {
+        if !(1..=64).contains(&params.fan) {
+            return Err(format!("fan {}: must be from 1 to 64", params.fan));
+        }
+        let window = params.vertex_base as u64..params.vertex_end as u64;
+        if window.is_empty() || window.end - window.start > positions.len() as u64 {
+            return Err(format!(
+                "vertex window {window:?} for {} positions",
+                positions.len()
+            ));
+        }
+        let dispatch =
+            params.first_curve as u64..params.first_curve as u64 + params.curve_count as u64;
+        if dispatch.end > curves.len() as u64 || params.slot_end < params.slot_begin {
+            return Err(format!(
+                "records {dispatch:?} of {}, slots {}..{}",
+                curves.len(),
+                params.slot_begin,
+                params.slot_end
+            ));
+        }
+        for (i, c) in curves[dispatch.start as usize..dispatch.end as usize]
+            .iter()
+            .enumerate()
+        {
+            let slots = (c.slot as u64 + c.run_begin as u64).max(params.slot_begin as u64)
+                ..(c.slot as u64 + c.run_end as u64).min(params.slot_end as u64);
+            if slots.is_empty() {
+                continue;
+            }
+            let first = c.first_vertex as u64 + slots.start - c.slot as u64;
+            let fits = c.run_begin <= c.run_end
+                && c.run_end <= c.count
+                && (c.first_vertex as u64 + c.count as u64) <= u32::MAX as u64
+                && window.contains(&first)
+                && slots.end - slots.start <= run_slots(params.fan) as u64;
+            if !fits {
+                return Err(format!(
+                    "stroke record {}: {c:?} does not fit the dispatch",
+                    dispatch.start as usize + i
+                ));
+            }
+        }
+        Ok(())
+    }
+}

@@ -42,6 +42,7 @@ mod record;
 mod resources;
 pub mod sampling;
 mod scene;
+pub mod stroke_expand;
 mod target;
 
 pub use frame::Renderer;

@@ -839,5 +839,25 @@ mod tests {
                 "opaque paints draw without blending"
             );
         }
+        // A translucent paint makes its layer (only) blend.
+        let mut translucent = styles;
+        translucent[4].color = Rgba([0, 0, 255, 128]);
+        translucent[3].color = Rgba([255, 0, 0, 200]);
+        let plan = plan_frame(
+            &verts,
+            &Overlay::default(),
+            &translucent,
+            &proj,
+            &RenderOptions::default(),
+            &limits,
+        )
+        .unwrap();
+        assert_eq!(
+            plan.blending(),
+            Blending {
+                strokes: vec![false, true, false],
+                hairs: vec![true],
+            }
+        );
     }
 }

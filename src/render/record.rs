@@ -235,7 +235,7 @@ impl FrameRecorder<'_> {
     /// As the type says, with the expansion pipeline bound.
     unsafe fn dispatch_chunk(&self, cmd: vk::CommandBuffer, id: usize) {
         let (device, expand) = (self.device, &self.pipes.expand);
-        let params = self.stroke_params(id);
+        let params = stroke_params(self.plan, id, &self.view);
         let local = expand.info.workgroup_size[0].max(1);
         let groups = params.curve_count.div_ceil(local);
         let gx = groups.min(self.limits.max_workgroups_x.max(1));
@@ -258,28 +258,6 @@ impl FrameRecorder<'_> {
                 bytemuck::bytes_of(&params),
             );
             device.cmd_dispatch(cmd, gx, groups.div_ceil(gx), 1);
-        }
-    }
-
-    /// The push constants of stroke chunk `id`.
-    fn stroke_params(&self, id: usize) -> StrokeParams {
-        let c = &self.plan.chunks[id];
-        let layer = &self.plan.strokes[c.layer];
-        StrokeParams {
-            world_to_clip: self.view.world_to_clip,
-            viewport: self.view.viewport,
-            half_width: layer.half_width,
-            miter_limit: self.view.miter_limit,
-            flags: layer.flags,
-            fan: layer.fan,
-            first_curve: c.first_record,
-            curve_count: c.record_count,
-            slot_begin: c.slot_begin,
-            slot_end: c.slot_end,
-            vertex_base: c.vertex_base,
-            vertex_end: c.vertex_end,
-            near_w: self.view.near_w,
-            reserved: [0; 3],
         }
     }
 
@@ -654,6 +632,28 @@ impl FrameRecorder<'_> {
                 &[to_copy],
             )
         };
+    }
+}
+
+/// The push constants of stroke chunk `id`.
+pub(super) fn stroke_params(plan: &FramePlan, id: usize, view: &FrameView) -> StrokeParams {
+    let c = &plan.chunks[id];
+    let layer = &plan.strokes[c.layer];
+    StrokeParams {
+        world_to_clip: view.world_to_clip,
+        viewport: view.viewport,
+        half_width: layer.half_width,
+        miter_limit: view.miter_limit,
+        flags: layer.flags,
+        fan: layer.fan,
+        first_curve: c.first_record,
+        curve_count: c.record_count,
+        slot_begin: c.slot_begin,
+        slot_end: c.slot_end,
+        vertex_base: c.vertex_base,
+        vertex_end: c.vertex_end,
+        near_w: view.near_w,
+        reserved: [0; 3],
     }
 }
 

@@ -209,7 +209,7 @@ fn write_sets(
 #[derive(Default)]
 pub(super) struct FrameResources {
     buffers: Vec<GpuBuffer>,
-    pool: vk::DescriptorPool,
+    pub(super) pool: vk::DescriptorPool,
 }
 
 impl FrameResources {
@@ -227,7 +227,7 @@ impl FrameResources {
     }
 
     /// `n` descriptor sets of `layout` from the frame's pool.
-    fn allocate_sets(
+    pub(super) fn allocate_sets(
         &self,
         ctx: &GpuContext,
         layout: vk::DescriptorSetLayout,
