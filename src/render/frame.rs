@@ -127,7 +127,7 @@ impl Renderer {
         }
         let samples = vk::SampleCountFlags::TYPE_4;
         let tess = Tessellator::new(ctx.clone())?;
-        let mut pipes = Pipelines::new(&ctx, samples)?;
+        let pipes = Pipelines::new(&ctx, samples)?;
         let device = ctx.device();
         let pool_info = vk::CommandPoolCreateInfo::default()
             .queue_family_index(family)
@@ -159,14 +159,8 @@ impl Renderer {
                 }
             }
         })();
-        let (command_pool, cmd, fence) = match objects {
-            Ok(o) => o,
-            Err(e) => {
-                // SAFETY: nothing was recorded with the pipelines.
-                unsafe { pipes.destroy(&ctx) };
-                return Err(e.into());
-            }
-        };
+        // The pipelines drop (and go) with an error here.
+        let (command_pool, cmd, fence) = objects?;
         Ok(Renderer {
             ctx,
             tess,
@@ -380,10 +374,8 @@ impl Renderer {
         if self.target.as_ref().is_some_and(|t| t.extent == extent) {
             return Ok(());
         }
-        if let Some(mut old) = self.target.take() {
-            // SAFETY: every frame waits for its fence, so the GPU is done with the target.
-            unsafe { old.destroy(&self.ctx) };
-        }
+        // Dropped: every frame waits for its fence, so the GPU is done with the target.
+        self.target = None;
         self.target = Some(Target::new(
             &self.ctx,
             extent,
@@ -583,19 +575,12 @@ impl Renderer {
 
 impl Drop for Renderer {
     fn drop(&mut self) {
-        let ctx = self.ctx.clone();
-        let device = ctx.device();
-        ctx.wait_idle();
+        let device = self.ctx.device();
+        self.ctx.wait_idle();
         // SAFETY: after waiting for the device (or, on a borrowed one, for every frame's
-        // fence) nothing uses the renderer's objects; the tessellator (a field) is dropped
-        // after this and frees its own.
+        // fence) nothing uses the renderer's objects. The fields (target, arena, index
+        // patterns, pipelines, and the tessellator with its own) drop after this.
         unsafe {
-            if let Some(mut t) = self.target.take() {
-                t.destroy(&ctx);
-            }
-            self.arena = None;
-            self.indices.clear();
-            self.pipes.destroy(&ctx);
             if self.queries != vk::QueryPool::null() {
                 device.destroy_query_pool(self.queries, None);
             }

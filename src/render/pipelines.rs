@@ -15,6 +15,7 @@ use crate::gpu::pipelines::reflected_layouts;
 use crate::gpu::shaders::{self, ShaderModuleInfo};
 use ash::vk;
 use std::ffi::CString;
+use std::sync::Arc;
 
 /// A pipeline with its layouts.
 pub struct Pipe {
@@ -30,7 +31,8 @@ pub struct Pipe {
     pub info: &'static ShaderModuleInfo,
 }
 
-/// Everything [`super::Renderer`] creates once.
+/// Everything [`super::Renderer`] creates once; destroyed on drop, which must wait until
+/// no command buffer using it is pending.
 pub struct Pipelines {
     /// Clears the target, then draws.
     pub clear_pass: vk::RenderPass,
@@ -43,6 +45,7 @@ pub struct Pipelines {
     /// Line strips of `(x, y, z, t)` vertices.
     pub hairlines: Pipe,
     modules: Vec<vk::ShaderModule>,
+    ctx: Arc<GpuContext>,
 }
 
 /// Objects created so far, destroyed if a later step fails.
@@ -82,7 +85,7 @@ impl Partial {
 
 impl Pipelines {
     /// Creates the render passes and pipelines for `samples` samples per pixel.
-    pub fn new(ctx: &GpuContext, samples: vk::SampleCountFlags) -> GpuResult<Pipelines> {
+    pub fn new(ctx: &Arc<GpuContext>, samples: vk::SampleCountFlags) -> GpuResult<Pipelines> {
         let mut partial = Partial::default();
         match build(ctx, samples, &mut partial) {
             Ok(p) => Ok(p),
@@ -93,14 +96,13 @@ impl Pipelines {
             }
         }
     }
+}
 
-    /// Destroys everything.
-    ///
-    /// # Safety
-    /// No command buffer using these objects may be pending.
-    pub unsafe fn destroy(&mut self, ctx: &GpuContext) {
-        let device = ctx.device();
-        // SAFETY: the caller guarantees the GPU no longer uses these objects.
+impl Drop for Pipelines {
+    fn drop(&mut self) {
+        let device = self.ctx.device();
+        // SAFETY: the owner (the renderer) drops the pipelines only after waiting for its
+        // last frame, so no command buffer using them is pending.
         unsafe {
             for pipe in [&self.expand, &self.triangles, &self.hairlines] {
                 device.destroy_pipeline(pipe.pipeline, None);
@@ -120,7 +122,7 @@ impl Pipelines {
 }
 
 fn build(
-    ctx: &GpuContext,
+    ctx: &Arc<GpuContext>,
     samples: vk::SampleCountFlags,
     partial: &mut Partial,
 ) -> GpuResult<Pipelines> {
@@ -233,6 +235,7 @@ fn build(
     let hairlines = make(hair_desc(false))?;
     let hairlines_blended = make(hair_desc(true))?;
     Ok(Pipelines {
+        ctx: ctx.clone(),
         clear_pass,
         load_pass,
         expand: Pipe {

@@ -13,13 +13,15 @@ use std::sync::Arc;
 /// The colour format of every target.
 pub const FORMAT: vk::Format = vk::Format::R8G8B8A8_SRGB;
 
-/// An image with its memory and, for attachments, a view.
+/// An image with its memory and, for attachments, a view; destroyed on drop, which must
+/// wait until the GPU has finished every use of it.
 pub struct GpuImage {
     /// The image.
     pub image: vk::Image,
     /// Its view (null when none was asked for).
     pub view: vk::ImageView,
     allocation: Option<Allocation>,
+    ctx: Arc<GpuContext>,
 }
 
 /// The create info of a 2D colour image of [`FORMAT`].
@@ -74,7 +76,7 @@ pub fn msaa_bytes(
 impl GpuImage {
     /// A 2D colour image of [`FORMAT`].
     pub fn new(
-        ctx: &GpuContext,
+        ctx: &Arc<GpuContext>,
         name: &'static str,
         extent: vk::Extent2D,
         samples: vk::SampleCountFlags,
@@ -83,27 +85,26 @@ impl GpuImage {
     ) -> GpuResult<GpuImage> {
         let device = ctx.device();
         let info = image_info(extent, samples, usage);
-        // SAFETY: valid create info; destroyed in `destroy` or below on error.
+        // SAFETY: valid create info; destroyed on drop (also when binding fails below).
         let image =
             unsafe { device.create_image(&info, None) }.map_err(vk_error("vkCreateImage"))?;
         let mut img = GpuImage {
             image,
             view: vk::ImageView::null(),
             allocation: None,
+            ctx: ctx.clone(),
         };
-        if let Err(e) = img.bind(ctx, name, with_view) {
-            // SAFETY: nothing uses the image yet.
-            unsafe { img.destroy(ctx) };
-            return Err(e);
-        }
+        img.bind(name, with_view)?;
         Ok(img)
     }
 
-    fn bind(&mut self, ctx: &GpuContext, name: &'static str, with_view: bool) -> GpuResult<()> {
-        let device = ctx.device();
+    fn bind(&mut self, name: &'static str, with_view: bool) -> GpuResult<()> {
+        let device = self.ctx.device();
         // SAFETY: the image was just created on this device.
         let requirements = unsafe { device.get_image_memory_requirements(self.image) };
-        let allocation = ctx.allocate(name, requirements, MemoryLocation::GpuOnly, false)?;
+        let allocation = self
+            .ctx
+            .allocate(name, requirements, MemoryLocation::GpuOnly, false)?;
         // SAFETY: memory and offset come from an allocation made for these requirements.
         let bound = unsafe {
             device.bind_image_memory(self.image, allocation.memory(), allocation.offset())
@@ -116,30 +117,27 @@ impl GpuImage {
                 .view_type(vk::ImageViewType::TYPE_2D)
                 .format(FORMAT)
                 .subresource_range(COLOR_RANGE);
-            // SAFETY: the image is bound to memory; the view is destroyed in `destroy`.
+            // SAFETY: the image is bound to memory; the view is destroyed on drop.
             self.view = unsafe { device.create_image_view(&view, None) }
                 .map_err(vk_error("vkCreateImageView"))?;
         }
         Ok(())
     }
+}
 
-    /// Destroys the view and image and frees the memory.
-    ///
-    /// # Safety
-    /// The GPU must have finished every use of the image.
-    pub unsafe fn destroy(&mut self, ctx: &GpuContext) {
-        let device = ctx.device();
-        // SAFETY: the caller guarantees the image and view are no longer in use.
+impl Drop for GpuImage {
+    fn drop(&mut self) {
+        let device = self.ctx.device();
+        // SAFETY: the owner drops the image only once the GPU has finished with it (the
+        // renderer waits for every frame's fence).
         unsafe {
             if self.view != vk::ImageView::null() {
                 device.destroy_image_view(self.view, None);
-                self.view = vk::ImageView::null();
             }
             device.destroy_image(self.image, None);
         }
-        self.image = vk::Image::null();
         if let Some(a) = self.allocation.take() {
-            ctx.free(a);
+            self.ctx.free(a);
         }
     }
 }
@@ -153,18 +151,20 @@ pub const COLOR_RANGE: vk::ImageSubresourceRange = vk::ImageSubresourceRange {
     layer_count: 1,
 };
 
-/// Multisampled image, resolved image, framebuffer and readback buffer of one size.
+/// Multisampled image, resolved image, framebuffer and readback buffer of one size;
+/// destroyed on drop, which must wait until the GPU has finished every use of it.
 pub struct Target {
     /// Size in pixels.
     pub extent: vk::Extent2D,
+    /// Framebuffer of `msaa` for the render passes.
+    pub framebuffer: vk::Framebuffer,
     /// Drawn into (multisampled).
     pub msaa: GpuImage,
     /// Resolved into (one sample).
     pub resolved: GpuImage,
-    /// Framebuffer of `msaa` for the render passes.
-    pub framebuffer: vk::Framebuffer,
     /// The resolved pixels, tightly packed RGBA8 rows, top row first.
     pub readback: Option<GpuBuffer>,
+    ctx: Arc<GpuContext>,
 }
 
 impl Target {
@@ -183,73 +183,52 @@ impl Target {
             MSAA_USAGE,
             true,
         )?;
-        let mut target = Target {
-            extent,
-            msaa,
-            resolved: GpuImage {
-                image: vk::Image::null(),
-                view: vk::ImageView::null(),
-                allocation: None,
-            },
-            framebuffer: vk::Framebuffer::null(),
-            readback: None,
-        };
-        if let Err(e) = target.finish(ctx, render_pass) {
-            // SAFETY: nothing uses the target yet.
-            unsafe { target.destroy(ctx) };
-            return Err(e);
-        }
-        Ok(target)
-    }
-
-    fn finish(&mut self, ctx: &Arc<GpuContext>, render_pass: vk::RenderPass) -> GpuResult<()> {
-        self.resolved = GpuImage::new(
+        let resolved = GpuImage::new(
             ctx,
             "render target (resolved)",
-            self.extent,
+            extent,
             vk::SampleCountFlags::TYPE_1,
             vk::ImageUsageFlags::TRANSFER_DST | vk::ImageUsageFlags::TRANSFER_SRC,
             false,
         )?;
-        let attachments = [self.msaa.view];
+        let attachments = [msaa.view];
         let info = vk::FramebufferCreateInfo::default()
             .render_pass(render_pass)
             .attachments(&attachments)
-            .width(self.extent.width)
-            .height(self.extent.height)
+            .width(extent.width)
+            .height(extent.height)
             .layers(1);
-        // SAFETY: the view and render pass are valid; destroyed in `destroy`.
-        self.framebuffer = unsafe { ctx.device().create_framebuffer(&info, None) }
+        // SAFETY: the view and render pass are valid; the target destroys it on drop.
+        let framebuffer = unsafe { ctx.device().create_framebuffer(&info, None) }
             .map_err(vk_error("vkCreateFramebuffer"))?;
-        let bytes = self.extent.width as u64 * self.extent.height as u64 * 4;
-        self.readback = Some(GpuBuffer::new(
+        let mut target = Target {
+            extent,
+            framebuffer,
+            msaa,
+            resolved,
+            readback: None,
+            ctx: ctx.clone(),
+        };
+        let bytes = extent.width as u64 * extent.height as u64 * 4;
+        target.readback = Some(GpuBuffer::new(
             ctx,
             "render readback",
             bytes,
             vk::BufferUsageFlags::TRANSFER_DST,
             MemoryLocation::GpuToCpu,
         )?);
-        Ok(())
+        Ok(target)
     }
+}
 
-    /// Destroys everything.
-    ///
-    /// # Safety
-    /// The GPU must have finished every use of the target.
-    pub unsafe fn destroy(&mut self, ctx: &GpuContext) {
-        // SAFETY: the caller guarantees the GPU is done with all of it.
+impl Drop for Target {
+    fn drop(&mut self) {
+        // SAFETY: the owner drops the target only once the GPU has finished with it; the
+        // framebuffer goes before the view it holds (the fields drop after this).
         unsafe {
-            if self.framebuffer != vk::Framebuffer::null() {
-                ctx.device().destroy_framebuffer(self.framebuffer, None);
-                self.framebuffer = vk::Framebuffer::null();
-            }
-            self.readback = None;
-            if self.resolved.image != vk::Image::null() {
-                self.resolved.destroy(ctx);
-            }
-            if self.msaa.image != vk::Image::null() {
-                self.msaa.destroy(ctx);
-            }
-        }
+            self.ctx
+                .device()
+                .destroy_framebuffer(self.framebuffer, None)
+        };
     }
 }
