@@ -2,60 +2,14 @@
 // Piecewise (rational) Bézier curves of degree DEGREE by de Casteljau, in homogeneous
 // coordinates. Plain Bézier and rational Bézier curves are one piece; Hermite,
 // Catmull–Rom, polynomial and Lagrange curves arrive converted to pieces on the CPU.
-// CPU counterpart: src/gpu/kernels.rs (bezier_sample: the arithmetic of one sample, which
+// CPU counterpart: src/counterparts/bezier.rs (bezier_sample: the arithmetic of one sample, which
 // every mapping and loop structure below performs in the same order).
 #extension GL_GOOGLE_include_directive : require
 #include "bindings.glsl"
 #include "named_points.glsl"
 
-// Control points of the piece from `first`: the first min(DEGREE, 3) + 1 of them in named
-// variables (the rest zero), for the degree ≤ 3 path below.
-void load_low(uint first, out VEC4 c0, out VEC4 c1, out VEC4 c2, out VEC4 c3) {
-    c0 = CONTROL(first);
-    c1 = CONTROL(first + 1u);
-    c2 = VEC4(0.0);
-    c3 = VEC4(0.0);
-    if (DEGREE >= 2u) {
-        c2 = CONTROL(first + 2u);
-    }
-    if (DEGREE >= 3u) {
-        c3 = CONTROL(first + 3u);
-    }
-}
-
-// de_casteljau for DEGREE ≤ 3 on named variables: the same operations in the same order,
-// with no private array (lavapipe turns arrays indexed by loop counters into per-lane
-// memory accesses). DEGREE is a specialisation constant, so the branches fold away.
-void de_casteljau_low(VEC4 c0, VEC4 c1, VEC4 c2, VEC4 c3, REAL s, out VEC4 p, out VEC4 dp,
-                      out VEC4 ddp) {
-    VEC4 b0 = c0, b1 = c1, b2 = c2;
-    if (DEGREE == 3u) {
-        b0 = mix(c0, c1, s);
-        b1 = mix(c1, c2, s);
-        b2 = mix(c2, c3, s);
-    }
-    REAL n = REAL(DEGREE);
-    if (DEGREE == 1u) {
-        p = mix(b0, b1, s);
-        dp = (b1 - b0) * n;
-        ddp = VEC4(0.0);
-    } else {
-        VEC4 ab = mix(b0, b1, s);
-        VEC4 bc = mix(b1, b2, s);
-        p = mix(ab, bc, s);
-        dp = (bc - ab) * n;
-        ddp = (b2 - b1 * 2.0 + b0) * (n * (n - 1.0));
-    }
-}
-
 // p(s), dp/ds, d²p/ds² of one piece, its control points from `first`.
 void de_casteljau(uint first, REAL s, out VEC4 p, out VEC4 dp, out VEC4 ddp) {
-    if (DEGREE <= 3u) {
-        VEC4 c0, c1, c2, c3;
-        load_low(first, c0, c1, c2, c3);
-        de_casteljau_low(c0, c1, c2, c3, s, p, dp, ddp);
-        return;
-    }
     load_named(first);
     de_casteljau_named(s, p, dp, ddp);
 }
@@ -111,12 +65,7 @@ void run_bezier(bool derivatives) {
             REAL h = t1 - t0;
             bool last_piece = piece + 1u == rec.span_count;
             uint base = rec.first_control + piece * (DEGREE + 1u);
-            VEC4 c0, c1, c2, c3;
-            if (DEGREE <= 3u) {
-                load_low(base, c0, c1, c2, c3);
-            } else {
-                load_named(base);
-            }
+            load_named(base);
             // A polynomial piece on [0, 1] (every single-piece Bézier curve): u = (t - 0) / 1
             // is t, and every de Casteljau level of weights 1 is exactly 1 (fl(fl(1 - u) + u)
             // = 1 in round-to-nearest), so w = 1 and the projection's divisions return
@@ -124,14 +73,14 @@ void run_bezier(bool derivatives) {
             // the general loop below then runs one pass with no lane active.
             bool plain = false;
             if (!derivatives && DEGREE <= 3u) {
-                plain = all(bvec4(t0 == REAL(0.0), t1 == REAL(1.0), c0.w == REAL(1.0),
-                                  c1.w == REAL(1.0)))
-                        && (DEGREE < 2u || c2.w == REAL(1.0))
-                        && (DEGREE < 3u || c3.w == REAL(1.0));
+                plain = all(bvec4(t0 == REAL(0.0), t1 == REAL(1.0), pt0.w == REAL(1.0),
+                                  pt1.w == REAL(1.0)))
+                        && (DEGREE < 2u || pt2.w == REAL(1.0))
+                        && (DEGREE < 3u || pt3.w == REAL(1.0));
                 if (plain) {
                     do {
                         VEC4 p, dp, ddp;
-                        de_casteljau_low(c0, c1, c2, c3, t, p, dp, ddp);
+                        de_casteljau_named(t, p, dp, ddp);
                         positions[rec.first_vertex + i - params.vertex_base] = VEC4(p.xyz, t);
                         i++;
                         t = uniform_param(a, b, i, rec.samples);
@@ -142,11 +91,7 @@ void run_bezier(bool derivatives) {
             if (!plain) do {
                 REAL u = (t - t0) / h;
                 VEC4 p, dp, ddp;
-                if (DEGREE <= 3u) {
-                    de_casteljau_low(c0, c1, c2, c3, u, p, dp, ddp);
-                } else {
-                    de_casteljau_named(u, p, dp, ddp);
-                }
+                de_casteljau_named(u, p, dp, ddp);
                 uint v = rec.first_vertex + i;
                 if (derivatives) {
                     project_and_store(v, t, p, dp, ddp, REAL(1.0) / h);

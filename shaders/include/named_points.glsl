@@ -1,4 +1,4 @@
-// The control points of one Bézier piece of degree 4 to 31 in named variables, and de
+// The control points of one Bézier piece of degree 1 to 31 in named variables, and de
 // Casteljau's algorithm on them. lavapipe turns private arrays indexed by loop counters
 // into per-lane memory accesses (the kernels ran 4–8× slower with them at degrees 4 to 15);
 // named variables stay in registers or in contiguous spills. DEGREE is a specialisation
@@ -25,13 +25,19 @@ void load_named(uint first) {
     EACH_POINT(NAMED_LOAD)
 }
 
-// p(s), dp/ds, d²p/ds² of the piece in pt (DEGREE ≥ 3): the levels reduced down to the
-// last three, which give the point and both derivatives; the array loop
+// p(s), dp/ds, d²p/ds² of the piece in pt: the levels reduced down to the last three,
+// which give the point and both derivatives (the last two for DEGREE 1); the array loop
 // `for level = DEGREE … 3: for k < level: b[k] = mix(b[k], b[k + 1], s)`, in its order.
 void de_casteljau_named(REAL s, out VEC4 p, out VEC4 dp, out VEC4 ddp) {
     EACH_POINT(NAMED_COPY)
     EACH_PAIR_DOWN(NAMED_LEVEL)
     REAL n = REAL(DEGREE);
+    if (DEGREE == 1u) {
+        p = mix(lv0, lv1, s);
+        dp = (lv1 - lv0) * n;
+        ddp = VEC4(0.0);
+        return;
+    }
     VEC4 ab = mix(lv0, lv1, s);
     VEC4 bc = mix(lv1, lv2, s);
     p = mix(ab, bc, s);
