@@ -60,7 +60,7 @@ fn adaptive(c: &mut Criterion) {
         });
     }
     // Each kernel's kinds: polynomial cubics (adaptive_cubic, above), quadratics, conics
-    // and NURBS pieces (adaptive_unrolled), quintics (adaptive, the general kernel). The
+    // and NURBS pieces (adaptive_low), quintics (adaptive, the general kernel). The
     // random NURBS weights put some curves' f32 rounding margin above half of 1e-3.
     for (name, workload, degree, curves, tol) in [
         ("quadratic", Workload::BezierDegree, 2, 5_000, 1e-3),

@@ -15,20 +15,13 @@
 // CPU counterpart: src/adaptive.rs (walk_piece, deviation_bound) and
 // src/counterparts/adaptive.rs (emit_cpu).
 #extension GL_GOOGLE_include_directive : require
-// One source, three modules (shaders/modules.txt): by default any degree and weights, the
-// piece in named variables written out for up to 32 points (point_lists.glsl);
-// ADAPTIVE_UNROLLED=1 the same walk written out for degree 1 to 3, any weights (its
-// pipelines lavapipe creates several times faster); ADAPTIVE_CUBIC=1 polynomial cubics,
-// their sub-curve bound in closed form (adaptive::Cubic), no private arrays. The host
-// (packing::adaptive::WalkKernel) sends each piece to one of them.
+// One source, two bodies (shaders/modules.txt): by default any degree and weights, the
+// piece in named variables written out for the module's MAX_POINTS (point_lists.glsl: 32,
+// 8 or 4 points; the fewer, the faster lavapipe creates the pipelines); ADAPTIVE_CUBIC=1
+// polynomial cubics, their sub-curve bound in closed form (adaptive::Cubic). The host
+// (packing::adaptive::WalkKernel) sends each piece to one module.
 #ifndef ADAPTIVE_CUBIC
 #define ADAPTIVE_CUBIC 0
-#endif
-#ifndef ADAPTIVE_UNROLLED
-#define ADAPTIVE_UNROLLED 0
-#endif
-#if ADAPTIVE_CUBIC && ADAPTIVE_UNROLLED
-#error "ADAPTIVE_CUBIC and ADAPTIVE_UNROLLED exclude each other"
 #endif
 #include "interface.glsl"
 
@@ -71,14 +64,14 @@ layout(push_constant) uniform Push { DispatchParams params; };
 #endif
 
 #if !ADAPTIVE_CUBIC
-// The length of v's xyz, for the kernels that restrict (general and unrolled).
+// The length of v's xyz, for the kernels that restrict (all but the cubic one).
 REAL norm3(VEC4 v) {
     precise REAL sq = v.x * v.x + v.y * v.y + v.z * v.z;
     return sqrt(sq);
 }
 #endif
 
-#if !ADAPTIVE_CUBIC && !ADAPTIVE_UNROLLED
+#if !ADAPTIVE_CUBIC
 // The counting and the emitting pass are separate pipelines and must take the same steps:
 // everything the walk decides on is `precise` (no fused multiply-adds the compiler might
 // use in one pipeline and not the other), which also makes it match the CPU counterpart.
@@ -194,157 +187,6 @@ REAL deviation_bound(bool use_sub, bool sharp) {
 
 #endif
 
-#if ADAPTIVE_UNROLLED
-// The general kernel's restrict_piece, deviation_bound and point_at for DEGREE ≤ 3, written
-// out for those degrees only (lavapipe creates these pipelines in well under a second,
-// the general kernel's in a few). Every operation is the general kernel's, in its order,
-// so both match the CPU counterpart bit for bit. Below degree 3 the unused variables hold
-// copies of the last point (load_piece reads nothing past the piece) and no result
-// depends on them.
-VEC4 q0, q1, q2, q3;
-VEC4 sub0, sub1, sub2, sub3;
-
-VEC4 lerp4(VEC4 a, VEC4 b, REAL s) {
-    precise VEC4 m = mix(a, b, s);
-    return m;
-}
-
-// sub = q restricted to [s0, s1] (two de Casteljau subdivisions), as adaptive::restrict.
-void restrict_piece(REAL s0, REAL s1) {
-    sub0 = q0;
-    sub1 = q1;
-    sub2 = q2;
-    sub3 = q3;
-    if (s1 < REAL(1.0)) {
-        // The first point of each level.
-        VEC4 w0 = sub0, w1 = sub1, w2 = sub2, w3 = sub3;
-        w0 = lerp4(w0, w1, s1);
-        if (DEGREE >= 2u) {
-            w1 = lerp4(w1, w2, s1);
-        }
-        if (DEGREE == 3u) {
-            w2 = lerp4(w2, w3, s1);
-        }
-        sub1 = w0;
-        if (DEGREE >= 2u) {
-            w0 = lerp4(w0, w1, s1);
-            if (DEGREE == 3u) {
-                w1 = lerp4(w1, w2, s1);
-            }
-            sub2 = w0;
-        }
-        if (DEGREE == 3u) {
-            w0 = lerp4(w0, w1, s1);
-            sub3 = w0;
-        }
-    }
-    if (s0 > REAL(0.0)) {
-        // The last point of each level, from the top.
-        precise REAL u = s0 / s1;
-        VEC4 w0 = sub0, w1 = sub1, w2 = sub2, w3 = sub3;
-        if (DEGREE == 3u) {
-            w0 = lerp4(w0, w1, u);
-            w1 = lerp4(w1, w2, u);
-            w2 = lerp4(w2, w3, u);
-            sub2 = w2;
-            w0 = lerp4(w0, w1, u);
-            w1 = lerp4(w1, w2, u);
-            sub1 = w1;
-            w0 = lerp4(w0, w1, u);
-            sub0 = w0;
-            sub3 = w3;
-        } else if (DEGREE == 2u) {
-            w0 = lerp4(w0, w1, u);
-            w1 = lerp4(w1, w2, u);
-            sub1 = w1;
-            w0 = lerp4(w0, w1, u);
-            sub0 = w0;
-            sub2 = w2;
-        } else {
-            w0 = lerp4(w0, w1, u);
-            sub0 = w0;
-            sub1 = w1;
-        }
-    }
-}
-
-// The second difference p2 - 2·p1 + p0, as the general kernel computes it.
-VEC4 second_difference(VEC4 p0, VEC4 p1, VEC4 p2) {
-    precise VEC4 d = p2 - p1 * REAL(2.0) + p0;
-    return d;
-}
-
-REAL dot_chord(VEC4 a, VEC4 b, VEC4 chord) {
-    VEC4 d = b - a;
-    precise REAL dot_c = d.x * chord.x + d.y * chord.y + d.z * chord.z;
-    return dot_c;
-}
-
-// The part of d normal to the chord (of squared length len2), as the general kernel does it.
-REAL normal_part(VEC4 d, VEC4 chord, REAL len) {
-    precise REAL along = (d.x * chord.x + d.y * chord.y + d.z * chord.z) / (len * len);
-    precise REAL v = norm3(d - chord * along);
-    return v;
-}
-
-// adaptive::deviation_bound of sub (sharp) or q (not sharp).
-REAL deviation_bound(bool use_sub, bool sharp) {
-    if (DEGREE < 2u) {
-        return REAL(0.0);
-    }
-    VEC4 p0 = use_sub ? sub0 : q0;
-    VEC4 p1 = use_sub ? sub1 : q1;
-    VEC4 p2 = use_sub ? sub2 : q2;
-    VEC4 p3 = use_sub ? sub3 : q3;
-    precise REAL factor = REAL(DEGREE * (DEGREE - 1u)) / REAL(8.0);
-    bool polynomial = p0.w == REAL(1.0) && p1.w == REAL(1.0) && p2.w == REAL(1.0)
-        && (DEGREE < 3u || p3.w == REAL(1.0));
-    if (polynomial) {
-        VEC4 chord = (DEGREE == 3u ? p3 : p2) - p0;
-        chord.w = REAL(0.0);
-        precise REAL len = norm3(chord);
-        bool advancing = sharp && len > REAL(0.0) && dot_chord(p0, p1, chord) >= REAL(0.0)
-            && dot_chord(p1, p2, chord) >= REAL(0.0)
-            && (DEGREE < 3u || dot_chord(p2, p3, chord) >= REAL(0.0));
-        precise REAL m = REAL(0.0);
-        VEC4 d = second_difference(p0, p1, p2);
-        m = max(m, advancing ? normal_part(d, chord, len) : norm3(d));
-        if (DEGREE == 3u) {
-            d = second_difference(p1, p2, p3);
-            m = max(m, advancing ? normal_part(d, chord, len) : norm3(d));
-        }
-        precise REAL polynomial_bound = factor * m;
-        return polynomial_bound;
-    }
-    precise VEC4 c = VEC4(p0.xyz / p0.w, REAL(0.0));
-    precise VEC4 e0 = VEC4(p0.xyz - c.xyz * p0.w, p0.w);
-    precise VEC4 e1 = VEC4(p1.xyz - c.xyz * p1.w, p1.w);
-    precise VEC4 e2 = VEC4(p2.xyz - c.xyz * p2.w, p2.w);
-    precise VEC4 e3 = VEC4(p3.xyz - c.xyz * p3.w, p3.w);
-    precise REAL mp = REAL(0.0), mw = REAL(0.0), r = REAL(0.0), wmin = e0.w;
-    VEC4 d = second_difference(e0, e1, e2);
-    mp = max(mp, norm3(d));
-    mw = max(mw, abs(d.w));
-    if (DEGREE == 3u) {
-        d = second_difference(e1, e2, e3);
-        mp = max(mp, norm3(d));
-        mw = max(mw, abs(d.w));
-    }
-    r = max(r, norm3(VEC4(e0.xyz / e0.w, REAL(0.0))));
-    wmin = min(wmin, e0.w);
-    r = max(r, norm3(VEC4(e1.xyz / e1.w, REAL(0.0))));
-    wmin = min(wmin, e1.w);
-    r = max(r, norm3(VEC4(e2.xyz / e2.w, REAL(0.0))));
-    wmin = min(wmin, e2.w);
-    if (DEGREE == 3u) {
-        r = max(r, norm3(VEC4(e3.xyz / e3.w, REAL(0.0))));
-        wmin = min(wmin, e3.w);
-    }
-    precise REAL rational_bound = factor * (mp + r * mw) / wmin;
-    return rational_bound;
-}
-
-#endif
 
 #if ADAPTIVE_CUBIC
 // A polynomial cubic in closed form, in named variables (lavapipe turns private arrays
@@ -465,21 +307,6 @@ REAL global_param(CurveRecord rec, uint piece, REAL s) {
 VEC4 point_at(REAL s, REAL t) {
 #if ADAPTIVE_CUBIC
     return VEC4(cubic_point(s), t);
-#elif ADAPTIVE_UNROLLED
-    bool polynomial = q0.w == REAL(1.0) && q1.w == REAL(1.0) && (DEGREE < 2u || q2.w == REAL(1.0))
-        && (DEGREE < 3u || q3.w == REAL(1.0));
-    VEC4 b0 = q0, b1 = q1, b2 = q2, b3 = q3;
-    if (DEGREE == 3u) {
-        b0 = lerp4(b0, b1, s);
-        b1 = lerp4(b1, b2, s);
-        b2 = lerp4(b2, b3, s);
-    }
-    if (DEGREE >= 2u) {
-        b0 = lerp4(b0, b1, s);
-        b1 = lerp4(b1, b2, s);
-    }
-    b0 = lerp4(b0, b1, s);
-    return polynomial ? VEC4(b0.xyz, t) : VEC4(b0.xyz / b0.w, t);
 #else
     // In w (restrict_piece and deviation_bound fill it before each use).
     bool polynomial = true;
@@ -497,12 +324,6 @@ VEC4 point_at(REAL s, REAL t) {
 void load_piece(CurveRecord rec, uint piece) {
 #if ADAPTIVE_CUBIC
     cubic_load(rec.first_control + piece * 4u);
-#elif ADAPTIVE_UNROLLED
-    uint first = rec.first_control + piece * (DEGREE + 1u);
-    q0 = controls[first];
-    q1 = controls[first + 1u];
-    q2 = DEGREE >= 2u ? controls[first + min(2u, DEGREE)] : q1;
-    q3 = DEGREE == 3u ? controls[first + min(3u, DEGREE)] : q2;
 #else
     uint first = rec.first_control + piece * (DEGREE + 1u);
 #define Q_LOAD(k) if (DEGREE >= uint(k)) { q##k = controls[first + uint(k)]; }

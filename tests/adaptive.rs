@@ -475,7 +475,7 @@ fn gpu_matches_its_cpu_counterpart() {
     for _ in 0..300 {
         curves.push(Curve::bezier(r.points(4, 3, 1.0)).unwrap());
     }
-    // Every degree of the unrolled kernel, polynomial and rational, 2D and 3D.
+    // Every degree of the low-degree kernel, polynomial and rational, 2D and 3D.
     for k in 0..60 {
         let dim = 2 + k % 2;
         curves.push(Curve::bezier(r.points(2, dim, 1.0)).unwrap());

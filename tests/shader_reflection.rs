@@ -214,7 +214,7 @@ fn curve_record_matches_rust() {
     assert_eq!(
         record_kernels().count(),
         16,
-        "bezier, bezier_small, bspline, bspline_small, adaptive, adaptive_small, adaptive_unrolled, adaptive_cubic in f32 and f64"
+        "bezier, bezier_small, bspline, bspline_small, adaptive, adaptive_small, adaptive_low, adaptive_cubic in f32 and f64"
     );
     for module in record_kernels() {
         assert_layout(module, "CurveRecord", size_of::<CurveRecord>(), &rust);
@@ -360,8 +360,8 @@ fn adaptive_and_scan_bindings() {
         &shaders::ADAPTIVE_F64,
         &shaders::ADAPTIVE_SMALL_F32,
         &shaders::ADAPTIVE_SMALL_F64,
-        &shaders::ADAPTIVE_UNROLLED_F32,
-        &shaders::ADAPTIVE_UNROLLED_F64,
+        &shaders::ADAPTIVE_LOW_F32,
+        &shaders::ADAPTIVE_LOW_F64,
         &shaders::ADAPTIVE_CUBIC_F32,
         &shaders::ADAPTIVE_CUBIC_F64,
     ] {

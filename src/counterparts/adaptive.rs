@@ -1,5 +1,5 @@
 //! Counterpart of the adaptive kernels (the three modules of `shaders/adaptive.comp`:
-//! general, `ADAPTIVE_UNROLLED`, `ADAPTIVE_CUBIC`): both passes, from the
+//! the general walk for 32, 8 or 4 points, and `ADAPTIVE_CUBIC`): both passes, from the
 //! same packed batch ([`crate::packing::adaptive`]) and the same walk
 //! ([`crate::adaptive::walk_piece`]).
 

@@ -178,16 +178,17 @@ pub(crate) fn piece_room(uniform: u32, degree: usize) -> u32 {
 /// `shaders/adaptive.comp`. All keep the piece in named variables (lavapipe made private
 /// arrays about 30× slower), so the statements they compile grow with the points they are
 /// written for, and with them the time lavapipe takes to create their pipelines: the
-/// general one is written for up to 32 points (about 1 s), the small one for 8.
+/// general one is written for up to 32 points (about 1 s), the small one for 8, the low
+/// one for 4.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord)]
 pub enum WalkKernel {
     /// `adaptive`: any degree and weights (the pieces of degree 8 and above).
     General = 0,
     /// `adaptive_small` (`MAX_POINTS=8`): the general walk for degree 0 and 4 to 7.
     Small = 1,
-    /// `adaptive_unrolled` (`ADAPTIVE_UNROLLED=1`): degree 1 to 3, any weights, the same
-    /// walk written out for those degrees (all but polynomial cubics).
-    Unrolled = 2,
+    /// `adaptive_low` (`MAX_POINTS=4`): the general walk for degree 1 to 3 but polynomial
+    /// cubics.
+    Low = 2,
     /// `adaptive_cubic` (`ADAPTIVE_CUBIC=1`): polynomial cubics, their bound in closed form.
     Cubic = 3,
 }
@@ -198,7 +199,7 @@ impl WalkKernel {
     pub(crate) fn of<R: Real>(degree: usize, controls: &[[R; 4]]) -> Self {
         match degree {
             3 if crate::adaptive::is_polynomial(controls) => Self::Cubic,
-            1..=3 => Self::Unrolled,
+            1..=3 => Self::Low,
             0 | 4..=7 => Self::Small,
             _ => Self::General,
         }
@@ -890,9 +891,9 @@ mod tests {
         assert_eq!(
             groups,
             [
-                (1, WalkKernel::Unrolled),
-                (2, WalkKernel::Unrolled),
-                (3, WalkKernel::Unrolled),
+                (1, WalkKernel::Low),
+                (2, WalkKernel::Low),
+                (3, WalkKernel::Low),
                 (3, WalkKernel::Cubic),
                 (5, WalkKernel::Small),
                 (7, WalkKernel::Small),

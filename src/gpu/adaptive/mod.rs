@@ -1,6 +1,6 @@
 //! Adaptive tessellation on the GPU: a counting pass per piece (PASS 0 of one of three
 //! modules of `shaders/adaptive.comp`, `WalkKernel`: `adaptive_cubic` for polynomial
-//! cubics, `adaptive_unrolled` for every other piece of degree 1 to 3, `adaptive` for the
+//! cubics, `adaptive_low` for every other piece of degree 1 to 3, `adaptive` for the
 //! rest) that walks the piece and stores the local
 //! parameter of each vertex in the piece's room (sized by the host from the piece's uniform
 //! count, the walk's most segments), a multi-level exclusive scan of the counts
@@ -72,13 +72,13 @@ fn walk_modules(precision: Precision) -> WalkModules {
         Precision::F32 => [
             &shaders::ADAPTIVE_F32,
             &shaders::ADAPTIVE_SMALL_F32,
-            &shaders::ADAPTIVE_UNROLLED_F32,
+            &shaders::ADAPTIVE_LOW_F32,
             &shaders::ADAPTIVE_CUBIC_F32,
         ],
         Precision::F64 => [
             &shaders::ADAPTIVE_F64,
             &shaders::ADAPTIVE_SMALL_F64,
-            &shaders::ADAPTIVE_UNROLLED_F64,
+            &shaders::ADAPTIVE_LOW_F64,
             &shaders::ADAPTIVE_CUBIC_F64,
         ],
     }
@@ -431,10 +431,7 @@ mod tests {
                 modules[WalkKernel::Small as usize].max_points(),
                 shaders::SMALL_POINTS
             );
-            assert_eq!(
-                modules[WalkKernel::Unrolled as usize].define("ADAPTIVE_UNROLLED"),
-                Some("1")
-            );
+            assert_eq!(modules[WalkKernel::Low as usize].max_points(), 4);
             assert_eq!(
                 modules[WalkKernel::Cubic as usize].define("ADAPTIVE_CUBIC"),
                 Some("1")
