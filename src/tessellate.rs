@@ -72,25 +72,68 @@ impl Tessellation {
     }
 }
 
-/// Why a tessellation was refused.
+/// Sample counts that do not fit the curves they are for: the one check every backend
+/// (the reference, the packers, the GPU) makes of a uniform request.
 #[derive(Clone, Debug, Error, PartialEq)]
-pub enum TessellateError {
-    /// The request's sample list does not match the curves.
+pub enum SampleError {
+    /// The sample list does not match the curves.
     #[error("{samples} sample counts given for {curves} curves")]
-    SampleCountMismatch {
+    CountMismatch {
         /// The number of curves.
         curves: usize,
-        /// The number of sample counts in the request.
+        /// The number of sample counts given.
         samples: usize,
     },
     /// A sample count below 2.
     #[error("curves[{curve}]: samples = {samples} is below 2")]
-    TooFewSamples {
+    TooFew {
         /// Index of the curve in the input (`curves[i]`).
         curve: usize,
         /// Its sample count.
         samples: u32,
     },
+}
+
+impl SampleError {
+    /// The error with its curve index moved by `offset` (for a batch that starts at curve
+    /// `offset` of a larger one).
+    pub fn with_curve_offset(mut self, offset: usize) -> Self {
+        if let SampleError::TooFew { curve, .. } = &mut self {
+            *curve += offset;
+        }
+        self
+    }
+}
+
+/// Checks that `samples` holds one count of at least 2 for each of `curves` curves.
+///
+/// ```
+/// use curvetess::tessellate::{SampleError, check_samples};
+/// assert_eq!(check_samples(2, &[4, 4]), Ok(()));
+/// assert_eq!(check_samples(2, &[4, 1]), Err(SampleError::TooFew { curve: 1, samples: 1 }));
+/// ```
+pub fn check_samples(curves: usize, samples: &[u32]) -> Result<(), SampleError> {
+    if samples.len() != curves {
+        return Err(SampleError::CountMismatch {
+            curves,
+            samples: samples.len(),
+        });
+    }
+    match samples.iter().position(|&n| n < 2) {
+        Some(curve) => Err(SampleError::TooFew {
+            curve,
+            samples: samples[curve],
+        }),
+        None => Ok(()),
+    }
+}
+
+/// Why a tessellation was refused.
+#[derive(Clone, Debug, Error, PartialEq)]
+pub enum TessellateError {
+    /// Sample counts that do not fit the curves.
+    #[error(transparent)]
+    Samples(#[from] SampleError),
     /// Derivative order above 2.
     #[error("derivatives = {0}: only 0, 1 or 2 are supported")]
     BadDerivatives(u8),
@@ -143,17 +186,9 @@ pub fn uniform_param(a: f64, b: f64, i: usize, n: usize) -> f64 {
 
 /// Checks a request against the curves and the byte budget; returns the total vertex count.
 pub fn check_request(curves: &[Curve], request: &Request) -> Result<usize, TessellateError> {
-    if request.samples.len() != curves.len() {
-        return Err(TessellateError::SampleCountMismatch {
-            curves: curves.len(),
-            samples: request.samples.len(),
-        });
-    }
+    check_samples(curves.len(), &request.samples)?;
     if request.derivatives > 2 {
         return Err(TessellateError::BadDerivatives(request.derivatives));
-    }
-    if let Some((curve, &samples)) = request.samples.iter().enumerate().find(|&(_, &s)| s < 2) {
-        return Err(TessellateError::TooFewSamples { curve, samples });
     }
     let vertices: u64 = request.samples.iter().map(|&s| s as u64).sum();
     let bytes = vertices.saturating_mul(bytes_per_vertex(request.derivatives));

@@ -5,7 +5,7 @@
 //! mutated scene files into the loader.
 
 use curvetess::cpu::bspline::BSpline;
-use curvetess::tessellate::{self, Request, TessellateError};
+use curvetess::tessellate::{self, Request, SampleError, TessellateError};
 use curvetess::validate::{MAX_MAGNITUDE, MAX_SAMPLES_PER_CURVE};
 use curvetess::{Curve, CurveError as C, CurveKind as K, Field as F, Loc, Scene, SceneError as S};
 use glam::DVec3;
@@ -920,20 +920,20 @@ fn tessellate_too_few_sample_entries() {
     let e = tessellate::tessellate(&curves, &request).unwrap_err();
     assert_eq!(
         e,
-        TessellateError::SampleCountMismatch {
+        TessellateError::Samples(SampleError::CountMismatch {
             curves: 3,
             samples: 2
-        }
+        })
     );
     assert_eq!(e.to_string(), "2 sample counts given for 3 curves");
 
     let e = tessellate::tessellate(&curves, &Request::default()).unwrap_err();
     assert!(matches!(
         e,
-        TessellateError::SampleCountMismatch {
+        TessellateError::Samples(SampleError::CountMismatch {
             curves: 3,
             samples: 0
-        }
+        })
     ));
 }
 
@@ -946,7 +946,10 @@ fn tessellate_samples_below_two() {
             ..Default::default()
         };
         let e = tessellate::tessellate(&curves, &request).unwrap_err();
-        assert_eq!(e, TessellateError::TooFewSamples { curve, samples: n });
+        assert_eq!(
+            e,
+            TessellateError::Samples(SampleError::TooFew { curve, samples: n })
+        );
         assert_eq!(
             e.to_string(),
             format!("curves[{curve}]: samples = {n} is below 2")

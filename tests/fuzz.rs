@@ -24,6 +24,7 @@ use curvetess::packing::batch::{self, PackError};
 use curvetess::packing::interface::Mapping;
 use curvetess::real::Precision;
 use curvetess::real::Real;
+use curvetess::tessellate::SampleError;
 use curvetess::tessellate::{self, Request, TessellateError};
 use curvetess::{Curve, Scene, output, parallel};
 use proptest::prelude::*;
@@ -147,7 +148,7 @@ fn pack_curve(e: &PackError) -> Option<usize> {
         | PackError::CollapsedKnots { curve, .. }
         | PackError::WeightRange { curve, .. }
         | PackError::BelowRange { curve, .. }
-        | PackError::TooFewSamples { curve, .. } => Some(*curve),
+        | PackError::Samples(SampleError::TooFew { curve, .. }) => Some(*curve),
         _ => None,
     }
 }

@@ -531,14 +531,8 @@ impl Tessellator {
         samples: &[u32],
         options: &TessellateOptions,
     ) -> Result<Tessellation> {
-        if samples.len() != curves.len() {
-            return Err(Error::Pack(
-                crate::packing::batch::PackError::SampleCountMismatch {
-                    curves: curves.len(),
-                    samples: samples.len(),
-                },
-            ));
-        }
+        crate::tessellate::check_samples(curves.len(), samples)
+            .map_err(|e| Error::Pack(e.into()))?;
         let limit = options
             .max_allocation_bytes
             .unwrap_or(u64::MAX)

@@ -12,6 +12,7 @@ use crate::Curve;
 use crate::error::CurveKind;
 use crate::packing::interface::CurveRecord;
 use crate::real::Real;
+use crate::tessellate::{SampleError, check_samples};
 use glam::DVec4;
 use thiserror::Error;
 
@@ -111,22 +112,9 @@ pub enum PackError {
         /// `f32` or `f64`.
         precision: &'static str,
     },
-    /// Sample count list does not match the curves.
-    #[error("{samples} sample counts given for {curves} curves")]
-    SampleCountMismatch {
-        /// The number of curves.
-        curves: usize,
-        /// The number of sample counts given.
-        samples: usize,
-    },
-    /// A sample count below 2.
-    #[error("curves[{curve}]: samples = {samples} is below 2")]
-    TooFewSamples {
-        /// Index of the curve in the input (`curves[i]`).
-        curve: usize,
-        /// Its sample count.
-        samples: u32,
-    },
+    /// Sample counts that do not fit the curves.
+    #[error(transparent)]
+    Samples(#[from] SampleError),
     /// A curve so small that the precision's normal range cannot resolve it: values
     /// below it are flushed or kept subnormal, with errors far above the rounding bound
     /// relative to the curve.
@@ -205,10 +193,9 @@ impl PackError {
             | PackError::CollapsedKnots { curve, .. }
             | PackError::WeightRange { curve, .. }
             | PackError::BelowRange { curve, .. }
-            | PackError::TooFewSamples { curve, .. }
             | PackError::CurveTooLarge { curve, .. } => *curve += offset,
-            PackError::SampleCountMismatch { .. }
-            | PackError::OutOfMemory { .. }
+            PackError::Samples(e) => *e = e.clone().with_curve_offset(offset),
+            PackError::OutOfMemory { .. }
             | PackError::DerivativeOrder { .. }
             | PackError::TooManyWorkgroups { .. }
             | PackError::TooLarge { .. } => {}
@@ -422,22 +409,11 @@ fn pack_with<R: Real>(
     samples: &[u32],
     pieces_only: bool,
 ) -> Result<PackedBatch<R>, PackError> {
-    if samples.len() != curves.len() {
-        return Err(PackError::SampleCountMismatch {
-            curves: curves.len(),
-            samples: samples.len(),
-        });
-    }
+    check_samples(curves.len(), samples)?;
     let mut prepared = Vec::with_capacity(curves.len());
     let mut first_vertex = Vec::with_capacity(curves.len());
     let mut total: u64 = 0;
     for (i, (curve, &n)) in curves.iter().zip(samples).enumerate() {
-        if n < 2 {
-            return Err(PackError::TooFewSamples {
-                curve: i,
-                samples: n,
-            });
-        }
         check_weights::<R>(i, curve)?;
         let p = prepare(curve, pieces_only);
         // Coordinates that only subnormals (or zero) hold: the kernels' error would be the
