@@ -8,7 +8,7 @@
 // count (the walk's most segments); after an exclusive scan of the counts (in curve
 // order), PASS 1 evaluates exactly those vertices at the stored parameters (a piece whose
 // walk outgrew its room is walked again instead), and the last piece of each curve writes
-// its end point and its indirect draw.
+// its end point and its indirect draw (a piece before a jump writes its end point too).
 // One invocation per piece; the host splits pieces so that no walk needs more than a few
 // hundred steps, which keeps every invocation inside lavapipe's budget of 65535 loop
 // iterations (it silently ends loops beyond it); a walk that still ends early is flagged.
@@ -33,7 +33,7 @@ layout(set = 0, binding = 2, std430) readonly buffer Knots { REAL knots[]; };
 // Tolerance of each curve (input order), less the rounding margin.
 layout(set = 0, binding = 3, std430) readonly buffer Tolerances { REAL tolerances[]; };
 // Vertex count of each piece slot (curves in input order, their pieces in order; the last
-// piece counts the curve's end point); PASS 0 writes it. Records hold their first slot in
+// piece, and a piece before a jump, counts its end point); PASS 0 writes it. Records hold their first slot in
 // `sample_offset`.
 layout(set = 0, binding = 4, std430) buffer Counts { uint counts[]; };
 // First vertex of each piece slot: the exclusive scan of counts.
@@ -426,22 +426,24 @@ void main() {
     }
     uvec4 work_item = pieces[params.first_record + item];
     CurveRecord rec = records[work_item.x];
-    uint piece = work_item.y;
+    uint piece = work_item.y & ~PIECE_BEFORE_JUMP;
     uint ends = work_item.z;
     uint room = work_item.w;
     uint slot = rec.sample_offset + piece;
     bool last_piece = piece + 1u == rec.span_count;
+    // The piece's end point is a vertex of its own at the curve's end and before a jump.
+    bool writes_end = last_piece || (work_item.y & PIECE_BEFORE_JUMP) != 0u;
     REAL tol = tolerances[rec.curve];
     bool capped = false;
     bool incomplete = false;
     load_piece(rec, piece);
     if (PASS == 0u) {
         uint count = walk_piece(rec, piece, tol, false, 0u, 0u, true, ends, room, capped, incomplete);
-        counts[slot] = count + (last_piece ? 1u : 0u);
+        counts[slot] = count + (writes_end ? 1u : 0u);
     } else {
         uint first = firsts[slot];
         uint count = counts[slot];
-        uint walked = count - (last_piece ? 1u : 0u);
+        uint walked = count - (writes_end ? 1u : 0u);
         uint limit = first + walked;
         if (walked - 1u <= room) {
             // The walk's vertices at the parameters PASS 0 stored: no second walk.
@@ -457,8 +459,10 @@ void main() {
             // steps: see `precise` above).
             walk_piece(rec, piece, tol, true, first, limit, false, 0u, 0u, capped, incomplete);
         }
+        if (writes_end) {
+            positions[first + count - 1u] = point_at(REAL(1.0), knots[rec.first_knot + piece + 1u]);
+        }
         if (last_piece) {
-            positions[first + count - 1u] = point_at(REAL(1.0), knots[rec.first_knot + rec.span_count]);
             uint curve_first = firsts[rec.sample_offset];
             draws[rec.curve] = uvec4(first + count - curve_first, 1u, curve_first, rec.curve);
         }

@@ -603,7 +603,12 @@ pub fn tessellate_curve(
         capped: false,
     };
     let mut scratch = Vec::new();
-    for (q, w) in pieces.pieces.iter().zip(pieces.breaks.windows(2)) {
+    for (k, (q, w)) in pieces
+        .pieces
+        .iter()
+        .zip(pieces.breaks.windows(2))
+        .enumerate()
+    {
         let arr: Vec<V4<f64>> = q.iter().map(|h| h.to_array()).collect();
         let (_, capped) = walk_piece(&arr, tol_eff, &mut scratch, |s| {
             let t = if s == 0.0 {
@@ -616,6 +621,12 @@ pub fn tessellate_curve(
             out.points.push(h.truncate() / h.w);
         });
         out.capped |= capped;
+        if pieces.jumps_after(k) {
+            // Both limits are vertices, at the same parameter: the left one ends this
+            // polyline, the next piece's start begins the next.
+            out.params.push(w[1]);
+            out.points.push(curve.eval_left(w[1]));
+        }
     }
     let end = *pieces
         .breaks
@@ -683,12 +694,24 @@ pub fn distance_to_segment(p: DVec3, a: DVec3, b: DVec3) -> f64 {
 
 /// The true largest distance between `curve` and the polyline with vertices `points` at
 /// parameters `params`: each segment's parameter range is sampled densely (32 points),
-/// and around the worst sample the maximum is refined by golden-section search.
+/// and around the worst sample the maximum is refined by golden-section search. Two
+/// vertices at one parameter are a jump's limits, with no segment between them; each
+/// segment's curve ends at its end's limit from the left.
 pub fn max_deviation(curve: &Curve, params: &[f64], points: &[DVec3]) -> f64 {
     let mut worst: f64 = 0.0;
     for j in 0..params.len().saturating_sub(1) {
         let (t0, t1, a, b) = (params[j], params[j + 1], points[j], points[j + 1]);
-        let dist = |t: f64| distance_to_segment(curve.eval(t), a, b);
+        if t0 == t1 {
+            continue;
+        }
+        let on_curve = |t: f64| {
+            if t == t1 {
+                curve.eval_left(t)
+            } else {
+                curve.eval(t)
+            }
+        };
+        let dist = |t: f64| distance_to_segment(on_curve(t), a, b);
         const SAMPLES: usize = 32;
         let (mut best_k, mut best) = (0, -1.0);
         for k in 0..=SAMPLES {

@@ -530,6 +530,20 @@ impl Curve {
         }
     }
 
+    /// `p(t)` as the limit from the left: [`Self::eval`] but at a jump (a B-spline or
+    /// NURBS knot of multiplicity `p + 1` between distinct points), where the curve's
+    /// value is the right limit and this is the end of the part before it.
+    pub fn eval_left(&self, t: f64) -> DVec3 {
+        match &self.repr {
+            Repr::BSpline(e) => e.curve().de_boor_left(t),
+            Repr::Nurbs { eval, .. } => {
+                let h = eval.curve().de_boor_left(t);
+                h.truncate() / h.w
+            }
+            _ => self.eval(t),
+        }
+    }
+
     /// `p(t)`, `p'(t)`, `p''(t)` by the kind's own algorithm (de Casteljau, de Boor,
     /// homogeneous coordinates for rational kinds, Hermite basis, Horner, Newton form), in
     /// f64. On a breakpoint the derivatives are taken from the right, at the end of the

@@ -34,6 +34,12 @@ pub const CLAMP_SEGMENT_CAP: u32 = 2;
 /// the call fails.
 pub const CLAMP_LOOP_LIMIT: u32 = 3;
 
+/// Set in a work item's piece index (the adaptive kernels' piece table) when the curve
+/// jumps after the piece (a B-spline or NURBS knot of multiplicity p + 1): the piece's end
+/// point is then a vertex of its own, as the last piece's is, and the next piece starts a
+/// new polyline at the same parameter.
+pub const PIECE_BEFORE_JUMP: u32 = 1 << 31;
+
 /// `constants.glsl`: every constant above as a GLSL `const`, the reals as `REAL` where the
 /// including shader defines it (`interface.glsl`). The reals are exact in f32 and f64, so
 /// both precisions of a kernel use the same values as the host.
@@ -45,6 +51,7 @@ pub fn glsl() -> String {
         ("SCAN_WORKGROUP", SCAN_WORKGROUP),
         ("CLAMP_SEGMENT_CAP", CLAMP_SEGMENT_CAP),
         ("CLAMP_LOOP_LIMIT", CLAMP_LOOP_LIMIT),
+        ("PIECE_BEFORE_JUMP", PIECE_BEFORE_JUMP),
     ];
     let reals = [
         ("MAX_GROW", MAX_GROW),

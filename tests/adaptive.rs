@@ -158,6 +158,59 @@ fn hard_curves() -> Vec<(&'static str, Curve)> {
             "lagrange",
             Curve::lagrange(vec![0.0, 0.2, 0.5, 0.6, 1.0], r.points(5, 3, 1.0)).unwrap(),
         ),
+        (
+            "bspline, jump",
+            Curve::bspline(
+                2,
+                vec![0.0, 0.0, 0.0, 0.5, 0.5, 0.5, 1.0, 1.0, 1.0],
+                vec![
+                    p2(0.0, 0.0),
+                    p2(1.0, 0.0),
+                    p2(2.0, 0.0),
+                    p2(3.0, 1.0),
+                    p2(4.0, 1.0),
+                    p2(5.0, 1.0),
+                ],
+            )
+            .unwrap(),
+        ),
+        (
+            "bspline, knot of multiplicity p + 1, no jump",
+            Curve::bspline(
+                2,
+                vec![0.0, 0.0, 0.0, 0.5, 0.5, 0.5, 1.0, 1.0, 1.0],
+                vec![
+                    p2(0.0, 0.0),
+                    p2(1.0, 1.0),
+                    p2(2.0, 0.0),
+                    p2(2.0, 0.0),
+                    p2(3.0, 1.0),
+                    p2(4.0, 0.0),
+                ],
+            )
+            .unwrap(),
+        ),
+        (
+            "polyline, jump",
+            Curve::bspline(
+                1,
+                vec![0.0, 0.0, 0.5, 0.5, 1.0, 1.0],
+                vec![p2(0.0, 0.0), p2(1.0, 1.0), p2(2.0, 0.0), p2(3.0, 1.0)],
+            )
+            .unwrap(),
+        ),
+        (
+            "nurbs, two jumps",
+            Curve::nurbs(
+                3,
+                vec![
+                    0.0, 0.0, 0.0, 0.0, 0.3, 0.3, 0.3, 0.3, 0.6, 0.6, 0.6, 0.6, 1.0, 1.0, 1.0, 1.0,
+                ],
+                r.points(12, 3, 1.0),
+                vec![1.0, 0.5, 2.0, 1.0, 3.0, 0.7, 0.7, 1.0, 1.0, 4.0, 0.25, 1.0],
+            )
+            .unwrap(),
+        ),
     ];
     for _ in 0..5 {
         v.push(("random cubic", Curve::bezier(r.points(4, 2, 1.0)).unwrap()));
@@ -203,18 +256,42 @@ fn check_polyline(
         (last - b).abs() <= slack,
         "{name}: last vertex at {last} not at the domain end {b}"
     );
-    assert!(
-        params.windows(2).all(|w| w[0] < w[1]),
-        "{name}: parameters increase"
-    );
-    for (t, p) in params.iter().zip(points) {
+    // Parameters increase but at a jump, whose two limits share one: the jump's knot in
+    // the output's precision (taken as the knot itself below).
+    let pw = c.to_bezier_pieces();
+    let jump_knots: Vec<f64> = (0..pw.pieces.len())
+        .filter(|&k| pw.jumps_after(k))
+        .map(|k| pw.breaks[k + 1])
+        .collect();
+    let mut params = params.to_vec();
+    for j in 0..params.len() - 1 {
+        let (t0, t1) = (params[j], params[j + 1]);
+        if t0 == t1 {
+            let knot = jump_knots.iter().find(|&&k| (k - t0).abs() <= slack);
+            let knot = *knot.unwrap_or_else(|| panic!("{name}: two vertices at {t0}, no jump"));
+            params[j] = knot;
+            params[j + 1] = knot;
+        } else {
+            assert!(t0 < t1, "{name}: parameters increase");
+        }
+    }
+    for (j, (&t, p)) in params.iter().zip(points).enumerate() {
+        let left = params.get(j + 1) == Some(&t);
+        let exact = if left { c.eval_left(t) } else { c.eval(t) };
         assert!(
-            (c.eval(*t) - *p).length() <= on_curve,
+            (exact - *p).length() <= on_curve,
             "{name}: vertex at t = {t} is {} off the curve",
-            (c.eval(*t) - *p).length()
+            (exact - *p).length()
         );
     }
-    let dev = max_deviation(c, params, points);
+    // Every jump has both its limits as vertices.
+    for &t in &jump_knots {
+        assert!(
+            params.windows(2).any(|w| w == [t, t]),
+            "{name}: the jump at t = {t} is not two vertices"
+        );
+    }
+    let dev = max_deviation(c, &params, points);
     assert!(
         dev <= tol,
         "{name}: deviation {dev:e} > tolerance {tol:e} ({} vertices)",

@@ -1448,3 +1448,71 @@ fn curves_below_the_precisions_normal_range_are_refused() {
     let zero = vec![Curve::bezier(vec![vec![0.0, 0.0], vec![0.0, 0.0]]).unwrap()];
     assert!(batch::pack::<f32>(&zero, &[5]).is_ok());
 }
+
+/// A jump (an interior knot repeated degree + 1 times between different points) keeps both
+/// limits as vertices at the knot, left one first, on every backend and precision; the
+/// polyline then stays within the tolerance of each part.
+#[test]
+fn a_jump_keeps_both_limits_on_every_backend() {
+    let scene = r#"{"curves": [
+        {"kind": "bspline", "degree": 2, "knots": [0,0,0,0.5,0.5,0.5,1,1,1],
+         "points": [[0,0],[1,0],[2,0],[3,1],[4,1],[5,1]]},
+        {"kind": "nurbs", "degree": 1, "knots": [0,0,0.25,0.25,0.75,0.75,1,1],
+         "points": [[0,0],[1,1],[2,0],[3,1],[4,0],[5,1]], "weights": [1,2,1,3,1,1]}
+    ]}"#;
+    let dir = tempfile::tempdir().unwrap();
+    let input = dir.path().join("jump.json");
+    std::fs::write(&input, scene).unwrap();
+    let curves: Vec<Curve> = Scene::from_json(scene)
+        .unwrap()
+        .curves
+        .into_iter()
+        .map(|c| c.curve)
+        .collect();
+    let backends: [&[&str]; 4] = [
+        &["--backend", "cpu"],
+        &["--backend", "cpu-parallel"],
+        &["--backend", "gpu"],
+        &["--backend", "gpu", "--precision", "f64"],
+    ];
+    for flags in backends {
+        let out = dir.path().join("out.json");
+        let status = std::process::Command::new(env!("CARGO_BIN_EXE_curvetess"))
+            .arg("tessellate")
+            .arg(&input)
+            .args(["--tolerance", "0.01", "-o"])
+            .arg(&out)
+            .args(flags)
+            .status()
+            .unwrap();
+        assert!(status.success(), "{flags:?}");
+        let v: serde_json::Value = serde_json::from_slice(&std::fs::read(&out).unwrap()).unwrap();
+        for (i, curve) in curves.iter().enumerate() {
+            let c = &v["curves"][i];
+            let params: Vec<f64> = serde_json::from_value(c["params"].clone()).unwrap();
+            let points: Vec<DVec3> = c["points"]
+                .as_array()
+                .unwrap()
+                .iter()
+                .map(|p| DVec3::new(p[0].as_f64().unwrap(), p[1].as_f64().unwrap(), 0.0))
+                .collect();
+            let jumps: Vec<f64> = if i == 0 { vec![0.5] } else { vec![0.25, 0.75] };
+            for t in jumps {
+                let at: Vec<usize> = (0..params.len()).filter(|&k| params[k] == t).collect();
+                assert_eq!(
+                    at.len(),
+                    2,
+                    "{flags:?} curves[{i}]: vertices at {t}: {params:?}"
+                );
+                let (left, right) = (points[at[0]], points[at[1]]);
+                assert!(
+                    (left - curve.eval_left(t)).length() < 1e-5
+                        && (right - curve.eval(t)).length() < 1e-5,
+                    "{flags:?} curves[{i}] at {t}: {left} then {right}"
+                );
+            }
+            let dev = curvetess::adaptive::max_deviation(curve, &params, &points);
+            assert!(dev <= 0.01, "{flags:?} curves[{i}]: deviation {dev}");
+        }
+    }
+}

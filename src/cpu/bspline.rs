@@ -159,8 +159,35 @@ impl<V: Vector> BSpline<V> {
     /// `p(t)` by de Boor's algorithm on span `l`: `d_i^k = (1-α) d_i^{k-1} + α d_{i+1}^{k-1}`
     /// with `α = (t - t_{i+k}) / (t_{i+p+1} - t_{i+k})`; the result is `d_{l-p}^p`.
     pub fn de_boor(&self, t: f64) -> V {
+        self.de_boor_on_span(self.find_span(t), t)
+    }
+
+    /// The span whose parameter range `(t_l, t_{l+1}]` holds `t` (the limit from the left;
+    /// [`Self::find_span`] at the domain's start).
+    pub fn find_span_left(&self, t: f64) -> usize {
         let p = self.degree;
-        let l = self.find_span(t);
+        let m = self.points.len() - 1;
+        if t <= self.knots[p] {
+            return self.find_span(t);
+        }
+        // Number of knots among t_p..=t_m that are < t.
+        let count = self.knots[p..=m].partition_point(|&u| u < t);
+        let mut l = (p + count).saturating_sub(1).clamp(p, m);
+        while l > p && self.knots[l] == self.knots[l + 1] {
+            l -= 1;
+        }
+        l
+    }
+
+    /// `p(t)` as the limit from the left: differs from [`Self::de_boor`] only at an
+    /// interior knot of multiplicity `p + 1`, where the curve jumps.
+    pub fn de_boor_left(&self, t: f64) -> V {
+        self.de_boor_on_span(self.find_span_left(t), t)
+    }
+
+    /// de Boor's algorithm on span `l`.
+    fn de_boor_on_span(&self, l: usize, t: f64) -> V {
+        let p = self.degree;
         let mut d: Vec<V> = self.points[l - p..=l].to_vec();
         for k in 1..=p {
             for j in 0..=(p - k) {
@@ -301,7 +328,23 @@ impl<V: Vector> BSpline<V> {
                 let j = span.find_span(w[0]);
                 span.points[j - p..=j].to_vec()
             })
-            .collect();
+            .collect::<Vec<Vec<V>>>();
+        let mut pieces = pieces;
+        // Where the curve is continuous, the two pieces' shared end is one point computed
+        // twice (each span is refined on its own); take the left piece's value for both,
+        // so that a piece's start differs from its predecessor's end exactly where the
+        // curve jumps (an interior knot of multiplicity p + 1 between distinct points).
+        for k in 1..pieces.len() {
+            // The knots are sorted: the multiplicity by two binary searches, so that a
+            // curve of n spans still costs O(n log n) here.
+            let t = breaks[k];
+            let multiplicity =
+                self.knots.partition_point(|&u| u <= t) - self.knots.partition_point(|&u| u < t);
+            if multiplicity <= p {
+                let end = *pieces[k - 1].last().expect("p + 1 points per piece");
+                pieces[k][0] = end;
+            }
+        }
         (breaks, pieces)
     }
 }

@@ -21,6 +21,25 @@ pub struct PiecewiseBezier<V> {
     pub pieces: Vec<Vec<V>>,
 }
 
+impl<V: PartialEq> PiecewiseBezier<V> {
+    /// Whether the curve jumps at the end of piece `k`: the next piece starts elsewhere
+    /// (B-splines and NURBS with an interior knot of multiplicity `p + 1`; every other
+    /// kind is continuous). Pieces meet exactly where the curve is continuous (the
+    /// conversions share the end point), so the comparison is exact.
+    pub fn jumps_after(&self, k: usize) -> bool {
+        jumps_between(&self.pieces[k], self.pieces.get(k + 1).map_or(&[], |p| p))
+    }
+}
+
+/// Whether a curve jumps between consecutive Bézier pieces `left` and `right` of a
+/// [`PiecewiseBezier`] (false when `right` is empty: there is no next piece).
+pub fn jumps_between<V: PartialEq>(left: &[V], right: &[V]) -> bool {
+    match (left.last(), right.first()) {
+        (Some(end), Some(start)) => end != start,
+        _ => false,
+    }
+}
+
 impl<V: Vector> PiecewiseBezier<V> {
     /// Point and derivatives with respect to the global parameter `t` (chain rule through
     /// the affine map of each piece). On a break the piece to the right is used, at the end

@@ -108,7 +108,8 @@ pub(crate) struct AdaptiveBatch<R> {
     pub(crate) knots: Vec<R>,
     pub(crate) tolerances: Vec<R>,
     /// (record, piece, first stored parameter, room for stored parameters) per work item,
-    /// grouped by degree and kernel.
+    /// grouped by degree and kernel; the piece index has
+    /// [`crate::shader_constants::PIECE_BEFORE_JUMP`] set where the curve jumps after it.
     pub(crate) pieces: Vec<[u32; 4]>,
     /// Stored parameters of all work items (the sum of their rooms).
     pub(crate) segment_ends: u64,
@@ -223,6 +224,17 @@ struct PackedCurve {
     pieces_end: usize,
 }
 
+/// How the kernels walk one packed piece.
+#[derive(Clone, Copy, Debug)]
+struct PackedPiece {
+    kernel: WalkKernel,
+    /// Room for its stored parameters ([`piece_room`]).
+    room: u32,
+    /// The curve jumps after it: its end point is a vertex too
+    /// ([`crate::shader_constants::PIECE_BEFORE_JUMP`]).
+    before_jump: bool,
+}
+
 /// Consecutive curves packed one after another: their pieces (split so that none needs
 /// more than [`max_uniform_segments`]) in the kernel's precision, their boundaries, their
 /// tolerances less the rounding margin, and per piece the kernel that walks it and the
@@ -232,8 +244,7 @@ struct PackedChunk<R> {
     controls: Vec<[R; 4]>,
     knots: Vec<R>,
     tolerances: Vec<R>,
-    /// (kernel, room) per piece.
-    pieces: Vec<(WalkKernel, u32)>,
+    pieces: Vec<PackedPiece>,
     curves: Vec<PackedCurve>,
 }
 
@@ -339,7 +350,7 @@ fn pack_pieces<R: Real>(
     let limit = max_uniform_segments(degree);
     let first_knot = out.knots.len();
     out.knots.push(conv(breaks[0], "parameter")?);
-    let mut push_piece = |q: &[DVec4], end: f64| -> Result<(), PackingError> {
+    let mut push_piece = |q: &[DVec4], end: f64, before_jump: bool| -> Result<(), PackingError> {
         let first = out.controls.len();
         for h in q {
             let h = *h * weight_factor;
@@ -354,14 +365,21 @@ fn pack_pieces<R: Real>(
         // As walk_piece decides, in the kernel's precision.
         let kernel = WalkKernel::of(degree, controls);
         let (uniform, _) = crate::adaptive::uniform_segments(controls, tolerance);
-        out.pieces
-            .push((kernel, piece_room(uniform, degree).min(most)));
+        out.pieces.push(PackedPiece {
+            kernel,
+            room: piece_room(uniform, degree).min(most),
+            before_jump,
+        });
         out.knots.push(conv(end, "parameter")?);
         Ok(())
     };
     let mut corners = [[0.0f64; 4]; MAX_BEZIER_DEGREE + 1];
-    for (q, w) in pieces.iter().zip(breaks.windows(2)) {
+    for (j, (q, w)) in pieces.iter().zip(breaks.windows(2)).enumerate() {
         let q = q.as_ref();
+        let jumps = crate::cpu::convert::jumps_between(
+            q,
+            pieces.get(j + 1).map_or(&[][..], |next| next.as_ref()),
+        );
         for (c, h) in corners.iter_mut().zip(q) {
             *c = h.to_array();
         }
@@ -374,7 +392,7 @@ fn pack_pieces<R: Real>(
             1
         };
         if parts == 1 {
-            push_piece(q, w[1])?;
+            push_piece(q, w[1], jumps)?;
             continue;
         }
         for k in 0..parts {
@@ -384,7 +402,7 @@ fn pack_pieces<R: Real>(
             } else {
                 w[0] + (w[1] - w[0]) * s1
             };
-            push_piece(&bezier::restrict(q, s0, s1), end)?;
+            push_piece(&bezier::restrict(q, s0, s1), end, jumps && k + 1 == parts)?;
         }
     }
     if let Some(k) = out.knots[first_knot..]
@@ -503,7 +521,9 @@ pub(crate) fn pack_adaptive<R: Real>(
             slot += chunk.ranges(local)[2].len() as u64;
         }
     }
-    if slot > u32::MAX as u64 {
+    // Below 2³¹, so that a piece index leaves the work item's PIECE_BEFORE_JUMP bit free
+    // (far beyond what fits in memory: every slot holds a piece of at least two points).
+    if slot >= crate::shader_constants::PIECE_BEFORE_JUMP as u64 {
         return Err(PackingError::Adaptive(AdaptiveError::TooManyVertices {
             count: slot,
         }));
@@ -528,9 +548,14 @@ pub(crate) fn pack_adaptive<R: Real>(
         });
         b.controls.extend_from_slice(&chunk.controls[controls]);
         b.knots.extend_from_slice(&chunk.knots[knots]);
-        for (k, &(kernel, piece_room)) in chunk.pieces[pieces].iter().enumerate() {
-            let key = (degree as u32, kernel);
-            items.push((key, [rec_index as u32, k as u32, 0, piece_room]));
+        for (k, piece) in chunk.pieces[pieces].iter().enumerate() {
+            let key = (degree as u32, piece.kernel);
+            let jump = if piece.before_jump {
+                crate::shader_constants::PIECE_BEFORE_JUMP
+            } else {
+                0
+            };
+            items.push((key, [rec_index as u32, k as u32 | jump, 0, piece.room]));
         }
     }
     items.sort_by_key(|&(key, _)| key);
