@@ -62,6 +62,7 @@ pub fn tessellate(
         derivatives: u8,
     ) -> Result<Tessellation, PackError> {
         let batch = pack::<R>(curves, samples)?;
+        crate::packing::range::check_derivative_range(&batch, derivatives)?;
         let mut out = Outputs::try_zeroed(batch.total_vertices as usize, derivatives)
             .map_err(|bytes| PackError::OutOfMemory { bytes })?;
         run_batch_into(&batch, derivatives, &mut out);

@@ -1516,3 +1516,137 @@ fn a_jump_keeps_both_limits_on_every_backend() {
         }
     }
 }
+
+/// Derivatives f32 cannot hold are refused before anything runs, naming the curve and the
+/// order; below the bound every written value is finite. Control points up to f32's
+/// largest value and knot spans down to 1e-35, through cpu-parallel (the kernels'
+/// arithmetic on the CPU) in both precisions.
+#[test]
+fn derivatives_beyond_the_precision_are_refused_and_the_rest_is_finite() {
+    use curvetess::packing::batch::PackError;
+    use curvetess::parallel;
+    use curvetess::real::Precision;
+    let mut refused = [0usize; 2];
+    let mut accepted = 0usize;
+    for (k, scale) in [1.0, 1e10, 1e30, 1e37, 1e38, 3.4e38]
+        .into_iter()
+        .enumerate()
+    {
+        for (j, span) in [0.5, 1e-10, 1e-19, 1e-30, 1e-35].into_iter().enumerate() {
+            let s = if (k + j) % 2 == 0 { scale } else { -scale };
+            let pts = vec![
+                vec![0.0, 0.0],
+                vec![s, 0.5 * s],
+                vec![-s, s],
+                vec![0.25 * s, -s],
+                vec![s, s],
+            ];
+            let knots = vec![0.0, 0.0, 0.0, 0.0, span, 1.0, 1.0, 1.0, 1.0];
+            let curves = [
+                Curve::bezier(pts.clone()).unwrap(),
+                Curve::bspline(3, knots.clone(), pts.clone()).unwrap(),
+                Curve::nurbs(3, knots, pts, vec![1.0, 1e-3, 2.0, 1e3, 1.0]).unwrap(),
+            ];
+            for precision in [Precision::F32, Precision::F64] {
+                for derivatives in [1u8, 2] {
+                    for (i, c) in curves.iter().enumerate() {
+                        let one = std::slice::from_ref(c);
+                        match parallel::tessellate(one, &[9], precision, derivatives) {
+                            Ok(t) => {
+                                accepted += 1;
+                                let values = t.points.iter().chain(&t.d1).chain(&t.d2);
+                                assert!(
+                                    values.clone().all(|v| v.is_finite()),
+                                    "curve {i} at scale {scale:e}, span {span:e}, {precision:?}, d{derivatives}: {:?}",
+                                    values.collect::<Vec<_>>()
+                                );
+                                assert_eq!(t.d1.len(), 9);
+                                assert_eq!(t.d2.len(), if derivatives == 2 { 9 } else { 0 });
+                            }
+                            Err(PackError::DerivativeOutOfRange {
+                                curve,
+                                order,
+                                bound,
+                                ..
+                            }) => {
+                                assert_eq!(curve, 0);
+                                assert!(order >= 1 && order <= derivatives);
+                                assert!(bound > f32::MAX as f64 / 2.0);
+                                refused[precision as usize % 2] += 1;
+                            }
+                            Err(e) => {
+                                // Points that f32 cannot hold are refused by packing.
+                                assert!(
+                                    matches!(e, PackError::OutOfRange { .. }),
+                                    "curve {i} at scale {scale:e}, span {span:e}: {e}"
+                                );
+                            }
+                        }
+                    }
+                }
+            }
+        }
+    }
+    assert!(
+        accepted > 100 && refused.iter().sum::<usize>() > 20,
+        "{accepted} {refused:?}"
+    );
+}
+
+/// The same refusal through the CLI on the GPU, with the precision advice; f64 then holds
+/// the short span's derivatives.
+#[test]
+fn gpu_refuses_derivatives_f32_cannot_hold() {
+    let scene = r#"{"curves": [
+        {"kind": "bezier", "points": [[-3.4e38, 0], [3.4e38, 1e30], [-3.4e38, 3e38]]}
+    ]}"#;
+    let short_span = r#"{"curves": [
+        {"kind": "bspline", "degree": 3, "knots": [0,0,0,0,1e-30,1,1,1,1],
+         "points": [[0,0],[1,1],[2,0],[3,1],[4,0]]}
+    ]}"#;
+    let dir = tempfile::tempdir().unwrap();
+    let run = |text: &str, args: &[&str]| {
+        let input = dir.path().join("scene.json");
+        std::fs::write(&input, text).unwrap();
+        let out = dir.path().join("out.json");
+        let _ = std::fs::remove_file(&out);
+        let o = std::process::Command::new(env!("CARGO_BIN_EXE_curvetess"))
+            .arg("tessellate")
+            .arg(&input)
+            .args(["--samples", "5", "--backend", "gpu", "-o"])
+            .arg(&out)
+            .args(args)
+            .output()
+            .unwrap();
+        let written = std::fs::read(&out).ok();
+        (
+            o.status.code(),
+            String::from_utf8_lossy(&o.stderr).into_owned(),
+            written,
+        )
+    };
+    let (code, err, written) = run(scene, &["--derivatives", "1"]);
+    assert_eq!(code, Some(2), "{err}");
+    assert!(
+        err.contains("curves[0] (bezier): its first derivative may reach")
+            && err.contains("(use --precision f64)"),
+        "{err}"
+    );
+    assert!(written.is_none());
+    let (code, err, _) = run(short_span, &["--derivatives", "2"]);
+    assert_eq!(code, Some(2), "{err}");
+    assert!(
+        err.contains("curves[0] (bspline): its second derivative"),
+        "{err}"
+    );
+    for args in [
+        &["--derivatives", "1"][..],
+        &["--derivatives", "2", "--precision", "f64"],
+    ] {
+        let (code, err, written) = run(short_span, args);
+        assert_eq!(code, Some(0), "{args:?}: {err}");
+        let v: serde_json::Value = serde_json::from_slice(&written.unwrap()).unwrap();
+        let text = v.to_string();
+        assert!(!text.contains("null"), "{args:?}: non-finite output {text}");
+    }
+}

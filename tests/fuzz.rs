@@ -148,6 +148,7 @@ fn pack_curve(e: &PackError) -> Option<usize> {
         | PackError::CollapsedKnots { curve, .. }
         | PackError::WeightRange { curve, .. }
         | PackError::BelowRange { curve, .. }
+        | PackError::DerivativeOutOfRange { curve, .. }
         | PackError::Samples(SampleError::TooFew { curve, .. }) => Some(*curve),
         _ => None,
     }

@@ -55,6 +55,11 @@ pub(crate) fn pack_hint(e: &curvetess::packing::batch::PackError) -> &'static st
         } if *precision == "f32" && value.is_finite() => " (use --precision f64)",
         PackError::DegreeTooHigh { .. } => " (use --backend cpu)",
         PackError::CurveTooLarge { .. } => " (give it fewer samples)",
+        // A bound, not the value: f64 holds far more, the f64 reference evaluates exactly.
+        PackError::DerivativeOutOfRange { precision, .. } if *precision == "f32" => {
+            " (use --precision f64)"
+        }
+        PackError::DerivativeOutOfRange { .. } => " (use --backend cpu)",
         PackError::CollapsedKnots { precision, .. }
         | PackError::WeightRange { precision, .. }
         | PackError::BelowRange { precision, .. }

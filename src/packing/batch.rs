@@ -140,6 +140,26 @@ pub enum PackError {
         /// The bytes asked for.
         bytes: u64,
     },
+    /// A derivative the precision may not hold: a bound on what the kernels form on the way
+    /// to it ([`crate::packing::range`]) reaches the precision's largest value.
+    #[error(
+        "curves[{curve}] ({kind}): its {} derivative may reach {bound:.3e} (a bound from its control points and knots), beyond {precision}'s largest value {max:.3e}",
+        if *order == 1 { "first" } else { "second" }
+    )]
+    DerivativeOutOfRange {
+        /// Index of the curve in the input (`curves[i]`).
+        curve: usize,
+        /// The curve's kind.
+        kind: CurveKind,
+        /// The derivative order, 1 or 2.
+        order: u8,
+        /// The bound reached.
+        bound: f64,
+        /// The precision's largest finite value.
+        max: f64,
+        /// `f32` or `f64`.
+        precision: &'static str,
+    },
     /// A derivative order the kernels do not write (they write up to the second).
     #[error("derivative order {order} is above 2, the highest the kernels write")]
     DerivativeOrder {
@@ -193,7 +213,8 @@ impl PackError {
             | PackError::CollapsedKnots { curve, .. }
             | PackError::WeightRange { curve, .. }
             | PackError::BelowRange { curve, .. }
-            | PackError::CurveTooLarge { curve, .. } => *curve += offset,
+            | PackError::CurveTooLarge { curve, .. }
+            | PackError::DerivativeOutOfRange { curve, .. } => *curve += offset,
             PackError::Samples(e) => *e = e.clone().with_curve_offset(offset),
             PackError::OutOfMemory { .. }
             | PackError::DerivativeOrder { .. }
@@ -219,6 +240,8 @@ pub struct PackedBatch<R> {
     pub groups: Vec<Group>,
     /// Dimension of each input curve.
     pub dims: Vec<u8>,
+    /// Kind of each input curve (for messages naming it).
+    pub kinds: Vec<CurveKind>,
     /// Vertices of the whole batch.
     pub total_vertices: u64,
 }
@@ -465,6 +488,7 @@ fn pack_with<R: Real>(
         knots: Vec::new(),
         groups: Vec::new(),
         dims: curves.iter().map(|c| c.dim() as u8).collect(),
+        kinds: curves.iter().map(Curve::kind).collect(),
         total_vertices: total,
     };
     for &i in &order {

@@ -69,6 +69,7 @@ pub fn plan_dispatches<R: Real>(
     if derivatives > 2 {
         return Err(PackError::DerivativeOrder { order: derivatives });
     }
+    super::range::check_derivative_range(batch, derivatives)?;
     let real = std::mem::size_of::<R>() as u64;
     let (vstride, cstride, kstride) = (4 * real, 4 * real, real);
     let rstride = std::mem::size_of::<CurveRecord>() as u64;
