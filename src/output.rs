@@ -226,7 +226,7 @@ pub fn npy_columns(tess: &Tessellation) -> usize {
 }
 
 #[cfg(feature = "npy")]
-/// The `.npy` output: one row per vertex (see the module docs).
+/// The `.npy` output: one row per vertex (see the module docs), written as it goes.
 pub fn write_npy(tess: &Tessellation, w: &mut impl Write) -> io::Result<()> {
     let cols = npy_columns(tess);
     use npyz::WriterBuilder;
@@ -235,38 +235,51 @@ pub fn write_npy(tess: &Tessellation, w: &mut impl Write) -> io::Result<()> {
         .shape(&[tess.params.len() as u64, cols as u64])
         .writer(w)
         .begin_nd()?;
+    let mut row = [0.0f64; 11];
     for c in 0..tess.first.len() {
         for v in tess.range(c) {
-            let mut row = Vec::with_capacity(cols);
-            row.extend([c as f64, tess.params[v]]);
-            row.extend(tess.points[v].to_array());
-            if !tess.d1.is_empty() {
-                row.extend(tess.d1[v].to_array());
+            row[0] = c as f64;
+            row[1] = tess.params[v];
+            row[2..5].copy_from_slice(&tess.points[v].to_array());
+            let mut n = 5;
+            for d in [&tess.d1, &tess.d2] {
+                if !d.is_empty() {
+                    row[n..n + 3].copy_from_slice(&d[v].to_array());
+                    n += 3;
+                }
             }
-            if !tess.d2.is_empty() {
-                row.extend(tess.d2[v].to_array());
-            }
-            out.extend(row)?;
+            out.extend(row[..n].iter().copied())?;
         }
     }
     out.finish()
 }
 
 #[cfg(feature = "npy")]
-fn npy_bytes<T: npyz::Serialize + npyz::AutoSerialize + Copy>(
+/// Writes one array as a `.npy` entry named `name` of `zip`, as it goes.
+fn npz_entry<W: Write + io::Seek, T: npyz::Serialize + npyz::AutoSerialize + Copy>(
+    zip: &mut zip::ZipWriter<W>,
+    name: &str,
     shape: &[u64],
     data: impl IntoIterator<Item = T>,
-) -> io::Result<Vec<u8>> {
-    let mut buf = Vec::new();
+) -> io::Result<()> {
     use npyz::WriterBuilder;
+    // Entries of 4 GiB and more need zip64 records, which must be asked for up front.
+    let bytes = shape.iter().product::<u64>() * std::mem::size_of::<T>() as u64;
+    let options = zip::write::SimpleFileOptions::default()
+        .compression_method(zip::CompressionMethod::Deflated)
+        .compression_level(Some(1))
+        .large_file(bytes >= u32::MAX as u64 - 1024);
+    zip.start_file(name, options).map_err(io::Error::other)?;
+    // npyz writes element by element; the compressor wants blocks.
+    let mut buffered = io::BufWriter::with_capacity(1 << 16, &mut *zip);
     let mut w = npyz::WriteOptions::<T>::new()
         .default_dtype()
         .shape(shape)
-        .writer(&mut buf)
+        .writer(&mut buffered)
         .begin_nd()?;
     w.extend(data)?;
     w.finish()?;
-    Ok(buf)
+    buffered.flush()
 }
 
 #[cfg(feature = "npy")]
@@ -275,45 +288,32 @@ fn flat(v: &[DVec3]) -> impl Iterator<Item = f64> + '_ {
 }
 
 #[cfg(feature = "npy")]
-/// The `.npz` output: named arrays (see the module docs).
-pub fn write_npz<W: Write>(tess: &Tessellation, w: &mut W) -> io::Result<()> {
-    // The zip writer needs Seek; build the archive in memory, then copy it out.
-    let mut cursor = io::Cursor::new(Vec::new());
-    {
-        let mut zip = zip::ZipWriter::new(&mut cursor);
-        let options = zip::write::SimpleFileOptions::default()
-            .compression_method(zip::CompressionMethod::Deflated);
-        let v = tess.params.len() as u64;
-        let c = tess.first.len() as u64;
-        let mut entries: Vec<(&str, Vec<u8>)> = vec![
-            ("params.npy", npy_bytes(&[v], tess.params.iter().copied())?),
-            ("points.npy", npy_bytes(&[v, 3], flat(&tess.points))?),
-        ];
-        if !tess.d1.is_empty() {
-            entries.push(("d1.npy", npy_bytes(&[v, 3], flat(&tess.d1))?));
-        }
-        if !tess.d2.is_empty() {
-            entries.push(("d2.npy", npy_bytes(&[v, 3], flat(&tess.d2))?));
-        }
-        entries.push((
-            "curve_first.npy",
-            npy_bytes(&[c], tess.first.iter().map(|&x| x as i64))?,
-        ));
-        entries.push((
-            "curve_count.npy",
-            npy_bytes(&[c], tess.count.iter().map(|&x| x as i64))?,
-        ));
-        entries.push((
-            "curve_dim.npy",
-            npy_bytes(&[c], tess.dims.iter().map(|&x| x as i64))?,
-        ));
-        for (name, bytes) in entries {
-            zip.start_file(name, options).map_err(io::Error::other)?;
-            zip.write_all(&bytes)?;
-        }
-        zip.finish().map_err(io::Error::other)?;
+/// The `.npz` output: named arrays (see the module docs), each compressed into the archive
+/// as it is written (the zip writer seeks back only to patch each entry's header), so the
+/// archive is never held in memory.
+pub fn write_npz<W: Write + io::Seek>(tess: &Tessellation, w: &mut W) -> io::Result<()> {
+    let mut zip = zip::ZipWriter::new(w);
+    let v = tess.params.len() as u64;
+    let c = tess.first.len() as u64;
+    npz_entry(&mut zip, "params.npy", &[v], tess.params.iter().copied())?;
+    npz_entry(&mut zip, "points.npy", &[v, 3], flat(&tess.points))?;
+    if !tess.d1.is_empty() {
+        npz_entry(&mut zip, "d1.npy", &[v, 3], flat(&tess.d1))?;
     }
-    w.write_all(&cursor.into_inner())
+    if !tess.d2.is_empty() {
+        npz_entry(&mut zip, "d2.npy", &[v, 3], flat(&tess.d2))?;
+    }
+    let counts = |x: &[usize]| x.iter().map(|&x| x as i64).collect::<Vec<_>>();
+    npz_entry(&mut zip, "curve_first.npy", &[c], counts(&tess.first))?;
+    npz_entry(&mut zip, "curve_count.npy", &[c], counts(&tess.count))?;
+    npz_entry(
+        &mut zip,
+        "curve_dim.npy",
+        &[c],
+        tess.dims.iter().map(|&x| x as i64),
+    )?;
+    zip.finish().map_err(io::Error::other)?;
+    Ok(())
 }
 
 const PALETTE: [&str; 8] = [

@@ -54,8 +54,13 @@ pub struct Tessellation {
 }
 
 impl Tessellation {
-    /// Appends `other`'s curves after this one's.
+    /// Appends `other`'s curves after this one's (moving it, when this one is empty, so
+    /// that a single part is never held twice).
     pub fn append(&mut self, other: Tessellation) {
+        if self.first.is_empty() && self.params.is_empty() {
+            *self = other;
+            return;
+        }
         let base = self.params.len();
         self.dims.extend(other.dims);
         self.first.extend(other.first.into_iter().map(|f| f + base));

@@ -116,16 +116,38 @@ impl<R: Real> Outputs<R> {
     /// As a [`Tessellation`] (in f64) of curves with the given dimensions, first vertices
     /// and counts.
     pub fn to_tessellation(&self, dims: &[u8], first: &[u32], count: &[u32]) -> Tessellation {
-        let v3 = |v: &V4<R>| DVec3::new(v[0].to_f64(), v[1].to_f64(), v[2].to_f64());
-        Tessellation {
-            dims: dims.to_vec(),
-            first: first.iter().map(|&f| f as usize).collect(),
-            count: count.iter().map(|&c| c as usize).collect(),
-            params: self.positions.iter().map(|p| p[3].to_f64()).collect(),
-            points: self.positions.iter().map(v3).collect(),
-            d1: self.first_derivatives.iter().map(v3).collect(),
-            d2: self.second_derivatives.iter().map(v3).collect(),
-        }
+        tessellation_of(
+            [
+                &self.positions,
+                &self.first_derivatives,
+                &self.second_derivatives,
+            ],
+            dims,
+            first,
+            count,
+        )
+    }
+}
+
+/// A [`Tessellation`] (in f64) from kernel outputs `[positions, first derivatives, second
+/// derivatives]` (the derivatives empty when not written) wherever they lie: host vectors
+/// or a mapped readback buffer, which is then read once and not copied first.
+pub fn tessellation_of<R: Real>(
+    outputs: [&[V4<R>]; 3],
+    dims: &[u8],
+    first: &[u32],
+    count: &[u32],
+) -> Tessellation {
+    let v3 = |v: &V4<R>| DVec3::new(v[0].to_f64(), v[1].to_f64(), v[2].to_f64());
+    let [positions, d1, d2] = outputs;
+    Tessellation {
+        dims: dims.to_vec(),
+        first: first.iter().map(|&f| f as usize).collect(),
+        count: count.iter().map(|&c| c as usize).collect(),
+        params: positions.iter().map(|p| p[3].to_f64()).collect(),
+        points: positions.iter().map(v3).collect(),
+        d1: d1.iter().map(v3).collect(),
+        d2: d2.iter().map(v3).collect(),
     }
 }
 

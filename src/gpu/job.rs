@@ -11,6 +11,7 @@ use crate::packing::interface::DispatchParams;
 use crate::real::{Precision, Real};
 use crate::tessellate::Tessellation;
 use ash::vk;
+use std::borrow::Cow;
 use std::sync::Arc;
 
 /// One dispatch of a job: a run of records of one group whose bound ranges fit the limits.
@@ -145,8 +146,10 @@ impl Job {
         Ok(Some(ticks * self.ctx.info().timestamp_period as f64 * 1e-9))
     }
 
-    /// Copies the outputs (read back by the last `submit(.., true)`) into host vectors.
-    pub fn read_back<R: Real>(&self) -> GpuResult<Outputs<R>> {
+    /// The outputs read back by the last `submit(.., true)`, `[positions, first
+    /// derivatives, second derivatives]` (empty past the job's order), borrowed from the
+    /// mapped readback buffer (copied only if it were misaligned for `R`).
+    fn read_back_parts<R: Real>(&self) -> GpuResult<[Cow<'_, [[R; 4]]>; 3]> {
         let expected = if R::NAME == "f64" {
             Precision::F64
         } else {
@@ -169,26 +172,51 @@ impl Job {
             })?;
         let n = self.total_vertices as usize;
         let bytes = n * self.vertex_stride() as usize;
-        let part = |k: usize| -> Vec<[R; 4]> {
-            if k <= self.derivatives as usize {
-                bytemuck::pod_collect_to_vec::<u8, [R; 4]>(&staging[k * bytes..(k + 1) * bytes])
-            } else {
-                Vec::new()
+        Ok(std::array::from_fn(|k| {
+            if k > self.derivatives as usize {
+                return Cow::Borrowed(&[][..]);
             }
-        };
+            let raw = &staging[k * bytes..(k + 1) * bytes];
+            match bytemuck::try_cast_slice::<u8, [R; 4]>(raw) {
+                Ok(v) => Cow::Borrowed(v),
+                Err(_) => Cow::Owned(bytemuck::pod_collect_to_vec(raw)),
+            }
+        }))
+    }
+
+    /// Copies the outputs (read back by the last `submit(.., true)`) into host vectors.
+    pub fn read_back<R: Real>(&self) -> GpuResult<Outputs<R>> {
+        let [positions, first, second] = self.read_back_parts::<R>()?;
         Ok(Outputs {
-            positions: part(0),
-            first_derivatives: part(1),
-            second_derivatives: part(2),
+            positions: positions.into_owned(),
+            first_derivatives: first.into_owned(),
+            second_derivatives: second.into_owned(),
         })
     }
 
+    /// [`Job::to_tessellation`] of a job that is done with: waits, frees its device buffers
+    /// (host memory on lavapipe) and then converts, so that the peak is the result plus
+    /// one copy in the kernels' precision (the readback buffer).
+    pub(crate) fn into_tessellation(mut self) -> GpuResult<Tessellation> {
+        self.wait(u64::MAX)?;
+        // The submission has completed, and the job is consumed, so its
+        // command buffer (which names these buffers) is never submitted again.
+        self.inputs.clear();
+        self.outputs.clear();
+        self.to_tessellation()
+    }
+
     /// The read-back outputs as a [`Tessellation`] (f64, the parameter of each vertex from
-    /// the kernel's own `t`).
+    /// the kernel's own `t`), converted straight from the readback buffer.
     pub fn to_tessellation(&self) -> GpuResult<Tessellation> {
         fn convert<R: Real>(job: &Job) -> GpuResult<Tessellation> {
-            let out = job.read_back::<R>()?;
-            Ok(out.to_tessellation(&job.dims, &job.curve_first, &job.curve_count))
+            let [p, d1, d2] = job.read_back_parts::<R>()?;
+            Ok(crate::counterparts::tessellation_of(
+                [&p, &d1, &d2],
+                &job.dims,
+                &job.curve_first,
+                &job.curve_count,
+            ))
         }
         match self.precision {
             Precision::F32 => convert::<f32>(self),

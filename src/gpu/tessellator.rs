@@ -548,7 +548,7 @@ impl Tessellator {
             self.submit(&mut job, true)?;
             job.wait(u64::MAX)?;
             self.check_validation()?;
-            out.append(job.to_tessellation()?);
+            out.append(job.into_tessellation()?);
         }
         Ok(out)
     }
