@@ -587,7 +587,9 @@ pub fn tessellate_curve(
     }
     let pieces = curve.to_bezier_pieces();
     check_range::<f64>(index, &pieces.pieces, tol)?;
-    let m = margin::<f64>(&pieces.pieces);
+    // The walk bounds the distance to the pieces, which are within the conversion error
+    // of the curve.
+    let m = margin::<f64>(&pieces.pieces) + curve.conversion_error();
     if m >= 0.5 * tol {
         return Err(AdaptiveError::BelowPrecision {
             curve: index,

@@ -63,6 +63,21 @@ fn kind_by_name<'de, D: serde::Deserializer<'de>>(de: D) -> Result<Option<CurveK
 /// The Catmull–Rom alpha used when a scene gives none: centripetal.
 pub const DEFAULT_ALPHA: f64 = 0.5;
 
+/// How well a curve's Bézier form ([`Curve::to_bezier_pieces`]) represents it: see
+/// [`Curve::conversion_error`].
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ConversionAccuracy {
+    /// The largest distance of the Bézier form from the curve: a bound (the Lebesgue
+    /// constant times the differences at the check's parameters, each with the f64
+    /// rounding of the check added).
+    pub error: f64,
+    /// A distance the Bézier form certainly reaches somewhere (the largest difference at
+    /// the check's parameters less that rounding; 0 or below when none is certain).
+    pub at_least: f64,
+    /// The curve's largest coordinate magnitude, at the same parameters.
+    pub scale: f64,
+}
+
 /// A validated curve in 2D or 3D (2D curves have `z = 0` throughout).
 #[derive(Clone, Debug)]
 pub struct Curve {
@@ -451,6 +466,74 @@ impl Curve {
             Repr::CatmullRom { knots, .. } => (0.0, knots[knots.len() - 1]),
             Repr::Polynomial { domain, .. } => *domain,
         }
+    }
+
+    /// How far the Bézier pieces of [`Self::to_bezier_pieces`] may be from the curve, for
+    /// the kinds whose change of basis can lose more than rounding explains: polynomials
+    /// (monomials over a wide or far domain) and Lagrange curves (the Bernstein collocation
+    /// system of clustered params). 0 for every other kind, whose conversion is exact up to
+    /// a few roundings of its own points.
+    ///
+    /// The difference of the piece and the curve is a polynomial of the curve's degree
+    /// `n`, so its largest value on the domain is at most `Λ` times its largest value at
+    /// `m = 2n + 2` Chebyshev points, `Λ = 1 + (2/π)·ln m` (the Lebesgue constant of those
+    /// points bounds it); the differences are evaluated in f64 (de Casteljau against the
+    /// kind's own Horner or Newton form), and their rounding is added.
+    pub fn conversion_error(&self) -> f64 {
+        self.conversion_accuracy().map_or(0.0, |a| a.error)
+    }
+
+    /// [`Self::conversion_error`] with the curve's own scale beside it; `None` for the
+    /// kinds whose conversion is exact up to rounding.
+    pub fn conversion_accuracy(&self) -> Option<ConversionAccuracy> {
+        if !matches!(self.repr, Repr::Polynomial { .. } | Repr::Lagrange { .. }) {
+            return None;
+        }
+        let pw = self.to_bezier_pieces();
+        let (Some(piece), [a, b]) = (pw.pieces.first(), pw.breaks.as_slice()) else {
+            return None;
+        };
+        let points: Vec<DVec3> = piece.iter().map(|h| h.truncate() / h.w).collect();
+        let n = self.degree() as f64;
+        let m = 2 * self.degree() + 2;
+        // The f64 rounding of both evaluations of the check: de Casteljau's at most
+        // about 2n·u·max|b_i|, Horner's and Newton's at most about 2n·u times the sum of
+        // their terms' magnitudes; twice that, with γ's usual form.
+        let u = f64::EPSILON / 2.0;
+        let gamma = (2.0 * n + 2.0) * u / (1.0 - (2.0 * n + 2.0) * u);
+        let largest_point = points.iter().map(|p| p.length()).fold(0.0f64, f64::max);
+        let terms = |t: f64| match &self.repr {
+            Repr::Polynomial { coefficients, .. } => coefficients
+                .iter()
+                .rev()
+                .fold(0.0, |acc, c| acc * t.abs() + c.length()),
+            Repr::Lagrange { params, newton, .. } => {
+                let (mut sum, mut product) = (0.0, 1.0);
+                for (a, x) in newton.coefficients().iter().zip(params) {
+                    sum += a.length() * product;
+                    product *= (t - x).abs();
+                }
+                sum
+            }
+            _ => 0.0,
+        };
+        let (mut upper, mut lower, mut scale) = (0.0f64, 0.0f64, 0.0f64);
+        for k in 0..m {
+            let x = (std::f64::consts::PI * (k as f64 + 0.5) / m as f64).cos();
+            let s = 0.5 - 0.5 * x;
+            let t = a + (b - a) * s;
+            let exact = self.eval(t);
+            let difference = (bezier::de_casteljau(&points, s) - exact).length();
+            let noise = 2.0 * gamma * (largest_point + terms(t));
+            upper = upper.max(difference + noise);
+            lower = lower.max(difference - noise);
+            scale = scale.max(exact.abs().max_element());
+        }
+        Some(ConversionAccuracy {
+            error: (1.0 + std::f64::consts::FRAC_2_PI * (m as f64).ln()) * upper,
+            at_least: lower,
+            scale,
+        })
     }
 
     /// Parameters where the curve may lose smoothness (ends of polynomial pieces), domain

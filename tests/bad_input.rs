@@ -1650,3 +1650,88 @@ fn gpu_refuses_derivatives_f32_cannot_hold() {
         assert!(!text.contains("null"), "{args:?}: non-finite output {text}");
     }
 }
+
+/// Polynomial and Lagrange curves reach the kernels as Bézier pieces; where that change
+/// of basis certainly loses more than the kernels' bound (clustered or geometric Lagrange
+/// params, a degree-15 polynomial on a wide domain), the packing refuses the curve, naming
+/// it, and the f64 reference still tessellates it; well-conditioned ones pass.
+#[test]
+fn conversions_that_break_the_kernel_bound_are_refused() {
+    use curvetess::packing::batch::{self, PackError};
+    use curvetess::parallel;
+    use curvetess::real::Precision;
+    let zigzag = |n: usize| -> Vec<Vec<f64>> {
+        (0..n)
+            .map(|i| vec![i as f64, if i % 2 == 0 { 0.0 } else { 1.0 }])
+            .collect()
+    };
+    let clustered =
+        Curve::lagrange(vec![0.0, 0.1, 0.100001, 0.100002, 0.9, 1.0], zigzag(6)).unwrap();
+    let geometric = Curve::lagrange(
+        (0..10)
+            .map(|k| 1e-8 * 1e8f64.powf(k as f64 / 9.0))
+            .collect(),
+        zigzag(10),
+    )
+    .unwrap();
+    let mut coefficients = vec![vec![0.0, 0.0]; 16];
+    coefficients[0] = vec![0.0, 16.0];
+    coefficients[1] = vec![1e-4, 0.0];
+    coefficients[15] = vec![1e-60, 0.0];
+    let wide = Curve::polynomial(coefficients, [-1e4, 1e4]).unwrap();
+    let fine = Curve::lagrange(vec![0.0, 0.3, 0.5, 1.0], zigzag(4)).unwrap();
+    let plain = Curve::polynomial(
+        vec![vec![0.0, 0.0], vec![1.0, 2.0], vec![0.5, -1.0]],
+        [0.0, 3.0],
+    )
+    .unwrap();
+    for (name, curve, refused_in) in [
+        ("clustered", &clustered, &[Precision::F64][..]),
+        ("geometric", &geometric, &[Precision::F32, Precision::F64]),
+        ("wide", &wide, &[Precision::F64]),
+        ("fine", &fine, &[]),
+        ("plain", &plain, &[]),
+    ] {
+        let curves = [fine.clone(), curve.clone()];
+        for precision in [Precision::F32, Precision::F64] {
+            let result = parallel::tessellate(&curves, &[9, 9], precision, 0);
+            if refused_in.contains(&precision) {
+                match result {
+                    Err(PackError::ConversionInaccurate {
+                        curve,
+                        error,
+                        bound,
+                        ..
+                    }) => {
+                        assert_eq!(curve, 1, "{name}");
+                        assert!(error > bound, "{name}: {error} {bound}");
+                    }
+                    other => panic!("{name} {precision:?}: {other:?}"),
+                }
+            } else {
+                // Within the kernels' documented bound of the reference.
+                let out = result.unwrap_or_else(|e| panic!("{name} {precision:?}: {e}"));
+                for (v, &t) in out.params.iter().enumerate() {
+                    let c = &curves[usize::from(v >= 9)];
+                    let pw = c.to_bezier_pieces();
+                    let controls: Vec<_> = pw.pieces.concat();
+                    let bound = match precision {
+                        Precision::F32 => batch::kernel_bound::<f32>(c, &controls, &pw.breaks),
+                        Precision::F64 => batch::kernel_bound::<f64>(c, &controls, &pw.breaks),
+                    };
+                    let off = (out.points[v] - c.eval(t)).abs().max_element();
+                    assert!(
+                        off <= bound,
+                        "{name} {precision:?} at {t}: {off:e} > {bound:e}"
+                    );
+                }
+            }
+        }
+        // The f64 reference evaluates every kind in its own basis.
+        let request = Request {
+            samples: vec![9, 9],
+            ..Default::default()
+        };
+        tessellate::tessellate(&curves, &request).unwrap();
+    }
+}

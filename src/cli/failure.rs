@@ -60,6 +60,8 @@ pub(crate) fn pack_hint(e: &curvetess::packing::batch::PackError) -> &'static st
             " (use --precision f64)"
         }
         PackError::DerivativeOutOfRange { .. } => " (use --backend cpu)",
+        // The f64 reference evaluates the kind in its own basis.
+        PackError::ConversionInaccurate { .. } => " (use --backend cpu)",
         PackError::CollapsedKnots { precision, .. }
         | PackError::WeightRange { precision, .. }
         | PackError::BelowRange { precision, .. }

@@ -323,7 +323,9 @@ fn pack_pieces<R: Real>(
             .flat_map(|q| q.as_ref().iter().map(|h| h.w))
             .fold(0.0f64, f64::max),
     );
-    let margin = crate::adaptive::margin::<R>(pieces);
+    // The walk bounds the distance to the pieces; the pieces are within the conversion
+    // error of the curve.
+    let margin = crate::adaptive::margin::<R>(pieces) + curve.conversion_error();
     if margin >= 0.5 * tol {
         return Err(PackingError::Adaptive(AdaptiveError::BelowPrecision {
             curve: i,

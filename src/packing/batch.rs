@@ -140,6 +140,26 @@ pub enum PackError {
         /// The bytes asked for.
         bytes: u64,
     },
+    /// A curve whose change of basis to Bézier form ([`Curve::conversion_error`]) may lose
+    /// more than the accuracy the kernels promise (README, Numerics), or makes that
+    /// promise worthless next to the curve's size ([`MAX_RELATIVE_BOUND`]).
+    #[error(
+        "curves[{curve}] ({kind}): its Bézier form, which the {precision} kernels evaluate, is ill-conditioned: conversion error at least {error:.3e} against a rounding bound of {bound:.3e}, for a curve of scale {scale:.3e}"
+    )]
+    ConversionInaccurate {
+        /// Index of the curve in the input (`curves[i]`).
+        curve: usize,
+        /// The curve's kind.
+        kind: CurveKind,
+        /// A conversion error the curve certainly has ([`crate::model::ConversionAccuracy`]).
+        error: f64,
+        /// The kernels' bound `8(n+1)·u·S·κ` for the curve.
+        bound: f64,
+        /// The curve's largest coordinate magnitude.
+        scale: f64,
+        /// `f32` or `f64`.
+        precision: &'static str,
+    },
     /// A derivative the precision may not hold: a bound on what the kernels form on the way
     /// to it ([`crate::packing::range`]) reaches the precision's largest value.
     #[error(
@@ -214,7 +234,8 @@ impl PackError {
             | PackError::WeightRange { curve, .. }
             | PackError::BelowRange { curve, .. }
             | PackError::CurveTooLarge { curve, .. }
-            | PackError::DerivativeOutOfRange { curve, .. } => *curve += offset,
+            | PackError::DerivativeOutOfRange { curve, .. }
+            | PackError::ConversionInaccurate { curve, .. } => *curve += offset,
             PackError::Samples(e) => *e = e.clone().with_curve_offset(offset),
             PackError::OutOfMemory { .. }
             | PackError::DerivativeOrder { .. }
@@ -223,6 +244,64 @@ impl PackError {
         }
         self
     }
+}
+
+/// The kernels' documented bound for a curve (README, Numerics): `8(n+1)·u·S·κ`, `S` the
+/// largest coordinate of its Bézier points `controls` and `κ = 1 + W·max(|a|, |b|, 1)/h`
+/// over its pieces `breaks` (a single piece on [0, 1] has κ = 1).
+pub fn kernel_bound<R: Real>(curve: &Curve, controls: &[DVec4], breaks: &[f64]) -> f64 {
+    let n = curve.degree() as f64;
+    let s = crate::cpu::rational::largest_coordinate(controls);
+    let (a, b) = curve.domain();
+    let h_min = breaks
+        .windows(2)
+        .map(|w| w[1] - w[0])
+        .fold(f64::INFINITY, f64::min);
+    let ratio = curve.weights().map_or(1.0, |w| {
+        let (lo, hi) = w.iter().fold((f64::INFINITY, 0.0f64), |(lo, hi), &x| {
+            (lo.min(x), hi.max(x))
+        });
+        hi / lo
+    });
+    let kappa = if breaks == [0.0, 1.0] {
+        1.0
+    } else {
+        1.0 + ratio * a.abs().max(b.abs()).max(1.0) / h_min
+    };
+    8.0 * (n + 1.0) * R::UNIT_ROUNDOFF * s * kappa
+}
+
+/// The most the kernels' bound may be of a converted curve's own scale: beyond it the
+/// Bézier form is so much larger than the curve (an ill-conditioned change of basis) that
+/// the output would be meaningless though within the bound.
+pub const MAX_RELATIVE_BOUND: f64 = 1.0 / 1024.0;
+
+/// Refuses curve `index` when its change of basis to the Bézier points `controls` (on
+/// `breaks`) certainly loses more than the kernels' bound (what the f64 check cannot tell
+/// from its own rounding passes: in f64 that rounding is of the bound's order), or when
+/// that bound is above [`MAX_RELATIVE_BOUND`] of the curve's scale
+/// ([`PackError::ConversionInaccurate`]).
+fn check_conversion<R: Real>(
+    index: usize,
+    curve: &Curve,
+    controls: &[DVec4],
+    breaks: &[f64],
+) -> Result<(), PackError> {
+    let Some(accuracy) = curve.conversion_accuracy() else {
+        return Ok(());
+    };
+    let bound = kernel_bound::<R>(curve, controls, breaks);
+    if accuracy.at_least <= bound && bound <= MAX_RELATIVE_BOUND * accuracy.scale {
+        return Ok(());
+    }
+    Err(PackError::ConversionInaccurate {
+        curve: index,
+        kind: curve.kind(),
+        error: accuracy.at_least.max(0.0),
+        bound,
+        scale: accuracy.scale,
+        precision: R::NAME,
+    })
 }
 
 /// A batch ready for upload, in precision `R`.
@@ -439,6 +518,7 @@ fn pack_with<R: Real>(
     for (i, (curve, &n)) in curves.iter().zip(samples).enumerate() {
         check_weights::<R>(i, curve)?;
         let p = prepare(curve, pieces_only);
+        check_conversion::<R>(i, curve, &p.controls, &p.knots)?;
         // Coordinates that only subnormals (or zero) hold: the kernels' error would be the
         // flush, not rounding. Zero curves are exact.
         let largest = crate::cpu::rational::largest_coordinate(&p.controls);
