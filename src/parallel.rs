@@ -67,7 +67,13 @@ pub fn tessellate(
             .map_err(|bytes| PackError::OutOfMemory { bytes })?;
         run_batch_into(&batch, derivatives, &mut out);
         let (first, count) = batch.curve_vertices();
-        Ok(out.to_tessellation(&batch.dims, &first, &count))
+        let parts = [
+            &out.positions[..],
+            &out.first_derivatives[..],
+            &out.second_derivatives[..],
+        ];
+        crate::counterparts::try_tessellation_of(parts, &batch.dims, &first, &count)
+            .map_err(|bytes| PackError::OutOfMemory { bytes })
     }
     match precision {
         Precision::F32 => run::<f32>(curves, samples, derivatives),

@@ -138,17 +138,42 @@ pub fn tessellation_of<R: Real>(
     first: &[u32],
     count: &[u32],
 ) -> Tessellation {
+    try_tessellation_of(outputs, dims, first, count)
+        .unwrap_or_else(|bytes| std::alloc::handle_alloc_error(layout_of(bytes)))
+}
+
+fn layout_of(bytes: u64) -> std::alloc::Layout {
+    std::alloc::Layout::from_size_align(bytes as usize, 8)
+        .unwrap_or_else(|_| std::alloc::Layout::new::<u8>())
+}
+
+/// [`tessellation_of`], or the bytes the allocator could not give (the vertices' vectors
+/// are reserved fallibly, so a result the budget allows but the machine cannot hold is an
+/// error rather than an abort).
+pub fn try_tessellation_of<R: Real>(
+    outputs: [&[V4<R>]; 3],
+    dims: &[u8],
+    first: &[u32],
+    count: &[u32],
+) -> Result<Tessellation, u64> {
+    fn filled<T, S>(from: &[S], f: impl Fn(&S) -> T) -> Result<Vec<T>, u64> {
+        let mut v = Vec::new();
+        v.try_reserve_exact(from.len())
+            .map_err(|_| (from.len() as u64).saturating_mul(std::mem::size_of::<T>() as u64))?;
+        v.extend(from.iter().map(f));
+        Ok(v)
+    }
     let v3 = |v: &V4<R>| DVec3::new(v[0].to_f64(), v[1].to_f64(), v[2].to_f64());
     let [positions, d1, d2] = outputs;
-    Tessellation {
+    Ok(Tessellation {
         dims: dims.to_vec(),
         first: first.iter().map(|&f| f as usize).collect(),
         count: count.iter().map(|&c| c as usize).collect(),
-        params: positions.iter().map(|p| p[3].to_f64()).collect(),
-        points: positions.iter().map(v3).collect(),
-        d1: d1.iter().map(v3).collect(),
-        d2: d2.iter().map(v3).collect(),
-    }
+        params: filled(positions, |p| p[3].to_f64())?,
+        points: filled(positions, v3)?,
+        d1: filled(d1, v3)?,
+        d2: filled(d2, v3)?,
+    })
 }
 
 /// Output ranges of consecutive vertices, element 0 being batch vertex `base` (the

@@ -211,12 +211,15 @@ impl Job {
     pub fn to_tessellation(&self) -> GpuResult<Tessellation> {
         fn convert<R: Real>(job: &Job) -> GpuResult<Tessellation> {
             let [p, d1, d2] = job.read_back_parts::<R>()?;
-            Ok(crate::counterparts::tessellation_of(
+            crate::counterparts::try_tessellation_of(
                 [&p, &d1, &d2],
                 &job.dims,
                 &job.curve_first,
                 &job.curve_count,
-            ))
+            )
+            .map_err(|_| GpuError::OutOfHostMemory {
+                call: "converting the read-back vertices to f64",
+            })
         }
         match self.precision {
             Precision::F32 => convert::<f32>(self),

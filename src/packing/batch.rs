@@ -211,7 +211,7 @@ pub enum PackError {
     },
     /// The batch has more vertices, control points or knots than 32-bit indices address.
     #[error(
-        "the batch has {count} {what}, more than the GPU's 32-bit indices allow ({max}); split it"
+        "the batch has {count} {what}, more than the kernels' 32-bit indices allow ({max}); split it"
     )]
     TooLarge {
         /// What is counted (e.g. "vertices", "control points or knots").
