@@ -25,9 +25,11 @@ layout(local_size_x = 64, local_size_y = 1, local_size_z = 1) in;
 #ifdef CURVETESS_F64
 layout(set = 0, binding = 0, std430) readonly buffer Positions { dvec4 positions[]; };
 #define POSITION(v) vec3(positions[(v) - params.vertex_base].xyz)
+#define PARAM(v) float(positions[(v) - params.vertex_base].w)
 #else
 layout(set = 0, binding = 0, std430) readonly buffer Positions { vec4 positions[]; };
 #define POSITION(v) positions[(v) - params.vertex_base].xyz
+#define PARAM(v) positions[(v) - params.vertex_base].w
 #endif
 layout(set = 0, binding = 1, std430) readonly buffer Curves { StrokeCurve curves[]; };
 layout(set = 0, binding = 2, std430) buffer Geometry { uint geometry[]; };
@@ -49,6 +51,13 @@ bool project(uint v, out vec2 px) {
     }
     px = (clip.xy / clip.w * 0.5 + 0.5) * params.viewport;
     return true;
+}
+
+// Whether the polyline breaks between local vertices k and k + 1 (both below `hi`): two
+// vertices at one parameter are a jump's limits (adaptive output), with no segment
+// between them; each is an end of its part, with a cap.
+bool breaks_after(StrokeCurve c, uint k, uint hi) {
+    return k + 1u < hi && PARAM(c.first_vertex + k) == PARAM(c.first_vertex + k + 1u);
 }
 
 vec2 left_normal(vec2 d) {
@@ -79,6 +88,9 @@ bool direction_after(StrokeCurve c, uint k, uint hi, out vec2 d) {
         return false;
     }
     for (uint j = k; j + 1u < hi && j < k + MAX_SCAN; j++) {
+        if (breaks_after(c, j, hi)) {
+            return false;
+        }
         vec2 b;
         if (!project(c.first_vertex + j + 1u, b)) {
             return false;
@@ -95,13 +107,16 @@ bool direction_after(StrokeCurve c, uint k, uint hi, out vec2 d) {
 
 // Direction of the last segment of at least MIN_LENGTH ending at local vertex k or before
 // (vertices from `lo`); false when there is none.
-bool direction_before(StrokeCurve c, uint k, uint lo, out vec2 d) {
+bool direction_before(StrokeCurve c, uint k, uint lo, uint hi, out vec2 d) {
     d = vec2(0.0);
     vec2 b;
     if (!project(c.first_vertex + k, b)) {
         return false;
     }
     for (uint j = k; j > lo && j + MAX_SCAN > k; j--) {
+        if (breaks_after(c, j - 1u, hi)) {
+            return false;
+        }
         vec2 a;
         if (!project(c.first_vertex + j - 1u, a)) {
             return false;
@@ -154,7 +169,7 @@ Vertex vertex_at(StrokeCurve c, uint k, uint hi, vec2 p, bool ok, vec2 d_in, boo
     v.next_ok = false;
     v.is_smooth = false;
     v.offset = vec2(0.0);
-    if (!ok || k + 1u >= c.count || k + 1u >= hi) {
+    if (!ok || k + 1u >= c.count || k + 1u >= hi || breaks_after(c, k, hi)) {
         return v;
     }
     v.next_ok = project(c.first_vertex + k + 1u, v.next);
@@ -213,11 +228,11 @@ void main() {
 
     uint k0 = begin - c.slot;
     vec2 d_in;
-    bool has_in = direction_before(c, k0, lo, d_in);
+    bool has_in = direction_before(c, k0, lo, hi, d_in);
     vec2 p0;
     bool ok0 = project(c.first_vertex + k0, p0);
     float len_in = 0.0;
-    if (ok0 && k0 > lo) {
+    if (ok0 && k0 > lo && !breaks_after(c, k0 - 1u, hi)) {
         vec2 a;
         if (project(c.first_vertex + k0 - 1u, a)) {
             len_in = length(p0 - a);
@@ -227,11 +242,20 @@ void main() {
     for (uint s = begin; s < end; s++) {
         uint k = s - c.slot;
         uint base = (s - params.slot_begin) * per_slot;
-        // The next vertex, with the incoming direction it sees.
-        bool in_next = cur.has_out || cur.has_in;
-        vec2 d_next = cur.has_out ? cur.d_out : cur.d_in;
-        Vertex nxt = vertex_at(c, k + 1u, hi, cur.next, cur.next_ok, d_next, in_next && cur.ok,
-                               cur.len_out);
+        // The next vertex, with the incoming direction it sees; after a break it starts a
+        // part of its own.
+        bool broken = breaks_after(c, k, hi);
+        Vertex nxt;
+        if (broken) {
+            vec2 pn;
+            bool okn = project(c.first_vertex + k + 1u, pn);
+            nxt = vertex_at(c, k + 1u, hi, pn, okn, vec2(0.0), false, 0.0);
+        } else {
+            bool in_next = cur.has_out || cur.has_in;
+            vec2 d_next = cur.has_out ? cur.d_out : cur.d_in;
+            nxt = vertex_at(c, k + 1u, hi, cur.next, cur.next_ok, d_next, in_next && cur.ok,
+                            cur.len_out);
+        }
         if (!cur.ok) {
             // Behind the camera: the whole slot collapses.
             for (uint j = 0u; j < per_slot; j++) {
@@ -242,7 +266,7 @@ void main() {
             continue;
         }
         vec2 p = cur.p;
-        bool last = k + 1u >= c.count;
+        bool last = k + 1u >= c.count || broken;
         // The quad of the segment to the next vertex: its ends at the mitre of a smooth
         // vertex, else square to the segment.
         if (cur.next_ok && cur.len_out > MIN_LENGTH) {
@@ -271,7 +295,7 @@ void main() {
         } else if (!cur.has_out) {
             dout = di;
         }
-        bool first = k == 0u;
+        bool first = k == 0u || (k > lo && breaks_after(c, k - 1u, hi));
         if (cur.is_smooth) {
             for (uint j = 0u; j <= fan; j++) {
                 put(base, 5u + j, p, c.paint);

@@ -84,10 +84,14 @@ pub(super) fn bind_frame(
         bytemuck::cast_slice(&plan.records),
         storage,
     )?;
+    // The fourth component is the stroke expansion's parameter, where two equal ones mark a
+    // break: the overlay's lines have none, so each point gets its own (its index, exact
+    // in f32 for the overlay's sizes).
     let points: Vec<[f32; 4]> = overlay
         .points
         .iter()
-        .map(|p| [p.x as f32, p.y as f32, p.z as f32, 0.0])
+        .enumerate()
+        .map(|(i, p)| [p.x as f32, p.y as f32, p.z as f32, i as f32])
         .collect();
     let overlay_points = frame.upload_any(
         ctx,

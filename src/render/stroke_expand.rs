@@ -96,6 +96,15 @@ impl Kernel<'_> {
         ])
     }
 
+    /// Whether the polyline breaks between local vertices `k` and `k + 1` (both below
+    /// `hi`): two vertices at one parameter are a jump's limits (the shader's
+    /// `breaks_after`).
+    fn breaks_after(&self, c: &StrokeCurve, k: u32, hi: u32) -> bool {
+        let param =
+            |v: u32| self.positions[(c.first_vertex + v - self.params.vertex_base) as usize][3];
+        k + 1 < hi && param(k) == param(k + 1)
+    }
+
     /// Output vertex `j` of the slot starting at output vertex `base`.
     fn put(&self, out: &mut [DrawVertex], base: u32, j: u32, px: Vec2, paint: u32) {
         let vp = self.params.viewport;
@@ -111,6 +120,9 @@ impl Kernel<'_> {
         let a = self.project(c.first_vertex + k)?;
         let mut j = k;
         while j + 1 < hi && j < k + MAX_SCAN {
+            if self.breaks_after(c, j, hi) {
+                return None;
+            }
             let b = self.project(c.first_vertex + j + 1)?;
             let e = sub(b, a);
             let len = length(e);
@@ -124,10 +136,13 @@ impl Kernel<'_> {
 
     /// Direction of the last segment of at least [`MIN_LENGTH`] ending at local vertex
     /// `k` or before (vertices from `lo`).
-    fn direction_before(&self, c: &StrokeCurve, k: u32, lo: u32) -> Option<Vec2> {
+    fn direction_before(&self, c: &StrokeCurve, k: u32, lo: u32, hi: u32) -> Option<Vec2> {
         let b = self.project(c.first_vertex + k)?;
         let mut j = k;
         while j > lo && j + MAX_SCAN > k {
+            if self.breaks_after(c, j - 1, hi) {
+                return None;
+            }
             let a = self.project(c.first_vertex + j - 1)?;
             let e = sub(b, a);
             let len = length(e);
@@ -164,7 +179,7 @@ impl Kernel<'_> {
             is_smooth: false,
             offset: [0.0; 2],
         };
-        if !ok || k + 1 >= c.count || k + 1 >= hi {
+        if !ok || k + 1 >= c.count || k + 1 >= hi || self.breaks_after(c, k, hi) {
             return v;
         }
         match self.project(c.first_vertex + k + 1) {
@@ -234,13 +249,14 @@ impl Kernel<'_> {
         let round_cap = params.flags & STROKE_ROUND_CAP != 0;
 
         let k0 = begin - c.slot;
-        let before = self.direction_before(c, k0, lo);
+        let before = self.direction_before(c, k0, lo, hi);
         let (has_in, d_in) = (before.is_some(), before.unwrap_or([0.0; 2]));
         let first = self.project(c.first_vertex + k0);
         let (ok0, p0) = (first.is_some(), first.unwrap_or([0.0; 2]));
         let mut len_in = 0.0;
         if ok0
             && k0 > lo
+            && !self.breaks_after(c, k0 - 1, hi)
             && let Some(a) = self.project(c.first_vertex + k0 - 1)
         {
             len_in = length(sub(p0, a));
@@ -250,18 +266,26 @@ impl Kernel<'_> {
         for s in begin..end {
             let k = s - c.slot;
             let base = (s - params.slot_begin) * per_slot;
-            let in_next = cur.has_out || cur.has_in;
-            let d_next = if cur.has_out { cur.d_out } else { cur.d_in };
-            let nxt = self.vertex_at(
-                c,
-                k + 1,
-                hi,
-                cur.next,
-                cur.next_ok,
-                d_next,
-                in_next && cur.ok,
-                cur.len_out,
-            );
+            // After a break the next vertex starts a part of its own.
+            let broken = self.breaks_after(c, k, hi);
+            let nxt = if broken {
+                let pn = self.project(c.first_vertex + k + 1);
+                let (okn, pn) = (pn.is_some(), pn.unwrap_or([0.0; 2]));
+                self.vertex_at(c, k + 1, hi, pn, okn, [0.0; 2], false, 0.0)
+            } else {
+                let in_next = cur.has_out || cur.has_in;
+                let d_next = if cur.has_out { cur.d_out } else { cur.d_in };
+                self.vertex_at(
+                    c,
+                    k + 1,
+                    hi,
+                    cur.next,
+                    cur.next_ok,
+                    d_next,
+                    in_next && cur.ok,
+                    cur.len_out,
+                )
+            };
             if !cur.ok {
                 for j in 0..per_slot {
                     self.put(out, base, j, [-1e4, -1e4], paint);
@@ -271,7 +295,7 @@ impl Kernel<'_> {
                 continue;
             }
             let p = cur.p;
-            let last = k + 1 >= c.count;
+            let last = k + 1 >= c.count || broken;
             if cur.next_ok && cur.len_out > MIN_LENGTH {
                 let n = scale(left_normal(cur.d_out), h);
                 let o0 = if cur.is_smooth { cur.offset } else { n };
@@ -296,7 +320,7 @@ impl Kernel<'_> {
             } else if !cur.has_out {
                 dout = di;
             }
-            let first = k == 0;
+            let first = k == 0 || (k > lo && self.breaks_after(c, k - 1, hi));
             if cur.is_smooth {
                 for j in 0..=fan {
                     self.put(out, base, 5 + j, p, paint);
@@ -451,6 +475,9 @@ mod tests {
         }
     }
 
+    /// Long test lines break every this many vertices.
+    const JUMP_EVERY: usize = 37;
+
     /// Plans a frame of `lines` with `widths`, runs every stroke chunk's dispatch on the
     /// device and on the counterpart, and returns how many slot vertices were compared.
     fn compare(
@@ -466,10 +493,16 @@ mod tests {
         for line in lines {
             first.push(positions.len() as u32);
             count.push(line.len() as u32);
-            positions.extend(
-                line.iter()
-                    .map(|p| [p.x as f32, p.y as f32, p.z as f32, 0.0]),
-            );
+            // Parameters increase, but across a break (the limits of a jump, which
+            // adaptive tessellation writes at one parameter): every JUMP_EVERY vertices of
+            // the lines that are long enough.
+            let mut t = 0.0f32;
+            for (i, p) in line.iter().enumerate() {
+                if i > 0 && !(line.len() > 2 * JUMP_EVERY && i % JUMP_EVERY == 0) {
+                    t += 1.0;
+                }
+                positions.push([p.x as f32, p.y as f32, p.z as f32, t]);
+            }
         }
         let styles: Vec<ResolvedStyle> = widths.iter().map(|&w| style(w)).collect();
         let verts = VertexCounts {
