@@ -58,12 +58,18 @@ pub(crate) fn reflect(module: &naga::Module, spv: &SpirvInfo) -> Result<Reflecti
                 push_constant_size = size_of(global.ty);
                 None
             }
-            AddressSpace::Handle => {
-                return Err(format!(
-                    "binding {:?}: images and samplers are not in the table yet",
-                    global.name
-                ));
-            }
+            AddressSpace::Handle => match module.types[global.ty].inner {
+                TypeInner::Image {
+                    class: naga::ImageClass::Sampled { .. },
+                    ..
+                } => Some("SampledImage"),
+                _ => {
+                    return Err(format!(
+                        "binding {:?}: only sampled images are in the table, no samplers or storage images",
+                        global.name
+                    ));
+                }
+            },
             _ => continue,
         };
         // The structs inside the block (not the block itself).
@@ -81,8 +87,14 @@ pub(crate) fn reflect(module: &naga::Module, spv: &SpirvInfo) -> Result<Reflecti
             .as_ref()
             .ok_or(format!("buffer {:?} without a binding", global.name))?;
         let ty = &module.types[global.ty];
-        let block_name = ty.name.clone().unwrap_or_default();
+        // Blocks are named by their type, images by their variable.
+        let block_name = match ty.inner {
+            TypeInner::Image { .. } => global.name.clone(),
+            _ => ty.name.clone(),
+        }
+        .unwrap_or_default();
         let (fixed_size, array) = match &ty.inner {
+            TypeInner::Image { .. } => (0, None),
             TypeInner::Struct { members, span } => match members.last() {
                 Some(last) => match module.types[last.ty].inner {
                     TypeInner::Array {

@@ -428,7 +428,7 @@ fn run_render(args: RenderArgs) -> Result<(), Failure> {
             image.stats.samples_per_pixel
         );
         eprintln!(
-            "gpu: tessellate {}, expand {}, raster {}, resolve+copy {}; submit→fence {:.2} ms",
+            "gpu: tessellate {}, expand {}, raster {}, resolve {}; submit→fence {:.2} ms",
             ms(t.tessellate_s),
             ms(t.expand_s),
             ms(t.raster_s),

@@ -40,6 +40,13 @@ pub const CLAMP_LOOP_LIMIT: u32 = 3;
 /// new polyline at the same parameter.
 pub const PIECE_BEFORE_JUMP: u32 = 1 << 31;
 
+/// Most pixels one invocation of `shaders/resolve.comp` loops over (the shader clamps to
+/// it): with [`RESOLVE_MAX_SAMPLES`], 16,384 iterations, within lavapipe's 65,535.
+pub const RESOLVE_MAX_RUN: u32 = 1024;
+
+/// Most samples per pixel `shaders/resolve.comp` reads (the shader clamps to it).
+pub const RESOLVE_MAX_SAMPLES: u32 = 16;
+
 /// `constants.glsl`: every constant above as a GLSL `const`, the reals as `REAL` where the
 /// including shader defines it (`interface.glsl`). The reals are exact in f32 and f64, so
 /// both precisions of a kernel use the same values as the host.
@@ -52,6 +59,8 @@ pub fn glsl() -> String {
         ("CLAMP_SEGMENT_CAP", CLAMP_SEGMENT_CAP),
         ("CLAMP_LOOP_LIMIT", CLAMP_LOOP_LIMIT),
         ("PIECE_BEFORE_JUMP", PIECE_BEFORE_JUMP),
+        ("RESOLVE_MAX_RUN", RESOLVE_MAX_RUN),
+        ("RESOLVE_MAX_SAMPLES", RESOLVE_MAX_SAMPLES),
     ];
     let reals = [
         ("MAX_GROW", MAX_GROW),

@@ -930,7 +930,7 @@ fn benchmark() {
         let tm = image.timings;
         let ms = |s: Option<f64>| s.unwrap_or(f64::NAN) * 1e3;
         println!(
-            "frame {frame}{}: tessellate {:.1} ms, expand {:.1} ms, raster {:.1} ms, resolve+copy {:.1} ms | \
+            "frame {frame}{}: tessellate {:.1} ms, expand {:.1} ms, raster {:.1} ms, resolve {:.1} ms | \
              host: setup {:.1} ms, tessellator prepare {:.1} ms, record {:.1} ms, submit→fence {:.1} ms, \
              readback {:.1} ms, whole render() {:.1} ms | {} vertices, {} primitives, {} chunks, {} rounds",
             if frame == 0 { " (cold)" } else { "" },
@@ -964,7 +964,7 @@ fn benchmark() {
         v[v.len() / 2] * 1e3
     };
     println!(
-        "median of {frames}: tessellate {:.1} ms | draw {:.1} ms (expand {:.1}, raster {:.1}, resolve+copy {:.1}) | \
+        "median of {frames}: tessellate {:.1} ms | draw {:.1} ms (expand {:.1}, raster {:.1}, resolve {:.1}) | \
          gpu frame {:.1} ms | whole render() {:.1} ms",
         median(&|r| r.0.tessellate_s.unwrap_or(f64::NAN)),
         median(&|r| r.0.draw_s().unwrap_or(f64::NAN)),
@@ -1090,4 +1090,70 @@ fn renders_on_a_borrowed_device() {
         check_golden("default_scene", &image);
         assert_same_ink(&adaptive, &uniform, "borrowed device");
     }
+}
+
+/// The resolve kernel against its CPU counterpart (`render::resolve::resolve_pixel`): an
+/// opaque stroke on a background leaves each sample either the stroke's or the
+/// background's colour, so every resolved pixel is the counterpart's resolve of k stroke
+/// samples and 4 − k background samples for some k, to within the one unit by which the
+/// device's sRGB conversions may round differently; and the edges show every k. A resolve
+/// that averaged the encoded bytes instead of linear light misses the half-covered level
+/// by about 60 here.
+#[test]
+fn the_resolve_kernel_matches_its_counterpart() {
+    use curvetess::render::resolve::{decode_srgb, resolve_pixel};
+    let ink = rgb("#1f4ea8");
+    let paper = rgb("#f0d020");
+    let samples = |rgba: Rgba| -> [f32; 4] {
+        let [r, g, b, a] = rgba.0;
+        [
+            decode_srgb(r),
+            decode_srgb(g),
+            decode_srgb(b),
+            a as f32 / 255.0,
+        ]
+    };
+    let levels: Vec<[u8; 4]> = (0..=4)
+        .map(|k| {
+            let mut s = vec![samples(ink); k];
+            s.extend(vec![samples(paper); 4 - k]);
+            resolve_pixel(&s).to_le_bytes()
+        })
+        .collect();
+    let curve = Curve::bezier(vec![
+        vec![0.0, 0.0],
+        vec![1.0, 3.0],
+        vec![3.0, -2.0],
+        vec![4.0, 1.0],
+    ])
+    .unwrap();
+    let image = render(
+        &[curve],
+        &RenderOptions {
+            stroke: 9.0,
+            background: paper,
+            styles: vec![style("#1f4ea8")],
+            ..base(200, 120)
+        },
+    );
+    let mut seen = [0usize; 5];
+    for (i, px) in image.pixels.chunks_exact(4).enumerate() {
+        let near = |level: &[u8; 4]| px.iter().zip(level).all(|(a, b)| a.abs_diff(*b) <= 1);
+        let k = levels.iter().position(near).unwrap_or_else(|| {
+            panic!(
+                "pixel {i} is {px:?}, none of the coverage levels {levels:?} (ink {:?}, paper {:?})",
+                ink.0, paper.0
+            )
+        });
+        seen[k] += 1;
+    }
+    assert!(
+        seen.iter().all(|&n| n > 0),
+        "coverage levels seen: {seen:?}"
+    );
+    // Most of the picture is paper, a good part ink.
+    assert!(
+        seen[4] > 200 * 120 / 20 && seen[0] > 200 * 120 / 2,
+        "{seen:?}"
+    );
 }

@@ -162,9 +162,13 @@ fn table_lists_both_precisions_of_every_kernel() {
     }
     assert_eq!(shaders::BEZIER_F32.name, "bezier_f32");
     assert_eq!(shaders::BSPLINE_F64.precision, Precision::F64);
-    // The scan (over u32) and the renderer's stroke expansion (which draws f32) exist in
-    // f32 only; every tessellation kernel exists in both precisions.
-    let f32_only = ["shaders/scan.comp", "shaders/stroke_expand.comp"];
+    // The scan (over u32) and the renderer's stroke expansion and resolve (which draw
+    // f32) exist in f32 only; every tessellation kernel exists in both precisions.
+    let f32_only = [
+        "shaders/scan.comp",
+        "shaders/stroke_expand.comp",
+        "shaders/resolve.comp",
+    ];
     for module in kernels().filter(|m| !f32_only.contains(&m.source)) {
         let suffix = match module.precision {
             Precision::F32 => "_f32",

@@ -71,3 +71,21 @@ struct HairlineParams {
     uint reserved0;
     uint reserved1;
 };
+
+// Push constants of one band of the resolve: pixels first_pixel .. pixel_end - 1 of the
+// target in row-major order (top row first), the bound output range starting at
+// first_pixel; each invocation resolves `run` consecutive pixels.
+struct ResolveParams {
+    // Target width in pixels.
+    uint width;
+    uint first_pixel;
+    uint pixel_end;
+    // Pixels per invocation, at most RESOLVE_MAX_RUN.
+    uint run;
+    // Samples per pixel, at most RESOLVE_MAX_SAMPLES.
+    uint samples;
+    uint reserved0;
+    uint reserved1;
+    uint reserved2;
+};
+

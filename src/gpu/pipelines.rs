@@ -271,5 +271,6 @@ pub fn descriptor_type(kind: BindingKind) -> vk::DescriptorType {
         BindingKind::StorageReadOnly | BindingKind::StorageReadWrite => {
             vk::DescriptorType::STORAGE_BUFFER
         }
+        BindingKind::SampledImage => vk::DescriptorType::SAMPLED_IMAGE,
     }
 }

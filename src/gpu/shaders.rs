@@ -37,6 +37,8 @@ pub enum BindingKind {
     StorageReadWrite,
     /// A uniform buffer.
     Uniform,
+    /// A sampled image read with `texelFetch` (no sampler).
+    SampledImage,
 }
 
 impl BindingKind {
@@ -63,7 +65,7 @@ pub struct BindingInfo {
     pub set: u32,
     /// Binding number within the set.
     pub binding: u32,
-    /// The GLSL block name (`"Records"`).
+    /// The GLSL block name (`"Records"`), or an image's variable name.
     pub name: &'static str,
     /// Descriptor type and access.
     pub kind: BindingKind,
@@ -136,7 +138,7 @@ pub struct ShaderModuleInfo {
     pub entry_point: &'static str,
     /// `local_size_{x,y,z}` (1, 1, 1 for graphics stages).
     pub workgroup_size: [u32; 3],
-    /// Buffer bindings, sorted by (set, binding).
+    /// Buffer and image bindings, sorted by (set, binding).
     pub bindings: &'static [BindingInfo],
     /// Size in bytes of the push-constant block, 0 if none.
     pub push_constant_size: u32,

@@ -1,6 +1,6 @@
 //! The renderer: one command buffer per picture that tessellates (the tessellator's
-//! dispatches recorded through its public embedding API), expands strokes, draws, resolves
-//! and copies the pixels to the host.
+//! dispatches recorded through its public embedding API), expands strokes, draws, and
+//! resolves the pixels into a host-visible buffer.
 //!
 //! ```text
 //! Tessellator::record ── VERTEX_INPUT_BARRIER (+ compute read) ──┐
@@ -9,7 +9,8 @@
 //!                render pass (clear in round 0, load after):      │ or bound as the vertex
 //!                  fills, hairlines, stroke chunks, in order      │ buffer (hairlines)
 //!                ── vertex read → compute write (next round) ──  ─┘
-//! resolve (4× → 1×) ── copy to host buffer ── host read
+//! ── colour write → compute read ── resolve kernel (4× → 1×, into the host buffer)
+//! ── compute write → host read
 //! ```
 //!
 //! With [`Sampling::Adaptive`] the adaptive passes run first, in their own submissions
@@ -43,10 +44,11 @@ use super::overlay::Overlay;
 use super::pipelines::Pipelines;
 use super::plan::{FrameLimits, FramePlan, VertexCounts, plan_frame, stroke_indices};
 use super::record::{CurveVertices, FrameRecorder, FrameView, RecordLimits, Segments};
+use super::resolve::{CPU_DEVICE_RUN, ResolveLimits, plan_resolve};
 use super::resources::{CachedBuffers, FrameResources, bind_frame, upload};
 use super::sampling::samples_for_tolerance;
 use super::scene::frame_layout;
-use super::target::{FORMAT, Target};
+use super::target::{FORMAT, MSAA_USAGE, Target};
 use crate::Curve;
 use crate::adaptive::AdaptiveError;
 use crate::gpu::GpuError;
@@ -116,14 +118,17 @@ impl Renderer {
                 FORMAT,
                 vk::ImageType::TYPE_2D,
                 vk::ImageTiling::OPTIMAL,
-                vk::ImageUsageFlags::COLOR_ATTACHMENT | vk::ImageUsageFlags::TRANSFER_SRC,
+                MSAA_USAGE,
                 vk::ImageCreateFlags::empty(),
             )
         }
-        .map_err(|_| unsupported("RGBA8 sRGB colour attachments"))?;
-        let counts = format.sample_counts & props.limits.framebuffer_color_sample_counts;
+        .map_err(|_| unsupported("sampled RGBA8 sRGB colour attachments"))?;
+        // Drawn into multisampled, then read sample by sample by the resolve kernel.
+        let counts = format.sample_counts
+            & props.limits.framebuffer_color_sample_counts
+            & props.limits.sampled_image_color_sample_counts;
         if !counts.contains(vk::SampleCountFlags::TYPE_4) {
-            return Err(unsupported("4× multisampling of RGBA8 sRGB"));
+            return Err(unsupported("4× multisampling of sampled RGBA8 sRGB"));
         }
         let samples = vk::SampleCountFlags::TYPE_4;
         let tess = Tessellator::new(ctx.clone())?;
@@ -348,16 +353,11 @@ impl Renderer {
     ) -> Result<RenderedImage, RenderError> {
         let t = Instant::now();
         let target = self.target.as_ref().expect("draw made the target");
-        let pixels = target
-            .readback
-            .as_ref()
-            .and_then(|b| b.mapped())
-            .map(|m| m.to_vec())
-            .ok_or({
-                RenderError::Gpu(GpuError::NotMapped {
-                    what: "the readback buffer",
-                })
-            })?;
+        let pixels = target.readback.mapped().map(|m| m.to_vec()).ok_or({
+            RenderError::Gpu(GpuError::NotMapped {
+                what: "the readback buffer",
+            })
+        })?;
         timings.readback_s = t.elapsed().as_secs_f64();
         Ok(RenderedImage {
             width: options.width,
@@ -369,11 +369,23 @@ impl Renderer {
         })
     }
 
-    fn ensure_target(&mut self, width: u32, height: u32) -> GpuResult<()> {
+    fn ensure_target(&mut self, width: u32, height: u32) -> Result<(), RenderError> {
         let extent = vk::Extent2D { width, height };
         if self.target.as_ref().is_some_and(|t| t.extent == extent) {
             return Ok(());
         }
+        let info = self.ctx.info();
+        let limits = ResolveLimits {
+            max_storage_range: info.max_storage_buffer_range,
+            storage_offset_alignment: info.min_storage_buffer_offset_alignment,
+            max_workgroups_x: info.max_compute_work_group_count[0],
+            preferred_run: if info.device_type == vk::PhysicalDeviceType::CPU {
+                CPU_DEVICE_RUN
+            } else {
+                1
+            },
+        };
+        let bands = plan_resolve(width, height, self.samples.as_raw(), &limits)?;
         // Dropped: every frame waits for its fence, so the GPU is done with the target.
         self.target = None;
         self.target = Some(Target::new(
@@ -381,6 +393,8 @@ impl Renderer {
             extent,
             self.samples,
             self.pipes.clear_pass,
+            self.pipes.resolve.set_layout,
+            bands,
         )?);
         Ok(())
     }
@@ -555,7 +569,7 @@ impl Renderer {
         &mut self,
         plan: &FramePlan,
         options: &RenderOptions,
-    ) -> GpuResult<CachedBuffers> {
+    ) -> Result<CachedBuffers, RenderError> {
         self.ensure_target(options.width, options.height)?;
         self.ensure_arena(plan.arena_size)?;
         let mut stroke_indices = HashMap::new();

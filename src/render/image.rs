@@ -17,7 +17,7 @@ pub struct FrameTimings {
     pub expand_s: Option<f64>,
     /// GPU: the render passes (vertex processing, rasterisation, blending).
     pub raster_s: Option<f64>,
-    /// GPU: resolve and copy to the host buffer.
+    /// GPU: the resolve into the host buffer.
     pub resolve_s: Option<f64>,
     /// Host: submit until the fence signalled.
     pub gpu_wall_s: f64,
@@ -26,14 +26,14 @@ pub struct FrameTimings {
 }
 
 impl FrameTimings {
-    /// GPU time of drawing: expansion, render passes, resolve and copy.
+    /// GPU time of drawing: expansion, render passes, resolve.
     pub fn draw_s(&self) -> Option<f64> {
         Some(self.expand_s? + self.raster_s? + self.resolve_s?)
     }
 
     /// The GPU phases from a frame's timestamps (in ticks of `period_ns` nanoseconds):
     /// before and after the tessellation, after each of the `rounds` rounds' expansion and
-    /// render pass, after the resolve and copy.
+    /// render pass, after the resolve.
     pub(super) fn set_from_timestamps(&mut self, stamps: &[u64], rounds: usize, period_ns: f32) {
         debug_assert_eq!(stamps.len(), 3 + 2 * rounds);
         let secs = |a: u64, b: u64| b.wrapping_sub(a) as f64 * period_ns as f64 * 1e-9;
@@ -52,7 +52,7 @@ impl FrameTimings {
     }
 
     /// The GPU phases from a profiled frame's host-timed submissions: the tessellation,
-    /// then each round's expansion and render pass, then the resolve and copy.
+    /// then each round's expansion and render pass, then the resolve.
     pub(super) fn set_from_phases(&mut self, phases: &[f64], rounds: usize) {
         debug_assert_eq!(phases.len(), 2 + 2 * rounds);
         self.tessellate_s = Some(phases[0]);

@@ -87,6 +87,24 @@ pub struct HairlineParams {
     pub reserved: [u32; 2],
 }
 
+/// Push constants of one band of the resolve (see `shaders/resolve.comp`).
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Pod, Zeroable)]
+pub struct ResolveParams {
+    /// Target width in pixels.
+    pub width: u32,
+    /// First pixel of the band (row-major, top row first); the bound output starts there.
+    pub first_pixel: u32,
+    /// One past the band's last pixel.
+    pub pixel_end: u32,
+    /// Pixels per invocation, at most [`crate::shader_constants::RESOLVE_MAX_RUN`].
+    pub run: u32,
+    /// Samples per pixel, at most [`crate::shader_constants::RESOLVE_MAX_SAMPLES`].
+    pub samples: u32,
+    /// Padding.
+    pub reserved: [u32; 3],
+}
+
 /// One vertex of the stroke and fill triangles: normalised device coordinates and a paint.
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
@@ -205,6 +223,39 @@ mod tests {
         assert_eq!(
             hair.push_constant_size as usize,
             size_of::<HairlineParams>()
+        );
+        let resolve = &shaders::RENDER_RESOLVE;
+        check(
+            resolve,
+            "ResolveParams",
+            size_of::<ResolveParams>(),
+            &[
+                ("width", offset_of!(ResolveParams, width)),
+                ("first_pixel", offset_of!(ResolveParams, first_pixel)),
+                ("pixel_end", offset_of!(ResolveParams, pixel_end)),
+                ("run", offset_of!(ResolveParams, run)),
+                ("samples", offset_of!(ResolveParams, samples)),
+                ("reserved0", offset_of!(ResolveParams, reserved)),
+                ("reserved1", offset_of!(ResolveParams, reserved) + 4),
+                ("reserved2", offset_of!(ResolveParams, reserved) + 8),
+            ],
+        );
+        assert_eq!(
+            resolve.push_constant_size as usize,
+            size_of::<ResolveParams>()
+        );
+        use crate::gpu::shaders::BindingKind;
+        assert_eq!(
+            resolve.binding(0, 0).map(|b| b.kind),
+            Some(BindingKind::SampledImage)
+        );
+        assert_eq!(
+            resolve
+                .binding(0, 1)
+                .and_then(|b| b.array)
+                .map(|a| a.stride),
+            Some(4),
+            "one packed RGBA8 pixel per element"
         );
         assert_eq!(size_of::<DrawVertex>(), 12);
         // The stroke vertex shader reads no push constants; paints are vec4.

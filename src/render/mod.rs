@@ -11,8 +11,8 @@
 //!   (the `frame` module describes the chunked, bounded-memory layout).
 //! - Hairlines (`stroke = 0`): the positions buffer bound as the vertex buffer of a line
 //!   strip pipeline (`shaders/render_hairline.vert`).
-//! - Target: RGBA8 sRGB, 4× multisampled, resolved, copied to a host buffer, written as
-//!   PNG with the `image` crate.
+//! - Target: RGBA8 sRGB, 4× multisampled, resolved by `shaders/resolve.comp` straight
+//!   into a host-visible buffer ([`resolve`]), written as PNG with the `image` crate.
 //! - Framing: 2D scenes fitted at equal scale, or a [`ViewRect`] mapped exactly; 3D scenes
 //!   through a perspective [`Camera`].
 //! - Overlay ([`overlay`]): control polygons and points, B-spline knots, Hermite tangents,
@@ -39,6 +39,7 @@ pub mod overlay;
 mod pipelines;
 mod plan;
 mod record;
+pub mod resolve;
 mod resources;
 pub mod sampling;
 mod scene;

@@ -39,14 +39,7 @@ impl Rgba {
 
     /// Linear-light RGB and alpha, as the sRGB target blends them.
     pub fn to_linear(self) -> [f32; 4] {
-        let lin = |c: u8| {
-            let c = c as f64 / 255.0;
-            (if c <= 0.04045 {
-                c / 12.92
-            } else {
-                ((c + 0.055) / 1.055).powf(2.4)
-            }) as f32
-        };
+        let lin = super::resolve::decode_srgb;
         let [r, g, b, a] = self.0;
         [lin(r), lin(g), lin(b), a as f32 / 255.0]
     }
@@ -339,6 +332,9 @@ pub enum RenderError {
     /// An adaptive request the kernels cannot satisfy.
     #[error(transparent)]
     Adaptive(#[from] crate::adaptive::AdaptiveError),
+    /// The target cannot be resolved on this device.
+    #[error("resolving the target: {0}")]
+    Resolve(#[from] super::resolve::ResolvePlanError),
     /// The PNG could not be encoded.
     #[error("encoding the PNG: {0}")]
     Encode(String),

@@ -1,6 +1,6 @@
 //! The renderer's Vulkan objects that live as long as it does: two compatible render
 //! passes (one clears the target, one keeps what earlier passes drew), the stroke
-//! expansion compute pipeline, and the graphics pipelines (triangles with a paint per
+//! expansion and resolve compute pipelines, and the graphics pipelines (triangles with a paint per
 //! vertex: strokes and fills; line strips straight from a positions buffer: hairlines),
 //! each twice: opaque (no blending) and blended (straight alpha). Opaque paints use the
 //! first: blending multisampled targets costs lavapipe three times the time.
@@ -40,6 +40,8 @@ pub struct Pipelines {
     pub load_pass: vk::RenderPass,
     /// Stroke expansion (f32 positions).
     pub expand: Pipe,
+    /// The resolve of the target into the readback buffer.
+    pub resolve: Pipe,
     /// Triangles of [`DrawVertex`].
     pub triangles: Pipe,
     /// Line strips of `(x, y, z, t)` vertices.
@@ -104,7 +106,12 @@ impl Drop for Pipelines {
         // SAFETY: the owner (the renderer) drops the pipelines only after waiting for its
         // last frame, so no command buffer using them is pending.
         unsafe {
-            for pipe in [&self.expand, &self.triangles, &self.hairlines] {
+            for pipe in [
+                &self.expand,
+                &self.resolve,
+                &self.triangles,
+                &self.hairlines,
+            ] {
                 device.destroy_pipeline(pipe.pipeline, None);
                 if pipe.blended != vk::Pipeline::null() {
                     device.destroy_pipeline(pipe.blended, None);
@@ -141,24 +148,32 @@ fn build(
         Ok(m)
     };
 
-    // Stroke expansion.
-    let expand_info = &shaders::STROKE_EXPAND_F32;
-    let expand_module = module(partial, expand_info)?;
-    let (expand_set, expand_layout) =
-        layouts(device, partial, expand_info, vk::ShaderStageFlags::COMPUTE)?;
-    let entry = CString::new(expand_info.entry_point).unwrap_or_else(|_| c"main".to_owned());
-    let stage = vk::PipelineShaderStageCreateInfo::default()
-        .stage(vk::ShaderStageFlags::COMPUTE)
-        .module(expand_module)
-        .name(&entry);
-    let create = vk::ComputePipelineCreateInfo::default()
-        .stage(stage)
-        .layout(expand_layout);
-    // SAFETY: module and layout are valid for the call.
-    let expand_pipeline =
-        unsafe { device.create_compute_pipelines(ctx.pipeline_cache(), &[create], None) }
-            .map_err(|(_, e)| vk_error("vkCreateComputePipelines")(e))?[0];
-    partial.pipelines.push(expand_pipeline);
+    let compute = |partial: &mut Partial, info: &'static ShaderModuleInfo| -> GpuResult<Pipe> {
+        let module = module(partial, info)?;
+        let (set_layout, layout) = layouts(device, partial, info, vk::ShaderStageFlags::COMPUTE)?;
+        let entry = CString::new(info.entry_point).unwrap_or_else(|_| c"main".to_owned());
+        let stage = vk::PipelineShaderStageCreateInfo::default()
+            .stage(vk::ShaderStageFlags::COMPUTE)
+            .module(module)
+            .name(&entry);
+        let create = vk::ComputePipelineCreateInfo::default()
+            .stage(stage)
+            .layout(layout);
+        // SAFETY: module and layout are valid for the call.
+        let pipeline =
+            unsafe { device.create_compute_pipelines(ctx.pipeline_cache(), &[create], None) }
+                .map_err(|(_, e)| vk_error("vkCreateComputePipelines")(e))?[0];
+        partial.pipelines.push(pipeline);
+        Ok(Pipe {
+            pipeline,
+            blended: vk::Pipeline::null(),
+            layout,
+            set_layout,
+            info,
+        })
+    };
+    let expand = compute(partial, &shaders::STROKE_EXPAND_F32)?;
+    let resolve = compute(partial, &shaders::RENDER_RESOLVE)?;
 
     // Graphics.
     let frag_info = &shaders::RENDER_CURVE_FRAG;
@@ -238,13 +253,8 @@ fn build(
         ctx: ctx.clone(),
         clear_pass,
         load_pass,
-        expand: Pipe {
-            pipeline: expand_pipeline,
-            blended: vk::Pipeline::null(),
-            layout: expand_layout,
-            set_layout: expand_set,
-            info: expand_info,
-        },
+        expand,
+        resolve,
         triangles: Pipe {
             pipeline: triangles,
             blended: triangles_blended,
@@ -307,13 +317,13 @@ fn render_pass(
     let subpasses = [vk::SubpassDescription::default()
         .pipeline_bind_point(vk::PipelineBindPoint::GRAPHICS)
         .color_attachments(&colour)];
-    // Earlier passes' colour writes and the previous frame's resolve (a transfer read)
+    // Earlier passes' colour writes and the previous frame's resolve (a compute read)
     // come before this pass's load, clear and writes.
     let dependencies = [vk::SubpassDependency {
         src_subpass: vk::SUBPASS_EXTERNAL,
         dst_subpass: 0,
         src_stage_mask: vk::PipelineStageFlags::COLOR_ATTACHMENT_OUTPUT
-            | vk::PipelineStageFlags::TRANSFER,
+            | vk::PipelineStageFlags::COMPUTE_SHADER,
         dst_stage_mask: vk::PipelineStageFlags::COLOR_ATTACHMENT_OUTPUT,
         src_access_mask: vk::AccessFlags::COLOR_ATTACHMENT_WRITE,
         dst_access_mask: vk::AccessFlags::COLOR_ATTACHMENT_READ

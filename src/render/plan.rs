@@ -595,7 +595,7 @@ impl FramePlan {
     }
 
     /// Timestamps the frame writes: before and after the tessellation, after each round's
-    /// expansion and render pass, and after the resolve and copy.
+    /// expansion and render pass, and after the resolve.
     pub(super) fn query_count(&self) -> u32 {
         3 + 2 * self.rounds.len() as u32
     }

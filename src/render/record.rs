@@ -1,7 +1,7 @@
 //! Recording a planned, bound frame (see [`super::frame`] for the order of its commands):
 //! the tessellation or the adaptive output's barrier, then per round the stroke expansion
-//! and a render pass of fills, stroke chunks and hairlines, then the resolve and the copy
-//! to the host buffer. Every step is a small `unsafe fn` of [`FrameRecorder`]; they share
+//! and a render pass of fills, stroke chunks and hairlines, then the resolve into the
+//! host buffer. Every step is a small `unsafe fn` of [`FrameRecorder`]; they share
 //! one contract, stated on the type.
 
 use super::interface::{HairlineParams, StrokeParams, slot_triangles};
@@ -124,7 +124,7 @@ impl FrameRecorder<'_> {
         }
         // SAFETY: `cmd` is recording, outside a render pass.
         unsafe {
-            self.resolve_and_copy(cmd);
+            self.resolve(cmd);
             self.timestamp(cmd, query);
         }
         Ok(cmd)
@@ -484,154 +484,65 @@ impl FrameRecorder<'_> {
         }
     }
 
-    /// Resolves the multisampled target, copies the result to the readback buffer and
-    /// makes it visible to the host.
+    /// Resolves the multisampled target into the readback buffer (`shaders/resolve.comp`,
+    /// one dispatch per band) and makes the pixels visible to the host.
     ///
     /// # Safety
     /// As the type says, after the last render pass.
-    unsafe fn resolve_and_copy(&self, cmd: vk::CommandBuffer) {
-        let (device, target) = (self.device, self.target);
-        let layers = vk::ImageSubresourceLayers {
-            aspect_mask: vk::ImageAspectFlags::COLOR,
-            mip_level: 0,
-            base_array_layer: 0,
-            layer_count: 1,
-        };
-        let whole = vk::Extent3D {
-            width: target.extent.width,
-            height: target.extent.height,
-            depth: 1,
-        };
-        // SAFETY: as the caller guarantees; both images are the target's, of its extent.
-        unsafe {
-            self.resolve_barriers(cmd);
-            device.cmd_resolve_image(
-                cmd,
-                target.msaa.image,
-                vk::ImageLayout::TRANSFER_SRC_OPTIMAL,
-                target.resolved.image,
-                vk::ImageLayout::TRANSFER_DST_OPTIMAL,
-                &[vk::ImageResolve {
-                    src_subresource: layers,
-                    src_offset: vk::Offset3D::default(),
-                    dst_subresource: layers,
-                    dst_offset: vk::Offset3D::default(),
-                    extent: whole,
-                }],
-            );
-            self.copy_to_readback(cmd, layers, whole);
-            self.barrier(
-                cmd,
-                (
-                    vk::PipelineStageFlags::TRANSFER,
-                    vk::AccessFlags::TRANSFER_WRITE,
-                ),
-                (vk::PipelineStageFlags::HOST, vk::AccessFlags::HOST_READ),
-            );
-        }
-    }
-
-    /// The resolved image to the readback buffer (tightly packed rows).
-    ///
-    /// # Safety
-    /// As the type says, after the resolve.
-    unsafe fn copy_to_readback(
-        &self,
-        cmd: vk::CommandBuffer,
-        layers: vk::ImageSubresourceLayers,
-        whole: vk::Extent3D,
-    ) {
-        let (device, target) = (self.device, self.target);
-        let readback = target.readback.as_ref().expect("target has a readback");
-        // SAFETY: as the caller guarantees; the readback buffer holds the whole image.
-        unsafe {
-            self.copy_barrier(cmd);
-            device.cmd_copy_image_to_buffer(
-                cmd,
-                target.resolved.image,
-                vk::ImageLayout::TRANSFER_SRC_OPTIMAL,
-                readback.buffer(),
-                &[vk::BufferImageCopy {
-                    buffer_offset: 0,
-                    buffer_row_length: 0,
-                    buffer_image_height: 0,
-                    image_subresource: layers,
-                    image_offset: vk::Offset3D::default(),
-                    image_extent: whole,
-                }],
-            );
-        }
-    }
-
-    /// The multisampled image to a resolve source, the resolved image (after the last
-    /// frame's copy read it) to a resolve destination.
-    ///
-    /// # Safety
-    /// As the type says.
-    unsafe fn resolve_barriers(&self, cmd: vk::CommandBuffer) {
-        let to_src = layout_barrier(
-            self.target.msaa.image,
+    unsafe fn resolve(&self, cmd: vk::CommandBuffer) {
+        let (device, target, pipe) = (self.device, self.target, &self.pipes.resolve);
+        // The last pass's colour writes, to the layout the kernel reads.
+        let to_read = layout_barrier(
+            target.msaa.image,
             (
                 vk::AccessFlags::COLOR_ATTACHMENT_WRITE,
                 vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL,
             ),
             (
-                vk::AccessFlags::TRANSFER_READ,
-                vk::ImageLayout::TRANSFER_SRC_OPTIMAL,
+                vk::AccessFlags::SHADER_READ,
+                vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL,
             ),
         );
-        let to_dst = layout_barrier(
-            self.target.resolved.image,
-            (vk::AccessFlags::empty(), vk::ImageLayout::UNDEFINED),
-            (
-                vk::AccessFlags::TRANSFER_WRITE,
-                vk::ImageLayout::TRANSFER_DST_OPTIMAL,
-            ),
-        );
-        // SAFETY: as the caller guarantees.
+        // SAFETY: as the caller guarantees; each set binds the target's image and its
+        // band of the readback buffer, and the band's push constants match the layout.
         unsafe {
-            self.device.cmd_pipeline_barrier(
+            device.cmd_pipeline_barrier(
                 cmd,
-                vk::PipelineStageFlags::COLOR_ATTACHMENT_OUTPUT | vk::PipelineStageFlags::TRANSFER,
-                vk::PipelineStageFlags::TRANSFER,
+                vk::PipelineStageFlags::COLOR_ATTACHMENT_OUTPUT,
+                vk::PipelineStageFlags::COMPUTE_SHADER,
                 vk::DependencyFlags::empty(),
                 &[],
                 &[],
-                &[to_src, to_dst],
-            )
-        };
-    }
-
-    /// The resolved image from resolve destination to copy source. The multisampled
-    /// image goes back to `COLOR_ATTACHMENT_OPTIMAL` only through the next frame's clear
-    /// pass (initial layout `UNDEFINED`).
-    ///
-    /// # Safety
-    /// As the type says.
-    unsafe fn copy_barrier(&self, cmd: vk::CommandBuffer) {
-        let to_copy = layout_barrier(
-            self.target.resolved.image,
-            (
-                vk::AccessFlags::TRANSFER_WRITE,
-                vk::ImageLayout::TRANSFER_DST_OPTIMAL,
-            ),
-            (
-                vk::AccessFlags::TRANSFER_READ,
-                vk::ImageLayout::TRANSFER_SRC_OPTIMAL,
-            ),
-        );
-        // SAFETY: as the caller guarantees.
-        unsafe {
-            self.device.cmd_pipeline_barrier(
+                &[to_read],
+            );
+            device.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::COMPUTE, pipe.pipeline);
+            for dispatch in &target.resolve {
+                device.cmd_bind_descriptor_sets(
+                    cmd,
+                    vk::PipelineBindPoint::COMPUTE,
+                    pipe.layout,
+                    0,
+                    &[dispatch.set],
+                    &[],
+                );
+                device.cmd_push_constants(
+                    cmd,
+                    pipe.layout,
+                    vk::ShaderStageFlags::COMPUTE,
+                    0,
+                    bytemuck::bytes_of(&dispatch.band.params),
+                );
+                device.cmd_dispatch(cmd, dispatch.band.workgroups, 1, 1);
+            }
+            self.barrier(
                 cmd,
-                vk::PipelineStageFlags::TRANSFER,
-                vk::PipelineStageFlags::TRANSFER,
-                vk::DependencyFlags::empty(),
-                &[],
-                &[],
-                &[to_copy],
-            )
-        };
+                (
+                    vk::PipelineStageFlags::COMPUTE_SHADER,
+                    vk::AccessFlags::SHADER_WRITE,
+                ),
+                (vk::PipelineStageFlags::HOST, vk::AccessFlags::HOST_READ),
+            );
+        }
     }
 }
 

@@ -1,7 +1,9 @@
-//! The offscreen target: a multisampled RGBA8 sRGB colour image drawn into, a
-//! single-sample image it is resolved to, the framebuffer, and a host buffer the resolved
-//! pixels are copied to. Kept by the renderer and reused while the size stays the same.
+//! The offscreen target: a multisampled RGBA8 sRGB colour image drawn into, the
+//! framebuffer, a host-visible buffer the resolve kernel writes the pixels to, and the
+//! resolve's descriptor sets. Kept by the renderer and reused while the size stays the
+//! same.
 
+use super::resolve::ResolveBand;
 use crate::gpu::GpuContext;
 use crate::gpu::error::{GpuResult, vk_error};
 use crate::gpu::memory::GpuBuffer;
@@ -47,9 +49,9 @@ fn image_info(
         .initial_layout(vk::ImageLayout::UNDEFINED)
 }
 
-/// The usage of the multisampled target image.
-const MSAA_USAGE: vk::ImageUsageFlags = vk::ImageUsageFlags::from_raw(
-    vk::ImageUsageFlags::COLOR_ATTACHMENT.as_raw() | vk::ImageUsageFlags::TRANSFER_SRC.as_raw(),
+/// The usage of the multisampled target image: drawn into, then read by the resolve.
+pub const MSAA_USAGE: vk::ImageUsageFlags = vk::ImageUsageFlags::from_raw(
+    vk::ImageUsageFlags::COLOR_ATTACHMENT.as_raw() | vk::ImageUsageFlags::SAMPLED.as_raw(),
 );
 
 /// The bytes of memory the device asks for a multisampled target of `extent` (its
@@ -151,8 +153,17 @@ pub const COLOR_RANGE: vk::ImageSubresourceRange = vk::ImageSubresourceRange {
     layer_count: 1,
 };
 
-/// Multisampled image, resolved image, framebuffer and readback buffer of one size;
-/// destroyed on drop, which must wait until the GPU has finished every use of it.
+/// One dispatch of the resolve: its band and the descriptor set binding `msaa` and the
+/// band's range of `readback`.
+pub struct ResolveDispatch {
+    /// What it resolves.
+    pub band: ResolveBand,
+    /// Its set 0.
+    pub set: vk::DescriptorSet,
+}
+
+/// Multisampled image, framebuffer, readback buffer and the resolve's descriptor sets of
+/// one size; destroyed on drop, which must wait until the GPU has finished every use of it.
 pub struct Target {
     /// Size in pixels.
     pub extent: vk::Extent2D,
@@ -160,20 +171,24 @@ pub struct Target {
     pub framebuffer: vk::Framebuffer,
     /// Drawn into (multisampled).
     pub msaa: GpuImage,
-    /// Resolved into (one sample).
-    pub resolved: GpuImage,
-    /// The resolved pixels, tightly packed RGBA8 rows, top row first.
-    pub readback: Option<GpuBuffer>,
+    /// The resolved pixels, packed RGBA8 rows, top row first.
+    pub readback: GpuBuffer,
+    /// The resolve's dispatches.
+    pub resolve: Vec<ResolveDispatch>,
+    pool: vk::DescriptorPool,
     ctx: Arc<GpuContext>,
 }
 
 impl Target {
-    /// A target of `extent` for `render_pass` (and the passes compatible with it).
+    /// A target of `extent` for `render_pass` (and the passes compatible with it), resolved
+    /// in `bands` through sets of `resolve_layout` (`shaders/resolve.comp`'s set 0).
     pub fn new(
         ctx: &Arc<GpuContext>,
         extent: vk::Extent2D,
         samples: vk::SampleCountFlags,
         render_pass: vk::RenderPass,
+        resolve_layout: vk::DescriptorSetLayout,
+        bands: Vec<ResolveBand>,
     ) -> GpuResult<Target> {
         let msaa = GpuImage::new(
             ctx,
@@ -183,14 +198,15 @@ impl Target {
             MSAA_USAGE,
             true,
         )?;
-        let resolved = GpuImage::new(
+        let bytes = extent.width as u64 * extent.height as u64 * 4;
+        let readback = GpuBuffer::new(
             ctx,
-            "render target (resolved)",
-            extent,
-            vk::SampleCountFlags::TYPE_1,
-            vk::ImageUsageFlags::TRANSFER_DST | vk::ImageUsageFlags::TRANSFER_SRC,
-            false,
+            "render readback",
+            bytes,
+            vk::BufferUsageFlags::STORAGE_BUFFER,
+            MemoryLocation::GpuToCpu,
         )?;
+        let device = ctx.device();
         let attachments = [msaa.view];
         let info = vk::FramebufferCreateInfo::default()
             .render_pass(render_pass)
@@ -199,36 +215,107 @@ impl Target {
             .height(extent.height)
             .layers(1);
         // SAFETY: the view and render pass are valid; the target destroys it on drop.
-        let framebuffer = unsafe { ctx.device().create_framebuffer(&info, None) }
+        let framebuffer = unsafe { device.create_framebuffer(&info, None) }
             .map_err(vk_error("vkCreateFramebuffer"))?;
         let mut target = Target {
             extent,
             framebuffer,
             msaa,
-            resolved,
-            readback: None,
+            readback,
+            resolve: Vec::new(),
+            pool: vk::DescriptorPool::null(),
             ctx: ctx.clone(),
         };
-        let bytes = extent.width as u64 * extent.height as u64 * 4;
-        target.readback = Some(GpuBuffer::new(
-            ctx,
-            "render readback",
-            bytes,
-            vk::BufferUsageFlags::TRANSFER_DST,
-            MemoryLocation::GpuToCpu,
-        )?);
+        target.bind_resolve(resolve_layout, bands)?;
         Ok(target)
+    }
+
+    /// Allocates and writes one resolve set per band.
+    fn bind_resolve(
+        &mut self,
+        layout: vk::DescriptorSetLayout,
+        bands: Vec<ResolveBand>,
+    ) -> GpuResult<()> {
+        let device = self.ctx.device();
+        let n = bands.len() as u32;
+        let sizes = [
+            vk::DescriptorPoolSize {
+                ty: vk::DescriptorType::SAMPLED_IMAGE,
+                descriptor_count: n,
+            },
+            vk::DescriptorPoolSize {
+                ty: vk::DescriptorType::STORAGE_BUFFER,
+                descriptor_count: n,
+            },
+        ];
+        let info = vk::DescriptorPoolCreateInfo::default()
+            .max_sets(n)
+            .pool_sizes(&sizes);
+        // SAFETY: a valid create info; destroyed on drop.
+        self.pool = unsafe { device.create_descriptor_pool(&info, None) }
+            .map_err(vk_error("vkCreateDescriptorPool"))?;
+        let layouts = vec![layout; bands.len()];
+        let alloc = vk::DescriptorSetAllocateInfo::default()
+            .descriptor_pool(self.pool)
+            .set_layouts(&layouts);
+        // SAFETY: the pool was sized for these sets just above.
+        let sets = unsafe { device.allocate_descriptor_sets(&alloc) }
+            .map_err(vk_error("vkAllocateDescriptorSets"))?;
+        let image = [vk::DescriptorImageInfo {
+            sampler: vk::Sampler::null(),
+            image_view: self.msaa.view,
+            image_layout: vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL,
+        }];
+        let buffers: Vec<[vk::DescriptorBufferInfo; 1]> = bands
+            .iter()
+            .map(|b| {
+                [vk::DescriptorBufferInfo {
+                    buffer: self.readback.buffer(),
+                    offset: b.offset,
+                    range: b.bytes,
+                }]
+            })
+            .collect();
+        let mut writes = Vec::with_capacity(2 * sets.len());
+        for (&set, buffer) in sets.iter().zip(&buffers) {
+            writes.push(
+                vk::WriteDescriptorSet::default()
+                    .dst_set(set)
+                    .dst_binding(0)
+                    .descriptor_type(vk::DescriptorType::SAMPLED_IMAGE)
+                    .image_info(&image),
+            );
+            writes.push(
+                vk::WriteDescriptorSet::default()
+                    .dst_set(set)
+                    .dst_binding(1)
+                    .descriptor_type(vk::DescriptorType::STORAGE_BUFFER)
+                    .buffer_info(buffer),
+            );
+        }
+        // SAFETY: the sets are new and unused; the view and the buffer are alive, and each
+        // band lies within the buffer at an aligned offset (`plan_resolve`).
+        unsafe { device.update_descriptor_sets(&writes, &[]) };
+        self.resolve = bands
+            .into_iter()
+            .zip(sets)
+            .map(|(band, set)| ResolveDispatch { band, set })
+            .collect();
+        Ok(())
     }
 }
 
 impl Drop for Target {
     fn drop(&mut self) {
         // SAFETY: the owner drops the target only once the GPU has finished with it; the
-        // framebuffer goes before the view it holds (the fields drop after this).
+        // framebuffer goes before the view it holds (the fields drop after this), the pool
+        // (and its sets) before the view and buffer they name.
         unsafe {
-            self.ctx
-                .device()
-                .destroy_framebuffer(self.framebuffer, None)
-        };
+            let device = self.ctx.device();
+            device.destroy_framebuffer(self.framebuffer, None);
+            if self.pool != vk::DescriptorPool::null() {
+                device.destroy_descriptor_pool(self.pool, None);
+            }
+        }
     }
 }
