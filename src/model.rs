@@ -4,6 +4,7 @@
 //! reference every other backend is checked against.
 
 use crate::cpu::bspline::{BSpline, BSplineEvaluator};
+use crate::cpu::compensated::{self, DoubleDouble};
 use crate::cpu::convert::{self, PiecewiseBezier};
 use crate::cpu::lagrange::NewtonForm;
 use crate::cpu::vector::Derivs;
@@ -68,8 +69,8 @@ pub const DEFAULT_ALPHA: f64 = 0.5;
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ConversionAccuracy {
     /// The largest distance of the Bézier form from the curve: a bound (the Lebesgue
-    /// constant times the differences at the check's parameters, each with the f64
-    /// rounding of the check added).
+    /// constant times the differences at the check's parameters, each with the
+    /// double-double rounding of the check added).
     pub error: f64,
     /// A distance the Bézier form certainly reaches somewhere (the largest difference at
     /// the check's parameters less that rounding; 0 or below when none is certain).
@@ -477,8 +478,9 @@ impl Curve {
     /// The difference of the piece and the curve is a polynomial of the curve's degree
     /// `n`, so its largest value on the domain is at most `Λ` times its largest value at
     /// `m = 2n + 2` Chebyshev points, `Λ = 1 + (2/π)·ln m` (the Lebesgue constant of those
-    /// points bounds it); the differences are evaluated in f64 (de Casteljau against the
-    /// kind's own Horner or Newton form), and their rounding is added.
+    /// points bounds it); the differences are evaluated in double-double (de Casteljau
+    /// against Horner for polynomials, against the interpolant's definition for Lagrange
+    /// curves), and their rounding is added.
     pub fn conversion_error(&self) -> f64 {
         self.conversion_accuracy().map_or(0.0, |a| a.error)
     }
@@ -496,38 +498,39 @@ impl Curve {
         let points: Vec<DVec3> = piece.iter().map(|h| h.truncate() / h.w).collect();
         let n = self.degree() as f64;
         let m = 2 * self.degree() + 2;
-        // The f64 rounding of both evaluations of the check: de Casteljau's at most
-        // about 2n·u·max|b_i|, Horner's and Newton's at most about 2n·u times the sum of
-        // their terms' magnitudes; twice that, with γ's usual form.
+        // Both forms are evaluated in double-double (cpu::compensated), each step within a
+        // few u² of its result: de Casteljau's intermediates stay within max|b_i|, the
+        // polynomial's (Horner) and the interpolant's (from its definition) within the sum
+        // of their terms' magnitudes, so over n steps the check is off by at most
+        // 16(n + 2)·u² times those, plus the final rounding of the difference (a few u of
+        // it). That keeps "certainly further than the bound" and "within the bound" apart
+        // for every curve whose terms are below about 1/u times its Bézier points.
         let u = f64::EPSILON / 2.0;
-        let gamma = (2.0 * n + 2.0) * u / (1.0 - (2.0 * n + 2.0) * u);
         let largest_point = points.iter().map(|p| p.length()).fold(0.0f64, f64::max);
-        let terms = |t: f64| match &self.repr {
-            Repr::Polynomial { coefficients, .. } => coefficients
-                .iter()
-                .rev()
-                .fold(0.0, |acc, c| acc * t.abs() + c.length()),
-            Repr::Lagrange { params, newton, .. } => {
-                let (mut sum, mut product) = (0.0, 1.0);
-                for (a, x) in newton.coefficients().iter().zip(params) {
-                    sum += a.length() * product;
-                    product *= (t - x).abs();
-                }
-                sum
+        let exact_at = |t: DoubleDouble| match &self.repr {
+            Repr::Polynomial { coefficients, .. } => {
+                let terms = coefficients
+                    .iter()
+                    .rev()
+                    .fold(0.0, |acc, c| acc * t.hi.abs() + c.length());
+                (compensated::horner(coefficients, t), terms)
             }
-            _ => 0.0,
+            Repr::Lagrange { params, points, .. } => compensated::lagrange(params, points, t),
+            _ => Default::default(),
         };
+        let width = DoubleDouble::difference(*b, *a);
         let (mut upper, mut lower, mut scale) = (0.0f64, 0.0f64, 0.0f64);
         for k in 0..m {
             let x = (std::f64::consts::PI * (k as f64 + 0.5) / m as f64).cos();
-            let s = 0.5 - 0.5 * x;
-            let t = a + (b - a) * s;
-            let exact = self.eval(t);
-            let difference = (bezier::de_casteljau(&points, s) - exact).length();
-            let noise = 2.0 * gamma * (largest_point + terms(t));
+            let s = DoubleDouble::new(0.5 - 0.5 * x);
+            // t = a + (b − a)·s, so the Bézier form is compared at its own parameter.
+            let t = DoubleDouble::new(*a) + width * s;
+            let (exact, terms) = exact_at(t);
+            let difference = compensated::distance(compensated::de_casteljau(&points, s), exact);
+            let noise = 16.0 * (n + 2.0) * u * u * (largest_point + terms) + 4.0 * u * difference;
             upper = upper.max(difference + noise);
             lower = lower.max(difference - noise);
-            scale = scale.max(exact.abs().max_element());
+            scale = scale.max(self.eval(t.hi).abs().max_element());
         }
         Some(ConversionAccuracy {
             error: (1.0 + std::f64::consts::FRAC_2_PI * (m as f64).ln()) * upper,

@@ -1651,10 +1651,15 @@ fn gpu_refuses_derivatives_f32_cannot_hold() {
     }
 }
 
-/// Polynomial and Lagrange curves reach the kernels as Bézier pieces; where that change
-/// of basis certainly loses more than the kernels' bound (clustered or geometric Lagrange
-/// params, a degree-15 polynomial on a wide domain), the packing refuses the curve, naming
-/// it, and the f64 reference still tessellates it; well-conditioned ones pass.
+/// Polynomial and Lagrange curves reach the kernels as Bézier pieces, converted in
+/// double-double. Clustered Lagrange params and a degree-15 polynomial on a wide domain,
+/// whose f64 conversion was hundreds to millions of times the kernels' bound off, now
+/// convert to within rounding and come out within the bound of the reference in both
+/// precisions. Where even the double-double solve certainly loses more than the f64
+/// kernels' bound (10 geometric params from 1e-8 to 1: an interpolant of scale 5e30 whose
+/// collocation system is conditioned far beyond 1/u), f64 packing refuses the curve, naming
+/// it, and the f64 reference still tessellates it; f32's wider bound holds. Where the bound
+/// is meaningless next to the curve's size (T_15 in f32), the packing refuses it too.
 #[test]
 fn conversions_that_break_the_kernel_bound_are_refused() {
     use curvetess::packing::batch::{self, PackError};
@@ -1679,6 +1684,27 @@ fn conversions_that_break_the_kernel_bound_are_refused() {
     coefficients[1] = vec![1e-4, 0.0];
     coefficients[15] = vec![1e-60, 0.0];
     let wide = Curve::polynomial(coefficients, [-1e4, 1e4]).unwrap();
+    // (t, T_15(t)) on [−1, 1]: its Bernstein coefficients are thousands of times its
+    // values, so the f32 kernels' bound (a quarter of the curve's size) says nothing.
+    let chebyshev = {
+        let (mut previous, mut current) = (vec![1.0f64], vec![0.0, 1.0]);
+        for _ in 1..15 {
+            let mut next = vec![0.0; current.len() + 1];
+            for (i, v) in current.iter().enumerate() {
+                next[i + 1] += 2.0 * v;
+            }
+            for (i, v) in previous.iter().enumerate() {
+                next[i] -= v;
+            }
+            (previous, current) = (current, next);
+        }
+        let coefficients = current
+            .iter()
+            .enumerate()
+            .map(|(i, &y)| vec![if i == 1 { 1.0 } else { 0.0 }, y])
+            .collect();
+        Curve::polynomial(coefficients, [-1.0, 1.0]).unwrap()
+    };
     let fine = Curve::lagrange(vec![0.0, 0.3, 0.5, 1.0], zigzag(4)).unwrap();
     let plain = Curve::polynomial(
         vec![vec![0.0, 0.0], vec![1.0, 2.0], vec![0.5, -1.0]],
@@ -1686,9 +1712,10 @@ fn conversions_that_break_the_kernel_bound_are_refused() {
     )
     .unwrap();
     for (name, curve, refused_in) in [
-        ("clustered", &clustered, &[Precision::F64][..]),
-        ("geometric", &geometric, &[Precision::F32, Precision::F64]),
-        ("wide", &wide, &[Precision::F64]),
+        ("clustered", &clustered, &[][..]),
+        ("geometric", &geometric, &[Precision::F64]),
+        ("wide", &wide, &[]),
+        ("chebyshev", &chebyshev, &[Precision::F32]),
         ("fine", &fine, &[]),
         ("plain", &plain, &[]),
     ] {
@@ -1701,10 +1728,14 @@ fn conversions_that_break_the_kernel_bound_are_refused() {
                         curve,
                         error,
                         bound,
+                        scale,
                         ..
                     }) => {
                         assert_eq!(curve, 1, "{name}");
-                        assert!(error > bound, "{name}: {error} {bound}");
+                        assert!(
+                            error > bound || bound > batch::MAX_RELATIVE_BOUND * scale,
+                            "{name}: {error} {bound} {scale}"
+                        );
                     }
                     other => panic!("{name} {precision:?}: {other:?}"),
                 }

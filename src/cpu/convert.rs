@@ -4,11 +4,9 @@
 //!
 //! Every curve kind becomes a [`PiecewiseBezier`], which is what the GPU kernels consume.
 
-use super::bernstein::bernstein_all;
 use super::lagrange::NewtonForm;
-use super::polynomial::reparameterize;
 use super::vector::{Derivs, Vector, binomial};
-use super::{bezier, catmull_rom, hermite};
+use super::{bezier, catmull_rom, compensated, hermite};
 use glam::DVec3;
 
 /// A curve made of Bézier pieces: piece `i` covers `[breaks[i], breaks[i+1]]`, mapped
@@ -91,10 +89,12 @@ pub fn bezier_to_monomial<V: Vector>(b: &[V]) -> Vec<V> {
         .collect()
 }
 
-/// The polynomial `Σ c_i t^i` on `[a, b]` as one Bézier piece (reparameterised to [0, 1]).
-/// A constant polynomial becomes a degree-1 piece, so every piece has at least two points.
-pub fn polynomial_to_bezier<V: Vector>(c: &[V], a: f64, b: f64) -> PiecewiseBezier<V> {
-    let mut pts = monomial_to_bezier(&reparameterize(c, a, b - a));
+/// The polynomial `Σ c_i t^i` on `[a, b]` as one Bézier piece (reparameterised to [0, 1]),
+/// computed in double-double ([`compensated::polynomial_bezier_points`]) so that a wide or
+/// far domain loses no more than the rounding of the result. A constant polynomial becomes
+/// a degree-1 piece, so every piece has at least two points.
+pub fn polynomial_to_bezier(c: &[DVec3], a: f64, b: f64) -> PiecewiseBezier<DVec3> {
+    let mut pts = compensated::polynomial_bezier_points(c, a, b);
     if pts.len() == 1 {
         pts = bezier::elevate(&pts);
     }
@@ -151,9 +151,10 @@ pub fn lagrange_to_monomial<V: Vector>(params: &[f64], points: &[V]) -> Vec<V> {
 
 /// The Lagrange interpolant on `[t_0, t_n]` as one Bézier piece of degree n, by solving the
 /// Bernstein collocation system `Σ_i b_i B_i^n(s_k) = P_k` (`s_k` the params mapped to
-/// [0, 1]) with partial pivoting. This avoids the monomial basis, whose conversion to
-/// Bézier form loses digits quickly with the degree.
-pub fn lagrange_to_bezier<V: Vector>(params: &[f64], points: &[V]) -> PiecewiseBezier<V> {
+/// [0, 1]) in double-double ([`compensated::lagrange_bezier_points`]). This avoids the
+/// monomial basis, whose conversion to Bézier form loses digits quickly with the degree,
+/// and the f64 solve, which loses the system's condition number times the rounding.
+pub fn lagrange_to_bezier(params: &[f64], points: &[DVec3]) -> PiecewiseBezier<DVec3> {
     let (a, b) = match (params.first(), params.last()) {
         (Some(&a), Some(&b)) if b > a && params.len() == points.len() => (a, b),
         _ => {
@@ -163,49 +164,10 @@ pub fn lagrange_to_bezier<V: Vector>(params: &[f64], points: &[V]) -> PiecewiseB
             };
         }
     };
-    let n = params.len() - 1;
-    let matrix: Vec<Vec<f64>> = params
-        .iter()
-        .map(|&t| bernstein_all(n, (t - a) / (b - a)))
-        .collect();
-    let pts = solve(matrix, points.to_vec());
     PiecewiseBezier {
         breaks: vec![a, b],
-        pieces: vec![pts],
+        pieces: vec![compensated::lagrange_bezier_points(params, points)],
     }
-}
-
-/// Solves `A x = y` (A square, non-singular) by Gaussian elimination with partial pivoting;
-/// the right-hand side may be any vector type.
-fn solve<V: Vector>(mut a: Vec<Vec<f64>>, mut y: Vec<V>) -> Vec<V> {
-    let n = y.len();
-    for col in 0..n {
-        let pivot = (col..n)
-            .max_by(|&i, &j| a[i][col].abs().total_cmp(&a[j][col].abs()))
-            .unwrap_or(col);
-        a.swap(col, pivot);
-        y.swap(col, pivot);
-        let (upper, lower) = a.split_at_mut(col + 1);
-        let pivot_row = &upper[col];
-        for (offset, row) in lower.iter_mut().enumerate() {
-            let f = row[col] / pivot_row[col];
-            if f != 0.0 {
-                for (x, &p) in row[col..].iter_mut().zip(&pivot_row[col..]) {
-                    *x -= f * p;
-                }
-                let yc = y[col];
-                y[col + 1 + offset] = y[col + 1 + offset] - yc * f;
-            }
-        }
-    }
-    for col in (0..n).rev() {
-        let mut acc = y[col];
-        for k in col + 1..n {
-            acc = acc - y[k] * a[col][k];
-        }
-        y[col] = acc * (1.0 / a[col][col]);
-    }
-    y
 }
 
 #[cfg(test)]
@@ -230,10 +192,10 @@ mod tests {
     #[test]
     fn lagrange_bezier_interpolates() {
         let params = [-1.0, 0.5, 2.0, 4.0];
-        let points = [1.0, -2.0, 0.5, 3.0];
+        let points = [1.0, -2.0, 0.5, 3.0].map(|x| DVec3::new(x, -x, 0.0));
         let pw = lagrange_to_bezier(&params, &points);
         for (t, p) in params.iter().zip(points) {
-            assert!((pw.eval_derivs(*t).point - p).abs() < 1e-12);
+            assert!((pw.eval_derivs(*t).point - p).length() < 1e-12);
         }
     }
 }

@@ -6,6 +6,7 @@ pub mod bernstein;
 pub mod bezier;
 pub mod bspline;
 pub mod catmull_rom;
+pub mod compensated;
 pub mod continuity;
 pub mod convert;
 pub mod differential;

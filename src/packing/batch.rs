@@ -277,9 +277,9 @@ pub fn kernel_bound<R: Real>(curve: &Curve, controls: &[DVec4], breaks: &[f64]) 
 pub const MAX_RELATIVE_BOUND: f64 = 1.0 / 1024.0;
 
 /// Refuses curve `index` when its change of basis to the Bézier points `controls` (on
-/// `breaks`) certainly loses more than the kernels' bound (what the f64 check cannot tell
-/// from its own rounding passes: in f64 that rounding is of the bound's order), or when
-/// that bound is above [`MAX_RELATIVE_BOUND`] of the curve's scale
+/// `breaks`) certainly loses more than the kernels' bound (the check runs in double-double,
+/// so "certainly" misses only the Lebesgue constant's factor between the check's points and
+/// the whole domain), or when that bound is above [`MAX_RELATIVE_BOUND`] of the curve's scale
 /// ([`PackError::ConversionInaccurate`]).
 fn check_conversion<R: Real>(
     index: usize,
