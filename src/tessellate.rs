@@ -57,7 +57,8 @@ impl Tessellation {
     /// Appends `other`'s curves after this one's (moving it, when this one is empty, so
     /// that a single part is never held twice).
     pub fn append(&mut self, other: Tessellation) {
-        if self.first.is_empty() && self.params.is_empty() {
+        // An empty result without reserved room takes `other` whole, without a copy.
+        if self.first.is_empty() && self.params.capacity() == 0 {
             *self = other;
             return;
         }
@@ -69,6 +70,29 @@ impl Tessellation {
         self.points.extend(other.points);
         self.d1.extend(other.d1);
         self.d2.extend(other.d2);
+    }
+
+    /// Reserves room for `curves` more curves and `vertices` more vertices with
+    /// `derivatives` orders of derivatives (0 to 2), or fails without aborting when the
+    /// allocator cannot give it.
+    pub fn try_reserve(
+        &mut self,
+        curves: usize,
+        vertices: usize,
+        derivatives: u8,
+    ) -> Result<(), std::collections::TryReserveError> {
+        self.dims.try_reserve_exact(curves)?;
+        self.first.try_reserve_exact(curves)?;
+        self.count.try_reserve_exact(curves)?;
+        self.params.try_reserve_exact(vertices)?;
+        self.points.try_reserve_exact(vertices)?;
+        if derivatives >= 1 {
+            self.d1.try_reserve_exact(vertices)?;
+        }
+        if derivatives >= 2 {
+            self.d2.try_reserve_exact(vertices)?;
+        }
+        Ok(())
     }
 
     /// The vertex range of curve `i`.

@@ -103,6 +103,24 @@ pub fn split_by_output(
     runs
 }
 
+/// Parts a large call of [`Tessellator::tessellate`] is cut into at least.
+pub const JOB_PARTS: u64 = 8;
+
+/// Output bytes below which a call is not cut for memory's sake.
+pub const MIN_JOB_OUTPUT_BYTES: u64 = 64 << 20;
+
+/// The most output bytes one job of [`Tessellator::tessellate`] writes, for a call of
+/// `total_bytes` on a device whose allocations hold `allocation_limit`: a
+/// [`JOB_PARTS`]th of the call (at least [`MIN_JOB_OUTPUT_BYTES`]), within one
+/// allocation. The host then holds the f64 result and one job's readback at a time, about
+/// 1 + 1/8 of the result in f64 instead of twice it (the f64 readback is as large as the
+/// result).
+pub fn job_output_limit(total_bytes: u64, allocation_limit: u64) -> u64 {
+    (total_bytes / JOB_PARTS)
+        .max(MIN_JOB_OUTPUT_BYTES)
+        .min(allocation_limit)
+}
+
 /// The tessellation service on one device: the kernels, created as batches need them,
 /// and the adaptive path's buffers, kept from one adaptive call to the next.
 pub struct Tessellator {
@@ -538,8 +556,20 @@ impl Tessellator {
             .unwrap_or(u64::MAX)
             .min(self.ctx.info().max_memory_allocation_size);
         let vertex_bytes = 4 * options.precision.bytes() as u64;
-        let jobs = split_by_output(samples, vertex_bytes, limit);
+        let vertices: u64 = samples.iter().map(|&n| n as u64).sum();
+        let jobs = split_by_output(
+            samples,
+            vertex_bytes,
+            job_output_limit(vertices.saturating_mul(vertex_bytes), limit),
+        );
         let mut out = Tessellation::default();
+        if jobs.len() > 1 {
+            // Appending job by job never reallocates the result.
+            out.try_reserve(curves.len(), vertices as usize, options.derivatives)
+                .map_err(|_| GpuError::OutOfHostMemory {
+                    call: "reserving the f64 result",
+                })?;
+        }
         for range in jobs {
             let start = range.start;
             let mut job = self
@@ -644,5 +674,17 @@ mod split_tests {
         }
         assert_eq!(split_by_output(&samples, 16, 1 << 40), vec![0..8]);
         assert_eq!(split_by_output(&[], 16, 100), vec![0..0]);
+    }
+
+    #[test]
+    fn large_calls_are_cut_into_parts_within_one_allocation() {
+        use super::{JOB_PARTS, MIN_JOB_OUTPUT_BYTES, job_output_limit};
+        let gib = 1u64 << 30;
+        // 2 GiB of f64 output on lavapipe (2 GiB allocations): eighths.
+        assert_eq!(job_output_limit(2 * gib, 2 * gib), 2 * gib / JOB_PARTS);
+        // Small calls stay one job; huge ones are held to one allocation.
+        assert_eq!(job_output_limit(10 << 20, 2 * gib), MIN_JOB_OUTPUT_BYTES);
+        assert_eq!(job_output_limit(100 * gib, 2 * gib), 2 * gib);
+        assert_eq!(job_output_limit(1 << 30, 1 << 20), 1 << 20);
     }
 }
