@@ -96,8 +96,8 @@ fn run_tessellate(args: TessellateArgs) -> Result<(), Failure> {
             args.samples.unwrap_or(0)
         )));
     }
-    // Reject a bad extension before doing any work.
-    output::Format::from_path(&args.output)?;
+    // Reject a bad format or dtype before doing any work.
+    let write_options = write_options(&args)?;
     let scene = args.scene.load()?;
     let curves = scene.curve_list();
     if let Some(tolerance) = adaptive_tolerance(&args, &curves)? {
@@ -120,7 +120,7 @@ fn run_tessellate(args: TessellateArgs) -> Result<(), Failure> {
                 out.tessellation
             }
         };
-        output::write(&tess, &args.output)?;
+        write_output(&tess, &args.output, &write_options)?;
         return Ok(());
     }
     let request = Request {
@@ -146,8 +146,47 @@ fn run_tessellate(args: TessellateArgs) -> Result<(), Failure> {
             Tessellator::new(ctx)?.tessellate(&curves, &request.samples, &options)?
         }
     };
-    output::write(&tess, &args.output)?;
+    write_output(&tess, &args.output, &write_options)?;
     Ok(())
+}
+
+/// The format (--format, else the output's extension) and the element type (--dtype, for
+/// .npy and .npz only).
+fn write_options(args: &TessellateArgs) -> Result<output::WriteOptions, Failure> {
+    let to_stdout = args.output.as_os_str() == "-";
+    let format = match args.format {
+        Some(f) => output::Format::from(f),
+        None if to_stdout => {
+            return Err(Failure::Input(
+                "-o -: name the format of standard output with --format json|npy|npz|svg".into(),
+            ));
+        }
+        None => output::Format::from_path(&args.output)?,
+    };
+    let dtype = match (args.dtype, format) {
+        (None | Some(Precision::F64), _) => output::Dtype::F64,
+        (Some(Precision::F32), output::Format::Npy | output::Format::Npz) => output::Dtype::F32,
+        (Some(Precision::F32), other) => {
+            return Err(Failure::Input(format!(
+                "--dtype f32: applies to .npy and .npz output, not .{}",
+                other.extension()
+            )));
+        }
+    };
+    Ok(output::WriteOptions { format, dtype })
+}
+
+/// Writes to the output file atomically, or to standard output for `-`.
+fn write_output(
+    tess: &curvetess::tessellate::Tessellation,
+    path: &std::path::Path,
+    options: &output::WriteOptions,
+) -> Result<(), output::OutputError> {
+    if path.as_os_str() == "-" {
+        output::write_stream(tess, &mut std::io::stdout().lock(), options)
+    } else {
+        output::write_file(tess, path, options)
+    }
 }
 
 /// The tolerance in model units: --tolerance for every curve, or from --tolerance-px one
@@ -158,7 +197,7 @@ fn adaptive_tolerance(
     args: &TessellateArgs,
     curves: &[curvetess::Curve],
 ) -> Result<Option<Tolerance>, Failure> {
-    use curvetess::render::{Projection, ViewRect};
+    use curvetess::render::Projection;
     if let Some(tol) = args.tolerance {
         return Ok(Some(Tolerance::Uniform(tol)));
     }
@@ -171,25 +210,11 @@ fn adaptive_tolerance(
             "--tolerance-px {px}: must be a positive number"
         )));
     }
-    let (w, h) = args
-        .image_size
-        .split_once('x')
-        .and_then(|(w, h)| Some((w.parse::<u32>().ok()?, h.parse::<u32>().ok()?)))
-        .filter(|&(w, h)| w > 0 && h > 0)
-        .ok_or_else(|| {
-            bad(format!(
-                "--image-size {}: expected WIDTHxHEIGHT",
-                args.image_size
-            ))
-        })?;
+    let (w, h) = (args.image_size.width, args.image_size.height);
     let projection = if let Some(view) = &args.view {
-        Projection::view(
-            &ViewRect::parse(view).map_err(|e| bad(format!("--{e}")))?,
-            w,
-            h,
-        )
+        Projection::view(view, w, h)
     } else if curves.iter().any(|c| c.dim() == 3) {
-        let camera = parse_camera(args.camera.as_deref())?;
+        let camera = args.camera.unwrap_or_default();
         curvetess::render::scene_camera(curves, &camera, w, h)
     } else {
         return Err(bad(
@@ -200,27 +225,6 @@ fn adaptive_tolerance(
     let tolerances = curvetess::render::sampling::model_tolerances(curves, &projection, px)
         .map_err(|e| bad(format!("--tolerance-px: {e}")))?;
     Ok(Some(Tolerance::PerCurve(tolerances)))
-}
-
-/// `--camera AZIMUTH,ELEVATION` (degrees), else the default camera.
-fn parse_camera(text: Option<&str>) -> Result<curvetess::render::Camera, Failure> {
-    let mut camera = curvetess::render::Camera::default();
-    if let Some(text) = text {
-        let angles: Vec<f64> = text
-            .split(',')
-            .map(|v| v.trim().parse::<f64>())
-            .collect::<Result<_, _>>()
-            .ok()
-            .filter(|a: &Vec<f64>| a.len() == 2 && a.iter().all(|v| v.is_finite()))
-            .ok_or_else(|| {
-                Failure::Input(format!(
-                    "--camera {text}: expected AZIMUTH,ELEVATION in degrees"
-                ))
-            })?;
-        camera.azimuth_deg = angles[0];
-        camera.elevation_deg = angles[1];
-    }
-    Ok(camera)
 }
 
 fn run_info(args: InfoArgs) -> Result<(), Failure> {
@@ -342,8 +346,7 @@ fn run_bench(args: BenchArgs) -> Result<(), Failure> {
 
 fn run_render(args: RenderArgs) -> Result<(), Failure> {
     use curvetess::render::{
-        Cap, DEFAULT_TOLERANCE_PX, Join, PALETTE, RenderError, RenderOptions, Renderer, Rgba,
-        Sampling, ViewRect,
+        DEFAULT_TOLERANCE_PX, PALETTE, RenderError, RenderOptions, Renderer, Sampling,
     };
     let failure = |e: RenderError| {
         if e.is_invalid_input() {
@@ -363,11 +366,6 @@ fn run_render(args: RenderArgs) -> Result<(), Failure> {
             args.output.display()
         )));
     }
-    let view = args.view.as_deref().map(ViewRect::parse).transpose();
-    let view = view.map_err(|e| Failure::Input(format!("--{e}")))?;
-    let palette = args.colors.as_deref().map(Rgba::parse_list).transpose();
-    let palette = palette.map_err(|e| Failure::Input(format!("--colors: {e}")))?;
-    let camera = parse_camera(args.camera.as_deref())?;
     if args.samples.is_some_and(|s| s < 2) {
         return Err(Failure::Input(format!(
             "--samples {}: at least 2 samples are needed",
@@ -375,6 +373,13 @@ fn run_render(args: RenderArgs) -> Result<(), Failure> {
         )));
     }
     let scene = args.scene.load()?;
+    let curves = scene.curve_list();
+    if args.camera.is_some() && curves.iter().all(|c| c.dim() == 2) {
+        return Err(Failure::Input(
+            "--camera: the scene is 2D; a camera applies to 3D scenes (2D scenes are fitted, or mapped by --view)"
+                .into(),
+        ));
+    }
     let sampling = match (args.tolerance, args.samples) {
         _ if args.adaptive => Sampling::Adaptive(args.tolerance.unwrap_or(DEFAULT_TOLERANCE_PX)),
         (Some(tol), _) => Sampling::Tolerance(tol),
@@ -384,30 +389,20 @@ fn run_render(args: RenderArgs) -> Result<(), Failure> {
     let options = RenderOptions {
         width: args.width,
         height: args.height,
-        view,
-        camera,
+        view: args.view,
+        camera: args.camera.unwrap_or_default(),
         stroke: args.stroke,
-        join: if args.join == "miter" {
-            Join::Miter
-        } else {
-            Join::Round
-        },
-        cap: if args.cap == "butt" {
-            Cap::Butt
-        } else {
-            Cap::Round
-        },
+        join: args.join.into(),
+        cap: args.cap.into(),
         show_control: args.show_control,
         show_hull: args.show_hull,
         sampling,
-        palette: palette.unwrap_or_else(|| PALETTE.to_vec()),
+        palette: args.colors.map_or_else(|| PALETTE.to_vec(), |p| p.0),
         ..Default::default()
     };
     let ctx = gpu_context(args.device)?;
     let mut renderer = Renderer::new(ctx).map_err(failure)?;
-    let image = renderer
-        .render(&scene.curve_list(), &options)
-        .map_err(failure)?;
+    let image = renderer.render(&curves, &options).map_err(failure)?;
     renderer.check_validation().map_err(failure)?;
     for curve in &image.clamped {
         eprintln!("note: curves[{curve}] is not within the tolerance (segment cap)");
@@ -451,7 +446,14 @@ fn vk_version(v: u32) -> (u32, u32, u32) {
 }
 
 fn main() -> ExitCode {
-    let cli = Cli::parse();
+    let cli = match Cli::try_parse() {
+        Ok(cli) => cli,
+        Err(e) if !e.use_stderr() => e.exit(), // --help, --version
+        Err(e) => {
+            eprintln!("{}", one_line(&e.render().to_string()));
+            return ExitCode::from(2);
+        }
+    };
     let result = match cli.command {
         Command::Tessellate(args) => run_tessellate(args),
         Command::Info(args) => run_info(args),
@@ -475,9 +477,36 @@ fn main() -> ExitCode {
     }
 }
 
+/// clap's message for a bad command line as one line, like every other refusal: its
+/// lines joined, without the usage and the pointer to --help.
+fn one_line(message: &str) -> String {
+    message
+        .lines()
+        .map(str::trim)
+        .filter(|l| {
+            !l.is_empty() && !l.starts_with("For more information") && !l.starts_with("Usage:")
+        })
+        .collect::<Vec<_>>()
+        .join(" ")
+}
+
 #[cfg(test)]
 mod tests {
     use super::cli::args::parse_bytes;
+
+    #[test]
+    fn command_line_errors_are_one_line() {
+        let clap = "error: invalid value 'bevel' for '--join <JOIN>'\n  [possible values: round, miter]\n\nFor more information, try '--help'.\n";
+        assert_eq!(
+            super::one_line(clap),
+            "error: invalid value 'bevel' for '--join <JOIN>' [possible values: round, miter]"
+        );
+        let missing = "error: the following required arguments were not provided:\n  --output <OUTPUT>\n\nUsage: curvetess tessellate --output <OUTPUT> [SCENE]\n\nFor more information, try '--help'.\n";
+        assert_eq!(
+            super::one_line(missing),
+            "error: the following required arguments were not provided: --output <OUTPUT>"
+        );
+    }
 
     #[test]
     fn byte_counts_with_suffixes() {

@@ -1,14 +1,17 @@
-//! Output files for a [`Tessellation`], chosen by extension, always written atomically
-//! (to a temporary file in the same folder, renamed into place when complete), so a
-//! failed run leaves no file behind.
+//! Output files for a [`Tessellation`], in the format their extension names (or one given),
+//! always written atomically (to a temporary file in the same folder, renamed into place
+//! when complete), so a failed run leaves no file behind; or written to a stream such as
+//! standard output ([`write_stream`]).
 //!
 //! - `.json`: `{"curves": [{"params": [...], "points": [[x, y(, z)], ...], "d1": [...], "d2": [...]}]}`,
 //!   points in each curve's own dimension, `d1`/`d2` only when computed.
-//! - `.npy`: one float64 matrix, a row per vertex: `curve, t, x, y, z` then `d1x, d1y, d1z`
-//!   and `d2x, d2y, d2z` when computed (`z = 0` for 2D curves).
-//! - `.npz`: arrays `params` (V,), `points` (V, 3), `d1`, `d2` (V, 3) when computed,
-//!   `curve_first`, `curve_count`, `curve_dim` (C,) as int64.
-//! - `.svg`: the polylines (3D curves projected onto the xy plane), for looking at.
+//! - `.npy`: one float64 (or, with [`Dtype::F32`], float32) matrix, a row per vertex:
+//!   `curve, t, x, y, z` then `d1x, d1y, d1z` and `d2x, d2y, d2z` when computed (`z = 0`
+//!   for 2D curves).
+//! - `.npz`: arrays `params` (V,), `points` (V, 3), `d1`, `d2` (V, 3) when computed (float64
+//!   or float32), `curve_first`, `curve_count`, `curve_dim` (C,) as int64.
+//! - `.svg`: the polylines (3D curves projected onto the xy plane), for looking at, each
+//!   coordinate in its shortest decimal form.
 
 use crate::tessellate::Tessellation;
 use glam::DVec3;
@@ -28,6 +31,37 @@ pub enum Format {
     Npz,
     /// `.svg`
     Svg,
+}
+
+impl Format {
+    /// The format's extension, without the dot.
+    pub fn extension(self) -> &'static str {
+        match self {
+            Format::Json => "json",
+            Format::Npy => "npy",
+            Format::Npz => "npz",
+            Format::Svg => "svg",
+        }
+    }
+}
+
+/// The element type of the `.npy` and `.npz` arrays of reals.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum Dtype {
+    /// float32: half the file, holds f32 kernels' output exactly.
+    F32,
+    /// float64 (the default).
+    #[default]
+    F64,
+}
+
+/// How to write a tessellation.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct WriteOptions {
+    /// The format.
+    pub format: Format,
+    /// The element type of `.npy` and `.npz` arrays (other formats ignore it).
+    pub dtype: Dtype,
 }
 
 /// Why an output could not be written.
@@ -79,27 +113,86 @@ impl Format {
     }
 }
 
-/// Writes `tess` to `path` in the format its extension names, atomically.
+/// Writes `tess` to `path` in the format its extension names, atomically, in float64.
 pub fn write(tess: &Tessellation, path: &Path) -> Result<(), OutputError> {
-    let format = Format::from_path(path)?;
+    let options = WriteOptions {
+        format: Format::from_path(path)?,
+        dtype: Dtype::F64,
+    };
+    write_file(tess, path, &options)
+}
+
+/// Writes `tess` to `path` as `options` say, atomically.
+pub fn write_file(
+    tess: &Tessellation,
+    path: &Path,
+    options: &WriteOptions,
+) -> Result<(), OutputError> {
+    check_enabled(options.format, path)?;
+    write_atomically(path, |w| match options.format {
+        #[cfg(feature = "npy")]
+        Format::Npz => write_npz_as(tess, w, options.dtype),
+        _ => write_sequential(tess, w, options),
+    })
+}
+
+/// Writes `tess` to a stream that need not seek (standard output, a pipe), as `options`
+/// say; `.npz` entries then carry their sizes after their data (zip's streaming mode),
+/// which numpy reads alike.
+pub fn write_stream(
+    tess: &Tessellation,
+    w: &mut impl Write,
+    options: &WriteOptions,
+) -> Result<(), OutputError> {
+    let path = Path::new("-");
+    check_enabled(options.format, path)?;
+    let io_err = |source| OutputError::Io {
+        path: path.to_path_buf(),
+        source,
+    };
+    let mut buffered = BufWriter::new(w);
+    match options.format {
+        #[cfg(feature = "npy")]
+        Format::Npz => {
+            let zip = zip::ZipWriter::new_stream(&mut buffered);
+            write_npz_into(tess, zip, options.dtype)
+        }
+        _ => write_sequential(tess, &mut buffered, options),
+    }
+    .map_err(io_err)?;
+    buffered.flush().map_err(io_err)
+}
+
+/// Refuses the formats this build cannot write.
+fn check_enabled(format: Format, path: &Path) -> Result<(), OutputError> {
     #[cfg(not(feature = "npy"))]
     if let Format::Npy | Format::Npz = format {
         return Err(OutputError::FormatDisabled {
             path: path.to_path_buf(),
-            extension: if format == Format::Npy { "npy" } else { "npz" },
+            extension: format.extension(),
             feature: "npy",
         });
     }
-    write_atomically(path, |w| match format {
+    let _ = (format, path);
+    Ok(())
+}
+
+/// The formats written front to back (all but a seekable `.npz`).
+fn write_sequential(
+    tess: &Tessellation,
+    w: &mut impl Write,
+    options: &WriteOptions,
+) -> io::Result<()> {
+    match options.format {
         Format::Json => write_json(tess, w),
         #[cfg(feature = "npy")]
-        Format::Npy => write_npy(tess, w),
+        Format::Npy => write_npy_as(tess, w, options.dtype),
         #[cfg(feature = "npy")]
-        Format::Npz => write_npz(tess, w),
+        Format::Npz => write_npz_into(tess, zip::ZipWriter::new_stream(w), options.dtype),
         #[cfg(not(feature = "npy"))]
-        Format::Npy | Format::Npz => unreachable!("refused above"),
+        Format::Npy | Format::Npz => unreachable!("refused by check_enabled"),
         Format::Svg => write_svg(tess, w),
-    })
+    }
 }
 
 /// Runs `body` on a temporary file next to `path` and renames it to `path` only if `body`
@@ -226,11 +319,30 @@ pub fn npy_columns(tess: &Tessellation) -> usize {
 }
 
 #[cfg(feature = "npy")]
-/// The `.npy` output: one row per vertex (see the module docs), written as it goes.
+/// The `.npy` output in float64: one row per vertex (see the module docs), written as it
+/// goes.
 pub fn write_npy(tess: &Tessellation, w: &mut impl Write) -> io::Result<()> {
+    write_npy_as(tess, w, Dtype::F64)
+}
+
+#[cfg(feature = "npy")]
+/// The `.npy` output with elements of `dtype`.
+pub fn write_npy_as(tess: &Tessellation, w: &mut impl Write, dtype: Dtype) -> io::Result<()> {
+    match dtype {
+        Dtype::F64 => write_npy_rows(tess, w, |x| x),
+        Dtype::F32 => write_npy_rows(tess, w, |x| x as f32),
+    }
+}
+
+#[cfg(feature = "npy")]
+fn write_npy_rows<T: npyz::Serialize + npyz::AutoSerialize + Copy>(
+    tess: &Tessellation,
+    w: &mut impl Write,
+    element: impl Fn(f64) -> T,
+) -> io::Result<()> {
     let cols = npy_columns(tess);
     use npyz::WriterBuilder;
-    let mut out = npyz::WriteOptions::<f64>::new()
+    let mut out = npyz::WriteOptions::<T>::new()
         .default_dtype()
         .shape(&[tess.params.len() as u64, cols as u64])
         .writer(w)
@@ -248,7 +360,7 @@ pub fn write_npy(tess: &Tessellation, w: &mut impl Write) -> io::Result<()> {
                     n += 3;
                 }
             }
-            out.extend(row[..n].iter().copied())?;
+            out.extend(row[..n].iter().map(|&x| element(x)))?;
         }
     }
     out.finish()
@@ -288,20 +400,51 @@ fn flat(v: &[DVec3]) -> impl Iterator<Item = f64> + '_ {
 }
 
 #[cfg(feature = "npy")]
-/// The `.npz` output: named arrays (see the module docs), each compressed into the archive
-/// as it is written (the zip writer seeks back only to patch each entry's header), so the
-/// archive is never held in memory.
+/// The `.npz` output in float64: named arrays (see the module docs), each compressed into
+/// the archive as it is written (the zip writer seeks back only to patch each entry's
+/// header), so the archive is never held in memory.
 pub fn write_npz<W: Write + io::Seek>(tess: &Tessellation, w: &mut W) -> io::Result<()> {
-    let mut zip = zip::ZipWriter::new(w);
+    write_npz_as(tess, w, Dtype::F64)
+}
+
+#[cfg(feature = "npy")]
+/// [`write_npz`] with reals of `dtype`.
+pub fn write_npz_as<W: Write + io::Seek>(
+    tess: &Tessellation,
+    w: &mut W,
+    dtype: Dtype,
+) -> io::Result<()> {
+    write_npz_into(tess, zip::ZipWriter::new(w), dtype)
+}
+
+#[cfg(feature = "npy")]
+/// The `.npz` entries into `zip` (seekable or in streaming mode), then its directory.
+fn write_npz_into<W: Write + io::Seek>(
+    tess: &Tessellation,
+    mut zip: zip::ZipWriter<W>,
+    dtype: Dtype,
+) -> io::Result<()> {
     let v = tess.params.len() as u64;
     let c = tess.first.len() as u64;
-    npz_entry(&mut zip, "params.npy", &[v], tess.params.iter().copied())?;
-    npz_entry(&mut zip, "points.npy", &[v, 3], flat(&tess.points))?;
+    let reals =
+        |zip: &mut zip::ZipWriter<W>, name, shape: &[u64], data: &mut dyn Iterator<Item = f64>| {
+            match dtype {
+                Dtype::F64 => npz_entry(zip, name, shape, data),
+                Dtype::F32 => npz_entry(zip, name, shape, data.map(|x| x as f32)),
+            }
+        };
+    reals(
+        &mut zip,
+        "params.npy",
+        &[v],
+        &mut tess.params.iter().copied(),
+    )?;
+    reals(&mut zip, "points.npy", &[v, 3], &mut flat(&tess.points))?;
     if !tess.d1.is_empty() {
-        npz_entry(&mut zip, "d1.npy", &[v, 3], flat(&tess.d1))?;
+        reals(&mut zip, "d1.npy", &[v, 3], &mut flat(&tess.d1))?;
     }
     if !tess.d2.is_empty() {
-        npz_entry(&mut zip, "d2.npy", &[v, 3], flat(&tess.d2))?;
+        reals(&mut zip, "d2.npy", &[v, 3], &mut flat(&tess.d2))?;
     }
     let counts = |x: &[usize]| x.iter().map(|&x| x as i64).collect::<Vec<_>>();
     npz_entry(&mut zip, "curve_first.npy", &[c], counts(&tess.first))?;
@@ -320,7 +463,26 @@ const PALETTE: [&str; 8] = [
     "#1f77b4", "#d62728", "#2ca02c", "#9467bd", "#ff7f0e", "#17becf", "#8c564b", "#e377c2",
 ];
 
-/// The SVG output: one polyline per curve, the view fitted to all vertices, y up.
+/// `v` in its shortest decimal form: that of the f32 it is when it is one (f32 kernels'
+/// output, widened), else of the f64; with an exponent where that is shorter; never `-0`.
+pub fn shortest_decimal(v: f64) -> String {
+    // Adding zero turns −0 into +0 and leaves every other value alone.
+    let v = v + 0.0;
+    let (plain, exponent) = if (v as f32) as f64 == v {
+        let f = v as f32;
+        (format!("{f}"), format!("{f:e}"))
+    } else {
+        (format!("{v}"), format!("{v:e}"))
+    };
+    if exponent.len() < plain.len() {
+        exponent
+    } else {
+        plain
+    }
+}
+
+/// The SVG output: one polyline per curve, the view fitted to all vertices, y up, every
+/// number in its [`shortest_decimal`] form.
 pub fn write_svg(tess: &Tessellation, w: &mut impl Write) -> io::Result<()> {
     let (mut lo, mut hi) = (DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY));
     for p in &tess.points {
@@ -334,11 +496,13 @@ pub fn write_svg(tess: &Tessellation, w: &mut impl Write) -> io::Result<()> {
     let margin = 0.05 * size;
     let (x0, y0) = (lo.x - margin, -(hi.y + margin));
     let (width, height) = (hi.x - lo.x + 2.0 * margin, hi.y - lo.y + 2.0 * margin);
-    let stroke = size / 300.0;
+    let d = shortest_decimal;
+    let stroke = d(size / 300.0);
+    let pixels_high = d((960.0 * height / width).round().max(1.0));
+    let (x0, y0, width, height) = (d(x0), d(y0), d(width), d(height));
     writeln!(
         w,
-        r#"<svg xmlns="http://www.w3.org/2000/svg" viewBox="{x0} {y0} {width} {height}" width="960" height="{}">"#,
-        (960.0 * height / width).round().max(1.0)
+        r#"<svg xmlns="http://www.w3.org/2000/svg" viewBox="{x0} {y0} {width} {height}" width="960" height="{pixels_high}">"#,
     )?;
     writeln!(
         w,
@@ -352,7 +516,7 @@ pub fn write_svg(tess: &Tessellation, w: &mut impl Write) -> io::Result<()> {
         )?;
         for v in tess.range(c) {
             let p = tess.points[v];
-            write!(w, "{},{} ", p.x, -p.y)?;
+            write!(w, "{},{} ", d(p.x), d(-p.y))?;
         }
         writeln!(w, r#""/>"#)?;
     }

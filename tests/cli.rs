@@ -266,6 +266,15 @@ impl Npy {
             .collect()
     }
 
+    fn f32s(&self) -> Vec<f32> {
+        assert_eq!(self.descr, "<f4");
+        assert_eq!(self.data.len(), 4 * self.len(), "data size");
+        self.data
+            .chunks_exact(4)
+            .map(|c| f32::from_le_bytes(c.try_into().unwrap()))
+            .collect()
+    }
+
     fn i64s(&self) -> Vec<i64> {
         assert_eq!(self.descr, "<i8");
         assert_eq!(
@@ -1400,5 +1409,229 @@ fn render_sizes_the_device_cannot_allocate_are_refused_up_front() {
         (8192..16384).contains(&n) && n * n * 16 <= 1 << 31,
         "{line}"
     );
+    assert!(listing(d).is_empty());
+}
+
+// ---- streams, element types, option values -------------------------------------------
+
+/// Runs the binary with `input` on standard input.
+fn run_with_stdin(dir: &Path, args: &[&str], input: &[u8]) -> Output {
+    use std::io::Write;
+    use std::process::Stdio;
+    let mut child = Command::new(BIN)
+        .args(args)
+        .current_dir(dir)
+        .stdin(Stdio::piped())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("the binary runs");
+    child.stdin.take().unwrap().write_all(input).unwrap();
+    child.wait_with_output().unwrap()
+}
+
+/// `-` as the scene reads standard input; `-o -` with `--format` writes standard output,
+/// the same bytes as the file for .json, .npy and .svg, and for .npz the same entries (in
+/// zip's streaming form); nothing else is written.
+#[test]
+fn standard_input_and_output() {
+    let dir = tempdir();
+    let d = dir.path();
+    let scene = curvetess::scene::DEFAULT_SCENE_JSON.as_bytes();
+    for format in ["json", "npy", "npz", "svg"] {
+        let file = format!("out.{format}");
+        ok(d, &["tessellate", "--default-scene", "-o", &file]);
+        let args = [
+            "tessellate",
+            "--backend",
+            "cpu",
+            "-",
+            "-o",
+            "-",
+            "--format",
+            format,
+        ];
+        let out = run_with_stdin(d, &args, scene);
+        assert_eq!(out.status.code(), Some(0), "{format}: {}", stderr(&out));
+        assert!(out.stderr.is_empty(), "{format}: {}", stderr(&out));
+        let expected = fs::read(d.join(&file)).unwrap();
+        if format == "npz" {
+            let mut streamed = zip::ZipArchive::new(std::io::Cursor::new(out.stdout)).unwrap();
+            let mut written = zip::ZipArchive::new(std::io::Cursor::new(expected)).unwrap();
+            assert_eq!(streamed.len(), written.len());
+            for i in 0..written.len() {
+                let mut a = Vec::new();
+                let mut b = Vec::new();
+                let mut w = written.by_index(i).unwrap();
+                let name = w.name().unwrap().to_string();
+                w.read_to_end(&mut a).unwrap();
+                drop(w);
+                streamed
+                    .by_name(&name)
+                    .unwrap()
+                    .read_to_end(&mut b)
+                    .unwrap();
+                assert_eq!(a, b, "{name}");
+            }
+        } else {
+            assert_eq!(out.stdout, expected, "{format}");
+        }
+    }
+    assert_eq!(
+        listing(d),
+        names(&["out.json", "out.npy", "out.npz", "out.svg"])
+    );
+    // Without --format, standard output has no extension to go by.
+    let line = fails(d, &["tessellate", "--default-scene", "-o", "-"], 2);
+    assert!(line.contains("--format"), "{line}");
+    // A bad scene on standard input is refused like a file.
+    let out = run_with_stdin(d, &["tessellate", "-", "-o", "x.json"], b"{\"curves\": []}");
+    assert_eq!(out.status.code(), Some(2));
+    assert!(
+        stderr(&out).starts_with("error: curves:"),
+        "{}",
+        stderr(&out)
+    );
+    assert!(!d.join("x.json").exists());
+}
+
+/// `--dtype f32` writes float32 arrays of the same values (exact for f32 kernels' output);
+/// it applies to .npy and .npz only.
+#[test]
+fn dtype_f32_halves_the_arrays() {
+    let dir = tempdir();
+    let d = dir.path();
+    let common = [
+        "tessellate",
+        "--backend",
+        "cpu-parallel",
+        "--precision",
+        "f32",
+        "--default-scene",
+    ];
+    let with = |extra: &[&str]| -> Vec<String> {
+        common.iter().chain(extra).map(|s| s.to_string()).collect()
+    };
+    let run = |extra: &[&str]| {
+        let args = with(extra);
+        let args: Vec<&str> = args.iter().map(String::as_str).collect();
+        ok(d, &args);
+    };
+    run(&["-o", "wide.npy"]);
+    run(&["-o", "narrow.npy", "--dtype", "f32"]);
+    run(&["-o", "narrow.npz", "--dtype", "f32"]);
+    let wide = Npy::parse(&fs::read(d.join("wide.npy")).unwrap()).f64s();
+    let narrow = Npy::parse(&fs::read(d.join("narrow.npy")).unwrap());
+    assert_eq!(narrow.shape.len(), 2);
+    let narrow = narrow.f32s();
+    assert_eq!(wide.len(), narrow.len());
+    for (w, n) in wide.iter().zip(&narrow) {
+        // The f32 kernels' values widen exactly, so nothing is lost.
+        assert_eq!(*w, *n as f64);
+    }
+    let mut archive = zip::ZipArchive::new(fs::File::open(d.join("narrow.npz")).unwrap()).unwrap();
+    let points = npz_entry(&mut archive, "points.npy").f32s();
+    assert_eq!(points.len(), wide.len() / 5 * 3);
+    assert_eq!(npz_entry(&mut archive, "curve_count.npy").i64s().len(), 8);
+    for (file, format) in [("x.json", "json"), ("x.svg", "svg")] {
+        let args = with(&["-o", file, "--dtype", "f32"]);
+        let args: Vec<&str> = args.iter().map(String::as_str).collect();
+        let line = fails(d, &args, 2);
+        assert!(line.contains(&format!("not .{format}")), "{line}");
+    }
+    assert_eq!(listing(d), names(&["wide.npy", "narrow.npy", "narrow.npz"]));
+}
+
+/// SVG numbers are the shortest decimals of the values (f32 kernels' output written as the
+/// f32 it is), never `-0`.
+#[test]
+fn svg_numbers_are_shortest() {
+    let dir = tempdir();
+    let d = dir.path();
+    ok(
+        d,
+        &[
+            "tessellate",
+            "--backend",
+            "cpu-parallel",
+            "--precision",
+            "f32",
+            "--default-scene",
+            "-o",
+            "f32.svg",
+        ],
+    );
+    ok(d, &["tessellate", "--default-scene", "-o", "f64.svg"]);
+    for file in ["f32.svg", "f64.svg"] {
+        let text = fs::read_to_string(d.join(file)).unwrap();
+        // The coordinates: every points="x,y x,y ..." attribute and the viewBox.
+        let numbers: Vec<&str> = text
+            .split(" points=\"")
+            .skip(1)
+            .chain(text.split(" viewBox=\"").skip(1))
+            .flat_map(|rest| rest[..rest.find('"').unwrap()].split([' ', ',']))
+            .filter(|t| !t.is_empty())
+            .collect();
+        assert!(numbers.len() > 1000, "{file}");
+        for n in &numbers {
+            assert!(*n != "-0" && !n.starts_with("-0e"), "{file}: {n}");
+            let v: f64 = n.parse().unwrap_or_else(|_| panic!("{file}: {n}"));
+            assert!(v.is_finite(), "{file}: {n}");
+            if file == "f32.svg" {
+                // At most 9 significant digits: an f32's shortest form (the widened f64
+                // printed in full has 16 or 17).
+                let digits = n.trim_start_matches('-').split('e').next().unwrap();
+                let significant = digits.replace('.', "").trim_start_matches('0').len();
+                assert!(significant <= 9, "{file}: {n}");
+            }
+        }
+    }
+}
+
+/// Option values go through clap's parsers: every bad value is one line naming the
+/// option (exit 2), and nothing is written; `render --camera` on a 2D scene is refused.
+#[test]
+fn bad_option_values_are_refused_alike() {
+    let dir = tempdir();
+    let d = dir.path();
+    let render = ["render", "--default-scene", "-o", "x.png"];
+    for (extra, option) in [
+        (&["--join", "bevel"][..], "--join"),
+        (&["--cap", "square"][..], "--cap"),
+        (&["--view", "0,0,0,1"][..], "--view"),
+        (&["--view", "a,b"][..], "--view"),
+        (&["--camera", "10"][..], "--camera"),
+        (&["--colors", "#12345"][..], "--colors"),
+        (&["--camera", "10,20"][..], "--camera"),
+    ] {
+        let mut args = render.to_vec();
+        args.extend_from_slice(extra);
+        let line = fails(d, &args, 2);
+        assert!(line.contains(option), "{extra:?}: {line}");
+    }
+    let tess = [
+        "tessellate",
+        "--default-scene",
+        "-o",
+        "x.json",
+        "--tolerance-px",
+        "1",
+    ];
+    for (extra, option) in [
+        (
+            &["--image-size", "10y5", "--view", "0,0,1,1"][..],
+            "--image-size",
+        ),
+        (
+            &["--image-size", "0x5", "--view", "0,0,1,1"][..],
+            "--image-size",
+        ),
+        (&["--view", "1,1,0,0"][..], "--view"),
+    ] {
+        let mut args = tess.to_vec();
+        args.extend_from_slice(extra);
+        let line = fails(d, &args, 2);
+        assert!(line.contains(option), "{extra:?}: {line}");
+    }
     assert!(listing(d).is_empty());
 }

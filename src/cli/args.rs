@@ -3,6 +3,7 @@
 use super::failure::Failure;
 use clap::{Args, ValueEnum};
 use curvetess::real::Precision as ShaderPrecision;
+use curvetess::render::{Camera, Cap, Join, Rgba, ViewRect};
 use curvetess::scene::Scene;
 use std::path::PathBuf;
 
@@ -97,10 +98,10 @@ pub(crate) struct InfoArgs {
     pub(crate) device: Option<String>,
 }
 
-/// The scene a command reads: a file, or the embedded default.
+/// The scene a command reads: a file, standard input, or the embedded default.
 #[derive(Args)]
 pub(crate) struct SceneArgs {
-    /// Scene file (JSON); see the README for the format.
+    /// Scene file (JSON), or - for standard input; see the README for the format.
     #[arg(
         required_unless_present = "default_scene",
         conflicts_with = "default_scene"
@@ -114,6 +115,16 @@ pub(crate) struct SceneArgs {
 impl SceneArgs {
     pub(crate) fn load(&self) -> Result<Scene, Failure> {
         Ok(match &self.scene {
+            Some(path) if path.as_os_str() == "-" => {
+                let mut text = String::new();
+                std::io::Read::read_to_string(&mut std::io::stdin(), &mut text).map_err(
+                    |source| curvetess::scene::SceneError::Io {
+                        path: "standard input".into(),
+                        source,
+                    },
+                )?;
+                Scene::from_json(&text)?
+            }
             Some(path) => Scene::from_file(path)?,
             None => Scene::default_scene(),
         })
@@ -124,9 +135,17 @@ impl SceneArgs {
 pub(crate) struct TessellateArgs {
     #[command(flatten)]
     pub(crate) scene: SceneArgs,
-    /// Output file; its extension picks the format: .json, .npy, .npz or .svg.
+    /// Output file, or - for standard output; its extension picks the format (.json,
+    /// .npy, .npz or .svg) unless --format does.
     #[arg(short, long)]
     pub(crate) output: PathBuf,
+    /// Output format (default: from the output's extension; needed with -o -).
+    #[arg(long, value_enum)]
+    pub(crate) format: Option<OutputFormat>,
+    /// Element type of the .npy and .npz arrays of reals (default f64; f32 halves the file
+    /// and holds the f32 kernels' output exactly).
+    #[arg(long, value_enum)]
+    pub(crate) dtype: Option<Precision>,
     /// Samples per curve for curves without their own `samples` (overrides the scene's).
     #[arg(long)]
     pub(crate) samples: Option<u32>,
@@ -147,24 +166,25 @@ pub(crate) struct TessellateArgs {
     #[arg(long, conflicts_with_all = ["samples", "derivatives"])]
     pub(crate) tolerance: Option<f64>,
     /// With --tolerance-px: the world rectangle XMIN,YMIN,XMAX,YMAX shown on the image.
-    #[arg(long, requires = "tolerance_px", allow_hyphen_values = true)]
-    pub(crate) view: Option<String>,
+    #[arg(long, requires = "tolerance_px", allow_hyphen_values = true, value_parser = parse_view)]
+    pub(crate) view: Option<ViewRect>,
     /// With --tolerance-px on a 3D scene: the render command's perspective camera
     /// AZIMUTH,ELEVATION in degrees (z up; default -60,25), framed on the scene.
     #[arg(
         long,
         requires = "tolerance_px",
         conflicts_with = "view",
-        allow_hyphen_values = true
+        allow_hyphen_values = true,
+        value_parser = parse_camera
     )]
-    pub(crate) camera: Option<String>,
+    pub(crate) camera: Option<Camera>,
     /// Adaptive tolerance in pixels of a WIDTHxHEIGHT image: of --view (2D), or of the
     /// scene through the camera (3D scenes), guaranteed on the image.
     #[arg(long, conflicts_with_all = ["tolerance", "samples", "derivatives"])]
     pub(crate) tolerance_px: Option<f64>,
     /// Image size for --tolerance-px, WIDTHxHEIGHT.
-    #[arg(long, default_value = "1920x1080")]
-    pub(crate) image_size: String,
+    #[arg(long, default_value = "1920x1080", value_parser = parse_image_size)]
+    pub(crate) image_size: ImageSize,
     /// Also write first (1) or first and second (2) derivatives.
     #[arg(long, default_value_t = 0, value_parser = clap::value_parser!(u8).range(0..=2))]
     pub(crate) derivatives: u8,
@@ -172,6 +192,26 @@ pub(crate) struct TessellateArgs {
     /// with a binary suffix: 512K, 512M, 4G, 1T).
     #[arg(long, default_value = "4G", value_parser = parse_bytes)]
     pub(crate) max_output_bytes: u64,
+}
+
+#[derive(Clone, Copy, PartialEq, ValueEnum)]
+pub(crate) enum OutputFormat {
+    Json,
+    Npy,
+    Npz,
+    Svg,
+}
+
+impl From<OutputFormat> for curvetess::output::Format {
+    fn from(f: OutputFormat) -> Self {
+        use curvetess::output::Format;
+        match f {
+            OutputFormat::Json => Format::Json,
+            OutputFormat::Npy => Format::Npy,
+            OutputFormat::Npz => Format::Npz,
+            OutputFormat::Svg => Format::Svg,
+        }
+    }
 }
 
 #[derive(Clone, Copy, PartialEq, ValueEnum)]
@@ -214,20 +254,21 @@ pub(crate) struct RenderArgs {
     pub(crate) height: u32,
     /// World rectangle XMIN,YMIN,XMAX,YMAX mapped exactly onto the image (x right, y up);
     /// default: fitted to the scene (2D) or a perspective camera (3D).
-    #[arg(long, allow_hyphen_values = true)]
-    pub(crate) view: Option<String>,
-    /// 3D scenes: camera AZIMUTH,ELEVATION in degrees (z up).
-    #[arg(long, allow_hyphen_values = true)]
-    pub(crate) camera: Option<String>,
+    #[arg(long, allow_hyphen_values = true, value_parser = parse_view)]
+    pub(crate) view: Option<ViewRect>,
+    /// 3D scenes: camera AZIMUTH,ELEVATION in degrees (z up; default -60,25); refused for
+    /// a 2D scene.
+    #[arg(long, allow_hyphen_values = true, value_parser = parse_camera)]
+    pub(crate) camera: Option<Camera>,
     /// Stroke width in pixels; 0 draws one-pixel hairlines.
     #[arg(long, default_value_t = 2.0)]
     pub(crate) stroke: f32,
     /// Joins of thick strokes.
-    #[arg(long, default_value = "round", value_parser = ["round", "miter"])]
-    pub(crate) join: String,
+    #[arg(long, value_enum, default_value_t = JoinArg::Round)]
+    pub(crate) join: JoinArg,
     /// Caps of thick strokes.
-    #[arg(long, default_value = "round", value_parser = ["round", "butt"])]
-    pub(crate) cap: String,
+    #[arg(long, value_enum, default_value_t = CapArg::Round)]
+    pub(crate) cap: CapArg,
     /// Draw control polygons and points (and knots of B-splines and NURBS).
     #[arg(long)]
     pub(crate) show_control: bool,
@@ -235,8 +276,8 @@ pub(crate) struct RenderArgs {
     #[arg(long)]
     pub(crate) show_hull: bool,
     /// Curve colours, cycled: #rrggbb[aa],...
-    #[arg(long)]
-    pub(crate) colors: Option<String>,
+    #[arg(long, value_parser = parse_palette)]
+    pub(crate) colors: Option<Palette>,
     /// Samples per curve from a tolerance in pixels (the default, 0.25).
     #[arg(long, conflicts_with = "samples")]
     pub(crate) tolerance: Option<f64>,
@@ -255,6 +296,91 @@ pub(crate) struct RenderArgs {
     /// Print the frame time split (tessellation, stroke expansion, drawing) on stderr.
     #[arg(long)]
     pub(crate) timings: bool,
+}
+
+#[derive(Clone, Copy, PartialEq, ValueEnum)]
+pub(crate) enum JoinArg {
+    Round,
+    Miter,
+}
+
+impl From<JoinArg> for Join {
+    fn from(j: JoinArg) -> Self {
+        match j {
+            JoinArg::Round => Join::Round,
+            JoinArg::Miter => Join::Miter,
+        }
+    }
+}
+
+#[derive(Clone, Copy, PartialEq, ValueEnum)]
+pub(crate) enum CapArg {
+    Round,
+    Butt,
+}
+
+impl From<CapArg> for Cap {
+    fn from(c: CapArg) -> Self {
+        match c {
+            CapArg::Round => Cap::Round,
+            CapArg::Butt => Cap::Butt,
+        }
+    }
+}
+
+/// An image size, `WIDTHxHEIGHT`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(crate) struct ImageSize {
+    pub(crate) width: u32,
+    pub(crate) height: u32,
+}
+
+/// `WIDTHxHEIGHT`, both positive.
+pub(crate) fn parse_image_size(text: &str) -> Result<ImageSize, String> {
+    text.split_once(['x', 'X'])
+        .and_then(|(w, h)| Some((w.trim().parse::<u32>().ok()?, h.trim().parse::<u32>().ok()?)))
+        .filter(|&(w, h)| w > 0 && h > 0)
+        .map(|(width, height)| ImageSize { width, height })
+        .ok_or_else(|| "expected WIDTHxHEIGHT in pixels, both positive (such as 1920x1080)".into())
+}
+
+/// The reason of a library parser's message, without its echo of the value (clap quotes
+/// the value itself).
+fn reason(message: String) -> String {
+    match message.split_once(": ") {
+        Some((_, why)) => why.to_string(),
+        None => message,
+    }
+}
+
+/// `XMIN,YMIN,XMAX,YMAX`.
+pub(crate) fn parse_view(text: &str) -> Result<ViewRect, String> {
+    ViewRect::parse(text).map_err(reason)
+}
+
+/// `AZIMUTH,ELEVATION` in degrees.
+pub(crate) fn parse_camera(text: &str) -> Result<Camera, String> {
+    let angles: Vec<f64> = text
+        .split(',')
+        .map(|v| v.trim().parse::<f64>())
+        .collect::<Result<_, _>>()
+        .ok()
+        .filter(|a: &Vec<f64>| a.len() == 2 && a.iter().all(|v| v.is_finite()))
+        .ok_or("expected AZIMUTH,ELEVATION in degrees (such as -60,25)")?;
+    Ok(Camera {
+        azimuth_deg: angles[0],
+        elevation_deg: angles[1],
+        ..Camera::default()
+    })
+}
+
+/// Curve colours, cycled.
+#[derive(Clone, Debug, PartialEq)]
+pub(crate) struct Palette(pub(crate) Vec<Rgba>);
+
+/// `#rrggbb[aa],...`.
+pub(crate) fn parse_palette(text: &str) -> Result<Palette, String> {
+    Rgba::parse_list(text).map(Palette)
 }
 
 /// A byte count: digits, optionally followed by K, M, G or T (powers of 1024, optionally
