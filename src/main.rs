@@ -295,7 +295,7 @@ fn run_bench(args: BenchArgs) -> Result<(), Failure> {
         curves: args.curves,
         samples: args.samples,
         degree: args.degree,
-        tolerance: args.tolerance,
+        tolerance: args.tolerance_rel,
         sweep: args.sweep.map(|s| match s {
             BenchSweep::Curves => Sweep::Curves,
             BenchSweep::Samples => Sweep::Samples,
@@ -380,15 +380,15 @@ fn run_render(args: RenderArgs) -> Result<(), Failure> {
                 .into(),
         ));
     }
-    let sampling = match (args.tolerance, args.samples) {
-        _ if args.adaptive => Sampling::Adaptive(args.tolerance.unwrap_or(DEFAULT_TOLERANCE_PX)),
+    let sampling = match (args.tolerance_px, args.samples) {
+        _ if args.adaptive => Sampling::Adaptive(args.tolerance_px.unwrap_or(DEFAULT_TOLERANCE_PX)),
         (Some(tol), _) => Sampling::Tolerance(tol),
         (None, Some(n)) => Sampling::Counts(scene.sample_counts(Some(n))),
         (None, None) => Sampling::Tolerance(DEFAULT_TOLERANCE_PX),
     };
     let options = RenderOptions {
-        width: args.width,
-        height: args.height,
+        width: args.image_size.width,
+        height: args.image_size.height,
         view: args.view,
         camera: args.camera.unwrap_or_default(),
         stroke: args.stroke,

@@ -303,14 +303,14 @@ fn cases_of_sweeps_and_series() {
                 tolerance: Some(1e-3),
                 ..options(Workload::BSpline)
             },
-            "--tolerance",
+            "--tolerance-rel",
         ),
         (
             BenchOptions {
                 tolerance: Some(2.0),
                 ..options(Workload::Adaptive)
             },
-            "--tolerance 2",
+            "--tolerance-rel 2",
         ),
         (
             BenchOptions {

@@ -1201,12 +1201,10 @@ fn render_adaptive_writes_the_picture_and_refuses_bad_options() {
             "render",
             "--default-scene",
             "--adaptive",
-            "--tolerance",
+            "--tolerance-px",
             "0.5",
-            "--width",
-            "200",
-            "--height",
-            "150",
+            "--image-size",
+            "200x150",
             "-o",
             "a.png",
         ],
@@ -1220,9 +1218,9 @@ fn render_adaptive_writes_the_picture_and_refuses_bad_options() {
         .count();
     assert!(ink > 500, "{ink} ink pixels");
     let render = ["render", "--default-scene", "--adaptive", "-o", "b.png"];
-    let line = fails(d, &[&render[..], &["--tolerance", "0"]].concat(), 2);
+    let line = fails(d, &[&render[..], &["--tolerance-px", "0"]].concat(), 2);
     assert!(line.contains("tolerance 0"), "{line}");
-    // A usage error (clap's, several lines).
+    // A usage error (clap's, as one line).
     let out = run_in(d, &[&render[..], &["--samples", "8"]].concat());
     assert_eq!(out.status.code(), Some(2));
     assert!(stderr(&out).contains("'--samples"), "{}", stderr(&out));
@@ -1239,7 +1237,7 @@ fn render_adaptive_writes_the_picture_and_refuses_bad_options() {
             "render",
             "scene.json",
             "--adaptive",
-            "--tolerance",
+            "--tolerance-px",
             "0.001",
             "-o",
             "c.png",
@@ -1385,10 +1383,8 @@ fn render_sizes_the_device_cannot_allocate_are_refused_up_front() {
         &[
             "render",
             "--default-scene",
-            "--width",
-            "16384",
-            "--height",
-            "16384",
+            "--image-size",
+            "16384x16384",
             "-o",
             "a.png",
         ],
@@ -1634,4 +1630,45 @@ fn bad_option_values_are_refused_alike() {
         assert!(line.contains(option), "{extra:?}: {line}");
     }
     assert!(listing(d).is_empty());
+}
+
+/// One name, one unit, one default: the options `tessellate`, `render` and `bench` share
+/// read the same in each `--help`, and the old per-command names are gone.
+#[test]
+fn shared_options_have_one_name_unit_and_default() {
+    let dir = tempdir();
+    let help = |command: &str| -> String {
+        let out = run_in(dir.path(), &[command, "--help"]);
+        assert_eq!(out.status.code(), Some(0));
+        String::from_utf8(out.stdout).unwrap()
+    };
+    let (tessellate, render, bench) = (help("tessellate"), help("render"), help("bench"));
+    // The line of `option` and the text up to the next option.
+    let entry = |text: &str, option: &str| -> String {
+        let at = text
+            .find(&format!("{option} <"))
+            .unwrap_or_else(|| panic!("{option} missing:\n{text}"));
+        let rest = &text[at..];
+        let end = rest[2..].find("\n  -").map_or(rest.len(), |e| e + 2);
+        rest[..end].split_whitespace().collect::<Vec<_>>().join(" ")
+    };
+    for text in [&tessellate, &render] {
+        assert!(
+            entry(text, "--image-size").contains("[default: 1024x768]"),
+            "{text}"
+        );
+        assert!(entry(text, "--tolerance-px").contains("pixels"), "{text}");
+        assert!(entry(text, "--view").contains("XMIN,YMIN,XMAX,YMAX"));
+        assert!(entry(text, "--camera").contains("AZIMUTH,ELEVATION in degrees"));
+    }
+    assert!(entry(&tessellate, "--tolerance").contains("model units"));
+    assert!(entry(&bench, "--tolerance-rel").contains("fraction of each curve's size"));
+    for (text, gone) in [
+        (&render, "--width <"),
+        (&render, "--height <"),
+        (&render, "--tolerance <"),
+        (&bench, "--tolerance <"),
+    ] {
+        assert!(!text.contains(gone), "{gone} is still there");
+    }
 }

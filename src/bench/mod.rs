@@ -319,11 +319,11 @@ pub fn cases(options: &BenchOptions) -> Result<Vec<Case>, BenchError> {
     }
     if let Some(tol) = options.tolerance {
         if w != Workload::Adaptive {
-            return input("--tolerance: only the adaptive workload has a tolerance".into());
+            return input("--tolerance-rel: only the adaptive workload has a tolerance".into());
         }
         if !(tol > 0.0 && tol < 1.0) {
             return input(format!(
-                "--tolerance {tol}: expected a fraction of the curve size in (0, 1)"
+                "--tolerance-rel {tol}: expected a fraction of the curve size in (0, 1)"
             ));
         }
     }

@@ -22,10 +22,10 @@ pub(crate) struct BenchArgs {
     /// bspline, nurbs: 3).
     #[arg(long)]
     pub(crate) degree: Option<u32>,
-    /// Adaptive workload: one tolerance (a fraction of each curve's size) instead of
+    /// Adaptive workload: one tolerance, a fraction of each curve's size, instead of
     /// 1e-2, 1e-3 and 1e-4.
     #[arg(long)]
-    pub(crate) tolerance: Option<f64>,
+    pub(crate) tolerance_rel: Option<f64>,
     /// Vary one quantity: curves (1e3 to 1e6), samples (8 to 1024) or degree.
     #[arg(long, value_enum)]
     pub(crate) sweep: Option<BenchSweep>,
@@ -72,7 +72,7 @@ pub(crate) enum BenchWorkload {
     /// Every kind in one batch.
     Mixed,
     /// 2D cubic Béziers tessellated adaptively to 1e-2, 1e-3, 1e-4 of their size (or
-    /// --tolerance), against the uniform kernel writing as many vertices.
+    /// --tolerance-rel), against the uniform kernel writing as many vertices.
     Adaptive,
 }
 
@@ -182,8 +182,8 @@ pub(crate) struct TessellateArgs {
     /// scene through the camera (3D scenes), guaranteed on the image.
     #[arg(long, conflicts_with_all = ["tolerance", "samples", "derivatives"])]
     pub(crate) tolerance_px: Option<f64>,
-    /// Image size for --tolerance-px, WIDTHxHEIGHT.
-    #[arg(long, default_value = "1920x1080", value_parser = parse_image_size)]
+    /// Image size for --tolerance-px, WIDTHxHEIGHT in pixels (render's default).
+    #[arg(long, default_value = DEFAULT_IMAGE_SIZE, value_parser = parse_image_size)]
     pub(crate) image_size: ImageSize,
     /// Also write first (1) or first and second (2) derivatives.
     #[arg(long, default_value_t = 0, value_parser = clap::value_parser!(u8).range(0..=2))]
@@ -246,12 +246,9 @@ pub(crate) struct RenderArgs {
     /// Output file (.png).
     #[arg(short, long)]
     pub(crate) output: PathBuf,
-    /// Image width in pixels.
-    #[arg(long, default_value_t = 1024)]
-    pub(crate) width: u32,
-    /// Image height in pixels.
-    #[arg(long, default_value_t = 768)]
-    pub(crate) height: u32,
+    /// Image size, WIDTHxHEIGHT in pixels.
+    #[arg(long, default_value = DEFAULT_IMAGE_SIZE, value_parser = parse_image_size)]
+    pub(crate) image_size: ImageSize,
     /// World rectangle XMIN,YMIN,XMAX,YMAX mapped exactly onto the image (x right, y up);
     /// default: fitted to the scene (2D) or a perspective camera (3D).
     #[arg(long, allow_hyphen_values = true, value_parser = parse_view)]
@@ -278,10 +275,11 @@ pub(crate) struct RenderArgs {
     /// Curve colours, cycled: #rrggbb[aa],...
     #[arg(long, value_parser = parse_palette)]
     pub(crate) colors: Option<Palette>,
-    /// Samples per curve from a tolerance in pixels (the default, 0.25).
+    /// Tolerance in pixels on the image (default 0.25): uniform samples per curve from it,
+    /// or with --adaptive the GPU's adaptive tessellation within it.
     #[arg(long, conflicts_with = "samples")]
-    pub(crate) tolerance: Option<f64>,
-    /// Adaptive tessellation on the GPU within --tolerance pixels, guaranteed on the image
+    pub(crate) tolerance_px: Option<f64>,
+    /// Adaptive tessellation on the GPU within --tolerance-px, guaranteed on the image
     /// (rational curves and perspective included), drawn from the GPU's indirect draws.
     #[arg(long, conflicts_with = "samples")]
     pub(crate) adaptive: bool,
@@ -327,6 +325,9 @@ impl From<CapArg> for Cap {
         }
     }
 }
+
+/// The image size `render` draws and `tessellate --tolerance-px` measures pixels on.
+pub(crate) const DEFAULT_IMAGE_SIZE: &str = "1024x768";
 
 /// An image size, `WIDTHxHEIGHT`.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
