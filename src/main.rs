@@ -53,16 +53,28 @@ fn gpu_context(device: Option<String>) -> Result<Arc<GpuContext>, GpuError> {
 }
 
 fn run_tessellate(args: TessellateArgs) -> Result<(), Failure> {
-    // The gpu backend is the default where a device exists; say so when falling back. A
-    // device the user named (--device, CURVETESS_DEVICE) is a request for the gpu backend:
-    // not getting it is an error, never a silent fallback.
+    if args.samples.is_some_and(|s| s < 2) {
+        return Err(Failure::Input(format!(
+            "--samples {}: at least 2 samples are needed",
+            args.samples.unwrap_or(0)
+        )));
+    }
+    // Reject a bad format or dtype before doing any work.
+    let write_options = write_options(&args)?;
+    // A device the user named (--device, CURVETESS_DEVICE) is a request for the gpu
+    // backend: not getting it is an error, never a silent fallback.
     let device_named =
         args.device.is_some() || std::env::var_os(curvetess::gpu::context::DEVICE_ENV).is_some();
-    let (backend, ctx) = match args.backend {
-        Some(Backend::Gpu) => (Backend::Gpu, Some(gpu_context(args.device.clone())?)),
-        Some(other) => (other, None),
-        None if device_named => (Backend::Gpu, Some(gpu_context(args.device.clone())?)),
-        None => match gpu_context(args.device.clone()) {
+    let adaptive = args.tolerance.is_some() || args.tolerance_px.is_some();
+    let scene = args.scene.load()?;
+    let curves = scene.curve_list();
+    let (backend, why) = match args.backend {
+        Backend::Auto => auto_backend(adaptive, args.precision, device_named),
+        chosen => (chosen, "as asked"),
+    };
+    let (backend, ctx) = match backend {
+        // Chosen for speed, not asked for: without a device cpu-parallel does it.
+        Backend::Gpu if args.backend == Backend::Auto && !device_named => match gpu_context(None) {
             Ok(ctx) => (Backend::Gpu, Some(ctx)),
             Err(e) => {
                 eprintln!(
@@ -72,8 +84,9 @@ fn run_tessellate(args: TessellateArgs) -> Result<(), Failure> {
                 (Backend::CpuParallel, None)
             }
         },
+        Backend::Gpu => (Backend::Gpu, Some(gpu_context(args.device.clone())?)),
+        other => (other, None),
     };
-    let adaptive = args.tolerance.is_some() || args.tolerance_px.is_some();
     let f64_only = match backend {
         Backend::Cpu => Some("the cpu backend computes in f64"),
         Backend::CpuParallel if adaptive => {
@@ -90,16 +103,20 @@ fn run_tessellate(args: TessellateArgs) -> Result<(), Failure> {
         return Err(Failure::Input(format!("--precision f32: {why}")));
     }
     let shader_precision = ShaderPrecision::from(precision);
-    if args.samples.is_some_and(|s| s < 2) {
-        return Err(Failure::Input(format!(
-            "--samples {}: at least 2 samples are needed",
-            args.samples.unwrap_or(0)
-        )));
+    if args.verbose {
+        let on = match &ctx {
+            Some(ctx) => format!(" on {}", ctx.info().name),
+            None if backend == Backend::CpuParallel => {
+                format!(" on {} threads", curvetess::parallel::threads())
+            }
+            None => String::new(),
+        };
+        eprintln!(
+            "backend: {}{on}, {} ({why})",
+            value_name(backend),
+            value_name(precision)
+        );
     }
-    // Reject a bad format or dtype before doing any work.
-    let write_options = write_options(&args)?;
-    let scene = args.scene.load()?;
-    let curves = scene.curve_list();
     if let Some(tolerance) = adaptive_tolerance(&args, &curves)? {
         let tess = match ctx {
             None => curvetess::parallel::adaptive_tessellation(
@@ -148,6 +165,40 @@ fn run_tessellate(args: TessellateArgs) -> Result<(), Failure> {
     };
     write_output(&tess, &args.output, &write_options)?;
     Ok(())
+}
+
+/// The backend `--backend auto` runs, and why. The CLI's result goes to host memory, and
+/// there cpu-parallel runs at memory speed on every core. Measured on lavapipe (AMD EPYC,
+/// 2 cores; BENCHMARKS.md, "Choosing a backend"): uniform cubics, the kernel alone 2.4×
+/// slower than cpu-parallel and the device's start-up 0.1 s more; adaptive at 1e-3 and
+/// 1e-4 on 5,000 to 100,000 curves, whole runs within 5 % of each other or cpu-parallel
+/// ahead (0.26 s against 0.63 s for 20,000 cubics at 1e-3), and the gpu refusing outputs
+/// beyond one storage-buffer range. So: cpu-parallel, but the gpu when a device is named
+/// or adaptive tessellation in f32 is asked for (only the gpu has it).
+fn auto_backend(
+    adaptive: bool,
+    precision: Option<Precision>,
+    device_named: bool,
+) -> (Backend, &'static str) {
+    if device_named {
+        (Backend::Gpu, "a device is named")
+    } else if adaptive && precision == Some(Precision::F32) {
+        (
+            Backend::Gpu,
+            "adaptive tessellation in f32 runs on the gpu only",
+        )
+    } else {
+        (
+            Backend::CpuParallel,
+            "the fastest here for output to host memory",
+        )
+    }
+}
+
+/// An option value's name on the command line (`cpu-parallel`, `f32`).
+fn value_name(v: impl clap::ValueEnum) -> String {
+    v.to_possible_value()
+        .map_or_else(String::new, |p| p.get_name().to_string())
 }
 
 /// The format (--format, else the output's extension) and the element type (--dtype, for

@@ -826,20 +826,33 @@ fn output_path_that_is_a_directory_exits_1_and_leaves_no_temporary_file() {
 }
 
 #[test]
-fn without_a_vulkan_device_cpu_parallel_takes_over_with_a_note() {
+fn auto_picks_cpu_parallel_and_says_so_and_needs_no_device() {
     let dir = tempdir();
     let d = dir.path();
-    // No driver manifest: the Vulkan loader finds no device.
-    let out = Command::new(BIN)
-        .current_dir(d)
-        .env("VK_ICD_FILENAMES", d.join("none.json"))
-        .env("VK_DRIVER_FILES", d.join("none.json"))
-        .args(["tessellate", "--default-scene", "-o", "fallback.json"])
-        .output()
-        .unwrap();
+    // No driver manifest: the Vulkan loader finds no device; auto does not need one.
+    let no_device = |args: &[&str]| {
+        Command::new(BIN)
+            .current_dir(d)
+            .env("VK_ICD_FILENAMES", d.join("none.json"))
+            .env("VK_DRIVER_FILES", d.join("none.json"))
+            .args(args)
+            .output()
+            .unwrap()
+    };
+    let out = no_device(&[
+        "tessellate",
+        "--default-scene",
+        "-o",
+        "auto.json",
+        "--verbose",
+    ]);
     assert_eq!(out.status.code(), Some(0), "{}", stderr(&out));
-    let note = stderr(&out);
-    assert!(note.contains("using the cpu-parallel backend"), "{note}");
+    let said = stderr(&out);
+    assert!(
+        said.starts_with("backend: cpu-parallel on ") && said.contains(", f32 ("),
+        "{said}"
+    );
+    assert_eq!(said.lines().count(), 1, "{said}");
     ok(
         d,
         &[
@@ -852,9 +865,31 @@ fn without_a_vulkan_device_cpu_parallel_takes_over_with_a_note() {
         ],
     );
     assert_eq!(
-        read_json(&d.join("fallback.json")),
+        read_json(&d.join("auto.json")),
         read_json(&d.join("chosen.json"))
     );
+    // Adaptive: cpu-parallel in f64, silently without --verbose.
+    let out = no_device(&[
+        "tessellate",
+        "--default-scene",
+        "--tolerance",
+        "1e-3",
+        "-o",
+        "a.json",
+    ]);
+    assert_eq!(out.status.code(), Some(0), "{}", stderr(&out));
+    assert!(out.stderr.is_empty(), "{}", stderr(&out));
+    // A named device that cannot be had is an error, never a fallback.
+    let out = no_device(&[
+        "tessellate",
+        "--default-scene",
+        "--device",
+        "0",
+        "-o",
+        "n.json",
+    ]);
+    assert_eq!(out.status.code(), Some(1), "{}", stderr(&out));
+    assert!(!d.join("n.json").exists());
 }
 
 /// Whether two JSON documents have the same shape and numbers within `rel` of each other.

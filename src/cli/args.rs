@@ -149,10 +149,13 @@ pub(crate) struct TessellateArgs {
     /// Samples per curve for curves without their own `samples` (overrides the scene's).
     #[arg(long)]
     pub(crate) samples: Option<u32>,
-    /// Which implementation evaluates the curves (default: gpu when a Vulkan device exists,
-    /// lavapipe included, else cpu-parallel).
-    #[arg(long, value_enum)]
-    pub(crate) backend: Option<Backend>,
+    /// Which implementation evaluates the curves; auto picks the fastest for the job
+    /// (README, "Choosing a backend"; --verbose says which).
+    #[arg(long, value_enum, default_value_t = Backend::Auto)]
+    pub(crate) backend: Backend,
+    /// Say on stderr which backend and precision ran, and why.
+    #[arg(long, short)]
+    pub(crate) verbose: bool,
     /// Arithmetic precision (default: f64 on the cpu and for adaptive tessellation on
     /// cpu-parallel, else f32).
     #[arg(long, value_enum)]
@@ -214,13 +217,16 @@ impl From<OutputFormat> for curvetess::output::Format {
     }
 }
 
-#[derive(Clone, Copy, PartialEq, ValueEnum)]
+#[derive(Clone, Copy, Debug, PartialEq, ValueEnum)]
 pub(crate) enum Backend {
+    /// The fastest for the job (README, "Choosing a backend"): cpu-parallel, but the gpu
+    /// when a device is named or adaptive tessellation in f32 is asked for.
+    Auto,
     /// Vulkan compute kernels (a GPU, or lavapipe).
     Gpu,
     /// The f64 reference implementation (one thread).
     Cpu,
-    /// Every core of this machine, f32 or f64 (the automatic fallback without a device).
+    /// Every core of this machine, f32 or f64.
     CpuParallel,
 }
 
