@@ -9,6 +9,7 @@ use cli::args::{
     TessellateArgs,
 };
 use cli::failure::Failure;
+use cli::progress::{Progress, ProgressMode};
 use curvetess::gpu::{ContextOptions, GpuContext, GpuError, TessellateOptions, Tessellator};
 use curvetess::output;
 use curvetess::packing::adaptive::{AdaptiveOptions, Tolerance};
@@ -27,6 +28,13 @@ use std::sync::Arc;
 struct Cli {
     #[command(subcommand)]
     command: Command,
+    /// Show progress on stderr from the start (plain lines where stderr is not a
+    /// terminal); by default a terminal shows it once a command has run for 2 s.
+    #[arg(long, global = true, conflicts_with = "quiet")]
+    progress: bool,
+    /// Never show progress.
+    #[arg(long, short, global = true)]
+    quiet: bool,
 }
 
 #[derive(Subcommand)]
@@ -52,7 +60,7 @@ fn gpu_context(device: Option<String>) -> Result<Arc<GpuContext>, GpuError> {
     .map(Arc::new)
 }
 
-fn run_tessellate(args: TessellateArgs) -> Result<(), Failure> {
+fn run_tessellate(args: TessellateArgs, mode: ProgressMode) -> Result<(), Failure> {
     if args.samples.is_some_and(|s| s < 2) {
         return Err(Failure::Input(format!(
             "--samples {}: at least 2 samples are needed",
@@ -61,6 +69,8 @@ fn run_tessellate(args: TessellateArgs) -> Result<(), Failure> {
     }
     // Reject a bad format or dtype before doing any work.
     let write_options = write_options(&args)?;
+    let progress = Progress::start(mode);
+    progress.phase("reading the scene");
     // A device the user named (--device, CURVETESS_DEVICE) is a request for the gpu
     // backend: not getting it is an error, never a silent fallback.
     let device_named =
@@ -77,10 +87,10 @@ fn run_tessellate(args: TessellateArgs) -> Result<(), Failure> {
         Backend::Gpu if args.backend == Backend::Auto && !device_named => match gpu_context(None) {
             Ok(ctx) => (Backend::Gpu, Some(ctx)),
             Err(e) => {
-                eprintln!(
+                progress.note(&format!(
                     "note: no GPU backend ({e}); using the cpu-parallel backend on {} threads",
                     curvetess::parallel::threads()
-                );
+                ));
                 (Backend::CpuParallel, None)
             }
         },
@@ -111,12 +121,17 @@ fn run_tessellate(args: TessellateArgs) -> Result<(), Failure> {
             }
             None => String::new(),
         };
-        eprintln!(
+        progress.note(&format!(
             "backend: {}{on}, {} ({why})",
             value_name(backend),
             value_name(precision)
-        );
+        ));
     }
+    progress.phase(format!(
+        "tessellating {} curves on {}",
+        curves.len(),
+        value_name(backend)
+    ));
     if let Some(tolerance) = adaptive_tolerance(&args, &curves)? {
         let tess = match ctx {
             None => curvetess::parallel::adaptive_tessellation(
@@ -132,12 +147,16 @@ fn run_tessellate(args: TessellateArgs) -> Result<(), Failure> {
                 let mut tessellator = Tessellator::new(ctx)?;
                 let out = tessellator.tessellate_adaptive(&curves, &options)?;
                 for (curve, reason) in &out.clamped {
-                    eprintln!("note: curves[{curve}] is not within the tolerance ({reason:?})");
+                    progress.note(&format!(
+                        "note: curves[{curve}] is not within the tolerance ({reason:?})"
+                    ));
                 }
                 out.tessellation
             }
         };
+        progress.phase(format!("writing {} vertices", tess.params.len()));
         write_output(&tess, &args.output, &write_options)?;
+        progress.done();
         return Ok(());
     }
     let request = Request {
@@ -163,7 +182,9 @@ fn run_tessellate(args: TessellateArgs) -> Result<(), Failure> {
             Tessellator::new(ctx)?.tessellate(&curves, &request.samples, &options)?
         }
     };
+    progress.phase(format!("writing {} vertices", tess.params.len()));
     write_output(&tess, &args.output, &write_options)?;
+    progress.done();
     Ok(())
 }
 
@@ -330,7 +351,7 @@ fn run_info(args: InfoArgs) -> Result<(), Failure> {
     Ok(())
 }
 
-fn run_bench(args: BenchArgs) -> Result<(), Failure> {
+fn run_bench(args: BenchArgs, mode: ProgressMode) -> Result<(), Failure> {
     use curvetess::bench::{self, BenchOptions, Sweep, Workload};
     use curvetess::packing::interface::Mapping;
     let options = BenchOptions {
@@ -361,7 +382,11 @@ fn run_bench(args: BenchArgs) -> Result<(), Failure> {
         }),
         seed: args.seed,
         peers: !args.no_peers,
-        progress: !args.json,
+        // The table's bar (on a terminal); with --json only when asked for.
+        progress: match mode {
+            ProgressMode::Auto => !args.json,
+            other => other.wants_bar(),
+        },
         ..Default::default()
     };
     // Refuse bad options, and --plot without several cases, before measuring anything.
@@ -395,7 +420,7 @@ fn run_bench(args: BenchArgs) -> Result<(), Failure> {
     Ok(())
 }
 
-fn run_render(args: RenderArgs) -> Result<(), Failure> {
+fn run_render(args: RenderArgs, mode: ProgressMode) -> Result<(), Failure> {
     use curvetess::render::{
         DEFAULT_TOLERANCE_PX, PALETTE, RenderError, RenderOptions, Renderer, Sampling,
     };
@@ -423,6 +448,8 @@ fn run_render(args: RenderArgs) -> Result<(), Failure> {
             args.samples.unwrap_or(0)
         )));
     }
+    let progress = Progress::start(mode);
+    progress.phase("reading the scene");
     let scene = args.scene.load()?;
     let curves = scene.curve_list();
     if args.camera.is_some() && curves.iter().all(|c| c.dim() == 2) {
@@ -451,14 +478,24 @@ fn run_render(args: RenderArgs) -> Result<(), Failure> {
         palette: args.colors.map_or_else(|| PALETTE.to_vec(), |p| p.0),
         ..Default::default()
     };
+    progress.phase(format!(
+        "rendering {} curves at {}×{}",
+        curves.len(),
+        args.image_size.width,
+        args.image_size.height
+    ));
     let ctx = gpu_context(args.device)?;
     let mut renderer = Renderer::new(ctx).map_err(failure)?;
     let image = renderer.render(&curves, &options).map_err(failure)?;
     renderer.check_validation().map_err(failure)?;
     for curve in &image.clamped {
-        eprintln!("note: curves[{curve}] is not within the tolerance (segment cap)");
+        progress.note(&format!(
+            "note: curves[{curve}] is not within the tolerance (segment cap)"
+        ));
     }
+    progress.phase("writing the PNG");
     image.save_png(&args.output).map_err(failure)?;
+    progress.done();
     if args.timings {
         let t = &image.timings;
         let ms = |s: Option<f64>| s.map_or("-".to_string(), |s| format!("{:.2} ms", s * 1e3));
@@ -505,11 +542,12 @@ fn main() -> ExitCode {
             return ExitCode::from(2);
         }
     };
+    let mode = ProgressMode::from_flags(cli.progress, cli.quiet);
     let result = match cli.command {
-        Command::Tessellate(args) => run_tessellate(args),
+        Command::Tessellate(args) => run_tessellate(args, mode),
         Command::Info(args) => run_info(args),
-        Command::Bench(args) => run_bench(args),
-        Command::Render(args) => run_render(args),
+        Command::Bench(args) => run_bench(args, mode),
+        Command::Render(args) => run_render(args, mode),
         Command::DefaultScene => {
             print!("{DEFAULT_SCENE_JSON}");
             Ok(())

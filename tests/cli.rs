@@ -1707,3 +1707,60 @@ fn shared_options_have_one_name_unit_and_default() {
         assert!(!text.contains(gone), "{gone} is still there");
     }
 }
+
+/// Progress: `--progress` shows every phase from the start, as plain lines where stderr
+/// is not a terminal (here), and says when it is done; a failure ends with the error line
+/// alone after them; `--quiet` and the default (not a terminal) show none.
+#[test]
+fn progress_is_shown_when_asked_and_only_then() {
+    let dir = tempdir();
+    let d = dir.path();
+    for command in [
+        &[
+            "tessellate",
+            "--default-scene",
+            "-o",
+            "a.json",
+            "--progress",
+        ][..],
+        &["render", "--default-scene", "-o", "a.png", "--progress"],
+    ] {
+        let out = run_in(d, command);
+        assert_eq!(out.status.code(), Some(0), "{}", stderr(&out));
+        let err = stderr(&out);
+        let lines: Vec<&str> = err.lines().collect();
+        assert!(lines.len() >= 4, "{err}");
+        assert!(lines.iter().all(|l| l.starts_with("progress: ")), "{err}");
+        assert!(lines[0].contains("reading the scene"), "{err}");
+        assert!(
+            lines.last().unwrap().starts_with("progress: done (at "),
+            "{err}"
+        );
+    }
+    let out = run_in(
+        d,
+        &["tessellate", "--default-scene", "-o", "b.txt", "--progress"],
+    );
+    assert_eq!(out.status.code(), Some(2));
+    let err = stderr(&out);
+    assert!(err.lines().last().unwrap().starts_with("error: "), "{err}");
+    assert!(!err.contains("progress: done"), "{err}");
+    ok(
+        d,
+        &["tessellate", "--default-scene", "-o", "c.json", "--quiet"],
+    );
+    ok(d, &["render", "--default-scene", "-o", "c.png", "-q"]);
+    let line = fails(
+        d,
+        &[
+            "tessellate",
+            "--default-scene",
+            "-o",
+            "d.json",
+            "--progress",
+            "--quiet",
+        ],
+        2,
+    );
+    assert!(line.contains("--quiet"), "{line}");
+}
