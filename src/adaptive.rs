@@ -112,6 +112,23 @@ pub enum AdaptiveError {
     },
 }
 
+impl AdaptiveError {
+    /// The same error with curve indices shifted by `offset` (for a sub-batch of a larger
+    /// one, starting at curve `offset`).
+    pub fn with_curve_offset(mut self, offset: usize) -> Self {
+        match &mut self {
+            AdaptiveError::BadCurveTolerance { curve, .. }
+            | AdaptiveError::BelowPrecision { curve, .. }
+            | AdaptiveError::OutOfRange { curve, .. }
+            | AdaptiveError::DeviceLoopLimit { curve } => *curve += offset,
+            AdaptiveError::BadTolerance(_)
+            | AdaptiveError::ToleranceCount { .. }
+            | AdaptiveError::TooManyVertices { .. } => {}
+        }
+        self
+    }
+}
+
 fn zero<R: Real>() -> V4<R> {
     [R::from_f64(0.0); 4]
 }

@@ -989,3 +989,41 @@ fn curves_of_a_hundred_thousand_pieces_meet_the_tolerance_on_the_gpu() {
         }
     }
 }
+
+/// A call whose output one storage-buffer binding cannot hold is split into halves and
+/// appended: the same vertices, counts and clamp notes as one call, draws that point at
+/// the appended vertices and name their curves; one curve alone too large is refused,
+/// named by the typed error. The binding is made small here so a small batch needs it.
+#[test]
+fn calls_too_large_for_one_binding_are_split() {
+    use curvetess::packing::batch::PackError;
+    let mut tess = validated_tessellator();
+    let curves = mixed_batch(11, 300);
+    let options = uniform_options(1e-4, &curves);
+    let whole = tess.tessellate_adaptive(&curves, &options).unwrap();
+    let bytes = whole.tessellation.params.len() as u64 * 16;
+    for parts in [2u64, 5, 33] {
+        tess.limit_adaptive_output_range(Some(bytes / parts));
+        let split = tess.tessellate_adaptive(&curves, &options).unwrap();
+        let (a, b) = (&split.tessellation, &whole.tessellation);
+        assert_eq!(a.first, b.first, "{parts}: first vertices");
+        assert_eq!(a.count, b.count, "{parts}: counts");
+        assert_eq!(a.params, b.params, "{parts}: parameters");
+        assert_eq!(a.points, b.points, "{parts}: points");
+        assert_eq!(a.dims, b.dims, "{parts}: dimensions");
+        assert_eq!(split.draws, whole.draws, "{parts}: draws");
+        assert_eq!(split.draw_count, whole.draw_count);
+        assert_eq!(split.clamped, whole.clamped);
+    }
+    // The largest curve's vertices alone exceed the range: refused, typed.
+    let most = *whole.tessellation.count.iter().max().unwrap() as u64;
+    tess.limit_adaptive_output_range(Some(most * 16 - 16));
+    match tess.tessellate_adaptive(&curves, &options) {
+        Err(curvetess::gpu::Error::Pack(PackError::AdaptiveOutputTooLarge { bytes, max })) => {
+            assert!(bytes > max, "{bytes} {max}");
+        }
+        other => panic!("{:?}", other.map(|o| o.tessellation.params.len())),
+    }
+    tess.limit_adaptive_output_range(None);
+    tess.check_validation().unwrap();
+}

@@ -133,6 +133,7 @@ impl Error {
     pub fn with_curve_offset(self, offset: usize) -> Self {
         match self {
             Error::Pack(p) => Error::Pack(p.with_curve_offset(offset)),
+            Error::Adaptive(a) => Error::Adaptive(a.with_curve_offset(offset)),
             e => e,
         }
     }

@@ -22,7 +22,7 @@ use super::pipelines::{Kernel, KernelCache, Specialization};
 use super::shaders::{self, Precision};
 use crate::Curve;
 use crate::packing::adaptive::{AdaptiveOptions, AdaptiveOutput};
-use crate::packing::batch::{Family, PackedBatch, pack};
+use crate::packing::batch::{Family, PackError, PackedBatch, pack};
 use crate::packing::dispatch::{DispatchLimits, UNIFORM_BINDINGS, plan_dispatches};
 use crate::packing::interface::Mapping;
 use crate::real::Real;
@@ -144,12 +144,35 @@ impl Tessellator {
     /// [`crate::adaptive`]) and reads the result back. The device buffers stay in the
     /// Tessellator for the next call: nothing is allocated while batches fit what earlier
     /// ones needed; [`Tessellator::release_adaptive_buffers`] frees them.
+    ///
+    /// A batch whose output one storage-buffer binding cannot hold is split in halves,
+    /// each tessellated in turn and appended; only a single curve that large is refused
+    /// ([`crate::packing::batch::PackError::AdaptiveOutputTooLarge`]).
     pub fn tessellate_adaptive(
         &mut self,
         curves: &[Curve],
         options: &AdaptiveOptions,
     ) -> Result<AdaptiveOutput> {
-        self.tessellate_adaptive_with_room(curves, options, u32::MAX)
+        match self.tessellate_adaptive_with_room(curves, options, u32::MAX) {
+            Err(Error::Pack(PackError::AdaptiveOutputTooLarge { .. })) if curves.len() > 1 => {
+                let mid = curves.len() / 2;
+                let mut out =
+                    self.tessellate_adaptive(&curves[..mid], &options.for_curves(0..mid))?;
+                let rest = self
+                    .tessellate_adaptive(&curves[mid..], &options.for_curves(mid..curves.len()))
+                    .map_err(|e| e.with_curve_offset(mid))?;
+                out.append(rest, mid);
+                Ok(out)
+            }
+            other => other,
+        }
+    }
+
+    /// Caps the adaptive output's storage-buffer range below the device's, so tests reach
+    /// the splitting of large calls with small batches; `None` restores the device's.
+    #[doc(hidden)]
+    pub fn limit_adaptive_output_range(&mut self, bytes: Option<u64>) {
+        self.adaptive.output_range = bytes;
     }
 
     /// Tessellates adaptively and leaves the vertices and draws on the device, for a

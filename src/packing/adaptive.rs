@@ -34,6 +34,21 @@ pub struct AdaptiveOptions {
     pub tolerance: Tolerance,
 }
 
+impl AdaptiveOptions {
+    /// The options of the curves `range` of the batch (their own tolerances).
+    pub fn for_curves(&self, range: std::ops::Range<usize>) -> AdaptiveOptions {
+        AdaptiveOptions {
+            precision: self.precision,
+            tolerance: match &self.tolerance {
+                Tolerance::Uniform(t) => Tolerance::Uniform(*t),
+                Tolerance::PerCurve(list) => {
+                    Tolerance::PerCurve(list.get(range).map(<[f64]>::to_vec).unwrap_or_default())
+                }
+            },
+        }
+    }
+}
+
 impl Default for AdaptiveOptions {
     fn default() -> Self {
         Self {
@@ -81,6 +96,30 @@ pub struct AdaptiveOutput {
     pub kernel_seconds: Option<(f64, f64)>,
     /// GPU seconds of copying the vertices and draws to the host-visible buffer.
     pub readback_seconds: Option<f64>,
+}
+
+impl AdaptiveOutput {
+    /// Appends the output of the next curves of the batch, `other` (its curves numbered
+    /// from 0), after this output's `curves` curves: its draws and clamp notes follow on.
+    pub fn append(&mut self, other: AdaptiveOutput, curves: usize) {
+        let base = self.tessellation.params.len() as u32;
+        self.tessellation.append(other.tessellation);
+        self.draws
+            .extend(other.draws.into_iter().map(|d| DrawIndirect {
+                first_vertex: d.first_vertex + base,
+                first_instance: d.first_instance + curves as u32,
+                ..d
+            }));
+        self.draw_count += other.draw_count;
+        self.clamped
+            .extend(other.clamped.into_iter().map(|(c, why)| (c + curves, why)));
+        let sum = |a: Option<f64>, b: Option<f64>| Some(a? + b?);
+        self.kernel_seconds = match (self.kernel_seconds, other.kernel_seconds) {
+            (Some(a), Some(b)) => Some((a.0 + b.0, a.1 + b.1)),
+            _ => None,
+        };
+        self.readback_seconds = sum(self.readback_seconds, other.readback_seconds);
+    }
 }
 
 /// Consecutive values each invocation of `shaders/scan.comp` scans.
@@ -686,9 +725,8 @@ impl AdaptiveSizes {
     pub(crate) fn outputs(&self, vertices: u64, max_range: u64) -> Result<EmitSizes, PackError> {
         let positions = vertices * 4 * self.real;
         if positions > max_range {
-            return Err(PackError::TooLarge {
-                what: "bytes of adaptive output (one storage-buffer range)",
-                count: positions,
+            return Err(PackError::AdaptiveOutputTooLarge {
+                bytes: positions,
                 max: max_range,
             });
         }
@@ -965,10 +1003,9 @@ mod tests {
         );
         assert!(matches!(
             sizes.outputs(101, 1600),
-            Err(PackError::TooLarge {
-                count: 1616,
+            Err(PackError::AdaptiveOutputTooLarge {
+                bytes: 1616,
                 max: 1600,
-                ..
             })
         ));
         // Two records of 2 and 1 slots, the second curve first in the slots.

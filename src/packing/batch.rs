@@ -209,6 +209,18 @@ pub enum PackError {
         /// The most the device dispatches at once (x × y).
         max: u64,
     },
+    /// The adaptive output of these curves is more than one storage-buffer binding holds
+    /// (`Tessellator::tessellate_adaptive` then splits the batch; one curve alone this
+    /// large is refused).
+    #[error(
+        "the adaptive output needs {bytes} bytes, more than one storage-buffer range holds ({max}); fewer curves, or a coarser tolerance, fit"
+    )]
+    AdaptiveOutputTooLarge {
+        /// The bytes of vertices the counting pass found.
+        bytes: u64,
+        /// The most one binding holds.
+        max: u64,
+    },
     /// The batch has more vertices, control points or knots than 32-bit indices address.
     #[error(
         "the batch has {count} {what}, more than the kernels' 32-bit indices allow ({max}); split it"
@@ -240,7 +252,8 @@ impl PackError {
             PackError::OutOfMemory { .. }
             | PackError::DerivativeOrder { .. }
             | PackError::TooManyWorkgroups { .. }
-            | PackError::TooLarge { .. } => {}
+            | PackError::TooLarge { .. }
+            | PackError::AdaptiveOutputTooLarge { .. } => {}
         }
         self
     }

@@ -214,6 +214,9 @@ pub(crate) struct AdaptivePath {
     positions: Kept,
     draws: Kept,
     readback: Kept,
+    /// A smaller output range than the device's `maxStorageBufferRange`, to test the
+    /// splitting of large calls (`Tessellator::limit_adaptive_output_range`).
+    pub(crate) output_range: Option<u64>,
     submitter: Option<Submitter>,
     /// What the last call left in `positions` and `draws`.
     last: Option<AdaptiveDeviceOutput<'static>>,

@@ -188,7 +188,12 @@ pub(super) fn run_with<R: Real>(
     }
     let ranges = curve_vertex_ranges(&batch.records, &counts, &firsts);
     let out = sizes
-        .outputs(ranges.total, info.max_storage_buffer_range)
+        .outputs(
+            ranges.total,
+            res.output_range.map_or(info.max_storage_buffer_range, |r| {
+                r.min(info.max_storage_buffer_range)
+            }),
+        )
         .map_err(Error::Pack)?;
     let readback_kept = readback.then_some(&mut res.readback);
     let outputs = ensure_outputs(ctx, &mut res.positions, &mut res.draws, readback_kept, &out)?;
