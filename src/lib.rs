@@ -20,6 +20,7 @@ pub mod counterparts;
 pub mod cpu;
 pub mod error;
 pub mod gpu;
+pub mod interop;
 pub mod model;
 pub mod output;
 pub mod packing;
@@ -43,6 +44,22 @@ pub(crate) fn test_uniforms(mut seed: u64) -> impl FnMut() -> f64 {
 }
 
 pub use error::{CurveError, CurveKind, Field, Loc};
+
+/// The crates whose types appear in curvetess's public signatures, re-exported so that a
+/// caller names the very versions curvetess was built with: `ash` (the Vulkan handles of
+/// the embedding API), `gpu_allocator` (a borrowed device's allocator) and `glam` (the
+/// points and vectors of every result).
+///
+/// ```
+/// let p: curvetess::glam::DVec3 = curvetess::Curve::bezier(vec![vec![0.0, 0.0], vec![2.0, 2.0]])
+///     .unwrap()
+///     .eval(0.5);
+/// assert_eq!(p, curvetess::glam::DVec3::new(1.0, 1.0, 0.0));
+/// let _handle: curvetess::ash::vk::Buffer = curvetess::ash::vk::Buffer::null();
+/// ```
+pub use ash;
+pub use glam;
+pub use gpu_allocator;
 
 /// Any refusal or failure of curvetess, for callers that handle them in one place (the
 /// per-layer errors stay the precise types: [`SceneError`], [`CurveError`],
