@@ -132,8 +132,8 @@ fn run_tessellate(args: TessellateArgs, mode: ProgressMode) -> Result<(), Failur
         curves.len(),
         value_name(backend)
     ));
-    if let Some(tolerance) = adaptive_tolerance(&args, &curves)? {
-        let tess = match ctx {
+    let tess = if let Some(tolerance) = adaptive_tolerance(&args, &curves)? {
+        match ctx {
             None => curvetess::parallel::adaptive_tessellation(
                 &curves,
                 &tolerance,
@@ -153,39 +153,48 @@ fn run_tessellate(args: TessellateArgs, mode: ProgressMode) -> Result<(), Failur
                 }
                 out.tessellation
             }
-        };
-        progress.phase(format!("writing {} vertices", tess.params.len()));
-        write_output(&tess, &args.output, &write_options)?;
-        progress.done();
-        return Ok(());
-    }
+        }
+    } else {
+        uniform_tessellation(&args, &scene, &curves, backend, ctx, shader_precision)?
+    };
+    progress.phase(format!("writing {} vertices", tess.params.len()));
+    write_output(&tess, &args.output, &write_options)?;
+    progress.done();
+    Ok(())
+}
+
+/// The uniform tessellation of `curves` on `backend` (`ctx` its device, if the gpu).
+fn uniform_tessellation(
+    args: &TessellateArgs,
+    scene: &curvetess::Scene,
+    curves: &[curvetess::Curve],
+    backend: Backend,
+    ctx: Option<Arc<GpuContext>>,
+    shader_precision: ShaderPrecision,
+) -> Result<curvetess::tessellate::Tessellation, Failure> {
     let request = Request {
         samples: scene.sample_counts(args.samples),
         derivatives: args.derivatives,
         max_output_bytes: args.max_output_bytes,
     };
-    tessellate::check_request(&curves, &request)?;
-    let tess = match ctx {
+    tessellate::check_request(curves, &request)?;
+    Ok(match ctx {
         None if backend == Backend::CpuParallel => curvetess::parallel::tessellate(
-            &curves,
+            curves,
             &request.samples,
             shader_precision,
             args.derivatives,
         )?,
-        None => tessellate::tessellate(&curves, &request)?,
+        None => tessellate::tessellate(curves, &request)?,
         Some(ctx) => {
             let options = TessellateOptions {
                 precision: shader_precision,
                 derivatives: args.derivatives,
                 ..Default::default()
             };
-            Tessellator::new(ctx)?.tessellate(&curves, &request.samples, &options)?
+            Tessellator::new(ctx)?.tessellate(curves, &request.samples, &options)?
         }
-    };
-    progress.phase(format!("writing {} vertices", tess.params.len()));
-    write_output(&tess, &args.output, &write_options)?;
-    progress.done();
-    Ok(())
+    })
 }
 
 /// The backend `--backend auto` runs, and why. The CLI's result goes to host memory, and

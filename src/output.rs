@@ -151,15 +151,7 @@ pub fn write_stream(
         source,
     };
     let mut buffered = BufWriter::new(w);
-    match options.format {
-        #[cfg(feature = "npy")]
-        Format::Npz => {
-            let zip = zip::ZipWriter::new_stream(&mut buffered);
-            write_npz_into(tess, zip, options.dtype)
-        }
-        _ => write_sequential(tess, &mut buffered, options),
-    }
-    .map_err(io_err)?;
+    write_sequential(tess, &mut buffered, options).map_err(io_err)?;
     buffered.flush().map_err(io_err)
 }
 
@@ -177,7 +169,8 @@ fn check_enabled(format: Format, path: &Path) -> Result<(), OutputError> {
     Ok(())
 }
 
-/// The formats written front to back (all but a seekable `.npz`).
+/// Every format written front to back, `.npz` in zip's streaming mode (files take the
+/// seekable form instead, in [`write_file`]).
 fn write_sequential(
     tess: &Tessellation,
     w: &mut impl Write,

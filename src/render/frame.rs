@@ -379,7 +379,7 @@ impl Renderer {
             max_storage_range: info.max_storage_buffer_range,
             storage_offset_alignment: info.min_storage_buffer_offset_alignment,
             max_workgroups_x: info.max_compute_work_group_count[0],
-            preferred_run: if info.device_type == vk::PhysicalDeviceType::CPU {
+            preferred_run: if info.is_software() {
                 CPU_DEVICE_RUN
             } else {
                 1
