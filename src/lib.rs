@@ -18,6 +18,7 @@ pub mod adaptive;
 pub mod bench;
 pub mod counterparts;
 pub mod cpu;
+pub mod engine;
 pub mod error;
 pub mod gpu;
 pub mod interop;
@@ -92,6 +93,9 @@ pub enum Error {
     /// An output file could not be written.
     #[error(transparent)]
     Output(#[from] output::OutputError),
+    /// The backend cannot run the job as asked.
+    #[error(transparent)]
+    Engine(#[from] engine::EngineError),
 }
 
 impl From<gpu::Error> for Error {
@@ -118,7 +122,7 @@ impl Error {
     /// the device, memory, or writing the output.
     pub fn is_input(&self) -> bool {
         match self {
-            Error::Scene(_) | Error::Curve(_) | Error::Adaptive(_) => true,
+            Error::Scene(_) | Error::Curve(_) | Error::Adaptive(_) | Error::Engine(_) => true,
             Error::Tessellate(e) => !matches!(e, tessellate::TessellateError::OutOfMemory { .. }),
             Error::Pack(e) => !matches!(e, packing::batch::PackError::OutOfMemory { .. }),
             Error::Render(e) => e.is_invalid_input(),

@@ -5,17 +5,17 @@ mod cli;
 
 use clap::{Parser, Subcommand};
 use cli::args::{
-    Backend, BenchArgs, BenchMapping, BenchSweep, BenchWorkload, InfoArgs, Precision, RenderArgs,
+    BenchArgs, BenchMapping, BenchSweep, BenchWorkload, InfoArgs, Precision, RenderArgs,
     TessellateArgs,
 };
 use cli::failure::Failure;
 use cli::progress::{Progress, ProgressMode};
-use curvetess::gpu::{ContextOptions, GpuContext, GpuError, TessellateOptions, Tessellator};
+use curvetess::engine::{Backend as EngineBackend, Engine, Job};
+use curvetess::gpu::{ContextOptions, GpuContext, GpuError};
 use curvetess::output;
-use curvetess::packing::adaptive::{AdaptiveOptions, Tolerance};
+use curvetess::packing::adaptive::Tolerance;
 use curvetess::real::Precision as ShaderPrecision;
 use curvetess::scene::DEFAULT_SCENE_JSON;
-use curvetess::tessellate::{self, Request};
 use std::process::ExitCode;
 use std::sync::Arc;
 
@@ -71,164 +71,51 @@ fn run_tessellate(args: TessellateArgs, mode: ProgressMode) -> Result<(), Failur
     let write_options = write_options(&args)?;
     let progress = Progress::start(mode);
     progress.phase("reading the scene");
-    // A device the user named (--device, CURVETESS_DEVICE) is a request for the gpu
-    // backend: not getting it is an error, never a silent fallback.
-    let device_named =
-        args.device.is_some() || std::env::var_os(curvetess::gpu::context::DEVICE_ENV).is_some();
-    let adaptive = args.tolerance.is_some() || args.tolerance_px.is_some();
     let scene = args.scene.load()?;
     let curves = scene.curve_list();
-    let (backend, why) = match args.backend {
-        Backend::Auto => auto_backend(adaptive, args.precision, device_named),
-        chosen => (chosen, "as asked"),
+    let job = Job {
+        samples: scene.sample_counts(args.samples),
+        derivatives: args.derivatives,
+        tolerance: adaptive_tolerance(&args, &curves)?,
+        precision: args.precision.map(ShaderPrecision::from),
+        max_output_bytes: args.max_output_bytes,
     };
-    let (backend, ctx) = match backend {
-        // Chosen for speed, not asked for: without a device cpu-parallel does it.
-        Backend::Gpu if args.backend == Backend::Auto && !device_named => match gpu_context(None) {
-            Ok(ctx) => (Backend::Gpu, Some(ctx)),
-            Err(e) => {
-                progress.note(&format!(
-                    "note: no GPU backend ({e}); using the cpu-parallel backend on {} threads",
-                    curvetess::parallel::threads()
-                ));
-                (Backend::CpuParallel, None)
-            }
-        },
-        Backend::Gpu => (Backend::Gpu, Some(gpu_context(args.device.clone())?)),
-        other => (other, None),
-    };
-    let f64_only = match backend {
-        Backend::Cpu => Some("the cpu backend computes in f64"),
-        Backend::CpuParallel if adaptive => {
-            Some("adaptive tessellation on cpu-parallel computes in f64")
-        }
-        _ => None,
-    };
-    let precision = args.precision.unwrap_or(if f64_only.is_some() {
-        Precision::F64
-    } else {
-        Precision::F32
-    });
-    if let (Some(why), Precision::F32) = (f64_only, precision) {
-        return Err(Failure::Input(format!("--precision f32: {why}")));
+    let mut engine = Engine::new(args.backend.into(), args.device.clone());
+    let plan = engine.plan(&job)?;
+    for note in &plan.notes {
+        progress.note(&format!("note: {note}"));
     }
-    let shader_precision = ShaderPrecision::from(precision);
     if args.verbose {
-        let on = match &ctx {
-            Some(ctx) => format!(" on {}", ctx.info().name),
-            None if backend == Backend::CpuParallel => {
+        let on = match &plan.device {
+            Some(name) => format!(" on {name}"),
+            None if plan.backend == EngineBackend::CpuParallel => {
                 format!(" on {} threads", curvetess::parallel::threads())
             }
             None => String::new(),
         };
         progress.note(&format!(
-            "backend: {}{on}, {} ({why})",
-            value_name(backend),
-            value_name(precision)
+            "backend: {}{on}, {} ({})",
+            plan.backend.name(),
+            plan.precision.name(),
+            plan.why
         ));
     }
     progress.phase(format!(
         "tessellating {} curves on {}",
         curves.len(),
-        value_name(backend)
+        plan.backend.name()
     ));
-    let tess = if let Some(tolerance) = adaptive_tolerance(&args, &curves)? {
-        match ctx {
-            None => curvetess::parallel::adaptive_tessellation(
-                &curves,
-                &tolerance,
-                backend == Backend::CpuParallel,
-            )?,
-            Some(ctx) => {
-                let options = AdaptiveOptions {
-                    precision: shader_precision,
-                    tolerance,
-                };
-                let mut tessellator = Tessellator::new(ctx)?;
-                let out = tessellator.tessellate_adaptive(&curves, &options)?;
-                for (curve, reason) in &out.clamped {
-                    progress.note(&format!(
-                        "note: curves[{curve}] is not within the tolerance ({reason:?})"
-                    ));
-                }
-                out.tessellation
-            }
-        }
-    } else {
-        uniform_tessellation(&args, &scene, &curves, backend, ctx, shader_precision)?
-    };
+    let done = engine.run_planned(&curves, &job, plan)?;
+    for (curve, reason) in &done.clamped {
+        progress.note(&format!(
+            "note: curves[{curve}] is not within the tolerance ({reason:?})"
+        ));
+    }
+    let tess = done.tessellation;
     progress.phase(format!("writing {} vertices", tess.params.len()));
     write_output(&tess, &args.output, &write_options)?;
     progress.done();
     Ok(())
-}
-
-/// The uniform tessellation of `curves` on `backend` (`ctx` its device, if the gpu).
-fn uniform_tessellation(
-    args: &TessellateArgs,
-    scene: &curvetess::Scene,
-    curves: &[curvetess::Curve],
-    backend: Backend,
-    ctx: Option<Arc<GpuContext>>,
-    shader_precision: ShaderPrecision,
-) -> Result<curvetess::tessellate::Tessellation, Failure> {
-    let request = Request {
-        samples: scene.sample_counts(args.samples),
-        derivatives: args.derivatives,
-        max_output_bytes: args.max_output_bytes,
-    };
-    tessellate::check_request(curves, &request)?;
-    Ok(match ctx {
-        None if backend == Backend::CpuParallel => curvetess::parallel::tessellate(
-            curves,
-            &request.samples,
-            shader_precision,
-            args.derivatives,
-        )?,
-        None => tessellate::tessellate(curves, &request)?,
-        Some(ctx) => {
-            let options = TessellateOptions {
-                precision: shader_precision,
-                derivatives: args.derivatives,
-                ..Default::default()
-            };
-            Tessellator::new(ctx)?.tessellate(curves, &request.samples, &options)?
-        }
-    })
-}
-
-/// The backend `--backend auto` runs, and why. The CLI's result goes to host memory, and
-/// there cpu-parallel runs at memory speed on every core. Measured on lavapipe (AMD EPYC,
-/// 2 cores; BENCHMARKS.md, "Choosing a backend"): uniform cubics, the kernel alone 2.4×
-/// slower than cpu-parallel and the device's start-up 0.1 s more; adaptive at 1e-3 and
-/// 1e-4 on 5,000 to 100,000 curves, whole runs within 5 % of each other or cpu-parallel
-/// ahead (0.26 s against 0.63 s for 20,000 cubics at 1e-3), and the gpu refusing outputs
-/// beyond one storage-buffer range. So: cpu-parallel, but the gpu when a device is named
-/// or adaptive tessellation in f32 is asked for (only the gpu has it).
-fn auto_backend(
-    adaptive: bool,
-    precision: Option<Precision>,
-    device_named: bool,
-) -> (Backend, &'static str) {
-    if device_named {
-        (Backend::Gpu, "a device is named")
-    } else if adaptive && precision == Some(Precision::F32) {
-        (
-            Backend::Gpu,
-            "adaptive tessellation in f32 runs on the gpu only",
-        )
-    } else {
-        (
-            Backend::CpuParallel,
-            "the fastest here for output to host memory",
-        )
-    }
-}
-
-/// An option value's name on the command line (`cpu-parallel`, `f32`).
-fn value_name(v: impl clap::ValueEnum) -> String {
-    v.to_possible_value()
-        .map_or_else(String::new, |p| p.get_name().to_string())
 }
 
 /// The format (--format, else the output's extension) and the element type (--dtype, for

@@ -91,6 +91,14 @@ pub enum Precision {
 }
 
 impl Precision {
+    /// Its name on the command line and in Python: `f32`, `f64`.
+    pub fn name(self) -> &'static str {
+        match self {
+            Precision::F32 => "f32",
+            Precision::F64 => "f64",
+        }
+    }
+
     /// Bytes of one real.
     pub fn bytes(self) -> usize {
         match self {

@@ -230,6 +230,17 @@ pub(crate) enum Backend {
     CpuParallel,
 }
 
+impl From<Backend> for curvetess::engine::Backend {
+    fn from(b: Backend) -> Self {
+        match b {
+            Backend::Auto => Self::Auto,
+            Backend::Gpu => Self::Gpu,
+            Backend::Cpu => Self::Cpu,
+            Backend::CpuParallel => Self::CpuParallel,
+        }
+    }
+}
+
 #[derive(Clone, Copy, PartialEq, ValueEnum)]
 pub(crate) enum Precision {
     F32,

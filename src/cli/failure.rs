@@ -123,3 +123,21 @@ impl From<curvetess::gpu::Error> for Failure {
         }
     }
 }
+
+impl From<curvetess::Error> for Failure {
+    fn from(e: curvetess::Error) -> Self {
+        use curvetess::Error;
+        match e {
+            Error::Scene(e) => e.into(),
+            Error::Curve(e) => Failure::Input(e.to_string()),
+            Error::Tessellate(e) => e.into(),
+            Error::Pack(e) => e.into(),
+            Error::Adaptive(e) => e.into(),
+            Error::Gpu(e) => e.into(),
+            Error::Output(e) => e.into(),
+            Error::Engine(e) => Failure::Input(format!("--{e}")),
+            e @ Error::Render(_) if e.is_input() => Failure::Input(e.to_string()),
+            e => Failure::Other(e.to_string()),
+        }
+    }
+}
