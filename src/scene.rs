@@ -209,18 +209,52 @@ impl Scene {
             })?;
         // Nothing but white space may follow the scene.
         de.end().map_err(|e| json_error(String::new(), e))?;
-        let samples = raw
-            .samples
+        Scene::from_raw(raw)
+    }
+
+    /// Validates a scene given as a JSON value (built by a program rather than parsed from
+    /// text: the Python package's dicts and lists), with the errors of
+    /// [`Scene::from_json`].
+    ///
+    /// ```
+    /// let v = serde_json::json!({"curves": [{"kind": "bezier", "points": [[0, 0], [1, "a"]]}]});
+    /// let e = curvetess::Scene::from_value(v).unwrap_err();
+    /// assert_eq!(e.to_string(), r#"curves[0].points[1][1]: invalid type: string "a", expected f64"#);
+    /// ```
+    pub fn from_value(value: serde_json::Value) -> Result<Scene, SceneError> {
+        let ObjectOnly(raw): ObjectOnly<RawScene> = serde_path_to_error::deserialize(value)
+            .map_err(|e| SceneError::Json {
+                path: readable_path(e.path().to_string()),
+                message: quote_message(&e.into_inner().to_string()),
+            })?;
+        Scene::from_raw(raw)
+    }
+
+    /// Validates a scene read into its raw form.
+    fn from_raw(raw: RawScene) -> Result<Scene, SceneError> {
+        let specs = raw.curves.unwrap_or_default();
+        Scene::from_specs(raw.samples, specs.into_iter().map(|ObjectOnly(spec)| spec))
+    }
+
+    /// Validates a scene given as its fields, already read (the scene-wide `samples` and
+    /// the curves' specs), with the errors of [`Scene::from_json`].
+    ///
+    /// ```
+    /// use curvetess::{CurveSpec, CurveKind, Scene};
+    /// let spec = CurveSpec { kind: Some(CurveKind::Bezier), points: Some(vec![vec![0.0, 0.0]]), ..Default::default() };
+    /// let e = Scene::from_specs(None, [spec]).unwrap_err();
+    /// assert!(e.to_string().starts_with("curves[0] (bezier): "), "{e}");
+    /// ```
+    pub fn from_specs(
+        samples: Option<f64>,
+        specs: impl IntoIterator<Item = CurveSpec>,
+    ) -> Result<Scene, SceneError> {
+        let samples = samples
             .map(validate::samples)
             .transpose()
             .map_err(SceneError::Samples)?;
-        let specs = raw.curves.unwrap_or_default();
-        if specs.is_empty() {
-            return Err(SceneError::NoCurves);
-        }
         let curves = specs
-            .iter()
-            .map(|ObjectOnly(spec)| spec)
+            .into_iter()
             .enumerate()
             .map(|(index, spec)| {
                 let err = |source| SceneError::Curve {
@@ -228,7 +262,7 @@ impl Scene {
                     kind: spec.kind,
                     source,
                 };
-                let curve = Curve::new(spec).map_err(err)?;
+                let curve = Curve::new(&spec).map_err(err)?;
                 let samples = spec
                     .samples
                     .map(validate::samples)
@@ -236,7 +270,10 @@ impl Scene {
                     .map_err(err)?;
                 Ok(SceneCurve { curve, samples })
             })
-            .collect::<Result<_, SceneError>>()?;
+            .collect::<Result<Vec<_>, SceneError>>()?;
+        if curves.is_empty() {
+            return Err(SceneError::NoCurves);
+        }
         Ok(Scene { samples, curves })
     }
 
@@ -269,5 +306,10 @@ impl Scene {
     /// The curves without their sample counts.
     pub fn curve_list(&self) -> Vec<Curve> {
         self.curves.iter().map(|c| c.curve.clone()).collect()
+    }
+
+    /// The curves without their sample counts, moved out of the scene.
+    pub fn into_curve_list(self) -> Vec<Curve> {
+        self.curves.into_iter().map(|c| c.curve).collect()
     }
 }
