@@ -3,7 +3,9 @@
 #   ./dev.sh demo   render the embedded default scene on the GPU (lavapipe where there is
 #                   none) to out/default.png, and write its vertices to out/default.json
 #                   and its polylines to out/default.svg
-#   ./dev.sh test   run every test
+#   ./dev.sh test   run every test: the Rust ones, then the Python package's (built from
+#                   python/ by pip into target/python-venv, checked against scipy and
+#                   geomdl from PyPI)
 # Both first install what a fresh Debian 12 machine lacks: the Vulkan loader, Mesa's
 # lavapipe driver and the Khronos validation layer (the GPU backend runs on them), a C/C++
 # toolchain, numpy and scipy (independent implementations the tests compare against),
@@ -15,7 +17,7 @@ cd "$(dirname "$0")"
 MIN_RUST_MINOR=85
 DEBIAN_PACKAGES=(mesa-vulkan-drivers libvulkan1 vulkan-validationlayers vulkan-tools
                  build-essential pkg-config ca-certificates curl
-                 python3-numpy python3-scipy)
+                 python3-numpy python3-scipy python3-venv)
 
 as_root() {
     if [ "$(id -u)" -eq 0 ]; then "$@"; elif command -v sudo >/dev/null; then sudo "$@"; else
@@ -51,6 +53,19 @@ install_rust() {
     . "$HOME/.cargo/env"
 }
 
+# The Python package: pip builds it from python/ (maturin, release) into a virtual
+# environment of its own, with the libraries its tests compare against.
+test_python() {
+    local venv=target/python-venv
+    [ -x "$venv/bin/python" ] || "${PYTHON:-python3}" -m venv "$venv"
+    local pip=("$venv/bin/pip" install -q --disable-pip-version-check)
+    "${pip[@]}" "numpy>=1.21" "scipy>=1.10" "geomdl>=5.3" "pytest>=7"
+    "${pip[@]}" ./python
+    "$venv/bin/pytest" -q python/tests
+    "$venv/bin/python" -c 'import doctest, sys, curvetess
+sys.exit(doctest.testmod(curvetess, extraglobs={"curvetess": curvetess}).failed)'
+}
+
 install_debian_packages
 install_rust
 
@@ -64,6 +79,7 @@ case "${1:-}" in
         ;;
     test)
         cargo test
+        test_python
         ;;
     *)
         echo "usage: ./dev.sh demo | test" >&2
