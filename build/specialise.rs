@@ -11,6 +11,7 @@ use std::collections::HashMap;
 pub(crate) const SPECIALIZATIONS: &[(&str, &[u64])] = &[
     ("DEGREE", &[1, 2, 3, 4, 5, 7, 10, 15]),
     ("MAPPING", &[0, 1]),
+    ("OUTPUT_LAYOUT", &[0, 1]),
 ];
 
 /// A specialisation constant of a module.

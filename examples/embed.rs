@@ -1,9 +1,10 @@
 //! Embedding curvetess in a renderer that owns its Vulkan device.
 //!
 //! The "renderer" here creates its own instance, device, queue and command buffer, lends
-//! them to curvetess through [`GpuContext::from_external`], records the tessellation into
-//! its own command buffer, adds the barrier a vertex-input stage would need, copies the
-//! positions into its own host-visible buffer and checks a few vertices. Then it
+//! them to curvetess through [`GpuContext::from_external`], and has the tessellation write
+//! into its own vertex buffer, in its own vertex format (position, t, tangent; 24 bytes,
+//! after 100 bytes of other data), recorded into its own command buffer with the barrier
+//! a vertex-input stage needs; it checks every vertex against the f64 reference. Then it
 //! tessellates adaptively, once read back and once left on the device
 //! (`Tessellator::tessellate_adaptive_on_device`), records `INDIRECT_DRAW_BARRIER`'s source scope and
 //! copies the vertices, indirect draws and draw count from where the device output says
@@ -15,8 +16,9 @@
 use ash::vk;
 use curvetess::Curve;
 use curvetess::gpu::context::ExternalHandles;
-use curvetess::gpu::tessellator::VERTEX_INPUT_BARRIER;
+use curvetess::gpu::tessellator::{CallerBuffer, VERTEX_INPUT_BARRIER};
 use curvetess::gpu::{GpuContext, TessellateOptions, Tessellator};
+use curvetess::packing::layout::{Position, VertexLayout};
 use std::error::Error;
 use std::sync::Arc;
 
@@ -81,12 +83,19 @@ impl Renderer {
 
     /// A host-visible buffer (the renderer's own allocation, without gpu-allocator).
     fn host_buffer(&self, size: u64) -> Result<(vk::Buffer, vk::DeviceMemory), Box<dyn Error>> {
+        self.host_buffer_for(size, vk::BufferUsageFlags::TRANSFER_DST)
+    }
+
+    /// A host-visible buffer of `usage`.
+    fn host_buffer_for(
+        &self,
+        size: u64,
+        usage: vk::BufferUsageFlags,
+    ) -> Result<(vk::Buffer, vk::DeviceMemory), Box<dyn Error>> {
         // SAFETY: plain creation and binding on the renderer's device; freed by the caller.
         unsafe {
             let buffer = self.device.create_buffer(
-                &vk::BufferCreateInfo::default()
-                    .size(size)
-                    .usage(vk::BufferUsageFlags::TRANSFER_DST),
+                &vk::BufferCreateInfo::default().size(size).usage(usage),
                 None,
             )?;
             let req = self.device.get_buffer_memory_requirements(buffer);
@@ -309,69 +318,98 @@ fn main() -> Result<(), Box<dyn Error>> {
         )?,
     ];
     let samples = [33, 65];
-    let job = tess.prepare(&curves, &samples, &TessellateOptions::default())?;
-    let bytes = job.total_vertices() * job.vertex_stride();
-    let (staging, memory) = renderer.host_buffer(bytes)?;
 
-    // SAFETY: the renderer's command buffer records curvetess's dispatches, the documented
-    // barrier, and a copy; the job and buffers outlive the submission (waited for below).
+    // The renderer's own vertex format: vec2 position, float t, vec3 tangent (dp/dt),
+    // 24 bytes, in a buffer of its own that holds other data in its first 100 bytes.
+    let layout = VertexLayout {
+        stride: 24,
+        position: Position {
+            offset: 0,
+            components: 2,
+        },
+        param: Some(8),
+        first_derivative: Some(12),
+        second_derivative: None,
+    };
+    const OFFSET: u64 = 100;
+    let vertices: u64 = samples.iter().map(|&n| n as u64).sum();
+    let size = OFFSET + layout.bytes_for(vertices);
+    let (vertex_buffer, memory) = renderer.host_buffer_for(
+        size,
+        vk::BufferUsageFlags::STORAGE_BUFFER | vk::BufferUsageFlags::VERTEX_BUFFER,
+    )?;
+    let options = TessellateOptions {
+        derivatives: layout.derivatives(),
+        ..Default::default()
+    };
+    let target = CallerBuffer {
+        buffer: vertex_buffer,
+        size,
+        offset: OFFSET,
+        layout,
+    };
+    // SAFETY: the buffer is the renderer's, on the lent device, with storage usage and
+    // `size` bytes; it outlives the job (destroyed after the job is dropped).
+    let job = unsafe { tess.prepare_into(&curves, &samples, &options, &target)? };
+
+    // SAFETY: the renderer's command buffer records curvetess's dispatches and the
+    // documented barrier; the job and buffer outlive the submission (waited for below).
     unsafe {
         let device = &renderer.device;
+        let mapped = device.map_memory(memory, 0, size, vk::MemoryMapFlags::empty())? as *mut u8;
+        // The renderer's own bytes before the vertices, which the job must leave.
+        std::ptr::write_bytes(mapped, 0x5A, OFFSET as usize);
         let cmd = renderer.begin_commands()?;
         tess.record(&job, cmd);
-        // Before drawing job.positions() as a vertex buffer, a renderer inserts:
+        // Before drawing from the buffer (bound as a vertex buffer at offset OFFSET,
+        // stride 24), a renderer inserts this barrier; here the host reads the vertices
+        // too.
         let (src_stage, src_access, dst_stage, dst_access) = VERTEX_INPUT_BARRIER;
         let to_vertex = vk::MemoryBarrier::default()
             .src_access_mask(src_access)
-            .dst_access_mask(dst_access | vk::AccessFlags::TRANSFER_READ);
+            .dst_access_mask(dst_access | vk::AccessFlags::HOST_READ);
         device.cmd_pipeline_barrier(
             cmd,
             src_stage,
-            dst_stage | vk::PipelineStageFlags::TRANSFER,
+            dst_stage | vk::PipelineStageFlags::HOST,
             vk::DependencyFlags::empty(),
             &[to_vertex],
             &[],
             &[],
         );
-        // Here it copies the positions to look at them instead of drawing.
-        device.cmd_copy_buffer(
-            cmd,
-            job.positions(),
-            staging,
-            &[vk::BufferCopy {
-                src_offset: 0,
-                dst_offset: 0,
-                size: bytes,
-            }],
-        );
         renderer.finish_copies_and_wait(cmd)?;
 
-        let mapped =
-            device.map_memory(memory, 0, bytes, vk::MemoryMapFlags::empty())? as *const [f32; 4];
-        let positions = std::slice::from_raw_parts(mapped, job.total_vertices() as usize);
+        let bytes = std::slice::from_raw_parts(mapped as *const u8, size as usize);
+        assert!(bytes[..OFFSET as usize].iter().all(|&b| b == 0x5A));
+        let f = |at: usize| f32::from_ne_bytes(bytes[at..at + 4].try_into().unwrap()) as f64;
         for (i, curve) in curves.iter().enumerate() {
             let first = job.curve_first()[i] as usize;
             let count = job.curve_count()[i] as usize;
-            let mut worst = 0.0f64;
-            for p in &positions[first..first + count] {
-                let want = curve.eval(p[3] as f64);
-                worst = worst.max(
-                    (want.x - p[0] as f64)
-                        .abs()
-                        .max((want.y - p[1] as f64).abs()),
-                );
+            let (mut worst, mut worst_tangent) = (0.0f64, 0.0f64);
+            for v in first..first + count {
+                let at = OFFSET as usize + v * layout.stride as usize;
+                let t = f(at + 8);
+                let d = curve.eval_derivs(t);
+                let (p, d1) = (d.point, d.d1);
+                worst = worst.max((p.x - f(at)).abs().max((p.y - f(at + 4)).abs()));
+                let tangent = (0..3).map(|k| (d1[k] - f(at + 12 + 4 * k)).abs());
+                worst_tangent = worst_tangent.max(tangent.fold(0.0, f64::max) / d1.length());
             }
             println!(
-                "curve {i} ({}): {count} vertices from {first}, largest difference to the f64 reference {worst:.2e}",
+                "curve {i} ({}): {count} vertices from {first} in the renderer's layout, largest \
+                 difference to the f64 reference {worst:.2e} (tangent, relative: {worst_tangent:.2e})",
                 curve.kind()
             );
-            assert!(worst < 1e-5);
+            assert!(worst < 1e-5 && worst_tangent < 1e-5);
         }
         device.unmap_memory(memory);
-        device.destroy_buffer(staging, None);
-        device.free_memory(memory, None);
     }
     drop(job);
+    // SAFETY: the job that referred to the buffer is dropped and its submission finished.
+    unsafe {
+        renderer.device.destroy_buffer(vertex_buffer, None);
+        renderer.device.free_memory(memory, None);
+    }
     adaptive_from_the_device(&renderer, &mut tess, &curves)?;
     // curvetess's objects go first; the renderer's device after.
     drop(tess);

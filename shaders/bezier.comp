@@ -81,7 +81,7 @@ void run_bezier(bool derivatives) {
                     do {
                         VEC4 p, dp, ddp;
                         de_casteljau_named(t, p, dp, ddp);
-                        positions[rec.first_vertex + i - params.vertex_base] = VEC4(p.xyz, t);
+                        store_position(rec.first_vertex + i - params.vertex_base, VEC4(p.xyz, t));
                         i++;
                         t = uniform_param(a, b, i, rec.samples);
                     } while (all(bvec2(i < i_end, any(bvec2(last_piece, t < t1)))));
@@ -96,7 +96,7 @@ void run_bezier(bool derivatives) {
                 if (derivatives) {
                     project_and_store(v, t, p, dp, ddp, REAL(1.0) / h);
                 } else {
-                    positions[v - params.vertex_base] = VEC4(p.xyz / p.w, t);
+                    store_position(v - params.vertex_base, VEC4(p.xyz / p.w, t));
                 }
                 i++;
                 t = uniform_param(a, b, i, rec.samples);

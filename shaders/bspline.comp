@@ -242,7 +242,7 @@ void run_bspline(bool derivatives) {
                     }
                     project_and_store(v, t, d0, dp, ddp, REAL(1.0));
                 } else {
-                    positions[v - params.vertex_base] = VEC4(d0.xyz / d0.w, t);
+                    store_position(v - params.vertex_base, VEC4(d0.xyz / d0.w, t));
                 }
                 i++;
                 t = uniform_param(a, b, i, rec.samples);

@@ -919,3 +919,199 @@ fn outputs_larger_than_one_allocation_run_as_several_jobs() {
     let e = tess.tessellate(&bad, &samples, &options).unwrap_err();
     assert!(e.to_string().starts_with("curves[40] (bezier)"), "{e}");
 }
+
+/// A job of `prepare_into` writes, in the caller's buffer and layout, exactly what the
+/// same job writes into its own outputs (each value as the f32 it is, or rounded from
+/// f64), at the caller's offset and stride, and nothing else: every byte outside the
+/// layout's attributes keeps its sentinel. Misaligned offsets and runs split by a small
+/// binding limit included.
+#[test]
+fn jobs_write_the_callers_buffer_in_its_layout() {
+    use curvetess::gpu::memory::GpuBuffer;
+    use curvetess::gpu::tessellator::CallerBuffer;
+    use curvetess::packing::layout::{Position, VertexLayout};
+    let ctx = context();
+    // Every kind, in degrees up to 3 (each case specialises its own pipelines, which
+    // lavapipe compiles slowly).
+    let curves: Vec<Curve> = test_curves(3)
+        .into_iter()
+        .filter(|c| c.degree() <= 3)
+        .collect();
+    let mut kinds: Vec<CurveKind> = Vec::new();
+    for c in &curves {
+        if !kinds.contains(&c.kind()) {
+            kinds.push(c.kind());
+        }
+    }
+    assert_eq!(kinds.len(), 8, "every kind: {kinds:?}");
+    let samples: Vec<u32> = (0..curves.len()).map(|i| 5 + i as u32 % 30).collect();
+    let mut tess = Tessellator::new(ctx.clone()).unwrap();
+    let vec2_t_tangent = VertexLayout {
+        stride: 28,
+        position: Position {
+            offset: 0,
+            components: 2,
+        },
+        param: Some(8),
+        first_derivative: Some(12),
+        second_derivative: None,
+    };
+    let vec4_and_both = VertexLayout {
+        stride: 48,
+        position: Position {
+            offset: 16,
+            components: 4,
+        },
+        param: None,
+        first_derivative: Some(0),
+        second_derivative: Some(32),
+    };
+    let mut cases = vec![
+        (
+            Precision::F32,
+            vec2_t_tangent,
+            100u64,
+            None,
+            Mapping::PerCurve,
+        ),
+        (
+            Precision::F32,
+            vec4_and_both,
+            4,
+            Some(4096),
+            Mapping::PerCurve,
+        ),
+        (
+            Precision::F32,
+            VertexLayout::XYZT,
+            0,
+            None,
+            Mapping::PerSample,
+        ),
+    ];
+    if ctx.float64_enabled() {
+        cases.push((
+            Precision::F64,
+            vec4_and_both,
+            12,
+            Some(8192),
+            Mapping::PerCurve,
+        ));
+    }
+    const SENTINEL: u8 = 0xA5;
+    for (precision, layout, offset, max_binding_bytes, mapping) in cases {
+        let what = format!("{precision:?} {layout:?} offset {offset} {mapping:?}");
+        let options = TessellateOptions {
+            precision,
+            derivatives: layout.derivatives(),
+            mapping: Some(mapping),
+            max_binding_bytes,
+            ..Default::default()
+        };
+        // What the job writes into its own outputs, in f64 for the layout's CPU store.
+        let mut own = tess.prepare(&curves, &samples, &options).unwrap();
+        tess.submit(&mut own, true).unwrap();
+        let reference = own.to_tessellation().unwrap();
+        let vertices = reference.params.len() as u64;
+        let size = offset + layout.bytes_for(vertices) + 64;
+        let mut buffer = GpuBuffer::new(
+            &ctx,
+            "caller's vertices",
+            size,
+            ash::vk::BufferUsageFlags::STORAGE_BUFFER | ash::vk::BufferUsageFlags::VERTEX_BUFFER,
+            gpu_allocator::MemoryLocation::GpuToCpu,
+        )
+        .unwrap();
+        buffer.mapped_mut().unwrap().fill(SENTINEL);
+        let target = CallerBuffer {
+            buffer: buffer.buffer(),
+            size,
+            offset,
+            layout,
+        };
+        // SAFETY: the buffer is this device's, with storage usage and `size` bytes, and it
+        // outlives the job (dropped after it below).
+        let mut job = unsafe { tess.prepare_into(&curves, &samples, &options, &target) }.unwrap();
+        if max_binding_bytes.is_some() {
+            assert!(
+                job.dispatch_count() > 3,
+                "{what}: runs split by the binding limit"
+            );
+        }
+        assert!(matches!(
+            tess.submit(&mut job, true),
+            Err(curvetess::gpu::GpuError::Misuse { .. })
+        ));
+        tess.submit(&mut job, false).unwrap();
+        job.wait(u64::MAX).unwrap();
+        tess.check_validation().unwrap();
+        let got = buffer.mapped().unwrap();
+        let mut want = vec![SENTINEL; size as usize];
+        let stride = layout.stride as usize;
+        for v in 0..vertices as usize {
+            let p = reference.points[v];
+            let d = |d: &[DVec3]| d.get(v).map_or([0.0; 3], |d| d.to_array());
+            let at = offset as usize + v * stride;
+            layout.write_vertex(
+                &mut want[at..at + stride],
+                [p.x, p.y, p.z, reference.params[v]],
+                d(&reference.d1),
+                d(&reference.d2),
+            );
+        }
+        if let Some(first) = (0..size as usize).find(|&i| got[i] != want[i]) {
+            let v = (first as i64 - offset as i64).div_euclid(stride as i64);
+            panic!(
+                "{what}: byte {first} (vertex {v}, byte {} of it) is {:#x}, expected {:#x}",
+                (first as i64 - offset as i64).rem_euclid(stride as i64),
+                got[first],
+                want[first]
+            );
+        }
+        drop(job);
+    }
+    // Refusals name what does not fit, before anything runs.
+    let layout = vec2_t_tangent;
+    let buffer = GpuBuffer::new(
+        &ctx,
+        "small",
+        256,
+        ash::vk::BufferUsageFlags::STORAGE_BUFFER,
+        gpu_allocator::MemoryLocation::GpuOnly,
+    )
+    .unwrap();
+    let target = CallerBuffer {
+        buffer: buffer.buffer(),
+        size: 256,
+        offset: 0,
+        layout,
+    };
+    let mut refused = |derivatives: u8, target: &CallerBuffer| {
+        let options = TessellateOptions {
+            derivatives,
+            ..Default::default()
+        };
+        // SAFETY: as above; nothing is recorded for a refused job.
+        match unsafe { tess.prepare_into(&curves, &samples, &options, target) } {
+            Err(curvetess::gpu::Error::Pack(batch::PackError::Layout(e))) => e.to_string(),
+            other => panic!("not refused: {:?}", other.map(|j| j.total_vertices())),
+        }
+    };
+    assert!(
+        refused(1, &target).starts_with("output buffer: "),
+        "too small"
+    );
+    assert_eq!(
+        refused(0, &target),
+        "vertex layout: it holds derivatives up to order 1, the call asks for 0"
+    );
+    let unaligned = CallerBuffer {
+        offset: 2,
+        size: 1 << 20,
+        ..target
+    };
+    assert_eq!(
+        refused(1, &unaligned),
+        "output buffer: offset 2 is not a multiple of 4"
+    );
+}

@@ -50,7 +50,7 @@ fn dispatch_params_fields() -> Vec<Field> {
         record_base,
         control_base,
         knot_base,
-        max_vertices,
+        layout_word_base,
     })
 }
 

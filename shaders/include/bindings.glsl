@@ -16,6 +16,64 @@ layout(set = 0, binding = 5, std430) buffer SecondDerivatives { VEC4 second_deri
 
 layout(push_constant) uniform Push { DispatchParams params; };
 
+// The caller's vertex layout (OUTPUT_LAYOUT 1; packing::layout::VertexLayout): vertex
+// v - vertex_base at word layout_word_base + (v - vertex_base) · LAYOUT_STRIDE of the bound
+// range, each attribute f32 at its word offset (LAYOUT_ABSENT: not written). The
+// canonical outputs above get placeholders then, and this binding one with layout 0.
+layout(constant_id = 4) const uint OUTPUT_LAYOUT = 0;
+layout(constant_id = 5) const uint LAYOUT_STRIDE = 4;
+layout(constant_id = 6) const uint LAYOUT_POSITION = 0;
+layout(constant_id = 7) const uint LAYOUT_POSITION_COMPONENTS = 3;
+layout(constant_id = 8) const uint LAYOUT_PARAM = 3;
+layout(constant_id = 9) const uint LAYOUT_D1 = 4294967295;
+layout(constant_id = 10) const uint LAYOUT_D2 = 4294967295;
+const uint LAYOUT_ABSENT = 4294967295u;
+layout(set = 0, binding = 6, std430) buffer CallerVertices { uint caller_words[]; };
+
+// The three f32 of v at word w of the caller's buffer.
+void store_words3(uint w, VEC4 v) {
+    caller_words[w] = floatBitsToUint(float(v.x));
+    caller_words[w + 1u] = floatBitsToUint(float(v.y));
+    caller_words[w + 2u] = floatBitsToUint(float(v.z));
+}
+
+// Output slot `slot` (batch vertex − vertex_base): p = (x, y, z, t).
+void store_position(uint slot, VEC4 p) {
+    if (OUTPUT_LAYOUT == 0u) {
+        positions[slot] = p;
+        return;
+    }
+    uint w = params.layout_word_base + slot * LAYOUT_STRIDE;
+    if (LAYOUT_POSITION_COMPONENTS == 2u) {
+        caller_words[w + LAYOUT_POSITION] = floatBitsToUint(float(p.x));
+        caller_words[w + LAYOUT_POSITION + 1u] = floatBitsToUint(float(p.y));
+    } else {
+        store_words3(w + LAYOUT_POSITION, p);
+        if (LAYOUT_POSITION_COMPONENTS == 4u) {
+            caller_words[w + LAYOUT_POSITION + 3u] = floatBitsToUint(1.0);
+        }
+    }
+    if (LAYOUT_PARAM != LAYOUT_ABSENT) {
+        caller_words[w + LAYOUT_PARAM] = floatBitsToUint(float(p.w));
+    }
+}
+
+// The first (order 1) or second (order 2) derivative of output slot `slot`.
+void store_derivative(uint slot, uint order, VEC4 d) {
+    if (OUTPUT_LAYOUT == 0u) {
+        if (order == 1u) {
+            first_derivatives[slot] = d;
+        } else {
+            second_derivatives[slot] = d;
+        }
+        return;
+    }
+    uint at = order == 1u ? LAYOUT_D1 : LAYOUT_D2;
+    if (at != LAYOUT_ABSENT) {
+        store_words3(params.layout_word_base + slot * LAYOUT_STRIDE + at, d);
+    }
+}
+
 // Elements by absolute index (the bound ranges start at the dispatch's bases).
 #define RECORD(i) records[(i) - params.record_base]
 #define CONTROL(i) controls[(i) - params.control_base]
@@ -31,18 +89,18 @@ void project_and_store(uint v, REAL t, VEC4 h, VEC4 dh, VEC4 ddh, REAL scale) {
     uint slot = v - params.vertex_base;
     REAL w = h.w;
     VEC4 p = VEC4(h.xyz / w, t);
-    positions[slot] = p;
+    store_position(slot, p);
     if ((params.flags & (FLAG_WRITE_D1 | FLAG_WRITE_D2)) != 0u) {
         // Quotient rule on A = w·R; scale converts d/ds of a piece to d/dt.
         VEC4 d1 = VEC4((dh.xyz - p.xyz * dh.w) / w, 0.0);
         if ((params.flags & FLAG_WRITE_D1) != 0u) {
-            first_derivatives[slot] = d1 * scale;
+            store_derivative(slot, 1u, d1 * scale);
         }
         if ((params.flags & FLAG_WRITE_D2) != 0u) {
             VEC4 d2 = VEC4((ddh.xyz - d1.xyz * (2.0 * dh.w) - p.xyz * ddh.w) / w, 0.0);
             // Scaled twice rather than by scale²: for pieces shorter than 1e-19 (f32)
             // scale² would overflow where the second derivative itself fits.
-            second_derivatives[slot] = (d2 * scale) * scale;
+            store_derivative(slot, 2u, (d2 * scale) * scale);
         }
     }
 }

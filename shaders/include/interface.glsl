@@ -41,7 +41,7 @@ struct DispatchParams {
     uint record_base;
     uint control_base;
     uint knot_base;
-    uint max_vertices;
+    uint layout_word_base;
 };
 
 // flags bits (DispatchParams.flags)

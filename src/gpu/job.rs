@@ -45,6 +45,9 @@ pub struct Job {
     pub(super) curve_count: Vec<u32>,
     pub(super) dims: Vec<u8>,
     pub(super) total_vertices: u64,
+    /// The caller's buffer the kernels write into, for a job of
+    /// [`super::Tessellator::prepare_into`].
+    pub(super) caller: Option<super::tessellator::CallerBuffer>,
 }
 
 impl Job {
@@ -68,19 +71,37 @@ impl Job {
         self.total_vertices
     }
 
-    /// The positions buffer, `(x, y, z, t)` per vertex; bind it as a vertex buffer.
+    /// The positions buffer, `(x, y, z, t)` per vertex; bind it as a vertex buffer. For a
+    /// job of [`super::Tessellator::prepare_into`], the caller's buffer, which holds every
+    /// attribute.
     pub fn positions(&self) -> vk::Buffer {
-        self.outputs[0].buffer()
+        match &self.caller {
+            Some(c) => c.buffer,
+            None => self.outputs[0].buffer(),
+        }
     }
 
-    /// The first-derivative buffer, when requested.
+    /// The caller's buffer and layout, for a job of [`super::Tessellator::prepare_into`].
+    pub fn caller_buffer(&self) -> Option<&super::tessellator::CallerBuffer> {
+        self.caller.as_ref()
+    }
+
+    /// The first-derivative buffer, when requested (the caller's for a job of
+    /// [`super::Tessellator::prepare_into`]).
     pub fn first_derivatives(&self) -> Option<vk::Buffer> {
-        (self.derivatives >= 1).then(|| self.outputs[1].buffer())
+        (self.derivatives >= 1).then(|| match &self.caller {
+            Some(c) => c.buffer,
+            None => self.outputs[1].buffer(),
+        })
     }
 
-    /// The second-derivative buffer, when requested.
+    /// The second-derivative buffer, when requested (the caller's for a job of
+    /// [`super::Tessellator::prepare_into`]).
     pub fn second_derivatives(&self) -> Option<vk::Buffer> {
-        (self.derivatives >= 2).then(|| self.outputs[2].buffer())
+        (self.derivatives >= 2).then(|| match &self.caller {
+            Some(c) => c.buffer,
+            None => self.outputs[2].buffer(),
+        })
     }
 
     /// Bytes per output element (16 for f32, 32 for f64).

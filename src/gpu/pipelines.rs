@@ -1,11 +1,12 @@
 //! Compute pipelines built from the reflected shader table: descriptor set layout and
 //! push-constant range come from [`ShaderModuleInfo`], never restated by hand; pipelines
-//! are specialised per (degree, mapping) and cached.
+//! are specialised per (degree, mapping, passes, output layout) and cached.
 
 use super::context::GpuContext;
 use super::error::{GpuResult, vk_error};
 use super::shaders::{BindingKind, ShaderModuleInfo};
 use crate::packing::interface::{Mapping, spec};
+use crate::packing::layout::VertexLayout;
 use ash::vk;
 use std::collections::HashMap;
 use std::ffi::CString;
@@ -22,6 +23,8 @@ pub struct Specialization {
     /// Samples per invocation of a uniform kernel
     /// ([`crate::packing::interface::samples_per_item`]; 1 where the kernel has no such runs).
     pub samples_per_item: u32,
+    /// Uniform kernels writing the caller's vertex layout; `None`: their own outputs.
+    pub layout: Option<VertexLayout>,
 }
 
 impl Specialization {
@@ -32,6 +35,7 @@ impl Specialization {
             mapping: Mapping::PerCurve,
             pass,
             samples_per_item: 1,
+            layout: None,
         }
     }
 }
@@ -115,27 +119,26 @@ impl Kernel {
         if let Some(&p) = self.pipelines.get(&spec) {
             return Ok(p);
         }
-        let data: [u32; 4] = [
-            spec.degree,
-            spec.mapping as u32,
-            spec.pass,
-            spec.samples_per_item,
+        let mut constants = vec![
+            (spec::DEGREE, spec.degree),
+            (spec::MAPPING, spec.mapping as u32),
+            (spec::PASS, spec.pass),
+            (spec::SAMPLES_PER_ITEM, spec.samples_per_item),
         ];
-        let entries: Vec<vk::SpecializationMapEntry> = [
-            spec::DEGREE,
-            spec::MAPPING,
-            spec::PASS,
-            spec::SAMPLES_PER_ITEM,
-        ]
-        .iter()
-        .enumerate()
-        .filter(|(_, id)| self.info.spec_constants.iter().any(|c| c.id == **id))
-        .map(|(i, &id)| vk::SpecializationMapEntry {
-            constant_id: id,
-            offset: 4 * i as u32,
-            size: 4,
-        })
-        .collect();
+        if let Some(layout) = spec.layout {
+            constants.extend(layout.spec_constants());
+        }
+        constants.retain(|(id, _)| self.info.spec_constants.iter().any(|c| c.id == *id));
+        let data: Vec<u32> = constants.iter().map(|&(_, v)| v).collect();
+        let entries: Vec<vk::SpecializationMapEntry> = constants
+            .iter()
+            .enumerate()
+            .map(|(i, &(id, _))| vk::SpecializationMapEntry {
+                constant_id: id,
+                offset: 4 * i as u32,
+                size: 4,
+            })
+            .collect();
         let spec_info = vk::SpecializationInfo::default()
             .map_entries(&entries)
             .data(bytemuck::cast_slice(&data));

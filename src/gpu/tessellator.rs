@@ -23,8 +23,11 @@ use super::shaders::{self, Precision};
 use crate::Curve;
 use crate::packing::adaptive::{AdaptiveOptions, AdaptiveOutput};
 use crate::packing::batch::{Family, PackError, PackedBatch, pack};
-use crate::packing::dispatch::{DispatchLimits, UNIFORM_BINDINGS, plan_dispatches};
+use crate::packing::dispatch::{
+    DispatchLimits, OutputTarget, UNIFORM_BINDINGS, plan_dispatches_to,
+};
 use crate::packing::interface::Mapping;
+use crate::packing::layout::VertexLayout;
 use crate::real::Real;
 use crate::tessellate::Tessellation;
 use ash::vk;
@@ -45,8 +48,8 @@ pub const VERTEX_INPUT_BARRIER: (
     vk::AccessFlags::VERTEX_ATTRIBUTE_READ,
 );
 
-/// Storage bindings of the uniform kernels (records, controls, knots, three outputs), as
-/// reflected from the compiled module; the plan has a range for each.
+/// Storage bindings of the uniform kernels (records, controls, knots, three outputs, the
+/// caller's buffer), as reflected from the compiled module; the plan has a range for each.
 const BINDINGS: u32 = shaders::BEZIER_F32.bindings.len() as u32;
 const _: () = assert!(BINDINGS as usize == UNIFORM_BINDINGS);
 
@@ -78,6 +81,20 @@ impl Default for TessellateOptions {
             max_allocation_bytes: None,
         }
     }
+}
+
+/// A buffer of the caller's that a job writes its vertices into, in the caller's vertex
+/// layout ([`Tessellator::prepare_into`]).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct CallerBuffer {
+    /// The buffer, on the Tessellator's device, with `STORAGE_BUFFER` usage.
+    pub buffer: vk::Buffer,
+    /// Its size in bytes, as created.
+    pub size: u64,
+    /// Byte of the batch's first vertex in it (a multiple of 4).
+    pub offset: u64,
+    /// Where each vertex's attributes go.
+    pub layout: VertexLayout,
 }
 
 /// Splits curves with `samples[i]` vertices of `vertex_bytes` each into runs of consecutive
@@ -291,10 +308,80 @@ impl Tessellator {
         samples: &[u32],
         options: &TessellateOptions,
     ) -> Result<Job> {
+        self.prepare_for(curves, samples, options, None)
+    }
+
+    /// [`Tessellator::prepare`], the kernels writing into the caller's buffer, in its
+    /// layout, instead of into buffers of the job's: vertex `v` of the batch at byte
+    /// `target.offset + v · layout.stride`, each attribute as f32 (the f64 kernels round
+    /// as they store). The layout must hold exactly the derivatives `options` asks for,
+    /// and the buffer the whole batch from `target.offset`; bytes of each vertex that no
+    /// attribute covers, and the bytes around the batch, are left as they are.
+    ///
+    /// The job records and submits as any other (without readback: the vertices are the
+    /// caller's); before the caller's draw reads them, the barrier of
+    /// [`VERTEX_INPUT_BARRIER`]. [`Tessellator::submit`] ends with a barrier to host reads,
+    /// so that after [`Job::wait`] a mapped buffer shows the vertices (after an
+    /// invalidation, if its memory is not host-coherent).
+    ///
+    /// ```
+    /// use curvetess::gpu::{memory::GpuBuffer, tessellator::CallerBuffer};
+    /// use curvetess::gpu::{ContextOptions, GpuContext, TessellateOptions, Tessellator};
+    /// use curvetess::packing::layout::{Position, VertexLayout};
+    /// use curvetess::{ash::vk, gpu_allocator::MemoryLocation, Curve};
+    /// let ctx = std::sync::Arc::new(GpuContext::new(&ContextOptions::default())?);
+    /// let mut tess = Tessellator::new(ctx.clone())?;
+    /// // The caller's vertex: vec2 position and float t, 12 bytes, from byte 64 on.
+    /// let layout = VertexLayout {
+    ///     stride: 12,
+    ///     position: Position { offset: 0, components: 2 },
+    ///     param: Some(8),
+    ///     first_derivative: None,
+    ///     second_derivative: None,
+    /// };
+    /// let size = 64 + layout.bytes_for(3);
+    /// let usage = vk::BufferUsageFlags::STORAGE_BUFFER | vk::BufferUsageFlags::VERTEX_BUFFER;
+    /// let buffer = GpuBuffer::new(&ctx, "mine", size, usage, MemoryLocation::GpuToCpu)?;
+    /// let target = CallerBuffer { buffer: buffer.buffer(), size, offset: 64, layout };
+    /// let curve = Curve::bezier(vec![vec![0.0, 0.0], vec![1.0, 2.0], vec![2.0, 0.0]])?;
+    /// // SAFETY: the buffer is this device's, with storage usage and `size` bytes, and
+    /// // outlives the job.
+    /// let mut job = unsafe {
+    ///     tess.prepare_into(&[curve], &[3], &TessellateOptions::default(), &target)?
+    /// };
+    /// tess.submit(&mut job, false)?;   // or tess.record(&job, the caller's command buffer)
+    /// job.wait(u64::MAX)?;
+    /// let vertices: &[[f32; 3]] = bytemuck::cast_slice(&buffer.mapped().unwrap()[64..]);
+    /// assert_eq!(vertices, [[0.0, 0.0, 0.0], [1.0, 1.0, 0.5], [2.0, 0.0, 1.0]]);
+    /// # Ok::<(), Box<dyn std::error::Error>>(())
+    /// ```
+    ///
+    /// # Safety
+    /// `target.buffer` must be a buffer of this Tessellator's device, created with
+    /// `STORAGE_BUFFER` usage and at least `target.size` bytes, and bound to memory. It
+    /// must stay alive, and unbound from nothing, while any command buffer that records
+    /// this job may execute: the job refers to it but does not own it.
+    pub unsafe fn prepare_into(
+        &mut self,
+        curves: &[Curve],
+        samples: &[u32],
+        options: &TessellateOptions,
+        target: &CallerBuffer,
+    ) -> Result<Job> {
+        self.prepare_for(curves, samples, options, Some(*target))
+    }
+
+    fn prepare_for(
+        &mut self,
+        curves: &[Curve],
+        samples: &[u32],
+        options: &TessellateOptions,
+        target: Option<CallerBuffer>,
+    ) -> Result<Job> {
         match options.precision {
             Precision::F32 => {
                 let batch = pack::<f32>(curves, samples)?;
-                self.prepare_packed(&batch, options)
+                self.prepare_packed_for(&batch, options, target)
             }
             Precision::F64 => {
                 if !self.ctx.float64_enabled() {
@@ -305,7 +392,7 @@ impl Tessellator {
                     .into());
                 }
                 let batch = pack::<f64>(curves, samples)?;
-                self.prepare_packed(&batch, options)
+                self.prepare_packed_for(&batch, options, target)
             }
         }
     }
@@ -316,6 +403,27 @@ impl Tessellator {
         batch: &PackedBatch<R>,
         options: &TessellateOptions,
     ) -> Result<Job> {
+        self.prepare_packed_for(batch, options, None)
+    }
+
+    fn prepare_packed_for<R: Real>(
+        &mut self,
+        batch: &PackedBatch<R>,
+        options: &TessellateOptions,
+        caller: Option<CallerBuffer>,
+    ) -> Result<Job> {
+        if let Some(c) = &caller {
+            c.layout
+                .check_for(options.derivatives, batch.total_vertices, c.offset, c.size)
+                .map_err(PackError::from)?;
+        }
+        let target = match &caller {
+            None => OutputTarget::Canonical,
+            Some(c) => OutputTarget::Caller {
+                offset: c.offset,
+                stride: c.layout.stride as u64,
+            },
+        };
         let precision = if R::NAME == "f64" {
             Precision::F64
         } else {
@@ -331,7 +439,7 @@ impl Tessellator {
         let vstride = 4 * std::mem::size_of::<R>() as u64;
 
         // Plan: the dispatches, without the device.
-        let plans = plan_dispatches(
+        let plans = plan_dispatches_to(
             batch,
             options.derivatives,
             &DispatchLimits {
@@ -346,6 +454,7 @@ impl Tessellator {
                 lanes: info.subgroup_size,
                 mapping,
             },
+            target,
         )?;
 
         // Allocate. Inputs: host-visible buffers written once.
@@ -372,11 +481,19 @@ impl Tessellator {
             | vk::BufferUsageFlags::TRANSFER_SRC;
         let out_bytes = batch.total_vertices * vstride;
         let mut outputs = Vec::with_capacity(3);
-        for (k, name) in ["positions", "first derivatives", "second derivatives"]
-            .into_iter()
-            .enumerate()
+        // Outputs not written (derivatives not asked for; all three when the vertices go to
+        // the caller's buffer) are 16-byte placeholders, as is the fourth, bound to the
+        // caller's binding when they do not.
+        for (k, name) in [
+            "positions",
+            "first derivatives",
+            "second derivatives",
+            "caller-buffer placeholder",
+        ]
+        .into_iter()
+        .enumerate()
         {
-            let size = if k <= options.derivatives as usize {
+            let size = if k <= options.derivatives as usize && caller.is_none() {
                 out_bytes
             } else {
                 16
@@ -412,9 +529,22 @@ impl Tessellator {
             curve_count,
             dims: batch.dims.clone(),
             total_vertices: batch.total_vertices,
+            caller,
         };
         for plan in plans {
             let kernel = self.kernel(plan.family, plan.degree, precision)?;
+            let writes_layouts = kernel
+                .info
+                .spec_constants
+                .iter()
+                .any(|c| c.id == crate::packing::interface::spec::OUTPUT_LAYOUT);
+            if caller.is_some() && !writes_layouts {
+                return Err(GpuError::Misuse {
+                    call: "Tessellator::prepare_into",
+                    why: "a kernel of the batch has no caller layout",
+                }
+                .into());
+            }
             let pipeline = kernel.pipeline(
                 &ctx,
                 Specialization {
@@ -422,6 +552,7 @@ impl Tessellator {
                     mapping,
                     pass: 0,
                     samples_per_item: plan.samples_per_item,
+                    layout: caller.map(|c| c.layout),
                 },
             )?;
             let buffers = [
@@ -431,6 +562,7 @@ impl Tessellator {
                 job.outputs[0].buffer(),
                 job.outputs[1].buffer(),
                 job.outputs[2].buffer(),
+                caller.map_or(job.outputs[3].buffer(), |c| c.buffer),
             ];
             let bound: Vec<(vk::Buffer, u64, u64)> = buffers
                 .iter()
@@ -518,6 +650,12 @@ impl Tessellator {
     /// with `readback` a copy of the outputs into host memory for [`Job::read_back`].
     /// Returns at once; wait with [`Job::wait`] or poll with [`Job::is_done`].
     pub fn submit(&self, job: &mut Job, readback: bool) -> GpuResult<()> {
+        if readback && job.caller.is_some() {
+            return Err(GpuError::Misuse {
+                call: "Tessellator::submit",
+                why: "the job writes into the caller's buffer, which the caller reads",
+            });
+        }
         job.wait(u64::MAX)?;
         let ctx = &self.ctx;
         let device = ctx.device();
@@ -558,6 +696,22 @@ impl Tessellator {
             }
             if let Some(staging) = &job.readback {
                 record_readback(device, cmd, job, staging, bytes);
+            }
+            if job.caller.is_some() {
+                // The caller's buffer may be mapped: after the wait its vertices are
+                // visible to the host (a fence alone does not make them so).
+                let to_host = vk::MemoryBarrier::default()
+                    .src_access_mask(vk::AccessFlags::SHADER_WRITE)
+                    .dst_access_mask(vk::AccessFlags::HOST_READ);
+                device.cmd_pipeline_barrier(
+                    cmd,
+                    vk::PipelineStageFlags::COMPUTE_SHADER,
+                    vk::PipelineStageFlags::HOST,
+                    vk::DependencyFlags::empty(),
+                    &[to_host],
+                    &[],
+                    &[],
+                );
             }
             ctx.end_and_submit(cmd, job.fence)?;
         }

@@ -48,6 +48,9 @@ pub struct Group {
 /// Why a batch cannot be packed for the GPU.
 #[derive(Clone, Debug, Error, PartialEq)]
 pub enum PackError {
+    /// The caller's vertex layout or output buffer cannot take the batch.
+    #[error(transparent)]
+    Layout(#[from] super::layout::LayoutError),
     /// The degree exceeds what the kernels evaluate.
     #[error(
         "curves[{curve}] ({kind}): degree {degree} is above the limit of {max} of the gpu and cpu-parallel backends"
@@ -250,6 +253,7 @@ impl PackError {
             | PackError::ConversionInaccurate { curve, .. } => *curve += offset,
             PackError::Samples(e) => *e = e.clone().with_curve_offset(offset),
             PackError::OutOfMemory { .. }
+            | PackError::Layout(_)
             | PackError::DerivativeOrder { .. }
             | PackError::TooManyWorkgroups { .. }
             | PackError::TooLarge { .. }

@@ -1,6 +1,6 @@
 //! The dispatches of a uniform batch, planned without a device: every group split into
 //! runs of consecutive records whose bound ranges fit one storage-buffer binding, each
-//! run's push constants, the byte range bound to each of the kernels' six bindings, its
+//! run's push constants, the byte range bound to each of the kernels' seven bindings, its
 //! samples per invocation (the loop-budget planner) and its workgroup grid. The Vulkan
 //! side (`gpu::tessellator`) only creates what this plan names.
 
@@ -11,8 +11,26 @@ use super::interface::{
 use crate::real::Real;
 
 /// Bindings of the uniform kernels: records, control points, knots, positions, first and
-/// second derivatives.
-pub const UNIFORM_BINDINGS: usize = 6;
+/// second derivatives, and the caller's vertex buffer.
+pub const UNIFORM_BINDINGS: usize = 7;
+
+/// Where the kernels write the vertices.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum OutputTarget {
+    /// Their own outputs: positions and each derivative in an array of its own, vertex 0
+    /// at byte 0.
+    #[default]
+    Canonical,
+    /// A buffer of the caller's, in its vertex layout
+    /// ([`crate::packing::layout::VertexLayout`]): vertex 0 at byte `offset` (a multiple
+    /// of 4), each `stride` bytes.
+    Caller {
+        /// Byte of vertex 0 in the buffer.
+        offset: u64,
+        /// Bytes per vertex.
+        stride: u64,
+    },
+}
 
 /// What the device allows and how the kernels run, as far as the plan depends on it.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -49,8 +67,9 @@ pub struct PlannedDispatch {
     pub degree: u32,
     /// Its push constants.
     pub params: DispatchParams,
-    /// What each binding sees; derivative outputs not asked for get a 16-byte placeholder
-    /// at offset 0.
+    /// What each binding sees; outputs not written (derivatives not asked for, the
+    /// canonical ones when the caller's buffer is, or that one when they are) get a
+    /// 16-byte placeholder at offset 0.
     pub ranges: [BoundRange; UNIFORM_BINDINGS],
     /// The specialisation constant SAMPLES_PER_ITEM.
     pub samples_per_item: u32,
@@ -65,6 +84,18 @@ pub fn plan_dispatches<R: Real>(
     batch: &PackedBatch<R>,
     derivatives: u8,
     limits: &DispatchLimits,
+) -> Result<Vec<PlannedDispatch>, PackError> {
+    plan_dispatches_to(batch, derivatives, limits, OutputTarget::Canonical)
+}
+
+/// [`plan_dispatches`] writing to `target`. For the caller's buffer each run binds the
+/// bytes of its vertices, from the aligned offset at or below its first, and its push
+/// constants say at which word of that range the first vertex starts.
+pub fn plan_dispatches_to<R: Real>(
+    batch: &PackedBatch<R>,
+    derivatives: u8,
+    limits: &DispatchLimits,
+    target: OutputTarget,
 ) -> Result<Vec<PlannedDispatch>, PackError> {
     if derivatives > 2 {
         return Err(PackError::DerivativeOrder { order: derivatives });
@@ -93,7 +124,16 @@ pub fn plan_dispatches<R: Real>(
         let mut start = 0usize;
         while start < recs.len() {
             let first = &recs[start];
-            let vb = base_of(first.first_vertex as u64, vstride);
+            // Canonical: the aligned element at or below the first vertex. The caller's
+            // buffer: the first vertex itself, its range starting at the aligned byte at or
+            // below it.
+            let (vb, caller_start) = match target {
+                OutputTarget::Canonical => (base_of(first.first_vertex as u64, vstride), 0),
+                OutputTarget::Caller { offset, stride } => {
+                    let byte = offset + first.first_vertex as u64 * stride;
+                    (first.first_vertex as u64, byte / align * align)
+                }
+            };
             let cb = base_of(first.first_control as u64, cstride);
             let kb = base_of(first.first_knot as u64, kstride);
             let rb = base_of(g.first_record as u64 + start as u64, rstride);
@@ -104,7 +144,15 @@ pub fn plan_dispatches<R: Real>(
                     (g.first_record as u64 + end as u64 + 1 - rb) * rstride,
                     (r.first_control as u64 + controls_of(r) - cb) * cstride,
                     (r.first_knot as u64 + knots_of(r) - kb) * kstride,
-                    (r.first_vertex as u64 + r.samples as u64 - vb) * vstride,
+                    match target {
+                        OutputTarget::Canonical => {
+                            (r.first_vertex as u64 + r.samples as u64 - vb) * vstride
+                        }
+                        OutputTarget::Caller { offset, stride } => {
+                            offset + (r.first_vertex as u64 + r.samples as u64) * stride
+                                - caller_start
+                        }
+                    },
                 ]
             };
             // Largest run from `start` whose ranges all fit (at least one record).
@@ -120,13 +168,34 @@ pub fn plan_dispatches<R: Real>(
                 });
             }
             let [records, controls, knots, vertices] = ends(end - 1);
-            let output = BoundRange {
-                offset: vb * vstride,
-                size: vertices,
-            };
             let placeholder = BoundRange {
                 offset: 0,
                 size: 16,
+            };
+            let (output, caller, layout_word_base) = match target {
+                OutputTarget::Canonical => (
+                    BoundRange {
+                        offset: vb * vstride,
+                        size: vertices,
+                    },
+                    placeholder,
+                    0,
+                ),
+                OutputTarget::Caller { offset, stride } => (
+                    placeholder,
+                    BoundRange {
+                        offset: caller_start,
+                        size: vertices,
+                    },
+                    ((offset + vb * stride - caller_start) / 4) as u32,
+                ),
+            };
+            let written = |order: u8| {
+                if derivatives >= order && target == OutputTarget::Canonical {
+                    output
+                } else {
+                    placeholder
+                }
             };
             let ranges = [
                 BoundRange {
@@ -142,16 +211,9 @@ pub fn plan_dispatches<R: Real>(
                     size: knots,
                 },
                 output,
-                if derivatives >= 1 {
-                    output
-                } else {
-                    placeholder
-                },
-                if derivatives >= 2 {
-                    output
-                } else {
-                    placeholder
-                },
+                written(1),
+                written(2),
+                caller,
             ];
             let run = &recs[start..end];
             let shape = RunShape::of(run);
@@ -181,7 +243,7 @@ pub fn plan_dispatches<R: Real>(
                     record_base: rb as u32,
                     control_base: cb as u32,
                     knot_base: kb as u32,
-                    max_vertices: 0,
+                    layout_word_base,
                 },
                 ranges,
                 samples_per_item: spi,
@@ -248,6 +310,61 @@ mod tests {
             }
         }
         assert_eq!(next as usize, batch.records.len(), "every record once");
+    }
+
+    #[test]
+    fn the_callers_buffer_is_bound_from_an_aligned_byte_at_or_below_each_run() {
+        let curves = cubics(300);
+        let batch = pack::<f32>(&curves, &vec![17; curves.len()]).unwrap();
+        let (offset, stride) = (100u64, 28u64);
+        let target = OutputTarget::Caller { offset, stride };
+        for limit in [1 << 30, 4096, 1040] {
+            let l = limits(limit);
+            let plans = plan_dispatches_to(&batch, 1, &l, target).unwrap();
+            assert_eq!(plans.len() == 1, limit == 1 << 30, "limit {limit}");
+            let mut next = 0u32;
+            for p in &plans {
+                assert_eq!(p.params.first_record, next);
+                next += p.params.record_count;
+                let recs = &batch.records[p.params.first_record as usize..next as usize];
+                let caller = p.ranges[6];
+                assert!(
+                    caller.size <= limit && caller.offset % 64 == 0,
+                    "{caller:?}"
+                );
+                assert_eq!(p.params.vertex_base, recs[0].first_vertex);
+                // The first vertex's word, from the range's start.
+                let first_byte = offset + recs[0].first_vertex as u64 * stride;
+                assert_eq!(
+                    caller.offset + 4 * p.params.layout_word_base as u64,
+                    first_byte
+                );
+                let last = recs[recs.len() - 1];
+                let end = offset + (last.first_vertex + last.samples) as u64 * stride;
+                assert_eq!(caller.offset + caller.size, end);
+                for b in 3..6 {
+                    assert_eq!(
+                        p.ranges[b],
+                        BoundRange {
+                            offset: 0,
+                            size: 16
+                        },
+                        "binding {b}"
+                    );
+                }
+            }
+            assert_eq!(next as usize, batch.records.len());
+        }
+        // The canonical plan leaves the caller's binding a placeholder.
+        let p = plan_dispatches(&batch, 0, &limits(1 << 30)).unwrap()[0];
+        assert_eq!(
+            p.ranges[6],
+            BoundRange {
+                offset: 0,
+                size: 16
+            }
+        );
+        assert_eq!(p.params.layout_word_base, 0);
     }
 
     #[test]

@@ -44,8 +44,10 @@ pub struct DispatchParams {
     pub control_base: u32,
     /// Knot index of element 0 of the bound knot range.
     pub knot_base: u32,
-    /// Adaptive kernels: the most vertices a curve may get (0: no limit).
-    pub max_vertices: u32,
+    /// With the caller's vertex layout: the word of the bound output range where the
+    /// dispatch's first vertex (`vertex_base`) starts (the range starts aligned, the
+    /// caller's vertices need not).
+    pub layout_word_base: u32,
 }
 
 /// Write first derivatives.
@@ -72,7 +74,26 @@ pub mod spec {
     pub const PASS: u32 = 2;
     /// Samples one invocation of a uniform kernel evaluates, [`super::samples_per_item`].
     pub const SAMPLES_PER_ITEM: u32 = 3;
+    /// Uniform kernels: 0 writes the canonical outputs, 1 the caller's vertex layout
+    /// ([`crate::packing::layout::VertexLayout`]); the six after it are that layout in
+    /// 4-byte words.
+    pub const OUTPUT_LAYOUT: u32 = 4;
+    /// Words per vertex of the caller's layout.
+    pub const LAYOUT_STRIDE: u32 = 5;
+    /// Word of the position in a vertex.
+    pub const LAYOUT_POSITION: u32 = 6;
+    /// f32 components of the position (2, 3, or 4 with w = 1).
+    pub const LAYOUT_POSITION_COMPONENTS: u32 = 7;
+    /// Word of the parameter t, or [`super::LAYOUT_ABSENT`].
+    pub const LAYOUT_PARAM: u32 = 8;
+    /// Word of the first derivative (3 f32), or [`super::LAYOUT_ABSENT`].
+    pub const LAYOUT_D1: u32 = 9;
+    /// Word of the second derivative (3 f32), or [`super::LAYOUT_ABSENT`].
+    pub const LAYOUT_D2: u32 = 10;
 }
+
+/// An attribute the caller's vertex layout does not have (its word offset).
+pub const LAYOUT_ABSENT: u32 = u32::MAX;
 
 /// lavapipe's (gallivm's) loop budget: every pass through any loop of a shader, by one
 /// vector of invocations, counts against one counter per vector that starts at this value;

@@ -8,6 +8,7 @@ pub mod adaptive;
 pub mod batch;
 pub mod dispatch;
 pub mod interface;
+pub mod layout;
 pub mod range;
 
 use crate::adaptive::AdaptiveError;
