@@ -50,6 +50,9 @@ layout(set = 0, binding = 9, std430) readonly buffer Pieces { uvec4 pieces[]; };
 // The local parameter of every vertex but the first of each walk (the end of every segment
 // but the last), written by PASS 0 at the work item's range, read by PASS 1.
 layout(set = 0, binding = 10, std430) buffer SegmentEnds { REAL segment_ends[]; };
+// PASS 1: the vertices the batch needs (the largest end of any curve) and the curves that
+// did not fit params.vertex_capacity (packing::adaptive::AdaptiveStatus).
+layout(set = 0, binding = 11, std430) buffer Status { uint needed_vertices; uint curves_not_fitted; };
 
 layout(push_constant) uniform Push { DispatchParams params; };
 
@@ -441,6 +444,19 @@ void main() {
         uint count = walk_piece(rec, piece, tol, false, 0u, 0u, true, ends, room, capped, incomplete);
         counts[slot] = count + (writes_end ? 1u : 0u);
     } else {
+        // A curve writes all of its vertices or, past the capacity, none.
+        uint curve_last = rec.sample_offset + rec.span_count - 1u;
+        uint curve_end = firsts[curve_last] + counts[curve_last];
+        if (last_piece) {
+            atomicMax(needed_vertices, curve_end);
+        }
+        if (curve_end > params.vertex_capacity) {
+            if (last_piece) {
+                draws[rec.curve] = uvec4(0u, 1u, 0u, rec.curve);
+                atomicAdd(curves_not_fitted, 1u);
+            }
+            return;
+        }
         uint first = firsts[slot];
         uint count = counts[slot];
         uint walked = count - (writes_end ? 1u : 0u);

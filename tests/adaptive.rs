@@ -1027,3 +1027,179 @@ fn calls_too_large_for_one_binding_are_split() {
     tess.limit_adaptive_output_range(None);
     tess.check_validation().unwrap();
 }
+
+/// `record_adaptive` records both passes into a command buffer of the caller's: with room
+/// for all, the same vertices and draws as `tessellate_adaptive`; with room for half, every
+/// curve that fits complete and in place, every other one an empty draw and no vertex, and
+/// the status saying how many vertices the batch needs and how many curves did not fit;
+/// recorded again with that capacity, complete.
+#[test]
+fn recorded_calls_fill_what_fits_and_say_what_is_needed() {
+    use ash::vk;
+    use curvetess::gpu::memory::GpuBuffer;
+    use curvetess::packing::adaptive::DrawIndirect;
+    let mut tess = validated_tessellator();
+    let ctx = tess.context().clone();
+    let curves = mixed_batch(11, 120);
+    let options = uniform_options(1e-3, &curves);
+    let read = tess.tessellate_adaptive(&curves, &options).unwrap();
+    let total = read.tessellation.params.len() as u64;
+    let device = ctx.device();
+    let (_, family) = ctx.queue();
+    // SAFETY: plain creation on the context's device; destroyed at the end of the test.
+    let (pool, fence) = unsafe {
+        let pool = device
+            .create_command_pool(
+                &vk::CommandPoolCreateInfo::default()
+                    .queue_family_index(family)
+                    .flags(vk::CommandPoolCreateFlags::RESET_COMMAND_BUFFER),
+                None,
+            )
+            .unwrap();
+        (
+            pool,
+            device
+                .create_fence(&vk::FenceCreateInfo::default(), None)
+                .unwrap(),
+        )
+    };
+    // SAFETY: as above.
+    let cmd = unsafe {
+        device
+            .allocate_command_buffers(
+                &vk::CommandBufferAllocateInfo::default()
+                    .command_pool(pool)
+                    .command_buffer_count(1),
+            )
+            .unwrap()[0]
+    };
+    let draw_bytes = 16 * curves.len() as u64 + 4;
+    let staging = GpuBuffer::new(
+        &ctx,
+        "copies",
+        16 * total + draw_bytes,
+        vk::BufferUsageFlags::TRANSFER_DST,
+        gpu_allocator::MemoryLocation::GpuToCpu,
+    )
+    .unwrap();
+    for capacity in [total, total / 2, total] {
+        // SAFETY: `cmd` is reset and recorded here, submitted and waited for before the
+        // recorded call is dropped; the staging buffer outlives the submission.
+        let (status, vertices, draws) = unsafe {
+            device.reset_fences(&[fence]).unwrap();
+            ctx.begin_one_time(cmd).unwrap();
+            let recorded = tess
+                .record_adaptive(&curves, &options, capacity, cmd)
+                .unwrap();
+            let out = recorded.device();
+            assert_eq!(
+                (out.vertices, out.draw_count),
+                (capacity, curves.len() as u32)
+            );
+            let (src_stage, src_access, _, _) = gpu_adaptive::INDIRECT_DRAW_BARRIER;
+            device.cmd_pipeline_barrier(
+                cmd,
+                src_stage,
+                vk::PipelineStageFlags::TRANSFER,
+                vk::DependencyFlags::empty(),
+                &[vk::MemoryBarrier::default()
+                    .src_access_mask(src_access)
+                    .dst_access_mask(vk::AccessFlags::TRANSFER_READ)],
+                &[],
+                &[],
+            );
+            let copy = |dst_offset, size| vk::BufferCopy {
+                src_offset: 0,
+                dst_offset,
+                size,
+            };
+            if capacity > 0 {
+                device.cmd_copy_buffer(
+                    cmd,
+                    out.positions,
+                    staging.buffer(),
+                    &[copy(0, 16 * capacity)],
+                );
+            }
+            let at = 16 * total;
+            device.cmd_copy_buffer(cmd, out.draws, staging.buffer(), &[copy(at, draw_bytes)]);
+            device.cmd_pipeline_barrier(
+                cmd,
+                vk::PipelineStageFlags::TRANSFER,
+                vk::PipelineStageFlags::HOST,
+                vk::DependencyFlags::empty(),
+                &[vk::MemoryBarrier::default()
+                    .src_access_mask(vk::AccessFlags::TRANSFER_WRITE)
+                    .dst_access_mask(vk::AccessFlags::HOST_READ)],
+                &[],
+                &[],
+            );
+            ctx.end_and_submit(cmd, fence).unwrap();
+            device.wait_for_fences(&[fence], true, u64::MAX).unwrap();
+            let status = recorded.status();
+            drop(recorded);
+            let bytes = staging.mapped().unwrap();
+            let vertices: Vec<[f32; 4]> =
+                bytemuck::pod_collect_to_vec(&bytes[..(16 * capacity) as usize]);
+            let draws: Vec<DrawIndirect> =
+                bytemuck::pod_collect_to_vec(&bytes[at as usize..(at + draw_bytes - 4) as usize]);
+            let count =
+                bytemuck::pod_read_unaligned::<u32>(&bytes[(at + draw_bytes - 4) as usize..]);
+            assert_eq!(count as usize, curves.len(), "the draw count");
+            (status, vertices, draws)
+        };
+        tess.check_validation().unwrap();
+        let t = &read.tessellation;
+        let fits: Vec<bool> = (0..curves.len())
+            .map(|i| (t.first[i] + t.count[i]) as u64 <= capacity)
+            .collect();
+        let not_fitted = fits.iter().filter(|&&f| !f).count() as u32;
+        assert_eq!(status.needed_vertices, total, "capacity {capacity}");
+        assert_eq!(status.curves_not_fitted, not_fitted, "capacity {capacity}");
+        assert_eq!(status.is_complete(), capacity == total);
+        assert!(status.loop_limited.is_none() && status.clamped == read.clamped);
+        if capacity < total {
+            assert!(not_fitted > 0 && not_fitted < curves.len() as u32);
+        }
+        for (i, &fit) in fits.iter().enumerate() {
+            if !fit {
+                let empty = DrawIndirect {
+                    vertex_count: 0,
+                    instance_count: 1,
+                    first_vertex: 0,
+                    first_instance: i as u32,
+                };
+                assert_eq!(draws[i], empty, "curves[{i}] past capacity {capacity}");
+                continue;
+            }
+            assert_eq!(
+                draws[i], read.draws[i],
+                "curves[{i}] at capacity {capacity}"
+            );
+            for v in t.range(i) {
+                let p = t.points[v];
+                let want = [p.x as f32, p.y as f32, p.z as f32, t.params[v] as f32];
+                assert_eq!(
+                    vertices[v], want,
+                    "curves[{i}] vertex {v} at capacity {capacity}"
+                );
+            }
+        }
+    }
+    // Room the device's bindings cannot hold is refused before anything is recorded.
+    // SAFETY: the refused call records nothing; `cmd` is recording for it and ended below.
+    unsafe {
+        ctx.begin_one_time(cmd).unwrap();
+        let huge = tess.record_adaptive(&curves, &options, u64::MAX / 64, cmd);
+        assert!(matches!(
+            huge,
+            Err(curvetess::gpu::Error::Pack(
+                curvetess::packing::batch::PackError::AdaptiveOutputTooLarge { .. }
+            ))
+        ));
+        drop(huge);
+        device.end_command_buffer(cmd).unwrap();
+        device.destroy_fence(fence, None);
+        device.destroy_command_pool(pool, None);
+    }
+}

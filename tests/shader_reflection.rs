@@ -51,6 +51,7 @@ fn dispatch_params_fields() -> Vec<Field> {
         control_base,
         knot_base,
         layout_word_base,
+        vertex_capacity,
     })
 }
 

@@ -42,6 +42,7 @@ struct DispatchParams {
     uint control_base;
     uint knot_base;
     uint layout_word_base;
+    uint vertex_capacity;
 };
 
 // flags bits (DispatchParams.flags)

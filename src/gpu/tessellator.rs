@@ -13,7 +13,7 @@
 //! visible: a pipeline barrier from `COMPUTE_SHADER` / `SHADER_WRITE` to `VERTEX_INPUT` /
 //! `VERTEX_ATTRIBUTE_READ` (see [`VERTEX_INPUT_BARRIER`]).
 
-use super::adaptive::{AdaptiveDeviceOutput, AdaptiveDeviceRun, AdaptivePath};
+use super::adaptive::{AdaptiveDeviceOutput, AdaptiveDeviceRun, AdaptivePath, RecordedAdaptive};
 use super::context::GpuContext;
 use super::error::{Error, GpuError, GpuResult, Result, vk_error};
 use super::job::{Dispatch, Job};
@@ -46,6 +46,21 @@ pub const VERTEX_INPUT_BARRIER: (
     vk::AccessFlags::SHADER_WRITE,
     vk::PipelineStageFlags::VERTEX_INPUT,
     vk::AccessFlags::VERTEX_ATTRIBUTE_READ,
+);
+
+/// [`VERTEX_INPUT_BARRIER`] in synchronization2 form (`VkMemoryBarrier2`, for
+/// `vkCmdPipelineBarrier2`): `srcStageMask`, `srcAccessMask`, `dstStageMask`,
+/// `dstAccessMask`.
+pub const VERTEX_INPUT_BARRIER_2: (
+    vk::PipelineStageFlags2,
+    vk::AccessFlags2,
+    vk::PipelineStageFlags2,
+    vk::AccessFlags2,
+) = (
+    vk::PipelineStageFlags2::COMPUTE_SHADER,
+    vk::AccessFlags2::SHADER_STORAGE_WRITE,
+    vk::PipelineStageFlags2::VERTEX_ATTRIBUTE_INPUT,
+    vk::AccessFlags2::VERTEX_ATTRIBUTE_READ,
 );
 
 /// Storage bindings of the uniform kernels (records, controls, knots, three outputs, the
@@ -183,6 +198,57 @@ impl Tessellator {
             }
             other => other,
         }
+    }
+
+    /// Records adaptive tessellation into the caller's command buffer: the counting pass,
+    /// the scan and the emitting pass, with room for `capacity` vertices, then a barrier
+    /// that makes the status visible to the host. Nothing is submitted or waited for. A
+    /// curve that would end past the capacity writes no vertex and a draw of 0 vertices,
+    /// and is counted in the status: no curve is ever partly written, and the others lie
+    /// where they would with room for all. After the commands have run,
+    /// [`RecordedAdaptive::status`] says how many vertices the batch needs and how many
+    /// curves did not fit; the caller records again with a larger capacity if any did.
+    ///
+    /// Drawing the output ([`RecordedAdaptive::device`]: the vertex buffer, and the draws
+    /// with their count for `vkCmdDrawIndirectCount`) needs, after these commands and
+    /// before the draws, in synchronization1 form [`INDIRECT_DRAW_BARRIER`]
+    /// (`vkCmdPipelineBarrier` with a `VkMemoryBarrier`), or in synchronization2 form
+    /// (`vkCmdPipelineBarrier2` with a `VkMemoryBarrier2`) [`INDIRECT_DRAW_BARRIER_2`]:
+    /// compute-shader and transfer writes before indirect-command and vertex-attribute
+    /// reads.
+    ///
+    /// The inputs are uploaded now (the host writes them before the call returns); the
+    /// capacity must fit one storage-buffer binding
+    /// ([`crate::packing::batch::PackError::AdaptiveOutputTooLarge`] otherwise).
+    ///
+    /// # Safety
+    /// `cmd` must be a primary command buffer in the recording state on this
+    /// Tessellator's device, from a pool of a compute-capable family. The returned value
+    /// must be kept — neither dropped nor forgotten — until every submission of `cmd` has
+    /// finished: it holds the Tessellator's buffers that the commands use (so that no
+    /// other call can change them) and frees the commands' descriptor sets when dropped.
+    ///
+    /// [`INDIRECT_DRAW_BARRIER`]: super::adaptive::INDIRECT_DRAW_BARRIER
+    /// [`INDIRECT_DRAW_BARRIER_2`]: super::adaptive::INDIRECT_DRAW_BARRIER_2
+    pub unsafe fn record_adaptive(
+        &mut self,
+        curves: &[Curve],
+        options: &AdaptiveOptions,
+        capacity: u64,
+        cmd: vk::CommandBuffer,
+    ) -> Result<RecordedAdaptive<'_>> {
+        // SAFETY: as the caller guarantees.
+        let recorded = unsafe {
+            self.adaptive
+                .record(&self.ctx, &mut self.kernels, curves, options, capacity, cmd)?
+        };
+        Ok(RecordedAdaptive {
+            ctx: self.ctx.clone(),
+            path: &self.adaptive,
+            pool: recorded.pool,
+            device: recorded.device.borrowed(),
+            curves: curves.len(),
+        })
     }
 
     /// Caps the adaptive output's storage-buffer range below the device's, so tests reach

@@ -672,6 +672,8 @@ pub(crate) struct AdaptiveSizes {
     pub(crate) segment_ends: u64,
     /// Values of each level of the scan over the counts.
     pub(crate) scan_levels: Vec<u64>,
+    /// Dispatch groups of each pass (one descriptor set each).
+    pub(crate) groups: u64,
 }
 
 /// The emitting pass's outputs for a counted total of vertices.
@@ -711,13 +713,21 @@ impl AdaptiveSizes {
             pieces: bytes(std::mem::size_of_val(batch.pieces.as_slice())),
             segment_ends: (batch.segment_ends * real).max(4),
             scan_levels: scan_level_sizes(batch.slots),
+            groups: batch.groups.len() as u64,
         }
     }
 
     /// Descriptor sets of a call: two per scan level, and a counting and an emitting set
-    /// per walk kernel.
+    /// per group (each binds its own slot of the status).
     pub(crate) fn descriptor_sets(&self) -> u32 {
-        (2 * self.scan_levels.len() + 2 * WALK_KERNELS) as u32
+        (2 * self.scan_levels.len() as u64 + 2 * self.groups) as u32
+    }
+
+    /// Bytes between the groups' status slots (8 bytes each, at offsets `alignment`
+    /// allows), and the status buffer's size.
+    pub(crate) fn status_slots(&self, alignment: u64) -> (u64, u64) {
+        let stride = 8u64.next_multiple_of(alignment.max(1));
+        (stride, stride * self.groups.max(1))
     }
 
     /// The outputs of `vertices` counted vertices, refused when the vertices exceed one
@@ -987,8 +997,10 @@ mod tests {
         assert_eq!(sizes.scan_levels, scan_level_sizes(batch.slots));
         assert_eq!(
             sizes.descriptor_sets(),
-            (2 * sizes.scan_levels.len() + 2 * WALK_KERNELS) as u32
+            (2 * sizes.scan_levels.len() + 2 * batch.groups.len()) as u32
         );
+        assert_eq!(sizes.status_slots(64), (64, 64 * batch.groups.len() as u64));
+        assert_eq!(sizes.status_slots(4).0, 8);
         let out = sizes.outputs(100, 1600).unwrap();
         assert_eq!(
             out,

@@ -244,6 +244,7 @@ pub fn plan_dispatches_to<R: Real>(
                     control_base: cb as u32,
                     knot_base: kb as u32,
                     layout_word_base,
+                    vertex_capacity: 0,
                 },
                 ranges,
                 samples_per_item: spi,

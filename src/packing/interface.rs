@@ -48,6 +48,9 @@ pub struct DispatchParams {
     /// dispatch's first vertex (`vertex_base`) starts (the range starts aligned, the
     /// caller's vertices need not).
     pub layout_word_base: u32,
+    /// Adaptive emitting pass: the vertices the output holds. A curve that would end past
+    /// it writes nothing but an empty draw, and is counted in the status.
+    pub vertex_capacity: u32,
 }
 
 /// Write first derivatives.

@@ -33,7 +33,7 @@ use crate::tessellate::Tessellation;
 use ash::vk;
 use glam::DVec3;
 use record::{Kept, Submitter};
-use run::run_with;
+use run::{record_with, run_with};
 pub(crate) use scan::exclusive_scan;
 use std::marker::PhantomData;
 use std::sync::Arc;
@@ -60,6 +60,33 @@ pub const INDIRECT_DRAW_BARRIER: (
     vk::AccessFlags::from_raw(
         vk::AccessFlags::INDIRECT_COMMAND_READ.as_raw()
             | vk::AccessFlags::VERTEX_ATTRIBUTE_READ.as_raw(),
+    ),
+);
+
+/// [`INDIRECT_DRAW_BARRIER`] in synchronization2 form (`VkMemoryBarrier2`, for
+/// `vkCmdPipelineBarrier2`): `srcStageMask`, `srcAccessMask`, `dstStageMask`,
+/// `dstAccessMask`.
+pub const INDIRECT_DRAW_BARRIER_2: (
+    vk::PipelineStageFlags2,
+    vk::AccessFlags2,
+    vk::PipelineStageFlags2,
+    vk::AccessFlags2,
+) = (
+    vk::PipelineStageFlags2::from_raw(
+        vk::PipelineStageFlags2::COMPUTE_SHADER.as_raw()
+            | vk::PipelineStageFlags2::CLEAR.as_raw()
+            | vk::PipelineStageFlags2::COPY.as_raw(),
+    ),
+    vk::AccessFlags2::from_raw(
+        vk::AccessFlags2::SHADER_STORAGE_WRITE.as_raw() | vk::AccessFlags2::TRANSFER_WRITE.as_raw(),
+    ),
+    vk::PipelineStageFlags2::from_raw(
+        vk::PipelineStageFlags2::DRAW_INDIRECT.as_raw()
+            | vk::PipelineStageFlags2::VERTEX_ATTRIBUTE_INPUT.as_raw(),
+    ),
+    vk::AccessFlags2::from_raw(
+        vk::AccessFlags2::INDIRECT_COMMAND_READ.as_raw()
+            | vk::AccessFlags2::VERTEX_ATTRIBUTE_READ.as_raw(),
     ),
 );
 
@@ -126,6 +153,116 @@ impl AdaptivePath {
                     readback,
                 )
             }
+        }
+    }
+
+    /// Packs `curves` and records both passes and the scan into the caller's `cmd`, the
+    /// output sized for `capacity` vertices.
+    ///
+    /// # Safety
+    /// As [`run::record_with`]: the kept buffers and the returned pool must stay as they
+    /// are until every submission of `cmd` has finished.
+    pub(crate) unsafe fn record(
+        &mut self,
+        ctx: &Arc<GpuContext>,
+        kernels: &mut KernelCache,
+        curves: &[Curve],
+        options: &AdaptiveOptions,
+        capacity: u64,
+        cmd: vk::CommandBuffer,
+    ) -> Result<run::Recorded> {
+        if curves.is_empty() {
+            return Err(GpuError::Misuse {
+                call: "Tessellator::record_adaptive",
+                why: "no curves to record",
+            }
+            .into());
+        }
+        let modules = walk_modules(options.precision);
+        if options.precision == Precision::F64 && !ctx.float64_enabled() {
+            return Err(GpuError::Unsupported {
+                device: ctx.info().name.clone(),
+                feature: "shaderFloat64 (f64 kernels)",
+            }
+            .into());
+        }
+        // The call's arguments, and the precision's batch slot.
+        #[allow(clippy::too_many_arguments)]
+        fn go<R: Real + SpareBatch>(
+            path: &mut AdaptivePath,
+            ctx: &Arc<GpuContext>,
+            kernels: &mut KernelCache,
+            curves: &[Curve],
+            options: &AdaptiveOptions,
+            modules: WalkModules,
+            capacity: u64,
+            cmd: vk::CommandBuffer,
+        ) -> Result<run::Recorded> {
+            let real = std::mem::size_of::<R>() as u64;
+            let room = Room {
+                budget: (ctx.info().max_storage_buffer_range / real).min(u32::MAX as u64),
+                most: u32::MAX,
+            };
+            let spare = R::slot(&mut path.spare_batches).take();
+            let batch = pack_adaptive::<R>(curves, &options.tolerance, room, spare)?;
+            // The buffers change: what an earlier call left there is gone.
+            path.last = None;
+            // SAFETY: as the caller guarantees.
+            let result = unsafe {
+                record_with(
+                    ctx,
+                    kernels,
+                    path,
+                    &batch,
+                    modules,
+                    &shaders::SCAN_F32,
+                    capacity,
+                    cmd,
+                )
+            };
+            *R::slot(&mut path.spare_batches) = Some(batch);
+            result
+        }
+        match options.precision {
+            Precision::F32 => {
+                go::<f32>(self, ctx, kernels, curves, options, modules, capacity, cmd)
+            }
+            Precision::F64 => {
+                go::<f64>(self, ctx, kernels, curves, options, modules, capacity, cmd)
+            }
+        }
+    }
+
+    /// The status of the last recorded call and the clamp flags of its `curves` curves.
+    ///
+    /// # Safety
+    /// Every submission of that call's commands has finished.
+    pub(crate) unsafe fn recorded_status(&self, curves: usize) -> AdaptiveStatus {
+        let words = |k: &Kept, n: usize| -> Vec<u32> {
+            k.get()
+                .mapped()
+                .map(|b| bytemuck::pod_collect_to_vec::<u8, u32>(&b[..4 * n]))
+                .unwrap_or_default()
+        };
+        let (slots, stride) = self.status_slots;
+        let words_per_slot = (stride / 4) as usize;
+        let status = words(&self.status, slots as usize * words_per_slot);
+        let slot = |i: usize| &status[i * words_per_slot..i * words_per_slot + 2];
+        let flags = words(&self.clamped, curves);
+        AdaptiveStatus {
+            needed_vertices: (0..slots as usize).map(|i| slot(i)[0]).max().unwrap_or(0) as u64,
+            curves_not_fitted: (0..slots as usize).map(|i| slot(i)[1]).sum(),
+            loop_limited: flags
+                .iter()
+                .position(|&f| f == crate::shader_constants::CLAMP_LOOP_LIMIT),
+            clamped: flags
+                .iter()
+                .enumerate()
+                .filter_map(|(i, &f)| {
+                    (f == crate::shader_constants::CLAMP_SEGMENT_CAP)
+                        .then_some((i, ClampReason::SegmentCap))
+                })
+                .collect(),
         }
     }
 
@@ -214,6 +351,11 @@ pub(crate) struct AdaptivePath {
     positions: Kept,
     draws: Kept,
     readback: Kept,
+    /// The emitting pass's status, a slot per group (`run::STATUS_BYTES`), read for
+    /// recorded calls.
+    status: Kept,
+    /// The last call's status slots: how many, and the bytes between them.
+    status_slots: (u64, u64),
     /// A smaller output range than the device's `maxStorageBufferRange`, to test the
     /// splitting of large calls (`Tessellator::limit_adaptive_output_range`).
     pub(crate) output_range: Option<u64>,
@@ -311,6 +453,78 @@ pub struct AdaptiveDeviceRun<'t> {
     pub kernel_seconds: Option<(f64, f64)>,
 }
 
+/// What a recorded adaptive call found on the device, read once its commands have run
+/// ([`RecordedAdaptive::status`]).
+#[derive(Clone, Debug, Default, PartialEq, Eq)]
+pub struct AdaptiveStatus {
+    /// Vertices the batch needs: the end of its last curve. Record again with at least
+    /// this capacity when curves did not fit.
+    pub needed_vertices: u64,
+    /// Curves that would have ended past the capacity: each wrote no vertex and a draw of
+    /// 0 vertices (the others are complete, at the same places as with room for all).
+    pub curves_not_fitted: u32,
+    /// A curve whose walk the device ended early (its vertices are not to be trusted; the
+    /// read-back call refuses it as `AdaptiveError::DeviceLoopLimit`).
+    pub loop_limited: Option<usize>,
+    /// Curves whose tolerance is not guaranteed, and why.
+    pub clamped: Vec<(usize, ClampReason)>,
+}
+
+impl AdaptiveStatus {
+    /// Every curve was written, and every walk finished.
+    pub fn is_complete(&self) -> bool {
+        self.curves_not_fitted == 0 && self.loop_limited.is_none()
+    }
+}
+
+/// An adaptive tessellation recorded into the caller's command buffer
+/// ([`super::Tessellator::record_adaptive`]). It borrows the Tessellator, whose buffers
+/// the commands use; dropping it frees the commands' descriptor sets, so it must live
+/// until they have run.
+pub struct RecordedAdaptive<'t> {
+    pub(crate) ctx: Arc<GpuContext>,
+    pub(crate) path: &'t AdaptivePath,
+    pub(crate) pool: vk::DescriptorPool,
+    pub(crate) device: AdaptiveDeviceOutput<'t>,
+    pub(crate) curves: usize,
+}
+
+impl<'t> RecordedAdaptive<'t> {
+    /// Where the output will lie once the commands have run: `positions` holds
+    /// `vertices` (the capacity) vertices, of which the curves' draws name those written.
+    pub fn device(&self) -> AdaptiveDeviceOutput<'t> {
+        self.device
+    }
+
+    /// What the commands found: the vertices needed, the curves that did not fit.
+    ///
+    /// # Safety
+    /// Every submission of the command buffer the call was recorded into has finished
+    /// (its fence signalled, or the queue is idle); before that the device may still be
+    /// writing what this reads.
+    pub unsafe fn status(&self) -> AdaptiveStatus {
+        // SAFETY: guaranteed by the caller.
+        unsafe { self.path.recorded_status(self.curves) }
+    }
+}
+
+impl Drop for RecordedAdaptive<'_> {
+    fn drop(&mut self) {
+        // SAFETY: `Tessellator::record_adaptive`'s contract: the commands using the pool's
+        // sets have run before this is dropped.
+        unsafe { self.ctx.device().destroy_descriptor_pool(self.pool, None) };
+    }
+}
+
+impl std::fmt::Debug for RecordedAdaptive<'_> {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("RecordedAdaptive")
+            .field("device", &self.device)
+            .field("curves", &self.curves)
+            .finish_non_exhaustive()
+    }
+}
+
 /// What the emitting submission copied to the host, when asked to.
 #[derive(Debug, Default)]
 struct HostCopy {
@@ -368,6 +582,7 @@ impl AdaptivePath {
             &mut self.positions,
             &mut self.draws,
             &mut self.readback,
+            &mut self.status,
         ]
         .into_iter()
         .chain(self.sums.iter_mut())

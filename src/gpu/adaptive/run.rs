@@ -4,7 +4,7 @@
 //! the first vertices, scan them); the counts read back and the outputs sized to the exact
 //! total ([`EmitSizes`]); the emitting submission; the host copy.
 
-use super::record::{GroupDispatch, Kept, Submitter, barrier, descriptor_set, record_groups};
+use super::record::{GroupDispatch, Kept, Submitter, barrier, record_groups};
 use super::scan::{ScanStep, ensure_scan_sums, record_scan, scan_steps};
 use super::{
     AdaptiveDeviceOutput, AdaptiveDeviceRun, AdaptivePath, Emitted, HostCopy, WalkModules,
@@ -60,6 +60,35 @@ impl PassBuffers {
     }
 }
 
+/// The status buffer (binding 11): one slot per group, `stride` bytes apart.
+#[derive(Clone, Copy)]
+struct StatusSlots {
+    buffer: vk::Buffer,
+    stride: u64,
+}
+
+/// The status buffer kept in `res`, with a slot per group of `sizes`.
+fn ensure_status(
+    ctx: &Arc<GpuContext>,
+    res: &mut AdaptivePath,
+    sizes: &AdaptiveSizes,
+) -> GpuResult<StatusSlots> {
+    let (stride, bytes) = sizes.status_slots(ctx.info().min_storage_buffer_offset_alignment);
+    let usage = vk::BufferUsageFlags::STORAGE_BUFFER | vk::BufferUsageFlags::TRANSFER_DST;
+    let buffer = res
+        .status
+        .ensure(
+            ctx,
+            "adaptive status",
+            bytes,
+            usage,
+            MemoryLocation::GpuToCpu,
+        )?
+        .buffer();
+    res.status_slots = (sizes.groups, stride);
+    Ok(StatusSlots { buffer, stride })
+}
+
 /// The emitting pass's outputs: the vertices, the draws (their count follows them), and
 /// the readback buffer when the host reads them.
 struct EmitBuffers {
@@ -76,8 +105,19 @@ struct CallPool<'a> {
     pool: vk::DescriptorPool,
 }
 
+impl CallPool<'_> {
+    /// The pool, no longer destroyed here: for commands recorded into a caller's command
+    /// buffer, whose owner destroys it once they have run.
+    fn keep(mut self) -> vk::DescriptorPool {
+        std::mem::replace(&mut self.pool, vk::DescriptorPool::null())
+    }
+}
+
 impl Drop for CallPool<'_> {
     fn drop(&mut self) {
+        if self.pool == vk::DescriptorPool::null() {
+            return;
+        }
         // SAFETY: no submission using the pool's sets is pending (see the type).
         unsafe { self.ctx.device().destroy_descriptor_pool(self.pool, None) };
     }
@@ -93,37 +133,41 @@ struct Passes<'a> {
 }
 
 impl Passes<'_> {
-    /// One dispatch per group of pass `pass` (0 counts, 1 emits), with a set per kernel
-    /// binding `outputs` as the vertices and draws.
+    /// One dispatch per group of pass `pass` (0 counts, 1 emits), each with a set binding
+    /// `outputs` as the vertices and draws and its own slot of `status`; `capacity` the
+    /// vertices the output holds. Slots of their own keep the groups' status atomics apart
+    /// (dispatches are not ordered against each other).
     fn dispatches(
         &self,
         cache: &mut KernelCache,
         pass: u32,
         outputs: [Range; 2],
+        status: StatusSlots,
+        capacity: u32,
     ) -> GpuResult<Vec<GroupDispatch>> {
         let ctx = self.ctx;
-        let list = self.buffers.bindings(outputs);
-        let mut sets = Vec::with_capacity(self.kernels.len());
-        for &module in &self.kernels {
-            sets.push(descriptor_set(
-                ctx,
-                self.pool,
-                cache.get(ctx, module)?,
-                &list,
-            )?);
-        }
         let mut out = Vec::with_capacity(self.groups.len());
-        for g in self.groups {
+        for (i, g) in self.groups.iter().enumerate() {
+            let slot = (status.buffer, i as u64 * status.stride, STATUS_BYTES);
+            let list: Vec<(vk::Buffer, u64, u64)> = self
+                .buffers
+                .bindings(outputs)
+                .into_iter()
+                .map(|(b, size)| (b, 0, size))
+                .chain([slot])
+                .collect();
             let kernel = cache.get(ctx, self.kernels[g.kernel as usize])?;
+            let set = kernel.storage_set(ctx, self.pool, &list)?;
             out.push(GroupDispatch {
                 params: DispatchParams {
                     first_record: g.first_item,
                     record_count: g.items,
+                    vertex_capacity: capacity,
                     ..Default::default()
                 },
                 pipeline: kernel.pipeline(ctx, Specialization::for_pass(g.degree, pass))?,
                 layout: kernel.layout,
-                set: sets[g.kernel as usize],
+                set,
                 workgroup_size: kernel.info.workgroup_size[0] as u64,
             });
         }
@@ -146,6 +190,7 @@ pub(super) fn run_with<R: Real>(
     let sizes = AdaptiveSizes::plan(batch);
     let buffers = upload_inputs(ctx, res, batch, &sizes)?;
     let sums = ensure_scan_sums(ctx, &mut res.sums, &sizes.scan_levels)?;
+    let status = ensure_status(ctx, res, &sizes)?;
     if res.submitter.is_none() {
         res.submitter = Some(Submitter::new(ctx)?);
     }
@@ -168,7 +213,8 @@ pub(super) fn run_with<R: Real>(
     };
     let levels = &sizes.scan_levels;
     let steps = scan_steps(cache, ctx, pool.pool, scan, buffers.firsts(), &sums, levels)?;
-    let count_groups = passes.dispatches(cache, 0, [buffers.spare, buffers.spare])?;
+    let spare = buffers.spare;
+    let count_groups = passes.dispatches(cache, 0, [spare, spare], status, 0)?;
     let count_seconds = submitter.run(ctx, |cmd| {
         // SAFETY: `cmd` is recording (inside `run`); every handle lives until its wait.
         unsafe { record_counting(ctx, submitter, cmd, &count_groups, &steps, &buffers, &sizes) }
@@ -197,7 +243,15 @@ pub(super) fn run_with<R: Real>(
         .map_err(Error::Pack)?;
     let readback_kept = readback.then_some(&mut res.readback);
     let outputs = ensure_outputs(ctx, &mut res.positions, &mut res.draws, readback_kept, &out)?;
-    let emit_groups = passes.dispatches(cache, 1, [outputs.positions, outputs.draws])?;
+    // Sized to the exact total: every curve fits, the status is not read.
+    let capacity = out.vertices as u32;
+    let emit_groups = passes.dispatches(
+        cache,
+        1,
+        [outputs.positions, outputs.draws],
+        status,
+        capacity,
+    )?;
     let emit_seconds = submitter.run(ctx, |cmd| {
         // SAFETY: as for the counting submission.
         unsafe { record_emitting(ctx, submitter, cmd, &emit_groups, &outputs, &out) }
@@ -234,6 +288,123 @@ pub(super) fn run_with<R: Real>(
         host,
     })
 }
+
+/// An adaptive call recorded into a caller's command buffer: the descriptor pool its
+/// commands use (the caller's to keep until they have run) and where the output will lie.
+pub(crate) struct Recorded {
+    pub(crate) pool: vk::DescriptorPool,
+    pub(crate) device: AdaptiveDeviceOutput<'static>,
+}
+
+/// Records `batch`'s counting pass, scan and emitting pass into the caller's `cmd`, the
+/// output sized for `capacity` vertices (a curve that would end past it writes only an
+/// empty draw, and the status counts it), then a barrier that makes the status and clamp
+/// flags visible to the host.
+///
+/// # Safety
+/// `cmd` is a primary command buffer recording on `ctx`'s device, from a compute-capable
+/// family; the kept buffers and the returned pool live, unchanged, until every submission
+/// of `cmd` has finished.
+#[allow(clippy::too_many_arguments)]
+pub(super) unsafe fn record_with<R: Real>(
+    ctx: &Arc<GpuContext>,
+    cache: &mut KernelCache,
+    res: &mut AdaptivePath,
+    batch: &AdaptiveBatch<R>,
+    kernels: WalkModules,
+    scan: &'static ShaderModuleInfo,
+    capacity: u64,
+    cmd: vk::CommandBuffer,
+) -> Result<Recorded> {
+    let info = ctx.info();
+    let sizes = AdaptiveSizes::plan(batch);
+    let out = sizes
+        .outputs(
+            capacity,
+            res.output_range.map_or(info.max_storage_buffer_range, |r| {
+                r.min(info.max_storage_buffer_range)
+            }),
+        )
+        .map_err(Error::Pack)?;
+    let buffers = upload_inputs(ctx, res, batch, &sizes)?;
+    let sums = ensure_scan_sums(ctx, &mut res.sums, &sizes.scan_levels)?;
+    let bindings_per_set = kernels.iter().chain([&scan]).map(|m| m.bindings.len());
+    let pool = CallPool {
+        ctx,
+        pool: ctx.storage_descriptor_pool(
+            sizes.descriptor_sets(),
+            bindings_per_set.max().unwrap_or(0) as u32,
+        )?,
+    };
+    let passes = Passes {
+        ctx,
+        kernels,
+        groups: &batch.groups,
+        pool: pool.pool,
+        buffers: &buffers,
+    };
+    let steps = scan_steps(
+        cache,
+        ctx,
+        pool.pool,
+        scan,
+        buffers.firsts(),
+        &sums,
+        &sizes.scan_levels,
+    )?;
+    let spare = buffers.spare;
+    let status = ensure_status(ctx, res, &sizes)?;
+    let count_groups = passes.dispatches(cache, 0, [spare, spare], status, 0)?;
+    let outputs = ensure_outputs(ctx, &mut res.positions, &mut res.draws, None, &out)?;
+    let emit_groups = passes.dispatches(
+        cache,
+        1,
+        [outputs.positions, outputs.draws],
+        status,
+        capacity as u32,
+    )?;
+    let device = ctx.device();
+    let max_x = info.max_compute_work_group_count[0] as u64;
+    let copy = vk::BufferCopy {
+        src_offset: 0,
+        dst_offset: 0,
+        size: sizes.slots * 4,
+    };
+    let writes = (
+        vk::PipelineStageFlags::COMPUTE_SHADER | vk::PipelineStageFlags::TRANSFER,
+        vk::AccessFlags::SHADER_WRITE | vk::AccessFlags::TRANSFER_WRITE,
+    );
+    let host_read = (vk::PipelineStageFlags::HOST, vk::AccessFlags::HOST_READ);
+    // SAFETY: as the caller guarantees; every record has at least one slot (the copy is not
+    // empty), the draws buffer holds the draws and their count, the status its 8 bytes.
+    unsafe {
+        record_groups(ctx, cmd, &count_groups, max_x);
+        barrier(ctx, cmd);
+        device.cmd_copy_buffer(cmd, buffers.counts().0, buffers.firsts().0, &[copy]);
+        barrier(ctx, cmd);
+        record_scan(ctx, cmd, &steps, max_x);
+        device.cmd_fill_buffer(cmd, status.buffer, 0, vk::WHOLE_SIZE, 0);
+        device.cmd_fill_buffer(cmd, outputs.draws.0, out.draws, 4, out.draw_count);
+        barrier(ctx, cmd);
+        record_groups(ctx, cmd, &emit_groups, max_x);
+        memory_barrier(device, cmd, writes, host_read);
+    }
+    Ok(Recorded {
+        pool: pool.keep(),
+        device: AdaptiveDeviceOutput {
+            positions: outputs.positions.0,
+            vertex_stride: 4 * sizes.real,
+            vertices: capacity,
+            draws: outputs.draws.0,
+            draw_count: out.draw_count,
+            draw_count_offset: out.draws,
+            tessellator: PhantomData,
+        },
+    })
+}
+
+/// Bytes of one group's status: the vertices needed, the curves that did not fit.
+pub(super) const STATUS_BYTES: u64 = 8;
 
 /// Sizes the kept buffers for `sizes`, uploads the batch's inputs (and zeroed clamp
 /// flags), and gives the ranges the passes bind.
