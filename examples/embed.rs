@@ -1,16 +1,24 @@
 //! Embedding curvetess in a renderer that owns its Vulkan device.
 //!
 //! The "renderer" here creates its own instance, device, queue and command buffer, lends
-//! them to curvetess through [`GpuContext::from_external`], and has the tessellation write
-//! into its own vertex buffer, in its own vertex format (position, t, tangent; 24 bytes,
-//! after 100 bytes of other data), recorded into its own command buffer with the barrier
-//! a vertex-input stage needs; it checks every vertex against the f64 reference. Then it
-//! tessellates adaptively, once read back and once left on the device
-//! (`Tessellator::tessellate_adaptive_on_device`), records `INDIRECT_DRAW_BARRIER`'s source scope and
-//! copies the vertices, indirect draws and draw count from where the device output says
-//! they are (what it would bind for `vkCmdDrawIndirectCount`), and checks them bit for bit
-//! against what curvetess read back. It draws nothing (`curvetess render --adaptive`
-//! draws them), and uses only curvetess's public embedding API. Run:
+//! them to curvetess through [`GpuContext::from_external`], and
+//! - has the uniform tessellation write into its own vertex buffer, in its own vertex
+//!   format (position, t, tangent; 24 bytes, after 100 bytes of other data it checks are
+//!   left alone), recorded into its own command buffer with the barrier a vertex-input
+//!   stage needs, and checks every vertex against the f64 reference;
+//! - draws those vertices from its buffer with its own graphics pipeline (WGSL compiled by
+//!   naga; line strips in its vertex format) into a 64 × 64 image, and checks that the
+//!   picture has ink wherever the f64 curves are and nowhere else;
+//! - tessellates adaptively, once read back and once left on the device
+//!   (`Tessellator::tessellate_adaptive_on_device`), records `INDIRECT_DRAW_BARRIER`'s
+//!   source scope and copies the vertices, indirect draws and draw count from where the
+//!   device output says they are (what it would bind for `vkCmdDrawIndirectCount`), and
+//!   checks them bit for bit against what curvetess read back;
+//! - records adaptive tessellation into its own command buffer with too little room, reads
+//!   the status, and records again with what it says is needed.
+//!
+//! It uses only curvetess's public embedding API; CI runs it under the validation layer
+//! with synchronization validation. Run:
 //! `cargo run --example embed`.
 
 use ash::vk;
@@ -275,6 +283,318 @@ fn adaptive_from_the_device(
     Ok(())
 }
 
+/// The renderer's picture of the curves: its own graphics pipeline reads the vertex
+/// buffer curvetess wrote, in the renderer's 24-byte layout (position at 0, bound at
+/// `offset`), and draws each curve as a line strip into a 64×64 image, copied to the host
+/// as one byte per pixel (lit or not).
+///
+/// # Safety
+/// `vertex_buffer` holds the tessellation from `offset` on, made visible to vertex input
+/// by a barrier on the renderer's queue that has run.
+unsafe fn draw_line_strips(
+    renderer: &Renderer,
+    vertex_buffer: vk::Buffer,
+    offset: u64,
+    stride: u32,
+    strips: &[(u32, u32)],
+    world_to_clip: [f32; 4],
+) -> Result<Vec<bool>, Box<dyn Error>> {
+    const SIZE: u32 = 64;
+    let format = vk::Format::R8G8B8A8_UNORM;
+    // The renderer's own shaders, WGSL compiled by naga: the position scaled and moved
+    // into clip space, every fragment white.
+    let [sx, sy, ox, oy] = world_to_clip;
+    let source = format!(
+        "@vertex fn vs(@location(0) p: vec2<f32>) -> @builtin(position) vec4<f32> {{
+             return vec4<f32>(p.x * {sx:?} + {ox:?}, p.y * {sy:?} + {oy:?}, 0.0, 1.0);
+         }}
+         @fragment fn fs() -> @location(0) vec4<f32> {{ return vec4<f32>(1.0); }}"
+    );
+    let module = naga::front::wgsl::parse_str(&source)?;
+    let info = naga::valid::Validator::new(
+        naga::valid::ValidationFlags::all(),
+        naga::valid::Capabilities::empty(),
+    )
+    .validate(&module)?;
+    let spirv = naga::back::spv::write_vec(&module, &info, &Default::default(), None)?;
+    let device = &renderer.device;
+    // SAFETY: every object is created on the renderer's device and destroyed at the end
+    // of this block, after the submission using them has been waited for.
+    unsafe {
+        let shader = device
+            .create_shader_module(&vk::ShaderModuleCreateInfo::default().code(&spirv), None)?;
+        let image = device.create_image(
+            &vk::ImageCreateInfo::default()
+                .image_type(vk::ImageType::TYPE_2D)
+                .format(format)
+                .extent(vk::Extent3D {
+                    width: SIZE,
+                    height: SIZE,
+                    depth: 1,
+                })
+                .mip_levels(1)
+                .array_layers(1)
+                .samples(vk::SampleCountFlags::TYPE_1)
+                .usage(vk::ImageUsageFlags::COLOR_ATTACHMENT | vk::ImageUsageFlags::TRANSFER_SRC),
+            None,
+        )?;
+        let req = device.get_image_memory_requirements(image);
+        let props = renderer
+            .instance
+            .get_physical_device_memory_properties(renderer.physical);
+        let index = (0..props.memory_type_count)
+            .find(|&i| req.memory_type_bits & (1 << i) != 0)
+            .ok_or("no memory for the image")?;
+        let image_memory = device.allocate_memory(
+            &vk::MemoryAllocateInfo::default()
+                .allocation_size(req.size)
+                .memory_type_index(index),
+            None,
+        )?;
+        device.bind_image_memory(image, image_memory, 0)?;
+        let view = device.create_image_view(
+            &vk::ImageViewCreateInfo::default()
+                .image(image)
+                .view_type(vk::ImageViewType::TYPE_2D)
+                .format(format)
+                .subresource_range(COLOUR),
+            None,
+        )?;
+        let attachment = [vk::AttachmentDescription::default()
+            .format(format)
+            .samples(vk::SampleCountFlags::TYPE_1)
+            .load_op(vk::AttachmentLoadOp::CLEAR)
+            .store_op(vk::AttachmentStoreOp::STORE)
+            .initial_layout(vk::ImageLayout::UNDEFINED)
+            .final_layout(vk::ImageLayout::TRANSFER_SRC_OPTIMAL)];
+        let colour_ref = [vk::AttachmentReference::default()
+            .attachment(0)
+            .layout(vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL)];
+        let subpass = [vk::SubpassDescription::default()
+            .pipeline_bind_point(vk::PipelineBindPoint::GRAPHICS)
+            .color_attachments(&colour_ref)];
+        // The pass's writes before the copy that follows it.
+        let dependency = [vk::SubpassDependency::default()
+            .src_subpass(0)
+            .dst_subpass(vk::SUBPASS_EXTERNAL)
+            .src_stage_mask(vk::PipelineStageFlags::COLOR_ATTACHMENT_OUTPUT)
+            .src_access_mask(vk::AccessFlags::COLOR_ATTACHMENT_WRITE)
+            .dst_stage_mask(vk::PipelineStageFlags::TRANSFER)
+            .dst_access_mask(vk::AccessFlags::TRANSFER_READ)];
+        let render_pass = device.create_render_pass(
+            &vk::RenderPassCreateInfo::default()
+                .attachments(&attachment)
+                .subpasses(&subpass)
+                .dependencies(&dependency),
+            None,
+        )?;
+        let views = [view];
+        let framebuffer = device.create_framebuffer(
+            &vk::FramebufferCreateInfo::default()
+                .render_pass(render_pass)
+                .attachments(&views)
+                .width(SIZE)
+                .height(SIZE)
+                .layers(1),
+            None,
+        )?;
+        let layout =
+            device.create_pipeline_layout(&vk::PipelineLayoutCreateInfo::default(), None)?;
+        let stages = [
+            vk::PipelineShaderStageCreateInfo::default()
+                .stage(vk::ShaderStageFlags::VERTEX)
+                .module(shader)
+                .name(c"vs"),
+            vk::PipelineShaderStageCreateInfo::default()
+                .stage(vk::ShaderStageFlags::FRAGMENT)
+                .module(shader)
+                .name(c"fs"),
+        ];
+        // The renderer's vertex format: curvetess wrote the position at byte 0 of each
+        // `stride` bytes.
+        let bindings = [vk::VertexInputBindingDescription {
+            binding: 0,
+            stride,
+            input_rate: vk::VertexInputRate::VERTEX,
+        }];
+        let attributes = [vk::VertexInputAttributeDescription {
+            location: 0,
+            binding: 0,
+            format: vk::Format::R32G32_SFLOAT,
+            offset: 0,
+        }];
+        let vertex_input = vk::PipelineVertexInputStateCreateInfo::default()
+            .vertex_binding_descriptions(&bindings)
+            .vertex_attribute_descriptions(&attributes);
+        let assembly = vk::PipelineInputAssemblyStateCreateInfo::default()
+            .topology(vk::PrimitiveTopology::LINE_STRIP);
+        let viewports = [vk::Viewport {
+            x: 0.0,
+            y: 0.0,
+            width: SIZE as f32,
+            height: SIZE as f32,
+            min_depth: 0.0,
+            max_depth: 1.0,
+        }];
+        let scissors = [vk::Rect2D {
+            offset: vk::Offset2D { x: 0, y: 0 },
+            extent: vk::Extent2D {
+                width: SIZE,
+                height: SIZE,
+            },
+        }];
+        let viewport = vk::PipelineViewportStateCreateInfo::default()
+            .viewports(&viewports)
+            .scissors(&scissors);
+        let raster = vk::PipelineRasterizationStateCreateInfo::default()
+            .polygon_mode(vk::PolygonMode::FILL)
+            .cull_mode(vk::CullModeFlags::NONE)
+            .line_width(1.0);
+        let multisample = vk::PipelineMultisampleStateCreateInfo::default()
+            .rasterization_samples(vk::SampleCountFlags::TYPE_1);
+        let blend_attachments = [vk::PipelineColorBlendAttachmentState::default()
+            .color_write_mask(vk::ColorComponentFlags::RGBA)];
+        let blend =
+            vk::PipelineColorBlendStateCreateInfo::default().attachments(&blend_attachments);
+        let create = [vk::GraphicsPipelineCreateInfo::default()
+            .stages(&stages)
+            .vertex_input_state(&vertex_input)
+            .input_assembly_state(&assembly)
+            .viewport_state(&viewport)
+            .rasterization_state(&raster)
+            .multisample_state(&multisample)
+            .color_blend_state(&blend)
+            .layout(layout)
+            .render_pass(render_pass)
+            .subpass(0)];
+        let pipeline = device
+            .create_graphics_pipelines(vk::PipelineCache::null(), &create, None)
+            .map_err(|(_, e)| e)?[0];
+        let pixels = (SIZE * SIZE) as u64 * 4;
+        let (staging, staging_memory) = renderer.host_buffer(pixels)?;
+
+        let cmd = renderer.begin_commands()?;
+        let clear = [vk::ClearValue {
+            color: vk::ClearColorValue { float32: [0.0; 4] },
+        }];
+        device.cmd_begin_render_pass(
+            cmd,
+            &vk::RenderPassBeginInfo::default()
+                .render_pass(render_pass)
+                .framebuffer(framebuffer)
+                .render_area(scissors[0])
+                .clear_values(&clear),
+            vk::SubpassContents::INLINE,
+        );
+        device.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::GRAPHICS, pipeline);
+        device.cmd_bind_vertex_buffers(cmd, 0, &[vertex_buffer], &[offset]);
+        for &(first, count) in strips {
+            device.cmd_draw(cmd, count, 1, first, 0);
+        }
+        device.cmd_end_render_pass(cmd);
+        device.cmd_copy_image_to_buffer(
+            cmd,
+            image,
+            vk::ImageLayout::TRANSFER_SRC_OPTIMAL,
+            staging,
+            &[vk::BufferImageCopy::default()
+                .image_subresource(vk::ImageSubresourceLayers {
+                    aspect_mask: vk::ImageAspectFlags::COLOR,
+                    mip_level: 0,
+                    base_array_layer: 0,
+                    layer_count: 1,
+                })
+                .image_extent(vk::Extent3D {
+                    width: SIZE,
+                    height: SIZE,
+                    depth: 1,
+                })],
+        );
+        renderer.finish_copies_and_wait(cmd)?;
+        let mapped = device.map_memory(staging_memory, 0, pixels, vk::MemoryMapFlags::empty())?
+            as *const [u8; 4];
+        let lit = std::slice::from_raw_parts(mapped, (SIZE * SIZE) as usize)
+            .iter()
+            .map(|p| p[0] > 0)
+            .collect();
+        device.unmap_memory(staging_memory);
+        device.destroy_buffer(staging, None);
+        device.free_memory(staging_memory, None);
+        device.destroy_pipeline(pipeline, None);
+        device.destroy_pipeline_layout(layout, None);
+        device.destroy_framebuffer(framebuffer, None);
+        device.destroy_render_pass(render_pass, None);
+        device.destroy_image_view(view, None);
+        device.destroy_image(image, None);
+        device.free_memory(image_memory, None);
+        device.destroy_shader_module(shader, None);
+        Ok(lit)
+    }
+}
+
+const COLOUR: vk::ImageSubresourceRange = vk::ImageSubresourceRange {
+    aspect_mask: vk::ImageAspectFlags::COLOR,
+    base_mip_level: 0,
+    level_count: 1,
+    base_array_layer: 0,
+    layer_count: 1,
+};
+
+/// Adaptive tessellation recorded into the renderer's own command buffer, first with room
+/// for too few vertices: the status says how many the batch needs, and the renderer
+/// records again with that much room, as it would on its next frame.
+fn adaptive_recorded(
+    renderer: &Renderer,
+    tess: &mut Tessellator,
+    curves: &[Curve],
+) -> Result<(), Box<dyn Error>> {
+    use curvetess::gpu::adaptive::INDIRECT_DRAW_BARRIER;
+    use curvetess::packing::adaptive::{AdaptiveOptions, Tolerance};
+    let options = AdaptiveOptions {
+        tolerance: Tolerance::Uniform(1e-3),
+        ..Default::default()
+    };
+    let mut capacity = 16;
+    for frame in 0..2 {
+        // SAFETY: the renderer's command buffer records curvetess's passes and the barrier
+        // its indirect draws need; it is submitted and waited for before `recorded` (which
+        // holds what the commands use) is dropped.
+        let status = unsafe {
+            let cmd = renderer.begin_commands()?;
+            let recorded = tess.record_adaptive(curves, &options, capacity, cmd)?;
+            let (src_stage, src_access, dst_stage, dst_access) = INDIRECT_DRAW_BARRIER;
+            renderer.device.cmd_pipeline_barrier(
+                cmd,
+                src_stage,
+                dst_stage,
+                vk::DependencyFlags::empty(),
+                &[vk::MemoryBarrier::default()
+                    .src_access_mask(src_access)
+                    .dst_access_mask(dst_access)],
+                &[],
+                &[],
+            );
+            // Here the renderer would draw: vkCmdDrawIndirectCount(recorded.device().draws,
+            // 0, draws, draw_count_offset, draw_count, 16) from the vertex buffer
+            // recorded.device().positions.
+            renderer.finish_copies_and_wait(cmd)?;
+            recorded.status()
+        };
+        println!(
+            "adaptive, recorded, frame {frame}: room for {capacity} vertices, {} needed, {} of {} curves did not fit",
+            status.needed_vertices,
+            status.curves_not_fitted,
+            curves.len()
+        );
+        if status.is_complete() {
+            assert_eq!(frame, 1, "16 vertices are too few for these curves");
+            return Ok(());
+        }
+        capacity = status.needed_vertices;
+    }
+    Err("the second frame had room for every vertex and still did not fit".into())
+}
+
 impl Drop for Renderer {
     fn drop(&mut self) {
         // SAFETY: the device is idle (waited for below) and nothing else uses these objects.
@@ -403,6 +723,63 @@ fn main() -> Result<(), Box<dyn Error>> {
             assert!(worst < 1e-5 && worst_tangent < 1e-5);
         }
         device.unmap_memory(memory);
+
+        // Draw them: the world box [-0.5, 4.5] × [-0.5, 2.5] onto 64 × 64 pixels.
+        let (scale, move_to) = ([2.0 / 5.0, 2.0 / 3.0], [-0.5, -0.5]);
+        let world_to_clip = [
+            scale[0],
+            scale[1],
+            -1.0 - move_to[0] * scale[0],
+            -1.0 - move_to[1] * scale[1],
+        ];
+        let strips: Vec<(u32, u32)> = (0..curves.len())
+            .map(|i| (job.curve_first()[i], job.curve_count()[i]))
+            .collect();
+        let lit = draw_line_strips(
+            &renderer,
+            vertex_buffer,
+            OFFSET,
+            layout.stride,
+            &strips,
+            world_to_clip,
+        )?;
+        // Where the f64 reference says the curves are, a pixel is lit within one of it;
+        // no lit pixel is further than two from the curves.
+        let pixel_of = |x: f64, y: f64| {
+            let cx = x * world_to_clip[0] as f64 + world_to_clip[2] as f64;
+            let cy = y * world_to_clip[1] as f64 + world_to_clip[3] as f64;
+            // Clip y up (WGSL), rows down.
+            ((cx + 1.0) * 32.0, (1.0 - cy) * 32.0)
+        };
+        let mut on_curve = Vec::new();
+        for curve in &curves {
+            for k in 0..=400 {
+                let p = curve.eval(k as f64 / 400.0);
+                on_curve.push(pixel_of(p.x, p.y));
+            }
+        }
+        let near = |px: f64, py: f64, r: f64| {
+            on_curve
+                .iter()
+                .any(|&(x, y)| (x - px).abs() <= r && (y - py).abs() <= r)
+        };
+        let lit_at = |x: i64, y: i64| {
+            (0..64).contains(&x) && (0..64).contains(&y) && lit[(y * 64 + x) as usize]
+        };
+        for &(x, y) in on_curve.iter().step_by(10) {
+            let (x, y) = (x.floor() as i64, y.floor() as i64);
+            let found = (-1..=1).any(|dy| (-1..=1).any(|dx| lit_at(x + dx, y + dy)));
+            assert!(found, "no stroke drawn near pixel ({x}, {y})");
+        }
+        let count = lit.iter().filter(|&&l| l).count();
+        for (i, _) in lit.iter().enumerate().filter(|(_, l)| **l) {
+            let (x, y) = ((i % 64) as f64 + 0.5, (i / 64) as f64 + 0.5);
+            assert!(
+                near(x, y, 2.0),
+                "pixel ({x}, {y}) lit away from every curve"
+            );
+        }
+        println!("drawn from the renderer's buffer: {count} of 4096 pixels lit, all on the curves");
     }
     drop(job);
     // SAFETY: the job that referred to the buffer is dropped and its submission finished.
@@ -411,6 +788,7 @@ fn main() -> Result<(), Box<dyn Error>> {
         renderer.device.free_memory(memory, None);
     }
     adaptive_from_the_device(&renderer, &mut tess, &curves)?;
+    adaptive_recorded(&renderer, &mut tess, &curves)?;
     // curvetess's objects go first; the renderer's device after.
     drop(tess);
     Ok(())
