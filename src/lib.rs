@@ -66,7 +66,7 @@ pub use gpu_allocator;
 /// per-layer errors stay the precise types: [`SceneError`], [`CurveError`],
 /// [`tessellate::TessellateError`], [`packing::batch::PackError`],
 /// [`adaptive::AdaptiveError`], [`gpu::GpuError`], [`render::RenderError`],
-/// [`output::OutputError`]; each converts into this one).
+/// [`output::OutputError`], [`engine::EngineError`]; each converts into this one).
 #[derive(Debug, thiserror::Error)]
 pub enum Error {
     /// The scene file is malformed or names a bad curve.

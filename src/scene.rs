@@ -253,8 +253,12 @@ impl Scene {
             .map(validate::samples)
             .transpose()
             .map_err(SceneError::Samples)?;
-        let curves = specs
-            .into_iter()
+        // Each curve on its own, on every core; the first refusal in scene order wins.
+        use rayon::prelude::*;
+        let specs: Vec<CurveSpec> = specs.into_iter().collect();
+        let checked: Vec<Result<SceneCurve, SceneError>> = specs
+            .par_iter()
+            .with_min_len(256)
             .enumerate()
             .map(|(index, spec)| {
                 let err = |source| SceneError::Curve {
@@ -262,7 +266,7 @@ impl Scene {
                     kind: spec.kind,
                     source,
                 };
-                let curve = Curve::new(&spec).map_err(err)?;
+                let curve = Curve::new(spec).map_err(err)?;
                 let samples = spec
                     .samples
                     .map(validate::samples)
@@ -270,6 +274,9 @@ impl Scene {
                     .map_err(err)?;
                 Ok(SceneCurve { curve, samples })
             })
+            .collect();
+        let curves = checked
+            .into_iter()
             .collect::<Result<Vec<_>, SceneError>>()?;
         if curves.is_empty() {
             return Err(SceneError::NoCurves);

@@ -90,11 +90,10 @@ impl<R: Real> Outputs<R> {
     pub fn try_zeroed(vertices: usize, derivatives: u8) -> Result<Self, u64> {
         let with = |k: u8| -> Result<Vec<V4<R>>, u64> {
             let n = if derivatives >= k { vertices } else { 0 };
-            let mut v = Vec::new();
-            v.try_reserve_exact(n)
-                .map_err(|_| (n as u64).saturating_mul(std::mem::size_of::<V4<R>>() as u64))?;
-            v.resize(n, zero());
-            Ok(v)
+            // Zeroed by the allocator (fresh pages come zeroed from the system): not written
+            // here, so the kernels' first writes touch them, on every core.
+            bytemuck::try_zeroed_vec::<V4<R>>(n)
+                .map_err(|_| (n as u64).saturating_mul(std::mem::size_of::<V4<R>>() as u64))
         };
         Ok(Outputs {
             positions: with(0)?,
@@ -156,11 +155,17 @@ pub fn try_tessellation_of<R: Real>(
     first: &[u32],
     count: &[u32],
 ) -> Result<Tessellation, u64> {
-    fn filled<T, S>(from: &[S], f: impl Fn(&S) -> T) -> Result<Vec<T>, u64> {
+    fn filled<T: Send, S: Sync>(
+        from: &[S],
+        f: impl Fn(&S) -> T + Sync + Send,
+    ) -> Result<Vec<T>, u64> {
+        use rayon::prelude::*;
         let mut v = Vec::new();
         v.try_reserve_exact(from.len())
             .map_err(|_| (from.len() as u64).saturating_mul(std::mem::size_of::<T>() as u64))?;
-        v.extend(from.iter().map(f));
+        // On every core: converting (and first touching) the result costs as much as
+        // computing it.
+        v.par_extend(from.par_iter().with_min_len(1 << 14).map(f));
         Ok(v)
     }
     let v3 = |v: &V4<R>| DVec3::new(v[0].to_f64(), v[1].to_f64(), v[2].to_f64());
