@@ -8,6 +8,13 @@
 #include "bindings.glsl"
 #include "named_points.glsl"
 
+// STORE_FLOOR=1 (the bench's store-floor modules): the same mapping, loops, parameters
+// and piece searches, every vertex stored as (t, t, t, t) with no evaluation: what the
+// device takes to write this output at all.
+#ifndef STORE_FLOOR
+#define STORE_FLOOR 0
+#endif
+
 // p(s), dp/ds, d²p/ds² of one piece, its control points from `first`.
 void de_casteljau(uint first, REAL s, out VEC4 p, out VEC4 dp, out VEC4 ddp) {
     load_named(first);
@@ -21,6 +28,10 @@ uint eval_sample(CurveRecord rec, uint i, uint piece) {
     REAL t = uniform_param(a, b, i, rec.samples);
     // Piece j covers [breaks[j], breaks[j+1]); the last piece also takes t = b.
     piece = gallop(rec.first_knot, t, piece, rec.span_count - 1u);
+#if STORE_FLOOR
+    store_position(rec.first_vertex + i - params.vertex_base, VEC4(t));
+    return piece;
+#endif
     REAL t0 = KNOT_AT(rec.first_knot + piece);
     REAL h = KNOT_AT(rec.first_knot + piece + 1u) - t0;
     VEC4 p, dp, ddp;
@@ -72,7 +83,15 @@ void run_bezier(bool derivatives) {
             // their dividends. This loop skips the four divisions and gives the same bits;
             // the general loop below then runs one pass with no lane active.
             bool plain = false;
-            if (!derivatives && DEGREE <= 3u) {
+#if STORE_FLOOR
+            plain = true;
+            do {
+                store_position(rec.first_vertex + i - params.vertex_base, VEC4(t));
+                i++;
+                t = uniform_param(a, b, i, rec.samples);
+            } while (all(bvec2(i < i_end, any(bvec2(last_piece, t < t1)))));
+#endif
+            if (STORE_FLOOR == 0 && !derivatives && DEGREE <= 3u) {
                 plain = all(bvec4(t0 == REAL(0.0), t1 == REAL(1.0), pt0.w == REAL(1.0),
                                   pt1.w == REAL(1.0)))
                         && (DEGREE < 2u || pt2.w == REAL(1.0))

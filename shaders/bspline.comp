@@ -6,6 +6,12 @@
 // points (shaders/modules.txt: 16, degree 15, and 8 for the small module).
 #extension GL_GOOGLE_include_directive : require
 #include "bindings.glsl"
+
+// STORE_FLOOR=1 (the bench's store-floor modules): the same mapping, loops, parameters
+// and span searches, every vertex stored as (t, t, t, t) with no evaluation.
+#ifndef STORE_FLOOR
+#define STORE_FLOOR 0
+#endif
 #include "point_lists.glsl"
 
 // Knot k of the record.
@@ -102,6 +108,10 @@ uint eval_sample(CurveRecord rec, uint i, uint hint) {
     REAL b = KNOT(rec.span_count);
     REAL t = uniform_param(a, b, i, rec.samples);
     uint l = find_span(rec, t, hint);
+#if STORE_FLOOR
+    store_position(rec.first_vertex + i - params.vertex_base, VEC4(t));
+    return l;
+#endif
     load_window(rec, l);
     VEC4 d0, f0, f1, e0, e1, e2;
     de_boor_window(t, d0, f0, f1, e0, e1, e2);
@@ -194,6 +204,9 @@ void run_bspline(bool derivatives) {
             bool last_span = l == l_last;
             // The samples of span l: from i until the run ends or t leaves the span.
             do {
+#if STORE_FLOOR
+                store_position(rec.first_vertex + i - params.vertex_base, VEC4(t));
+#else
                 VEC4 e0 = VEC4(0.0), e1 = VEC4(0.0), e2 = VEC4(0.0), f0, f1, d0;
                 REAL span, left, right;
                 if (DEGREE == 1u) {
@@ -244,6 +257,7 @@ void run_bspline(bool derivatives) {
                 } else {
                     store_position(v - params.vertex_base, VEC4(d0.xyz / d0.w, t));
                 }
+#endif
                 i++;
                 t = uniform_param(a, b, i, rec.samples);
             } while (all(bvec2(i < i_end, any(bvec2(last_span, t < t_next)))));

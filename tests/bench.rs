@@ -11,7 +11,7 @@ use serde_json::Value;
 use std::process::{Command, Output};
 
 const BIN: &str = env!("CARGO_BIN_EXE_curvetess");
-const GPU: [&str; 3] = ["gpu", "gpu-first", "gpu-wall"];
+const GPU: [&str; 4] = ["gpu", "gpu-first", "gpu-wall", "store-floor"];
 const CURVES: usize = 200;
 const SAMPLES: u32 = 8;
 
@@ -74,7 +74,8 @@ fn check_rows(rows: &[BenchRow], workload: Workload, precision: Precision, mappi
         assert_eq!(r.bytes_written, vertices * per_vertex, "{what}");
         let rate = vertices as f64 / r.median_s;
         assert!((r.vertices_per_s - rate).abs() <= 1e-9 * rate, "{what}");
-        let gpu = what.starts_with("gpu");
+        // The device's rows, the store floor among them, name their mapping.
+        let gpu = what.starts_with("gpu") || what == "store-floor";
         assert_eq!(
             r.mapping.as_deref(),
             gpu.then(|| bench::mapping_name(mapping)),
@@ -93,7 +94,7 @@ fn check_rows(rows: &[BenchRow], workload: Workload, precision: Precision, mappi
         assert_eq!(r.precision.as_deref(), expected_precision, "{what}");
         let threads = if what == "cpu-parallel" {
             format!("({} threads)", curvetess::parallel::threads())
-        } else if what.starts_with("gpu") {
+        } else if what.starts_with("gpu") || what == "store-floor" {
             String::new()
         } else {
             "(1 thread)".into()
@@ -451,7 +452,10 @@ fn cli_json_prints_one_array_of_rows() {
                 assert!(v.is_finite() && v > 0.0, "{f} = {v}");
             }
             let mapping = &r["mapping"];
-            if r["backend"].as_str().is_some_and(|b| b.starts_with("gpu")) {
+            if r["backend"]
+                .as_str()
+                .is_some_and(|b| b.starts_with("gpu") || b == "store-floor")
+            {
                 assert_eq!(mapping, "per-curve", "lavapipe's default mapping");
             } else {
                 assert!(mapping.is_null());

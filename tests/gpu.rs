@@ -1115,3 +1115,39 @@ fn jobs_write_the_callers_buffer_in_its_layout() {
         "output buffer: offset 2 is not a multiple of 4"
     );
 }
+
+/// The store-floor kernels (the bench's floor) write every vertex the kernels write, as
+/// `(t, t, t, t)` with the kernels' own t, on both mappings and in both families.
+#[test]
+fn store_floor_kernels_write_every_vertex_with_its_parameter() {
+    let curves: Vec<Curve> = test_curves(3)
+        .into_iter()
+        .filter(|c| c.degree() <= 3)
+        .collect();
+    let samples: Vec<u32> = (0..curves.len()).map(|i| 5 + i as u32 % 30).collect();
+    let mut tess = Tessellator::new(context()).unwrap();
+    for mapping in [Mapping::PerCurve, Mapping::PerSample] {
+        let options = TessellateOptions {
+            mapping: Some(mapping),
+            ..Default::default()
+        };
+        let mut real = tess.prepare(&curves, &samples, &options).unwrap();
+        tess.submit(&mut real, true).unwrap();
+        let real = real.read_back::<f32>().unwrap();
+        let mut floor = tess
+            .prepare_store_floor(&curves, &samples, &options)
+            .unwrap();
+        tess.submit(&mut floor, true).unwrap();
+        let floor = floor.read_back::<f32>().unwrap();
+        tess.check_validation().unwrap();
+        assert_eq!(floor.positions.len(), real.positions.len());
+        for (v, (f, r)) in floor
+            .positions
+            .iter()
+            .zip(real.positions.iter())
+            .enumerate()
+        {
+            assert_eq!(*f, [r[3]; 4], "{mapping:?} vertex {v}");
+        }
+    }
+}

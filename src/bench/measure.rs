@@ -225,6 +225,32 @@ pub fn bench_gpu(
     })
 }
 
+/// The store-floor twins of the kernels ([`Tessellator::prepare_store_floor`]) on the
+/// gpu row's batch and mapping: the kernel time of `runs` runs after a first.
+pub fn bench_gpu_store_floor(
+    tess: &mut Tessellator,
+    curves: &[Curve],
+    samples: u32,
+    runs: usize,
+    precision: Precision,
+    mapping: Mapping,
+) -> Result<Timing, BenchError> {
+    let options = TessellateOptions {
+        precision,
+        derivatives: 0,
+        mapping: Some(mapping),
+        ..Default::default()
+    };
+    let mut job = tess.prepare_store_floor(curves, &vec![samples; curves.len()], &options)?;
+    kernel_run(tess, &mut job)?;
+    let mut kernel = Vec::with_capacity(runs);
+    for _ in 0..runs {
+        kernel.push(kernel_run(tess, &mut job)?.0);
+    }
+    tess.check_validation()?;
+    Ok(Timing(kernel))
+}
+
 /// Whether every curve is a polynomial cubic Bézier (what the peers' cubic types hold).
 pub fn all_cubic_beziers(curves: &[Curve]) -> bool {
     curves

@@ -553,7 +553,7 @@ struct Gpu {
 fn backends_per_case(workload: Workload, peers: bool) -> u64 {
     match workload {
         Workload::Adaptive => 5 + 2 * peers as u64,
-        _ => 6 + 2 * peers as u64,
+        _ => 7 + 2 * peers as u64,
     }
 }
 

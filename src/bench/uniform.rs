@@ -73,8 +73,27 @@ pub(super) fn run_uniform_case(
             timer,
         ));
         rows.push(row("gpu-wall", m, p, &g.wall, gpu_bytes, &gpu.device, None));
+        step("store-floor");
+        let floor = measure::bench_gpu_store_floor(
+            tess,
+            &curves,
+            case.samples,
+            options.runs,
+            options.precision,
+            g.mapping,
+        )?;
+        let note = Some("the gpu row's dispatches, loops and stores, nothing evaluated");
+        rows.push(row(
+            "store-floor",
+            m,
+            p,
+            &floor,
+            gpu_bytes,
+            &gpu.device,
+            note,
+        ));
     }
-    progress.inc(3);
+    progress.inc(4);
     let cpu_bytes = vertices * tessellate::bytes_per_vertex(0);
     rows.push(row(
         "cpu",

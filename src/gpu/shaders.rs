@@ -208,6 +208,22 @@ pub fn uniform_kernel(
     }
 }
 
+/// The store-floor twin of the uniform kernels of `family` in `precision`: the same
+/// mapping, loops and searches, every vertex stored as `(t, t, t, t)` without evaluating
+/// anything (the bench's `store-floor` row: what the device takes to write the output).
+pub fn store_floor_kernel(
+    family: crate::packing::batch::Family,
+    precision: Precision,
+) -> &'static ShaderModuleInfo {
+    use crate::packing::batch::Family;
+    match (family, precision) {
+        (Family::Bezier, Precision::F32) => &BEZIER_FLOOR_F32,
+        (Family::Bezier, Precision::F64) => &BEZIER_FLOOR_F64,
+        (Family::BSpline, Precision::F32) => &BSPLINE_FLOOR_F32,
+        (Family::BSpline, Precision::F64) => &BSPLINE_FLOOR_F64,
+    }
+}
+
 /// The points of the small kernel modules (`MAX_POINTS=8` in `shaders/modules.txt`).
 pub const SMALL_POINTS: u32 = 8;
 

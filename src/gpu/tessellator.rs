@@ -112,6 +112,15 @@ pub struct CallerBuffer {
     pub layout: VertexLayout,
 }
 
+/// Which kernels a job runs.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Kernels {
+    /// The tessellation kernels.
+    Evaluating,
+    /// Their store-floor twins (the bench).
+    StoreFloor,
+}
+
 /// Splits curves with `samples[i]` vertices of `vertex_bytes` each into runs of consecutive
 /// curves whose output fits `limit` bytes (at least one curve a run, and one run for an
 /// empty batch): the jobs of [`Tessellator::tessellate`] for outputs larger than one
@@ -374,7 +383,20 @@ impl Tessellator {
         samples: &[u32],
         options: &TessellateOptions,
     ) -> Result<Job> {
-        self.prepare_for(curves, samples, options, None)
+        self.prepare_for(curves, samples, options, None, Kernels::Evaluating)
+    }
+
+    /// [`Tessellator::prepare`] with the store-floor twins of the kernels
+    /// ([`shaders::store_floor_kernel`]): the same dispatches writing `(t, t, t, t)` for
+    /// every vertex, for the bench's `store-floor` row.
+    #[doc(hidden)]
+    pub fn prepare_store_floor(
+        &mut self,
+        curves: &[Curve],
+        samples: &[u32],
+        options: &TessellateOptions,
+    ) -> Result<Job> {
+        self.prepare_for(curves, samples, options, None, Kernels::StoreFloor)
     }
 
     /// [`Tessellator::prepare`], the kernels writing into the caller's buffer, in its
@@ -434,7 +456,7 @@ impl Tessellator {
         options: &TessellateOptions,
         target: &CallerBuffer,
     ) -> Result<Job> {
-        self.prepare_for(curves, samples, options, Some(*target))
+        self.prepare_for(curves, samples, options, Some(*target), Kernels::Evaluating)
     }
 
     fn prepare_for(
@@ -443,11 +465,12 @@ impl Tessellator {
         samples: &[u32],
         options: &TessellateOptions,
         target: Option<CallerBuffer>,
+        kernels: Kernels,
     ) -> Result<Job> {
         match options.precision {
             Precision::F32 => {
                 let batch = pack::<f32>(curves, samples)?;
-                self.prepare_packed_for(&batch, options, target)
+                self.prepare_packed_for(&batch, options, target, kernels)
             }
             Precision::F64 => {
                 if !self.ctx.float64_enabled() {
@@ -458,7 +481,7 @@ impl Tessellator {
                     .into());
                 }
                 let batch = pack::<f64>(curves, samples)?;
-                self.prepare_packed_for(&batch, options, target)
+                self.prepare_packed_for(&batch, options, target, kernels)
             }
         }
     }
@@ -469,7 +492,7 @@ impl Tessellator {
         batch: &PackedBatch<R>,
         options: &TessellateOptions,
     ) -> Result<Job> {
-        self.prepare_packed_for(batch, options, None)
+        self.prepare_packed_for(batch, options, None, Kernels::Evaluating)
     }
 
     fn prepare_packed_for<R: Real>(
@@ -477,6 +500,7 @@ impl Tessellator {
         batch: &PackedBatch<R>,
         options: &TessellateOptions,
         caller: Option<CallerBuffer>,
+        kernels: Kernels,
     ) -> Result<Job> {
         if let Some(c) = &caller {
             c.layout
@@ -598,7 +622,13 @@ impl Tessellator {
             caller,
         };
         for plan in plans {
-            let kernel = self.kernel(plan.family, plan.degree, precision)?;
+            let kernel = match kernels {
+                Kernels::Evaluating => self.kernel(plan.family, plan.degree, precision)?,
+                Kernels::StoreFloor => self.kernels.get(
+                    &self.ctx,
+                    shaders::store_floor_kernel(plan.family, precision),
+                )?,
+            };
             let writes_layouts = kernel
                 .info
                 .spec_constants
