@@ -588,6 +588,15 @@ impl AdaptivePath {
         .chain(self.sums.iter_mut())
     }
 
+    /// The most bytes one output binding may hold: the device's `maxStorageBufferRange`,
+    /// or less for tests (`output_range`).
+    pub(crate) fn output_limit(&self, info: &super::device::DeviceInfo) -> u64 {
+        self.output_range
+            .map_or(info.max_storage_buffer_range, |r| {
+                r.min(info.max_storage_buffer_range)
+            })
+    }
+
     /// Where the last call left its output, if it succeeded.
     pub(crate) fn last(&self) -> Option<AdaptiveDeviceOutput<'_>> {
         self.last.map(AdaptiveDeviceOutput::borrowed)

@@ -105,7 +105,23 @@ struct CallPool<'a> {
     pool: vk::DescriptorPool,
 }
 
-impl CallPool<'_> {
+impl<'a> CallPool<'a> {
+    /// A pool for the sets of a call of `sizes` with `kernels` and `scan`: as many
+    /// bindings per set as the widest module reflects.
+    fn new(
+        ctx: &'a GpuContext,
+        kernels: &WalkModules,
+        scan: &ShaderModuleInfo,
+        sizes: &AdaptiveSizes,
+    ) -> GpuResult<CallPool<'a>> {
+        let bindings_per_set = kernels.iter().chain([&scan]).map(|m| m.bindings.len());
+        let pool = ctx.storage_descriptor_pool(
+            sizes.descriptor_sets(),
+            bindings_per_set.max().unwrap_or(0) as u32,
+        )?;
+        Ok(CallPool { ctx, pool })
+    }
+
     /// The pool, no longer destroyed here: for commands recorded into a caller's command
     /// buffer, whose owner destroys it once they have run.
     fn keep(mut self) -> vk::DescriptorPool {
@@ -195,15 +211,7 @@ pub(super) fn run_with<R: Real>(
         res.submitter = Some(Submitter::new(ctx)?);
     }
     let submitter = res.submitter.as_ref().expect("created above");
-    // As many bindings per set as the widest module reflects.
-    let bindings_per_set = kernels.iter().chain([&scan]).map(|m| m.bindings.len());
-    let pool = CallPool {
-        ctx,
-        pool: ctx.storage_descriptor_pool(
-            sizes.descriptor_sets(),
-            bindings_per_set.max().unwrap_or(0) as u32,
-        )?,
-    };
+    let pool = CallPool::new(ctx, &kernels, scan, &sizes)?;
     let passes = Passes {
         ctx,
         kernels,
@@ -234,12 +242,7 @@ pub(super) fn run_with<R: Real>(
     }
     let ranges = curve_vertex_ranges(&batch.records, &counts, &firsts);
     let out = sizes
-        .outputs(
-            ranges.total,
-            res.output_range.map_or(info.max_storage_buffer_range, |r| {
-                r.min(info.max_storage_buffer_range)
-            }),
-        )
+        .outputs(ranges.total, res.output_limit(info))
         .map_err(Error::Pack)?;
     let readback_kept = readback.then_some(&mut res.readback);
     let outputs = ensure_outputs(ctx, &mut res.positions, &mut res.draws, readback_kept, &out)?;
@@ -319,23 +322,11 @@ pub(super) unsafe fn record_with<R: Real>(
     let info = ctx.info();
     let sizes = AdaptiveSizes::plan(batch);
     let out = sizes
-        .outputs(
-            capacity,
-            res.output_range.map_or(info.max_storage_buffer_range, |r| {
-                r.min(info.max_storage_buffer_range)
-            }),
-        )
+        .outputs(capacity, res.output_limit(info))
         .map_err(Error::Pack)?;
     let buffers = upload_inputs(ctx, res, batch, &sizes)?;
     let sums = ensure_scan_sums(ctx, &mut res.sums, &sizes.scan_levels)?;
-    let bindings_per_set = kernels.iter().chain([&scan]).map(|m| m.bindings.len());
-    let pool = CallPool {
-        ctx,
-        pool: ctx.storage_descriptor_pool(
-            sizes.descriptor_sets(),
-            bindings_per_set.max().unwrap_or(0) as u32,
-        )?,
-    };
+    let pool = CallPool::new(ctx, &kernels, scan, &sizes)?;
     let passes = Passes {
         ctx,
         kernels,
@@ -365,29 +356,15 @@ pub(super) unsafe fn record_with<R: Real>(
     )?;
     let device = ctx.device();
     let max_x = info.max_compute_work_group_count[0] as u64;
-    let copy = vk::BufferCopy {
-        src_offset: 0,
-        dst_offset: 0,
-        size: sizes.slots * 4,
-    };
-    let writes = (
-        vk::PipelineStageFlags::COMPUTE_SHADER | vk::PipelineStageFlags::TRANSFER,
-        vk::AccessFlags::SHADER_WRITE | vk::AccessFlags::TRANSFER_WRITE,
-    );
-    let host_read = (vk::PipelineStageFlags::HOST, vk::AccessFlags::HOST_READ);
-    // SAFETY: as the caller guarantees; every record has at least one slot (the copy is not
-    // empty), the draws buffer holds the draws and their count, the status its 8 bytes.
+    // SAFETY: as the caller guarantees; the draws buffer holds the draws and their count,
+    // the status a slot per group.
     unsafe {
-        record_groups(ctx, cmd, &count_groups, max_x);
-        barrier(ctx, cmd);
-        device.cmd_copy_buffer(cmd, buffers.counts().0, buffers.firsts().0, &[copy]);
-        barrier(ctx, cmd);
-        record_scan(ctx, cmd, &steps, max_x);
+        record_count_and_scan(ctx, cmd, &count_groups, &steps, &buffers, &sizes);
         device.cmd_fill_buffer(cmd, status.buffer, 0, vk::WHOLE_SIZE, 0);
         device.cmd_fill_buffer(cmd, outputs.draws.0, out.draws, 4, out.draw_count);
         barrier(ctx, cmd);
         record_groups(ctx, cmd, &emit_groups, max_x);
-        memory_barrier(device, cmd, writes, host_read);
+        memory_barrier(device, cmd, WRITES, HOST_READ);
     }
     Ok(Recorded {
         pool: pool.keep(),
@@ -543,17 +520,46 @@ unsafe fn record_counting(
     buffers: &PassBuffers,
     sizes: &AdaptiveSizes,
 ) {
+    // SAFETY: as the caller guarantees.
+    unsafe {
+        record_count_and_scan(ctx, cmd, groups, steps, buffers, sizes);
+        submitter.mark(ctx, cmd);
+        memory_barrier(ctx.device(), cmd, WRITES, HOST_READ);
+    }
+}
+
+/// Compute and transfer writes, the first scope of the barriers to the host.
+const WRITES: (vk::PipelineStageFlags, vk::AccessFlags) = (
+    vk::PipelineStageFlags::from_raw(
+        vk::PipelineStageFlags::COMPUTE_SHADER.as_raw() | vk::PipelineStageFlags::TRANSFER.as_raw(),
+    ),
+    vk::AccessFlags::from_raw(
+        vk::AccessFlags::SHADER_WRITE.as_raw() | vk::AccessFlags::TRANSFER_WRITE.as_raw(),
+    ),
+);
+
+/// Host reads, their second scope.
+const HOST_READ: (vk::PipelineStageFlags, vk::AccessFlags) =
+    (vk::PipelineStageFlags::HOST, vk::AccessFlags::HOST_READ);
+
+/// The counting pass, the counts copied to the first vertices, and their scan.
+///
+/// # Safety
+/// `cmd` is recording, and every handle lives until its submission finished.
+unsafe fn record_count_and_scan(
+    ctx: &GpuContext,
+    cmd: vk::CommandBuffer,
+    groups: &[GroupDispatch],
+    steps: &[ScanStep],
+    buffers: &PassBuffers,
+    sizes: &AdaptiveSizes,
+) {
     let max_x = ctx.info().max_compute_work_group_count[0] as u64;
     let copy = vk::BufferCopy {
         src_offset: 0,
         dst_offset: 0,
         size: sizes.slots * 4,
     };
-    let host_read = (vk::PipelineStageFlags::HOST, vk::AccessFlags::HOST_READ);
-    let writes = (
-        vk::PipelineStageFlags::COMPUTE_SHADER | vk::PipelineStageFlags::TRANSFER,
-        vk::AccessFlags::SHADER_WRITE | vk::AccessFlags::TRANSFER_WRITE,
-    );
     // SAFETY: as the caller guarantees; every record has at least one slot, so the copy
     // is not empty.
     unsafe {
@@ -563,8 +569,6 @@ unsafe fn record_counting(
         ctx.device().cmd_copy_buffer(cmd, counts, firsts, &[copy]);
         barrier(ctx, cmd);
         record_scan(ctx, cmd, steps, max_x);
-        submitter.mark(ctx, cmd);
-        memory_barrier(ctx.device(), cmd, writes, host_read);
     }
 }
 
@@ -608,7 +612,6 @@ unsafe fn record_emitting(
         vk::PipelineStageFlags::TRANSFER,
         vk::AccessFlags::TRANSFER_WRITE,
     );
-    let host_read = (vk::PipelineStageFlags::HOST, vk::AccessFlags::HOST_READ);
     // SAFETY: as the caller guarantees; the readback buffer holds `out.readback` bytes.
     unsafe {
         // The kernel's vertices and draws and the filled count, for the copies.
@@ -617,7 +620,7 @@ unsafe fn record_emitting(
             device.cmd_copy_buffer(cmd, outputs.positions.0, readback, &[vertices]);
         }
         device.cmd_copy_buffer(cmd, draws, readback, &[draws_and_count]);
-        memory_barrier(device, cmd, transfer, host_read);
+        memory_barrier(device, cmd, transfer, HOST_READ);
     }
 }
 
