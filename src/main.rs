@@ -264,6 +264,7 @@ fn run_bench(args: BenchArgs, mode: ProgressMode) -> Result<(), Failure> {
         samples: args.samples,
         degree: args.degree,
         tolerance: args.tolerance_rel,
+        points: args.points,
         sweep: args.sweep.map(|s| match s {
             BenchSweep::Curves => Sweep::Curves,
             BenchSweep::Samples => Sweep::Samples,

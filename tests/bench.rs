@@ -328,6 +328,35 @@ fn cases_of_sweeps_and_series() {
     }
 }
 
+/// `--points` sets the B-spline workloads' control points, the rows say so, and a count
+/// the degree cannot have is refused.
+#[test]
+fn bspline_rows_with_more_control_points() {
+    for curve in bench::workload_curves_with_points(Workload::BSpline, 5, 3, 64, 7) {
+        assert_eq!(curve.control_points().len(), 64);
+        assert_eq!(curve.knots().unwrap().len(), 68);
+    }
+    let rows = bench::run(&BenchOptions {
+        points: Some(24),
+        ..options(Workload::BSpline)
+    })
+    .unwrap();
+    assert!(!rows.is_empty() && rows.iter().all(|r| r.control_points == Some(24)));
+    assert!(
+        bench::render_table(&rows)
+            .starts_with("bspline: 200 curves × 8 samples, degree 3, 24 control points")
+    );
+    let cubic = bench::run(&options(Workload::CubicBezier)).unwrap();
+    assert!(cubic.iter().all(|r| r.control_points.is_none()));
+    let refused = bench::run(&BenchOptions {
+        points: Some(3),
+        ..options(Workload::Nurbs)
+    });
+    assert!(
+        matches!(refused, Err(bench::BenchError::Input(m)) if m.contains("at least 4 control points"))
+    );
+}
+
 #[test]
 fn workloads_are_deterministic_and_as_described() {
     let a = bench::workload_curves(Workload::BSpline, 50, 3, 7);
@@ -563,6 +592,7 @@ fn cli_bad_arguments_exit_2() {
         &["--curves", "10", "--sweep", "colour"],
         &["--curves", "10", "--degree", "5"],
         &["--curves", "10", "--tolerance", "1e-3"],
+        &["--curves", "10", "--points", "24"],
         // Counts whose product wraps 64 bits, or that no 32-bit index reaches.
         &["--curves", "288230376151711744", "--runs", "1"],
         &["--curves", "4294967296", "--samples", "4294967295"],

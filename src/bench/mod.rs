@@ -42,7 +42,9 @@ pub mod workloads;
 
 pub use measure::CPU_TIME_BUDGET_S;
 pub use report::{render_table, write_plots};
-pub use workloads::{BSPLINE_CONTROL_POINTS, DEFAULT_SEED, Workload, workload_curves};
+pub use workloads::{
+    BSPLINE_CONTROL_POINTS, DEFAULT_SEED, Workload, workload_curves, workload_curves_with_points,
+};
 
 use crate::gpu::{ContextOptions, GpuContext, GpuError, Tessellator};
 use crate::packing::interface::Mapping;
@@ -140,6 +142,9 @@ pub struct BenchOptions {
     pub degree: Option<u32>,
     /// The one relative tolerance to run (`adaptive`); default [`ADAPTIVE_TOLERANCES`].
     pub tolerance: Option<f64>,
+    /// Control points of each curve of `bspline` and `nurbs` (more than the degree);
+    /// default [`BSPLINE_CONTROL_POINTS`].
+    pub points: Option<usize>,
     /// Vary one quantity instead.
     pub sweep: Option<Sweep>,
     /// Steady-state runs of the gpu rows (≥ 1; 10 by default, use at least 10 for numbers
@@ -169,6 +174,7 @@ impl Default for BenchOptions {
             samples: 64,
             degree: None,
             tolerance: None,
+            points: None,
             sweep: None,
             runs: 10,
             device: None,
@@ -213,6 +219,8 @@ pub struct BenchRow {
     pub samples: u32,
     /// Degree of the curves (mixed: the highest).
     pub degree: u32,
+    /// Control points of each curve (`bspline`, `nurbs`), else null.
+    pub control_points: Option<usize>,
     /// Relative tolerance of the adaptive rows, else null.
     pub tolerance: Option<f64>,
     /// Vertices one run produces.
@@ -328,6 +336,19 @@ pub fn cases(options: &BenchOptions) -> Result<Vec<Case>, BenchError> {
         }
     }
     let degree = options.degree.unwrap_or(w.default_degree());
+    if let Some(points) = options.points {
+        if !w.has_points() {
+            return input(format!(
+                "--points {points}: only the bspline and nurbs workloads have a control-point count"
+            ));
+        }
+        if points <= degree as usize {
+            return input(format!(
+                "--points {points}: a curve of degree {degree} needs at least {} control points",
+                degree + 1
+            ));
+        }
+    }
     let tolerance =
         (w == Workload::Adaptive).then(|| options.tolerance.unwrap_or(ADAPTIVE_TOLERANCES[1]));
     let base = Case {
@@ -375,9 +396,11 @@ pub fn cases(options: &BenchOptions) -> Result<Vec<Case>, BenchError> {
                     w.name()
                 ));
             }
+            // Only degrees the curves' control points allow.
+            let most_points = options.points.unwrap_or(BSPLINE_CONTROL_POINTS);
             SWEEP_DEGREES
                 .iter()
-                .filter(|d| range.contains(d))
+                .filter(|&&d| range.contains(&d) && (!w.has_points() || (d as usize) < most_points))
                 .map(|&degree| Case { degree, ..base })
                 .collect()
         }
@@ -500,6 +523,8 @@ fn check(backend: &str, error: f64, tol: f64) -> Result<(), BenchError> {
 struct RowShape<'a> {
     workload: Workload,
     case: &'a Case,
+    /// Control points of the B-spline workloads' curves.
+    points: Option<usize>,
 }
 
 impl RowShape<'_> {
@@ -529,6 +554,7 @@ impl RowShape<'_> {
             curves: self.case.curves as u64,
             samples,
             degree: self.case.degree,
+            control_points: self.points,
             tolerance: self.case.tolerance,
             vertices,
             runs: t.0.len(),
@@ -599,6 +625,10 @@ pub fn run(options: &BenchOptions) -> Result<Vec<BenchRow>, BenchError> {
         let shape = RowShape {
             workload: options.workload,
             case,
+            points: options
+                .workload
+                .has_points()
+                .then(|| options.points.unwrap_or(BSPLINE_CONTROL_POINTS)),
         };
         let case_rows = match options.workload {
             Workload::Adaptive => {

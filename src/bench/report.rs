@@ -79,9 +79,13 @@ fn case_table(rows: &[BenchRow]) -> String {
         .tolerance
         .map(|t| format!(", tolerance {t:e} of each curve's size"))
         .unwrap_or_default();
+    let points = r
+        .control_points
+        .map(|n| format!(", {n} control points"))
+        .unwrap_or_default();
     let _ = writeln!(
         s,
-        "{}: {} curves × {} samples, degree {}{tol}",
+        "{}: {} curves × {} samples, degree {}{points}{tol}",
         r.workload, r.curves, r.samples, r.degree
     );
     let mut devices: Vec<&str> = Vec::new();

@@ -1,6 +1,6 @@
 //! The rows of a uniform case: every backend writing the same samples of the same curves.
 
-use super::workloads::workload_curves;
+use super::workloads::workload_curves_with_points;
 use super::{
     BenchError, BenchOptions, BenchRow, Gpu, MIN_MEMSET_RUNS, RowShape, Timing, check,
     host_description, max_peer_error, max_position_error, measure, tolerance, vertex_bytes,
@@ -27,7 +27,14 @@ pub(super) fn run_uniform_case(
             case.degree
         ));
     };
-    let curves = workload_curves(shape.workload, case.curves, case.degree, options.seed);
+    let points = options.points.unwrap_or(super::BSPLINE_CONTROL_POINTS);
+    let curves = workload_curves_with_points(
+        shape.workload,
+        case.curves,
+        case.degree,
+        points,
+        options.seed,
+    );
     let vertices = case.curves as u64 * case.samples as u64;
     let gpu_bytes = vertices * vertex_bytes(options.precision);
     let p = Some(options.precision);

@@ -80,6 +80,11 @@ impl Workload {
         }
     }
 
+    /// Whether the workload's curves have a control-point count to choose (`--points`).
+    pub fn has_points(self) -> bool {
+        matches!(self, Workload::BSpline | Workload::Nurbs)
+    }
+
     /// The degrees this workload can be generated in.
     pub fn degrees(self) -> std::ops::RangeInclusive<u32> {
         match self {
@@ -162,6 +167,11 @@ fn random_clamped_knots(rng: &mut Rng, controls: usize, degree: usize) -> Vec<f6
 
 /// One curve of `kind` (a uniform workload, or one of the kinds of `mixed`).
 fn curve(rng: &mut Rng, workload: Workload, degree: usize) -> Curve {
+    curve_with_points(rng, workload, degree, BSPLINE_CONTROL_POINTS)
+}
+
+/// A curve of `workload`; B-splines and NURBS with `points` control points.
+fn curve_with_points(rng: &mut Rng, workload: Workload, degree: usize, points: usize) -> Curve {
     let valid = "the workload's random curves are valid";
     match workload {
         Workload::CubicBezier | Workload::BezierDegree => {
@@ -178,13 +188,13 @@ fn curve(rng: &mut Rng, workload: Workload, degree: usize) -> Curve {
             Curve::rational_bezier(points, weights).expect(valid)
         }
         Workload::BSpline | Workload::Nurbs => {
-            let knots = random_clamped_knots(rng, BSPLINE_CONTROL_POINTS, degree);
-            let points = rng.points(BSPLINE_CONTROL_POINTS, 3);
+            let knots = random_clamped_knots(rng, points, degree);
+            let controls = rng.points(points, 3);
             if workload == Workload::BSpline {
-                Curve::bspline(degree, knots, points).expect(valid)
+                Curve::bspline(degree, knots, controls).expect(valid)
             } else {
-                let weights = (0..BSPLINE_CONTROL_POINTS).map(|_| rng.weight()).collect();
-                Curve::nurbs(degree, knots, points, weights).expect(valid)
+                let weights = (0..points).map(|_| rng.weight()).collect();
+                Curve::nurbs(degree, knots, controls, weights).expect(valid)
             }
         }
         Workload::Mixed => unreachable!("mixed curves are made by workload_curves"),
@@ -194,6 +204,18 @@ fn curve(rng: &mut Rng, workload: Workload, degree: usize) -> Curve {
 /// The `n` curves of a workload at `degree` (ignored where the workload has one degree),
 /// the same for the same seed.
 pub fn workload_curves(workload: Workload, n: usize, degree: u32, seed: u64) -> Vec<Curve> {
+    workload_curves_with_points(workload, n, degree, BSPLINE_CONTROL_POINTS, seed)
+}
+
+/// [`workload_curves`] with `points` control points for the B-splines and NURBS of the
+/// `bspline` and `nurbs` workloads (at least `degree + 1`).
+pub fn workload_curves_with_points(
+    workload: Workload,
+    n: usize,
+    degree: u32,
+    points: usize,
+    seed: u64,
+) -> Vec<Curve> {
     let mut rng = Rng(seed);
     let degree = degree as usize;
     let valid = "the workload's random curves are valid";
@@ -212,7 +234,7 @@ pub fn workload_curves(workload: Workload, n: usize, degree: u32, seed: u64) -> 
                 _ => Curve::lagrange(vec![0.0, 0.3, 0.7, 1.0], rng.points(4, 3)).expect(valid),
             },
             Workload::CubicBezier | Workload::Adaptive => curve(&mut rng, workload, 3),
-            _ => curve(&mut rng, workload, degree),
+            _ => curve_with_points(&mut rng, workload, degree, points),
         })
         .collect()
 }

@@ -26,6 +26,9 @@ pub(crate) struct BenchArgs {
     /// 1e-2, 1e-3 and 1e-4.
     #[arg(long)]
     pub(crate) tolerance_rel: Option<f64>,
+    /// bspline and nurbs workloads: control points of each curve (default 16).
+    #[arg(long)]
+    pub(crate) points: Option<usize>,
     /// Vary one quantity: curves (1e3 to 1e6), samples (8 to 1024) or degree.
     #[arg(long, value_enum)]
     pub(crate) sweep: Option<BenchSweep>,
