@@ -218,8 +218,8 @@ fn curve_record_matches_rust() {
     let rust = curve_record_fields();
     assert_eq!(
         record_kernels().count(),
-        16,
-        "bezier, bezier_small, bspline, bspline_small, adaptive, adaptive_small, adaptive_low, adaptive_cubic in f32 and f64"
+        20,
+        "bezier, bezier_small, bezier_floor, bspline, bspline_small, bspline_floor, adaptive, adaptive_small, adaptive_low, adaptive_cubic in f32 and f64"
     );
     for module in record_kernels() {
         assert_layout(module, "CurveRecord", size_of::<CurveRecord>(), &rust);
