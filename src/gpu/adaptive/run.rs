@@ -31,6 +31,7 @@ use std::sync::Arc;
 type Range = (vk::Buffer, u64);
 
 /// The ranges both passes bind, besides the vertices and draws.
+#[derive(Clone, Copy)]
 struct PassBuffers {
     /// Bindings 0–5: records, control points, knots, tolerances, counts, first vertices.
     inputs: [Range; 6],
@@ -145,7 +146,7 @@ struct Passes<'a> {
     kernels: WalkModules,
     groups: &'a [PieceGroup],
     pool: vk::DescriptorPool,
-    buffers: &'a PassBuffers,
+    buffers: PassBuffers,
 }
 
 impl Passes<'_> {
@@ -191,6 +192,70 @@ impl Passes<'_> {
     }
 }
 
+/// What both kinds of call set up before the counting pass: the inputs uploaded, the
+/// status slots, the call's descriptor pool, the scan's steps and the counting dispatches,
+/// and the means to make the emitting ones.
+struct Counting<'a> {
+    passes: Passes<'a>,
+    status: StatusSlots,
+    pool: CallPool<'a>,
+    steps: Vec<ScanStep>,
+    groups: Vec<GroupDispatch>,
+}
+
+/// Uploads `batch` (planned as `sizes`) into the buffers `res` keeps and builds the
+/// counting pass and the scan with `kernels` and the `scan` module.
+fn set_up_counting<'a, R: Real>(
+    ctx: &'a Arc<GpuContext>,
+    cache: &mut KernelCache,
+    res: &mut AdaptivePath,
+    batch: &'a AdaptiveBatch<R>,
+    kernels: WalkModules,
+    scan: &'static ShaderModuleInfo,
+    sizes: &AdaptiveSizes,
+) -> Result<Counting<'a>> {
+    let buffers = upload_inputs(ctx, res, batch, sizes)?;
+    let sums = ensure_scan_sums(ctx, &mut res.sums, &sizes.scan_levels)?;
+    let status = ensure_status(ctx, res, sizes)?;
+    let pool = CallPool::new(ctx, &kernels, scan, sizes)?;
+    let passes = Passes {
+        ctx,
+        kernels,
+        groups: &batch.groups,
+        pool: pool.pool,
+        buffers,
+    };
+    let levels = &sizes.scan_levels;
+    let steps = scan_steps(cache, ctx, pool.pool, scan, buffers.firsts(), &sums, levels)?;
+    let spare = buffers.spare;
+    let groups = passes.dispatches(cache, 0, [spare, spare], status, 0)?;
+    Ok(Counting {
+        passes,
+        status,
+        pool,
+        steps,
+        groups,
+    })
+}
+
+/// Where the emitting pass leaves the output: `outputs`, holding `vertices` vertices.
+fn device_output(
+    outputs: &EmitBuffers,
+    sizes: &AdaptiveSizes,
+    out: &EmitSizes,
+    vertices: u64,
+) -> AdaptiveDeviceOutput<'static> {
+    AdaptiveDeviceOutput {
+        positions: outputs.positions.0,
+        vertex_stride: 4 * sizes.real,
+        vertices,
+        draws: outputs.draws.0,
+        draw_count: out.draw_count,
+        draw_count_offset: out.draws,
+        tessellator: PhantomData,
+    }
+}
+
 /// Runs `batch` through both passes with `kernels` and the `scan` module, into the
 /// buffers `res` keeps; with `readback`, copies the output to the host.
 pub(super) fn run_with<R: Real>(
@@ -204,28 +269,25 @@ pub(super) fn run_with<R: Real>(
 ) -> Result<Emitted> {
     let info = ctx.info();
     let sizes = AdaptiveSizes::plan(batch);
-    let buffers = upload_inputs(ctx, res, batch, &sizes)?;
-    let sums = ensure_scan_sums(ctx, &mut res.sums, &sizes.scan_levels)?;
-    let status = ensure_status(ctx, res, &sizes)?;
+    let counting = set_up_counting(ctx, cache, res, batch, kernels, scan, &sizes)?;
     if res.submitter.is_none() {
         res.submitter = Some(Submitter::new(ctx)?);
     }
     let submitter = res.submitter.as_ref().expect("created above");
-    let pool = CallPool::new(ctx, &kernels, scan, &sizes)?;
-    let passes = Passes {
-        ctx,
-        kernels,
-        groups: &batch.groups,
-        pool: pool.pool,
-        buffers: &buffers,
-    };
-    let levels = &sizes.scan_levels;
-    let steps = scan_steps(cache, ctx, pool.pool, scan, buffers.firsts(), &sums, levels)?;
-    let spare = buffers.spare;
-    let count_groups = passes.dispatches(cache, 0, [spare, spare], status, 0)?;
     let count_seconds = submitter.run(ctx, |cmd| {
+        let c = &counting;
         // SAFETY: `cmd` is recording (inside `run`); every handle lives until its wait.
-        unsafe { record_counting(ctx, submitter, cmd, &count_groups, &steps, &buffers, &sizes) }
+        unsafe {
+            record_counting(
+                ctx,
+                submitter,
+                cmd,
+                &c.groups,
+                &c.steps,
+                &c.passes.buffers,
+                &sizes,
+            )
+        }
     })?;
 
     let read_u32 = |kept: &Kept, len: u64| -> Vec<u32> {
@@ -248,11 +310,11 @@ pub(super) fn run_with<R: Real>(
     let outputs = ensure_outputs(ctx, &mut res.positions, &mut res.draws, readback_kept, &out)?;
     // Sized to the exact total: every curve fits, the status is not read.
     let capacity = out.vertices as u32;
-    let emit_groups = passes.dispatches(
+    let emit_groups = counting.passes.dispatches(
         cache,
         1,
         [outputs.positions, outputs.draws],
-        status,
+        counting.status,
         capacity,
     )?;
     let emit_seconds = submitter.run(ctx, |cmd| {
@@ -260,15 +322,7 @@ pub(super) fn run_with<R: Real>(
         unsafe { record_emitting(ctx, submitter, cmd, &emit_groups, &outputs, &out) }
     })?;
 
-    let device = AdaptiveDeviceOutput {
-        positions: outputs.positions.0,
-        vertex_stride: 4 * sizes.real,
-        vertices: out.vertices,
-        draws: outputs.draws.0,
-        draw_count: out.draw_count,
-        draw_count_offset: out.draws,
-        tessellator: PhantomData,
-    };
+    let device = device_output(&outputs, &sizes, &out, out.vertices);
     res.last = Some(device);
     let host = readback.then(|| {
         let bytes = res.readback.get().mapped().unwrap_or(&[]);
@@ -324,34 +378,13 @@ pub(super) unsafe fn record_with<R: Real>(
     let out = sizes
         .outputs(capacity, res.output_limit(info))
         .map_err(Error::Pack)?;
-    let buffers = upload_inputs(ctx, res, batch, &sizes)?;
-    let sums = ensure_scan_sums(ctx, &mut res.sums, &sizes.scan_levels)?;
-    let pool = CallPool::new(ctx, &kernels, scan, &sizes)?;
-    let passes = Passes {
-        ctx,
-        kernels,
-        groups: &batch.groups,
-        pool: pool.pool,
-        buffers: &buffers,
-    };
-    let steps = scan_steps(
-        cache,
-        ctx,
-        pool.pool,
-        scan,
-        buffers.firsts(),
-        &sums,
-        &sizes.scan_levels,
-    )?;
-    let spare = buffers.spare;
-    let status = ensure_status(ctx, res, &sizes)?;
-    let count_groups = passes.dispatches(cache, 0, [spare, spare], status, 0)?;
+    let counting = set_up_counting(ctx, cache, res, batch, kernels, scan, &sizes)?;
     let outputs = ensure_outputs(ctx, &mut res.positions, &mut res.draws, None, &out)?;
-    let emit_groups = passes.dispatches(
+    let emit_groups = counting.passes.dispatches(
         cache,
         1,
         [outputs.positions, outputs.draws],
-        status,
+        counting.status,
         capacity as u32,
     )?;
     let device = ctx.device();
@@ -359,24 +392,17 @@ pub(super) unsafe fn record_with<R: Real>(
     // SAFETY: as the caller guarantees; the draws buffer holds the draws and their count,
     // the status a slot per group.
     unsafe {
-        record_count_and_scan(ctx, cmd, &count_groups, &steps, &buffers, &sizes);
-        device.cmd_fill_buffer(cmd, status.buffer, 0, vk::WHOLE_SIZE, 0);
+        let c = &counting;
+        record_count_and_scan(ctx, cmd, &c.groups, &c.steps, &c.passes.buffers, &sizes);
+        device.cmd_fill_buffer(cmd, c.status.buffer, 0, vk::WHOLE_SIZE, 0);
         device.cmd_fill_buffer(cmd, outputs.draws.0, out.draws, 4, out.draw_count);
         barrier(ctx, cmd);
         record_groups(ctx, cmd, &emit_groups, max_x);
         memory_barrier(device, cmd, WRITES, HOST_READ);
     }
     Ok(Recorded {
-        pool: pool.keep(),
-        device: AdaptiveDeviceOutput {
-            positions: outputs.positions.0,
-            vertex_stride: 4 * sizes.real,
-            vertices: capacity,
-            draws: outputs.draws.0,
-            draw_count: out.draw_count,
-            draw_count_offset: out.draws,
-            tessellator: PhantomData,
-        },
+        device: device_output(&outputs, &sizes, &out, capacity),
+        pool: counting.pool.keep(),
     })
 }
 
