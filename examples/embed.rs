@@ -94,6 +94,34 @@ impl Renderer {
         self.host_buffer_for(size, vk::BufferUsageFlags::TRANSFER_DST)
     }
 
+    /// Memory for `req` of a type with the properties `wanted`; the caller frees it.
+    fn allocate(
+        &self,
+        req: vk::MemoryRequirements,
+        wanted: vk::MemoryPropertyFlags,
+    ) -> Result<vk::DeviceMemory, Box<dyn Error>> {
+        // SAFETY: queries and an allocation on the renderer's own instance and device.
+        unsafe {
+            let props = self
+                .instance
+                .get_physical_device_memory_properties(self.physical);
+            let index = (0..props.memory_type_count)
+                .find(|&i| {
+                    req.memory_type_bits & (1 << i) != 0
+                        && props.memory_types[i as usize]
+                            .property_flags
+                            .contains(wanted)
+                })
+                .ok_or("no memory of the wanted type")?;
+            Ok(self.device.allocate_memory(
+                &vk::MemoryAllocateInfo::default()
+                    .allocation_size(req.size)
+                    .memory_type_index(index),
+                None,
+            )?)
+        }
+    }
+
     /// A host-visible buffer of `usage`.
     fn host_buffer_for(
         &self,
@@ -107,25 +135,9 @@ impl Renderer {
                 None,
             )?;
             let req = self.device.get_buffer_memory_requirements(buffer);
-            let props = self
-                .instance
-                .get_physical_device_memory_properties(self.physical);
             let wanted =
                 vk::MemoryPropertyFlags::HOST_VISIBLE | vk::MemoryPropertyFlags::HOST_COHERENT;
-            let index = (0..props.memory_type_count)
-                .find(|&i| {
-                    req.memory_type_bits & (1 << i) != 0
-                        && props.memory_types[i as usize]
-                            .property_flags
-                            .contains(wanted)
-                })
-                .ok_or("no host-visible memory")?;
-            let memory = self.device.allocate_memory(
-                &vk::MemoryAllocateInfo::default()
-                    .allocation_size(req.size)
-                    .memory_type_index(index),
-                None,
-            )?;
+            let memory = self.allocate(req, wanted)?;
             self.device.bind_buffer_memory(buffer, memory, 0)?;
             Ok((buffer, memory))
         }
@@ -339,18 +351,7 @@ unsafe fn draw_line_strips(
             None,
         )?;
         let req = device.get_image_memory_requirements(image);
-        let props = renderer
-            .instance
-            .get_physical_device_memory_properties(renderer.physical);
-        let index = (0..props.memory_type_count)
-            .find(|&i| req.memory_type_bits & (1 << i) != 0)
-            .ok_or("no memory for the image")?;
-        let image_memory = device.allocate_memory(
-            &vk::MemoryAllocateInfo::default()
-                .allocation_size(req.size)
-                .memory_type_index(index),
-            None,
-        )?;
+        let image_memory = renderer.allocate(req, vk::MemoryPropertyFlags::empty())?;
         device.bind_image_memory(image, image_memory, 0)?;
         let view = device.create_image_view(
             &vk::ImageViewCreateInfo::default()
