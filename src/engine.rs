@@ -9,7 +9,7 @@
 //! let mut engine = Engine::new(Backend::Cpu, None);
 //! let done = engine.run(&curves, &Job { samples: vec![3], ..Default::default() }).unwrap();
 //! assert_eq!(done.tessellation.params, vec![0.0, 0.5, 1.0]);
-//! assert_eq!(done.backend, Backend::Cpu);
+//! assert_eq!(done.plan.backend, Backend::Cpu);
 //! ```
 
 use crate::Curve;
@@ -157,19 +157,30 @@ pub struct Plan {
 pub struct Outcome {
     /// The vertices.
     pub tessellation: Tessellation,
-    /// Where it ran (never [`Backend::Auto`]).
-    pub backend: Backend,
-    /// In what precision.
-    pub precision: Precision,
-    /// Why this backend (`as asked`, or [`choose`]'s reason).
-    pub why: &'static str,
-    /// The device's name, for the gpu backend.
-    pub device: Option<String>,
-    /// What the caller may want to know: a fallback from the gpu, curves not within the
-    /// tolerance.
-    pub notes: Vec<String>,
+    /// Where and how it ran.
+    pub plan: Plan,
     /// Adaptive curves whose tolerance is not guaranteed, and why.
     pub clamped: Vec<(usize, ClampReason)>,
+}
+
+impl Outcome {
+    /// A line for each curve not within the tolerance.
+    pub fn clamp_notes(&self) -> impl Iterator<Item = String> + '_ {
+        self.clamped.iter().map(|(curve, reason)| {
+            format!("curves[{curve}] is not within the tolerance ({reason:?})")
+        })
+    }
+
+    /// What the caller may want to know: the plan's notes (a fallback from the gpu), then
+    /// the curves not within the tolerance.
+    pub fn notes(&self) -> Vec<String> {
+        self.plan
+            .notes
+            .iter()
+            .cloned()
+            .chain(self.clamp_notes())
+            .collect()
+    }
 }
 
 /// Runs jobs, keeping the device, its kernels and the adaptive path's buffers across
@@ -284,13 +295,7 @@ impl Engine {
         job: &Job,
         plan: Plan,
     ) -> Result<Outcome, crate::Error> {
-        let Plan {
-            backend,
-            precision,
-            why,
-            device,
-            mut notes,
-        } = plan;
+        let (backend, precision) = (plan.backend, plan.precision);
         let mut clamped = Vec::new();
         let tessellation = match (&job.tolerance, backend) {
             (Some(tolerance), Backend::Gpu) => {
@@ -333,18 +338,9 @@ impl Engine {
                 }
             }
         };
-        for (curve, reason) in &clamped {
-            notes.push(format!(
-                "curves[{curve}] is not within the tolerance ({reason:?})"
-            ));
-        }
         Ok(Outcome {
             tessellation,
-            backend,
-            precision,
-            why,
-            device,
-            notes,
+            plan,
             clamped,
         })
     }
@@ -436,7 +432,10 @@ mod tests {
         .unwrap();
         let cpu = Engine::new(Backend::Cpu, None).run(&curves, &job).unwrap();
         assert_eq!(cpu.tessellation, reference);
-        assert_eq!((cpu.backend, cpu.precision), (Backend::Cpu, Precision::F64));
+        assert_eq!(
+            (cpu.plan.backend, cpu.plan.precision),
+            (Backend::Cpu, Precision::F64)
+        );
         let parallel = Engine::new(Backend::CpuParallel, None)
             .run(&curves, &job)
             .unwrap();
@@ -451,9 +450,9 @@ mod tests {
             .run(&curves, &adaptive)
             .unwrap();
         assert_eq!(
-            (out.backend, out.precision),
+            (out.plan.backend, out.plan.precision),
             (Backend::CpuParallel, Precision::F64)
         );
-        assert!(out.tessellation.params.len() > 2 && out.notes.is_empty());
+        assert!(out.tessellation.params.len() > 2 && out.notes().is_empty());
     }
 }

@@ -106,10 +106,8 @@ fn run_tessellate(args: TessellateArgs, mode: ProgressMode) -> Result<(), Failur
         plan.backend.name()
     ));
     let done = engine.run_planned(&curves, &job, plan)?;
-    for (curve, reason) in &done.clamped {
-        progress.note(&format!(
-            "note: curves[{curve}] is not within the tolerance ({reason:?})"
-        ));
+    for note in done.clamp_notes() {
+        progress.note(&format!("note: {note}"));
     }
     let tess = done.tessellation;
     progress.phase(format!("writing {} vertices", tess.params.len()));

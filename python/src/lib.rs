@@ -539,11 +539,12 @@ impl Tessellator {
         });
         let outcome = outcome.map_err(py_error)?;
         let info = PyDict::new(py);
-        info.set_item("backend", outcome.backend.name())?;
-        info.set_item("precision", outcome.precision.name())?;
-        info.set_item("why", outcome.why)?;
-        info.set_item("device", outcome.device)?;
-        info.set_item("notes", outcome.notes)?;
+        info.set_item("notes", outcome.notes())?;
+        let plan = &outcome.plan;
+        info.set_item("backend", plan.backend.name())?;
+        info.set_item("precision", plan.precision.name())?;
+        info.set_item("why", plan.why)?;
+        info.set_item("device", plan.device.clone())?;
         Ok((arrays(py, outcome.tessellation, float32)?, info))
     }
 }
