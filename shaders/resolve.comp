@@ -4,7 +4,8 @@
 // encoded to sRGB and packed as RGBA8 (red in the low byte). One dispatch per band of
 // pixels that one storage-buffer binding holds. On lavapipe this replaces a
 // vkCmdResolveImage (run as a blit, 60+ ms at 1024x768) and a copy to the buffer.
-// The CPU counterpart is src/render/resolve.rs.
+// The CPU counterpart is src/render/resolve.rs. With RESOLVE_UNORM (the fill target,
+// UNORM) the mean is stored as it is, without encoding.
 #extension GL_EXT_samplerless_texture_functions : require
 #extension GL_GOOGLE_include_directive : require
 #include "constants.glsl"
@@ -45,9 +46,16 @@ void main() {
             sum += texelFetch(target, xy, int(s));
         }
         vec4 mean = sum / float(samples);
+#ifdef RESOLVE_UNORM
+        // A UNORM target holds encoded values already (fills blend them as SVG does).
+        uint r = to_byte(mean.r);
+        uint g = to_byte(mean.g);
+        uint b = to_byte(mean.b);
+#else
         uint r = to_byte(encode_srgb(mean.r));
         uint g = to_byte(encode_srgb(mean.g));
         uint b = to_byte(encode_srgb(mean.b));
+#endif
         uint a = to_byte(mean.a);
         pixels[i] = r | (g << 8) | (b << 16) | (a << 24);
     }

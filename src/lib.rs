@@ -26,6 +26,7 @@ pub mod model;
 pub mod output;
 pub mod packing;
 pub mod parallel;
+pub mod path;
 pub mod real;
 pub mod render;
 pub mod scene;

@@ -89,3 +89,14 @@ struct ResolveParams {
     uint reserved2;
 };
 
+
+// Push constants of the fill passes (shaders/render_fill.vert, render_cover.vert,
+// render_fill.frag): one shape's stencil fans, then its cover rectangle.
+struct FillParams {
+    // Pixel (x, y) to clip space: clip = xy * to_clip.xy + to_clip.zw.
+    vec4 to_clip;
+    // The cover rectangle in pixels: (x0, y0, x1, y1).
+    vec4 rect;
+    // The paint, premultiplied, sRGB-encoded (blended as encoded values, as SVG does).
+    vec4 colour;
+};

@@ -7,6 +7,7 @@
 pub mod adaptive;
 pub mod batch;
 pub mod dispatch;
+pub mod fill;
 pub mod interface;
 pub mod layout;
 pub mod range;

@@ -44,11 +44,11 @@ use super::overlay::Overlay;
 use super::pipelines::Pipelines;
 use super::plan::{FrameLimits, FramePlan, VertexCounts, plan_frame, stroke_indices};
 use super::record::{CurveVertices, FrameRecorder, FrameView, RecordLimits, Segments};
-use super::resolve::{CPU_DEVICE_RUN, ResolveLimits, plan_resolve};
+use super::resolve::device_resolve_bands;
 use super::resources::{CachedBuffers, FrameResources, bind_frame, upload};
 use super::sampling::samples_for_tolerance;
 use super::scene::frame_layout;
-use super::target::{FORMAT, MSAA_USAGE, Target};
+use super::target::{FORMAT, MSAA_USAGE, Target, TargetFormats};
 use crate::Curve;
 use crate::adaptive::AdaptiveError;
 use crate::gpu::GpuError;
@@ -67,21 +67,25 @@ use std::time::Instant;
 /// Uses the tessellator only through its public embedding API: `prepare`, `record` into
 /// the renderer's command buffer, the documented barrier, and the job's buffers.
 pub struct Renderer {
-    ctx: Arc<GpuContext>,
-    tess: Tessellator,
+    pub(super) ctx: Arc<GpuContext>,
+    pub(super) tess: Tessellator,
     pipes: Pipelines,
-    samples: vk::SampleCountFlags,
-    limits: vk::PhysicalDeviceLimits,
-    command_pool: vk::CommandPool,
+    pub(super) samples: vk::SampleCountFlags,
+    pub(super) limits: vk::PhysicalDeviceLimits,
+    pub(super) command_pool: vk::CommandPool,
     /// Command buffers: the first records every frame; profiling uses one per phase.
-    cmds: Vec<vk::CommandBuffer>,
-    fence: vk::Fence,
+    pub(super) cmds: Vec<vk::CommandBuffer>,
+    pub(super) fence: vk::Fence,
     queries: vk::QueryPool,
     query_capacity: u32,
     target: Option<Target>,
     arena: Option<GpuBuffer>,
     /// Static stroke index patterns by fan size.
     indices: HashMap<u32, GpuBuffer>,
+    /// The fill passes' objects, made by the first [`Renderer::render_shapes`].
+    pub(super) fill: Option<super::fill::FillPipelines>,
+    /// The fill target (UNORM colour and stencil), kept while the size stays the same.
+    pub(super) fill_target: Option<Target>,
 }
 
 impl Renderer {
@@ -180,6 +184,8 @@ impl Renderer {
             target: None,
             arena: None,
             indices: HashMap::new(),
+            fill: None,
+            fill_target: None,
         })
     }
 
@@ -374,24 +380,14 @@ impl Renderer {
         if self.target.as_ref().is_some_and(|t| t.extent == extent) {
             return Ok(());
         }
-        let info = self.ctx.info();
-        let limits = ResolveLimits {
-            max_storage_range: info.max_storage_buffer_range,
-            storage_offset_alignment: info.min_storage_buffer_offset_alignment,
-            max_workgroups_x: info.max_compute_work_group_count[0],
-            preferred_run: if info.is_software() {
-                CPU_DEVICE_RUN
-            } else {
-                1
-            },
-        };
-        let bands = plan_resolve(width, height, self.samples.as_raw(), &limits)?;
+        let bands = device_resolve_bands(&self.ctx, extent, self.samples)?;
         // Dropped: every frame waits for its fence, so the GPU is done with the target.
         self.target = None;
         self.target = Some(Target::new(
             &self.ctx,
             extent,
             self.samples,
+            TargetFormats::CURVES,
             self.pipes.clear_pass,
             self.pipes.resolve.set_layout,
             bands,

@@ -105,6 +105,19 @@ pub struct ResolveParams {
     pub reserved: [u32; 3],
 }
 
+/// Push constants of the fill passes (`shaders/render_fill.vert`, `render_cover.vert`,
+/// `render_fill.frag`): one shape's stencil fans, then its cover rectangle.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
+pub struct FillParams {
+    /// Pixel `(x, y)` to clip space: `xy · to_clip[0..2] + to_clip[2..4]`.
+    pub to_clip: [f32; 4],
+    /// The cover rectangle in pixels: `x0, y0, x1, y1`.
+    pub rect: [f32; 4],
+    /// The paint, premultiplied, sRGB-encoded.
+    pub colour: [f32; 4],
+}
+
 /// One vertex of the stroke and fill triangles: normalised device coordinates and a paint.
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
@@ -244,6 +257,23 @@ mod tests {
             resolve.push_constant_size as usize,
             size_of::<ResolveParams>()
         );
+        for module in [
+            &shaders::RENDER_FILL_VERT,
+            &shaders::RENDER_COVER_VERT,
+            &shaders::RENDER_FILL_FRAG,
+        ] {
+            check(
+                module,
+                "FillParams",
+                size_of::<FillParams>(),
+                &[
+                    ("to_clip", offset_of!(FillParams, to_clip)),
+                    ("rect", offset_of!(FillParams, rect)),
+                    ("colour", offset_of!(FillParams, colour)),
+                ],
+            );
+            assert_eq!(module.push_constant_size as usize, size_of::<FillParams>());
+        }
         use crate::gpu::shaders::BindingKind;
         assert_eq!(
             resolve.binding(0, 0).map(|b| b.kind),

@@ -30,6 +30,7 @@
 //! ```
 
 mod check;
+pub mod fill;
 mod frame;
 pub mod framing;
 mod image;
@@ -46,6 +47,7 @@ mod scene;
 pub mod stroke_expand;
 mod target;
 
+pub use fill::FillOptions;
 pub use frame::Renderer;
 pub use framing::{Aabb, Projection};
 pub use image::{FrameStats, FrameTimings, RenderedImage};

@@ -341,6 +341,9 @@ pub enum RenderError {
     /// The PNG could not be written.
     #[error(transparent)]
     Output(#[from] OutputError),
+    /// A shape to fill or stroke is invalid.
+    #[error(transparent)]
+    Shape(#[from] crate::path::ShapeError),
 }
 
 impl RenderError {
@@ -348,7 +351,10 @@ impl RenderError {
     pub fn is_invalid_input(&self) -> bool {
         matches!(
             self,
-            RenderError::Input(_) | RenderError::Pack(_) | RenderError::Adaptive(_)
+            RenderError::Input(_)
+                | RenderError::Pack(_)
+                | RenderError::Adaptive(_)
+                | RenderError::Shape(_)
         )
     }
 }

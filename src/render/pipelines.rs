@@ -52,18 +52,34 @@ pub struct Pipelines {
 
 /// Objects created so far, destroyed if a later step fails.
 #[derive(Default)]
-struct Partial {
-    passes: Vec<vk::RenderPass>,
-    modules: Vec<vk::ShaderModule>,
-    set_layouts: Vec<vk::DescriptorSetLayout>,
-    layouts: Vec<vk::PipelineLayout>,
-    pipelines: Vec<vk::Pipeline>,
+pub(super) struct Partial {
+    pub(super) passes: Vec<vk::RenderPass>,
+    pub(super) modules: Vec<vk::ShaderModule>,
+    pub(super) set_layouts: Vec<vk::DescriptorSetLayout>,
+    pub(super) layouts: Vec<vk::PipelineLayout>,
+    pub(super) pipelines: Vec<vk::Pipeline>,
+}
+
+impl Partial {
+    /// A shader module of `info`'s SPIR-V, destroyed with the rest on failure.
+    pub(super) fn module(
+        &mut self,
+        device: &ash::Device,
+        info: &ShaderModuleInfo,
+    ) -> GpuResult<vk::ShaderModule> {
+        let code = vk::ShaderModuleCreateInfo::default().code(info.spirv);
+        // SAFETY: the SPIR-V was produced by glslang and validated by naga at build time.
+        let m = unsafe { device.create_shader_module(&code, None) }
+            .map_err(vk_error("vkCreateShaderModule"))?;
+        self.modules.push(m);
+        Ok(m)
+    }
 }
 
 impl Partial {
     /// # Safety
     /// None of the objects may be in use.
-    unsafe fn destroy(self, device: &ash::Device) {
+    pub(super) unsafe fn destroy(self, device: &ash::Device) {
         // SAFETY: the caller guarantees nothing uses these objects.
         unsafe {
             for p in self.pipelines {
@@ -139,41 +155,9 @@ fn build(
     let load_pass = render_pass(device, false, samples)?;
     partial.passes.push(load_pass);
 
-    let module = |partial: &mut Partial, info: &ShaderModuleInfo| -> GpuResult<vk::ShaderModule> {
-        let code = vk::ShaderModuleCreateInfo::default().code(info.spirv);
-        // SAFETY: the SPIR-V was produced by glslang and validated by naga at build time.
-        let m = unsafe { device.create_shader_module(&code, None) }
-            .map_err(vk_error("vkCreateShaderModule"))?;
-        partial.modules.push(m);
-        Ok(m)
-    };
-
-    let compute = |partial: &mut Partial, info: &'static ShaderModuleInfo| -> GpuResult<Pipe> {
-        let module = module(partial, info)?;
-        let (set_layout, layout) = layouts(device, partial, info, vk::ShaderStageFlags::COMPUTE)?;
-        let entry = CString::new(info.entry_point).unwrap_or_else(|_| c"main".to_owned());
-        let stage = vk::PipelineShaderStageCreateInfo::default()
-            .stage(vk::ShaderStageFlags::COMPUTE)
-            .module(module)
-            .name(&entry);
-        let create = vk::ComputePipelineCreateInfo::default()
-            .stage(stage)
-            .layout(layout);
-        // SAFETY: module and layout are valid for the call.
-        let pipeline =
-            unsafe { device.create_compute_pipelines(ctx.pipeline_cache(), &[create], None) }
-                .map_err(|(_, e)| vk_error("vkCreateComputePipelines")(e))?[0];
-        partial.pipelines.push(pipeline);
-        Ok(Pipe {
-            pipeline,
-            blended: vk::Pipeline::null(),
-            layout,
-            set_layout,
-            info,
-        })
-    };
-    let expand = compute(partial, &shaders::STROKE_EXPAND_F32)?;
-    let resolve = compute(partial, &shaders::RENDER_RESOLVE)?;
+    let module = |partial: &mut Partial, info: &ShaderModuleInfo| partial.module(device, info);
+    let expand = compute_pipe(ctx, partial, &shaders::STROKE_EXPAND_F32)?;
+    let resolve = compute_pipe(ctx, partial, &shaders::RENDER_RESOLVE)?;
 
     // Graphics.
     let frag_info = &shaders::RENDER_CURVE_FRAG;
@@ -227,6 +211,7 @@ fn build(
         topology: vk::PrimitiveTopology::TRIANGLE_LIST,
         restart: false,
         blend,
+        stencil: None,
     };
     let hair_desc = |blend| GraphicsDesc {
         vertex: hair_vert,
@@ -239,16 +224,17 @@ fn build(
         topology: vk::PrimitiveTopology::LINE_STRIP,
         restart: true,
         blend,
+        stencil: None,
     };
     let mut make = |desc: GraphicsDesc| -> GpuResult<vk::Pipeline> {
         let p = graphics(device, ctx.pipeline_cache(), clear_pass, samples, desc)?;
         partial.pipelines.push(p);
         Ok(p)
     };
-    let triangles = make(tri_desc(false))?;
-    let triangles_blended = make(tri_desc(true))?;
-    let hairlines = make(hair_desc(false))?;
-    let hairlines_blended = make(hair_desc(true))?;
+    let triangles = make(tri_desc(Blend::Opaque))?;
+    let triangles_blended = make(tri_desc(Blend::Straight))?;
+    let hairlines = make(hair_desc(Blend::Opaque))?;
+    let hairlines_blended = make(hair_desc(Blend::Straight))?;
     Ok(Pipelines {
         ctx: ctx.clone(),
         clear_pass,
@@ -273,8 +259,39 @@ fn build(
     })
 }
 
+/// A compute pipeline of `info` with its reflected layouts.
+pub(super) fn compute_pipe(
+    ctx: &Arc<GpuContext>,
+    partial: &mut Partial,
+    info: &'static ShaderModuleInfo,
+) -> GpuResult<Pipe> {
+    let device = ctx.device();
+    let module = partial.module(device, info)?;
+    let (set_layout, layout) = layouts(device, partial, info, vk::ShaderStageFlags::COMPUTE)?;
+    let entry = CString::new(info.entry_point).unwrap_or_else(|_| c"main".to_owned());
+    let stage = vk::PipelineShaderStageCreateInfo::default()
+        .stage(vk::ShaderStageFlags::COMPUTE)
+        .module(module)
+        .name(&entry);
+    let create = vk::ComputePipelineCreateInfo::default()
+        .stage(stage)
+        .layout(layout);
+    // SAFETY: module and layout are valid for the call.
+    let pipeline =
+        unsafe { device.create_compute_pipelines(ctx.pipeline_cache(), &[create], None) }
+            .map_err(|(_, e)| vk_error("vkCreateComputePipelines")(e))?[0];
+    partial.pipelines.push(pipeline);
+    Ok(Pipe {
+        pipeline,
+        blended: vk::Pipeline::null(),
+        layout,
+        set_layout,
+        info,
+    })
+}
+
 /// Set 0 and pipeline layout of a module, from its reflected bindings and push constants.
-fn layouts(
+pub(super) fn layouts(
     device: &ash::Device,
     partial: &mut Partial,
     info: &ShaderModuleInfo,
@@ -338,22 +355,37 @@ fn render_pass(
     unsafe { device.create_render_pass(&info, None) }.map_err(vk_error("vkCreateRenderPass"))
 }
 
-struct GraphicsDesc<'a> {
-    vertex: vk::ShaderModule,
-    vertex_entry: &'static str,
-    fragment: vk::ShaderModule,
-    fragment_entry: &'static str,
-    layout: vk::PipelineLayout,
-    bindings: &'a [vk::VertexInputBindingDescription],
-    attributes: &'a [vk::VertexInputAttributeDescription],
-    topology: vk::PrimitiveTopology,
-    restart: bool,
-    blend: bool,
+/// How a pipeline's fragments meet the target.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(super) enum Blend {
+    /// Written as they are.
+    Opaque,
+    /// Straight alpha over what is there.
+    Straight,
+    /// Premultiplied alpha over what is there.
+    Premultiplied,
+    /// No colour written (stencil passes).
+    NoColour,
 }
 
-/// A graphics pipeline: no culling, no depth, straight-alpha blending or none, dynamic
-/// viewport and scissor, `samples` samples.
-fn graphics(
+pub(super) struct GraphicsDesc<'a> {
+    pub(super) vertex: vk::ShaderModule,
+    pub(super) vertex_entry: &'static str,
+    pub(super) fragment: vk::ShaderModule,
+    pub(super) fragment_entry: &'static str,
+    pub(super) layout: vk::PipelineLayout,
+    pub(super) bindings: &'a [vk::VertexInputBindingDescription],
+    pub(super) attributes: &'a [vk::VertexInputAttributeDescription],
+    pub(super) topology: vk::PrimitiveTopology,
+    pub(super) restart: bool,
+    pub(super) blend: Blend,
+    /// The stencil test and operations, for passes with a stencil attachment.
+    pub(super) stencil: Option<vk::PipelineDepthStencilStateCreateInfo<'a>>,
+}
+
+/// A graphics pipeline: no culling, no depth, `d.blend`, dynamic viewport and scissor,
+/// `samples` samples.
+pub(super) fn graphics(
     device: &ash::Device,
     cache: vk::PipelineCache,
     render_pass: vk::RenderPass,
@@ -388,19 +420,27 @@ fn graphics(
         .line_width(1.0);
     let multisample =
         vk::PipelineMultisampleStateCreateInfo::default().rasterization_samples(samples);
+    let src_colour = match d.blend {
+        Blend::Premultiplied => vk::BlendFactor::ONE,
+        _ => vk::BlendFactor::SRC_ALPHA,
+    };
+    let writes = match d.blend {
+        Blend::NoColour => vk::ColorComponentFlags::empty(),
+        _ => vk::ColorComponentFlags::RGBA,
+    };
     let blend = [vk::PipelineColorBlendAttachmentState::default()
-        .blend_enable(d.blend)
-        .src_color_blend_factor(vk::BlendFactor::SRC_ALPHA)
+        .blend_enable(matches!(d.blend, Blend::Straight | Blend::Premultiplied))
+        .src_color_blend_factor(src_colour)
         .dst_color_blend_factor(vk::BlendFactor::ONE_MINUS_SRC_ALPHA)
         .color_blend_op(vk::BlendOp::ADD)
         .src_alpha_blend_factor(vk::BlendFactor::ONE)
         .dst_alpha_blend_factor(vk::BlendFactor::ONE_MINUS_SRC_ALPHA)
         .alpha_blend_op(vk::BlendOp::ADD)
-        .color_write_mask(vk::ColorComponentFlags::RGBA)];
+        .color_write_mask(writes)];
     let blend_state = vk::PipelineColorBlendStateCreateInfo::default().attachments(&blend);
     let dynamic = [vk::DynamicState::VIEWPORT, vk::DynamicState::SCISSOR];
     let dynamic_state = vk::PipelineDynamicStateCreateInfo::default().dynamic_states(&dynamic);
-    let create = vk::GraphicsPipelineCreateInfo::default()
+    let mut create = vk::GraphicsPipelineCreateInfo::default()
         .stages(&stages)
         .vertex_input_state(&vertex_input)
         .input_assembly_state(&assembly)
@@ -412,6 +452,9 @@ fn graphics(
         .layout(d.layout)
         .render_pass(render_pass)
         .subpass(0);
+    if let Some(stencil) = d.stencil.as_ref() {
+        create = create.depth_stencil_state(stencil);
+    }
     // SAFETY: every handle and pointer in the create info is valid for the call.
     unsafe { device.create_graphics_pipelines(cache, &[create], None) }
         .map(|p| p[0])

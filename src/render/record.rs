@@ -5,7 +5,7 @@
 //! one contract, stated on the type.
 
 use super::interface::{HairlineParams, StrokeParams, slot_triangles};
-use super::pipelines::Pipelines;
+use super::pipelines::{Pipe, Pipelines};
 use super::plan::{Blending, FramePlan, Item, Round, Source};
 use super::resources::{FrameBindings, HairDraw};
 use super::target::{COLOR_RANGE, Target};
@@ -490,59 +490,77 @@ impl FrameRecorder<'_> {
     /// # Safety
     /// As the type says, after the last render pass.
     unsafe fn resolve(&self, cmd: vk::CommandBuffer) {
-        let (device, target, pipe) = (self.device, self.target, &self.pipes.resolve);
-        // The last pass's colour writes, to the layout the kernel reads.
-        let to_read = layout_barrier(
-            target.msaa.image,
-            (
-                vk::AccessFlags::COLOR_ATTACHMENT_WRITE,
-                vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL,
-            ),
-            (
-                vk::AccessFlags::SHADER_READ,
-                vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL,
-            ),
+        // SAFETY: as the caller guarantees.
+        unsafe { record_resolve(self.device, cmd, self.target, &self.pipes.resolve) }
+    }
+}
+
+/// Resolves `target`'s multisampled image into its readback buffer with `pipe`
+/// (`shaders/resolve.comp`, one dispatch per band) and makes the pixels visible to the
+/// host.
+///
+/// # Safety
+/// `cmd` is recording, outside a render pass, after the last pass that draws into
+/// `target` (its image in `COLOR_ATTACHMENT_OPTIMAL`); `pipe` is a resolve pipeline whose
+/// set layout made `target`'s sets.
+pub(super) unsafe fn record_resolve(
+    device: &ash::Device,
+    cmd: vk::CommandBuffer,
+    target: &Target,
+    pipe: &Pipe,
+) {
+    // The last pass's colour writes, to the layout the kernel reads.
+    let to_read = layout_barrier(
+        target.msaa.image,
+        (
+            vk::AccessFlags::COLOR_ATTACHMENT_WRITE,
+            vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL,
+        ),
+        (
+            vk::AccessFlags::SHADER_READ,
+            vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL,
+        ),
+    );
+    // SAFETY: as the caller guarantees; each set binds the target's image and its band of
+    // the readback buffer, and the band's push constants match the layout.
+    unsafe {
+        device.cmd_pipeline_barrier(
+            cmd,
+            vk::PipelineStageFlags::COLOR_ATTACHMENT_OUTPUT,
+            vk::PipelineStageFlags::COMPUTE_SHADER,
+            vk::DependencyFlags::empty(),
+            &[],
+            &[],
+            &[to_read],
         );
-        // SAFETY: as the caller guarantees; each set binds the target's image and its
-        // band of the readback buffer, and the band's push constants match the layout.
-        unsafe {
-            device.cmd_pipeline_barrier(
+        device.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::COMPUTE, pipe.pipeline);
+        for dispatch in &target.resolve {
+            device.cmd_bind_descriptor_sets(
                 cmd,
-                vk::PipelineStageFlags::COLOR_ATTACHMENT_OUTPUT,
-                vk::PipelineStageFlags::COMPUTE_SHADER,
-                vk::DependencyFlags::empty(),
+                vk::PipelineBindPoint::COMPUTE,
+                pipe.layout,
+                0,
+                &[dispatch.set],
                 &[],
-                &[],
-                &[to_read],
             );
-            device.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::COMPUTE, pipe.pipeline);
-            for dispatch in &target.resolve {
-                device.cmd_bind_descriptor_sets(
-                    cmd,
-                    vk::PipelineBindPoint::COMPUTE,
-                    pipe.layout,
-                    0,
-                    &[dispatch.set],
-                    &[],
-                );
-                device.cmd_push_constants(
-                    cmd,
-                    pipe.layout,
-                    vk::ShaderStageFlags::COMPUTE,
-                    0,
-                    bytemuck::bytes_of(&dispatch.band.params),
-                );
-                device.cmd_dispatch(cmd, dispatch.band.workgroups, 1, 1);
-            }
-            self.barrier(
+            device.cmd_push_constants(
                 cmd,
-                (
-                    vk::PipelineStageFlags::COMPUTE_SHADER,
-                    vk::AccessFlags::SHADER_WRITE,
-                ),
-                (vk::PipelineStageFlags::HOST, vk::AccessFlags::HOST_READ),
+                pipe.layout,
+                vk::ShaderStageFlags::COMPUTE,
+                0,
+                bytemuck::bytes_of(&dispatch.band.params),
             );
+            device.cmd_dispatch(cmd, dispatch.band.workgroups, 1, 1);
         }
+        memory_barrier(
+            device,
+            cmd,
+            (
+                vk::PipelineStageFlags::COMPUTE_SHADER,
+                vk::AccessFlags::SHADER_WRITE,
+            ),
+            (vk::PipelineStageFlags::HOST, vk::AccessFlags::HOST_READ),
+        );
     }
 }
 

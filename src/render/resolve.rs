@@ -159,9 +159,28 @@ fn to_byte(v: f32) -> u32 {
     (v.clamp(0.0, 1.0) * 255.0 + 0.5).floor() as u32
 }
 
-/// One pixel as the kernel resolves it, from its samples as a fetch gives them (linear
-/// RGBA): the packed RGBA8 word.
-pub fn resolve_pixel(samples: &[[f32; 4]]) -> u32 {
+/// The resolve's bands for a target of `extent` with `samples` samples on `ctx`'s device.
+pub fn device_resolve_bands(
+    ctx: &crate::gpu::GpuContext,
+    extent: ash::vk::Extent2D,
+    samples: ash::vk::SampleCountFlags,
+) -> Result<Vec<ResolveBand>, ResolvePlanError> {
+    let info = ctx.info();
+    let limits = ResolveLimits {
+        max_storage_range: info.max_storage_buffer_range,
+        storage_offset_alignment: info.min_storage_buffer_offset_alignment,
+        max_workgroups_x: info.max_compute_work_group_count[0],
+        preferred_run: if info.is_software() {
+            CPU_DEVICE_RUN
+        } else {
+            1
+        },
+    };
+    plan_resolve(extent.width, extent.height, samples.as_raw(), &limits)
+}
+
+/// The mean of a pixel's samples, summed in the kernel's order.
+fn mean_of(samples: &[[f32; 4]]) -> [f32; 4] {
     let mut sum = [0f32; 4];
     for s in samples {
         for (acc, v) in sum.iter_mut().zip(s) {
@@ -169,9 +188,22 @@ pub fn resolve_pixel(samples: &[[f32; 4]]) -> u32 {
         }
     }
     let n = samples.len().max(1) as f32;
-    let mean = sum.map(|v| v / n);
+    sum.map(|v| v / n)
+}
+
+/// One pixel as the kernel resolves it, from its samples as a fetch gives them (linear
+/// RGBA): the packed RGBA8 word.
+pub fn resolve_pixel(samples: &[[f32; 4]]) -> u32 {
+    let mean = mean_of(samples);
     let [r, g, b] = [0, 1, 2].map(|c| to_byte(encode_srgb(mean[c])));
     r | (g << 8) | (b << 16) | (to_byte(mean[3]) << 24)
+}
+
+/// One pixel as the `RESOLVE_UNORM` kernel (the fill target's) resolves it: the mean of
+/// the stored values, not encoded again.
+pub fn resolve_pixel_unorm(samples: &[[f32; 4]]) -> u32 {
+    let [r, g, b, a] = mean_of(samples).map(to_byte);
+    r | (g << 8) | (b << 16) | (a << 24)
 }
 
 #[cfg(test)]

@@ -26,15 +26,16 @@ pub struct GpuImage {
     ctx: Arc<GpuContext>,
 }
 
-/// The create info of a 2D colour image of [`FORMAT`].
+/// The create info of a 2D image of `format`.
 fn image_info(
+    format: vk::Format,
     extent: vk::Extent2D,
     samples: vk::SampleCountFlags,
     usage: vk::ImageUsageFlags,
 ) -> vk::ImageCreateInfo<'static> {
     vk::ImageCreateInfo::default()
         .image_type(vk::ImageType::TYPE_2D)
-        .format(FORMAT)
+        .format(format)
         .extent(vk::Extent3D {
             width: extent.width,
             height: extent.height,
@@ -63,7 +64,7 @@ pub fn msaa_bytes(
     samples: vk::SampleCountFlags,
 ) -> GpuResult<u64> {
     let device = ctx.device();
-    let info = image_info(extent, samples, MSAA_USAGE);
+    let info = image_info(FORMAT, extent, samples, MSAA_USAGE);
     // SAFETY: valid create info; the image is destroyed before returning and never bound.
     let image = unsafe { device.create_image(&info, None) }.map_err(vk_error("vkCreateImage"))?;
     // SAFETY: the image was just created on this device and nothing else uses it.
@@ -76,17 +77,18 @@ pub fn msaa_bytes(
 }
 
 impl GpuImage {
-    /// A 2D colour image of [`FORMAT`].
+    /// A 2D image of `format` (colour, or stencil with or without depth).
     pub fn new(
         ctx: &Arc<GpuContext>,
         name: &'static str,
+        format: vk::Format,
         extent: vk::Extent2D,
         samples: vk::SampleCountFlags,
         usage: vk::ImageUsageFlags,
         with_view: bool,
     ) -> GpuResult<GpuImage> {
         let device = ctx.device();
-        let info = image_info(extent, samples, usage);
+        let info = image_info(format, extent, samples, usage);
         // SAFETY: valid create info; destroyed on drop (also when binding fails below).
         let image =
             unsafe { device.create_image(&info, None) }.map_err(vk_error("vkCreateImage"))?;
@@ -96,11 +98,11 @@ impl GpuImage {
             allocation: None,
             ctx: ctx.clone(),
         };
-        img.bind(name, with_view)?;
+        img.bind(name, format, with_view)?;
         Ok(img)
     }
 
-    fn bind(&mut self, name: &'static str, with_view: bool) -> GpuResult<()> {
+    fn bind(&mut self, name: &'static str, format: vk::Format, with_view: bool) -> GpuResult<()> {
         let device = self.ctx.device();
         // SAFETY: the image was just created on this device.
         let requirements = unsafe { device.get_image_memory_requirements(self.image) };
@@ -117,8 +119,11 @@ impl GpuImage {
             let view = vk::ImageViewCreateInfo::default()
                 .image(self.image)
                 .view_type(vk::ImageViewType::TYPE_2D)
-                .format(FORMAT)
-                .subresource_range(COLOR_RANGE);
+                .format(format)
+                .subresource_range(vk::ImageSubresourceRange {
+                    aspect_mask: aspects(format),
+                    ..COLOR_RANGE
+                });
             // SAFETY: the image is bound to memory; the view is destroyed on drop.
             self.view = unsafe { device.create_image_view(&view, None) }
                 .map_err(vk_error("vkCreateImageView"))?;
@@ -144,6 +149,19 @@ impl Drop for GpuImage {
     }
 }
 
+/// The aspects of an image of `format`.
+pub fn aspects(format: vk::Format) -> vk::ImageAspectFlags {
+    match format {
+        vk::Format::S8_UINT => vk::ImageAspectFlags::STENCIL,
+        vk::Format::D16_UNORM_S8_UINT
+        | vk::Format::D24_UNORM_S8_UINT
+        | vk::Format::D32_SFLOAT_S8_UINT => {
+            vk::ImageAspectFlags::DEPTH | vk::ImageAspectFlags::STENCIL
+        }
+        _ => vk::ImageAspectFlags::COLOR,
+    }
+}
+
 /// The whole colour subresource of a single-level, single-layer image.
 pub const COLOR_RANGE: vk::ImageSubresourceRange = vk::ImageSubresourceRange {
     aspect_mask: vk::ImageAspectFlags::COLOR,
@@ -152,6 +170,23 @@ pub const COLOR_RANGE: vk::ImageSubresourceRange = vk::ImageSubresourceRange {
     base_array_layer: 0,
     layer_count: 1,
 };
+
+/// The formats of a target's attachments.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct TargetFormats {
+    /// The colour attachment's.
+    pub colour: vk::Format,
+    /// The stencil attachment's, if the target has one.
+    pub stencil: Option<vk::Format>,
+}
+
+impl TargetFormats {
+    /// The curve renderer's: [`FORMAT`], no stencil.
+    pub const CURVES: TargetFormats = TargetFormats {
+        colour: FORMAT,
+        stencil: None,
+    };
+}
 
 /// One dispatch of the resolve: its band and the descriptor set binding `msaa` and the
 /// band's range of `readback`.
@@ -171,6 +206,9 @@ pub struct Target {
     pub framebuffer: vk::Framebuffer,
     /// Drawn into (multisampled).
     pub msaa: GpuImage,
+    /// The stencil attachment, for targets that have one (fills): owned here, used
+    /// through the framebuffer.
+    _stencil: Option<GpuImage>,
     /// The resolved pixels, packed RGBA8 rows, top row first.
     pub readback: GpuBuffer,
     /// The resolve's dispatches.
@@ -181,11 +219,14 @@ pub struct Target {
 
 impl Target {
     /// A target of `extent` for `render_pass` (and the passes compatible with it), resolved
-    /// in `bands` through sets of `resolve_layout` (`shaders/resolve.comp`'s set 0).
+    /// in `bands` through sets of `resolve_layout` (`shaders/resolve.comp`'s set 0). Its
+    /// colour is `formats.colour`; with `formats.stencil` it has a stencil attachment too,
+    /// the framebuffer's second.
     pub fn new(
         ctx: &Arc<GpuContext>,
         extent: vk::Extent2D,
         samples: vk::SampleCountFlags,
+        formats: TargetFormats,
         render_pass: vk::RenderPass,
         resolve_layout: vk::DescriptorSetLayout,
         bands: Vec<ResolveBand>,
@@ -193,11 +234,26 @@ impl Target {
         let msaa = GpuImage::new(
             ctx,
             "render target (msaa)",
+            formats.colour,
             extent,
             samples,
             MSAA_USAGE,
             true,
         )?;
+        let stencil = formats
+            .stencil
+            .map(|format| {
+                GpuImage::new(
+                    ctx,
+                    "render target (stencil)",
+                    format,
+                    extent,
+                    samples,
+                    vk::ImageUsageFlags::DEPTH_STENCIL_ATTACHMENT,
+                    true,
+                )
+            })
+            .transpose()?;
         let bytes = extent.width as u64 * extent.height as u64 * 4;
         let readback = GpuBuffer::new(
             ctx,
@@ -207,7 +263,8 @@ impl Target {
             MemoryLocation::GpuToCpu,
         )?;
         let device = ctx.device();
-        let attachments = [msaa.view];
+        let mut attachments = vec![msaa.view];
+        attachments.extend(stencil.as_ref().map(|s| s.view));
         let info = vk::FramebufferCreateInfo::default()
             .render_pass(render_pass)
             .attachments(&attachments)
@@ -221,6 +278,7 @@ impl Target {
             extent,
             framebuffer,
             msaa,
+            _stencil: stencil,
             readback,
             resolve: Vec::new(),
             pool: vk::DescriptorPool::null(),

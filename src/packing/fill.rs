@@ -1,0 +1,526 @@
+//! Shapes to the curves and draws of stencil-then-cover fills, decided on the host before
+//! anything is allocated.
+//!
+//! Every fill and every stroke of a [`Shape`] becomes one [`FillLayer`], in painter's
+//! order. A fill's subpaths are its own; a stroke's are the outline of its stroke
+//! (tiny-skia-path's stroker, the one resvg uses, run in user units so that non-uniform
+//! transforms scale it as SVG requires, then transformed), filled nonzero, so overlapping
+//! parts of one stroke are painted once. Each segment of a subpath becomes one Bézier or
+//! rational Bézier curve in device pixels, for the adaptive tessellation, which bounds the
+//! distance of every chord from the curve by the pixel tolerance. The tessellator writes a
+//! curve's vertices from its start to its end and the curves of a subpath one after
+//! another, so a subpath's vertices are one contiguous run: [`fan_draws`] turns the runs
+//! into one triangle fan each, which the renderer draws into the stencil.
+//!
+//! ```
+//! use curvetess::packing::fill::{fan_draws, plan_fills};
+//! use curvetess::path::{Fill, Path, Segment, Shape, Subpath, Transform};
+//! let tri = Subpath {
+//!     start: [0.0, 0.0],
+//!     segments: vec![Segment::Line { to: [4.0, 0.0] }, Segment::Line { to: [0.0, 4.0] }],
+//!     closed: true,
+//! };
+//! let shapes = [Shape::filled(Path { subpaths: vec![tri] }, Fill::default())];
+//! let plan = plan_fills(&shapes, &Transform::scale_translate(2.0, 2.0, 0.0, 0.0)).unwrap();
+//! assert_eq!(plan.curves.len(), 2);
+//! assert_eq!(plan.layers[0].bounds, [0.0, 0.0, 8.0, 8.0]);
+//! // The tessellator gave the two lines 2 vertices each, from vertex 10 on:
+//! let fans = fan_draws(&plan, &[10, 12], &[2, 2]);
+//! assert_eq!((fans[0].first_vertex, fans[0].vertex_count), (10, 4));
+//! ```
+
+use crate::model::Curve;
+use crate::path::{
+    FillRule, LineCap, LineJoin, Path, Point, Segment, Shape, ShapeError, ShapeSite, Stroke,
+    Subpath, Transform, validate_shapes,
+};
+use std::ops::Range;
+
+/// What a layer paints of its shape.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum LayerPart {
+    /// The fill.
+    Fill,
+    /// The stroke's outline.
+    Stroke,
+}
+
+/// One stencil-then-cover pass: the fans of `subpaths` into the stencil, then a cover of
+/// `bounds` in `colour`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct FillLayer {
+    /// The shape it paints.
+    pub shape: usize,
+    /// Which part of it.
+    pub part: LayerPart,
+    /// Which samples the cover keeps.
+    pub rule: FillRule,
+    /// The paint, premultiplied, sRGB-encoded.
+    pub colour: [f32; 4],
+    /// Its subpaths, in [`FillPlan::subpaths`].
+    pub subpaths: Range<usize>,
+    /// The bounding box of its curves' control points in pixels: `x0, y0, x1, y1` (the
+    /// curves lie inside: each lies in the hull of its control points).
+    pub bounds: [f64; 4],
+}
+
+/// A subpath's curves, in [`FillPlan::curves`].
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct SubpathCurves {
+    /// The range.
+    pub curves: Range<usize>,
+}
+
+/// The fills of a list of shapes, planned.
+#[derive(Clone, Debug, Default)]
+pub struct FillPlan {
+    /// Every segment of every layer, in device pixels.
+    pub curves: Vec<Curve>,
+    /// Every subpath of every layer.
+    pub subpaths: Vec<SubpathCurves>,
+    /// The layers, in painter's order.
+    pub layers: Vec<FillLayer>,
+}
+
+/// One triangle fan of the stencil pass: `vertex_count` vertices of the positions buffer
+/// from `first_vertex` on.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct FanDraw {
+    /// Its first vertex (the fan's centre).
+    pub first_vertex: u32,
+    /// Its vertices.
+    pub vertex_count: u32,
+}
+
+/// Plans the fills of `shapes`, mapped to device pixels by `view` after each shape's own
+/// transform. Shapes are validated first ([`validate_shapes`]); layers that paint nothing
+/// (no subpaths, zero alpha, zero stroke width) are left out.
+pub fn plan_fills(shapes: &[Shape], view: &Transform) -> Result<FillPlan, ShapeError> {
+    validate_shapes(shapes)?;
+    let mut plan = FillPlan::default();
+    for (index, shape) in shapes.iter().enumerate() {
+        let to_pixels = view.then_after(&shape.transform);
+        if let Some(fill) = &shape.fill {
+            let colour = fill.color.premultiplied(fill.opacity);
+            if colour[3] > 0.0 {
+                plan.push_layer(
+                    index,
+                    LayerPart::Fill,
+                    fill.rule,
+                    colour,
+                    &shape.path,
+                    &to_pixels,
+                )
+                .map_err(|problem| site_error(shape, index, problem))?;
+            }
+        }
+        if let Some(stroke) = &shape.stroke {
+            let colour = stroke.color.premultiplied(stroke.opacity);
+            if colour[3] > 0.0 && stroke.width > 0.0 {
+                let outline = stroke_outline(&shape.path, stroke, to_pixels.max_scale())
+                    .map_err(|problem| site_error(shape, index, problem))?;
+                plan.push_layer(
+                    index,
+                    LayerPart::Stroke,
+                    FillRule::NonZero,
+                    colour,
+                    &outline,
+                    &to_pixels,
+                )
+                .map_err(|problem| site_error(shape, index, problem))?;
+            }
+        }
+    }
+    Ok(plan)
+}
+
+fn site_error(shape: &Shape, index: usize, problem: String) -> ShapeError {
+    ShapeError {
+        site: ShapeSite {
+            shape: index,
+            id: shape.id.clone(),
+            subpath: None,
+            segment: None,
+        },
+        problem,
+    }
+}
+
+impl FillPlan {
+    fn push_layer(
+        &mut self,
+        shape: usize,
+        part: LayerPart,
+        rule: FillRule,
+        colour: [f32; 4],
+        path: &Path,
+        to_pixels: &Transform,
+    ) -> Result<(), String> {
+        let first_subpath = self.subpaths.len();
+        let mut bounds = [
+            f64::INFINITY,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+            f64::NEG_INFINITY,
+        ];
+        let mut grow = |p: Point| {
+            bounds = [
+                bounds[0].min(p[0]),
+                bounds[1].min(p[1]),
+                bounds[2].max(p[0]),
+                bounds[3].max(p[1]),
+            ];
+        };
+        for subpath in &path.subpaths {
+            if subpath.segments.is_empty() {
+                continue;
+            }
+            let first_curve = self.curves.len();
+            let mut from = to_pixels.apply(subpath.start);
+            grow(from);
+            for seg in &subpath.segments {
+                let seg = seg.transformed(to_pixels);
+                let mut points = vec![from.to_vec()];
+                for p in seg.points() {
+                    grow(p);
+                    points.push(p.to_vec());
+                }
+                let curve = match seg {
+                    Segment::Conic { weight, .. } => {
+                        Curve::rational_bezier(points, vec![1.0, weight, 1.0])
+                    }
+                    _ => Curve::bezier(points),
+                }
+                .map_err(|e| format!("a segment in pixels: {e}"))?;
+                self.curves.push(curve);
+                from = seg.end();
+            }
+            self.subpaths.push(SubpathCurves {
+                curves: first_curve..self.curves.len(),
+            });
+        }
+        if self.subpaths.len() > first_subpath {
+            self.layers.push(FillLayer {
+                shape,
+                part,
+                rule,
+                colour,
+                subpaths: first_subpath..self.subpaths.len(),
+                bounds,
+            });
+        }
+        Ok(())
+    }
+}
+
+/// The fans of every subpath of `plan`, from the first vertex and vertex count of each of
+/// its curves as the tessellator reports them: one run from the subpath's first curve's
+/// first vertex to its last curve's end.
+pub fn fan_draws(plan: &FillPlan, curve_first: &[u32], curve_count: &[u32]) -> Vec<FanDraw> {
+    plan.subpaths
+        .iter()
+        .map(|s| {
+            let first = curve_first[s.curves.start];
+            let last = s.curves.end - 1;
+            FanDraw {
+                first_vertex: first,
+                vertex_count: curve_first[last] + curve_count[last] - first,
+            }
+        })
+        .collect()
+}
+
+/// The outline of `path` stroked with `stroke`, in user units; `pixels_per_unit` sets how
+/// finely the stroker approximates offset curves.
+pub fn stroke_outline(path: &Path, stroke: &Stroke, pixels_per_unit: f64) -> Result<Path, String> {
+    let Some(source) = to_skia(path) else {
+        return Ok(Path::default());
+    };
+    let scale = pixels_per_unit as f32;
+    let source = match &stroke.dash {
+        Some(dash) => {
+            let mut array: Vec<f32> = dash.array.iter().map(|&v| v as f32).collect();
+            if array.len() % 2 == 1 {
+                array.extend_from_within(..);
+            }
+            let pattern = tiny_skia_path::StrokeDash::new(array, dash.offset as f32)
+                .ok_or("stroke.dash: tiny-skia refuses the dash pattern")?;
+            match source.dash(&pattern, scale) {
+                Some(dashed) => dashed,
+                None => return Ok(Path::default()),
+            }
+        }
+        None => source,
+    };
+    let params = tiny_skia_path::Stroke {
+        width: stroke.width as f32,
+        miter_limit: stroke.miter_limit as f32,
+        line_cap: match stroke.cap {
+            LineCap::Butt => tiny_skia_path::LineCap::Butt,
+            LineCap::Round => tiny_skia_path::LineCap::Round,
+            LineCap::Square => tiny_skia_path::LineCap::Square,
+        },
+        line_join: match stroke.join {
+            LineJoin::Miter => tiny_skia_path::LineJoin::Miter,
+            LineJoin::Round => tiny_skia_path::LineJoin::Round,
+            LineJoin::Bevel => tiny_skia_path::LineJoin::Bevel,
+        },
+        dash: None,
+    };
+    Ok(source
+        .stroke(&params, scale)
+        .map(|outline| from_skia(&outline))
+        .unwrap_or_default())
+}
+
+/// `path` for tiny-skia (f32; conics as quadratics, four per conic); `None` when empty.
+fn to_skia(path: &Path) -> Option<tiny_skia_path::Path> {
+    let mut b = tiny_skia_path::PathBuilder::new();
+    let f = |p: Point| (p[0] as f32, p[1] as f32);
+    for subpath in &path.subpaths {
+        let (x, y) = f(subpath.start);
+        b.move_to(x, y);
+        let mut from = subpath.start;
+        for seg in &subpath.segments {
+            match *seg {
+                Segment::Line { to } => {
+                    let (x, y) = f(to);
+                    b.line_to(x, y);
+                }
+                Segment::Quad { ctrl, to } => {
+                    let ((x1, y1), (x, y)) = (f(ctrl), f(to));
+                    b.quad_to(x1, y1, x, y);
+                }
+                Segment::Cubic { ctrl1, ctrl2, to } => {
+                    let ((x1, y1), (x2, y2), (x, y)) = (f(ctrl1), f(ctrl2), f(to));
+                    b.cubic_to(x1, y1, x2, y2, x, y);
+                }
+                Segment::Conic { ctrl, to, weight } => {
+                    for (c, e) in conic_as_quads(from, ctrl, to, weight, 2) {
+                        let ((x1, y1), (x, y)) = (f(c), f(e));
+                        b.quad_to(x1, y1, x, y);
+                    }
+                }
+            }
+            from = seg.end();
+        }
+        if subpath.closed {
+            b.close();
+        }
+    }
+    b.finish()
+}
+
+/// Back from tiny-skia.
+fn from_skia(path: &tiny_skia_path::Path) -> Path {
+    use tiny_skia_path::PathSegment as S;
+    let p = |q: tiny_skia_path::Point| [q.x as f64, q.y as f64];
+    let mut out = Path::default();
+    for seg in path.segments() {
+        let segment = match seg {
+            S::MoveTo(at) => {
+                out.subpaths.push(Subpath {
+                    start: p(at),
+                    segments: Vec::new(),
+                    closed: false,
+                });
+                continue;
+            }
+            S::Close => {
+                if let Some(last) = out.subpaths.last_mut() {
+                    last.closed = true;
+                }
+                continue;
+            }
+            S::LineTo(to) => Segment::Line { to: p(to) },
+            S::QuadTo(c, to) => Segment::Quad {
+                ctrl: p(c),
+                to: p(to),
+            },
+            S::CubicTo(c1, c2, to) => Segment::Cubic {
+                ctrl1: p(c1),
+                ctrl2: p(c2),
+                to: p(to),
+            },
+        };
+        if let Some(last) = out.subpaths.last_mut() {
+            last.segments.push(segment);
+        }
+    }
+    out
+}
+
+/// The conic `from, ctrl, to` with middle weight `weight` cut `levels` times in halves
+/// (rational de Casteljau at ½), each piece replaced by the quadratic with its end points
+/// and control point: `(ctrl, end)` per piece.
+fn conic_as_quads(
+    from: Point,
+    ctrl: Point,
+    to: Point,
+    weight: f64,
+    levels: u32,
+) -> Vec<(Point, Point)> {
+    if levels == 0 {
+        return vec![(ctrl, to)];
+    }
+    // Homogeneous halves: (P0 + P1)/2 and (P1 + P2)/2 weigh (1 + w)/2; the middle point
+    // (P0 + 2P1 + P2)/4 weighs (1 + w)/2, so each half in standard form has middle weight
+    // sqrt((1 + w)/2).
+    let w = weight;
+    let mid_w = (1.0 + w) / 2.0;
+    let h = |a: Point, wa: f64, b: Point, wb: f64| {
+        [
+            (a[0] * wa + b[0] * wb) / (wa + wb),
+            (a[1] * wa + b[1] * wb) / (wa + wb),
+        ]
+    };
+    let left_ctrl = h(from, 1.0, ctrl, w);
+    let right_ctrl = h(ctrl, w, to, 1.0);
+    let middle = [
+        (from[0] + 2.0 * w * ctrl[0] + to[0]) / (2.0 + 2.0 * w),
+        (from[1] + 2.0 * w * ctrl[1] + to[1]) / (2.0 + 2.0 * w),
+    ];
+    let half_w = mid_w.sqrt();
+    let mut out = conic_as_quads(from, left_ctrl, middle, half_w, levels - 1);
+    out.extend(conic_as_quads(middle, right_ctrl, to, half_w, levels - 1));
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::path::{Color, Fill};
+
+    fn square(at: Point, size: f64) -> Subpath {
+        Subpath {
+            start: at,
+            segments: vec![
+                Segment::Line {
+                    to: [at[0] + size, at[1]],
+                },
+                Segment::Cubic {
+                    ctrl1: [at[0] + size, at[1] + size / 3.0],
+                    ctrl2: [at[0] + size, at[1] + 2.0 * size / 3.0],
+                    to: [at[0] + size, at[1] + size],
+                },
+                Segment::Line {
+                    to: [at[0], at[1] + size],
+                },
+            ],
+            closed: true,
+        }
+    }
+
+    #[test]
+    fn layers_follow_painters_order_and_leave_out_what_paints_nothing() {
+        let mut shape = Shape::filled(
+            Path {
+                subpaths: vec![square([0.0, 0.0], 2.0), square([5.0, 5.0], 1.0)],
+            },
+            Fill {
+                color: Color::rgb8(255, 0, 0),
+                opacity: 0.5,
+                rule: FillRule::EvenOdd,
+            },
+        );
+        shape.stroke = Some(Stroke {
+            width: 0.5,
+            ..Default::default()
+        });
+        let invisible = Shape::filled(
+            Path {
+                subpaths: vec![square([0.0, 0.0], 1.0)],
+            },
+            Fill {
+                opacity: 0.0,
+                ..Default::default()
+            },
+        );
+        let empty = Shape::filled(Path::default(), Fill::default());
+        let plan = plan_fills(&[invisible, shape, empty], &Transform::IDENTITY).unwrap();
+        assert_eq!(plan.layers.len(), 2);
+        let fill = &plan.layers[0];
+        assert_eq!(
+            (fill.shape, fill.part, fill.rule),
+            (1, LayerPart::Fill, FillRule::EvenOdd)
+        );
+        assert_eq!(fill.colour, [0.5, 0.0, 0.0, 0.5]);
+        assert_eq!(fill.subpaths, 0..2);
+        assert_eq!(plan.subpaths[1].curves, 3..6);
+        assert_eq!(fill.bounds, [0.0, 0.0, 6.0, 6.0]);
+        let stroke = &plan.layers[1];
+        assert_eq!(
+            (stroke.part, stroke.rule),
+            (LayerPart::Stroke, FillRule::NonZero)
+        );
+        // The outline reaches half the width beyond the path (miter corners: further).
+        assert!(stroke.bounds[0] <= -0.25 + 1e-6 && stroke.bounds[2] >= 6.25 - 1e-6);
+    }
+
+    #[test]
+    fn fans_run_from_a_subpaths_first_curve_to_its_last() {
+        let shape = Shape::filled(
+            Path {
+                subpaths: vec![square([0.0, 0.0], 1.0), square([2.0, 0.0], 1.0)],
+            },
+            Fill::default(),
+        );
+        let plan = plan_fills(&[shape], &Transform::IDENTITY).unwrap();
+        let first = [0, 2, 9, 11, 13, 20];
+        let count = [2, 7, 2, 2, 7, 2];
+        assert_eq!(
+            fan_draws(&plan, &first, &count),
+            vec![
+                FanDraw {
+                    first_vertex: 0,
+                    vertex_count: 11
+                },
+                FanDraw {
+                    first_vertex: 11,
+                    vertex_count: 11
+                },
+            ]
+        );
+    }
+
+    #[test]
+    fn conic_pieces_lie_on_the_circle() {
+        // A quarter circle: weight cos(45°).
+        let w = std::f64::consts::FRAC_1_SQRT_2;
+        let pieces = conic_as_quads([1.0, 0.0], [1.0, 1.0], [0.0, 1.0], w, 3);
+        assert_eq!(pieces.len(), 8);
+        for (_, end) in &pieces {
+            assert!((end[0].hypot(end[1]) - 1.0).abs() < 1e-12, "{end:?}");
+        }
+        assert_eq!(pieces.last().unwrap().1, [0.0, 1.0]);
+    }
+
+    #[test]
+    fn strokes_scale_in_user_units() {
+        let line = Path {
+            subpaths: vec![Subpath {
+                start: [0.0, 0.0],
+                segments: vec![Segment::Line { to: [10.0, 0.0] }],
+                closed: false,
+            }],
+        };
+        let stroke = Stroke {
+            width: 2.0,
+            ..Default::default()
+        };
+        let mut shape = Shape {
+            path: line,
+            stroke: Some(stroke),
+            ..Default::default()
+        };
+        shape.transform = Transform::scale_translate(1.0, 3.0, 0.0, 0.0);
+        let plan = plan_fills(&[shape], &Transform::IDENTITY).unwrap();
+        // Width 2 in user units is 6 pixels tall under the y scale of 3.
+        let b = plan.layers[0].bounds;
+        assert!(
+            (b[1] + 3.0).abs() < 1e-5 && (b[3] - 3.0).abs() < 1e-5,
+            "{b:?}"
+        );
+        assert!(b[0].abs() < 1e-5 && (b[2] - 10.0).abs() < 1e-5, "{b:?}");
+    }
+}

@@ -1,0 +1,585 @@
+//! Vector content: paths of chained segments grouped into filled and stroked shapes, as
+//! SVG files and font outlines describe them.
+//!
+//! A [`Path`] is a list of [`Subpath`]s; each starts at a point and chains [`Segment`]s
+//! (lines, quadratic and cubic Béziers, and rational quadratics for exact conics), and is
+//! open or closed. A [`Shape`] is a path with an optional [`Fill`] and an optional
+//! [`Stroke`] under an affine [`Transform`]. [`validate_shapes`] checks them before anything
+//! is packed: every number finite, weights positive, widths and limits in range, and each
+//! refusal names the shape, subpath and segment.
+//!
+//! Fills reach the GPU as curves of the same adaptive tessellation that strokes use
+//! (`packing::fill`), in device pixels, so the pixel tolerance holds for them too.
+//!
+//! ```
+//! use curvetess::path::{Fill, Path, Segment, Shape, Subpath};
+//! let square = Subpath {
+//!     start: [0.0, 0.0],
+//!     segments: vec![
+//!         Segment::Line { to: [10.0, 0.0] },
+//!         Segment::Line { to: [10.0, 10.0] },
+//!         Segment::Line { to: [0.0, 10.0] },
+//!     ],
+//!     closed: true,
+//! };
+//! let shape = Shape::filled(Path { subpaths: vec![square] }, Fill::default());
+//! curvetess::path::validate_shapes(&[shape]).unwrap();
+//! ```
+
+use thiserror::Error;
+
+/// A point in the plane.
+pub type Point = [f64; 2];
+
+/// One piece of a subpath, from the end of the previous one (or the subpath's start).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Segment {
+    /// A straight line.
+    Line {
+        /// Its end.
+        to: Point,
+    },
+    /// A quadratic Bézier.
+    Quad {
+        /// Its control point.
+        ctrl: Point,
+        /// Its end.
+        to: Point,
+    },
+    /// A cubic Bézier.
+    Cubic {
+        /// Its first control point.
+        ctrl1: Point,
+        /// Its second control point.
+        ctrl2: Point,
+        /// Its end.
+        to: Point,
+    },
+    /// A rational quadratic Bézier with end weights 1 and middle weight `weight`: an
+    /// ellipse arc for `weight < 1` (`cos` of half the arc's angle for a circle), a
+    /// parabola for 1, a hyperbola above.
+    Conic {
+        /// Its control point.
+        ctrl: Point,
+        /// Its end.
+        to: Point,
+        /// The control point's weight (positive).
+        weight: f64,
+    },
+}
+
+impl Segment {
+    /// Where the segment ends.
+    pub fn end(&self) -> Point {
+        match *self {
+            Segment::Line { to }
+            | Segment::Quad { to, .. }
+            | Segment::Cubic { to, .. }
+            | Segment::Conic { to, .. } => to,
+        }
+    }
+
+    /// Its points after the start: control points, then the end.
+    pub fn points(&self) -> Vec<Point> {
+        match *self {
+            Segment::Line { to } => vec![to],
+            Segment::Quad { ctrl, to } | Segment::Conic { ctrl, to, .. } => vec![ctrl, to],
+            Segment::Cubic { ctrl1, ctrl2, to } => vec![ctrl1, ctrl2, to],
+        }
+    }
+
+    /// The same segment with every point mapped by `t` (Béziers and rational Béziers keep
+    /// their form under affine maps).
+    pub fn transformed(&self, t: &Transform) -> Segment {
+        let m = |p: Point| t.apply(p);
+        match *self {
+            Segment::Line { to } => Segment::Line { to: m(to) },
+            Segment::Quad { ctrl, to } => Segment::Quad {
+                ctrl: m(ctrl),
+                to: m(to),
+            },
+            Segment::Cubic { ctrl1, ctrl2, to } => Segment::Cubic {
+                ctrl1: m(ctrl1),
+                ctrl2: m(ctrl2),
+                to: m(to),
+            },
+            Segment::Conic { ctrl, to, weight } => Segment::Conic {
+                ctrl: m(ctrl),
+                to: m(to),
+                weight,
+            },
+        }
+    }
+
+    /// Its kind, as messages name it.
+    pub fn kind_name(&self) -> &'static str {
+        match self {
+            Segment::Line { .. } => "line",
+            Segment::Quad { .. } => "quad",
+            Segment::Cubic { .. } => "cubic",
+            Segment::Conic { .. } => "conic",
+        }
+    }
+}
+
+/// A start point and the segments chained from it.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Subpath {
+    /// Where it starts.
+    pub start: Point,
+    /// Its segments, each from the previous one's end.
+    pub segments: Vec<Segment>,
+    /// Whether a line joins the last end back to the start (for strokes: joined there,
+    /// not capped). Fills close every subpath either way.
+    pub closed: bool,
+}
+
+impl Subpath {
+    /// Where the last segment ends (the start when there is none).
+    pub fn end(&self) -> Point {
+        self.segments.last().map_or(self.start, Segment::end)
+    }
+}
+
+/// Subpaths drawn as one.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Path {
+    /// Its subpaths.
+    pub subpaths: Vec<Subpath>,
+}
+
+impl Path {
+    /// The number of segments of all subpaths.
+    pub fn segment_count(&self) -> usize {
+        self.subpaths.iter().map(|s| s.segments.len()).sum()
+    }
+}
+
+/// An affine map `(x, y) ↦ (a·x + c·y + e, b·x + d·y + f)`, in SVG's order
+/// `[a, b, c, d, e, f]`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Transform(pub [f64; 6]);
+
+impl Default for Transform {
+    fn default() -> Self {
+        Transform::IDENTITY
+    }
+}
+
+impl Transform {
+    /// The identity.
+    pub const IDENTITY: Transform = Transform([1.0, 0.0, 0.0, 1.0, 0.0, 0.0]);
+
+    /// Scales by `sx`, `sy`, then translates by `tx`, `ty`.
+    pub fn scale_translate(sx: f64, sy: f64, tx: f64, ty: f64) -> Transform {
+        Transform([sx, 0.0, 0.0, sy, tx, ty])
+    }
+
+    /// Maps `p`.
+    pub fn apply(&self, p: Point) -> Point {
+        let [a, b, c, d, e, f] = self.0;
+        [a * p[0] + c * p[1] + e, b * p[0] + d * p[1] + f]
+    }
+
+    /// `self` after `inner`: the map `p ↦ self(inner(p))`.
+    pub fn then_after(&self, inner: &Transform) -> Transform {
+        let [a, b, c, d, e, f] = self.0;
+        let [a2, b2, c2, d2, e2, f2] = inner.0;
+        Transform([
+            a * a2 + c * b2,
+            b * a2 + d * b2,
+            a * c2 + c * d2,
+            b * c2 + d * d2,
+            a * e2 + c * f2 + e,
+            b * e2 + d * f2 + f,
+        ])
+    }
+
+    /// The largest factor by which the map stretches a length (the larger singular value).
+    pub fn max_scale(&self) -> f64 {
+        let [a, b, c, d, _, _] = self.0;
+        let p = (a * a + b * b + c * c + d * d) / 2.0;
+        let q = ((a * a + b * b - c * c - d * d) / 2.0).hypot(a * c + b * d);
+        (p + q).sqrt()
+    }
+}
+
+/// Which points a fill covers.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+pub enum FillRule {
+    /// Points whose winding number is not zero (SVG's default).
+    #[default]
+    NonZero,
+    /// Points whose winding number is odd.
+    EvenOdd,
+}
+
+/// A solid colour: sRGB-encoded channels and straight alpha, each in [0, 1].
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Color(pub [f64; 4]);
+
+impl Color {
+    /// Opaque black.
+    pub const BLACK: Color = Color([0.0, 0.0, 0.0, 1.0]);
+
+    /// An opaque colour from 8-bit channels.
+    pub fn rgb8(r: u8, g: u8, b: u8) -> Color {
+        Color([r as f64 / 255.0, g as f64 / 255.0, b as f64 / 255.0, 1.0])
+    }
+
+    /// The colour with its alpha multiplied by `opacity`, premultiplied, as the blend
+    /// stage takes it (sRGB-encoded channels, composited without linearisation as SVG
+    /// renderers and browsers do).
+    pub fn premultiplied(&self, opacity: f64) -> [f32; 4] {
+        let [r, g, b, a] = self.0;
+        let a = a * opacity;
+        [(r * a) as f32, (g * a) as f32, (b * a) as f32, a as f32]
+    }
+}
+
+/// How a shape's inside is painted.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Fill {
+    /// The paint.
+    pub color: Color,
+    /// Multiplies the paint's alpha, in [0, 1].
+    pub opacity: f64,
+    /// Which points are inside.
+    pub rule: FillRule,
+}
+
+impl Default for Fill {
+    /// Opaque black, nonzero: SVG's default fill.
+    fn default() -> Self {
+        Fill {
+            color: Color::BLACK,
+            opacity: 1.0,
+            rule: FillRule::NonZero,
+        }
+    }
+}
+
+/// How the segments of a stroke meet at corners.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+pub enum LineJoin {
+    /// Outer edges extended to their intersection, bevelled past the miter limit
+    /// (SVG's default).
+    #[default]
+    Miter,
+    /// A circular arc.
+    Round,
+    /// A straight cut.
+    Bevel,
+}
+
+/// How an open subpath's stroke ends.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+pub enum LineCap {
+    /// Square, at the end point (SVG's default).
+    #[default]
+    Butt,
+    /// A half disc.
+    Round,
+    /// Square, half the width beyond the end point.
+    Square,
+}
+
+/// A dash pattern along a stroke's arc length.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Dash {
+    /// Lengths of dashes and gaps in turn (an odd count repeats once, as SVG says); each
+    /// non-negative, their sum positive.
+    pub array: Vec<f64>,
+    /// Where in the pattern the subpath starts.
+    pub offset: f64,
+}
+
+/// How a shape's outline is painted.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Stroke {
+    /// The paint.
+    pub color: Color,
+    /// Multiplies the paint's alpha, in [0, 1].
+    pub opacity: f64,
+    /// Width in user units (before the shape's transform, which scales it as SVG says).
+    pub width: f64,
+    /// Corners.
+    pub join: LineJoin,
+    /// The ratio of miter length to width beyond which a miter join is bevelled (≥ 1).
+    pub miter_limit: f64,
+    /// Ends of open subpaths.
+    pub cap: LineCap,
+    /// Dashes, if any.
+    pub dash: Option<Dash>,
+}
+
+impl Default for Stroke {
+    /// One unit wide, opaque black, miter joins with limit 4, butt caps: SVG's defaults.
+    fn default() -> Self {
+        Stroke {
+            color: Color::BLACK,
+            opacity: 1.0,
+            width: 1.0,
+            join: LineJoin::Miter,
+            miter_limit: 4.0,
+            cap: LineCap::Butt,
+            dash: None,
+        }
+    }
+}
+
+/// A path with its paints, drawn fill first, then stroke.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Shape {
+    /// The geometry, in user units.
+    pub path: Path,
+    /// Maps user units to the picture's units.
+    pub transform: Transform,
+    /// The fill, if any.
+    pub fill: Option<Fill>,
+    /// The stroke, if any.
+    pub stroke: Option<Stroke>,
+    /// A name for messages (an SVG element's id).
+    pub id: Option<String>,
+}
+
+impl Shape {
+    /// A shape with only a fill.
+    pub fn filled(path: Path, fill: Fill) -> Shape {
+        Shape {
+            path,
+            fill: Some(fill),
+            ..Default::default()
+        }
+    }
+}
+
+/// Where in a list of shapes something is.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct ShapeSite {
+    /// The shape's index.
+    pub shape: usize,
+    /// Its id, if it has one.
+    pub id: Option<String>,
+    /// The subpath, where the problem is in one.
+    pub subpath: Option<usize>,
+    /// The segment of that subpath.
+    pub segment: Option<usize>,
+}
+
+impl std::fmt::Display for ShapeSite {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "shapes[{}]", self.shape)?;
+        if let Some(id) = &self.id {
+            write!(f, " (#{id})")?;
+        }
+        if let Some(s) = self.subpath {
+            write!(f, ": subpaths[{s}]")?;
+            if let Some(g) = self.segment {
+                write!(f, ".segments[{g}]")?;
+            }
+        }
+        Ok(())
+    }
+}
+
+/// A shape that cannot be drawn, and where.
+#[derive(Clone, Debug, Error, PartialEq)]
+#[error("{site}: {problem}")]
+pub struct ShapeError {
+    /// Where.
+    pub site: ShapeSite,
+    /// What is wrong, for example "ctrl[1] is NaN, not a finite number".
+    pub problem: String,
+}
+
+fn finite_problem(name: &str, v: f64) -> Option<String> {
+    (!v.is_finite()).then(|| format!("{name} is {v}, not a finite number"))
+}
+
+fn point_problem(name: &str, p: Point) -> Option<String> {
+    finite_problem(&format!("{name}[0]"), p[0])
+        .or_else(|| finite_problem(&format!("{name}[1]"), p[1]))
+}
+
+fn segment_problem(seg: &Segment) -> Option<String> {
+    match *seg {
+        Segment::Line { to } => point_problem("to", to),
+        Segment::Quad { ctrl, to } => {
+            point_problem("ctrl", ctrl).or_else(|| point_problem("to", to))
+        }
+        Segment::Cubic { ctrl1, ctrl2, to } => point_problem("ctrl1", ctrl1)
+            .or_else(|| point_problem("ctrl2", ctrl2))
+            .or_else(|| point_problem("to", to)),
+        Segment::Conic { ctrl, to, weight } => point_problem("ctrl", ctrl)
+            .or_else(|| point_problem("to", to))
+            .or_else(|| finite_problem("weight", weight))
+            .or_else(|| (weight <= 0.0).then(|| format!("weight is {weight}, not positive"))),
+    }
+}
+
+fn unit_problem(name: &str, v: f64) -> Option<String> {
+    finite_problem(name, v)
+        .or_else(|| (!(0.0..=1.0).contains(&v)).then(|| format!("{name} is {v}, not in [0, 1]")))
+}
+
+fn color_problem(name: &str, c: &Color) -> Option<String> {
+    c.0.iter()
+        .enumerate()
+        .find_map(|(i, &v)| unit_problem(&format!("{name}[{i}]"), v))
+}
+
+fn stroke_problem(s: &Stroke) -> Option<String> {
+    color_problem("stroke.color", &s.color)
+        .or_else(|| unit_problem("stroke.opacity", s.opacity))
+        .or_else(|| finite_problem("stroke.width", s.width))
+        .or_else(|| (s.width < 0.0).then(|| format!("stroke.width is {}, negative", s.width)))
+        .or_else(|| finite_problem("stroke.miter_limit", s.miter_limit))
+        .or_else(|| {
+            (s.miter_limit < 1.0)
+                .then(|| format!("stroke.miter_limit is {}, below 1", s.miter_limit))
+        })
+        .or_else(|| {
+            let dash = s.dash.as_ref()?;
+            finite_problem("stroke.dash.offset", dash.offset)
+                .or_else(|| {
+                    dash.array.iter().enumerate().find_map(|(i, &v)| {
+                        let name = format!("stroke.dash.array[{i}]");
+                        finite_problem(&name, v)
+                            .or_else(|| (v < 0.0).then(|| format!("{name} is {v}, negative")))
+                    })
+                })
+                .or_else(|| {
+                    (dash.array.iter().sum::<f64>() <= 0.0)
+                        .then(|| "stroke.dash.array sums to 0: no dash would ever end".to_string())
+                })
+        })
+}
+
+/// Checks every shape: numbers finite, conic weights positive, colours and opacities in
+/// [0, 1], stroke widths non-negative, miter limits at least 1, dash patterns that end.
+/// The first problem in shape order is returned.
+pub fn validate_shapes(shapes: &[Shape]) -> Result<(), ShapeError> {
+    for (index, shape) in shapes.iter().enumerate() {
+        let site = |subpath: Option<usize>, segment: Option<usize>| ShapeSite {
+            shape: index,
+            id: shape.id.clone(),
+            subpath,
+            segment,
+        };
+        let fail = |site: ShapeSite, problem: String| Err(ShapeError { site, problem });
+        if let Some(problem) = shape
+            .transform
+            .0
+            .iter()
+            .enumerate()
+            .find_map(|(i, &v)| finite_problem(&format!("transform[{i}]"), v))
+        {
+            return fail(site(None, None), problem);
+        }
+        if let Some(problem) = shape.fill.as_ref().and_then(|fill| {
+            color_problem("fill.color", &fill.color)
+                .or_else(|| unit_problem("fill.opacity", fill.opacity))
+        }) {
+            return fail(site(None, None), problem);
+        }
+        if let Some(problem) = shape.stroke.as_ref().and_then(stroke_problem) {
+            return fail(site(None, None), problem);
+        }
+        for (s, subpath) in shape.path.subpaths.iter().enumerate() {
+            if let Some(problem) = point_problem("start", subpath.start) {
+                return fail(site(Some(s), None), problem);
+            }
+            for (g, seg) in subpath.segments.iter().enumerate() {
+                if let Some(problem) = segment_problem(seg) {
+                    return fail(
+                        site(Some(s), Some(g)),
+                        format!("{} {problem}", seg.kind_name()),
+                    );
+                }
+            }
+        }
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn triangle() -> Path {
+        Path {
+            subpaths: vec![Subpath {
+                start: [0.0, 0.0],
+                segments: vec![
+                    Segment::Line { to: [1.0, 0.0] },
+                    Segment::Quad {
+                        ctrl: [1.0, 1.0],
+                        to: [0.0, 1.0],
+                    },
+                ],
+                closed: true,
+            }],
+        }
+    }
+
+    #[test]
+    fn refusals_name_the_shape_subpath_and_segment() {
+        let mut bad = Shape::filled(triangle(), Fill::default());
+        bad.id = Some("leaf".into());
+        bad.path.subpaths[0].segments[1] = Segment::Quad {
+            ctrl: [f64::NAN, 1.0],
+            to: [0.0, 1.0],
+        };
+        let shapes = [Shape::filled(triangle(), Fill::default()), bad];
+        let err = validate_shapes(&shapes).unwrap_err();
+        assert_eq!(
+            err.to_string(),
+            "shapes[1] (#leaf): subpaths[0].segments[1]: quad ctrl[0] is NaN, not a finite number"
+        );
+
+        let mut conic = Shape::filled(triangle(), Fill::default());
+        conic.path.subpaths[0].segments[0] = Segment::Conic {
+            ctrl: [1.0, 0.0],
+            to: [1.0, 1.0],
+            weight: 0.0,
+        };
+        assert_eq!(
+            validate_shapes(&[conic]).unwrap_err().to_string(),
+            "shapes[0]: subpaths[0].segments[0]: conic weight is 0, not positive"
+        );
+
+        let mut stroke = Shape::filled(triangle(), Fill::default());
+        stroke.stroke = Some(Stroke {
+            dash: Some(Dash {
+                array: vec![0.0, 0.0],
+                offset: 0.0,
+            }),
+            ..Default::default()
+        });
+        assert!(
+            validate_shapes(&[stroke])
+                .unwrap_err()
+                .to_string()
+                .contains("sums to 0")
+        );
+
+        let mut fill = Shape::filled(triangle(), Fill::default());
+        fill.fill.as_mut().unwrap().opacity = 1.5;
+        assert_eq!(
+            validate_shapes(&[fill]).unwrap_err().to_string(),
+            "shapes[0]: fill.opacity is 1.5, not in [0, 1]"
+        );
+    }
+
+    #[test]
+    fn transforms_compose_and_measure_their_stretch() {
+        let rotate = Transform([0.0, 1.0, -1.0, 0.0, 0.0, 0.0]);
+        let scale = Transform::scale_translate(2.0, 3.0, 1.0, 0.0);
+        let both = scale.then_after(&rotate);
+        let p = [1.0, 2.0];
+        assert_eq!(both.apply(p), scale.apply(rotate.apply(p)));
+        assert!((both.max_scale() - 3.0).abs() < 1e-12);
+        assert!((Transform::IDENTITY.max_scale() - 1.0).abs() < 1e-12);
+    }
+}
