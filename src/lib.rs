@@ -31,6 +31,8 @@ pub mod real;
 pub mod render;
 pub mod scene;
 pub mod shader_constants;
+#[cfg(feature = "svg")]
+pub mod svg;
 pub mod tessellate;
 pub mod validate;
 

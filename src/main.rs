@@ -71,7 +71,7 @@ fn run_tessellate(args: TessellateArgs, mode: ProgressMode) -> Result<(), Failur
     let write_options = write_options(&args)?;
     let progress = Progress::start(mode);
     progress.phase("reading the scene");
-    let scene = args.scene.load()?;
+    let scene = args.scene.load_curves(|line| progress.note(line))?;
     let curves = scene.curve_list();
     let job = Job {
         samples: scene.sample_counts(args.samples),
@@ -315,6 +315,86 @@ fn run_bench(args: BenchArgs, mode: ProgressMode) -> Result<(), Failure> {
     Ok(())
 }
 
+/// `render ICON.svg`: its shapes filled and stroked at the SVG's size or the one asked
+/// for, fitted as resvg fits it; what is not drawn as the file says is named on stderr.
+fn run_render_svg(args: RenderArgs, mode: ProgressMode) -> Result<(), Failure> {
+    use curvetess::path::Color;
+    use curvetess::render::{FillOptions, RenderError, Renderer, Rgba};
+    let failure = |e: RenderError| {
+        if e.is_invalid_input() {
+            Failure::Input(e.to_string())
+        } else {
+            Failure::Other(e.to_string())
+        }
+    };
+    let progress = Progress::start(mode);
+    progress.phase("reading the SVG");
+    let cli::args::Input::Svg(svg) = args.scene.load_input()? else {
+        unreachable!("run_render_svg is called for .svg files");
+    };
+    for skipped in &svg.skipped {
+        progress.note(&skipped.to_string());
+    }
+    if args.strict && !svg.skipped.is_empty() {
+        return Err(Failure::Input(format!(
+            "--strict: {} feature(s) of the file are not drawn as it says (listed above)",
+            svg.skipped.len()
+        )));
+    }
+    let [w, h] = svg.size;
+    let (width, height) = match (args.width, args.height) {
+        (Some(width), Some(height)) => (width, height),
+        (Some(width), None) => (width, (width as f64 * h / w).ceil().max(1.0) as u32),
+        (None, Some(height)) => ((height as f64 * w / h).ceil().max(1.0) as u32, height),
+        (None, None) => (w.ceil().max(1.0) as u32, h.ceil().max(1.0) as u32),
+    };
+    let options = FillOptions {
+        width,
+        height,
+        view: svg.fit(width, height),
+        background: args
+            .background
+            .map(|Rgba([r, g, b, a])| Color([r, g, b, a].map(|v| v as f64 / 255.0))),
+        tolerance_px: args
+            .tolerance_px
+            .unwrap_or(FillOptions::default().tolerance_px),
+    };
+    progress.phase(format!(
+        "rendering {} shapes at {width}×{height}",
+        svg.shapes.len()
+    ));
+    let ctx = gpu_context(args.device)?;
+    let mut renderer = Renderer::new(ctx).map_err(failure)?;
+    let image = renderer
+        .render_shapes(&svg.shapes, &options)
+        .map_err(failure)?;
+    renderer.check_validation().map_err(failure)?;
+    for segment in &image.clamped {
+        progress.note(&format!(
+            "note: segment {segment} is not within the tolerance (segment cap)"
+        ));
+    }
+    progress.phase("writing the PNG");
+    image.save_png(&args.output).map_err(failure)?;
+    progress.done();
+    if args.timings {
+        let t = &image.timings;
+        eprintln!(
+            "{width}×{height}, {} shapes, {} vertices, {} fan triangles, {}× MSAA; \
+             setup {:.2} ms, tessellation {:.2} ms, draw {:.2} ms, readback {:.2} ms",
+            svg.shapes.len(),
+            image.stats.curve_vertices,
+            image.stats.primitives,
+            image.stats.samples_per_pixel,
+            t.setup_s * 1e3,
+            t.tessellator_prepare_s * 1e3,
+            t.gpu_wall_s * 1e3,
+            t.readback_s * 1e3
+        );
+    }
+    Ok(())
+}
+
 fn run_render(args: RenderArgs, mode: ProgressMode) -> Result<(), Failure> {
     use curvetess::render::{
         DEFAULT_TOLERANCE_PX, PALETTE, RenderError, RenderOptions, Renderer, Sampling,
@@ -343,6 +423,20 @@ fn run_render(args: RenderArgs, mode: ProgressMode) -> Result<(), Failure> {
             args.samples.unwrap_or(0)
         )));
     }
+    if [args.width, args.height].contains(&Some(0)) {
+        return Err(Failure::Input(
+            "--width and --height must be at least 1".into(),
+        ));
+    }
+    if args.scene.svg_path().is_some() {
+        return run_render_svg(args, mode);
+    }
+    if args.background.is_some() || args.strict {
+        return Err(Failure::Input(
+            "--background and --strict apply to SVG files; a curve scene has a white background"
+                .into(),
+        ));
+    }
     let progress = Progress::start(mode);
     progress.phase("reading the scene");
     let scene = args.scene.load()?;
@@ -360,8 +454,8 @@ fn run_render(args: RenderArgs, mode: ProgressMode) -> Result<(), Failure> {
         (None, None) => Sampling::Tolerance(DEFAULT_TOLERANCE_PX),
     };
     let options = RenderOptions {
-        width: args.image_size.width,
-        height: args.image_size.height,
+        width: args.width.unwrap_or(args.image_size.width),
+        height: args.height.unwrap_or(args.image_size.height),
         view: args.view,
         camera: args.camera.unwrap_or_default(),
         stroke: args.stroke,
@@ -376,8 +470,8 @@ fn run_render(args: RenderArgs, mode: ProgressMode) -> Result<(), Failure> {
     progress.phase(format!(
         "rendering {} curves at {}×{}",
         curves.len(),
-        args.image_size.width,
-        args.image_size.height
+        options.width,
+        options.height
     ));
     let ctx = gpu_context(args.device)?;
     let mut renderer = Renderer::new(ctx).map_err(failure)?;

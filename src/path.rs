@@ -503,6 +503,123 @@ pub fn validate_shapes(shapes: &[Shape]) -> Result<(), ShapeError> {
     Ok(())
 }
 
+#[cfg(feature = "strokes")]
+impl Path {
+    /// The path for tiny-skia (f32; conics as quadratics, four per conic); `None` when empty.
+    pub fn to_tiny_skia(&self) -> Option<tiny_skia_path::Path> {
+        let mut b = tiny_skia_path::PathBuilder::new();
+        let f = |p: Point| (p[0] as f32, p[1] as f32);
+        for subpath in &self.subpaths {
+            let (x, y) = f(subpath.start);
+            b.move_to(x, y);
+            let mut from = subpath.start;
+            for seg in &subpath.segments {
+                match *seg {
+                    Segment::Line { to } => {
+                        let (x, y) = f(to);
+                        b.line_to(x, y);
+                    }
+                    Segment::Quad { ctrl, to } => {
+                        let ((x1, y1), (x, y)) = (f(ctrl), f(to));
+                        b.quad_to(x1, y1, x, y);
+                    }
+                    Segment::Cubic { ctrl1, ctrl2, to } => {
+                        let ((x1, y1), (x2, y2), (x, y)) = (f(ctrl1), f(ctrl2), f(to));
+                        b.cubic_to(x1, y1, x2, y2, x, y);
+                    }
+                    Segment::Conic { ctrl, to, weight } => {
+                        for (c, e) in conic_as_quads(from, ctrl, to, weight, 2) {
+                            let ((x1, y1), (x, y)) = (f(c), f(e));
+                            b.quad_to(x1, y1, x, y);
+                        }
+                    }
+                }
+                from = seg.end();
+            }
+            if subpath.closed {
+                b.close();
+            }
+        }
+        b.finish()
+    }
+
+    /// A tiny-skia path (usvg's too).
+    pub fn from_tiny_skia(path: &tiny_skia_path::Path) -> Path {
+        use tiny_skia_path::PathSegment as S;
+        let p = |q: tiny_skia_path::Point| [q.x as f64, q.y as f64];
+        let mut out = Path::default();
+        for seg in path.segments() {
+            let segment = match seg {
+                S::MoveTo(at) => {
+                    out.subpaths.push(Subpath {
+                        start: p(at),
+                        segments: Vec::new(),
+                        closed: false,
+                    });
+                    continue;
+                }
+                S::Close => {
+                    if let Some(last) = out.subpaths.last_mut() {
+                        last.closed = true;
+                    }
+                    continue;
+                }
+                S::LineTo(to) => Segment::Line { to: p(to) },
+                S::QuadTo(c, to) => Segment::Quad {
+                    ctrl: p(c),
+                    to: p(to),
+                },
+                S::CubicTo(c1, c2, to) => Segment::Cubic {
+                    ctrl1: p(c1),
+                    ctrl2: p(c2),
+                    to: p(to),
+                },
+            };
+            if let Some(last) = out.subpaths.last_mut() {
+                last.segments.push(segment);
+            }
+        }
+        out
+    }
+}
+
+#[cfg(feature = "strokes")]
+/// The conic `from, ctrl, to` with middle weight `weight` cut `levels` times in halves
+/// (rational de Casteljau at ½), each piece replaced by the quadratic with its end points
+/// and control point: `(ctrl, end)` per piece.
+fn conic_as_quads(
+    from: Point,
+    ctrl: Point,
+    to: Point,
+    weight: f64,
+    levels: u32,
+) -> Vec<(Point, Point)> {
+    if levels == 0 {
+        return vec![(ctrl, to)];
+    }
+    // Homogeneous halves: (P0 + P1)/2 and (P1 + P2)/2 weigh (1 + w)/2; the middle point
+    // (P0 + 2P1 + P2)/4 weighs (1 + w)/2, so each half in standard form has middle weight
+    // sqrt((1 + w)/2).
+    let w = weight;
+    let mid_w = (1.0 + w) / 2.0;
+    let h = |a: Point, wa: f64, b: Point, wb: f64| {
+        [
+            (a[0] * wa + b[0] * wb) / (wa + wb),
+            (a[1] * wa + b[1] * wb) / (wa + wb),
+        ]
+    };
+    let left_ctrl = h(from, 1.0, ctrl, w);
+    let right_ctrl = h(ctrl, w, to, 1.0);
+    let middle = [
+        (from[0] + 2.0 * w * ctrl[0] + to[0]) / (2.0 + 2.0 * w),
+        (from[1] + 2.0 * w * ctrl[1] + to[1]) / (2.0 + 2.0 * w),
+    ];
+    let half_w = mid_w.sqrt();
+    let mut out = conic_as_quads(from, left_ctrl, middle, half_w, levels - 1);
+    out.extend(conic_as_quads(middle, right_ctrl, to, half_w, levels - 1));
+    out
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -581,5 +698,17 @@ mod tests {
         assert_eq!(both.apply(p), scale.apply(rotate.apply(p)));
         assert!((both.max_scale() - 3.0).abs() < 1e-12);
         assert!((Transform::IDENTITY.max_scale() - 1.0).abs() < 1e-12);
+    }
+    #[cfg(feature = "strokes")]
+    #[test]
+    fn conic_pieces_lie_on_the_circle() {
+        // A quarter circle: weight cos(45°).
+        let w = std::f64::consts::FRAC_1_SQRT_2;
+        let pieces = conic_as_quads([1.0, 0.0], [1.0, 1.0], [0.0, 1.0], w, 3);
+        assert_eq!(pieces.len(), 8);
+        for (_, end) in &pieces {
+            assert!((end[0].hypot(end[1]) - 1.0).abs() < 1e-12, "{end:?}");
+        }
+        assert_eq!(pieces.last().unwrap().1, [0.0, 1.0]);
     }
 }

@@ -104,7 +104,9 @@ pub(crate) struct InfoArgs {
 /// The scene a command reads: a file, standard input, or the embedded default.
 #[derive(Args)]
 pub(crate) struct SceneArgs {
-    /// Scene file (JSON), or - for standard input; see the README for the format.
+    /// Scene file (JSON), or - for standard input; see the README for the format. An
+    /// .svg file gives its paths: `render` fills and strokes them, `tessellate` writes
+    /// one curve per segment.
     #[arg(
         required_unless_present = "default_scene",
         conflicts_with = "default_scene"
@@ -115,7 +117,53 @@ pub(crate) struct SceneArgs {
     pub(crate) default_scene: bool,
 }
 
+/// What a scene argument names.
+pub(crate) enum Input {
+    /// A scene file, or the default scene.
+    Curves(Scene),
+    /// An SVG file.
+    Svg(curvetess::svg::SvgScene),
+}
+
 impl SceneArgs {
+    /// The SVG file the argument names, if it names one (by its extension).
+    pub(crate) fn svg_path(&self) -> Option<&std::path::Path> {
+        self.scene.as_deref().filter(|p| {
+            p.extension()
+                .and_then(|e| e.to_str())
+                .is_some_and(|e| e.eq_ignore_ascii_case("svg"))
+        })
+    }
+
+    /// The scene or the SVG file.
+    pub(crate) fn load_input(&self) -> Result<Input, Failure> {
+        match self.svg_path() {
+            Some(path) => curvetess::svg::load_file(path)
+                .map(Input::Svg)
+                .map_err(|e| match e {
+                    curvetess::svg::SvgError::Io { .. } => Failure::Other(e.to_string()),
+                    curvetess::svg::SvgError::Parse(_) => {
+                        Failure::Input(format!("{}: {e}", path.display()))
+                    }
+                }),
+            None => self.load().map(Input::Curves),
+        }
+    }
+
+    /// The curves: a scene's, or an SVG file's segments (its skipped features are
+    /// reported through `note`).
+    pub(crate) fn load_curves(&self, note: impl Fn(&str)) -> Result<Scene, Failure> {
+        match self.load_input()? {
+            Input::Curves(scene) => Ok(scene),
+            Input::Svg(svg) => {
+                for skipped in &svg.skipped {
+                    note(&skipped.to_string());
+                }
+                Ok(svg.to_scene()?)
+            }
+        }
+    }
+
     pub(crate) fn load(&self) -> Result<Scene, Failure> {
         Ok(match &self.scene {
             Some(path) if path.as_os_str() == "-" => {
@@ -314,6 +362,20 @@ pub(crate) struct RenderArgs {
     /// Print the frame time split (tessellation, stroke expansion, drawing) on stderr.
     #[arg(long)]
     pub(crate) timings: bool,
+    /// Image width in pixels (overrides --image-size's); for an SVG without --height, the
+    /// height follows its aspect ratio. An SVG's default is its own size.
+    #[arg(long)]
+    pub(crate) width: Option<u32>,
+    /// Image height in pixels (overrides --image-size's), as --width.
+    #[arg(long)]
+    pub(crate) height: Option<u32>,
+    /// SVG: painted under the picture, #rrggbb[aa] (default transparent).
+    #[arg(long, value_parser = Rgba::parse)]
+    pub(crate) background: Option<Rgba>,
+    /// SVG: exit with 2 when anything of the file is not drawn as it says, instead of
+    /// naming it on stderr and drawing the rest.
+    #[arg(long)]
+    pub(crate) strict: bool,
 }
 
 #[derive(Clone, Copy, PartialEq, ValueEnum)]

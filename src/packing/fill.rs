@@ -31,8 +31,8 @@
 
 use crate::model::Curve;
 use crate::path::{
-    FillRule, LineCap, LineJoin, Path, Point, Segment, Shape, ShapeError, ShapeSite, Stroke,
-    Subpath, Transform, validate_shapes,
+    FillRule, Path, Point, Segment, Shape, ShapeError, ShapeSite, Stroke, Transform,
+    validate_shapes,
 };
 use std::ops::Range;
 
@@ -230,10 +230,19 @@ pub fn fan_draws(plan: &FillPlan, curve_first: &[u32], curve_count: &[u32]) -> V
         .collect()
 }
 
+/// The outline of `path` stroked with `stroke`: without feature `strokes` there is no
+/// stroker, and stroked shapes are refused.
+#[cfg(not(feature = "strokes"))]
+pub fn stroke_outline(_: &Path, _: &Stroke, _: f64) -> Result<Path, String> {
+    Err("stroke: this build of curvetess has no stroker (feature `strokes`)".into())
+}
+
 /// The outline of `path` stroked with `stroke`, in user units; `pixels_per_unit` sets how
 /// finely the stroker approximates offset curves.
+#[cfg(feature = "strokes")]
 pub fn stroke_outline(path: &Path, stroke: &Stroke, pixels_per_unit: f64) -> Result<Path, String> {
-    let Some(source) = to_skia(path) else {
+    use crate::path::{LineCap, LineJoin};
+    let Some(source) = path.to_tiny_skia() else {
         return Ok(Path::default());
     };
     let scale = pixels_per_unit as f32;
@@ -269,127 +278,14 @@ pub fn stroke_outline(path: &Path, stroke: &Stroke, pixels_per_unit: f64) -> Res
     };
     Ok(source
         .stroke(&params, scale)
-        .map(|outline| from_skia(&outline))
+        .map(|outline| Path::from_tiny_skia(&outline))
         .unwrap_or_default())
-}
-
-/// `path` for tiny-skia (f32; conics as quadratics, four per conic); `None` when empty.
-fn to_skia(path: &Path) -> Option<tiny_skia_path::Path> {
-    let mut b = tiny_skia_path::PathBuilder::new();
-    let f = |p: Point| (p[0] as f32, p[1] as f32);
-    for subpath in &path.subpaths {
-        let (x, y) = f(subpath.start);
-        b.move_to(x, y);
-        let mut from = subpath.start;
-        for seg in &subpath.segments {
-            match *seg {
-                Segment::Line { to } => {
-                    let (x, y) = f(to);
-                    b.line_to(x, y);
-                }
-                Segment::Quad { ctrl, to } => {
-                    let ((x1, y1), (x, y)) = (f(ctrl), f(to));
-                    b.quad_to(x1, y1, x, y);
-                }
-                Segment::Cubic { ctrl1, ctrl2, to } => {
-                    let ((x1, y1), (x2, y2), (x, y)) = (f(ctrl1), f(ctrl2), f(to));
-                    b.cubic_to(x1, y1, x2, y2, x, y);
-                }
-                Segment::Conic { ctrl, to, weight } => {
-                    for (c, e) in conic_as_quads(from, ctrl, to, weight, 2) {
-                        let ((x1, y1), (x, y)) = (f(c), f(e));
-                        b.quad_to(x1, y1, x, y);
-                    }
-                }
-            }
-            from = seg.end();
-        }
-        if subpath.closed {
-            b.close();
-        }
-    }
-    b.finish()
-}
-
-/// Back from tiny-skia.
-fn from_skia(path: &tiny_skia_path::Path) -> Path {
-    use tiny_skia_path::PathSegment as S;
-    let p = |q: tiny_skia_path::Point| [q.x as f64, q.y as f64];
-    let mut out = Path::default();
-    for seg in path.segments() {
-        let segment = match seg {
-            S::MoveTo(at) => {
-                out.subpaths.push(Subpath {
-                    start: p(at),
-                    segments: Vec::new(),
-                    closed: false,
-                });
-                continue;
-            }
-            S::Close => {
-                if let Some(last) = out.subpaths.last_mut() {
-                    last.closed = true;
-                }
-                continue;
-            }
-            S::LineTo(to) => Segment::Line { to: p(to) },
-            S::QuadTo(c, to) => Segment::Quad {
-                ctrl: p(c),
-                to: p(to),
-            },
-            S::CubicTo(c1, c2, to) => Segment::Cubic {
-                ctrl1: p(c1),
-                ctrl2: p(c2),
-                to: p(to),
-            },
-        };
-        if let Some(last) = out.subpaths.last_mut() {
-            last.segments.push(segment);
-        }
-    }
-    out
-}
-
-/// The conic `from, ctrl, to` with middle weight `weight` cut `levels` times in halves
-/// (rational de Casteljau at ½), each piece replaced by the quadratic with its end points
-/// and control point: `(ctrl, end)` per piece.
-fn conic_as_quads(
-    from: Point,
-    ctrl: Point,
-    to: Point,
-    weight: f64,
-    levels: u32,
-) -> Vec<(Point, Point)> {
-    if levels == 0 {
-        return vec![(ctrl, to)];
-    }
-    // Homogeneous halves: (P0 + P1)/2 and (P1 + P2)/2 weigh (1 + w)/2; the middle point
-    // (P0 + 2P1 + P2)/4 weighs (1 + w)/2, so each half in standard form has middle weight
-    // sqrt((1 + w)/2).
-    let w = weight;
-    let mid_w = (1.0 + w) / 2.0;
-    let h = |a: Point, wa: f64, b: Point, wb: f64| {
-        [
-            (a[0] * wa + b[0] * wb) / (wa + wb),
-            (a[1] * wa + b[1] * wb) / (wa + wb),
-        ]
-    };
-    let left_ctrl = h(from, 1.0, ctrl, w);
-    let right_ctrl = h(ctrl, w, to, 1.0);
-    let middle = [
-        (from[0] + 2.0 * w * ctrl[0] + to[0]) / (2.0 + 2.0 * w),
-        (from[1] + 2.0 * w * ctrl[1] + to[1]) / (2.0 + 2.0 * w),
-    ];
-    let half_w = mid_w.sqrt();
-    let mut out = conic_as_quads(from, left_ctrl, middle, half_w, levels - 1);
-    out.extend(conic_as_quads(middle, right_ctrl, to, half_w, levels - 1));
-    out
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::path::{Color, Fill};
+    use crate::path::{Color, Fill, Subpath};
 
     fn square(at: Point, size: f64) -> Subpath {
         Subpath {
@@ -411,6 +307,7 @@ mod tests {
         }
     }
 
+    #[cfg(feature = "strokes")]
     #[test]
     fn layers_follow_painters_order_and_leave_out_what_paints_nothing() {
         let mut shape = Shape::filled(
@@ -483,18 +380,7 @@ mod tests {
         );
     }
 
-    #[test]
-    fn conic_pieces_lie_on_the_circle() {
-        // A quarter circle: weight cos(45°).
-        let w = std::f64::consts::FRAC_1_SQRT_2;
-        let pieces = conic_as_quads([1.0, 0.0], [1.0, 1.0], [0.0, 1.0], w, 3);
-        assert_eq!(pieces.len(), 8);
-        for (_, end) in &pieces {
-            assert!((end[0].hypot(end[1]) - 1.0).abs() < 1e-12, "{end:?}");
-        }
-        assert_eq!(pieces.last().unwrap().1, [0.0, 1.0]);
-    }
-
+    #[cfg(feature = "strokes")]
     #[test]
     fn strokes_scale_in_user_units() {
         let line = Path {

@@ -1,0 +1,425 @@
+//! Shapes from SVG files (feature `svg`), through usvg, which resolves CSS, `use`,
+//! basic shapes, units and transforms into paths.
+//!
+//! Every path with a solid fill or stroke becomes a [`Shape`] in document order, under
+//! its absolute transform. What the shapes cannot say is named, element by element, in
+//! [`SvgScene::skipped`], never dropped in silence: filters, masks, clip paths,
+//! patterns, gradients (drawn in the mean colour of their stops), raster images, text
+//! (not converted to paths), blend modes, and group opacity over several shapes (applied
+//! to each instead). A group's opacity over a single shape with a single paint is exact
+//! and folded into that paint.
+//!
+//! ```
+//! let svg = br##"<svg xmlns="http://www.w3.org/2000/svg" width="16" height="16">
+//!   <rect id="box" x="2" y="2" width="12" height="12" fill="#ff0000" opacity="0.5"/>
+//! </svg>"##;
+//! let scene = curvetess::svg::load(svg).unwrap();
+//! assert_eq!(scene.shapes.len(), 1);
+//! assert_eq!(scene.shapes[0].fill.unwrap().opacity, 0.5);
+//! assert!(scene.skipped.is_empty());
+//! let view = scene.fit(32, 32);
+//! assert_eq!(view.apply([16.0, 16.0]), [32.0, 32.0]);
+//! ```
+
+use crate::path::{Color, Dash, Fill, FillRule, LineCap, LineJoin, Path, Shape, Stroke, Transform};
+use thiserror::Error;
+
+/// What an SVG file gave.
+#[derive(Clone, Debug)]
+pub struct SvgScene {
+    /// The shapes, in painting order.
+    pub shapes: Vec<Shape>,
+    /// The document's size in user units (its `width` and `height`, or its viewBox).
+    pub size: [f64; 2],
+    /// What was not drawn as the file says, one entry per element and feature.
+    pub skipped: Vec<Skipped>,
+}
+
+/// An element, or a feature of one, that the shapes do not draw as the file says.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct Skipped {
+    /// The feature: "filter", "mask", "clip-path", "pattern", "gradient", "image",
+    /// "text", "blend mode", "group opacity".
+    pub feature: &'static str,
+    /// The element: `#id`, or its kind where it has no id.
+    pub element: String,
+    /// What happened instead.
+    pub instead: &'static str,
+}
+
+impl std::fmt::Display for Skipped {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(
+            f,
+            "skipped: {} on {} ({})",
+            self.feature, self.element, self.instead
+        )
+    }
+}
+
+/// An SVG file that could not be read.
+#[derive(Debug, Error)]
+pub enum SvgError {
+    /// The file could not be read.
+    #[error("reading {path}: {source}")]
+    Io {
+        /// The file.
+        path: String,
+        /// Why.
+        source: std::io::Error,
+    },
+    /// usvg refused the document.
+    #[error("parsing the SVG: {0}")]
+    Parse(String),
+}
+
+impl SvgScene {
+    /// Maps the document to a picture of `width` × `height` pixels as resvg fits it:
+    /// scaled uniformly to fit, centred (`xMidYMid meet`).
+    pub fn fit(&self, width: u32, height: u32) -> Transform {
+        let [w, h] = self.size;
+        let scale = (width as f64 / w).min(height as f64 / h);
+        Transform::scale_translate(
+            scale,
+            scale,
+            (width as f64 - w * scale) / 2.0,
+            (height as f64 - h * scale) / 2.0,
+        )
+    }
+}
+
+impl SvgScene {
+    /// The geometry of every shape as curves of a [`crate::scene::Scene`], one Bézier
+    /// or rational Bézier per segment in document units (y down), each shape's transform
+    /// applied: what `curvetess tessellate ICON.svg` tessellates. Paints are not part of
+    /// it; a stroke contributes its centre line.
+    pub fn to_scene(&self) -> Result<crate::scene::Scene, crate::scene::SceneError> {
+        let mut specs = Vec::new();
+        for shape in &self.shapes {
+            for subpath in &shape.path.subpaths {
+                let mut from = shape.transform.apply(subpath.start);
+                for seg in &subpath.segments {
+                    let seg = seg.transformed(&shape.transform);
+                    let mut points = vec![from.to_vec()];
+                    points.extend(seg.points().iter().map(|p| p.to_vec()));
+                    let (kind, weights) = match seg {
+                        crate::path::Segment::Conic { weight, .. } => (
+                            crate::error::CurveKind::RationalBezier,
+                            Some(vec![1.0, weight, 1.0]),
+                        ),
+                        _ => (crate::error::CurveKind::Bezier, None),
+                    };
+                    specs.push(crate::model::CurveSpec {
+                        kind: Some(kind),
+                        points: Some(points),
+                        weights,
+                        ..Default::default()
+                    });
+                    from = seg.end();
+                }
+            }
+        }
+        crate::scene::Scene::from_specs(None, specs)
+    }
+}
+
+/// Reads the SVG file at `path`.
+pub fn load_file(path: &std::path::Path) -> Result<SvgScene, SvgError> {
+    let data = std::fs::read(path).map_err(|source| SvgError::Io {
+        path: path.display().to_string(),
+        source,
+    })?;
+    load(&data)
+}
+
+/// Reads an SVG document.
+pub fn load(data: &[u8]) -> Result<SvgScene, SvgError> {
+    let text = std::str::from_utf8(data).map_err(|_| SvgError::Parse("not UTF-8 text".into()))?;
+    let tree = usvg::Tree::from_str(text, &usvg::Options::default(), &usvg::Resolvers::default())
+        .map_err(|e| SvgError::Parse(e.to_string()))?;
+    let mut scene = SvgScene {
+        shapes: Vec::new(),
+        size: [tree.size().width() as f64, tree.size().height() as f64],
+        skipped: Vec::new(),
+    };
+    // usvg drops text when it is built without fonts: name each text element here.
+    if let Ok(doc) = usvg::roxmltree::Document::parse(text) {
+        for node in doc.descendants().filter(|n| n.has_tag_name("text")) {
+            scene.skipped.push(Skipped {
+                feature: "text",
+                element: element_name(node.attribute("id").unwrap_or(""), "text"),
+                instead: "not drawn: text is drawn only when converted to paths",
+            });
+        }
+    }
+    convert_group(tree.root(), 1.0, &mut scene);
+    Ok(scene)
+}
+
+fn element_name(id: &str, kind: &str) -> String {
+    if id.is_empty() {
+        format!("a {kind} without id")
+    } else {
+        format!("#{id}")
+    }
+}
+
+/// The paths under `group` with the opacity `inherited` of the groups above that could
+/// be folded into paints.
+fn convert_group(group: &usvg::Group, inherited: f64, scene: &mut SvgScene) {
+    // usvg wraps an element with a filter, mask, clip or opacity in a group of its own,
+    // without id: name the element inside.
+    let name = || match (group.id(), first_id(group)) {
+        ("", Some(inner)) => format!("#{inner}"),
+        (id, _) => element_name(id, "group"),
+    };
+    let skip = |scene: &mut SvgScene, feature, instead| {
+        scene.skipped.push(Skipped {
+            feature,
+            element: name(),
+            instead,
+        })
+    };
+    if !group.filters().is_empty() {
+        skip(scene, "filter", "its content drawn unfiltered");
+    }
+    if group.mask().is_some() {
+        skip(scene, "mask", "its content drawn unmasked");
+    }
+    if group.clip_path().is_some() {
+        skip(scene, "clip-path", "its content drawn unclipped");
+    }
+    if group.blend_mode() != usvg::BlendMode::Normal {
+        skip(scene, "blend mode", "its content drawn in normal mode");
+    }
+    let mut opacity = inherited;
+    let own = group.opacity().get() as f64;
+    if own < 1.0 {
+        if !single_paint(group) {
+            skip(
+                scene,
+                "group opacity",
+                "applied to each shape of the group, so overlaps inside it show",
+            );
+        }
+        opacity *= own;
+    }
+    for node in group.children() {
+        match node {
+            usvg::Node::Group(g) => convert_group(g, opacity, scene),
+            usvg::Node::Path(p) => convert_path(p, opacity, scene),
+            usvg::Node::Image(i) => scene.skipped.push(Skipped {
+                feature: "image",
+                element: element_name(i.id(), "image"),
+                instead: "not drawn",
+            }),
+            usvg::Node::Text(t) => scene.skipped.push(Skipped {
+                feature: "text",
+                element: element_name(t.id(), "text"),
+                instead: "not drawn",
+            }),
+        }
+    }
+}
+
+/// The first id under `group`.
+fn first_id(group: &usvg::Group) -> Option<&str> {
+    group.children().iter().find_map(|node| match node {
+        usvg::Node::Group(g) if g.id().is_empty() => first_id(g),
+        node => (!node.id().is_empty()).then(|| node.id()),
+    })
+}
+
+/// Whether everything under `group` is one visible path with one paint, so its opacity
+/// multiplies that paint exactly.
+fn single_paint(group: &usvg::Group) -> bool {
+    fn count(group: &usvg::Group, paints: &mut usize) {
+        for node in group.children() {
+            match node {
+                usvg::Node::Group(g) => {
+                    if g.opacity().get() < 1.0 {
+                        *paints += 2; // Nested opacities: not folded exactly.
+                    }
+                    count(g, paints)
+                }
+                usvg::Node::Path(p) if p.is_visible() => {
+                    *paints += usize::from(p.fill().is_some()) + usize::from(p.stroke().is_some())
+                }
+                usvg::Node::Path(_) => {}
+                _ => *paints += 1,
+            }
+        }
+    }
+    let mut paints = 0;
+    count(group, &mut paints);
+    paints <= 1
+}
+
+fn convert_path(path: &usvg::Path, opacity: f64, scene: &mut SvgScene) {
+    if !path.is_visible() {
+        return;
+    }
+    let name = || element_name(path.id(), "path");
+    let geometry = Path::from_tiny_skia(path.data());
+    let t = path.abs_transform();
+    let transform = Transform([t.sx, t.ky, t.kx, t.sy, t.tx, t.ty].map(f64::from));
+    let colour = |paint: &usvg::Paint, scene: &mut SvgScene| -> Color {
+        match paint {
+            usvg::Paint::Color(c) => Color::rgb8(c.red, c.green, c.blue),
+            usvg::Paint::LinearGradient(g) => {
+                gradient_colour(g.stops(), "linear gradient", &name(), scene)
+            }
+            usvg::Paint::RadialGradient(g) => {
+                gradient_colour(g.stops(), "radial gradient", &name(), scene)
+            }
+            usvg::Paint::Pattern(_) => {
+                scene.skipped.push(Skipped {
+                    feature: "pattern",
+                    element: name(),
+                    instead: "drawn in mid grey",
+                });
+                Color([0.5, 0.5, 0.5, 1.0])
+            }
+        }
+    };
+    let fill = path.fill().map(|f| Fill {
+        color: colour(f.paint(), scene),
+        opacity: f.opacity().get() as f64 * opacity,
+        rule: match f.rule() {
+            usvg::FillRule::NonZero => FillRule::NonZero,
+            usvg::FillRule::EvenOdd => FillRule::EvenOdd,
+        },
+    });
+    let stroke = path.stroke().map(|s| Stroke {
+        color: colour(s.paint(), scene),
+        opacity: s.opacity().get() as f64 * opacity,
+        width: s.width().get() as f64,
+        join: match s.linejoin() {
+            usvg::LineJoin::Miter | usvg::LineJoin::MiterClip => LineJoin::Miter,
+            usvg::LineJoin::Round => LineJoin::Round,
+            usvg::LineJoin::Bevel => LineJoin::Bevel,
+        },
+        miter_limit: s.miterlimit().get() as f64,
+        cap: match s.linecap() {
+            usvg::LineCap::Butt => LineCap::Butt,
+            usvg::LineCap::Round => LineCap::Round,
+            usvg::LineCap::Square => LineCap::Square,
+        },
+        dash: s.dasharray().map(|array| Dash {
+            array: array.iter().map(|&v| v as f64).collect(),
+            offset: s.dashoffset() as f64,
+        }),
+    });
+    let id = (!path.id().is_empty()).then(|| path.id().to_string());
+    let shape = |fill, stroke| Shape {
+        path: geometry.clone(),
+        transform,
+        fill,
+        stroke,
+        id: id.clone(),
+    };
+    match path.paint_order() {
+        usvg::PaintOrder::FillAndStroke => scene.shapes.push(shape(fill, stroke)),
+        usvg::PaintOrder::StrokeAndFill => {
+            if stroke.is_some() {
+                scene.shapes.push(shape(None, stroke));
+            }
+            if fill.is_some() {
+                scene.shapes.push(shape(fill, None));
+            }
+        }
+    }
+}
+
+/// The mean colour of a gradient's stops, with the gradient named as skipped.
+fn gradient_colour(
+    stops: &[usvg::Stop],
+    kind: &'static str,
+    element: &str,
+    scene: &mut SvgScene,
+) -> Color {
+    scene.skipped.push(Skipped {
+        feature: kind,
+        element: element.to_string(),
+        instead: "drawn in the mean colour of its stops",
+    });
+    if stops.is_empty() {
+        return Color([0.0; 4]);
+    }
+    let n = stops.len() as f64;
+    let mut sum = [0.0; 4];
+    for stop in stops {
+        let c = stop.color();
+        for (acc, v) in sum.iter_mut().zip([
+            c.red as f64 / 255.0,
+            c.green as f64 / 255.0,
+            c.blue as f64 / 255.0,
+            stop.opacity().get() as f64,
+        ]) {
+            *acc += v / n;
+        }
+    }
+    Color(sum)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn unsupported_features_are_named_per_element() {
+        let svg = br##"<svg xmlns="http://www.w3.org/2000/svg" width="10" height="20">
+          <defs>
+            <linearGradient id="g"><stop offset="0" stop-color="#000"/><stop offset="1" stop-color="#fff"/></linearGradient>
+            <filter id="blur"><feGaussianBlur stdDeviation="1"/></filter>
+          </defs>
+          <g id="layer" opacity="0.5">
+            <rect width="4" height="4"/>
+            <rect x="2" width="4" height="4"/>
+          </g>
+          <rect id="shaded" width="4" height="4" fill="url(#g)"/>
+          <rect id="soft" width="4" height="4" filter="url(#blur)"/>
+          <text id="label" x="1" y="9">hi</text>
+        </svg>"##;
+        let scene = load(svg).unwrap();
+        let said: Vec<String> = scene.skipped.iter().map(ToString::to_string).collect();
+        for expected in [
+            "skipped: text on #label",
+            "skipped: group opacity on #layer",
+            "skipped: linear gradient on #shaded",
+            "skipped: filter on #soft",
+        ] {
+            assert!(
+                said.iter().any(|s| s.starts_with(expected)),
+                "{expected} in {said:?}"
+            );
+        }
+        // Both rectangles of the group carry its opacity.
+        assert_eq!(scene.shapes[0].fill.unwrap().opacity, 0.5);
+        assert_eq!(scene.shapes[1].fill.unwrap().opacity, 0.5);
+        assert_eq!(scene.size, [10.0, 20.0]);
+        let view = scene.fit(20, 20);
+        assert_eq!(view.apply([0.0, 0.0]), [5.0, 0.0], "centred horizontally");
+    }
+
+    #[test]
+    fn strokes_keep_their_style_and_bad_documents_are_refused() {
+        let svg = br##"<svg xmlns="http://www.w3.org/2000/svg" viewBox="0 0 8 8">
+          <path d="M1 1 L7 7" stroke="#00ff00" stroke-width="2" stroke-linecap="round"
+                stroke-linejoin="bevel" stroke-dasharray="1 2 3" fill="none"/>
+        </svg>"##;
+        let scene = load(svg).unwrap();
+        let stroke = scene.shapes[0].stroke.as_ref().unwrap();
+        assert_eq!(
+            (stroke.width, stroke.cap, stroke.join),
+            (2.0, LineCap::Round, LineJoin::Bevel)
+        );
+        assert!(scene.shapes[0].fill.is_none());
+        assert_eq!(
+            stroke.dash.as_ref().unwrap().array.len(),
+            6,
+            "odd dash arrays repeat"
+        );
+        assert!(matches!(load(b"<svg"), Err(SvgError::Parse(_))));
+    }
+}
