@@ -20,6 +20,8 @@ pub mod counterparts;
 pub mod cpu;
 pub mod engine;
 pub mod error;
+#[cfg(feature = "fonts")]
+pub mod font;
 pub mod gpu;
 pub mod interop;
 pub mod model;

@@ -315,9 +315,10 @@ fn run_bench(args: BenchArgs, mode: ProgressMode) -> Result<(), Failure> {
     Ok(())
 }
 
-/// `render ICON.svg`: its shapes filled and stroked at the SVG's size or the one asked
-/// for, fitted as resvg fits it; what is not drawn as the file says is named on stderr.
-fn run_render_svg(args: RenderArgs, mode: ProgressMode) -> Result<(), Failure> {
+/// `render ICON.svg` or `render --text`: the shapes filled and stroked at the page's size
+/// or the one asked for, fitted as resvg fits it; what is not drawn as the file says is
+/// named on stderr.
+fn run_render_shapes(args: RenderArgs, mode: ProgressMode) -> Result<(), Failure> {
     use curvetess::path::Color;
     use curvetess::render::{FillOptions, RenderError, Renderer, Rgba};
     let failure = |e: RenderError| {
@@ -328,9 +329,9 @@ fn run_render_svg(args: RenderArgs, mode: ProgressMode) -> Result<(), Failure> {
         }
     };
     let progress = Progress::start(mode);
-    progress.phase("reading the SVG");
-    let cli::args::Input::Svg(svg) = args.scene.load_input()? else {
-        unreachable!("run_render_svg is called for .svg files");
+    progress.phase("reading the shapes");
+    let cli::args::Input::Shapes(svg) = args.scene.load_input()? else {
+        unreachable!("run_render_shapes is called for SVG files and text");
     };
     for skipped in &svg.skipped {
         progress.note(&skipped.to_string());
@@ -428,12 +429,12 @@ fn run_render(args: RenderArgs, mode: ProgressMode) -> Result<(), Failure> {
             "--width and --height must be at least 1".into(),
         ));
     }
-    if args.scene.svg_path().is_some() {
-        return run_render_svg(args, mode);
+    if args.scene.is_shapes() {
+        return run_render_shapes(args, mode);
     }
     if args.background.is_some() || args.strict {
         return Err(Failure::Input(
-            "--background and --strict apply to SVG files; a curve scene has a white background"
+            "--background and --strict apply to SVG files and text; a curve scene has a white background"
                 .into(),
         ));
     }

@@ -354,6 +354,88 @@ impl Shape {
     }
 }
 
+/// Shapes read from a file (an SVG document, or text set in a font), with the size of
+/// the page they lie on.
+#[derive(Clone, Debug, Default)]
+pub struct ShapeScene {
+    /// The shapes, in painting order.
+    pub shapes: Vec<Shape>,
+    /// The page's size in its units (an SVG's `width` and `height`, or its viewBox).
+    pub size: [f64; 2],
+    /// What was not drawn as the file says, one entry per element and feature.
+    pub skipped: Vec<Skipped>,
+}
+
+/// An element, or a feature of one, that the shapes do not draw as the source says.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct Skipped {
+    /// The feature: "filter", "mask", "clip-path", "pattern", "gradient", "image",
+    /// "text", "blend mode", "group opacity".
+    pub feature: &'static str,
+    /// The element: `#id`, or its kind where it has no id.
+    pub element: String,
+    /// What happened instead.
+    pub instead: &'static str,
+}
+
+impl std::fmt::Display for Skipped {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(
+            f,
+            "skipped: {} on {} ({})",
+            self.feature, self.element, self.instead
+        )
+    }
+}
+
+impl ShapeScene {
+    /// Maps the page to a picture of `width` × `height` pixels as resvg fits it:
+    /// scaled uniformly to fit, centred (`xMidYMid meet`).
+    pub fn fit(&self, width: u32, height: u32) -> Transform {
+        let [w, h] = self.size;
+        let scale = (width as f64 / w).min(height as f64 / h);
+        Transform::scale_translate(
+            scale,
+            scale,
+            (width as f64 - w * scale) / 2.0,
+            (height as f64 - h * scale) / 2.0,
+        )
+    }
+
+    /// The geometry of every shape as curves of a [`crate::scene::Scene`], one Bézier
+    /// or rational Bézier per segment in document units (y down), each shape's transform
+    /// applied: what `curvetess tessellate ICON.svg` (or `--text`) tessellates. Paints are not part of
+    /// it; a stroke contributes its centre line.
+    pub fn to_scene(&self) -> Result<crate::scene::Scene, crate::scene::SceneError> {
+        let mut specs = Vec::new();
+        for shape in &self.shapes {
+            for subpath in &shape.path.subpaths {
+                let mut from = shape.transform.apply(subpath.start);
+                for seg in &subpath.segments {
+                    let seg = seg.transformed(&shape.transform);
+                    let mut points = vec![from.to_vec()];
+                    points.extend(seg.points().iter().map(|p| p.to_vec()));
+                    let (kind, weights) = match seg {
+                        crate::path::Segment::Conic { weight, .. } => (
+                            crate::error::CurveKind::RationalBezier,
+                            Some(vec![1.0, weight, 1.0]),
+                        ),
+                        _ => (crate::error::CurveKind::Bezier, None),
+                    };
+                    specs.push(crate::model::CurveSpec {
+                        kind: Some(kind),
+                        points: Some(points),
+                        weights,
+                        ..Default::default()
+                    });
+                    from = seg.end();
+                }
+            }
+        }
+        crate::scene::Scene::from_specs(None, specs)
+    }
+}
+
 /// Where in a list of shapes something is.
 #[derive(Clone, Debug, PartialEq, Eq)]
 pub struct ShapeSite {

@@ -3,7 +3,7 @@
 //!
 //! Every path with a solid fill or stroke becomes a [`Shape`] in document order, under
 //! its absolute transform. What the shapes cannot say is named, element by element, in
-//! [`SvgScene::skipped`], never dropped in silence: filters, masks, clip paths,
+//! [`ShapeScene::skipped`], never dropped in silence: filters, masks, clip paths,
 //! patterns, gradients (drawn in the mean colour of their stops), raster images, text
 //! (not converted to paths), blend modes, and group opacity over several shapes (applied
 //! to each instead). A group's opacity over a single shape with a single paint is exact
@@ -21,41 +21,11 @@
 //! assert_eq!(view.apply([16.0, 16.0]), [32.0, 32.0]);
 //! ```
 
-use crate::path::{Color, Dash, Fill, FillRule, LineCap, LineJoin, Path, Shape, Stroke, Transform};
+use crate::path::{
+    Color, Dash, Fill, FillRule, LineCap, LineJoin, Path, Shape, ShapeScene, Skipped, Stroke,
+    Transform,
+};
 use thiserror::Error;
-
-/// What an SVG file gave.
-#[derive(Clone, Debug)]
-pub struct SvgScene {
-    /// The shapes, in painting order.
-    pub shapes: Vec<Shape>,
-    /// The document's size in user units (its `width` and `height`, or its viewBox).
-    pub size: [f64; 2],
-    /// What was not drawn as the file says, one entry per element and feature.
-    pub skipped: Vec<Skipped>,
-}
-
-/// An element, or a feature of one, that the shapes do not draw as the file says.
-#[derive(Clone, Debug, PartialEq, Eq)]
-pub struct Skipped {
-    /// The feature: "filter", "mask", "clip-path", "pattern", "gradient", "image",
-    /// "text", "blend mode", "group opacity".
-    pub feature: &'static str,
-    /// The element: `#id`, or its kind where it has no id.
-    pub element: String,
-    /// What happened instead.
-    pub instead: &'static str,
-}
-
-impl std::fmt::Display for Skipped {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        write!(
-            f,
-            "skipped: {} on {} ({})",
-            self.feature, self.element, self.instead
-        )
-    }
-}
 
 /// An SVG file that could not be read.
 #[derive(Debug, Error)]
@@ -73,58 +43,8 @@ pub enum SvgError {
     Parse(String),
 }
 
-impl SvgScene {
-    /// Maps the document to a picture of `width` × `height` pixels as resvg fits it:
-    /// scaled uniformly to fit, centred (`xMidYMid meet`).
-    pub fn fit(&self, width: u32, height: u32) -> Transform {
-        let [w, h] = self.size;
-        let scale = (width as f64 / w).min(height as f64 / h);
-        Transform::scale_translate(
-            scale,
-            scale,
-            (width as f64 - w * scale) / 2.0,
-            (height as f64 - h * scale) / 2.0,
-        )
-    }
-}
-
-impl SvgScene {
-    /// The geometry of every shape as curves of a [`crate::scene::Scene`], one Bézier
-    /// or rational Bézier per segment in document units (y down), each shape's transform
-    /// applied: what `curvetess tessellate ICON.svg` tessellates. Paints are not part of
-    /// it; a stroke contributes its centre line.
-    pub fn to_scene(&self) -> Result<crate::scene::Scene, crate::scene::SceneError> {
-        let mut specs = Vec::new();
-        for shape in &self.shapes {
-            for subpath in &shape.path.subpaths {
-                let mut from = shape.transform.apply(subpath.start);
-                for seg in &subpath.segments {
-                    let seg = seg.transformed(&shape.transform);
-                    let mut points = vec![from.to_vec()];
-                    points.extend(seg.points().iter().map(|p| p.to_vec()));
-                    let (kind, weights) = match seg {
-                        crate::path::Segment::Conic { weight, .. } => (
-                            crate::error::CurveKind::RationalBezier,
-                            Some(vec![1.0, weight, 1.0]),
-                        ),
-                        _ => (crate::error::CurveKind::Bezier, None),
-                    };
-                    specs.push(crate::model::CurveSpec {
-                        kind: Some(kind),
-                        points: Some(points),
-                        weights,
-                        ..Default::default()
-                    });
-                    from = seg.end();
-                }
-            }
-        }
-        crate::scene::Scene::from_specs(None, specs)
-    }
-}
-
 /// Reads the SVG file at `path`.
-pub fn load_file(path: &std::path::Path) -> Result<SvgScene, SvgError> {
+pub fn load_file(path: &std::path::Path) -> Result<ShapeScene, SvgError> {
     let data = std::fs::read(path).map_err(|source| SvgError::Io {
         path: path.display().to_string(),
         source,
@@ -133,11 +53,11 @@ pub fn load_file(path: &std::path::Path) -> Result<SvgScene, SvgError> {
 }
 
 /// Reads an SVG document.
-pub fn load(data: &[u8]) -> Result<SvgScene, SvgError> {
+pub fn load(data: &[u8]) -> Result<ShapeScene, SvgError> {
     let text = std::str::from_utf8(data).map_err(|_| SvgError::Parse("not UTF-8 text".into()))?;
     let tree = usvg::Tree::from_str(text, &usvg::Options::default(), &usvg::Resolvers::default())
         .map_err(|e| SvgError::Parse(e.to_string()))?;
-    let mut scene = SvgScene {
+    let mut scene = ShapeScene {
         shapes: Vec::new(),
         size: [tree.size().width() as f64, tree.size().height() as f64],
         skipped: Vec::new(),
@@ -166,14 +86,14 @@ fn element_name(id: &str, kind: &str) -> String {
 
 /// The paths under `group` with the opacity `inherited` of the groups above that could
 /// be folded into paints.
-fn convert_group(group: &usvg::Group, inherited: f64, scene: &mut SvgScene) {
+fn convert_group(group: &usvg::Group, inherited: f64, scene: &mut ShapeScene) {
     // usvg wraps an element with a filter, mask, clip or opacity in a group of its own,
     // without id: name the element inside.
     let name = || match (group.id(), first_id(group)) {
         ("", Some(inner)) => format!("#{inner}"),
         (id, _) => element_name(id, "group"),
     };
-    let skip = |scene: &mut SvgScene, feature, instead| {
+    let skip = |scene: &mut ShapeScene, feature, instead| {
         scene.skipped.push(Skipped {
             feature,
             element: name(),
@@ -255,7 +175,7 @@ fn single_paint(group: &usvg::Group) -> bool {
     paints <= 1
 }
 
-fn convert_path(path: &usvg::Path, opacity: f64, scene: &mut SvgScene) {
+fn convert_path(path: &usvg::Path, opacity: f64, scene: &mut ShapeScene) {
     if !path.is_visible() {
         return;
     }
@@ -263,7 +183,7 @@ fn convert_path(path: &usvg::Path, opacity: f64, scene: &mut SvgScene) {
     let geometry = Path::from_tiny_skia(path.data());
     let t = path.abs_transform();
     let transform = Transform([t.sx, t.ky, t.kx, t.sy, t.tx, t.ty].map(f64::from));
-    let colour = |paint: &usvg::Paint, scene: &mut SvgScene| -> Color {
+    let colour = |paint: &usvg::Paint, scene: &mut ShapeScene| -> Color {
         match paint {
             usvg::Paint::Color(c) => Color::rgb8(c.red, c.green, c.blue),
             usvg::Paint::LinearGradient(g) => {
@@ -336,7 +256,7 @@ fn gradient_colour(
     stops: &[usvg::Stop],
     kind: &'static str,
     element: &str,
-    scene: &mut SvgScene,
+    scene: &mut ShapeScene,
 ) -> Color {
     scene.skipped.push(Skipped {
         feature: kind,

@@ -108,21 +108,31 @@ pub(crate) struct SceneArgs {
     /// .svg file gives its paths: `render` fills and strokes them, `tessellate` writes
     /// one curve per segment.
     #[arg(
-        required_unless_present = "default_scene",
-        conflicts_with = "default_scene"
+        required_unless_present_any = ["default_scene", "text"],
+        conflicts_with_all = ["default_scene", "text"]
     )]
     pub(crate) scene: Option<PathBuf>,
     /// Use the embedded default scene instead of a file.
-    #[arg(long)]
+    #[arg(long, conflicts_with = "text")]
     pub(crate) default_scene: bool,
+    /// Text set in --font instead of a file (shaped by rustybuzz: kerning, ligatures):
+    /// its glyphs' outlines, filled by `render`, one curve per segment for `tessellate`.
+    #[arg(long, requires = "font")]
+    pub(crate) text: Option<String>,
+    /// The font of --text (TrueType or OpenType with CFF/CFF2 outlines).
+    #[arg(long)]
+    pub(crate) font: Option<PathBuf>,
+    /// The font size of --text in pixels (em size).
+    #[arg(long, default_value_t = 64.0)]
+    pub(crate) size: f64,
 }
 
 /// What a scene argument names.
 pub(crate) enum Input {
     /// A scene file, or the default scene.
     Curves(Scene),
-    /// An SVG file.
-    Svg(curvetess::svg::SvgScene),
+    /// An SVG file, or text set in a font.
+    Shapes(curvetess::path::ShapeScene),
 }
 
 impl SceneArgs {
@@ -135,11 +145,33 @@ impl SceneArgs {
         })
     }
 
-    /// The scene or the SVG file.
+    /// Whether the input is shapes (an SVG file or text) rather than curves.
+    pub(crate) fn is_shapes(&self) -> bool {
+        self.text.is_some() || self.svg_path().is_some()
+    }
+
+    /// The scene, the SVG file or the text.
     pub(crate) fn load_input(&self) -> Result<Input, Failure> {
+        if let (Some(text), Some(font)) = (&self.text, &self.font) {
+            if !(self.size.is_finite() && self.size > 0.0) {
+                return Err(Failure::Input(format!(
+                    "--size {}: must be a positive number of pixels",
+                    self.size
+                )));
+            }
+            let data =
+                curvetess::font::read_file(font).map_err(|e| Failure::Other(e.to_string()))?;
+            let face = curvetess::font::Font::new(&data, 0)
+                .map_err(|e| Failure::Input(format!("{}: {e}", font.display())))?;
+            return Ok(Input::Shapes(face.text(
+                text,
+                self.size,
+                curvetess::path::Fill::default(),
+            )));
+        }
         match self.svg_path() {
             Some(path) => curvetess::svg::load_file(path)
-                .map(Input::Svg)
+                .map(Input::Shapes)
                 .map_err(|e| match e {
                     curvetess::svg::SvgError::Io { .. } => Failure::Other(e.to_string()),
                     curvetess::svg::SvgError::Parse(_) => {
@@ -155,11 +187,11 @@ impl SceneArgs {
     pub(crate) fn load_curves(&self, note: impl Fn(&str)) -> Result<Scene, Failure> {
         match self.load_input()? {
             Input::Curves(scene) => Ok(scene),
-            Input::Svg(svg) => {
-                for skipped in &svg.skipped {
+            Input::Shapes(shapes) => {
+                for skipped in &shapes.skipped {
                     note(&skipped.to_string());
                 }
-                Ok(svg.to_scene()?)
+                Ok(shapes.to_scene()?)
             }
         }
     }
@@ -369,7 +401,7 @@ pub(crate) struct RenderArgs {
     /// Image height in pixels (overrides --image-size's), as --width.
     #[arg(long)]
     pub(crate) height: Option<u32>,
-    /// SVG: painted under the picture, #rrggbb[aa] (default transparent).
+    /// SVG and text: painted under the picture, #rrggbb[aa] (default transparent).
     #[arg(long, value_parser = Rgba::parse)]
     pub(crate) background: Option<Rgba>,
     /// SVG: exit with 2 when anything of the file is not drawn as it says, instead of
