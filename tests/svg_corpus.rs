@@ -172,6 +172,82 @@ fn every_icon_matches_resvg_or_is_listed_with_its_reason() {
     );
 }
 
+/// Our own scenes of the hard cases (`tests/data/svg/`, each file says what it tests):
+/// every one matches resvg at every size, and nothing of them is skipped.
+#[test]
+fn own_scenes_of_fills_and_strokes_match_resvg() {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/svg");
+    let mut files: Vec<PathBuf> = std::fs::read_dir(&dir)
+        .unwrap()
+        .flatten()
+        .map(|e| e.path())
+        .filter(|p| p.extension().is_some_and(|e| e == "svg"))
+        .collect();
+    files.sort();
+    assert!(files.len() >= 12, "{} scenes", files.len());
+    let mut renderer = renderer();
+    let report = Path::new(env!("CARGO_MANIFEST_DIR")).join("target/svg-report/own");
+    let mut failures = Vec::new();
+    for file in &files {
+        let name = file.file_name().unwrap().to_string_lossy().to_string();
+        let data = std::fs::read(file).unwrap();
+        let scene = curvetess::svg::load(&data).unwrap_or_else(|e| panic!("{name}: {e}"));
+        assert!(scene.skipped.is_empty(), "{name}: {:?}", scene.skipped);
+        for size in [64, 200] {
+            let ours = our_picture(&mut renderer, &scene, &scene.shapes, size);
+            let theirs = resvg_picture(&data, size, size);
+            let c = compare(&ours, &theirs, size as usize, size as usize);
+            println!("{name} at {size} px: {c:?}");
+            write_report(&report, &name, size, &ours, &theirs);
+            if !c.passes() {
+                failures.push(format!("{name} at {size} px: {c:?}"));
+            }
+        }
+    }
+    renderer
+        .check_validation()
+        .unwrap_or_else(|e| panic!("validation layer: {e}"));
+    assert!(failures.is_empty(), "{}", failures.join("\n"));
+}
+
+/// A path of a million segments (a spiral of lines and cubics) fills as resvg fills it.
+#[test]
+fn a_million_segment_path_fills_as_resvg_fills_it() {
+    let mut d = String::from("M200 200");
+    let n = 1_000_000;
+    for i in 1..=n {
+        let a = i as f64 * 0.0005;
+        let r = 190.0 * (1.0 - i as f64 / n as f64) + 5.0;
+        let (x, y) = (200.0 + r * a.cos(), 200.0 + r * a.sin());
+        if i % 2 == 0 {
+            d.push_str(&format!(" L{x:.3} {y:.3}"));
+        } else {
+            let (cx, cy) = (
+                200.0 + r * (a - 0.00025).cos(),
+                200.0 + r * (a - 0.00025).sin(),
+            );
+            d.push_str(&format!(" C{cx:.3} {cy:.3} {cx:.3} {cy:.3} {x:.3} {y:.3}"));
+        }
+    }
+    let svg = format!(
+        r##"<svg xmlns="http://www.w3.org/2000/svg" width="400" height="400"><path fill="#1f4ea8" fill-rule="evenodd" d="{d} Z"/></svg>"##
+    );
+    let scene = curvetess::svg::load(svg.as_bytes()).unwrap();
+    assert_eq!(scene.shapes[0].path.segment_count(), n);
+    let mut renderer = renderer();
+    let ours = our_picture(&mut renderer, &scene, &scene.shapes, 400);
+    let theirs = resvg_picture(svg.as_bytes(), 400, 400);
+    let c = compare(&ours, &theirs, 400, 400);
+    write_report(
+        &Path::new(env!("CARGO_MANIFEST_DIR")).join("target/svg-report/own"),
+        "million-segments",
+        400,
+        &ours,
+        &theirs,
+    );
+    assert!(c.passes(), "{c:?}");
+}
+
 #[test]
 fn a_missing_shape_fails_the_metric() {
     // For every icon of one folder with two shapes or more, leaving out the shape that
