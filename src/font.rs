@@ -165,7 +165,7 @@ impl<'a> Font<'a> {
                 shapes.push(Shape {
                     path,
                     transform: self.units_to_pixels(size_px, origin),
-                    fill: Some(fill),
+                    fill: Some(fill.clone()),
                     stroke: None,
                     id: Some(format!("glyph {id} (character {})", info.cluster)),
                 });

@@ -195,6 +195,24 @@ impl Transform {
         ])
     }
 
+    /// The inverse map, `None` when the map is singular.
+    pub fn inverse(&self) -> Option<Transform> {
+        let [a, b, c, d, e, f] = self.0;
+        let det = a * d - b * c;
+        if det == 0.0 || !det.is_finite() {
+            return None;
+        }
+        let (ia, ib, ic, id) = (d / det, -b / det, -c / det, a / det);
+        Some(Transform([
+            ia,
+            ib,
+            ic,
+            id,
+            -(ia * e + ic * f),
+            -(ib * e + id * f),
+        ]))
+    }
+
     /// The largest factor by which the map stretches a length (the larger singular value).
     pub fn max_scale(&self) -> f64 {
         let [a, b, c, d, _, _] = self.0;
@@ -237,11 +255,84 @@ impl Color {
     }
 }
 
-/// How a shape's inside is painted.
+/// How a gradient continues beyond its ends.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+pub enum Spread {
+    /// The end colours extend (SVG's default).
+    #[default]
+    Pad,
+    /// The gradient repeats mirrored.
+    Reflect,
+    /// The gradient repeats.
+    Repeat,
+}
+
+/// One colour of a gradient.
 #[derive(Clone, Copy, Debug, PartialEq)]
+pub struct GradientStop {
+    /// Where along the gradient, in [0, 1], not below the previous stop's.
+    pub offset: f64,
+    /// The colour there (interpolated unpremultiplied, as SVG says).
+    pub color: Color,
+}
+
+/// The geometry of a gradient, in its own coordinates.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum GradientKind {
+    /// Colour by the projection on the line from `start` (offset 0) to `end` (1).
+    Linear {
+        /// Where offset 0 lies.
+        start: Point,
+        /// Where offset 1 lies.
+        end: Point,
+    },
+    /// Colour by the circle, interpolated from the focal circle (offset 0) to the end
+    /// circle (offset 1), that passes through the point.
+    Radial {
+        /// The end circle's centre.
+        centre: Point,
+        /// Its radius.
+        radius: f64,
+        /// The focal circle's centre.
+        focus: Point,
+        /// Its radius.
+        focus_radius: f64,
+    },
+}
+
+/// A linear or radial gradient.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Gradient {
+    /// Its geometry.
+    pub kind: GradientKind,
+    /// Its colours, at least one.
+    pub stops: Vec<GradientStop>,
+    /// Beyond its ends.
+    pub spread: Spread,
+    /// Maps the gradient's coordinates to the shape's user units (invertible).
+    pub transform: Transform,
+}
+
+/// What paints a fill or a stroke.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Paint {
+    /// One colour.
+    Solid(Color),
+    /// A gradient, evaluated per pixel in the fragment shader.
+    Gradient(Gradient),
+}
+
+impl From<Color> for Paint {
+    fn from(c: Color) -> Paint {
+        Paint::Solid(c)
+    }
+}
+
+/// How a shape's inside is painted.
+#[derive(Clone, Debug, PartialEq)]
 pub struct Fill {
     /// The paint.
-    pub color: Color,
+    pub paint: Paint,
     /// Multiplies the paint's alpha, in [0, 1].
     pub opacity: f64,
     /// Which points are inside.
@@ -252,7 +343,7 @@ impl Default for Fill {
     /// Opaque black, nonzero: SVG's default fill.
     fn default() -> Self {
         Fill {
-            color: Color::BLACK,
+            paint: Paint::Solid(Color::BLACK),
             opacity: 1.0,
             rule: FillRule::NonZero,
         }
@@ -298,7 +389,7 @@ pub struct Dash {
 #[derive(Clone, Debug, PartialEq)]
 pub struct Stroke {
     /// The paint.
-    pub color: Color,
+    pub paint: Paint,
     /// Multiplies the paint's alpha, in [0, 1].
     pub opacity: f64,
     /// Width in user units (before the shape's transform, which scales it as SVG says).
@@ -317,7 +408,7 @@ impl Default for Stroke {
     /// One unit wide, opaque black, miter joins with limit 4, butt caps: SVG's defaults.
     fn default() -> Self {
         Stroke {
-            color: Color::BLACK,
+            paint: Paint::Solid(Color::BLACK),
             opacity: 1.0,
             width: 1.0,
             join: LineJoin::Miter,
@@ -369,7 +460,7 @@ pub struct ShapeScene {
 /// An element, or a feature of one, that the shapes do not draw as the source says.
 #[derive(Clone, Debug, PartialEq, Eq)]
 pub struct Skipped {
-    /// The feature: "filter", "mask", "clip-path", "pattern", "gradient", "image",
+    /// The feature: "filter", "mask", "clip-path", "pattern", "image",
     /// "text", "blend mode", "group opacity".
     pub feature: &'static str,
     /// The element: `#id`, or its kind where it has no id.
@@ -511,8 +602,85 @@ fn color_problem(name: &str, c: &Color) -> Option<String> {
         .find_map(|(i, &v)| unit_problem(&format!("{name}[{i}]"), v))
 }
 
+fn paint_problem(name: &str, paint: &Paint) -> Option<String> {
+    let g = match paint {
+        Paint::Solid(c) => return color_problem(name, c),
+        Paint::Gradient(g) => g,
+    };
+    if g.stops.is_empty() {
+        return Some(format!("{name}: a gradient without stops"));
+    }
+    let mut previous = 0.0;
+    for (i, stop) in g.stops.iter().enumerate() {
+        let at = format!("{name}.stops[{i}]");
+        if let Some(p) = unit_problem(&format!("{at}.offset"), stop.offset)
+            .or_else(|| color_problem(&format!("{at}.color"), &stop.color))
+        {
+            return Some(p);
+        }
+        if stop.offset < previous {
+            return Some(format!(
+                "{at}.offset is {}, below the previous stop's",
+                stop.offset
+            ));
+        }
+        previous = stop.offset;
+    }
+    let numbers: Vec<(&str, f64)> = match g.kind {
+        GradientKind::Linear { start, end } => {
+            vec![
+                ("start[0]", start[0]),
+                ("start[1]", start[1]),
+                ("end[0]", end[0]),
+                ("end[1]", end[1]),
+            ]
+        }
+        GradientKind::Radial {
+            centre,
+            radius,
+            focus,
+            focus_radius,
+        } => vec![
+            ("centre[0]", centre[0]),
+            ("centre[1]", centre[1]),
+            ("radius", radius),
+            ("focus[0]", focus[0]),
+            ("focus[1]", focus[1]),
+            ("focus_radius", focus_radius),
+        ],
+    };
+    if let Some(p) = numbers
+        .iter()
+        .find_map(|(field, v)| finite_problem(&format!("{name}.{field}"), *v))
+    {
+        return Some(p);
+    }
+    if let GradientKind::Radial {
+        radius,
+        focus_radius,
+        ..
+    } = g.kind
+        && (radius < 0.0 || focus_radius < 0.0)
+    {
+        return Some(format!("{name}: a radius is negative"));
+    }
+    if let Some(p) = g
+        .transform
+        .0
+        .iter()
+        .enumerate()
+        .find_map(|(i, &v)| finite_problem(&format!("{name}.transform[{i}]"), v))
+    {
+        return Some(p);
+    }
+    g.transform
+        .inverse()
+        .is_none()
+        .then(|| format!("{name}.transform is not invertible"))
+}
+
 fn stroke_problem(s: &Stroke) -> Option<String> {
-    color_problem("stroke.color", &s.color)
+    paint_problem("stroke.paint", &s.paint)
         .or_else(|| unit_problem("stroke.opacity", s.opacity))
         .or_else(|| finite_problem("stroke.width", s.width))
         .or_else(|| (s.width < 0.0).then(|| format!("stroke.width is {}, negative", s.width)))
@@ -560,7 +728,7 @@ pub fn validate_shapes(shapes: &[Shape]) -> Result<(), ShapeError> {
             return fail(site(None, None), problem);
         }
         if let Some(problem) = shape.fill.as_ref().and_then(|fill| {
-            color_problem("fill.color", &fill.color)
+            paint_problem("fill.paint", &fill.paint)
                 .or_else(|| unit_problem("fill.opacity", fill.opacity))
         }) {
             return fail(site(None, None), problem);
@@ -780,6 +948,13 @@ mod tests {
         assert_eq!(both.apply(p), scale.apply(rotate.apply(p)));
         assert!((both.max_scale() - 3.0).abs() < 1e-12);
         assert!((Transform::IDENTITY.max_scale() - 1.0).abs() < 1e-12);
+        let back = both.inverse().unwrap().apply(both.apply(p));
+        assert!((back[0] - p[0]).abs() < 1e-12 && (back[1] - p[1]).abs() < 1e-12);
+        assert!(
+            Transform::scale_translate(0.0, 1.0, 0.0, 0.0)
+                .inverse()
+                .is_none()
+        );
     }
     #[cfg(feature = "strokes")]
     #[test]

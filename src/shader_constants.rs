@@ -47,6 +47,19 @@ pub const RESOLVE_MAX_RUN: u32 = 1024;
 /// Most samples per pixel `shaders/resolve.comp` reads (the shader clamps to it).
 pub const RESOLVE_MAX_SAMPLES: u32 = 16;
 
+/// `FillParams::paint[0]` (`shaders/render_fill.frag`): a solid colour.
+pub const FILL_PAINT_SOLID: u32 = 0;
+/// A linear gradient.
+pub const FILL_PAINT_LINEAR: u32 = 1;
+/// A radial (two-point conical) gradient.
+pub const FILL_PAINT_RADIAL: u32 = 2;
+/// `FillParams::paint[1]`: the end colours extend.
+pub const FILL_SPREAD_PAD: u32 = 0;
+/// The gradient repeats mirrored.
+pub const FILL_SPREAD_REFLECT: u32 = 1;
+/// The gradient repeats.
+pub const FILL_SPREAD_REPEAT: u32 = 2;
+
 /// `constants.glsl`: every constant above as a GLSL `const`, the reals as `REAL` where the
 /// including shader defines it (`interface.glsl`). The reals are exact in f32 and f64, so
 /// both precisions of a kernel use the same values as the host.
@@ -61,6 +74,12 @@ pub fn glsl() -> String {
         ("PIECE_BEFORE_JUMP", PIECE_BEFORE_JUMP),
         ("RESOLVE_MAX_RUN", RESOLVE_MAX_RUN),
         ("RESOLVE_MAX_SAMPLES", RESOLVE_MAX_SAMPLES),
+        ("FILL_PAINT_SOLID", FILL_PAINT_SOLID),
+        ("FILL_PAINT_LINEAR", FILL_PAINT_LINEAR),
+        ("FILL_PAINT_RADIAL", FILL_PAINT_RADIAL),
+        ("FILL_SPREAD_PAD", FILL_SPREAD_PAD),
+        ("FILL_SPREAD_REFLECT", FILL_SPREAD_REFLECT),
+        ("FILL_SPREAD_REPEAT", FILL_SPREAD_REPEAT),
     ];
     let reals = [
         ("MAX_GROW", MAX_GROW),

@@ -4,7 +4,7 @@
 //! Every path with a solid fill or stroke becomes a [`Shape`] in document order, under
 //! its absolute transform. What the shapes cannot say is named, element by element, in
 //! [`ShapeScene::skipped`], never dropped in silence: filters, masks, clip paths,
-//! patterns, gradients (drawn in the mean colour of their stops), raster images, text
+//! patterns, raster images, text
 //! (not converted to paths), blend modes, and group opacity over several shapes (applied
 //! to each instead). A group's opacity over a single shape with a single paint is exact
 //! and folded into that paint.
@@ -15,15 +15,15 @@
 //! </svg>"##;
 //! let scene = curvetess::svg::load(svg).unwrap();
 //! assert_eq!(scene.shapes.len(), 1);
-//! assert_eq!(scene.shapes[0].fill.unwrap().opacity, 0.5);
+//! assert_eq!(scene.shapes[0].fill.as_ref().unwrap().opacity, 0.5);
 //! assert!(scene.skipped.is_empty());
 //! let view = scene.fit(32, 32);
 //! assert_eq!(view.apply([16.0, 16.0]), [32.0, 32.0]);
 //! ```
 
 use crate::path::{
-    Color, Dash, Fill, FillRule, LineCap, LineJoin, Path, Shape, ShapeScene, Skipped, Stroke,
-    Transform,
+    Color, Dash, Fill, FillRule, Gradient, GradientKind, GradientStop, LineCap, LineJoin, Paint,
+    Path, Shape, ShapeScene, Skipped, Spread, Stroke, Transform,
 };
 use thiserror::Error;
 
@@ -183,27 +183,37 @@ fn convert_path(path: &usvg::Path, opacity: f64, scene: &mut ShapeScene) {
     let geometry = Path::from_tiny_skia(path.data());
     let t = path.abs_transform();
     let transform = Transform([t.sx, t.ky, t.kx, t.sy, t.tx, t.ty].map(f64::from));
-    let colour = |paint: &usvg::Paint, scene: &mut ShapeScene| -> Color {
+    let paint = |paint: &usvg::Paint, scene: &mut ShapeScene| -> Paint {
         match paint {
-            usvg::Paint::Color(c) => Color::rgb8(c.red, c.green, c.blue),
-            usvg::Paint::LinearGradient(g) => {
-                gradient_colour(g.stops(), "linear gradient", &name(), scene)
-            }
-            usvg::Paint::RadialGradient(g) => {
-                gradient_colour(g.stops(), "radial gradient", &name(), scene)
-            }
+            usvg::Paint::Color(c) => Paint::Solid(Color::rgb8(c.red, c.green, c.blue)),
+            usvg::Paint::LinearGradient(g) => Paint::Gradient(gradient(
+                GradientKind::Linear {
+                    start: [g.x1() as f64, g.y1() as f64],
+                    end: [g.x2() as f64, g.y2() as f64],
+                },
+                g,
+            )),
+            usvg::Paint::RadialGradient(g) => Paint::Gradient(gradient(
+                GradientKind::Radial {
+                    centre: [g.cx() as f64, g.cy() as f64],
+                    radius: g.r().get() as f64,
+                    focus: [g.fx() as f64, g.fy() as f64],
+                    focus_radius: g.fr().get() as f64,
+                },
+                g,
+            )),
             usvg::Paint::Pattern(_) => {
                 scene.skipped.push(Skipped {
                     feature: "pattern",
                     element: name(),
                     instead: "drawn in mid grey",
                 });
-                Color([0.5, 0.5, 0.5, 1.0])
+                Paint::Solid(Color([0.5, 0.5, 0.5, 1.0]))
             }
         }
     };
     let fill = path.fill().map(|f| Fill {
-        color: colour(f.paint(), scene),
+        paint: paint(f.paint(), scene),
         opacity: f.opacity().get() as f64 * opacity,
         rule: match f.rule() {
             usvg::FillRule::NonZero => FillRule::NonZero,
@@ -211,7 +221,7 @@ fn convert_path(path: &usvg::Path, opacity: f64, scene: &mut ShapeScene) {
         },
     });
     let stroke = path.stroke().map(|s| Stroke {
-        color: colour(s.paint(), scene),
+        paint: paint(s.paint(), scene),
         opacity: s.opacity().get() as f64 * opacity,
         width: s.width().get() as f64,
         join: match s.linejoin() {
@@ -251,35 +261,34 @@ fn convert_path(path: &usvg::Path, opacity: f64, scene: &mut ShapeScene) {
     }
 }
 
-/// The mean colour of a gradient's stops, with the gradient named as skipped.
-fn gradient_colour(
-    stops: &[usvg::Stop],
-    kind: &'static str,
-    element: &str,
-    scene: &mut ShapeScene,
-) -> Color {
-    scene.skipped.push(Skipped {
-        feature: kind,
-        element: element.to_string(),
-        instead: "drawn in the mean colour of its stops",
-    });
-    if stops.is_empty() {
-        return Color([0.0; 4]);
+/// A gradient of `kind` with `base`'s stops, spread and transform.
+fn gradient(kind: GradientKind, base: &usvg::BaseGradient) -> Gradient {
+    let t = base.transform();
+    Gradient {
+        kind,
+        stops: base
+            .stops()
+            .iter()
+            .map(|stop| {
+                let c = stop.color();
+                GradientStop {
+                    offset: stop.offset().get() as f64,
+                    color: Color([
+                        c.red as f64 / 255.0,
+                        c.green as f64 / 255.0,
+                        c.blue as f64 / 255.0,
+                        stop.opacity().get() as f64,
+                    ]),
+                }
+            })
+            .collect(),
+        spread: match base.spread_method() {
+            usvg::SpreadMethod::Pad => Spread::Pad,
+            usvg::SpreadMethod::Reflect => Spread::Reflect,
+            usvg::SpreadMethod::Repeat => Spread::Repeat,
+        },
+        transform: Transform([t.sx, t.ky, t.kx, t.sy, t.tx, t.ty].map(f64::from)),
     }
-    let n = stops.len() as f64;
-    let mut sum = [0.0; 4];
-    for stop in stops {
-        let c = stop.color();
-        for (acc, v) in sum.iter_mut().zip([
-            c.red as f64 / 255.0,
-            c.green as f64 / 255.0,
-            c.blue as f64 / 255.0,
-            stop.opacity().get() as f64,
-        ]) {
-            *acc += v / n;
-        }
-    }
-    Color(sum)
 }
 
 #[cfg(test)]
@@ -306,7 +315,6 @@ mod tests {
         for expected in [
             "skipped: text on #label",
             "skipped: group opacity on #layer",
-            "skipped: linear gradient on #shaded",
             "skipped: filter on #soft",
         ] {
             assert!(
@@ -315,8 +323,8 @@ mod tests {
             );
         }
         // Both rectangles of the group carry its opacity.
-        assert_eq!(scene.shapes[0].fill.unwrap().opacity, 0.5);
-        assert_eq!(scene.shapes[1].fill.unwrap().opacity, 0.5);
+        assert_eq!(scene.shapes[0].fill.as_ref().unwrap().opacity, 0.5);
+        assert_eq!(scene.shapes[1].fill.as_ref().unwrap().opacity, 0.5);
         assert_eq!(scene.size, [10.0, 20.0]);
         let view = scene.fit(20, 20);
         assert_eq!(view.apply([0.0, 0.0]), [5.0, 0.0], "centred horizontally");

@@ -89,7 +89,7 @@ fn circle(centre: [f64; 2], r: f64, reverse: bool) -> Subpath {
 
 fn fill(rule: FillRule, color: Color, opacity: f64) -> Fill {
     Fill {
-        color,
+        paint: color.into(),
         opacity,
         rule,
     }
@@ -283,7 +283,6 @@ fn a_semi_transparent_stroke_is_painted_once_where_it_overlaps_itself() {
     // A closed circle stroked wide and half transparent: every pixel well inside the ring
     // has the same alpha, the seam included; so does the crossing of a stroked X.
     let stroke = Stroke {
-        color: Color::BLACK,
         opacity: 0.5,
         width: 12.0,
         join: LineJoin::Round,
@@ -397,6 +396,96 @@ fn paints_blend_premultiplied_in_encoded_values_over_the_background() {
         "{p:?}"
     );
     assert_eq!(p[3], 255);
+}
+
+#[test]
+fn gradients_on_the_gpu_match_their_cpu_counterpart_pixel_by_pixel() {
+    use curvetess::packing::fill::plan_fills;
+    use curvetess::path::{Gradient, GradientKind, GradientStop, Paint, Spread};
+    use curvetess::render::fill::{layer_params, paint_at, stop_records};
+    let stops = vec![
+        GradientStop {
+            offset: 0.0,
+            color: Color([1.0, 0.8, 0.0, 1.0]),
+        },
+        GradientStop {
+            offset: 0.4,
+            color: Color([0.1, 0.2, 0.9, 0.4]),
+        },
+        GradientStop {
+            offset: 1.0,
+            color: Color([0.0, 0.6, 0.2, 1.0]),
+        },
+    ];
+    let kinds = [
+        (
+            GradientKind::Linear {
+                start: [0.2, 0.1],
+                end: [0.7, 0.5],
+            },
+            Spread::Reflect,
+        ),
+        (
+            GradientKind::Radial {
+                centre: [0.5, 0.5],
+                radius: 0.3,
+                focus: [0.6, 0.45],
+                focus_radius: 0.05,
+            },
+            Spread::Repeat,
+        ),
+        (
+            GradientKind::Radial {
+                centre: [0.5, 0.5],
+                radius: 0.4,
+                focus: [0.5, 0.5],
+                focus_radius: 0.0,
+            },
+            Spread::Pad,
+        ),
+    ];
+    for (kind, spread) in kinds {
+        // A square of 1 × 1 user units with its gradient in those units (as SVG's
+        // objectBoundingBox gives it), scaled and skewed onto 48 × 48 pixels.
+        let square = Path {
+            subpaths: vec![polygon(&[[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0]])],
+        };
+        let mut shape = Shape::filled(
+            square,
+            Fill {
+                paint: Paint::Gradient(Gradient {
+                    kind,
+                    stops: stops.clone(),
+                    spread,
+                    transform: Transform([1.0, 0.2, 0.0, 1.0, 0.0, 0.0]),
+                }),
+                opacity: 0.8,
+                rule: FillRule::NonZero,
+            },
+        );
+        shape.transform = Transform([40.0, 0.0, 4.0, 38.0, 2.0, 3.0]);
+        let image = draw(std::slice::from_ref(&shape), 48, 48);
+        let plan = plan_fills(&[shape], &Transform::IDENTITY).unwrap();
+        let params = layer_params(&plan.layers[0], 48, 48).unwrap();
+        let records = stop_records(&plan.stops);
+        let mut checked = 0;
+        for y in 6..36 {
+            for x in 10..38 {
+                // Well inside the square: every sample covered.
+                let want = paint_at(&params, &records, [x as f32 + 0.5, y as f32 + 0.5]);
+                let got = image.pixel(x, y);
+                for c in 0..4 {
+                    let w = (want[c] * 255.0).round();
+                    assert!(
+                        (got[c] as f32 - w).abs() <= 1.0,
+                        "{kind:?} at ({x}, {y}): {got:?} vs {want:?}"
+                    );
+                }
+                checked += 1;
+            }
+        }
+        assert_eq!(checked, 30 * 28);
+    }
 }
 
 #[test]

@@ -91,12 +91,30 @@ struct ResolveParams {
 
 
 // Push constants of the fill passes (shaders/render_fill.vert, render_cover.vert,
-// render_fill.frag): one shape's stencil fans, then its cover rectangle.
+// render_fill.frag): one shape's stencil fans, then its cover rectangle and its paint.
 struct FillParams {
     // Pixel (x, y) to clip space: clip = xy * to_clip.xy + to_clip.zw.
     vec4 to_clip;
     // The cover rectangle in pixels: (x0, y0, x1, y1).
     vec4 rect;
-    // The paint, premultiplied, sRGB-encoded (blended as encoded values, as SVG does).
+    // A solid paint, premultiplied, sRGB-encoded (blended as encoded values, as SVG does).
     vec4 colour;
+    // Gradients: linear (x1, y1, x2, y2); radial (cx, cy, r, fr) of the end circle and
+    // the focal radius.
+    vec4 geometry;
+    // Radial gradients: the focal centre (fx, fy).
+    vec4 focus;
+    // Pixel to gradient coordinates: g = (m.x x + m.z y + o.x, m.y x + m.w y + o.y) with
+    // m = from_pixels and o = from_pixels_offset.
+    vec4 from_pixels;
+    vec4 from_pixels_offset;
+    // (FILL_PAINT_*, FILL_SPREAD_* of constants.glsl, first stop, stop count).
+    uvec4 paint;
+};
+
+// One colour of a gradient: sRGB-encoded, straight alpha (interpolated unpremultiplied),
+// at offset.x.
+struct GradientStopRecord {
+    vec4 colour;
+    vec4 offset;
 };

@@ -31,8 +31,8 @@
 
 use crate::model::Curve;
 use crate::path::{
-    FillRule, Path, Point, Segment, Shape, ShapeError, ShapeSite, Stroke, Transform,
-    validate_shapes,
+    FillRule, GradientKind, Paint, Path, Point, Segment, Shape, ShapeError, ShapeSite, Spread,
+    Stroke, Transform, validate_shapes,
 };
 use std::ops::Range;
 
@@ -45,8 +45,40 @@ pub enum LayerPart {
     Stroke,
 }
 
+/// A gradient as the cover pass evaluates it, per pixel.
+#[derive(Clone, Debug, PartialEq)]
+pub struct LayerGradient {
+    /// Its geometry in gradient coordinates.
+    pub kind: GradientKind,
+    /// Beyond its ends.
+    pub spread: Spread,
+    /// Maps device pixels to gradient coordinates.
+    pub from_pixels: Transform,
+    /// Its stops, in [`FillPlan::stops`].
+    pub stops: Range<usize>,
+}
+
+/// What a layer paints with.
+#[derive(Clone, Debug, PartialEq)]
+pub enum LayerPaint {
+    /// One colour, premultiplied, sRGB-encoded.
+    Solid([f32; 4]),
+    /// A gradient.
+    Gradient(LayerGradient),
+}
+
+/// One stop of a planned gradient: its offset and its colour, sRGB-encoded and straight
+/// (gradients interpolate unpremultiplied), the paint's opacity in its alpha.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PlannedStop {
+    /// Where.
+    pub offset: f64,
+    /// The colour.
+    pub colour: [f64; 4],
+}
+
 /// One stencil-then-cover pass: the fans of `subpaths` into the stencil, then a cover of
-/// `bounds` in `colour`.
+/// `bounds` in `paint`.
 #[derive(Clone, Debug, PartialEq)]
 pub struct FillLayer {
     /// The shape it paints.
@@ -55,8 +87,8 @@ pub struct FillLayer {
     pub part: LayerPart,
     /// Which samples the cover keeps.
     pub rule: FillRule,
-    /// The paint, premultiplied, sRGB-encoded.
-    pub colour: [f32; 4],
+    /// The paint.
+    pub paint: LayerPaint,
     /// Its subpaths, in [`FillPlan::subpaths`].
     pub subpaths: Range<usize>,
     /// The bounding box of its curves' control points in pixels: `x0, y0, x1, y1` (the
@@ -80,6 +112,8 @@ pub struct FillPlan {
     pub subpaths: Vec<SubpathCurves>,
     /// The layers, in painter's order.
     pub layers: Vec<FillLayer>,
+    /// The stops of every gradient.
+    pub stops: Vec<PlannedStop>,
 }
 
 /// One triangle fan of the stencil pass: `vertex_count` vertices of the positions buffer
@@ -100,30 +134,29 @@ pub fn plan_fills(shapes: &[Shape], view: &Transform) -> Result<FillPlan, ShapeE
     let mut plan = FillPlan::default();
     for (index, shape) in shapes.iter().enumerate() {
         let to_pixels = view.then_after(&shape.transform);
-        if let Some(fill) = &shape.fill {
-            let colour = fill.color.premultiplied(fill.opacity);
-            if colour[3] > 0.0 {
-                plan.push_layer(
-                    index,
-                    LayerPart::Fill,
-                    fill.rule,
-                    colour,
-                    &shape.path,
-                    &to_pixels,
-                )
-                .map_err(|problem| site_error(shape, index, problem))?;
-            }
+        if let Some(fill) = &shape.fill
+            && let Some(paint) = plan.layer_paint(&fill.paint, fill.opacity, &to_pixels)
+        {
+            plan.push_layer(
+                index,
+                LayerPart::Fill,
+                fill.rule,
+                paint,
+                &shape.path,
+                &to_pixels,
+            )
+            .map_err(|problem| site_error(shape, index, problem))?;
         }
         if let Some(stroke) = &shape.stroke {
-            let colour = stroke.color.premultiplied(stroke.opacity);
-            if colour[3] > 0.0 && stroke.width > 0.0 {
+            let paint = plan.layer_paint(&stroke.paint, stroke.opacity, &to_pixels);
+            if let Some(paint) = paint.filter(|_| stroke.width > 0.0) {
                 let outline = stroke_outline(&shape.path, stroke, to_pixels.max_scale())
                     .map_err(|problem| site_error(shape, index, problem))?;
                 plan.push_layer(
                     index,
                     LayerPart::Stroke,
                     FillRule::NonZero,
-                    colour,
+                    paint,
                     &outline,
                     &to_pixels,
                 )
@@ -147,12 +180,56 @@ fn site_error(shape: &Shape, index: usize, problem: String) -> ShapeError {
 }
 
 impl FillPlan {
+    /// The layer paint of `paint` at `opacity` on a shape mapped to pixels by
+    /// `to_pixels` (its gradient's stops appended to [`FillPlan::stops`]); `None` when it
+    /// paints nothing.
+    fn layer_paint(
+        &mut self,
+        paint: &Paint,
+        opacity: f64,
+        to_pixels: &Transform,
+    ) -> Option<LayerPaint> {
+        match paint {
+            Paint::Solid(c) => {
+                let colour = c.premultiplied(opacity);
+                (colour[3] > 0.0).then_some(LayerPaint::Solid(colour))
+            }
+            Paint::Gradient(g) => {
+                let stops: Vec<PlannedStop> = g
+                    .stops
+                    .iter()
+                    .map(|s| {
+                        let [r, gr, b, a] = s.color.0;
+                        PlannedStop {
+                            offset: s.offset,
+                            colour: [r, gr, b, a * opacity],
+                        }
+                    })
+                    .collect();
+                if stops.iter().all(|s| s.colour[3] <= 0.0) {
+                    return None;
+                }
+                // Validation made sure the gradient's transform is invertible; the view's
+                // and the shape's are, or nothing of the shape has an area to paint.
+                let from_pixels = to_pixels.then_after(&g.transform).inverse()?;
+                let first = self.stops.len();
+                self.stops.extend(stops);
+                Some(LayerPaint::Gradient(LayerGradient {
+                    kind: g.kind,
+                    spread: g.spread,
+                    from_pixels,
+                    stops: first..self.stops.len(),
+                }))
+            }
+        }
+    }
+
     fn push_layer(
         &mut self,
         shape: usize,
         part: LayerPart,
         rule: FillRule,
-        colour: [f32; 4],
+        paint: LayerPaint,
         path: &Path,
         to_pixels: &Transform,
     ) -> Result<(), String> {
@@ -204,7 +281,7 @@ impl FillPlan {
                 shape,
                 part,
                 rule,
-                colour,
+                paint,
                 subpaths: first_subpath..self.subpaths.len(),
                 bounds,
             });
@@ -315,7 +392,7 @@ mod tests {
                 subpaths: vec![square([0.0, 0.0], 2.0), square([5.0, 5.0], 1.0)],
             },
             Fill {
-                color: Color::rgb8(255, 0, 0),
+                paint: Color::rgb8(255, 0, 0).into(),
                 opacity: 0.5,
                 rule: FillRule::EvenOdd,
             },
@@ -341,7 +418,7 @@ mod tests {
             (fill.shape, fill.part, fill.rule),
             (1, LayerPart::Fill, FillRule::EvenOdd)
         );
-        assert_eq!(fill.colour, [0.5, 0.0, 0.0, 0.5]);
+        assert_eq!(fill.paint, LayerPaint::Solid([0.5, 0.0, 0.0, 0.5]));
         assert_eq!(fill.subpaths, 0..2);
         assert_eq!(plan.subpaths[1].curves, 3..6);
         assert_eq!(fill.bounds, [0.0, 0.0, 6.0, 6.0]);

@@ -31,22 +31,30 @@
 use super::frame::Renderer;
 use super::image::{FrameStats, FrameTimings, RenderedImage};
 use super::interface::FillParams;
+use super::interface::GradientStopRecord;
 use super::options::RenderError;
-use super::pipelines::{Blend, GraphicsDesc, Partial, Pipe, compute_pipe, graphics};
+use super::pipelines::{Blend, GraphicsDesc, Partial, Pipe, compute_pipe, graphics, layouts};
 use super::record::record_resolve;
 use super::resolve::device_resolve_bands;
 use super::target::{MSAA_USAGE, Target, TargetFormats};
 use crate::adaptive::AdaptiveError;
 use crate::gpu::GpuContext;
 use crate::gpu::error::{GpuError, GpuResult, vk_error};
-use crate::gpu::memory::memory_barrier;
+use crate::gpu::memory::{GpuBuffer, memory_barrier};
 use crate::gpu::shaders;
 use crate::gpu::tessellator::VERTEX_INPUT_BARRIER;
 use crate::packing::adaptive::{AdaptiveOptions, Tolerance};
-use crate::packing::fill::{FanDraw, FillPlan, fan_draws, plan_fills};
-use crate::path::{Color, FillRule, Shape, Transform};
+use crate::packing::fill::{
+    FanDraw, FillLayer, FillPlan, LayerPaint, PlannedStop, fan_draws, plan_fills,
+};
+use crate::path::{Color, FillRule, GradientKind, Shape, Spread, Transform};
 use crate::real::Precision;
+use crate::shader_constants::{
+    FILL_PAINT_LINEAR, FILL_PAINT_RADIAL, FILL_PAINT_SOLID, FILL_SPREAD_PAD, FILL_SPREAD_REFLECT,
+    FILL_SPREAD_REPEAT,
+};
 use ash::vk;
+use gpu_allocator::MemoryLocation;
 use std::sync::Arc;
 use std::time::Instant;
 
@@ -100,6 +108,12 @@ pub struct FillPipelines {
     stencil_even_odd: vk::Pipeline,
     cover: vk::Pipeline,
     layout: vk::PipelineLayout,
+    /// Set 0 of the fill passes: the gradient stops (`shaders/render_fill.frag`).
+    set_layout: vk::DescriptorSetLayout,
+    pool: vk::DescriptorPool,
+    set: vk::DescriptorSet,
+    /// The stops of the frame's gradients (host-visible; grown as needed).
+    stops: Option<GpuBuffer>,
     resolve: Pipe,
     stencil_format: vk::Format,
     modules: Vec<vk::ShaderModule>,
@@ -121,6 +135,8 @@ impl Drop for FillPipelines {
                 device.destroy_pipeline(p, None);
             }
             device.destroy_pipeline_layout(self.layout, None);
+            device.destroy_descriptor_pool(self.pool, None);
+            device.destroy_descriptor_set_layout(self.set_layout, None);
             device.destroy_pipeline_layout(self.resolve.layout, None);
             device.destroy_descriptor_set_layout(self.resolve.set_layout, None);
             for m in self.modules.drain(..) {
@@ -128,6 +144,48 @@ impl Drop for FillPipelines {
             }
             device.destroy_render_pass(self.pass, None);
         }
+    }
+}
+
+impl FillPipelines {
+    /// Writes `stops` (one unused record when there are none) into the stops buffer,
+    /// grown and bound to the set when it is too small.
+    ///
+    /// # Safety
+    /// No submission using the set may be pending.
+    unsafe fn upload_stops(&mut self, stops: &[GradientStopRecord]) -> GpuResult<()> {
+        let records = stops.len().max(1);
+        let bytes = (records * size_of::<GradientStopRecord>()) as u64;
+        if self.stops.as_ref().is_none_or(|b| b.size() < bytes) {
+            let buffer = GpuBuffer::new(
+                &self.ctx,
+                "fill gradient stops",
+                bytes.next_power_of_two(),
+                vk::BufferUsageFlags::STORAGE_BUFFER,
+                MemoryLocation::CpuToGpu,
+            )?;
+            let info = [vk::DescriptorBufferInfo {
+                buffer: buffer.buffer(),
+                offset: 0,
+                range: vk::WHOLE_SIZE,
+            }];
+            let write = vk::WriteDescriptorSet::default()
+                .dst_set(self.set)
+                .dst_binding(0)
+                .descriptor_type(vk::DescriptorType::STORAGE_BUFFER)
+                .buffer_info(&info);
+            // SAFETY: the caller guarantees the set is not in use; the buffer is alive
+            // and kept with the set (the old one goes only after this update).
+            unsafe { self.ctx.device().update_descriptor_sets(&[write], &[]) };
+            self.stops = Some(buffer);
+        }
+        let buffer = self.stops.as_mut().expect("made above");
+        let mapped = buffer.mapped_mut().ok_or(GpuError::NotMapped {
+            what: "the gradient stops buffer",
+        })?;
+        let data: &[u8] = bytemuck::cast_slice(stops);
+        mapped[..data.len()].copy_from_slice(data);
+        Ok(())
     }
 }
 
@@ -197,16 +255,37 @@ fn build(
     let device = ctx.device();
     let pass = fill_pass(device, samples, stencil_format)?;
     partial.passes.push(pass);
-    let push = [vk::PushConstantRange {
-        stage_flags: vk::ShaderStageFlags::VERTEX | vk::ShaderStageFlags::FRAGMENT,
-        offset: 0,
-        size: size_of::<FillParams>() as u32,
+    // The fragment shader's bindings and push constants, reflected; the push constants
+    // reach the vertex shaders too.
+    let (set_layout, layout) = layouts(
+        device,
+        partial,
+        &shaders::RENDER_FILL_FRAG,
+        vk::ShaderStageFlags::VERTEX | vk::ShaderStageFlags::FRAGMENT,
+    )?;
+    let sizes = [vk::DescriptorPoolSize {
+        ty: vk::DescriptorType::STORAGE_BUFFER,
+        descriptor_count: 1,
     }];
-    let info = vk::PipelineLayoutCreateInfo::default().push_constant_ranges(&push);
-    // SAFETY: a valid create info; destroyed with the pipelines.
-    let layout = unsafe { device.create_pipeline_layout(&info, None) }
-        .map_err(vk_error("vkCreatePipelineLayout"))?;
-    partial.layouts.push(layout);
+    let pool_info = vk::DescriptorPoolCreateInfo::default()
+        .max_sets(1)
+        .pool_sizes(&sizes);
+    // SAFETY: a valid create info; destroyed with the pipelines (or below on failure).
+    let pool = unsafe { device.create_descriptor_pool(&pool_info, None) }
+        .map_err(vk_error("vkCreateDescriptorPool"))?;
+    let set_layouts = [set_layout];
+    let alloc = vk::DescriptorSetAllocateInfo::default()
+        .descriptor_pool(pool)
+        .set_layouts(&set_layouts);
+    // SAFETY: the pool was sized for this one set.
+    let set = match unsafe { device.allocate_descriptor_sets(&alloc) } {
+        Ok(sets) => sets[0],
+        Err(e) => {
+            // SAFETY: nothing uses the new pool.
+            unsafe { device.destroy_descriptor_pool(pool, None) };
+            return Err(vk_error("vkAllocateDescriptorSets")(e));
+        }
+    };
     let fill_vert = partial.module(device, &shaders::RENDER_FILL_VERT)?;
     let cover_vert = partial.module(device, &shaders::RENDER_COVER_VERT)?;
     let frag = partial.module(device, &shaders::RENDER_FILL_FRAG)?;
@@ -288,6 +367,10 @@ fn build(
         stencil_even_odd,
         cover,
         layout,
+        set_layout,
+        pool,
+        set,
+        stops: None,
         resolve,
         stencil_format,
         modules: std::mem::take(&mut partial.modules),
@@ -362,24 +445,150 @@ fn fill_pass(
 
 /// The push constants of one layer: its cover rectangle (its bounds rounded out to whole
 /// pixels and cut to the picture) and paint; `None` when the rectangle is empty.
-pub fn layer_params(
-    bounds: [f64; 4],
-    colour: [f32; 4],
-    width: u32,
-    height: u32,
-) -> Option<FillParams> {
+pub fn layer_params(layer: &FillLayer, width: u32, height: u32) -> Option<FillParams> {
     let (w, h) = (width as f64, height as f64);
+    let bounds = layer.bounds;
     let rect = [
         bounds[0].floor().clamp(0.0, w),
         bounds[1].floor().clamp(0.0, h),
         bounds[2].ceil().clamp(0.0, w),
         bounds[3].ceil().clamp(0.0, h),
     ];
-    (rect[0] < rect[2] && rect[1] < rect[3]).then(|| FillParams {
+    if !(rect[0] < rect[2] && rect[1] < rect[3]) {
+        return None;
+    }
+    let mut params = FillParams {
         to_clip: to_clip(width, height),
         rect: rect.map(|v| v as f32),
-        colour,
-    })
+        ..Default::default()
+    };
+    match &layer.paint {
+        LayerPaint::Solid(colour) => {
+            params.colour = *colour;
+            params.paint[0] = FILL_PAINT_SOLID;
+        }
+        LayerPaint::Gradient(g) => {
+            let [a, b, c, d, e, f] = g.from_pixels.0.map(|v| v as f32);
+            params.from_pixels = [a, b, c, d];
+            params.from_pixels_offset = [e, f, 0.0, 0.0];
+            let kind = match g.kind {
+                GradientKind::Linear { start, end } => {
+                    params.geometry = [start[0], start[1], end[0], end[1]].map(|v| v as f32);
+                    FILL_PAINT_LINEAR
+                }
+                GradientKind::Radial {
+                    centre,
+                    radius,
+                    focus,
+                    focus_radius,
+                } => {
+                    params.geometry =
+                        [centre[0], centre[1], radius, focus_radius].map(|v| v as f32);
+                    params.focus = [focus[0] as f32, focus[1] as f32, 0.0, 0.0];
+                    FILL_PAINT_RADIAL
+                }
+            };
+            let spread = match g.spread {
+                Spread::Pad => FILL_SPREAD_PAD,
+                Spread::Reflect => FILL_SPREAD_REFLECT,
+                Spread::Repeat => FILL_SPREAD_REPEAT,
+            };
+            params.paint = [kind, spread, g.stops.start as u32, g.stops.len() as u32];
+        }
+    }
+    Some(params)
+}
+
+/// The stops buffer's records of a plan's stops.
+pub fn stop_records(stops: &[PlannedStop]) -> Vec<GradientStopRecord> {
+    stops
+        .iter()
+        .map(|s| GradientStopRecord {
+            colour: s.colour.map(|v| v as f32),
+            offset: [s.offset as f32, 0.0, 0.0, 0.0],
+        })
+        .collect()
+}
+
+/// The CPU counterpart of `shaders/render_fill.frag`: the premultiplied paint of the
+/// pixel whose centre is `centre`, from the layer's push constants and the stops buffer.
+pub fn paint_at(params: &FillParams, stops: &[GradientStopRecord], centre: [f32; 2]) -> [f32; 4] {
+    let [kind, spread, first, count] = params.paint.map(|v| v as usize);
+    if kind == FILL_PAINT_SOLID as usize {
+        return params.colour;
+    }
+    let [ma, mb, mc, md] = params.from_pixels;
+    let [p, q] = centre;
+    let g = [
+        ma * p + mc * q + params.from_pixels_offset[0],
+        mb * p + md * q + params.from_pixels_offset[1],
+    ];
+    let dot = |u: [f32; 2], v: [f32; 2]| u[0] * v[0] + u[1] * v[1];
+    let geo = params.geometry;
+    let t = if kind == FILL_PAINT_LINEAR as usize {
+        let d = [geo[2] - geo[0], geo[3] - geo[1]];
+        let len2 = dot(d, d);
+        if len2 > 0.0 {
+            dot([g[0] - geo[0], g[1] - geo[1]], d) / len2
+        } else {
+            1.0
+        }
+    } else {
+        let f = [params.focus[0], params.focus[1]];
+        let cd = [geo[0] - f[0], geo[1] - f[1]];
+        let (fr, dr) = (geo[3], geo[2] - geo[3]);
+        let pd = [g[0] - f[0], g[1] - f[1]];
+        let a = dot(cd, cd) - dr * dr;
+        let b = dot(pd, cd) + fr * dr;
+        let c = dot(pd, pd) - fr * fr;
+        let t = if a.abs() < 1e-9 * (dot(cd, cd) + dr * dr).max(1.0) {
+            if b == 0.0 {
+                return [0.0; 4];
+            }
+            c / (2.0 * b)
+        } else {
+            let disc = b * b - a * c;
+            if disc < 0.0 {
+                return [0.0; 4];
+            }
+            let s = disc.sqrt();
+            let (t1, t2) = ((b + s) / a, (b - s) / a);
+            let t = t1.max(t2);
+            if fr + t * dr < 0.0 { t1.min(t2) } else { t }
+        };
+        if fr + t * dr < 0.0 {
+            return [0.0; 4];
+        }
+        t
+    };
+    let t = match spread as u32 {
+        FILL_SPREAD_REFLECT => {
+            let m = t.rem_euclid(2.0);
+            if m > 1.0 { 2.0 - m } else { m }
+        }
+        FILL_SPREAD_REPEAT => t - t.floor(),
+        _ => t.clamp(0.0, 1.0),
+    };
+    let stops = &stops[first..first + count];
+    let colour = if t <= stops[0].offset[0] {
+        stops[0].colour
+    } else {
+        stops
+            .windows(2)
+            .find(|w| t <= w[1].offset[0])
+            .map(|w| {
+                let span = w[1].offset[0] - w[0].offset[0];
+                let u = if span > 0.0 {
+                    (t - w[0].offset[0]) / span
+                } else {
+                    1.0
+                };
+                std::array::from_fn(|i| w[0].colour[i] + (w[1].colour[i] - w[0].colour[i]) * u)
+            })
+            .unwrap_or(stops[count - 1].colour)
+    };
+    let [r, g, b, a] = colour;
+    [r * a, g * a, b * a, a]
 }
 
 /// Pixel coordinates (y down) to clip space.
@@ -391,7 +600,7 @@ impl Renderer {
     /// Draws `shapes` (fills and strokes, in order) by stencil-then-cover, from the GPU's
     /// adaptive tessellation of their segments in device pixels.
     ///
-    /// ```no_run
+    /// ```
     /// use curvetess::path::{Color, Fill, FillRule, Path, Segment, Shape, Subpath};
     /// use curvetess::render::{FillOptions, Renderer};
     /// # let ctx = std::sync::Arc::new(curvetess::gpu::GpuContext::new(&Default::default())?);
@@ -403,7 +612,7 @@ impl Renderer {
     ///         .to_vec(),
     ///     closed: true,
     /// };
-    /// let fill = Fill { color: Color::rgb8(200, 30, 30), opacity: 1.0, rule: FillRule::EvenOdd };
+    /// let fill = Fill { paint: Color::rgb8(200, 30, 30).into(), opacity: 1.0, rule: FillRule::EvenOdd };
     /// let shapes = [Shape::filled(Path { subpaths: vec![star] }, fill)];
     /// let image = renderer.render_shapes(&shapes, &FillOptions { width: 64, height: 64, ..Default::default() })?;
     /// assert_eq!(image.pixel(32, 38)[3], 0, "the even-odd star's centre is a hole");
@@ -558,6 +767,14 @@ impl Renderer {
         positions: vk::Buffer,
         options: &FillOptions,
     ) -> GpuResult<()> {
+        let records = stop_records(&plan.stops);
+        // SAFETY: the caller guarantees no submission of the renderer is pending.
+        unsafe {
+            self.fill
+                .as_mut()
+                .expect("made before recording")
+                .upload_stops(&records)?
+        };
         let device = self.ctx.device();
         let pipes = self.fill.as_ref().expect("made before recording");
         let target = self.fill_target.as_ref().expect("made before recording");
@@ -618,10 +835,16 @@ impl Renderer {
             if positions != vk::Buffer::null() {
                 device.cmd_bind_vertex_buffers(cmd, 0, &[positions], &[0]);
             }
+            device.cmd_bind_descriptor_sets(
+                cmd,
+                vk::PipelineBindPoint::GRAPHICS,
+                pipes.layout,
+                0,
+                &[pipes.set],
+                &[],
+            );
             for layer in &plan.layers {
-                let Some(params) =
-                    layer_params(layer.bounds, layer.colour, options.width, options.height)
-                else {
+                let Some(params) = layer_params(layer, options.width, options.height) else {
                     continue;
                 };
                 let stencil = match layer.rule {
@@ -656,12 +879,25 @@ impl Renderer {
 mod tests {
     use super::*;
 
+    fn layer(bounds: [f64; 4], paint: LayerPaint) -> FillLayer {
+        FillLayer {
+            shape: 0,
+            part: crate::packing::fill::LayerPart::Fill,
+            rule: FillRule::NonZero,
+            paint,
+            subpaths: 0..1,
+            bounds,
+        }
+    }
+
     #[test]
     fn cover_rectangles_round_out_and_stay_in_the_picture() {
         let colour = [0.5, 0.0, 0.0, 0.5];
-        let p = layer_params([-3.5, 2.2, 10.1, 70.0], colour, 64, 48).unwrap();
+        let solid = |bounds| layer(bounds, LayerPaint::Solid(colour));
+        let p = layer_params(&solid([-3.5, 2.2, 10.1, 70.0]), 64, 48).unwrap();
         assert_eq!(p.rect, [0.0, 2.0, 11.0, 48.0]);
         assert_eq!(p.colour, colour);
+        assert_eq!(paint_at(&p, &[], [3.0, 3.0]), colour);
         // Pixel (0, 0) is clip (-1, -1), pixel (64, 48) clip (1, 1).
         let clip = |x: f32, y: f32| {
             [
@@ -671,7 +907,108 @@ mod tests {
         };
         assert_eq!(clip(0.0, 0.0), [-1.0, -1.0]);
         assert_eq!(clip(64.0, 48.0), [1.0, 1.0]);
-        assert!(layer_params([70.0, 0.0, 80.0, 10.0], colour, 64, 48).is_none());
-        assert!(layer_params([5.0, 5.0, 5.0, 5.0], colour, 64, 48).is_none());
+        assert!(layer_params(&solid([70.0, 0.0, 80.0, 10.0]), 64, 48).is_none());
+        assert!(layer_params(&solid([5.0, 5.0, 5.0, 5.0]), 64, 48).is_none());
+    }
+
+    fn gradient_layer(kind: GradientKind, spread: Spread) -> (FillParams, Vec<GradientStopRecord>) {
+        let stops = [
+            PlannedStop {
+                offset: 0.0,
+                colour: [1.0, 0.0, 0.0, 1.0],
+            },
+            PlannedStop {
+                offset: 0.5,
+                colour: [0.0, 0.0, 1.0, 0.5],
+            },
+            PlannedStop {
+                offset: 1.0,
+                colour: [0.0, 1.0, 0.0, 1.0],
+            },
+        ];
+        let paint = LayerPaint::Gradient(crate::packing::fill::LayerGradient {
+            kind,
+            spread,
+            // Pixels are gradient units scaled by 2.
+            from_pixels: Transform::scale_translate(0.5, 0.5, 0.0, 0.0),
+            stops: 0..3,
+        });
+        (
+            layer_params(&layer([0.0, 0.0, 64.0, 64.0], paint), 64, 64).unwrap(),
+            stop_records(&stops),
+        )
+    }
+
+    #[test]
+    fn gradients_interpolate_unpremultiplied_and_spread_as_svg_says() {
+        let close = |a: [f32; 4], b: [f32; 4]| a.iter().zip(b).all(|(x, y)| (x - y).abs() < 1e-5);
+        let linear = GradientKind::Linear {
+            start: [0.0, 0.0],
+            end: [10.0, 0.0],
+        };
+        let (p, stops) = gradient_layer(linear, Spread::Pad);
+        // Pixel x = 10 is gradient x = 5: the middle stop, premultiplied.
+        assert!(close(
+            paint_at(&p, &stops, [10.0, 7.0]),
+            [0.0, 0.0, 0.5, 0.5]
+        ));
+        // A quarter: halfway from red to half-transparent blue, then premultiplied.
+        assert!(close(
+            paint_at(&p, &stops, [5.0, 0.0]),
+            [0.375, 0.0, 0.375, 0.75]
+        ));
+        // Past the end: padded, reflected, repeated.
+        assert!(close(
+            paint_at(&p, &stops, [30.0, 0.0]),
+            [0.0, 1.0, 0.0, 1.0]
+        ));
+        let (p, stops) = gradient_layer(linear, Spread::Reflect);
+        assert!(close(
+            paint_at(&p, &stops, [30.0, 0.0]),
+            [0.0, 0.0, 0.5, 0.5]
+        ));
+        let (p, stops) = gradient_layer(linear, Spread::Repeat);
+        assert!(close(
+            paint_at(&p, &stops, [25.0, 0.0]),
+            [0.375, 0.0, 0.375, 0.75]
+        ));
+        // Radial, focus at the centre: t is the distance over the radius.
+        let radial = GradientKind::Radial {
+            centre: [10.0, 10.0],
+            radius: 8.0,
+            focus: [10.0, 10.0],
+            focus_radius: 0.0,
+        };
+        let (p, stops) = gradient_layer(radial, Spread::Pad);
+        assert!(
+            close(paint_at(&p, &stops, [20.0, 28.0]), [0.0, 0.0, 0.5, 0.5]),
+            "t = 1/2"
+        );
+        assert!(
+            close(paint_at(&p, &stops, [20.0, 20.0]), [1.0, 0.0, 0.0, 1.0]),
+            "the centre"
+        );
+        // A focal point off centre: on the end circle t is 1 whichever way.
+        let off = GradientKind::Radial {
+            centre: [10.0, 10.0],
+            radius: 8.0,
+            focus: [13.0, 10.0],
+            focus_radius: 0.0,
+        };
+        let (p, stops) = gradient_layer(off, Spread::Pad);
+        for angle in [0.0f32, 1.0, 2.0, 3.0, 4.0, 5.0] {
+            let at = [
+                2.0 * (10.0 + 8.0 * angle.cos()),
+                2.0 * (10.0 + 8.0 * angle.sin()),
+            ];
+            assert!(
+                close(paint_at(&p, &stops, at), [0.0, 1.0, 0.0, 1.0]),
+                "{angle}"
+            );
+        }
+        assert!(
+            close(paint_at(&p, &stops, [26.0, 20.0]), [1.0, 0.0, 0.0, 1.0]),
+            "the focus"
+        );
     }
 }

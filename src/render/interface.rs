@@ -114,8 +114,30 @@ pub struct FillParams {
     pub to_clip: [f32; 4],
     /// The cover rectangle in pixels: `x0, y0, x1, y1`.
     pub rect: [f32; 4],
-    /// The paint, premultiplied, sRGB-encoded.
+    /// A solid paint, premultiplied, sRGB-encoded.
     pub colour: [f32; 4],
+    /// Gradients: linear `x1, y1, x2, y2`; radial `cx, cy, r, fr`.
+    pub geometry: [f32; 4],
+    /// Radial gradients: the focal centre `fx, fy` (then unused).
+    pub focus: [f32; 4],
+    /// Pixel to gradient coordinates, `a, b, c, d` of [`crate::path::Transform`].
+    pub from_pixels: [f32; 4],
+    /// Its `e, f` (then unused).
+    pub from_pixels_offset: [f32; 4],
+    /// [`crate::shader_constants::FILL_PAINT_SOLID`] and its kin, `FILL_SPREAD_*`, first
+    /// stop, stop count.
+    pub paint: [u32; 4],
+}
+
+/// One colour of a gradient (`shaders/render_fill.frag`'s stops buffer): sRGB-encoded,
+/// straight alpha, at `offset[0]`.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
+pub struct GradientStopRecord {
+    /// The colour.
+    pub colour: [f32; 4],
+    /// The offset, then padding.
+    pub offset: [f32; 4],
 }
 
 /// One vertex of the stroke and fill triangles: normalised device coordinates and a paint.
@@ -270,10 +292,32 @@ mod tests {
                     ("to_clip", offset_of!(FillParams, to_clip)),
                     ("rect", offset_of!(FillParams, rect)),
                     ("colour", offset_of!(FillParams, colour)),
+                    ("geometry", offset_of!(FillParams, geometry)),
+                    ("focus", offset_of!(FillParams, focus)),
+                    ("from_pixels", offset_of!(FillParams, from_pixels)),
+                    (
+                        "from_pixels_offset",
+                        offset_of!(FillParams, from_pixels_offset),
+                    ),
+                    ("paint", offset_of!(FillParams, paint)),
                 ],
             );
             assert_eq!(module.push_constant_size as usize, size_of::<FillParams>());
         }
+        check(
+            &shaders::RENDER_FILL_FRAG,
+            "GradientStopRecord",
+            size_of::<GradientStopRecord>(),
+            &[
+                ("colour", offset_of!(GradientStopRecord, colour)),
+                ("offset", offset_of!(GradientStopRecord, offset)),
+            ],
+        );
+        assert_eq!(
+            size_of::<FillParams>(),
+            128,
+            "the push-constant size every device has"
+        );
         use crate::gpu::shaders::BindingKind;
         assert_eq!(
             resolve.binding(0, 0).map(|b| b.kind),
