@@ -5,8 +5,8 @@ mod cli;
 
 use clap::{Parser, Subcommand};
 use cli::args::{
-    BenchArgs, BenchMapping, BenchSweep, BenchWorkload, InfoArgs, Precision, RenderArgs,
-    TessellateArgs,
+    BenchArgs, BenchMapping, BenchSweep, BenchWorkload, DEFAULT_IMAGE_SIZE, InfoArgs, Precision,
+    RenderArgs, TessellateArgs, parse_image_size,
 };
 use cli::failure::Failure;
 use cli::progress::{Progress, ProgressMode};
@@ -245,9 +245,65 @@ fn run_info(args: InfoArgs) -> Result<(), Failure> {
     Ok(())
 }
 
+/// `bench --workload svg|glyphs`: the fill path against resvg and lyon.
+fn run_shape_bench(args: BenchArgs) -> Result<(), Failure> {
+    use curvetess::bench::shapes::{
+        ShapeBenchError, ShapeBenchOptions, ShapeWorkload, run_shapes, shape_table,
+    };
+    let workload = match (args.workload, &args.dir, &args.font) {
+        (BenchWorkload::Svg, Some(dir), None) => ShapeWorkload::Svg(dir.clone()),
+        (BenchWorkload::Glyphs, None, Some(font)) => ShapeWorkload::Glyphs(font.clone()),
+        (BenchWorkload::Svg, _, _) => {
+            return Err(Failure::Input(
+                "--workload svg takes --dir (and no --font)".into(),
+            ));
+        }
+        _ => {
+            return Err(Failure::Input(
+                "--workload glyphs takes --font (and no --dir)".into(),
+            ));
+        }
+    };
+    if args.size == Some(0) {
+        return Err(Failure::Input("--size must be at least 1".into()));
+    }
+    let rows = run_shapes(&ShapeBenchOptions {
+        workload,
+        size: args.size,
+        runs: args.runs,
+        tolerance_px: curvetess::render::FillOptions::default().tolerance_px,
+        device: args.device,
+    })
+    .map_err(|e| match e {
+        ShapeBenchError::Input(m) => Failure::Input(m),
+        ShapeBenchError::Device(m) => Failure::Other(m),
+    })?;
+    if args.json {
+        println!(
+            "{}",
+            serde_json::to_string_pretty(&rows).map_err(|e| Failure::Other(e.to_string()))?
+        );
+    } else {
+        println!(
+            "{}",
+            curvetess::bench::host_description(curvetess::parallel::threads())
+        );
+        print!("{}", shape_table(&rows));
+    }
+    Ok(())
+}
+
 fn run_bench(args: BenchArgs, mode: ProgressMode) -> Result<(), Failure> {
     use curvetess::bench::{self, BenchOptions, Sweep, Workload};
     use curvetess::packing::interface::Mapping;
+    if matches!(args.workload, BenchWorkload::Svg | BenchWorkload::Glyphs) {
+        return run_shape_bench(args);
+    }
+    if args.dir.is_some() || args.font.is_some() || args.size.is_some() {
+        return Err(Failure::Input(
+            "--dir, --font and --size apply to the svg and glyphs workloads".into(),
+        ));
+    }
     let options = BenchOptions {
         workload: match args.workload {
             BenchWorkload::CubicBezier => Workload::CubicBezier,
@@ -257,6 +313,7 @@ fn run_bench(args: BenchArgs, mode: ProgressMode) -> Result<(), Failure> {
             BenchWorkload::Nurbs => Workload::Nurbs,
             BenchWorkload::Mixed => Workload::Mixed,
             BenchWorkload::Adaptive => Workload::Adaptive,
+            BenchWorkload::Svg | BenchWorkload::Glyphs => unreachable!("run_shape_bench"),
         },
         curves: args.curves,
         samples: args.samples,
@@ -343,11 +400,9 @@ fn run_render_shapes(args: RenderArgs, mode: ProgressMode) -> Result<(), Failure
         )));
     }
     let [w, h] = svg.size;
-    let (width, height) = match (args.width, args.height) {
-        (Some(width), Some(height)) => (width, height),
-        (Some(width), None) => (width, (width as f64 * h / w).ceil().max(1.0) as u32),
-        (None, Some(height)) => ((height as f64 * w / h).ceil().max(1.0) as u32, height),
-        (None, None) => (w.ceil().max(1.0) as u32, h.ceil().max(1.0) as u32),
+    let (width, height) = match args.image_size {
+        Some(size) => (size.width, size.height),
+        None => (w.ceil().max(1.0) as u32, h.ceil().max(1.0) as u32),
     };
     let options = FillOptions {
         width,
@@ -424,11 +479,6 @@ fn run_render(args: RenderArgs, mode: ProgressMode) -> Result<(), Failure> {
             args.samples.unwrap_or(0)
         )));
     }
-    if [args.width, args.height].contains(&Some(0)) {
-        return Err(Failure::Input(
-            "--width and --height must be at least 1".into(),
-        ));
-    }
     if args.scene.is_shapes() {
         return run_render_shapes(args, mode);
     }
@@ -438,6 +488,10 @@ fn run_render(args: RenderArgs, mode: ProgressMode) -> Result<(), Failure> {
                 .into(),
         ));
     }
+    let image_size = match args.image_size {
+        Some(size) => size,
+        None => parse_image_size(DEFAULT_IMAGE_SIZE).map_err(Failure::Input)?,
+    };
     let progress = Progress::start(mode);
     progress.phase("reading the scene");
     let scene = args.scene.load()?;
@@ -455,8 +509,8 @@ fn run_render(args: RenderArgs, mode: ProgressMode) -> Result<(), Failure> {
         (None, None) => Sampling::Tolerance(DEFAULT_TOLERANCE_PX),
     };
     let options = RenderOptions {
-        width: args.width.unwrap_or(args.image_size.width),
-        height: args.height.unwrap_or(args.image_size.height),
+        width: image_size.width,
+        height: image_size.height,
         view: args.view,
         camera: args.camera.unwrap_or_default(),
         stroke: args.stroke,

@@ -335,6 +335,37 @@ impl Curve {
         })
     }
 
+    /// A Bézier curve in the plane, from points by value: the rules of [`Curve::new`]
+    /// without the detour through a [`CurveSpec`] (what vector content, with its
+    /// millions of segments, is packed with).
+    pub fn plane_bezier(points: &[[f64; 2]]) -> Result<Curve, CurveError> {
+        let points = validate::plane_points(Field::Points, points)?;
+        validate::at_least(Field::Points, points.len(), 2, " (degree ≥ 1)")?;
+        Ok(Curve {
+            dim: 2,
+            repr: Repr::Bezier(points),
+        })
+    }
+
+    /// A rational Bézier curve in the plane, as [`Curve::plane_bezier`].
+    pub fn plane_rational_bezier(
+        points: &[[f64; 2]],
+        weights: &[f64],
+    ) -> Result<Curve, CurveError> {
+        let points = validate::plane_points(Field::Points, points)?;
+        validate::at_least(Field::Points, points.len(), 2, " (degree ≥ 1)")?;
+        validate::weights(weights, points.len())?;
+        let homogeneous = rational::homogeneous_points(&points, weights);
+        Ok(Curve {
+            dim: 2,
+            repr: Repr::RationalBezier {
+                points,
+                weights: weights.to_vec(),
+                homogeneous,
+            },
+        })
+    }
+
     /// A rational Bézier curve through [`Curve::new`].
     pub fn rational_bezier(points: Vec<Vec<f64>>, weights: Vec<f64>) -> Result<Curve, CurveError> {
         Curve::new(&CurveSpec {

@@ -80,12 +80,13 @@ impl Segment {
     }
 
     /// Its points after the start: control points, then the end.
-    pub fn points(&self) -> Vec<Point> {
-        match *self {
-            Segment::Line { to } => vec![to],
-            Segment::Quad { ctrl, to } | Segment::Conic { ctrl, to, .. } => vec![ctrl, to],
-            Segment::Cubic { ctrl1, ctrl2, to } => vec![ctrl1, ctrl2, to],
-        }
+    pub fn points(&self) -> impl Iterator<Item = Point> {
+        let (points, n) = match *self {
+            Segment::Line { to } => ([to; 3], 1),
+            Segment::Quad { ctrl, to } | Segment::Conic { ctrl, to, .. } => ([ctrl, to, to], 2),
+            Segment::Cubic { ctrl1, ctrl2, to } => ([ctrl1, ctrl2, to], 3),
+        };
+        points.into_iter().take(n)
     }
 
     /// The same segment with every point mapped by `t` (Béziers and rational Béziers keep
@@ -495,17 +496,22 @@ impl ShapeScene {
 
     /// The geometry of every shape as curves of a [`crate::scene::Scene`], one Bézier
     /// or rational Bézier per segment in document units (y down), each shape's transform
-    /// applied: what `curvetess tessellate ICON.svg` (or `--text`) tessellates. Paints are not part of
-    /// it; a stroke contributes its centre line.
+    /// applied, and closed subpaths with their closing line: what `curvetess tessellate
+    /// ICON.svg` (or `--text`) tessellates. Paints are not part of it; a stroke
+    /// contributes its centre line.
     pub fn to_scene(&self) -> Result<crate::scene::Scene, crate::scene::SceneError> {
         let mut specs = Vec::new();
         for shape in &self.shapes {
             for subpath in &shape.path.subpaths {
-                let mut from = shape.transform.apply(subpath.start);
-                for seg in &subpath.segments {
+                let start = shape.transform.apply(subpath.start);
+                let mut from = start;
+                // A closed subpath's closing line is a segment too.
+                let closing = (subpath.closed && subpath.end() != subpath.start)
+                    .then_some(Segment::Line { to: subpath.start });
+                for seg in subpath.segments.iter().chain(&closing) {
                     let seg = seg.transformed(&shape.transform);
                     let mut points = vec![from.to_vec()];
-                    points.extend(seg.points().iter().map(|p| p.to_vec()));
+                    points.extend(seg.points().map(|p| p.to_vec()));
                     let (kind, weights) = match seg {
                         crate::path::Segment::Conic { weight, .. } => (
                             crate::error::CurveKind::RationalBezier,
@@ -571,8 +577,9 @@ fn finite_problem(name: &str, v: f64) -> Option<String> {
 }
 
 fn point_problem(name: &str, p: Point) -> Option<String> {
-    finite_problem(&format!("{name}[0]"), p[0])
-        .or_else(|| finite_problem(&format!("{name}[1]"), p[1]))
+    // Named only when wrong: shapes have millions of points.
+    let i = p.iter().position(|v| !v.is_finite())?;
+    finite_problem(&format!("{name}[{i}]"), p[i])
 }
 
 fn segment_problem(seg: &Segment) -> Option<String> {

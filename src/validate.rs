@@ -56,6 +56,23 @@ pub fn numbers(field: Field, values: &[f64]) -> Result<(), CurveError> {
     Ok(())
 }
 
+/// [`points`] of plane points, which have their dimension by type: each coordinate
+/// finite; z is 0.
+pub fn plane_points(field: Field, raw: &[[f64; 2]]) -> Result<Vec<DVec3>, CurveError> {
+    if raw.is_empty() {
+        return Err(CurveError::EmptyField { field });
+    }
+    raw.iter()
+        .enumerate()
+        .map(|(i, p)| {
+            for (c, &v) in p.iter().enumerate() {
+                number(Loc::coord(field, i, c), v)?;
+            }
+            Ok(DVec3::new(p[0], p[1], 0.0))
+        })
+        .collect()
+}
+
 /// A list of points (or tangents, or coefficients): not empty, 2 or 3 coordinates each,
 /// all of dimension `dim` (or of the first entry's dimension when `dim` is `None`), finite.
 /// Returns the dimension and the points with `z = 0` for 2D.

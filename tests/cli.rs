@@ -1764,3 +1764,128 @@ fn progress_is_shown_when_asked_and_only_then() {
     );
     assert!(line.contains("--quiet"), "{line}");
 }
+
+/// SVG files and text: `render` draws them at their own size or `--image-size`, names
+/// what it does not draw on stderr (`--strict`: exit 2), `tessellate` writes their
+/// segments, and the shape benchmark runs.
+#[test]
+fn svg_files_and_text_render_tessellate_and_bench() {
+    let dir = tempdir();
+    let d = dir.path();
+    let svg = d.join("icon.svg");
+    fs::write(
+        &svg,
+        r##"<svg xmlns="http://www.w3.org/2000/svg" width="24" height="12">
+             <path d="M2 2 H22 V10 H2 Z M6 4 V8 H18 V4 Z" fill="#c81e1e"/>
+             <text id="label" x="2" y="10">hi</text>
+           </svg>"##,
+    )
+    .unwrap();
+    let out = run_in(d, &["render", "icon.svg", "-o", "icon.png"]);
+    assert_eq!(out.status.code(), Some(0), "{}", stderr(&out));
+    assert_eq!(
+        stderr(&out).trim(),
+        "skipped: text on #label (not drawn: text is drawn only when converted to paths)"
+    );
+    let png = image::open(d.join("icon.png")).unwrap().to_rgba8();
+    assert_eq!(png.dimensions(), (24, 12));
+    assert_eq!(png.get_pixel(3, 6).0, [200, 30, 30, 255], "the frame");
+    assert_eq!(png.get_pixel(12, 6).0[3], 0, "the hole");
+    assert_eq!(png.get_pixel(0, 0).0[3], 0, "transparent background");
+    run_in(
+        d,
+        &[
+            "render",
+            "icon.svg",
+            "-o",
+            "big.png",
+            "--image-size",
+            "96x96",
+            "--background",
+            "#ffffff",
+        ],
+    );
+    let big = image::open(d.join("big.png")).unwrap().to_rgba8();
+    assert_eq!(big.dimensions(), (96, 96));
+    assert_eq!(
+        big.get_pixel(48, 5).0,
+        [255, 255, 255, 255],
+        "fitted, centred: blank above"
+    );
+    let out = run_in(d, &["render", "icon.svg", "-o", "strict.png", "--strict"]);
+    assert_eq!(out.status.code(), Some(2));
+    let err = stderr(&out);
+    assert!(
+        err.starts_with("skipped: text on #label") && err.contains("error: --strict"),
+        "{err}"
+    );
+    assert!(!d.join("strict.png").exists());
+    // The segments as curves: 8 lines in document units.
+    let out = run_in(
+        d,
+        &[
+            "tessellate",
+            "icon.svg",
+            "-o",
+            "icon.json",
+            "--samples",
+            "2",
+        ],
+    );
+    assert_eq!(out.status.code(), Some(0), "{}", stderr(&out));
+    let json: serde_json::Value =
+        serde_json::from_str(&fs::read_to_string(d.join("icon.json")).unwrap()).unwrap();
+    assert_eq!(json["curves"].as_array().map(Vec::len), Some(8), "{json}");
+    // Text in a font, and refusals.
+    let font = "/usr/share/fonts/truetype/dejavu/DejaVuSans.ttf";
+    ok(
+        d,
+        &[
+            "render", "--text", "Hi", "--font", font, "--size", "32", "-o", "text.png",
+        ],
+    );
+    let text = image::open(d.join("text.png")).unwrap().to_rgba8();
+    assert!(text.pixels().any(|p| p.0[3] == 255), "ink");
+    let line = fails(
+        d,
+        &[
+            "render", "--text", "Hi", "--font", "icon.svg", "-o", "t.png",
+        ],
+        2,
+    );
+    assert!(line.contains("not a font"), "{line}");
+    fails(
+        d,
+        &["render", "--default-scene", "-o", "c.png", "--strict"],
+        2,
+    );
+    // The shape benchmark, a smoke run.
+    let out = ok(
+        d,
+        &[
+            "bench",
+            "--workload",
+            "svg",
+            "--dir",
+            ".",
+            "--size",
+            "64",
+            "--runs",
+            "1",
+            "--json",
+        ],
+    );
+    let rows: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let names: Vec<&str> = rows
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|r| r["backend"].as_str().unwrap())
+        .collect();
+    assert_eq!(names, ["parse", "tessellate", "render", "lyon", "resvg"]);
+    fails(
+        d,
+        &["bench", "--workload", "glyphs", "--dir", ".", "--runs", "1"],
+        2,
+    );
+}

@@ -37,6 +37,7 @@
 mod adaptive;
 pub mod measure;
 pub mod report;
+pub mod shapes;
 mod uniform;
 pub mod workloads;
 

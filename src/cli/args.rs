@@ -58,6 +58,15 @@ pub(crate) struct BenchArgs {
     /// Seed of the random curves.
     #[arg(long, default_value_t = curvetess::bench::DEFAULT_SEED)]
     pub(crate) seed: u64,
+    /// svg workload: the folder of SVG files.
+    #[arg(long)]
+    pub(crate) dir: Option<PathBuf>,
+    /// glyphs workload: the font file.
+    #[arg(long)]
+    pub(crate) font: Option<PathBuf>,
+    /// svg workload: the picture's side in pixels; glyphs: pixels per em.
+    #[arg(long)]
+    pub(crate) size: Option<u32>,
 }
 
 #[derive(Clone, Copy, PartialEq, ValueEnum)]
@@ -77,6 +86,11 @@ pub(crate) enum BenchWorkload {
     /// 2D cubic Béziers tessellated adaptively to 1e-2, 1e-3, 1e-4 of their size (or
     /// --tolerance-rel), against the uniform kernel writing as many vertices.
     Adaptive,
+    /// Every SVG file under --dir, tiled into one picture of --size pixels (default
+    /// 4096), filled and stroked: against resvg and lyon.
+    Svg,
+    /// Every glyph of --font at --size pixels per em (default 64): against lyon and resvg.
+    Glyphs,
 }
 
 #[derive(Clone, Copy, PartialEq, ValueEnum)]
@@ -346,9 +360,11 @@ pub(crate) struct RenderArgs {
     /// Output file (.png).
     #[arg(short, long)]
     pub(crate) output: PathBuf,
-    /// Image size, WIDTHxHEIGHT in pixels.
-    #[arg(long, default_value = DEFAULT_IMAGE_SIZE, value_parser = parse_image_size)]
-    pub(crate) image_size: ImageSize,
+    /// Image size, WIDTHxHEIGHT in pixels; an SVG file or text without it is drawn at its
+    /// own size, and with it fitted as resvg fits it (scaled to fit, centred).
+    /// [default: 1024x768]
+    #[arg(long, value_parser = parse_image_size)]
+    pub(crate) image_size: Option<ImageSize>,
     /// World rectangle XMIN,YMIN,XMAX,YMAX mapped exactly onto the image (x right, y up);
     /// default: fitted to the scene (2D) or a perspective camera (3D).
     #[arg(long, allow_hyphen_values = true, value_parser = parse_view)]
@@ -394,13 +410,6 @@ pub(crate) struct RenderArgs {
     /// Print the frame time split (tessellation, stroke expansion, drawing) on stderr.
     #[arg(long)]
     pub(crate) timings: bool,
-    /// Image width in pixels (overrides --image-size's); for an SVG without --height, the
-    /// height follows its aspect ratio. An SVG's default is its own size.
-    #[arg(long)]
-    pub(crate) width: Option<u32>,
-    /// Image height in pixels (overrides --image-size's), as --width.
-    #[arg(long)]
-    pub(crate) height: Option<u32>,
     /// SVG and text: painted under the picture, #rrggbb[aa] (default transparent).
     #[arg(long, value_parser = Rgba::parse)]
     pub(crate) background: Option<Rgba>,

@@ -128,43 +128,56 @@ pub struct FanDraw {
 
 /// Plans the fills of `shapes`, mapped to device pixels by `view` after each shape's own
 /// transform. Shapes are validated first ([`validate_shapes`]); layers that paint nothing
-/// (no subpaths, zero alpha, zero stroke width) are left out.
+/// (no subpaths, zero alpha, zero stroke width) are left out. (Planning the shapes on
+/// both cores and joining the plans was tried: slower, the allocator's work per curve
+/// dominates.)
 pub fn plan_fills(shapes: &[Shape], view: &Transform) -> Result<FillPlan, ShapeError> {
     validate_shapes(shapes)?;
     let mut plan = FillPlan::default();
     for (index, shape) in shapes.iter().enumerate() {
-        let to_pixels = view.then_after(&shape.transform);
-        if let Some(fill) = &shape.fill
-            && let Some(paint) = plan.layer_paint(&fill.paint, fill.opacity, &to_pixels)
-        {
+        plan_shape(&mut plan, index, shape, view)?;
+    }
+    Ok(plan)
+}
+
+/// Appends the layers of shape `index` to `plan`.
+fn plan_shape(
+    plan: &mut FillPlan,
+    index: usize,
+    shape: &Shape,
+    view: &Transform,
+) -> Result<(), ShapeError> {
+    let to_pixels = view.then_after(&shape.transform);
+    if let Some(fill) = &shape.fill
+        && let Some(paint) = plan.layer_paint(&fill.paint, fill.opacity, &to_pixels)
+    {
+        plan.push_layer(
+            index,
+            LayerPart::Fill,
+            fill.rule,
+            paint,
+            &shape.path,
+            &to_pixels,
+        )
+        .map_err(|problem| site_error(shape, index, problem))?;
+    }
+    if let Some(stroke) = &shape.stroke {
+        let paint = plan.layer_paint(&stroke.paint, stroke.opacity, &to_pixels);
+        if let Some(paint) = paint.filter(|_| stroke.width > 0.0) {
+            let outline = stroke_outline(&shape.path, stroke, to_pixels.max_scale())
+                .map_err(|problem| site_error(shape, index, problem))?;
             plan.push_layer(
                 index,
-                LayerPart::Fill,
-                fill.rule,
+                LayerPart::Stroke,
+                FillRule::NonZero,
                 paint,
-                &shape.path,
+                &outline,
                 &to_pixels,
             )
             .map_err(|problem| site_error(shape, index, problem))?;
         }
-        if let Some(stroke) = &shape.stroke {
-            let paint = plan.layer_paint(&stroke.paint, stroke.opacity, &to_pixels);
-            if let Some(paint) = paint.filter(|_| stroke.width > 0.0) {
-                let outline = stroke_outline(&shape.path, stroke, to_pixels.max_scale())
-                    .map_err(|problem| site_error(shape, index, problem))?;
-                plan.push_layer(
-                    index,
-                    LayerPart::Stroke,
-                    FillRule::NonZero,
-                    paint,
-                    &outline,
-                    &to_pixels,
-                )
-                .map_err(|problem| site_error(shape, index, problem))?;
-            }
-        }
     }
-    Ok(plan)
+    Ok(())
 }
 
 fn site_error(shape: &Shape, index: usize, problem: String) -> ShapeError {
@@ -257,16 +270,18 @@ impl FillPlan {
             grow(from);
             for seg in &subpath.segments {
                 let seg = seg.transformed(to_pixels);
-                let mut points = vec![from.to_vec()];
+                let mut points = [from; 4];
+                let mut n = 1;
                 for p in seg.points() {
                     grow(p);
-                    points.push(p.to_vec());
+                    points[n] = p;
+                    n += 1;
                 }
                 let curve = match seg {
                     Segment::Conic { weight, .. } => {
-                        Curve::rational_bezier(points, vec![1.0, weight, 1.0])
+                        Curve::plane_rational_bezier(&points[..n], &[1.0, weight, 1.0])
                     }
-                    _ => Curve::bezier(points),
+                    _ => Curve::plane_bezier(&points[..n]),
                 }
                 .map_err(|e| format!("a segment in pixels: {e}"))?;
                 self.curves.push(curve);

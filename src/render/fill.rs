@@ -106,7 +106,11 @@ pub struct FillPipelines {
     pass: vk::RenderPass,
     stencil_nonzero: vk::Pipeline,
     stencil_even_odd: vk::Pipeline,
+    /// Covers with premultiplied blending.
     cover: vk::Pipeline,
+    /// Covers of opaque solid paints, without blending (blending a multisampled target
+    /// costs lavapipe several times the time).
+    cover_opaque: vk::Pipeline,
     layout: vk::PipelineLayout,
     /// Set 0 of the fill passes: the gradient stops (`shaders/render_fill.frag`).
     set_layout: vk::DescriptorSetLayout,
@@ -348,7 +352,7 @@ fn build(
     };
     let stencil_nonzero = make(stencil_desc(nonzero))?;
     let stencil_even_odd = make(stencil_desc(even_odd))?;
-    let cover = make(GraphicsDesc {
+    let cover_desc = |blend| GraphicsDesc {
         vertex: cover_vert,
         vertex_entry: shaders::RENDER_COVER_VERT.entry_point,
         fragment: frag,
@@ -358,14 +362,17 @@ fn build(
         attributes: &[],
         topology: vk::PrimitiveTopology::TRIANGLE_STRIP,
         restart: false,
-        blend: Blend::Premultiplied,
+        blend,
         stencil: Some(cover_state),
-    })?;
+    };
+    let cover = make(cover_desc(Blend::Premultiplied))?;
+    let cover_opaque = make(cover_desc(Blend::Opaque))?;
     Ok(FillPipelines {
         pass,
         stencil_nonzero,
         stencil_even_odd,
         cover,
+        cover_opaque,
         layout,
         set_layout,
         pool,
@@ -864,7 +871,13 @@ impl Renderer {
                         device.cmd_draw(cmd, fan.vertex_count, 1, fan.first_vertex, 0);
                     }
                 }
-                device.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::GRAPHICS, pipes.cover);
+                let opaque = matches!(layer.paint, LayerPaint::Solid(c) if c[3] >= 1.0);
+                let cover = if opaque {
+                    pipes.cover_opaque
+                } else {
+                    pipes.cover
+                };
+                device.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::GRAPHICS, cover);
                 device.cmd_draw(cmd, 4, 1, 0, 0);
             }
             device.cmd_end_render_pass(cmd);
