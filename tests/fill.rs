@@ -3,31 +3,21 @@
 //! against what the geometry says: areas, holes, winding rules, and strokes that overlap
 //! themselves painted once.
 
-use curvetess::gpu::{ContextOptions, GpuContext};
+mod pictures;
+
 use curvetess::path::{
     Color, Dash, Fill, FillRule, LineCap, LineJoin, Path, Segment, Shape, Stroke, Subpath,
     Transform,
 };
 use curvetess::render::{FillOptions, RenderedImage, Renderer};
 use std::f64::consts::{FRAC_1_SQRT_2, PI};
-use std::sync::{Arc, Mutex, MutexGuard, OnceLock};
+use std::sync::{Mutex, MutexGuard, OnceLock};
 
 /// One renderer on one validated context for the whole test binary; tests take turns.
 fn renderer() -> MutexGuard<'static, Renderer> {
     static RENDERER: OnceLock<Mutex<Renderer>> = OnceLock::new();
     RENDERER
-        .get_or_init(|| {
-            let ctx = GpuContext::new(&ContextOptions {
-                device: None,
-                validation: Some(true),
-                ..Default::default()
-            })
-            .unwrap_or_else(|e| {
-                panic!("these tests need a Vulkan device (lavapipe: mesa-vulkan-drivers): {e}")
-            });
-            assert!(ctx.validation_enabled());
-            Mutex::new(Renderer::new(Arc::new(ctx)).expect("a renderer"))
-        })
+        .get_or_init(|| Mutex::new(pictures::renderer()))
         .lock()
         .unwrap_or_else(|e| e.into_inner())
 }

@@ -36,7 +36,7 @@ use super::options::RenderError;
 use super::pipelines::{Blend, GraphicsDesc, Partial, Pipe, compute_pipe, graphics, layouts};
 use super::record::record_resolve;
 use super::resolve::device_resolve_bands;
-use super::target::{MSAA_USAGE, Target, TargetFormats};
+use super::target::{MSAA_USAGE, Target, TargetFormats, image_sample_counts, set_whole_viewport};
 use crate::adaptive::AdaptiveError;
 use crate::gpu::GpuContext;
 use crate::gpu::error::{GpuError, GpuResult, vk_error};
@@ -196,18 +196,8 @@ impl FillPipelines {
 /// The first stencil format the device renders with `samples` samples.
 fn stencil_format(ctx: &GpuContext, samples: vk::SampleCountFlags) -> Option<vk::Format> {
     STENCIL_FORMATS.into_iter().find(|&format| {
-        // SAFETY: plain queries on the context's physical device.
-        let props = unsafe {
-            ctx.instance().get_physical_device_image_format_properties(
-                ctx.physical_device(),
-                format,
-                vk::ImageType::TYPE_2D,
-                vk::ImageTiling::OPTIMAL,
-                vk::ImageUsageFlags::DEPTH_STENCIL_ATTACHMENT,
-                vk::ImageCreateFlags::empty(),
-            )
-        };
-        props.is_ok_and(|p| p.sample_counts.contains(samples))
+        image_sample_counts(ctx, format, vk::ImageUsageFlags::DEPTH_STENCIL_ATTACHMENT)
+            .contains(samples)
     })
 }
 
@@ -220,18 +210,7 @@ impl FillPipelines {
             device: ctx.info().name.clone(),
             feature: feature.to_string(),
         };
-        // SAFETY: plain query on the context's physical device.
-        let colour = unsafe {
-            ctx.instance().get_physical_device_image_format_properties(
-                ctx.physical_device(),
-                FILL_FORMAT,
-                vk::ImageType::TYPE_2D,
-                vk::ImageTiling::OPTIMAL,
-                MSAA_USAGE,
-                vk::ImageCreateFlags::empty(),
-            )
-        };
-        if !colour.is_ok_and(|p| p.sample_counts.contains(samples)) {
+        if !image_sample_counts(ctx, FILL_FORMAT, MSAA_USAGE).contains(samples) {
             return Err(unsupported(
                 "multisampled, sampled RGBA8 UNORM colour attachments",
             ));
@@ -826,19 +805,7 @@ impl Renderer {
                 .render_area(area)
                 .clear_values(&clears);
             device.cmd_begin_render_pass(cmd, &begin, vk::SubpassContents::INLINE);
-            device.cmd_set_viewport(
-                cmd,
-                0,
-                &[vk::Viewport {
-                    x: 0.0,
-                    y: 0.0,
-                    width: extent.width as f32,
-                    height: extent.height as f32,
-                    min_depth: 0.0,
-                    max_depth: 1.0,
-                }],
-            );
-            device.cmd_set_scissor(cmd, 0, &[area]);
+            set_whole_viewport(device, cmd, extent);
             if positions != vk::Buffer::null() {
                 device.cmd_bind_vertex_buffers(cmd, 0, &[positions], &[0]);
             }

@@ -48,7 +48,7 @@ use super::resolve::device_resolve_bands;
 use super::resources::{CachedBuffers, FrameResources, bind_frame, upload};
 use super::sampling::samples_for_tolerance;
 use super::scene::frame_layout;
-use super::target::{FORMAT, MSAA_USAGE, Target, TargetFormats};
+use super::target::{FORMAT, MSAA_USAGE, Target, TargetFormats, image_sample_counts};
 use crate::Curve;
 use crate::adaptive::AdaptiveError;
 use crate::gpu::GpuError;
@@ -115,20 +115,12 @@ impl Renderer {
                 "graphics on the tessellator's compute queue family",
             ));
         }
-        // SAFETY: plain query on the context's physical device.
-        let format = unsafe {
-            ctx.instance().get_physical_device_image_format_properties(
-                ctx.physical_device(),
-                FORMAT,
-                vk::ImageType::TYPE_2D,
-                vk::ImageTiling::OPTIMAL,
-                MSAA_USAGE,
-                vk::ImageCreateFlags::empty(),
-            )
+        let format_counts = image_sample_counts(&ctx, FORMAT, MSAA_USAGE);
+        if format_counts.is_empty() {
+            return Err(unsupported("sampled RGBA8 sRGB colour attachments"));
         }
-        .map_err(|_| unsupported("sampled RGBA8 sRGB colour attachments"))?;
         // Drawn into multisampled, then read sample by sample by the resolve kernel.
-        let counts = format.sample_counts
+        let counts = format_counts
             & props.limits.framebuffer_color_sample_counts
             & props.limits.sampled_image_color_sample_counts;
         if !counts.contains(vk::SampleCountFlags::TYPE_4) {

@@ -8,7 +8,7 @@ use super::interface::{HairlineParams, StrokeParams, slot_triangles};
 use super::pipelines::{Pipe, Pipelines};
 use super::plan::{Blending, FramePlan, Item, Round, Source};
 use super::resources::{FrameBindings, HairDraw};
-use super::target::{COLOR_RANGE, Target};
+use super::target::{COLOR_RANGE, Target, set_whole_viewport};
 use crate::gpu::adaptive::INDIRECT_DRAW_BARRIER;
 use crate::gpu::error::{GpuResult, vk_error};
 use crate::gpu::memory::memory_barrier;
@@ -286,21 +286,12 @@ impl FrameRecorder<'_> {
             .framebuffer(self.target.framebuffer)
             .render_area(whole)
             .clear_values(&clear_values);
-        let viewport = vk::Viewport {
-            x: 0.0,
-            y: 0.0,
-            width: extent.width as f32,
-            height: extent.height as f32,
-            min_depth: 0.0,
-            max_depth: 1.0,
-        };
         // SAFETY: as the caller guarantees; the framebuffer is the target's, made for
         // passes compatible with both.
         unsafe {
             self.device
                 .cmd_begin_render_pass(cmd, &pass, vk::SubpassContents::INLINE);
-            self.device.cmd_set_viewport(cmd, 0, &[viewport]);
-            self.device.cmd_set_scissor(cmd, 0, &[whole]);
+            set_whole_viewport(self.device, cmd, extent);
         }
     }
 

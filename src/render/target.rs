@@ -50,6 +50,55 @@ fn image_info(
         .initial_layout(vk::ImageLayout::UNDEFINED)
 }
 
+/// The sample counts the device has for optimal-tiling 2D images of `format` with
+/// `usage` (empty when it has no such images).
+pub fn image_sample_counts(
+    ctx: &GpuContext,
+    format: vk::Format,
+    usage: vk::ImageUsageFlags,
+) -> vk::SampleCountFlags {
+    // SAFETY: a plain query on the context's physical device.
+    unsafe {
+        ctx.instance().get_physical_device_image_format_properties(
+            ctx.physical_device(),
+            format,
+            vk::ImageType::TYPE_2D,
+            vk::ImageTiling::OPTIMAL,
+            usage,
+            vk::ImageCreateFlags::empty(),
+        )
+    }
+    .map_or(vk::SampleCountFlags::empty(), |p| p.sample_counts)
+}
+
+/// Sets the viewport and scissor of a render pass over all of `extent`.
+///
+/// # Safety
+/// `cmd` is recording, and the bound pipeline takes both as dynamic state.
+pub unsafe fn set_whole_viewport(
+    device: &ash::Device,
+    cmd: vk::CommandBuffer,
+    extent: vk::Extent2D,
+) {
+    let viewport = vk::Viewport {
+        x: 0.0,
+        y: 0.0,
+        width: extent.width as f32,
+        height: extent.height as f32,
+        min_depth: 0.0,
+        max_depth: 1.0,
+    };
+    let whole = vk::Rect2D {
+        offset: vk::Offset2D::default(),
+        extent,
+    };
+    // SAFETY: as the caller guarantees.
+    unsafe {
+        device.cmd_set_viewport(cmd, 0, &[viewport]);
+        device.cmd_set_scissor(cmd, 0, &[whole]);
+    }
+}
+
 /// The usage of the multisampled target image: drawn into, then read by the resolve.
 pub const MSAA_USAGE: vk::ImageUsageFlags = vk::ImageUsageFlags::from_raw(
     vk::ImageUsageFlags::COLOR_ATTACHMENT.as_raw() | vk::ImageUsageFlags::SAMPLED.as_raw(),

@@ -182,6 +182,10 @@ pub fn renderer() -> Renderer {
     .unwrap_or_else(|e| {
         panic!("these tests need a Vulkan device (lavapipe: mesa-vulkan-drivers): {e}")
     });
+    assert!(
+        ctx.validation_enabled(),
+        "the validation layer (vulkan-validationlayers)"
+    );
     Renderer::new(Arc::new(ctx)).expect("a renderer")
 }
 
