@@ -4,6 +4,7 @@
 // pixel's centre, its stops interpolated unpremultiplied as SVG says. The CPU
 // counterpart is src/render/fill.rs, gradient_colour.
 #extension GL_GOOGLE_include_directive : require
+#define REAL float
 #include "constants.glsl"
 #include "render_interface.glsl"
 
@@ -56,8 +57,13 @@ void main() {
     if (params.paint.x == FILL_PAINT_LINEAR) {
         vec2 d = params.geometry.zw - params.geometry.xy;
         float len2 = dot(d, d);
-        // A gradient of zero length paints its last stop.
-        t = len2 > 0.0 ? dot(g - params.geometry.xy, d) / len2 : 1.0;
+        if (len2 <= 0.0) {
+            // A gradient of zero length paints its last stop, whatever the spread.
+            vec4 last = stops[params.paint.z + params.paint.w - 1u].colour;
+            frag = vec4(last.rgb * last.a, last.a);
+            return;
+        }
+        t = dot(g - params.geometry.xy, d) / len2;
     } else {
         // The largest t whose circle, from the focal one (t = 0) to the end one (t = 1),
         // passes through g with a radius not below 0.
@@ -69,7 +75,10 @@ void main() {
         float a = dot(cd, cd) - dr * dr;
         float b = dot(pd, cd) + fr * dr;
         float c = dot(pd, pd) - fr * fr;
-        if (abs(a) < 1e-9 * max(1.0, dot(cd, cd) + dr * dr)) {
+        // a is a difference of squares: below f32's rounding of them it is 0 (the focal
+        // circle touches the end circle), and the one finite root is c / 2b
+        // (RADIAL_FLAT, src/shader_constants.rs).
+        if (abs(a) <= RADIAL_FLAT * max(dot(cd, cd), dr * dr)) {
             if (b == 0.0) {
                 frag = vec4(0.0);
                 return;
@@ -81,9 +90,10 @@ void main() {
                 frag = vec4(0.0);
                 return;
             }
-            float s = sqrt(disc);
-            float t1 = (b + s) / a;
-            float t2 = (b - s) / a;
+            // The roots without cancellation: q / a and c / q.
+            float q = b + (b >= 0.0 ? sqrt(disc) : -sqrt(disc));
+            float t1 = q / a;
+            float t2 = q != 0.0 ? c / q : t1;
             t = max(t1, t2);
             if (fr + t * dr < 0.0) {
                 t = min(t1, t2);

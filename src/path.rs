@@ -763,7 +763,8 @@ pub fn validate_shapes(shapes: &[Shape]) -> Result<(), ShapeError> {
 #[cfg(feature = "strokes")]
 impl Path {
     /// The path for tiny-skia (f32; conics as quadratics, four per conic); `None` when empty.
-    pub fn to_tiny_skia(&self) -> Option<tiny_skia_path::Path> {
+    /// Conics become quadratics within `tolerance` (in the path's units) of them.
+    pub fn to_tiny_skia(&self, tolerance: f64) -> Option<tiny_skia_path::Path> {
         let mut b = tiny_skia_path::PathBuilder::new();
         let f = |p: Point| (p[0] as f32, p[1] as f32);
         for subpath in &self.subpaths {
@@ -785,7 +786,7 @@ impl Path {
                         b.cubic_to(x1, y1, x2, y2, x, y);
                     }
                     Segment::Conic { ctrl, to, weight } => {
-                        for (c, e) in conic_as_quads(from, ctrl, to, weight, 2) {
+                        for (c, e) in conic_as_quads(from, ctrl, to, weight, tolerance) {
                             let ((x1, y1), (x, y)) = (f(c), f(e));
                             b.quad_to(x1, y1, x, y);
                         }
@@ -841,18 +842,39 @@ impl Path {
 }
 
 #[cfg(feature = "strokes")]
-/// The conic `from, ctrl, to` with middle weight `weight` cut `levels` times in halves
-/// (rational de Casteljau at ½), each piece replaced by the quadratic with its end points
-/// and control point: `(ctrl, end)` per piece.
+/// The conic `from, ctrl, to` with middle weight `weight` cut in halves (rational de
+/// Casteljau at ½) until the quadratic with a piece's end points and control point lies
+/// within `tolerance` of it at its middle, where they differ most (at most 2¹⁰ pieces):
+/// `(ctrl, end)` per piece.
 fn conic_as_quads(
     from: Point,
     ctrl: Point,
     to: Point,
     weight: f64,
-    levels: u32,
+    tolerance: f64,
 ) -> Vec<(Point, Point)> {
-    if levels == 0 {
-        return vec![(ctrl, to)];
+    let mut out = Vec::new();
+    conic_pieces(from, ctrl, to, weight, tolerance, 10, &mut out);
+    out
+}
+
+#[cfg(feature = "strokes")]
+fn conic_pieces(
+    from: Point,
+    ctrl: Point,
+    to: Point,
+    weight: f64,
+    tolerance: f64,
+    levels: u32,
+    out: &mut Vec<(Point, Point)>,
+) {
+    let w = weight;
+    let conic_mid = |k: usize| (from[k] + 2.0 * w * ctrl[k] + to[k]) / (2.0 + 2.0 * w);
+    let quad_mid = |k: usize| 0.25 * from[k] + 0.5 * ctrl[k] + 0.25 * to[k];
+    let off = (conic_mid(0) - quad_mid(0)).hypot(conic_mid(1) - quad_mid(1));
+    if levels == 0 || off.is_nan() || off <= tolerance {
+        out.push((ctrl, to));
+        return;
     }
     // Homogeneous halves: (P0 + P1)/2 and (P1 + P2)/2 weigh (1 + w)/2; the middle point
     // (P0 + 2P1 + P2)/4 weighs (1 + w)/2, so each half in standard form has middle weight
@@ -872,9 +894,8 @@ fn conic_as_quads(
         (from[1] + 2.0 * w * ctrl[1] + to[1]) / (2.0 + 2.0 * w),
     ];
     let half_w = mid_w.sqrt();
-    let mut out = conic_as_quads(from, left_ctrl, middle, half_w, levels - 1);
-    out.extend(conic_as_quads(middle, right_ctrl, to, half_w, levels - 1));
-    out
+    conic_pieces(from, left_ctrl, middle, half_w, tolerance, levels - 1, out);
+    conic_pieces(middle, right_ctrl, to, half_w, tolerance, levels - 1, out);
 }
 
 #[cfg(test)]
@@ -968,11 +989,24 @@ mod tests {
     fn conic_pieces_lie_on_the_circle() {
         // A quarter circle: weight cos(45°).
         let w = std::f64::consts::FRAC_1_SQRT_2;
-        let pieces = conic_as_quads([1.0, 0.0], [1.0, 1.0], [0.0, 1.0], w, 3);
-        assert_eq!(pieces.len(), 8);
-        for (_, end) in &pieces {
-            assert!((end[0].hypot(end[1]) - 1.0).abs() < 1e-12, "{end:?}");
+        let mut fewer = 1;
+        for tolerance in [1e-2, 1e-4, 1e-6] {
+            let pieces = conic_as_quads([1.0, 0.0], [1.0, 1.0], [0.0, 1.0], w, tolerance);
+            // Finer tolerances take more pieces (the error falls 16× per halving).
+            assert!(pieces.len() > fewer, "{tolerance}: {}", pieces.len());
+            fewer = pieces.len();
+            let mut from = [1.0, 0.0];
+            for &(ctrl, end) in &pieces {
+                assert!((end[0].hypot(end[1]) - 1.0).abs() < 1e-12, "{end:?}");
+                // The quadratic's middle is within the tolerance of the circle.
+                let mid = [0, 1].map(|k| 0.25 * from[k] + 0.5 * ctrl[k] + 0.25 * end[k]);
+                assert!(
+                    (mid[0].hypot(mid[1]) - 1.0).abs() <= tolerance,
+                    "{tolerance}"
+                );
+                from = end;
+            }
+            assert_eq!(pieces.last().unwrap().1, [0.0, 1.0]);
         }
-        assert_eq!(pieces.last().unwrap().1, [0.0, 1.0]);
     }
 }

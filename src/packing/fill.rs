@@ -225,6 +225,11 @@ impl FillPlan {
                 // Validation made sure the gradient's transform is invertible; the view's
                 // and the shape's are, or nothing of the shape has an area to paint.
                 let from_pixels = to_pixels.then_after(&g.transform).inverse()?;
+                // A map the shader's f32 cannot hold paints nothing visible anyway: its
+                // shape is squashed to a line.
+                if from_pixels.0.iter().any(|v| v.is_nan() || v.abs() >= f32::MAX as f64) {
+                    return None;
+                }
                 let first = self.stops.len();
                 self.stops.extend(stops);
                 Some(LayerPaint::Gradient(LayerGradient {
@@ -334,7 +339,8 @@ pub fn stroke_outline(_: &Path, _: &Stroke, _: f64) -> Result<Path, String> {
 #[cfg(feature = "strokes")]
 pub fn stroke_outline(path: &Path, stroke: &Stroke, pixels_per_unit: f64) -> Result<Path, String> {
     use crate::path::{LineCap, LineJoin};
-    let Some(source) = path.to_tiny_skia() else {
+    // Conics within a twentieth of a pixel (tiny-skia's stroker takes the rest as quads).
+    let Some(source) = path.to_tiny_skia(0.05 / pixels_per_unit) else {
         return Ok(Path::default());
     };
     let scale = pixels_per_unit as f32;

@@ -51,7 +51,7 @@ use crate::path::{Color, FillRule, GradientKind, Shape, Spread, Transform};
 use crate::real::Precision;
 use crate::shader_constants::{
     FILL_PAINT_LINEAR, FILL_PAINT_RADIAL, FILL_PAINT_SOLID, FILL_SPREAD_PAD, FILL_SPREAD_REFLECT,
-    FILL_SPREAD_REPEAT,
+    FILL_SPREAD_REPEAT, RADIAL_FLAT,
 };
 use ash::vk;
 use gpu_allocator::MemoryLocation;
@@ -134,6 +134,7 @@ impl Drop for FillPipelines {
                 self.stencil_nonzero,
                 self.stencil_even_odd,
                 self.cover,
+                self.cover_opaque,
                 self.resolve.pipeline,
             ] {
                 device.destroy_pipeline(p, None);
@@ -246,29 +247,6 @@ fn build(
         &shaders::RENDER_FILL_FRAG,
         vk::ShaderStageFlags::VERTEX | vk::ShaderStageFlags::FRAGMENT,
     )?;
-    let sizes = [vk::DescriptorPoolSize {
-        ty: vk::DescriptorType::STORAGE_BUFFER,
-        descriptor_count: 1,
-    }];
-    let pool_info = vk::DescriptorPoolCreateInfo::default()
-        .max_sets(1)
-        .pool_sizes(&sizes);
-    // SAFETY: a valid create info; destroyed with the pipelines (or below on failure).
-    let pool = unsafe { device.create_descriptor_pool(&pool_info, None) }
-        .map_err(vk_error("vkCreateDescriptorPool"))?;
-    let set_layouts = [set_layout];
-    let alloc = vk::DescriptorSetAllocateInfo::default()
-        .descriptor_pool(pool)
-        .set_layouts(&set_layouts);
-    // SAFETY: the pool was sized for this one set.
-    let set = match unsafe { device.allocate_descriptor_sets(&alloc) } {
-        Ok(sets) => sets[0],
-        Err(e) => {
-            // SAFETY: nothing uses the new pool.
-            unsafe { device.destroy_descriptor_pool(pool, None) };
-            return Err(vk_error("vkAllocateDescriptorSets")(e));
-        }
-    };
     let fill_vert = partial.module(device, &shaders::RENDER_FILL_VERT)?;
     let cover_vert = partial.module(device, &shaders::RENDER_COVER_VERT)?;
     let frag = partial.module(device, &shaders::RENDER_FILL_FRAG)?;
@@ -346,6 +324,31 @@ fn build(
     };
     let cover = make(cover_desc(Blend::Premultiplied))?;
     let cover_opaque = make(cover_desc(Blend::Opaque))?;
+    let sizes = [vk::DescriptorPoolSize {
+        ty: vk::DescriptorType::STORAGE_BUFFER,
+        descriptor_count: 1,
+    }];
+    let pool_info = vk::DescriptorPoolCreateInfo::default()
+        .max_sets(1)
+        .pool_sizes(&sizes);
+    // Made last, so that no later failure has to free it: destroyed with the pipelines
+    // (or below, when its set cannot be allocated).
+    // SAFETY: a valid create info.
+    let pool = unsafe { device.create_descriptor_pool(&pool_info, None) }
+        .map_err(vk_error("vkCreateDescriptorPool"))?;
+    let set_layouts = [set_layout];
+    let alloc = vk::DescriptorSetAllocateInfo::default()
+        .descriptor_pool(pool)
+        .set_layouts(&set_layouts);
+    // SAFETY: the pool was sized for this one set.
+    let set = match unsafe { device.allocate_descriptor_sets(&alloc) } {
+        Ok(sets) => sets[0],
+        Err(e) => {
+            // SAFETY: nothing uses the new pool.
+            unsafe { device.destroy_descriptor_pool(pool, None) };
+            return Err(vk_error("vkAllocateDescriptorSets")(e));
+        }
+    };
     Ok(FillPipelines {
         pass,
         stencil_nonzero,
@@ -511,14 +514,16 @@ pub fn paint_at(params: &FillParams, stops: &[GradientStopRecord], centre: [f32;
     ];
     let dot = |u: [f32; 2], v: [f32; 2]| u[0] * v[0] + u[1] * v[1];
     let geo = params.geometry;
+    let stops = &stops[first..first + count];
+    let premultiply = |[r, g, b, a]: [f32; 4]| [r * a, g * a, b * a, a];
     let t = if kind == FILL_PAINT_LINEAR as usize {
         let d = [geo[2] - geo[0], geo[3] - geo[1]];
         let len2 = dot(d, d);
-        if len2 > 0.0 {
-            dot([g[0] - geo[0], g[1] - geo[1]], d) / len2
-        } else {
-            1.0
+        if len2 <= 0.0 {
+            // A gradient of zero length paints its last stop, whatever the spread.
+            return premultiply(stops[count - 1].colour);
         }
+        dot([g[0] - geo[0], g[1] - geo[1]], d) / len2
     } else {
         let f = [params.focus[0], params.focus[1]];
         let cd = [geo[0] - f[0], geo[1] - f[1]];
@@ -527,7 +532,9 @@ pub fn paint_at(params: &FillParams, stops: &[GradientStopRecord], centre: [f32;
         let a = dot(cd, cd) - dr * dr;
         let b = dot(pd, cd) + fr * dr;
         let c = dot(pd, pd) - fr * fr;
-        let t = if a.abs() < 1e-9 * (dot(cd, cd) + dr * dr).max(1.0) {
+        // a is a difference of squares: below f32's rounding of them it is 0 (the focal
+        // circle touches the end circle), and the one finite root is c / 2b.
+        let t = if a.abs() <= RADIAL_FLAT as f32 * dot(cd, cd).max(dr * dr) {
             if b == 0.0 {
                 return [0.0; 4];
             }
@@ -537,8 +544,9 @@ pub fn paint_at(params: &FillParams, stops: &[GradientStopRecord], centre: [f32;
             if disc < 0.0 {
                 return [0.0; 4];
             }
-            let s = disc.sqrt();
-            let (t1, t2) = ((b + s) / a, (b - s) / a);
+            // The roots without cancellation: q / a and c / q.
+            let q = b + disc.sqrt().copysign(b);
+            let (t1, t2) = (q / a, if q != 0.0 { c / q } else { q / a });
             let t = t1.max(t2);
             if fr + t * dr < 0.0 { t1.min(t2) } else { t }
         };
@@ -555,7 +563,6 @@ pub fn paint_at(params: &FillParams, stops: &[GradientStopRecord], centre: [f32;
         FILL_SPREAD_REPEAT => t - t.floor(),
         _ => t.clamp(0.0, 1.0),
     };
-    let stops = &stops[first..first + count];
     let colour = if t <= stops[0].offset[0] {
         stops[0].colour
     } else {
@@ -573,8 +580,7 @@ pub fn paint_at(params: &FillParams, stops: &[GradientStopRecord], centre: [f32;
             })
             .unwrap_or(stops[count - 1].colour)
     };
-    let [r, g, b, a] = colour;
-    [r * a, g * a, b * a, a]
+    premultiply(colour)
 }
 
 /// Pixel coordinates (y down) to clip space.
@@ -990,5 +996,31 @@ mod tests {
             close(paint_at(&p, &stops, [26.0, 20.0]), [1.0, 0.0, 0.0, 1.0]),
             "the focus"
         );
+        // A focal point on the end circle (as f32 rounds it: a is a few ulps off 0): near
+        // the focus t is near 0, not padded to 1 by a root that ran off.
+        let (x, y) = (10.0 + 8.0 * 0.7f64.cos(), 10.0 + 8.0 * 0.7f64.sin());
+        let edge = GradientKind::Radial {
+            centre: [10.0, 10.0],
+            radius: 8.0,
+            focus: [x, y],
+            focus_radius: 0.0,
+        };
+        let (p, stops) = gradient_layer(edge, Spread::Pad);
+        let inside = [
+            2.0 * (x as f32 - 0.3 * 0.7f32.cos()),
+            2.0 * (y as f32 - 0.3 * 0.7f32.sin()),
+        ];
+        let colour = paint_at(&p, &stops, inside);
+        assert!(colour[0] > 0.8 && colour[1] == 0.0, "{colour:?}");
+        // A linear gradient of zero length paints its last stop under every spread.
+        for spread in [Spread::Pad, Spread::Reflect, Spread::Repeat] {
+            let zero = GradientKind::Linear {
+                start: [3.0, 3.0],
+                end: [3.0, 3.0],
+            };
+            let (p, stops) = gradient_layer(zero, spread);
+            let c = paint_at(&p, &stops, [1.0, 9.0]);
+            assert!(close(c, [0.0, 1.0, 0.0, 1.0]), "{spread:?}");
+        }
     }
 }
