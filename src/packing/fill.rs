@@ -227,7 +227,11 @@ impl FillPlan {
                 let from_pixels = to_pixels.then_after(&g.transform).inverse()?;
                 // A map the shader's f32 cannot hold paints nothing visible anyway: its
                 // shape is squashed to a line.
-                if from_pixels.0.iter().any(|v| v.is_nan() || v.abs() >= f32::MAX as f64) {
+                if from_pixels
+                    .0
+                    .iter()
+                    .any(|v| v.is_nan() || v.abs() >= f32::MAX as f64)
+                {
                     return None;
                 }
                 let first = self.stops.len();
