@@ -35,7 +35,6 @@ use super::interface::GradientStopRecord;
 use super::options::RenderError;
 use super::pipelines::{Blend, GraphicsDesc, Partial, Pipe, compute_pipe, graphics, layouts};
 use super::record::record_resolve;
-use super::resolve::device_resolve_bands;
 use super::target::{MSAA_USAGE, Target, TargetFormats, image_sample_counts, set_whole_viewport};
 use crate::adaptive::AdaptiveError;
 use crate::gpu::GpuContext;
@@ -720,21 +719,11 @@ impl Renderer {
     }
 
     fn ensure_fill_target(&mut self, width: u32, height: u32) -> Result<(), RenderError> {
-        let extent = vk::Extent2D { width, height };
-        if self
-            .fill_target
-            .as_ref()
-            .is_some_and(|t| t.extent == extent)
-        {
-            return Ok(());
-        }
         let pipes = self.fill.as_ref().expect("made before the target");
-        let bands = device_resolve_bands(&self.ctx, extent, self.samples)?;
-        // Dropped: every frame waits for its fence, so the GPU is done with the target.
-        self.fill_target = None;
-        self.fill_target = Some(Target::new(
+        Target::ensure(
+            &mut self.fill_target,
             &self.ctx,
-            extent,
+            vk::Extent2D { width, height },
             self.samples,
             TargetFormats {
                 colour: FILL_FORMAT,
@@ -742,9 +731,7 @@ impl Renderer {
             },
             pipes.pass,
             pipes.resolve.set_layout,
-            bands,
-        )?);
-        Ok(())
+        )
     }
 
     /// Records, submits and waits for one frame of `plan`'s layers.

@@ -44,7 +44,6 @@ use super::overlay::Overlay;
 use super::pipelines::Pipelines;
 use super::plan::{FrameLimits, FramePlan, VertexCounts, plan_frame, stroke_indices};
 use super::record::{CurveVertices, FrameRecorder, FrameView, RecordLimits, Segments};
-use super::resolve::device_resolve_bands;
 use super::resources::{CachedBuffers, FrameResources, bind_frame, upload};
 use super::sampling::samples_for_tolerance;
 use super::scene::frame_layout;
@@ -368,23 +367,15 @@ impl Renderer {
     }
 
     fn ensure_target(&mut self, width: u32, height: u32) -> Result<(), RenderError> {
-        let extent = vk::Extent2D { width, height };
-        if self.target.as_ref().is_some_and(|t| t.extent == extent) {
-            return Ok(());
-        }
-        let bands = device_resolve_bands(&self.ctx, extent, self.samples)?;
-        // Dropped: every frame waits for its fence, so the GPU is done with the target.
-        self.target = None;
-        self.target = Some(Target::new(
+        Target::ensure(
+            &mut self.target,
             &self.ctx,
-            extent,
+            vk::Extent2D { width, height },
             self.samples,
             TargetFormats::CURVES,
             self.pipes.clear_pass,
             self.pipes.resolve.set_layout,
-            bands,
-        )?);
-        Ok(())
+        )
     }
 
     fn ensure_arena(&mut self, bytes: u64) -> GpuResult<()> {

@@ -337,6 +337,36 @@ impl Target {
         Ok(target)
     }
 
+    /// Keeps `slot`'s target when it has `extent`, else replaces it with a new one of
+    /// `extent` (its resolve bands planned for the device). The old target must no
+    /// longer be in use: every frame waits for its fence.
+    #[allow(clippy::too_many_arguments)]
+    pub fn ensure(
+        slot: &mut Option<Target>,
+        ctx: &Arc<GpuContext>,
+        extent: vk::Extent2D,
+        samples: vk::SampleCountFlags,
+        formats: TargetFormats,
+        render_pass: vk::RenderPass,
+        resolve_layout: vk::DescriptorSetLayout,
+    ) -> Result<(), super::RenderError> {
+        if slot.as_ref().is_some_and(|t| t.extent == extent) {
+            return Ok(());
+        }
+        let bands = super::resolve::device_resolve_bands(ctx, extent, samples)?;
+        *slot = None;
+        *slot = Some(Target::new(
+            ctx,
+            extent,
+            samples,
+            formats,
+            render_pass,
+            resolve_layout,
+            bands,
+        )?);
+        Ok(())
+    }
+
     /// Allocates and writes one resolve set per band.
     fn bind_resolve(
         &mut self,
