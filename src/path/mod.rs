@@ -2,7 +2,8 @@
 //! SVG files and font outlines describe them.
 //!
 //! A [`Path`] is a list of [`Subpath`]s; each starts at a point and chains [`Segment`]s
-//! (lines, quadratic and cubic Béziers, and rational quadratics for exact conics), and is
+//! (lines, quadratic and cubic Béziers, and rational quadratics for exact conics and
+//! elliptical [`Arc`]s), and is
 //! open or closed. A [`Shape`] is a path with an optional [`Fill`] and an optional
 //! [`Stroke`] under an affine [`Transform`]. [`validate_shapes`] checks them before anything
 //! is packed: every number finite, weights positive, widths and limits in range, and each
@@ -27,6 +28,9 @@
 //! ```
 
 use thiserror::Error;
+
+mod arc;
+pub use arc::Arc;
 
 /// A point in the plane.
 pub type Point = [f64; 2];
@@ -582,7 +586,7 @@ fn point_problem(name: &str, p: Point) -> Option<String> {
     finite_problem(&format!("{name}[{i}]"), p[i])
 }
 
-fn segment_problem(seg: &Segment) -> Option<String> {
+pub(crate) fn segment_problem(seg: &Segment) -> Option<String> {
     match *seg {
         Segment::Line { to } => point_problem("to", to),
         Segment::Quad { ctrl, to } => {
