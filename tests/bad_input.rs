@@ -468,15 +468,15 @@ fn table() -> Vec<Row> {
         "empty scene {}":
             "{}"
             => S::NoCurves,
-            "curves: the scene has no curves";
+            "curves: the scene has no curves and no shapes";
         "empty curves list":
             r#"{"curves": []}"#
             => S::NoCurves,
-            "curves: the scene has no curves";
+            "curves: the scene has no curves and no shapes";
         "curves null, samples given":
             r#"{"samples": 8, "curves": null}"#
             => S::NoCurves,
-            "curves: the scene has no curves";
+            "curves: the scene has no curves and no shapes";
         // ---- magnitude -------------------------------------------------------------
         "point coordinate 1e200":
             r#"{"curves": [{"kind": "bezier", "points": [[0, 0], [1e200, 1]]}]}"#

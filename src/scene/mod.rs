@@ -1,24 +1,30 @@
-//! Scene files: JSON with a list of curves and optional sample counts (format in the
-//! README). Loading validates every curve; errors name the path into the file.
+//! Scene files: JSON with a list of curves and optional sample counts, and a list of
+//! filled and stroked shapes (format in the README). Loading validates every curve and
+//! shape; errors name the path into the file.
 
 use crate::error::{CurveError, CurveKind};
 use crate::model::{Curve, CurveSpec};
+use crate::path::{Shape, ShapeError, ShapeScene, Transform};
 use crate::validate;
 use serde::Deserialize;
 use std::path::{Path, PathBuf};
 use thiserror::Error;
 
+mod shapes;
+
 /// Samples per curve when neither the curve, the caller nor the scene says otherwise.
 pub const DEFAULT_SAMPLES: u32 = 64;
 
 /// The scene embedded in the binary: one curve of every kind.
-pub const DEFAULT_SCENE_JSON: &str = include_str!("scenes/default.json");
+pub const DEFAULT_SCENE_JSON: &str = include_str!("../scenes/default.json");
 
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
 struct RawScene {
     samples: Option<f64>,
     curves: Option<Vec<ObjectOnly<CurveSpec>>>,
+    shapes: Option<Vec<ObjectOnly<shapes::RawShape>>>,
+    view_box: Option<[f64; 4]>,
 }
 
 /// What a JSON object stands for, for error messages.
@@ -127,8 +133,14 @@ fn readable_path(path: String) -> String {
 pub struct Scene {
     /// The scene-wide sample count, if the file gives one.
     pub samples: Option<u32>,
-    /// The curves in file order.
+    /// The curves in file order (none when the scene has only shapes).
     pub curves: Vec<SceneCurve>,
+    /// The filled and stroked shapes in painting order, validated by
+    /// [`crate::path::validate_shapes`]'s rules.
+    pub shapes: Vec<Shape>,
+    /// The region of the shapes' plane that a picture shows, `[x, y, width, height]`, if
+    /// the file gives one (see [`Scene::shape_scene`]).
+    pub view_box: Option<[f64; 4]>,
 }
 
 /// One validated curve with its own sample count, if the file gives one.
@@ -160,12 +172,18 @@ pub enum SceneError {
         /// The parser's message.
         message: String,
     },
-    /// `curves` is absent or empty.
-    #[error("curves: the scene has no curves")]
+    /// `curves` and `shapes` are both absent or empty.
+    #[error("curves: the scene has no curves and no shapes")]
     NoCurves,
     /// The top-level `samples` is invalid.
     #[error("{0}")]
     Samples(CurveError),
+    /// A shape breaks a validation rule (the error names the shape, subpath and segment).
+    #[error("{0}")]
+    Shape(ShapeError),
+    /// The `view_box` is not a box.
+    #[error("{0}")]
+    ViewBox(String),
     /// A curve breaks a validation rule.
     #[error("curves[{index}]{}: {source}", kind.map(|k| format!(" ({k})")).unwrap_or_default())]
     Curve {
@@ -230,10 +248,26 @@ impl Scene {
         Scene::from_raw(raw)
     }
 
-    /// Validates a scene read into its raw form.
+    /// Validates a scene read into its raw form: the curves, then the shapes.
     fn from_raw(raw: RawScene) -> Result<Scene, SceneError> {
         let specs = raw.curves.unwrap_or_default();
-        Scene::from_specs(raw.samples, specs.into_iter().map(|ObjectOnly(spec)| spec))
+        let (samples, curves) =
+            Scene::checked_curves(raw.samples, specs.into_iter().map(|ObjectOnly(spec)| spec))?;
+        let shapes = shapes::shapes(raw.shapes.unwrap_or_default()).map_err(SceneError::Shape)?;
+        let view_box = raw
+            .view_box
+            .map(shapes::view_box)
+            .transpose()
+            .map_err(SceneError::ViewBox)?;
+        if curves.is_empty() && shapes.is_empty() {
+            return Err(SceneError::NoCurves);
+        }
+        Ok(Scene {
+            samples,
+            curves,
+            shapes,
+            view_box,
+        })
     }
 
     /// Validates a scene given as its fields, already read (the scene-wide `samples` and
@@ -249,6 +283,23 @@ impl Scene {
         samples: Option<f64>,
         specs: impl IntoIterator<Item = CurveSpec>,
     ) -> Result<Scene, SceneError> {
+        let (samples, curves) = Scene::checked_curves(samples, specs)?;
+        if curves.is_empty() {
+            return Err(SceneError::NoCurves);
+        }
+        Ok(Scene {
+            samples,
+            curves,
+            shapes: Vec::new(),
+            view_box: None,
+        })
+    }
+
+    /// The scene-wide sample count and the curves, each validated.
+    fn checked_curves(
+        samples: Option<f64>,
+        specs: impl IntoIterator<Item = CurveSpec>,
+    ) -> Result<(Option<u32>, Vec<SceneCurve>), SceneError> {
         let samples = samples
             .map(validate::samples)
             .transpose()
@@ -278,10 +329,69 @@ impl Scene {
         let curves = checked
             .into_iter()
             .collect::<Result<Vec<_>, SceneError>>()?;
-        if curves.is_empty() {
-            return Err(SceneError::NoCurves);
+        Ok((samples, curves))
+    }
+
+    /// The view box of the shapes: the file's `view_box`, else the bounds of every
+    /// shape with room for its stroke.
+    pub fn shape_view_box(&self) -> [f64; 4] {
+        self.view_box
+            .unwrap_or_else(|| shapes::bounding_view_box(&self.shapes))
+    }
+
+    /// The shapes on a page that is their view box ([`Scene::shape_view_box`]), its
+    /// corner at the origin, as the renderer draws them (`None` without shapes). Like an
+    /// SVG whose viewBox has no `width` and `height`, the page is as many pixels as the
+    /// box has units unless a picture size is asked for; [`ShapeScene::fit`] fits it.
+    ///
+    /// ```
+    /// let s = curvetess::Scene::from_json(r##"{"view_box": [-1, -1, 2, 2], "shapes": [
+    ///     {"fill": {"paint": "#ff0000"}, "subpaths": [{"start": [-1, 0], "segments": [
+    ///         {"kind": "arc", "radii": [1, 1], "to": [1, 0]},
+    ///         {"kind": "arc", "radii": [1, 1], "to": [-1, 0]}], "closed": true}]}]}"##).unwrap();
+    /// let page = s.shape_scene().unwrap();
+    /// assert_eq!(page.size, [2.0, 2.0]);
+    /// // The file's (-1, 0) is the page's (0, 1).
+    /// assert_eq!(page.shapes[0].transform.apply([-1.0, 0.0]), [0.0, 1.0]);
+    /// ```
+    pub fn shape_scene(&self) -> Option<ShapeScene> {
+        if self.shapes.is_empty() {
+            return None;
         }
-        Ok(Scene { samples, curves })
+        let [x, y, width, height] = self.shape_view_box();
+        let to_page = Transform::scale_translate(1.0, 1.0, -x, -y);
+        let shapes = self
+            .shapes
+            .iter()
+            .map(|shape| Shape {
+                transform: to_page.then_after(&shape.transform),
+                ..shape.clone()
+            })
+            .collect();
+        Some(ShapeScene {
+            shapes,
+            size: [width, height],
+            skipped: Vec::new(),
+        })
+    }
+
+    /// The curves, then one curve per shape segment (in the file's coordinates, each
+    /// shape's transform applied, closed subpaths with their closing line): what
+    /// `curvetess tessellate` samples for a scene with shapes. The shape curves take the
+    /// scene's sample count.
+    pub fn with_shape_curves(mut self) -> Result<Scene, SceneError> {
+        if self.shapes.is_empty() {
+            return Ok(self);
+        }
+        let segments = ShapeScene {
+            shapes: std::mem::take(&mut self.shapes),
+            size: [1.0, 1.0],
+            skipped: Vec::new(),
+        }
+        .to_scene()?;
+        self.curves.extend(segments.curves);
+        self.view_box = None;
+        Ok(self)
     }
 
     /// Reads and validates a scene file.

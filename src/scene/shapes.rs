@@ -1,0 +1,847 @@
+//! Shapes in scene files: the JSON form of [`crate::path::Shape`] (format in the README),
+//! read into the path model. Field names are the model's, so that a refusal names the
+//! field as the file spells it: `shapes[2] (#logo): subpaths[0].segments[5]: weight is -1,
+//! not positive`.
+
+use super::{Described, ObjectOnly};
+use crate::path::{
+    Arc, Color, Dash, Fill, FillRule, Gradient, GradientKind, GradientStop, LineCap, LineJoin,
+    Paint, Path, Point, Segment, Shape, ShapeError, ShapeSite, Spread, Stroke, Subpath, Transform,
+    segment_problem, validate_shapes,
+};
+use crate::render::Rgba;
+use crate::validate::MAX_MAGNITUDE;
+use serde::Deserialize;
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(super) struct RawShape {
+    id: Option<String>,
+    transform: Option<[f64; 6]>,
+    fill: Option<ObjectOnly<RawFill>>,
+    stroke: Option<ObjectOnly<RawStroke>>,
+    subpaths: Option<Vec<ObjectOnly<RawSubpath>>>,
+}
+
+impl Described for RawShape {
+    const EXPECTING: &'static str = "a shape object such as {\"fill\": {}, \"subpaths\": [...]}";
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawSubpath {
+    start: [f64; 2],
+    segments: Option<Vec<ObjectOnly<RawSegment>>>,
+    closed: Option<bool>,
+}
+
+impl Described for RawSubpath {
+    const EXPECTING: &'static str =
+        "a subpath object such as {\"start\": [0, 0], \"segments\": [...], \"closed\": true}";
+}
+
+#[derive(Clone, Copy, Deserialize, PartialEq)]
+#[serde(rename_all = "snake_case")]
+enum SegmentKind {
+    Line,
+    Quad,
+    Cubic,
+    Conic,
+    Arc,
+}
+
+impl SegmentKind {
+    fn name(self) -> &'static str {
+        match self {
+            SegmentKind::Line => "line",
+            SegmentKind::Quad => "quad",
+            SegmentKind::Cubic => "cubic",
+            SegmentKind::Conic => "conic",
+            SegmentKind::Arc => "arc",
+        }
+    }
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawSegment {
+    kind: SegmentKind,
+    to: Option<[f64; 2]>,
+    ctrl: Option<[f64; 2]>,
+    ctrl1: Option<[f64; 2]>,
+    ctrl2: Option<[f64; 2]>,
+    weight: Option<f64>,
+    radii: Option<[f64; 2]>,
+    rotation: Option<f64>,
+    large_arc: Option<bool>,
+    sweep: Option<bool>,
+}
+
+impl Described for RawSegment {
+    const EXPECTING: &'static str = "a segment object such as {\"kind\": \"line\", \"to\": [1, 0]}";
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawFill {
+    paint: Option<RawPaint>,
+    opacity: Option<f64>,
+    rule: Option<RawRule>,
+}
+
+impl Described for RawFill {
+    const EXPECTING: &'static str = "a fill object such as {\"paint\": \"#3070c0\"}";
+}
+
+#[derive(Clone, Copy, Deserialize)]
+enum RawRule {
+    #[serde(rename = "nonzero")]
+    NonZero,
+    #[serde(rename = "evenodd")]
+    EvenOdd,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawStroke {
+    paint: Option<RawPaint>,
+    opacity: Option<f64>,
+    width: Option<f64>,
+    join: Option<RawJoin>,
+    miter_limit: Option<f64>,
+    cap: Option<RawCap>,
+    dash: Option<ObjectOnly<RawDash>>,
+}
+
+impl Described for RawStroke {
+    const EXPECTING: &'static str =
+        "a stroke object such as {\"paint\": \"#000000\", \"width\": 2}";
+}
+
+#[derive(Clone, Copy, Deserialize)]
+#[serde(rename_all = "snake_case")]
+enum RawJoin {
+    Miter,
+    Round,
+    Bevel,
+}
+
+#[derive(Clone, Copy, Deserialize)]
+#[serde(rename_all = "snake_case")]
+enum RawCap {
+    Butt,
+    Round,
+    Square,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawDash {
+    array: Vec<f64>,
+    offset: Option<f64>,
+}
+
+impl Described for RawDash {
+    const EXPECTING: &'static str = "a dash object such as {\"array\": [6, 3], \"offset\": 0}";
+}
+
+/// A paint as written: a colour string or a gradient object.
+enum RawPaint {
+    Solid(Color),
+    Gradient(RawGradient),
+}
+
+/// `#rrggbb` or `#rrggbbaa` (straight alpha, sRGB-encoded, as SVG and the CLI write them).
+struct HexColor(Color);
+
+fn color_of(rgba: Rgba) -> Color {
+    Color(rgba.0.map(|v| v as f64 / 255.0))
+}
+
+impl<'de> Deserialize<'de> for HexColor {
+    fn deserialize<D: serde::Deserializer<'de>>(de: D) -> Result<Self, D::Error> {
+        let text = String::deserialize(de)?;
+        Rgba::parse(&text)
+            .map(|c| HexColor(color_of(c)))
+            .map_err(serde::de::Error::custom)
+    }
+}
+
+impl<'de> Deserialize<'de> for RawPaint {
+    fn deserialize<D: serde::Deserializer<'de>>(de: D) -> Result<Self, D::Error> {
+        struct PaintVisitor;
+        impl<'de> serde::de::Visitor<'de> for PaintVisitor {
+            type Value = RawPaint;
+            fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+                f.write_str(
+                    "a colour such as \"#3070c0\" or a gradient object such as \
+                     {\"kind\": \"linear\", \"start\": [0, 0], \"end\": [1, 0], \"stops\": [...]}",
+                )
+            }
+            fn visit_str<E: serde::de::Error>(self, text: &str) -> Result<RawPaint, E> {
+                Rgba::parse(text)
+                    .map(|c| RawPaint::Solid(color_of(c)))
+                    .map_err(E::custom)
+            }
+            fn visit_map<A: serde::de::MapAccess<'de>>(self, map: A) -> Result<RawPaint, A::Error> {
+                RawGradient::deserialize(serde::de::value::MapAccessDeserializer::new(map))
+                    .map(RawPaint::Gradient)
+            }
+        }
+        de.deserialize_any(PaintVisitor)
+    }
+}
+
+#[derive(Clone, Copy, Deserialize, PartialEq)]
+#[serde(rename_all = "snake_case")]
+enum RawGradientKind {
+    Linear,
+    Radial,
+}
+
+#[derive(Clone, Copy, Deserialize)]
+#[serde(rename_all = "snake_case")]
+enum RawSpread {
+    Pad,
+    Reflect,
+    Repeat,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawGradient {
+    kind: RawGradientKind,
+    start: Option<[f64; 2]>,
+    end: Option<[f64; 2]>,
+    centre: Option<[f64; 2]>,
+    radius: Option<f64>,
+    focus: Option<[f64; 2]>,
+    focus_radius: Option<f64>,
+    stops: Vec<ObjectOnly<RawStop>>,
+    spread: Option<RawSpread>,
+    transform: Option<[f64; 6]>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawStop {
+    offset: f64,
+    color: HexColor,
+}
+
+impl Described for RawStop {
+    const EXPECTING: &'static str = "a stop object such as {\"offset\": 0, \"color\": \"#ff0000\"}";
+}
+
+/// A problem with a field of the kind that does not take it.
+fn foreign(field: &str, owner: &str, kind: &str) -> String {
+    format!("{field} belongs to {owner}, not to a {kind}")
+}
+
+/// The first number of `values` whose magnitude is above [`MAX_MAGNITUDE`], as a problem.
+fn too_large(name: &str, values: &[f64]) -> Option<String> {
+    let (i, v) = values
+        .iter()
+        .enumerate()
+        .find(|(_, v)| v.abs() > MAX_MAGNITUDE)?;
+    let at = if values.len() > 1 {
+        format!("{name}[{i}]")
+    } else {
+        name.to_string()
+    };
+    Some(format!(
+        "{at} = {v:e} is larger in magnitude than the limit {MAX_MAGNITUDE:e}"
+    ))
+}
+
+fn gradient(g: RawGradient, name: &str) -> Result<Gradient, String> {
+    let kind_name = match g.kind {
+        RawGradientKind::Linear => "linear gradient",
+        RawGradientKind::Radial => "radial gradient",
+    };
+    let refuse =
+        |field: &str, owner: &str| Err(format!("{name}: {}", foreign(field, owner, kind_name)));
+    let need = |field: &str| format!("{name}: a {kind_name} needs {field}");
+    let kind = match g.kind {
+        RawGradientKind::Linear => {
+            for (field, given) in [
+                ("centre", g.centre.is_some()),
+                ("radius", g.radius.is_some()),
+                ("focus", g.focus.is_some()),
+                ("focus_radius", g.focus_radius.is_some()),
+            ] {
+                if given {
+                    return refuse(field, "radial gradients");
+                }
+            }
+            GradientKind::Linear {
+                start: g.start.ok_or_else(|| need("start"))?,
+                end: g.end.ok_or_else(|| need("end"))?,
+            }
+        }
+        RawGradientKind::Radial => {
+            for (field, given) in [("start", g.start.is_some()), ("end", g.end.is_some())] {
+                if given {
+                    return refuse(field, "linear gradients");
+                }
+            }
+            let centre = g.centre.ok_or_else(|| need("centre"))?;
+            GradientKind::Radial {
+                centre,
+                radius: g.radius.ok_or_else(|| need("radius"))?,
+                focus: g.focus.unwrap_or(centre),
+                focus_radius: g.focus_radius.unwrap_or(0.0),
+            }
+        }
+    };
+    let numbers: Vec<f64> = match kind {
+        GradientKind::Linear { start, end } => vec![start[0], start[1], end[0], end[1]],
+        GradientKind::Radial {
+            centre,
+            radius,
+            focus,
+            focus_radius,
+        } => vec![
+            centre[0],
+            centre[1],
+            radius,
+            focus[0],
+            focus[1],
+            focus_radius,
+        ],
+    };
+    if let Some(p) = too_large(&format!("{name}: a coordinate or radius"), &numbers) {
+        return Err(p);
+    }
+    Ok(Gradient {
+        kind,
+        stops: g
+            .stops
+            .into_iter()
+            .map(|ObjectOnly(s)| GradientStop {
+                offset: s.offset,
+                color: s.color.0,
+            })
+            .collect(),
+        spread: match g.spread.unwrap_or(RawSpread::Pad) {
+            RawSpread::Pad => Spread::Pad,
+            RawSpread::Reflect => Spread::Reflect,
+            RawSpread::Repeat => Spread::Repeat,
+        },
+        transform: g.transform.map_or(Transform::IDENTITY, Transform),
+    })
+}
+
+fn paint(raw: Option<RawPaint>, name: &str) -> Result<Paint, String> {
+    Ok(match raw {
+        None => Paint::Solid(Color::BLACK),
+        Some(RawPaint::Solid(c)) => Paint::Solid(c),
+        Some(RawPaint::Gradient(g)) => Paint::Gradient(gradient(g, name)?),
+    })
+}
+
+/// The model's segments for one written segment (an arc gives up to four conics).
+fn segments(raw: &RawSegment, from: Point) -> Result<Vec<Segment>, String> {
+    let kind = raw.kind;
+    // Problems with a value read "conic weight is -1, not positive".
+    let value = |p: String| format!("{} {p}", kind.name());
+    let fields = [
+        (
+            "ctrl",
+            raw.ctrl.is_some(),
+            [SegmentKind::Quad, SegmentKind::Conic].as_slice(),
+        ),
+        ("ctrl1", raw.ctrl1.is_some(), &[SegmentKind::Cubic]),
+        ("ctrl2", raw.ctrl2.is_some(), &[SegmentKind::Cubic]),
+        ("weight", raw.weight.is_some(), &[SegmentKind::Conic]),
+        ("radii", raw.radii.is_some(), &[SegmentKind::Arc]),
+        ("rotation", raw.rotation.is_some(), &[SegmentKind::Arc]),
+        ("large_arc", raw.large_arc.is_some(), &[SegmentKind::Arc]),
+        ("sweep", raw.sweep.is_some(), &[SegmentKind::Arc]),
+    ];
+    for (field, given, owners) in fields {
+        if given && !owners.contains(&kind) {
+            let owner = owners
+                .iter()
+                .map(|k| format!("{} segments", k.name()))
+                .collect::<Vec<_>>()
+                .join(" and ");
+            return Err(foreign(field, &owner, kind.name()));
+        }
+    }
+    let need = |field: &'static str, value: Option<[f64; 2]>| {
+        value.ok_or_else(|| format!("a {} segment needs {field}", kind.name()))
+    };
+    let to = need("to", raw.to)?;
+    let segment = match kind {
+        SegmentKind::Line => Segment::Line { to },
+        SegmentKind::Quad => Segment::Quad {
+            ctrl: need("ctrl", raw.ctrl)?,
+            to,
+        },
+        SegmentKind::Cubic => Segment::Cubic {
+            ctrl1: need("ctrl1", raw.ctrl1)?,
+            ctrl2: need("ctrl2", raw.ctrl2)?,
+            to,
+        },
+        SegmentKind::Conic => Segment::Conic {
+            ctrl: need("ctrl", raw.ctrl)?,
+            to,
+            weight: raw
+                .weight
+                .ok_or_else(|| "a conic segment needs weight".to_string())?,
+        },
+        SegmentKind::Arc => {
+            let radii = need("radii", raw.radii)?;
+            let rotation_deg = raw.rotation.unwrap_or(0.0);
+            if let Some(p) = too_large("radii", &radii)
+                .or_else(|| too_large("rotation", &[rotation_deg]))
+                .or_else(|| too_large("to", &to))
+            {
+                return Err(value(p));
+            }
+            let arc = Arc {
+                radii,
+                rotation_deg,
+                large_arc: raw.large_arc.unwrap_or(false),
+                sweep: raw.sweep.unwrap_or(false),
+                to,
+            };
+            let conics = arc.to_conics(from);
+            if let Some(p) = conics.iter().find_map(segment_problem) {
+                return Err(format!("arc: its conics overflow f64 ({p})"));
+            }
+            return Ok(conics);
+        }
+    };
+    for (name, point) in [
+        ("to", Some(to)),
+        ("ctrl", raw.ctrl),
+        ("ctrl1", raw.ctrl1),
+        ("ctrl2", raw.ctrl2),
+    ] {
+        if let Some(p) = point.and_then(|p| too_large(name, &p)) {
+            return Err(value(p));
+        }
+    }
+    if let Some(p) = segment_problem(&segment) {
+        return Err(value(p));
+    }
+    Ok(vec![segment])
+}
+
+fn stroke(raw: RawStroke) -> Result<Stroke, String> {
+    let default = Stroke::default();
+    Ok(Stroke {
+        paint: paint(raw.paint, "stroke.paint")?,
+        opacity: raw.opacity.unwrap_or(default.opacity),
+        width: raw.width.unwrap_or(default.width),
+        join: match raw.join {
+            None => default.join,
+            Some(RawJoin::Miter) => LineJoin::Miter,
+            Some(RawJoin::Round) => LineJoin::Round,
+            Some(RawJoin::Bevel) => LineJoin::Bevel,
+        },
+        miter_limit: raw.miter_limit.unwrap_or(default.miter_limit),
+        cap: match raw.cap {
+            None => default.cap,
+            Some(RawCap::Butt) => LineCap::Butt,
+            Some(RawCap::Round) => LineCap::Round,
+            Some(RawCap::Square) => LineCap::Square,
+        },
+        dash: raw.dash.map(|ObjectOnly(d)| Dash {
+            array: d.array,
+            offset: d.offset.unwrap_or(0.0),
+        }),
+    })
+}
+
+/// One written shape in the model, or the first problem with it.
+fn shape(index: usize, raw: RawShape) -> Result<Shape, ShapeError> {
+    let site = |subpath: Option<usize>, segment: Option<usize>| ShapeSite {
+        shape: index,
+        id: raw.id.clone(),
+        subpath,
+        segment,
+    };
+    let fail = |site: ShapeSite, problem: String| ShapeError { site, problem };
+    if raw.fill.is_none() && raw.stroke.is_none() {
+        return Err(fail(
+            site(None, None),
+            "neither fill nor stroke: the shape would draw nothing".into(),
+        ));
+    }
+    let subpaths = match &raw.subpaths {
+        Some(list) if !list.is_empty() => list,
+        _ => {
+            return Err(fail(
+                site(None, None),
+                "subpaths: the shape has no subpaths".into(),
+            ));
+        }
+    };
+    if let Some(p) = raw.transform.and_then(|t| too_large("transform", &t)) {
+        return Err(fail(site(None, None), p));
+    }
+    let mut path = Path::default();
+    for (s, ObjectOnly(sub)) in subpaths.iter().enumerate() {
+        if let Some(p) = too_large("start", &sub.start) {
+            return Err(fail(site(Some(s), None), p));
+        }
+        let mut out = Subpath {
+            start: sub.start,
+            segments: Vec::new(),
+            closed: sub.closed.unwrap_or(false),
+        };
+        for (g, ObjectOnly(seg)) in sub.segments.iter().flatten().enumerate() {
+            let made = segments(seg, out.end()).map_err(|p| fail(site(Some(s), Some(g)), p))?;
+            out.segments.extend(made);
+        }
+        path.subpaths.push(out);
+    }
+    let fill = match raw.fill {
+        None => None,
+        Some(ObjectOnly(f)) => Some(Fill {
+            paint: paint(f.paint, "fill.paint").map_err(|p| fail(site(None, None), p))?,
+            opacity: f.opacity.unwrap_or(1.0),
+            rule: match f.rule.unwrap_or(RawRule::NonZero) {
+                RawRule::NonZero => FillRule::NonZero,
+                RawRule::EvenOdd => FillRule::EvenOdd,
+            },
+        }),
+    };
+    let stroke = match raw.stroke {
+        None => None,
+        Some(ObjectOnly(s)) => Some(stroke(s).map_err(|p| fail(site(None, None), p))?),
+    };
+    let made = Shape {
+        path,
+        transform: raw.transform.map_or(Transform::IDENTITY, Transform),
+        fill,
+        stroke,
+        id: raw.id,
+    };
+    // Paints, opacities, widths and dashes by the model's own rules (segments passed
+    // above, with the file's segment indices); the one shape is `shapes[index]`.
+    validate_shapes(std::slice::from_ref(&made)).map_err(|mut e| {
+        e.site.shape = index;
+        e
+    })?;
+    Ok(made)
+}
+
+/// The written shapes in the model, in file order; the first problem in file order wins.
+pub(super) fn shapes(raw: Vec<ObjectOnly<RawShape>>) -> Result<Vec<Shape>, ShapeError> {
+    raw.into_iter()
+        .enumerate()
+        .map(|(i, ObjectOnly(s))| shape(i, s))
+        .collect()
+}
+
+/// A view box as written, `[x, y, width, height]`, or what is wrong with it.
+pub(super) fn view_box(raw: [f64; 4]) -> Result<[f64; 4], String> {
+    if let Some(p) = too_large("view_box", &raw) {
+        return Err(p);
+    }
+    if !(raw[2] > 0.0 && raw[3] > 0.0) {
+        return Err(format!(
+            "view_box: width and height must be positive, not {} and {}",
+            raw[2], raw[3]
+        ));
+    }
+    Ok(raw)
+}
+
+/// The view box that shows every shape: the bounds of their points (the curves lie in
+/// their control polygons' hulls) after each shape's transform, widened by the furthest a
+/// stroke can reach past them (half its width, times the miter limit for miter joins or
+/// √2 for square caps). A flat extent takes the other's, so the box is never empty.
+pub(crate) fn bounding_view_box(shapes: &[Shape]) -> [f64; 4] {
+    let (mut lo, mut hi) = ([f64::INFINITY; 2], [f64::NEG_INFINITY; 2]);
+    let mut reach: f64 = 0.0;
+    for shape in shapes {
+        let mut grow = |p: Point| {
+            let p = shape.transform.apply(p);
+            for axis in 0..2 {
+                lo[axis] = lo[axis].min(p[axis]);
+                hi[axis] = hi[axis].max(p[axis]);
+            }
+        };
+        for sub in &shape.path.subpaths {
+            grow(sub.start);
+            for seg in &sub.segments {
+                seg.points().for_each(&mut grow);
+            }
+        }
+        if let Some(s) = &shape.stroke {
+            let corner = match (s.join, s.cap) {
+                (LineJoin::Miter, _) => s.miter_limit.max(std::f64::consts::SQRT_2),
+                (_, LineCap::Square) => std::f64::consts::SQRT_2,
+                _ => 1.0,
+            };
+            reach = reach.max(s.width / 2.0 * corner * shape.transform.max_scale());
+        }
+    }
+    if lo[0] > hi[0] {
+        return [0.0, 0.0, 1.0, 1.0];
+    }
+    let mut size = [hi[0] - lo[0] + 2.0 * reach, hi[1] - lo[1] + 2.0 * reach];
+    let fallback = size[0].max(size[1]).max(1.0);
+    for extent in &mut size {
+        if *extent <= 0.0 {
+            *extent = fallback;
+        }
+    }
+    [
+        (lo[0] + hi[0]) / 2.0 - size[0] / 2.0,
+        (lo[1] + hi[1]) / 2.0 - size[1] / 2.0,
+        size[0],
+        size[1],
+    ]
+}
+
+#[cfg(test)]
+mod tests {
+    use crate::Scene;
+    use crate::path::{FillRule, GradientKind, LineCap, LineJoin, Paint, Segment, Spread};
+
+    /// A scene of one shape, written as `shape` (a JSON object's body).
+    fn one(shape: &str) -> String {
+        format!(r#"{{"shapes": [{{{shape}}}]}}"#)
+    }
+
+    fn refusal(json: &str) -> String {
+        match Scene::from_json(json) {
+            Ok(_) => panic!("accepted: {json}"),
+            Err(e) => {
+                assert!(e.is_invalid_input());
+                e.to_string()
+            }
+        }
+    }
+
+    #[test]
+    fn every_field_reaches_the_model() {
+        let scene = Scene::from_json(
+            r##"{"view_box": [0, 0, 10, 5], "shapes": [{
+                "id": "s", "transform": [2, 0, 0, 1, 1, 0],
+                "fill": {"paint": "#ff000080", "opacity": 0.5, "rule": "evenodd"},
+                "stroke": {"paint": {"kind": "radial", "centre": [1, 1], "radius": 2,
+                                     "stops": [{"offset": 0, "color": "#000000"},
+                                               {"offset": 1, "color": "#ffffff"}],
+                                     "spread": "reflect"},
+                           "width": 3, "join": "round", "miter_limit": 5, "cap": "square",
+                           "dash": {"array": [2, 1], "offset": 0.5}},
+                "subpaths": [{"start": [0, 0], "closed": true, "segments": [
+                    {"kind": "line", "to": [1, 0]},
+                    {"kind": "quad", "ctrl": [2, 0], "to": [2, 1]},
+                    {"kind": "cubic", "ctrl1": [2, 2], "ctrl2": [1, 2], "to": [0, 2]},
+                    {"kind": "conic", "ctrl": [0, 3], "to": [1, 3], "weight": 0.5}]}]}]}"##,
+        )
+        .unwrap();
+        assert!(scene.curves.is_empty());
+        assert_eq!(scene.view_box, Some([0.0, 0.0, 10.0, 5.0]));
+        let shape = &scene.shapes[0];
+        assert_eq!(shape.id.as_deref(), Some("s"));
+        assert_eq!(shape.transform.0, [2.0, 0.0, 0.0, 1.0, 1.0, 0.0]);
+        let fill = shape.fill.as_ref().unwrap();
+        assert_eq!(fill.rule, FillRule::EvenOdd);
+        assert_eq!(fill.opacity, 0.5);
+        let Paint::Solid(c) = &fill.paint else {
+            panic!("solid fill")
+        };
+        assert_eq!(c.0, [1.0, 0.0, 0.0, 128.0 / 255.0]);
+        let stroke = shape.stroke.as_ref().unwrap();
+        assert_eq!(
+            (stroke.width, stroke.join, stroke.miter_limit, stroke.cap),
+            (3.0, LineJoin::Round, 5.0, LineCap::Square)
+        );
+        let dash = stroke.dash.as_ref().unwrap();
+        assert_eq!(
+            (dash.array.as_slice(), dash.offset),
+            ([2.0, 1.0].as_slice(), 0.5)
+        );
+        let Paint::Gradient(g) = &stroke.paint else {
+            panic!("gradient stroke")
+        };
+        assert_eq!(g.spread, Spread::Reflect);
+        assert_eq!(
+            g.kind,
+            GradientKind::Radial {
+                centre: [1.0, 1.0],
+                radius: 2.0,
+                focus: [1.0, 1.0],
+                focus_radius: 0.0
+            }
+        );
+        let sub = &shape.path.subpaths[0];
+        assert!(sub.closed);
+        assert_eq!(
+            sub.segments,
+            [
+                Segment::Line { to: [1.0, 0.0] },
+                Segment::Quad {
+                    ctrl: [2.0, 0.0],
+                    to: [2.0, 1.0]
+                },
+                Segment::Cubic {
+                    ctrl1: [2.0, 2.0],
+                    ctrl2: [1.0, 2.0],
+                    to: [0.0, 2.0]
+                },
+                Segment::Conic {
+                    ctrl: [0.0, 3.0],
+                    to: [1.0, 3.0],
+                    weight: 0.5
+                },
+            ]
+        );
+    }
+
+    #[test]
+    fn defaults_are_svgs() {
+        let scene =
+            Scene::from_json(&one(r#""stroke": {}, "subpaths": [{"start": [0, 0], "segments": [{"kind": "line", "to": [4, 2]}]}]"#))
+                .unwrap();
+        let stroke = scene.shapes[0].stroke.as_ref().unwrap();
+        assert_eq!(
+            (
+                stroke.width,
+                stroke.join,
+                stroke.miter_limit,
+                stroke.cap,
+                stroke.opacity
+            ),
+            (1.0, LineJoin::Miter, 4.0, LineCap::Butt, 1.0)
+        );
+        assert!(matches!(stroke.paint, Paint::Solid(c) if c.0 == [0.0, 0.0, 0.0, 1.0]));
+        assert!(!scene.shapes[0].path.subpaths[0].closed);
+        // Without a view box, the bounds and half the miter-limited width around them.
+        assert_eq!(scene.shape_view_box(), [-2.0, -2.0, 8.0, 6.0]);
+    }
+
+    #[test]
+    fn an_arc_becomes_conics_that_end_where_it_says() {
+        let scene = Scene::from_json(&one(
+            r#""fill": {}, "subpaths": [{"start": [0, 0], "segments": [
+                {"kind": "arc", "radii": [2, 1], "rotation": 30, "large_arc": true, "sweep": true, "to": [1, 1]}]}]"#,
+        ))
+        .unwrap();
+        let segments = &scene.shapes[0].path.subpaths[0].segments;
+        assert!((2..=4).contains(&segments.len()), "{segments:?}");
+        assert!(segments.iter().all(|s| matches!(s, Segment::Conic { .. })));
+        assert_eq!(scene.shapes[0].path.subpaths[0].end(), [1.0, 1.0]);
+        // The next segment starts where the arc ends: indices stay the file's.
+        let e = refusal(&one(
+            r#""fill": {}, "subpaths": [{"start": [0, 0], "segments": [
+                {"kind": "arc", "radii": [2, 1], "to": [1, 1]},
+                {"kind": "line"}]}]"#,
+        ));
+        assert_eq!(
+            e,
+            "shapes[0]: subpaths[0].segments[1]: a line segment needs to"
+        );
+    }
+
+    #[test]
+    fn refusals_name_the_shape_subpath_segment_and_field() {
+        let sub =
+            r#""subpaths": [{"start": [0, 0], "segments": [{"kind": "line", "to": [1, 0]}]}]"#;
+        let cases = [
+            (
+                one(
+                    r#""id": "logo", "fill": {}, "subpaths": [{"start": [0, 0], "segments": [{"kind": "line", "to": [1, 0]}, {"kind": "cubic", "ctrl1": [1, 1], "to": [2, 2]}]}]"#,
+                ),
+                "shapes[0] (#logo): subpaths[0].segments[1]: a cubic segment needs ctrl2",
+            ),
+            (
+                one(
+                    r#""fill": {}, "subpaths": [{"start": [0, 0], "segments": [{"kind": "line", "to": [1, 0], "weight": 2}]}]"#,
+                ),
+                "shapes[0]: subpaths[0].segments[0]: weight belongs to conic segments, not to a line",
+            ),
+            (
+                one(
+                    r#""fill": {}, "subpaths": [{"start": [0, 0], "segments": [{"kind": "conic", "ctrl": [1, 1], "to": [2, 0], "weight": -1}]}]"#,
+                ),
+                "shapes[0]: subpaths[0].segments[0]: conic weight is -1, not positive",
+            ),
+            (
+                one(r#""fill": {}, "subpaths": [{"start": [0, 1e151], "segments": []}]"#),
+                "shapes[0]: subpaths[0]: start[1] = 1e151 is larger in magnitude than the limit 1e150",
+            ),
+            (
+                one(sub),
+                "shapes[0]: neither fill nor stroke: the shape would draw nothing",
+            ),
+            (
+                one(r#""fill": {}, "subpaths": []"#),
+                "shapes[0]: subpaths: the shape has no subpaths",
+            ),
+            (
+                one(&format!(
+                    r#""fill": {{"paint": {{"kind": "linear", "start": [0, 0], "stops": []}}}}, {sub}"#
+                )),
+                "shapes[0]: fill.paint: a linear gradient needs end",
+            ),
+            (
+                one(&format!(
+                    r#""fill": {{"paint": {{"kind": "linear", "start": [0, 0], "end": [1, 0], "radius": 1, "stops": []}}}}, {sub}"#
+                )),
+                "shapes[0]: fill.paint: radius belongs to radial gradients, not to a linear gradient",
+            ),
+            (
+                format!(r#"{{"view_box": [0, 0, 0, 1], "shapes": [{{"fill": {{}}, {sub}}}]}}"#),
+                "view_box: width and height must be positive, not 0 and 1",
+            ),
+        ];
+        let mut wrong = Vec::new();
+        for (json, expected) in &cases {
+            let got = refusal(json);
+            if got != *expected {
+                wrong.push(format!("  got:      {got}\n  expected: {expected}"));
+            }
+        }
+        assert!(wrong.is_empty(), "\n{}", wrong.join("\n"));
+    }
+
+    #[test]
+    fn json_errors_give_the_path_into_the_shapes() {
+        let colour = refusal(&one(
+            r##""fill": {"paint": "#12"}, "subpaths": [{"start": [0, 0]}]"##,
+        ));
+        assert!(colour.starts_with("shapes[0].fill.paint: "), "{colour}");
+        let field = refusal(&one(
+            r#""fill": {}, "subpaths": [{"start": [0, 0], "segment": []}]"#,
+        ));
+        assert!(
+            field.starts_with("shapes[0].subpaths[0].segment: unknown field `segment`"),
+            "{field}"
+        );
+        let kind = refusal(&one(
+            r#""fill": {}, "subpaths": [{"start": [0, 0], "segments": [{"kind": "spline", "to": [1, 0]}]}]"#,
+        ));
+        assert!(
+            kind.starts_with("shapes[0].subpaths[0].segments[0].kind: unknown variant `spline`"),
+            "{kind}"
+        );
+    }
+
+    #[test]
+    fn a_scene_of_shapes_tessellates_as_one_curve_per_segment() {
+        let scene = Scene::from_json(
+            r##"{"curves": [{"kind": "bezier", "points": [[0, 0], [1, 1]]}],
+                 "shapes": [{"fill": {}, "transform": [1, 0, 0, 1, 10, 0],
+                     "subpaths": [{"start": [0, 0], "closed": true, "segments": [
+                         {"kind": "line", "to": [1, 0]}, {"kind": "quad", "ctrl": [1, 1], "to": [0, 1]}]}]}]}"##,
+        )
+        .unwrap()
+        .with_shape_curves()
+        .unwrap();
+        // The curve, two segments and the closing line.
+        assert_eq!(scene.curves.len(), 4);
+        assert!(scene.shapes.is_empty());
+        let first = scene.curves[1].curve.control_points();
+        assert_eq!((first[0].x, first[0].y), (10.0, 0.0));
+    }
+}
