@@ -375,7 +375,11 @@ fn run_bench(args: BenchArgs, mode: ProgressMode) -> Result<(), Failure> {
 /// `render ICON.svg` or `render --text`: the shapes filled and stroked at the page's size
 /// or the one asked for, fitted as resvg fits it; what is not drawn as the file says is
 /// named on stderr.
-fn run_render_shapes(args: RenderArgs, mode: ProgressMode) -> Result<(), Failure> {
+fn run_render_shapes(
+    args: RenderArgs,
+    svg: curvetess::path::ShapeScene,
+    progress: Progress,
+) -> Result<(), Failure> {
     use curvetess::path::Color;
     use curvetess::render::{FillOptions, RenderError, Renderer, Rgba};
     let failure = |e: RenderError| {
@@ -384,11 +388,6 @@ fn run_render_shapes(args: RenderArgs, mode: ProgressMode) -> Result<(), Failure
         } else {
             Failure::Other(e.to_string())
         }
-    };
-    let progress = Progress::start(mode);
-    progress.phase("reading the shapes");
-    let cli::args::Input::Shapes(svg) = args.scene.load_input()? else {
-        unreachable!("run_render_shapes is called for SVG files and text");
     };
     for skipped in &svg.skipped {
         progress.note(&skipped.to_string());
@@ -479,12 +478,23 @@ fn run_render(args: RenderArgs, mode: ProgressMode) -> Result<(), Failure> {
             args.samples.unwrap_or(0)
         )));
     }
-    if args.scene.is_shapes() {
-        return run_render_shapes(args, mode);
-    }
+    let progress = Progress::start(mode);
+    progress.phase("reading the scene");
+    let scene = match args.scene.load_input()? {
+        cli::args::Input::Shapes(shapes) => return run_render_shapes(args, shapes, progress),
+        cli::args::Input::Curves(scene) if !scene.shapes.is_empty() => {
+            return Err(Failure::Input(format!(
+                "the scene has {} curves and {} shapes; render draws either curves or \
+                 shapes, so split it into two scenes (tessellate takes both)",
+                scene.curves.len(),
+                scene.shapes.len()
+            )));
+        }
+        cli::args::Input::Curves(scene) => scene,
+    };
     if args.background.is_some() || args.strict {
         return Err(Failure::Input(
-            "--background and --strict apply to SVG files and text; a curve scene has a white background"
+            "--background and --strict apply to shapes (SVG files, text, scenes of shapes); a curve scene has a white background"
                 .into(),
         ));
     }
@@ -492,9 +502,6 @@ fn run_render(args: RenderArgs, mode: ProgressMode) -> Result<(), Failure> {
         Some(size) => size,
         None => parse_image_size(DEFAULT_IMAGE_SIZE).map_err(Failure::Input)?,
     };
-    let progress = Progress::start(mode);
-    progress.phase("reading the scene");
-    let scene = args.scene.load()?;
     let curves = scene.curve_list();
     if args.camera.is_some() && curves.iter().all(|c| c.dim() == 2) {
         return Err(Failure::Input(

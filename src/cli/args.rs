@@ -120,7 +120,7 @@ pub(crate) struct InfoArgs {
 pub(crate) struct SceneArgs {
     /// Scene file (JSON), or - for standard input; see the README for the format. An
     /// .svg file gives its paths: `render` fills and strokes them, `tessellate` writes
-    /// one curve per segment.
+    /// one curve per segment; a scene's shapes are treated the same way.
     #[arg(
         required_unless_present_any = ["default_scene", "text"],
         conflicts_with_all = ["default_scene", "text"]
@@ -143,9 +143,9 @@ pub(crate) struct SceneArgs {
 
 /// What a scene argument names.
 pub(crate) enum Input {
-    /// A scene file, or the default scene.
+    /// A scene file with curves (and perhaps shapes too), or the default scene.
     Curves(Scene),
-    /// An SVG file, or text set in a font.
+    /// An SVG file, text set in a font, or a scene file of shapes without curves.
     Shapes(curvetess::path::ShapeScene),
 }
 
@@ -157,11 +157,6 @@ impl SceneArgs {
                 .and_then(|e| e.to_str())
                 .is_some_and(|e| e.eq_ignore_ascii_case("svg"))
         })
-    }
-
-    /// Whether the input is shapes (an SVG file or text) rather than curves.
-    pub(crate) fn is_shapes(&self) -> bool {
-        self.text.is_some() || self.svg_path().is_some()
     }
 
     /// The scene, the SVG file or the text.
@@ -192,7 +187,15 @@ impl SceneArgs {
                         Failure::Input(format!("{}: {e}", path.display()))
                     }
                 }),
-            None => self.load().map(Input::Curves),
+            None => {
+                let scene = self.load()?;
+                // A scene of shapes alone is drawn as an SVG file is; one with curves too
+                // stays a curve scene (`tessellate` samples both, `render` refuses it).
+                Ok(match scene.shape_scene() {
+                    Some(shapes) if scene.curves.is_empty() => Input::Shapes(shapes),
+                    _ => Input::Curves(scene),
+                })
+            }
         }
     }
 
@@ -200,7 +203,7 @@ impl SceneArgs {
     /// reported through `note`).
     pub(crate) fn load_curves(&self, note: impl Fn(&str)) -> Result<Scene, Failure> {
         match self.load_input()? {
-            Input::Curves(scene) => Ok(scene),
+            Input::Curves(scene) => Ok(scene.with_shape_curves()?),
             Input::Shapes(shapes) => {
                 for skipped in &shapes.skipped {
                     note(&skipped.to_string());
