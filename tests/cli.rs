@@ -1889,3 +1889,96 @@ fn svg_files_and_text_render_tessellate_and_bench() {
         2,
     );
 }
+
+/// A scene file of shapes renders at its view box's size (or the one asked for) and
+/// tessellates as one curve per segment; a scene of curves and shapes tessellates both,
+/// and `render` refuses it with the reason.
+#[test]
+fn scene_files_with_shapes_render_and_tessellate() {
+    let dir = tempdir();
+    let d = dir.path();
+    let scene = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/shapes_scene.json");
+    let scene = scene.to_str().unwrap();
+    ok(d, &["render", scene, "-o", "shapes.png"]);
+    let png = image::open(d.join("shapes.png")).unwrap().to_rgba8();
+    assert_eq!(png.dimensions(), (64, 64), "the view box's size");
+    assert_eq!(png.get_pixel(0, 0).0[3], 0, "transparent background");
+    assert_eq!(png.get_pixel(48, 15).0[3], 0, "the even-odd hole");
+    assert!(png.get_pixel(10, 22).0[3] > 250, "the disc");
+    ok(
+        d,
+        &[
+            "render",
+            scene,
+            "-o",
+            "big.png",
+            "--image-size",
+            "128x96",
+            "--background",
+            "#ffffff",
+        ],
+    );
+    let big = image::open(d.join("big.png")).unwrap().to_rgba8();
+    assert_eq!(big.dimensions(), (128, 96));
+    assert_eq!(
+        big.get_pixel(5, 48).0,
+        [255, 255, 255, 255],
+        "fitted, centred"
+    );
+    // 4 + 3 + 1 + 1 + 2 written segments; the arcs give 2 conics each (≤ 180°) or 3
+    // (the large one), and the closed subpaths end in a closing line where they do not
+    // end at their start.
+    let out = run_in(
+        d,
+        &["tessellate", scene, "-o", "shapes.json", "--samples", "3"],
+    );
+    assert_eq!(out.status.code(), Some(0), "{}", stderr(&out));
+    let json: Value =
+        serde_json::from_str(&fs::read_to_string(d.join("shapes.json")).unwrap()).unwrap();
+    let curves = json["curves"].as_array().unwrap();
+    let from_library = Scene::from_file(Path::new(scene))
+        .unwrap()
+        .with_shape_curves()
+        .unwrap();
+    assert_eq!(curves.len(), from_library.curves.len());
+    assert!(curves.len() >= 12, "{}", curves.len());
+    // Both kinds in one scene.
+    fs::write(
+        d.join("both.json"),
+        r##"{"curves": [{"kind": "bezier", "points": [[0, 0], [1, 1]]}],
+             "shapes": [{"fill": {"paint": "#ff0000"}, "subpaths": [{"start": [0, 0], "segments": [
+                 {"kind": "line", "to": [1, 0]}, {"kind": "line", "to": [0, 1]}], "closed": true}]}]}"##,
+    )
+    .unwrap();
+    let out = run_in(
+        d,
+        &[
+            "tessellate",
+            "both.json",
+            "-o",
+            "both.json.out.json",
+            "--format",
+            "json",
+            "--samples",
+            "2",
+        ],
+    );
+    assert_eq!(out.status.code(), Some(0), "{}", stderr(&out));
+    let json: Value =
+        serde_json::from_str(&fs::read_to_string(d.join("both.json.out.json")).unwrap()).unwrap();
+    assert_eq!(json["curves"].as_array().map(Vec::len), Some(4), "{json}");
+    let line = fails(d, &["render", "both.json", "-o", "both.png"], 2);
+    assert!(line.contains("1 curves and 1 shapes"), "{line}");
+    assert!(!d.join("both.png").exists());
+    // A bad shape: the place, exit 2, no picture.
+    fs::write(
+        d.join("bad.json"),
+        r#"{"shapes": [{"id": "x", "fill": {}, "subpaths": [{"start": [0, 0], "segments": [{"kind": "quad", "to": [1, 0]}]}]}]}"#,
+    )
+    .unwrap();
+    let line = fails(d, &["render", "bad.json", "-o", "bad.png"], 2);
+    assert_eq!(
+        line,
+        "error: shapes[0] (#x): subpaths[0].segments[0]: a quad segment needs ctrl"
+    );
+}

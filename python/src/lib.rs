@@ -142,8 +142,8 @@ fn type_name(obj: &Bound<'_, PyAny>) -> String {
         .map_or_else(|_| "?".into(), |n| n.to_string())
 }
 
-/// The scene of `curves`: a scene dict (with `curves`), one curve dict, or a list of
-/// curve dicts.
+/// The scene of `curves`: a scene dict (with `curves`, `shapes` or both), one curve
+/// dict, or a list of curve dicts.
 ///
 /// Curves in the expected shape — known keys; lists of Python floats and ints or
 /// float64 numpy arrays — are read straight into their specs. Anything else goes the
@@ -169,7 +169,11 @@ fn scene_of(curves: &Bound<'_, PyAny>) -> PyResult<Scene> {
     } else {
         serde_json::json!({ "curves": to_json(curves).map_err(|e| e.into_py("curves"))? })
     };
-    Scene::from_value(value).map_err(|e| PyValueError::new_err(e.to_string()))
+    // A scene's shapes are sampled as one curve per segment, after its curves, as
+    // `curvetess tessellate` samples them.
+    Scene::from_value(value)
+        .and_then(Scene::with_shape_curves)
+        .map_err(|e| PyValueError::new_err(e.to_string()))
 }
 
 /// Reading curve dicts straight into [`CurveSpec`]s; `None` wherever the general path

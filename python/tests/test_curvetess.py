@@ -255,6 +255,25 @@ def test_numpy_arrays_and_one_curve_dict_are_accepted():
     assert two.points.tolist() == one.points.tolist()
 
 
+def test_a_scenes_shapes_are_sampled_one_curve_per_segment():
+    square = {"fill": {"paint": "#ff0000"}, "transform": [2, 0, 0, 2, 10, 0],
+              "subpaths": [{"start": [0, 0], "closed": True, "segments": [
+                  {"kind": "line", "to": [1, 0]},
+                  {"kind": "quad", "ctrl": [1, 1], "to": [0, 1]}]}]}
+    res = curvetess.tessellate({"curves": [{"kind": "bezier", "points": [[0, 0], [1, 1]]}],
+                                "shapes": [square]}, samples=3, backend="cpu")
+    # The curve, the two segments and the closing line, in the file's coordinates.
+    assert res.curve_count.tolist() == [3, 3, 3, 3]
+    line, quad, closing = res.split()[1:]
+    assert line[:, :2].tolist() == [[10, 0], [11, 0], [12, 0]]
+    assert quad[1, :2].tolist() == [11.5, 1.5]
+    assert closing[-1, :2].tolist() == [10, 0]
+    with pytest.raises(ValueError, match=r"^shapes\[0\]: subpaths\[0\]\.segments\[1\]: "
+                                         r"a quad segment needs ctrl"):
+        del square["subpaths"][0]["segments"][1]["ctrl"]
+        curvetess.tessellate({"shapes": [square]}, backend="cpu")
+
+
 def test_auto_is_cpu_parallel_for_uniform_and_gpu_for_f32_adaptive():
     curves = [{"kind": "bezier", "points": [[0, 0], [1, 2], [2, 0]]}]
     assert curvetess.tessellate(curves).backend == "cpu-parallel"

@@ -699,6 +699,22 @@ mod tests {
     }
 
     #[test]
+    fn the_readmes_scene_examples_are_valid_scenes() {
+        let readme = include_str!("../../README.md");
+        let blocks: Vec<&str> = readme
+            .split("```json\n")
+            .skip(1)
+            .map(|rest| rest.split("```").next().unwrap())
+            .collect();
+        assert!(blocks.len() >= 2);
+        for block in blocks {
+            if let Err(e) = Scene::from_json(block) {
+                panic!("{e}\n{block}");
+            }
+        }
+    }
+
+    #[test]
     fn defaults_are_svgs() {
         let scene =
             Scene::from_json(&one(r#""stroke": {}, "subpaths": [{"start": [0, 0], "segments": [{"kind": "line", "to": [4, 2]}]}]"#))
