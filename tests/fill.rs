@@ -506,3 +506,391 @@ fn bad_shapes_are_refused_with_their_place() {
         .unwrap_err();
     assert!(err.to_string().contains("0×256"), "{err}");
 }
+
+/// A scene file's shapes (`tests/data/shapes_scene.json`: arcs, a gradient, an even-odd
+/// hole, a dashed cubic, a semi-transparent fill and stroke under a non-uniform transform)
+/// draw as resvg draws the same picture written as SVG (`shapes_scene.svg`).
+#[test]
+fn a_scene_files_shapes_draw_as_resvg_draws_the_same_svg() {
+    let data = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data");
+    let scene = curvetess::Scene::from_file(&data.join("shapes_scene.json")).expect("the scene");
+    let page = scene.shape_scene().expect("shapes");
+    assert_eq!(page.size, [64.0, 64.0]);
+    let svg = std::fs::read(data.join("shapes_scene.svg")).unwrap();
+    for size in [64, 128] {
+        let ours = {
+            let mut r = renderer();
+            let image = r
+                .render_shapes(
+                    &page.shapes,
+                    &FillOptions {
+                        width: size,
+                        height: size,
+                        view: page.fit(size, size),
+                        ..Default::default()
+                    },
+                )
+                .expect("render_shapes");
+            r.check_validation()
+                .unwrap_or_else(|e| panic!("validation layer: {e}"));
+            image.pixels
+        };
+        let theirs = pictures::resvg_picture(&svg, size, size);
+        let c = pictures::compare(&ours, &theirs, size as usize, size as usize);
+        assert!(c.passes(), "at {size}×{size}: {c:?}");
+        // Not an empty match: the picture has ink where each shape is.
+        let alpha_at = |x: u32, y: u32| ours[((y * size + x) * 4 + 3) as usize];
+        let s = size / 64;
+        for (x, y) in [(10, 22), (38, 8), (48, 50)] {
+            assert!(
+                alpha_at(x * s, y * s) > 200,
+                "no ink at ({x}, {y}) at {size}"
+            );
+        }
+        // The even-odd hole.
+        assert_eq!(alpha_at(48 * s, 15 * s), 0, "the hole is filled at {size}");
+    }
+}
+
+/// The embedding API on its own: [`FillPipelines`] made for a render pass of the test's
+/// (BGRA colour, one sample, its own stencil image), a [`FillGeometry`] from a
+/// Tessellator of the test's, recorded into the test's command buffer. With one sample a
+/// pixel is covered exactly when its centre is inside, so every pixel is known.
+#[test]
+fn the_fill_geometry_draws_into_a_render_pass_of_the_callers() {
+    use curvetess::ash::vk;
+    use curvetess::gpu::Tessellator;
+    use curvetess::gpu::memory::{GpuBuffer, memory_barrier};
+    use curvetess::gpu::tessellator::VERTEX_INPUT_BARRIER;
+    use curvetess::gpu_allocator::MemoryLocation;
+    use curvetess::render::fill::{FillPipelines, stencil_format};
+    use curvetess::render::fill_geometry::FillGeometry;
+
+    let ctx = renderer().context().clone();
+    let device = ctx.device().clone();
+    let (width, height) = (32u32, 24u32);
+    let samples = vk::SampleCountFlags::TYPE_1;
+    let colour_format = vk::Format::B8G8R8A8_UNORM;
+    let stencil = stencil_format(&ctx, samples).expect("a stencil format");
+
+    /// Everything the test makes, destroyed at the end or when an assertion fails.
+    #[derive(Default)]
+    struct Objects {
+        pass: vk::RenderPass,
+        images: Vec<vk::Image>,
+        views: Vec<vk::ImageView>,
+        framebuffer: vk::Framebuffer,
+        pool: vk::CommandPool,
+        fence: vk::Fence,
+        memory: Vec<curvetess::gpu_allocator::vulkan::Allocation>,
+        ctx: Option<std::sync::Arc<curvetess::gpu::GpuContext>>,
+    }
+    impl Drop for Objects {
+        fn drop(&mut self) {
+            let Some(ctx) = self.ctx.take() else { return };
+            ctx.wait_idle();
+            let d = ctx.device();
+            // SAFETY: the device is idle; each handle is this test's (or null).
+            unsafe {
+                d.destroy_fence(self.fence, None);
+                d.destroy_command_pool(self.pool, None);
+                d.destroy_framebuffer(self.framebuffer, None);
+                for &v in &self.views {
+                    d.destroy_image_view(v, None);
+                }
+                for &i in &self.images {
+                    d.destroy_image(i, None);
+                }
+                d.destroy_render_pass(self.pass, None);
+            }
+            for a in self.memory.drain(..) {
+                ctx.free(a);
+            }
+        }
+    }
+    let mut objects = Objects::default();
+    objects.ctx = Some(ctx.clone());
+
+    // The caller's render pass: colour cleared and kept for a copy, stencil cleared.
+    let attachments = [
+        vk::AttachmentDescription::default()
+            .format(colour_format)
+            .samples(samples)
+            .load_op(vk::AttachmentLoadOp::CLEAR)
+            .store_op(vk::AttachmentStoreOp::STORE)
+            .initial_layout(vk::ImageLayout::UNDEFINED)
+            .final_layout(vk::ImageLayout::TRANSFER_SRC_OPTIMAL),
+        vk::AttachmentDescription::default()
+            .format(stencil)
+            .samples(samples)
+            .load_op(vk::AttachmentLoadOp::DONT_CARE)
+            .store_op(vk::AttachmentStoreOp::DONT_CARE)
+            .stencil_load_op(vk::AttachmentLoadOp::CLEAR)
+            .stencil_store_op(vk::AttachmentStoreOp::DONT_CARE)
+            .initial_layout(vk::ImageLayout::UNDEFINED)
+            .final_layout(vk::ImageLayout::DEPTH_STENCIL_ATTACHMENT_OPTIMAL),
+    ];
+    let colour_ref = [vk::AttachmentReference {
+        attachment: 0,
+        layout: vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL,
+    }];
+    let stencil_ref = vk::AttachmentReference {
+        attachment: 1,
+        layout: vk::ImageLayout::DEPTH_STENCIL_ATTACHMENT_OPTIMAL,
+    };
+    let subpasses = [vk::SubpassDescription::default()
+        .pipeline_bind_point(vk::PipelineBindPoint::GRAPHICS)
+        .color_attachments(&colour_ref)
+        .depth_stencil_attachment(&stencil_ref)];
+    let dependencies = [vk::SubpassDependency {
+        src_subpass: 0,
+        dst_subpass: vk::SUBPASS_EXTERNAL,
+        src_stage_mask: vk::PipelineStageFlags::COLOR_ATTACHMENT_OUTPUT,
+        dst_stage_mask: vk::PipelineStageFlags::TRANSFER,
+        src_access_mask: vk::AccessFlags::COLOR_ATTACHMENT_WRITE,
+        dst_access_mask: vk::AccessFlags::TRANSFER_READ,
+        dependency_flags: vk::DependencyFlags::empty(),
+    }];
+    let info = vk::RenderPassCreateInfo::default()
+        .attachments(&attachments)
+        .subpasses(&subpasses)
+        .dependencies(&dependencies);
+    // SAFETY: a valid create info on the context's device.
+    objects.pass = unsafe { device.create_render_pass(&info, None) }.unwrap();
+
+    for (format, usage, aspect) in [
+        (
+            colour_format,
+            vk::ImageUsageFlags::COLOR_ATTACHMENT | vk::ImageUsageFlags::TRANSFER_SRC,
+            vk::ImageAspectFlags::COLOR,
+        ),
+        (
+            stencil,
+            vk::ImageUsageFlags::DEPTH_STENCIL_ATTACHMENT,
+            if stencil == vk::Format::S8_UINT {
+                vk::ImageAspectFlags::STENCIL
+            } else {
+                vk::ImageAspectFlags::DEPTH | vk::ImageAspectFlags::STENCIL
+            },
+        ),
+    ] {
+        let info = vk::ImageCreateInfo::default()
+            .image_type(vk::ImageType::TYPE_2D)
+            .format(format)
+            .extent(vk::Extent3D {
+                width,
+                height,
+                depth: 1,
+            })
+            .mip_levels(1)
+            .array_layers(1)
+            .samples(samples)
+            .tiling(vk::ImageTiling::OPTIMAL)
+            .usage(usage);
+        // SAFETY: valid create infos; memory from the context's allocator, bound once.
+        unsafe {
+            let image = device.create_image(&info, None).unwrap();
+            objects.images.push(image);
+            let requirements = device.get_image_memory_requirements(image);
+            let memory = ctx
+                .allocate("test image", requirements, MemoryLocation::GpuOnly, false)
+                .unwrap();
+            device
+                .bind_image_memory(image, memory.memory(), memory.offset())
+                .unwrap();
+            objects.memory.push(memory);
+            let view = vk::ImageViewCreateInfo::default()
+                .image(image)
+                .view_type(vk::ImageViewType::TYPE_2D)
+                .format(format)
+                .subresource_range(vk::ImageSubresourceRange {
+                    aspect_mask: aspect,
+                    base_mip_level: 0,
+                    level_count: 1,
+                    base_array_layer: 0,
+                    layer_count: 1,
+                });
+            objects
+                .views
+                .push(device.create_image_view(&view, None).unwrap());
+        }
+    }
+    let info = vk::FramebufferCreateInfo::default()
+        .render_pass(objects.pass)
+        .attachments(&objects.views)
+        .width(width)
+        .height(height)
+        .layers(1);
+    // SAFETY: the views are of images of the framebuffer's size and the pass's formats.
+    objects.framebuffer = unsafe { device.create_framebuffer(&info, None) }.unwrap();
+
+    // SAFETY: the pass's subpass 0 has one colour and one stencil attachment, 1 sample.
+    let pipes = unsafe { FillPipelines::new(&ctx, objects.pass, 0, samples) }.expect("pipelines");
+    let mut tess = Tessellator::new(ctx.clone()).expect("a tessellator");
+    let square =
+        |x0: f64, y0: f64, x1: f64, y1: f64| polygon(&[[x0, y0], [x1, y0], [x1, y1], [x0, y1]]);
+    let shapes = [
+        // Opaque red, pixels 2..10 × 2..10.
+        Shape::filled(
+            Path {
+                subpaths: vec![square(2.0, 2.0, 10.0, 10.0)],
+            },
+            fill(FillRule::NonZero, Color([1.0, 0.0, 0.0, 1.0]), 1.0),
+        ),
+        // Half-transparent blue frame, even-odd: 12..28 × 4..20 less 16..24 × 8..16.
+        Shape::filled(
+            Path {
+                subpaths: vec![square(12.0, 4.0, 28.0, 20.0), square(16.0, 8.0, 24.0, 16.0)],
+            },
+            fill(FillRule::EvenOdd, Color([0.0, 0.0, 1.0, 1.0]), 0.5),
+        ),
+    ];
+    let options = FillOptions {
+        width,
+        height,
+        ..Default::default()
+    };
+    let geometry = FillGeometry::prepare(&mut tess, &pipes, &shapes, &options).expect("prepare");
+    assert_eq!(geometry.plan().layers.len(), 2);
+    assert_eq!(geometry.plan().draws.len(), 3, "one fan per subpath");
+    assert!(geometry.triangles() >= 3 * 2, "{}", geometry.triangles());
+
+    let readback = GpuBuffer::new(
+        &ctx,
+        "test readback",
+        (width * height * 4) as u64,
+        vk::BufferUsageFlags::TRANSFER_DST,
+        MemoryLocation::GpuToCpu,
+    )
+    .unwrap();
+    let (_, family) = ctx.queue();
+    // SAFETY: every handle is this test's or the context's; the command buffer is
+    // recorded, submitted and waited for here, while the geometry and pipelines live.
+    unsafe {
+        objects.pool = device
+            .create_command_pool(
+                &vk::CommandPoolCreateInfo::default()
+                    .queue_family_index(family)
+                    .flags(vk::CommandPoolCreateFlags::RESET_COMMAND_BUFFER),
+                None,
+            )
+            .unwrap();
+        objects.fence = device
+            .create_fence(&vk::FenceCreateInfo::default(), None)
+            .unwrap();
+        let cmd = device
+            .allocate_command_buffers(
+                &vk::CommandBufferAllocateInfo::default()
+                    .command_pool(objects.pool)
+                    .level(vk::CommandBufferLevel::PRIMARY)
+                    .command_buffer_count(1),
+            )
+            .unwrap()[0];
+        ctx.begin_one_time(cmd).unwrap();
+        let (src_stage, src_access, dst_stage, dst_access) = VERTEX_INPUT_BARRIER;
+        memory_barrier(
+            &device,
+            cmd,
+            (src_stage, src_access),
+            (dst_stage, dst_access),
+        );
+        let clears = [
+            vk::ClearValue {
+                color: vk::ClearColorValue { float32: [0.0; 4] },
+            },
+            vk::ClearValue {
+                depth_stencil: vk::ClearDepthStencilValue {
+                    depth: 0.0,
+                    stencil: 0,
+                },
+            },
+        ];
+        let area = vk::Rect2D {
+            offset: vk::Offset2D::default(),
+            extent: vk::Extent2D { width, height },
+        };
+        device.cmd_begin_render_pass(
+            cmd,
+            &vk::RenderPassBeginInfo::default()
+                .render_pass(objects.pass)
+                .framebuffer(objects.framebuffer)
+                .render_area(area)
+                .clear_values(&clears),
+            vk::SubpassContents::INLINE,
+        );
+        device.cmd_set_viewport(
+            cmd,
+            0,
+            &[vk::Viewport {
+                x: 0.0,
+                y: 0.0,
+                width: width as f32,
+                height: height as f32,
+                min_depth: 0.0,
+                max_depth: 1.0,
+            }],
+        );
+        device.cmd_set_scissor(cmd, 0, &[area]);
+        geometry.record(&pipes, cmd);
+        device.cmd_end_render_pass(cmd);
+        let region = vk::BufferImageCopy::default()
+            .image_subresource(vk::ImageSubresourceLayers {
+                aspect_mask: vk::ImageAspectFlags::COLOR,
+                mip_level: 0,
+                base_array_layer: 0,
+                layer_count: 1,
+            })
+            .image_extent(vk::Extent3D {
+                width,
+                height,
+                depth: 1,
+            });
+        device.cmd_copy_image_to_buffer(
+            cmd,
+            objects.images[0],
+            vk::ImageLayout::TRANSFER_SRC_OPTIMAL,
+            readback.buffer(),
+            &[region],
+        );
+        memory_barrier(
+            &device,
+            cmd,
+            (
+                vk::PipelineStageFlags::TRANSFER,
+                vk::AccessFlags::TRANSFER_WRITE,
+            ),
+            (vk::PipelineStageFlags::HOST, vk::AccessFlags::HOST_READ),
+        );
+        ctx.end_submit_and_wait(cmd, objects.fence).unwrap();
+    }
+    let pixels = readback.mapped().unwrap();
+    let bgra = |x: u32, y: u32| {
+        let i = ((y * width + x) * 4) as usize;
+        [pixels[i], pixels[i + 1], pixels[i + 2], pixels[i + 3]]
+    };
+    let blue_half = bgra(13, 5);
+    assert!(
+        blue_half[0].abs_diff(128) <= 1 && blue_half[1] == 0 && blue_half[2] == 0,
+        "{blue_half:?}"
+    );
+    for y in 0..height {
+        for x in 0..width {
+            let inside = |x0, y0, x1, y1| (x0..x1).contains(&x) && (y0..y1).contains(&y);
+            let want = if inside(2, 2, 10, 10) {
+                [0, 0, 255, 255]
+            } else if inside(12, 4, 28, 20) && !inside(16, 8, 24, 16) {
+                blue_half
+            } else {
+                [0; 4]
+            };
+            assert_eq!(bgra(x, y), want, "pixel ({x}, {y})");
+        }
+    }
+    drop(geometry);
+    drop(readback);
+    drop(pipes);
+    drop(objects);
+    renderer()
+        .check_validation()
+        .unwrap_or_else(|e| panic!("validation layer: {e}"));
+}

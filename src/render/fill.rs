@@ -2,6 +2,10 @@
 //! no triangulation and so cannot fail on self-intersections, coincident or zero-length
 //! segments, or any number of them.
 //!
+//! The geometry of a frame is a [`FillGeometry`] (`render::fill_geometry`), drawn with
+//! [`FillPipelines`]: both are the embedding API, so a renderer of its own can record
+//! the fills into its render pass; [`Renderer::render_shapes`] uses only them.
+//!
 //! ```text
 //! plan_fills (host) ── adaptive tessellation (its own submissions, device pixels) ──┐
 //! ── compute write → vertex read ──                                                  │
@@ -28,34 +32,24 @@
 //! coverage because the stencil's winding count is exact per sample, which analytic
 //! coverage of overlapping fans is not.
 
+use super::fill_geometry::FillGeometry;
 use super::frame::Renderer;
 use super::image::{FrameStats, FrameTimings, RenderedImage};
-use super::interface::FillParams;
-use super::interface::GradientStopRecord;
 use super::options::RenderError;
-use super::pipelines::{Blend, GraphicsDesc, Partial, Pipe, compute_pipe, graphics, layouts};
+use super::pipelines::{Blend, GraphicsDesc, Partial, Pipe, compute_pipe, graphics_in, layouts};
 use super::record::record_resolve;
 use super::target::{MSAA_USAGE, Target, TargetFormats, image_sample_counts, set_whole_viewport};
-use crate::adaptive::AdaptiveError;
 use crate::gpu::GpuContext;
-use crate::gpu::error::{GpuError, GpuResult, vk_error};
-use crate::gpu::memory::{GpuBuffer, memory_barrier};
+use crate::gpu::error::{GpuResult, vk_error};
+use crate::gpu::memory::memory_barrier;
 use crate::gpu::shaders;
 use crate::gpu::tessellator::VERTEX_INPUT_BARRIER;
-use crate::packing::adaptive::{AdaptiveOptions, Tolerance};
-use crate::packing::fill::{
-    FanDraw, FillLayer, FillPlan, LayerPaint, PlannedStop, fan_draws, plan_fills,
-};
-use crate::path::{Color, FillRule, GradientKind, Shape, Spread, Transform};
-use crate::real::Precision;
-use crate::shader_constants::{
-    FILL_PAINT_LINEAR, FILL_PAINT_RADIAL, FILL_PAINT_SOLID, FILL_SPREAD_PAD, FILL_SPREAD_REFLECT,
-    FILL_SPREAD_REPEAT, RADIAL_FLAT,
-};
+use crate::path::{Color, Shape, Transform};
 use ash::vk;
-use gpu_allocator::MemoryLocation;
 use std::sync::Arc;
 use std::time::Instant;
+
+pub use super::fill_paint::{layer_params, paint_at, stop_records};
 
 /// The colour format of fill targets: encoded values blended as they are.
 pub const FILL_FORMAT: vk::Format = vk::Format::R8G8B8A8_UNORM;
@@ -68,7 +62,7 @@ const STENCIL_FORMATS: [vk::Format; 3] = [
 ];
 
 /// Bytes per vertex of the adaptive output the stencil pipelines read.
-const VERTEX_STRIDE: u64 = 16;
+pub(super) const VERTEX_STRIDE: u64 = 16;
 
 /// How to draw shapes.
 #[derive(Clone, Debug, PartialEq)]
@@ -99,10 +93,25 @@ impl Default for FillOptions {
     }
 }
 
-/// The fill passes' objects: one render pass (colour and stencil), the stencil pipelines
-/// of both rules, the cover pipeline, the UNORM resolve. Made on the first fill and kept.
+/// The stencil and cover pipelines of fills, made for one subpass of a render pass
+/// (the renderer's own, or an embedding renderer's): what [`FillGeometry::record`] draws
+/// with. They share one layout: push constants [`super::interface::FillParams`] for the
+/// vertex and fragment stages, set 0 binding 0 the gradient stops (a storage buffer of
+/// [`super::interface::GradientStopRecord`]), each geometry's own set.
+///
+/// The states, for a renderer that builds pipelines of its own instead:
+/// - **stencil** (`shaders/render_fill.vert`, vertex binding 0 of 16 bytes with the
+///   position as `R32G32_SFLOAT` at offset 0, triangle fans, no culling, no colour
+///   writes): nonzero: front faces `INCREMENT_AND_WRAP`, back faces `DECREMENT_AND_WRAP`,
+///   compare `ALWAYS`, write mask `0xff`; even-odd: both faces `INVERT`, write mask `0x01`;
+/// - **cover** (`shaders/render_cover.vert`, no vertex input, a 4-vertex triangle strip
+///   over the layer's rectangle): both faces compare `NOT_EQUAL` against reference 0 with
+///   compare mask `0xff`, pass op `ZERO` (so the stencil is 0 again for the next layer),
+///   colour blended premultiplied (`ONE`, `ONE_MINUS_SRC_ALPHA` for colour and alpha), or
+///   written unblended for opaque solid paints ([`super::fill_geometry::LayerDraw::opaque`]).
+///
+/// Viewport and scissor are dynamic.
 pub struct FillPipelines {
-    pass: vk::RenderPass,
     stencil_nonzero: vk::Pipeline,
     stencil_even_odd: vk::Pipeline,
     /// Covers with premultiplied blending.
@@ -113,12 +122,9 @@ pub struct FillPipelines {
     layout: vk::PipelineLayout,
     /// Set 0 of the fill passes: the gradient stops (`shaders/render_fill.frag`).
     set_layout: vk::DescriptorSetLayout,
-    pool: vk::DescriptorPool,
-    set: vk::DescriptorSet,
-    /// The stops of the frame's gradients (host-visible; grown as needed).
-    stops: Option<GpuBuffer>,
-    resolve: Pipe,
-    stencil_format: vk::Format,
+    samples: vk::SampleCountFlags,
+    /// `maxDrawIndirectCount`: the most fans one indirect draw may take.
+    max_draw_indirect_count: u32,
     modules: Vec<vk::ShaderModule>,
     ctx: Arc<GpuContext>,
 }
@@ -126,75 +132,30 @@ pub struct FillPipelines {
 impl Drop for FillPipelines {
     fn drop(&mut self) {
         let device = self.ctx.device();
-        // SAFETY: the renderer drops these only after waiting for its last frame, so no
-        // command buffer using them is pending.
+        // SAFETY: the owner drops these only once no command buffer using them is pending
+        // (the renderer waits for its last frame; `FillGeometry::record`'s caller promised).
         unsafe {
             for p in [
                 self.stencil_nonzero,
                 self.stencil_even_odd,
                 self.cover,
                 self.cover_opaque,
-                self.resolve.pipeline,
             ] {
                 device.destroy_pipeline(p, None);
             }
             device.destroy_pipeline_layout(self.layout, None);
-            device.destroy_descriptor_pool(self.pool, None);
             device.destroy_descriptor_set_layout(self.set_layout, None);
-            device.destroy_pipeline_layout(self.resolve.layout, None);
-            device.destroy_descriptor_set_layout(self.resolve.set_layout, None);
             for m in self.modules.drain(..) {
                 device.destroy_shader_module(m, None);
             }
-            device.destroy_render_pass(self.pass, None);
         }
     }
 }
 
-impl FillPipelines {
-    /// Writes `stops` (one unused record when there are none) into the stops buffer,
-    /// grown and bound to the set when it is too small.
-    ///
-    /// # Safety
-    /// No submission using the set may be pending.
-    unsafe fn upload_stops(&mut self, stops: &[GradientStopRecord]) -> GpuResult<()> {
-        let records = stops.len().max(1);
-        let bytes = (records * size_of::<GradientStopRecord>()) as u64;
-        if self.stops.as_ref().is_none_or(|b| b.size() < bytes) {
-            let buffer = GpuBuffer::new(
-                &self.ctx,
-                "fill gradient stops",
-                bytes.next_power_of_two(),
-                vk::BufferUsageFlags::STORAGE_BUFFER,
-                MemoryLocation::CpuToGpu,
-            )?;
-            let info = [vk::DescriptorBufferInfo {
-                buffer: buffer.buffer(),
-                offset: 0,
-                range: vk::WHOLE_SIZE,
-            }];
-            let write = vk::WriteDescriptorSet::default()
-                .dst_set(self.set)
-                .dst_binding(0)
-                .descriptor_type(vk::DescriptorType::STORAGE_BUFFER)
-                .buffer_info(&info);
-            // SAFETY: the caller guarantees the set is not in use; the buffer is alive
-            // and kept with the set (the old one goes only after this update).
-            unsafe { self.ctx.device().update_descriptor_sets(&[write], &[]) };
-            self.stops = Some(buffer);
-        }
-        let buffer = self.stops.as_mut().expect("made above");
-        let mapped = buffer.mapped_mut().ok_or(GpuError::NotMapped {
-            what: "the gradient stops buffer",
-        })?;
-        let data: &[u8] = bytemuck::cast_slice(stops);
-        mapped[..data.len()].copy_from_slice(data);
-        Ok(())
-    }
-}
-
-/// The first stencil format the device renders with `samples` samples.
-fn stencil_format(ctx: &GpuContext, samples: vk::SampleCountFlags) -> Option<vk::Format> {
+/// The first stencil format the device renders with `samples` samples, in the order
+/// `S8_UINT`, `D24_UNORM_S8_UINT`, `D32_SFLOAT_S8_UINT`: the stencil attachment a fill
+/// target needs.
+pub fn stencil_format(ctx: &GpuContext, samples: vk::SampleCountFlags) -> Option<vk::Format> {
     STENCIL_FORMATS.into_iter().find(|&format| {
         image_sample_counts(ctx, format, vk::ImageUsageFlags::DEPTH_STENCIL_ATTACHMENT)
             .contains(samples)
@@ -202,10 +163,100 @@ fn stencil_format(ctx: &GpuContext, samples: vk::SampleCountFlags) -> Option<vk:
 }
 
 impl FillPipelines {
+    /// The fill pipelines for subpass `subpass` of `render_pass`, at `samples` samples
+    /// per pixel.
+    ///
+    /// # Safety
+    /// `render_pass` is a render pass of `ctx`'s device whose subpass `subpass` has one
+    /// colour attachment and a stencil attachment (with a stencil aspect), both of
+    /// `samples` samples; it may be destroyed once this returns.
+    pub unsafe fn new(
+        ctx: &Arc<GpuContext>,
+        render_pass: vk::RenderPass,
+        subpass: u32,
+        samples: vk::SampleCountFlags,
+    ) -> Result<FillPipelines, RenderError> {
+        let mut partial = Partial::default();
+        match build(ctx, render_pass, subpass, samples, &mut partial) {
+            Ok(p) => Ok(p),
+            Err(e) => {
+                // SAFETY: nothing was recorded with these objects.
+                unsafe { partial.destroy(ctx.device()) };
+                Err(e.into())
+            }
+        }
+    }
+
+    /// The stencil pipeline of `rule`.
+    pub fn stencil(&self, rule: crate::path::FillRule) -> vk::Pipeline {
+        match rule {
+            crate::path::FillRule::NonZero => self.stencil_nonzero,
+            crate::path::FillRule::EvenOdd => self.stencil_even_odd,
+        }
+    }
+
+    /// The cover pipeline: unblended for an opaque solid paint, else premultiplied.
+    pub fn cover(&self, opaque: bool) -> vk::Pipeline {
+        if opaque {
+            self.cover_opaque
+        } else {
+            self.cover
+        }
+    }
+
+    /// The layout of every fill pipeline.
+    pub fn layout(&self) -> vk::PipelineLayout {
+        self.layout
+    }
+
+    /// The layout of set 0, the gradient stops.
+    pub fn set_layout(&self) -> vk::DescriptorSetLayout {
+        self.set_layout
+    }
+
+    /// The sample count the pipelines were made for.
+    pub fn samples(&self) -> vk::SampleCountFlags {
+        self.samples
+    }
+
+    /// `maxDrawIndirectCount` of the device.
+    pub(super) fn max_draw_indirect_count(&self) -> u32 {
+        self.max_draw_indirect_count
+    }
+
+    /// The context they belong to.
+    pub(super) fn context(&self) -> &Arc<GpuContext> {
+        &self.ctx
+    }
+}
+
+/// The renderer's own fill objects: its render pass (colour [`FILL_FORMAT`] and a
+/// stencil), the pipelines made for it, the UNORM resolve. Made on the first fill and kept.
+pub(super) struct RendererFill {
+    pub(super) pipes: FillPipelines,
+    pass: vk::RenderPass,
+    resolve: Pipe,
+    stencil_format: vk::Format,
+}
+
+impl Drop for RendererFill {
+    fn drop(&mut self) {
+        let device = self.pipes.ctx.device();
+        // SAFETY: the renderer drops these only after waiting for its last frame.
+        unsafe {
+            device.destroy_pipeline(self.resolve.pipeline, None);
+            device.destroy_pipeline_layout(self.resolve.layout, None);
+            device.destroy_descriptor_set_layout(self.resolve.set_layout, None);
+            device.destroy_render_pass(self.pass, None);
+        }
+    }
+}
+
+impl RendererFill {
     fn new(
         ctx: &Arc<GpuContext>,
         samples: vk::SampleCountFlags,
-    ) -> Result<FillPipelines, RenderError> {
+    ) -> Result<RendererFill, RenderError> {
         let unsupported = |feature: &str| RenderError::Unsupported {
             device: ctx.info().name.clone(),
             feature: feature.to_string(),
@@ -218,12 +269,32 @@ impl FillPipelines {
         let stencil_format = stencil_format(ctx, samples)
             .ok_or_else(|| unsupported("a multisampled stencil attachment format"))?;
         let mut partial = Partial::default();
-        match build(ctx, samples, stencil_format, &mut partial) {
-            Ok(p) => Ok(p),
+        let made = fill_pass(ctx.device(), samples, stencil_format).and_then(|pass| {
+            partial.passes.push(pass);
+            let resolve = compute_pipe(ctx, &mut partial, &shaders::RENDER_RESOLVE_UNORM)?;
+            Ok((pass, resolve))
+        });
+        let (pass, resolve) = match made {
+            Ok(made) => made,
             Err(e) => {
                 // SAFETY: nothing was recorded with these objects.
                 unsafe { partial.destroy(ctx.device()) };
-                Err(e.into())
+                return Err(e.into());
+            }
+        };
+        // SAFETY: the pass was made just above with one colour and one stencil attachment
+        // of `samples` samples in its subpass 0.
+        match unsafe { FillPipelines::new(ctx, pass, 0, samples) } {
+            Ok(pipes) => Ok(RendererFill {
+                pipes,
+                pass,
+                resolve,
+                stencil_format,
+            }),
+            Err(e) => {
+                // SAFETY: nothing was recorded with these objects.
+                unsafe { partial.destroy(ctx.device()) };
+                Err(e)
             }
         }
     }
@@ -231,13 +302,12 @@ impl FillPipelines {
 
 fn build(
     ctx: &Arc<GpuContext>,
+    pass: vk::RenderPass,
+    subpass: u32,
     samples: vk::SampleCountFlags,
-    stencil_format: vk::Format,
     partial: &mut Partial,
 ) -> GpuResult<FillPipelines> {
     let device = ctx.device();
-    let pass = fill_pass(device, samples, stencil_format)?;
-    partial.passes.push(pass);
     // The fragment shader's bindings and push constants, reflected; the push constants
     // reach the vertex shaders too.
     let (set_layout, layout) = layouts(
@@ -249,7 +319,6 @@ fn build(
     let fill_vert = partial.module(device, &shaders::RENDER_FILL_VERT)?;
     let cover_vert = partial.module(device, &shaders::RENDER_COVER_VERT)?;
     let frag = partial.module(device, &shaders::RENDER_FILL_FRAG)?;
-    let resolve = compute_pipe(ctx, partial, &shaders::RENDER_RESOLVE_UNORM)?;
 
     let bindings = [vk::VertexInputBindingDescription {
         binding: 0,
@@ -302,7 +371,7 @@ fn build(
         stencil: Some(stencil),
     };
     let mut make = |desc: GraphicsDesc| -> GpuResult<vk::Pipeline> {
-        let p = graphics(device, ctx.pipeline_cache(), pass, samples, desc)?;
+        let p = graphics_in(device, ctx.pipeline_cache(), pass, subpass, samples, desc)?;
         partial.pipelines.push(p);
         Ok(p)
     };
@@ -323,44 +392,21 @@ fn build(
     };
     let cover = make(cover_desc(Blend::Premultiplied))?;
     let cover_opaque = make(cover_desc(Blend::Opaque))?;
-    let sizes = [vk::DescriptorPoolSize {
-        ty: vk::DescriptorType::STORAGE_BUFFER,
-        descriptor_count: 1,
-    }];
-    let pool_info = vk::DescriptorPoolCreateInfo::default()
-        .max_sets(1)
-        .pool_sizes(&sizes);
-    // Made last, so that no later failure has to free it: destroyed with the pipelines
-    // (or below, when its set cannot be allocated).
-    // SAFETY: a valid create info.
-    let pool = unsafe { device.create_descriptor_pool(&pool_info, None) }
-        .map_err(vk_error("vkCreateDescriptorPool"))?;
-    let set_layouts = [set_layout];
-    let alloc = vk::DescriptorSetAllocateInfo::default()
-        .descriptor_pool(pool)
-        .set_layouts(&set_layouts);
-    // SAFETY: the pool was sized for this one set.
-    let set = match unsafe { device.allocate_descriptor_sets(&alloc) } {
-        Ok(sets) => sets[0],
-        Err(e) => {
-            // SAFETY: nothing uses the new pool.
-            unsafe { device.destroy_descriptor_pool(pool, None) };
-            return Err(vk_error("vkAllocateDescriptorSets")(e));
-        }
-    };
     Ok(FillPipelines {
-        pass,
         stencil_nonzero,
         stencil_even_odd,
         cover,
         cover_opaque,
         layout,
         set_layout,
-        pool,
-        set,
-        stops: None,
-        resolve,
-        stencil_format,
+        samples,
+        // SAFETY: a plain query on the context's physical device.
+        max_draw_indirect_count: unsafe {
+            ctx.instance()
+                .get_physical_device_properties(ctx.physical_device())
+        }
+        .limits
+        .max_draw_indirect_count,
         modules: std::mem::take(&mut partial.modules),
         ctx: ctx.clone(),
     })
@@ -431,165 +477,10 @@ fn fill_pass(
     unsafe { device.create_render_pass(&info, None) }.map_err(vk_error("vkCreateRenderPass"))
 }
 
-/// The push constants of one layer: its cover rectangle (its bounds rounded out to whole
-/// pixels and cut to the picture) and paint; `None` when the rectangle is empty.
-pub fn layer_params(layer: &FillLayer, width: u32, height: u32) -> Option<FillParams> {
-    let (w, h) = (width as f64, height as f64);
-    let bounds = layer.bounds;
-    let rect = [
-        bounds[0].floor().clamp(0.0, w),
-        bounds[1].floor().clamp(0.0, h),
-        bounds[2].ceil().clamp(0.0, w),
-        bounds[3].ceil().clamp(0.0, h),
-    ];
-    if !(rect[0] < rect[2] && rect[1] < rect[3]) {
-        return None;
-    }
-    let mut params = FillParams {
-        to_clip: to_clip(width, height),
-        rect: rect.map(|v| v as f32),
-        ..Default::default()
-    };
-    match &layer.paint {
-        LayerPaint::Solid(colour) => {
-            params.colour = *colour;
-            params.paint[0] = FILL_PAINT_SOLID;
-        }
-        LayerPaint::Gradient(g) => {
-            let [a, b, c, d, e, f] = g.from_pixels.0.map(|v| v as f32);
-            params.from_pixels = [a, b, c, d];
-            params.from_pixels_offset = [e, f, 0.0, 0.0];
-            let kind = match g.kind {
-                GradientKind::Linear { start, end } => {
-                    params.geometry = [start[0], start[1], end[0], end[1]].map(|v| v as f32);
-                    FILL_PAINT_LINEAR
-                }
-                GradientKind::Radial {
-                    centre,
-                    radius,
-                    focus,
-                    focus_radius,
-                } => {
-                    params.geometry =
-                        [centre[0], centre[1], radius, focus_radius].map(|v| v as f32);
-                    params.focus = [focus[0] as f32, focus[1] as f32, 0.0, 0.0];
-                    FILL_PAINT_RADIAL
-                }
-            };
-            let spread = match g.spread {
-                Spread::Pad => FILL_SPREAD_PAD,
-                Spread::Reflect => FILL_SPREAD_REFLECT,
-                Spread::Repeat => FILL_SPREAD_REPEAT,
-            };
-            params.paint = [kind, spread, g.stops.start as u32, g.stops.len() as u32];
-        }
-    }
-    Some(params)
-}
-
-/// The stops buffer's records of a plan's stops.
-pub fn stop_records(stops: &[PlannedStop]) -> Vec<GradientStopRecord> {
-    stops
-        .iter()
-        .map(|s| GradientStopRecord {
-            colour: s.colour.map(|v| v as f32),
-            offset: [s.offset as f32, 0.0, 0.0, 0.0],
-        })
-        .collect()
-}
-
-/// The CPU counterpart of `shaders/render_fill.frag`: the premultiplied paint of the
-/// pixel whose centre is `centre`, from the layer's push constants and the stops buffer.
-pub fn paint_at(params: &FillParams, stops: &[GradientStopRecord], centre: [f32; 2]) -> [f32; 4] {
-    let [kind, spread, first, count] = params.paint.map(|v| v as usize);
-    if kind == FILL_PAINT_SOLID as usize {
-        return params.colour;
-    }
-    let [ma, mb, mc, md] = params.from_pixels;
-    let [p, q] = centre;
-    let g = [
-        ma * p + mc * q + params.from_pixels_offset[0],
-        mb * p + md * q + params.from_pixels_offset[1],
-    ];
-    let dot = |u: [f32; 2], v: [f32; 2]| u[0] * v[0] + u[1] * v[1];
-    let geo = params.geometry;
-    let stops = &stops[first..first + count];
-    let premultiply = |[r, g, b, a]: [f32; 4]| [r * a, g * a, b * a, a];
-    let t = if kind == FILL_PAINT_LINEAR as usize {
-        let d = [geo[2] - geo[0], geo[3] - geo[1]];
-        let len2 = dot(d, d);
-        if len2 <= 0.0 {
-            // A gradient of zero length paints its last stop, whatever the spread.
-            return premultiply(stops[count - 1].colour);
-        }
-        dot([g[0] - geo[0], g[1] - geo[1]], d) / len2
-    } else {
-        let f = [params.focus[0], params.focus[1]];
-        let cd = [geo[0] - f[0], geo[1] - f[1]];
-        let (fr, dr) = (geo[3], geo[2] - geo[3]);
-        let pd = [g[0] - f[0], g[1] - f[1]];
-        let a = dot(cd, cd) - dr * dr;
-        let b = dot(pd, cd) + fr * dr;
-        let c = dot(pd, pd) - fr * fr;
-        // a is a difference of squares: below f32's rounding of them it is 0 (the focal
-        // circle touches the end circle), and the one finite root is c / 2b.
-        let t = if a.abs() <= RADIAL_FLAT as f32 * dot(cd, cd).max(dr * dr) {
-            if b == 0.0 {
-                return [0.0; 4];
-            }
-            c / (2.0 * b)
-        } else {
-            let disc = b * b - a * c;
-            if disc < 0.0 {
-                return [0.0; 4];
-            }
-            // The roots without cancellation: q / a and c / q.
-            let q = b + disc.sqrt().copysign(b);
-            let (t1, t2) = (q / a, if q != 0.0 { c / q } else { q / a });
-            let t = t1.max(t2);
-            if fr + t * dr < 0.0 { t1.min(t2) } else { t }
-        };
-        if fr + t * dr < 0.0 {
-            return [0.0; 4];
-        }
-        t
-    };
-    let t = match spread as u32 {
-        FILL_SPREAD_REFLECT => {
-            let m = t.rem_euclid(2.0);
-            if m > 1.0 { 2.0 - m } else { m }
-        }
-        FILL_SPREAD_REPEAT => t - t.floor(),
-        _ => t.clamp(0.0, 1.0),
-    };
-    let colour = if t <= stops[0].offset[0] {
-        stops[0].colour
-    } else {
-        stops
-            .windows(2)
-            .find(|w| t <= w[1].offset[0])
-            .map(|w| {
-                let span = w[1].offset[0] - w[0].offset[0];
-                let u = if span > 0.0 {
-                    (t - w[0].offset[0]) / span
-                } else {
-                    1.0
-                };
-                std::array::from_fn(|i| w[0].colour[i] + (w[1].colour[i] - w[0].colour[i]) * u)
-            })
-            .unwrap_or(stops[count - 1].colour)
-    };
-    premultiply(colour)
-}
-
-/// Pixel coordinates (y down) to clip space.
-fn to_clip(width: u32, height: u32) -> [f32; 4] {
-    [2.0 / width as f32, 2.0 / height as f32, -1.0, -1.0]
-}
-
 impl Renderer {
     /// Draws `shapes` (fills and strokes, in order) by stencil-then-cover, from the GPU's
-    /// adaptive tessellation of their segments in device pixels.
+    /// adaptive tessellation of their segments in device pixels: a [`FillGeometry`]
+    /// recorded into the renderer's own render pass, then resolved and read back.
     ///
     /// ```
     /// use curvetess::path::{Color, Fill, FillRule, Path, Segment, Shape, Subpath};
@@ -616,87 +507,59 @@ impl Renderer {
     ) -> Result<RenderedImage, RenderError> {
         let start = Instant::now();
         let (max_w, max_h) = self.max_size();
-        if options.width == 0
-            || options.height == 0
-            || options.width > max_w
-            || options.height > max_h
-        {
+        if options.width > max_w || options.height > max_h {
             return Err(RenderError::Input(format!(
                 "the picture is {}×{} pixels; this device draws 1×1 to {max_w}×{max_h}",
                 options.width, options.height
             )));
         }
-        if !(options.tolerance_px.is_finite() && options.tolerance_px > 0.0) {
-            return Err(RenderError::Input(format!(
-                "the tolerance is {} px; it must be a positive number",
-                options.tolerance_px
-            )));
-        }
-        if let Some(problem) = options.view.0.iter().find(|v| !v.is_finite()) {
-            return Err(RenderError::Input(format!(
-                "the view transform holds {problem}"
-            )));
-        }
-        let plan = plan_fills(shapes, &options.view)?;
         if self.fill.is_none() {
-            self.fill = Some(FillPipelines::new(&self.ctx, self.samples)?);
+            self.fill = Some(RendererFill::new(&self.ctx, self.samples)?);
         }
-        self.ensure_fill_target(options.width, options.height)?;
+        if options.width > 0 && options.height > 0 {
+            self.ensure_fill_target(options.width, options.height)?;
+        }
         let mut timings = FrameTimings {
             setup_s: start.elapsed().as_secs_f64(),
             ..Default::default()
         };
         let t = Instant::now();
-        let (positions, fans, clamped, vertices) = if plan.curves.is_empty() {
-            (vk::Buffer::null(), Vec::new(), Vec::new(), 0)
-        } else {
-            let adaptive = AdaptiveOptions {
-                precision: Precision::F32,
-                tolerance: Tolerance::Uniform(options.tolerance_px),
-            };
-            let run = self
-                .tess
-                .tessellate_adaptive_on_device(&plan.curves, &adaptive)
-                .map_err(|e| match e {
-                    crate::gpu::Error::Adaptive(AdaptiveError::BelowPrecision {
-                        margin, ..
-                    }) => RenderError::Input(format!(
-                        "a tolerance of {} px is below the f32 rounding margin at these \
-                             pixel coordinates ({margin:.3e} px); use a larger tolerance",
-                        options.tolerance_px
-                    )),
-                    e => e.into(),
-                })?;
-            if run.device.vertex_stride != VERTEX_STRIDE {
-                return Err(RenderError::Input(format!(
-                    "the adaptive output has {} bytes per vertex; fills read {VERTEX_STRIDE}",
-                    run.device.vertex_stride
-                )));
-            }
-            let fans = fan_draws(&plan, &run.curve_first, &run.curve_count);
-            let clamped: Vec<usize> = run.clamped.iter().map(|&(c, _)| c).collect();
-            // The handle leaves the borrow of `self.tess` so the frame can be recorded
-            // with `&mut self`; it stays valid because nothing below calls the
-            // Tessellator's adaptive path, the only thing that changes or frees it.
-            (run.device.positions, fans, clamped, run.device.vertices)
-        };
+        let fill = self.fill.as_ref().expect("made above");
+        let geometry = FillGeometry::prepare(&mut self.tess, &fill.pipes, shapes, options)?;
         timings.tessellator_prepare_s = t.elapsed().as_secs_f64();
         let t = Instant::now();
+        let target = self.fill_target.as_ref().expect("made above");
         // SAFETY: the renderer's command buffer is not pending (every frame waits for its
-        // fence); the positions buffer holds the fans' vertices and stays alive (above).
-        let drawn = unsafe { self.record_fills(&plan, &fans, positions, options) };
+        // fence); the geometry lives until the frame has run (below).
+        let drawn = unsafe {
+            record_frame(
+                &self.ctx,
+                (self.cmds[0], self.fence),
+                fill,
+                target,
+                &geometry,
+                options.background,
+            )
+        };
         if drawn.is_err() {
             self.ctx.wait_idle();
         }
         drawn?;
         timings.gpu_wall_s = t.elapsed().as_secs_f64();
+        let stats = FrameStats {
+            curve_vertices: geometry.vertices(),
+            primitives: geometry.triangles(),
+            samples_per_pixel: self.samples.as_raw(),
+            ..Default::default()
+        };
+        let clamped = geometry.clamped().to_vec();
+        drop(geometry);
         let t = Instant::now();
-        let target = self.fill_target.as_ref().expect("made above");
         let pixels = target
             .readback
             .mapped()
             .map(<[u8]>::to_vec)
-            .ok_or(RenderError::Gpu(GpuError::NotMapped {
+            .ok_or(RenderError::Gpu(crate::gpu::error::GpuError::NotMapped {
                 what: "the fill readback buffer",
             }))?;
         timings.readback_s = t.elapsed().as_secs_f64();
@@ -705,21 +568,13 @@ impl Renderer {
             height: options.height,
             pixels,
             timings,
-            stats: FrameStats {
-                curve_vertices: vertices,
-                primitives: fans
-                    .iter()
-                    .map(|f| f.vertex_count.saturating_sub(2) as u64)
-                    .sum(),
-                samples_per_pixel: self.samples.as_raw(),
-                ..Default::default()
-            },
+            stats,
             clamped,
         })
     }
 
     fn ensure_fill_target(&mut self, width: u32, height: u32) -> Result<(), RenderError> {
-        let pipes = self.fill.as_ref().expect("made before the target");
+        let fill = self.fill.as_ref().expect("made before the target");
         Target::ensure(
             &mut self.fill_target,
             &self.ctx,
@@ -727,287 +582,69 @@ impl Renderer {
             self.samples,
             TargetFormats {
                 colour: FILL_FORMAT,
-                stencil: Some(pipes.stencil_format),
+                stencil: Some(fill.stencil_format),
             },
-            pipes.pass,
-            pipes.resolve.set_layout,
+            fill.pass,
+            fill.resolve.set_layout,
         )
-    }
-
-    /// Records, submits and waits for one frame of `plan`'s layers.
-    ///
-    /// # Safety
-    /// The renderer's command buffer is not pending; `positions` (null only when `plan`
-    /// has no curves) holds every fan's vertices and stays alive until this returns.
-    unsafe fn record_fills(
-        &mut self,
-        plan: &FillPlan,
-        fans: &[FanDraw],
-        positions: vk::Buffer,
-        options: &FillOptions,
-    ) -> GpuResult<()> {
-        let records = stop_records(&plan.stops);
-        // SAFETY: the caller guarantees no submission of the renderer is pending.
-        unsafe {
-            self.fill
-                .as_mut()
-                .expect("made before recording")
-                .upload_stops(&records)?
-        };
-        let device = self.ctx.device();
-        let pipes = self.fill.as_ref().expect("made before recording");
-        let target = self.fill_target.as_ref().expect("made before recording");
-        let cmd = self.cmds[0];
-        let background = options
-            .background
-            .map_or([0.0; 4], |c| c.premultiplied(1.0));
-        let clears = [
-            vk::ClearValue {
-                color: vk::ClearColorValue {
-                    float32: background,
-                },
-            },
-            vk::ClearValue {
-                depth_stencil: vk::ClearDepthStencilValue {
-                    depth: 0.0,
-                    stencil: 0,
-                },
-            },
-        ];
-        let extent = target.extent;
-        let area = vk::Rect2D {
-            offset: vk::Offset2D::default(),
-            extent,
-        };
-        let stages = vk::ShaderStageFlags::VERTEX | vk::ShaderStageFlags::FRAGMENT;
-        // SAFETY: as the caller guarantees; every handle belongs to this renderer and
-        // lives until the submission below has finished; each fan lies within the
-        // positions the tessellator wrote (`fan_draws` of its own counts).
-        unsafe {
-            self.ctx.begin_one_time(cmd)?;
-            let (src_stage, src_access, dst_stage, dst_access) = VERTEX_INPUT_BARRIER;
-            memory_barrier(
-                device,
-                cmd,
-                (src_stage, src_access),
-                (dst_stage, dst_access),
-            );
-            let begin = vk::RenderPassBeginInfo::default()
-                .render_pass(pipes.pass)
-                .framebuffer(target.framebuffer)
-                .render_area(area)
-                .clear_values(&clears);
-            device.cmd_begin_render_pass(cmd, &begin, vk::SubpassContents::INLINE);
-            set_whole_viewport(device, cmd, extent);
-            if positions != vk::Buffer::null() {
-                device.cmd_bind_vertex_buffers(cmd, 0, &[positions], &[0]);
-            }
-            device.cmd_bind_descriptor_sets(
-                cmd,
-                vk::PipelineBindPoint::GRAPHICS,
-                pipes.layout,
-                0,
-                &[pipes.set],
-                &[],
-            );
-            for layer in &plan.layers {
-                let Some(params) = layer_params(layer, options.width, options.height) else {
-                    continue;
-                };
-                let stencil = match layer.rule {
-                    FillRule::NonZero => pipes.stencil_nonzero,
-                    FillRule::EvenOdd => pipes.stencil_even_odd,
-                };
-                device.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::GRAPHICS, stencil);
-                device.cmd_push_constants(
-                    cmd,
-                    pipes.layout,
-                    stages,
-                    0,
-                    bytemuck::bytes_of(&params),
-                );
-                for fan in &fans[layer.subpaths.clone()] {
-                    if fan.vertex_count >= 3 {
-                        device.cmd_draw(cmd, fan.vertex_count, 1, fan.first_vertex, 0);
-                    }
-                }
-                let opaque = matches!(layer.paint, LayerPaint::Solid(c) if c[3] >= 1.0);
-                let cover = if opaque {
-                    pipes.cover_opaque
-                } else {
-                    pipes.cover
-                };
-                device.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::GRAPHICS, cover);
-                device.cmd_draw(cmd, 4, 1, 0, 0);
-            }
-            device.cmd_end_render_pass(cmd);
-            record_resolve(device, cmd, target, &pipes.resolve);
-            self.ctx.end_submit_and_wait(cmd, self.fence)?;
-        }
-        Ok(())
     }
 }
 
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    fn layer(bounds: [f64; 4], paint: LayerPaint) -> FillLayer {
-        FillLayer {
-            shape: 0,
-            part: crate::packing::fill::LayerPart::Fill,
-            rule: FillRule::NonZero,
-            paint,
-            subpaths: 0..1,
-            bounds,
-        }
-    }
-
-    #[test]
-    fn cover_rectangles_round_out_and_stay_in_the_picture() {
-        let colour = [0.5, 0.0, 0.0, 0.5];
-        let solid = |bounds| layer(bounds, LayerPaint::Solid(colour));
-        let p = layer_params(&solid([-3.5, 2.2, 10.1, 70.0]), 64, 48).unwrap();
-        assert_eq!(p.rect, [0.0, 2.0, 11.0, 48.0]);
-        assert_eq!(p.colour, colour);
-        assert_eq!(paint_at(&p, &[], [3.0, 3.0]), colour);
-        // Pixel (0, 0) is clip (-1, -1), pixel (64, 48) clip (1, 1).
-        let clip = |x: f32, y: f32| {
-            [
-                x * p.to_clip[0] + p.to_clip[2],
-                y * p.to_clip[1] + p.to_clip[3],
-            ]
-        };
-        assert_eq!(clip(0.0, 0.0), [-1.0, -1.0]);
-        assert_eq!(clip(64.0, 48.0), [1.0, 1.0]);
-        assert!(layer_params(&solid([70.0, 0.0, 80.0, 10.0]), 64, 48).is_none());
-        assert!(layer_params(&solid([5.0, 5.0, 5.0, 5.0]), 64, 48).is_none());
-    }
-
-    fn gradient_layer(kind: GradientKind, spread: Spread) -> (FillParams, Vec<GradientStopRecord>) {
-        let stops = [
-            PlannedStop {
-                offset: 0.0,
-                colour: [1.0, 0.0, 0.0, 1.0],
+/// Records, submits and waits for one frame: the vertex barrier, the fill pass (colour
+/// cleared to `background`, stencil to 0) with `geometry` recorded into it, the resolve.
+///
+/// # Safety
+/// `cmd` is not pending; `geometry` was prepared with `fill.pipes` for `target`'s size.
+unsafe fn record_frame(
+    ctx: &GpuContext,
+    (cmd, fence): (vk::CommandBuffer, vk::Fence),
+    fill: &RendererFill,
+    target: &Target,
+    geometry: &FillGeometry<'_>,
+    background: Option<Color>,
+) -> GpuResult<()> {
+    let device = ctx.device();
+    let background = background.map_or([0.0; 4], |c| c.premultiplied(1.0));
+    let clears = [
+        vk::ClearValue {
+            color: vk::ClearColorValue {
+                float32: background,
             },
-            PlannedStop {
-                offset: 0.5,
-                colour: [0.0, 0.0, 1.0, 0.5],
+        },
+        vk::ClearValue {
+            depth_stencil: vk::ClearDepthStencilValue {
+                depth: 0.0,
+                stencil: 0,
             },
-            PlannedStop {
-                offset: 1.0,
-                colour: [0.0, 1.0, 0.0, 1.0],
-            },
-        ];
-        let paint = LayerPaint::Gradient(crate::packing::fill::LayerGradient {
-            kind,
-            spread,
-            // Pixels are gradient units scaled by 2.
-            from_pixels: Transform::scale_translate(0.5, 0.5, 0.0, 0.0),
-            stops: 0..3,
-        });
-        (
-            layer_params(&layer([0.0, 0.0, 64.0, 64.0], paint), 64, 64).unwrap(),
-            stop_records(&stops),
-        )
+        },
+    ];
+    let extent = target.extent;
+    let area = vk::Rect2D {
+        offset: vk::Offset2D::default(),
+        extent,
+    };
+    // SAFETY: as the caller guarantees; every handle belongs to this device and lives
+    // until the submission below has finished.
+    unsafe {
+        ctx.begin_one_time(cmd)?;
+        let (src_stage, src_access, dst_stage, dst_access) = VERTEX_INPUT_BARRIER;
+        memory_barrier(
+            device,
+            cmd,
+            (src_stage, src_access),
+            (dst_stage, dst_access),
+        );
+        let begin = vk::RenderPassBeginInfo::default()
+            .render_pass(fill.pass)
+            .framebuffer(target.framebuffer)
+            .render_area(area)
+            .clear_values(&clears);
+        device.cmd_begin_render_pass(cmd, &begin, vk::SubpassContents::INLINE);
+        set_whole_viewport(device, cmd, extent);
+        geometry.record(&fill.pipes, cmd);
+        device.cmd_end_render_pass(cmd);
+        record_resolve(device, cmd, target, &fill.resolve);
+        ctx.end_submit_and_wait(cmd, fence)?;
     }
-
-    #[test]
-    fn gradients_interpolate_unpremultiplied_and_spread_as_svg_says() {
-        let close = |a: [f32; 4], b: [f32; 4]| a.iter().zip(b).all(|(x, y)| (x - y).abs() < 1e-5);
-        let linear = GradientKind::Linear {
-            start: [0.0, 0.0],
-            end: [10.0, 0.0],
-        };
-        let (p, stops) = gradient_layer(linear, Spread::Pad);
-        // Pixel x = 10 is gradient x = 5: the middle stop, premultiplied.
-        assert!(close(
-            paint_at(&p, &stops, [10.0, 7.0]),
-            [0.0, 0.0, 0.5, 0.5]
-        ));
-        // A quarter: halfway from red to half-transparent blue, then premultiplied.
-        assert!(close(
-            paint_at(&p, &stops, [5.0, 0.0]),
-            [0.375, 0.0, 0.375, 0.75]
-        ));
-        // Past the end: padded, reflected, repeated.
-        assert!(close(
-            paint_at(&p, &stops, [30.0, 0.0]),
-            [0.0, 1.0, 0.0, 1.0]
-        ));
-        let (p, stops) = gradient_layer(linear, Spread::Reflect);
-        assert!(close(
-            paint_at(&p, &stops, [30.0, 0.0]),
-            [0.0, 0.0, 0.5, 0.5]
-        ));
-        let (p, stops) = gradient_layer(linear, Spread::Repeat);
-        assert!(close(
-            paint_at(&p, &stops, [25.0, 0.0]),
-            [0.375, 0.0, 0.375, 0.75]
-        ));
-        // Radial, focus at the centre: t is the distance over the radius.
-        let radial = GradientKind::Radial {
-            centre: [10.0, 10.0],
-            radius: 8.0,
-            focus: [10.0, 10.0],
-            focus_radius: 0.0,
-        };
-        let (p, stops) = gradient_layer(radial, Spread::Pad);
-        assert!(
-            close(paint_at(&p, &stops, [20.0, 28.0]), [0.0, 0.0, 0.5, 0.5]),
-            "t = 1/2"
-        );
-        assert!(
-            close(paint_at(&p, &stops, [20.0, 20.0]), [1.0, 0.0, 0.0, 1.0]),
-            "the centre"
-        );
-        // A focal point off centre: on the end circle t is 1 whichever way.
-        let off = GradientKind::Radial {
-            centre: [10.0, 10.0],
-            radius: 8.0,
-            focus: [13.0, 10.0],
-            focus_radius: 0.0,
-        };
-        let (p, stops) = gradient_layer(off, Spread::Pad);
-        for angle in [0.0f32, 1.0, 2.0, 3.0, 4.0, 5.0] {
-            let at = [
-                2.0 * (10.0 + 8.0 * angle.cos()),
-                2.0 * (10.0 + 8.0 * angle.sin()),
-            ];
-            assert!(
-                close(paint_at(&p, &stops, at), [0.0, 1.0, 0.0, 1.0]),
-                "{angle}"
-            );
-        }
-        assert!(
-            close(paint_at(&p, &stops, [26.0, 20.0]), [1.0, 0.0, 0.0, 1.0]),
-            "the focus"
-        );
-        // A focal point on the end circle (as f32 rounds it: a is a few ulps off 0): near
-        // the focus t is near 0, not padded to 1 by a root that ran off.
-        let (x, y) = (10.0 + 8.0 * 0.7f64.cos(), 10.0 + 8.0 * 0.7f64.sin());
-        let edge = GradientKind::Radial {
-            centre: [10.0, 10.0],
-            radius: 8.0,
-            focus: [x, y],
-            focus_radius: 0.0,
-        };
-        let (p, stops) = gradient_layer(edge, Spread::Pad);
-        let inside = [
-            2.0 * (x as f32 - 0.3 * 0.7f32.cos()),
-            2.0 * (y as f32 - 0.3 * 0.7f32.sin()),
-        ];
-        let colour = paint_at(&p, &stops, inside);
-        assert!(colour[0] > 0.8 && colour[1] == 0.0, "{colour:?}");
-        // A linear gradient of zero length paints its last stop under every spread.
-        for spread in [Spread::Pad, Spread::Reflect, Spread::Repeat] {
-            let zero = GradientKind::Linear {
-                start: [3.0, 3.0],
-                end: [3.0, 3.0],
-            };
-            let (p, stops) = gradient_layer(zero, spread);
-            let c = paint_at(&p, &stops, [1.0, 9.0]);
-            assert!(close(c, [0.0, 1.0, 0.0, 1.0]), "{spread:?}");
-        }
-    }
+    Ok(())
 }

@@ -82,7 +82,7 @@ pub struct Renderer {
     /// Static stroke index patterns by fan size.
     indices: HashMap<u32, GpuBuffer>,
     /// The fill passes' objects, made by the first [`Renderer::render_shapes`].
-    pub(super) fill: Option<super::fill::FillPipelines>,
+    pub(super) fill: Option<super::fill::RendererFill>,
     /// The fill target (UNORM colour and stencil), kept while the size stays the same.
     pub(super) fill_target: Option<Target>,
 }

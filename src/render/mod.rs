@@ -31,6 +31,8 @@
 
 mod check;
 pub mod fill;
+pub mod fill_geometry;
+mod fill_paint;
 mod frame;
 pub mod framing;
 mod image;

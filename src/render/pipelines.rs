@@ -392,6 +392,18 @@ pub(super) fn graphics(
     samples: vk::SampleCountFlags,
     d: GraphicsDesc,
 ) -> GpuResult<vk::Pipeline> {
+    graphics_in(device, cache, render_pass, 0, samples, d)
+}
+
+/// [`graphics`] for subpass `subpass` of `render_pass`.
+pub(super) fn graphics_in(
+    device: &ash::Device,
+    cache: vk::PipelineCache,
+    render_pass: vk::RenderPass,
+    subpass: u32,
+    samples: vk::SampleCountFlags,
+    d: GraphicsDesc,
+) -> GpuResult<vk::Pipeline> {
     let vertex_entry = CString::new(d.vertex_entry).unwrap_or_else(|_| c"main".to_owned());
     let fragment_entry = CString::new(d.fragment_entry).unwrap_or_else(|_| c"main".to_owned());
     let stages = [
@@ -451,7 +463,7 @@ pub(super) fn graphics(
         .dynamic_state(&dynamic_state)
         .layout(d.layout)
         .render_pass(render_pass)
-        .subpass(0);
+        .subpass(subpass);
     if let Some(stencil) = d.stencil.as_ref() {
         create = create.depth_stencil_state(stencil);
     }

@@ -610,7 +610,7 @@ fn layout_barrier(
 /// # Safety
 /// `cmd` is recording inside a render pass with the hairline pipeline, its set, push
 /// constants and the positions bound; `draws` holds at least `total` draws and the count.
-unsafe fn record_indirect_draws(
+pub(super) unsafe fn record_indirect_draws(
     device: &ash::Device,
     cmd: vk::CommandBuffer,
     (draws, count_offset): (vk::Buffer, u64),

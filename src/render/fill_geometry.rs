@@ -1,0 +1,522 @@
+//! The geometry of filled and stroked shapes on the device, for a renderer to draw in its
+//! own render pass: the fans' vertices (the adaptive tessellation's output, in device
+//! pixels), one `VkDrawIndirectCommand` per fan, the layers' push constants and the
+//! gradient stops. [`Renderer::render_shapes`](super::Renderer::render_shapes) draws
+//! through exactly this.
+//!
+//! Plan, then allocate, then record: [`plan_draws`] decides every draw on the host from
+//! the fill plan and the tessellator's vertex counts (unit-tested without a device);
+//! [`FillGeometry::prepare`] tessellates and uploads; [`FillGeometry::record`] records.
+//!
+//! ```no_run
+//! use curvetess::gpu::{GpuContext, Tessellator};
+//! use curvetess::render::fill::{FillPipelines, stencil_format};
+//! use curvetess::render::fill_geometry::FillGeometry;
+//! use curvetess::render::FillOptions;
+//! # fn frame(ctx: std::sync::Arc<GpuContext>, my_pass: curvetess::ash::vk::RenderPass,
+//! #          cmd: curvetess::ash::vk::CommandBuffer, shapes: &[curvetess::path::Shape])
+//! #          -> Result<(), Box<dyn std::error::Error>> {
+//! use curvetess::ash::vk;
+//! // Once: pipelines for subpass 0 of the renderer's pass, whose subpass has one colour
+//! // attachment and a stencil attachment of `stencil_format(&ctx, samples)`.
+//! let samples = vk::SampleCountFlags::TYPE_4;
+//! let pipes = unsafe { FillPipelines::new(&ctx, my_pass, 0, samples)? };
+//! let mut tess = Tessellator::new(ctx.clone())?;
+//! // Each frame: tessellate (submits and waits), then record into the renderer's pass.
+//! let options = FillOptions { width: 800, height: 600, ..Default::default() };
+//! let geometry = FillGeometry::prepare(&mut tess, &pipes, shapes, &options)?;
+//! // Before the pass: the barrier `curvetess::gpu::tessellator::VERTEX_INPUT_BARRIER`.
+//! // In the pass (stencil cleared to 0, viewport and scissor 800 × 600):
+//! unsafe { geometry.record(&pipes, cmd) };
+//! // Submit; keep `geometry` (it borrows `tess`) and `pipes` until the commands finish.
+//! # Ok(()) }
+//! ```
+
+use super::fill::{FillOptions, FillPipelines, VERTEX_STRIDE};
+use super::fill_paint::{layer_params, stop_records};
+use super::interface::{FillParams, GradientStopRecord};
+use super::options::RenderError;
+use crate::adaptive::AdaptiveError;
+use crate::gpu::error::{GpuError, GpuResult, vk_error};
+use crate::gpu::memory::GpuBuffer;
+use crate::gpu::{GpuContext, Tessellator};
+use crate::packing::adaptive::{AdaptiveOptions, DrawIndirect, Tolerance};
+use crate::packing::fill::{FanDraw, FillPlan, LayerPaint, LayerPart, fan_draws, plan_fills};
+use crate::path::{FillRule, Shape};
+use crate::real::Precision;
+use ash::vk;
+use gpu_allocator::MemoryLocation;
+use std::marker::PhantomData;
+use std::ops::Range;
+use std::sync::Arc;
+
+/// One layer of the frame (a shape's fill or its stroke, in painting order): its fans
+/// into the stencil, then its cover.
+#[derive(Clone, Debug, PartialEq)]
+pub struct LayerDraw {
+    /// The shape it belongs to (its index in the `shapes` given).
+    pub shape: usize,
+    /// Whether it is the shape's fill or its stroke.
+    pub part: LayerPart,
+    /// The stencil pipeline it takes ([`FillPipelines::stencil`]).
+    pub rule: FillRule,
+    /// Its push constants, for the stencil and the cover draws.
+    pub params: FillParams,
+    /// Its fans: indices of draws in [`FillGeometry::draws`].
+    pub fans: Range<u32>,
+    /// An opaque solid paint, drawn without blending ([`FillPipelines::cover`]).
+    pub opaque: bool,
+}
+
+/// Every draw of a frame, decided on the host.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct DrawPlan {
+    /// The layers that draw anything, in painting order.
+    pub layers: Vec<LayerDraw>,
+    /// One draw per fan of at least 3 vertices, layer after layer.
+    pub draws: Vec<DrawIndirect>,
+    /// The gradient stops, for set 0 (one unused record when there are none, since a
+    /// storage buffer cannot be empty).
+    pub stops: Vec<GradientStopRecord>,
+}
+
+/// The draws of `plan` at `width` × `height` pixels, its subpaths' fans given by
+/// [`fan_draws`]: layers whose cover rectangle is empty or that have no fan of 3 vertices
+/// or more are left out, since they would draw nothing.
+///
+/// ```
+/// use curvetess::packing::fill::{fan_draws, plan_fills};
+/// use curvetess::path::{Fill, Path, Segment, Shape, Subpath, Transform};
+/// use curvetess::render::fill_geometry::plan_draws;
+/// let tri = Subpath {
+///     start: [0.0, 0.0],
+///     segments: vec![Segment::Line { to: [4.0, 0.0] }, Segment::Line { to: [0.0, 4.0] }],
+///     closed: true,
+/// };
+/// let shapes = [Shape::filled(Path { subpaths: vec![tri] }, Fill::default())];
+/// let plan = plan_fills(&shapes, &Transform::IDENTITY).unwrap();
+/// let fans = fan_draws(&plan, &[0, 2], &[2, 2]);
+/// let draws = plan_draws(&plan, &fans, 16, 16);
+/// assert_eq!(draws.layers[0].fans, 0..1);
+/// assert_eq!((draws.draws[0].first_vertex, draws.draws[0].vertex_count), (0, 4));
+/// ```
+pub fn plan_draws(plan: &FillPlan, fans: &[FanDraw], width: u32, height: u32) -> DrawPlan {
+    let mut out = DrawPlan {
+        stops: stop_records(&plan.stops),
+        ..Default::default()
+    };
+    if out.stops.is_empty() {
+        out.stops.push(GradientStopRecord::default());
+    }
+    for layer in &plan.layers {
+        let Some(params) = layer_params(layer, width, height) else {
+            continue;
+        };
+        let first = out.draws.len() as u32;
+        out.draws.extend(
+            fans[layer.subpaths.clone()]
+                .iter()
+                .filter(|fan| fan.vertex_count >= 3)
+                .map(|fan| DrawIndirect {
+                    vertex_count: fan.vertex_count,
+                    instance_count: 1,
+                    first_vertex: fan.first_vertex,
+                    first_instance: 0,
+                }),
+        );
+        let end = out.draws.len() as u32;
+        if end == first {
+            continue;
+        }
+        out.layers.push(LayerDraw {
+            shape: layer.shape,
+            part: layer.part,
+            rule: layer.rule,
+            params,
+            fans: first..end,
+            opaque: matches!(layer.paint, LayerPaint::Solid(c) if c[3] >= 1.0),
+        });
+    }
+    out
+}
+
+/// The fills and strokes of shapes, tessellated on the device and ready to record: the
+/// vertex buffer (the tessellator's adaptive output, which this borrows), the draws and
+/// the stops (owned), and a descriptor set for the stops.
+pub struct FillGeometry<'t> {
+    plan: DrawPlan,
+    /// The fans' vertices, [`VERTEX_STRIDE`] bytes each (null without vertices).
+    positions: vk::Buffer,
+    /// [`DrawPlan::draws`] (`INDIRECT_BUFFER` usage; none without draws).
+    draws: Option<GpuBuffer>,
+    /// [`DrawPlan::stops`], bound to `set`.
+    stops: GpuBuffer,
+    pool: vk::DescriptorPool,
+    set: vk::DescriptorSet,
+    vertices: u64,
+    clamped: Vec<usize>,
+    ctx: Arc<GpuContext>,
+    /// The positions belong to the Tessellator: no other call on it while this lives.
+    tessellator: PhantomData<&'t mut Tessellator>,
+}
+
+impl Drop for FillGeometry<'_> {
+    fn drop(&mut self) {
+        // SAFETY: the caller of `record` keeps the geometry until its commands have run,
+        // so nothing uses the pool; the set goes with it.
+        unsafe { self.ctx.device().destroy_descriptor_pool(self.pool, None) };
+    }
+}
+
+impl<'t> FillGeometry<'t> {
+    /// Plans `shapes` at `options`' size and view (its background is the render pass's
+    /// business and is not used), tessellates their segments adaptively on the device in
+    /// pixels within `options.tolerance_px` (submitting and waiting, as
+    /// [`Tessellator::tessellate_adaptive_on_device`] does), and uploads the draws and
+    /// stops for `pipes`.
+    pub fn prepare(
+        tess: &'t mut Tessellator,
+        pipes: &FillPipelines,
+        shapes: &[Shape],
+        options: &FillOptions,
+    ) -> Result<FillGeometry<'t>, RenderError> {
+        if options.width == 0 || options.height == 0 {
+            return Err(RenderError::Input(format!(
+                "the picture is {}×{} pixels; it needs at least 1×1",
+                options.width, options.height
+            )));
+        }
+        if !(options.tolerance_px.is_finite() && options.tolerance_px > 0.0) {
+            return Err(RenderError::Input(format!(
+                "the tolerance is {} px; it must be a positive number",
+                options.tolerance_px
+            )));
+        }
+        if let Some(problem) = options.view.0.iter().find(|v| !v.is_finite()) {
+            return Err(RenderError::Input(format!(
+                "the view transform holds {problem}"
+            )));
+        }
+        let ctx = pipes.context().clone();
+        if !Arc::ptr_eq(&ctx, tess.context()) {
+            return Err(RenderError::Input(
+                "the fill pipelines and the tessellator belong to different contexts".into(),
+            ));
+        }
+        let plan = plan_fills(shapes, &options.view)?;
+        let (positions, fans, clamped, vertices) = if plan.curves.is_empty() {
+            (vk::Buffer::null(), Vec::new(), Vec::new(), 0)
+        } else {
+            let adaptive = AdaptiveOptions {
+                precision: Precision::F32,
+                tolerance: Tolerance::Uniform(options.tolerance_px),
+            };
+            let run = tess
+                .tessellate_adaptive_on_device(&plan.curves, &adaptive)
+                .map_err(|e| match e {
+                    crate::gpu::Error::Adaptive(AdaptiveError::BelowPrecision {
+                        margin, ..
+                    }) => RenderError::Input(format!(
+                        "a tolerance of {} px is below the f32 rounding margin at these \
+                         pixel coordinates ({margin:.3e} px); use a larger tolerance",
+                        options.tolerance_px
+                    )),
+                    e => e.into(),
+                })?;
+            if run.device.vertex_stride != VERTEX_STRIDE {
+                return Err(RenderError::Input(format!(
+                    "the adaptive output has {} bytes per vertex; fills read {VERTEX_STRIDE}",
+                    run.device.vertex_stride
+                )));
+            }
+            let fans = fan_draws(&plan, &run.curve_first, &run.curve_count);
+            let clamped = run.clamped.iter().map(|&(c, _)| c).collect();
+            (run.device.positions, fans, clamped, run.device.vertices)
+        };
+        let draws = plan_draws(&plan, &fans, options.width, options.height);
+        let upload = |name: &'static str, bytes: &[u8], usage| -> GpuResult<GpuBuffer> {
+            let mut buffer = GpuBuffer::new(
+                &ctx,
+                name,
+                bytes.len() as u64,
+                usage,
+                MemoryLocation::CpuToGpu,
+            )?;
+            buffer.mapped_mut().ok_or(GpuError::NotMapped {
+                what: "a fill buffer",
+            })?[..bytes.len()]
+                .copy_from_slice(bytes);
+            Ok(buffer)
+        };
+        let draw_buffer = if draws.draws.is_empty() {
+            None
+        } else {
+            Some(upload(
+                "fill fan draws",
+                bytemuck::cast_slice(&draws.draws),
+                vk::BufferUsageFlags::INDIRECT_BUFFER,
+            )?)
+        };
+        let stops = upload(
+            "fill gradient stops",
+            bytemuck::cast_slice(&draws.stops),
+            vk::BufferUsageFlags::STORAGE_BUFFER,
+        )?;
+        let (pool, set) = stops_set(&ctx, pipes.set_layout(), stops.buffer())?;
+        Ok(FillGeometry {
+            plan: draws,
+            positions,
+            draws: draw_buffer,
+            stops,
+            pool,
+            set,
+            vertices,
+            clamped,
+            ctx,
+            tessellator: PhantomData,
+        })
+    }
+
+    /// Records the layers, in order, into `cmd`: per layer, its fans into the stencil
+    /// (`vkCmdDrawIndirect`, in runs as the device allows) and its cover, which paints
+    /// where the stencil is set and resets it to 0.
+    ///
+    /// # Safety
+    /// `cmd` is recording inside an instance of the render pass (or one compatible with
+    /// it) and the subpass `pipes` were made for, with `pipes` being the pipelines this
+    /// geometry was prepared with; the stencil is 0 wherever the shapes reach; viewport
+    /// and scissor are set and the viewport is the geometry's `width` × `height` pixels;
+    /// before the pass, `cmd` (or an earlier submission) has recorded
+    /// [`crate::gpu::tessellator::VERTEX_INPUT_BARRIER`]; the geometry and `pipes` are
+    /// kept until the commands have finished.
+    pub unsafe fn record(&self, pipes: &FillPipelines, cmd: vk::CommandBuffer) {
+        let Some(draws) = &self.draws else {
+            return;
+        };
+        let device = self.ctx.device();
+        let stages = vk::ShaderStageFlags::VERTEX | vk::ShaderStageFlags::FRAGMENT;
+        let indirect = crate::gpu::IndirectDrawFeatures {
+            count: false,
+            ..self.ctx.indirect_draws()
+        };
+        let max_draws = pipes.max_draw_indirect_count();
+        // SAFETY: as the caller guarantees; every draw lies within the positions the
+        // tessellator wrote (`fan_draws` of its own counts) and within `draws`.
+        unsafe {
+            device.cmd_bind_vertex_buffers(cmd, 0, &[self.positions], &[0]);
+            device.cmd_bind_descriptor_sets(
+                cmd,
+                vk::PipelineBindPoint::GRAPHICS,
+                pipes.layout(),
+                0,
+                &[self.set],
+                &[],
+            );
+            for layer in &self.plan.layers {
+                device.cmd_bind_pipeline(
+                    cmd,
+                    vk::PipelineBindPoint::GRAPHICS,
+                    pipes.stencil(layer.rule),
+                );
+                device.cmd_push_constants(
+                    cmd,
+                    pipes.layout(),
+                    stages,
+                    0,
+                    bytemuck::bytes_of(&layer.params),
+                );
+                super::record::record_indirect_draws(
+                    device,
+                    cmd,
+                    (draws.buffer(), 0),
+                    layer.fans.start as usize..layer.fans.end as usize,
+                    self.plan.draws.len(),
+                    indirect,
+                    max_draws,
+                );
+                device.cmd_bind_pipeline(
+                    cmd,
+                    vk::PipelineBindPoint::GRAPHICS,
+                    pipes.cover(layer.opaque),
+                );
+                device.cmd_draw(cmd, 4, 1, 0, 0);
+            }
+        }
+    }
+
+    /// The layers and draws as planned.
+    pub fn plan(&self) -> &DrawPlan {
+        &self.plan
+    }
+
+    /// The vertex buffer: binding 0, [`VERTEX_STRIDE`] (16) bytes per vertex, the
+    /// position as two f32 in pixels at offset 0 (null when nothing is drawn).
+    pub fn positions(&self) -> vk::Buffer {
+        self.positions
+    }
+
+    /// The buffer of [`DrawPlan::draws`], 16 bytes each (`INDIRECT_BUFFER` usage; null
+    /// when nothing is drawn).
+    pub fn draws(&self) -> vk::Buffer {
+        self.draws
+            .as_ref()
+            .map_or(vk::Buffer::null(), GpuBuffer::buffer)
+    }
+
+    /// The descriptor set of the stops, set 0 of [`FillPipelines::layout`].
+    pub fn stops_set(&self) -> vk::DescriptorSet {
+        self.set
+    }
+
+    /// The stops buffer ([`DrawPlan::stops`]).
+    pub fn stops_buffer(&self) -> vk::Buffer {
+        self.stops.buffer()
+    }
+
+    /// Vertices the tessellation wrote.
+    pub fn vertices(&self) -> u64 {
+        self.vertices
+    }
+
+    /// Triangles of the fans drawn into the stencil.
+    pub fn triangles(&self) -> u64 {
+        self.plan
+            .draws
+            .iter()
+            .map(|d| d.vertex_count.saturating_sub(2) as u64)
+            .sum()
+    }
+
+    /// Indices of the plan's curves (segments in pixels) whose tolerance the tessellation
+    /// could not guarantee (the segment cap).
+    pub fn clamped(&self) -> &[usize] {
+        &self.clamped
+    }
+}
+
+/// A descriptor pool of one set of `layout`, the set, and `stops` bound to it.
+fn stops_set(
+    ctx: &GpuContext,
+    layout: vk::DescriptorSetLayout,
+    stops: vk::Buffer,
+) -> GpuResult<(vk::DescriptorPool, vk::DescriptorSet)> {
+    let device = ctx.device();
+    let sizes = [vk::DescriptorPoolSize {
+        ty: vk::DescriptorType::STORAGE_BUFFER,
+        descriptor_count: 1,
+    }];
+    let pool_info = vk::DescriptorPoolCreateInfo::default()
+        .max_sets(1)
+        .pool_sizes(&sizes);
+    // SAFETY: a valid create info.
+    let pool = unsafe { device.create_descriptor_pool(&pool_info, None) }
+        .map_err(vk_error("vkCreateDescriptorPool"))?;
+    let layouts = [layout];
+    let alloc = vk::DescriptorSetAllocateInfo::default()
+        .descriptor_pool(pool)
+        .set_layouts(&layouts);
+    // SAFETY: the pool was sized for this one set.
+    let set = match unsafe { device.allocate_descriptor_sets(&alloc) } {
+        Ok(sets) => sets[0],
+        Err(e) => {
+            // SAFETY: nothing uses the new pool.
+            unsafe { device.destroy_descriptor_pool(pool, None) };
+            return Err(vk_error("vkAllocateDescriptorSets")(e));
+        }
+    };
+    let info = [vk::DescriptorBufferInfo {
+        buffer: stops,
+        offset: 0,
+        range: vk::WHOLE_SIZE,
+    }];
+    let write = vk::WriteDescriptorSet::default()
+        .dst_set(set)
+        .dst_binding(0)
+        .descriptor_type(vk::DescriptorType::STORAGE_BUFFER)
+        .buffer_info(&info);
+    // SAFETY: the set is new and unused; the buffer outlives it (both go with the
+    // geometry, the pool first).
+    unsafe { device.update_descriptor_sets(&[write], &[]) };
+    Ok((pool, set))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::path::{Color, Fill, Path, Segment, Subpath, Transform};
+
+    fn square(at: [f64; 2], size: f64) -> Subpath {
+        let [x, y] = at;
+        Subpath {
+            start: at,
+            segments: [[x + size, y], [x + size, y + size], [x, y + size]]
+                .map(|to| Segment::Line { to })
+                .to_vec(),
+            closed: true,
+        }
+    }
+
+    #[test]
+    fn layers_that_draw_nothing_are_left_out_and_fans_follow_each_other() {
+        let fill = |rgba: [f64; 4]| Fill {
+            paint: Color(rgba).into(),
+            ..Fill::default()
+        };
+        let shapes = [
+            // Two subpaths: two fans.
+            Shape::filled(
+                Path {
+                    subpaths: vec![square([1.0, 1.0], 4.0), square([8.0, 8.0], 2.0)],
+                },
+                fill([1.0, 0.0, 0.0, 1.0]),
+            ),
+            // Outside the picture: no cover rectangle.
+            Shape::filled(
+                Path {
+                    subpaths: vec![square([100.0, 100.0], 4.0)],
+                },
+                fill([0.0, 1.0, 0.0, 1.0]),
+            ),
+            // Half transparent: blended.
+            Shape::filled(
+                Path {
+                    subpaths: vec![square([2.0, 2.0], 4.0)],
+                },
+                fill([0.0, 0.0, 1.0, 0.5]),
+            ),
+        ];
+        let plan = plan_fills(&shapes, &Transform::IDENTITY).unwrap();
+        // Each square is 4 lines (the closing one included), 2 vertices each here.
+        let curves = plan.curves.len();
+        let first: Vec<u32> = (0..curves as u32).map(|i| i * 2).collect();
+        let count = vec![2; curves];
+        let fans = fan_draws(&plan, &first, &count);
+        let draws = plan_draws(&plan, &fans, 32, 32);
+        assert_eq!(draws.layers.len(), 2);
+        assert_eq!(
+            draws.layers.iter().map(|l| l.shape).collect::<Vec<_>>(),
+            [0, 2]
+        );
+        assert_eq!(draws.layers[0].fans, 0..2);
+        assert_eq!(draws.layers[1].fans, 2..3);
+        assert!(draws.layers[0].opaque && !draws.layers[1].opaque);
+        assert_eq!(draws.draws.len(), 3);
+        for (draw, fan) in draws.draws.iter().zip([&fans[0], &fans[1], &fans[3]]) {
+            assert_eq!(
+                (draw.first_vertex, draw.vertex_count, draw.instance_count),
+                (fan.first_vertex, fan.vertex_count, 1)
+            );
+        }
+        // A storage buffer cannot be empty: one unused stop.
+        assert_eq!(draws.stops, [GradientStopRecord::default()]);
+        // Fans of fewer than 3 vertices draw nothing: their layer goes.
+        let thin: Vec<FanDraw> = fans
+            .iter()
+            .map(|f| FanDraw {
+                vertex_count: 2,
+                ..*f
+            })
+            .collect();
+        assert!(plan_draws(&plan, &thin, 32, 32).layers.is_empty());
+    }
+}
