@@ -113,6 +113,31 @@ pub enum AdaptiveError {
 }
 
 impl AdaptiveError {
+    /// The index of the curve the error is about, if it is about one.
+    pub fn curve(&self) -> Option<usize> {
+        match self {
+            AdaptiveError::BadCurveTolerance { curve, .. }
+            | AdaptiveError::BelowPrecision { curve, .. }
+            | AdaptiveError::OutOfRange { curve, .. }
+            | AdaptiveError::DeviceLoopLimit { curve } => Some(*curve),
+            AdaptiveError::BadTolerance(_)
+            | AdaptiveError::ToleranceCount { .. }
+            | AdaptiveError::TooManyVertices { .. } => None,
+        }
+    }
+
+    /// The message without its `curves[i]: ` prefix, for a caller that names the curve
+    /// its own way.
+    pub fn message_without_curve(&self) -> String {
+        let text = self.to_string();
+        match self.curve() {
+            Some(c) => text
+                .strip_prefix(&format!("curves[{c}]: "))
+                .map_or(text.clone(), str::to_string),
+            None => text,
+        }
+    }
+
     /// The same error with curve indices shifted by `offset` (for a sub-batch of a larger
     /// one, starting at curve `offset`).
     pub fn with_curve_offset(mut self, offset: usize) -> Self {

@@ -495,6 +495,29 @@ fn bad_shapes_are_refused_with_their_place() {
         err.to_string(),
         "shapes[0] (#leaf): subpaths[0].segments[0]: line to[1] is inf, not a finite number"
     );
+    // Coordinates whose squares f32 cannot hold: the error names the shape and its part.
+    let mut far = Shape::filled(
+        Path {
+            subpaths: vec![polygon(&[[0.0, 0.0], [1e25, 0.0], [0.0, 1e25]])],
+        },
+        Fill::default(),
+    );
+    far.id = Some("far".into());
+    let ok = Shape::filled(
+        Path {
+            subpaths: vec![polygon(&[[0.0, 0.0], [10.0, 0.0], [0.0, 10.0]])],
+        },
+        Fill::default(),
+    );
+    let err = renderer()
+        .render_shapes(&[ok, far], &FillOptions::default())
+        .unwrap_err();
+    assert!(err.is_invalid_input(), "{err}");
+    assert!(
+        err.to_string().starts_with("shapes[1] (#far): fill: ")
+            && !err.to_string().contains("curves["),
+        "{err}"
+    );
     let err = renderer()
         .render_shapes(
             &[],

@@ -193,6 +193,15 @@ fn site_error(shape: &Shape, index: usize, problem: String) -> ShapeError {
 }
 
 impl FillPlan {
+    /// The layer whose subpaths hold curve `curve` of [`FillPlan::curves`].
+    pub fn layer_of_curve(&self, curve: usize) -> Option<&FillLayer> {
+        self.layers.iter().find(|layer| {
+            self.subpaths[layer.subpaths.clone()]
+                .iter()
+                .any(|s| s.curves.contains(&curve))
+        })
+    }
+
     /// The layer paint of `paint` at `opacity` on a shape mapped to pixels by
     /// `to_pixels` (its gradient's stops appended to [`FillPlan::stops`]); `None` when it
     /// paints nothing.

@@ -213,16 +213,7 @@ impl<'t> FillGeometry<'t> {
             };
             let run = tess
                 .tessellate_adaptive_on_device(&plan.curves, &adaptive)
-                .map_err(|e| match e {
-                    crate::gpu::Error::Adaptive(AdaptiveError::BelowPrecision {
-                        margin, ..
-                    }) => RenderError::Input(format!(
-                        "a tolerance of {} px is below the f32 rounding margin at these \
-                         pixel coordinates ({margin:.3e} px); use a larger tolerance",
-                        options.tolerance_px
-                    )),
-                    e => e.into(),
-                })?;
+                .map_err(|e| adaptive_error(e, &plan, shapes, options.tolerance_px))?;
             if run.device.vertex_stride != VERTEX_STRIDE {
                 return Err(RenderError::Input(format!(
                     "the adaptive output has {} bytes per vertex; fills read {VERTEX_STRIDE}",
@@ -392,6 +383,41 @@ impl<'t> FillGeometry<'t> {
     pub fn clamped(&self) -> &[usize] {
         &self.clamped
     }
+}
+
+/// A tessellation error in the caller's terms: an error about one of the plan's curves
+/// (segments in pixels) names the shape, and whether its fill or its stroke.
+fn adaptive_error(
+    e: crate::gpu::Error,
+    plan: &FillPlan,
+    shapes: &[Shape],
+    tolerance_px: f64,
+) -> RenderError {
+    let crate::gpu::Error::Adaptive(adaptive) = &e else {
+        return e.into();
+    };
+    let Some(layer) = adaptive.curve().and_then(|c| plan.layer_of_curve(c)) else {
+        return e.into();
+    };
+    let site = crate::path::ShapeSite {
+        shape: layer.shape,
+        id: shapes.get(layer.shape).and_then(|s| s.id.clone()),
+        subpath: None,
+        segment: None,
+    };
+    let part = match layer.part {
+        LayerPart::Fill => "fill",
+        LayerPart::Stroke => "stroke",
+    };
+    let problem = match adaptive {
+        AdaptiveError::BelowPrecision { margin, .. } => format!(
+            "a tolerance of {tolerance_px} px is below the f32 rounding margin at these \
+             pixel coordinates ({margin:.3e} px); use a larger tolerance"
+        ),
+        AdaptiveError::OutOfRange { .. } => adaptive.message_without_curve(),
+        _ => return e.into(),
+    };
+    RenderError::Input(format!("{site}: {part}: {problem}"))
 }
 
 /// A descriptor pool of one set of `layout`, the set, and `stops` bound to it.
