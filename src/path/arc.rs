@@ -229,6 +229,8 @@ mod tests {
         };
         let conics = arc.to_conics([1.0, 0.0]);
         assert_eq!(conics.len(), 4);
-        assert_on_ellipse([1.0, 0.0], &conics, [0.0, 0.0], [1.0, 1.0], 0.0);
+        // The unit circle through (1, 0) and (1, −1e-9) is centred half the chord below
+        // the x axis (its centre's x is 1 − √(1 − 2.5e-19), which is 0 in f64).
+        assert_on_ellipse([1.0, 0.0], &conics, [0.0, -5e-10], [1.0, 1.0], 0.0);
     }
 }
