@@ -23,7 +23,7 @@
 use crate::font::Font;
 use crate::gpu::{ContextOptions, GpuContext, Tessellator};
 use crate::packing::adaptive::{AdaptiveOptions, Tolerance};
-use crate::packing::fill::{fan_draws, plan_fills};
+use crate::packing::fill::{fan_draws, plan_fills_within};
 use crate::path::{Fill, FillRule, LineCap, LineJoin, Path, Segment, Shape, Transform};
 use crate::real::Precision;
 use crate::render::{FillOptions, Renderer};
@@ -420,7 +420,8 @@ pub fn run_shapes(options: &ShapeBenchOptions) -> Result<Vec<ShapeBenchRow>, Sha
         tolerance: Tolerance::Uniform(options.tolerance_px),
     };
     let mut tessellate_once = || -> Result<u64, ShapeBenchError> {
-        let plan = plan_fills(&content.shapes, &Transform::IDENTITY)
+        let picture = [0.0, 0.0, content.width as f64, content.height as f64];
+        let plan = plan_fills_within(&content.shapes, &Transform::IDENTITY, picture)
             .map_err(|e| ShapeBenchError::Input(e.to_string()))?;
         let run = tess
             .tessellate_adaptive_on_device(&plan.curves, &adaptive)

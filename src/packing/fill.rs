@@ -104,8 +104,10 @@ pub struct SubpathCurves {
 }
 
 /// The fills of a list of shapes, planned.
-#[derive(Clone, Debug, Default)]
+#[derive(Clone, Debug)]
 pub struct FillPlan {
+    /// The region of pixels drawn, `x0, y0, x1, y1`; subpaths outside it are left out.
+    pub picture: [f64; 4],
     /// Every segment of every layer, in device pixels.
     pub curves: Vec<Curve>,
     /// Every subpath of every layer.
@@ -114,6 +116,23 @@ pub struct FillPlan {
     pub layers: Vec<FillLayer>,
     /// The stops of every gradient.
     pub stops: Vec<PlannedStop>,
+}
+
+impl Default for FillPlan {
+    fn default() -> Self {
+        FillPlan {
+            picture: [
+                f64::NEG_INFINITY,
+                f64::NEG_INFINITY,
+                f64::INFINITY,
+                f64::INFINITY,
+            ],
+            curves: Vec::new(),
+            subpaths: Vec::new(),
+            layers: Vec::new(),
+            stops: Vec::new(),
+        }
+    }
 }
 
 /// One triangle fan of the stencil pass: `vertex_count` vertices of the positions buffer
@@ -132,8 +151,48 @@ pub struct FanDraw {
 /// both cores and joining the plans was tried: slower, the allocator's work per curve
 /// dominates.)
 pub fn plan_fills(shapes: &[Shape], view: &Transform) -> Result<FillPlan, ShapeError> {
+    plan_fills_within(
+        shapes,
+        view,
+        [
+            f64::NEG_INFINITY,
+            f64::NEG_INFINITY,
+            f64::INFINITY,
+            f64::INFINITY,
+        ],
+    )
+}
+
+/// [`plan_fills`] for a picture that shows only `picture` (`x0, y0, x1, y1` in pixels):
+/// subpaths whose control points all lie on one side of it, outside, are left out. That
+/// changes no pixel of it — a subpath's winding number is 0 outside the bounds of its
+/// control points, which hold the curves and the fan's closing edge — and it keeps
+/// content far outside the picture (a mask's frame in icon files, say) from pushing
+/// coordinates past what f32 tessellates at the tolerance.
+///
+/// ```
+/// use curvetess::packing::fill::plan_fills_within;
+/// use curvetess::path::{Fill, Path, Segment, Shape, Subpath, Transform};
+/// let square = |x: f64| Subpath {
+///     start: [x, 0.0],
+///     segments: [[x + 4.0, 0.0], [x + 4.0, 4.0], [x, 4.0]].map(|to| Segment::Line { to }).to_vec(),
+///     closed: true,
+/// };
+/// let shapes = [Shape::filled(Path { subpaths: vec![square(0.0), square(1e7)] }, Fill::default())];
+/// let plan = plan_fills_within(&shapes, &Transform::IDENTITY, [0.0, 0.0, 16.0, 16.0]).unwrap();
+/// assert_eq!(plan.subpaths.len(), 1);
+/// assert_eq!(plan.layers[0].bounds, [0.0, 0.0, 4.0, 4.0]);
+/// ```
+pub fn plan_fills_within(
+    shapes: &[Shape],
+    view: &Transform,
+    picture: [f64; 4],
+) -> Result<FillPlan, ShapeError> {
     validate_shapes(shapes)?;
-    let mut plan = FillPlan::default();
+    let mut plan = FillPlan {
+        picture,
+        ..Default::default()
+    };
     for (index, shape) in shapes.iter().enumerate() {
         plan_shape(&mut plan, index, shape, view)?;
     }
@@ -271,27 +330,35 @@ impl FillPlan {
             f64::NEG_INFINITY,
             f64::NEG_INFINITY,
         ];
-        let mut grow = |p: Point| {
-            bounds = [
+        let grow = |bounds: &mut [f64; 4], p: Point| {
+            *bounds = [
                 bounds[0].min(p[0]),
                 bounds[1].min(p[1]),
                 bounds[2].max(p[0]),
                 bounds[3].max(p[1]),
             ];
         };
+        let picture = self.picture;
         for subpath in &path.subpaths {
             if subpath.segments.is_empty() {
                 continue;
             }
             let first_curve = self.curves.len();
             let mut from = to_pixels.apply(subpath.start);
-            grow(from);
+            let mut own = [
+                f64::INFINITY,
+                f64::INFINITY,
+                f64::NEG_INFINITY,
+                f64::NEG_INFINITY,
+            ];
+            let mut grow_own = |p: Point| grow(&mut own, p);
+            grow_own(from);
             for seg in &subpath.segments {
                 let seg = seg.transformed(to_pixels);
                 let mut points = [from; 4];
                 let mut n = 1;
                 for p in seg.points() {
-                    grow(p);
+                    grow_own(p);
                     points[n] = p;
                     n += 1;
                 }
@@ -304,6 +371,17 @@ impl FillPlan {
                 .map_err(|e| format!("a segment in pixels: {e}"))?;
                 self.curves.push(curve);
                 from = seg.end();
+            }
+            let outside = own[2] < picture[0]
+                || own[0] > picture[2]
+                || own[3] < picture[1]
+                || own[1] > picture[3];
+            if outside {
+                self.curves.truncate(first_curve);
+                continue;
+            }
+            for corner in [[own[0], own[1]], [own[2], own[3]]] {
+                grow(&mut bounds, corner);
             }
             self.subpaths.push(SubpathCurves {
                 curves: first_curve..self.curves.len(),

@@ -41,7 +41,9 @@ use crate::gpu::error::{GpuError, GpuResult, vk_error};
 use crate::gpu::memory::GpuBuffer;
 use crate::gpu::{GpuContext, Tessellator};
 use crate::packing::adaptive::{AdaptiveOptions, DrawIndirect, Tolerance};
-use crate::packing::fill::{FanDraw, FillPlan, LayerPaint, LayerPart, fan_draws, plan_fills};
+use crate::packing::fill::{
+    FanDraw, FillPlan, LayerPaint, LayerPart, fan_draws, plan_fills_within,
+};
 use crate::path::{FillRule, Shape};
 use crate::real::Precision;
 use ash::vk;
@@ -203,7 +205,8 @@ impl<'t> FillGeometry<'t> {
                 "the fill pipelines and the tessellator belong to different contexts".into(),
             ));
         }
-        let plan = plan_fills(shapes, &options.view)?;
+        let picture = [0.0, 0.0, options.width as f64, options.height as f64];
+        let plan = plan_fills_within(shapes, &options.view, picture)?;
         let (positions, fans, clamped, vertices) = if plan.curves.is_empty() {
             (vk::Buffer::null(), Vec::new(), Vec::new(), 0)
         } else {
@@ -469,6 +472,7 @@ fn stops_set(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::packing::fill::plan_fills;
     use crate::path::{Color, Fill, Path, Segment, Subpath, Transform};
 
     fn square(at: [f64; 2], size: f64) -> Subpath {
