@@ -353,6 +353,36 @@ fn strokes_scale_with_non_uniform_transforms_and_dashes_leave_gaps() {
 }
 
 #[test]
+fn fills_take_the_most_samples_the_device_offers_up_to_16() {
+    let mut r = renderer();
+    let square = Shape::filled(
+        Path {
+            subpaths: vec![polygon(&[[1.0, 1.0], [7.0, 1.0], [7.0, 7.0], [1.0, 7.0]])],
+        },
+        Fill::default(),
+    );
+    let image = r
+        .render_shapes(
+            &[square],
+            &FillOptions {
+                width: 8,
+                height: 8,
+                ..Default::default()
+            },
+        )
+        .unwrap();
+    let samples = image.stats.samples_per_pixel;
+    assert!(
+        samples.is_power_of_two() && (4..=16).contains(&samples),
+        "{samples}"
+    );
+    let name = r.context().info().name.clone();
+    if name.contains("llvmpipe") {
+        assert_eq!(samples, 4, "lavapipe offers 4× and no more");
+    }
+}
+
+#[test]
 fn paints_blend_premultiplied_in_encoded_values_over_the_background() {
     // 50 % red over opaque white, in encoded values: (255, 128, 128), as browsers do.
     let square = Path {
@@ -476,6 +506,35 @@ fn gradients_on_the_gpu_match_their_cpu_counterpart_pixel_by_pixel() {
         }
         assert_eq!(checked, 30 * 28);
     }
+}
+
+/// Subpaths outside the picture change none of its pixels and are left out before
+/// tessellation, so content far away (icons keep masks' frames 600 units off their
+/// 16-unit view box: 40,000 px away at 1024 px) neither costs time nor pushes f32 past
+/// the tolerance.
+#[test]
+fn subpaths_far_outside_the_picture_are_left_out() {
+    let square = |x: f64, y: f64, size: f64| {
+        polygon(&[[x, y], [x + size, y], [x + size, y + size], [x, y + size]])
+    };
+    let near = Shape::filled(
+        Path {
+            subpaths: vec![square(4.0, 4.0, 20.0)],
+        },
+        fill(FillRule::NonZero, Color([0.2, 0.4, 0.8, 1.0]), 1.0),
+    );
+    let mut both = near.clone();
+    both.path.subpaths.push(square(-1e12, 5e11, 1e6));
+    let far_only = Shape::filled(
+        Path {
+            subpaths: vec![square(4e9, 4e9, 1e9)],
+        },
+        fill(FillRule::NonZero, Color([1.0, 0.0, 0.0, 1.0]), 1.0),
+    );
+    let alone = draw(std::slice::from_ref(&near), 32, 32);
+    let with_far = draw(&[both, far_only], 32, 32);
+    assert_eq!(alone.pixels, with_far.pixels);
+    assert_eq!(alone.stats.curve_vertices, with_far.stats.curve_vertices);
 }
 
 #[test]

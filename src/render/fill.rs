@@ -28,9 +28,10 @@
 //! Colours: the target is RGBA8 UNORM and the paints are sRGB-encoded and premultiplied,
 //! so blending and the resolve's averaging of the samples work on encoded values, as SVG
 //! renderers and browsers composite (resvg among them). Anti-aliasing is multisampling
-//! at the renderer's sample count (4 on lavapipe, the most it has), chosen over analytic
-//! coverage because the stencil's winding count is exact per sample, which analytic
-//! coverage of overlapping fans is not.
+//! at the most samples the device offers for the target and a stencil, up to 16
+//! ([`highest_sample_count`]; 4 on lavapipe), chosen over analytic coverage because the
+//! stencil's winding count is exact per sample, which analytic coverage of overlapping
+//! fans is not.
 
 use super::fill_geometry::FillGeometry;
 use super::frame::Renderer;
@@ -101,9 +102,10 @@ impl Default for FillOptions {
 ///
 /// The states, for a renderer that builds pipelines of its own instead:
 /// - **stencil** (`shaders/render_fill.vert`, vertex binding 0 of 16 bytes with the
-///   position as `R32G32_SFLOAT` at offset 0, triangle fans, no culling, no colour
-///   writes): nonzero: front faces `INCREMENT_AND_WRAP`, back faces `DECREMENT_AND_WRAP`,
-///   compare `ALWAYS`, write mask `0xff`; even-odd: both faces `INVERT`, write mask `0x01`;
+///   position as `R32G32_SFLOAT` at offset 0, triangle fans, no culling, no fragment
+///   shader, no colour writes): nonzero: front faces `INCREMENT_AND_WRAP`, back faces
+///   `DECREMENT_AND_WRAP`, compare `ALWAYS`, write mask `0xff`; even-odd: both faces
+///   `INVERT`, write mask `0x01`;
 /// - **cover** (`shaders/render_cover.vert`, no vertex input, a 4-vertex triangle strip
 ///   over the layer's rectangle): both faces compare `NOT_EQUAL` against reference 0 with
 ///   compare mask `0xff`, pass op `ZERO` (so the stencil is 0 again for the next layer),
@@ -252,22 +254,55 @@ impl Drop for RendererFill {
     }
 }
 
+/// The most samples per pixel fills take.
+pub const MAX_FILL_SAMPLES: u32 = 16;
+
+/// The highest sample count of `supported`, up to [`MAX_FILL_SAMPLES`] (none when it
+/// holds none).
+///
+/// ```
+/// use curvetess::ash::vk::SampleCountFlags as S;
+/// use curvetess::render::fill::highest_sample_count;
+/// assert_eq!(highest_sample_count(S::TYPE_1 | S::TYPE_4 | S::TYPE_8), Some(S::TYPE_8));
+/// assert_eq!(highest_sample_count(S::TYPE_32 | S::TYPE_16 | S::TYPE_1), Some(S::TYPE_16));
+/// assert_eq!(highest_sample_count(S::TYPE_32 | S::TYPE_64), None);
+/// ```
+pub fn highest_sample_count(supported: vk::SampleCountFlags) -> Option<vk::SampleCountFlags> {
+    [16, 8, 4, 2, 1]
+        .into_iter()
+        .filter(|&n| n <= MAX_FILL_SAMPLES)
+        .map(vk::SampleCountFlags::from_raw)
+        .find(|&count| supported.contains(count))
+}
+
 impl RendererFill {
-    fn new(
-        ctx: &Arc<GpuContext>,
-        samples: vk::SampleCountFlags,
-    ) -> Result<RendererFill, RenderError> {
+    /// The renderer's fill objects at the most samples (up to [`MAX_FILL_SAMPLES`]) that
+    /// the device renders and samples RGBA8 UNORM with, and has a stencil format for.
+    fn new(ctx: &Arc<GpuContext>) -> Result<RendererFill, RenderError> {
         let unsupported = |feature: &str| RenderError::Unsupported {
             device: ctx.info().name.clone(),
             feature: feature.to_string(),
         };
-        if !image_sample_counts(ctx, FILL_FORMAT, MSAA_USAGE).contains(samples) {
-            return Err(unsupported(
-                "multisampled, sampled RGBA8 UNORM colour attachments",
-            ));
+        // SAFETY: a plain query on the context's physical device.
+        let limits = unsafe {
+            ctx.instance()
+                .get_physical_device_properties(ctx.physical_device())
         }
+        .limits;
+        let counts = image_sample_counts(ctx, FILL_FORMAT, MSAA_USAGE)
+            & limits.framebuffer_color_sample_counts
+            & limits.framebuffer_stencil_sample_counts
+            & limits.sampled_image_color_sample_counts;
+        let with_stencil = [16, 8, 4, 2, 1]
+            .into_iter()
+            .map(vk::SampleCountFlags::from_raw)
+            .filter(|&n| counts.contains(n) && stencil_format(ctx, n).is_some())
+            .fold(vk::SampleCountFlags::empty(), |all, n| all | n);
+        let samples = highest_sample_count(with_stencil).ok_or_else(|| {
+            unsupported("sampled RGBA8 UNORM colour attachments with a stencil attachment")
+        })?;
         let stencil_format = stencil_format(ctx, samples)
-            .ok_or_else(|| unsupported("a multisampled stencil attachment format"))?;
+            .ok_or_else(|| unsupported("a stencil attachment format"))?;
         let mut partial = Partial::default();
         let made = fill_pass(ctx.device(), samples, stencil_format).and_then(|pass| {
             partial.passes.push(pass);
@@ -357,10 +392,12 @@ fn build(
     // reset to 0 for the next layer.
     let keep = op(vk::StencilOp::ZERO, vk::CompareOp::NOT_EQUAL, 0xff);
     let cover_state = stencil_state(keep, keep);
+    // No fragment shader: the stencil passes write no colour, and a fragment shader
+    // would evaluate the paint for nothing at every covered sample.
     let stencil_desc = |stencil| GraphicsDesc {
         vertex: fill_vert,
         vertex_entry: shaders::RENDER_FILL_VERT.entry_point,
-        fragment: frag,
+        fragment: vk::ShaderModule::null(),
         fragment_entry: shaders::RENDER_FILL_FRAG.entry_point,
         layout,
         bindings: &bindings,
@@ -514,7 +551,7 @@ impl Renderer {
             )));
         }
         if self.fill.is_none() {
-            self.fill = Some(RendererFill::new(&self.ctx, self.samples)?);
+            self.fill = Some(RendererFill::new(&self.ctx)?);
         }
         if options.width > 0 && options.height > 0 {
             self.ensure_fill_target(options.width, options.height)?;
@@ -549,7 +586,7 @@ impl Renderer {
         let stats = FrameStats {
             curve_vertices: geometry.vertices(),
             primitives: geometry.triangles(),
-            samples_per_pixel: self.samples.as_raw(),
+            samples_per_pixel: fill.pipes.samples().as_raw(),
             ..Default::default()
         };
         let clamped = geometry.clamped().to_vec();
@@ -579,7 +616,7 @@ impl Renderer {
             &mut self.fill_target,
             &self.ctx,
             vk::Extent2D { width, height },
-            self.samples,
+            fill.pipes.samples(),
             TargetFormats {
                 colour: FILL_FORMAT,
                 stencil: Some(fill.stencil_format),

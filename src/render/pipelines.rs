@@ -371,6 +371,7 @@ pub(super) enum Blend {
 pub(super) struct GraphicsDesc<'a> {
     pub(super) vertex: vk::ShaderModule,
     pub(super) vertex_entry: &'static str,
+    /// The fragment shader; null for a pipeline without one (no colour written).
     pub(super) fragment: vk::ShaderModule,
     pub(super) fragment_entry: &'static str,
     pub(super) layout: vk::PipelineLayout,
@@ -406,7 +407,7 @@ pub(super) fn graphics_in(
 ) -> GpuResult<vk::Pipeline> {
     let vertex_entry = CString::new(d.vertex_entry).unwrap_or_else(|_| c"main".to_owned());
     let fragment_entry = CString::new(d.fragment_entry).unwrap_or_else(|_| c"main".to_owned());
-    let stages = [
+    let all_stages = [
         vk::PipelineShaderStageCreateInfo::default()
             .stage(vk::ShaderStageFlags::VERTEX)
             .module(d.vertex)
@@ -416,6 +417,12 @@ pub(super) fn graphics_in(
             .module(d.fragment)
             .name(&fragment_entry),
     ];
+    // A pipeline that writes no colour (the stencil passes) needs no fragment shader.
+    let stages = if d.fragment == vk::ShaderModule::null() {
+        &all_stages[..1]
+    } else {
+        &all_stages[..]
+    };
     let vertex_input = vk::PipelineVertexInputStateCreateInfo::default()
         .vertex_binding_descriptions(d.bindings)
         .vertex_attribute_descriptions(d.attributes);
@@ -453,7 +460,7 @@ pub(super) fn graphics_in(
     let dynamic = [vk::DynamicState::VIEWPORT, vk::DynamicState::SCISSOR];
     let dynamic_state = vk::PipelineDynamicStateCreateInfo::default().dynamic_states(&dynamic);
     let mut create = vk::GraphicsPipelineCreateInfo::default()
-        .stages(&stages)
+        .stages(stages)
         .vertex_input_state(&vertex_input)
         .input_assembly_state(&assembly)
         .viewport_state(&viewport)
