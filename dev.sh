@@ -9,9 +9,9 @@
 # Both first install what a fresh Debian 12 machine lacks: the Vulkan loader, Mesa's
 # lavapipe driver and the Khronos validation layer (the GPU backend runs on them), a C/C++
 # toolchain, numpy and scipy (independent implementations the tests compare against),
-# the icons and fonts the SVG and glyph tests draw (adwaita-icon-theme, fonts-dejavu-core),
-# and a Rust toolchain new enough for usvg (via rustup, if cargo is missing or older
-# than 1.89).
+# the icons and fonts the SVG and glyph tests draw (adwaita-icon-theme, fonts-dejavu-core,
+# fonts-cantarell for CFF outlines), and a Rust toolchain new enough for usvg (via
+# rustup, if cargo is missing or older than 1.89).
 set -euo pipefail
 cd "$(dirname "$0")"
 
@@ -19,7 +19,7 @@ MIN_RUST_MINOR=89
 DEBIAN_PACKAGES=(mesa-vulkan-drivers libvulkan1 vulkan-validationlayers vulkan-tools
                  build-essential pkg-config ca-certificates curl
                  python3-numpy python3-scipy python3-venv
-                 adwaita-icon-theme fonts-dejavu-core)
+                 adwaita-icon-theme fonts-dejavu-core fonts-cantarell)
 
 as_root() {
     if [ "$(id -u)" -eq 0 ]; then "$@"; elif command -v sudo >/dev/null; then sudo "$@"; else

@@ -1,6 +1,8 @@
-//! Every glyph of DejaVu Sans and DejaVu Serif (Debian's `fonts-dejavu-core`, installed
-//! by `./dev.sh` and `.ci/run`) filled by `render_shapes` on the GPU (lavapipe in CI)
-//! and by resvg, at two sizes, and compared glyph by glyph with `pictures::compare`.
+//! Every glyph of DejaVu Sans and DejaVu Serif (Debian's `fonts-dejavu-core`: TrueType,
+//! quadratic outlines) and of Cantarell Regular (`fonts-cantarell`: OpenType with CFF,
+//! cubic outlines), installed by `./dev.sh` and `.ci/run`, filled by `render_shapes` on
+//! the GPU (lavapipe in CI) and by resvg, at two sizes, and compared glyph by glyph with
+//! `pictures::compare`.
 //!
 //! The glyphs are set in a grid, a tile of many per picture; resvg gets the same
 //! outlines as SVG path data in font units under the same transforms, so the only
@@ -18,9 +20,10 @@ use std::collections::BTreeSet;
 use std::fmt::Write as _;
 use std::path::Path;
 
-const FONTS: [&str; 2] = [
+const FONTS: [&str; 3] = [
     "/usr/share/fonts/truetype/dejavu/DejaVuSans.ttf",
     "/usr/share/fonts/truetype/dejavu/DejaVuSerif.ttf",
+    "/usr/share/fonts/opentype/cantarell/Cantarell-Regular.otf",
 ];
 /// Em sizes in pixels.
 const SIZES: [u32; 2] = [16, 40];
@@ -85,7 +88,7 @@ fn known() -> BTreeSet<(String, u16, u32)> {
 }
 
 #[test]
-fn every_glyph_of_dejavu_sans_and_serif_matches_resvg() {
+fn every_glyph_of_dejavu_and_cantarell_matches_resvg() {
     let known = known();
     let mut renderer = renderer();
     let mut failures: Vec<String> = Vec::new();
@@ -93,9 +96,30 @@ fn every_glyph_of_dejavu_sans_and_serif_matches_resvg() {
     let mut checked = 0;
     for file in FONTS {
         let data = std::fs::read(file).unwrap_or_else(|e| {
-            panic!("{file}: {e}: install Debian's fonts-dejavu-core (./dev.sh test does)")
+            panic!(
+                "{file}: {e}: install Debian's fonts-dejavu-core and fonts-cantarell \
+                 (./dev.sh test does)"
+            )
         });
         let font = Font::new(&data, 0).unwrap();
+        // The CFF font's outlines are cubic, the TrueType fonts' quadratic: both readers
+        // are exercised.
+        let has = |cubic: bool| {
+            (0..font.glyph_count()).any(|id| {
+                font.glyph_outline(id).is_some_and(|p| {
+                    p.subpaths.iter().flat_map(|s| &s.segments).any(|g| {
+                        matches!(
+                            (g, cubic),
+                            (Segment::Cubic { .. }, true) | (Segment::Quad { .. }, false)
+                        )
+                    })
+                })
+            })
+        };
+        assert!(
+            has(file.ends_with(".otf")),
+            "{file}: outlines of the wrong kind"
+        );
         let font_name = Path::new(file)
             .file_name()
             .unwrap()
