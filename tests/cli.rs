@@ -1942,6 +1942,38 @@ fn scene_files_with_shapes_render_and_tessellate() {
         .unwrap();
     assert_eq!(curves.len(), from_library.curves.len());
     assert!(curves.len() >= 12, "{}", curves.len());
+    // Tessellated in the file's coordinates, whatever the view box.
+    fs::write(
+        d.join("offset.json"),
+        r##"{"view_box": [100, 50, 10, 10], "shapes": [{"stroke": {}, "subpaths": [
+             {"start": [101, 51], "segments": [{"kind": "line", "to": [105, 51]}]}]}]}"##,
+    )
+    .unwrap();
+    ok(
+        d,
+        &[
+            "tessellate",
+            "offset.json",
+            "-o",
+            "offset.out.json",
+            "--samples",
+            "2",
+        ],
+    );
+    let json: Value =
+        serde_json::from_str(&fs::read_to_string(d.join("offset.out.json")).unwrap()).unwrap();
+    let points = &json["curves"][0]["points"];
+    assert_eq!(points[0][0].as_f64(), Some(101.0), "{json}");
+    assert_eq!(points[0][1].as_f64(), Some(51.0), "{json}");
+    assert_eq!(points[1][0].as_f64(), Some(105.0), "{json}");
+    // Shapes without a segment give nothing to tessellate: said so, not "no curves".
+    fs::write(
+        d.join("empty.json"),
+        r##"{"shapes": [{"fill": {}, "subpaths": [{"start": [1, 1]}]}]}"##,
+    )
+    .unwrap();
+    let line = fails(d, &["tessellate", "empty.json", "-o", "e.json"], 2);
+    assert_eq!(line, "error: shapes: no shape has a segment to tessellate");
     // Both kinds in one scene.
     fs::write(
         d.join("both.json"),

@@ -202,8 +202,13 @@ impl SceneArgs {
     /// The curves: a scene's, or an SVG file's segments (its skipped features are
     /// reported through `note`).
     pub(crate) fn load_curves(&self, note: impl Fn(&str)) -> Result<Scene, Failure> {
+        // A scene file's shapes in the file's own coordinates (not moved onto the page of
+        // its view box, as `load_input` does for drawing them).
+        if self.text.is_none() && self.svg_path().is_none() {
+            return Ok(self.load()?.with_shape_curves()?);
+        }
         match self.load_input()? {
-            Input::Curves(scene) => Ok(scene.with_shape_curves()?),
+            Input::Curves(scene) => Ok(scene),
             Input::Shapes(shapes) => {
                 for skipped in &shapes.skipped {
                     note(&skipped.to_string());

@@ -49,36 +49,51 @@ impl Arc {
         let (hx, hy) = ((from[0] - to[0]) / 2.0, (from[1] - to[1]) / 2.0);
         let x1 = cos * hx + sin * hy;
         let y1 = -sin * hx + cos * hy;
+        // The half chord in units of the radii: the arc's ends are ±(px, py) on the unit
+        // circle's plane, d from its centre's mirror image. Working in these units keeps
+        // rx²·ry² and its kin (F.6.5.2) from overflowing or underflowing for radii far
+        // from the chord's length.
+        let (px, py) = (x1 / rx, y1 / ry);
+        let d = px.hypot(py);
+        if !(d.is_finite() && d > 0.0) {
+            // The ends coincide at this precision: SVG omits the arc.
+            return if d == 0.0 {
+                Vec::new()
+            } else {
+                vec![Segment::Line { to }]
+            };
+        }
         // Radii too small to span the chord grow until they just do (F.6.6).
-        let reach = (x1 / rx).powi(2) + (y1 / ry).powi(2);
-        if reach > 1.0 {
-            let grow = reach.sqrt();
-            rx *= grow;
-            ry *= grow;
+        if d > 1.0 {
+            rx *= d;
+            ry *= d;
         }
-        // The centre in the ellipse's frame (F.6.5.2), as a multiple of (rx·y1/ry, −ry·x1/rx).
-        let (rx2, ry2) = (rx * rx, ry * ry);
-        let (x12, y12) = (x1 * x1, y1 * y1);
-        let num = rx2 * ry2 - rx2 * y12 - ry2 * x12;
-        let den = rx2 * y12 + ry2 * x12;
-        let mut root = (num / den).max(0.0).sqrt();
+        let (px, py) = (px / d.max(1.0), py / d.max(1.0));
+        let d = d.min(1.0);
+        // The centre in the ellipse's frame (F.6.5.2): ±√(1 − d²) along the unit normal
+        // of the half chord, in the radii's units.
+        let mut s = ((1.0 - d) * (1.0 + d)).max(0.0).sqrt();
         if self.large_arc == self.sweep {
-            root = -root;
+            s = -s;
         }
-        let (cx1, cy1) = (root * rx * y1 / ry, -root * ry * x1 / rx);
+        let (nx, ny) = (px / d, py / d);
+        let (cx1, cy1) = (rx * s * ny, -ry * s * nx);
         let centre = [
             cos * cx1 - sin * cy1 + (from[0] + to[0]) / 2.0,
             sin * cx1 + cos * cy1 + (from[1] + to[1]) / 2.0,
         ];
         // Start angle and extent on the unit circle (F.6.5.5, F.6.5.6).
-        let (ux, uy) = ((x1 - cx1) / rx, (y1 - cy1) / ry);
-        let (vx, vy) = ((-x1 - cx1) / rx, (-y1 - cy1) / ry);
+        let (ux, uy) = (px - s * ny, py + s * nx);
+        let (vx, vy) = (-px - s * ny, -py + s * nx);
         let start = uy.atan2(ux);
         let mut extent = (ux * vy - uy * vx).atan2(ux * vx + uy * vy);
         if !self.sweep && extent > 0.0 {
             extent -= std::f64::consts::TAU;
         } else if self.sweep && extent < 0.0 {
             extent += std::f64::consts::TAU;
+        }
+        if !(extent.is_finite() && start.is_finite() && centre.iter().all(|c| c.is_finite())) {
+            return vec![Segment::Line { to }];
         }
         // A point of the unit circle, mapped onto the ellipse.
         let on_ellipse = |x: f64, y: f64| {
@@ -92,26 +107,35 @@ impl Arc {
             .ceil()
             .clamp(1.0, 4.0) as usize;
         let step = extent / pieces as f64;
-        let weight = (step / 2.0).cos();
-        (0..pieces)
-            .map(|k| {
-                let middle = start + step * (k as f64 + 0.5);
-                // The tangents at the piece's ends meet at the middle direction, 1/cos(δ/2)
-                // from the centre.
-                let ctrl = on_ellipse(middle.cos() / weight, middle.sin() / weight);
-                let end = if k + 1 == pieces {
-                    to
-                } else {
-                    let a = start + step * (k + 1) as f64;
-                    on_ellipse(a.cos(), a.sin())
-                };
-                Segment::Conic {
-                    ctrl,
-                    to: end,
-                    weight,
-                }
-            })
-            .collect()
+        let half = step / 2.0;
+        let weight = half.cos();
+        // The tangents at a piece's ends A and B meet at C = centre + M·(a + b)/(1 + cos δ)
+        // (a, b its ends on the unit circle, M the ellipse's map), that is
+        // C = (A + B)/(2 cos²(δ/2)) − centre·tan²(δ/2): from the ends themselves, so that an
+        // arc of a radius far larger than its chord keeps its control point on the chord
+        // instead of losing it to the centre's rounding.
+        let (c2, t2) = (weight * weight, half.tan().powi(2));
+        let mut a = from;
+        let mut conics = Vec::with_capacity(pieces);
+        for k in 0..pieces {
+            let end = if k + 1 == pieces {
+                to
+            } else {
+                let angle = start + step * (k + 1) as f64;
+                on_ellipse(angle.cos(), angle.sin())
+            };
+            let ctrl = [
+                (a[0] + end[0]) / (2.0 * c2) - centre[0] * t2,
+                (a[1] + end[1]) / (2.0 * c2) - centre[1] * t2,
+            ];
+            conics.push(Segment::Conic {
+                ctrl,
+                to: end,
+                weight,
+            });
+            a = end;
+        }
+        conics
     }
 }
 
@@ -232,5 +256,47 @@ mod tests {
         // The unit circle through (1, 0) and (1, −1e-9) is centred half the chord below
         // the x axis (its centre's x is 1 − √(1 − 2.5e-19), which is 0 in f64).
         assert_on_ellipse([1.0, 0.0], &conics, [0.0, -5e-10], [1.0, 1.0], 0.0);
+    }
+
+    #[test]
+    fn radii_far_from_the_chords_length_neither_overflow_nor_vanish() {
+        // Radii of 1e80 over a chord of 1: rx²·ry² would overflow f64.
+        let huge = |large_arc| Arc {
+            radii: [1e80, 1e80],
+            rotation_deg: 0.0,
+            large_arc,
+            sweep: true,
+            to: [1.0, 0.0],
+        };
+        let small = huge(false).to_conics([0.0, 0.0]);
+        assert_eq!(small.len(), 1, "{small:?}");
+        assert_eq!(small[0].end(), [1.0, 0.0]);
+        let Segment::Conic { ctrl, weight, .. } = small[0] else {
+            panic!("{small:?}")
+        };
+        // An all but straight arc: its control point on the chord, weight 1.
+        assert!(
+            (ctrl[0] - 0.5).abs() < 1e-9 && ctrl[1].abs() < 1e-9,
+            "{ctrl:?}"
+        );
+        assert!((weight - 1.0).abs() < 1e-12);
+        let large = huge(true).to_conics([0.0, 0.0]);
+        assert_eq!(large.len(), 4);
+        assert!(
+            large
+                .iter()
+                .all(|s| s.points().all(|p| p.iter().all(|v| v.is_finite())))
+        );
+        // Radii of 1e-200: too small, grown to span the chord, a half circle of radius 1/2.
+        let tiny = Arc {
+            radii: [1e-200, 1e-200],
+            rotation_deg: 0.0,
+            large_arc: false,
+            sweep: true,
+            to: [1.0, 0.0],
+        };
+        let half = tiny.to_conics([0.0, 0.0]);
+        assert_eq!(half.len(), 2);
+        assert_on_ellipse([0.0, 0.0], &half, [0.5, 0.0], [0.5, 0.5], 0.0);
     }
 }

@@ -503,38 +503,67 @@ impl ShapeScene {
     /// or rational Bézier per segment in document units (y down), each shape's transform
     /// applied, and closed subpaths with their closing line: what `curvetess tessellate
     /// ICON.svg` (or `--text`) tessellates. Paints are not part of it; a stroke
-    /// contributes its centre line.
+    /// contributes its centre line. A scene without a single segment is refused.
     pub fn to_scene(&self) -> Result<crate::scene::Scene, crate::scene::SceneError> {
-        let mut specs = Vec::new();
-        for shape in &self.shapes {
-            for subpath in &shape.path.subpaths {
-                let start = shape.transform.apply(subpath.start);
-                let mut from = start;
+        let curves = self.to_curves().map_err(crate::scene::SceneError::Shape)?;
+        if curves.is_empty() {
+            return Err(crate::scene::SceneError::NoSegments);
+        }
+        Ok(crate::scene::Scene {
+            samples: None,
+            curves,
+            shapes: Vec::new(),
+            view_box: None,
+        })
+    }
+
+    /// The curves of [`ShapeScene::to_scene`], none for shapes without segments; a
+    /// segment that is no valid curve once transformed (a coordinate past 1e150) is
+    /// refused with its place (the closing line of subpath `s` is its segment
+    /// `segments.len()`).
+    pub fn to_curves(&self) -> Result<Vec<crate::scene::SceneCurve>, ShapeError> {
+        let mut curves = Vec::new();
+        for (index, shape) in self.shapes.iter().enumerate() {
+            for (s, subpath) in shape.path.subpaths.iter().enumerate() {
+                let mut from = shape.transform.apply(subpath.start);
                 // A closed subpath's closing line is a segment too.
                 let closing = (subpath.closed && subpath.end() != subpath.start)
                     .then_some(Segment::Line { to: subpath.start });
-                for seg in subpath.segments.iter().chain(&closing) {
+                for (g, seg) in subpath.segments.iter().chain(&closing).enumerate() {
                     let seg = seg.transformed(&shape.transform);
                     let mut points = vec![from.to_vec()];
                     points.extend(seg.points().map(|p| p.to_vec()));
                     let (kind, weights) = match seg {
-                        crate::path::Segment::Conic { weight, .. } => (
+                        Segment::Conic { weight, .. } => (
                             crate::error::CurveKind::RationalBezier,
                             Some(vec![1.0, weight, 1.0]),
                         ),
                         _ => (crate::error::CurveKind::Bezier, None),
                     };
-                    specs.push(crate::model::CurveSpec {
+                    let spec = crate::model::CurveSpec {
                         kind: Some(kind),
                         points: Some(points),
                         weights,
                         ..Default::default()
+                    };
+                    let curve = crate::model::Curve::new(&spec).map_err(|e| ShapeError {
+                        site: ShapeSite {
+                            shape: index,
+                            id: shape.id.clone(),
+                            subpath: Some(s),
+                            segment: Some(g),
+                        },
+                        problem: format!("as a curve in document units: {e}"),
+                    })?;
+                    curves.push(crate::scene::SceneCurve {
+                        curve,
+                        samples: None,
                     });
                     from = seg.end();
                 }
             }
         }
-        crate::scene::Scene::from_specs(None, specs)
+        Ok(curves)
     }
 }
 

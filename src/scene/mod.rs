@@ -175,6 +175,9 @@ pub enum SceneError {
     /// `curves` and `shapes` are both absent or empty.
     #[error("curves: the scene has no curves and no shapes")]
     NoCurves,
+    /// Tessellating shapes that have no segment and no curves besides.
+    #[error("shapes: no shape has a segment to tessellate")]
+    NoSegments,
     /// The top-level `samples` is invalid.
     #[error("{0}")]
     Samples(CurveError),
@@ -388,9 +391,13 @@ impl Scene {
             size: [1.0, 1.0],
             skipped: Vec::new(),
         }
-        .to_scene()?;
-        self.curves.extend(segments.curves);
+        .to_curves()
+        .map_err(SceneError::Shape)?;
+        self.curves.extend(segments);
         self.view_box = None;
+        if self.curves.is_empty() {
+            return Err(SceneError::NoSegments);
+        }
         Ok(self)
     }
 

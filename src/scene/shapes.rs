@@ -409,7 +409,7 @@ fn segments(raw: &RawSegment, from: Point) -> Result<Vec<Segment>, String> {
             };
             let conics = arc.to_conics(from);
             if let Some(p) = conics.iter().find_map(segment_problem) {
-                return Err(format!("arc: its conics overflow f64 ({p})"));
+                return Err(format!("arc: its conics are not finite: {p}"));
             }
             return Ok(conics);
         }
