@@ -339,30 +339,38 @@ impl FillPlan {
             ];
         };
         let picture = self.picture;
+        // One subpath's segments in pixels, kept across subpaths.
+        let mut in_pixels: Vec<Segment> = Vec::new();
         for subpath in &path.subpaths {
             if subpath.segments.is_empty() {
                 continue;
             }
-            let first_curve = self.curves.len();
-            let mut from = to_pixels.apply(subpath.start);
-            let mut own = [
-                f64::INFINITY,
-                f64::INFINITY,
-                f64::NEG_INFINITY,
-                f64::NEG_INFINITY,
-            ];
-            let mut grow_own = |p: Point| grow(&mut own, p);
-            grow_own(from);
+            let start = to_pixels.apply(subpath.start);
+            let mut own = [start[0], start[1], start[0], start[1]];
+            in_pixels.clear();
             for seg in &subpath.segments {
                 let seg = seg.transformed(to_pixels);
+                seg.points().for_each(|p| grow(&mut own, p));
+                in_pixels.push(seg);
+            }
+            // Left out before any curve is made: it changes no pixel of the picture.
+            let outside = own[2] < picture[0]
+                || own[0] > picture[2]
+                || own[3] < picture[1]
+                || own[1] > picture[3];
+            if outside {
+                continue;
+            }
+            let first_curve = self.curves.len();
+            let mut from = start;
+            for seg in &in_pixels {
                 let mut points = [from; 4];
                 let mut n = 1;
                 for p in seg.points() {
-                    grow_own(p);
                     points[n] = p;
                     n += 1;
                 }
-                let curve = match seg {
+                let curve = match *seg {
                     Segment::Conic { weight, .. } => {
                         Curve::plane_rational_bezier(&points[..n], &[1.0, weight, 1.0])
                     }
@@ -371,14 +379,6 @@ impl FillPlan {
                 .map_err(|e| format!("a segment in pixels: {e}"))?;
                 self.curves.push(curve);
                 from = seg.end();
-            }
-            let outside = own[2] < picture[0]
-                || own[0] > picture[2]
-                || own[3] < picture[1]
-                || own[1] > picture[3];
-            if outside {
-                self.curves.truncate(first_curve);
-                continue;
             }
             for corner in [[own[0], own[1]], [own[2], own[3]]] {
                 grow(&mut bounds, corner);

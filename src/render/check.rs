@@ -33,36 +33,7 @@ pub(super) fn check_request(
             options.width, options.height
         ));
     }
-    // The multisampled target is the largest single allocation: it must fit the
-    // device's limit on one allocation, as the device sizes it (tiling padding too).
-    let max_alloc = ctx.info().max_memory_allocation_size;
-    let bytes = |w: u32, h: u32| {
-        let extent = vk::Extent2D {
-            width: w,
-            height: h,
-        };
-        msaa_bytes(ctx, extent, samples)
-    };
-    let needed = bytes(options.width, options.height)?;
-    if needed > max_alloc {
-        // The largest square that fits, for the message.
-        let (mut lo, mut hi) = (1u32, options.width.max(options.height));
-        while lo < hi {
-            let mid = hi - (hi - lo) / 2;
-            if bytes(mid, mid)? <= max_alloc {
-                lo = mid;
-            } else {
-                hi = mid - 1;
-            }
-        }
-        return input(format!(
-            "image size {}×{}: its {}× multisampled target needs {needed} bytes, more than \
-             this device allocates at once ({max_alloc}); {lo}×{lo} fits",
-            options.width,
-            options.height,
-            samples.as_raw(),
-        ));
-    }
+    check_target_fits(ctx, options.width, options.height, samples)?;
     if !(options.stroke.is_finite() && (0.0..=4096.0).contains(&options.stroke)) {
         return input(format!(
             "stroke width {}: must be from 0 (hairline) to 4096 pixels",
@@ -117,6 +88,44 @@ pub(super) fn check_request(
                 return input(format!("tolerance {t}: must be at least 0.001 pixels"));
             }
         }
+    }
+    Ok(())
+}
+
+/// Refuses a picture whose multisampled target (the largest single allocation) does not fit
+/// the device's limit on one allocation, as the device sizes it (tiling padding too),
+/// naming the largest square that does.
+pub(super) fn check_target_fits(
+    ctx: &GpuContext,
+    width: u32,
+    height: u32,
+    samples: vk::SampleCountFlags,
+) -> Result<(), RenderError> {
+    let max_alloc = ctx.info().max_memory_allocation_size;
+    let bytes = |w: u32, h: u32| {
+        let extent = vk::Extent2D {
+            width: w,
+            height: h,
+        };
+        msaa_bytes(ctx, extent, samples)
+    };
+    let needed = bytes(width, height)?;
+    if needed > max_alloc {
+        // The largest square that fits, for the message.
+        let (mut lo, mut hi) = (1u32, width.max(height));
+        while lo < hi {
+            let mid = hi - (hi - lo) / 2;
+            if bytes(mid, mid)? <= max_alloc {
+                lo = mid;
+            } else {
+                hi = mid - 1;
+            }
+        }
+        return Err(RenderError::Input(format!(
+            "image size {width}×{height}: its {}× multisampled target needs {needed} bytes, \
+             more than this device allocates at once ({max_alloc}); {lo}×{lo} fits",
+            samples.as_raw(),
+        )));
     }
     Ok(())
 }

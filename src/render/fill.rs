@@ -168,10 +168,15 @@ impl FillPipelines {
     /// The fill pipelines for subpass `subpass` of `render_pass`, at `samples` samples
     /// per pixel.
     ///
+    /// The colour attachment should hold encoded values (UNORM, as [`FILL_FORMAT`]):
+    /// SVG and browsers blend sRGB-encoded colours as they are, which an sRGB attachment
+    /// would not.
+    ///
     /// # Safety
-    /// `render_pass` is a render pass of `ctx`'s device whose subpass `subpass` has one
-    /// colour attachment and a stencil attachment (with a stencil aspect), both of
-    /// `samples` samples; it may be destroyed once this returns.
+    /// `render_pass` is a render pass of `ctx`'s device whose subpass `subpass` has
+    /// exactly one colour attachment, of a format that supports blending
+    /// (`COLOR_ATTACHMENT_BLEND`), and a stencil attachment (with a stencil aspect), both
+    /// of `samples` samples; it may be destroyed once this returns.
     pub unsafe fn new(
         ctx: &Arc<GpuContext>,
         render_pass: vk::RenderPass,
@@ -238,6 +243,8 @@ pub(super) struct RendererFill {
     pub(super) pipes: FillPipelines,
     pass: vk::RenderPass,
     resolve: Pipe,
+    /// The resolve's shader module.
+    modules: Vec<vk::ShaderModule>,
     stencil_format: vk::Format,
 }
 
@@ -249,6 +256,9 @@ impl Drop for RendererFill {
             device.destroy_pipeline(self.resolve.pipeline, None);
             device.destroy_pipeline_layout(self.resolve.layout, None);
             device.destroy_descriptor_set_layout(self.resolve.set_layout, None);
+            for m in self.modules.drain(..) {
+                device.destroy_shader_module(m, None);
+            }
             device.destroy_render_pass(self.pass, None);
         }
     }
@@ -324,6 +334,7 @@ impl RendererFill {
                 pipes,
                 pass,
                 resolve,
+                modules: std::mem::take(&mut partial.modules),
                 stencil_format,
             }),
             Err(e) => {
@@ -554,6 +565,8 @@ impl Renderer {
             self.fill = Some(RendererFill::new(&self.ctx)?);
         }
         if options.width > 0 && options.height > 0 {
+            let samples = self.fill.as_ref().expect("made above").pipes.samples();
+            super::check::check_target_fits(&self.ctx, options.width, options.height, samples)?;
             self.ensure_fill_target(options.width, options.height)?;
         }
         let mut timings = FrameTimings {

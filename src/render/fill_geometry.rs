@@ -275,14 +275,21 @@ impl<'t> FillGeometry<'t> {
     /// (`vkCmdDrawIndirect`, in runs as the device allows) and its cover, which paints
     /// where the stencil is set and resets it to 0.
     ///
+    /// It binds the fill pipelines, vertex buffer 0, descriptor set 0 and the push
+    /// constants, and leaves them bound: a caller that draws more in the pass binds its
+    /// own again. The stencil is 0 again wherever it drew.
+    ///
     /// # Safety
-    /// `cmd` is recording inside an instance of the render pass (or one compatible with
-    /// it) and the subpass `pipes` were made for, with `pipes` being the pipelines this
-    /// geometry was prepared with; the stencil is 0 wherever the shapes reach; viewport
-    /// and scissor are set and the viewport is the geometry's `width` × `height` pixels;
-    /// before the pass, `cmd` (or an earlier submission) has recorded
-    /// [`crate::gpu::tessellator::VERTEX_INPUT_BARRIER`]; the geometry and `pipes` are
-    /// kept until the commands have finished.
+    /// - `cmd` is recording inside an instance of the render pass (or one compatible with
+    ///   it) and the subpass `pipes` were made for, and `pipes` are the pipelines this
+    ///   geometry was prepared with;
+    /// - the stencil is 0 wherever the shapes reach, the viewport and scissor are set, and
+    ///   the viewport is the geometry's `width` × `height` pixels;
+    /// - `cmd` is submitted to the context's queue (the one the tessellation ran on: its
+    ///   buffers are not shared with other queue families), and before the pass it or a
+    ///   command buffer submitted before it, after `prepare` returned, recorded
+    ///   [`crate::gpu::tessellator::VERTEX_INPUT_BARRIER`];
+    /// - the geometry and `pipes` are kept until the commands have finished.
     pub unsafe fn record(&self, pipes: &FillPipelines, cmd: vk::CommandBuffer) {
         let Some(draws) = &self.draws else {
             return;

@@ -608,8 +608,10 @@ fn layout_barrier(
 /// `max_draws` (`maxDrawIndirectCount`, 1 without `multiDrawIndirect`).
 ///
 /// # Safety
-/// `cmd` is recording inside a render pass with the hairline pipeline, its set, push
-/// constants and the positions bound; `draws` holds at least `total` draws and the count.
+/// `cmd` is recording inside a render pass with a pipeline that draws from the bound
+/// positions (the hairline or a fill's stencil pipeline), its set and push constants
+/// bound; `draws` holds at least `total` draws, and the count at `count_offset` when
+/// `features.count` is set.
 pub(super) unsafe fn record_indirect_draws(
     device: &ash::Device,
     cmd: vk::CommandBuffer,
