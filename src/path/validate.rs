@@ -21,7 +21,7 @@ impl std::fmt::Display for ShapeSite {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         write!(f, "shapes[{}]", self.shape)?;
         if let Some(id) = &self.id {
-            write!(f, " (#{id})")?;
+            write!(f, " (#{})", crate::scene::quote_user(id))?;
         }
         if let Some(s) = self.subpath {
             write!(f, ": subpaths[{s}]")?;

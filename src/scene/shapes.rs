@@ -235,7 +235,13 @@ impl Described for RawStop {
 
 /// A problem with a field of the kind that does not take it.
 fn foreign(field: &str, owner: &str, kind: &str) -> String {
-    format!("{field} belongs to {owner}, not to a {kind}")
+    format!("{field} belongs to {owner}, not to {}", with_article(kind))
+}
+
+/// `a line`, `an arc`.
+fn with_article(noun: &str) -> String {
+    let vowel = noun.starts_with(['a', 'e', 'i', 'o', 'u']);
+    format!("{} {noun}", if vowel { "an" } else { "a" })
 }
 
 /// The first number of `values` whose magnitude is above [`MAX_MAGNITUDE`], as a problem.
@@ -310,7 +316,10 @@ fn gradient(g: RawGradient, name: &str) -> Result<Gradient, String> {
             focus_radius,
         ],
     };
-    if let Some(p) = too_large(&format!("{name}: a coordinate or radius"), &numbers) {
+    if let Some(p) = too_large(&format!("{name}: a coordinate or radius"), &numbers).or_else(|| {
+        g.transform
+            .and_then(|t| too_large(&format!("{name}.transform"), &t))
+    }) {
         return Err(p);
     }
     Ok(Gradient {
@@ -370,7 +379,7 @@ fn segments(raw: &RawSegment, from: Point) -> Result<Vec<Segment>, String> {
         }
     }
     let need = |field: &'static str, value: Option<[f64; 2]>| {
-        value.ok_or_else(|| format!("a {} segment needs {field}", kind.name()))
+        value.ok_or_else(|| format!("{} segment needs {field}", with_article(kind.name())))
     };
     let to = need("to", raw.to)?;
     let segment = match kind {
@@ -432,6 +441,26 @@ fn segments(raw: &RawSegment, from: Point) -> Result<Vec<Segment>, String> {
 
 fn stroke(raw: RawStroke) -> Result<Stroke, String> {
     let default = Stroke::default();
+    let numbers = [
+        ("stroke.width", raw.width),
+        ("stroke.miter_limit", raw.miter_limit),
+        (
+            "stroke.dash.offset",
+            raw.dash.as_ref().and_then(|ObjectOnly(d)| d.offset),
+        ),
+    ];
+    for (name, value) in numbers {
+        if let Some(p) = value.and_then(|v| too_large(name, &[v])) {
+            return Err(p);
+        }
+    }
+    if let Some(p) = raw
+        .dash
+        .as_ref()
+        .and_then(|ObjectOnly(d)| too_large("stroke.dash.array", &d.array))
+    {
+        return Err(p);
+    }
     Ok(Stroke {
         paint: paint(raw.paint, "stroke.paint")?,
         opacity: raw.opacity.unwrap_or(default.opacity),
@@ -449,10 +478,14 @@ fn stroke(raw: RawStroke) -> Result<Stroke, String> {
             Some(RawCap::Round) => LineCap::Round,
             Some(RawCap::Square) => LineCap::Square,
         },
-        dash: raw.dash.map(|ObjectOnly(d)| Dash {
-            array: d.array,
-            offset: d.offset.unwrap_or(0.0),
-        }),
+        // An empty array is no dashing, as SVG's `stroke-dasharray` reads it.
+        dash: raw
+            .dash
+            .filter(|ObjectOnly(d)| !d.array.is_empty())
+            .map(|ObjectOnly(d)| Dash {
+                array: d.array,
+                offset: d.offset.unwrap_or(0.0),
+            }),
     })
 }
 
@@ -732,6 +765,12 @@ mod tests {
         );
         assert!(matches!(stroke.paint, Paint::Solid(c) if c.0 == [0.0, 0.0, 0.0, 1.0]));
         assert!(!scene.shapes[0].path.subpaths[0].closed);
+        // An empty dash array is no dashing, as in SVG.
+        let undashed = Scene::from_json(&one(
+            r#""stroke": {"dash": {"array": []}}, "subpaths": [{"start": [0, 0], "segments": [{"kind": "line", "to": [4, 2]}]}]"#,
+        ))
+        .unwrap();
+        assert_eq!(undashed.shapes[0].stroke.as_ref().unwrap().dash, None);
         // Without a view box, the bounds and half the miter-limited width around them.
         assert_eq!(scene.shape_view_box(), [-2.0, -2.0, 8.0, 6.0]);
     }
@@ -789,6 +828,28 @@ mod tests {
             (
                 one(sub),
                 "shapes[0]: neither fill nor stroke: the shape would draw nothing",
+            ),
+            (
+                one(
+                    r#""fill": {}, "subpaths": [{"start": [0, 0], "segments": [{"kind": "arc", "radii": [1, 1]}]}]"#,
+                ),
+                "shapes[0]: subpaths[0].segments[0]: an arc segment needs to",
+            ),
+            (
+                one(&format!(r#""stroke": {{"width": 1e300}}, {sub}"#)),
+                "shapes[0]: stroke.width = 1e300 is larger in magnitude than the limit 1e150",
+            ),
+            (
+                one(&format!(
+                    r#""stroke": {{"dash": {{"array": [1, 2e200]}}}}, {sub}"#
+                )),
+                "shapes[0]: stroke.dash.array[1] = 2e200 is larger in magnitude than the limit 1e150",
+            ),
+            (
+                one(&format!(
+                    r#""id": "a\u001bb", "stroke": {{"width": -1}}, {sub}"#
+                )),
+                "shapes[0] (#a\\u{1b}b): stroke.width is -1, negative",
             ),
             (
                 one(r#""fill": {}, "subpaths": []"#),
