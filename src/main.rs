@@ -389,6 +389,26 @@ fn run_render_shapes(
             Failure::Other(e.to_string())
         }
     };
+    // The options of curve scenes would be ignored here: say so rather than draw
+    // something else than was asked for.
+    let curve_only = [
+        ("--view", args.view.is_some()),
+        ("--camera", args.camera.is_some()),
+        ("--stroke", args.stroke.is_some()),
+        ("--join", args.join.is_some()),
+        ("--cap", args.cap.is_some()),
+        ("--show-control", args.show_control),
+        ("--show-hull", args.show_hull),
+        ("--colors", args.colors.is_some()),
+        ("--adaptive", args.adaptive),
+        ("--samples", args.samples.is_some()),
+    ];
+    if let Some((flag, _)) = curve_only.iter().find(|(_, given)| *given) {
+        return Err(Failure::Input(format!(
+            "{flag} applies to curve scenes; shapes carry their own fills and strokes \
+             (and are tessellated adaptively within --tolerance-px)"
+        )));
+    }
     for skipped in &svg.skipped {
         progress.note(&skipped.to_string());
     }
@@ -520,9 +540,9 @@ fn run_render(args: RenderArgs, mode: ProgressMode) -> Result<(), Failure> {
         height: image_size.height,
         view: args.view,
         camera: args.camera.unwrap_or_default(),
-        stroke: args.stroke,
-        join: args.join.into(),
-        cap: args.cap.into(),
+        stroke: args.stroke.unwrap_or(2.0),
+        join: args.join.unwrap_or(cli::args::JoinArg::Round).into(),
+        cap: args.cap.unwrap_or(cli::args::CapArg::Round).into(),
         show_control: args.show_control,
         show_hull: args.show_hull,
         sampling,

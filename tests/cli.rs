@@ -1942,6 +1942,13 @@ fn scene_files_with_shapes_render_and_tessellate() {
         .unwrap();
     assert_eq!(curves.len(), from_library.curves.len());
     assert!(curves.len() >= 12, "{}", curves.len());
+    // The options of curve scenes are refused, not ignored.
+    let line = fails(d, &["render", scene, "-o", "s.png", "--stroke", "3"], 2);
+    assert!(
+        line.starts_with("error: --stroke applies to curve scenes"),
+        "{line}"
+    );
+    assert!(!d.join("s.png").exists());
     // Tessellated in the file's coordinates, whatever the view box.
     fs::write(
         d.join("offset.json"),

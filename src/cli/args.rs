@@ -381,15 +381,15 @@ pub(crate) struct RenderArgs {
     /// a 2D scene.
     #[arg(long, allow_hyphen_values = true, value_parser = parse_camera)]
     pub(crate) camera: Option<Camera>,
-    /// Stroke width in pixels; 0 draws one-pixel hairlines.
-    #[arg(long, default_value_t = 2.0)]
-    pub(crate) stroke: f32,
-    /// Joins of thick strokes.
-    #[arg(long, value_enum, default_value_t = JoinArg::Round)]
-    pub(crate) join: JoinArg,
-    /// Caps of thick strokes.
-    #[arg(long, value_enum, default_value_t = CapArg::Round)]
-    pub(crate) cap: CapArg,
+    /// Stroke width of curves in pixels (default 2); 0 draws one-pixel hairlines.
+    #[arg(long)]
+    pub(crate) stroke: Option<f32>,
+    /// Joins of curves' thick strokes (default round).
+    #[arg(long, value_enum)]
+    pub(crate) join: Option<JoinArg>,
+    /// Caps of curves' thick strokes (default round).
+    #[arg(long, value_enum)]
+    pub(crate) cap: Option<CapArg>,
     /// Draw control polygons and points (and knots of B-splines and NURBS).
     #[arg(long)]
     pub(crate) show_control: bool,
