@@ -154,6 +154,26 @@ impl Drop for FillPipelines {
     }
 }
 
+/// Whether the device draws triangle fans: every device but a portability one
+/// (`VK_KHR_portability_subset`) that lacks `triangleFans`.
+fn triangle_fans_supported(ctx: &GpuContext) -> bool {
+    let (instance, physical) = (ctx.instance(), ctx.physical_device());
+    // SAFETY: a plain query on the context's physical device.
+    let extensions =
+        unsafe { instance.enumerate_device_extension_properties(physical) }.unwrap_or_default();
+    let portability = extensions
+        .iter()
+        .any(|e| e.extension_name_as_c_str() == Ok(vk::KHR_PORTABILITY_SUBSET_NAME));
+    if !portability {
+        return true;
+    }
+    let mut subset = vk::PhysicalDevicePortabilitySubsetFeaturesKHR::default();
+    let mut features = vk::PhysicalDeviceFeatures2::default().push_next(&mut subset);
+    // SAFETY: a plain query (Vulkan 1.1, below the context's 1.2) into a valid chain.
+    unsafe { instance.get_physical_device_features2(physical, &mut features) };
+    subset.triangle_fans == vk::TRUE
+}
+
 /// The first stencil format the device renders with `samples` samples, in the order
 /// `S8_UINT`, `D24_UNORM_S8_UINT`, `D32_SFLOAT_S8_UINT`: the stencil attachment a fill
 /// target needs.
@@ -172,17 +192,28 @@ impl FillPipelines {
     /// SVG and browsers blend sRGB-encoded colours as they are, which an sRGB attachment
     /// would not.
     ///
+    /// The stencil passes draw triangle fans: a portability device
+    /// (`VK_KHR_portability_subset`, such as MoltenVK) without `triangleFans` is refused
+    /// as [`RenderError::Unsupported`].
+    ///
     /// # Safety
     /// `render_pass` is a render pass of `ctx`'s device whose subpass `subpass` has
     /// exactly one colour attachment, of a format that supports blending
     /// (`COLOR_ATTACHMENT_BLEND`), and a stencil attachment (with a stencil aspect), both
-    /// of `samples` samples; it may be destroyed once this returns.
+    /// of `samples` samples; it may be destroyed once this returns. On a portability
+    /// device, `triangleFans` was enabled when the device was created.
     pub unsafe fn new(
         ctx: &Arc<GpuContext>,
         render_pass: vk::RenderPass,
         subpass: u32,
         samples: vk::SampleCountFlags,
     ) -> Result<FillPipelines, RenderError> {
+        if !triangle_fans_supported(ctx) {
+            return Err(RenderError::Unsupported {
+                device: ctx.info().name.clone(),
+                feature: "triangle fans (VK_KHR_portability_subset's triangleFans)".into(),
+            });
+        }
         let mut partial = Partial::default();
         match build(ctx, render_pass, subpass, samples, &mut partial) {
             Ok(p) => Ok(p),
