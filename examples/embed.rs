@@ -15,7 +15,11 @@
 //!   device output says they are (what it would bind for `vkCmdDrawIndirectCount`), and
 //!   checks them bit for bit against what curvetess read back;
 //! - records adaptive tessellation into its own command buffer with too little room, reads
-//!   the status, and records again with what it says is needed.
+//!   the status, and records again with what it says is needed;
+//! - fills shapes in its own render pass (BGRA colour, a stencil image of its own, one
+//!   sample) with curvetess's fill pipelines made for that pass and a `FillGeometry`
+//!   recorded into its command buffer — an even-odd star and a half-transparent square
+//!   over it — and checks every pixel whose centre is not within half a pixel of an edge.
 //!
 //! It uses only curvetess's public embedding API; CI runs it under the validation layer
 //! with synchronization validation. Run:
@@ -27,6 +31,10 @@ use curvetess::gpu::context::ExternalHandles;
 use curvetess::gpu::tessellator::{CallerBuffer, VERTEX_INPUT_BARRIER};
 use curvetess::gpu::{GpuContext, TessellateOptions, Tessellator};
 use curvetess::packing::layout::{Position, VertexLayout};
+use curvetess::path::{Color, Fill, FillRule, Path, Segment, Shape, Subpath};
+use curvetess::render::FillOptions;
+use curvetess::render::fill::{FillPipelines, stencil_format};
+use curvetess::render::fill_geometry::FillGeometry;
 use std::error::Error;
 use std::sync::Arc;
 
@@ -790,7 +798,340 @@ fn main() -> Result<(), Box<dyn Error>> {
     }
     adaptive_from_the_device(&renderer, &mut tess, &curves)?;
     adaptive_recorded(&renderer, &mut tess, &curves)?;
+    fills_in_the_renderers_pass(&renderer, &mut tess)?;
     // curvetess's objects go first; the renderer's device after.
     drop(tess);
+    Ok(())
+}
+
+/// Shapes filled in the renderer's own render pass: curvetess's fill pipelines made for it,
+/// the geometry recorded into the renderer's command buffer, the picture checked pixel by
+/// pixel (with one sample, a pixel is covered exactly when its centre is inside).
+fn fills_in_the_renderers_pass(
+    renderer: &Renderer,
+    tess: &mut Tessellator,
+) -> Result<(), Box<dyn Error>> {
+    const SIZE: u32 = 48;
+    let ctx = tess.context().clone();
+    let samples = vk::SampleCountFlags::TYPE_1;
+    let colour_format = vk::Format::B8G8R8A8_UNORM;
+    let stencil = stencil_format(&ctx, samples).ok_or("no stencil format")?;
+    // An even-odd star, its centre a hole, and a half-transparent blue square over it.
+    let star = Subpath {
+        start: [24.0, 2.0],
+        segments: [[38.0, 44.0], [2.0, 16.0], [46.0, 16.0], [10.0, 44.0]]
+            .map(|to| Segment::Line { to })
+            .to_vec(),
+        closed: true,
+    };
+    let square = Subpath {
+        start: [30.0, 30.0],
+        segments: [[46.0, 30.0], [46.0, 46.0], [30.0, 46.0]]
+            .map(|to| Segment::Line { to })
+            .to_vec(),
+        closed: true,
+    };
+    let shapes = [
+        Shape::filled(
+            Path {
+                subpaths: vec![star.clone()],
+            },
+            Fill {
+                paint: Color::rgb8(200, 30, 30).into(),
+                opacity: 1.0,
+                rule: FillRule::EvenOdd,
+            },
+        ),
+        Shape::filled(
+            Path {
+                subpaths: vec![square],
+            },
+            Fill {
+                paint: Color::rgb8(0, 0, 255).into(),
+                opacity: 0.5,
+                rule: FillRule::NonZero,
+            },
+        ),
+    ];
+    let device = &renderer.device;
+    // SAFETY: every object is the renderer's, created on its device and destroyed at the
+    // end of this block, after the submission using them has been waited for; the
+    // pipelines are made for the pass's subpass 0 (one blendable UNORM colour attachment
+    // and a stencil attachment, one sample) and the geometry is recorded inside it.
+    unsafe {
+        let mut images = Vec::new();
+        let mut memories = Vec::new();
+        let mut views = Vec::new();
+        for (format, usage, aspect) in [
+            (
+                colour_format,
+                vk::ImageUsageFlags::COLOR_ATTACHMENT | vk::ImageUsageFlags::TRANSFER_SRC,
+                vk::ImageAspectFlags::COLOR,
+            ),
+            (
+                stencil,
+                vk::ImageUsageFlags::DEPTH_STENCIL_ATTACHMENT,
+                if stencil == vk::Format::S8_UINT {
+                    vk::ImageAspectFlags::STENCIL
+                } else {
+                    vk::ImageAspectFlags::DEPTH | vk::ImageAspectFlags::STENCIL
+                },
+            ),
+        ] {
+            let image = device.create_image(
+                &vk::ImageCreateInfo::default()
+                    .image_type(vk::ImageType::TYPE_2D)
+                    .format(format)
+                    .extent(vk::Extent3D {
+                        width: SIZE,
+                        height: SIZE,
+                        depth: 1,
+                    })
+                    .mip_levels(1)
+                    .array_layers(1)
+                    .samples(samples)
+                    .usage(usage),
+                None,
+            )?;
+            let req = device.get_image_memory_requirements(image);
+            let memory = renderer.allocate(req, vk::MemoryPropertyFlags::empty())?;
+            device.bind_image_memory(image, memory, 0)?;
+            views.push(
+                device.create_image_view(
+                    &vk::ImageViewCreateInfo::default()
+                        .image(image)
+                        .view_type(vk::ImageViewType::TYPE_2D)
+                        .format(format)
+                        .subresource_range(vk::ImageSubresourceRange {
+                            aspect_mask: aspect,
+                            ..COLOUR
+                        }),
+                    None,
+                )?,
+            );
+            images.push(image);
+            memories.push(memory);
+        }
+        let attachments = [
+            vk::AttachmentDescription::default()
+                .format(colour_format)
+                .samples(samples)
+                .load_op(vk::AttachmentLoadOp::CLEAR)
+                .store_op(vk::AttachmentStoreOp::STORE)
+                .initial_layout(vk::ImageLayout::UNDEFINED)
+                .final_layout(vk::ImageLayout::TRANSFER_SRC_OPTIMAL),
+            vk::AttachmentDescription::default()
+                .format(stencil)
+                .samples(samples)
+                .load_op(vk::AttachmentLoadOp::DONT_CARE)
+                .store_op(vk::AttachmentStoreOp::DONT_CARE)
+                .stencil_load_op(vk::AttachmentLoadOp::CLEAR)
+                .stencil_store_op(vk::AttachmentStoreOp::DONT_CARE)
+                .initial_layout(vk::ImageLayout::UNDEFINED)
+                .final_layout(vk::ImageLayout::DEPTH_STENCIL_ATTACHMENT_OPTIMAL),
+        ];
+        let colour_ref = [vk::AttachmentReference::default()
+            .attachment(0)
+            .layout(vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL)];
+        let stencil_ref = vk::AttachmentReference::default()
+            .attachment(1)
+            .layout(vk::ImageLayout::DEPTH_STENCIL_ATTACHMENT_OPTIMAL);
+        let subpass = [vk::SubpassDescription::default()
+            .pipeline_bind_point(vk::PipelineBindPoint::GRAPHICS)
+            .color_attachments(&colour_ref)
+            .depth_stencil_attachment(&stencil_ref)];
+        let dependency = [vk::SubpassDependency::default()
+            .src_subpass(0)
+            .dst_subpass(vk::SUBPASS_EXTERNAL)
+            .src_stage_mask(vk::PipelineStageFlags::COLOR_ATTACHMENT_OUTPUT)
+            .src_access_mask(vk::AccessFlags::COLOR_ATTACHMENT_WRITE)
+            .dst_stage_mask(vk::PipelineStageFlags::TRANSFER)
+            .dst_access_mask(vk::AccessFlags::TRANSFER_READ)];
+        let render_pass = device.create_render_pass(
+            &vk::RenderPassCreateInfo::default()
+                .attachments(&attachments)
+                .subpasses(&subpass)
+                .dependencies(&dependency),
+            None,
+        )?;
+        let framebuffer = device.create_framebuffer(
+            &vk::FramebufferCreateInfo::default()
+                .render_pass(render_pass)
+                .attachments(&views)
+                .width(SIZE)
+                .height(SIZE)
+                .layers(1),
+            None,
+        )?;
+        let pipes = FillPipelines::new(&ctx, render_pass, 0, samples)?;
+        let options = FillOptions {
+            width: SIZE,
+            height: SIZE,
+            ..Default::default()
+        };
+        let geometry = FillGeometry::prepare(tess, &pipes, &shapes, &options)?;
+        let (readback, readback_memory) = renderer.host_buffer((SIZE * SIZE * 4) as u64)?;
+
+        let cmd = renderer.begin_commands()?;
+        // The tessellation ran in curvetess's own submission: its writes reach the
+        // renderer's vertex input through this barrier, before the pass.
+        let (src_stage, src_access, dst_stage, dst_access) = VERTEX_INPUT_BARRIER;
+        device.cmd_pipeline_barrier(
+            cmd,
+            src_stage,
+            dst_stage,
+            vk::DependencyFlags::empty(),
+            &[vk::MemoryBarrier::default()
+                .src_access_mask(src_access)
+                .dst_access_mask(dst_access)],
+            &[],
+            &[],
+        );
+        let clears = [
+            vk::ClearValue {
+                color: vk::ClearColorValue { float32: [0.0; 4] },
+            },
+            vk::ClearValue {
+                depth_stencil: vk::ClearDepthStencilValue {
+                    depth: 0.0,
+                    stencil: 0,
+                },
+            },
+        ];
+        let area = vk::Rect2D {
+            offset: vk::Offset2D::default(),
+            extent: vk::Extent2D {
+                width: SIZE,
+                height: SIZE,
+            },
+        };
+        device.cmd_begin_render_pass(
+            cmd,
+            &vk::RenderPassBeginInfo::default()
+                .render_pass(render_pass)
+                .framebuffer(framebuffer)
+                .render_area(area)
+                .clear_values(&clears),
+            vk::SubpassContents::INLINE,
+        );
+        device.cmd_set_viewport(
+            cmd,
+            0,
+            &[vk::Viewport {
+                x: 0.0,
+                y: 0.0,
+                width: SIZE as f32,
+                height: SIZE as f32,
+                min_depth: 0.0,
+                max_depth: 1.0,
+            }],
+        );
+        device.cmd_set_scissor(cmd, 0, &[area]);
+        geometry.record(&pipes, cmd);
+        device.cmd_end_render_pass(cmd);
+        device.cmd_copy_image_to_buffer(
+            cmd,
+            images[0],
+            vk::ImageLayout::TRANSFER_SRC_OPTIMAL,
+            readback,
+            &[vk::BufferImageCopy::default()
+                .image_subresource(vk::ImageSubresourceLayers {
+                    aspect_mask: vk::ImageAspectFlags::COLOR,
+                    mip_level: 0,
+                    base_array_layer: 0,
+                    layer_count: 1,
+                })
+                .image_extent(vk::Extent3D {
+                    width: SIZE,
+                    height: SIZE,
+                    depth: 1,
+                })],
+        );
+        renderer.finish_copies_and_wait(cmd)?;
+        let bytes = (SIZE * SIZE * 4) as usize;
+        let mapped = device.map_memory(
+            readback_memory,
+            0,
+            bytes as u64,
+            vk::MemoryMapFlags::empty(),
+        )?;
+        let pixels = std::slice::from_raw_parts(mapped as *const u8, bytes).to_vec();
+        device.unmap_memory(readback_memory);
+        let fans = geometry.plan().draws.len();
+        drop(geometry);
+        drop(pipes);
+        device.destroy_buffer(readback, None);
+        device.free_memory(readback_memory, None);
+        device.destroy_framebuffer(framebuffer, None);
+        device.destroy_render_pass(render_pass, None);
+        for ((view, image), memory) in views.into_iter().zip(images).zip(memories) {
+            device.destroy_image_view(view, None);
+            device.destroy_image(image, None);
+            device.free_memory(memory, None);
+        }
+
+        // Each pixel against the geometry: the star's winding at the pixel centre (even-odd:
+        // odd is inside), the square over it, blended premultiplied in encoded values.
+        let winding = |x: f64, y: f64, sub: &Subpath| {
+            let mut points = vec![sub.start];
+            points.extend(sub.segments.iter().map(|s| s.end()));
+            let mut w = 0i32;
+            let mut near_edge = false;
+            for (i, a) in points.iter().enumerate() {
+                let b = points[(i + 1) % points.len()];
+                let (dx, dy) = (b[0] - a[0], b[1] - a[1]);
+                let t = (((x - a[0]) * dx + (y - a[1]) * dy) / (dx * dx + dy * dy)).clamp(0.0, 1.0);
+                let (px, py) = (a[0] + t * dx - x, a[1] + t * dy - y);
+                near_edge |= px.hypot(py) < 0.5;
+                if (a[1] <= y) != (b[1] <= y) {
+                    let cross = a[0] + (y - a[1]) / (b[1] - a[1]) * dx;
+                    if cross > x {
+                        w += if b[1] > a[1] { 1 } else { -1 };
+                    }
+                }
+            }
+            (w, near_edge)
+        };
+        let mut checked = 0;
+        for y in 0..SIZE {
+            for x in 0..SIZE {
+                let (cx, cy) = (x as f64 + 0.5, y as f64 + 0.5);
+                let (w, near_star) = winding(cx, cy, &star);
+                let in_square = (30.0..46.0).contains(&cx) && (30.0..46.0).contains(&cy);
+                let near_square = [30.0, 46.0]
+                    .iter()
+                    .any(|&e: &f64| (cx - e).abs() < 0.5 || (cy - e).abs() < 0.5);
+                if near_star || near_square {
+                    continue;
+                }
+                let i = ((y * SIZE + x) * 4) as usize;
+                let got = [pixels[i], pixels[i + 1], pixels[i + 2], pixels[i + 3]];
+                // BGRA, premultiplied.
+                let star_colour = if w % 2 != 0 {
+                    [30.0, 30.0, 200.0, 255.0]
+                } else {
+                    [0.0; 4]
+                };
+                let want: [f64; 4] = if in_square {
+                    let blue = [255.0 * 0.5, 0.0, 0.0, 255.0 * 0.5];
+                    std::array::from_fn(|c| blue[c] + star_colour[c] * 0.5)
+                } else {
+                    star_colour
+                };
+                for c in 0..4 {
+                    assert!(
+                        (got[c] as f64 - want[c]).abs() <= 1.0,
+                        "fill pixel ({x}, {y}): {got:?}, not {want:?}"
+                    );
+                }
+                checked += 1;
+            }
+        }
+        println!(
+            "filled in the renderer's pass: {fans} fans, {checked} of {} pixels checked exactly",
+            SIZE * SIZE
+        );
+        assert!(checked > (SIZE * SIZE / 2) as usize);
+    }
     Ok(())
 }
