@@ -152,7 +152,113 @@ impl Renderer {
     }
 }
 
+/// An image of the renderer's, its memory and a view of it.
+struct Image {
+    image: vk::Image,
+    memory: vk::DeviceMemory,
+    view: vk::ImageView,
+}
+
 impl Renderer {
+    /// A `size` × `size` 2D image of `format` with `samples` samples, bound to memory of
+    /// its own, and a view of its `aspect`.
+    ///
+    /// # Safety
+    /// The caller destroys it with [`Renderer::destroy_image`] once nothing uses it.
+    unsafe fn image(
+        &self,
+        format: vk::Format,
+        size: u32,
+        samples: vk::SampleCountFlags,
+        usage: vk::ImageUsageFlags,
+        aspect: vk::ImageAspectFlags,
+    ) -> Result<Image, Box<dyn Error>> {
+        let device = &self.device;
+        // SAFETY: creation and binding on the renderer's device; destroyed by the caller.
+        unsafe {
+            let image = device.create_image(
+                &vk::ImageCreateInfo::default()
+                    .image_type(vk::ImageType::TYPE_2D)
+                    .format(format)
+                    .extent(vk::Extent3D {
+                        width: size,
+                        height: size,
+                        depth: 1,
+                    })
+                    .mip_levels(1)
+                    .array_layers(1)
+                    .samples(samples)
+                    .usage(usage),
+                None,
+            )?;
+            let req = device.get_image_memory_requirements(image);
+            let memory = self.allocate(req, vk::MemoryPropertyFlags::empty())?;
+            device.bind_image_memory(image, memory, 0)?;
+            let view = device.create_image_view(
+                &vk::ImageViewCreateInfo::default()
+                    .image(image)
+                    .view_type(vk::ImageViewType::TYPE_2D)
+                    .format(format)
+                    .subresource_range(vk::ImageSubresourceRange {
+                        aspect_mask: aspect,
+                        ..COLOUR
+                    }),
+                None,
+            )?;
+            Ok(Image {
+                image,
+                memory,
+                view,
+            })
+        }
+    }
+
+    /// # Safety
+    /// Nothing uses `image` any more.
+    unsafe fn destroy_image(&self, image: Image) {
+        // SAFETY: guaranteed by the caller.
+        unsafe {
+            self.device.destroy_image_view(image.view, None);
+            self.device.destroy_image(image.image, None);
+            self.device.free_memory(image.memory, None);
+        }
+    }
+
+    /// Records the copy of the colour of the `size` × `size` `image` (in
+    /// `TRANSFER_SRC_OPTIMAL`) into `buffer`, rows packed.
+    ///
+    /// # Safety
+    /// `cmd` is recording outside a render pass; `buffer` holds `size²` texels.
+    unsafe fn record_copy_to_buffer(
+        &self,
+        cmd: vk::CommandBuffer,
+        image: vk::Image,
+        buffer: vk::Buffer,
+        size: u32,
+    ) {
+        // SAFETY: guaranteed by the caller.
+        unsafe {
+            self.device.cmd_copy_image_to_buffer(
+                cmd,
+                image,
+                vk::ImageLayout::TRANSFER_SRC_OPTIMAL,
+                buffer,
+                &[vk::BufferImageCopy::default()
+                    .image_subresource(vk::ImageSubresourceLayers {
+                        aspect_mask: vk::ImageAspectFlags::COLOR,
+                        mip_level: 0,
+                        base_array_layer: 0,
+                        layer_count: 1,
+                    })
+                    .image_extent(vk::Extent3D {
+                        width: size,
+                        height: size,
+                        depth: 1,
+                    })],
+            );
+        }
+    }
+
     /// A command buffer from the renderer's pool, recording.
     fn begin_commands(&self) -> Result<vk::CommandBuffer, Box<dyn Error>> {
         let alloc = vk::CommandBufferAllocateInfo::default()
@@ -343,31 +449,12 @@ unsafe fn draw_line_strips(
     unsafe {
         let shader = device
             .create_shader_module(&vk::ShaderModuleCreateInfo::default().code(&spirv), None)?;
-        let image = device.create_image(
-            &vk::ImageCreateInfo::default()
-                .image_type(vk::ImageType::TYPE_2D)
-                .format(format)
-                .extent(vk::Extent3D {
-                    width: SIZE,
-                    height: SIZE,
-                    depth: 1,
-                })
-                .mip_levels(1)
-                .array_layers(1)
-                .samples(vk::SampleCountFlags::TYPE_1)
-                .usage(vk::ImageUsageFlags::COLOR_ATTACHMENT | vk::ImageUsageFlags::TRANSFER_SRC),
-            None,
-        )?;
-        let req = device.get_image_memory_requirements(image);
-        let image_memory = renderer.allocate(req, vk::MemoryPropertyFlags::empty())?;
-        device.bind_image_memory(image, image_memory, 0)?;
-        let view = device.create_image_view(
-            &vk::ImageViewCreateInfo::default()
-                .image(image)
-                .view_type(vk::ImageViewType::TYPE_2D)
-                .format(format)
-                .subresource_range(COLOUR),
-            None,
+        let target = renderer.image(
+            format,
+            SIZE,
+            vk::SampleCountFlags::TYPE_1,
+            vk::ImageUsageFlags::COLOR_ATTACHMENT | vk::ImageUsageFlags::TRANSFER_SRC,
+            vk::ImageAspectFlags::COLOR,
         )?;
         let attachment = [vk::AttachmentDescription::default()
             .format(format)
@@ -397,7 +484,7 @@ unsafe fn draw_line_strips(
                 .dependencies(&dependency),
             None,
         )?;
-        let views = [view];
+        let views = [target.view];
         let framebuffer = device.create_framebuffer(
             &vk::FramebufferCreateInfo::default()
                 .render_pass(render_pass)
@@ -501,24 +588,7 @@ unsafe fn draw_line_strips(
             device.cmd_draw(cmd, count, 1, first, 0);
         }
         device.cmd_end_render_pass(cmd);
-        device.cmd_copy_image_to_buffer(
-            cmd,
-            image,
-            vk::ImageLayout::TRANSFER_SRC_OPTIMAL,
-            staging,
-            &[vk::BufferImageCopy::default()
-                .image_subresource(vk::ImageSubresourceLayers {
-                    aspect_mask: vk::ImageAspectFlags::COLOR,
-                    mip_level: 0,
-                    base_array_layer: 0,
-                    layer_count: 1,
-                })
-                .image_extent(vk::Extent3D {
-                    width: SIZE,
-                    height: SIZE,
-                    depth: 1,
-                })],
-        );
+        renderer.record_copy_to_buffer(cmd, target.image, staging, SIZE);
         renderer.finish_copies_and_wait(cmd)?;
         let mapped = device.map_memory(staging_memory, 0, pixels, vk::MemoryMapFlags::empty())?
             as *const [u8; 4];
@@ -533,9 +603,7 @@ unsafe fn draw_line_strips(
         device.destroy_pipeline_layout(layout, None);
         device.destroy_framebuffer(framebuffer, None);
         device.destroy_render_pass(render_pass, None);
-        device.destroy_image_view(view, None);
-        device.destroy_image(image, None);
-        device.free_memory(image_memory, None);
+        renderer.destroy_image(target);
         device.destroy_shader_module(shader, None);
         Ok(lit)
     }
@@ -859,59 +927,26 @@ fn fills_in_the_renderers_pass(
     // pipelines are made for the pass's subpass 0 (one blendable UNORM colour attachment
     // and a stencil attachment, one sample) and the geometry is recorded inside it.
     unsafe {
-        let mut images = Vec::new();
-        let mut memories = Vec::new();
-        let mut views = Vec::new();
-        for (format, usage, aspect) in [
-            (
-                colour_format,
-                vk::ImageUsageFlags::COLOR_ATTACHMENT | vk::ImageUsageFlags::TRANSFER_SRC,
-                vk::ImageAspectFlags::COLOR,
-            ),
-            (
-                stencil,
-                vk::ImageUsageFlags::DEPTH_STENCIL_ATTACHMENT,
-                if stencil == vk::Format::S8_UINT {
-                    vk::ImageAspectFlags::STENCIL
-                } else {
-                    vk::ImageAspectFlags::DEPTH | vk::ImageAspectFlags::STENCIL
-                },
-            ),
-        ] {
-            let image = device.create_image(
-                &vk::ImageCreateInfo::default()
-                    .image_type(vk::ImageType::TYPE_2D)
-                    .format(format)
-                    .extent(vk::Extent3D {
-                        width: SIZE,
-                        height: SIZE,
-                        depth: 1,
-                    })
-                    .mip_levels(1)
-                    .array_layers(1)
-                    .samples(samples)
-                    .usage(usage),
-                None,
-            )?;
-            let req = device.get_image_memory_requirements(image);
-            let memory = renderer.allocate(req, vk::MemoryPropertyFlags::empty())?;
-            device.bind_image_memory(image, memory, 0)?;
-            views.push(
-                device.create_image_view(
-                    &vk::ImageViewCreateInfo::default()
-                        .image(image)
-                        .view_type(vk::ImageViewType::TYPE_2D)
-                        .format(format)
-                        .subresource_range(vk::ImageSubresourceRange {
-                            aspect_mask: aspect,
-                            ..COLOUR
-                        }),
-                    None,
-                )?,
-            );
-            images.push(image);
-            memories.push(memory);
-        }
+        let colour = renderer.image(
+            colour_format,
+            SIZE,
+            samples,
+            vk::ImageUsageFlags::COLOR_ATTACHMENT | vk::ImageUsageFlags::TRANSFER_SRC,
+            vk::ImageAspectFlags::COLOR,
+        )?;
+        let stencil_aspect = if stencil == vk::Format::S8_UINT {
+            vk::ImageAspectFlags::STENCIL
+        } else {
+            vk::ImageAspectFlags::DEPTH | vk::ImageAspectFlags::STENCIL
+        };
+        let stencil_image = renderer.image(
+            stencil,
+            SIZE,
+            samples,
+            vk::ImageUsageFlags::DEPTH_STENCIL_ATTACHMENT,
+            stencil_aspect,
+        )?;
+        let views = [colour.view, stencil_image.view];
         let attachments = [
             vk::AttachmentDescription::default()
                 .format(colour_format)
@@ -1029,24 +1064,7 @@ fn fills_in_the_renderers_pass(
         device.cmd_set_scissor(cmd, 0, &[area]);
         geometry.record(&pipes, cmd);
         device.cmd_end_render_pass(cmd);
-        device.cmd_copy_image_to_buffer(
-            cmd,
-            images[0],
-            vk::ImageLayout::TRANSFER_SRC_OPTIMAL,
-            readback,
-            &[vk::BufferImageCopy::default()
-                .image_subresource(vk::ImageSubresourceLayers {
-                    aspect_mask: vk::ImageAspectFlags::COLOR,
-                    mip_level: 0,
-                    base_array_layer: 0,
-                    layer_count: 1,
-                })
-                .image_extent(vk::Extent3D {
-                    width: SIZE,
-                    height: SIZE,
-                    depth: 1,
-                })],
-        );
+        renderer.record_copy_to_buffer(cmd, colour.image, readback, SIZE);
         renderer.finish_copies_and_wait(cmd)?;
         let bytes = (SIZE * SIZE * 4) as usize;
         let mapped = device.map_memory(
@@ -1064,11 +1082,8 @@ fn fills_in_the_renderers_pass(
         device.free_memory(readback_memory, None);
         device.destroy_framebuffer(framebuffer, None);
         device.destroy_render_pass(render_pass, None);
-        for ((view, image), memory) in views.into_iter().zip(images).zip(memories) {
-            device.destroy_image_view(view, None);
-            device.destroy_image(image, None);
-            device.free_memory(memory, None);
-        }
+        renderer.destroy_image(colour);
+        renderer.destroy_image(stencil_image);
 
         // Each pixel against the geometry: the star's winding at the pixel centre (even-odd:
         // odd is inside), the square over it, blended premultiplied in encoded values.
