@@ -306,6 +306,34 @@ pub enum GradientKind {
     },
 }
 
+impl GradientKind {
+    /// Every number of the geometry with its field's name (`start[0]`, `radius`, …), for
+    /// the checks that name what they refuse.
+    pub(crate) fn named_numbers(&self) -> Vec<(&'static str, f64)> {
+        match *self {
+            GradientKind::Linear { start, end } => vec![
+                ("start[0]", start[0]),
+                ("start[1]", start[1]),
+                ("end[0]", end[0]),
+                ("end[1]", end[1]),
+            ],
+            GradientKind::Radial {
+                centre,
+                radius,
+                focus,
+                focus_radius,
+            } => vec![
+                ("centre[0]", centre[0]),
+                ("centre[1]", centre[1]),
+                ("radius", radius),
+                ("focus[0]", focus[0]),
+                ("focus[1]", focus[1]),
+                ("focus_radius", focus_radius),
+            ],
+        }
+    }
+}
+
 /// A linear or radial gradient.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Gradient {

@@ -104,29 +104,7 @@ fn paint_problem(name: &str, paint: &Paint) -> Option<String> {
         }
         previous = stop.offset;
     }
-    let numbers: Vec<(&str, f64)> = match g.kind {
-        GradientKind::Linear { start, end } => {
-            vec![
-                ("start[0]", start[0]),
-                ("start[1]", start[1]),
-                ("end[0]", end[0]),
-                ("end[1]", end[1]),
-            ]
-        }
-        GradientKind::Radial {
-            centre,
-            radius,
-            focus,
-            focus_radius,
-        } => vec![
-            ("centre[0]", centre[0]),
-            ("centre[1]", centre[1]),
-            ("radius", radius),
-            ("focus[0]", focus[0]),
-            ("focus[1]", focus[1]),
-            ("focus_radius", focus_radius),
-        ],
-    };
+    let numbers = g.kind.named_numbers();
     if let Some(p) = numbers
         .iter()
         .find_map(|(field, v)| finite_problem(&format!("{name}.{field}"), *v))

@@ -1,0 +1,293 @@
+//! Tests of the JSON form of shapes (`super::shapes`), through `Scene::from_json`.
+
+use crate::Scene;
+use crate::path::{FillRule, GradientKind, LineCap, LineJoin, Paint, Segment, Spread};
+
+/// A scene of one shape, written as `shape` (a JSON object's body).
+fn one(shape: &str) -> String {
+    format!(r#"{{"shapes": [{{{shape}}}]}}"#)
+}
+
+fn refusal(json: &str) -> String {
+    match Scene::from_json(json) {
+        Ok(_) => panic!("accepted: {json}"),
+        Err(e) => {
+            assert!(e.is_invalid_input());
+            e.to_string()
+        }
+    }
+}
+
+#[test]
+fn every_field_reaches_the_model() {
+    let scene = Scene::from_json(
+        r##"{"view_box": [0, 0, 10, 5], "shapes": [{
+            "id": "s", "transform": [2, 0, 0, 1, 1, 0],
+            "fill": {"paint": "#ff000080", "opacity": 0.5, "rule": "evenodd"},
+            "stroke": {"paint": {"kind": "radial", "centre": [1, 1], "radius": 2,
+                                 "stops": [{"offset": 0, "color": "#000000"},
+                                           {"offset": 1, "color": "#ffffff"}],
+                                 "spread": "reflect"},
+                       "width": 3, "join": "round", "miter_limit": 5, "cap": "square",
+                       "dash": {"array": [2, 1], "offset": 0.5}},
+            "subpaths": [{"start": [0, 0], "closed": true, "segments": [
+                {"kind": "line", "to": [1, 0]},
+                {"kind": "quad", "ctrl": [2, 0], "to": [2, 1]},
+                {"kind": "cubic", "ctrl1": [2, 2], "ctrl2": [1, 2], "to": [0, 2]},
+                {"kind": "conic", "ctrl": [0, 3], "to": [1, 3], "weight": 0.5}]}]}]}"##,
+    )
+    .unwrap();
+    assert!(scene.curves.is_empty());
+    assert_eq!(scene.view_box, Some([0.0, 0.0, 10.0, 5.0]));
+    let shape = &scene.shapes[0];
+    assert_eq!(shape.id.as_deref(), Some("s"));
+    assert_eq!(shape.transform.0, [2.0, 0.0, 0.0, 1.0, 1.0, 0.0]);
+    let fill = shape.fill.as_ref().unwrap();
+    assert_eq!(fill.rule, FillRule::EvenOdd);
+    assert_eq!(fill.opacity, 0.5);
+    let Paint::Solid(c) = &fill.paint else {
+        panic!("solid fill")
+    };
+    assert_eq!(c.0, [1.0, 0.0, 0.0, 128.0 / 255.0]);
+    let stroke = shape.stroke.as_ref().unwrap();
+    assert_eq!(
+        (stroke.width, stroke.join, stroke.miter_limit, stroke.cap),
+        (3.0, LineJoin::Round, 5.0, LineCap::Square)
+    );
+    let dash = stroke.dash.as_ref().unwrap();
+    assert_eq!(
+        (dash.array.as_slice(), dash.offset),
+        ([2.0, 1.0].as_slice(), 0.5)
+    );
+    let Paint::Gradient(g) = &stroke.paint else {
+        panic!("gradient stroke")
+    };
+    assert_eq!(g.spread, Spread::Reflect);
+    assert_eq!(
+        g.kind,
+        GradientKind::Radial {
+            centre: [1.0, 1.0],
+            radius: 2.0,
+            focus: [1.0, 1.0],
+            focus_radius: 0.0
+        }
+    );
+    let sub = &shape.path.subpaths[0];
+    assert!(sub.closed);
+    assert_eq!(
+        sub.segments,
+        [
+            Segment::Line { to: [1.0, 0.0] },
+            Segment::Quad {
+                ctrl: [2.0, 0.0],
+                to: [2.0, 1.0]
+            },
+            Segment::Cubic {
+                ctrl1: [2.0, 2.0],
+                ctrl2: [1.0, 2.0],
+                to: [0.0, 2.0]
+            },
+            Segment::Conic {
+                ctrl: [0.0, 3.0],
+                to: [1.0, 3.0],
+                weight: 0.5
+            },
+        ]
+    );
+}
+
+#[test]
+fn the_readmes_scene_examples_are_valid_scenes() {
+    let readme = include_str!("../../../README.md");
+    let blocks: Vec<&str> = readme
+        .split("```json\n")
+        .skip(1)
+        .map(|rest| rest.split("```").next().unwrap())
+        .collect();
+    assert!(blocks.len() >= 2);
+    for block in blocks {
+        if let Err(e) = Scene::from_json(block) {
+            panic!("{e}\n{block}");
+        }
+    }
+}
+
+#[test]
+fn defaults_are_svgs() {
+    let scene =
+        Scene::from_json(&one(r#""stroke": {}, "subpaths": [{"start": [0, 0], "segments": [{"kind": "line", "to": [4, 2]}]}]"#))
+            .unwrap();
+    let stroke = scene.shapes[0].stroke.as_ref().unwrap();
+    assert_eq!(
+        (
+            stroke.width,
+            stroke.join,
+            stroke.miter_limit,
+            stroke.cap,
+            stroke.opacity
+        ),
+        (1.0, LineJoin::Miter, 4.0, LineCap::Butt, 1.0)
+    );
+    assert!(matches!(stroke.paint, Paint::Solid(c) if c.0 == [0.0, 0.0, 0.0, 1.0]));
+    assert!(!scene.shapes[0].path.subpaths[0].closed);
+    // An empty dash array is no dashing, as in SVG.
+    let undashed = Scene::from_json(&one(
+        r#""stroke": {"dash": {"array": []}}, "subpaths": [{"start": [0, 0], "segments": [{"kind": "line", "to": [4, 2]}]}]"#,
+    ))
+    .unwrap();
+    assert_eq!(undashed.shapes[0].stroke.as_ref().unwrap().dash, None);
+    // Without a view box, the bounds and half the miter-limited width around them.
+    assert_eq!(scene.shape_view_box(), [-2.0, -2.0, 8.0, 6.0]);
+}
+
+#[test]
+fn an_arc_becomes_conics_that_end_where_it_says() {
+    let scene = Scene::from_json(&one(
+        r#""fill": {}, "subpaths": [{"start": [0, 0], "segments": [
+            {"kind": "arc", "radii": [2, 1], "rotation": 30, "large_arc": true, "sweep": true, "to": [1, 1]}]}]"#,
+    ))
+    .unwrap();
+    let segments = &scene.shapes[0].path.subpaths[0].segments;
+    assert!((2..=4).contains(&segments.len()), "{segments:?}");
+    assert!(segments.iter().all(|s| matches!(s, Segment::Conic { .. })));
+    assert_eq!(scene.shapes[0].path.subpaths[0].end(), [1.0, 1.0]);
+    // The next segment starts where the arc ends: indices stay the file's.
+    let e = refusal(&one(
+        r#""fill": {}, "subpaths": [{"start": [0, 0], "segments": [
+            {"kind": "arc", "radii": [2, 1], "to": [1, 1]},
+            {"kind": "line"}]}]"#,
+    ));
+    assert_eq!(
+        e,
+        "shapes[0]: subpaths[0].segments[1]: a line segment needs to"
+    );
+}
+
+#[test]
+fn refusals_name_the_shape_subpath_segment_and_field() {
+    let sub = r#""subpaths": [{"start": [0, 0], "segments": [{"kind": "line", "to": [1, 0]}]}]"#;
+    let cases = [
+        (
+            one(
+                r#""id": "logo", "fill": {}, "subpaths": [{"start": [0, 0], "segments": [{"kind": "line", "to": [1, 0]}, {"kind": "cubic", "ctrl1": [1, 1], "to": [2, 2]}]}]"#,
+            ),
+            "shapes[0] (#logo): subpaths[0].segments[1]: a cubic segment needs ctrl2",
+        ),
+        (
+            one(
+                r#""fill": {}, "subpaths": [{"start": [0, 0], "segments": [{"kind": "line", "to": [1, 0], "weight": 2}]}]"#,
+            ),
+            "shapes[0]: subpaths[0].segments[0]: weight belongs to conic segments, not to a line",
+        ),
+        (
+            one(
+                r#""fill": {}, "subpaths": [{"start": [0, 0], "segments": [{"kind": "conic", "ctrl": [1, 1], "to": [2, 0], "weight": -1}]}]"#,
+            ),
+            "shapes[0]: subpaths[0].segments[0]: conic weight is -1, not positive",
+        ),
+        (
+            one(r#""fill": {}, "subpaths": [{"start": [0, 1e151], "segments": []}]"#),
+            "shapes[0]: subpaths[0]: start[1] = 1e151 is larger in magnitude than the limit 1e150",
+        ),
+        (
+            one(sub),
+            "shapes[0]: neither fill nor stroke: the shape would draw nothing",
+        ),
+        (
+            one(
+                r#""fill": {}, "subpaths": [{"start": [0, 0], "segments": [{"kind": "arc", "radii": [1, 1]}]}]"#,
+            ),
+            "shapes[0]: subpaths[0].segments[0]: an arc segment needs to",
+        ),
+        (
+            one(&format!(r#""stroke": {{"width": 1e300}}, {sub}"#)),
+            "shapes[0]: stroke.width = 1e300 is larger in magnitude than the limit 1e150",
+        ),
+        (
+            one(&format!(
+                r#""stroke": {{"dash": {{"array": [1, 2e200]}}}}, {sub}"#
+            )),
+            "shapes[0]: stroke.dash.array[1] = 2e200 is larger in magnitude than the limit 1e150",
+        ),
+        (
+            one(&format!(
+                r#""id": "a\u001bb", "stroke": {{"width": -1}}, {sub}"#
+            )),
+            "shapes[0] (#a\\u{1b}b): stroke.width is -1, negative",
+        ),
+        (
+            one(r#""fill": {}, "subpaths": []"#),
+            "shapes[0]: subpaths: the shape has no subpaths",
+        ),
+        (
+            one(&format!(
+                r#""fill": {{"paint": {{"kind": "linear", "start": [0, 0], "stops": []}}}}, {sub}"#
+            )),
+            "shapes[0]: fill.paint: a linear gradient needs end",
+        ),
+        (
+            one(&format!(
+                r#""fill": {{"paint": {{"kind": "linear", "start": [0, 0], "end": [1, 0], "radius": 1, "stops": []}}}}, {sub}"#
+            )),
+            "shapes[0]: fill.paint: radius belongs to radial gradients, not to a linear gradient",
+        ),
+        (
+            one(&format!(
+                r#""fill": {{"paint": {{"kind": "radial", "centre": [0, 0], "radius": 1e200, "stops": []}}}}, {sub}"#
+            )),
+            "shapes[0]: fill.paint.radius = 1e200 is larger in magnitude than the limit 1e150",
+        ),
+        (
+            format!(r#"{{"view_box": [0, 0, 0, 1], "shapes": [{{"fill": {{}}, {sub}}}]}}"#),
+            "view_box: width and height must be positive, not 0 and 1",
+        ),
+    ];
+    let mut wrong = Vec::new();
+    for (json, expected) in &cases {
+        let got = refusal(json);
+        if got != *expected {
+            wrong.push(format!("  got:      {got}\n  expected: {expected}"));
+        }
+    }
+    assert!(wrong.is_empty(), "\n{}", wrong.join("\n"));
+}
+
+#[test]
+fn json_errors_give_the_path_into_the_shapes() {
+    let colour = refusal(&one(
+        r##""fill": {"paint": "#12"}, "subpaths": [{"start": [0, 0]}]"##,
+    ));
+    assert!(colour.starts_with("shapes[0].fill.paint: "), "{colour}");
+    let field = refusal(&one(
+        r#""fill": {}, "subpaths": [{"start": [0, 0], "segment": []}]"#,
+    ));
+    assert!(
+        field.starts_with("shapes[0].subpaths[0].segment: unknown field `segment`"),
+        "{field}"
+    );
+    let kind = refusal(&one(
+        r#""fill": {}, "subpaths": [{"start": [0, 0], "segments": [{"kind": "spline", "to": [1, 0]}]}]"#,
+    ));
+    assert!(
+        kind.starts_with("shapes[0].subpaths[0].segments[0].kind: unknown variant `spline`"),
+        "{kind}"
+    );
+}
+
+#[test]
+fn a_scene_of_shapes_tessellates_as_one_curve_per_segment() {
+    let scene = Scene::from_json(
+        r##"{"curves": [{"kind": "bezier", "points": [[0, 0], [1, 1]]}],
+             "shapes": [{"fill": {}, "transform": [1, 0, 0, 1, 10, 0],
+                 "subpaths": [{"start": [0, 0], "closed": true, "segments": [
+                     {"kind": "line", "to": [1, 0]}, {"kind": "quad", "ctrl": [1, 1], "to": [0, 1]}]}]}]}"##,
+    )
+    .unwrap()
+    .with_shape_curves()
+    .unwrap();
+    // The curve, two segments and the closing line.
+    assert_eq!(scene.curves.len(), 4);
+    assert!(scene.shapes.is_empty());
+    let first = scene.curves[1].curve.control_points();
+    assert_eq!((first[0].x, first[0].y), (10.0, 0.0));
+}
