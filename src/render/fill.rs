@@ -334,12 +334,12 @@ impl RendererFill {
             & limits.framebuffer_color_sample_counts
             & limits.framebuffer_stencil_sample_counts
             & limits.sampled_image_color_sample_counts;
-        let with_stencil = [16, 8, 4, 2, 1]
+        // The counts some stencil format renders with (`stencil_format` picks one).
+        let stencil_counts = STENCIL_FORMATS
             .into_iter()
-            .map(vk::SampleCountFlags::from_raw)
-            .filter(|&n| counts.contains(n) && stencil_format(ctx, n).is_some())
-            .fold(vk::SampleCountFlags::empty(), |all, n| all | n);
-        let samples = highest_sample_count(with_stencil).ok_or_else(|| {
+            .map(|f| image_sample_counts(ctx, f, vk::ImageUsageFlags::DEPTH_STENCIL_ATTACHMENT))
+            .fold(vk::SampleCountFlags::empty(), |all, c| all | c);
+        let samples = highest_sample_count(counts & stencil_counts).ok_or_else(|| {
             unsupported("sampled RGBA8 UNORM colour attachments with a stencil attachment")
         })?;
         let stencil_format = stencil_format(ctx, samples)
