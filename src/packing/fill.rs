@@ -118,15 +118,18 @@ pub struct FillPlan {
     pub stops: Vec<PlannedStop>,
 }
 
+/// A picture without bounds: nothing is left out.
+const EVERYWHERE: [f64; 4] = [
+    f64::NEG_INFINITY,
+    f64::NEG_INFINITY,
+    f64::INFINITY,
+    f64::INFINITY,
+];
+
 impl Default for FillPlan {
     fn default() -> Self {
         FillPlan {
-            picture: [
-                f64::NEG_INFINITY,
-                f64::NEG_INFINITY,
-                f64::INFINITY,
-                f64::INFINITY,
-            ],
+            picture: EVERYWHERE,
             curves: Vec::new(),
             subpaths: Vec::new(),
             layers: Vec::new(),
@@ -151,16 +154,7 @@ pub struct FanDraw {
 /// both cores and joining the plans was tried: slower, the allocator's work per curve
 /// dominates.)
 pub fn plan_fills(shapes: &[Shape], view: &Transform) -> Result<FillPlan, ShapeError> {
-    plan_fills_within(
-        shapes,
-        view,
-        [
-            f64::NEG_INFINITY,
-            f64::NEG_INFINITY,
-            f64::INFINITY,
-            f64::INFINITY,
-        ],
-    )
+    plan_fills_within(shapes, view, EVERYWHERE)
 }
 
 /// [`plan_fills`] for a picture that shows only `picture` (`x0, y0, x1, y1` in pixels):

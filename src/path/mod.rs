@@ -545,54 +545,60 @@ impl ShapeScene {
         })
     }
 
-    /// The curves of [`ShapeScene::to_scene`], none for shapes without segments; a
-    /// segment that is no valid curve once transformed (a coordinate past 1e150) is
-    /// refused with its place (the closing line of subpath `s` is its segment
-    /// `segments.len()`).
+    /// The curves of [`ShapeScene::to_scene`]: [`shape_curves`] of its shapes.
     pub fn to_curves(&self) -> Result<Vec<crate::scene::SceneCurve>, ShapeError> {
-        let mut curves = Vec::new();
-        for (index, shape) in self.shapes.iter().enumerate() {
-            for (s, subpath) in shape.path.subpaths.iter().enumerate() {
-                let mut from = shape.transform.apply(subpath.start);
-                // A closed subpath's closing line is a segment too.
-                let closing = (subpath.closed && subpath.end() != subpath.start)
-                    .then_some(Segment::Line { to: subpath.start });
-                for (g, seg) in subpath.segments.iter().chain(&closing).enumerate() {
-                    let seg = seg.transformed(&shape.transform);
-                    let mut points = vec![from.to_vec()];
-                    points.extend(seg.points().map(|p| p.to_vec()));
-                    let (kind, weights) = match seg {
-                        Segment::Conic { weight, .. } => (
-                            crate::error::CurveKind::RationalBezier,
-                            Some(vec![1.0, weight, 1.0]),
-                        ),
-                        _ => (crate::error::CurveKind::Bezier, None),
-                    };
-                    let spec = crate::model::CurveSpec {
-                        kind: Some(kind),
-                        points: Some(points),
-                        weights,
-                        ..Default::default()
-                    };
-                    let curve = crate::model::Curve::new(&spec).map_err(|e| ShapeError {
-                        site: ShapeSite {
-                            shape: index,
-                            id: shape.id.clone(),
-                            subpath: Some(s),
-                            segment: Some(g),
-                        },
-                        problem: format!("as a curve in document units: {e}"),
-                    })?;
-                    curves.push(crate::scene::SceneCurve {
-                        curve,
-                        samples: None,
-                    });
-                    from = seg.end();
-                }
+        shape_curves(&self.shapes)
+    }
+}
+
+/// One Bézier or rational Bézier curve per segment of `shapes`, in document units (each
+/// shape's transform applied, closed subpaths with their closing line), none for shapes
+/// without segments; a segment that is no valid curve once transformed (a coordinate past
+/// 1e150) is refused with its place (the closing line of subpath `s` is its segment
+/// `segments.len()`).
+pub fn shape_curves(shapes: &[Shape]) -> Result<Vec<crate::scene::SceneCurve>, ShapeError> {
+    let mut curves = Vec::new();
+    for (index, shape) in shapes.iter().enumerate() {
+        for (s, subpath) in shape.path.subpaths.iter().enumerate() {
+            let mut from = shape.transform.apply(subpath.start);
+            // A closed subpath's closing line is a segment too.
+            let closing = (subpath.closed && subpath.end() != subpath.start)
+                .then_some(Segment::Line { to: subpath.start });
+            for (g, seg) in subpath.segments.iter().chain(&closing).enumerate() {
+                let seg = seg.transformed(&shape.transform);
+                let mut points = vec![from.to_vec()];
+                points.extend(seg.points().map(|p| p.to_vec()));
+                let (kind, weights) = match seg {
+                    Segment::Conic { weight, .. } => (
+                        crate::error::CurveKind::RationalBezier,
+                        Some(vec![1.0, weight, 1.0]),
+                    ),
+                    _ => (crate::error::CurveKind::Bezier, None),
+                };
+                let spec = crate::model::CurveSpec {
+                    kind: Some(kind),
+                    points: Some(points),
+                    weights,
+                    ..Default::default()
+                };
+                let curve = crate::model::Curve::new(&spec).map_err(|e| ShapeError {
+                    site: ShapeSite {
+                        shape: index,
+                        id: shape.id.clone(),
+                        subpath: Some(s),
+                        segment: Some(g),
+                    },
+                    problem: format!("as a curve in document units: {e}"),
+                })?;
+                curves.push(crate::scene::SceneCurve {
+                    curve,
+                    samples: None,
+                });
+                from = seg.end();
             }
         }
-        Ok(curves)
     }
+    Ok(curves)
 }
 
 #[cfg(feature = "strokes")]

@@ -62,7 +62,6 @@ impl<'de, T: Deserialize<'de> + Described> Deserialize<'de> for ObjectOnly<T> {
     }
 }
 
-/// serde_path_to_error's path, with its placeholders for "not known yet" dropped.
 /// The most characters of user text a message quotes.
 pub const QUOTE_CHARS: usize = 60;
 
@@ -111,6 +110,7 @@ fn quote_message(message: &str) -> String {
         .join("`")
 }
 
+/// serde_path_to_error's path, with its placeholders for "not known yet" dropped.
 fn readable_path(path: String) -> String {
     let path = path
         .split('.')
@@ -386,13 +386,8 @@ impl Scene {
         if self.shapes.is_empty() {
             return Ok(self);
         }
-        let segments = ShapeScene {
-            shapes: std::mem::take(&mut self.shapes),
-            size: [1.0, 1.0],
-            skipped: Vec::new(),
-        }
-        .to_curves()
-        .map_err(SceneError::Shape)?;
+        let segments = crate::path::shape_curves(&self.shapes).map_err(SceneError::Shape)?;
+        self.shapes.clear();
         self.curves.extend(segments);
         self.view_box = None;
         if self.curves.is_empty() {
