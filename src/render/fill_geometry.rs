@@ -36,8 +36,9 @@ use super::fill::{FillOptions, FillPipelines, VERTEX_STRIDE};
 use super::fill_paint::{layer_params, stop_records};
 use super::interface::{FillParams, GradientStopRecord};
 use super::options::RenderError;
+use super::resources::upload;
 use crate::adaptive::AdaptiveError;
-use crate::gpu::error::{GpuError, GpuResult, vk_error};
+use crate::gpu::error::{GpuResult, vk_error};
 use crate::gpu::memory::GpuBuffer;
 use crate::gpu::{GpuContext, Tessellator};
 use crate::packing::adaptive::{AdaptiveOptions, DrawIndirect, Tolerance};
@@ -47,7 +48,6 @@ use crate::packing::fill::{
 use crate::path::{FillRule, Shape};
 use crate::real::Precision;
 use ash::vk;
-use gpu_allocator::MemoryLocation;
 use std::marker::PhantomData;
 use std::ops::Range;
 use std::sync::Arc;
@@ -228,30 +228,18 @@ impl<'t> FillGeometry<'t> {
             (run.device.positions, fans, clamped, run.device.vertices)
         };
         let draws = plan_draws(&plan, &fans, options.width, options.height);
-        let upload = |name: &'static str, bytes: &[u8], usage| -> GpuResult<GpuBuffer> {
-            let mut buffer = GpuBuffer::new(
-                &ctx,
-                name,
-                bytes.len() as u64,
-                usage,
-                MemoryLocation::CpuToGpu,
-            )?;
-            buffer.mapped_mut().ok_or(GpuError::NotMapped {
-                what: "a fill buffer",
-            })?[..bytes.len()]
-                .copy_from_slice(bytes);
-            Ok(buffer)
-        };
         let draw_buffer = if draws.draws.is_empty() {
             None
         } else {
             Some(upload(
+                &ctx,
                 "fill fan draws",
                 bytemuck::cast_slice(&draws.draws),
                 vk::BufferUsageFlags::INDIRECT_BUFFER,
             )?)
         };
         let stops = upload(
+            &ctx,
             "fill gradient stops",
             bytemuck::cast_slice(&draws.stops),
             vk::BufferUsageFlags::STORAGE_BUFFER,
