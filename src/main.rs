@@ -5,8 +5,8 @@ mod cli;
 
 use clap::{Parser, Subcommand};
 use cli::args::{
-    BenchArgs, BenchMapping, BenchSweep, BenchWorkload, DEFAULT_IMAGE_SIZE, InfoArgs, Precision,
-    RenderArgs, TessellateArgs, parse_image_size,
+    BenchArgs, BenchMapping, BenchSweep, BenchVectorUnit, BenchWorkload, DEFAULT_IMAGE_SIZE,
+    InfoArgs, Precision, RenderArgs, TessellateArgs, parse_image_size,
 };
 use cli::failure::Failure;
 use cli::progress::{Progress, ProgressMode};
@@ -296,6 +296,7 @@ fn run_shape_bench(args: BenchArgs) -> Result<(), Failure> {
 fn run_bench(args: BenchArgs, mode: ProgressMode) -> Result<(), Failure> {
     use curvetess::bench::{self, BenchOptions, Sweep, Workload};
     use curvetess::packing::interface::Mapping;
+    use curvetess::parallel::VectorUnit;
     if matches!(args.workload, BenchWorkload::Svg | BenchWorkload::Glyphs) {
         return run_shape_bench(args);
     }
@@ -331,6 +332,11 @@ fn run_bench(args: BenchArgs, mode: ProgressMode) -> Result<(), Failure> {
         mapping: args.mapping.map(|m| match m {
             BenchMapping::PerCurve => Mapping::PerCurve,
             BenchMapping::PerSample => Mapping::PerSample,
+        }),
+        vector_unit: args.vector_unit.map(|u| match u {
+            BenchVectorUnit::Avx512 => VectorUnit::Avx512,
+            BenchVectorUnit::Avx2 => VectorUnit::Avx2,
+            BenchVectorUnit::Baseline => VectorUnit::Baseline,
         }),
         seed: args.seed,
         peers: !args.no_peers,

@@ -5,13 +5,16 @@
 //! It is the baseline a user would otherwise write, so it is made fast rather than
 //! literal: whole curves go to tasks of about [`TASK_VERTICES`] vertices; positions of
 //! (rational) Bézier pieces are evaluated with the piece held in locals across samples,
-//! pieces [`LANES`] samples at a time (vector instructions; AVX2 where the CPU
-//! has it), by a de Casteljau whose loops the compiler unrolls up to degree
-//! [`MAX_UNROLLED_DEGREE`]; outputs of [`STREAM_MIN_BYTES`] and more are written with
-//! non-temporal stores. Every value is computed with exactly the operations, in the same
-//! order, of the kernels' CPU counterparts ([`crate::counterparts`]), so the output is
-//! bit-identical to them (and so meets the GPU's documented error bound); B-splines and
-//! derivatives run the counterparts themselves.
+//! [`BLOCK_VERTICES`] samples at a time with each vertex's `(x, y, z, w)` side by side as
+//! it is stored, by a de Casteljau whose loops the compiler unrolls up to degree
+//! [`MAX_UNROLLED_DEGREE`]. Tasks are compiled for the widest [`VectorUnit`] the host has,
+//! chosen at run time (AVX-512 or AVX2 on x86-64); outputs of [`STREAM_MIN_BYTES`] and
+//! more are written with non-temporal stores. Every value is computed with exactly the
+//! operations, in the same order, of the kernels' CPU counterparts
+//! ([`crate::counterparts`]), so the output is bit-identical to them on every vector unit
+//! (and so meets the GPU's documented error bound); B-spline positions take the span's
+//! data once per span and evaluate one sample at a time, and derivatives run the counterparts
+//! themselves.
 //!
 //! Adaptive tessellation ([`tessellate_adaptive`]) runs the f64 reference walk
 //! ([`crate::adaptive::tessellate_curve`]) curve by curve in parallel.
@@ -82,11 +85,28 @@ pub fn tessellate(
 }
 
 /// Evaluates every curve of `batch` into `out`, which holds `batch.total_vertices`
-/// vertices and the derivative arrays `derivatives` asks for (see [`Outputs::zeroed`]).
+/// vertices and the derivative arrays `derivatives` asks for (see [`Outputs::zeroed`]),
+/// with tasks compiled for the host's widest [`VectorUnit`].
 ///
 /// # Panics
 /// If `out` does not have those sizes (a caller's bug, not an input error).
 pub fn run_batch_into<R: Real>(batch: &PackedBatch<R>, derivatives: u8, out: &mut Outputs<R>) {
+    run_batch_into_with(batch, derivatives, out, VectorUnit::of_host());
+}
+
+/// [`run_batch_into`] on a vector unit of the caller's choice (the same bits on each, which
+/// the tests check on every unit the host has).
+///
+/// # Panics
+/// If `out` does not have the batch's sizes, or the host lacks `unit`
+/// ([`VectorUnit::is_available`]).
+pub fn run_batch_into_with<R: Real>(
+    batch: &PackedBatch<R>,
+    derivatives: u8,
+    out: &mut Outputs<R>,
+    unit: VectorUnit,
+) {
+    assert!(unit.is_available(), "this host has no {unit:?}");
     let n = batch.total_vertices as usize;
     let size = |k: u8| if derivatives >= k { n } else { 0 };
     assert!(
@@ -113,34 +133,82 @@ pub fn run_batch_into<R: Real>(batch: &PackedBatch<R>, derivatives: u8, out: &mu
             vertices = 0;
         }
     }
-    let avx2 = has_avx2();
     tasks.into_par_iter().for_each(|(curves, mut view)| {
         let records = &batch.record_of_curve[curves];
-        #[cfg(target_arch = "x86_64")]
-        if avx2 {
-            // SAFETY: the CPU has AVX2 (`has_avx2`), the one requirement of the function.
-            unsafe { run_task_avx2(batch, records, flags, &mut view, stream) };
-            return;
+        match unit {
+            #[cfg(target_arch = "x86_64")]
+            // SAFETY: the CPU has AVX-512F (asserted above), the one requirement.
+            VectorUnit::Avx512 => unsafe {
+                run_task_avx512(batch, records, flags, &mut view, stream)
+            },
+            #[cfg(target_arch = "x86_64")]
+            // SAFETY: the CPU has AVX2 (asserted above), the one requirement.
+            VectorUnit::Avx2 => unsafe { run_task_avx2(batch, records, flags, &mut view, stream) },
+            // The baseline, the one unit off x86-64 (asserted above).
+            _ => run_task::<R, { VectorUnit::BASELINE }>(batch, records, flags, &mut view, stream),
         }
-        run_task(batch, records, flags, &mut view, stream);
     });
 }
 
-/// Whether the host has AVX2 (twice the lanes of the x86-64 baseline's SSE2).
-fn has_avx2() -> bool {
-    #[cfg(target_arch = "x86_64")]
-    {
-        std::is_x86_feature_detected!("avx2")
+/// The widest vector instructions the tasks are compiled for, chosen once per batch from
+/// what the host has.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum VectorUnit {
+    /// x86-64 with AVX-512F: 16 f32 (8 f64) per register.
+    Avx512,
+    /// x86-64 with AVX2: 8 f32 (4 f64) per register.
+    Avx2,
+    /// What the target has without run-time detection (SSE2 on x86-64, NEON on aarch64:
+    /// 4 f32 per register).
+    Baseline,
+}
+
+impl std::fmt::Display for VectorUnit {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(match self {
+            VectorUnit::Avx512 => "AVX-512",
+            VectorUnit::Avx2 => "AVX2",
+            VectorUnit::Baseline => "baseline vectors",
+        })
     }
-    #[cfg(not(target_arch = "x86_64"))]
-    {
-        false
+}
+
+impl VectorUnit {
+    /// [`VectorUnit::Avx512`] as the tasks' const parameter (an enum cannot be one).
+    const AVX512: u8 = 2;
+    /// [`VectorUnit::Avx2`] as a const parameter.
+    const AVX2: u8 = 1;
+    /// [`VectorUnit::Baseline`] as a const parameter.
+    const BASELINE: u8 = 0;
+
+    /// Every unit, widest first.
+    pub const ALL: [VectorUnit; 3] = [VectorUnit::Avx512, VectorUnit::Avx2, VectorUnit::Baseline];
+
+    /// The widest unit this host has.
+    pub fn of_host() -> VectorUnit {
+        VectorUnit::ALL
+            .into_iter()
+            .find(|u| u.is_available())
+            .unwrap_or(VectorUnit::Baseline)
+    }
+
+    /// Whether this host can run tasks compiled for the unit.
+    pub fn is_available(self) -> bool {
+        match self {
+            #[cfg(target_arch = "x86_64")]
+            VectorUnit::Avx512 => std::is_x86_feature_detected!("avx512f"),
+            #[cfg(target_arch = "x86_64")]
+            VectorUnit::Avx2 => std::is_x86_feature_detected!("avx2"),
+            #[cfg(not(target_arch = "x86_64"))]
+            VectorUnit::Avx512 | VectorUnit::Avx2 => false,
+            VectorUnit::Baseline => true,
+        }
     }
 }
 
 /// The records of one task, in input order.
 #[inline(always)]
-fn run_task<R: Real>(
+fn run_task<R: Real, const UNIT: u8>(
     batch: &PackedBatch<R>,
     records: &[u32],
     flags: u32,
@@ -157,7 +225,7 @@ fn run_task<R: Real>(
             .partition_point(|g| g.first_record + g.record_count <= r);
         let g = batch.groups[group];
         let rec = &batch.records[r as usize];
-        run_record(
+        run_record::<R, UNIT>(
             batch,
             g.family,
             g.degree,
@@ -176,8 +244,8 @@ fn run_task<R: Real>(
     }
 }
 
-/// [`run_task`] compiled for AVX2. Only AVX2 (no FMA: Rust never fuses a multiply and an
-/// add on its own), so the results are the same bits as [`run_task`]'s.
+/// [`run_task`] compiled for AVX2. Only the vector width changes: Rust never fuses a
+/// multiply and an add on its own, so the results are the same bits as [`run_task`]'s.
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
 fn run_task_avx2<R: Real>(
@@ -187,7 +255,21 @@ fn run_task_avx2<R: Real>(
     view: &mut OutputView<'_, R>,
     stream: bool,
 ) {
-    run_task(batch, records, flags, view, stream);
+    run_task::<R, { VectorUnit::AVX2 }>(batch, records, flags, view, stream);
+}
+
+/// [`run_task`] compiled for AVX-512F, with the same bits as [`run_task`]'s (see
+/// [`run_task_avx2`]).
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f")]
+fn run_task_avx512<R: Real>(
+    batch: &PackedBatch<R>,
+    records: &[u32],
+    flags: u32,
+    view: &mut OutputView<'_, R>,
+    stream: bool,
+) {
+    run_task::<R, { VectorUnit::AVX512 }>(batch, records, flags, view, stream);
 }
 
 /// The fractions `i / (n − 1)` of [`uniform_param`] for one sample count, kept while
@@ -219,7 +301,7 @@ impl<R: Real> Fractions<R> {
 /// One curve: the unrolled path where it applies, else the kernels' counterpart.
 #[inline(always)]
 #[allow(clippy::too_many_arguments)]
-fn run_record<R: Real>(
+fn run_record<R: Real, const UNIT: u8>(
     batch: &PackedBatch<R>,
     family: Family,
     degree: u32,
@@ -231,16 +313,16 @@ fn run_record<R: Real>(
 ) {
     if family == Family::Bezier && flags == 0 {
         match degree {
-            1 => return bezier_positions::<R, 2>(batch, rec, out, stream, 2, fractions),
-            2 => return bezier_positions::<R, 3>(batch, rec, out, stream, 3, fractions),
-            3 => return bezier_positions::<R, 4>(batch, rec, out, stream, 4, fractions),
-            4 => return bezier_positions::<R, 5>(batch, rec, out, stream, 5, fractions),
-            5 => return bezier_positions::<R, 6>(batch, rec, out, stream, 6, fractions),
-            6 => return bezier_positions::<R, 7>(batch, rec, out, stream, 7, fractions),
-            7 => return bezier_positions::<R, 8>(batch, rec, out, stream, 8, fractions),
+            1 => return bezier_positions::<R, 2, UNIT>(batch, rec, out, stream, 2, fractions),
+            2 => return bezier_positions::<R, 3, UNIT>(batch, rec, out, stream, 3, fractions),
+            3 => return bezier_positions::<R, 4, UNIT>(batch, rec, out, stream, 4, fractions),
+            4 => return bezier_positions::<R, 5, UNIT>(batch, rec, out, stream, 5, fractions),
+            5 => return bezier_positions::<R, 6, UNIT>(batch, rec, out, stream, 6, fractions),
+            6 => return bezier_positions::<R, 7, UNIT>(batch, rec, out, stream, 7, fractions),
+            7 => return bezier_positions::<R, 8, UNIT>(batch, rec, out, stream, 8, fractions),
             // Loops bounded at run time over arrays of the largest size.
             d => {
-                return bezier_positions::<R, { MAX_BEZIER_DEGREE + 1 }>(
+                return bezier_positions::<R, { MAX_BEZIER_DEGREE + 1 }, UNIT>(
                     batch,
                     rec,
                     out,
@@ -265,6 +347,33 @@ fn run_record<R: Real>(
         }
     }
     kernels::run_record(batch, family, degree, rec, flags, out);
+}
+
+/// The first sample after `i` whose parameter is at least `e` (`n` if none), given that
+/// sample `i`'s is below it and parameters grow with the index: a galloping search, so a
+/// piece or span of k samples costs about `2 log2 k` parameters, one where it has one.
+#[inline(always)]
+fn first_sample_from<R: Real>(param: &impl Fn(u32) -> R, e: R, i: u32, n: u32) -> u32 {
+    // Invariant: param(lo) < e, and param(hi) >= e or hi = n.
+    let (mut lo, mut hi) = (i, n);
+    let mut step = 1u32;
+    while step < hi - lo {
+        if param(lo + step) >= e {
+            hi = lo + step;
+            break;
+        }
+        lo += step;
+        step = step.saturating_mul(2);
+    }
+    while hi - lo > 1 {
+        let mid = lo + (hi - lo) / 2;
+        if param(mid) < e {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    hi
 }
 
 /// de Boor ratios of one span for degree ≤ [`MAX_UNROLLED_DEGREE`]: `P(P+1)/2`.
@@ -351,18 +460,26 @@ fn bspline_positions<R: Real, const P: usize, const N: usize>(
     }
 }
 
-/// Samples evaluated together by the polynomial path (in lanes the compiler vectorises).
-pub const LANES: usize = 8;
+/// Vertices evaluated together by the Bézier path: four, a 64-byte cache line of f32
+/// vertices.
+pub const BLOCK_VERTICES: usize = 4;
+/// The values of a block, laid out as they are stored: `(x, y, z, w)` of each vertex side
+/// by side. Every step is the same operation on all of them, which the compiler turns into
+/// the widest vector instructions the CPU has (one 512-bit register for f32 under
+/// AVX-512, two 256-bit ones under AVX2), and the block is stored as it is, with no
+/// transposition.
+const BLOCK_VALUES: usize = 4 * BLOCK_VERTICES;
+type Values<R> = [R; BLOCK_VALUES];
 
 /// Positions of a piecewise (rational) Bézier curve of degree `N − 1`: the arithmetic of
-/// [`kernels::bezier::bezier_sample`] with the piece's data loaded once per piece.
+/// [`kernels::bezier::bezier_sample`] with the piece's data loaded once per piece, in
+/// blocks of [`BLOCK_VERTICES`] samples (see [`Values`]).
 ///
-/// Samples are evaluated [`LANES`] at a time, coordinates apart, which the compiler turns
-/// into vector instructions. Polynomial pieces (every weight exactly 1) skip the weight:
-/// de Casteljau keeps it at exactly 1 (`(1 − s) + s` rounds to 1 for every s in [0, 1],
-/// in f32 and f64), so the projection divides by 1 and dropping both changes no bit.
+/// Polynomial pieces (every weight exactly 1) are not projected: de Casteljau keeps the
+/// weight at exactly 1 (`(1 − s) + s` rounds to 1 for every s in [0, 1], in f32 and f64),
+/// so the projection divides by 1 and dropping it changes no bit.
 #[inline(always)]
-fn bezier_positions<R: Real, const N: usize>(
+fn bezier_positions<R: Real, const N: usize, const UNIT: u8>(
     batch: &PackedBatch<R>,
     rec: &CurveRecord,
     out: &mut OutputView<'_, R>,
@@ -396,7 +513,7 @@ fn bezier_positions<R: Real, const N: usize>(
     let first = (rec.first_vertex - out.base) as usize;
     let slots = &mut out.positions[first..first + rec.samples as usize];
     let n = rec.samples;
-    let lanes = LANES as u32;
+    let block = BLOCK_VERTICES as u32;
     let table = fractions.of(n);
     // uniform_param, with the table's fraction where there is one (the same bits).
     let param = |i: u32| match table {
@@ -412,41 +529,62 @@ fn bezier_positions<R: Real, const N: usize>(
             index = kernels::bindings::gallop(&knot, t, index + 1, rec.span_count - 1);
             piece = load(index);
         }
-        // The vector path takes a whole block in this piece; a curve's tail block starts
-        // early (evaluating a few samples twice, to the same bits) when those samples are
-        // in this piece too.
-        let start = if i + lanes > n && n >= lanes && uniform_param(a, b, n - lanes, n) >= piece.t0
-        {
-            n - lanes
-        } else {
-            i
+        // Samples i..stop are this piece's (parameters grow with the index).
+        let stop = match piece.end {
+            None => n,
+            Some(e) => first_sample_from(&param, e, i, n),
         };
-        let end = start + lanes;
-        if end <= n
-            && piece
-                .end
-                .is_none_or(|e| uniform_param(a, b, end - 1, n) < e)
-        {
-            let block: &mut [V4<R>; LANES] = (&mut slots[start as usize..end as usize])
-                .try_into()
-                .expect("a block of LANES slots");
-            let q = table.map(|q| &q[start as usize..end as usize]);
-            let (mut xyz, mut ts) = bezier_block(&piece, a, b, start, n, q);
-            if end == n {
-                // The last sample is exactly at the domain's end (uniform_param's branch).
-                let p = piece.eval(b);
-                for (coord, v) in xyz.iter_mut().zip(p) {
-                    coord[LANES - 1] = v;
-                }
-                ts[LANES - 1] = b;
-            }
-            store_interleaved(block, &xyz, &ts, stream);
-            i = end;
+        // Whole blocks, with no test in between.
+        while i + block <= stop {
+            store_samples::<R, N, UNIT>(slots, &piece, i, a, b, n, table, stream);
+            i += block;
+        }
+        if i == stop {
             continue;
         }
-        slots[i as usize] = piece.eval(t);
-        i += 1;
+        // The curve's tail block starts early (evaluating a few samples twice, to the same
+        // bits) when those samples are in this piece too; else the rest one by one.
+        if stop == n && n >= block && param(n - block) >= piece.t0 {
+            store_samples::<R, N, UNIT>(slots, &piece, n - block, a, b, n, table, stream);
+            i = n;
+            continue;
+        }
+        while i < stop {
+            slots[i as usize] = piece.eval(param(i));
+            i += 1;
+        }
     }
+}
+
+/// Evaluates and stores samples `start..start + BLOCK_VERTICES` of a curve, all in `piece`,
+/// into `slots` (the curve's vertices); the block that ends the curve has its last sample
+/// exactly at the domain's end (uniform_param's branch). A function, not a closure, so
+/// that it is inlined into the task compiled for the host's vector unit.
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+fn store_samples<R: Real, const N: usize, const UNIT: u8>(
+    slots: &mut [V4<R>],
+    piece: &Piece<R, N>,
+    start: u32,
+    a: R,
+    b: R,
+    n: u32,
+    table: Option<&[R]>,
+    stream: bool,
+) {
+    let end = start + BLOCK_VERTICES as u32;
+    let dst: &mut [V4<R>; BLOCK_VERTICES] = (&mut slots[start as usize..end as usize])
+        .try_into()
+        .expect("a block of BLOCK_VERTICES slots");
+    let q = table.map(|q| &q[start as usize..end as usize]);
+    let (mut values, mut ts) = bezier_block(piece, a, b, start, n, q);
+    if end == n {
+        let p = piece.eval(b);
+        let last = BLOCK_VERTICES - 1;
+        values[4 * last..4 * last + 3].copy_from_slice(&p[..3]);
+        ts[last] = b;
+    }
+    store_block::<R, UNIT>(dst, &values, &ts, stream);
 }
 
 /// A Bézier piece's control points and parameter range.
@@ -489,9 +627,10 @@ impl<R: Real, const N: usize> Piece<R, N> {
     }
 }
 
-/// Samples `i .. i + LANES` of a piece, coordinate by coordinate, projected, with the
-/// parameters of [`uniform_param`] (from `fractions[l] = fl((i + l) / (n − 1))` where
-/// given) without its branch for the last sample (the caller redoes that one).
+/// Samples `i .. i + BLOCK_VERTICES` of a piece as [`Values`], projected (the fourth
+/// value of each vertex is left undefined), and their parameters, those of
+/// [`uniform_param`] (from `fractions[v] = fl((i + v) / (n − 1))` where given) without its
+/// branch for the last sample (the caller redoes that one).
 #[inline(always)]
 fn bezier_block<R: Real, const N: usize>(
     piece: &Piece<R, N>,
@@ -500,134 +639,147 @@ fn bezier_block<R: Real, const N: usize>(
     i: u32,
     n: u32,
     fractions: Option<&[R]>,
-) -> ([[R; LANES]; 3], [R; LANES]) {
+) -> (Values<R>, [R; BLOCK_VERTICES]) {
+    use std::array::from_fn;
     let one = R::from_f64(1.0);
     let zero = R::from_f64(0.0);
-    let t: [R; LANES] = match fractions {
-        Some(q) => std::array::from_fn(|l| a + (b - a) * q[l]),
+    let t: [R; BLOCK_VERTICES] = match fractions {
+        Some(q) => from_fn(|v| a + (b - a) * q[v]),
         None => {
             let last = R::from_u32(n - 1);
-            std::array::from_fn(|l| a + (b - a) * (R::from_u32(i + l as u32) / last))
+            from_fn(|v| a + (b - a) * (R::from_u32(i + v as u32) / last))
         }
     };
     // On [0, 1] the local parameter is t itself: (t − 0)/1 is exact.
-    let s: [R; LANES] = if piece.t0 == zero && piece.h == one {
+    let s: [R; BLOCK_VERTICES] = if piece.t0 == zero && piece.h == one {
         t
     } else {
-        std::array::from_fn(|l| (t[l] - piece.t0) / piece.h)
+        from_fn(|v| (t[v] - piece.t0) / piece.h)
     };
-    let one_minus: [R; LANES] = std::array::from_fn(|l| one - s[l]);
-    // Homogeneous coordinates; a polynomial piece's weight stays exactly 1 (see
-    // bezier_positions) and is left out.
-    let coords = if piece.polynomial { 3 } else { 4 };
-    let mut h = [[zero; LANES]; 4];
-    for (c, coord) in h.iter_mut().enumerate().take(coords) {
-        let mut p: [[R; LANES]; N] = std::array::from_fn(|k| [piece.points[k][c]; LANES]);
-        for level in (1..piece.len()).rev() {
-            for k in 0..level {
-                for l in 0..LANES {
-                    p[k][l] = p[k][l] * one_minus[l] + p[k + 1][l] * s[l];
-                }
-            }
-        }
-        *coord = p[0];
-    }
-    let [x, y, z, w] = h;
-    let mut xyz = [x, y, z];
-    if !piece.polynomial {
-        for coord in &mut xyz {
-            for l in 0..LANES {
-                coord[l] = coord[l] / w[l];
-            }
+    // Each vertex's parameter in all four of its values.
+    let s: Values<R> = from_fn(|k| s[k / 4]);
+    let one_minus: Values<R> = from_fn(|k| one - s[k]);
+    let mut p: [Values<R>; N] = from_fn(|j| from_fn(|k| piece.points[j][k % 4]));
+    for level in (1..piece.len()).rev() {
+        for j in 0..level {
+            p[j] = from_fn(|k| p[j][k] * one_minus[k] + p[j + 1][k] * s[k]);
         }
     }
-    (xyz, t)
+    let h = p[0];
+    if piece.polynomial {
+        (h, t)
+    } else {
+        (from_fn(|k| h[k] / h[k | 3]), t)
+    }
 }
 
-/// Writes a block given coordinate by coordinate as `(x, y, z, t)` vertices (see
-/// [`store_block`] for `stream`). f32 on x86-64 transposes in SSE registers (built from
-/// the lanes element by element, the compiler goes through the stack and stalls on it).
+/// Writes a block of vertices: `(x, y, z)` from `values`, `t` as the fourth coordinate;
+/// with `stream`, by non-temporal stores (they skip reading the destination's cache lines
+/// first, which halves the memory traffic of outputs far larger than the caches). f32
+/// blocks under AVX2 and AVX-512 are put together in vector registers (see
+/// [`store_block_f32`]): written value by value, the compiler stores each `t` on its own.
 #[inline(always)]
-fn store_interleaved<R: Real>(
-    dst: &mut [V4<R>; LANES],
-    xyz: &[[R; LANES]; 3],
-    t: &[R; LANES],
+fn store_block<R: Real, const UNIT: u8>(
+    dst: &mut [V4<R>; BLOCK_VERTICES],
+    values: &Values<R>,
+    t: &[R; BLOCK_VERTICES],
     stream: bool,
 ) {
     #[cfg(target_arch = "x86_64")]
-    if std::mem::size_of::<R>() == 4 {
+    if std::mem::size_of::<R>() == 4 && UNIT != VectorUnit::BASELINE {
         // f32 is the one 4-byte Real: the casts reinterpret the same floats.
-        store_interleaved_f32(
+        store_block_f32::<UNIT>(
             bytemuck::cast_mut(dst),
-            bytemuck::cast_ref(xyz),
+            bytemuck::cast_ref(values),
             bytemuck::cast_ref(t),
             stream,
         );
         return;
     }
-    let values = std::array::from_fn(|l| [xyz[0][l], xyz[1][l], xyz[2][l], t[l]]);
-    store_block(dst, &values, stream);
-}
-
-#[cfg(target_arch = "x86_64")]
-#[inline(always)]
-fn store_interleaved_f32(
-    dst: &mut [[f32; 4]; LANES],
-    xyz: &[[f32; LANES]; 3],
-    t: &[f32; LANES],
-    stream: bool,
-) {
-    use std::arch::x86_64::*;
-    for h in 0..LANES / 4 {
-        // SAFETY: SSE is part of x86-64. Each load reads 4 floats at 4h of a LANES-long
-        // array (4h + 4 ≤ LANES); each store writes one 16-byte vertex of `dst`, and
-        // `stream` (an aligned store) is set only for 16-byte aligned outputs.
-        unsafe {
-            let x = _mm_loadu_ps(xyz[0].as_ptr().add(4 * h));
-            let y = _mm_loadu_ps(xyz[1].as_ptr().add(4 * h));
-            let z = _mm_loadu_ps(xyz[2].as_ptr().add(4 * h));
-            let w = _mm_loadu_ps(t.as_ptr().add(4 * h));
-            let (xy_lo, xy_hi) = (_mm_unpacklo_ps(x, y), _mm_unpackhi_ps(x, y));
-            let (zw_lo, zw_hi) = (_mm_unpacklo_ps(z, w), _mm_unpackhi_ps(z, w));
-            let vertices = [
-                _mm_movelh_ps(xy_lo, zw_lo),
-                _mm_movehl_ps(zw_lo, xy_lo),
-                _mm_movelh_ps(xy_hi, zw_hi),
-                _mm_movehl_ps(zw_hi, xy_hi),
-            ];
-            for (k, v) in vertices.into_iter().enumerate() {
-                let p = dst[4 * h + k].as_mut_ptr();
-                if stream {
-                    _mm_stream_ps(p, v);
-                } else {
-                    _mm_storeu_ps(p, v);
-                }
-            }
-        }
-    }
-}
-
-/// Writes a block of vertices; with `stream`, by non-temporal stores (they skip reading
-/// the destination's cache lines first, which halves the memory traffic of outputs far
-/// larger than the caches).
-#[inline(always)]
-fn store_block<R: Real>(dst: &mut [V4<R>; LANES], values: &[V4<R>; LANES], stream: bool) {
+    let vertices: [V4<R>; BLOCK_VERTICES] = std::array::from_fn(|v| {
+        let p = &values[4 * v..4 * v + 3];
+        [p[0], p[1], p[2], t[v]]
+    });
     #[cfg(target_arch = "x86_64")]
     if stream {
         use std::arch::x86_64::{_mm_loadu_ps, _mm_stream_ps};
-        let floats = std::mem::size_of::<[V4<R>; LANES]>() / 4;
+        let floats = std::mem::size_of::<Values<R>>() / 4;
         let d = dst.as_mut_ptr().cast::<f32>();
-        let v = values.as_ptr().cast::<f32>();
+        let v = vertices.as_ptr().cast::<f32>();
         for k in (0..floats).step_by(4) {
             // SAFETY: `stream` is set only for 16-byte aligned output arrays, and every
             // vertex is 16 (f32) or 32 (f64) bytes, so `d + k` is 16-byte aligned; `k + 4 ≤
-            // floats` keeps both pointers inside `dst` and `values`; SSE is part of x86-64.
-            // The bits are moved, not interpreted, so f64 vertices are copied exactly.
+            // floats` keeps both pointers inside `dst` and `vertices` (the same size); SSE
+            // is part of x86-64. The bits are moved, not interpreted, so f64 vertices are
+            // copied exactly.
             unsafe { _mm_stream_ps(d.add(k), _mm_loadu_ps(v.add(k))) };
         }
         return;
     }
-    *dst = *values;
+    *dst = vertices;
+}
+
+/// [`store_block`] of f32 vertices in AVX-512 or AVX2 registers: the values with each
+/// vertex's `t` blended in as its fourth lane, stored whole.
+#[cfg(target_arch = "x86_64")]
+#[inline(always)]
+fn store_block_f32<const UNIT: u8>(
+    dst: &mut [[f32; 4]; BLOCK_VERTICES],
+    values: &[f32; BLOCK_VALUES],
+    t: &[f32; BLOCK_VERTICES],
+    stream: bool,
+) {
+    use std::arch::x86_64::*;
+    let d = dst.as_mut_ptr().cast::<f32>();
+    if UNIT == VectorUnit::AVX512 {
+        // SAFETY: UNIT is AVX512 only in `run_task_avx512`'s instantiation, which runs
+        // only on CPUs with AVX-512F (`run_batch_into_with` asserts it). Loads read
+        // inside `values` and `t`; stores write inside `dst` (64 bytes at a time), the
+        // 64-byte form only where `d` is 64-byte aligned, the 16-byte form only where
+        // `stream` (a 16-byte aligned output) says so.
+        unsafe {
+            for quarter in 0..BLOCK_VERTICES / 4 {
+                let h = _mm512_loadu_ps(values.as_ptr().add(16 * quarter));
+                let t = _mm512_castps128_ps512(_mm_loadu_ps(t.as_ptr().add(4 * quarter)));
+                let spread = _mm512_set_epi32(3, 3, 3, 3, 2, 2, 2, 2, 1, 1, 1, 1, 0, 0, 0, 0);
+                let v = _mm512_mask_blend_ps(0x8888, h, _mm512_permutexvar_ps(spread, t));
+                let p = d.add(16 * quarter);
+                if !stream {
+                    _mm512_storeu_ps(p, v);
+                } else if (p as usize).is_multiple_of(64) {
+                    _mm512_stream_ps(p, v);
+                } else {
+                    _mm_stream_ps(p, _mm512_castps512_ps128(v));
+                    _mm_stream_ps(p.add(4), _mm512_extractf32x4_ps::<1>(v));
+                    _mm_stream_ps(p.add(8), _mm512_extractf32x4_ps::<2>(v));
+                    _mm_stream_ps(p.add(12), _mm512_extractf32x4_ps::<3>(v));
+                }
+            }
+        }
+        return;
+    }
+    // SAFETY: UNIT is AVX2 here (`store_block` leaves BASELINE out), set only in
+    // `run_task_avx2`'s instantiation, which runs only on CPUs with AVX2 (asserted as
+    // above). Loads and stores stay inside `values`, `t` and `dst` (32 bytes at a time);
+    // the aligned forms as above.
+    unsafe {
+        for half in 0..BLOCK_VERTICES / 2 {
+            let t = _mm256_castps128_ps256(_mm_loadu_ps(t.as_ptr().add(4 * (half / 2))));
+            let h = _mm256_loadu_ps(values.as_ptr().add(8 * half));
+            let (hi, lo) = (2 * (half % 2) as i32 + 1, 2 * (half % 2) as i32);
+            let spread = _mm256_set_epi32(hi, hi, hi, hi, lo, lo, lo, lo);
+            let v = _mm256_blend_ps::<0b1000_1000>(h, _mm256_permutevar8x32_ps(t, spread));
+            let p = d.add(8 * half);
+            if !stream {
+                _mm256_storeu_ps(p, v);
+            } else if (p as usize).is_multiple_of(32) {
+                _mm256_stream_ps(p, v);
+            } else {
+                _mm_stream_ps(p, _mm256_castps256_ps128(v));
+                _mm_stream_ps(p.add(4), _mm256_extractf128_ps::<1>(v));
+            }
+        }
+    }
 }
 
 /// Outputs at least this large are written with non-temporal stores.

@@ -93,7 +93,8 @@ fn check_rows(rows: &[BenchRow], workload: Workload, precision: Precision, mappi
         };
         assert_eq!(r.precision.as_deref(), expected_precision, "{what}");
         let threads = if what == "cpu-parallel" {
-            format!("({} threads)", curvetess::parallel::threads())
+            let unit = curvetess::parallel::VectorUnit::of_host();
+            format!("({} threads, {unit})", curvetess::parallel::threads())
         } else if what.starts_with("gpu") || what == "store-floor" {
             String::new()
         } else {

@@ -5,6 +5,7 @@
 
 use curvetess::counterparts::{self as kernels, Outputs};
 use curvetess::packing::batch::{self, PackedBatch};
+use curvetess::parallel::VectorUnit;
 use curvetess::real::Precision;
 use curvetess::real::Real;
 use curvetess::tessellate::{self, Request};
@@ -17,25 +18,48 @@ fn bits<R: Real>(v: &[[R; 4]]) -> Vec<[u64; 4]> {
     v.iter().map(|p| p.map(|c| c.to_f64().to_bits())).collect()
 }
 
+/// The vector units the tasks can be compiled for on this host: every one of them is
+/// checked (AVX-512 and AVX2 on a recent x86-64, the baseline everywhere).
+fn host_units() -> Vec<VectorUnit> {
+    VectorUnit::ALL
+        .into_iter()
+        .filter(|u| u.is_available())
+        .collect()
+}
+
 fn assert_identical<R: Real>(batch: &PackedBatch<R>, derivatives: u8, what: &str) {
     let expected = kernels::run_batch(batch, derivatives);
-    let mut got = Outputs::zeroed(batch.total_vertices as usize, derivatives);
-    parallel::run_batch_into(batch, derivatives, &mut got);
-    assert_eq!(
-        bits(&got.positions),
-        bits(&expected.positions),
-        "{what}: positions"
-    );
-    assert_eq!(
-        bits(&got.first_derivatives),
-        bits(&expected.first_derivatives),
-        "{what}: d1"
-    );
-    assert_eq!(
-        bits(&got.second_derivatives),
-        bits(&expected.second_derivatives),
-        "{what}: d2"
-    );
+    for unit in host_units() {
+        let mut got = Outputs::zeroed(batch.total_vertices as usize, derivatives);
+        parallel::run_batch_into_with(batch, derivatives, &mut got, unit);
+        let what = format!("{what}, {unit:?}");
+        assert_eq!(
+            bits(&got.positions),
+            bits(&expected.positions),
+            "{what}: positions"
+        );
+        assert_eq!(
+            bits(&got.first_derivatives),
+            bits(&expected.first_derivatives),
+            "{what}: d1"
+        );
+        assert_eq!(
+            bits(&got.second_derivatives),
+            bits(&expected.second_derivatives),
+            "{what}: d2"
+        );
+    }
+}
+
+#[test]
+fn the_host_runs_the_widest_unit_it_has() {
+    let units = host_units();
+    assert_eq!(parallel::VectorUnit::of_host(), units[0]);
+    assert!(units.contains(&VectorUnit::Baseline));
+    #[cfg(target_arch = "x86_64")]
+    if std::is_x86_feature_detected!("avx2") {
+        assert!(units.contains(&VectorUnit::Avx2));
+    }
 }
 
 #[test]

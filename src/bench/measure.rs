@@ -9,6 +9,7 @@ use crate::counterparts::Outputs;
 use crate::gpu::{GpuError, TessellateOptions, Tessellator};
 use crate::packing::batch;
 use crate::packing::interface::Mapping;
+use crate::parallel::VectorUnit;
 use crate::real::Precision;
 use crate::real::Real;
 use crate::tessellate::{self, Request, Tessellation, uniform_param};
@@ -85,25 +86,30 @@ pub fn bench_cpu(
 }
 
 /// The cpu-parallel backend: packing once (as the GPU's `prepare` does), then `runs`
-/// evaluations into the same output arrays after one untimed warm-up run.
+/// evaluations into the same output arrays after one untimed warm-up run, on `unit`.
 pub fn bench_cpu_parallel(
     curves: &[Curve],
     samples: u32,
     runs: usize,
     precision: Precision,
+    unit: VectorUnit,
 ) -> Result<(Timing, Tessellation), BenchError> {
+    if !unit.is_available() {
+        return Err(BenchError::Input(format!("this CPU has no {unit}")));
+    }
     fn run<R: Real>(
         curves: &[Curve],
         samples: u32,
         runs: usize,
+        unit: VectorUnit,
     ) -> Result<(Timing, Tessellation), BenchError> {
         let counts = vec![samples; curves.len()];
         let packed = batch::pack::<R>(curves, &counts).map_err(crate::gpu::Error::Pack)?;
         let mut out = Outputs::zeroed(packed.total_vertices as usize, 0);
-        parallel::run_batch_into(&packed, 0, &mut out);
+        parallel::run_batch_into_with(&packed, 0, &mut out, unit);
         let times = (0..runs)
             .map(|_| {
-                let (s, ()) = time(|| parallel::run_batch_into(&packed, 0, &mut out));
+                let (s, ()) = time(|| parallel::run_batch_into_with(&packed, 0, &mut out, unit));
                 black_box(&out);
                 s
             })
@@ -115,8 +121,8 @@ pub fn bench_cpu_parallel(
         ))
     }
     match precision {
-        Precision::F32 => run::<f32>(curves, samples, runs),
-        Precision::F64 => run::<f64>(curves, samples, runs),
+        Precision::F32 => run::<f32>(curves, samples, runs, unit),
+        Precision::F64 => run::<f64>(curves, samples, runs, unit),
     }
 }
 

@@ -163,6 +163,8 @@ pub struct BenchOptions {
     pub seed: u64,
     /// Also time the peer libraries (kurbo, lyon, curvo) where they do the same job.
     pub peers: bool,
+    /// Vector unit of the cpu-parallel row (default: the host's widest).
+    pub vector_unit: Option<crate::parallel::VectorUnit>,
     /// Draw a progress bar on stderr (when it is a terminal).
     pub progress: bool,
 }
@@ -184,6 +186,7 @@ impl Default for BenchOptions {
             validation: None,
             seed: DEFAULT_SEED,
             peers: true,
+            vector_unit: None,
             progress: false,
         }
     }
@@ -454,7 +457,19 @@ fn check_case(w: Workload, c: &Case) -> Result<(), BenchError> {
 
 /// The host CPU, for the device field of the CPU rows.
 pub fn host_description(threads: usize) -> String {
-    let model = std::fs::read_to_string("/proc/cpuinfo")
+    let unit = if threads == 1 { "thread" } else { "threads" };
+    format!("{} ({threads} {unit})", host_model())
+}
+
+/// [`host_description`] with the vector unit the row's code ran on.
+pub fn host_description_on(threads: usize, vector_unit: crate::parallel::VectorUnit) -> String {
+    let unit = if threads == 1 { "thread" } else { "threads" };
+    format!("{} ({threads} {unit}, {vector_unit})", host_model())
+}
+
+/// The CPU's model name (`/proc/cpuinfo`), else the architecture.
+fn host_model() -> String {
+    std::fs::read_to_string("/proc/cpuinfo")
         .ok()
         .and_then(|s| {
             s.lines()
@@ -462,9 +477,7 @@ pub fn host_description(threads: usize) -> String {
                 .and_then(|l| l.split_once(':'))
                 .map(|(_, v)| v.trim().to_string())
         })
-        .unwrap_or_else(|| std::env::consts::ARCH.to_string());
-    let unit = if threads == 1 { "thread" } else { "threads" };
-    format!("{model} ({threads} {unit})")
+        .unwrap_or_else(|| std::env::consts::ARCH.to_string())
 }
 
 /// Largest coordinate difference between two tessellations of the same curves (NaN when

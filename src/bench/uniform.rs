@@ -3,7 +3,8 @@
 use super::workloads::workload_curves_with_points;
 use super::{
     BenchError, BenchOptions, BenchRow, Gpu, MIN_MEMSET_RUNS, RowShape, Timing, check,
-    host_description, max_peer_error, max_position_error, measure, tolerance, vertex_bytes,
+    host_description, host_description_on, max_peer_error, max_position_error, measure, tolerance,
+    vertex_bytes,
 };
 use crate::parallel;
 use crate::real::Precision;
@@ -39,7 +40,10 @@ pub(super) fn run_uniform_case(
     let gpu_bytes = vertices * vertex_bytes(options.precision);
     let p = Some(options.precision);
     let single = host_description(1);
-    let all = host_description(parallel::threads());
+    let unit = options
+        .vector_unit
+        .unwrap_or_else(parallel::VectorUnit::of_host);
+    let all = host_description_on(parallel::threads(), unit);
     let row = |backend: &str, m, p, t: &Timing, bytes, device: &str, note| {
         shape.row(backend, m, p, t, vertices, bytes, device, note)
     };
@@ -114,7 +118,7 @@ pub(super) fn run_uniform_case(
 
     step("cpu-parallel");
     let (par, out) =
-        measure::bench_cpu_parallel(&curves, case.samples, options.runs, options.precision)?;
+        measure::bench_cpu_parallel(&curves, case.samples, options.runs, options.precision, unit)?;
     check(
         "cpu-parallel",
         max_position_error(&out, &reference),

@@ -55,6 +55,9 @@ pub(crate) struct BenchArgs {
     /// Work-to-invocation mapping (default: the device's, per-curve on lavapipe).
     #[arg(long, value_enum)]
     pub(crate) mapping: Option<BenchMapping>,
+    /// Vector instructions of the cpu-parallel row (default: the widest the CPU has).
+    #[arg(long, value_enum)]
+    pub(crate) vector_unit: Option<BenchVectorUnit>,
     /// Seed of the random curves.
     #[arg(long, default_value_t = curvetess::bench::DEFAULT_SEED)]
     pub(crate) seed: u64,
@@ -98,6 +101,16 @@ pub(crate) enum BenchSweep {
     Curves,
     Samples,
     Degree,
+}
+
+#[derive(Clone, Copy, PartialEq, ValueEnum)]
+pub(crate) enum BenchVectorUnit {
+    /// AVX-512F (x86-64): 16 f32 per register.
+    Avx512,
+    /// AVX2 (x86-64): 8 f32 per register.
+    Avx2,
+    /// The target's baseline (SSE2 on x86-64, NEON on aarch64).
+    Baseline,
 }
 
 #[derive(Clone, Copy, PartialEq, ValueEnum)]
