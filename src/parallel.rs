@@ -489,27 +489,9 @@ fn bezier_positions<R: Real, const N: usize, const UNIT: u8>(
 ) {
     let knot = |j: u32| batch.knots[(rec.first_knot + j) as usize];
     let (a, b) = (knot(0), knot(rec.span_count));
-    let one = R::from_f64(1.0);
-    let load = |piece: u32| -> Piece<R, N> {
-        let first = (rec.first_control + piece * count as u32) as usize;
-        let mut points = [[R::from_f64(0.0); 4]; N];
-        points[..count].copy_from_slice(&batch.controls[first..first + count]);
-        let t0 = knot(piece);
-        Piece {
-            polynomial: points[..count].iter().all(|p| p[3] == one),
-            points,
-            count,
-            t0,
-            h: knot(piece + 1) - t0,
-            end: if piece + 1 < rec.span_count {
-                Some(knot(piece + 1))
-            } else {
-                None
-            },
-        }
-    };
     let mut index = 0;
-    let mut piece = load(0);
+    let mut piece = Piece::<R, N>::empty(count);
+    piece.reload(batch, rec, 0);
     let first = (rec.first_vertex - out.base) as usize;
     let slots = &mut out.positions[first..first + rec.samples as usize];
     let n = rec.samples;
@@ -527,14 +509,20 @@ fn bezier_positions<R: Real, const N: usize, const UNIT: u8>(
             // The kernels' bounded search: a curve of many pieces sampled sparsely costs
             // a logarithm of its pieces per sample, not a walk over them.
             index = kernels::bindings::gallop(&knot, t, index + 1, rec.span_count - 1);
-            piece = load(index);
+            piece.reload(batch, rec, index);
         }
         // Samples i..stop are this piece's (parameters grow with the index).
         let stop = match piece.end {
             None => n,
             Some(e) => first_sample_from(&param, e, i, n),
         };
-        // Whole blocks, with no test in between.
+        // Whole blocks, with no test in between: wide ones first where the unit has them.
+        if wide_blocks::<R, UNIT>() {
+            while i + WIDE_VERTICES as u32 <= stop {
+                store_wide::<R, N, UNIT>(slots, &piece, i, a, b, n, table, stream);
+                i += WIDE_VERTICES as u32;
+            }
+        }
         while i + block <= stop {
             store_samples::<R, N, UNIT>(slots, &piece, i, a, b, n, table, stream);
             i += block;
@@ -587,6 +575,198 @@ fn store_samples<R: Real, const N: usize, const UNIT: u8>(
     store_block::<R, UNIT>(dst, &values, &ts, stream);
 }
 
+/// Vertices of a wide block: one 512-bit register per coordinate in f32.
+pub const WIDE_VERTICES: usize = 16;
+
+/// Whether [`store_wide`] runs: f32 under AVX-512 or AVX2, whose registers transpose a
+/// wide block into vertices ([`store_wide_f32`]).
+#[inline(always)]
+const fn wide_blocks<R, const UNIT: u8>() -> bool {
+    cfg!(target_arch = "x86_64") && std::mem::size_of::<R>() == 4 && UNIT != VectorUnit::BASELINE
+}
+
+/// [`store_samples`] for [`WIDE_VERTICES`] samples, coordinate by coordinate: each de
+/// Casteljau step is one vector operation per coordinate over the block's samples, with
+/// no lane spent on a polynomial piece's weight, and the coordinates are transposed into
+/// vertices in registers as they are stored. Only where [`wide_blocks`] says so.
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+fn store_wide<R: Real, const N: usize, const UNIT: u8>(
+    slots: &mut [V4<R>],
+    piece: &Piece<R, N>,
+    start: u32,
+    a: R,
+    b: R,
+    n: u32,
+    table: Option<&[R]>,
+    stream: bool,
+) {
+    use std::array::from_fn;
+    type Lanes<R> = [R; WIDE_VERTICES];
+    let one = R::from_f64(1.0);
+    let zero = R::from_f64(0.0);
+    let end = start + WIDE_VERTICES as u32;
+    let mut t: Lanes<R> = match table {
+        Some(q) => from_fn(|l| a + (b - a) * q[start as usize + l]),
+        None => {
+            let last = R::from_u32(n - 1);
+            from_fn(|l| a + (b - a) * (R::from_u32(start + l as u32) / last))
+        }
+    };
+    // On [0, 1] the local parameter is t itself: (t − 0)/1 is exact.
+    let s: Lanes<R> = if piece.t0 == zero && piece.h == one {
+        t
+    } else {
+        from_fn(|l| (t[l] - piece.t0) / piece.h)
+    };
+    let one_minus: Lanes<R> = from_fn(|l| one - s[l]);
+    let coords = if piece.polynomial { 3 } else { 4 };
+    let mut h = [[zero; WIDE_VERTICES]; 4];
+    for (c, coord) in h.iter_mut().enumerate().take(coords) {
+        let mut p: [Lanes<R>; N] = from_fn(|k| [piece.points[k][c]; WIDE_VERTICES]);
+        for level in (1..piece.len()).rev() {
+            for k in 0..level {
+                p[k] = from_fn(|l| p[k][l] * one_minus[l] + p[k + 1][l] * s[l]);
+            }
+        }
+        *coord = p[0];
+    }
+    let [mut x, mut y, mut z, w] = h;
+    if !piece.polynomial {
+        x = from_fn(|l| x[l] / w[l]);
+        y = from_fn(|l| y[l] / w[l]);
+        z = from_fn(|l| z[l] / w[l]);
+    }
+    if end == n {
+        // The last sample is exactly at the domain's end (uniform_param's branch).
+        let p = piece.eval(b);
+        let last = WIDE_VERTICES - 1;
+        (x[last], y[last], z[last], t[last]) = (p[0], p[1], p[2], b);
+    }
+    #[cfg(target_arch = "x86_64")]
+    {
+        let dst: &mut [V4<R>; WIDE_VERTICES] = (&mut slots[start as usize..end as usize])
+            .try_into()
+            .expect("a block of WIDE_VERTICES slots");
+        // f32 is the one 4-byte Real (wide_blocks): the casts reinterpret the same floats.
+        store_wide_f32::<UNIT>(
+            bytemuck::cast_mut(dst),
+            [
+                bytemuck::cast_ref(&x),
+                bytemuck::cast_ref(&y),
+                bytemuck::cast_ref(&z),
+                bytemuck::cast_ref(&t),
+            ],
+            stream,
+        );
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    unreachable!("wide blocks run on x86-64 only");
+}
+
+/// Stores a wide block given as its `x`, `y`, `z` and `t` lanes, transposed into `(x, y, z,
+/// t)` vertices in AVX-512 or AVX2 registers; `stream` as in [`store_block`].
+#[cfg(target_arch = "x86_64")]
+#[inline(always)]
+fn store_wide_f32<const UNIT: u8>(
+    dst: &mut [[f32; 4]; WIDE_VERTICES],
+    [x, y, z, t]: [&[f32; WIDE_VERTICES]; 4],
+    stream: bool,
+) {
+    use std::arch::x86_64::*;
+    let d = dst.as_mut_ptr().cast::<f32>();
+    if UNIT == VectorUnit::AVX512 {
+        // SAFETY: UNIT is AVX512 only in `run_task_avx512`'s instantiation, which runs
+        // only on CPUs with AVX-512F (`run_batch_into_with` asserts it). Loads read the
+        // four 16-float arrays; stores write the 256 bytes of `dst`, as `store_block_f32`
+        // does (64-byte form where aligned, 16-byte forms where `stream` allows).
+        unsafe {
+            let (x, y, z, t) = (
+                _mm512_loadu_ps(x.as_ptr()),
+                _mm512_loadu_ps(y.as_ptr()),
+                _mm512_loadu_ps(z.as_ptr()),
+                _mm512_loadu_ps(t.as_ptr()),
+            );
+            // Within each 128-bit lane j: v_k holds vertex 4j + k.
+            let (xy0, xy1) = (_mm512_unpacklo_ps(x, y), _mm512_unpackhi_ps(x, y));
+            let (zt0, zt1) = (_mm512_unpacklo_ps(z, t), _mm512_unpackhi_ps(z, t));
+            let pd = _mm512_castps_pd;
+            let ps = _mm512_castpd_ps;
+            let v0 = ps(_mm512_unpacklo_pd(pd(xy0), pd(zt0)));
+            let v1 = ps(_mm512_unpackhi_pd(pd(xy0), pd(zt0)));
+            let v2 = ps(_mm512_unpacklo_pd(pd(xy1), pd(zt1)));
+            let v3 = ps(_mm512_unpackhi_pd(pd(xy1), pd(zt1)));
+            // Regroup 128-bit lanes so that register r holds vertices 4r .. 4r + 3.
+            let a0 = _mm512_shuffle_f32x4::<0b01_00_01_00>(v0, v1);
+            let a1 = _mm512_shuffle_f32x4::<0b11_10_11_10>(v0, v1);
+            let a2 = _mm512_shuffle_f32x4::<0b01_00_01_00>(v2, v3);
+            let a3 = _mm512_shuffle_f32x4::<0b11_10_11_10>(v2, v3);
+            let rows = [
+                _mm512_shuffle_f32x4::<0b10_00_10_00>(a0, a2),
+                _mm512_shuffle_f32x4::<0b11_01_11_01>(a0, a2),
+                _mm512_shuffle_f32x4::<0b10_00_10_00>(a1, a3),
+                _mm512_shuffle_f32x4::<0b11_01_11_01>(a1, a3),
+            ];
+            for (r, v) in rows.into_iter().enumerate() {
+                let p = d.add(16 * r);
+                if !stream {
+                    _mm512_storeu_ps(p, v);
+                } else if (p as usize).is_multiple_of(64) {
+                    _mm512_stream_ps(p, v);
+                } else {
+                    _mm_stream_ps(p, _mm512_castps512_ps128(v));
+                    _mm_stream_ps(p.add(4), _mm512_extractf32x4_ps::<1>(v));
+                    _mm_stream_ps(p.add(8), _mm512_extractf32x4_ps::<2>(v));
+                    _mm_stream_ps(p.add(12), _mm512_extractf32x4_ps::<3>(v));
+                }
+            }
+        }
+        return;
+    }
+    // SAFETY: UNIT is AVX2 here (`wide_blocks` leaves BASELINE out), set only in
+    // `run_task_avx2`'s instantiation, which runs only on CPUs with AVX2 (asserted as
+    // above). Loads read the arrays 8 floats at a time; stores write `dst` 32 or 16 bytes
+    // at a time, the aligned forms as above.
+    unsafe {
+        for half in 0..2 {
+            let (x, y, z, t) = (
+                _mm256_loadu_ps(x.as_ptr().add(8 * half)),
+                _mm256_loadu_ps(y.as_ptr().add(8 * half)),
+                _mm256_loadu_ps(z.as_ptr().add(8 * half)),
+                _mm256_loadu_ps(t.as_ptr().add(8 * half)),
+            );
+            let (xy0, xy1) = (_mm256_unpacklo_ps(x, y), _mm256_unpackhi_ps(x, y));
+            let (zt0, zt1) = (_mm256_unpacklo_ps(z, t), _mm256_unpackhi_ps(z, t));
+            let pd = _mm256_castps_pd;
+            let ps = _mm256_castpd_ps;
+            // Within each 128-bit lane j: v_k holds vertex 4j + k of this half.
+            let v = [
+                ps(_mm256_unpacklo_pd(pd(xy0), pd(zt0))),
+                ps(_mm256_unpackhi_pd(pd(xy0), pd(zt0))),
+                ps(_mm256_unpacklo_pd(pd(xy1), pd(zt1))),
+                ps(_mm256_unpackhi_pd(pd(xy1), pd(zt1))),
+            ];
+            let rows = [
+                _mm256_permute2f128_ps::<0x20>(v[0], v[1]),
+                _mm256_permute2f128_ps::<0x20>(v[2], v[3]),
+                _mm256_permute2f128_ps::<0x31>(v[0], v[1]),
+                _mm256_permute2f128_ps::<0x31>(v[2], v[3]),
+            ];
+            for (r, v) in rows.into_iter().enumerate() {
+                let p = d.add(32 * half + 8 * r);
+                if !stream {
+                    _mm256_storeu_ps(p, v);
+                } else if (p as usize).is_multiple_of(32) {
+                    _mm256_stream_ps(p, v);
+                } else {
+                    _mm_stream_ps(p, _mm256_castps256_ps128(v));
+                    _mm_stream_ps(p.add(4), _mm256_extractf128_ps::<1>(v));
+                }
+            }
+        }
+    }
+}
+
 /// A Bézier piece's control points and parameter range.
 struct Piece<R, const N: usize> {
     /// The first `count` entries are the control points.
@@ -600,6 +780,41 @@ struct Piece<R, const N: usize> {
 }
 
 impl<R: Real, const N: usize> Piece<R, N> {
+    /// A piece of `count` control points, to be [`Piece::reload`]ed.
+    #[inline(always)]
+    fn empty(count: usize) -> Self {
+        let zero = R::from_f64(0.0);
+        Piece {
+            points: [[zero; 4]; N],
+            count,
+            t0: zero,
+            h: zero,
+            end: None,
+            polynomial: true,
+        }
+    }
+
+    /// Makes this piece `piece` of the record, in place: a piece returned by value was
+    /// copied through the stack in parts and stalled the wide loads that read it back.
+    #[inline(always)]
+    fn reload(&mut self, batch: &PackedBatch<R>, rec: &CurveRecord, piece: u32) {
+        let knot = |j: u32| batch.knots[(rec.first_knot + j) as usize];
+        let count = self.count;
+        let first = (rec.first_control + piece * count as u32) as usize;
+        let source = &batch.controls[first..first + count];
+        for (point, s) in self.points.iter_mut().zip(source) {
+            *point = *s;
+        }
+        self.polynomial = source.iter().all(|p| p[3] == R::from_f64(1.0));
+        self.t0 = knot(piece);
+        self.h = knot(piece + 1) - self.t0;
+        self.end = if piece + 1 < rec.span_count {
+            Some(knot(piece + 1))
+        } else {
+            None
+        };
+    }
+
     /// Control points: `N` itself in the unrolled instantiations, so that their loops have
     /// constant bounds.
     #[inline(always)]
@@ -621,6 +836,10 @@ impl<R: Real, const N: usize> Piece<R, N> {
             for k in 0..level {
                 p[k] = std::array::from_fn(|c| p[k][c] * one_minus + p[k + 1][c] * s);
             }
+        }
+        if self.polynomial {
+            // w is exactly 1 (see bezier_positions): dividing by it changes no bit.
+            return [p[0][0], p[0][1], p[0][2], t];
         }
         let w = p[0][3];
         [p[0][0] / w, p[0][1] / w, p[0][2] / w, t]
