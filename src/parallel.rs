@@ -517,7 +517,7 @@ fn bezier_positions<R: Real, const N: usize, const UNIT: u8>(
             Some(e) => first_sample_from(&param, e, i, n),
         };
         // Whole blocks, with no test in between: wide ones first where the unit has them.
-        if wide_blocks::<R, UNIT>() {
+        if wide_blocks::<UNIT>() {
             while i + WIDE_VERTICES as u32 <= stop {
                 store_wide::<R, N, UNIT>(slots, &piece, i, a, b, n, table, stream);
                 i += WIDE_VERTICES as u32;
@@ -578,11 +578,11 @@ fn store_samples<R: Real, const N: usize, const UNIT: u8>(
 /// Vertices of a wide block: one 512-bit register per coordinate in f32.
 pub const WIDE_VERTICES: usize = 16;
 
-/// Whether [`store_wide`] runs: f32 under AVX-512 or AVX2, whose registers transpose a
-/// wide block into vertices ([`store_wide_f32`]).
+/// Whether [`store_wide`] runs: under AVX-512 or AVX2 (f32 blocks are transposed into
+/// vertices in their registers, [`store_wide_f32`]; f64 ones as the compiler finds).
 #[inline(always)]
-const fn wide_blocks<R, const UNIT: u8>() -> bool {
-    cfg!(target_arch = "x86_64") && std::mem::size_of::<R>() == 4 && UNIT != VectorUnit::BASELINE
+const fn wide_blocks<const UNIT: u8>() -> bool {
+    UNIT != VectorUnit::BASELINE
 }
 
 /// [`store_samples`] for [`WIDE_VERTICES`] samples, coordinate by coordinate: each de
@@ -643,12 +643,12 @@ fn store_wide<R: Real, const N: usize, const UNIT: u8>(
         let last = WIDE_VERTICES - 1;
         (x[last], y[last], z[last], t[last]) = (p[0], p[1], p[2], b);
     }
+    let dst: &mut [V4<R>; WIDE_VERTICES] = (&mut slots[start as usize..end as usize])
+        .try_into()
+        .expect("a block of WIDE_VERTICES slots");
     #[cfg(target_arch = "x86_64")]
-    {
-        let dst: &mut [V4<R>; WIDE_VERTICES] = (&mut slots[start as usize..end as usize])
-            .try_into()
-            .expect("a block of WIDE_VERTICES slots");
-        // f32 is the one 4-byte Real (wide_blocks): the casts reinterpret the same floats.
+    if std::mem::size_of::<R>() == 4 {
+        // f32 is the one 4-byte Real: the casts reinterpret the same floats.
         store_wide_f32::<UNIT>(
             bytemuck::cast_mut(dst),
             [
@@ -659,9 +659,9 @@ fn store_wide<R: Real, const N: usize, const UNIT: u8>(
             ],
             stream,
         );
+        return;
     }
-    #[cfg(not(target_arch = "x86_64"))]
-    unreachable!("wide blocks run on x86-64 only");
+    store_vertices(dst, &from_fn(|l| [x[l], y[l], z[l], t[l]]), stream);
 }
 
 /// Stores a wide block given as its `x`, `y`, `z` and `t` lanes, transposed into `(x, y, z,
@@ -919,10 +919,21 @@ fn store_block<R: Real, const UNIT: u8>(
         let p = &values[4 * v..4 * v + 3];
         [p[0], p[1], p[2], t[v]]
     });
+    store_vertices(dst, &vertices, stream);
+}
+
+/// Copies vertices put together elsewhere into `dst`; with `stream`, by non-temporal
+/// stores (see [`store_block`]).
+#[inline(always)]
+fn store_vertices<R: Real, const V: usize>(
+    dst: &mut [V4<R>; V],
+    vertices: &[V4<R>; V],
+    stream: bool,
+) {
     #[cfg(target_arch = "x86_64")]
     if stream {
         use std::arch::x86_64::{_mm_loadu_ps, _mm_stream_ps};
-        let floats = std::mem::size_of::<Values<R>>() / 4;
+        let floats = std::mem::size_of::<[V4<R>; V]>() / 4;
         let d = dst.as_mut_ptr().cast::<f32>();
         let v = vertices.as_ptr().cast::<f32>();
         for k in (0..floats).step_by(4) {
@@ -935,7 +946,7 @@ fn store_block<R: Real, const UNIT: u8>(
         }
         return;
     }
-    *dst = vertices;
+    *dst = *vertices;
 }
 
 /// [`store_block`] of f32 vertices in AVX-512 or AVX2 registers: the values with each
