@@ -5,16 +5,18 @@
 //! It is the baseline a user would otherwise write, so it is made fast rather than
 //! literal: whole curves go to tasks of about [`TASK_VERTICES`] vertices; positions of
 //! (rational) Bézier pieces are evaluated with the piece held in locals across samples,
-//! [`BLOCK_VERTICES`] samples at a time with each vertex's `(x, y, z, w)` side by side as
-//! it is stored, by a de Casteljau whose loops the compiler unrolls up to degree
-//! [`MAX_UNROLLED_DEGREE`]. Tasks are compiled for the widest [`VectorUnit`] the host has,
-//! chosen at run time (AVX-512 or AVX2 on x86-64); outputs of [`STREAM_MIN_BYTES`] and
-//! more are written with non-temporal stores. Every value is computed with exactly the
-//! operations, in the same order, of the kernels' CPU counterparts
-//! ([`crate::counterparts`]), so the output is bit-identical to them on every vector unit
-//! (and so meets the GPU's documented error bound); B-spline positions take the span's
-//! data once per span and evaluate one sample at a time, and derivatives run the counterparts
-//! themselves.
+//! by a de Casteljau whose loops the compiler unrolls up to degree [`MAX_UNROLLED_DEGREE`]:
+//! under AVX-512 and AVX2 [`WIDE_VERTICES`] samples at a time coordinate by coordinate
+//! (f32 ones transposed into vertices in registers as they are stored), then
+//! [`BLOCK_VERTICES`] at a time with each vertex's `(x, y, z, w)` side by side, then one by
+//! one. Tasks are compiled for the widest
+//! [`VectorUnit`] the host has, chosen at run time (AVX-512 or AVX2 on x86-64); outputs of
+//! [`STREAM_MIN_BYTES`] and more are written with non-temporal stores. Every value is
+//! computed with exactly the operations, in the same order, of the kernels' CPU
+//! counterparts ([`crate::counterparts`]), so the output is bit-identical to them on every
+//! vector unit (and so meets the GPU's documented error bound). B-spline positions take
+//! the span's data once per span and evaluate one sample at a time; derivatives run the
+//! counterparts themselves.
 //!
 //! Adaptive tessellation ([`tessellate_adaptive`]) runs the f64 reference walk
 //! ([`crate::adaptive::tessellate_curve`]) curve by curve in parallel.
@@ -144,7 +146,7 @@ pub fn run_batch_into_with<R: Real>(
             #[cfg(target_arch = "x86_64")]
             // SAFETY: the CPU has AVX2 (asserted above), the one requirement.
             VectorUnit::Avx2 => unsafe { run_task_avx2(batch, records, flags, &mut view, stream) },
-            // The baseline, the one unit off x86-64 (asserted above).
+            // The baseline (on x86-64, and the one unit elsewhere, asserted above).
             _ => run_task::<R, { VectorUnit::BASELINE }>(batch, records, flags, &mut view, stream),
         }
     });
@@ -173,6 +175,8 @@ impl std::fmt::Display for VectorUnit {
     }
 }
 
+// The x86-64 codes are compared only in the x86-64 code paths.
+#[cfg_attr(not(target_arch = "x86_64"), allow(dead_code))]
 impl VectorUnit {
     /// [`VectorUnit::Avx512`] as the tasks' const parameter (an enum cannot be one).
     const AVX512: u8 = 2;
@@ -196,7 +200,10 @@ impl VectorUnit {
     pub fn is_available(self) -> bool {
         match self {
             #[cfg(target_arch = "x86_64")]
-            VectorUnit::Avx512 => std::is_x86_feature_detected!("avx512f"),
+            // The AVX-512 tasks are compiled with AVX2 too (avx512f implies it).
+            VectorUnit::Avx512 => {
+                std::is_x86_feature_detected!("avx512f") && std::is_x86_feature_detected!("avx2")
+            }
             #[cfg(target_arch = "x86_64")]
             VectorUnit::Avx2 => std::is_x86_feature_detected!("avx2"),
             #[cfg(not(target_arch = "x86_64"))]
@@ -244,8 +251,9 @@ fn run_task<R: Real, const UNIT: u8>(
     }
 }
 
-/// [`run_task`] compiled for AVX2. Only the vector width changes: Rust never fuses a
-/// multiply and an add on its own, so the results are the same bits as [`run_task`]'s.
+/// [`run_task`] compiled for AVX2, with the wide blocks and the register stores that need
+/// it. The arithmetic is the same: Rust never fuses a multiply and an add on its own, so
+/// the results are the same bits as the baseline's.
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
 fn run_task_avx2<R: Real>(
@@ -351,7 +359,7 @@ fn run_record<R: Real, const UNIT: u8>(
 
 /// The first sample after `i` whose parameter is at least `e` (`n` if none), given that
 /// sample `i`'s is below it and parameters grow with the index: a galloping search, so a
-/// piece or span of k samples costs about `2 log2 k` parameters, one where it has one.
+/// piece of k samples costs about `2 log2 k` parameters, one where it has one.
 #[inline(always)]
 fn first_sample_from<R: Real>(param: &impl Fn(u32) -> R, e: R, i: u32, n: u32) -> u32 {
     // Invariant: param(lo) < e, and param(hi) >= e or hi = n.
@@ -463,17 +471,22 @@ fn bspline_positions<R: Real, const P: usize, const N: usize>(
 /// Vertices evaluated together by the Bézier path: four, a 64-byte cache line of f32
 /// vertices.
 pub const BLOCK_VERTICES: usize = 4;
+// The register paths store blocks four vertices (one 512-bit register of f32) at a time.
+const _: () = assert!(BLOCK_VERTICES.is_multiple_of(4));
+/// Values of a block.
+const BLOCK_VALUES: usize = 4 * BLOCK_VERTICES;
 /// The values of a block, laid out as they are stored: `(x, y, z, w)` of each vertex side
 /// by side. Every step is the same operation on all of them, which the compiler turns into
 /// the widest vector instructions the CPU has (one 512-bit register for f32 under
 /// AVX-512, two 256-bit ones under AVX2), and the block is stored as it is, with no
 /// transposition.
-const BLOCK_VALUES: usize = 4 * BLOCK_VERTICES;
 type Values<R> = [R; BLOCK_VALUES];
 
 /// Positions of a piecewise (rational) Bézier curve of degree `N − 1`: the arithmetic of
-/// [`kernels::bezier::bezier_sample`] with the piece's data loaded once per piece, in
-/// blocks of [`BLOCK_VERTICES`] samples (see [`Values`]).
+/// [`kernels::bezier::bezier_sample`] with the piece's data loaded once per piece. A
+/// piece's samples go in wide blocks of [`WIDE_VERTICES`] where the vector unit has them
+/// ([`store_wide`]), then in blocks of [`BLOCK_VERTICES`] (see [`Values`]), then one by
+/// one.
 ///
 /// Polynomial pieces (every weight exactly 1) are not projected: de Casteljau keeps the
 /// weight at exactly 1 (`(1 − s) + s` rounds to 1 for every s in [0, 1], in f32 and f64),
@@ -518,13 +531,13 @@ fn bezier_positions<R: Real, const N: usize, const UNIT: u8>(
         };
         // Whole blocks, with no test in between: wide ones first where the unit has them.
         if wide_blocks::<UNIT>() {
-            while i + WIDE_VERTICES as u32 <= stop {
+            while stop - i >= WIDE_VERTICES as u32 {
                 store_wide::<R, N, UNIT>(slots, &piece, i, a, b, n, table, stream);
                 i += WIDE_VERTICES as u32;
             }
         }
-        while i + block <= stop {
-            store_samples::<R, N, UNIT>(slots, &piece, i, a, b, n, table, stream);
+        while stop - i >= block {
+            store_narrow::<R, N, UNIT>(slots, &piece, i, a, b, n, table, stream);
             i += block;
         }
         if i == stop {
@@ -533,7 +546,7 @@ fn bezier_positions<R: Real, const N: usize, const UNIT: u8>(
         // The curve's tail block starts early (evaluating a few samples twice, to the same
         // bits) when those samples are in this piece too; else the rest one by one.
         if stop == n && n >= block && param(n - block) >= piece.t0 {
-            store_samples::<R, N, UNIT>(slots, &piece, n - block, a, b, n, table, stream);
+            store_narrow::<R, N, UNIT>(slots, &piece, n - block, a, b, n, table, stream);
             i = n;
             continue;
         }
@@ -550,7 +563,7 @@ fn bezier_positions<R: Real, const N: usize, const UNIT: u8>(
 /// that it is inlined into the task compiled for the host's vector unit.
 #[inline(always)]
 #[allow(clippy::too_many_arguments)]
-fn store_samples<R: Real, const N: usize, const UNIT: u8>(
+fn store_narrow<R: Real, const N: usize, const UNIT: u8>(
     slots: &mut [V4<R>],
     piece: &Piece<R, N>,
     start: u32,
@@ -585,7 +598,7 @@ const fn wide_blocks<const UNIT: u8>() -> bool {
     UNIT != VectorUnit::BASELINE
 }
 
-/// [`store_samples`] for [`WIDE_VERTICES`] samples, coordinate by coordinate: each de
+/// [`store_narrow`] for [`WIDE_VERTICES`] samples, coordinate by coordinate: each de
 /// Casteljau step is one vector operation per coordinate over the block's samples, with
 /// no lane spent on a polynomial piece's weight, and the coordinates are transposed into
 /// vertices in registers as they are stored. Only where [`wide_blocks`] says so.
@@ -709,24 +722,18 @@ fn store_wide_f32<const UNIT: u8>(
             ];
             for (r, v) in rows.into_iter().enumerate() {
                 let p = d.add(16 * r);
-                if !stream {
-                    _mm512_storeu_ps(p, v);
-                } else if (p as usize).is_multiple_of(64) {
-                    _mm512_stream_ps(p, v);
-                } else {
-                    _mm_stream_ps(p, _mm512_castps512_ps128(v));
-                    _mm_stream_ps(p.add(4), _mm512_extractf32x4_ps::<1>(v));
-                    _mm_stream_ps(p.add(8), _mm512_extractf32x4_ps::<2>(v));
-                    _mm_stream_ps(p.add(12), _mm512_extractf32x4_ps::<3>(v));
-                }
+                put_512(p, v, stream);
             }
         }
         return;
     }
-    // SAFETY: UNIT is AVX2 here (`wide_blocks` leaves BASELINE out), set only in
-    // `run_task_avx2`'s instantiation, which runs only on CPUs with AVX2 (asserted as
-    // above). Loads read the arrays 8 floats at a time; stores write `dst` 32 or 16 bytes
-    // at a time, the aligned forms as above.
+    assert!(
+        UNIT == VectorUnit::AVX2,
+        "wide f32 blocks need AVX2 or AVX-512"
+    );
+    // SAFETY: UNIT is AVX2 (asserted), set only in `run_task_avx2`'s instantiation, which
+    // runs only on CPUs with AVX2 (asserted as above). Loads read the arrays 8 floats at a
+    // time; stores write `dst` 32 bytes at a time through `put_256`.
     unsafe {
         for half in 0..2 {
             let (x, y, z, t) = (
@@ -754,14 +761,7 @@ fn store_wide_f32<const UNIT: u8>(
             ];
             for (r, v) in rows.into_iter().enumerate() {
                 let p = d.add(32 * half + 8 * r);
-                if !stream {
-                    _mm256_storeu_ps(p, v);
-                } else if (p as usize).is_multiple_of(32) {
-                    _mm256_stream_ps(p, v);
-                } else {
-                    _mm_stream_ps(p, _mm256_castps256_ps128(v));
-                    _mm_stream_ps(p.add(4), _mm256_extractf128_ps::<1>(v));
-                }
+                put_256(p, v, stream);
             }
         }
     }
@@ -780,7 +780,8 @@ struct Piece<R, const N: usize> {
 }
 
 impl<R: Real, const N: usize> Piece<R, N> {
-    /// A piece of `count` control points, to be [`Piece::reload`]ed.
+    /// A piece of `count` control points, to be [`Piece::reload`]ed where it lives (a
+    /// piece loaded and returned by value was copied through the stack, see `reload`).
     #[inline(always)]
     fn empty(count: usize) -> Self {
         let zero = R::from_f64(0.0);
@@ -974,24 +975,18 @@ fn store_block_f32<const UNIT: u8>(
                 let spread = _mm512_set_epi32(3, 3, 3, 3, 2, 2, 2, 2, 1, 1, 1, 1, 0, 0, 0, 0);
                 let v = _mm512_mask_blend_ps(0x8888, h, _mm512_permutexvar_ps(spread, t));
                 let p = d.add(16 * quarter);
-                if !stream {
-                    _mm512_storeu_ps(p, v);
-                } else if (p as usize).is_multiple_of(64) {
-                    _mm512_stream_ps(p, v);
-                } else {
-                    _mm_stream_ps(p, _mm512_castps512_ps128(v));
-                    _mm_stream_ps(p.add(4), _mm512_extractf32x4_ps::<1>(v));
-                    _mm_stream_ps(p.add(8), _mm512_extractf32x4_ps::<2>(v));
-                    _mm_stream_ps(p.add(12), _mm512_extractf32x4_ps::<3>(v));
-                }
+                put_512(p, v, stream);
             }
         }
         return;
     }
-    // SAFETY: UNIT is AVX2 here (`store_block` leaves BASELINE out), set only in
-    // `run_task_avx2`'s instantiation, which runs only on CPUs with AVX2 (asserted as
-    // above). Loads and stores stay inside `values`, `t` and `dst` (32 bytes at a time);
-    // the aligned forms as above.
+    assert!(
+        UNIT == VectorUnit::AVX2,
+        "f32 blocks in registers need AVX2 or AVX-512"
+    );
+    // SAFETY: UNIT is AVX2 (asserted), set only in `run_task_avx2`'s instantiation, which
+    // runs only on CPUs with AVX2 (asserted as above). Loads and stores stay inside
+    // `values`, `t` and `dst` (32 bytes at a time, through `put_256`).
     unsafe {
         for half in 0..BLOCK_VERTICES / 2 {
             let t = _mm256_castps128_ps256(_mm_loadu_ps(t.as_ptr().add(4 * (half / 2))));
@@ -1000,14 +995,57 @@ fn store_block_f32<const UNIT: u8>(
             let spread = _mm256_set_epi32(hi, hi, hi, hi, lo, lo, lo, lo);
             let v = _mm256_blend_ps::<0b1000_1000>(h, _mm256_permutevar8x32_ps(t, spread));
             let p = d.add(8 * half);
-            if !stream {
-                _mm256_storeu_ps(p, v);
-            } else if (p as usize).is_multiple_of(32) {
-                _mm256_stream_ps(p, v);
-            } else {
-                _mm_stream_ps(p, _mm256_castps256_ps128(v));
-                _mm_stream_ps(p.add(4), _mm256_extractf128_ps::<1>(v));
-            }
+            put_256(p, v, stream);
+        }
+    }
+}
+
+/// Stores the sixteen floats of `v` at `p`: with `stream` by non-temporal stores, one of
+/// 64 bytes where `p` is 64-byte aligned, else four of 16.
+///
+/// # Safety
+/// The CPU has AVX-512F; `p` is valid for 64 bytes of writes and, with `stream`, 16-byte
+/// aligned.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f")]
+#[inline]
+unsafe fn put_512(p: *mut f32, v: std::arch::x86_64::__m512, stream: bool) {
+    use std::arch::x86_64::*;
+    // SAFETY: the caller's contract; each store stays inside the 64 bytes at `p`, and the
+    // aligned forms are used only at addresses of their alignment.
+    unsafe {
+        if !stream {
+            _mm512_storeu_ps(p, v);
+        } else if (p as usize).is_multiple_of(64) {
+            _mm512_stream_ps(p, v);
+        } else {
+            _mm_stream_ps(p, _mm512_castps512_ps128(v));
+            _mm_stream_ps(p.add(4), _mm512_extractf32x4_ps::<1>(v));
+            _mm_stream_ps(p.add(8), _mm512_extractf32x4_ps::<2>(v));
+            _mm_stream_ps(p.add(12), _mm512_extractf32x4_ps::<3>(v));
+        }
+    }
+}
+
+/// [`put_512`] for the eight floats of a 256-bit register.
+///
+/// # Safety
+/// The CPU has AVX2; `p` is valid for 32 bytes of writes and, with `stream`, 16-byte
+/// aligned.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+#[inline]
+unsafe fn put_256(p: *mut f32, v: std::arch::x86_64::__m256, stream: bool) {
+    use std::arch::x86_64::*;
+    // SAFETY: as in `put_512`, for 32 bytes.
+    unsafe {
+        if !stream {
+            _mm256_storeu_ps(p, v);
+        } else if (p as usize).is_multiple_of(32) {
+            _mm256_stream_ps(p, v);
+        } else {
+            _mm_stream_ps(p, _mm256_castps256_ps128(v));
+            _mm_stream_ps(p.add(4), _mm256_extractf128_ps::<1>(v));
         }
     }
 }

@@ -99,16 +99,24 @@ fn many_tasks_and_long_curves_keep_every_vertex_in_place() {
     let b = batch::pack::<f32>(&curves, &samples).unwrap();
     assert!(b.total_vertices as usize > 20 * parallel::TASK_VERTICES);
     assert_identical(&b, 0, "many tasks");
+    // f64 too: the long curve has more samples than the fraction table takes.
+    let b = batch::pack::<f64>(&curves, &samples).unwrap();
+    assert_identical(&b, 0, "many tasks, f64");
 }
 
 #[test]
 fn outputs_written_by_non_temporal_stores_are_identical() {
-    // Above STREAM_MIN_BYTES the block path stores with non-temporal writes; curves whose
-    // sample counts are not multiples of the block (tail blocks start early) included.
+    // Above STREAM_MIN_BYTES the block paths store with non-temporal writes: cubics whose
+    // sample counts are not multiples of a block (tail blocks start early, and curves
+    // start at every vertex offset, so some blocks are 64-byte aligned and some not), then
+    // every kind and degree (rational, many-piece, above the unrolled degrees).
     let mut r = Lcg(17);
-    let curves: Vec<Curve> = (0..15_000)
+    let mut curves: Vec<Curve> = (0..15_000)
         .map(|_| Curve::bezier(r.points(4, 3, 1.0)).unwrap())
         .collect();
+    for seed in 0..4 {
+        curves.extend(test_curves(100 + seed));
+    }
     let samples: Vec<u32> = (0..curves.len() as u32).map(|i| 60 + i % 50).collect();
     let b = batch::pack::<f32>(&curves, &samples).unwrap();
     assert!(b.total_vertices as usize * 16 > parallel::STREAM_MIN_BYTES);

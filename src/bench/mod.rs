@@ -457,14 +457,18 @@ fn check_case(w: Workload, c: &Case) -> Result<(), BenchError> {
 
 /// The host CPU, for the device field of the CPU rows.
 pub fn host_description(threads: usize) -> String {
-    let unit = if threads == 1 { "thread" } else { "threads" };
-    format!("{} ({threads} {unit})", host_model())
+    describe_host(threads, None)
 }
 
 /// [`host_description`] with the vector unit the row's code ran on.
 pub fn host_description_on(threads: usize, vector_unit: crate::parallel::VectorUnit) -> String {
-    let unit = if threads == 1 { "thread" } else { "threads" };
-    format!("{} ({threads} {unit}, {vector_unit})", host_model())
+    describe_host(threads, Some(vector_unit))
+}
+
+fn describe_host(threads: usize, vector_unit: Option<crate::parallel::VectorUnit>) -> String {
+    let noun = if threads == 1 { "thread" } else { "threads" };
+    let unit = vector_unit.map(|u| format!(", {u}")).unwrap_or_default();
+    format!("{} ({threads} {noun}{unit})", host_model())
 }
 
 /// The CPU's model name (`/proc/cpuinfo`), else the architecture.
