@@ -384,6 +384,37 @@ fn first_sample_from<R: Real>(param: &impl Fn(u32) -> R, e: R, i: u32, n: u32) -
     hi
 }
 
+/// The parameters of samples `start .. start + L` of a curve of `n` samples on `[a, b]`:
+/// those of [`uniform_param`], from the fractions `fractions[i] = fl(i / (n − 1))` where
+/// there is a table (the same bits), without its branch for the last sample (the callers
+/// put that one at `b`).
+#[inline(always)]
+fn sample_params<R: Real, const L: usize>(
+    a: R,
+    b: R,
+    start: u32,
+    n: u32,
+    fractions: Option<&[R]>,
+) -> [R; L] {
+    // Loops, not `array::from_fn`: called from the tasks compiled for a vector unit, a
+    // closure the compiler leaves out of line runs without that unit's instructions.
+    let mut t = [a; L];
+    match fractions {
+        Some(q) => {
+            for (l, t) in t.iter_mut().enumerate() {
+                *t = a + (b - a) * q[start as usize + l];
+            }
+        }
+        None => {
+            let last = R::from_u32(n - 1);
+            for (l, t) in t.iter_mut().enumerate() {
+                *t = a + (b - a) * (R::from_u32(start + l as u32) / last);
+            }
+        }
+    }
+    t
+}
+
 /// de Boor ratios of one span for degree ≤ [`MAX_UNROLLED_DEGREE`]: `P(P+1)/2`.
 const MAX_RATIOS: usize = 28;
 
@@ -577,8 +608,7 @@ fn store_narrow<R: Real, const N: usize, const UNIT: u8>(
     let dst: &mut [V4<R>; BLOCK_VERTICES] = (&mut slots[start as usize..end as usize])
         .try_into()
         .expect("a block of BLOCK_VERTICES slots");
-    let q = table.map(|q| &q[start as usize..end as usize]);
-    let (mut values, mut ts) = bezier_block(piece, a, b, start, n, q);
+    let (mut values, mut ts) = bezier_block(piece, a, b, start, n, table);
     if end == n {
         let p = piece.eval(b);
         let last = BLOCK_VERTICES - 1;
@@ -619,19 +649,8 @@ fn store_wide<R: Real, const N: usize, const UNIT: u8>(
     let one = R::from_f64(1.0);
     let zero = R::from_f64(0.0);
     let end = start + WIDE_VERTICES as u32;
-    let mut t: Lanes<R> = match table {
-        Some(q) => from_fn(|l| a + (b - a) * q[start as usize + l]),
-        None => {
-            let last = R::from_u32(n - 1);
-            from_fn(|l| a + (b - a) * (R::from_u32(start + l as u32) / last))
-        }
-    };
-    // On [0, 1] the local parameter is t itself: (t − 0)/1 is exact.
-    let s: Lanes<R> = if piece.t0 == zero && piece.h == one {
-        t
-    } else {
-        from_fn(|l| (t[l] - piece.t0) / piece.h)
-    };
+    let mut t: Lanes<R> = sample_params(a, b, start, n, table);
+    let s = piece.local_params(&t);
     let one_minus: Lanes<R> = from_fn(|l| one - s[l]);
     let coords = if piece.polynomial { 3 } else { 4 };
     let mut h = [[zero; WIDE_VERTICES]; 4];
@@ -816,6 +835,20 @@ impl<R: Real, const N: usize> Piece<R, N> {
         };
     }
 
+    /// The piece's local parameters `(t − t0) / h` of the global ones `t`; on [0, 1] they
+    /// are t itself ((t − 0)/1 is exact).
+    #[inline(always)]
+    fn local_params<const L: usize>(&self, t: &[R; L]) -> [R; L] {
+        let mut s = *t;
+        if !(self.t0 == R::from_f64(0.0) && self.h == R::from_f64(1.0)) {
+            // A loop for the reason given in `sample_params`.
+            for s in &mut s {
+                *s = (*s - self.t0) / self.h;
+            }
+        }
+        s
+    }
+
     /// Control points: `N` itself in the unrolled instantiations, so that their loops have
     /// constant bounds.
     #[inline(always)]
@@ -847,10 +880,9 @@ impl<R: Real, const N: usize> Piece<R, N> {
     }
 }
 
-/// Samples `i .. i + BLOCK_VERTICES` of a piece as [`Values`], projected (the fourth
-/// value of each vertex is left undefined), and their parameters, those of
-/// [`uniform_param`] (from `fractions[v] = fl((i + v) / (n − 1))` where given) without its
-/// branch for the last sample (the caller redoes that one).
+/// Samples `i .. i + BLOCK_VERTICES` of a curve of `n` samples on `[a, b]`, all in
+/// `piece`, as [`Values`], projected (the fourth value of each vertex is left undefined),
+/// and their parameters ([`sample_params`]: the caller redoes the last sample).
 #[inline(always)]
 fn bezier_block<R: Real, const N: usize>(
     piece: &Piece<R, N>,
@@ -862,20 +894,8 @@ fn bezier_block<R: Real, const N: usize>(
 ) -> (Values<R>, [R; BLOCK_VERTICES]) {
     use std::array::from_fn;
     let one = R::from_f64(1.0);
-    let zero = R::from_f64(0.0);
-    let t: [R; BLOCK_VERTICES] = match fractions {
-        Some(q) => from_fn(|v| a + (b - a) * q[v]),
-        None => {
-            let last = R::from_u32(n - 1);
-            from_fn(|v| a + (b - a) * (R::from_u32(i + v as u32) / last))
-        }
-    };
-    // On [0, 1] the local parameter is t itself: (t − 0)/1 is exact.
-    let s: [R; BLOCK_VERTICES] = if piece.t0 == zero && piece.h == one {
-        t
-    } else {
-        from_fn(|v| (t[v] - piece.t0) / piece.h)
-    };
+    let t: [R; BLOCK_VERTICES] = sample_params(a, b, i, n, fractions);
+    let s = piece.local_params(&t);
     // Each vertex's parameter in all four of its values.
     let s: Values<R> = from_fn(|k| s[k / 4]);
     let one_minus: Values<R> = from_fn(|k| one - s[k]);
