@@ -39,7 +39,7 @@ impl std::fmt::Display for ShapeSite {
 pub struct ShapeError {
     /// Where.
     pub site: ShapeSite,
-    /// What is wrong, for example "ctrl[1] is NaN, not a finite number".
+    /// What is wrong, for example "ctrl\[1\] is NaN, not a finite number".
     pub problem: String,
 }
 

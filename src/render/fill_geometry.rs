@@ -338,7 +338,7 @@ impl<'t> FillGeometry<'t> {
         &self.plan
     }
 
-    /// The vertex buffer: binding 0, [`VERTEX_STRIDE`] (16) bytes per vertex, the
+    /// The vertex buffer: binding 0, `VERTEX_STRIDE` (16) bytes per vertex, the
     /// position as two f32 in pixels at offset 0 (null when nothing is drawn).
     pub fn positions(&self) -> vk::Buffer {
         self.positions
