@@ -444,7 +444,15 @@ fn kernels_reject_what_they_cannot_evaluate() {
 /// call; and a job frees its buffers when dropped.
 #[test]
 fn refused_and_dropped_jobs_free_their_buffers() {
-    let ctx = context();
+    // A context of its own: the shared one's live allocations change with the tests that
+    // run beside this one.
+    let ctx = Arc::new(
+        GpuContext::new(&ContextOptions {
+            validation: Some(true),
+            ..Default::default()
+        })
+        .expect("a Vulkan device (lavapipe in CI)"),
+    );
     let mut tess = Tessellator::new(ctx.clone()).unwrap();
     let curve = Curve::bezier(vec![vec![0.0, 0.0], vec![1.0, 2.0], vec![2.0, 0.0]]).unwrap();
     let narrow = TessellateOptions {
