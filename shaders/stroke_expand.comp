@@ -1,7 +1,11 @@
 #version 460
 // Stroke expansion: turns polylines (the tessellator's positions, or the renderer's
 // overlay) into triangles of a given width in pixels, with round or miter joins and round
-// or butt caps. One invocation per run of a polyline (at most a thousand or so vertices,
+// or butt caps. The polyline stands for a curve: the join asked for goes only at the
+// curve's corners (StrokeCurve), its smooth parts get round joins (the stroke of a smooth
+// curve is the union of discs along it, which a mitre at a tight turn would overshoot),
+// its caps are square to its end tangents and a closed curve's seam is joined, not
+// capped. One invocation per run of a polyline (at most a thousand or so vertices,
 // see StrokeCurve), looping over its vertices in the dispatch's chunk of slots: the fast
 // mapping on lavapipe, and it gives each vertex its neighbours' directions without a
 // search. Every loop is bounded so an invocation stays within lavapipe's 65535 loop
@@ -16,8 +20,10 @@
 // Unused geometry collapses onto one point (zero-area triangles, which rasterise nothing):
 // at smooth vertices (most of a finely tessellated curve) the quads meet at the mitre of
 // their offsets and the fan is unused, so a smooth stroke costs two triangles a segment.
-// Output vertex: (x, y) in normalised device coordinates and the paint, 3 words.
+// Output vertex: (x, y) in normalised device coordinates, the depth of the curve's order
+// (DrawVertex) and the paint, 4 words.
 #extension GL_GOOGLE_include_directive : require
+#include "constants.glsl"
 #include "render_interface.glsl"
 
 layout(local_size_x = 64, local_size_y = 1, local_size_z = 1) in;
@@ -33,6 +39,7 @@ layout(set = 0, binding = 0, std430) readonly buffer Positions { vec4 positions[
 #endif
 layout(set = 0, binding = 1, std430) readonly buffer Curves { StrokeCurve curves[]; };
 layout(set = 0, binding = 2, std430) buffer Geometry { uint geometry[]; };
+layout(set = 0, binding = 3, std430) readonly buffer Corners { float corners[]; };
 
 layout(push_constant) uniform Push { StrokeParams params; };
 
@@ -41,6 +48,9 @@ const float PI = 3.14159265358979;
 const float MIN_LENGTH = 1e-4;
 // Longest run of coincident vertices searched through for a direction.
 const uint MAX_SCAN = 16u;
+// A vertex is at a corner whose parameter is within this share of max(1, |t|) of its
+// own (f32 rounding of the sampled parameter).
+const float CORNER_EPS = 1.0 / 262144.0;
 
 // The projected vertex v in pixels; false behind the camera.
 bool project(uint v, out vec2 px) {
@@ -70,13 +80,56 @@ vec2 rotate(vec2 v, float angle) {
     return vec2(v.x * c - v.y * s, v.x * s + v.y * c);
 }
 
+// The direction in pixels of world direction `d` at world point `p` (the derivative of
+// the projection); false behind the camera or where it vanishes.
+bool project_direction(vec3 p, vec3 d, out vec2 dir) {
+    dir = vec2(0.0);
+    vec4 clip = params.world_to_clip * vec4(p, 1.0);
+    if (clip.w <= params.near_w || clip.w <= 0.0) {
+        return false;
+    }
+    vec4 dc = params.world_to_clip * vec4(d, 0.0);
+    vec2 v = (dc.xy * clip.w - clip.xy * dc.w) * params.viewport;
+    float len = length(v);
+    if (!(len > 1e-30) || isinf(len)) {
+        return false;
+    }
+    dir = v / len;
+    return true;
+}
+
+// Whether local vertex k lies at one of the curve's corners (a binary search of its
+// corner parameters: at most 32 steps).
+bool at_corner(StrokeCurve c, uint k) {
+    if ((c.flags & STROKE_CURVE_ALL_CORNERS) != 0u) {
+        return true;
+    }
+    if (c.corner_count == 0u) {
+        return false;
+    }
+    float t = PARAM(c.first_vertex + k);
+    float eps = CORNER_EPS * max(1.0, abs(t));
+    uint a = c.first_corner;
+    uint b = c.first_corner + c.corner_count;
+    for (uint i = 0u; i < 32u && a < b; i++) {
+        uint mid = (a + b) / 2u;
+        if (corners[mid] < t - eps) {
+            a = mid + 1u;
+        } else {
+            b = mid;
+        }
+    }
+    return a < c.first_corner + c.corner_count && corners[a] <= t + eps;
+}
+
 // Output vertex j of the slot starting at output vertex `base`.
-void put(uint base, uint j, vec2 px, uint paint) {
+void put(uint base, uint j, vec2 px, uint paint, float depth) {
     vec2 ndc = px / params.viewport * 2.0 - 1.0;
-    uint w = (base + j) * 3u;
+    uint w = (base + j) * 4u;
     geometry[w] = floatBitsToUint(ndc.x);
     geometry[w + 1u] = floatBitsToUint(ndc.y);
-    geometry[w + 2u] = paint;
+    geometry[w + 2u] = floatBitsToUint(depth);
+    geometry[w + 3u] = paint;
 }
 
 // Direction of the first segment of at least MIN_LENGTH from local vertex k onwards
@@ -133,10 +186,14 @@ bool direction_before(StrokeCurve c, uint k, uint lo, uint hi, out vec2 d) {
 
 // What the stroke needs to know about one vertex: its pixel position, the directions of
 // the last segment into it and the first one out of it (of at least MIN_LENGTH), the
-// lengths of its two adjacent segments, and whether it is smooth: an interior vertex
-// whose two segments' outlines can simply meet at the mitre of their offsets (within
-// SMOOTH_PX of a round join, or within the miter limit, and short enough not to fold the
-// quads over), so that it needs no join triangles.
+// lengths of its two adjacent segments, whether it is at one of the curve's corners (only
+// asked with miter joins), whether it is smooth (an interior vertex whose two segments'
+// outlines can simply meet at the mitre of their offsets: within SMOOTH_PX of a round
+// join, or within the miter limit at a corner, and short enough not to fold the quads
+// over, so that it needs no join triangles), where the quads meet at it (`offset`: the
+// mitre of a smooth vertex, or square to the curve's tangent at its ends), and at the
+// curve's ends its tangent in pixels (`end_dir`; at a closed curve's start also the
+// tangent it arrives with, `seam_in`).
 struct Vertex {
     vec2 p;
     bool ok;
@@ -148,8 +205,14 @@ struct Vertex {
     float len_out;
     vec2 next;
     bool next_ok;
+    bool corner;
     bool is_smooth;
+    bool has_offset;
     vec2 offset;
+    bool has_end_dir;
+    vec2 end_dir;
+    bool has_seam;
+    vec2 seam_in;
 };
 
 // Largest distance, in pixels, of a mitre from the round join it stands for.
@@ -167,11 +230,33 @@ Vertex vertex_at(StrokeCurve c, uint k, uint hi, vec2 p, bool ok, vec2 d_in, boo
     v.len_out = 0.0;
     v.next = p;
     v.next_ok = false;
+    v.corner = false;
     v.is_smooth = false;
+    v.has_offset = false;
     v.offset = vec2(0.0);
+    v.has_end_dir = false;
+    v.end_dir = vec2(0.0);
+    v.has_seam = false;
+    v.seam_in = vec2(0.0);
+    float h = params.half_width;
+    bool round_join = (params.flags & STROKE_ROUND_JOIN) != 0u;
+    if (ok && k == 0u && (c.flags & STROKE_CURVE_START_TANGENT) != 0u) {
+        v.has_end_dir = project_direction(POSITION(c.first_vertex), c.start_tangent.xyz, v.end_dir);
+        if ((c.flags & STROKE_CURVE_CLOSED) != 0u) {
+            v.has_seam = project_direction(POSITION(c.first_vertex), c.end_tangent.xyz, v.seam_in);
+        }
+    } else if (ok && k > 0u && k + 1u == c.count && (c.flags & STROKE_CURVE_END_TANGENT) != 0u) {
+        v.has_end_dir = project_direction(POSITION(c.first_vertex + k), c.end_tangent.xyz, v.end_dir);
+        // The last quad ends square to the tangent (unless that would fold it over).
+        if (v.has_end_dir && has_in && dot(v.end_dir, d_in) > 0.0) {
+            v.has_offset = true;
+            v.offset = h * left_normal(v.end_dir);
+        }
+    }
     if (!ok || k + 1u >= c.count || k + 1u >= hi || breaks_after(c, k, hi)) {
         return v;
     }
+    v.corner = k > 0u && !round_join && at_corner(c, k);
     v.next_ok = project(c.first_vertex + k + 1u, v.next);
     if (!v.next_ok) {
         return v;
@@ -184,10 +269,13 @@ Vertex vertex_at(StrokeCurve c, uint k, uint hi, vec2 p, bool ok, vec2 d_in, boo
     } else {
         v.has_out = direction_after(c, k, hi, v.d_out);
     }
+    if (k == 0u && v.has_end_dir && v.has_out && dot(v.end_dir, v.d_out) > 0.0) {
+        v.has_offset = true;
+        v.offset = h * left_normal(v.end_dir);
+    }
     if (k == 0u || !has_in || !v.has_out || len_in <= MIN_LENGTH || v.len_out <= MIN_LENGTH) {
         return v;
     }
-    float h = params.half_width;
     float dt = dot(d_in, v.d_out);
     if (dt <= -0.9) {
         return v;
@@ -196,11 +284,12 @@ Vertex vertex_at(StrokeCurve c, uint k, uint hi, vec2 p, bool ok, vec2 d_in, boo
     float tan_half = abs(cr) / (1.0 + dt);
     float inv_cos_half = sqrt(2.0 / (1.0 + dt));
     bool fits = h * tan_half <= 0.5 * min(len_in, v.len_out);
-    bool close = (params.flags & STROKE_ROUND_JOIN) != 0u
-        ? h * (inv_cos_half - 1.0) <= SMOOTH_PX
-        : inv_cos_half <= params.miter_limit;
+    bool close = v.corner
+        ? inv_cos_half <= params.miter_limit
+        : h * (inv_cos_half - 1.0) <= SMOOTH_PX;
     if (fits && close) {
         v.is_smooth = true;
+        v.has_offset = true;
         v.offset = h * (left_normal(d_in) + left_normal(v.d_out)) / (1.0 + dt);
     }
     return v;
@@ -225,6 +314,8 @@ void main() {
     uint per_slot = fan + 6u;
     bool round_join = (params.flags & STROKE_ROUND_JOIN) != 0u;
     bool round_cap = (params.flags & STROKE_ROUND_CAP) != 0u;
+    bool closed = (c.flags & STROKE_CURVE_CLOSED) != 0u;
+    float depth = float(c.order) * params.depth_step;
 
     uint k0 = begin - c.slot;
     vec2 d_in;
@@ -259,7 +350,7 @@ void main() {
         if (!cur.ok) {
             // Behind the camera: the whole slot collapses.
             for (uint j = 0u; j < per_slot; j++) {
-                put(base, j, vec2(-1e4), c.paint);
+                put(base, j, vec2(-1e4), c.paint, depth);
             }
             cur = nxt;
             cur.has_in = false;
@@ -267,22 +358,22 @@ void main() {
         }
         vec2 p = cur.p;
         bool last = k + 1u >= c.count || broken;
-        // The quad of the segment to the next vertex: its ends at the mitre of a smooth
-        // vertex, else square to the segment.
+        // The quad of the segment to the next vertex: its ends where the vertex says (a
+        // smooth vertex's mitre, a curve end's tangent), else square to the segment.
         if (cur.next_ok && cur.len_out > MIN_LENGTH) {
             vec2 n = left_normal(cur.d_out) * h;
-            vec2 o0 = cur.is_smooth ? cur.offset : n;
-            vec2 o1 = nxt.is_smooth ? nxt.offset : n;
-            put(base, 0u, p + o0, c.paint);
-            put(base, 1u, p - o0, c.paint);
-            put(base, 2u, cur.next + o1, c.paint);
-            put(base, 3u, cur.next - o1, c.paint);
+            vec2 o0 = cur.has_offset ? cur.offset : n;
+            vec2 o1 = nxt.has_offset ? nxt.offset : n;
+            put(base, 0u, p + o0, c.paint, depth);
+            put(base, 1u, p - o0, c.paint, depth);
+            put(base, 2u, cur.next + o1, c.paint, depth);
+            put(base, 3u, cur.next - o1, c.paint, depth);
         } else {
             for (uint j = 0u; j < 4u; j++) {
-                put(base, j, p, c.paint);
+                put(base, j, p, c.paint, depth);
             }
         }
-        put(base, 4u, p, c.paint);
+        put(base, 4u, p, c.paint, depth);
 
         // Join or cap.
         vec2 di = cur.d_in;
@@ -296,11 +387,29 @@ void main() {
             dout = di;
         }
         bool first = k == 0u || (k > lo && breaks_after(c, k - 1u, hi));
-        if (cur.is_smooth) {
+        // The curve's own ends: caps square to its tangents; a closed curve is joined at
+        // its start, by the tangents it arrives and leaves with, and has nothing at its end.
+        if (k == 0u && cur.has_end_dir) {
+            dout = cur.end_dir;
+        } else if (k > 0u && k + 1u == c.count && cur.has_end_dir) {
+            di = cur.end_dir;
+        }
+        bool joined = !first && !last;
+        bool corner = cur.corner;
+        bool collapse = cur.is_smooth || (closed && k > 0u && k + 1u == c.count && cur.has_end_dir);
+        if (closed && k == 0u && cur.has_end_dir && cur.has_seam) {
+            di = cur.seam_in;
+            float cr = di.x * dout.y - di.y * dout.x;
+            // A seam whose two offsets meet within SMOOTH_PX needs no join.
+            collapse = dot(di, dout) > 0.0 && h * abs(cr) <= SMOOTH_PX;
+            joined = true;
+            corner = true;
+        }
+        if (collapse) {
             for (uint j = 0u; j <= fan; j++) {
-                put(base, 5u + j, p, c.paint);
+                put(base, 5u + j, p, c.paint, depth);
             }
-        } else if (first || last) {
+        } else if (!joined) {
             // Caps: a half circle behind the first vertex, ahead of the last one (a single
             // vertex gets only the first; the tessellator and the overlay give polylines
             // at least two vertices).
@@ -309,7 +418,7 @@ void main() {
             for (uint j = 0u; j <= fan; j++) {
                 float phi = PI * float(j) / float(fan);
                 vec2 a = round_cap ? p + h * (cos(phi) * n + sin(phi) * d) : p;
-                put(base, 5u + j, a, c.paint);
+                put(base, 5u + j, a, c.paint, depth);
             }
         } else {
             float cr = di.x * dout.y - di.y * dout.x;
@@ -319,10 +428,10 @@ void main() {
             vec2 a0 = side * left_normal(di);
             vec2 a1 = side * left_normal(dout);
             float theta = atan(abs(cr), dt);
-            if (round_join) {
+            if (round_join || !corner) {
                 float turn = cr > 0.0 ? theta : -theta;
                 for (uint j = 0u; j <= fan; j++) {
-                    put(base, 5u + j, p + h * rotate(a0, turn * float(j) / float(fan)), c.paint);
+                    put(base, 5u + j, p + h * rotate(a0, turn * float(j) / float(fan)), c.paint, depth);
                 }
             } else {
                 float cos_half = sqrt(max(0.5 * (1.0 + dt), 0.0));
@@ -333,10 +442,10 @@ void main() {
                     // Bevel.
                     tip = p + h * 0.5 * (a0 + a1);
                 }
-                put(base, 5u, p + h * a0, c.paint);
-                put(base, 6u, tip, c.paint);
+                put(base, 5u, p + h * a0, c.paint, depth);
+                put(base, 6u, tip, c.paint, depth);
                 for (uint j = 2u; j <= fan; j++) {
-                    put(base, 5u + j, p + h * a1, c.paint);
+                    put(base, 5u + j, p + h * a1, c.paint, depth);
                 }
             }
         }

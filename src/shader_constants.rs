@@ -60,6 +60,21 @@ pub const FILL_SPREAD_REFLECT: u32 = 1;
 /// The gradient repeats.
 pub const FILL_SPREAD_REPEAT: u32 = 2;
 
+/// `StrokeParams::flags` (`shaders/stroke_expand.comp`): round joins (else miter joins).
+pub const STROKE_ROUND_JOIN: u32 = 1;
+/// `StrokeParams::flags`: round caps (else butt caps).
+pub const STROKE_ROUND_CAP: u32 = 2;
+/// `StrokeCurve::flags`: the curve ends where it starts, so its ends are joined, not
+/// capped.
+pub const STROKE_CURVE_CLOSED: u32 = 1;
+/// `StrokeCurve::flags`: `start_tangent` holds the curve's start tangent.
+pub const STROKE_CURVE_START_TANGENT: u32 = 2;
+/// `StrokeCurve::flags`: `end_tangent` holds the curve's end tangent.
+pub const STROKE_CURVE_END_TANGENT: u32 = 4;
+/// `StrokeCurve::flags`: every vertex is a corner (a polygon: the overlay's control
+/// polygons).
+pub const STROKE_CURVE_ALL_CORNERS: u32 = 8;
+
 /// Below this share of the larger of its two squares, a radial gradient's quadratic
 /// coefficient `a = |c − f|² − (r − fr)²` is taken as 0: the focal circle touches the end
 /// circle (f32 rounds the squares to about 1e-7 of themselves; tiny-skia takes 1/4096
@@ -80,6 +95,12 @@ pub fn glsl() -> String {
         ("PIECE_BEFORE_JUMP", PIECE_BEFORE_JUMP),
         ("RESOLVE_MAX_RUN", RESOLVE_MAX_RUN),
         ("RESOLVE_MAX_SAMPLES", RESOLVE_MAX_SAMPLES),
+        ("STROKE_ROUND_JOIN", STROKE_ROUND_JOIN),
+        ("STROKE_ROUND_CAP", STROKE_ROUND_CAP),
+        ("STROKE_CURVE_CLOSED", STROKE_CURVE_CLOSED),
+        ("STROKE_CURVE_START_TANGENT", STROKE_CURVE_START_TANGENT),
+        ("STROKE_CURVE_END_TANGENT", STROKE_CURVE_END_TANGENT),
+        ("STROKE_CURVE_ALL_CORNERS", STROKE_CURVE_ALL_CORNERS),
         ("FILL_PAINT_SOLID", FILL_PAINT_SOLID),
         ("FILL_PAINT_LINEAR", FILL_PAINT_LINEAR),
         ("FILL_PAINT_RADIAL", FILL_PAINT_RADIAL),

@@ -7,6 +7,18 @@
 // per polyline vertex), coloured with paints[paint]. This record expands its local
 // vertices run_begin .. run_end - 1: runs are short enough for lavapipe's limit of 65535
 // loop iterations per invocation (src/render/frame.rs, run_slots).
+//
+// What the polyline alone cannot tell, from the curve (src/render/outline.rs):
+// - order: the curve's place among the frame's strokes; its triangles get the depth
+//   order * StrokeParams.depth_step, and the blended strokes' depth test (not equal, then
+//   write) paints each sample once per curve however often its own triangles cover it;
+// - flags: STROKE_CURVE_* below;
+// - corners[first_corner .. first_corner + corner_count - 1]: the parameters, ascending,
+//   of the curve's corners (breaks where its tangent turns): the join the stroke asks for
+//   goes there, everywhere else the curve is smooth and its stroke is the union of discs
+//   along it, so vertices get round joins;
+// - start_tangent.xyz, end_tangent.xyz: the curve's tangent directions at its ends, in
+//   world space: caps are square to them and a closed curve's seam is joined by them.
 struct StrokeCurve {
     uint first_vertex;
     uint count;
@@ -14,9 +26,17 @@ struct StrokeCurve {
     uint paint;
     uint run_begin;
     uint run_end;
+    uint order;
+    uint flags;
+    uint first_corner;
+    uint corner_count;
     uint reserved0;
     uint reserved1;
+    vec4 start_tangent;
+    vec4 end_tangent;
 };
+
+// StrokeCurve.flags: STROKE_CURVE_* of constants.glsl.
 
 // Push constants of one stroke-expansion dispatch (one chunk of output slots).
 struct StrokeParams {
@@ -28,7 +48,7 @@ struct StrokeParams {
     float half_width;
     // Longest miter, in half widths, before a miter join becomes a bevel.
     float miter_limit;
-    // STROKE_* bits.
+    // STROKE_ROUND_JOIN | STROKE_ROUND_CAP.
     uint flags;
     // Triangles of a join or cap fan (a half circle for caps); slots have fan + 6 vertices
     // and fan + 2 triangles.
@@ -45,14 +65,13 @@ struct StrokeParams {
     uint vertex_end;
     // Points with clip w at most this are behind the camera (0 for 2D views).
     float near_w;
+    // Depth of a stroke's triangles per unit of StrokeCurve.order.
+    float depth_step;
     uint reserved0;
     uint reserved1;
-    uint reserved2;
 };
 
-// StrokeParams.flags
-#define STROKE_ROUND_JOIN 1u
-#define STROKE_ROUND_CAP 2u
+// StrokeParams.flags: STROKE_ROUND_JOIN | STROKE_ROUND_CAP of constants.glsl.
 
 // A run of vertices of one paint, for hairlines: vertices from first_vertex up to the next
 // run's first_vertex.

@@ -663,7 +663,7 @@ impl Renderer {
             fill.pipes.samples(),
             TargetFormats {
                 colour: FILL_FORMAT,
-                stencil: Some(fill.stencil_format),
+                depth_stencil: Some(fill.stencil_format),
             },
             fill.pass,
             fill.resolve.set_layout,

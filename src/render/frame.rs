@@ -40,14 +40,17 @@ use super::framing::Projection;
 use super::image::{FrameStats, FrameTimings, RenderedImage};
 use super::interface::slot_triangles;
 use super::options::{RenderError, RenderOptions, ResolvedStyle, Sampling};
+use super::outline::{CurveOutline, curve_outlines};
 use super::overlay::Overlay;
 use super::pipelines::Pipelines;
 use super::plan::{FrameLimits, FramePlan, VertexCounts, plan_frame, stroke_indices};
 use super::record::{CurveVertices, FrameRecorder, FrameView, RecordLimits, Segments};
 use super::resources::{CachedBuffers, FrameResources, bind_frame, upload};
-use super::sampling::samples_for_tolerance;
+use super::sampling::{samples_for_tolerance, samples_on_corners};
 use super::scene::frame_layout;
-use super::target::{FORMAT, MSAA_USAGE, Target, TargetFormats, image_sample_counts};
+use super::target::{
+    FORMAT, MSAA_USAGE, Target, TargetFormats, depth_format, depth_levels, image_sample_counts,
+};
 use crate::Curve;
 use crate::adaptive::AdaptiveError;
 use crate::gpu::GpuError;
@@ -70,6 +73,8 @@ pub struct Renderer {
     pub(super) tess: Tessellator,
     pipes: Pipelines,
     pub(super) samples: vk::SampleCountFlags,
+    /// The curve target's depth format (the blended strokes' depth test).
+    depth_format: vk::Format,
     pub(super) limits: vk::PhysicalDeviceLimits,
     pub(super) command_pool: vk::CommandPool,
     /// Command buffers: the first records every frame; profiling uses one per phase.
@@ -126,8 +131,16 @@ impl Renderer {
             return Err(unsupported("4× multisampling of sampled RGBA8 sRGB"));
         }
         let samples = vk::SampleCountFlags::TYPE_4;
+        let depth_format = depth_format(&ctx, samples)
+            .filter(|_| {
+                props
+                    .limits
+                    .framebuffer_depth_sample_counts
+                    .contains(samples)
+            })
+            .ok_or_else(|| unsupported("4× multisampled depth attachments"))?;
         let tess = Tessellator::new(ctx.clone())?;
-        let pipes = Pipelines::new(&ctx, samples)?;
+        let pipes = Pipelines::new(&ctx, samples, depth_format)?;
         let device = ctx.device();
         let pool_info = vk::CommandPoolCreateInfo::default()
             .queue_family_index(family)
@@ -166,6 +179,7 @@ impl Renderer {
             tess,
             pipes,
             samples,
+            depth_format,
             limits: props.limits,
             command_pool,
             cmds: vec![cmd],
@@ -208,15 +222,52 @@ impl Renderer {
         let start = Instant::now();
         check_request(&self.ctx, self.samples, self.max_size(), curves, options)?;
         let (styles, overlay, proj) = frame_layout(curves, options);
+        let outlines = curve_outlines(curves);
         if let Sampling::Adaptive(tol_px) = options.sampling {
-            return self.render_adaptive(curves, options, &styles, &overlay, &proj, tol_px, start);
+            return self.render_adaptive(
+                curves, &outlines, options, &styles, &overlay, &proj, tol_px, start,
+            );
         }
         let samples = match &options.sampling {
             Sampling::Counts(c) => c.clone(),
-            Sampling::Tolerance(tol) => curves
-                .iter()
-                .map(|c| samples_for_tolerance(c, &proj, *tol))
-                .collect(),
+            Sampling::Tolerance(tol) => {
+                use rayon::prelude::*;
+                // Strokes get samples on every corner, so that its join is drawn there;
+                // where the corners lie on no grid of uniform samples, the adaptive
+                // tessellation (which samples every break) draws the frame, within the
+                // same tolerance. Hairlines have no joins.
+                let stroked = options.stroke > 0.0;
+                let on_corners: Vec<Option<u32>> = curves
+                    .par_iter()
+                    .zip(&outlines)
+                    .map(|(c, o)| {
+                        let corners = if stroked { &o.corners[..] } else { &[] };
+                        samples_on_corners(
+                            samples_for_tolerance(c, &proj, *tol),
+                            corners,
+                            c.domain(),
+                        )
+                    })
+                    .collect();
+                // Where the adaptive path refuses the frame (a view it cannot give model
+                // tolerances for, coordinates beyond its f32 precision), the uniform
+                // samples draw it, with round joins at the corners they miss.
+                if on_corners.iter().any(Option::is_none)
+                    && self.ctx.indirect_draws().first_instance
+                {
+                    match self.render_adaptive(
+                        curves, &outlines, options, &styles, &overlay, &proj, *tol, start,
+                    ) {
+                        Err(RenderError::Input(_)) => {}
+                        drawn => return drawn,
+                    }
+                }
+                curves
+                    .iter()
+                    .zip(on_corners)
+                    .map(|(c, n)| n.unwrap_or_else(|| samples_for_tolerance(c, &proj, *tol)))
+                    .collect()
+            }
             Sampling::Adaptive(_) => unreachable!("drawn by render_adaptive"),
         };
         let mut timings = FrameTimings {
@@ -233,6 +284,7 @@ impl Renderer {
             first: job.curve_first(),
             count: job.curve_count(),
             total: job.total_vertices(),
+            outlines: &outlines,
             job: Some(&job),
             indirect: None,
         };
@@ -270,6 +322,7 @@ impl Renderer {
     fn render_adaptive(
         &mut self,
         curves: &[Curve],
+        outlines: &[CurveOutline],
         options: &RenderOptions,
         styles: &[ResolvedStyle],
         overlay: &Overlay,
@@ -328,6 +381,7 @@ impl Renderer {
             first: &curve_first,
             count: &curve_count,
             total: device.vertices,
+            outlines,
             job: None,
             indirect: Some((device.draws, device.draw_count_offset)),
         };
@@ -372,7 +426,7 @@ impl Renderer {
             &self.ctx,
             vk::Extent2D { width, height },
             self.samples,
-            TargetFormats::CURVES,
+            TargetFormats::curves(self.depth_format),
             self.pipes.clear_pass,
             self.pipes.resolve.set_layout,
         )
@@ -459,6 +513,7 @@ impl Renderer {
                 first: verts.first,
                 count: verts.count,
                 total: verts.total,
+                outlines: verts.outlines,
             },
             overlay,
             styles,
@@ -467,6 +522,7 @@ impl Renderer {
             &FrameLimits {
                 max_storage_buffer_range: info.max_storage_buffer_range,
                 min_storage_buffer_offset_alignment: info.min_storage_buffer_offset_alignment,
+                depth_levels: depth_levels(self.depth_format),
             },
         )?;
         let cached = self.ensure_cached(&plan, options)?;
@@ -603,8 +659,9 @@ mod expansion {
             params: &StrokeParams,
             positions: &[[f32; 4]],
             curves: &[StrokeCurve],
+            corners: &[f32],
         ) -> Result<Vec<DrawVertex>, RenderError> {
-            check_expansion(params, positions, curves).map_err(RenderError::Input)?;
+            check_expansion(params, positions, curves, corners).map_err(RenderError::Input)?;
             let ctx = self.ctx.clone();
             let vertices =
                 (params.slot_end - params.slot_begin) as u64 * slot_vertices(params.fan) as u64;
@@ -614,18 +671,26 @@ mod expansion {
                 frame.upload(&ctx, "positions", bytemuck::cast_slice(positions), storage)?;
             let records =
                 frame.upload(&ctx, "stroke curves", bytemuck::cast_slice(curves), storage)?;
+            let corners = frame.upload(
+                &ctx,
+                "stroke corners",
+                bytemuck::cast_slice(corners),
+                storage,
+            )?;
             let bytes = vertices * std::mem::size_of::<DrawVertex>() as u64;
             let zeros = vec![0u8; bytes as usize];
             let mut output = upload(&ctx, "stroke geometry", &zeros, storage)?;
-            frame.pool = ctx.storage_descriptor_pool(1, 3)?;
+            frame.pool = ctx.storage_descriptor_pool(1, 4)?;
             let expand = &self.pipes.expand;
             let set = frame.allocate_sets(&ctx, expand.set_layout, 1)?[0];
-            let infos = [source, records, output.buffer()].map(|buffer| vk::DescriptorBufferInfo {
-                buffer,
-                offset: 0,
-                range: vk::WHOLE_SIZE,
+            let infos = [source, records, output.buffer(), corners].map(|buffer| {
+                vk::DescriptorBufferInfo {
+                    buffer,
+                    offset: 0,
+                    range: vk::WHOLE_SIZE,
+                }
             });
-            let writes: Vec<vk::WriteDescriptorSet> = (0..3)
+            let writes: Vec<vk::WriteDescriptorSet> = (0..4)
                 .map(|binding| {
                     vk::WriteDescriptorSet::default()
                         .dst_set(set)
@@ -696,6 +761,7 @@ mod expansion {
         params: &StrokeParams,
         positions: &[[f32; 4]],
         curves: &[StrokeCurve],
+        corners: &[f32],
     ) -> Result<(), String> {
         if !(1..=64).contains(&params.fan) {
             return Err(format!("fan {}: must be from 1 to 64", params.fan));
@@ -731,7 +797,8 @@ mod expansion {
                 && c.run_end <= c.count
                 && (c.first_vertex as u64 + c.count as u64) <= u32::MAX as u64
                 && window.contains(&first)
-                && slots.end - slots.start <= run_slots(params.fan) as u64;
+                && slots.end - slots.start <= run_slots(params.fan) as u64
+                && c.first_corner as u64 + c.corner_count as u64 <= corners.len() as u64;
             if !fits {
                 return Err(format!(
                     "stroke record {}: {c:?} does not fit the dispatch",

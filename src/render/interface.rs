@@ -4,9 +4,10 @@
 
 use bytemuck::{Pod, Zeroable};
 
-/// A run of one polyline to stroke (see the shader file).
+/// A run of one polyline to stroke, with what the polyline alone cannot tell about its
+/// curve (see the shader file).
 #[repr(C)]
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Pod, Zeroable)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
 pub struct StrokeCurve {
     /// First vertex of the polyline in the source positions buffer.
     pub first_vertex: u32,
@@ -20,8 +21,21 @@ pub struct StrokeCurve {
     pub run_begin: u32,
     /// One past the last local vertex this record expands.
     pub run_end: u32,
+    /// The curve's place among the frame's strokes: its triangles' depth is
+    /// `order · StrokeParams::depth_step`.
+    pub order: u32,
+    /// [`STROKE_CURVE_CLOSED`] and its kin.
+    pub flags: u32,
+    /// First of the curve's corner parameters in the corners buffer.
+    pub first_corner: u32,
+    /// Corner parameters of the curve (ascending).
+    pub corner_count: u32,
     /// Padding.
     pub reserved: [u32; 2],
+    /// The curve's tangent direction at its start, in world space (`w` unused).
+    pub start_tangent: [f32; 4],
+    /// The curve's tangent direction at its end.
+    pub end_tangent: [f32; 4],
 }
 
 /// Push constants of one stroke-expansion dispatch.
@@ -54,14 +68,16 @@ pub struct StrokeParams {
     pub vertex_end: u32,
     /// Clip w at or below which a point is behind the camera.
     pub near_w: f32,
+    /// Depth of a stroke's triangles per unit of [`StrokeCurve::order`].
+    pub depth_step: f32,
     /// Padding.
-    pub reserved: [u32; 3],
+    pub reserved: [u32; 2],
 }
 
-/// Round joins (else miter joins).
-pub const STROKE_ROUND_JOIN: u32 = 1;
-/// Round caps (else butt caps).
-pub const STROKE_ROUND_CAP: u32 = 2;
+pub use crate::shader_constants::{
+    STROKE_CURVE_ALL_CORNERS, STROKE_CURVE_CLOSED, STROKE_CURVE_END_TANGENT,
+    STROKE_CURVE_START_TANGENT, STROKE_ROUND_CAP, STROKE_ROUND_JOIN,
+};
 
 /// A run of hairline vertices of one paint.
 #[repr(C)]
@@ -140,12 +156,16 @@ pub struct GradientStopRecord {
     pub offset: [f32; 4],
 }
 
-/// One vertex of the stroke and fill triangles: normalised device coordinates and a paint.
+/// One vertex of the stroke and fill triangles: normalised device coordinates, a depth
+/// and a paint.
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
 pub struct DrawVertex {
     /// x, y in normalised device coordinates.
     pub ndc: [f32; 2],
+    /// Depth in `[0, 1]`: a stroke's order (see [`StrokeCurve::order`]); tested only by
+    /// the blended strokes' pipeline.
+    pub depth: f32,
     /// Index into the paints buffer.
     pub paint: u32,
 }
@@ -201,8 +221,14 @@ mod tests {
                     ("paint", offset_of!(StrokeCurve, paint)),
                     ("run_begin", offset_of!(StrokeCurve, run_begin)),
                     ("run_end", offset_of!(StrokeCurve, run_end)),
+                    ("order", offset_of!(StrokeCurve, order)),
+                    ("flags", offset_of!(StrokeCurve, flags)),
+                    ("first_corner", offset_of!(StrokeCurve, first_corner)),
+                    ("corner_count", offset_of!(StrokeCurve, corner_count)),
                     ("reserved0", offset_of!(StrokeCurve, reserved)),
                     ("reserved1", offset_of!(StrokeCurve, reserved) + 4),
+                    ("start_tangent", offset_of!(StrokeCurve, start_tangent)),
+                    ("end_tangent", offset_of!(StrokeCurve, end_tangent)),
                 ],
             );
             check(
@@ -223,9 +249,9 @@ mod tests {
                     ("vertex_base", offset_of!(StrokeParams, vertex_base)),
                     ("vertex_end", offset_of!(StrokeParams, vertex_end)),
                     ("near_w", offset_of!(StrokeParams, near_w)),
+                    ("depth_step", offset_of!(StrokeParams, depth_step)),
                     ("reserved0", offset_of!(StrokeParams, reserved)),
                     ("reserved1", offset_of!(StrokeParams, reserved) + 4),
-                    ("reserved2", offset_of!(StrokeParams, reserved) + 8),
                 ],
             );
             assert_eq!(
@@ -331,7 +357,7 @@ mod tests {
             Some(4),
             "one packed RGBA8 pixel per element"
         );
-        assert_eq!(size_of::<DrawVertex>(), 12);
+        assert_eq!(size_of::<DrawVertex>(), 16);
         // The stroke vertex shader reads no push constants; paints are vec4.
         assert_eq!(shaders::RENDER_STROKE_VERT.push_constant_size, 0);
         let paints = shaders::RENDER_STROKE_VERT

@@ -8,10 +8,13 @@
 //!
 //! - Thick strokes: `shaders/stroke_expand.comp` expands each polyline into triangles of a
 //!   width in pixels, with round or miter joins and round or butt caps
-//!   (the `frame` module describes the chunked, bounded-memory layout).
+//!   (the `frame` module describes the chunked, bounded-memory layout); the join asked for
+//!   goes at the curve's corners, smooth parts get round joins, caps are square to the
+//!   end tangents, closed curves are joined ([`outline`]), and blended strokes paint each
+//!   sample once per curve (a depth attachment, see `pipelines`).
 //! - Hairlines (`stroke = 0`): the positions buffer bound as the vertex buffer of a line
 //!   strip pipeline (`shaders/render_hairline.vert`).
-//! - Target: RGBA8 sRGB, 4× multisampled, resolved by `shaders/resolve.comp` straight
+//! - Target: RGBA8 sRGB, 4× multisampled (with a depth attachment), resolved by `shaders/resolve.comp` straight
 //!   into a host-visible buffer ([`resolve`]), written as PNG with the `image` crate.
 //! - Framing: 2D scenes fitted at equal scale, or a [`ViewRect`] mapped exactly; 3D scenes
 //!   through a perspective [`Camera`].
@@ -38,6 +41,7 @@ pub mod framing;
 mod image;
 pub mod interface;
 pub mod options;
+pub mod outline;
 pub mod overlay;
 mod pipelines;
 mod plan;

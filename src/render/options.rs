@@ -83,7 +83,11 @@ pub enum Cap {
 pub enum Sampling {
     /// As many uniform samples as keep the polyline within this many pixels of the curve
     /// (Wang's bound for polynomial pieces, a sampled bound for rational ones; see
-    /// [`super::sampling`]).
+    /// [`super::sampling`]); for strokes also enough to put a sample on each of the
+    /// curve's corners ([`super::sampling::samples_on_corners`]), where the join goes. A
+    /// stroked frame with a corner on no grid of uniform samples is drawn as
+    /// [`Sampling::Adaptive`] of the same tolerance, which samples every break (where the
+    /// device can draw it).
     Tolerance(f64),
     /// These counts, one per curve.
     Counts(Vec<u32>),

@@ -3,7 +3,9 @@
 //! expansion and resolve compute pipelines, and the graphics pipelines (triangles with a paint per
 //! vertex: strokes and fills; line strips straight from a positions buffer: hairlines),
 //! each twice: opaque (no blending) and blended (straight alpha). Opaque paints use the
-//! first: blending multisampled targets costs lavapipe three times the time.
+//! first: blending multisampled targets costs lavapipe three times the time. Blended
+//! strokes have a third, [`Pipelines::strokes_once`], which paints each sample once per
+//! curve.
 //! Descriptor set layouts and push-constant ranges come from the reflected shader table,
 //! never restated by hand.
 
@@ -44,6 +46,12 @@ pub struct Pipelines {
     pub resolve: Pipe,
     /// Triangles of [`DrawVertex`].
     pub triangles: Pipe,
+    /// Triangles of [`DrawVertex`], blended where the depth differs from the vertex's, then
+    /// writing it: one curve's triangles all have its depth (its order), so where they
+    /// overlap (a seam, the round joins of a tight turn, a curve crossing itself) the
+    /// sample is painted once, as SVG paints one stroke; the next curve's depth differs.
+    /// With the layout and set of `triangles`.
+    pub strokes_once: vk::Pipeline,
     /// Line strips of `(x, y, z, t)` vertices.
     pub hairlines: Pipe,
     modules: Vec<vk::ShaderModule>,
@@ -102,10 +110,15 @@ impl Partial {
 }
 
 impl Pipelines {
-    /// Creates the render passes and pipelines for `samples` samples per pixel.
-    pub fn new(ctx: &Arc<GpuContext>, samples: vk::SampleCountFlags) -> GpuResult<Pipelines> {
+    /// Creates the render passes and pipelines for `samples` samples per pixel and a
+    /// depth attachment of `depth`.
+    pub fn new(
+        ctx: &Arc<GpuContext>,
+        samples: vk::SampleCountFlags,
+        depth: vk::Format,
+    ) -> GpuResult<Pipelines> {
         let mut partial = Partial::default();
-        match build(ctx, samples, &mut partial) {
+        match build(ctx, samples, depth, &mut partial) {
             Ok(p) => Ok(p),
             Err(e) => {
                 // SAFETY: nothing was recorded with these objects.
@@ -122,6 +135,7 @@ impl Drop for Pipelines {
         // SAFETY: the owner (the renderer) drops the pipelines only after waiting for its
         // last frame, so no command buffer using them is pending.
         unsafe {
+            device.destroy_pipeline(self.strokes_once, None);
             for pipe in [
                 &self.expand,
                 &self.resolve,
@@ -147,12 +161,13 @@ impl Drop for Pipelines {
 fn build(
     ctx: &Arc<GpuContext>,
     samples: vk::SampleCountFlags,
+    depth: vk::Format,
     partial: &mut Partial,
 ) -> GpuResult<Pipelines> {
     let device = ctx.device();
-    let clear_pass = render_pass(device, true, samples)?;
+    let clear_pass = render_pass(device, true, samples, depth)?;
     partial.passes.push(clear_pass);
-    let load_pass = render_pass(device, false, samples)?;
+    let load_pass = render_pass(device, false, samples, depth)?;
     partial.passes.push(load_pass);
 
     let module = |partial: &mut Partial, info: &ShaderModuleInfo| partial.module(device, info);
@@ -179,7 +194,7 @@ fn build(
         vk::VertexInputAttributeDescription {
             location: 0,
             binding: 0,
-            format: vk::Format::R32G32_SFLOAT,
+            format: vk::Format::R32G32B32_SFLOAT,
             offset: std::mem::offset_of!(DrawVertex, ndc) as u32,
         },
         vk::VertexInputAttributeDescription {
@@ -200,7 +215,13 @@ fn build(
         format: vk::Format::R32G32B32A32_SFLOAT,
         offset: 0,
     }];
-    let tri_desc = |blend| GraphicsDesc {
+    // Every pipeline but `strokes_once` leaves the depth alone.
+    let no_depth = vk::PipelineDepthStencilStateCreateInfo::default();
+    let once = vk::PipelineDepthStencilStateCreateInfo::default()
+        .depth_test_enable(true)
+        .depth_write_enable(true)
+        .depth_compare_op(vk::CompareOp::NOT_EQUAL);
+    let tri_desc = |blend, depth| GraphicsDesc {
         vertex: tri_vert,
         vertex_entry: tri_info.entry_point,
         fragment: frag,
@@ -211,7 +232,7 @@ fn build(
         topology: vk::PrimitiveTopology::TRIANGLE_LIST,
         restart: false,
         blend,
-        stencil: None,
+        stencil: Some(depth),
     };
     let hair_desc = |blend| GraphicsDesc {
         vertex: hair_vert,
@@ -224,15 +245,16 @@ fn build(
         topology: vk::PrimitiveTopology::LINE_STRIP,
         restart: true,
         blend,
-        stencil: None,
+        stencil: Some(no_depth),
     };
     let mut make = |desc: GraphicsDesc| -> GpuResult<vk::Pipeline> {
         let p = graphics(device, ctx.pipeline_cache(), clear_pass, samples, desc)?;
         partial.pipelines.push(p);
         Ok(p)
     };
-    let triangles = make(tri_desc(Blend::Opaque))?;
-    let triangles_blended = make(tri_desc(Blend::Straight))?;
+    let triangles = make(tri_desc(Blend::Opaque, no_depth))?;
+    let triangles_blended = make(tri_desc(Blend::Straight, no_depth))?;
+    let strokes_once = make(tri_desc(Blend::Straight, once))?;
     let hairlines = make(hair_desc(Blend::Opaque))?;
     let hairlines_blended = make(hair_desc(Blend::Straight))?;
     Ok(Pipelines {
@@ -241,6 +263,7 @@ fn build(
         load_pass,
         expand,
         resolve,
+        strokes_once,
         triangles: Pipe {
             pipeline: triangles,
             blended: triangles_blended,
@@ -303,48 +326,83 @@ pub(super) fn layouts(
     Ok((set_layout, layout))
 }
 
-/// One colour attachment of [`FORMAT`]: cleared (`clear`) or loaded, stored, left in
-/// `COLOR_ATTACHMENT_OPTIMAL` for the next pass or the resolve.
+/// One colour attachment of [`FORMAT`] and one depth attachment of `depth`: cleared
+/// (`clear`; the depth to 1.0) or loaded, stored, left in their attachment layouts for the
+/// next pass (the colour also for the resolve).
 fn render_pass(
     device: &ash::Device,
     clear: bool,
     samples: vk::SampleCountFlags,
+    depth: vk::Format,
 ) -> GpuResult<vk::RenderPass> {
-    let attachments = [vk::AttachmentDescription::default()
-        .format(FORMAT)
+    let load = if clear {
+        vk::AttachmentLoadOp::CLEAR
+    } else {
+        vk::AttachmentLoadOp::LOAD
+    };
+    let depth_layout = vk::ImageLayout::DEPTH_STENCIL_ATTACHMENT_OPTIMAL;
+    let depth_attachment = vk::AttachmentDescription::default()
+        .format(depth)
         .samples(samples)
-        .load_op(if clear {
-            vk::AttachmentLoadOp::CLEAR
-        } else {
-            vk::AttachmentLoadOp::LOAD
-        })
+        .load_op(load)
         .store_op(vk::AttachmentStoreOp::STORE)
         .stencil_load_op(vk::AttachmentLoadOp::DONT_CARE)
         .stencil_store_op(vk::AttachmentStoreOp::DONT_CARE)
         .initial_layout(if clear {
             vk::ImageLayout::UNDEFINED
         } else {
-            vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL
+            depth_layout
         })
-        .final_layout(vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL)];
+        .final_layout(depth_layout);
+    let attachments = [
+        vk::AttachmentDescription::default()
+            .format(FORMAT)
+            .samples(samples)
+            .load_op(if clear {
+                vk::AttachmentLoadOp::CLEAR
+            } else {
+                vk::AttachmentLoadOp::LOAD
+            })
+            .store_op(vk::AttachmentStoreOp::STORE)
+            .stencil_load_op(vk::AttachmentLoadOp::DONT_CARE)
+            .stencil_store_op(vk::AttachmentStoreOp::DONT_CARE)
+            .initial_layout(if clear {
+                vk::ImageLayout::UNDEFINED
+            } else {
+                vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL
+            })
+            .final_layout(vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL),
+        depth_attachment,
+    ];
     let colour = [vk::AttachmentReference {
         attachment: 0,
         layout: vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL,
     }];
+    let depth_ref = vk::AttachmentReference {
+        attachment: 1,
+        layout: depth_layout,
+    };
     let subpasses = [vk::SubpassDescription::default()
         .pipeline_bind_point(vk::PipelineBindPoint::GRAPHICS)
-        .color_attachments(&colour)];
-    // Earlier passes' colour writes and the previous frame's resolve (a compute read)
-    // come before this pass's load, clear and writes.
+        .color_attachments(&colour)
+        .depth_stencil_attachment(&depth_ref)];
+    // Earlier passes' colour and depth writes and the previous frame's resolve (a compute
+    // read) come before this pass's loads, clears and writes.
+    let tests =
+        vk::PipelineStageFlags::EARLY_FRAGMENT_TESTS | vk::PipelineStageFlags::LATE_FRAGMENT_TESTS;
     let dependencies = [vk::SubpassDependency {
         src_subpass: vk::SUBPASS_EXTERNAL,
         dst_subpass: 0,
         src_stage_mask: vk::PipelineStageFlags::COLOR_ATTACHMENT_OUTPUT
-            | vk::PipelineStageFlags::COMPUTE_SHADER,
-        dst_stage_mask: vk::PipelineStageFlags::COLOR_ATTACHMENT_OUTPUT,
-        src_access_mask: vk::AccessFlags::COLOR_ATTACHMENT_WRITE,
+            | vk::PipelineStageFlags::COMPUTE_SHADER
+            | tests,
+        dst_stage_mask: vk::PipelineStageFlags::COLOR_ATTACHMENT_OUTPUT | tests,
+        src_access_mask: vk::AccessFlags::COLOR_ATTACHMENT_WRITE
+            | vk::AccessFlags::DEPTH_STENCIL_ATTACHMENT_WRITE,
         dst_access_mask: vk::AccessFlags::COLOR_ATTACHMENT_READ
-            | vk::AccessFlags::COLOR_ATTACHMENT_WRITE,
+            | vk::AccessFlags::COLOR_ATTACHMENT_WRITE
+            | vk::AccessFlags::DEPTH_STENCIL_ATTACHMENT_READ
+            | vk::AccessFlags::DEPTH_STENCIL_ATTACHMENT_WRITE,
         dependency_flags: vk::DependencyFlags::empty(),
     }];
     let info = vk::RenderPassCreateInfo::default()
@@ -380,11 +438,12 @@ pub(super) struct GraphicsDesc<'a> {
     pub(super) topology: vk::PrimitiveTopology,
     pub(super) restart: bool,
     pub(super) blend: Blend,
-    /// The stencil test and operations, for passes with a stencil attachment.
+    /// The depth and stencil tests and operations, for passes with a depth or stencil
+    /// attachment.
     pub(super) stencil: Option<vk::PipelineDepthStencilStateCreateInfo<'a>>,
 }
 
-/// A graphics pipeline: no culling, no depth, `d.blend`, dynamic viewport and scissor,
+/// A graphics pipeline: no culling, `d.blend`, `d.stencil`, dynamic viewport and scissor,
 /// `samples` samples.
 pub(super) fn graphics(
     device: &ash::Device,

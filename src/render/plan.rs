@@ -3,9 +3,12 @@
 
 use super::framing::Projection;
 use super::interface::{
-    DrawVertex, STROKE_ROUND_CAP, STROKE_ROUND_JOIN, StrokeCurve, slot_triangles, slot_vertices,
+    DrawVertex, STROKE_CURVE_ALL_CORNERS, STROKE_CURVE_CLOSED, STROKE_CURVE_END_TANGENT,
+    STROKE_CURVE_START_TANGENT, STROKE_ROUND_CAP, STROKE_ROUND_JOIN, StrokeCurve, slot_triangles,
+    slot_vertices,
 };
 use super::options::{Cap, Join, RenderError, RenderOptions, ResolvedStyle, Rgba};
+use super::outline::CurveOutline;
 use super::overlay::{MarkerSizes, Overlay, Triangles, hull_triangles, marker_triangles};
 use std::collections::HashMap;
 use std::ops::Range;
@@ -119,11 +122,11 @@ pub(super) fn fan_for(half: f64) -> u32 {
 }
 
 /// Slots one invocation of the stroke expansion handles: lavapipe ends an invocation's
-/// loops after 65535 iterations in all (silently), and a slot costs at most `fan + 26` of
-/// them (the fan, the quad, a search through 16 coincident vertices); half the budget is
-/// kept in reserve.
+/// loops after 65535 iterations in all (silently), and a slot costs at most `fan + 58` of
+/// them (the fan, the quad, a search through 16 coincident vertices, a binary search of
+/// the corners); half the budget is kept in reserve.
 pub(super) fn run_slots(fan: u32) -> u32 {
-    (32768 / (fan + 26)).clamp(16, 1024)
+    (32768 / (fan + 58)).clamp(16, 1024)
 }
 
 /// The static index pattern of `slots` stroke slots with fan `fan` (see
@@ -258,6 +261,9 @@ pub(super) struct VertexCounts<'a> {
     pub(super) count: &'a [u32],
     /// Vertices of the source buffer.
     pub(super) total: u64,
+    /// Each curve's outline (corners, end tangents, closure); empty when unknown, and then
+    /// every curve is taken as smooth and open.
+    pub(super) outlines: &'a [CurveOutline],
 }
 
 /// The device limits the layout depends on.
@@ -266,6 +272,9 @@ pub(super) struct FrameLimits {
     pub(super) max_storage_buffer_range: u64,
     /// `minStorageBufferOffsetAlignment`.
     pub(super) min_storage_buffer_offset_alignment: u64,
+    /// Distinct depths of the target's depth format below its cleared value, 1.0 (2²³ for
+    /// D32_SFLOAT, 65535 for D16_UNORM): strokes take them in turn.
+    pub(super) depth_levels: u32,
 }
 
 /// A frame laid out, before anything is allocated or recorded: the paints, the stroke
@@ -274,6 +283,11 @@ pub(super) struct FrameLimits {
 pub(super) struct FramePlan {
     pub(super) paints: Paints,
     pub(super) records: Vec<StrokeCurve>,
+    /// The curves' corner parameters (the records' `first_corner`, `corner_count`); never
+    /// empty, so that it can always be bound.
+    pub(super) corners: Vec<f32>,
+    /// Depth per unit of a record's `order`.
+    pub(super) depth_step: f32,
     pub(super) strokes: Vec<StrokeLayer>,
     pub(super) hairs: Vec<HairLayer>,
     pub(super) fill: Vec<DrawVertex>,
@@ -305,12 +319,16 @@ pub(super) fn plan_frame(
 ) -> Result<FramePlan, RenderError> {
     let mut paints = Paints::default();
     let mut records: Vec<StrokeCurve> = Vec::new();
+    let mut corners: Vec<f32> = Vec::new();
     let mut strokes: Vec<StrokeLayer> = Vec::new();
     let mut hairs: Vec<HairLayer> = Vec::new();
     let mut fill: Vec<DrawVertex> = Vec::new();
     let mut draws: Vec<Draw> = Vec::new();
     let stroke = options.stroke as f64;
     let sizes = MarkerSizes::for_stroke(stroke.max(1.0));
+    // Each stroked polyline's depth, in painter's order (see StrokeCurve::order).
+    let levels = limits.depth_levels.max(1);
+    let mut order = 0u64;
 
     let mut add_fill = |tris: &Triangles, color: Rgba, fill: &mut Vec<DrawVertex>| {
         let paint = paints.get(color);
@@ -318,6 +336,7 @@ pub(super) fn plan_frame(
             for p in t {
                 fill.push(DrawVertex {
                     ndc: proj.pixels_to_ndc(*p),
+                    depth: 0.0,
                     paint,
                 });
             }
@@ -399,22 +418,36 @@ pub(super) fn plan_frame(
         let fan = fan_for(half);
         let run = run_slots(fan);
         let mut slot = 0u64;
-        for (first, count, paint) in lines {
+        for (j, (first, count, paint)) in lines.into_iter().enumerate() {
             if slot + count as u64 > u32::MAX as u64 {
                 return Err(RenderError::Input(format!(
                     "more than {} stroked vertices in one layer",
                     u32::MAX
                 )));
             }
+            let mut curve = StrokeCurve {
+                first_vertex: first,
+                count,
+                slot: slot as u32,
+                paint,
+                order: (order % levels as u64) as u32,
+                first_corner: corners.len() as u32,
+                ..Default::default()
+            };
+            order += 1;
+            match source {
+                Source::Overlay => curve.flags = STROKE_CURVE_ALL_CORNERS,
+                Source::Job => {
+                    if let Some(o) = verts.outlines.get(first_curve + j) {
+                        curve_outline_into(o, &mut curve, &mut corners);
+                    }
+                }
+            }
             for run_begin in (0..count).step_by(run as usize) {
                 records.push(StrokeCurve {
-                    first_vertex: first,
-                    count,
-                    slot: slot as u32,
-                    paint,
                     run_begin,
                     run_end: (run_begin + run).min(count),
-                    reserved: [0; 2],
+                    ..curve
                 });
             }
             slot += count as u64;
@@ -444,6 +477,7 @@ pub(super) fn plan_frame(
             for p in t {
                 fill.push(DrawVertex {
                     ndc: proj.pixels_to_ndc(*p),
+                    depth: 0.0,
                     paint,
                 });
             }
@@ -465,7 +499,7 @@ pub(super) fn plan_frame(
     let mut chunks: Vec<Chunk> = Vec::new();
     let mut layer_chunks: Vec<Range<usize>> = Vec::new();
     for (l, layer) in strokes.iter().enumerate() {
-        let per_slot = slot_vertices(layer.fan) as u64 * 12;
+        let per_slot = slot_vertices(layer.fan) as u64 * size_of::<DrawVertex>() as u64;
         let cap = (chunk_limit / per_slot)
             .min(MAX_INDEX / slot_vertices(layer.fan) as u64)
             .max(1) as u32;
@@ -520,9 +554,14 @@ pub(super) fn plan_frame(
         }
     }
 
+    if corners.is_empty() {
+        corners.push(0.0);
+    }
     Ok(FramePlan {
         paints,
         records,
+        corners,
+        depth_step: 1.0 / levels as f32,
         strokes,
         hairs,
         fill,
@@ -530,6 +569,25 @@ pub(super) fn plan_frame(
         rounds,
         arena_size,
     })
+}
+
+/// Writes what `outline` tells the stroke into `curve` and its corners after `corners`.
+fn curve_outline_into(outline: &CurveOutline, curve: &mut StrokeCurve, corners: &mut Vec<f32>) {
+    let direction = |d: glam::DVec3| [d.x as f32, d.y as f32, d.z as f32, 0.0];
+    if let Some(d) = outline.start_tangent {
+        curve.flags |= STROKE_CURVE_START_TANGENT;
+        curve.start_tangent = direction(d);
+    }
+    if let Some(d) = outline.end_tangent {
+        curve.flags |= STROKE_CURVE_END_TANGENT;
+        curve.end_tangent = direction(d);
+    }
+    if outline.closed {
+        curve.flags |= STROKE_CURVE_CLOSED;
+    }
+    curve.first_corner = corners.len() as u32;
+    corners.extend(outline.corners.iter().map(|&t| t as f32));
+    curve.corner_count = outline.corners.len() as u32;
 }
 
 /// Which layers draw blended: those with a translucent paint. Opaque paints draw without
@@ -630,10 +688,9 @@ mod tests {
                     first_vertex,
                     count,
                     slot,
-                    paint: 0,
                     run_begin,
                     run_end: (run_begin + run).min(count),
-                    reserved: [0; 2],
+                    ..Default::default()
                 });
             }
             slot += count;
@@ -691,12 +748,13 @@ mod tests {
     fn runs_stay_within_lavapipes_loop_budget() {
         for fan in 2..=32 {
             let run = run_slots(fan);
-            // A slot: the loop itself, the quad, the fan, one search; plus the first
+            // A slot: the loop itself, the quad, the fan, one search through coincident
+            // vertices, one binary search of the corners (32 steps); plus the first
             // search of the run.
-            assert!(run as u64 * (fan as u64 + 26) <= 32768, "fan {fan}");
+            assert!(run as u64 * (fan as u64 + 58) <= 32768, "fan {fan}");
             assert!(run >= 16);
         }
-        assert_eq!(run_slots(3), 1024);
+        assert_eq!(run_slots(2), 546);
     }
 
     #[test]
@@ -736,6 +794,92 @@ mod tests {
         }
     }
 
+    /// Every stroked polyline gets its own order, in painter's order and repeating after
+    /// the depth levels, the same on each of its records; curves carry their outlines'
+    /// tangents, closure and corners, and the overlay's polygons are corners throughout.
+    #[test]
+    fn strokes_carry_their_order_and_their_curves_outlines() {
+        use crate::render::options::ViewRect;
+        use glam::DVec3;
+        let n = 5u32;
+        let first: Vec<u32> = (0..n).map(|i| i * 3000).collect();
+        let count = vec![3000u32; n as usize];
+        let grey = Rgba([0, 0, 0, 128]);
+        let styles: Vec<ResolvedStyle> = (0..n).map(|_| style(4.0, grey)).collect();
+        let mut outlines = vec![CurveOutline::default(); n as usize];
+        outlines[1] = CurveOutline {
+            start_tangent: Some(DVec3::X),
+            end_tangent: Some(DVec3::Y),
+            closed: true,
+            corners: vec![0.25, 0.5],
+        };
+        outlines[3].corners = vec![0.75];
+        let verts = VertexCounts {
+            first: &first,
+            count: &count,
+            total: (n * 3000) as u64,
+            outlines: &outlines,
+        };
+        let view = ViewRect {
+            xmin: 0.0,
+            ymin: 0.0,
+            xmax: 1.0,
+            ymax: 1.0,
+        };
+        let proj = Projection::view(&view, 64, 64);
+        let mut overlay = Overlay::default();
+        overlay.points = vec![DVec3::ZERO, DVec3::X, DVec3::Y];
+        overlay.lines.push(crate::render::overlay::OverlayLine {
+            first: 0,
+            count: 3,
+            color: grey,
+        });
+        let limits = FrameLimits {
+            max_storage_buffer_range: 1 << 27,
+            min_storage_buffer_offset_alignment: 64,
+            depth_levels: 4,
+        };
+        let options = RenderOptions {
+            show_control: true,
+            ..RenderOptions::default()
+        };
+        let plan = plan_frame(&verts, &overlay, &styles, &proj, &options, &limits).unwrap();
+        assert_eq!(plan.depth_step, 0.25);
+        // The control polygon first (order 0), then the curves 1, 2, 3, 0, 1.
+        let orders: Vec<(u32, u32)> = plan
+            .records
+            .iter()
+            .map(|r| (r.first_vertex, r.order))
+            .collect();
+        let mut by_line: Vec<(u32, u32)> = orders.clone();
+        by_line.dedup();
+        assert_eq!(
+            by_line,
+            [(0, 0), (0, 1), (3000, 2), (6000, 3), (9000, 0), (12000, 1)]
+        );
+        assert!(
+            plan.records.len() > by_line.len(),
+            "curves of several records"
+        );
+        assert_eq!(plan.records[0].flags, STROKE_CURVE_ALL_CORNERS);
+        for r in &plan.records[1..] {
+            let corners = &plan.corners[r.first_corner as usize..][..r.corner_count as usize];
+            match r.first_vertex {
+                3000 => {
+                    assert_eq!(
+                        r.flags,
+                        STROKE_CURVE_START_TANGENT | STROKE_CURVE_END_TANGENT | STROKE_CURVE_CLOSED
+                    );
+                    assert_eq!(r.start_tangent, [1.0, 0.0, 0.0, 0.0]);
+                    assert_eq!(r.end_tangent, [0.0, 1.0, 0.0, 0.0]);
+                    assert_eq!(corners, [0.25, 0.5]);
+                }
+                9000 => assert_eq!((r.flags, corners), (0, &[0.75][..])),
+                _ => assert_eq!((r.flags, r.corner_count), (0, 0)),
+            }
+        }
+    }
+
     /// Curves of equal widths share a layer, a width change starts one, width 0 draws a
     /// hairline layer; every stroke chunk is in exactly one round, in draw order, within
     /// the arena; the paints are interned.
@@ -766,10 +910,12 @@ mod tests {
             first: &first,
             count: &count,
             total: (n * 1000) as u64,
+            outlines: &[],
         };
         let limits = FrameLimits {
             max_storage_buffer_range: 1 << 27,
             min_storage_buffer_offset_alignment: 64,
+            depth_levels: 1 << 23,
         };
         for arena in [ARENA_MAX_BYTES, 4096] {
             let options = RenderOptions {

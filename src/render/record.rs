@@ -25,6 +25,8 @@ pub(super) struct CurveVertices<'a> {
     pub(super) first: &'a [u32],
     pub(super) count: &'a [u32],
     pub(super) total: u64,
+    /// Each curve's outline, for its stroke.
+    pub(super) outlines: &'a [super::outline::CurveOutline],
     /// The uniform tessellation, recorded at the start of the frame.
     pub(super) job: Option<&'a Job>,
     /// The adaptive draws: one `VkDrawIndirectCommand` per curve, then the draw count at
@@ -272,11 +274,20 @@ impl FrameRecorder<'_> {
             offset: vk::Offset2D { x: 0, y: 0 },
             extent,
         };
-        let clear_values = [vk::ClearValue {
-            color: vk::ClearColorValue {
-                float32: self.view.background,
+        // The depth clears to 1.0, above every stroke's (see StrokeCurve::order).
+        let clear_values = [
+            vk::ClearValue {
+                color: vk::ClearColorValue {
+                    float32: self.view.background,
+                },
             },
-        }];
+            vk::ClearValue {
+                depth_stencil: vk::ClearDepthStencilValue {
+                    depth: 1.0,
+                    stencil: 0,
+                },
+            },
+        ];
         let pass = vk::RenderPassBeginInfo::default()
             .render_pass(if clear {
                 self.pipes.clear_pass
@@ -375,8 +386,10 @@ impl FrameRecorder<'_> {
         let c = &self.plan.chunks[id];
         let fan = self.plan.strokes[c.layer].fan;
         let tri = &self.pipes.triangles;
+        // Blended strokes paint each sample once per curve (the depth test, see
+        // `Pipelines::strokes_once`); opaque ones may paint it again with the same colour.
         let pipeline = if self.blending.strokes[c.layer] {
-            tri.blended
+            self.pipes.strokes_once
         } else {
             tri.pipeline
         };
@@ -573,7 +586,8 @@ pub(super) fn stroke_params(plan: &FramePlan, id: usize, view: &FrameView) -> St
         vertex_base: c.vertex_base,
         vertex_end: c.vertex_end,
         near_w: view.near_w,
-        reserved: [0; 3],
+        depth_step: plan.depth_step,
+        reserved: [0; 2],
     }
 }
 

@@ -42,7 +42,7 @@ pub(super) struct FrameBindings {
     /// The triangle pipelines' set: the paints.
     pub(super) triangle_set: vk::DescriptorSet,
     /// Per stroke chunk of the plan: its window of source vertices, the stroke records,
-    /// its range of the arena.
+    /// its range of the arena, the corners.
     pub(super) chunk_sets: Vec<vk::DescriptorSet>,
 }
 
@@ -82,6 +82,12 @@ pub(super) fn bind_frame(
         ctx,
         "stroke curves",
         bytemuck::cast_slice(&plan.records),
+        storage,
+    )?;
+    let corners = frame.upload(
+        ctx,
+        "stroke corners",
+        bytemuck::cast_slice(&plan.corners),
         storage,
     )?;
     // The fourth component is the stroke expansion's parameter, where two equal ones mark a
@@ -140,7 +146,7 @@ pub(super) fn bind_frame(
             set,
         });
     }
-    write_sets(ctx, plan, verts, &bindings, paints, records);
+    write_sets(ctx, plan, verts, &bindings, paints, [records, corners]);
     Ok(bindings)
 }
 
@@ -150,7 +156,7 @@ fn create_pool(ctx: &GpuContext, plan: &FramePlan) -> GpuResult<vk::DescriptorPo
     let (chunks, hairs) = (plan.chunks.len() as u32, plan.hairs.len() as u32);
     let sizes = [vk::DescriptorPoolSize {
         ty: vk::DescriptorType::STORAGE_BUFFER,
-        descriptor_count: 1 + 2 * hairs + 3 * chunks,
+        descriptor_count: 1 + 2 * hairs + 4 * chunks,
     }];
     let info = vk::DescriptorPoolCreateInfo::default()
         .max_sets(1 + hairs + chunks)
@@ -160,14 +166,15 @@ fn create_pool(ctx: &GpuContext, plan: &FramePlan) -> GpuResult<vk::DescriptorPo
         .map_err(vk_error("vkCreateDescriptorPool"))
 }
 
-/// Points every set of `bindings` at its buffers.
+/// Points every set of `bindings` at its buffers (`strokes`: the stroke records and the
+/// corners).
 fn write_sets(
     ctx: &GpuContext,
     plan: &FramePlan,
     verts: &CurveVertices,
     bindings: &FrameBindings,
     paints: vk::Buffer,
-    records: vk::Buffer,
+    [records, corners]: [vk::Buffer; 2],
 ) {
     let whole = |buffer| vk::DescriptorBufferInfo {
         buffer,
@@ -191,7 +198,12 @@ fn write_sets(
             offset: c.offset,
             range: c.bytes,
         };
-        targets.extend([(set, 0, source), (set, 1, whole(records)), (set, 2, arena)]);
+        targets.extend([
+            (set, 0, source),
+            (set, 1, whole(records)),
+            (set, 2, arena),
+            (set, 3, whole(corners)),
+        ]);
     }
     let writes: Vec<vk::WriteDescriptorSet> = targets
         .iter()

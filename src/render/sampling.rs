@@ -122,6 +122,39 @@ pub fn samples_for_tolerance(curve: &Curve, projection: &Projection, tol_px: f64
     (segments + 1).min(u32::MAX as u64) as u32
 }
 
+/// Largest number of equal steps into which the domain is divided to put a sample on
+/// every corner ([`samples_on_corners`]).
+pub const MAX_CORNER_GRID: u64 = 4096;
+
+/// The smallest sample count of at least `samples` whose uniform samples on `domain` fall
+/// on every one of `corners` (parameters inside it): the domain is cut into the fewest
+/// equal steps that have every corner on a step's end, and the segments rounded up to a
+/// multiple of them. `None` when that takes more than [`MAX_CORNER_GRID`] steps or more
+/// than [`MAX_SEGMENTS`] segments: the corners are not on any grid uniform samples give.
+///
+/// ```
+/// use curvetess::render::sampling::samples_on_corners;
+/// // Corners at a quarter and at 0.7 of [0, 1]: steps of 1/20.
+/// assert_eq!(samples_on_corners(30, &[0.25, 0.7], (0.0, 1.0)), Some(41));
+/// assert_eq!(samples_on_corners(30, &[], (0.0, 1.0)), Some(30));
+/// assert_eq!(samples_on_corners(30, &[0.123456789], (0.0, 1.0)), None);
+/// ```
+pub fn samples_on_corners(samples: u32, corners: &[f64], (a, b): (f64, f64)) -> Option<u32> {
+    if corners.is_empty() {
+        return Some(samples);
+    }
+    let length = b - a;
+    let on_grid = |m: u64| {
+        corners.iter().all(|&c| {
+            let x = (c - a) / length * m as f64;
+            (x - x.round()).abs() <= 1e-9 * m as f64
+        })
+    };
+    let grid = (1..=MAX_CORNER_GRID).find(|&m| on_grid(m))?;
+    let segments = (samples.max(2) as u64 - 1).div_ceil(grid) * grid;
+    (segments <= MAX_SEGMENTS).then_some(segments as u32 + 1)
+}
+
 /// Point and derivatives of a rational Bézier piece in homogeneous pixels at `s`.
 fn derivs(piece: &[DVec3], s: f64) -> crate::cpu::Derivs<DVec3> {
     let h: Vec<DVec4> = piece

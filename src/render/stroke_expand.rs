@@ -9,7 +9,9 @@
 //! multiply-adds): the check (`tests` below) allows a hundredth of a pixel.
 
 use super::interface::{
-    DrawVertex, STROKE_ROUND_CAP, STROKE_ROUND_JOIN, StrokeCurve, StrokeParams, slot_vertices,
+    DrawVertex, STROKE_CURVE_ALL_CORNERS, STROKE_CURVE_CLOSED, STROKE_CURVE_END_TANGENT,
+    STROKE_CURVE_START_TANGENT, STROKE_ROUND_CAP, STROKE_ROUND_JOIN, StrokeCurve, StrokeParams,
+    slot_vertices,
 };
 
 const PI: f32 = std::f32::consts::PI;
@@ -17,6 +19,9 @@ const PI: f32 = std::f32::consts::PI;
 const MIN_LENGTH: f32 = 1e-4;
 /// Longest run of coincident vertices searched through for a direction.
 const MAX_SCAN: u32 = 16;
+/// A vertex is at a corner whose parameter is within this share of `max(1, |t|)` of its
+/// own (f32 rounding of the sampled parameter).
+const CORNER_EPS: f32 = 1.0 / 262144.0;
 /// Largest distance, in pixels, of a mitre from the round join it stands for.
 const SMOOTH_PX: f32 = 0.1;
 
@@ -60,6 +65,8 @@ struct Kernel<'a> {
     params: &'a StrokeParams,
     /// The bound window: element 0 is vertex `params.vertex_base`.
     positions: &'a [[f32; 4]],
+    /// The corner parameters of every curve.
+    corners: &'a [f32],
 }
 
 /// What the stroke needs to know about one vertex (the shader's `Vertex`).
@@ -75,8 +82,14 @@ struct Vertex {
     len_out: f32,
     next: Vec2,
     next_ok: bool,
+    corner: bool,
     is_smooth: bool,
+    has_offset: bool,
     offset: Vec2,
+    has_end_dir: bool,
+    end_dir: Vec2,
+    has_seam: bool,
+    seam_in: Vec2,
 }
 
 impl Kernel<'_> {
@@ -105,11 +118,65 @@ impl Kernel<'_> {
         k + 1 < hi && param(k) == param(k + 1)
     }
 
+    /// The direction in pixels of world direction `d` at world point `p` (the shader's
+    /// `project_direction`); `None` behind the camera or where it vanishes.
+    fn project_direction(&self, p: [f32; 4], d: [f32; 4]) -> Option<Vec2> {
+        let m = &self.params.world_to_clip;
+        let row = |i: usize| m[0][i] * p[0] + m[1][i] * p[1] + m[2][i] * p[2] + m[3][i];
+        let clip = [row(0), row(1), row(2), row(3)];
+        if clip[3] <= self.params.near_w || clip[3] <= 0.0 {
+            return None;
+        }
+        let drow = |i: usize| m[0][i] * d[0] + m[1][i] * d[1] + m[2][i] * d[2];
+        let dc = [drow(0), drow(1), drow(2), drow(3)];
+        let vp = self.params.viewport;
+        let v = [
+            (dc[0] * clip[3] - clip[0] * dc[3]) * vp[0],
+            (dc[1] * clip[3] - clip[1] * dc[3]) * vp[1],
+        ];
+        let len = length(v);
+        if len.is_nan() || len <= 1e-30 || len.is_infinite() {
+            return None;
+        }
+        Some([v[0] / len, v[1] / len])
+    }
+
+    /// The world position of local vertex `k` of `c`.
+    fn position(&self, c: &StrokeCurve, k: u32) -> [f32; 4] {
+        self.positions[(c.first_vertex + k - self.params.vertex_base) as usize]
+    }
+
+    /// Whether local vertex `k` lies at one of the curve's corners (the shader's
+    /// `at_corner`, the same binary search).
+    fn at_corner(&self, c: &StrokeCurve, k: u32) -> bool {
+        if c.flags & STROKE_CURVE_ALL_CORNERS != 0 {
+            return true;
+        }
+        if c.corner_count == 0 {
+            return false;
+        }
+        let t = self.position(c, k)[3];
+        let eps = CORNER_EPS * t.abs().max(1.0);
+        let (mut a, mut b) = (c.first_corner, c.first_corner + c.corner_count);
+        let mut i = 0;
+        while i < 32 && a < b {
+            let mid = (a + b) / 2;
+            if self.corners[mid as usize] < t - eps {
+                a = mid + 1;
+            } else {
+                b = mid;
+            }
+            i += 1;
+        }
+        a < c.first_corner + c.corner_count && self.corners[a as usize] <= t + eps
+    }
+
     /// Output vertex `j` of the slot starting at output vertex `base`.
-    fn put(&self, out: &mut [DrawVertex], base: u32, j: u32, px: Vec2, paint: u32) {
+    fn put(&self, out: &mut [DrawVertex], base: u32, j: u32, px: Vec2, paint: u32, depth: f32) {
         let vp = self.params.viewport;
         out[(base + j) as usize] = DrawVertex {
             ndc: [px[0] / vp[0] * 2.0 - 1.0, px[1] / vp[1] * 2.0 - 1.0],
+            depth,
             paint,
         };
     }
@@ -176,12 +243,40 @@ impl Kernel<'_> {
             len_out: 0.0,
             next: p,
             next_ok: false,
+            corner: false,
             is_smooth: false,
+            has_offset: false,
             offset: [0.0; 2],
+            has_end_dir: false,
+            end_dir: [0.0; 2],
+            has_seam: false,
+            seam_in: [0.0; 2],
         };
+        let h = self.params.half_width;
+        let round_join = self.params.flags & STROKE_ROUND_JOIN != 0;
+        if ok && k == 0 && c.flags & STROKE_CURVE_START_TANGENT != 0 {
+            let at = self.position(c, 0);
+            let dir = self.project_direction(at, c.start_tangent);
+            v.has_end_dir = dir.is_some();
+            v.end_dir = dir.unwrap_or([0.0; 2]);
+            if c.flags & STROKE_CURVE_CLOSED != 0 {
+                let seam = self.project_direction(at, c.end_tangent);
+                v.has_seam = seam.is_some();
+                v.seam_in = seam.unwrap_or([0.0; 2]);
+            }
+        } else if ok && k > 0 && k + 1 == c.count && c.flags & STROKE_CURVE_END_TANGENT != 0 {
+            let dir = self.project_direction(self.position(c, k), c.end_tangent);
+            v.has_end_dir = dir.is_some();
+            v.end_dir = dir.unwrap_or([0.0; 2]);
+            if v.has_end_dir && has_in && dot(v.end_dir, d_in) > 0.0 {
+                v.has_offset = true;
+                v.offset = scale(left_normal(v.end_dir), h);
+            }
+        }
         if !ok || k + 1 >= c.count || k + 1 >= hi || self.breaks_after(c, k, hi) {
             return v;
         }
+        v.corner = k > 0 && !round_join && self.at_corner(c, k);
         match self.project(c.first_vertex + k + 1) {
             Some(next) => {
                 v.next = next;
@@ -203,10 +298,13 @@ impl Kernel<'_> {
             v.has_out = after.is_some();
             v.d_out = after.unwrap_or([0.0; 2]);
         }
+        if k == 0 && v.has_end_dir && v.has_out && dot(v.end_dir, v.d_out) > 0.0 {
+            v.has_offset = true;
+            v.offset = scale(left_normal(v.end_dir), h);
+        }
         if k == 0 || !has_in || !v.has_out || len_in <= MIN_LENGTH || v.len_out <= MIN_LENGTH {
             return v;
         }
-        let h = self.params.half_width;
         let dt = dot(d_in, v.d_out);
         if dt <= -0.9 {
             return v;
@@ -215,13 +313,14 @@ impl Kernel<'_> {
         let tan_half = cr.abs() / (1.0 + dt);
         let inv_cos_half = (2.0 / (1.0 + dt)).sqrt();
         let fits = h * tan_half <= 0.5 * len_in.min(v.len_out);
-        let close = if self.params.flags & STROKE_ROUND_JOIN != 0 {
-            h * (inv_cos_half - 1.0) <= SMOOTH_PX
-        } else {
+        let close = if v.corner {
             inv_cos_half <= self.params.miter_limit
+        } else {
+            h * (inv_cos_half - 1.0) <= SMOOTH_PX
         };
         if fits && close {
             v.is_smooth = true;
+            v.has_offset = true;
             let sum = add(left_normal(d_in), left_normal(v.d_out));
             v.offset = [h * sum[0] / (1.0 + dt), h * sum[1] / (1.0 + dt)];
         }
@@ -247,6 +346,8 @@ impl Kernel<'_> {
         let per_slot = slot_vertices(fan);
         let round_join = params.flags & STROKE_ROUND_JOIN != 0;
         let round_cap = params.flags & STROKE_ROUND_CAP != 0;
+        let closed = c.flags & STROKE_CURVE_CLOSED != 0;
+        let depth = c.order as f32 * params.depth_step;
 
         let k0 = begin - c.slot;
         let before = self.direction_before(c, k0, lo, hi);
@@ -286,9 +387,11 @@ impl Kernel<'_> {
                     cur.len_out,
                 )
             };
+            let put =
+                |out: &mut [DrawVertex], j: u32, px: Vec2| self.put(out, base, j, px, paint, depth);
             if !cur.ok {
                 for j in 0..per_slot {
-                    self.put(out, base, j, [-1e4, -1e4], paint);
+                    put(out, j, [-1e4, -1e4]);
                 }
                 cur = nxt;
                 cur.has_in = false;
@@ -298,18 +401,18 @@ impl Kernel<'_> {
             let last = k + 1 >= c.count || broken;
             if cur.next_ok && cur.len_out > MIN_LENGTH {
                 let n = scale(left_normal(cur.d_out), h);
-                let o0 = if cur.is_smooth { cur.offset } else { n };
-                let o1 = if nxt.is_smooth { nxt.offset } else { n };
-                self.put(out, base, 0, add(p, o0), paint);
-                self.put(out, base, 1, sub(p, o0), paint);
-                self.put(out, base, 2, add(cur.next, o1), paint);
-                self.put(out, base, 3, sub(cur.next, o1), paint);
+                let o0 = if cur.has_offset { cur.offset } else { n };
+                let o1 = if nxt.has_offset { nxt.offset } else { n };
+                put(out, 0, add(p, o0));
+                put(out, 1, sub(p, o0));
+                put(out, 2, add(cur.next, o1));
+                put(out, 3, sub(cur.next, o1));
             } else {
                 for j in 0..4 {
-                    self.put(out, base, j, p, paint);
+                    put(out, j, p);
                 }
             }
-            self.put(out, base, 4, p, paint);
+            put(out, 4, p);
 
             let (mut di, mut dout) = (cur.d_in, cur.d_out);
             if !cur.has_in && !cur.has_out {
@@ -321,11 +424,27 @@ impl Kernel<'_> {
                 dout = di;
             }
             let first = k == 0 || (k > lo && self.breaks_after(c, k - 1, hi));
-            if cur.is_smooth {
+            if k == 0 && cur.has_end_dir {
+                dout = cur.end_dir;
+            } else if k > 0 && k + 1 == c.count && cur.has_end_dir {
+                di = cur.end_dir;
+            }
+            let mut joined = !first && !last;
+            let mut corner = cur.corner;
+            let mut collapse =
+                cur.is_smooth || (closed && k > 0 && k + 1 == c.count && cur.has_end_dir);
+            if closed && k == 0 && cur.has_end_dir && cur.has_seam {
+                di = cur.seam_in;
+                let cr = di[0] * dout[1] - di[1] * dout[0];
+                collapse = dot(di, dout) > 0.0 && h * cr.abs() <= SMOOTH_PX;
+                joined = true;
+                corner = true;
+            }
+            if collapse {
                 for j in 0..=fan {
-                    self.put(out, base, 5 + j, p, paint);
+                    put(out, 5 + j, p);
                 }
-            } else if first || last {
+            } else if !joined {
                 let d = if first { neg(dout) } else { di };
                 let n = if first {
                     left_normal(dout)
@@ -340,7 +459,7 @@ impl Kernel<'_> {
                     } else {
                         p
                     };
-                    self.put(out, base, 5 + j, a, paint);
+                    put(out, 5 + j, a);
                 }
             } else {
                 let cr = di[0] * dout[1] - di[1] * dout[0];
@@ -349,11 +468,11 @@ impl Kernel<'_> {
                 let a0 = scale(left_normal(di), side);
                 let a1 = scale(left_normal(dout), side);
                 let theta = cr.abs().atan2(dt);
-                if round_join {
+                if round_join || !corner {
                     let turn = if cr > 0.0 { theta } else { -theta };
                     for j in 0..=fan {
                         let r = rotate(a0, turn * j as f32 / fan as f32);
-                        self.put(out, base, 5 + j, add(p, scale(r, h)), paint);
+                        put(out, 5 + j, add(p, scale(r, h)));
                     }
                 } else {
                     let cos_half = (0.5 * (1.0 + dt)).max(0.0).sqrt();
@@ -366,10 +485,10 @@ impl Kernel<'_> {
                         // Bevel.
                         add(p, scale(add(a0, a1), h * 0.5))
                     };
-                    self.put(out, base, 5, add(p, scale(a0, h)), paint);
-                    self.put(out, base, 6, tip, paint);
+                    put(out, 5, add(p, scale(a0, h)));
+                    put(out, 6, tip);
                     for j in 2..=fan {
-                        self.put(out, base, 5 + j, add(p, scale(a1, h)), paint);
+                        put(out, 5 + j, add(p, scale(a1, h)));
                     }
                 }
             }
@@ -381,14 +500,20 @@ impl Kernel<'_> {
 /// Runs every invocation of one stroke-expansion dispatch: `positions` is the bound
 /// window (element 0 is vertex `params.vertex_base`), `curves` the whole records buffer,
 /// `geometry` the chunk's slots (`slot_vertices(params.fan)` vertices per slot from
-/// `params.slot_begin`). Slots no record covers are left as they are.
+/// `params.slot_begin`), `corners` the corner parameters of every curve. Slots no record
+/// covers are left as they are.
 pub fn expand_dispatch(
     params: &StrokeParams,
     positions: &[[f32; 4]],
     curves: &[StrokeCurve],
+    corners: &[f32],
     geometry: &mut [DrawVertex],
 ) {
-    let kernel = Kernel { params, positions };
+    let kernel = Kernel {
+        params,
+        positions,
+        corners,
+    };
     for item in 0..params.curve_count {
         kernel.run(curves, item, geometry);
     }
@@ -401,6 +526,7 @@ mod tests {
     use crate::render::Renderer;
     use crate::render::framing::Projection;
     use crate::render::options::{Camera, Cap, Join, RenderOptions, ResolvedStyle, Rgba, ViewRect};
+    use crate::render::outline::CurveOutline;
     use crate::render::overlay::Overlay;
     use crate::render::plan::{FrameLimits, VertexCounts, plan_frame};
     use crate::render::record::{FrameView, stroke_params};
@@ -463,6 +589,43 @@ mod tests {
         vec![wave, zigzag, degenerate, segment, spiral, polygon]
     }
 
+    /// What the curves behind `polylines_2d` would tell the stroke: end tangents a little
+    /// off the end chords, corners at some vertices (the zigzag's odd ones, two of the
+    /// spiral's, which sit between jumps) and a parameter that no vertex has, and a closed
+    /// polygon whose seam is a corner of 15°.
+    fn outlines_2d() -> Vec<CurveOutline> {
+        let d = |x: f64, y: f64| Some(DVec3::new(x, y, 0.0).normalize());
+        vec![
+            CurveOutline {
+                start_tangent: d(1.0, 1.0),
+                end_tangent: d(10.0, 10.0 * 20f64.cos()),
+                ..Default::default()
+            },
+            CurveOutline {
+                start_tangent: d(0.4, 0.45),
+                end_tangent: d(0.4, -0.9),
+                corners: (1..24).step_by(2).map(f64::from).chain([30.5]).collect(),
+                ..Default::default()
+            },
+            CurveOutline::default(),
+            CurveOutline {
+                start_tangent: d(1.0, 0.3),
+                end_tangent: d(1.0, 0.7),
+                ..Default::default()
+            },
+            CurveOutline {
+                corners: vec![100.0, 2400.0, 2400.25],
+                ..Default::default()
+            },
+            CurveOutline {
+                start_tangent: d(0.0, 1.0),
+                end_tangent: d(-0.26, 0.97),
+                closed: true,
+                corners: vec![6.0],
+            },
+        ]
+    }
+
     fn style(width: f32) -> ResolvedStyle {
         let color = Rgba::rgb(10, 20, 30);
         ResolvedStyle {
@@ -480,9 +643,11 @@ mod tests {
 
     /// Plans a frame of `lines` with `widths`, runs every stroke chunk's dispatch on the
     /// device and on the counterpart, and returns how many slot vertices were compared.
+    #[allow(clippy::too_many_arguments)]
     fn compare(
         renderer: &mut Renderer,
         lines: &[Vec<DVec3>],
+        outlines: &[CurveOutline],
         widths: &[f32],
         proj: &Projection,
         options: &RenderOptions,
@@ -509,6 +674,7 @@ mod tests {
             first: &first,
             count: &count,
             total: positions.len() as u64,
+            outlines,
         };
         let plan = plan_frame(&verts, &Overlay::default(), &styles, proj, options, limits)
             .expect("a frame plan");
@@ -525,15 +691,15 @@ mod tests {
             let params = stroke_params(&plan, id, &view);
             let window = &positions[params.vertex_base as usize..params.vertex_end as usize];
             let device = renderer
-                .expand_strokes(&params, window, &plan.records)
+                .expand_strokes(&params, window, &plan.records, &plan.corners)
                 .expect("the kernel runs");
             let mut cpu = vec![DrawVertex::default(); device.len()];
-            expand_dispatch(&params, window, &plan.records, &mut cpu);
+            expand_dispatch(&params, window, &plan.records, &plan.corners, &mut cpu);
             for (i, (g, c)) in device.iter().zip(&cpu).enumerate() {
                 let dx = (g.ndc[0] - c.ndc[0]).abs() * 0.5 * view.viewport[0];
                 let dy = (g.ndc[1] - c.ndc[1]).abs() * 0.5 * view.viewport[1];
                 assert!(
-                    g.paint == c.paint && dx.max(dy) <= PIXEL_TOLERANCE,
+                    g.paint == c.paint && g.depth == c.depth && dx.max(dy) <= PIXEL_TOLERANCE,
                     "chunk {id}, slot vertex {i}: device {g:?}, counterpart {c:?} \
                      ({dx} px, {dy} px)"
                 );
@@ -551,6 +717,7 @@ mod tests {
         let ctx = GpuContext::new(&ContextOptions::default()).expect("a Vulkan device");
         let mut renderer = Renderer::new(Arc::new(ctx)).expect("a renderer");
         let lines = polylines_2d();
+        let outlines = outlines_2d();
         let view = ViewRect {
             xmin: 0.0,
             ymin: 0.0,
@@ -561,11 +728,13 @@ mod tests {
         let wide = FrameLimits {
             max_storage_buffer_range: 1 << 27,
             min_storage_buffer_offset_alignment: 64,
+            depth_levels: 1 << 23,
         };
         // Windows of 1,024 vertices: the spiral's chunks bind ranges inside it.
         let narrow = FrameLimits {
             max_storage_buffer_range: 16 << 10,
             min_storage_buffer_offset_alignment: 64,
+            depth_levels: 1 << 23,
         };
         let mut compared = 0;
         for (join, cap, miter_limit) in [
@@ -583,7 +752,17 @@ mod tests {
             };
             for widths in [[1.5, 8.0, 30.0, 3.0, 2.0, 30.0], [4.0; 6]] {
                 for limits in [&wide, &narrow] {
-                    compared += compare(&mut renderer, &lines, &widths, &proj, &options, limits);
+                    for outlines in [&outlines[..], &[]] {
+                        compared += compare(
+                            &mut renderer,
+                            &lines,
+                            outlines,
+                            &widths,
+                            &proj,
+                            &options,
+                            limits,
+                        );
+                    }
                 }
             }
         }
@@ -610,7 +789,21 @@ mod tests {
             ..RenderOptions::default()
         };
         let lines = [helix, through_eye];
-        compared += compare(&mut renderer, &lines, &[6.0, 6.0], &proj, &options, &wide);
+        let ends = CurveOutline {
+            start_tangent: Some(DVec3::new(0.0, 1.0, 0.1).normalize()),
+            end_tangent: Some(DVec3::new(0.3, 0.9, 0.1).normalize()),
+            ..Default::default()
+        };
+        let outlines = [ends.clone(), ends];
+        compared += compare(
+            &mut renderer,
+            &lines,
+            &outlines,
+            &[6.0, 6.0],
+            &proj,
+            &options,
+            &wide,
+        );
         assert!(compared > 100_000, "{compared} slot vertices compared");
     }
 }

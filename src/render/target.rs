@@ -202,6 +202,7 @@ impl Drop for GpuImage {
 pub fn aspects(format: vk::Format) -> vk::ImageAspectFlags {
     match format {
         vk::Format::S8_UINT => vk::ImageAspectFlags::STENCIL,
+        vk::Format::D16_UNORM | vk::Format::D32_SFLOAT => vk::ImageAspectFlags::DEPTH,
         vk::Format::D16_UNORM_S8_UINT
         | vk::Format::D24_UNORM_S8_UINT
         | vk::Format::D32_SFLOAT_S8_UINT => {
@@ -225,16 +226,40 @@ pub const COLOR_RANGE: vk::ImageSubresourceRange = vk::ImageSubresourceRange {
 pub struct TargetFormats {
     /// The colour attachment's.
     pub colour: vk::Format,
-    /// The stencil attachment's, if the target has one.
-    pub stencil: Option<vk::Format>,
+    /// The depth or stencil attachment's, if the target has one.
+    pub depth_stencil: Option<vk::Format>,
 }
 
 impl TargetFormats {
-    /// The curve renderer's: [`FORMAT`], no stencil.
-    pub const CURVES: TargetFormats = TargetFormats {
-        colour: FORMAT,
-        stencil: None,
-    };
+    /// The curve renderer's: [`FORMAT`] and a depth attachment of `depth` (which the
+    /// blended strokes test, see [`super::interface::StrokeCurve::order`]).
+    pub fn curves(depth: vk::Format) -> TargetFormats {
+        TargetFormats {
+            colour: FORMAT,
+            depth_stencil: Some(depth),
+        }
+    }
+}
+
+/// The depth formats the curve renderer draws with, best first: D32_SFLOAT (2²³ exact
+/// levels below 1.0 for the strokes' orders), then D16_UNORM (which every device has).
+pub const DEPTH_FORMATS: [vk::Format; 2] = [vk::Format::D32_SFLOAT, vk::Format::D16_UNORM];
+
+/// The distinct depths below 1.0 that the strokes' orders take in `format` (exact, and
+/// apart, at steps of their reciprocal).
+pub fn depth_levels(format: vk::Format) -> u32 {
+    match format {
+        vk::Format::D32_SFLOAT => 1 << 23,
+        _ => 65535,
+    }
+}
+
+/// The first of [`DEPTH_FORMATS`] the device renders with `samples` samples.
+pub fn depth_format(ctx: &GpuContext, samples: vk::SampleCountFlags) -> Option<vk::Format> {
+    DEPTH_FORMATS.into_iter().find(|&format| {
+        image_sample_counts(ctx, format, vk::ImageUsageFlags::DEPTH_STENCIL_ATTACHMENT)
+            .contains(samples)
+    })
 }
 
 /// One dispatch of the resolve: its band and the descriptor set binding `msaa` and the
@@ -255,9 +280,9 @@ pub struct Target {
     pub framebuffer: vk::Framebuffer,
     /// Drawn into (multisampled).
     pub msaa: GpuImage,
-    /// The stencil attachment, for targets that have one (fills): owned here, used
+    /// The depth or stencil attachment, for targets that have one: owned here, used
     /// through the framebuffer.
-    _stencil: Option<GpuImage>,
+    _depth_stencil: Option<GpuImage>,
     /// The resolved pixels, packed RGBA8 rows, top row first.
     pub readback: GpuBuffer,
     /// The resolve's dispatches.
@@ -269,8 +294,8 @@ pub struct Target {
 impl Target {
     /// A target of `extent` for `render_pass` (and the passes compatible with it), resolved
     /// in `bands` through sets of `resolve_layout` (`shaders/resolve.comp`'s set 0). Its
-    /// colour is `formats.colour`; with `formats.stencil` it has a stencil attachment too,
-    /// the framebuffer's second.
+    /// colour is `formats.colour`; with `formats.depth_stencil` it has a depth or stencil
+    /// attachment too, the framebuffer's second.
     pub fn new(
         ctx: &Arc<GpuContext>,
         extent: vk::Extent2D,
@@ -290,11 +315,11 @@ impl Target {
             true,
         )?;
         let stencil = formats
-            .stencil
+            .depth_stencil
             .map(|format| {
                 GpuImage::new(
                     ctx,
-                    "render target (stencil)",
+                    "render target (depth/stencil)",
                     format,
                     extent,
                     samples,
@@ -327,7 +352,7 @@ impl Target {
             extent,
             framebuffer,
             msaa,
-            _stencil: stencil,
+            _depth_stencil: stencil,
             readback,
             resolve: Vec::new(),
             pool: vk::DescriptorPool::null(),
