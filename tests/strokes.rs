@@ -6,27 +6,19 @@
 //! against the exact geometry: distances to the curve, sampled densely in pixels.
 
 use curvetess::Curve;
-use curvetess::gpu::{ContextOptions, GpuContext};
+mod pictures;
+
 use curvetess::render::{
     Cap, Join, RenderOptions, RenderedImage, Renderer, Rgba, Sampling, ViewRect,
 };
 use glam::DVec2;
-use std::sync::{Arc, Mutex, MutexGuard, OnceLock};
+use std::sync::{Mutex, MutexGuard, OnceLock};
 
+/// One renderer on one validated context for the whole test binary; tests take turns.
 fn renderer() -> MutexGuard<'static, Renderer> {
     static RENDERER: OnceLock<Mutex<Renderer>> = OnceLock::new();
     RENDERER
-        .get_or_init(|| {
-            let ctx = GpuContext::new(&ContextOptions {
-                device: None,
-                validation: Some(true),
-                ..Default::default()
-            })
-            .unwrap_or_else(|e| {
-                panic!("these tests need a Vulkan device (lavapipe: mesa-vulkan-drivers): {e}")
-            });
-            Mutex::new(Renderer::new(Arc::new(ctx)).expect("a renderer"))
-        })
+        .get_or_init(|| Mutex::new(pictures::renderer()))
         .lock()
         .unwrap_or_else(|e| e.into_inner())
 }

@@ -827,13 +827,15 @@ mod tests {
             ymax: 1.0,
         };
         let proj = Projection::view(&view, 64, 64);
-        let mut overlay = Overlay::default();
-        overlay.points = vec![DVec3::ZERO, DVec3::X, DVec3::Y];
-        overlay.lines.push(crate::render::overlay::OverlayLine {
-            first: 0,
-            count: 3,
-            color: grey,
-        });
+        let overlay = Overlay {
+            points: vec![DVec3::ZERO, DVec3::X, DVec3::Y],
+            lines: vec![crate::render::overlay::OverlayLine {
+                first: 0,
+                count: 3,
+                color: grey,
+            }],
+            ..Default::default()
+        };
         let limits = FrameLimits {
             max_storage_buffer_range: 1 << 27,
             min_storage_buffer_offset_alignment: 64,

@@ -1,4 +1,5 @@
-//! What the picture tests share (`tests/svg_corpus.rs`, `tests/glyphs.rs`): the
+//! What the picture tests share (`tests/svg_corpus.rs`, `tests/glyphs.rs`, and for its
+//! renderer `tests/fill.rs`, `tests/strokes.rs`): the
 //! comparison with resvg's pictures, resvg's picture of a document, a validated
 //! renderer, and the side-by-side report.
 //!
