@@ -249,6 +249,43 @@ fn miter_joins_do_not_stand_off_a_smooth_curves_tight_turn() {
 }
 
 #[test]
+fn miter_joins_do_not_stand_off_a_cusp_between_samples() {
+    // A cubic with a cusp at t = ½, which no sample of an even count hits: the vertices
+    // beside it turn by almost 180°, where a mitre (or its bevel) would stand off the
+    // cusp; the stroke there is the union of discs, round.
+    let view = ViewRect {
+        xmin: -0.5,
+        ymin: -0.5,
+        xmax: 1.5,
+        ymax: 1.25,
+    };
+    let cubic =
+        Curve::bezier(pts(&[[0.0, 0.0], [1.0, 1.0], [0.0, 1.0], [1.0, 0.0]])).expect("a cusp");
+    let px = to_pixels(&view, 240, 210);
+    let line = dense(&cubic, 2000, &px);
+    for samples in [64, 65, 200] {
+        let image = render(
+            std::slice::from_ref(&cubic),
+            &RenderOptions {
+                join: Join::Miter,
+                miter_limit: 10.0,
+                sampling: Sampling::Counts(vec![samples]),
+                ..options(view, 240, 210, "#000000", 24.0)
+            },
+        );
+        let (beyond, filled) = ink_beyond(&image, &line, 12.0);
+        assert!(
+            beyond <= 1.0,
+            "{samples} samples: ink {beyond:.2} px past the outline"
+        );
+        assert!(
+            filled,
+            "{samples} samples: a pixel inside the outline has no ink"
+        );
+    }
+}
+
+#[test]
 fn miter_joins_stand_at_a_polygons_corners() {
     // A degree-1 B-spline: its interior knots are corners, and with miter joins their
     // tips are drawn (a round join would leave them blank).
