@@ -96,6 +96,13 @@ fn many_tasks_and_long_curves_keep_every_vertex_in_place() {
     }
     curves.push(Curve::catmull_rom(r.points(40, 2, 5.0), 0.5).unwrap());
     samples.push(100_000);
+    // And B-splines longer than the fraction table, clamped and not: one with many samples
+    // a span (sampled one by one), one with several spans a block (in wide blocks).
+    for (points, clamped) in [(40, true), (40_000, false)] {
+        let knots = common::knots(&mut r, points, 3, clamped, false);
+        curves.push(Curve::bspline(3, knots, r.points(points, 2, 5.0)).unwrap());
+        samples.push(100_003);
+    }
     let b = batch::pack::<f32>(&curves, &samples).unwrap();
     assert!(b.total_vertices as usize > 20 * parallel::TASK_VERTICES);
     assert_identical(&b, 0, "many tasks");

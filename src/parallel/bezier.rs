@@ -40,7 +40,7 @@ fn first_sample_from<R: Real>(param: &impl Fn(u32) -> R, e: R, i: u32, n: u32) -
 /// there is a table (the same bits), without its branch for the last sample (the callers
 /// put that one at `b`).
 #[inline(always)]
-fn sample_params<R: Real, const L: usize>(
+pub(super) fn sample_params<R: Real, const L: usize>(
     a: R,
     b: R,
     start: u32,
@@ -191,7 +191,7 @@ pub const WIDE_VERTICES: usize = 16;
 /// Whether [`store_wide`] runs: under AVX-512 or AVX2 (f32 blocks are transposed into
 /// vertices in their registers, [`store_wide_f32`]; f64 ones as the compiler finds).
 #[inline(always)]
-const fn wide_blocks<const UNIT: u8>() -> bool {
+pub(super) const fn wide_blocks<const UNIT: u8>() -> bool {
     UNIT != VectorUnit::BASELINE
 }
 
@@ -513,7 +513,7 @@ fn store_block<R: Real, const UNIT: u8>(
 /// Copies vertices put together elsewhere into `dst`; with `stream`, by non-temporal
 /// stores (see [`store_block`]).
 #[inline(always)]
-fn store_vertices<R: Real, const V: usize>(
+pub(super) fn store_vertices<R: Real, const V: usize>(
     dst: &mut [V4<R>; V],
     vertices: &[V4<R>; V],
     stream: bool,

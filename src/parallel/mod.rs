@@ -31,7 +31,7 @@
 
 use crate::Curve;
 use crate::adaptive::{AdaptiveCurve, AdaptiveError};
-use crate::counterparts::{self as kernels, OutputView, Outputs, uniform_param};
+use crate::counterparts::{self as kernels, OutputView, Outputs};
 use crate::packing::adaptive::Tolerance;
 use crate::packing::batch::{Family, MAX_BEZIER_DEGREE, PackError, PackedBatch, pack};
 use crate::packing::interface::CurveRecord;
@@ -49,7 +49,9 @@ type V4<R> = [R; 4];
 
 mod bezier;
 use bezier::bezier_positions;
+mod bspline;
 pub use bezier::{BLOCK_VERTICES, WIDE_VERTICES};
+use bspline::bspline_positions;
 
 /// Threads the backend runs on (rayon's global pool: one per core unless
 /// `RAYON_NUM_THREADS` says otherwise).
@@ -348,101 +350,17 @@ fn run_record<R: Real, const UNIT: u8>(
     if family == Family::BSpline && flags == 0 {
         let q = fractions.of(rec.samples);
         match degree {
-            1 => return bspline_positions::<R, 1, 2>(batch, rec, out, q),
-            2 => return bspline_positions::<R, 2, 3>(batch, rec, out, q),
-            3 => return bspline_positions::<R, 3, 4>(batch, rec, out, q),
-            4 => return bspline_positions::<R, 4, 5>(batch, rec, out, q),
-            5 => return bspline_positions::<R, 5, 6>(batch, rec, out, q),
-            6 => return bspline_positions::<R, 6, 7>(batch, rec, out, q),
-            7 => return bspline_positions::<R, 7, 8>(batch, rec, out, q),
+            1 => return bspline_positions::<R, 1, 2, UNIT>(batch, rec, out, q, stream),
+            2 => return bspline_positions::<R, 2, 3, UNIT>(batch, rec, out, q, stream),
+            3 => return bspline_positions::<R, 3, 4, UNIT>(batch, rec, out, q, stream),
+            4 => return bspline_positions::<R, 4, 5, UNIT>(batch, rec, out, q, stream),
+            5 => return bspline_positions::<R, 5, 6, UNIT>(batch, rec, out, q, stream),
+            6 => return bspline_positions::<R, 6, 7, UNIT>(batch, rec, out, q, stream),
+            7 => return bspline_positions::<R, 7, 8, UNIT>(batch, rec, out, q, stream),
             _ => {}
         }
     }
     kernels::run_record(batch, family, degree, rec, flags, out);
-}
-
-/// de Boor ratios of one span for degree ≤ [`MAX_UNROLLED_DEGREE`]: `P(P+1)/2`.
-const MAX_RATIOS: usize = 28;
-
-/// Positions of a (rational) B-spline of degree `P` (`N = P + 1` points per span): the
-/// arithmetic of [`kernels::bspline::bspline_sample`] and the span search of the kernel's per-curve
-/// loop, with the span's points, knots and ratio denominators loaded once per span and
-/// every ratio of a sample divided at once (they depend on t and the knots only). A
-/// polynomial span's weight stays exactly 1 (every ratio is in [0, 1]: fl(t − t_i) ≤
-/// fl(t_j − t_i) for t ≤ t_j, and rounding is monotone), so it is not divided by.
-#[inline(always)]
-fn bspline_positions<R: Real, const P: usize, const N: usize>(
-    batch: &PackedBatch<R>,
-    rec: &CurveRecord,
-    out: &mut OutputView<'_, R>,
-    fractions: Option<&[R]>,
-) {
-    let degree = P as u32;
-    let knot = |j: u32| batch.knots[(rec.first_knot + j) as usize];
-    let (a, b) = (knot(degree), knot(rec.span_count));
-    let n = rec.samples;
-    let param = |i: u32| match fractions {
-        Some(q) if i + 1 < n => a + (b - a) * q[i as usize],
-        _ => uniform_param(a, b, i, n),
-    };
-    let l_last = kernels::bspline::last_nonempty_span(&knot, rec, degree);
-    let one = R::from_f64(1.0);
-    let zero = R::from_f64(0.0);
-    let mut l = degree;
-    let mut loaded = u32::MAX;
-    let mut points = [[zero; 4]; N];
-    let mut low = [zero; MAX_RATIOS];
-    let mut span = [one; MAX_RATIOS];
-    let mut polynomial = true;
-    let first = (rec.first_vertex - out.base) as usize;
-    let slots = &mut out.positions[first..first + n as usize];
-    for (i, slot) in (0u32..).zip(slots.iter_mut()) {
-        let t = param(i);
-        l = kernels::bindings::gallop(&knot, t, l, l_last);
-        if l != loaded {
-            let base = (rec.first_control + l - degree) as usize;
-            points.copy_from_slice(&batch.controls[base..base + N]);
-            polynomial = points.iter().all(|p| p[3] == one);
-            let mut m = 0;
-            for k in 1..=degree {
-                for j in 0..=(degree - k) {
-                    let idx = l - degree + j;
-                    low[m] = knot(idx + k);
-                    span[m] = knot(idx + degree + 1) - knot(idx + k);
-                    m += 1;
-                }
-            }
-            loaded = l;
-        }
-        let ratios = P * (P + 1) / 2;
-        let mut alpha = [zero; MAX_RATIOS];
-        for m in 0..ratios {
-            alpha[m] = (t - low[m]) / span[m];
-        }
-        // Level k replaces d[j] by mix(d[j], d[j + 1], α) for j ≤ P − k, as the
-        // counterpart does in place; a new array per level keeps every index constant.
-        let mut d = points;
-        let mut m = 0;
-        for k in 1..=P {
-            let len = N - k;
-            d = std::array::from_fn(|j| {
-                if j < len {
-                    let s = alpha[m + j];
-                    let one_minus = one - s;
-                    std::array::from_fn(|c| d[j][c] * one_minus + d[j + 1][c] * s)
-                } else {
-                    d[j]
-                }
-            });
-            m += len;
-        }
-        let p = d[0];
-        *slot = if polynomial {
-            [p[0], p[1], p[2], t]
-        } else {
-            [p[0] / p[3], p[1] / p[3], p[2] / p[3], t]
-        };
-    }
 }
 
 /// Outputs at least this large are written with non-temporal stores.
