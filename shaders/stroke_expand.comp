@@ -48,9 +48,6 @@ const float PI = 3.14159265358979;
 const float MIN_LENGTH = 1e-4;
 // Longest run of coincident vertices searched through for a direction.
 const uint MAX_SCAN = 16u;
-// A vertex is at a corner whose parameter is within this share of max(1, |t|) of its
-// own (f32 rounding of the sampled parameter).
-const float CORNER_EPS = 1.0 / 262144.0;
 
 // The projected vertex v in pixels; false behind the camera.
 bool project(uint v, out vec2 px) {
@@ -108,7 +105,7 @@ bool at_corner(StrokeCurve c, uint k) {
         return false;
     }
     float t = PARAM(c.first_vertex + k);
-    float eps = CORNER_EPS * max(1.0, abs(t));
+    float eps = c.corner_eps;
     uint a = c.first_corner;
     uint b = c.first_corner + c.corner_count;
     for (uint i = 0u; i < 32u && a < b; i++) {

@@ -9,7 +9,7 @@ use curvetess::Curve;
 mod pictures;
 
 use curvetess::render::{
-    Cap, Join, RenderOptions, RenderedImage, Renderer, Rgba, Sampling, ViewRect,
+    Cap, CurveStyle, Join, RenderOptions, RenderedImage, Renderer, Rgba, Sampling, ViewRect,
 };
 use glam::DVec2;
 use std::sync::{Mutex, MutexGuard, OnceLock};
@@ -311,24 +311,32 @@ fn miter_joins_stand_at_a_polygons_corners() {
     ] {
         let what = format!("knots {knots:?}, {sampling:?}");
         let polygon = Curve::bspline(1, knots, points.clone()).expect("a polygon");
-        let image = render(
-            std::slice::from_ref(&polygon),
-            &RenderOptions {
-                join: Join::Miter,
-                sampling,
-                ..options(view, 400, 300, "#000000", 30.0)
-            },
-        );
-        // The corner (200, 50) in pixels turns by 2·atan(3/4): the mitre's tip stands
-        // h / sin(θ/2) = 15 / 0.6 = 25 px above it, where a round join reaches 15 px.
-        for y in [28, 32] {
-            assert!(
-                image.pixel(200, y)[0] < 64,
-                "{what}: row {y}: {:?}",
-                image.pixel(200, y)
+        // The width as the frame's, and as the curve's own in a frame of hairlines.
+        let own_width = vec![CurveStyle {
+            width: Some(30.0),
+            ..Default::default()
+        }];
+        for (stroke, styles) in [(30.0, vec![]), (0.0, own_width)] {
+            let image = render(
+                std::slice::from_ref(&polygon),
+                &RenderOptions {
+                    join: Join::Miter,
+                    sampling: sampling.clone(),
+                    styles,
+                    ..options(view, 400, 300, "#000000", stroke)
+                },
             );
+            // The corner (200, 50) in pixels turns by 2·atan(3/4): the mitre's tip stands
+            // h / sin(θ/2) = 15 / 0.6 = 25 px above it, where a round join reaches 15 px.
+            for y in [28, 32] {
+                assert!(
+                    image.pixel(200, y)[0] < 64,
+                    "{what}, stroke {stroke}: row {y}: {:?}",
+                    image.pixel(200, y)
+                );
+            }
+            assert!(image.pixel(200, 22)[0] > 192, "{what}: above the tip");
         }
-        assert!(image.pixel(200, 22)[0] > 192, "{what}: above the tip");
     }
 }
 

@@ -15,8 +15,9 @@
 // - flags: STROKE_CURVE_* below;
 // - corners[first_corner .. first_corner + corner_count - 1]: the parameters, ascending,
 //   of the curve's corners (breaks where its tangent turns): the join the stroke asks for
-//   goes there, everywhere else the curve is smooth and its stroke is the union of discs
-//   along it, so vertices get round joins;
+//   goes at a vertex whose parameter is within corner_eps of one (the rounding of the
+//   sampled parameters), everywhere else the curve is smooth and its stroke is the union
+//   of discs along it, so vertices get round joins;
 // - start_tangent.xyz, end_tangent.xyz: the curve's tangent directions at its ends, in
 //   world space: caps are square to them and a closed curve's seam is joined by them.
 struct StrokeCurve {
@@ -30,8 +31,8 @@ struct StrokeCurve {
     uint flags;
     uint first_corner;
     uint corner_count;
+    float corner_eps;
     uint reserved0;
-    uint reserved1;
     vec4 start_tangent;
     vec4 end_tangent;
 };

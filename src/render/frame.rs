@@ -236,11 +236,12 @@ impl Renderer {
                 // where the corners lie on no grid of uniform samples, the adaptive
                 // tessellation (which samples every break) draws the frame, within the
                 // same tolerance. Hairlines have no joins.
-                let stroked = options.stroke > 0.0;
                 let on_corners: Vec<Option<u32>> = curves
                     .par_iter()
                     .zip(&outlines)
-                    .map(|(c, o)| {
+                    .zip(&styles)
+                    .map(|((c, o), style)| {
+                        let stroked = style.width > 0.0;
                         let corners = if stroked { &o.corners[..] } else { &[] };
                         samples_on_corners(
                             samples_for_tolerance(c, &proj, *tol),
@@ -250,15 +251,17 @@ impl Renderer {
                     })
                     .collect();
                 // Where the adaptive path refuses the frame (a view it cannot give model
-                // tolerances for, coordinates beyond its f32 precision), the uniform
-                // samples draw it, with round joins at the corners they miss.
+                // tolerances for, coordinates beyond its precision or range, more
+                // vertices than it indexes), the uniform samples draw it, with round
+                // joins at the corners they miss; a failing device fails both.
                 if on_corners.iter().any(Option::is_none)
                     && self.ctx.indirect_draws().first_instance
                 {
                     match self.render_adaptive(
                         curves, &outlines, options, &styles, &overlay, &proj, *tol, start,
                     ) {
-                        Err(RenderError::Input(_)) => {}
+                        Err(RenderError::Gpu(e)) => return Err(RenderError::Gpu(e)),
+                        Err(_) => {}
                         drawn => return drawn,
                     }
                 }

@@ -30,8 +30,10 @@ pub struct StrokeCurve {
     pub first_corner: u32,
     /// Corner parameters of the curve (ascending).
     pub corner_count: u32,
+    /// A vertex is at a corner whose parameter is within this of its own.
+    pub corner_eps: f32,
     /// Padding.
-    pub reserved: [u32; 2],
+    pub reserved: u32,
     /// The curve's tangent direction at its start, in world space (`w` unused).
     pub start_tangent: [f32; 4],
     /// The curve's tangent direction at its end.
@@ -225,8 +227,8 @@ mod tests {
                     ("flags", offset_of!(StrokeCurve, flags)),
                     ("first_corner", offset_of!(StrokeCurve, first_corner)),
                     ("corner_count", offset_of!(StrokeCurve, corner_count)),
+                    ("corner_eps", offset_of!(StrokeCurve, corner_eps)),
                     ("reserved0", offset_of!(StrokeCurve, reserved)),
-                    ("reserved1", offset_of!(StrokeCurve, reserved) + 4),
                     ("start_tangent", offset_of!(StrokeCurve, start_tangent)),
                     ("end_tangent", offset_of!(StrokeCurve, end_tangent)),
                 ],

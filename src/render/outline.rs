@@ -22,6 +22,8 @@ pub struct CurveOutline {
     /// Parameters, ascending, of the interior breaks where the tangent's direction jumps
     /// (or the curve itself does).
     pub corners: Vec<f64>,
+    /// The curve's domain (its sampled parameters lie in it).
+    pub domain: (f64, f64),
 }
 
 /// Two tangent directions closer than this (the sine of their angle) are one.
@@ -73,7 +75,10 @@ pub fn curve_outline(curve: &Curve) -> CurveOutline {
     }
     let extent = (hi - lo).length();
     if pieces.is_empty() || !extent.is_finite() {
-        return CurveOutline::default();
+        return CurveOutline {
+            domain: curve.domain(),
+            ..Default::default()
+        };
     }
     let same = SAME_POINT * extent;
     let start = |piece: &Vec<DVec3>| leaving(piece, same);
@@ -83,17 +88,25 @@ pub fn curve_outline(curve: &Curve) -> CurveOutline {
     };
     let start_tangent = pieces.iter().find_map(start);
     let end_tangent = pieces.iter().rev().find_map(end);
+    // Each piece against the last one before it that is not a point: a piece that is a
+    // point has no direction, and the curve turns (or jumps) across it; both of its ends
+    // are then corners, where the samples sit on the same point.
     let mut corners = Vec::new();
-    for (j, pair) in pieces.windows(2).enumerate() {
-        let (left, right) = (&pair[0], &pair[1]);
-        let jumps = (left[left.len() - 1] - right[0]).length() > same;
-        let turns = match (end(left), start(right)) {
-            (Some(a), Some(b)) => a.dot(b) <= 0.0 || a.cross(b).length() > SAME_DIRECTION,
-            // A piece that is a point has no direction to turn from.
-            _ => false,
+    let mut last: Option<(DVec3, DVec3, usize)> = None;
+    for (j, piece) in pieces.iter().enumerate() {
+        let Some(leaves) = start(piece) else {
+            continue;
         };
-        if jumps || turns {
-            corners.push(pw.breaks[j + 1]);
+        if let Some((point, arrives, i)) = last {
+            let jumps = (point - piece[0]).length() > same;
+            let turns =
+                arrives.dot(leaves) <= 0.0 || arrives.cross(leaves).length() > SAME_DIRECTION;
+            if jumps || turns {
+                corners.extend(&pw.breaks[i + 1..=j]);
+            }
+        }
+        if let Some(arrives) = end(piece) {
+            last = Some((piece[piece.len() - 1], arrives, j));
         }
     }
     let first = pieces[0][0];
@@ -103,6 +116,7 @@ pub fn curve_outline(curve: &Curve) -> CurveOutline {
         end_tangent,
         closed: (last - first).length() <= same && start_tangent.is_some() && end_tangent.is_some(),
         corners,
+        domain: curve.domain(),
     }
 }
 
@@ -142,7 +156,13 @@ mod tests {
         let o = curve_outline(&cubic);
         assert!((o.start_tangent.unwrap() - p(1.0, 2.0).normalize()).length() < 1e-15);
         let point = Curve::bezier(pts(&[p(1.0, 1.0), p(1.0, 1.0)])).expect("a point");
-        assert_eq!(curve_outline(&point), CurveOutline::default());
+        assert_eq!(
+            curve_outline(&point),
+            CurveOutline {
+                domain: (0.0, 1.0),
+                ..Default::default()
+            }
+        );
     }
 
     #[test]
@@ -165,6 +185,20 @@ mod tests {
         let double = Curve::bspline(2, vec![0.0, 0.0, 0.0, 0.4, 0.4, 1.0, 1.0, 1.0], points)
             .expect("a B-spline");
         assert_eq!(curve_outline(&double).corners, vec![0.4]);
+    }
+
+    #[test]
+    fn a_turn_across_a_point_piece_is_a_corner_at_both_its_ends() {
+        // Degree 1 with a repeated point: the middle piece is the point (1, 0).
+        let points = pts(&[p(0.0, 0.0), p(1.0, 0.0), p(1.0, 0.0), p(1.0, 1.0)]);
+        let knots = vec![0.0, 0.0, 1.0, 2.0, 3.0, 3.0];
+        let polygon = Curve::bspline(1, knots, points).expect("a polygon");
+        assert_eq!(curve_outline(&polygon).corners, vec![1.0, 2.0]);
+        // Straight on across it: no corner.
+        let points = pts(&[p(0.0, 0.0), p(1.0, 0.0), p(1.0, 0.0), p(2.0, 0.0)]);
+        let knots = vec![0.0, 0.0, 1.0, 2.0, 3.0, 3.0];
+        let line = Curve::bspline(1, knots, points).expect("a line");
+        assert!(curve_outline(&line).corners.is_empty());
     }
 
     #[test]

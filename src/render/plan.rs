@@ -273,7 +273,7 @@ pub(super) struct FrameLimits {
     /// `minStorageBufferOffsetAlignment`.
     pub(super) min_storage_buffer_offset_alignment: u64,
     /// Distinct depths of the target's depth format below its cleared value, 1.0 (2²³ for
-    /// D32_SFLOAT, 65535 for D16_UNORM): strokes take them in turn.
+    /// D32_SFLOAT, 32,767 for D16_UNORM): strokes take them in turn.
     pub(super) depth_levels: u32,
 }
 
@@ -588,7 +588,15 @@ fn curve_outline_into(outline: &CurveOutline, curve: &mut StrokeCurve, corners: 
     curve.first_corner = corners.len() as u32;
     corners.extend(outline.corners.iter().map(|&t| t as f32));
     curve.corner_count = outline.corners.len() as u32;
+    // Sampled parameters are f32 sums and products of the domain's ends: within a few of
+    // their ulps of the exact ones, far below this (16 ulps at the larger end).
+    let (a, b) = outline.domain;
+    curve.corner_eps = (CORNER_EPS * a.abs().max(b.abs())) as f32;
 }
+
+/// A vertex is at a corner whose parameter is within this share of the larger end of the
+/// curve's domain ([`StrokeCurve::corner_eps`]).
+const CORNER_EPS: f64 = 1.0 / (1 << 20) as f64;
 
 /// Which layers draw blended: those with a translucent paint. Opaque paints draw without
 /// blending (blending a multisampled target costs lavapipe three times as much).
@@ -812,6 +820,7 @@ mod tests {
             end_tangent: Some(DVec3::Y),
             closed: true,
             corners: vec![0.25, 0.5],
+            domain: (0.0, 1.0),
         };
         outlines[3].corners = vec![0.75];
         let verts = VertexCounts {
@@ -875,6 +884,7 @@ mod tests {
                     assert_eq!(r.start_tangent, [1.0, 0.0, 0.0, 0.0]);
                     assert_eq!(r.end_tangent, [0.0, 1.0, 0.0, 0.0]);
                     assert_eq!(corners, [0.25, 0.5]);
+                    assert_eq!(r.corner_eps, 1.0 / (1 << 20) as f32);
                 }
                 9000 => assert_eq!((r.flags, corners), (0, &[0.75][..])),
                 _ => assert_eq!((r.flags, r.corner_count), (0, 0)),

@@ -129,14 +129,17 @@ pub const MAX_CORNER_GRID: u64 = 4096;
 /// The smallest sample count of at least `samples` whose uniform samples on `domain` fall
 /// on every one of `corners` (parameters inside it): the domain is cut into the fewest
 /// equal steps that have every corner on a step's end, and the segments rounded up to a
-/// multiple of them. `None` when that takes more than [`MAX_CORNER_GRID`] steps or more
-/// than [`MAX_SEGMENTS`] segments: the corners are not on any grid uniform samples give.
+/// multiple of them. `None` when that takes more than [`MAX_CORNER_GRID`] steps, more than
+/// four times the segments asked for (at least 16), or more than [`MAX_SEGMENTS`]
+/// segments: the corners are on no grid that uniform samples give at a fair cost.
 ///
 /// ```
 /// use curvetess::render::sampling::samples_on_corners;
 /// // Corners at a quarter and at 0.7 of [0, 1]: steps of 1/20.
 /// assert_eq!(samples_on_corners(30, &[0.25, 0.7], (0.0, 1.0)), Some(41));
 /// assert_eq!(samples_on_corners(30, &[], (0.0, 1.0)), Some(30));
+/// // 1/1000 steps for 29 segments asked for: too many.
+/// assert_eq!(samples_on_corners(30, &[0.123], (0.0, 1.0)), None);
 /// assert_eq!(samples_on_corners(30, &[0.123456789], (0.0, 1.0)), None);
 /// ```
 pub fn samples_on_corners(samples: u32, corners: &[f64], (a, b): (f64, f64)) -> Option<u32> {
@@ -150,8 +153,10 @@ pub fn samples_on_corners(samples: u32, corners: &[f64], (a, b): (f64, f64)) -> 
             (x - x.round()).abs() <= 1e-9 * m as f64
         })
     };
-    let grid = (1..=MAX_CORNER_GRID).find(|&m| on_grid(m))?;
-    let segments = (samples.max(2) as u64 - 1).div_ceil(grid) * grid;
+    let asked = samples.max(2) as u64 - 1;
+    let most = MAX_CORNER_GRID.min(4 * asked.max(16));
+    let grid = (1..=most).find(|&m| on_grid(m))?;
+    let segments = asked.div_ceil(grid) * grid;
     (segments <= MAX_SEGMENTS).then_some(segments as u32 + 1)
 }
 

@@ -19,9 +19,6 @@ const PI: f32 = std::f32::consts::PI;
 const MIN_LENGTH: f32 = 1e-4;
 /// Longest run of coincident vertices searched through for a direction.
 const MAX_SCAN: u32 = 16;
-/// A vertex is at a corner whose parameter is within this share of `max(1, |t|)` of its
-/// own (f32 rounding of the sampled parameter).
-const CORNER_EPS: f32 = 1.0 / 262144.0;
 /// Largest distance, in pixels, of a mitre from the round join it stands for.
 const SMOOTH_PX: f32 = 0.1;
 
@@ -156,7 +153,7 @@ impl Kernel<'_> {
             return false;
         }
         let t = self.position(c, k)[3];
-        let eps = CORNER_EPS * t.abs().max(1.0);
+        let eps = c.corner_eps;
         let (mut a, mut b) = (c.first_corner, c.first_corner + c.corner_count);
         let mut i = 0;
         while i < 32 && a < b {
@@ -605,6 +602,7 @@ mod tests {
                 start_tangent: d(0.4, 0.45),
                 end_tangent: d(0.4, -0.9),
                 corners: (1..24).step_by(2).map(f64::from).chain([30.5]).collect(),
+                domain: (0.0, 23.0),
                 ..Default::default()
             },
             CurveOutline::default(),
@@ -622,6 +620,7 @@ mod tests {
                 end_tangent: d(-0.26, 0.97),
                 closed: true,
                 corners: vec![6.0],
+                domain: (0.0, 24.0),
             },
         ]
     }

@@ -245,12 +245,13 @@ impl TargetFormats {
 /// levels below 1.0 for the strokes' orders), then D16_UNORM (which every device has).
 pub const DEPTH_FORMATS: [vk::Format; 2] = [vk::Format::D32_SFLOAT, vk::Format::D16_UNORM];
 
-/// The distinct depths below 1.0 that the strokes' orders take in `format` (exact, and
-/// apart, at steps of their reciprocal).
+/// The distinct depths below 1.0 that the strokes' orders take in `format`, at steps of
+/// their reciprocal: exact in D32_SFLOAT; in D16_UNORM two of its 65,535 steps apart, since
+/// a device may round a depth to either neighbouring value.
 pub fn depth_levels(format: vk::Format) -> u32 {
     match format {
         vk::Format::D32_SFLOAT => 1 << 23,
-        _ => 65535,
+        _ => 32767,
     }
 }
 
