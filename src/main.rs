@@ -570,6 +570,11 @@ fn run_render(args: RenderArgs, mode: ProgressMode) -> Result<(), Failure> {
             "note: curves[{curve}] is not within the tolerance (segment cap)"
         ));
     }
+    if let Some(curve) = image.adaptive_for_corners {
+        progress.note(&format!(
+            "note: sampled adaptively within the tolerance: the corners of curves[{curve}] lie on no grid of uniform samples"
+        ));
+    }
     progress.phase("writing the PNG");
     image.save_png(&args.output).map_err(failure)?;
     progress.done();

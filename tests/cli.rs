@@ -1224,6 +1224,42 @@ fn bad_tolerances_exit_2_and_write_nothing() {
     }
 }
 
+/// A stroked curve whose corner lies on no grid of uniform samples is drawn with adaptive
+/// samples, and `render` says so on stderr (exit 0).
+#[test]
+fn render_says_when_corners_made_it_sample_adaptively() {
+    let dir = tempdir();
+    let d = dir.path();
+    write_scene(
+        d,
+        r#"{"curves": [{"kind": "bspline", "degree": 1, "knots": [0, 0, 0.371234567, 1, 1],
+            "points": [[0, 0], [1, 1], [2, 0]]}]}"#,
+    );
+    let args = [
+        "render",
+        "scene.json",
+        "--image-size",
+        "120x80",
+        "--join",
+        "miter",
+    ];
+    let out = run_in(d, &[&args[..], &["--stroke", "8", "-o", "a.png"]].concat());
+    assert_eq!(out.status.code(), Some(0), "{}", stderr(&out));
+    assert!(
+        stderr(&out).contains("sampled adaptively") && stderr(&out).contains("curves[0]"),
+        "{}",
+        stderr(&out)
+    );
+    // Evenly spaced knots (and hairlines, which have no joins) sample uniformly, quietly.
+    ok(d, &[&args[..], &["--stroke", "0", "-o", "b.png"]].concat());
+    write_scene(
+        d,
+        r#"{"curves": [{"kind": "bspline", "degree": 1, "knots": [0, 0, 0.5, 1, 1],
+            "points": [[0, 0], [1, 1], [2, 0]]}]}"#,
+    );
+    ok(d, &[&args[..], &["--stroke", "8", "-o", "c.png"]].concat());
+}
+
 /// `render --adaptive` draws the GPU's adaptive output (a PNG of the requested size);
 /// bad tolerances and conflicting options exit 2 and write nothing.
 #[test]

@@ -838,7 +838,8 @@ fn scenes_match_the_algorithms() {
 // benchmark`. CURVETESS_BENCH_CURVES (default 100000), CURVETESS_BENCH_STROKE (default 2),
 // CURVETESS_BENCH_FRAMES (default 5), CURVETESS_BENCH_SAMPLES (default 64; 0: from the
 // default tolerance of 0.25 px), CURVETESS_BENCH_ADAPTIVE=PX (adaptive sampling within PX
-// pixels instead) change the workload; CURVETESS_BENCH_PROFILE=0 times the phases by
+// pixels instead), CURVETESS_BENCH_ALPHA (default 255: opaque; below, the blended strokes'
+// depth-tested pipeline) change the workload; CURVETESS_BENCH_PROFILE=0 times the phases by
 // timestamps in one submission instead of one submission per phase. With adaptive sampling
 // "tessellate" is the adaptive passes' GPU time (their own submissions, before the frame).
 
@@ -878,6 +879,7 @@ fn benchmark() {
     let profile: bool = env_or("CURVETESS_BENCH_PROFILE", 1u8) == 1;
     let samples: u32 = env_or("CURVETESS_BENCH_SAMPLES", 64);
     let adaptive: f64 = env_or("CURVETESS_BENCH_ADAPTIVE", 0.0);
+    let alpha: u8 = env_or("CURVETESS_BENCH_ALPHA", 255);
     let ctx = GpuContext::new(&ContextOptions {
         device: None,
         validation: Some(false),
@@ -905,10 +907,14 @@ fn benchmark() {
             Sampling::Tolerance(curvetess::render::DEFAULT_TOLERANCE_PX)
         },
         profile,
+        palette: curvetess::render::PALETTE
+            .iter()
+            .map(|c| Rgba([c.0[0], c.0[1], c.0[2], alpha]))
+            .collect(),
         ..Default::default()
     };
     println!(
-        "{curves_n} cubic Béziers × {}, 1920×1080, stroke {stroke} px, phases timed by {}",
+        "{curves_n} cubic Béziers × {}, 1920×1080, stroke {stroke} px, alpha {alpha}/255, phases timed by {}",
         if adaptive > 0.0 {
             format!("adaptive within {adaptive} px")
         } else if samples >= 2 {

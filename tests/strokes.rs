@@ -310,7 +310,7 @@ fn miter_joins_stand_at_a_polygons_corners() {
         ),
     ] {
         let what = format!("knots {knots:?}, {sampling:?}");
-        let polygon = Curve::bspline(1, knots, points.clone()).expect("a polygon");
+        let polygon = Curve::bspline(1, knots.clone(), points.clone()).expect("a polygon");
         // The width as the frame's, and as the curve's own in a frame of hairlines.
         let own_width = vec![CurveStyle {
             width: Some(30.0),
@@ -336,6 +336,8 @@ fn miter_joins_stand_at_a_polygons_corners() {
                 );
             }
             assert!(image.pixel(200, 22)[0] > 192, "{what}: above the tip");
+            let off_grid = knots[2] == 0.371234567 && matches!(sampling, Sampling::Tolerance(_));
+            assert_eq!(image.adaptive_for_corners, off_grid.then_some(0), "{what}");
         }
     }
 }

@@ -651,6 +651,7 @@ impl Renderer {
             timings,
             stats,
             clamped,
+            adaptive_for_corners: None,
         })
     }
 

@@ -254,7 +254,7 @@ impl Renderer {
                 // tolerances for, coordinates beyond its precision or range, more
                 // vertices than it indexes), the uniform samples draw it, with round
                 // joins at the corners they miss; a failing device fails both.
-                if on_corners.iter().any(Option::is_none)
+                if let Some(off_grid) = on_corners.iter().position(Option::is_none)
                     && self.ctx.indirect_draws().first_instance
                 {
                     match self.render_adaptive(
@@ -262,7 +262,12 @@ impl Renderer {
                     ) {
                         Err(RenderError::Gpu(e)) => return Err(RenderError::Gpu(e)),
                         Err(_) => {}
-                        drawn => return drawn,
+                        drawn => {
+                            return drawn.map(|image| RenderedImage {
+                                adaptive_for_corners: Some(off_grid),
+                                ..image
+                            });
+                        }
                     }
                 }
                 curves
@@ -420,6 +425,7 @@ impl Renderer {
             timings,
             stats,
             clamped,
+            adaptive_for_corners: None,
         })
     }
 

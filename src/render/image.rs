@@ -96,6 +96,10 @@ pub struct RenderedImage {
     /// With [`super::Sampling::Adaptive`]: curves that did not get the tolerance (a piece needed
     /// more than [`crate::adaptive::MAX_SEGMENTS_PER_PIECE`] segments).
     pub clamped: Vec<usize>,
+    /// With [`super::Sampling::Tolerance`]: the first curve whose corners lie on no grid
+    /// of uniform samples, when the frame was drawn with adaptive samples because of it
+    /// (see [`super::Sampling::Tolerance`]).
+    pub adaptive_for_corners: Option<usize>,
 }
 
 impl RenderedImage {
