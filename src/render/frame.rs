@@ -222,7 +222,7 @@ impl Renderer {
         let start = Instant::now();
         check_request(&self.ctx, self.samples, self.max_size(), curves, options)?;
         let (styles, overlay, proj) = frame_layout(curves, options);
-        let outlines = curve_outlines(curves);
+        let outlines = curve_outlines(curves, &styles);
         if let Sampling::Adaptive(tol_px) = options.sampling {
             return self.render_adaptive(
                 curves, &outlines, options, &styles, &overlay, &proj, tol_px, start,
@@ -235,26 +235,22 @@ impl Renderer {
                 // Strokes get samples on every corner, so that its join is drawn there;
                 // where the corners lie on no grid of uniform samples, the adaptive
                 // tessellation (which samples every break) draws the frame, within the
-                // same tolerance. Hairlines have no joins.
-                let on_corners: Vec<Option<u32>> = curves
+                // same tolerance. Hairlines have no joins (their outlines no corners).
+                // Per curve: its count for the tolerance, and the count with samples on
+                // its corners where a grid of uniform samples holds them.
+                let counts: Vec<(u32, Option<u32>)> = curves
                     .par_iter()
                     .zip(&outlines)
-                    .zip(&styles)
-                    .map(|((c, o), style)| {
-                        let stroked = style.width > 0.0;
-                        let corners = if stroked { &o.corners[..] } else { &[] };
-                        samples_on_corners(
-                            samples_for_tolerance(c, &proj, *tol),
-                            corners,
-                            c.domain(),
-                        )
+                    .map(|(c, o)| {
+                        let n = samples_for_tolerance(c, &proj, *tol);
+                        (n, samples_on_corners(n, &o.corners, c.domain()))
                     })
                     .collect();
                 // Where the adaptive path refuses the frame (a view it cannot give model
                 // tolerances for, coordinates beyond its precision or range, more
                 // vertices than it indexes), the uniform samples draw it, with round
                 // joins at the corners they miss; a failing device fails both.
-                if let Some(off_grid) = on_corners.iter().position(Option::is_none)
+                if let Some(off_grid) = counts.iter().position(|(_, on)| on.is_none())
                     && self.ctx.indirect_draws().first_instance
                 {
                     match self.render_adaptive(
@@ -270,11 +266,7 @@ impl Renderer {
                         }
                     }
                 }
-                curves
-                    .iter()
-                    .zip(on_corners)
-                    .map(|(c, n)| n.unwrap_or_else(|| samples_for_tolerance(c, &proj, *tol)))
-                    .collect()
+                counts.into_iter().map(|(n, on)| on.unwrap_or(n)).collect()
             }
             Sampling::Adaptive(_) => unreachable!("drawn by render_adaptive"),
         };

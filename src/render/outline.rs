@@ -6,6 +6,7 @@
 //! than to the first and last chords, and joins a closed curve's ends instead of capping
 //! them.
 
+use super::options::ResolvedStyle;
 use crate::Curve;
 use glam::{DVec3, DVec4};
 
@@ -120,10 +121,21 @@ pub fn curve_outline(curve: &Curve) -> CurveOutline {
     }
 }
 
-/// The outlines of `curves`, in parallel.
-pub fn curve_outlines(curves: &[Curve]) -> Vec<CurveOutline> {
+/// The outlines of `curves` drawn with `styles`, in parallel: a hairline (width 0) has no
+/// joins or caps, so its outline is left empty.
+pub fn curve_outlines(curves: &[Curve], styles: &[ResolvedStyle]) -> Vec<CurveOutline> {
     use rayon::prelude::*;
-    curves.par_iter().map(curve_outline).collect()
+    curves
+        .par_iter()
+        .zip(styles)
+        .map(|(c, style)| {
+            if style.width > 0.0 {
+                curve_outline(c)
+            } else {
+                CurveOutline::default()
+            }
+        })
+        .collect()
 }
 
 #[cfg(test)]
