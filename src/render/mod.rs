@@ -33,6 +33,7 @@
 //! ```
 
 mod check;
+mod chunks;
 pub mod fill;
 pub mod fill_geometry;
 mod fill_paint;
