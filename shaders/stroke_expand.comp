@@ -104,7 +104,8 @@ bool at_corner(StrokeCurve c, uint k) {
     if (c.corner_count == 0u) {
         return false;
     }
-    float t = PARAM(c.first_vertex + k);
+    bool by_vertex = (c.flags & STROKE_CURVE_CORNER_VERTICES) != 0u;
+    float t = by_vertex ? float(k) : PARAM(c.first_vertex + k);
     float eps = c.corner_eps;
     uint a = c.first_corner;
     uint b = c.first_corner + c.corner_count;
@@ -254,17 +255,21 @@ Vertex vertex_at(StrokeCurve c, uint k, uint hi, vec2 p, bool ok, vec2 d_in, boo
         return v;
     }
     v.corner = k > 0u && !round_join && at_corner(c, k);
+    // A joint of two segments of a path (corners by vertex): the next vertex is the same
+    // point, the next segment's start, however its evaluation rounded; the join is
+    // between the segments on either side.
+    bool joint = v.corner && (c.flags & STROKE_CURVE_CORNER_VERTICES) != 0u;
     v.next_ok = project(c.first_vertex + k + 1u, v.next);
     if (!v.next_ok) {
         return v;
     }
     vec2 seg = v.next - p;
-    v.len_out = length(seg);
+    v.len_out = joint ? 0.0 : length(seg);
     if (v.len_out > MIN_LENGTH) {
         v.d_out = seg / v.len_out;
         v.has_out = true;
     } else {
-        v.has_out = direction_after(c, k, hi, v.d_out);
+        v.has_out = direction_after(c, joint ? k + 1u : k, hi, v.d_out);
     }
     if (k == 0u && v.has_end_dir && v.has_out && dot(v.end_dir, v.d_out) > 0.0) {
         v.has_offset = true;
@@ -311,6 +316,7 @@ void main() {
     uint per_slot = fan + 6u;
     bool round_join = (params.flags & STROKE_ROUND_JOIN) != 0u;
     bool round_cap = (params.flags & STROKE_ROUND_CAP) != 0u;
+    bool square_cap = (params.flags & STROKE_SQUARE_CAP) != 0u;
     bool closed = (c.flags & STROKE_CURVE_CLOSED) != 0u;
     float depth = float(c.order) * params.depth_step;
 
@@ -409,12 +415,19 @@ void main() {
         } else if (!joined) {
             // Caps: a half circle behind the first vertex, ahead of the last one (a single
             // vertex gets only the first; the tessellator and the overlay give polylines
-            // at least two vertices).
+            // at least two vertices); a square cap is the half square (n, n + d, d - n,
+            // -n, so its fan has at least 3 triangles), a butt cap nothing.
             vec2 d = first ? -dout : di;
             vec2 n = first ? left_normal(dout) : left_normal(di);
             for (uint j = 0u; j <= fan; j++) {
                 float phi = PI * float(j) / float(fan);
-                vec2 a = round_cap ? p + h * (cos(phi) * n + sin(phi) * d) : p;
+                vec2 a = p;
+                if (round_cap) {
+                    a = p + h * (cos(phi) * n + sin(phi) * d);
+                } else if (square_cap) {
+                    vec2 corner = j == 0u ? n : (j == 1u ? n + d : (j == 2u ? d - n : -n));
+                    a = p + h * corner;
+                }
                 put(base, 5u + j, a, c.paint, depth);
             }
         } else {

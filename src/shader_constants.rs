@@ -64,6 +64,9 @@ pub const FILL_SPREAD_REPEAT: u32 = 2;
 pub const STROKE_ROUND_JOIN: u32 = 1;
 /// `StrokeParams::flags`: round caps (else butt caps).
 pub const STROKE_ROUND_CAP: u32 = 2;
+/// `StrokeParams::flags`: square caps (half a square beyond each end), where
+/// [`STROKE_ROUND_CAP`] is not set; neither is a butt cap.
+pub const STROKE_SQUARE_CAP: u32 = 4;
 /// `StrokeCurve::flags`: the curve ends where it starts, so its ends are joined, not
 /// capped.
 pub const STROKE_CURVE_CLOSED: u32 = 1;
@@ -74,6 +77,10 @@ pub const STROKE_CURVE_END_TANGENT: u32 = 4;
 /// `StrokeCurve::flags`: every vertex is a corner (a polygon: the overlay's control
 /// polygons).
 pub const STROKE_CURVE_ALL_CORNERS: u32 = 8;
+/// `StrokeCurve::flags`: the corners buffer holds local vertex indices (exact in f32),
+/// not parameters: a path's joints, each the last vertex of a segment whose next vertex
+/// is the following segment's first (`packing::fill`'s strokes).
+pub const STROKE_CURVE_CORNER_VERTICES: u32 = 16;
 
 /// Below this share of the larger of its two squares, a radial gradient's quadratic
 /// coefficient `a = |c − f|² − (r − fr)²` is taken as 0: the focal circle touches the end
@@ -97,10 +104,12 @@ pub fn glsl() -> String {
         ("RESOLVE_MAX_SAMPLES", RESOLVE_MAX_SAMPLES),
         ("STROKE_ROUND_JOIN", STROKE_ROUND_JOIN),
         ("STROKE_ROUND_CAP", STROKE_ROUND_CAP),
+        ("STROKE_SQUARE_CAP", STROKE_SQUARE_CAP),
         ("STROKE_CURVE_CLOSED", STROKE_CURVE_CLOSED),
         ("STROKE_CURVE_START_TANGENT", STROKE_CURVE_START_TANGENT),
         ("STROKE_CURVE_END_TANGENT", STROKE_CURVE_END_TANGENT),
         ("STROKE_CURVE_ALL_CORNERS", STROKE_CURVE_ALL_CORNERS),
+        ("STROKE_CURVE_CORNER_VERTICES", STROKE_CURVE_CORNER_VERTICES),
         ("FILL_PAINT_SOLID", FILL_PAINT_SOLID),
         ("FILL_PAINT_LINEAR", FILL_PAINT_LINEAR),
         ("FILL_PAINT_RADIAL", FILL_PAINT_RADIAL),

@@ -17,7 +17,9 @@
 //   of the curve's corners (breaks where its tangent turns): the join the stroke asks for
 //   goes at a vertex whose parameter is within corner_eps of one (the rounding of the
 //   sampled parameters), everywhere else the curve is smooth and its stroke is the union
-//   of discs along it, so vertices get round joins;
+//   of discs along it, so vertices get round joins; with STROKE_CURVE_CORNER_VERTICES
+//   they are local vertex indices instead (a path's segment joints, src/render/
+//   shape_strokes.rs);
 // - start_tangent.xyz, end_tangent.xyz: the curve's tangent directions at its ends, in
 //   world space: caps are square to them and a closed curve's seam is joined by them.
 struct StrokeCurve {
@@ -49,7 +51,7 @@ struct StrokeParams {
     float half_width;
     // Longest miter, in half widths, before a miter join becomes a bevel.
     float miter_limit;
-    // STROKE_ROUND_JOIN | STROKE_ROUND_CAP.
+    // STROKE_ROUND_JOIN | STROKE_ROUND_CAP or STROKE_SQUARE_CAP.
     uint flags;
     // Triangles of a join or cap fan (a half circle for caps); slots have fan + 6 vertices
     // and fan + 2 triangles.
@@ -72,7 +74,8 @@ struct StrokeParams {
     uint reserved1;
 };
 
-// StrokeParams.flags: STROKE_ROUND_JOIN | STROKE_ROUND_CAP of constants.glsl.
+// StrokeParams.flags: STROKE_ROUND_JOIN | STROKE_ROUND_CAP or STROKE_SQUARE_CAP of
+// constants.glsl.
 
 // A run of vertices of one paint, for hairlines: vertices from first_vertex up to the next
 // run's first_vertex.
@@ -136,5 +139,13 @@ struct FillParams {
 // at offset.x.
 struct GradientStopRecord {
     vec4 colour;
+    vec4 offset;
+};
+
+// Push constants of a device stroke's draws into the stencil (render_shape_stroke.vert):
+// the expansion's output q (expansion coordinates less 1) to clip space,
+// (linear.x q.x + linear.z q.y + offset.x, linear.y q.x + linear.w q.y + offset.y).
+struct ShapeStrokeParams {
+    vec4 linear;
     vec4 offset;
 };

@@ -2,10 +2,15 @@
 //! anything is allocated.
 //!
 //! Every fill and every stroke of a [`Shape`] becomes one [`FillLayer`], in painter's
-//! order. A fill's subpaths are its own; a stroke's are the outline of its stroke
-//! (tiny-skia-path's stroker, the one resvg uses, run in user units so that non-uniform
-//! transforms scale it as SVG requires, then transformed), filled nonzero, so overlapping
-//! parts of one stroke are painted once. Each segment of a subpath becomes one Bézier or
+//! order. A fill's subpaths are its own. A stroke's are its path's own too (its dashes,
+//! when dashed, cut by arc length on the host), with a [`LayerStroke`] that says how the
+//! device expands them into triangles (`render::shape_strokes`): in user units (scaled
+//! uniformly), so that non-uniform transforms scale the stroke as SVG requires, then
+//! mapped to pixels, and drawn into the stencil as one nonzero fill, so overlapping parts
+//! of one stroke are painted once. [`StrokeExpansion::HostOutline`] instead outlines
+//! strokes on the host (tiny-skia-path's stroker, the one resvg uses) and fills the
+//! outline: the renderer's fallback for strokes whose triangles would not fit on the
+//! device. Each segment of a subpath becomes one Bézier or
 //! rational Bézier curve in device pixels, for the adaptive tessellation, which bounds the
 //! distance of every chord from the curve by the pixel tolerance. The tessellator writes a
 //! curve's vertices from its start to its end and the curves of a subpath one after
@@ -31,8 +36,8 @@
 
 use crate::model::Curve;
 use crate::path::{
-    FillRule, GradientKind, Paint, Path, Point, Segment, Shape, ShapeError, ShapeSite, Spread,
-    Stroke, Transform, validate_shapes,
+    FillRule, GradientKind, LineCap, LineJoin, Paint, Path, Point, Segment, Shape, ShapeError,
+    ShapeSite, Spread, Stroke, Transform, validate_shapes,
 };
 use std::ops::Range;
 
@@ -92,8 +97,49 @@ pub struct FillLayer {
     /// Its subpaths, in [`FillPlan::subpaths`].
     pub subpaths: Range<usize>,
     /// The bounding box of its curves' control points in pixels: `x0, y0, x1, y1` (the
-    /// curves lie inside: each lies in the hull of its control points).
+    /// curves lie inside: each lies in the hull of its control points), grown by
+    /// [`LayerStroke::reach_px`] for a stroke expanded on the device.
     pub bounds: [f64; 4],
+    /// For a stroke expanded on the device: how; `None` for fills (and outlined strokes),
+    /// whose subpaths are drawn as fans.
+    pub stroke: Option<LayerStroke>,
+}
+
+/// Where strokes become geometry.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum StrokeExpansion {
+    /// On the device, from the paths' own segments (layers with a [`LayerStroke`]).
+    #[default]
+    Device,
+    /// On the host: tiny-skia-path's outline of each stroke, filled nonzero (needs feature
+    /// `strokes`).
+    HostOutline,
+}
+
+/// How the device expands a stroke layer's subpaths (`shaders/stroke_expand.comp`, in
+/// user space): in *expansion coordinates*, the shape's user units scaled by
+/// `√|det|` of its map to pixels, where the stroke is equally wide in every direction
+/// and its units are about a pixel, then mapped to pixels.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct LayerStroke {
+    /// Device pixels to expansion coordinates.
+    pub to_expansion: Transform,
+    /// Expansion coordinates to device pixels.
+    pub from_expansion: Transform,
+    /// Half the stroke's width in expansion coordinates.
+    pub half_width: f64,
+    /// Half the width in pixels where the map stretches most: the radius the round joins'
+    /// and caps' fans approximate.
+    pub half_width_px: f64,
+    /// The farthest, in pixels, that the stroke reaches from its path (a miter's tip, a
+    /// square cap's corner).
+    pub reach_px: f64,
+    /// Corners.
+    pub join: LineJoin,
+    /// Miter joins longer than this many half widths are bevelled.
+    pub miter_limit: f64,
+    /// Ends of open subpaths.
+    pub cap: LineCap,
 }
 
 /// A subpath's curves, in [`FillPlan::curves`].
@@ -101,6 +147,9 @@ pub struct FillLayer {
 pub struct SubpathCurves {
     /// The range.
     pub curves: Range<usize>,
+    /// Whether a stroke joins its end to its start (its closing line, where it needs one,
+    /// is its last curve). Fills close every subpath whatever this says.
+    pub closed: bool,
 }
 
 /// The fills of a list of shapes, planned.
@@ -182,13 +231,23 @@ pub fn plan_fills_within(
     view: &Transform,
     picture: [f64; 4],
 ) -> Result<FillPlan, ShapeError> {
+    plan_fills_with(shapes, view, picture, StrokeExpansion::Device)
+}
+
+/// [`plan_fills_within`], the strokes expanded where `strokes` says.
+pub fn plan_fills_with(
+    shapes: &[Shape],
+    view: &Transform,
+    picture: [f64; 4],
+    strokes: StrokeExpansion,
+) -> Result<FillPlan, ShapeError> {
     validate_shapes(shapes)?;
     let mut plan = FillPlan {
         picture,
         ..Default::default()
     };
     for (index, shape) in shapes.iter().enumerate() {
-        plan_shape(&mut plan, index, shape, view)?;
+        plan_shape(&mut plan, index, shape, view, strokes)?;
     }
     Ok(plan)
 }
@@ -199,6 +258,7 @@ fn plan_shape(
     index: usize,
     shape: &Shape,
     view: &Transform,
+    strokes: StrokeExpansion,
 ) -> Result<(), ShapeError> {
     let to_pixels = view.then_after(&shape.transform);
     if let Some(fill) = &shape.fill
@@ -217,17 +277,37 @@ fn plan_shape(
     if let Some(stroke) = &shape.stroke {
         let paint = plan.layer_paint(&stroke.paint, stroke.opacity, &to_pixels);
         if let Some(paint) = paint.filter(|_| stroke.width > 0.0) {
-            let outline = stroke_outline(&shape.path, stroke, to_pixels.max_scale())
-                .map_err(|problem| site_error(shape, index, problem))?;
-            plan.push_layer(
-                index,
-                LayerPart::Stroke,
-                FillRule::NonZero,
-                paint,
-                &outline,
-                &to_pixels,
-            )
-            .map_err(|problem| site_error(shape, index, problem))?;
+            match strokes {
+                StrokeExpansion::HostOutline => {
+                    let outline = stroke_outline(&shape.path, stroke, to_pixels.max_scale())
+                        .map_err(|problem| site_error(shape, index, problem))?;
+                    plan.push_layer(
+                        index,
+                        LayerPart::Stroke,
+                        FillRule::NonZero,
+                        paint,
+                        &outline,
+                        &to_pixels,
+                    )
+                    .map_err(|problem| site_error(shape, index, problem))?;
+                }
+                StrokeExpansion::Device => {
+                    // A singular map squashes the stroke onto a line: nothing to paint.
+                    if let Some(how) = layer_stroke(stroke, &to_pixels) {
+                        let dashed;
+                        let path = match &stroke.dash {
+                            Some(dash) => {
+                                dashed = dash_path(&shape.path, dash, to_pixels.max_scale())
+                                    .map_err(|problem| site_error(shape, index, problem))?;
+                                &dashed
+                            }
+                            None => &shape.path,
+                        };
+                        plan.push_stroke_layer(index, paint, path, &to_pixels, how)
+                            .map_err(|problem| site_error(shape, index, problem))?;
+                    }
+                }
+            }
         }
     }
     Ok(())
@@ -317,6 +397,55 @@ impl FillPlan {
         path: &Path,
         to_pixels: &Transform,
     ) -> Result<(), String> {
+        if let Some(pushed) = self.push_subpaths(path, to_pixels, 0.0, false)? {
+            self.layers.push(FillLayer {
+                shape,
+                part,
+                rule,
+                paint,
+                subpaths: pushed.subpaths,
+                bounds: pushed.bounds,
+                stroke: None,
+            });
+        }
+        Ok(())
+    }
+
+    /// A stroke layer expanded on the device: its subpaths are `path`'s, closed ones with
+    /// their closing line.
+    fn push_stroke_layer(
+        &mut self,
+        shape: usize,
+        paint: LayerPaint,
+        path: &Path,
+        to_pixels: &Transform,
+        how: LayerStroke,
+    ) -> Result<(), String> {
+        if let Some(pushed) = self.push_subpaths(path, to_pixels, how.reach_px, true)? {
+            self.layers.push(FillLayer {
+                shape,
+                part: LayerPart::Stroke,
+                rule: FillRule::NonZero,
+                paint,
+                subpaths: pushed.subpaths,
+                bounds: pushed.bounds,
+                stroke: Some(how),
+            });
+        }
+        Ok(())
+    }
+
+    /// Appends the subpaths of `path` in pixels that reach the picture (their control
+    /// points' bounds grown by `reach` pixels), one curve per segment (`closing`: with a
+    /// closed subpath's closing line, where its end is not its start); their range and
+    /// bounds, `None` when none does.
+    fn push_subpaths(
+        &mut self,
+        path: &Path,
+        to_pixels: &Transform,
+        reach: f64,
+        closing: bool,
+    ) -> Result<Option<PushedSubpaths>, String> {
         let first_subpath = self.subpaths.len();
         let mut bounds = [
             f64::INFINITY,
@@ -336,17 +465,28 @@ impl FillPlan {
         // One subpath's segments in pixels, kept across subpaths.
         let mut in_pixels: Vec<Segment> = Vec::new();
         for subpath in &path.subpaths {
-            if subpath.segments.is_empty() {
+            // A stroke's closed subpath of one point ("M x y Z") is a dot or a square, as
+            // its caps say; a fill's, or an open one, is nothing.
+            let dot = closing && subpath.closed && subpath.segments.is_empty();
+            if subpath.segments.is_empty() && !dot {
                 continue;
             }
             let start = to_pixels.apply(subpath.start);
             let mut own = [start[0], start[1], start[0], start[1]];
             in_pixels.clear();
-            for seg in &subpath.segments {
+            let close = (closing && subpath.closed && (dot || subpath.end() != subpath.start))
+                .then_some(Segment::Line { to: subpath.start });
+            for seg in subpath.segments.iter().chain(&close) {
                 let seg = seg.transformed(to_pixels);
                 seg.points().for_each(|p| grow(&mut own, p));
                 in_pixels.push(seg);
             }
+            let own = [
+                own[0] - reach,
+                own[1] - reach,
+                own[2] + reach,
+                own[3] + reach,
+            ];
             // Left out before any curve is made: it changes no pixel of the picture.
             let outside = own[2] < picture[0]
                 || own[0] > picture[2]
@@ -379,20 +519,55 @@ impl FillPlan {
             }
             self.subpaths.push(SubpathCurves {
                 curves: first_curve..self.curves.len(),
+                closed: subpath.closed,
             });
         }
-        if self.subpaths.len() > first_subpath {
-            self.layers.push(FillLayer {
-                shape,
-                part,
-                rule,
-                paint,
+        Ok(
+            (self.subpaths.len() > first_subpath).then_some(PushedSubpaths {
                 subpaths: first_subpath..self.subpaths.len(),
                 bounds,
-            });
-        }
-        Ok(())
+            }),
+        )
     }
+}
+
+/// Subpaths appended to a plan: their range in [`FillPlan::subpaths`], their bounds.
+struct PushedSubpaths {
+    subpaths: Range<usize>,
+    bounds: [f64; 4],
+}
+
+/// How the device expands `stroke` on a shape mapped to pixels by `to_pixels`; `None`
+/// when the map is singular (or beyond f64), which squashes the stroke to nothing.
+fn layer_stroke(stroke: &Stroke, to_pixels: &Transform) -> Option<LayerStroke> {
+    let [a, b, c, d, e, f] = to_pixels.0;
+    let det = a * d - b * c;
+    let scale = det.abs().sqrt();
+    if !(scale.is_finite() && scale > 0.0) {
+        return None;
+    }
+    let from_expansion = Transform([a / scale, b / scale, c / scale, d / scale, e, f]);
+    let to_expansion = from_expansion.inverse()?;
+    let half_width_px = 0.5 * stroke.width * to_pixels.max_scale();
+    let join_reach = match stroke.join {
+        LineJoin::Miter => stroke.miter_limit.max(1.0),
+        LineJoin::Round | LineJoin::Bevel => 1.0,
+    };
+    let cap_reach = match stroke.cap {
+        LineCap::Square => std::f64::consts::SQRT_2,
+        LineCap::Butt | LineCap::Round => 1.0,
+    };
+    Some(LayerStroke {
+        to_expansion,
+        from_expansion,
+        half_width: 0.5 * stroke.width * scale,
+        half_width_px,
+        // A pixel more for the fans' and the f32 expansion's rounding.
+        reach_px: half_width_px * join_reach.max(cap_reach) + 1.0,
+        join: stroke.join,
+        miter_limit: stroke.miter_limit,
+        cap: stroke.cap,
+    })
 }
 
 /// The fans of every subpath of `plan`, from the first vertex and vertex count of each of
@@ -410,6 +585,39 @@ pub fn fan_draws(plan: &FillPlan, curve_first: &[u32], curve_count: &[u32]) -> V
             }
         })
         .collect()
+}
+
+/// The dashes of `path` (open subpaths, cut by arc length in user units);
+/// `pixels_per_unit` sets how finely curves are measured. Without feature `strokes` there
+/// is no dasher, and dashed strokes are refused.
+#[cfg(not(feature = "strokes"))]
+pub fn dash_path(_: &Path, _: &crate::path::Dash, _: f64) -> Result<Path, String> {
+    Err("stroke.dash: this build of curvetess has no dasher (feature `strokes`)".into())
+}
+
+/// The dashes of `path` (open subpaths, cut by arc length in user units, by
+/// tiny-skia-path's dasher, as resvg cuts them); `pixels_per_unit` sets how finely curves
+/// are measured.
+#[cfg(feature = "strokes")]
+pub fn dash_path(
+    path: &Path,
+    dash: &crate::path::Dash,
+    pixels_per_unit: f64,
+) -> Result<Path, String> {
+    // Conics within a twentieth of a pixel, as the outlines take them.
+    let Some(source) = path.to_tiny_skia(0.05 / pixels_per_unit) else {
+        return Ok(Path::default());
+    };
+    let mut array: Vec<f32> = dash.array.iter().map(|&v| v as f32).collect();
+    if array.len() % 2 == 1 {
+        array.extend_from_within(..);
+    }
+    let pattern = tiny_skia_path::StrokeDash::new(array, dash.offset as f32)
+        .ok_or("stroke.dash: tiny-skia refuses the dash pattern")?;
+    Ok(source
+        .dash(&pattern, pixels_per_unit as f32)
+        .map(|dashed| Path::from_tiny_skia(&dashed))
+        .unwrap_or_default())
 }
 
 /// The outline of `path` stroked with `stroke`: without feature `strokes` there is no
@@ -431,13 +639,7 @@ pub fn stroke_outline(path: &Path, stroke: &Stroke, pixels_per_unit: f64) -> Res
     let scale = pixels_per_unit as f32;
     let source = match &stroke.dash {
         Some(dash) => {
-            let mut array: Vec<f32> = dash.array.iter().map(|&v| v as f32).collect();
-            if array.len() % 2 == 1 {
-                array.extend_from_within(..);
-            }
-            let pattern = tiny_skia_path::StrokeDash::new(array, dash.offset as f32)
-                .ok_or("stroke.dash: tiny-skia refuses the dash pattern")?;
-            match source.dash(&pattern, scale) {
+            match dash_path(path, dash, pixels_per_unit)?.to_tiny_skia(0.05 / pixels_per_unit) {
                 Some(dashed) => dashed,
                 None => return Ok(Path::default()),
             }
@@ -583,7 +785,15 @@ mod tests {
             ..Default::default()
         };
         shape.transform = Transform::scale_translate(1.0, 3.0, 0.0, 0.0);
-        let plan = plan_fills(&[shape], &Transform::IDENTITY).unwrap();
+        let everywhere = EVERYWHERE;
+        let shapes = [shape];
+        let plan = plan_fills_with(
+            &shapes,
+            &Transform::IDENTITY,
+            everywhere,
+            StrokeExpansion::HostOutline,
+        )
+        .unwrap();
         // Width 2 in user units is 6 pixels tall under the y scale of 3.
         let b = plan.layers[0].bounds;
         assert!(
@@ -591,5 +801,18 @@ mod tests {
             "{b:?}"
         );
         assert!(b[0].abs() < 1e-5 && (b[2] - 10.0).abs() < 1e-5, "{b:?}");
+        assert!(plan.layers[0].stroke.is_none());
+        // On the device: the line itself, expanded in user units scaled by √3 (the
+        // transform's determinant is 3), half the width 1 unit, 3 pixels along y.
+        let plan = plan_fills(&shapes, &Transform::IDENTITY).unwrap();
+        assert_eq!(plan.curves.len(), 1);
+        let how = plan.layers[0].stroke.expect("a device stroke");
+        assert!((how.half_width - 3f64.sqrt()).abs() < 1e-12);
+        assert!((how.half_width_px - 3.0).abs() < 1e-12);
+        // A miter (limit 4) reaches 4 half widths, and a pixel more for rounding.
+        assert!((how.reach_px - 13.0).abs() < 1e-12);
+        let u = how.to_expansion.apply([10.0, 3.0]);
+        assert!((u[0] - 10.0 * 3f64.sqrt()).abs() < 1e-9 && (u[1] - 3f64.sqrt()).abs() < 1e-9);
+        assert_eq!(plan.layers[0].bounds, [-13.0, -13.0, 23.0, 13.0]);
     }
 }

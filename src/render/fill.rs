@@ -36,6 +36,7 @@
 use super::fill_geometry::FillGeometry;
 use super::frame::Renderer;
 use super::image::{FrameStats, FrameTimings, RenderedImage};
+use super::interface::DrawVertex;
 use super::options::RenderError;
 use super::pipelines::{Blend, GraphicsDesc, Partial, Pipe, compute_pipe, graphics_in, layouts};
 use super::record::record_resolve;
@@ -116,6 +117,10 @@ impl Default for FillOptions {
 pub struct FillPipelines {
     stencil_nonzero: vk::Pipeline,
     stencil_even_odd: vk::Pipeline,
+    /// Stroke triangles into the stencil, counted up (clamped) on both faces.
+    stencil_stroke: vk::Pipeline,
+    /// The stroke expansion of device strokes (`shaders/stroke_expand.comp`).
+    expand: Pipe,
     /// Covers with premultiplied blending.
     cover: vk::Pipeline,
     /// Covers of opaque solid paints, without blending (blending a multisampled target
@@ -140,13 +145,17 @@ impl Drop for FillPipelines {
             for p in [
                 self.stencil_nonzero,
                 self.stencil_even_odd,
+                self.stencil_stroke,
                 self.cover,
                 self.cover_opaque,
+                self.expand.pipeline,
             ] {
                 device.destroy_pipeline(p, None);
             }
             device.destroy_pipeline_layout(self.layout, None);
             device.destroy_descriptor_set_layout(self.set_layout, None);
+            device.destroy_pipeline_layout(self.expand.layout, None);
+            device.destroy_descriptor_set_layout(self.expand.set_layout, None);
             for m in self.modules.drain(..) {
                 device.destroy_shader_module(m, None);
             }
@@ -231,6 +240,16 @@ impl FillPipelines {
             crate::path::FillRule::NonZero => self.stencil_nonzero,
             crate::path::FillRule::EvenOdd => self.stencil_even_odd,
         }
+    }
+
+    /// The stencil pipeline of strokes expanded on the device.
+    pub fn stencil_stroke(&self) -> vk::Pipeline {
+        self.stencil_stroke
+    }
+
+    /// The stroke expansion's compute pipeline, its layout and set layout.
+    pub(super) fn expand(&self) -> &Pipe {
+        &self.expand
     }
 
     /// The cover pipeline: unblended for an opaque solid paint, else premultiplied.
@@ -396,6 +415,8 @@ fn build(
     let fill_vert = partial.module(device, &shaders::RENDER_FILL_VERT)?;
     let cover_vert = partial.module(device, &shaders::RENDER_COVER_VERT)?;
     let frag = partial.module(device, &shaders::RENDER_FILL_FRAG)?;
+    let stroke_vert = partial.module(device, &shaders::RENDER_SHAPE_STROKE_VERT)?;
+    let expand = compute_pipe(ctx, partial, &shaders::STROKE_EXPAND_F32)?;
 
     let bindings = [vk::VertexInputBindingDescription {
         binding: 0,
@@ -456,6 +477,27 @@ fn build(
     };
     let stencil_nonzero = make(stencil_desc(nonzero))?;
     let stencil_even_odd = make(stencil_desc(even_odd))?;
+    // Stroke triangles: any number of them over a sample leaves it set.
+    let count_up = op(vk::StencilOp::INCREMENT_AND_CLAMP, always, 0xff);
+    let stroke_bindings = [vk::VertexInputBindingDescription {
+        binding: 0,
+        stride: std::mem::size_of::<DrawVertex>() as u32,
+        input_rate: vk::VertexInputRate::VERTEX,
+    }];
+    let stroke_attributes = [vk::VertexInputAttributeDescription {
+        location: 0,
+        binding: 0,
+        format: vk::Format::R32G32_SFLOAT,
+        offset: std::mem::offset_of!(DrawVertex, ndc) as u32,
+    }];
+    let stencil_stroke = make(GraphicsDesc {
+        vertex: stroke_vert,
+        vertex_entry: shaders::RENDER_SHAPE_STROKE_VERT.entry_point,
+        bindings: &stroke_bindings,
+        attributes: &stroke_attributes,
+        topology: vk::PrimitiveTopology::TRIANGLE_LIST,
+        ..stencil_desc(stencil_state(count_up, count_up))
+    })?;
     let cover_desc = |blend| GraphicsDesc {
         vertex: cover_vert,
         vertex_entry: shaders::RENDER_COVER_VERT.entry_point,
@@ -474,6 +516,8 @@ fn build(
     Ok(FillPipelines {
         stencil_nonzero,
         stencil_even_odd,
+        stencil_stroke,
+        expand,
         cover,
         cover_opaque,
         layout,

@@ -1,12 +1,14 @@
 //! The geometry of filled and stroked shapes on the device, for a renderer to draw in its
 //! own render pass: the fans' vertices (the adaptive tessellation's output, in device
-//! pixels), one `VkDrawIndirectCommand` per fan, the layers' push constants and the
-//! gradient stops. [`Renderer::render_shapes`](super::Renderer::render_shapes) draws
-//! through exactly this.
+//! pixels), one `VkDrawIndirectCommand` per fan, the strokes' triangles (expanded on the
+//! device from the same output, `super::shape_strokes`) with their index patterns and
+//! indexed draws, the layers' push constants and the gradient stops.
+//! [`Renderer::render_shapes`](super::Renderer::render_shapes) draws through exactly this.
 //!
 //! Plan, then allocate, then record: [`plan_draws`] decides every draw on the host from
-//! the fill plan and the tessellator's vertex counts (unit-tested without a device);
-//! [`FillGeometry::prepare`] tessellates and uploads; [`FillGeometry::record`] records.
+//! the fill plan and the tessellator's vertex counts (unit-tested without a device, as is
+//! [`super::shape_strokes::plan_shape_strokes`]); [`FillGeometry::prepare`] tessellates,
+//! expands the strokes and uploads; [`FillGeometry::record`] records.
 //!
 //! ```no_run
 //! use curvetess::gpu::{GpuContext, Tessellator};
@@ -34,16 +36,17 @@
 
 use super::fill::{FillOptions, FillPipelines, VERTEX_STRIDE};
 use super::fill_paint::{layer_params, stop_records};
-use super::interface::{FillParams, GradientStopRecord};
+use super::interface::{DrawVertex, FillParams, GradientStopRecord, ShapeStrokeParams};
 use super::options::RenderError;
 use super::resources::upload;
+use super::shape_strokes::{ShapeStrokePlan, StrokeDrawBatch, plan_shape_strokes};
 use crate::adaptive::AdaptiveError;
 use crate::gpu::error::{GpuResult, vk_error};
-use crate::gpu::memory::GpuBuffer;
+use crate::gpu::memory::{GpuBuffer, memory_barrier};
 use crate::gpu::{GpuContext, Tessellator};
 use crate::packing::adaptive::{AdaptiveOptions, DrawIndirect, Tolerance};
 use crate::packing::fill::{
-    FanDraw, FillPlan, LayerPaint, LayerPart, fan_draws, plan_fills_within,
+    FanDraw, FillPlan, LayerPaint, LayerPart, StrokeExpansion, fan_draws, plan_fills_with,
 };
 use crate::path::{FillRule, Shape};
 use crate::real::Precision;
@@ -64,10 +67,24 @@ pub struct LayerDraw {
     pub rule: FillRule,
     /// Its push constants, for the stencil and the cover draws.
     pub params: FillParams,
-    /// Its fans: indices of draws in [`FillGeometry::draws`].
+    /// Its fans: indices of draws in [`FillGeometry::draws`] (none for a stroke expanded
+    /// on the device).
     pub fans: Range<u32>,
+    /// For a stroke expanded on the device, its triangles' draws instead of fans.
+    pub stroke: Option<StrokeDraws>,
     /// An opaque solid paint, drawn without blending ([`FillPipelines::cover`]).
     pub opaque: bool,
+}
+
+/// The stencil draws of a stroke expanded on the device, with
+/// [`FillPipelines::stencil_stroke`]: indexed triangles of [`FillGeometry::stroke_vertices`]
+/// by [`FillGeometry::stroke_indices`].
+#[derive(Clone, Debug, PartialEq)]
+pub struct StrokeDraws {
+    /// Push constants of the draws (then the layer's own, for its cover).
+    pub params: ShapeStrokeParams,
+    /// Its draws in [`DrawPlan::strokes`].
+    pub batches: Range<u32>,
 }
 
 /// Every draw of a frame, decided on the host.
@@ -77,14 +94,17 @@ pub struct DrawPlan {
     pub layers: Vec<LayerDraw>,
     /// One draw per fan of at least 3 vertices, layer after layer.
     pub draws: Vec<DrawIndirect>,
+    /// The indexed draws of every stroke expanded on the device.
+    pub strokes: Vec<StrokeDrawBatch>,
     /// The gradient stops, for set 0 (one unused record when there are none, since a
     /// storage buffer cannot be empty).
     pub stops: Vec<GradientStopRecord>,
 }
 
 /// The draws of `plan` at `width` × `height` pixels, its subpaths' fans given by
-/// [`fan_draws`]: layers whose cover rectangle is empty or that have no fan of 3 vertices
-/// or more are left out, since they would draw nothing.
+/// [`fan_draws`] and its device strokes by `strokes`: layers whose cover rectangle is
+/// empty, that have no fan of 3 vertices or more, or strokes without triangles are left
+/// out, since they would draw nothing.
 ///
 /// ```
 /// use curvetess::packing::fill::{fan_draws, plan_fills};
@@ -98,20 +118,52 @@ pub struct DrawPlan {
 /// let shapes = [Shape::filled(Path { subpaths: vec![tri] }, Fill::default())];
 /// let plan = plan_fills(&shapes, &Transform::IDENTITY).unwrap();
 /// let fans = fan_draws(&plan, &[0, 2], &[2, 2]);
-/// let draws = plan_draws(&plan, &fans, 16, 16);
+/// let draws = plan_draws(&plan, &fans, &Default::default(), 16, 16);
 /// assert_eq!(draws.layers[0].fans, 0..1);
 /// assert_eq!((draws.draws[0].first_vertex, draws.draws[0].vertex_count), (0, 4));
 /// ```
-pub fn plan_draws(plan: &FillPlan, fans: &[FanDraw], width: u32, height: u32) -> DrawPlan {
+pub fn plan_draws(
+    plan: &FillPlan,
+    fans: &[FanDraw],
+    strokes: &ShapeStrokePlan,
+    width: u32,
+    height: u32,
+) -> DrawPlan {
     let mut out = DrawPlan {
         stops: stop_records(&plan.stops),
+        strokes: strokes.draws.clone(),
         ..Default::default()
     };
     if out.stops.is_empty() {
         out.stops.push(GradientStopRecord::default());
     }
-    for layer in &plan.layers {
-        let Some(params) = layer_params(layer, width, height) else {
+    // The expanded strokes, in the layers' order.
+    let mut expanded = strokes.layers.iter().peekable();
+    for (index, layer) in plan.layers.iter().enumerate() {
+        let params = layer_params(layer, width, height);
+        if layer.stroke.is_some() {
+            let Some(stroke) = expanded.next_if(|s| s.layer == index) else {
+                continue;
+            };
+            let Some(params) = params else {
+                continue;
+            };
+            let first = out.draws.len() as u32;
+            out.layers.push(LayerDraw {
+                shape: layer.shape,
+                part: layer.part,
+                rule: layer.rule,
+                params,
+                fans: first..first,
+                stroke: Some(StrokeDraws {
+                    params: stroke.draw,
+                    batches: stroke.draws.start as u32..stroke.draws.end as u32,
+                }),
+                opaque: matches!(layer.paint, LayerPaint::Solid(c) if c[3] >= 1.0),
+            });
+            continue;
+        }
+        let Some(params) = params else {
             continue;
         };
         let first = out.draws.len() as u32;
@@ -136,6 +188,7 @@ pub fn plan_draws(plan: &FillPlan, fans: &[FanDraw], width: u32, height: u32) ->
             rule: layer.rule,
             params,
             fans: first..end,
+            stroke: None,
             opaque: matches!(layer.paint, LayerPaint::Solid(c) if c[3] >= 1.0),
         });
     }
@@ -151,6 +204,8 @@ pub struct FillGeometry<'t> {
     positions: vk::Buffer,
     /// [`DrawPlan::draws`] (`INDIRECT_BUFFER` usage; none without draws).
     draws: Option<GpuBuffer>,
+    /// The device strokes' triangles and their index patterns (none without them).
+    strokes: Option<ExpandedStrokes>,
     /// [`DrawPlan::stops`], bound to `set`.
     stops: GpuBuffer,
     pool: vk::DescriptorPool,
@@ -206,10 +261,14 @@ impl<'t> FillGeometry<'t> {
             ));
         }
         let picture = [0.0, 0.0, options.width as f64, options.height as f64];
-        let plan = plan_fills_within(shapes, &options.view, picture)?;
-        let (positions, fans, clamped, vertices) = if plan.curves.is_empty() {
-            (vk::Buffer::null(), Vec::new(), Vec::new(), 0)
-        } else {
+        let budget = STROKE_VERTEX_BYTES.min(ctx.info().max_storage_buffer_range);
+        let mut mode = StrokeExpansion::Device;
+        let (plan, positions, fans, strokes, clamped, vertices) = loop {
+            let plan = plan_fills_with(shapes, &options.view, picture, mode)?;
+            if plan.curves.is_empty() {
+                let strokes = ShapeStrokePlan::default();
+                break (plan, vk::Buffer::null(), Vec::new(), strokes, Vec::new(), 0);
+            }
             let adaptive = AdaptiveOptions {
                 precision: Precision::F32,
                 tolerance: Tolerance::Uniform(options.tolerance_px),
@@ -223,11 +282,31 @@ impl<'t> FillGeometry<'t> {
                     run.device.vertex_stride
                 )));
             }
+            let (w, h) = (options.width, options.height);
+            let strokes = plan_shape_strokes(&plan, &run.curve_first, &run.curve_count, w, h);
+            let bytes = strokes.vertices * std::mem::size_of::<DrawVertex>() as u64;
+            if bytes > budget && mode == StrokeExpansion::Device {
+                // More triangles than one binding holds: the strokes' outlines instead,
+                // which are filled like any path.
+                mode = StrokeExpansion::HostOutline;
+                continue;
+            }
             let fans = fan_draws(&plan, &run.curve_first, &run.curve_count);
             let clamped = run.clamped.iter().map(|&(c, _)| c).collect();
-            (run.device.positions, fans, clamped, run.device.vertices)
+            let (positions, vertices) = (run.device.positions, run.device.vertices);
+            break (plan, positions, fans, strokes, clamped, vertices);
         };
-        let draws = plan_draws(&plan, &fans, options.width, options.height);
+        let expanded = if strokes.records.is_empty() {
+            None
+        } else {
+            Some(expand_strokes(
+                &ctx,
+                pipes,
+                (positions, vertices),
+                &strokes,
+            )?)
+        };
+        let draws = plan_draws(&plan, &fans, &strokes, options.width, options.height);
         let draw_buffer = if draws.draws.is_empty() {
             None
         } else {
@@ -249,6 +328,7 @@ impl<'t> FillGeometry<'t> {
             plan: draws,
             positions,
             draws: draw_buffer,
+            strokes: expanded,
             stops,
             pool,
             set,
@@ -279,9 +359,9 @@ impl<'t> FillGeometry<'t> {
     ///   [`crate::gpu::tessellator::VERTEX_INPUT_BARRIER`];
     /// - the geometry and `pipes` are kept until the commands have finished.
     pub unsafe fn record(&self, pipes: &FillPipelines, cmd: vk::CommandBuffer) {
-        let Some(draws) = &self.draws else {
+        if self.plan.layers.is_empty() {
             return;
-        };
+        }
         let device = self.ctx.device();
         let stages = vk::ShaderStageFlags::VERTEX | vk::ShaderStageFlags::FRAGMENT;
         let indirect = crate::gpu::IndirectDrawFeatures {
@@ -292,7 +372,16 @@ impl<'t> FillGeometry<'t> {
         // SAFETY: as the caller guarantees; every draw lies within the positions the
         // tessellator wrote (`fan_draws` of its own counts) and within `draws`.
         unsafe {
-            device.cmd_bind_vertex_buffers(cmd, 0, &[self.positions], &[0]);
+            if let Some(strokes) = &self.strokes {
+                device.cmd_bind_index_buffer(
+                    cmd,
+                    strokes.indices.buffer(),
+                    0,
+                    vk::IndexType::UINT32,
+                );
+            }
+            // Which vertex buffer is bound: the fans' positions, or the strokes' triangles.
+            let mut fans_bound = false;
             device.cmd_bind_descriptor_sets(
                 cmd,
                 vk::PipelineBindPoint::GRAPHICS,
@@ -302,27 +391,75 @@ impl<'t> FillGeometry<'t> {
                 &[],
             );
             for layer in &self.plan.layers {
-                device.cmd_bind_pipeline(
-                    cmd,
-                    vk::PipelineBindPoint::GRAPHICS,
-                    pipes.stencil(layer.rule),
-                );
-                device.cmd_push_constants(
-                    cmd,
-                    pipes.layout(),
-                    stages,
-                    0,
-                    bytemuck::bytes_of(&layer.params),
-                );
-                super::record::record_indirect_draws(
-                    device,
-                    cmd,
-                    (draws.buffer(), 0),
-                    layer.fans.start as usize..layer.fans.end as usize,
-                    self.plan.draws.len(),
-                    indirect,
-                    max_draws,
-                );
+                match (&layer.stroke, &self.strokes, &self.draws) {
+                    (Some(stroke), Some(strokes), _) => {
+                        device.cmd_bind_pipeline(
+                            cmd,
+                            vk::PipelineBindPoint::GRAPHICS,
+                            pipes.stencil_stroke(),
+                        );
+                        device.cmd_bind_vertex_buffers(cmd, 0, &[strokes.vertices.buffer()], &[0]);
+                        fans_bound = false;
+                        device.cmd_push_constants(
+                            cmd,
+                            pipes.layout(),
+                            stages,
+                            0,
+                            bytemuck::bytes_of(&stroke.params),
+                        );
+                        let batches = stroke.batches.start as usize..stroke.batches.end as usize;
+                        for batch in &self.plan.strokes[batches] {
+                            device.cmd_draw_indexed(
+                                cmd,
+                                batch.index_count,
+                                1,
+                                batch.first_index,
+                                batch.vertex_offset as i32,
+                                0,
+                            );
+                        }
+                    }
+                    (None, _, Some(draws)) => {
+                        device.cmd_bind_pipeline(
+                            cmd,
+                            vk::PipelineBindPoint::GRAPHICS,
+                            pipes.stencil(layer.rule),
+                        );
+                        if !fans_bound {
+                            device.cmd_bind_vertex_buffers(cmd, 0, &[self.positions], &[0]);
+                            fans_bound = true;
+                        }
+                        device.cmd_push_constants(
+                            cmd,
+                            pipes.layout(),
+                            stages,
+                            0,
+                            bytemuck::bytes_of(&layer.params),
+                        );
+                        super::record::record_indirect_draws(
+                            device,
+                            cmd,
+                            (draws.buffer(), 0),
+                            layer.fans.start as usize..layer.fans.end as usize,
+                            self.plan.draws.len(),
+                            indirect,
+                            max_draws,
+                        );
+                    }
+                    // `plan_draws` gives a layer fans or a stroke's draws, and `prepare`
+                    // their buffers.
+                    _ => continue,
+                }
+                if layer.stroke.is_some() {
+                    // The cover's own constants, after the stroke's.
+                    device.cmd_push_constants(
+                        cmd,
+                        pipes.layout(),
+                        stages,
+                        0,
+                        bytemuck::bytes_of(&layer.params),
+                    );
+                }
                 device.cmd_bind_pipeline(
                     cmd,
                     vk::PipelineBindPoint::GRAPHICS,
@@ -362,24 +499,256 @@ impl<'t> FillGeometry<'t> {
         self.stops.buffer()
     }
 
+    /// The device strokes' triangles: [`DrawVertex`] (16 bytes, the position as two f32
+    /// at offset 0, mapped to clip space by [`StrokeDraws::params`]); null without them.
+    pub fn stroke_vertices(&self) -> vk::Buffer {
+        self.strokes
+            .as_ref()
+            .map_or(vk::Buffer::null(), |s| s.vertices.buffer())
+    }
+
+    /// The index patterns of the device strokes' draws (`UINT32`; null without them).
+    pub fn stroke_indices(&self) -> vk::Buffer {
+        self.strokes
+            .as_ref()
+            .map_or(vk::Buffer::null(), |s| s.indices.buffer())
+    }
+
     /// Vertices the tessellation wrote.
     pub fn vertices(&self) -> u64 {
         self.vertices
     }
 
-    /// Triangles of the fans drawn into the stencil.
+    /// Triangles drawn into the stencil: the fans' and the device strokes'.
     pub fn triangles(&self) -> u64 {
-        self.plan
+        let fans: u64 = self
+            .plan
             .draws
             .iter()
             .map(|d| d.vertex_count.saturating_sub(2) as u64)
-            .sum()
+            .sum();
+        let strokes: u64 = self
+            .plan
+            .strokes
+            .iter()
+            .map(|d| d.index_count as u64 / 3)
+            .sum();
+        fans + strokes
     }
 
     /// Indices of the plan's curves (segments in pixels) whose tolerance the tessellation
     /// could not guarantee (the segment cap).
     pub fn clamped(&self) -> &[usize] {
         &self.clamped
+    }
+}
+
+/// The most bytes of device strokes' triangles a frame expands (16 M vertices); a frame
+/// that needs more outlines its strokes on the host instead.
+pub const STROKE_VERTEX_BYTES: u64 = 256 << 20;
+
+/// The device strokes' triangles, written by the expansion, and their index patterns.
+struct ExpandedStrokes {
+    vertices: GpuBuffer,
+    indices: GpuBuffer,
+}
+
+/// Expands `strokes` from the tessellator's `positions` (its first `source` vertices) on
+/// the device: one dispatch per layer, submitted and waited for.
+fn expand_strokes(
+    ctx: &Arc<GpuContext>,
+    pipes: &FillPipelines,
+    (positions, source): (vk::Buffer, u64),
+    strokes: &ShapeStrokePlan,
+) -> Result<ExpandedStrokes, RenderError> {
+    let storage = vk::BufferUsageFlags::STORAGE_BUFFER;
+    let records = upload(
+        ctx,
+        "stroke records",
+        bytemuck::cast_slice(&strokes.records),
+        storage,
+    )?;
+    let corners = upload(
+        ctx,
+        "stroke corners",
+        bytemuck::cast_slice(&strokes.corners),
+        storage,
+    )?;
+    let indices = upload(
+        ctx,
+        "stroke index patterns",
+        bytemuck::cast_slice(&strokes.indices),
+        vk::BufferUsageFlags::INDEX_BUFFER,
+    )?;
+    let bytes = strokes.vertices * std::mem::size_of::<DrawVertex>() as u64;
+    let vertices = GpuBuffer::new(
+        ctx,
+        "stroke triangles",
+        bytes,
+        storage | vk::BufferUsageFlags::VERTEX_BUFFER,
+        gpu_allocator::MemoryLocation::GpuOnly,
+    )?;
+    let expand = pipes.expand();
+    let commands = OneTimeCommands::new(ctx)?;
+    let set = commands.storage_set(expand.set_layout)?;
+    let bound = [
+        (positions, source * VERTEX_STRIDE),
+        (records.buffer(), vk::WHOLE_SIZE),
+        (vertices.buffer(), vk::WHOLE_SIZE),
+        (corners.buffer(), vk::WHOLE_SIZE),
+    ]
+    .map(|(buffer, range)| vk::DescriptorBufferInfo {
+        buffer,
+        offset: 0,
+        range,
+    });
+    let writes: Vec<vk::WriteDescriptorSet> = bound
+        .iter()
+        .enumerate()
+        .map(|(binding, info)| {
+            vk::WriteDescriptorSet::default()
+                .dst_set(set)
+                .dst_binding(binding as u32)
+                .descriptor_type(vk::DescriptorType::STORAGE_BUFFER)
+                .buffer_info(std::slice::from_ref(info))
+        })
+        .collect();
+    let device = ctx.device();
+    let local = expand.info.workgroup_size[0].max(1);
+    let max_x = ctx.info().max_compute_work_group_count[0].max(1);
+    let cmd = commands.cmd;
+    // SAFETY: the set is new and unused, its buffers alive; the command buffer is new, and
+    // everything it records lives until the wait below (or, on an error, until the device
+    // is idle). Each dispatch reads vertices below `source` of the positions the
+    // tessellation wrote (its records come from its counts), its records and corners, and
+    // writes its layer's slots, which `plan_shape_strokes` placed inside `vertices`.
+    let run = unsafe {
+        device.update_descriptor_sets(&writes, &[]);
+        (|| -> GpuResult<()> {
+            ctx.begin_one_time(cmd)?;
+            // The tessellation's writes (an earlier submission) before the reads.
+            memory_barrier(
+                device,
+                cmd,
+                (
+                    vk::PipelineStageFlags::COMPUTE_SHADER,
+                    vk::AccessFlags::SHADER_WRITE,
+                ),
+                (
+                    vk::PipelineStageFlags::COMPUTE_SHADER,
+                    vk::AccessFlags::SHADER_READ,
+                ),
+            );
+            device.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::COMPUTE, expand.pipeline);
+            device.cmd_bind_descriptor_sets(
+                cmd,
+                vk::PipelineBindPoint::COMPUTE,
+                expand.layout,
+                0,
+                &[set],
+                &[],
+            );
+            for layer in &strokes.layers {
+                device.cmd_push_constants(
+                    cmd,
+                    expand.layout,
+                    vk::ShaderStageFlags::COMPUTE,
+                    0,
+                    bytemuck::bytes_of(&layer.params),
+                );
+                let groups = layer.params.curve_count.div_ceil(local);
+                let gx = groups.min(max_x);
+                device.cmd_dispatch(cmd, gx, groups.div_ceil(gx), 1);
+            }
+            let (src_stage, src_access, dst_stage, dst_access) =
+                crate::gpu::tessellator::VERTEX_INPUT_BARRIER;
+            memory_barrier(
+                device,
+                cmd,
+                (src_stage, src_access),
+                (dst_stage, dst_access),
+            );
+            ctx.end_submit_and_wait(cmd, commands.fence)
+        })()
+    };
+    if run.is_err() {
+        ctx.wait_idle();
+    }
+    run?;
+    Ok(ExpandedStrokes { vertices, indices })
+}
+
+/// A command pool with one command buffer, a fence and a descriptor pool for one set of
+/// four storage buffers, destroyed on drop (after the submission was waited for, or the
+/// device went idle).
+struct OneTimeCommands {
+    pool: vk::CommandPool,
+    cmd: vk::CommandBuffer,
+    fence: vk::Fence,
+    descriptors: vk::DescriptorPool,
+    ctx: Arc<GpuContext>,
+}
+
+impl OneTimeCommands {
+    fn new(ctx: &Arc<GpuContext>) -> GpuResult<OneTimeCommands> {
+        let device = ctx.device();
+        let info = vk::CommandPoolCreateInfo::default()
+            .queue_family_index(ctx.queue().1)
+            .flags(
+                vk::CommandPoolCreateFlags::RESET_COMMAND_BUFFER
+                    | vk::CommandPoolCreateFlags::TRANSIENT,
+            );
+        // Each object is owned by `made` as soon as it exists, so an error drops the rest.
+        let mut made = OneTimeCommands {
+            pool: vk::CommandPool::null(),
+            cmd: vk::CommandBuffer::null(),
+            fence: vk::Fence::null(),
+            descriptors: vk::DescriptorPool::null(),
+            ctx: ctx.clone(),
+        };
+        // SAFETY: valid create infos on this device; destroyed in Drop.
+        unsafe {
+            made.pool = device
+                .create_command_pool(&info, None)
+                .map_err(vk_error("vkCreateCommandPool"))?;
+            let alloc = vk::CommandBufferAllocateInfo::default()
+                .command_pool(made.pool)
+                .level(vk::CommandBufferLevel::PRIMARY)
+                .command_buffer_count(1);
+            made.cmd = device
+                .allocate_command_buffers(&alloc)
+                .map_err(vk_error("vkAllocateCommandBuffers"))?[0];
+            made.fence = device
+                .create_fence(&vk::FenceCreateInfo::default(), None)
+                .map_err(vk_error("vkCreateFence"))?;
+        }
+        made.descriptors = ctx.storage_descriptor_pool(1, 4)?;
+        Ok(made)
+    }
+
+    /// The pool's one set, of `layout`.
+    fn storage_set(&self, layout: vk::DescriptorSetLayout) -> GpuResult<vk::DescriptorSet> {
+        let layouts = [layout];
+        let alloc = vk::DescriptorSetAllocateInfo::default()
+            .descriptor_pool(self.descriptors)
+            .set_layouts(&layouts);
+        // SAFETY: the pool holds one set of four storage buffers, as the layout asks.
+        unsafe { self.ctx.device().allocate_descriptor_sets(&alloc) }
+            .map(|sets| sets[0])
+            .map_err(vk_error("vkAllocateDescriptorSets"))
+    }
+}
+
+impl Drop for OneTimeCommands {
+    fn drop(&mut self) {
+        let device = self.ctx.device();
+        // SAFETY: no submission of the command buffer is pending (its owner waited for it,
+        // or for the device), so nothing uses these objects; null handles are ignored.
+        unsafe {
+            device.destroy_descriptor_pool(self.descriptors, None);
+            device.destroy_fence(self.fence, None);
+            device.destroy_command_pool(self.pool, None);
+        }
     }
 }
 
@@ -516,7 +885,7 @@ mod tests {
         let first: Vec<u32> = (0..curves as u32).map(|i| i * 2).collect();
         let count = vec![2; curves];
         let fans = fan_draws(&plan, &first, &count);
-        let draws = plan_draws(&plan, &fans, 32, 32);
+        let draws = plan_draws(&plan, &fans, &Default::default(), 32, 32);
         assert_eq!(draws.layers.len(), 2);
         assert_eq!(
             draws.layers.iter().map(|l| l.shape).collect::<Vec<_>>(),
@@ -542,6 +911,10 @@ mod tests {
                 ..*f
             })
             .collect();
-        assert!(plan_draws(&plan, &thin, 32, 32).layers.is_empty());
+        assert!(
+            plan_draws(&plan, &thin, &Default::default(), 32, 32)
+                .layers
+                .is_empty()
+        );
     }
 }

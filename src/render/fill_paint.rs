@@ -179,6 +179,7 @@ mod tests {
             paint,
             subpaths: 0..1,
             bounds,
+            stroke: None,
         }
     }
 

@@ -52,7 +52,7 @@ pub struct StrokeParams {
     pub half_width: f32,
     /// Longest miter in half widths before a miter join becomes a bevel.
     pub miter_limit: f32,
-    /// [`STROKE_ROUND_JOIN`] | [`STROKE_ROUND_CAP`].
+    /// [`STROKE_ROUND_JOIN`] | [`STROKE_ROUND_CAP`] or [`STROKE_SQUARE_CAP`].
     pub flags: u32,
     /// Triangles per join or cap fan.
     pub fan: u32,
@@ -77,8 +77,9 @@ pub struct StrokeParams {
 }
 
 pub use crate::shader_constants::{
-    STROKE_CURVE_ALL_CORNERS, STROKE_CURVE_CLOSED, STROKE_CURVE_END_TANGENT,
-    STROKE_CURVE_START_TANGENT, STROKE_ROUND_CAP, STROKE_ROUND_JOIN,
+    STROKE_CURVE_ALL_CORNERS, STROKE_CURVE_CLOSED, STROKE_CURVE_CORNER_VERTICES,
+    STROKE_CURVE_END_TANGENT, STROKE_CURVE_START_TANGENT, STROKE_ROUND_CAP, STROKE_ROUND_JOIN,
+    STROKE_SQUARE_CAP,
 };
 
 /// A run of hairline vertices of one paint.
@@ -145,6 +146,19 @@ pub struct FillParams {
     /// [`crate::shader_constants::FILL_PAINT_SOLID`] and its kin, `FILL_SPREAD_*`, first
     /// stop, stop count.
     pub paint: [u32; 4],
+}
+
+/// Push constants of a device stroke's draws into the stencil
+/// (`shaders/render_shape_stroke.vert`): the stroke expansion's output vertex `q`
+/// ([`DrawVertex::ndc`], expansion coordinates less 1; see `render::shape_strokes`) to
+/// clip space, `(a q.x + c q.y + e, b q.x + d q.y + f)`.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
+pub struct ShapeStrokeParams {
+    /// `a, b, c, d`.
+    pub linear: [f32; 4],
+    /// `e, f`, then unused.
+    pub offset: [f32; 4],
 }
 
 /// One colour of a gradient (`shaders/render_fill.frag`'s stops buffer): sRGB-encoded,
@@ -332,6 +346,20 @@ mod tests {
             );
             assert_eq!(module.push_constant_size as usize, size_of::<FillParams>());
         }
+        let shape_stroke = &shaders::RENDER_SHAPE_STROKE_VERT;
+        check(
+            shape_stroke,
+            "ShapeStrokeParams",
+            size_of::<ShapeStrokeParams>(),
+            &[
+                ("linear", offset_of!(ShapeStrokeParams, linear)),
+                ("offset", offset_of!(ShapeStrokeParams, offset)),
+            ],
+        );
+        assert_eq!(
+            shape_stroke.push_constant_size as usize,
+            size_of::<ShapeStrokeParams>()
+        );
         check(
             &shaders::RENDER_FILL_FRAG,
             "GradientStopRecord",

@@ -51,6 +51,7 @@ pub mod resolve;
 mod resources;
 pub mod sampling;
 mod scene;
+pub mod shape_strokes;
 pub mod stroke_expand;
 mod target;
 

@@ -9,9 +9,9 @@
 //! multiply-adds): the check (`tests` below) allows a hundredth of a pixel.
 
 use super::interface::{
-    DrawVertex, STROKE_CURVE_ALL_CORNERS, STROKE_CURVE_CLOSED, STROKE_CURVE_END_TANGENT,
-    STROKE_CURVE_START_TANGENT, STROKE_ROUND_CAP, STROKE_ROUND_JOIN, StrokeCurve, StrokeParams,
-    slot_vertices,
+    DrawVertex, STROKE_CURVE_ALL_CORNERS, STROKE_CURVE_CLOSED, STROKE_CURVE_CORNER_VERTICES,
+    STROKE_CURVE_END_TANGENT, STROKE_CURVE_START_TANGENT, STROKE_ROUND_CAP, STROKE_ROUND_JOIN,
+    STROKE_SQUARE_CAP, StrokeCurve, StrokeParams, slot_vertices,
 };
 
 const PI: f32 = std::f32::consts::PI;
@@ -152,7 +152,12 @@ impl Kernel<'_> {
         if c.corner_count == 0 {
             return false;
         }
-        let t = self.position(c, k)[3];
+        let by_vertex = c.flags & STROKE_CURVE_CORNER_VERTICES != 0;
+        let t = if by_vertex {
+            k as f32
+        } else {
+            self.position(c, k)[3]
+        };
         let eps = c.corner_eps;
         let (mut a, mut b) = (c.first_corner, c.first_corner + c.corner_count);
         let mut i = 0;
@@ -274,6 +279,8 @@ impl Kernel<'_> {
             return v;
         }
         v.corner = k > 0 && !round_join && self.at_corner(c, k);
+        // A joint of two path segments: the next vertex is the next segment's start.
+        let joint = v.corner && c.flags & STROKE_CURVE_CORNER_VERTICES != 0;
         match self.project(c.first_vertex + k + 1) {
             Some(next) => {
                 v.next = next;
@@ -286,12 +293,12 @@ impl Kernel<'_> {
             }
         }
         let seg = sub(v.next, p);
-        v.len_out = length(seg);
+        v.len_out = if joint { 0.0 } else { length(seg) };
         if v.len_out > MIN_LENGTH {
             v.d_out = [seg[0] / v.len_out, seg[1] / v.len_out];
             v.has_out = true;
         } else {
-            let after = self.direction_after(c, k, hi);
+            let after = self.direction_after(c, if joint { k + 1 } else { k }, hi);
             v.has_out = after.is_some();
             v.d_out = after.unwrap_or([0.0; 2]);
         }
@@ -343,6 +350,7 @@ impl Kernel<'_> {
         let per_slot = slot_vertices(fan);
         let round_join = params.flags & STROKE_ROUND_JOIN != 0;
         let round_cap = params.flags & STROKE_ROUND_CAP != 0;
+        let square_cap = params.flags & STROKE_SQUARE_CAP != 0;
         let closed = c.flags & STROKE_CURVE_CLOSED != 0;
         let depth = c.order as f32 * params.depth_step;
 
@@ -453,6 +461,14 @@ impl Kernel<'_> {
                     let a = if round_cap {
                         let (sin, cos) = phi.sin_cos();
                         add(p, scale(add(scale(n, cos), scale(d, sin)), h))
+                    } else if square_cap {
+                        let corner = match j {
+                            0 => n,
+                            1 => add(n, d),
+                            2 => sub(d, n),
+                            _ => neg(n),
+                        };
+                        add(p, scale(corner, h))
                     } else {
                         p
                     };

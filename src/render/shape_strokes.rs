@@ -1,0 +1,590 @@
+//! The strokes of shapes expanded on the device, planned on the host once the adaptive
+//! tessellation has said how many vertices each segment got.
+//!
+//! A stroke layer ([`crate::packing::fill::LayerStroke`]) keeps its path's subpaths, one
+//! curve per segment in device pixels; the tessellator writes a subpath's vertices as one
+//! run. Each run becomes one polyline of `shaders/stroke_expand.comp` — the kernel the
+//! curve renderer strokes with — expanded in the layer's expansion coordinates (its user
+//! units, scaled uniformly: SVG strokes in user space, so a non-uniform transform
+//! scales the stroke as it scales the path) and mapped to pixels by the draw's vertex
+//! shader (`shaders/render_shape_stroke.vert`):
+//! - the dispatch reads the tessellator's positions through `world_to_clip`, pixels to
+//!   expansion coordinates (less 1, with a 2 × 2 viewport, so that the kernel's "pixels"
+//!   are expansion coordinates and its output is those less 1);
+//! - the joins the stroke asks for go at the segment joints, which the records name by
+//!   local vertex ([`STROKE_CURVE_CORNER_VERTICES`]: the last vertex of each segment but
+//!   the last, whose next vertex is the next segment's first, the same point); the rest
+//!   of a curve is smooth, and its stroke the union of discs along it (round joins);
+//! - caps are square to the subpath's end tangents, a closed subpath is joined at its
+//!   start by its tangents there (its closing line is its last curve);
+//! - bevel joins are miter joins of limit 1.
+//!
+//! Each layer's slots start at an output vertex that is a multiple of its slot size, so
+//! one binding of the whole output serves every dispatch (`slot_begin` 0). The triangles
+//! are drawn indexed by the static slot pattern ([`super::chunks::stroke_indices`]) in
+//! batches of [`DRAW_SLOTS`] slots into the stencil, as one nonzero fill: each sample
+//! that any triangle of the stroke covers is painted once by the layer's cover.
+//!
+//! ```
+//! use curvetess::packing::fill::plan_fills;
+//! use curvetess::path::{Path, Segment, Shape, Stroke, Subpath, Transform};
+//! use curvetess::render::shape_strokes::plan_shape_strokes;
+//! let corner = Subpath {
+//!     start: [0.0, 0.0],
+//!     segments: vec![Segment::Line { to: [10.0, 0.0] }, Segment::Line { to: [10.0, 10.0] }],
+//!     closed: false,
+//! };
+//! let shape = Shape {
+//!     stroke: Some(Stroke { width: 2.0, ..Default::default() }),
+//!     ..Shape::filled(Path { subpaths: vec![corner] }, Default::default())
+//! };
+//! let shape = Shape { fill: None, ..shape };
+//! let plan = plan_fills(&[shape], &Transform::IDENTITY).unwrap();
+//! // The tessellator gave each line its two ends: vertices 0..4.
+//! let strokes = plan_shape_strokes(&plan, &[0, 2], &[2, 2], 32, 32);
+//! assert_eq!(strokes.records[0].count, 4);
+//! // The joint: the first line's last vertex.
+//! assert_eq!(strokes.corners, vec![1.0]);
+//! ```
+
+use super::chunks::{fan_for, run_slots, stroke_indices};
+use super::interface::{
+    STROKE_CURVE_CLOSED, STROKE_CURVE_CORNER_VERTICES, STROKE_CURVE_END_TANGENT,
+    STROKE_CURVE_START_TANGENT, STROKE_ROUND_CAP, STROKE_ROUND_JOIN, STROKE_SQUARE_CAP,
+    ShapeStrokeParams, StrokeCurve, StrokeParams, slot_triangles, slot_vertices,
+};
+use super::outline::curve_outline;
+use crate::packing::fill::{FillPlan, LayerStroke};
+use crate::path::{LineCap, LineJoin, Transform};
+use glam::DVec3;
+use std::ops::Range;
+
+/// Slots per indexed draw: the index pattern holds this many slots of each fan drawn.
+pub const DRAW_SLOTS: u32 = 1024;
+
+/// Corners by vertex are exact integers in f32: a vertex within a quarter is the one.
+const CORNER_EPS: f32 = 0.25;
+
+/// One indexed draw of stroke triangles: `index_count` indices of the pattern from
+/// `first_index`, added to `vertex_offset`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct StrokeDrawBatch {
+    /// The pattern's first index in the index buffer.
+    pub first_index: u32,
+    /// Indices drawn.
+    pub index_count: u32,
+    /// The output vertex of the batch's first slot.
+    pub vertex_offset: u32,
+}
+
+/// One stroke layer's expansion and draws.
+#[derive(Clone, Debug, PartialEq)]
+pub struct StrokeLayerPlan {
+    /// Its layer in [`FillPlan::layers`].
+    pub layer: usize,
+    /// The push constants of its dispatch (one invocation per record).
+    pub params: StrokeParams,
+    /// The push constants of its draws into the stencil.
+    pub draw: ShapeStrokeParams,
+    /// Its draws, in [`ShapeStrokePlan::draws`].
+    pub draws: Range<usize>,
+}
+
+/// The expansion and draws of every stroke layer of a fill plan that has vertices.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct ShapeStrokePlan {
+    /// The records of every layer, layer after layer.
+    pub records: Vec<StrokeCurve>,
+    /// The corners (local vertex indices) of every record's polyline.
+    pub corners: Vec<f32>,
+    /// The layers, in the plan's order.
+    pub layers: Vec<StrokeLayerPlan>,
+    /// Every draw.
+    pub draws: Vec<StrokeDrawBatch>,
+    /// The index patterns of the fans drawn, one after another.
+    pub indices: Vec<u32>,
+    /// Output vertices ([`super::interface::DrawVertex`]) of all layers.
+    pub vertices: u64,
+}
+
+/// The expansion of `plan`'s device strokes at `width` × `height` pixels, from the first
+/// vertex and vertex count of each of its curves as the tessellator reports them.
+pub fn plan_shape_strokes(
+    plan: &FillPlan,
+    curve_first: &[u32],
+    curve_count: &[u32],
+    width: u32,
+    height: u32,
+) -> ShapeStrokePlan {
+    let source_vertices = curve_first
+        .iter()
+        .zip(curve_count)
+        .map(|(f, c)| f + c)
+        .max()
+        .unwrap_or(0);
+    let mut out = ShapeStrokePlan::default();
+    // Where each fan's pattern starts in `indices`.
+    let mut patterns: Vec<(u32, u32)> = Vec::new();
+    for (index, layer) in plan.layers.iter().enumerate() {
+        let Some(how) = &layer.stroke else {
+            continue;
+        };
+        let mut fan = fan_for(how.half_width_px);
+        if how.cap == LineCap::Square {
+            // The half square takes three triangles.
+            fan = fan.max(3);
+        }
+        let per_slot = slot_vertices(fan) as u64;
+        let first_slot = out.vertices.div_ceil(per_slot) as u32;
+        let first_record = out.records.len();
+        let run = run_slots(fan);
+        let mut slots = 0u32;
+        for subpath in &plan.subpaths[layer.subpaths.clone()] {
+            let curves = subpath.curves.clone();
+            let first = curve_first[curves.start];
+            let last = curves.end - 1;
+            let count = curve_first[last] + curve_count[last] - first;
+            if count == 0 {
+                continue;
+            }
+            let first_corner = out.corners.len() as u32;
+            out.corners.extend(
+                curves
+                    .clone()
+                    .take(curves.len() - 1)
+                    .filter(|&c| curve_count[c] > 0)
+                    .map(|c| (curve_first[c] + curve_count[c] - 1 - first) as f32),
+            );
+            let (start, end) = end_tangents(plan, curves);
+            let mut flags = STROKE_CURVE_CORNER_VERTICES;
+            let mut record = StrokeCurve {
+                first_vertex: first,
+                count,
+                slot: first_slot + slots,
+                first_corner,
+                corner_count: out.corners.len() as u32 - first_corner,
+                corner_eps: CORNER_EPS,
+                ..Default::default()
+            };
+            if let Some(t) = start {
+                flags |= STROKE_CURVE_START_TANGENT;
+                record.start_tangent = [t.x as f32, t.y as f32, 0.0, 0.0];
+            }
+            if let Some(t) = end {
+                flags |= STROKE_CURVE_END_TANGENT;
+                record.end_tangent = [t.x as f32, t.y as f32, 0.0, 0.0];
+            }
+            if subpath.closed && start.is_some() && end.is_some() {
+                flags |= STROKE_CURVE_CLOSED;
+            }
+            record.flags = flags;
+            for run_begin in (0..count).step_by(run as usize) {
+                out.records.push(StrokeCurve {
+                    run_begin,
+                    run_end: (run_begin + run).min(count),
+                    ..record
+                });
+            }
+            slots += count;
+        }
+        if slots == 0 {
+            continue;
+        }
+        let pattern = match patterns.iter().find(|(f, _)| *f == fan) {
+            Some(&(_, at)) => at,
+            None => {
+                let at = out.indices.len() as u32;
+                out.indices.extend(stroke_indices(fan, DRAW_SLOTS));
+                patterns.push((fan, at));
+                at
+            }
+        };
+        let first_draw = out.draws.len();
+        for batch in (0..slots).step_by(DRAW_SLOTS as usize) {
+            let n = (slots - batch).min(DRAW_SLOTS);
+            out.draws.push(StrokeDrawBatch {
+                first_index: pattern,
+                index_count: n * 3 * slot_triangles(fan),
+                vertex_offset: ((first_slot + batch) as u64 * per_slot) as u32,
+            });
+        }
+        out.layers.push(StrokeLayerPlan {
+            layer: index,
+            params: dispatch_params(
+                how,
+                fan,
+                first_record as u32..out.records.len() as u32,
+                first_slot + slots,
+                source_vertices,
+            ),
+            draw: draw_params(how, width, height),
+            draws: first_draw..out.draws.len(),
+        });
+        out.vertices = (first_slot + slots) as u64 * per_slot;
+    }
+    out
+}
+
+/// The tangent directions in pixels at the start and the end of the subpath of `curves`
+/// (`None` where it is a point).
+fn end_tangents(plan: &FillPlan, curves: Range<usize>) -> (Option<DVec3>, Option<DVec3>) {
+    let of = |c: usize| curve_outline(&plan.curves[c]);
+    let start = curves.clone().find_map(|c| of(c).start_tangent);
+    let end = curves.rev().find_map(|c| of(c).end_tangent);
+    (start, end)
+}
+
+/// The dispatch of a layer's `records`, its slots ending at `slot_end`, reading the
+/// first `source_vertices` of the positions.
+fn dispatch_params(
+    how: &LayerStroke,
+    fan: u32,
+    records: Range<u32>,
+    slot_end: u32,
+    source_vertices: u32,
+) -> StrokeParams {
+    // Pixels to expansion coordinates, less 1: with a viewport of 2 × 2 the kernel's
+    // pixels are then the expansion coordinates.
+    let [a, b, c, d, e, f] = how.to_expansion.0;
+    let world_to_clip = [
+        [a as f32, b as f32, 0.0, 0.0],
+        [c as f32, d as f32, 0.0, 0.0],
+        [0.0, 0.0, 0.0, 0.0],
+        [(e - 1.0) as f32, (f - 1.0) as f32, 0.0, 1.0],
+    ];
+    let mut flags = 0;
+    if how.join == LineJoin::Round {
+        flags |= STROKE_ROUND_JOIN;
+    }
+    match how.cap {
+        LineCap::Round => flags |= STROKE_ROUND_CAP,
+        LineCap::Square => flags |= STROKE_SQUARE_CAP,
+        LineCap::Butt => {}
+    }
+    StrokeParams {
+        world_to_clip,
+        viewport: [2.0, 2.0],
+        half_width: how.half_width as f32,
+        // A bevel is a miter that is always too long.
+        miter_limit: match how.join {
+            LineJoin::Miter => how.miter_limit.max(1.0) as f32,
+            LineJoin::Round | LineJoin::Bevel => 1.0,
+        },
+        flags,
+        fan,
+        first_curve: records.start,
+        curve_count: records.end - records.start,
+        slot_begin: 0,
+        slot_end,
+        vertex_base: 0,
+        vertex_end: source_vertices,
+        near_w: 0.0,
+        depth_step: 0.0,
+        reserved: [0; 2],
+    }
+}
+
+/// The map of the kernel's output (expansion coordinates less 1) to clip space at
+/// `width` × `height` pixels.
+fn draw_params(how: &LayerStroke, width: u32, height: u32) -> ShapeStrokeParams {
+    // Output q = u - 1: pixels = from_expansion(q + 1); clip = pixels · 2 / size - 1.
+    let shift = Transform([1.0, 0.0, 0.0, 1.0, 1.0, 1.0]);
+    let to_clip = Transform::scale_translate(2.0 / width as f64, 2.0 / height as f64, -1.0, -1.0);
+    let [a, b, c, d, e, f] = to_clip.then_after(&how.from_expansion.then_after(&shift)).0;
+    ShapeStrokeParams {
+        linear: [a as f32, b as f32, c as f32, d as f32],
+        offset: [e as f32, f as f32, 0.0, 0.0],
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::packing::fill::plan_fills;
+    use crate::path::{Path, Segment, Shape, Stroke, Subpath};
+
+    fn stroked(subpaths: Vec<Subpath>, stroke: Stroke, transform: Transform) -> Shape {
+        Shape {
+            fill: None,
+            stroke: Some(stroke),
+            transform,
+            ..Shape::filled(Path { subpaths }, Default::default())
+        }
+    }
+
+    fn square(closed: bool) -> Subpath {
+        Subpath {
+            start: [1.0, 1.0],
+            segments: [[5.0, 1.0], [5.0, 5.0], [1.0, 5.0], [1.0, 1.0]]
+                .map(|to| Segment::Line { to })
+                .to_vec(),
+            closed,
+        }
+    }
+
+    #[test]
+    fn layers_start_on_their_slot_size_and_runs_cover_each_polyline() {
+        let wide = Stroke {
+            width: 8.0,
+            cap: LineCap::Round,
+            join: LineJoin::Round,
+            ..Default::default()
+        };
+        let thin = Stroke {
+            width: 1.0,
+            cap: LineCap::Square,
+            join: LineJoin::Bevel,
+            ..Default::default()
+        };
+        let shapes = [
+            stroked(vec![square(true), square(false)], wide, Transform::IDENTITY),
+            stroked(
+                vec![square(false)],
+                thin,
+                Transform::scale_translate(3.0, 1.0, 0.0, 0.0),
+            ),
+        ];
+        let plan = plan_fills(&shapes, &Transform::IDENTITY).unwrap();
+        // Four lines per subpath, the closed square's end already at its start.
+        assert_eq!(plan.curves.len(), 12);
+        // Each line's two ends, and one subpath of 2,000 vertices (its last line's).
+        let mut counts = vec![2u32; 12];
+        counts[11] = 1994;
+        let firsts: Vec<u32> = counts
+            .iter()
+            .scan(0, |at, c| {
+                let first = *at;
+                *at += c;
+                Some(first)
+            })
+            .collect();
+        let strokes = plan_shape_strokes(&plan, &firsts, &counts, 64, 64);
+        assert_eq!(strokes.layers.len(), 2);
+        for layer in &strokes.layers {
+            let per = slot_vertices(layer.params.fan);
+            let records = &strokes.records[layer.params.first_curve as usize..]
+                [..layer.params.curve_count as usize];
+            let first = records[0].slot * per;
+            assert_eq!(strokes.draws[layer.draws.start].vertex_offset, first);
+            // Runs tile each polyline, within the loop budget of one invocation.
+            let mut at = 0;
+            for r in records {
+                if r.run_begin == 0 {
+                    at = 0;
+                }
+                assert_eq!(r.run_begin, at);
+                assert!(r.run_end - r.run_begin <= run_slots(layer.params.fan));
+                at = r.run_end;
+            }
+            // The draws cover exactly the layer's slots.
+            let drawn: u32 = strokes.draws[layer.draws.clone()]
+                .iter()
+                .map(|d| d.index_count / (3 * slot_triangles(layer.params.fan)))
+                .sum();
+            assert_eq!(drawn, layer.params.slot_end - records[0].slot);
+        }
+        let (wide, thin) = (&strokes.layers[0], &strokes.layers[1]);
+        assert_eq!(wide.params.flags, STROKE_ROUND_JOIN | STROKE_ROUND_CAP);
+        assert_eq!(thin.params.flags, STROKE_SQUARE_CAP);
+        assert_eq!(
+            thin.params.miter_limit, 1.0,
+            "a bevel is a miter of limit 1"
+        );
+        assert!(thin.params.fan >= 3, "a square cap's fan");
+        // The closed square is joined at its seam, the open one is not.
+        assert_ne!(strokes.records[0].flags & STROKE_CURVE_CLOSED, 0);
+        let open = strokes
+            .records
+            .iter()
+            .find(|r| r.first_vertex == 8)
+            .unwrap();
+        assert_eq!(open.flags & STROKE_CURVE_CLOSED, 0);
+        // Joints at each line's last vertex but the subpath's last.
+        let c = &strokes.corners[open.first_corner as usize..][..open.corner_count as usize];
+        assert_eq!(c, [1.0, 3.0, 5.0]);
+        // The last layer's 2,000 + 8 vertices in three runs at most 1024 slots each, and
+        // its outputs end where the plan says.
+        assert_eq!(
+            strokes.vertices,
+            thin.params.slot_end as u64 * slot_vertices(thin.params.fan) as u64
+        );
+        assert!(strokes.layers[1].draws.len() >= 2);
+    }
+
+    #[test]
+    fn the_draw_maps_the_kernels_output_back_to_pixels_through_the_shapes_transform() {
+        // A non-uniform, rotated map: the expansion runs in user units scaled by √|det|.
+        let t = Transform([3.0, 1.0, -0.5, 2.0, 10.0, 20.0]);
+        let shapes = [stroked(vec![square(false)], Stroke::default(), t)];
+        let plan = plan_fills(&shapes, &Transform::IDENTITY).unwrap();
+        let how = plan.layers[0].stroke.unwrap();
+        let det: f64 = 3.0 * 2.0 + 0.5;
+        assert!((how.half_width - 0.5 * det.sqrt()).abs() < 1e-12);
+        let strokes = plan_shape_strokes(&plan, &[0, 2, 4, 6], &[2, 2, 2, 2], 100, 50);
+        let layer = &strokes.layers[0];
+        let m = layer.params.world_to_clip;
+        // A user point, in pixels, through the dispatch's map, the kernel's 2 × 2 viewport
+        // and the draw's map, comes back to the same pixel in clip space.
+        let user = [2.0, 3.0];
+        let px = t.apply(user);
+        let clip = [
+            m[0][0] as f64 * px[0] + m[1][0] as f64 * px[1] + m[3][0] as f64,
+            m[0][1] as f64 * px[0] + m[1][1] as f64 * px[1] + m[3][1] as f64,
+        ];
+        let kernel_px = [(clip[0] * 0.5 + 0.5) * 2.0, (clip[1] * 0.5 + 0.5) * 2.0];
+        let out = [
+            kernel_px[0] / 2.0 * 2.0 - 1.0,
+            kernel_px[1] / 2.0 * 2.0 - 1.0,
+        ];
+        let d = layer.draw;
+        let drawn = [
+            d.linear[0] as f64 * out[0] + d.linear[2] as f64 * out[1] + d.offset[0] as f64,
+            d.linear[1] as f64 * out[0] + d.linear[3] as f64 * out[1] + d.offset[1] as f64,
+        ];
+        let want = [px[0] / 50.0 - 1.0, px[1] / 25.0 - 1.0];
+        for k in 0..2 {
+            assert!(
+                (drawn[k] - want[k]).abs() < 1e-5,
+                "{drawn:?} against {want:?}"
+            );
+        }
+        // And the kernel's pixels are the user point scaled by √|det|.
+        let s = det.sqrt();
+        assert!(
+            (kernel_px[0] - user[0] * s).abs() < 1e-4 && (kernel_px[1] - user[1] * s).abs() < 1e-4
+        );
+    }
+
+    /// Every segment of `plan` sampled as the tessellator would write it: a line at its
+    /// ends, a curve at 17 parameters, `w` the parameter.
+    fn sampled(plan: &FillPlan) -> (Vec<[f32; 4]>, Vec<u32>, Vec<u32>) {
+        let (mut positions, mut first, mut count) = (Vec::new(), Vec::new(), Vec::new());
+        for curve in &plan.curves {
+            let n = if curve.degree() == 1 { 1 } else { 16 };
+            first.push(positions.len() as u32);
+            count.push(n + 1);
+            for i in 0..=n {
+                let t = i as f64 / n as f64;
+                let p = curve.eval(t);
+                positions.push([p.x as f32, p.y as f32, 0.0, t as f32]);
+            }
+        }
+        (positions, first, count)
+    }
+
+    /// The kernel and its counterpart write the same triangles, to a hundredth of an
+    /// expansion unit, for shape strokes: every join and cap, joints between lines and
+    /// curves, a zero-length segment, closed subpaths with and without their closing
+    /// line, a dot, under a non-uniform, sheared map.
+    #[test]
+    fn kernel_matches_its_counterpart_on_shape_strokes() {
+        use crate::gpu::{ContextOptions, GpuContext};
+        use crate::render::Renderer;
+        use crate::render::interface::DrawVertex;
+        use crate::render::stroke_expand::expand_dispatch;
+        let zigzag = Subpath {
+            start: [1.0, 8.0],
+            segments: vec![
+                Segment::Line { to: [3.0, 2.0] },
+                Segment::Line { to: [3.0, 2.0] },
+                Segment::Line { to: [5.0, 8.0] },
+                Segment::Quad {
+                    ctrl: [7.0, 0.0],
+                    to: [9.0, 8.0],
+                },
+                Segment::Cubic {
+                    ctrl1: [10.0, 9.0],
+                    ctrl2: [12.0, 1.0],
+                    to: [11.0, 4.0],
+                },
+            ],
+            closed: false,
+        };
+        let blob = Subpath {
+            start: [2.0, 12.0],
+            segments: vec![
+                Segment::Cubic {
+                    ctrl1: [4.0, 10.0],
+                    ctrl2: [8.0, 14.0],
+                    to: [9.0, 12.0],
+                },
+                Segment::Line { to: [6.0, 16.0] },
+            ],
+            closed: true,
+        };
+        let dot = Subpath {
+            start: [12.0, 14.0],
+            segments: vec![Segment::Line { to: [12.0, 14.0] }],
+            closed: false,
+        };
+        let ctx = GpuContext::new(&ContextOptions::default()).expect("a Vulkan device");
+        let mut renderer = Renderer::new(std::sync::Arc::new(ctx)).expect("a renderer");
+        let mut compared = 0;
+        for (join, cap, miter_limit) in [
+            (LineJoin::Miter, LineCap::Butt, 10.0),
+            (LineJoin::Miter, LineCap::Square, 1.5),
+            (LineJoin::Round, LineCap::Round, 4.0),
+            (LineJoin::Bevel, LineCap::Square, 4.0),
+        ] {
+            for width in [0.3, 1.5] {
+                let stroke = Stroke {
+                    width,
+                    join,
+                    cap,
+                    miter_limit,
+                    ..Default::default()
+                };
+                let t = Transform([14.0, 2.0, 5.0, 6.0, 10.0, 4.0]);
+                let shapes = [stroked(
+                    vec![zigzag.clone(), blob.clone(), dot.clone()],
+                    stroke,
+                    t,
+                )];
+                let plan = plan_fills(&shapes, &Transform::IDENTITY).unwrap();
+                let (positions, first, count) = sampled(&plan);
+                let strokes = plan_shape_strokes(&plan, &first, &count, 320, 200);
+                assert_eq!(strokes.layers.len(), 1);
+                let params = strokes.layers[0].params;
+                let device = renderer
+                    .expand_strokes(&params, &positions, &strokes.records, &strokes.corners)
+                    .expect("the kernel runs");
+                let mut cpu = vec![DrawVertex::default(); device.len()];
+                expand_dispatch(
+                    &params,
+                    &positions,
+                    &strokes.records,
+                    &strokes.corners,
+                    &mut cpu,
+                );
+                for (i, (g, c)) in device.iter().zip(&cpu).enumerate() {
+                    let d = (g.ndc[0] - c.ndc[0]).abs().max((g.ndc[1] - c.ndc[1]).abs());
+                    assert!(
+                        d <= 0.01,
+                        "{join:?} {cap:?}, vertex {i}: {g:?} against {c:?}"
+                    );
+                }
+                compared += device.len();
+            }
+        }
+        assert!(compared > 1000, "{compared}");
+    }
+
+    #[test]
+    fn singular_maps_and_fills_expand_nothing() {
+        let squashed = Transform([1.0, 2.0, 2.0, 4.0, 0.0, 0.0]);
+        let shapes = [
+            stroked(vec![square(true)], Stroke::default(), squashed),
+            Shape::filled(
+                Path {
+                    subpaths: vec![square(true)],
+                },
+                Default::default(),
+            ),
+        ];
+        let plan = plan_fills(&shapes, &Transform::IDENTITY).unwrap();
+        assert_eq!(plan.layers.len(), 1);
+        let strokes = plan_shape_strokes(&plan, &[0, 2, 4, 6], &[2; 4], 8, 8);
+        assert!(strokes.layers.is_empty() && strokes.records.is_empty());
+        assert_eq!(strokes.vertices, 0);
+    }
+}
