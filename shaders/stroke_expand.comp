@@ -120,6 +120,50 @@ bool at_corner(StrokeCurve c, uint k) {
     return a < c.first_corner + c.corner_count && corners[a] <= t + eps;
 }
 
+// Corners by vertex (STROKE_CURVE_CORNER_VERTICES: a path's joints, each the last vertex
+// of a segment whose next vertex is the next segment's first): the joint at local vertex
+// k (`here`) and the one at k - 1 (`before`: k starts the segment after it), as indices
+// into corners, or NO_JOINT (one binary search: at most 32 steps). Joint i's tangents
+// follow the list: corners[first_corner + corner_count + 4 (i - first_corner) ..] hold the
+// world direction arriving at it, then the one leaving it (0 where unknown).
+const uint NO_JOINT = 0xffffffffu;
+
+void joints_near(StrokeCurve c, uint k, out uint here, out uint before) {
+    here = NO_JOINT;
+    before = NO_JOINT;
+    uint a = c.first_corner;
+    uint end = c.first_corner + c.corner_count;
+    uint b = end;
+    float from = float(k) - 1.0 - c.corner_eps;
+    for (uint i = 0u; i < 32u && a < b; i++) {
+        uint mid = (a + b) / 2u;
+        if (corners[mid] < from) {
+            a = mid + 1u;
+        } else {
+            b = mid;
+        }
+    }
+    if (k > 0u && a < end && abs(corners[a] - float(k - 1u)) <= c.corner_eps) {
+        before = a;
+        a++;
+    }
+    if (a < end && abs(corners[a] - float(k)) <= c.corner_eps) {
+        here = a;
+    }
+}
+
+// Joint i's tangent (`leaving`, else arriving) at world point `at`, as a direction in
+// pixels; false where it is unknown or vanishes.
+bool joint_direction(StrokeCurve c, uint i, bool leaving, vec3 at, out vec2 dir) {
+    uint w = c.first_corner + c.corner_count + 4u * (i - c.first_corner) + (leaving ? 2u : 0u);
+    vec2 t = vec2(corners[w], corners[w + 1u]);
+    dir = vec2(0.0);
+    if (t.x == 0.0 && t.y == 0.0) {
+        return false;
+    }
+    return project_direction(at, vec3(t, 0.0), dir);
+}
+
 // Output vertex j of the slot starting at output vertex `base`.
 void put(uint base, uint j, vec2 px, uint paint, float depth) {
     vec2 ndc = px / params.viewport * 2.0 - 1.0;
@@ -254,11 +298,17 @@ Vertex vertex_at(StrokeCurve c, uint k, uint hi, vec2 p, bool ok, vec2 d_in, boo
     if (!ok || k + 1u >= c.count || k + 1u >= hi || breaks_after(c, k, hi)) {
         return v;
     }
-    v.corner = k > 0u && !round_join && at_corner(c, k);
-    // A joint of two segments of a path (corners by vertex): the next vertex is the same
-    // point, the next segment's start, however its evaluation rounded; the join is
-    // between the segments on either side.
-    bool joint = v.corner && (c.flags & STROKE_CURVE_CORNER_VERTICES) != 0u;
+    bool by_vertex = (c.flags & STROKE_CURVE_CORNER_VERTICES) != 0u;
+    uint here = NO_JOINT;
+    uint before = NO_JOINT;
+    if (by_vertex && !round_join) {
+        joints_near(c, k, here, before);
+    }
+    v.corner = k > 0u && !round_join && (by_vertex ? here != NO_JOINT : at_corner(c, k));
+    // A joint of two segments of a path: the next vertex is the same point, the next
+    // segment's start, however its evaluation rounded; the join is between the segments'
+    // tangents there.
+    bool joint = by_vertex && v.corner;
     v.next_ok = project(c.first_vertex + k + 1u, v.next);
     if (!v.next_ok) {
         return v;
@@ -270,6 +320,34 @@ Vertex vertex_at(StrokeCurve c, uint k, uint hi, vec2 p, bool ok, vec2 d_in, boo
         v.has_out = true;
     } else {
         v.has_out = direction_after(c, joint ? k + 1u : k, hi, v.d_out);
+    }
+    vec3 at = POSITION(c.first_vertex + k);
+    vec2 t;
+    if (joint) {
+        // The last quad ends square to the arriving tangent (unless that would fold it).
+        if (joint_direction(c, here, false, at, t) && (!has_in || dot(t, d_in) > 0.0)) {
+            v.d_in = t;
+            v.has_in = true;
+            v.has_offset = true;
+            v.offset = h * left_normal(t);
+        }
+        if (joint_direction(c, here, true, at, t) && (!v.has_out || dot(t, v.d_out) > 0.0)) {
+            v.d_out = t;
+            v.has_out = true;
+        }
+        // Tangents that agree (within SMOOTH_PX at the offset) need no join.
+        float cr = v.d_in.x * v.d_out.y - v.d_in.y * v.d_out.x;
+        v.is_smooth = v.has_offset && v.has_out && dot(v.d_in, v.d_out) > 0.0
+            && h * abs(cr) <= SMOOTH_PX;
+    } else if (before != NO_JOINT && joint_direction(c, before, true, at, t)
+               && v.has_out && dot(t, v.d_out) > 0.0) {
+        // The first quad after a joint starts square to the leaving tangent; the joint
+        // joined it to the segment before.
+        v.d_in = t;
+        v.has_in = true;
+        v.has_offset = true;
+        v.offset = h * left_normal(t);
+        v.is_smooth = true;
     }
     if (k == 0u && v.has_end_dir && v.has_out && dot(v.end_dir, v.d_out) > 0.0) {
         v.has_offset = true;

@@ -439,6 +439,7 @@ fn run_render_shapes(
         tolerance_px: args
             .tolerance_px
             .unwrap_or(FillOptions::default().tolerance_px),
+        ..Default::default()
     };
     progress.phase(format!(
         "rendering {} shapes at {width}×{height}",

@@ -352,6 +352,113 @@ fn strokes_scale_with_non_uniform_transforms_and_dashes_leave_gaps() {
     assert!((got - 240.0).abs() < 3.0, "{got}");
 }
 
+/// A miter join between two curved segments stands where the segments' tangents at the
+/// joint put it, not where their last and first chords would: the tangents of
+/// `Q30 10 50 80` and `Q70 10 90 80` at (50, 80) meet at 148°, so with a stroke of 12
+/// the mitre's tip lies 6 / sin(15.95°) = 21.8 px below the joint.
+#[test]
+fn a_miter_between_curved_segments_reaches_the_tip_of_their_tangents() {
+    let path = Path {
+        subpaths: vec![Subpath {
+            start: [10.5, 80.0],
+            segments: vec![
+                Segment::Quad {
+                    ctrl: [30.5, 10.0],
+                    to: [50.5, 80.0],
+                },
+                Segment::Quad {
+                    ctrl: [70.5, 10.0],
+                    to: [90.5, 80.0],
+                },
+            ],
+            closed: false,
+        }],
+    };
+    let stroke = Stroke {
+        width: 12.0,
+        miter_limit: 10.0,
+        join: LineJoin::Miter,
+        ..Default::default()
+    };
+    let shape = Shape {
+        path,
+        stroke: Some(stroke),
+        ..Default::default()
+    };
+    let image = draw(&[shape], 100, 120);
+    let half_angle = ((20.0f64 * 20.0 - 70.0 * 70.0) / (20.0 * 20.0 + 70.0 * 70.0))
+        .acos()
+        .mul_add(-0.5, PI / 2.0);
+    let tip = 80.0 + 6.0 / half_angle.sin();
+    assert!((tip - 101.8).abs() < 0.1, "{tip}");
+    // Column 50 (the tip's) is inked until 2 px before the tip, and nothing is a pixel
+    // past it. (From the chords, the tip stood 2.5 px short.)
+    let before = (tip - 2.3) as u32;
+    assert!(
+        image.pixel(50, before)[3] >= 160,
+        "{:?}",
+        image.pixel(50, before)
+    );
+    let past = (tip + 1.0).ceil() as u32;
+    assert_eq!(image.pixel(50, past)[3], 0);
+}
+
+/// A frame whose stroke triangles would pass `FillOptions::stroke_vertex_bytes` draws
+/// the strokes from their outlines instead (host stroker), and looks the same.
+#[test]
+fn strokes_past_the_device_budget_are_drawn_from_their_outlines() {
+    let wave = Subpath {
+        start: [4.0, 32.0],
+        segments: (0..6)
+            .map(|i| Segment::Quad {
+                ctrl: [9.0 + 10.0 * i as f64, if i % 2 == 0 { 4.0 } else { 60.0 }],
+                to: [14.0 + 10.0 * i as f64, 32.0],
+            })
+            .collect(),
+        closed: false,
+    };
+    let shape = Shape {
+        path: Path {
+            subpaths: vec![wave, polygon(&[[8.0, 8.0], [24.0, 12.0], [12.0, 24.0]])],
+        },
+        stroke: Some(Stroke {
+            paint: Color([0.1, 0.3, 0.8, 0.7]).into(),
+            width: 3.0,
+            join: LineJoin::Miter,
+            cap: LineCap::Round,
+            ..Default::default()
+        }),
+        ..Default::default()
+    };
+    let mut r = renderer();
+    let mut frame = |stroke_vertex_bytes| {
+        r.render_shapes(
+            std::slice::from_ref(&shape),
+            &FillOptions {
+                width: 72,
+                height: 64,
+                stroke_vertex_bytes,
+                ..Default::default()
+            },
+        )
+        .expect("render_shapes")
+    };
+    let device = frame(FillOptions::default().stroke_vertex_bytes);
+    let outlined = frame(0);
+    // The outlines are many more segments than the path's seven.
+    assert!(
+        outlined.stats.curve_vertices > 2 * device.stats.curve_vertices,
+        "{} against {}",
+        outlined.stats.curve_vertices,
+        device.stats.curve_vertices
+    );
+    let c = pictures::compare(&device.pixels, &outlined.pixels, 72, 64);
+    assert!(c.passes(), "{c:?}");
+    assert!(coverage(&device) > 100.0);
+    r.check_validation()
+        .unwrap_or_else(|e| panic!("validation layer: {e}"));
+}
+
 #[test]
 fn fills_take_the_most_samples_the_device_offers_up_to_16() {
     let mut r = renderer();
@@ -826,6 +933,24 @@ fn the_fill_geometry_draws_into_a_render_pass_of_the_callers() {
             },
             fill(FillRule::EvenOdd, Color([0.0, 0.0, 1.0, 1.0]), 0.5),
         ),
+        // An opaque green stroke 2 wide with square caps, expanded on the device:
+        // 1..11 × 20..22.
+        Shape {
+            path: Path {
+                subpaths: vec![Subpath {
+                    start: [2.0, 21.0],
+                    segments: vec![Segment::Line { to: [10.0, 21.0] }],
+                    closed: false,
+                }],
+            },
+            stroke: Some(Stroke {
+                paint: Color([0.0, 1.0, 0.0, 1.0]).into(),
+                width: 2.0,
+                cap: LineCap::Square,
+                ..Default::default()
+            }),
+            ..Default::default()
+        },
     ];
     let options = FillOptions {
         width,
@@ -833,8 +958,13 @@ fn the_fill_geometry_draws_into_a_render_pass_of_the_callers() {
         ..Default::default()
     };
     let geometry = FillGeometry::prepare(&mut tess, &pipes, &shapes, &options).expect("prepare");
-    assert_eq!(geometry.plan().layers.len(), 2);
+    assert_eq!(geometry.plan().layers.len(), 3);
     assert_eq!(geometry.plan().draws.len(), 3, "one fan per subpath");
+    assert!(
+        geometry.plan().layers[2].stroke.is_some(),
+        "a device stroke"
+    );
+    assert_ne!(geometry.stroke_vertices(), vk::Buffer::null());
     assert!(geometry.triangles() >= 3 * 2, "{}", geometry.triangles());
 
     let readback = GpuBuffer::new(
@@ -962,6 +1092,8 @@ fn the_fill_geometry_draws_into_a_render_pass_of_the_callers() {
                 [0, 0, 255, 255]
             } else if inside(12, 4, 28, 20) && !inside(16, 8, 24, 16) {
                 blue_half
+            } else if inside(1, 20, 11, 22) {
+                [0, 255, 0, 255]
             } else {
                 [0; 4]
             };

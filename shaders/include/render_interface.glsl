@@ -19,7 +19,8 @@
 //   sampled parameters), everywhere else the curve is smooth and its stroke is the union
 //   of discs along it, so vertices get round joins; with STROKE_CURVE_CORNER_VERTICES
 //   they are local vertex indices instead (a path's segment joints, src/render/
-//   shape_strokes.rs);
+//   shape_strokes.rs), followed by 4 words per joint: the tangent directions (world x,
+//   y) arriving at and leaving it;
 // - start_tangent.xyz, end_tangent.xyz: the curve's tangent directions at its ends, in
 //   world space: caps are square to them and a closed curve's seam is joined by them.
 struct StrokeCurve {

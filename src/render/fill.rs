@@ -8,11 +8,13 @@
 //!
 //! ```text
 //! plan_fills (host) ── adaptive tessellation (its own submissions, device pixels) ──┐
+//!   strokes: stroke expansion of their runs (its own submission) ◀─────────────────┤
 //! ── compute write → vertex read ──                                                  │
 //! render pass (colour cleared to the background, stencil to 0), per layer:         │
 //!   stencil: one triangle fan per subpath from the positions buffer ◀──────────────┘
 //!            nonzero: front faces increment, back faces decrement (wrapping);
-//!            even-odd: invert the low bit; no colour written
+//!            even-odd: invert the low bit; no colour written;
+//!            a stroke: its triangles, counted up (clamped) on both faces
 //!   cover:   the layer's bounding rectangle where stencil ≠ 0, premultiplied paint,
 //!            stencil reset to 0 where it drew
 //! ── colour write → compute read ── resolve (mean of the samples, UNORM) → host
@@ -21,8 +23,8 @@
 //! A fan from a subpath's first vertex covers each point as many times, with sign, as
 //! the closed polygon of the subpath's vertices winds around it, so the stencil holds the
 //! winding number modulo 256 (even-odd: its parity), whatever the polygon looks like.
-//! A stroke is filled the same way (its outline, nonzero), so the parts where one stroke
-//! overlaps itself are painted once. Winding numbers that are multiples of 256 read as
+//! A stroke's triangles (`super::shape_strokes`) set every sample they cover, however
+//! often, so the parts where one stroke overlaps itself are painted once. Winding numbers that are multiples of 256 read as
 //! outside: SVG content never comes near that.
 //!
 //! Colours: the target is RGBA8 UNORM and the paints are sRGB-encoded and premultiplied,
@@ -81,6 +83,11 @@ pub struct FillOptions {
     /// The largest distance, in pixels, of a drawn edge from the true curve (guaranteed
     /// by the adaptive tessellation). Default 0.1.
     pub tolerance_px: f64,
+    /// The most bytes of stroke triangles expanded on the device for one frame (default
+    /// [`super::fill_geometry::STROKE_VERTEX_BYTES`], 256 MiB, and never more than one
+    /// storage binding); a frame whose strokes need more is drawn from their outlines,
+    /// made on the host (tiny-skia-path's stroker, feature `strokes`) and filled.
+    pub stroke_vertex_bytes: u64,
 }
 
 impl Default for FillOptions {
@@ -91,6 +98,7 @@ impl Default for FillOptions {
             view: Transform::IDENTITY,
             background: None,
             tolerance_px: 0.1,
+            stroke_vertex_bytes: super::fill_geometry::STROKE_VERTEX_BYTES,
         }
     }
 }
@@ -107,6 +115,11 @@ impl Default for FillOptions {
 ///   shader, no colour writes): nonzero: front faces `INCREMENT_AND_WRAP`, back faces
 ///   `DECREMENT_AND_WRAP`, compare `ALWAYS`, write mask `0xff`; even-odd: both faces
 ///   `INVERT`, write mask `0x01`;
+/// - **stroke stencil** (`shaders/render_shape_stroke.vert`, vertex binding 0 of 16 bytes
+///   with the position as `R32G32_SFLOAT` at offset 0, indexed triangle lists, no culling,
+///   no fragment shader, no colour writes, push constants
+///   [`super::interface::ShapeStrokeParams`]): both faces `INCREMENT_AND_CLAMP`, compare
+///   `ALWAYS`, write mask `0xff`;
 /// - **cover** (`shaders/render_cover.vert`, no vertex input, a 4-vertex triangle strip
 ///   over the layer's rectangle): both faces compare `NOT_EQUAL` against reference 0 with
 ///   compare mask `0xff`, pass op `ZERO` (so the stencil is 0 again for the next layer),

@@ -261,7 +261,9 @@ impl<'t> FillGeometry<'t> {
             ));
         }
         let picture = [0.0, 0.0, options.width as f64, options.height as f64];
-        let budget = STROKE_VERTEX_BYTES.min(ctx.info().max_storage_buffer_range);
+        let budget = options
+            .stroke_vertex_bytes
+            .min(ctx.info().max_storage_buffer_range);
         let mut mode = StrokeExpansion::Device;
         let (plan, positions, fans, strokes, clamped, vertices) = loop {
             let plan = plan_fills_with(shapes, &options.view, picture, mode)?;
@@ -543,8 +545,9 @@ impl<'t> FillGeometry<'t> {
     }
 }
 
-/// The most bytes of device strokes' triangles a frame expands (16 M vertices); a frame
-/// that needs more outlines its strokes on the host instead.
+/// The most bytes of device strokes' triangles a frame expands by default (16 M
+/// vertices, [`FillOptions::stroke_vertex_bytes`]); a frame that needs more outlines its
+/// strokes on the host instead.
 pub const STROKE_VERTEX_BYTES: u64 = 256 << 20;
 
 /// The device strokes' triangles, written by the expansion, and their index patterns.

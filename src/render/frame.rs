@@ -799,7 +799,8 @@ mod expansion {
                 && (c.first_vertex as u64 + c.count as u64) <= u32::MAX as u64
                 && window.contains(&first)
                 && slots.end - slots.start <= run_slots(params.fan) as u64
-                && c.first_corner as u64 + c.corner_count as u64 <= corners.len() as u64;
+                && c.first_corner as u64 + c.corner_count as u64 * corner_words(c)
+                    <= corners.len() as u64;
             if !fits {
                 return Err(format!(
                     "stroke record {}: {c:?} does not fit the dispatch",
@@ -808,5 +809,16 @@ mod expansion {
             }
         }
         Ok(())
+    }
+
+    /// Words of the corners buffer per corner of `c`: a parameter, or a vertex index and
+    /// its joint's two tangents.
+    fn corner_words(c: &StrokeCurve) -> u64 {
+        use crate::render::interface::STROKE_CURVE_CORNER_VERTICES;
+        if c.flags & STROKE_CURVE_CORNER_VERTICES != 0 {
+            5
+        } else {
+            1
+        }
     }
 }

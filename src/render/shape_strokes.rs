@@ -13,8 +13,10 @@
 //!   are expansion coordinates and its output is those less 1);
 //! - the joins the stroke asks for go at the segment joints, which the records name by
 //!   local vertex ([`STROKE_CURVE_CORNER_VERTICES`]: the last vertex of each segment but
-//!   the last, whose next vertex is the next segment's first, the same point); the rest
-//!   of a curve is smooth, and its stroke the union of discs along it (round joins);
+//!   the last, whose next vertex is the next segment's first, the same point), each with
+//!   the exact tangents its segments arrive and leave with, so that a mitre points where
+//!   the curves do, not where their last and first chords do; the rest of a curve is
+//!   smooth, and its stroke the union of discs along it (round joins);
 //! - caps are square to the subpath's end tangents, a closed subpath is joined at its
 //!   start by its tangents there (its closing line is its last curve);
 //! - bevel joins are miter joins of limit 1.
@@ -43,8 +45,8 @@
 //! // The tessellator gave each line its two ends: vertices 0..4.
 //! let strokes = plan_shape_strokes(&plan, &[0, 2], &[2, 2], 32, 32);
 //! assert_eq!(strokes.records[0].count, 4);
-//! // The joint: the first line's last vertex.
-//! assert_eq!(strokes.corners, vec![1.0]);
+//! // The joint, the first line's last vertex, arrived at along x and left along y.
+//! assert_eq!(strokes.corners, vec![1.0, 1.0, 0.0, 0.0, 1.0]);
 //! ```
 
 use super::chunks::{fan_for, run_slots, stroke_indices};
@@ -53,10 +55,9 @@ use super::interface::{
     STROKE_CURVE_START_TANGENT, STROKE_ROUND_CAP, STROKE_ROUND_JOIN, STROKE_SQUARE_CAP,
     ShapeStrokeParams, StrokeCurve, StrokeParams, slot_triangles, slot_vertices,
 };
-use super::outline::curve_outline;
 use crate::packing::fill::{FillPlan, LayerStroke};
 use crate::path::{LineCap, LineJoin, Transform};
-use glam::DVec3;
+use glam::DVec2;
 use std::ops::Range;
 
 /// Slots per indexed draw: the index pattern holds this many slots of each fan drawn.
@@ -95,7 +96,8 @@ pub struct StrokeLayerPlan {
 pub struct ShapeStrokePlan {
     /// The records of every layer, layer after layer.
     pub records: Vec<StrokeCurve>,
-    /// The corners (local vertex indices) of every record's polyline.
+    /// The corners of every record's polyline: its joints' local vertex indices, then
+    /// per joint its arriving and leaving tangent directions (x, y each; 0 where unknown).
     pub corners: Vec<f32>,
     /// The layers, in the plan's order.
     pub layers: Vec<StrokeLayerPlan>,
@@ -148,21 +150,41 @@ pub fn plan_shape_strokes(
                 continue;
             }
             let first_corner = out.corners.len() as u32;
+            // The joints: each curve's last vertex but the subpath's last curve's.
+            let joints: Vec<usize> = curves
+                .clone()
+                .take(curves.len() - 1)
+                .filter(|&c| curve_count[c] > 0)
+                .collect();
             out.corners.extend(
-                curves
-                    .clone()
-                    .take(curves.len() - 1)
-                    .filter(|&c| curve_count[c] > 0)
-                    .map(|c| (curve_first[c] + curve_count[c] - 1 - first) as f32),
+                joints
+                    .iter()
+                    .map(|&c| (curve_first[c] + curve_count[c] - 1 - first) as f32),
             );
-            let (start, end) = end_tangents(plan, curves);
+            // Then their tangents, arriving and leaving: the nearest segments' that have
+            // one (a segment that is a point has none).
+            let tangents: Vec<(Option<DVec2>, Option<DVec2>)> = curves
+                .clone()
+                .map(|c| curve_tangents(&plan.curves[c]))
+                .collect();
+            let local = |c: usize| c - curves.start;
+            for &c in &joints {
+                let arriving = tangents[..=local(c)].iter().rev().find_map(|t| t.1);
+                let leaving = tangents[local(c) + 1..].iter().find_map(|t| t.0);
+                for t in [arriving, leaving] {
+                    let t = t.unwrap_or(DVec2::ZERO);
+                    out.corners.extend([t.x as f32, t.y as f32]);
+                }
+            }
+            let start = tangents.iter().find_map(|t| t.0);
+            let end = tangents.iter().rev().find_map(|t| t.1);
             let mut flags = STROKE_CURVE_CORNER_VERTICES;
             let mut record = StrokeCurve {
                 first_vertex: first,
                 count,
                 slot: first_slot + slots,
                 first_corner,
-                corner_count: out.corners.len() as u32 - first_corner,
+                corner_count: joints.len() as u32,
                 corner_eps: CORNER_EPS,
                 ..Default::default()
             };
@@ -225,13 +247,43 @@ pub fn plan_shape_strokes(
     out
 }
 
-/// The tangent directions in pixels at the start and the end of the subpath of `curves`
-/// (`None` where it is a point).
-fn end_tangents(plan: &FillPlan, curves: Range<usize>) -> (Option<DVec3>, Option<DVec3>) {
-    let of = |c: usize| curve_outline(&plan.curves[c]);
-    let start = curves.clone().find_map(|c| of(c).start_tangent);
-    let end = curves.rev().find_map(|c| of(c).end_tangent);
-    (start, end)
+/// Two points closer than this share of a segment's extent are one.
+const SAME_POINT: f64 = 1e-9;
+
+/// The unit tangent directions in which a segment (a Bézier or rational Bézier curve in
+/// pixels) leaves its start and arrives at its end: towards its first control point apart
+/// from its start, from its last apart from its end (positive weights keep that true of
+/// rational ones); `None` for a segment that is a point.
+fn curve_tangents(curve: &crate::Curve) -> (Option<DVec2>, Option<DVec2>) {
+    let mut buffer = [glam::DVec4::ZERO; 4];
+    let points: Vec<DVec2> = match curve.single_bezier_piece(&mut buffer) {
+        Some(piece) => piece
+            .iter()
+            .map(|q| q.truncate().truncate() / q.w)
+            .collect(),
+        None => curve
+            .control_points()
+            .iter()
+            .map(|p| p.truncate())
+            .collect(),
+    };
+    let (Some(&p0), Some(&p1)) = (points.first(), points.last()) else {
+        return (None, None);
+    };
+    let extent = points.iter().fold(0.0f64, |m, p| m.max((*p - p0).length()));
+    let same = SAME_POINT * extent;
+    let leaving = points
+        .iter()
+        .map(|&q| q - p0)
+        .find(|d| d.length() > same)
+        .map(DVec2::normalize);
+    let arriving = points
+        .iter()
+        .rev()
+        .map(|&q| p1 - q)
+        .find(|d| d.length() > same)
+        .map(DVec2::normalize);
+    (leaving, arriving)
 }
 
 /// The dispatch of a layer's `records`, its slots ending at `slot_end`, reading the

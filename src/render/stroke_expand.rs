@@ -138,6 +138,51 @@ impl Kernel<'_> {
         Some([v[0] / len, v[1] / len])
     }
 
+    /// Corners by vertex: the joints at local vertex `k` and at `k - 1`, as indices into
+    /// the corners (the shader's `joints_near`, the same binary search).
+    fn joints_near(&self, c: &StrokeCurve, k: u32) -> (Option<u32>, Option<u32>) {
+        let (mut here, mut before) = (None, None);
+        let end = c.first_corner + c.corner_count;
+        let (mut a, mut b) = (c.first_corner, end);
+        let from = k as f32 - 1.0 - c.corner_eps;
+        let mut i = 0;
+        while i < 32 && a < b {
+            let mid = (a + b) / 2;
+            if self.corners[mid as usize] < from {
+                a = mid + 1;
+            } else {
+                b = mid;
+            }
+            i += 1;
+        }
+        if k > 0 && a < end && (self.corners[a as usize] - (k - 1) as f32).abs() <= c.corner_eps {
+            before = Some(a);
+            a += 1;
+        }
+        if a < end && (self.corners[a as usize] - k as f32).abs() <= c.corner_eps {
+            here = Some(a);
+        }
+        (here, before)
+    }
+
+    /// Joint `i`'s leaving (else arriving) tangent at world point `at`, in pixels (the
+    /// shader's `joint_direction`).
+    fn joint_direction(
+        &self,
+        c: &StrokeCurve,
+        i: u32,
+        leaving: bool,
+        at: [f32; 4],
+    ) -> Option<Vec2> {
+        let w = (c.first_corner + c.corner_count + 4 * (i - c.first_corner) + 2 * leaving as u32)
+            as usize;
+        let t = [self.corners[w], self.corners[w + 1]];
+        if t == [0.0, 0.0] {
+            return None;
+        }
+        self.project_direction(at, [t[0], t[1], 0.0, 0.0])
+    }
+
     /// The world position of local vertex `k` of `c`.
     fn position(&self, c: &StrokeCurve, k: u32) -> [f32; 4] {
         self.positions[(c.first_vertex + k - self.params.vertex_base) as usize]
@@ -278,9 +323,21 @@ impl Kernel<'_> {
         if !ok || k + 1 >= c.count || k + 1 >= hi || self.breaks_after(c, k, hi) {
             return v;
         }
-        v.corner = k > 0 && !round_join && self.at_corner(c, k);
+        let by_vertex = c.flags & STROKE_CURVE_CORNER_VERTICES != 0;
+        let (here, before) = if by_vertex && !round_join {
+            self.joints_near(c, k)
+        } else {
+            (None, None)
+        };
+        v.corner = k > 0
+            && !round_join
+            && if by_vertex {
+                here.is_some()
+            } else {
+                self.at_corner(c, k)
+            };
         // A joint of two path segments: the next vertex is the next segment's start.
-        let joint = v.corner && c.flags & STROKE_CURVE_CORNER_VERTICES != 0;
+        let joint = by_vertex && v.corner;
         match self.project(c.first_vertex + k + 1) {
             Some(next) => {
                 v.next = next;
@@ -301,6 +358,41 @@ impl Kernel<'_> {
             let after = self.direction_after(c, if joint { k + 1 } else { k }, hi);
             v.has_out = after.is_some();
             v.d_out = after.unwrap_or([0.0; 2]);
+        }
+        let at = self.position(c, k);
+        if let Some(i) = here.filter(|_| joint) {
+            // The last quad ends square to the arriving tangent (unless that would fold it).
+            if let Some(t) = self.joint_direction(c, i, false, at)
+                && (!has_in || dot(t, d_in) > 0.0)
+            {
+                v.d_in = t;
+                v.has_in = true;
+                v.has_offset = true;
+                v.offset = scale(left_normal(t), h);
+            }
+            if let Some(t) = self.joint_direction(c, i, true, at)
+                && (!v.has_out || dot(t, v.d_out) > 0.0)
+            {
+                v.d_out = t;
+                v.has_out = true;
+            }
+            // Tangents that agree (within SMOOTH_PX at the offset) need no join.
+            let cr = v.d_in[0] * v.d_out[1] - v.d_in[1] * v.d_out[0];
+            v.is_smooth = v.has_offset
+                && v.has_out
+                && dot(v.d_in, v.d_out) > 0.0
+                && h * cr.abs() <= SMOOTH_PX;
+        } else if let Some(t) = before.and_then(|i| self.joint_direction(c, i, true, at))
+            && v.has_out
+            && dot(t, v.d_out) > 0.0
+        {
+            // The first quad after a joint starts square to the leaving tangent; the joint
+            // joined it to the segment before.
+            v.d_in = t;
+            v.has_in = true;
+            v.has_offset = true;
+            v.offset = scale(left_normal(t), h);
+            v.is_smooth = true;
         }
         if k == 0 && v.has_end_dir && v.has_out && dot(v.end_dir, v.d_out) > 0.0 {
             v.has_offset = true;
