@@ -43,6 +43,19 @@ layout(set = 0, binding = 3, std430) readonly buffer Corners { float corners[]; 
 
 layout(push_constant) uniform Push { StrokeParams params; };
 
+// The stroke's own parameters (its map, width, joins, caps, fan, depth): the dispatch's,
+// or with SHAPE_STROKES each record's, from the styles buffer at its `order` (one dispatch
+// for the strokes of every shape of a frame: lavapipe spends a good part of a millisecond
+// on each dispatch). The dispatch's range fields (curves, slots, vertices) are always the
+// push constants'.
+#ifdef SHAPE_STROKES
+layout(set = 0, binding = 4, std430) readonly buffer Styles { StrokeParams styles[]; };
+StrokeParams style;
+#define STYLE style
+#else
+#define STYLE params
+#endif
+
 const float PI = 3.14159265358979;
 // Segments shorter than this (pixels) have no direction.
 const float MIN_LENGTH = 1e-4;
@@ -51,12 +64,12 @@ const uint MAX_SCAN = 16u;
 
 // The projected vertex v in pixels; false behind the camera.
 bool project(uint v, out vec2 px) {
-    vec4 clip = params.world_to_clip * vec4(POSITION(v), 1.0);
-    if (clip.w <= params.near_w || clip.w <= 0.0) {
+    vec4 clip = STYLE.world_to_clip * vec4(POSITION(v), 1.0);
+    if (clip.w <= STYLE.near_w || clip.w <= 0.0) {
         px = vec2(0.0);
         return false;
     }
-    px = (clip.xy / clip.w * 0.5 + 0.5) * params.viewport;
+    px = (clip.xy / clip.w * 0.5 + 0.5) * STYLE.viewport;
     return true;
 }
 
@@ -81,12 +94,12 @@ vec2 rotate(vec2 v, float angle) {
 // the projection); false behind the camera or where it vanishes.
 bool project_direction(vec3 p, vec3 d, out vec2 dir) {
     dir = vec2(0.0);
-    vec4 clip = params.world_to_clip * vec4(p, 1.0);
-    if (clip.w <= params.near_w || clip.w <= 0.0) {
+    vec4 clip = STYLE.world_to_clip * vec4(p, 1.0);
+    if (clip.w <= STYLE.near_w || clip.w <= 0.0) {
         return false;
     }
-    vec4 dc = params.world_to_clip * vec4(d, 0.0);
-    vec2 v = (dc.xy * clip.w - clip.xy * dc.w) * params.viewport;
+    vec4 dc = STYLE.world_to_clip * vec4(d, 0.0);
+    vec2 v = (dc.xy * clip.w - clip.xy * dc.w) * STYLE.viewport;
     float len = length(v);
     if (!(len > 1e-30) || isinf(len)) {
         return false;
@@ -166,7 +179,7 @@ bool joint_direction(StrokeCurve c, uint i, bool leaving, vec3 at, out vec2 dir)
 
 // Output vertex j of the slot starting at output vertex `base`.
 void put(uint base, uint j, vec2 px, uint paint, float depth) {
-    vec2 ndc = px / params.viewport * 2.0 - 1.0;
+    vec2 ndc = px / STYLE.viewport * 2.0 - 1.0;
     uint w = (base + j) * 4u;
     geometry[w] = floatBitsToUint(ndc.x);
     geometry[w + 1u] = floatBitsToUint(ndc.y);
@@ -280,8 +293,8 @@ Vertex vertex_at(StrokeCurve c, uint k, uint hi, vec2 p, bool ok, vec2 d_in, boo
     v.end_dir = vec2(0.0);
     v.has_seam = false;
     v.seam_in = vec2(0.0);
-    float h = params.half_width;
-    bool round_join = (params.flags & STROKE_ROUND_JOIN) != 0u;
+    float h = STYLE.half_width;
+    bool round_join = (STYLE.flags & STROKE_ROUND_JOIN) != 0u;
     if (ok && k == 0u && (c.flags & STROKE_CURVE_START_TANGENT) != 0u) {
         v.has_end_dir = project_direction(POSITION(c.first_vertex), c.start_tangent.xyz, v.end_dir);
         if ((c.flags & STROKE_CURVE_CLOSED) != 0u) {
@@ -337,7 +350,7 @@ Vertex vertex_at(StrokeCurve c, uint k, uint hi, vec2 p, bool ok, vec2 d_in, boo
         }
         // Tangents that agree (within SMOOTH_PX at the offset) need no join.
         float cr = v.d_in.x * v.d_out.y - v.d_in.y * v.d_out.x;
-        v.is_smooth = v.has_offset && v.has_out && dot(v.d_in, v.d_out) > 0.0
+        v.is_smooth = v.has_in && v.has_out && dot(v.d_in, v.d_out) > 0.0
             && h * abs(cr) <= SMOOTH_PX;
     } else if (before != NO_JOINT && joint_direction(c, before, true, at, t)
                && v.has_out && dot(t, v.d_out) > 0.0) {
@@ -365,7 +378,7 @@ Vertex vertex_at(StrokeCurve c, uint k, uint hi, vec2 p, bool ok, vec2 d_in, boo
     float inv_cos_half = sqrt(2.0 / (1.0 + dt));
     bool fits = h * tan_half <= 0.5 * min(len_in, v.len_out);
     bool close = v.corner
-        ? inv_cos_half <= params.miter_limit
+        ? inv_cos_half <= STYLE.miter_limit
         : h * (inv_cos_half - 1.0) <= SMOOTH_PX;
     if (fits && close) {
         v.is_smooth = true;
@@ -381,6 +394,9 @@ void main() {
         return;
     }
     StrokeCurve c = curves[params.first_curve + item];
+#ifdef SHAPE_STROKES
+    style = styles[c.order];
+#endif
     uint begin = max(c.slot + c.run_begin, params.slot_begin);
     uint end = min(c.slot + c.run_end, params.slot_end);
     if (begin >= end) {
@@ -389,14 +405,14 @@ void main() {
     // Local vertices readable through the bound range.
     uint lo = max(c.first_vertex, params.vertex_base) - c.first_vertex;
     uint hi = min(c.first_vertex + c.count, params.vertex_end) - c.first_vertex;
-    float h = params.half_width;
-    uint fan = params.fan;
+    float h = STYLE.half_width;
+    uint fan = STYLE.fan;
     uint per_slot = fan + 6u;
-    bool round_join = (params.flags & STROKE_ROUND_JOIN) != 0u;
-    bool round_cap = (params.flags & STROKE_ROUND_CAP) != 0u;
-    bool square_cap = (params.flags & STROKE_SQUARE_CAP) != 0u;
+    bool round_join = (STYLE.flags & STROKE_ROUND_JOIN) != 0u;
+    bool round_cap = (STYLE.flags & STROKE_ROUND_CAP) != 0u;
+    bool square_cap = (STYLE.flags & STROKE_SQUARE_CAP) != 0u;
     bool closed = (c.flags & STROKE_CURVE_CLOSED) != 0u;
-    float depth = float(c.order) * params.depth_step;
+    float depth = float(c.order) * STYLE.depth_step;
 
     uint k0 = begin - c.slot;
     vec2 d_in;
@@ -524,7 +540,7 @@ void main() {
             } else {
                 float cos_half = sqrt(max(0.5 * (1.0 + dt), 0.0));
                 vec2 tip;
-                if (cos_half * params.miter_limit >= 1.0 && cos_half > 1e-4) {
+                if (cos_half * STYLE.miter_limit >= 1.0 && cos_half > 1e-4) {
                     tip = p + h * normalize(a0 + a1) / cos_half;
                 } else {
                     // Bevel.

@@ -9,9 +9,10 @@
 //! Rows (medians of `runs`; one thread where it says so):
 //! - `parse`: reading the content into shapes (usvg for SVG, ttf-parser for glyphs), one
 //!   thread;
-//! - `tessellate`: what drawing needs before it draws: the fill plan (stroke outlines
-//!   included) and the GPU's adaptive tessellation of every segment in device pixels
-//!   within the tolerance, the vertices left in device buffers, the fans planned;
+//! - `tessellate`: what drawing needs before it draws (`FillGeometry::prepare`): the fill
+//!   plan, the GPU's adaptive tessellation of every segment in device pixels within the
+//!   tolerance, the strokes' expansion into triangles on the GPU, the vertices left in
+//!   device buffers, the draws planned and uploaded;
 //! - `render`: one whole frame, `Renderer::render_shapes`, tessellation included,
 //!   pixels read back;
 //! - `lyon`: lyon's `FillTessellator` (and `StrokeTessellator` for strokes) producing
@@ -22,10 +23,8 @@
 
 use crate::font::Font;
 use crate::gpu::{ContextOptions, GpuContext, Tessellator};
-use crate::packing::adaptive::{AdaptiveOptions, Tolerance};
-use crate::packing::fill::{fan_draws, plan_fills_within};
 use crate::path::{Fill, FillRule, LineCap, LineJoin, Path, Segment, Shape, Transform};
-use crate::real::Precision;
+use crate::render::fill_geometry::FillGeometry;
 use crate::render::{FillOptions, Renderer};
 use serde::Serialize;
 use std::sync::Arc;
@@ -413,21 +412,22 @@ pub fn run_shapes(options: &ShapeBenchOptions) -> Result<Vec<ShapeBenchRow>, Sha
         content.shapes.len() as u64,
     )];
 
-    // tessellate: the plan and the adaptive passes (the first run compiles the kernels).
-    let mut tess = Tessellator::new(ctx.clone()).map_err(|e| device(&e))?;
-    let adaptive = AdaptiveOptions {
-        precision: Precision::F32,
-        tolerance: Tolerance::Uniform(options.tolerance_px),
+    // tessellate: the frame's geometry in device buffers, as drawing needs it: the plan,
+    // the adaptive passes, the strokes' expansion, the draws (the first run compiles the
+    // kernels).
+    let mut renderer = Renderer::new(ctx.clone()).map_err(|e| device(&e))?;
+    let fill_options = FillOptions {
+        width: content.width,
+        height: content.height,
+        tolerance_px: options.tolerance_px,
+        ..Default::default()
     };
+    let mut tess = Tessellator::new(ctx).map_err(|e| device(&e))?;
+    let pipes = renderer.fill_pipelines().map_err(|e| device(&e))?;
     let mut tessellate_once = || -> Result<u64, ShapeBenchError> {
-        let picture = [0.0, 0.0, content.width as f64, content.height as f64];
-        let plan = plan_fills_within(&content.shapes, &Transform::IDENTITY, picture)
-            .map_err(|e| ShapeBenchError::Input(e.to_string()))?;
-        let run = tess
-            .tessellate_adaptive_on_device(&plan.curves, &adaptive)
+        let geometry = FillGeometry::prepare(&mut tess, pipes, &content.shapes, &fill_options)
             .map_err(|e| device(&e))?;
-        std::hint::black_box(fan_draws(&plan, &run.curve_first, &run.curve_count));
-        Ok(run.device.vertices)
+        Ok(geometry.vertices())
     };
     tessellate_once()?;
     let mut times = Vec::new();
@@ -439,14 +439,7 @@ pub fn run_shapes(options: &ShapeBenchOptions) -> Result<Vec<ShapeBenchRow>, Sha
     }
     rows.push(row("tessellate", times, vertices));
 
-    // render: one frame (the first run makes the fill pipelines and the target).
-    let mut renderer = Renderer::new(ctx).map_err(|e| device(&e))?;
-    let fill_options = FillOptions {
-        width: content.width,
-        height: content.height,
-        tolerance_px: options.tolerance_px,
-        ..Default::default()
-    };
+    // render: one frame (the first run makes the target).
     let mut draw = || {
         renderer
             .render_shapes(&content.shapes, &fill_options)

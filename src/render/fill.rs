@@ -132,7 +132,8 @@ pub struct FillPipelines {
     stencil_even_odd: vk::Pipeline,
     /// Stroke triangles into the stencil, counted up (clamped) on both faces.
     stencil_stroke: vk::Pipeline,
-    /// The stroke expansion of device strokes (`shaders/stroke_expand.comp`).
+    /// The stroke expansion of device strokes (`shaders/stroke_expand.comp`, each record
+    /// with its own style: `stroke_expand_shapes_f32`).
     expand: Pipe,
     /// Covers with premultiplied blending.
     cover: vk::Pipeline,
@@ -429,7 +430,7 @@ fn build(
     let cover_vert = partial.module(device, &shaders::RENDER_COVER_VERT)?;
     let frag = partial.module(device, &shaders::RENDER_FILL_FRAG)?;
     let stroke_vert = partial.module(device, &shaders::RENDER_SHAPE_STROKE_VERT)?;
-    let expand = compute_pipe(ctx, partial, &shaders::STROKE_EXPAND_F32)?;
+    let expand = compute_pipe(ctx, partial, &shaders::STROKE_EXPAND_SHAPES_F32)?;
 
     let bindings = [vk::VertexInputBindingDescription {
         binding: 0,
@@ -710,6 +711,16 @@ impl Renderer {
             clamped,
             adaptive_for_corners: None,
         })
+    }
+
+    /// The fill pipelines of the renderer's own fill pass (made on first use): what
+    /// [`FillGeometry::prepare`] takes to plan and expand a frame's geometry without
+    /// drawing it (the benchmark's tessellation row).
+    pub fn fill_pipelines(&mut self) -> Result<&FillPipelines, RenderError> {
+        if self.fill.is_none() {
+            self.fill = Some(RendererFill::new(&self.ctx)?);
+        }
+        Ok(&self.fill.as_ref().expect("made above").pipes)
     }
 
     fn ensure_fill_target(&mut self, width: u32, height: u32) -> Result<(), RenderError> {

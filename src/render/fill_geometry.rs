@@ -306,6 +306,7 @@ impl<'t> FillGeometry<'t> {
                 pipes,
                 (positions, vertices),
                 &strokes,
+                gpu_allocator::MemoryLocation::GpuOnly,
             )?)
         };
         let draws = plan_draws(&plan, &fans, &strokes, options.width, options.height);
@@ -557,12 +558,14 @@ struct ExpandedStrokes {
 }
 
 /// Expands `strokes` from the tessellator's `positions` (its first `source` vertices) on
-/// the device: one dispatch per layer, submitted and waited for.
+/// the device, in one dispatch (every layer's records, each with its layer's style),
+/// submitted and waited for; the triangles in memory for `location`.
 fn expand_strokes(
     ctx: &Arc<GpuContext>,
     pipes: &FillPipelines,
     (positions, source): (vk::Buffer, u64),
     strokes: &ShapeStrokePlan,
+    location: gpu_allocator::MemoryLocation,
 ) -> Result<ExpandedStrokes, RenderError> {
     let storage = vk::BufferUsageFlags::STORAGE_BUFFER;
     let records = upload(
@@ -577,6 +580,12 @@ fn expand_strokes(
         bytemuck::cast_slice(&strokes.corners),
         storage,
     )?;
+    let styles = upload(
+        ctx,
+        "stroke styles",
+        bytemuck::cast_slice(&strokes.styles()),
+        storage,
+    )?;
     let indices = upload(
         ctx,
         "stroke index patterns",
@@ -589,7 +598,7 @@ fn expand_strokes(
         "stroke triangles",
         bytes,
         storage | vk::BufferUsageFlags::VERTEX_BUFFER,
-        gpu_allocator::MemoryLocation::GpuOnly,
+        location,
     )?;
     let expand = pipes.expand();
     let commands = OneTimeCommands::new(ctx)?;
@@ -599,6 +608,7 @@ fn expand_strokes(
         (records.buffer(), vk::WHOLE_SIZE),
         (vertices.buffer(), vk::WHOLE_SIZE),
         (corners.buffer(), vk::WHOLE_SIZE),
+        (styles.buffer(), vk::WHOLE_SIZE),
     ]
     .map(|(buffer, range)| vk::DescriptorBufferInfo {
         buffer,
@@ -618,13 +628,15 @@ fn expand_strokes(
         .collect();
     let device = ctx.device();
     let local = expand.info.workgroup_size[0].max(1);
-    let max_x = ctx.info().max_compute_work_group_count[0].max(1);
+    let groups = strokes.dispatch.curve_count.div_ceil(local);
+    let gx = groups.min(ctx.info().max_compute_work_group_count[0].max(1));
     let cmd = commands.cmd;
     // SAFETY: the set is new and unused, its buffers alive; the command buffer is new, and
     // everything it records lives until the wait below (or, on an error, until the device
-    // is idle). Each dispatch reads vertices below `source` of the positions the
-    // tessellation wrote (its records come from its counts), its records and corners, and
-    // writes its layer's slots, which `plan_shape_strokes` placed inside `vertices`.
+    // is idle). The dispatch reads vertices below `source` of the positions the
+    // tessellation wrote (the records come from its counts), the records, corners and
+    // styles, and writes each record's slots, which `plan_shape_strokes` placed inside
+    // `vertices`.
     let run = unsafe {
         device.update_descriptor_sets(&writes, &[]);
         (|| -> GpuResult<()> {
@@ -651,25 +663,25 @@ fn expand_strokes(
                 &[set],
                 &[],
             );
-            for layer in &strokes.layers {
-                device.cmd_push_constants(
-                    cmd,
-                    expand.layout,
-                    vk::ShaderStageFlags::COMPUTE,
-                    0,
-                    bytemuck::bytes_of(&layer.params),
-                );
-                let groups = layer.params.curve_count.div_ceil(local);
-                let gx = groups.min(max_x);
-                device.cmd_dispatch(cmd, gx, groups.div_ceil(gx), 1);
-            }
+            device.cmd_push_constants(
+                cmd,
+                expand.layout,
+                vk::ShaderStageFlags::COMPUTE,
+                0,
+                bytemuck::bytes_of(&strokes.dispatch),
+            );
+            device.cmd_dispatch(cmd, gx, groups.div_ceil(gx), 1);
+            // For the draws, and for a host that reads the triangles back (tests).
             let (src_stage, src_access, dst_stage, dst_access) =
                 crate::gpu::tessellator::VERTEX_INPUT_BARRIER;
             memory_barrier(
                 device,
                 cmd,
                 (src_stage, src_access),
-                (dst_stage, dst_access),
+                (
+                    dst_stage | vk::PipelineStageFlags::HOST,
+                    dst_access | vk::AccessFlags::HOST_READ,
+                ),
             );
             ctx.end_submit_and_wait(cmd, commands.fence)
         })()
@@ -681,8 +693,39 @@ fn expand_strokes(
     Ok(ExpandedStrokes { vertices, indices })
 }
 
+/// The device's stroke triangles of `strokes` from `positions` (uploaded), read back:
+/// the check of the shapes' expansion kernel against its CPU counterpart
+/// (`super::shape_strokes`' tests).
+#[cfg(test)]
+pub(crate) fn expand_strokes_on_device(
+    pipes: &FillPipelines,
+    positions: &[[f32; 4]],
+    strokes: &ShapeStrokePlan,
+) -> Result<Vec<DrawVertex>, RenderError> {
+    let ctx = pipes.context().clone();
+    let source = upload(
+        &ctx,
+        "test positions",
+        bytemuck::cast_slice(positions),
+        vk::BufferUsageFlags::STORAGE_BUFFER,
+    )?;
+    let expanded = expand_strokes(
+        &ctx,
+        pipes,
+        (source.buffer(), positions.len() as u64),
+        strokes,
+        gpu_allocator::MemoryLocation::GpuToCpu,
+    )?;
+    let bytes = strokes.vertices as usize * std::mem::size_of::<DrawVertex>();
+    Ok(expanded
+        .vertices
+        .mapped()
+        .map(|m| bytemuck::pod_collect_to_vec(&m[..bytes]))
+        .unwrap_or_default())
+}
+
 /// A command pool with one command buffer, a fence and a descriptor pool for one set of
-/// four storage buffers, destroyed on drop (after the submission was waited for, or the
+/// five storage buffers, destroyed on drop (after the submission was waited for, or the
 /// device went idle).
 struct OneTimeCommands {
     pool: vk::CommandPool,
@@ -725,7 +768,7 @@ impl OneTimeCommands {
                 .create_fence(&vk::FenceCreateInfo::default(), None)
                 .map_err(vk_error("vkCreateFence"))?;
         }
-        made.descriptors = ctx.storage_descriptor_pool(1, 4)?;
+        made.descriptors = ctx.storage_descriptor_pool(1, 5)?;
         Ok(made)
     }
 
@@ -735,7 +778,7 @@ impl OneTimeCommands {
         let alloc = vk::DescriptorSetAllocateInfo::default()
             .descriptor_pool(self.descriptors)
             .set_layouts(&layouts);
-        // SAFETY: the pool holds one set of four storage buffers, as the layout asks.
+        // SAFETY: the pool holds one set of five storage buffers, as the layout asks.
         unsafe { self.ctx.device().allocate_descriptor_sets(&alloc) }
             .map(|sets| sets[0])
             .map_err(vk_error("vkAllocateDescriptorSets"))

@@ -224,8 +224,10 @@ mod tests {
 
     #[test]
     fn layouts_match_the_shaders() {
-        {
-            let module = &shaders::STROKE_EXPAND_F32;
+        for module in [
+            &shaders::STROKE_EXPAND_F32,
+            &shaders::STROKE_EXPAND_SHAPES_F32,
+        ] {
             check(
                 module,
                 "StrokeCurve",
@@ -275,6 +277,15 @@ mod tests {
                 size_of::<StrokeParams>()
             );
         }
+        // The shapes' variant reads each record's style from binding 4, StrokeParams apiece.
+        assert_eq!(
+            shaders::STROKE_EXPAND_SHAPES_F32
+                .binding(0, 4)
+                .and_then(|b| b.array)
+                .map(|a| a.stride as usize),
+            Some(size_of::<StrokeParams>())
+        );
+        assert!(shaders::STROKE_EXPAND_F32.binding(0, 4).is_none());
         let hair = &shaders::RENDER_HAIRLINE_VERT;
         check(
             hair,

@@ -83,7 +83,9 @@ pub struct StrokeDrawBatch {
 pub struct StrokeLayerPlan {
     /// Its layer in [`FillPlan::layers`].
     pub layer: usize,
-    /// The push constants of its dispatch (one invocation per record).
+    /// Its style (map, width, joins, caps, fan; the styles buffer holds these), and the
+    /// range of its records and slots: the push constants of a dispatch of this layer
+    /// alone.
     pub params: StrokeParams,
     /// The push constants of its draws into the stencil.
     pub draw: ShapeStrokeParams,
@@ -94,7 +96,12 @@ pub struct StrokeLayerPlan {
 /// The expansion and draws of every stroke layer of a fill plan that has vertices.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct ShapeStrokePlan {
-    /// The records of every layer, layer after layer.
+    /// The push constants of the one dispatch that expands every layer
+    /// (`stroke_expand_shapes_f32`: one invocation per record, each with the style of its
+    /// layer, [`StrokeLayerPlan::params`] at its `order`).
+    pub dispatch: StrokeParams,
+    /// The records of every layer, layer after layer; a record's `order` is its layer's
+    /// index in [`ShapeStrokePlan::layers`].
     pub records: Vec<StrokeCurve>,
     /// The corners of every record's polyline: its joints' local vertex indices, then
     /// per joint its arriving and leaving tangent directions (x, y each; 0 where unknown).
@@ -183,6 +190,7 @@ pub fn plan_shape_strokes(
                 first_vertex: first,
                 count,
                 slot: first_slot + slots,
+                order: out.layers.len() as u32,
                 first_corner,
                 corner_count: joints.len() as u32,
                 corner_eps: CORNER_EPS,
@@ -244,7 +252,24 @@ pub fn plan_shape_strokes(
         });
         out.vertices = (first_slot + slots) as u64 * per_slot;
     }
+    out.dispatch = StrokeParams {
+        first_curve: 0,
+        curve_count: out.records.len() as u32,
+        slot_begin: 0,
+        // Each record's slots lie in its layer's part of the output.
+        slot_end: u32::MAX,
+        vertex_base: 0,
+        vertex_end: source_vertices,
+        ..Default::default()
+    };
     out
+}
+
+impl ShapeStrokePlan {
+    /// The styles buffer of the dispatch: each layer's [`StrokeLayerPlan::params`].
+    pub fn styles(&self) -> Vec<StrokeParams> {
+        self.layers.iter().map(|l| l.params).collect()
+    }
 }
 
 /// Two points closer than this share of a segment's extent are one.
@@ -532,8 +557,9 @@ mod tests {
     fn kernel_matches_its_counterpart_on_shape_strokes() {
         use crate::gpu::{ContextOptions, GpuContext};
         use crate::render::Renderer;
+        use crate::render::fill_geometry::expand_strokes_on_device;
         use crate::render::interface::DrawVertex;
-        use crate::render::stroke_expand::expand_dispatch;
+        use crate::render::stroke_expand::expand_shape_dispatch;
         let zigzag = Subpath {
             start: [1.0, 8.0],
             segments: vec![
@@ -572,13 +598,18 @@ mod tests {
         let ctx = GpuContext::new(&ContextOptions::default()).expect("a Vulkan device");
         let mut renderer = Renderer::new(std::sync::Arc::new(ctx)).expect("a renderer");
         let mut compared = 0;
+        // Every style in one frame: one dispatch, each record with its layer's style.
+        let mut shapes = Vec::new();
         for (join, cap, miter_limit) in [
             (LineJoin::Miter, LineCap::Butt, 10.0),
             (LineJoin::Miter, LineCap::Square, 1.5),
             (LineJoin::Round, LineCap::Round, 4.0),
             (LineJoin::Bevel, LineCap::Square, 4.0),
         ] {
-            for width in [0.3, 1.5] {
+            for (width, t) in [
+                (0.3, Transform([14.0, 2.0, 5.0, 6.0, 10.0, 4.0])),
+                (1.5, Transform([-3.0, 8.0, 9.0, 1.0, 200.0, 30.0])),
+            ] {
                 let stroke = Stroke {
                     width,
                     join,
@@ -586,37 +617,56 @@ mod tests {
                     miter_limit,
                     ..Default::default()
                 };
-                let t = Transform([14.0, 2.0, 5.0, 6.0, 10.0, 4.0]);
-                let shapes = [stroked(
-                    vec![zigzag.clone(), blob.clone(), dot.clone()],
-                    stroke,
-                    t,
-                )];
-                let plan = plan_fills(&shapes, &Transform::IDENTITY).unwrap();
-                let (positions, first, count) = sampled(&plan);
-                let strokes = plan_shape_strokes(&plan, &first, &count, 320, 200);
-                assert_eq!(strokes.layers.len(), 1);
-                let params = strokes.layers[0].params;
-                let device = renderer
-                    .expand_strokes(&params, &positions, &strokes.records, &strokes.corners)
-                    .expect("the kernel runs");
-                let mut cpu = vec![DrawVertex::default(); device.len()];
-                expand_dispatch(
-                    &params,
-                    &positions,
-                    &strokes.records,
-                    &strokes.corners,
-                    &mut cpu,
-                );
-                for (i, (g, c)) in device.iter().zip(&cpu).enumerate() {
-                    let d = (g.ndc[0] - c.ndc[0]).abs().max((g.ndc[1] - c.ndc[1]).abs());
-                    assert!(
-                        d <= 0.01,
-                        "{join:?} {cap:?}, vertex {i}: {g:?} against {c:?}"
-                    );
-                }
-                compared += device.len();
+                let subpaths = vec![zigzag.clone(), blob.clone(), dot.clone()];
+                shapes.push(stroked(subpaths, stroke, t));
             }
+        }
+        let plan = plan_fills(&shapes, &Transform::IDENTITY).unwrap();
+        let (positions, first, count) = sampled(&plan);
+        let strokes = plan_shape_strokes(&plan, &first, &count, 320, 200);
+        assert_eq!(strokes.layers.len(), 8);
+        let pipes = renderer.fill_pipelines().expect("fill pipelines");
+        let device =
+            expand_strokes_on_device(pipes, &positions, &strokes).expect("the kernel runs");
+        let mut cpu = vec![DrawVertex::default(); device.len()];
+        expand_shape_dispatch(
+            &strokes.dispatch,
+            &strokes.styles(),
+            &positions,
+            &strokes.records,
+            &strokes.corners,
+            &mut cpu,
+        );
+        for (i, (g, c)) in device.iter().zip(&cpu).enumerate() {
+            let d = (g.ndc[0] - c.ndc[0]).abs().max((g.ndc[1] - c.ndc[1]).abs());
+            assert!(d <= 0.01, "vertex {i}: {g:?} against {c:?}");
+        }
+        compared += device.len();
+        // And each layer alone through the curve renderer's kernel (its style in the
+        // push constants) writes the same.
+        for layer in &strokes.layers {
+            let params = layer.params;
+            let alone = renderer
+                .expand_strokes(&params, &positions, &strokes.records, &strokes.corners)
+                .expect("the kernel runs");
+            let per = slot_vertices(params.fan) as usize;
+            let first = strokes.records[params.first_curve as usize].slot as usize * per;
+            for (i, (a, g)) in alone[first..].iter().zip(&device[first..]).enumerate() {
+                let d = (a.ndc[0] - g.ndc[0]).abs().max((a.ndc[1] - g.ndc[1]).abs());
+                assert!(
+                    d <= 0.01,
+                    "layer {}, vertex {i}: {a:?} against {g:?}",
+                    layer.layer
+                );
+            }
+        }
+        // Nothing is left unwritten: every slot vertex of a layer is a point of its
+        // stroke, none the zero a missed slot would hold.
+        for layer in &strokes.layers {
+            let per = slot_vertices(layer.params.fan) as usize;
+            let first = strokes.records[layer.params.first_curve as usize].slot as usize * per;
+            let end = layer.params.slot_end as usize * per;
+            assert!(device[first..end].iter().all(|v| v.ndc != [0.0, 0.0]));
         }
         assert!(compared > 1000, "{compared}");
     }

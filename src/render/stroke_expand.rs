@@ -378,10 +378,8 @@ impl Kernel<'_> {
             }
             // Tangents that agree (within SMOOTH_PX at the offset) need no join.
             let cr = v.d_in[0] * v.d_out[1] - v.d_in[1] * v.d_out[0];
-            v.is_smooth = v.has_offset
-                && v.has_out
-                && dot(v.d_in, v.d_out) > 0.0
-                && h * cr.abs() <= SMOOTH_PX;
+            v.is_smooth =
+                v.has_in && v.has_out && dot(v.d_in, v.d_out) > 0.0 && h * cr.abs() <= SMOOTH_PX;
         } else if let Some(t) = before.and_then(|i| self.joint_direction(c, i, true, at))
             && v.has_out
             && dot(t, v.d_out) > 0.0
@@ -620,6 +618,38 @@ pub fn expand_dispatch(
         corners,
     };
     for item in 0..params.curve_count {
+        kernel.run(curves, item, geometry);
+    }
+}
+
+/// Runs every invocation of one dispatch of the shapes' variant
+/// (`stroke_expand_shapes_f32`): as [`expand_dispatch`], but each record takes its
+/// style (map, width, joins, caps, fan, depth) from `styles` at its `order`, the ranges
+/// (records, slots, vertices) from `params`; `geometry` holds the output from slot 0.
+pub fn expand_shape_dispatch(
+    params: &StrokeParams,
+    styles: &[StrokeParams],
+    positions: &[[f32; 4]],
+    curves: &[StrokeCurve],
+    corners: &[f32],
+    geometry: &mut [DrawVertex],
+) {
+    for item in 0..params.curve_count {
+        let c = &curves[(params.first_curve + item) as usize];
+        let style = StrokeParams {
+            first_curve: params.first_curve,
+            curve_count: params.curve_count,
+            slot_begin: params.slot_begin,
+            slot_end: params.slot_end,
+            vertex_base: params.vertex_base,
+            vertex_end: params.vertex_end,
+            ..styles[c.order as usize]
+        };
+        let kernel = Kernel {
+            params: &style,
+            positions,
+            corners,
+        };
         kernel.run(curves, item, geometry);
     }
 }
