@@ -253,6 +253,12 @@ fn run_shape_bench(args: BenchArgs) -> Result<(), Failure> {
     let workload = match (args.workload, &args.dir, &args.font) {
         (BenchWorkload::Svg, Some(dir), None) => ShapeWorkload::Svg(dir.clone()),
         (BenchWorkload::Glyphs, None, Some(font)) => ShapeWorkload::Glyphs(font.clone()),
+        (BenchWorkload::Strokes, None, None) => ShapeWorkload::Strokes,
+        (BenchWorkload::Strokes, _, _) => {
+            return Err(Failure::Input(
+                "--workload strokes takes neither --dir nor --font".into(),
+            ));
+        }
         (BenchWorkload::Svg, _, _) => {
             return Err(Failure::Input(
                 "--workload svg takes --dir (and no --font)".into(),
@@ -297,7 +303,10 @@ fn run_bench(args: BenchArgs, mode: ProgressMode) -> Result<(), Failure> {
     use curvetess::bench::{self, BenchOptions, Sweep, Workload};
     use curvetess::packing::interface::Mapping;
     use curvetess::parallel::VectorUnit;
-    if matches!(args.workload, BenchWorkload::Svg | BenchWorkload::Glyphs) {
+    if matches!(
+        args.workload,
+        BenchWorkload::Svg | BenchWorkload::Glyphs | BenchWorkload::Strokes
+    ) {
         return run_shape_bench(args);
     }
     if args.dir.is_some() || args.font.is_some() || args.size.is_some() {
@@ -314,7 +323,9 @@ fn run_bench(args: BenchArgs, mode: ProgressMode) -> Result<(), Failure> {
             BenchWorkload::Nurbs => Workload::Nurbs,
             BenchWorkload::Mixed => Workload::Mixed,
             BenchWorkload::Adaptive => Workload::Adaptive,
-            BenchWorkload::Svg | BenchWorkload::Glyphs => unreachable!("run_shape_bench"),
+            BenchWorkload::Svg | BenchWorkload::Glyphs | BenchWorkload::Strokes => {
+                unreachable!("run_shape_bench")
+            }
         },
         curves: args.curves,
         samples: args.samples,
@@ -462,7 +473,7 @@ fn run_render_shapes(
     if args.timings {
         let t = &image.timings;
         eprintln!(
-            "{width}×{height}, {} shapes, {} vertices, {} fan triangles, {}× MSAA; \
+            "{width}×{height}, {} shapes, {} vertices, {} stencil triangles, {}× MSAA; \
              setup {:.2} ms, tessellation {:.2} ms, draw {:.2} ms, readback {:.2} ms",
             svg.shapes.len(),
             image.stats.curve_vertices,

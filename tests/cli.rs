@@ -1924,6 +1924,31 @@ fn svg_files_and_text_render_tessellate_and_bench() {
         &["bench", "--workload", "glyphs", "--dir", ".", "--runs", "1"],
         2,
     );
+    // The stroke page: every row, the paths strokes of their own.
+    let out = ok(
+        d,
+        &[
+            "bench",
+            "--workload",
+            "strokes",
+            "--size",
+            "128",
+            "--runs",
+            "1",
+            "--json",
+        ],
+    );
+    let rows: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let rows = rows.as_array().unwrap();
+    let names: Vec<&str> = rows.iter().map(|r| r["backend"].as_str().unwrap()).collect();
+    assert_eq!(names, ["parse", "tessellate", "render", "lyon", "resvg"]);
+    assert_eq!(rows[0]["output"], 1500, "1,500 paths");
+    let line = fails(
+        d,
+        &["bench", "--workload", "strokes", "--dir", ".", "--runs", "1"],
+        2,
+    );
+    assert!(line.contains("neither --dir nor --font"), "{line}");
 }
 
 /// A scene file of shapes renders at its view box's size (or the one asked for) and

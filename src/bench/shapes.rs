@@ -5,6 +5,8 @@
 //!   document (`--size`, default 4096 pixels) as a nested `<svg>`, drawn as one frame.
 //! - `glyphs`: every glyph with an outline of the font, at `--size` pixels per em
 //!   (default 64), in a grid of cells of 1.5 em.
+//! - `strokes`: a page of 1,500 random stroked paths ([`stroke_page`]), `--size` pixels
+//!   square (default 2048).
 //!
 //! Rows (medians of `runs`; one thread where it says so):
 //! - `parse`: reading the content into shapes (usvg for SVG, ttf-parser for glyphs), one
@@ -38,6 +40,86 @@ pub enum ShapeWorkload {
     Svg(std::path::PathBuf),
     /// Every glyph of a font.
     Glyphs(std::path::PathBuf),
+    /// A page of [`STROKE_PAGE_PATHS`] random stroked paths ([`stroke_page`]).
+    Strokes,
+}
+
+/// Paths on the `strokes` workload's page.
+pub const STROKE_PAGE_PATHS: usize = 1500;
+
+/// An SVG page `side` pixels square of `paths` random (seeded) open and closed paths of 3
+/// to 12 lines and cubics, stroked 1 to 10 pixels wide with every join and cap, a quarter
+/// of them translucent and a tenth dashed: the strokes workload, plotting's kind of
+/// content, where the fill path's work is in the strokes.
+///
+/// ```
+/// let page = curvetess::bench::shapes::stroke_page(20, 256);
+/// let scene = curvetess::svg::load(page.as_bytes()).unwrap();
+/// assert_eq!(scene.shapes.len(), 20);
+/// assert!(scene.shapes.iter().all(|s| s.stroke.is_some() && s.fill.is_none()));
+/// ```
+pub fn stroke_page(paths: usize, side: u32) -> String {
+    let mut rng = super::workloads::Rng(0x5EED_0F57_0CE5);
+    let mut doc = format!(
+        r#"<svg xmlns="http://www.w3.org/2000/svg" width="{side}" height="{side}" viewBox="0 0 2048 2048">"#
+    );
+    let joins = ["miter", "round", "bevel"];
+    let caps = ["butt", "round", "square"];
+    let widths = [1.0, 2.0, 3.0, 6.0, 10.0];
+    let pick = |rng: &mut super::workloads::Rng, n: usize| (rng.next_u64() % n as u64) as usize;
+    for _ in 0..paths {
+        let (mut x, mut y) = (rng.range(50.0, 2000.0), rng.range(50.0, 2000.0));
+        let mut d = format!("M{x:.1} {y:.1}");
+        for _ in 0..3 + pick(&mut rng, 10) {
+            if rng.unit() < 0.5 {
+                x += rng.range(-60.0, 60.0);
+                y += rng.range(-60.0, 60.0);
+                d += &format!(" L{x:.1} {y:.1}");
+            } else {
+                let c1 = (x + rng.range(-50.0, 50.0), y + rng.range(-50.0, 50.0));
+                x += rng.range(-60.0, 60.0);
+                y += rng.range(-60.0, 60.0);
+                let c2 = (x + rng.range(-50.0, 50.0), y + rng.range(-50.0, 50.0));
+                d += &format!(
+                    " C{:.1} {:.1} {:.1} {:.1} {x:.1} {y:.1}",
+                    c1.0, c1.1, c2.0, c2.1
+                );
+            }
+        }
+        if rng.unit() < 0.2 {
+            d += " Z";
+        }
+        let width = widths[pick(&mut rng, widths.len())];
+        let colour = rng.next_u64() & 0xff_ffff;
+        let opacity = if rng.unit() < 0.25 { 0.6 } else { 1.0 };
+        let dash = if rng.unit() < 0.1 {
+            r#" stroke-dasharray="12 6""#
+        } else {
+            ""
+        };
+        doc += &format!(
+            r##"<path d="{d}" fill="none" stroke="#{colour:06x}" stroke-width="{width}" stroke-opacity="{opacity}" stroke-linejoin="{}" stroke-linecap="{}"{dash}/>"##,
+            joins[pick(&mut rng, 3)],
+            caps[pick(&mut rng, 3)],
+        );
+    }
+    doc += "</svg>";
+    doc
+}
+
+fn load_stroke_page(side: u32, runs: usize) -> Result<Content, ShapeBenchError> {
+    let doc = stroke_page(STROKE_PAGE_PATHS, side);
+    let (parse, scene) = timed(runs, || crate::svg::load(doc.as_bytes()));
+    let scene = scene.map_err(|e| ShapeBenchError::Input(format!("the stroke page: {e}")))?;
+    let tree = usvg::Tree::from_str(&doc, &usvg::Options::default(), &usvg::Resolvers::default())
+        .map_err(|e| ShapeBenchError::Input(e.to_string()))?;
+    Ok(Content {
+        shapes: scene.shapes,
+        width: side,
+        height: side,
+        trees: vec![(tree, Transform::IDENTITY)],
+        parse,
+    })
 }
 
 /// How to run it.
@@ -45,7 +127,8 @@ pub enum ShapeWorkload {
 pub struct ShapeBenchOptions {
     /// The content.
     pub workload: ShapeWorkload,
-    /// `svg`: the picture's side in pixels (default 4096); `glyphs`: pixels per em (64).
+    /// `svg`: the picture's side in pixels (default 4096); `glyphs`: pixels per em (64);
+    /// `strokes`: the page's side (2048).
     pub size: Option<u32>,
     /// Runs per row (medians are reported).
     pub runs: usize,
@@ -397,6 +480,7 @@ pub fn run_shapes(options: &ShapeBenchOptions) -> Result<Vec<ShapeBenchRow>, Sha
     let content = match &options.workload {
         ShapeWorkload::Svg(dir) => load_svgs(dir, options.size.unwrap_or(4096), runs)?,
         ShapeWorkload::Glyphs(font) => load_glyphs(font, options.size.unwrap_or(64), runs)?,
+        ShapeWorkload::Strokes => load_stroke_page(options.size.unwrap_or(2048), runs)?,
     };
     let device = |e: &dyn std::fmt::Display| ShapeBenchError::Device(e.to_string());
     let ctx = Arc::new(

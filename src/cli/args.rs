@@ -94,6 +94,10 @@ pub(crate) enum BenchWorkload {
     Svg,
     /// Every glyph of --font at --size pixels per em (default 64): against lyon and resvg.
     Glyphs,
+    /// A page of 1,500 random stroked paths (lines and cubics, every join and cap, some
+    /// translucent, some dashed), --size pixels square (default 2048): against lyon and
+    /// resvg.
+    Strokes,
 }
 
 #[derive(Clone, Copy, PartialEq, ValueEnum)]

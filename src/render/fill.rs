@@ -133,8 +133,9 @@ pub struct FillPipelines {
     /// Stroke triangles into the stencil, counted up (clamped) on both faces.
     stencil_stroke: vk::Pipeline,
     /// The stroke expansion of device strokes (`shaders/stroke_expand.comp`, each record
-    /// with its own style: `stroke_expand_shapes_f32`).
-    expand: Pipe,
+    /// with its own style: `stroke_expand_shapes_f32`), made by the first frame with any:
+    /// lavapipe takes about 100 ms to compile it, which frames of fills alone need not pay.
+    expand: std::sync::OnceLock<Pipe>,
     /// Covers with premultiplied blending.
     cover: vk::Pipeline,
     /// Covers of opaque solid paints, without blending (blending a multisampled target
@@ -162,14 +163,16 @@ impl Drop for FillPipelines {
                 self.stencil_stroke,
                 self.cover,
                 self.cover_opaque,
-                self.expand.pipeline,
             ] {
                 device.destroy_pipeline(p, None);
             }
             device.destroy_pipeline_layout(self.layout, None);
             device.destroy_descriptor_set_layout(self.set_layout, None);
-            device.destroy_pipeline_layout(self.expand.layout, None);
-            device.destroy_descriptor_set_layout(self.expand.set_layout, None);
+            if let Some(expand) = self.expand.get() {
+                device.destroy_pipeline(expand.pipeline, None);
+                device.destroy_pipeline_layout(expand.layout, None);
+                device.destroy_descriptor_set_layout(expand.set_layout, None);
+            }
             for m in self.modules.drain(..) {
                 device.destroy_shader_module(m, None);
             }
@@ -262,8 +265,35 @@ impl FillPipelines {
     }
 
     /// The stroke expansion's compute pipeline, its layout and set layout.
-    pub(super) fn expand(&self) -> &Pipe {
-        &self.expand
+    pub(super) fn expand(&self) -> GpuResult<&Pipe> {
+        if let Some(pipe) = self.expand.get() {
+            return Ok(pipe);
+        }
+        let device = self.ctx.device();
+        let mut partial = Partial::default();
+        let made = compute_pipe(&self.ctx, &mut partial, &shaders::STROKE_EXPAND_SHAPES_F32);
+        // SAFETY: the module is only needed while the pipeline is created; on failure
+        // nothing was recorded with any of the objects.
+        unsafe {
+            match made {
+                Ok(pipe) => {
+                    for m in partial.modules.drain(..) {
+                        device.destroy_shader_module(m, None);
+                    }
+                    if let Err(twin) = self.expand.set(pipe) {
+                        // Another thread made it first: this one was never used.
+                        device.destroy_pipeline(twin.pipeline, None);
+                        device.destroy_pipeline_layout(twin.layout, None);
+                        device.destroy_descriptor_set_layout(twin.set_layout, None);
+                    }
+                }
+                Err(e) => {
+                    partial.destroy(device);
+                    return Err(e);
+                }
+            }
+        }
+        Ok(self.expand.get().expect("set above"))
     }
 
     /// The cover pipeline: unblended for an opaque solid paint, else premultiplied.
@@ -430,7 +460,6 @@ fn build(
     let cover_vert = partial.module(device, &shaders::RENDER_COVER_VERT)?;
     let frag = partial.module(device, &shaders::RENDER_FILL_FRAG)?;
     let stroke_vert = partial.module(device, &shaders::RENDER_SHAPE_STROKE_VERT)?;
-    let expand = compute_pipe(ctx, partial, &shaders::STROKE_EXPAND_SHAPES_F32)?;
 
     let bindings = [vk::VertexInputBindingDescription {
         binding: 0,
@@ -531,7 +560,7 @@ fn build(
         stencil_nonzero,
         stencil_even_odd,
         stencil_stroke,
-        expand,
+        expand: std::sync::OnceLock::new(),
         cover,
         cover_opaque,
         layout,

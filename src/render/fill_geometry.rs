@@ -600,7 +600,7 @@ fn expand_strokes(
         storage | vk::BufferUsageFlags::VERTEX_BUFFER,
         location,
     )?;
-    let expand = pipes.expand();
+    let expand = pipes.expand()?;
     let commands = OneTimeCommands::new(ctx)?;
     let set = commands.storage_set(expand.set_layout)?;
     let bound = [
