@@ -1940,12 +1940,23 @@ fn svg_files_and_text_render_tessellate_and_bench() {
     );
     let rows: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     let rows = rows.as_array().unwrap();
-    let names: Vec<&str> = rows.iter().map(|r| r["backend"].as_str().unwrap()).collect();
+    let names: Vec<&str> = rows
+        .iter()
+        .map(|r| r["backend"].as_str().unwrap())
+        .collect();
     assert_eq!(names, ["parse", "tessellate", "render", "lyon", "resvg"]);
     assert_eq!(rows[0]["output"], 1500, "1,500 paths");
     let line = fails(
         d,
-        &["bench", "--workload", "strokes", "--dir", ".", "--runs", "1"],
+        &[
+            "bench",
+            "--workload",
+            "strokes",
+            "--dir",
+            ".",
+            "--runs",
+            "1",
+        ],
         2,
     );
     assert!(line.contains("neither --dir nor --font"), "{line}");

@@ -694,6 +694,30 @@ fn bad_shapes_are_refused_with_their_place() {
         )
         .unwrap_err();
     assert!(err.to_string().contains("0×256"), "{err}");
+    // A stroke too wide for f32 to place its outline within the tolerance, and one so
+    // wide that its half width is past f32 altogether: refused, not drawn wrong.
+    for width in [1e7, 1e300] {
+        let mut wide = Shape {
+            path: Path {
+                subpaths: vec![polygon(&[[0.0, 0.0], [10.0, 0.0], [0.0, 10.0]])],
+            },
+            stroke: Some(Stroke {
+                width,
+                ..Default::default()
+            }),
+            ..Default::default()
+        };
+        wide.id = Some("wide".into());
+        let err = renderer()
+            .render_shapes(&[wide], &FillOptions::default())
+            .unwrap_err();
+        assert!(err.is_invalid_input(), "{err}");
+        assert!(
+            err.to_string()
+                .starts_with("shapes[0] (#wide): stroke: it reaches "),
+            "{err}"
+        );
+    }
 }
 
 /// A scene file's shapes (`tests/data/shapes_scene.json`: arcs, a gradient, an even-odd

@@ -108,10 +108,25 @@ pub fn stroke_page(paths: usize, side: u32) -> String {
 }
 
 fn load_stroke_page(side: u32, runs: usize) -> Result<Content, ShapeBenchError> {
-    let doc = stroke_page(STROKE_PAGE_PATHS, side);
+    load_document(
+        &stroke_page(STROKE_PAGE_PATHS, side),
+        "the stroke page",
+        side,
+        runs,
+    )
+}
+
+/// `doc`, a square SVG document `side` pixels wide, parsed `runs` times (timed) into
+/// shapes and once into resvg's tree.
+fn load_document(
+    doc: &str,
+    what: &str,
+    side: u32,
+    runs: usize,
+) -> Result<Content, ShapeBenchError> {
     let (parse, scene) = timed(runs, || crate::svg::load(doc.as_bytes()));
-    let scene = scene.map_err(|e| ShapeBenchError::Input(format!("the stroke page: {e}")))?;
-    let tree = usvg::Tree::from_str(&doc, &usvg::Options::default(), &usvg::Resolvers::default())
+    let scene = scene.map_err(|e| ShapeBenchError::Input(format!("{what}: {e}")))?;
+    let tree = usvg::Tree::from_str(doc, &usvg::Options::default(), &usvg::Resolvers::default())
         .map_err(|e| ShapeBenchError::Input(e.to_string()))?;
     Ok(Content {
         shapes: scene.shapes,
@@ -292,18 +307,7 @@ fn tile_svgs(files: &[std::path::PathBuf], side: u32) -> Result<String, ShapeBen
 
 fn load_svgs(dir: &std::path::Path, side: u32, runs: usize) -> Result<Content, ShapeBenchError> {
     let files = svg_files(dir)?;
-    let doc = tile_svgs(&files, side)?;
-    let (parse, scene) = timed(runs, || crate::svg::load(doc.as_bytes()));
-    let scene = scene.map_err(|e| ShapeBenchError::Input(format!("the tiled document: {e}")))?;
-    let tree = usvg::Tree::from_str(&doc, &usvg::Options::default(), &usvg::Resolvers::default())
-        .map_err(|e| ShapeBenchError::Input(e.to_string()))?;
-    Ok(Content {
-        shapes: scene.shapes,
-        width: side,
-        height: side,
-        trees: vec![(tree, Transform::IDENTITY)],
-        parse,
-    })
+    load_document(&tile_svgs(&files, side)?, "the tiled document", side, runs)
 }
 
 fn load_glyphs(file: &std::path::Path, em: u32, runs: usize) -> Result<Content, ShapeBenchError> {

@@ -267,6 +267,7 @@ impl<'t> FillGeometry<'t> {
         let mut mode = StrokeExpansion::Device;
         let (plan, positions, fans, strokes, clamped, vertices) = loop {
             let plan = plan_fills_with(shapes, &options.view, picture, mode)?;
+            check_stroke_reach(&plan, shapes, options.tolerance_px)?;
             if plan.curves.is_empty() {
                 let strokes = ShapeStrokePlan::default();
                 break (plan, vk::Buffer::null(), Vec::new(), strokes, Vec::new(), 0);
@@ -796,6 +797,37 @@ impl Drop for OneTimeCommands {
             device.destroy_command_pool(self.pool, None);
         }
     }
+}
+
+/// Refuses a device stroke so wide that f32, which the expansion computes in, rounds its
+/// outline by more than the tolerance: its offsets reach `reach_px` pixels from the path,
+/// where f32 steps by `reach_px · 2⁻²³`.
+fn check_stroke_reach(
+    plan: &FillPlan,
+    shapes: &[Shape],
+    tolerance_px: f64,
+) -> Result<(), RenderError> {
+    for layer in &plan.layers {
+        let Some(how) = &layer.stroke else {
+            continue;
+        };
+        let step = how.reach_px * f32::EPSILON as f64;
+        if step > tolerance_px {
+            let site = crate::path::ShapeSite {
+                shape: layer.shape,
+                id: shapes.get(layer.shape).and_then(|s| s.id.clone()),
+                subpath: None,
+                segment: None,
+            };
+            return Err(RenderError::Input(format!(
+                "{site}: stroke: it reaches {:.3e} px from its path, where f32 rounds by \
+                 {step:.3e} px, more than the tolerance of {tolerance_px} px; use a \
+                 narrower stroke or a larger tolerance",
+                how.reach_px
+            )));
+        }
+    }
+    Ok(())
 }
 
 /// A tessellation error in the caller's terms: an error about one of the plan's curves
