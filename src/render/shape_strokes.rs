@@ -379,6 +379,7 @@ mod tests {
     use super::*;
     use crate::packing::fill::plan_fills;
     use crate::path::{Path, Segment, Shape, Stroke, Subpath};
+    use crate::render::interface::DrawVertex;
 
     fn stroked(subpaths: Vec<Subpath>, stroke: Stroke, transform: Transform) -> Shape {
         Shape {
@@ -532,6 +533,41 @@ mod tests {
         );
     }
 
+    /// The first slot of `strokes` (not the padding between layers, which nothing writes
+    /// or draws) where `a` and `b` differ by more than `eps`, described. A join or cap fan
+    /// may run either way round: where a turn reverses the polyline, rounding decides its
+    /// side, and the fan's triangles are the same when its points come in reverse.
+    fn differing_slot(
+        strokes: &ShapeStrokePlan,
+        a: &[DrawVertex],
+        b: &[DrawVertex],
+        eps: f32,
+    ) -> Option<String> {
+        let near = |p: &DrawVertex, q: &DrawVertex| {
+            (p.ndc[0] - q.ndc[0]).abs().max((p.ndc[1] - q.ndc[1]).abs()) <= eps
+        };
+        for layer in &strokes.layers {
+            let per = slot_vertices(layer.params.fan) as usize;
+            let first = strokes.records[layer.params.first_curve as usize].slot as usize;
+            for slot in first..layer.params.slot_end as usize {
+                let (x, y) = (&a[slot * per..][..per], &b[slot * per..][..per]);
+                let quad = x[..5].iter().zip(&y[..5]).all(|(p, q)| near(p, q));
+                let fan = x[5..].iter().zip(&y[5..]).all(|(p, q)| near(p, q))
+                    || x[5..]
+                        .iter()
+                        .zip(y[5..].iter().rev())
+                        .all(|(p, q)| near(p, q));
+                if !(quad && fan) {
+                    return Some(format!(
+                        "layer {}, slot {slot}: {x:?} against {y:?}",
+                        layer.layer
+                    ));
+                }
+            }
+        }
+        None
+    }
+
     /// Every segment of `plan` sampled as the tessellator would write it: a line at its
     /// ends, a curve at 17 parameters, `w` the parameter.
     fn sampled(plan: &FillPlan) -> (Vec<[f32; 4]>, Vec<u32>, Vec<u32>) {
@@ -558,7 +594,6 @@ mod tests {
         use crate::gpu::{ContextOptions, GpuContext};
         use crate::render::Renderer;
         use crate::render::fill_geometry::expand_strokes_on_device;
-        use crate::render::interface::DrawVertex;
         use crate::render::stroke_expand::expand_shape_dispatch;
         let zigzag = Subpath {
             start: [1.0, 8.0],
@@ -637,9 +672,8 @@ mod tests {
             &strokes.corners,
             &mut cpu,
         );
-        for (i, (g, c)) in device.iter().zip(&cpu).enumerate() {
-            let d = (g.ndc[0] - c.ndc[0]).abs().max((g.ndc[1] - c.ndc[1]).abs());
-            assert!(d <= 0.01, "vertex {i}: {g:?} against {c:?}");
+        if let Some(bad) = differing_slot(&strokes, &device, &cpu, 0.01) {
+            panic!("{bad}");
         }
         compared += device.len();
         // And each layer alone through the curve renderer's kernel (its style in the
@@ -669,6 +703,201 @@ mod tests {
             assert!(device[first..end].iter().all(|v| v.ndc != [0.0, 0.0]));
         }
         assert!(compared > 1000, "{compared}");
+    }
+
+    /// Random paths (lines, quadratics and cubics, coincident points, closed or not) with
+    /// random strokes (every join and cap, widths from a twentieth of a pixel to 40, miter
+    /// limits from 1 to 20) under random maps (mirrored, sheared, anisotropic): the kernel
+    /// writes what its counterpart does (within [`random::BRANCH_EPS`]).
+    mod random {
+        use super::*;
+        use proptest::prelude::*;
+
+        fn point() -> impl Strategy<Value = [f64; 2]> {
+            prop_oneof![
+                4 => [-40.0..40.0f64, -40.0..40.0f64],
+                1 => Just([3.0, 3.0]),
+            ]
+        }
+
+        fn segment() -> impl Strategy<Value = Segment> {
+            prop_oneof![
+                point().prop_map(|to| Segment::Line { to }),
+                (point(), point()).prop_map(|(ctrl, to)| Segment::Quad { ctrl, to }),
+                (point(), point(), point()).prop_map(|(ctrl1, ctrl2, to)| Segment::Cubic {
+                    ctrl1,
+                    ctrl2,
+                    to
+                }),
+            ]
+        }
+
+        fn subpath() -> impl Strategy<Value = Subpath> {
+            (
+                point(),
+                prop::collection::vec(segment(), 1..7),
+                any::<bool>(),
+            )
+                .prop_map(|(start, segments, closed)| Subpath {
+                    start,
+                    segments,
+                    closed,
+                })
+        }
+
+        fn stroke() -> impl Strategy<Value = Stroke> {
+            let join = prop_oneof![
+                Just(LineJoin::Miter),
+                Just(LineJoin::Round),
+                Just(LineJoin::Bevel)
+            ];
+            let cap = prop_oneof![
+                Just(LineCap::Butt),
+                Just(LineCap::Round),
+                Just(LineCap::Square)
+            ];
+            (0.05..40.0f64, join, cap, 1.0..20.0f64).prop_map(|(width, join, cap, miter_limit)| {
+                Stroke {
+                    width,
+                    join,
+                    cap,
+                    miter_limit,
+                    ..Default::default()
+                }
+            })
+        }
+
+        fn transform() -> impl Strategy<Value = Transform> {
+            (
+                0.2..4.0f64,
+                0.2..4.0f64,
+                -1.0..1.0f64,
+                0.0..std::f64::consts::TAU,
+                any::<bool>(),
+            )
+                .prop_map(|(sx, sy, shear, angle, mirror)| {
+                    let (s, c) = angle.sin_cos();
+                    let m = if mirror { -1.0 } else { 1.0 };
+                    let scale = Transform([sx * m, 0.0, shear * sx, sy, 0.0, 0.0]);
+                    Transform([c, s, -s, c, 160.0, 100.0]).then_after(&scale)
+                })
+        }
+
+        fn renderer() -> std::sync::MutexGuard<'static, Renderer> {
+            use crate::gpu::{ContextOptions, GpuContext};
+            static RENDERER: std::sync::OnceLock<std::sync::Mutex<Renderer>> =
+                std::sync::OnceLock::new();
+            RENDERER
+                .get_or_init(|| {
+                    let ctx = GpuContext::new(&ContextOptions::default()).expect("a device");
+                    std::sync::Mutex::new(Renderer::new(std::sync::Arc::new(ctx)).unwrap())
+                })
+                .lock()
+                .unwrap_or_else(|e| e.into_inner())
+        }
+
+        use crate::render::Renderer;
+        use crate::render::fill_geometry::expand_strokes_on_device;
+        use crate::render::stroke_expand::expand_shape_dispatch;
+
+        /// Random geometry reaches vertices where rounding decides a branch (a chord of
+        /// about `MIN_LENGTH`, a mitre about `SMOOTH_PX` from its round join, whether a
+        /// short chord fits its mitre), and the kernel's fused multiply-adds may take the
+        /// other one: a sliver of a fan where the counterpart collapsed it, or a mitre
+        /// where it drew a round join. The slots then differ in their vertices but not in
+        /// what they cover: per slot, the bounding box of its vertices within
+        /// `BRANCH_EPS` and its triangles' area within `BRANCH_EPS` times the box's
+        /// perimeter.
+        const BRANCH_EPS: f32 = 0.15;
+
+        /// The bounding box and triangle area of each slot of a layer.
+        fn slot_shape(v: &[DrawVertex], fan: usize) -> ([f32; 4], f32) {
+            let mut b = [
+                f32::INFINITY,
+                f32::INFINITY,
+                f32::NEG_INFINITY,
+                f32::NEG_INFINITY,
+            ];
+            for p in v {
+                b = [
+                    b[0].min(p.ndc[0]),
+                    b[1].min(p.ndc[1]),
+                    b[2].max(p.ndc[0]),
+                    b[3].max(p.ndc[1]),
+                ];
+            }
+            let area = |i: usize, j: usize, k: usize| {
+                let (a, b, c) = (v[i].ndc, v[j].ndc, v[k].ndc);
+                0.5 * ((b[0] - a[0]) * (c[1] - a[1]) - (b[1] - a[1]) * (c[0] - a[0])).abs()
+            };
+            let mut total = area(0, 1, 2) + area(2, 1, 3);
+            for j in 0..fan {
+                total += area(4, 5 + j, 6 + j);
+            }
+            (b, total)
+        }
+
+        /// The first slot whose shape differs, described.
+        fn differing_slot_shape(
+            strokes: &ShapeStrokePlan,
+            a: &[DrawVertex],
+            b: &[DrawVertex],
+        ) -> Option<String> {
+            for layer in &strokes.layers {
+                let fan = layer.params.fan as usize;
+                let per = slot_vertices(layer.params.fan) as usize;
+                let first = strokes.records[layer.params.first_curve as usize].slot as usize;
+                for slot in first..layer.params.slot_end as usize {
+                    let (x, y) = (&a[slot * per..][..per], &b[slot * per..][..per]);
+                    let ((bx, ax), (by, ay)) = (slot_shape(x, fan), slot_shape(y, fan));
+                    let boxes = bx.iter().zip(&by).all(|(p, q)| (p - q).abs() <= BRANCH_EPS);
+                    let perimeter = 2.0 * ((bx[2] - bx[0]) + (bx[3] - bx[1]));
+                    if !boxes || (ax - ay).abs() > BRANCH_EPS * perimeter.max(1.0) {
+                        return Some(format!(
+                            "layer {}, slot {slot}: box {bx:?} area {ax} against box {by:?} \
+                             area {ay}: {x:?} against {y:?}",
+                            layer.layer
+                        ));
+                    }
+                }
+            }
+            None
+        }
+
+        proptest! {
+            #![proptest_config(ProptestConfig { cases: 200, ..ProptestConfig::default() })]
+            #[test]
+            fn the_kernel_matches_its_counterpart(
+                shapes in prop::collection::vec(
+                    (prop::collection::vec(subpath(), 1..4), stroke(), transform()),
+                    1..4,
+                )
+            ) {
+                let shapes: Vec<Shape> = shapes
+                    .into_iter()
+                    .map(|(subpaths, s, t)| stroked(subpaths, s, t))
+                    .collect();
+                let plan = plan_fills(&shapes, &Transform::IDENTITY).unwrap();
+                let (positions, first, count) = sampled(&plan);
+                let strokes = plan_shape_strokes(&plan, &first, &count, 320, 200);
+                prop_assume!(!strokes.records.is_empty());
+                let mut r = renderer();
+                let pipes = r.fill_pipelines().expect("fill pipelines");
+                let device = expand_strokes_on_device(pipes, &positions, &strokes).unwrap();
+                let mut cpu = vec![DrawVertex::default(); device.len()];
+                expand_shape_dispatch(
+                    &strokes.dispatch,
+                    &strokes.styles(),
+                    &positions,
+                    &strokes.records,
+                    &strokes.corners,
+                    &mut cpu,
+                );
+                if let Some(bad) = differing_slot_shape(&strokes, &device, &cpu) {
+                    prop_assert!(false, "{}", bad);
+                }
+            }
+        }
     }
 
     #[test]
