@@ -557,13 +557,18 @@ fn layer_stroke(stroke: &Stroke, to_pixels: &Transform) -> Option<LayerStroke> {
         LineCap::Square => std::f64::consts::SQRT_2,
         LineCap::Butt | LineCap::Round => 1.0,
     };
+    // The expansion's mitres at smooth vertices stand up to 0.1 expansion units past the
+    // half width (`SMOOTH_PX` of `shaders/stroke_expand.comp`), which the map stretches
+    // by up to this much.
+    let stretch = to_pixels.max_scale() / scale;
     Some(LayerStroke {
         to_expansion,
         from_expansion,
         half_width: 0.5 * stroke.width * scale,
         half_width_px,
-        // A pixel more for the fans' and the f32 expansion's rounding.
-        reach_px: half_width_px * join_reach.max(cap_reach) + 1.0,
+        // And a pixel more for the f32 expansion's rounding: the cover rectangle must hold
+        // every triangle, or the stencil would stay set outside it.
+        reach_px: half_width_px * join_reach.max(cap_reach) + 0.1 * stretch + 1.0,
         join: stroke.join,
         miter_limit: stroke.miter_limit,
         cap: stroke.cap,
@@ -809,10 +814,12 @@ mod tests {
         let how = plan.layers[0].stroke.expect("a device stroke");
         assert!((how.half_width - 3f64.sqrt()).abs() < 1e-12);
         assert!((how.half_width_px - 3.0).abs() < 1e-12);
-        // A miter (limit 4) reaches 4 half widths, and a pixel more for rounding.
-        assert!((how.reach_px - 13.0).abs() < 1e-12);
+        // A miter (limit 4) reaches 4 half widths, a smooth vertex's mitre 0.1 units
+        // (stretched by 3 / √3 here) more, and a pixel more for rounding.
+        let reach = 12.0 + 0.1 * 3f64.sqrt() + 1.0;
+        assert!((how.reach_px - reach).abs() < 1e-12);
         let u = how.to_expansion.apply([10.0, 3.0]);
         assert!((u[0] - 10.0 * 3f64.sqrt()).abs() < 1e-9 && (u[1] - 3f64.sqrt()).abs() < 1e-9);
-        assert_eq!(plan.layers[0].bounds, [-13.0, -13.0, 23.0, 13.0]);
+        assert_eq!(plan.layers[0].bounds, [-reach, -reach, 10.0 + reach, reach]);
     }
 }

@@ -769,8 +769,8 @@ mod tests {
 
         fn transform() -> impl Strategy<Value = Transform> {
             (
-                0.2..4.0f64,
-                0.2..4.0f64,
+                0.05..4.0f64,
+                0.05..4.0f64,
                 -1.0..1.0f64,
                 0.0..std::f64::consts::TAU,
                 any::<bool>(),
@@ -810,29 +810,38 @@ mod tests {
         /// perimeter.
         const BRANCH_EPS: f32 = 0.15;
 
-        /// The bounding box and triangle area of each slot of a layer.
+        /// The bounding box of the triangles of a slot that cover something (a degenerate
+        /// fan's points, wherever they lie, or a sliver thinner than a thousandth of a
+        /// unit, cover nothing), and their total area.
         fn slot_shape(v: &[DrawVertex], fan: usize) -> ([f32; 4], f32) {
+            let mut triangles = vec![[0, 1, 2], [2, 1, 3]];
+            triangles.extend((0..fan).map(|j| [4, 5 + j, 6 + j]));
             let mut b = [
                 f32::INFINITY,
                 f32::INFINITY,
                 f32::NEG_INFINITY,
                 f32::NEG_INFINITY,
             ];
-            for p in v {
-                b = [
-                    b[0].min(p.ndc[0]),
-                    b[1].min(p.ndc[1]),
-                    b[2].max(p.ndc[0]),
-                    b[3].max(p.ndc[1]),
-                ];
-            }
-            let area = |i: usize, j: usize, k: usize| {
-                let (a, b, c) = (v[i].ndc, v[j].ndc, v[k].ndc);
-                0.5 * ((b[0] - a[0]) * (c[1] - a[1]) - (b[1] - a[1]) * (c[0] - a[0])).abs()
-            };
-            let mut total = area(0, 1, 2) + area(2, 1, 3);
-            for j in 0..fan {
-                total += area(4, 5 + j, 6 + j);
+            let mut total = 0.0;
+            for t in triangles {
+                let [a, p, q] = t.map(|i| v[i].ndc);
+                let area =
+                    0.5 * ((p[0] - a[0]) * (q[1] - a[1]) - (p[1] - a[1]) * (q[0] - a[0])).abs();
+                let edge = |u: [f32; 2], w: [f32; 2]| (u[0] - w[0]).hypot(u[1] - w[1]);
+                let longest = edge(a, p).max(edge(p, q)).max(edge(q, a));
+                // Thinner than a thousandth of a unit: a sliver that covers nothing.
+                if area <= 0.0 || 2.0 * area / longest <= 1e-3 {
+                    continue;
+                }
+                total += area;
+                for c in [a, p, q] {
+                    b = [
+                        b[0].min(c[0]),
+                        b[1].min(c[1]),
+                        b[2].max(c[0]),
+                        b[3].max(c[1]),
+                    ];
+                }
             }
             (b, total)
         }
@@ -850,8 +859,15 @@ mod tests {
                 for slot in first..layer.params.slot_end as usize {
                     let (x, y) = (&a[slot * per..][..per], &b[slot * per..][..per]);
                     let ((bx, ax), (by, ay)) = (slot_shape(x, fan), slot_shape(y, fan));
-                    let boxes = bx.iter().zip(&by).all(|(p, q)| (p - q).abs() <= BRANCH_EPS);
-                    let perimeter = 2.0 * ((bx[2] - bx[0]) + (bx[3] - bx[1]));
+                    // Two slots that cover nothing are the same, whatever their boxes.
+                    let empty = ax == 0.0 && ay == 0.0;
+                    let boxes =
+                        empty || bx.iter().zip(&by).all(|(p, q)| (p - q).abs() <= BRANCH_EPS);
+                    let perimeter = if empty {
+                        0.0
+                    } else {
+                        2.0 * ((bx[2] - bx[0]) + (bx[3] - bx[1]))
+                    };
                     if !boxes || (ax - ay).abs() > BRANCH_EPS * perimeter.max(1.0) {
                         return Some(format!(
                             "layer {}, slot {slot}: box {bx:?} area {ax} against box {by:?} \
@@ -865,7 +881,12 @@ mod tests {
         }
 
         proptest! {
-            #![proptest_config(ProptestConfig { cases: 200, ..ProptestConfig::default() })]
+            // A fixed seed: CI runs the same cases each time.
+            #![proptest_config(ProptestConfig {
+                cases: 200,
+                rng_seed: proptest::test_runner::RngSeed::Fixed(0x5eed_0f_5742_0ce5),
+                ..ProptestConfig::default()
+            })]
             #[test]
             fn the_kernel_matches_its_counterpart(
                 shapes in prop::collection::vec(
@@ -895,6 +916,23 @@ mod tests {
                 );
                 if let Some(bad) = differing_slot_shape(&strokes, &device, &cpu) {
                     prop_assert!(false, "{}", bad);
+                }
+                // Every triangle lies inside its layer's cover rectangle (the bounds),
+                // which must hold it, or the stencil would stay set outside the cover.
+                for layer in &strokes.layers {
+                    let per = slot_vertices(layer.params.fan) as usize;
+                    let first = strokes.records[layer.params.first_curve as usize].slot as usize;
+                    let b = plan.layers[layer.layer].bounds;
+                    let (l, o) = (layer.draw.linear.map(f64::from), layer.draw.offset.map(f64::from));
+                    for v in &device[first * per..layer.params.slot_end as usize * per] {
+                        let [x, y] = v.ndc.map(f64::from);
+                        let clip = [l[0] * x + l[2] * y + o[0], l[1] * x + l[3] * y + o[1]];
+                        let px = [(clip[0] + 1.0) * 160.0, (clip[1] + 1.0) * 100.0];
+                        prop_assert!(
+                            px[0] >= b[0] && px[0] <= b[2] && px[1] >= b[1] && px[1] <= b[3],
+                            "layer {}: {:?} outside {:?}", layer.layer, px, b
+                        );
+                    }
                 }
             }
         }
