@@ -120,6 +120,9 @@ impl Default for FillOptions {
 ///   no fragment shader, no colour writes, push constants
 ///   [`super::interface::ShapeStrokeParams`]): both faces `INCREMENT_AND_CLAMP`, compare
 ///   `ALWAYS`, write mask `0xff`;
+/// - **stroke cover** (the stroke stencil's vertex input and shader, the cover's fragment
+///   shader, stencil state and blending; push constants
+///   [`super::fill_geometry::StrokeDraws::cover`]): the stroke's own triangles again;
 /// - **cover** (`shaders/render_cover.vert`, no vertex input, a 4-vertex triangle strip
 ///   over the layer's rectangle): both faces compare `NOT_EQUAL` against reference 0 with
 ///   compare mask `0xff`, pass op `ZERO` (so the stencil is 0 again for the next layer),
@@ -141,6 +144,9 @@ pub struct FillPipelines {
     /// Covers of opaque solid paints, without blending (blending a multisampled target
     /// costs lavapipe several times the time).
     cover_opaque: vk::Pipeline,
+    /// Covers of device strokes by their own triangles, premultiplied and opaque.
+    cover_stroke: vk::Pipeline,
+    cover_stroke_opaque: vk::Pipeline,
     layout: vk::PipelineLayout,
     /// Set 0 of the fill passes: the gradient stops (`shaders/render_fill.frag`).
     set_layout: vk::DescriptorSetLayout,
@@ -163,6 +169,8 @@ impl Drop for FillPipelines {
                 self.stencil_stroke,
                 self.cover,
                 self.cover_opaque,
+                self.cover_stroke,
+                self.cover_stroke_opaque,
             ] {
                 device.destroy_pipeline(p, None);
             }
@@ -294,6 +302,17 @@ impl FillPipelines {
             }
         }
         Ok(self.expand.get().expect("set above"))
+    }
+
+    /// The cover pipeline of a device stroke, drawing its own triangles again (not its
+    /// bounding rectangle, most of which a thin stroke leaves empty): unblended for an
+    /// opaque solid paint, else premultiplied.
+    pub fn cover_stroke(&self, opaque: bool) -> vk::Pipeline {
+        if opaque {
+            self.cover_stroke_opaque
+        } else {
+            self.cover_stroke
+        }
     }
 
     /// The cover pipeline: unblended for an opaque solid paint, else premultiplied.
@@ -556,6 +575,16 @@ fn build(
     };
     let cover = make(cover_desc(Blend::Premultiplied))?;
     let cover_opaque = make(cover_desc(Blend::Opaque))?;
+    let cover_stroke_desc = |blend| GraphicsDesc {
+        vertex: stroke_vert,
+        vertex_entry: shaders::RENDER_SHAPE_STROKE_VERT.entry_point,
+        bindings: &stroke_bindings,
+        attributes: &stroke_attributes,
+        topology: vk::PrimitiveTopology::TRIANGLE_LIST,
+        ..cover_desc(blend)
+    };
+    let cover_stroke = make(cover_stroke_desc(Blend::Premultiplied))?;
+    let cover_stroke_opaque = make(cover_stroke_desc(Blend::Opaque))?;
     Ok(FillPipelines {
         stencil_nonzero,
         stencil_even_odd,
@@ -563,6 +592,8 @@ fn build(
         expand: std::sync::OnceLock::new(),
         cover,
         cover_opaque,
+        cover_stroke,
+        cover_stroke_opaque,
         layout,
         set_layout,
         samples,

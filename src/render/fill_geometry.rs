@@ -81,8 +81,13 @@ pub struct LayerDraw {
 /// by [`FillGeometry::stroke_indices`].
 #[derive(Clone, Debug, PartialEq)]
 pub struct StrokeDraws {
-    /// Push constants of the draws (then the layer's own, for its cover).
+    /// Push constants of the draws into the stencil.
     pub params: ShapeStrokeParams,
+    /// Push constants of its cover ([`FillPipelines::cover_stroke`]), which draws the same
+    /// triangles again: the layer's [`FillParams`] with its first 32 bytes (`to_clip` and
+    /// `rect`, which only the vertex stage of a rectangle's cover reads) holding `params`,
+    /// as the stroke's vertex stage reads them.
+    pub cover: FillParams,
     /// Its draws in [`DrawPlan::strokes`].
     pub batches: Range<u32>,
 }
@@ -157,6 +162,11 @@ pub fn plan_draws(
                 fans: first..first,
                 stroke: Some(StrokeDraws {
                     params: stroke.draw,
+                    cover: FillParams {
+                        to_clip: stroke.draw.linear,
+                        rect: stroke.draw.offset,
+                        ..params
+                    },
                     batches: stroke.draws.start as u32..stroke.draws.end as u32,
                 }),
                 opaque: matches!(layer.paint, LayerPaint::Solid(c) if c[3] >= 1.0),
@@ -345,7 +355,8 @@ impl<'t> FillGeometry<'t> {
 
     /// Records the layers, in order, into `cmd`: per layer, its fans into the stencil
     /// (`vkCmdDrawIndirect`, in runs as the device allows) and its cover, which paints
-    /// where the stencil is set and resets it to 0.
+    /// where the stencil is set and resets it to 0; a device stroke's triangles
+    /// (`vkCmdDrawIndexed`) into the stencil, then the same triangles as its cover.
     ///
     /// It binds the fill pipelines, vertex buffer 0, descriptor set 0 and the push
     /// constants, and leaves them bound: a caller that draws more in the pass binds its
@@ -397,30 +408,33 @@ impl<'t> FillGeometry<'t> {
             for layer in &self.plan.layers {
                 match (&layer.stroke, &self.strokes, &self.draws) {
                     (Some(stroke), Some(strokes), _) => {
-                        device.cmd_bind_pipeline(
-                            cmd,
-                            vk::PipelineBindPoint::GRAPHICS,
-                            pipes.stencil_stroke(),
-                        );
                         device.cmd_bind_vertex_buffers(cmd, 0, &[strokes.vertices.buffer()], &[0]);
                         fans_bound = false;
-                        device.cmd_push_constants(
-                            cmd,
-                            pipes.layout(),
-                            stages,
-                            0,
-                            bytemuck::bytes_of(&stroke.params),
-                        );
                         let batches = stroke.batches.start as usize..stroke.batches.end as usize;
-                        for batch in &self.plan.strokes[batches] {
-                            device.cmd_draw_indexed(
+                        // Into the stencil, then the same triangles again as the cover.
+                        for (pipeline, constants) in [
+                            (pipes.stencil_stroke(), bytemuck::bytes_of(&stroke.params)),
+                            (
+                                pipes.cover_stroke(layer.opaque),
+                                bytemuck::bytes_of(&stroke.cover),
+                            ),
+                        ] {
+                            device.cmd_bind_pipeline(
                                 cmd,
-                                batch.index_count,
-                                1,
-                                batch.first_index,
-                                batch.vertex_offset as i32,
-                                0,
+                                vk::PipelineBindPoint::GRAPHICS,
+                                pipeline,
                             );
+                            device.cmd_push_constants(cmd, pipes.layout(), stages, 0, constants);
+                            for batch in &self.plan.strokes[batches.clone()] {
+                                device.cmd_draw_indexed(
+                                    cmd,
+                                    batch.index_count,
+                                    1,
+                                    batch.first_index,
+                                    batch.vertex_offset as i32,
+                                    0,
+                                );
+                            }
                         }
                     }
                     (None, _, Some(draws)) => {
@@ -449,27 +463,17 @@ impl<'t> FillGeometry<'t> {
                             indirect,
                             max_draws,
                         );
+                        device.cmd_bind_pipeline(
+                            cmd,
+                            vk::PipelineBindPoint::GRAPHICS,
+                            pipes.cover(layer.opaque),
+                        );
+                        device.cmd_draw(cmd, 4, 1, 0, 0);
                     }
                     // `plan_draws` gives a layer fans or a stroke's draws, and `prepare`
                     // their buffers.
-                    _ => continue,
+                    _ => {}
                 }
-                if layer.stroke.is_some() {
-                    // The cover's own constants, after the stroke's.
-                    device.cmd_push_constants(
-                        cmd,
-                        pipes.layout(),
-                        stages,
-                        0,
-                        bytemuck::bytes_of(&layer.params),
-                    );
-                }
-                device.cmd_bind_pipeline(
-                    cmd,
-                    vk::PipelineBindPoint::GRAPHICS,
-                    pipes.cover(layer.opaque),
-                );
-                device.cmd_draw(cmd, 4, 1, 0, 0);
             }
         }
     }

@@ -371,6 +371,20 @@ mod tests {
             shape_stroke.push_constant_size as usize,
             size_of::<ShapeStrokeParams>()
         );
+        // A stroke's cover pushes both at once: its map where FillParams has the fields
+        // only a rectangle's cover vertex stage reads.
+        assert_eq!(
+            offset_of!(ShapeStrokeParams, linear),
+            offset_of!(FillParams, to_clip)
+        );
+        assert_eq!(
+            offset_of!(ShapeStrokeParams, offset),
+            offset_of!(FillParams, rect)
+        );
+        assert_eq!(
+            size_of::<ShapeStrokeParams>(),
+            offset_of!(FillParams, colour)
+        );
         check(
             &shaders::RENDER_FILL_FRAG,
             "GradientStopRecord",
