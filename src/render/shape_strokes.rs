@@ -884,7 +884,7 @@ mod tests {
             // A fixed seed: CI runs the same cases each time.
             #![proptest_config(ProptestConfig {
                 cases: 200,
-                rng_seed: proptest::test_runner::RngSeed::Fixed(0x5eed_0f_5742_0ce5),
+                rng_seed: proptest::test_runner::RngSeed::Fixed(0x005e_ed0f_5742_0ce5),
                 ..ProptestConfig::default()
             })]
             #[test]
