@@ -270,6 +270,15 @@ impl ShapeStrokePlan {
     pub fn styles(&self) -> Vec<StrokeParams> {
         self.layers.iter().map(|l| l.params).collect()
     }
+
+    /// The slots of `layer` (one of [`ShapeStrokePlan::layers`]) and the output vertices
+    /// of each: its triangles are vertices `slots.start * per ..  slots.end * per`, and
+    /// the padding before it holds nothing.
+    pub fn layer_slots(&self, layer: &StrokeLayerPlan) -> (Range<usize>, usize) {
+        let per = slot_vertices(layer.params.fan) as usize;
+        let first = self.records[layer.params.first_curve as usize].slot as usize;
+        (first..layer.params.slot_end as usize, per)
+    }
 }
 
 /// Two points closer than this share of a segment's extent are one.
@@ -547,9 +556,8 @@ mod tests {
             (p.ndc[0] - q.ndc[0]).abs().max((p.ndc[1] - q.ndc[1]).abs()) <= eps
         };
         for layer in &strokes.layers {
-            let per = slot_vertices(layer.params.fan) as usize;
-            let first = strokes.records[layer.params.first_curve as usize].slot as usize;
-            for slot in first..layer.params.slot_end as usize {
+            let (slots, per) = strokes.layer_slots(layer);
+            for slot in slots {
                 let (x, y) = (&a[slot * per..][..per], &b[slot * per..][..per]);
                 let quad = x[..5].iter().zip(&y[..5]).all(|(p, q)| near(p, q));
                 let fan = x[5..].iter().zip(&y[5..]).all(|(p, q)| near(p, q))
@@ -683,9 +691,9 @@ mod tests {
             let alone = renderer
                 .expand_strokes(&params, &positions, &strokes.records, &strokes.corners)
                 .expect("the kernel runs");
-            let per = slot_vertices(params.fan) as usize;
-            let first = strokes.records[params.first_curve as usize].slot as usize * per;
-            for (i, (a, g)) in alone[first..].iter().zip(&device[first..]).enumerate() {
+            let (slots, per) = strokes.layer_slots(layer);
+            let range = slots.start * per..slots.end * per;
+            for (i, (a, g)) in alone[range.clone()].iter().zip(&device[range]).enumerate() {
                 let d = (a.ndc[0] - g.ndc[0]).abs().max((a.ndc[1] - g.ndc[1]).abs());
                 assert!(
                     d <= 0.01,
@@ -697,10 +705,9 @@ mod tests {
         // Nothing is left unwritten: every slot vertex of a layer is a point of its
         // stroke, none the zero a missed slot would hold.
         for layer in &strokes.layers {
-            let per = slot_vertices(layer.params.fan) as usize;
-            let first = strokes.records[layer.params.first_curve as usize].slot as usize * per;
-            let end = layer.params.slot_end as usize * per;
-            assert!(device[first..end].iter().all(|v| v.ndc != [0.0, 0.0]));
+            let (slots, per) = strokes.layer_slots(layer);
+            let written = &device[slots.start * per..slots.end * per];
+            assert!(written.iter().all(|v| v.ndc != [0.0, 0.0]));
         }
         assert!(compared > 1000, "{compared}");
     }
@@ -854,9 +861,8 @@ mod tests {
         ) -> Option<String> {
             for layer in &strokes.layers {
                 let fan = layer.params.fan as usize;
-                let per = slot_vertices(layer.params.fan) as usize;
-                let first = strokes.records[layer.params.first_curve as usize].slot as usize;
-                for slot in first..layer.params.slot_end as usize {
+                let (slots, per) = strokes.layer_slots(layer);
+                for slot in slots {
                     let (x, y) = (&a[slot * per..][..per], &b[slot * per..][..per]);
                     let ((bx, ax), (by, ay)) = (slot_shape(x, fan), slot_shape(y, fan));
                     // Two slots that cover nothing are the same, whatever their boxes.
@@ -920,11 +926,10 @@ mod tests {
                 // Every triangle lies inside its layer's cover rectangle (the bounds),
                 // which must hold it, or the stencil would stay set outside the cover.
                 for layer in &strokes.layers {
-                    let per = slot_vertices(layer.params.fan) as usize;
-                    let first = strokes.records[layer.params.first_curve as usize].slot as usize;
+                    let (slots, per) = strokes.layer_slots(layer);
                     let b = plan.layers[layer.layer].bounds;
                     let (l, o) = (layer.draw.linear.map(f64::from), layer.draw.offset.map(f64::from));
-                    for v in &device[first * per..layer.params.slot_end as usize * per] {
+                    for v in &device[slots.start * per..slots.end * per] {
                         let [x, y] = v.ndc.map(f64::from);
                         let clip = [l[0] * x + l[2] * y + o[0], l[1] * x + l[3] * y + o[1]];
                         let px = [(clip[0] + 1.0) * 160.0, (clip[1] + 1.0) * 100.0];
