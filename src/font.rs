@@ -168,6 +168,7 @@ impl<'a> Font<'a> {
                     fill: Some(fill.clone()),
                     stroke: None,
                     id: Some(format!("glyph {id} (character {})", info.cluster)),
+                    clip: None,
                 });
             }
             pen += pos.x_advance as f64 * scale;

@@ -3,11 +3,14 @@
 //!
 //! Every path with a solid fill or stroke becomes a [`Shape`] in document order, under
 //! its absolute transform. What the shapes cannot say is named, element by element, in
-//! [`ShapeScene::skipped`], never dropped in silence: filters, masks, clip paths,
-//! patterns, raster images, text
+//! [`ShapeScene::skipped`], never dropped in silence: filters, masks, clip paths on the
+//! children of a `clipPath`, patterns, raster images, text
 //! (not converted to paths), blend modes, and group opacity over several shapes (applied
 //! to each instead). A group's opacity over a single shape with a single paint is exact
-//! and folded into that paint.
+//! and folded into that paint. Clip paths become each shape's [`Shape::clip`]: the
+//! `clipPath`'s children in the clipped group's coordinates (its `clipPathUnits` and
+//! `transform` applied by usvg), within the `clipPath`'s own `clip-path` and the clips of
+//! the groups around it.
 //!
 //! ```
 //! let svg = br##"<svg xmlns="http://www.w3.org/2000/svg" width="16" height="16">
@@ -22,9 +25,10 @@
 //! ```
 
 use crate::path::{
-    Color, Dash, Fill, FillRule, Gradient, GradientKind, GradientStop, LineCap, LineJoin, Paint,
-    Path, Shape, ShapeScene, Skipped, Spread, Stroke, Transform,
+    Clip, ClipPart, Color, Dash, Fill, FillRule, Gradient, GradientKind, GradientStop, LineCap,
+    LineJoin, Paint, Path, Shape, ShapeScene, Skipped, Spread, Stroke, Transform,
 };
+use std::sync::Arc;
 use thiserror::Error;
 
 /// An SVG file that could not be read.
@@ -72,7 +76,7 @@ pub fn load(data: &[u8]) -> Result<ShapeScene, SvgError> {
             });
         }
     }
-    convert_group(tree.root(), 1.0, &mut scene);
+    convert_group(tree.root(), 1.0, None, &mut scene);
     Ok(scene)
 }
 
@@ -86,7 +90,12 @@ fn element_name(id: &str, kind: &str) -> String {
 
 /// The paths under `group` with the opacity `inherited` of the groups above that could
 /// be folded into paints.
-fn convert_group(group: &usvg::Group, inherited: f64, scene: &mut ShapeScene) {
+fn convert_group(
+    group: &usvg::Group,
+    inherited: f64,
+    clip: Option<&Arc<Clip>>,
+    scene: &mut ShapeScene,
+) {
     // usvg wraps an element with a filter, mask, clip or opacity in a group of its own,
     // without id: name the element inside.
     let name = || match (group.id(), first_id(group)) {
@@ -106,9 +115,15 @@ fn convert_group(group: &usvg::Group, inherited: f64, scene: &mut ShapeScene) {
     if group.mask().is_some() {
         skip(scene, "mask", "its content drawn unmasked");
     }
-    if group.clip_path().is_some() {
-        skip(scene, "clip-path", "its content drawn unclipped");
-    }
+    // The group's clip lies within the clips of the groups around it.
+    let own_clip;
+    let clip = match group.clip_path() {
+        Some(c) => {
+            own_clip = Some(convert_clip(c, group.abs_transform(), clip, scene));
+            own_clip.as_ref()
+        }
+        None => clip,
+    };
     if group.blend_mode() != usvg::BlendMode::Normal {
         skip(scene, "blend mode", "its content drawn in normal mode");
     }
@@ -126,8 +141,8 @@ fn convert_group(group: &usvg::Group, inherited: f64, scene: &mut ShapeScene) {
     }
     for node in group.children() {
         match node {
-            usvg::Node::Group(g) => convert_group(g, opacity, scene),
-            usvg::Node::Path(p) => convert_path(p, opacity, scene),
+            usvg::Node::Group(g) => convert_group(g, opacity, clip, scene),
+            usvg::Node::Path(p) => convert_path(p, opacity, clip, scene),
             usvg::Node::Image(i) => scene.skipped.push(Skipped {
                 feature: "image",
                 element: element_name(i.id(), "image"),
@@ -175,14 +190,74 @@ fn single_paint(group: &usvg::Group) -> bool {
     paints <= 1
 }
 
-fn convert_path(path: &usvg::Path, opacity: f64, scene: &mut ShapeScene) {
+/// The clip of `clip_path` on a group whose coordinates `base` maps to the picture's,
+/// within `outer`: its children's paths are the parts (their `clip-rule` is usvg's fill
+/// rule), and a `clip-path` of its own, which shares the group's coordinates, clips it.
+fn convert_clip(
+    clip_path: &usvg::ClipPath,
+    base: usvg::Transform,
+    outer: Option<&Arc<Clip>>,
+    scene: &mut ShapeScene,
+) -> Arc<Clip> {
+    fn parts(
+        group: &usvg::Group,
+        to_picture: usvg::Transform,
+        out: &mut Vec<ClipPart>,
+        scene: &mut ShapeScene,
+    ) {
+        for node in group.children() {
+            match node {
+                usvg::Node::Group(g) => {
+                    if g.clip_path().is_some() {
+                        scene.skipped.push(Skipped {
+                            feature: "clip-path",
+                            element: match (g.id(), first_id(g)) {
+                                ("", Some(inner)) => format!("#{inner}"),
+                                (id, _) => element_name(id, "group"),
+                            },
+                            instead: "a clip-path on a clipPath's child: the child clips unclipped",
+                        });
+                    }
+                    parts(g, to_picture.pre_concat(g.transform()), out, scene);
+                }
+                usvg::Node::Path(p) if p.is_visible() => out.push(ClipPart {
+                    path: Path::from_tiny_skia(p.data()),
+                    transform: transform(to_picture),
+                    rule: match p.fill().map(|f| f.rule()) {
+                        Some(usvg::FillRule::EvenOdd) => FillRule::EvenOdd,
+                        _ => FillRule::NonZero,
+                    },
+                }),
+                // Text is named by `load`, images do not clip.
+                _ => {}
+            }
+        }
+    }
+    let mut out = Vec::new();
+    parts(
+        clip_path.root(),
+        base.pre_concat(clip_path.transform()),
+        &mut out,
+        scene,
+    );
+    let within = match clip_path.clip_path() {
+        Some(inner) => Some(convert_clip(inner, base, outer, scene)),
+        None => outer.cloned(),
+    };
+    Arc::new(Clip { parts: out, within })
+}
+
+fn transform(t: usvg::Transform) -> Transform {
+    Transform([t.sx, t.ky, t.kx, t.sy, t.tx, t.ty].map(f64::from))
+}
+
+fn convert_path(path: &usvg::Path, opacity: f64, clip: Option<&Arc<Clip>>, scene: &mut ShapeScene) {
     if !path.is_visible() {
         return;
     }
     let name = || element_name(path.id(), "path");
     let geometry = Path::from_tiny_skia(path.data());
-    let t = path.abs_transform();
-    let transform = Transform([t.sx, t.ky, t.kx, t.sy, t.tx, t.ty].map(f64::from));
+    let transform = transform(path.abs_transform());
     let paint = |paint: &usvg::Paint, scene: &mut ShapeScene| -> Paint {
         match paint {
             usvg::Paint::Color(c) => Paint::Solid(Color::rgb8(c.red, c.green, c.blue)),
@@ -247,6 +322,7 @@ fn convert_path(path: &usvg::Path, opacity: f64, scene: &mut ShapeScene) {
         fill,
         stroke,
         id: id.clone(),
+        clip: clip.cloned(),
     };
     match path.paint_order() {
         usvg::PaintOrder::FillAndStroke => scene.shapes.push(shape(fill, stroke)),
@@ -328,6 +404,45 @@ mod tests {
         assert_eq!(scene.size, [10.0, 20.0]);
         let view = scene.fit(20, 20);
         assert_eq!(view.apply([0.0, 0.0]), [5.0, 0.0], "centred horizontally");
+    }
+
+    #[test]
+    fn clip_paths_become_the_clips_of_their_shapes() {
+        let svg = br##"<svg xmlns="http://www.w3.org/2000/svg" width="20" height="20">
+          <clipPath id="band"><rect y="5" width="20" height="10"/></clipPath>
+          <clipPath id="disc" clip-path="url(#band)" transform="translate(1 0)">
+            <circle cx="10" cy="10" r="8" clip-rule="evenodd"/>
+            <rect width="1" height="1" transform="scale(2)"/>
+          </clipPath>
+          <clipPath id="nested"><rect width="20" height="20" clip-path="url(#band)"/></clipPath>
+          <g clip-path="url(#disc)" transform="translate(0 2)">
+            <rect width="20" height="20"/>
+            <rect width="10" height="10"/>
+          </g>
+          <rect width="20" height="20" clip-path="url(#nested)"/>
+          <rect width="20" height="20"/>
+        </svg>"##;
+        let scene = load(svg).unwrap();
+        assert_eq!(scene.shapes.len(), 4);
+        let clip = scene.shapes[0].clip.as_ref().expect("clipped");
+        // One clip for the group's shapes.
+        assert!(Arc::ptr_eq(clip, scene.shapes[1].clip.as_ref().unwrap()));
+        assert!(scene.shapes[3].clip.is_none());
+        // The disc and the square, in the group's coordinates after the clip's transform.
+        assert_eq!(clip.parts.len(), 2);
+        assert_eq!(clip.parts[0].rule, FillRule::EvenOdd);
+        assert_eq!(clip.parts[0].transform.0, [1.0, 0.0, 0.0, 1.0, 1.0, 2.0]);
+        assert_eq!(clip.parts[1].transform.0, [2.0, 0.0, 0.0, 2.0, 1.0, 2.0]);
+        // Within the band, in the group's coordinates without the clip's transform.
+        let band = clip.within.as_ref().expect("within the band");
+        assert_eq!(band.parts.len(), 1);
+        assert_eq!(band.parts[0].transform.0, [1.0, 0.0, 0.0, 1.0, 0.0, 2.0]);
+        assert!(band.within.is_none());
+        // A clip-path on a clipPath's child is named, and the child clips unclipped.
+        let said: Vec<String> = scene.skipped.iter().map(ToString::to_string).collect();
+        assert_eq!(said.len(), 1, "{said:?}");
+        assert!(said[0].starts_with("skipped: clip-path on "), "{said:?}");
+        assert_eq!(scene.shapes[2].clip.as_ref().unwrap().parts.len(), 1);
     }
 
     #[test]

@@ -6,12 +6,12 @@
 mod pictures;
 
 use curvetess::path::{
-    Color, Dash, Fill, FillRule, LineCap, LineJoin, Path, Segment, Shape, Stroke, Subpath,
-    Transform,
+    Clip, ClipPart, Color, Dash, Fill, FillRule, LineCap, LineJoin, Path, Segment, Shape, Stroke,
+    Subpath, Transform,
 };
 use curvetess::render::{FillOptions, RenderedImage, Renderer};
 use std::f64::consts::{FRAC_1_SQRT_2, PI};
-use std::sync::{Mutex, MutexGuard, OnceLock};
+use std::sync::{Arc, Mutex, MutexGuard, OnceLock};
 
 /// One renderer on one validated context for the whole test binary; tests take turns.
 fn renderer() -> MutexGuard<'static, Renderer> {
@@ -313,6 +313,88 @@ fn a_semi_transparent_stroke_is_painted_once_where_it_overlaps_itself() {
     let image = draw(&[cross], 80, 80);
     assert_eq!(image.pixel(40, 40)[3], 128, "the crossing");
     assert_eq!(image.pixel(25, 25)[3], 128, "one arm");
+}
+
+#[test]
+fn clipped_shapes_paint_inside_their_clip_only_and_leave_the_stencil_clean() {
+    let square =
+        |x0: f64, y0: f64, x1: f64, y1: f64| polygon(&[[x0, y0], [x1, y0], [x1, y1], [x0, y1]]);
+    // The union of a square and an even-odd ring, within the right part of the picture.
+    let part = |subpaths, rule| ClipPart {
+        path: Path { subpaths },
+        transform: Transform::IDENTITY,
+        rule,
+    };
+    let clip = Arc::new(Clip {
+        parts: vec![
+            part(vec![square(0.0, 0.0, 32.0, 32.0)], FillRule::NonZero),
+            part(
+                vec![
+                    square(40.0, 40.0, 64.0, 64.0),
+                    square(48.0, 48.0, 56.0, 56.0),
+                ],
+                FillRule::EvenOdd,
+            ),
+        ],
+        within: Some(Arc::new(Clip {
+            parts: vec![part(vec![square(8.0, 0.0, 64.0, 64.0)], FillRule::NonZero)],
+            within: None,
+        })),
+    });
+    let red = Shape {
+        clip: Some(clip.clone()),
+        ..Shape::filled(
+            Path {
+                subpaths: vec![square(0.0, 0.0, 64.0, 64.0)],
+            },
+            fill(FillRule::NonZero, Color::rgb8(255, 0, 0), 1.0),
+        )
+    };
+    // A stroke under the same clip, across the picture.
+    let line = Shape {
+        path: Path {
+            subpaths: vec![Subpath {
+                start: [0.0, 20.0],
+                segments: vec![Segment::Line { to: [64.0, 20.0] }],
+                closed: false,
+            }],
+        },
+        stroke: Some(Stroke {
+            paint: Color::rgb8(0, 0, 255).into(),
+            opacity: 0.5,
+            width: 4.0,
+            ..Default::default()
+        }),
+        clip: Some(clip),
+        ..Default::default()
+    };
+    // Not clipped, drawn after: its cover rectangle spans the clip, so a clip bit left in
+    // the stencil would paint it there.
+    let after = Shape::filled(
+        Path {
+            subpaths: vec![polygon(&[[0.0, 0.0], [34.0, 64.0], [0.0, 64.0]])],
+        },
+        fill(FillRule::NonZero, Color::BLACK, 1.0),
+    );
+    let image = draw(&[red, line, after], 64, 64);
+    let (red, black, clear) = ([255, 0, 0, 255], [0, 0, 0, 255], [0, 0, 0, 0]);
+    for (x, y, expected, what) in [
+        (24, 8, red, "inside the square part"),
+        (6, 2, clear, "outside the level it lies within"),
+        (36, 8, clear, "outside every part"),
+        (44, 44, red, "in the ring"),
+        (52, 52, clear, "in the ring's even-odd hole"),
+        (36, 44, clear, "between the parts"),
+        (36, 20, clear, "the stroke outside the clip"),
+        (2, 40, black, "the shape after the clip"),
+    ] {
+        assert_eq!(image.pixel(x, y), expected, "({x}, {y}): {what}");
+    }
+    let blended = image.pixel(20, 20);
+    assert!(
+        blended[0].abs_diff(128) <= 1 && blended[1] == 0 && blended[2].abs_diff(128) <= 1,
+        "the stroke inside the clip, half blue over red: {blended:?}"
+    );
 }
 
 #[test]
@@ -660,6 +742,40 @@ fn bad_shapes_are_refused_with_their_place() {
     assert_eq!(
         err.to_string(),
         "shapes[0] (#leaf): subpaths[0].segments[0]: line to[1] is inf, not a finite number"
+    );
+    // A broken clip: named by its level and part.
+    let triangle = Path {
+        subpaths: vec![polygon(&[[0.0, 0.0], [10.0, 0.0], [0.0, 10.0]])],
+    };
+    let part = |path: Path| ClipPart {
+        path,
+        transform: Transform::IDENTITY,
+        rule: FillRule::NonZero,
+    };
+    let clipped = Shape {
+        id: Some("leaf".into()),
+        clip: Some(Arc::new(Clip {
+            parts: vec![part(triangle.clone())],
+            within: Some(Arc::new(Clip {
+                parts: vec![
+                    part(triangle.clone()),
+                    part(Path {
+                        subpaths: vec![polygon(&[[0.0, 0.0], [f64::NAN, 0.0], [0.0, 1.0]])],
+                    }),
+                ],
+                within: None,
+            })),
+        })),
+        ..Shape::filled(triangle, Fill::default())
+    };
+    let err = renderer()
+        .render_shapes(&[clipped], &FillOptions::default())
+        .unwrap_err();
+    assert!(err.is_invalid_input());
+    assert_eq!(
+        err.to_string(),
+        "shapes[0] (#leaf): clip.within.parts[1].subpaths[0].segments[0]: line to[0] is NaN, \
+         not a finite number"
     );
     // Coordinates whose squares f32 cannot hold: the error names the shape and its part.
     let mut far = Shape::filled(

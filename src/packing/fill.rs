@@ -36,8 +36,8 @@
 
 use crate::model::Curve;
 use crate::path::{
-    FillRule, GradientKind, LineCap, LineJoin, Paint, Path, Point, Segment, Shape, ShapeError,
-    ShapeSite, Spread, Stroke, Transform, validate_shapes,
+    Clip, FillRule, GradientKind, LineCap, LineJoin, Paint, Path, Point, Segment, Shape,
+    ShapeError, ShapeSite, Spread, Stroke, Transform, validate_shapes,
 };
 use std::ops::Range;
 
@@ -48,6 +48,21 @@ pub enum LayerPart {
     Fill,
     /// The stroke's outline.
     Stroke,
+    /// A part of a clip ([`crate::path::ClipPart`]): drawn into the stencil only, to make
+    /// the region its [`ClipRun`]'s layers are painted in.
+    Clip,
+}
+
+/// A row of shapes under one clip ([`Shape::clip`]), and the layers that make the clip in
+/// the stencil: each level of the clip ([`crate::path::Clip::levels`]) is the union of its
+/// parts, and the shapes are painted where every level covers.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct ClipRun {
+    /// The levels, innermost first: each the range in [`FillPlan::layers`] of its parts'
+    /// layers ([`LayerPart::Clip`]), none of them empty.
+    pub levels: Vec<Range<usize>>,
+    /// The clipped shapes' layers, right after the last level's, never empty.
+    pub layers: Range<usize>,
 }
 
 /// A gradient as the cover pass evaluates it, per pixel.
@@ -163,6 +178,9 @@ pub struct FillPlan {
     pub subpaths: Vec<SubpathCurves>,
     /// The layers, in painter's order.
     pub layers: Vec<FillLayer>,
+    /// The clipped rows of layers, in order. A clip that covers nothing of the picture
+    /// (every part of a level left out) leaves out the shapes it clips.
+    pub clips: Vec<ClipRun>,
     /// The stops of every gradient.
     pub stops: Vec<PlannedStop>,
 }
@@ -182,6 +200,7 @@ impl Default for FillPlan {
             curves: Vec::new(),
             subpaths: Vec::new(),
             layers: Vec::new(),
+            clips: Vec::new(),
             stops: Vec::new(),
         }
     }
@@ -246,10 +265,41 @@ pub fn plan_fills_with(
         picture,
         ..Default::default()
     };
+    // The clip of the shapes being planned, and where its run started when it covers any
+    // of the picture.
+    let mut clip: Option<(&std::sync::Arc<Clip>, Option<PlanMarks>)> = None;
     for (index, shape) in shapes.iter().enumerate() {
+        let same = match (&shape.clip, &clip) {
+            (Some(a), Some((b, _))) => std::sync::Arc::ptr_eq(a, b),
+            (None, None) => true,
+            _ => false,
+        };
+        if !same {
+            if let Some((_, Some(marks))) = clip.take() {
+                plan.close_clip_run(marks);
+            }
+            if let Some(c) = &shape.clip {
+                clip = Some((c, plan.open_clip_run(index, shape, c, view)?));
+            }
+        }
+        if let Some((_, None)) = clip {
+            continue; // Its clip covers nothing of the picture.
+        }
         plan_shape(&mut plan, index, shape, view, strokes)?;
     }
+    if let Some((_, Some(marks))) = clip {
+        plan.close_clip_run(marks);
+    }
     Ok(plan)
+}
+
+/// How long a plan's lists were, to take back what a clipped run added.
+#[derive(Clone, Copy, Debug)]
+struct PlanMarks {
+    curves: usize,
+    subpaths: usize,
+    layers: usize,
+    stops: usize,
 }
 
 /// Appends the layers of shape `index` to `plan`.
@@ -326,6 +376,75 @@ fn site_error(shape: &Shape, index: usize, problem: String) -> ShapeError {
 }
 
 impl FillPlan {
+    /// Starts a row of shapes under `clip` with the layers of its parts, for shape
+    /// `shape`: where the plan stood before, for [`FillPlan::close_clip_run`]. `None`
+    /// when a level of it reaches nothing of the picture: then nothing is started, and
+    /// the row's shapes paint nothing.
+    fn open_clip_run(
+        &mut self,
+        shape: usize,
+        owner: &Shape,
+        clip: &Clip,
+        view: &Transform,
+    ) -> Result<Option<PlanMarks>, ShapeError> {
+        let marks = self.marks();
+        let mut levels = Vec::new();
+        for level in clip.levels() {
+            let first = self.layers.len();
+            for part in &level.parts {
+                let to_pixels = view.then_after(&part.transform);
+                self.push_layer(
+                    shape,
+                    LayerPart::Clip,
+                    part.rule,
+                    LayerPaint::Solid([0.0; 4]),
+                    &part.path,
+                    &to_pixels,
+                )
+                .map_err(|problem| site_error(owner, shape, format!("clip: {problem}")))?;
+            }
+            if self.layers.len() == first {
+                self.roll_back(marks);
+                return Ok(None);
+            }
+            levels.push(first..self.layers.len());
+        }
+        let after = self.layers.len();
+        self.clips.push(ClipRun {
+            levels,
+            layers: after..after,
+        });
+        Ok(Some(marks))
+    }
+
+    /// Ends the row of clipped shapes started at `marks`: its clip's layers are taken
+    /// back when none of its shapes paints anything.
+    fn close_clip_run(&mut self, marks: PlanMarks) {
+        let end = self.layers.len();
+        let run = self.clips.last_mut().expect("an open run");
+        run.layers.end = end;
+        if run.layers.is_empty() {
+            self.clips.pop();
+            self.roll_back(marks);
+        }
+    }
+
+    fn marks(&self) -> PlanMarks {
+        PlanMarks {
+            curves: self.curves.len(),
+            subpaths: self.subpaths.len(),
+            layers: self.layers.len(),
+            stops: self.stops.len(),
+        }
+    }
+
+    fn roll_back(&mut self, marks: PlanMarks) {
+        self.curves.truncate(marks.curves);
+        self.subpaths.truncate(marks.subpaths);
+        self.layers.truncate(marks.layers);
+        self.stops.truncate(marks.stops);
+    }
+
     /// The layer whose subpaths hold curve `curve` of [`FillPlan::curves`].
     pub fn layer_of_curve(&self, curve: usize) -> Option<&FillLayer> {
         self.layers.iter().find(|layer| {
@@ -695,6 +814,96 @@ mod tests {
             ],
             closed: true,
         }
+    }
+
+    #[test]
+    fn shapes_that_share_a_clip_share_one_run_after_its_parts() {
+        use crate::path::{Clip, ClipPart};
+        use std::sync::Arc;
+        let part = |at, size, rule| ClipPart {
+            path: Path {
+                subpaths: vec![square(at, size)],
+            },
+            transform: Transform::scale_translate(2.0, 2.0, 0.0, 0.0),
+            rule,
+        };
+        let shape = |at, clip: Option<&Arc<Clip>>| Shape {
+            clip: clip.cloned(),
+            ..Shape::filled(
+                Path {
+                    subpaths: vec![square(at, 4.0)],
+                },
+                Fill::default(),
+            )
+        };
+        let inner = Arc::new(Clip {
+            parts: vec![part([0.0, 0.0], 8.0, FillRule::NonZero)],
+            within: None,
+        });
+        let clip = Arc::new(Clip {
+            parts: vec![
+                part([1.0, 1.0], 2.0, FillRule::EvenOdd),
+                part([5.0, 5.0], 2.0, FillRule::NonZero),
+            ],
+            within: Some(inner.clone()),
+        });
+        let outside = Arc::new(Clip {
+            parts: vec![part([50.0, 50.0], 1.0, FillRule::NonZero)],
+            within: None,
+        });
+        let shapes = [
+            shape([0.0, 0.0], Some(&clip)),
+            shape([2.0, 2.0], Some(&clip)),
+            // Another clip equal in value is another run: runs go by the `Arc`.
+            shape([0.0, 0.0], Some(&Arc::new((*inner).clone()))),
+            // Clips reaching nothing of the picture: no layers, not even the shape's.
+            shape([0.0, 0.0], Some(&outside)),
+            // A clip whose shapes all lie outside: taken back with them.
+            shape([40.0, 40.0], Some(&inner)),
+            shape([0.0, 0.0], None),
+        ];
+        let plan =
+            plan_fills_within(&shapes, &Transform::IDENTITY, [0.0, 0.0, 32.0, 32.0]).unwrap();
+        let parts: Vec<_> = plan
+            .layers
+            .iter()
+            .map(|l| (l.shape, l.part, l.rule))
+            .collect();
+        use FillRule::{EvenOdd, NonZero};
+        use LayerPart::Clip as C;
+        let f = LayerPart::Fill;
+        assert_eq!(
+            parts,
+            [
+                (0, C, EvenOdd),
+                (0, C, NonZero),
+                (0, C, NonZero),
+                (0, f, NonZero),
+                (1, f, NonZero),
+                (2, C, NonZero),
+                (2, f, NonZero),
+                (5, f, NonZero),
+            ]
+        );
+        assert_eq!(
+            plan.clips,
+            [
+                ClipRun {
+                    levels: vec![0..2, 2..3],
+                    layers: 3..5,
+                },
+                ClipRun {
+                    levels: std::iter::once(5..6).collect(),
+                    layers: 6..7,
+                },
+            ]
+        );
+        // A part's layer is in pixels, under its own transform.
+        assert_eq!(plan.layers[0].bounds, [2.0, 2.0, 6.0, 6.0]);
+        // Nothing of the runs taken back is left over.
+        let subpaths: usize = plan.layers.iter().map(|l| l.subpaths.len()).sum();
+        assert_eq!(subpaths, plan.subpaths.len());
+        assert_eq!(plan.subpaths.last().unwrap().curves.end, plan.curves.len());
     }
 
     #[cfg(feature = "strokes")]

@@ -5,7 +5,8 @@
 //! (lines, quadratic and cubic Béziers, and rational quadratics for exact conics and
 //! elliptical [`Arc`]s), and is
 //! open or closed. A [`Shape`] is a path with an optional [`Fill`] and an optional
-//! [`Stroke`] under an affine [`Transform`]. [`validate_shapes`] checks them before anything
+//! [`Stroke`] under an affine [`Transform`], optionally painted only inside a [`Clip`].
+//! [`validate_shapes`] checks them before anything
 //! is packed: every number finite, weights positive, widths and limits in range, and each
 //! refusal names the shape, subpath and segment.
 //!
@@ -466,6 +467,66 @@ pub struct Shape {
     pub stroke: Option<Stroke>,
     /// A name for messages (an SVG element's id).
     pub id: Option<String>,
+    /// The region it is painted in, if it is clipped. Shapes in a row that share one
+    /// clip (the same `Arc`) are clipped together, with one clip made in the stencil.
+    pub clip: Option<std::sync::Arc<Clip>>,
+}
+
+/// A clip region, as SVG's `clip-path`: the union of its parts' interiors, each by its own
+/// rule, and inside `within` as well where that is given (a `clipPath` that is itself
+/// clipped, or a clipped element inside a clipped group).
+///
+/// ```
+/// use curvetess::path::{Clip, ClipPart, Fill, FillRule, Path, Segment, Shape, Subpath, Transform};
+/// use std::sync::Arc;
+/// let square = |x: f64, size: f64| Path {
+///     subpaths: vec![Subpath {
+///         start: [x, x],
+///         segments: [[x + size, x], [x + size, x + size], [x, x + size]]
+///             .map(|to| Segment::Line { to })
+///             .to_vec(),
+///         closed: true,
+///     }],
+/// };
+/// // The left half of a 10 × 10 square: a clip of one rectangle, scaled.
+/// let clip = Arc::new(Clip {
+///     parts: vec![ClipPart {
+///         path: square(0.0, 1.0),
+///         transform: Transform::scale_translate(5.0, 10.0, 0.0, 0.0),
+///         rule: FillRule::NonZero,
+///     }],
+///     within: None,
+/// });
+/// let shape = Shape { clip: Some(clip), ..Shape::filled(square(0.0, 10.0), Fill::default()) };
+/// curvetess::path::validate_shapes(&[shape]).unwrap();
+/// ```
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Clip {
+    /// The parts, whose union is the region (none: an empty region, which hides what it
+    /// clips).
+    pub parts: Vec<ClipPart>,
+    /// A region the clip lies inside as well.
+    pub within: Option<std::sync::Arc<Clip>>,
+}
+
+impl Clip {
+    /// The clip and those it lies within, innermost first: the regions whose intersection
+    /// it is.
+    pub fn levels(&self) -> impl Iterator<Item = &Clip> {
+        std::iter::successors(Some(self), |clip| clip.within.as_deref())
+    }
+}
+
+/// One path of a [`Clip`]: its interior by `rule`, under `transform` (user units to the
+/// picture's units, as a shape's).
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct ClipPart {
+    /// The geometry, in user units.
+    pub path: Path,
+    /// Maps user units to the picture's units.
+    pub transform: Transform,
+    /// Which points are inside (SVG's `clip-rule`).
+    pub rule: FillRule,
 }
 
 impl Shape {
@@ -494,7 +555,8 @@ pub struct ShapeScene {
 /// An element, or a feature of one, that the shapes do not draw as the source says.
 #[derive(Clone, Debug, PartialEq, Eq)]
 pub struct Skipped {
-    /// The feature: "filter", "mask", "clip-path", "pattern", "image",
+    /// The feature: "filter", "mask", "clip-path" (on a child of a `clipPath`),
+    /// "pattern", "image",
     /// "text", "blend mode", "group opacity".
     pub feature: &'static str,
     /// The element: `#id`, or its kind where it has no id.

@@ -1,7 +1,7 @@
 //! The rules every shape keeps before anything is packed ([`validate_shapes`]), and the
 //! errors that name where one is broken ([`ShapeSite`], [`ShapeError`]).
 
-use super::{Color, GradientKind, Paint, Point, Segment, Shape, Stroke};
+use super::{Clip, Color, GradientKind, Paint, Path, Point, Segment, Shape, Stroke};
 use thiserror::Error;
 
 /// Where in a list of shapes something is.
@@ -162,8 +162,9 @@ fn stroke_problem(s: &Stroke) -> Option<String> {
         })
 }
 
-/// Checks every shape: numbers finite, conic weights positive, colours and opacities in
-/// [0, 1], stroke widths non-negative, miter limits at least 1, dash patterns that end.
+/// Checks every shape: numbers finite (its clip's parts' too), conic weights positive,
+/// colours and opacities in [0, 1], stroke widths non-negative, miter limits at least 1,
+/// dash patterns that end.
 /// The first problem in shape order is returned.
 pub fn validate_shapes(shapes: &[Shape]) -> Result<(), ShapeError> {
     for (index, shape) in shapes.iter().enumerate() {
@@ -192,19 +193,62 @@ pub fn validate_shapes(shapes: &[Shape]) -> Result<(), ShapeError> {
         if let Some(problem) = shape.stroke.as_ref().and_then(stroke_problem) {
             return fail(site(None, None), problem);
         }
-        for (s, subpath) in shape.path.subpaths.iter().enumerate() {
-            if let Some(problem) = point_problem("start", subpath.start) {
-                return fail(site(Some(s), None), problem);
-            }
-            for (g, seg) in subpath.segments.iter().enumerate() {
-                if let Some(problem) = segment_problem(seg) {
-                    return fail(
-                        site(Some(s), Some(g)),
-                        format!("{} {problem}", seg.kind_name()),
-                    );
-                }
-            }
+        if let Some((s, g, problem)) = path_problem(&shape.path) {
+            return fail(site(Some(s), g), problem);
+        }
+        // A clip shared by a row of shapes is checked once.
+        let shared = |other: &Shape| match (&shape.clip, &other.clip) {
+            (Some(a), Some(b)) => std::sync::Arc::ptr_eq(a, b),
+            _ => false,
+        };
+        if let Some(clip) = &shape.clip
+            && !(index > 0 && shared(&shapes[index - 1]))
+            && let Some(problem) = clip_problem(clip)
+        {
+            return fail(site(None, None), problem);
         }
     }
     Ok(())
+}
+
+/// The first broken point or segment of `path`: its subpath, its segment (none for the
+/// subpath's start) and what is wrong.
+fn path_problem(path: &Path) -> Option<(usize, Option<usize>, String)> {
+    for (s, subpath) in path.subpaths.iter().enumerate() {
+        if let Some(problem) = point_problem("start", subpath.start) {
+            return Some((s, None, problem));
+        }
+        for (g, seg) in subpath.segments.iter().enumerate() {
+            if let Some(problem) = segment_problem(seg) {
+                return Some((s, Some(g), format!("{} {problem}", seg.kind_name())));
+            }
+        }
+    }
+    None
+}
+
+/// The first broken number of `clip`'s parts, at every level, named by its place (for
+/// example `clip.within.parts[1].subpaths[0].segments[2]: line to[0] is NaN, …`).
+fn clip_problem(clip: &Clip) -> Option<String> {
+    let mut name = String::from("clip");
+    for level in clip.levels() {
+        for (k, part) in level.parts.iter().enumerate() {
+            let at = format!("{name}.parts[{k}]");
+            if let Some(problem) = part
+                .transform
+                .0
+                .iter()
+                .enumerate()
+                .find_map(|(i, &v)| finite_problem(&format!("{at}.transform[{i}]"), v))
+            {
+                return Some(problem);
+            }
+            if let Some((s, g, problem)) = path_problem(&part.path) {
+                let segment = g.map(|g| format!(".segments[{g}]")).unwrap_or_default();
+                return Some(format!("{at}.subpaths[{s}]{segment}: {problem}"));
+            }
+        }
+        name.push_str(".within");
+    }
+    None
 }

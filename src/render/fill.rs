@@ -14,18 +14,24 @@
 //!   stencil: one triangle fan per subpath from the positions buffer ◀──────────────┘
 //!            nonzero: front faces increment, back faces decrement (wrapping);
 //!            even-odd: invert the low bit; no colour written;
-//!            a stroke: its triangles, counted up (clamped) on both faces
-//!   cover:   the layer's bounding rectangle where stencil ≠ 0, premultiplied paint,
-//!            stencil reset to 0 where it drew
+//!            a stroke: its triangles, each setting the count to 1
+//!   cover:   the layer's bounding rectangle where the count ≠ 0 (and, for a clipped
+//!            layer, inside the clip), premultiplied paint, count reset to 0
+//!   a clip, before a row of clipped layers: each level's parts as layers that mark
+//!            their union instead of painting, the levels intersected; cleared after
 //! ── colour write → compute read ── resolve (mean of the samples, UNORM) → host
 //! ```
 //!
 //! A fan from a subpath's first vertex covers each point as many times, with sign, as
-//! the closed polygon of the subpath's vertices winds around it, so the stencil holds the
-//! winding number modulo 256 (even-odd: its parity), whatever the polygon looks like.
-//! A stroke's triangles (`super::shape_strokes`) set every sample they cover, however
-//! often, so the parts where one stroke overlaps itself are painted once. Winding numbers that are multiples of 256 read as
-//! outside: SVG content never comes near that.
+//! the closed polygon of the subpath's vertices winds around it, so the stencil's count
+//! bits ([`STENCIL_COUNT`]) hold the winding number modulo 64 (even-odd: its parity),
+//! whatever the polygon looks like. A stroke's triangles (`super::shape_strokes`) set
+//! every sample they cover, however often, so the parts where one stroke overlaps itself
+//! are painted once. Winding numbers that are multiples of 64 read as outside: SVG
+//! content does not come near that. The two high bits make clips ([`ClipStep`]):
+//! [`STENCIL_UNION`] gathers the union of one clip level's parts, each filled by its own
+//! rule, and [`STENCIL_CLIP`] the intersection of the levels, which the covers of clipped
+//! layers test. Both are 0 again after each clipped row.
 //!
 //! Colours: the target is RGBA8 UNORM and the paints are sRGB-encoded and premultiplied,
 //! so blending and the resolve's averaging of the samples work on encoded values, as SVG
@@ -57,6 +63,33 @@ pub use super::fill_paint::{layer_params, paint_at, stop_records};
 
 /// The colour format of fill targets: encoded values blended as they are.
 pub const FILL_FORMAT: vk::Format = vk::Format::R8G8B8A8_UNORM;
+
+/// The stencil bits of a layer's coverage: its winding number modulo 64 (nonzero), its
+/// parity (even-odd, bit 0 only), or 1 where a stroke's triangles lie.
+pub const STENCIL_COUNT: u32 = 0x3f;
+/// The stencil bit of the union of a clip level's parts, set only while the clip is made.
+pub const STENCIL_UNION: u32 = 0x40;
+/// The stencil bit of the clip that a row of clipped layers is painted in, set only while
+/// they are drawn.
+pub const STENCIL_CLIP: u32 = 0x80;
+
+/// A step that makes a clip in the stencil ([`FillPipelines::clip`]), each drawn over a
+/// rectangle ([`super::interface::FillParams::rect`]) without colour.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum ClipStep {
+    /// After a part's fans, over its rectangle: where its count is not 0, sets
+    /// [`STENCIL_UNION`] and resets the count.
+    Part,
+    /// After the first level's parts, over their rectangles' bounds: [`STENCIL_CLIP`]
+    /// where [`STENCIL_UNION`] is set, cleared elsewhere; the union cleared.
+    First,
+    /// After a further level's parts, over the bounds of their rectangles and of the clip
+    /// so far: [`STENCIL_CLIP`] kept where [`STENCIL_UNION`] is set too, cleared
+    /// elsewhere; the union cleared.
+    Within,
+    /// After the clipped layers, over the clip's rectangle: both bits cleared.
+    Clear,
+}
 
 /// Stencil formats a fill target may use, in order of preference.
 const STENCIL_FORMATS: [vk::Format; 3] = [
@@ -109,25 +142,35 @@ impl Default for FillOptions {
 /// vertex and fragment stages, set 0 binding 0 the gradient stops (a storage buffer of
 /// [`super::interface::GradientStopRecord`]), each geometry's own set.
 ///
-/// The states, for a renderer that builds pipelines of its own instead:
+/// The states, for a renderer that builds pipelines of its own instead (`count` is
+/// [`STENCIL_COUNT`], `union` [`STENCIL_UNION`], `clip` [`STENCIL_CLIP`]; no depth test,
+/// depth-fail ops `KEEP`):
 /// - **stencil** (`shaders/render_fill.vert`, vertex binding 0 of 16 bytes with the
 ///   position as `R32G32_SFLOAT` at offset 0, triangle fans, no culling, no fragment
 ///   shader, no colour writes): nonzero: front faces `INCREMENT_AND_WRAP`, back faces
-///   `DECREMENT_AND_WRAP`, compare `ALWAYS`, write mask `0xff`; even-odd: both faces
+///   `DECREMENT_AND_WRAP`, compare `ALWAYS`, write mask `count`; even-odd: both faces
 ///   `INVERT`, write mask `0x01`;
 /// - **stroke stencil** (`shaders/render_shape_stroke.vert`, vertex binding 0 of 16 bytes
 ///   with the position as `R32G32_SFLOAT` at offset 0, indexed triangle lists, no culling,
 ///   no fragment shader, no colour writes, push constants
-///   [`super::interface::ShapeStrokeParams`]): both faces `INCREMENT_AND_CLAMP`, compare
-///   `ALWAYS`, write mask `0xff`;
+///   [`super::interface::ShapeStrokeParams`]): both faces `REPLACE` with reference 1,
+///   compare `ALWAYS`, write mask `count`;
 /// - **stroke cover** (the stroke stencil's vertex input and shader, the cover's fragment
 ///   shader, stencil state and blending; push constants
 ///   [`super::fill_geometry::StrokeDraws::cover`]): the stroke's own triangles again;
 /// - **cover** (`shaders/render_cover.vert`, no vertex input, a 4-vertex triangle strip
-///   over the layer's rectangle): both faces compare `NOT_EQUAL` against reference 0 with
-///   compare mask `0xff`, pass op `ZERO` (so the stencil is 0 again for the next layer),
-///   colour blended premultiplied (`ONE`, `ONE_MINUS_SRC_ALPHA` for colour and alpha), or
-///   written unblended for opaque solid paints ([`super::fill_geometry::LayerDraw::opaque`]).
+///   over the layer's rectangle): both faces compare `LESS` with compare mask `0xff`
+///   against a dynamic reference, 0, or `clip` for a clipped layer
+///   ([`super::fill_geometry::LayerDraw::clipped`]), pass and fail ops `ZERO` with write
+///   mask `count` (so the count is 0 again for the next layer); colour blended
+///   premultiplied (`ONE`, `ONE_MINUS_SRC_ALPHA` for colour and alpha), or written
+///   unblended for opaque solid paints ([`super::fill_geometry::LayerDraw::opaque`]);
+/// - **clip steps** ([`ClipStep`]; the cover's vertex stage, no fragment shader, no colour
+///   writes, static reference), as compare op, compare mask, reference, pass op, fail op,
+///   write mask: `Part`: `NOT_EQUAL`, `count`, `union`, `REPLACE`, `KEEP`,
+///   `count | union`; `First`: `NOT_EQUAL`, `union`, `clip`, `REPLACE`, `ZERO`,
+///   `union | clip`; `Within`: `LESS`, `union | clip`, `clip`, `REPLACE`, `ZERO`,
+///   `union | clip`; `Clear`: `ALWAYS`, `0xff`, 0, `ZERO`, `ZERO`, `union | clip`.
 ///
 /// Viewport and scissor are dynamic.
 pub struct FillPipelines {
@@ -147,6 +190,11 @@ pub struct FillPipelines {
     /// Covers of device strokes by their own triangles, premultiplied and opaque.
     cover_stroke: vk::Pipeline,
     cover_stroke_opaque: vk::Pipeline,
+    /// The steps that make a clip ([`ClipStep`]).
+    clip_part: vk::Pipeline,
+    clip_first: vk::Pipeline,
+    clip_within: vk::Pipeline,
+    clip_clear: vk::Pipeline,
     layout: vk::PipelineLayout,
     /// Set 0 of the fill passes: the gradient stops (`shaders/render_fill.frag`).
     set_layout: vk::DescriptorSetLayout,
@@ -171,6 +219,10 @@ impl Drop for FillPipelines {
                 self.cover_opaque,
                 self.cover_stroke,
                 self.cover_stroke_opaque,
+                self.clip_part,
+                self.clip_first,
+                self.clip_within,
+                self.clip_clear,
             ] {
                 device.destroy_pipeline(p, None);
             }
@@ -321,6 +373,16 @@ impl FillPipelines {
             self.cover_opaque
         } else {
             self.cover
+        }
+    }
+
+    /// The pipeline of a step that makes a clip, drawn over a rectangle as a cover is.
+    pub fn clip(&self, step: ClipStep) -> vk::Pipeline {
+        match step {
+            ClipStep::Part => self.clip_part,
+            ClipStep::First => self.clip_first,
+            ClipStep::Within => self.clip_within,
+            ClipStep::Clear => self.clip_clear,
         }
     }
 
@@ -491,14 +553,21 @@ fn build(
         format: vk::Format::R32G32_SFLOAT,
         offset: 0,
     }];
-    let op = |pass_op: vk::StencilOp, compare: vk::CompareOp, write_mask: u32| vk::StencilOpState {
-        fail_op: vk::StencilOp::KEEP,
+    // The stencil's bits (`STENCIL_COUNT`, `STENCIL_UNION`, `STENCIL_CLIP`): a layer's
+    // coverage count in the low six, the union of a clip's parts while it is made, and
+    // the clip a row of clipped layers is painted in.
+    let op = |compare_op: vk::CompareOp,
+              compare_mask: u32,
+              reference: u32,
+              [pass_op, fail_op]: [vk::StencilOp; 2],
+              write_mask: u32| vk::StencilOpState {
+        fail_op,
         pass_op,
         depth_fail_op: vk::StencilOp::KEEP,
-        compare_op: compare,
-        compare_mask: 0xff,
+        compare_op,
+        compare_mask,
         write_mask,
-        reference: 0,
+        reference,
     };
     let stencil_state = |front: vk::StencilOpState, back: vk::StencilOpState| {
         vk::PipelineDepthStencilStateCreateInfo::default()
@@ -506,17 +575,28 @@ fn build(
             .front(front)
             .back(back)
     };
-    let always = vk::CompareOp::ALWAYS;
+    let (always, keep) = (vk::CompareOp::ALWAYS, vk::StencilOp::KEEP);
+    let both = |op: vk::StencilOp| [op, op];
+    let count = |pass| op(always, 0xff, 0, [pass, keep], STENCIL_COUNT);
+    // Windings counted modulo 64 in the count's bits: the write mask keeps a carry or a
+    // borrow out of the clip's bits.
     let nonzero = stencil_state(
-        op(vk::StencilOp::INCREMENT_AND_WRAP, always, 0xff),
-        op(vk::StencilOp::DECREMENT_AND_WRAP, always, 0xff),
+        count(vk::StencilOp::INCREMENT_AND_WRAP),
+        count(vk::StencilOp::DECREMENT_AND_WRAP),
     );
-    let invert = op(vk::StencilOp::INVERT, always, 0x01);
+    let invert = op(always, 0xff, 0, [vk::StencilOp::INVERT, keep], 0x01);
     let even_odd = stencil_state(invert, invert);
-    // Where the stencil is not 0 (an even-odd stencil only ever holds 0 or 1): paint, and
-    // reset to 0 for the next layer.
-    let keep = op(vk::StencilOp::ZERO, vk::CompareOp::NOT_EQUAL, 0xff);
-    let cover_state = stencil_state(keep, keep);
+    // Where the count is not 0 (inside the clip for a clipped layer, whose reference is
+    // `STENCIL_CLIP`: `reference < stencil` holds exactly there): paint. The count is
+    // reset to 0 for the next layer wherever it was not, painted or not.
+    let cover_test = op(
+        vk::CompareOp::LESS,
+        0xff,
+        0,
+        both(vk::StencilOp::ZERO),
+        STENCIL_COUNT,
+    );
+    let cover_state = stencil_state(cover_test, cover_test);
     // No fragment shader: the stencil passes write no colour, and a fragment shader
     // would evaluate the paint for nothing at every covered sample.
     let stencil_desc = |stencil| GraphicsDesc {
@@ -531,6 +611,7 @@ fn build(
         restart: false,
         blend: Blend::NoColour,
         stencil: Some(stencil),
+        dynamic_reference: false,
     };
     let mut make = |desc: GraphicsDesc| -> GpuResult<vk::Pipeline> {
         let p = graphics_in(device, ctx.pipeline_cache(), pass, subpass, samples, desc)?;
@@ -539,8 +620,14 @@ fn build(
     };
     let stencil_nonzero = make(stencil_desc(nonzero))?;
     let stencil_even_odd = make(stencil_desc(even_odd))?;
-    // Stroke triangles: any number of them over a sample leaves it set.
-    let count_up = op(vk::StencilOp::INCREMENT_AND_CLAMP, always, 0xff);
+    // Stroke triangles: any number of them over a sample leaves its count 1.
+    let mark = op(
+        always,
+        0xff,
+        1,
+        [vk::StencilOp::REPLACE, keep],
+        STENCIL_COUNT,
+    );
     let stroke_bindings = [vk::VertexInputBindingDescription {
         binding: 0,
         stride: std::mem::size_of::<DrawVertex>() as u32,
@@ -558,7 +645,7 @@ fn build(
         bindings: &stroke_bindings,
         attributes: &stroke_attributes,
         topology: vk::PrimitiveTopology::TRIANGLE_LIST,
-        ..stencil_desc(stencil_state(count_up, count_up))
+        ..stencil_desc(stencil_state(mark, mark))
     })?;
     let cover_desc = |blend| GraphicsDesc {
         vertex: cover_vert,
@@ -572,6 +659,7 @@ fn build(
         restart: false,
         blend,
         stencil: Some(cover_state),
+        dynamic_reference: true,
     };
     let cover = make(cover_desc(Blend::Premultiplied))?;
     let cover_opaque = make(cover_desc(Blend::Opaque))?;
@@ -585,6 +673,44 @@ fn build(
     };
     let cover_stroke = make(cover_stroke_desc(Blend::Premultiplied))?;
     let cover_stroke_opaque = make(cover_stroke_desc(Blend::Opaque))?;
+    // The steps that make a clip, each over a rectangle, writing no colour. (A
+    // replacing op writes the reference, under the write mask.)
+    let clip_desc = |test: vk::StencilOpState| GraphicsDesc {
+        fragment: vk::ShaderModule::null(),
+        stencil: Some(stencil_state(test, test)),
+        dynamic_reference: false,
+        ..cover_desc(Blend::NoColour)
+    };
+    let (replace, zero) = (vk::StencilOp::REPLACE, vk::StencilOp::ZERO);
+    let marks = STENCIL_UNION | STENCIL_CLIP;
+    // A part: where its count is not 0, the union's bit set and the count reset.
+    let clip_part = make(clip_desc(op(
+        vk::CompareOp::NOT_EQUAL,
+        STENCIL_COUNT,
+        STENCIL_UNION,
+        [replace, keep],
+        STENCIL_COUNT | STENCIL_UNION,
+    )))?;
+    // The first level: the clip's bit where the union's is (`0 ≠ union`), else cleared;
+    // the union's cleared.
+    let clip_first = make(clip_desc(op(
+        vk::CompareOp::NOT_EQUAL,
+        STENCIL_UNION,
+        STENCIL_CLIP,
+        [replace, zero],
+        marks,
+    )))?;
+    // Each further level: the clip's bit where both are (`clip < clip | union`), else
+    // cleared; the union's cleared.
+    let clip_within = make(clip_desc(op(
+        vk::CompareOp::LESS,
+        marks,
+        STENCIL_CLIP,
+        [replace, zero],
+        marks,
+    )))?;
+    // After the row: both cleared.
+    let clip_clear = make(clip_desc(op(always, 0xff, 0, both(zero), marks)))?;
     Ok(FillPipelines {
         stencil_nonzero,
         stencil_even_odd,
@@ -594,6 +720,10 @@ fn build(
         cover_opaque,
         cover_stroke,
         cover_stroke_opaque,
+        clip_part,
+        clip_first,
+        clip_within,
+        clip_clear,
         layout,
         set_layout,
         samples,

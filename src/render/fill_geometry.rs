@@ -34,19 +34,19 @@
 //! # Ok(()) }
 //! ```
 
-use super::fill::{FillOptions, FillPipelines, VERTEX_STRIDE};
-use super::fill_paint::{layer_params, stop_records};
+use super::fill::{ClipStep, FillOptions, FillPipelines, STENCIL_CLIP, VERTEX_STRIDE};
+use super::fill_paint::{layer_params, rect_params, stop_records};
 use super::interface::{DrawVertex, FillParams, GradientStopRecord, ShapeStrokeParams};
 use super::options::RenderError;
 use super::resources::upload;
-use super::shape_strokes::{ShapeStrokePlan, StrokeDrawBatch, plan_shape_strokes};
+use super::shape_strokes::{ShapeStrokePlan, StrokeDrawBatch, StrokeLayerPlan, plan_shape_strokes};
 use crate::adaptive::AdaptiveError;
 use crate::gpu::error::{GpuResult, vk_error};
 use crate::gpu::memory::{GpuBuffer, memory_barrier};
 use crate::gpu::{GpuContext, Tessellator};
 use crate::packing::adaptive::{AdaptiveOptions, DrawIndirect, Tolerance};
 use crate::packing::fill::{
-    FanDraw, FillPlan, LayerPaint, LayerPart, StrokeExpansion, fan_draws, plan_fills_with,
+    ClipRun, FanDraw, FillPlan, LayerPaint, LayerPart, StrokeExpansion, fan_draws, plan_fills_with,
 };
 use crate::path::{FillRule, Shape};
 use crate::real::Precision;
@@ -55,13 +55,16 @@ use std::marker::PhantomData;
 use std::ops::Range;
 use std::sync::Arc;
 
-/// One layer of the frame (a shape's fill or its stroke, in painting order): its fans
-/// into the stencil, then its cover.
+/// One layer of the frame, in painting order: a shape's fill or its stroke (its fans
+/// into the stencil, then its cover), or a step that makes a clip in the stencil (a
+/// clip's part, drawn as a fill is but marking the stencil instead of painting, or a step
+/// over a rectangle alone).
 #[derive(Clone, Debug, PartialEq)]
 pub struct LayerDraw {
-    /// The shape it belongs to (its index in the `shapes` given).
+    /// The shape it belongs to (its index in the `shapes` given; for a clip's steps, the
+    /// first shape the clip is made for).
     pub shape: usize,
-    /// Whether it is the shape's fill or its stroke.
+    /// Whether it is the shape's fill, its stroke, or a step of a clip.
     pub part: LayerPart,
     /// The stencil pipeline it takes ([`FillPipelines::stencil`]).
     pub rule: FillRule,
@@ -74,6 +77,13 @@ pub struct LayerDraw {
     pub stroke: Option<StrokeDraws>,
     /// An opaque solid paint, drawn without blending ([`FillPipelines::cover`]).
     pub opaque: bool,
+    /// Painted only inside the clip: its cover's stencil reference is
+    /// [`STENCIL_CLIP`] (else 0).
+    pub clipped: bool,
+    /// For a step of a clip ([`LayerPart::Clip`]): which, drawn over `params.rect` with
+    /// [`FillPipelines::clip`] instead of a cover, after the fans (a part's) or alone
+    /// (`fans` empty).
+    pub clip_step: Option<ClipStep>,
 }
 
 /// The stencil draws of a stroke expanded on the device, with
@@ -142,25 +152,67 @@ pub fn plan_draws(
     if out.stops.is_empty() {
         out.stops.push(GradientStopRecord::default());
     }
-    // The expanded strokes, in the layers' order.
-    let mut expanded = strokes.layers.iter().peekable();
-    for (index, layer) in plan.layers.iter().enumerate() {
-        let params = layer_params(layer, width, height);
+    let mut layers = LayerDraws {
+        plan,
+        fans,
+        expanded: strokes.layers.iter().peekable(),
+        width,
+        height,
+    };
+    let mut runs = plan.clips.iter().peekable();
+    let mut index = 0;
+    while index < plan.layers.len() {
+        if let Some(run) = runs.next_if(|run| run.levels[0].start == index) {
+            layers.clip_run(run, &mut out);
+            index = run.layers.end;
+            continue;
+        }
+        if let Some(draw) = layers.layer(index, &mut out.draws) {
+            out.layers.push(draw);
+        }
+        index += 1;
+    }
+    out
+}
+
+/// What [`plan_draws`] draws layers from.
+struct LayerDraws<'p> {
+    plan: &'p FillPlan,
+    fans: &'p [FanDraw],
+    /// The expanded strokes not yet drawn, in the layers' order.
+    expanded: std::iter::Peekable<std::slice::Iter<'p, StrokeLayerPlan>>,
+    width: u32,
+    height: u32,
+}
+
+impl LayerDraws<'_> {
+    /// The draw of layer `index`, its fans appended to `draws`; `None` when it would draw
+    /// nothing.
+    fn layer(&mut self, index: usize, draws: &mut Vec<DrawIndirect>) -> Option<LayerDraw> {
+        let layer = &self.plan.layers[index];
+        // Strokes of layers left out (a clip's row that paints nothing) are passed by.
+        while self.expanded.next_if(|s| s.layer < index).is_some() {}
+        let params = layer_params(layer, self.width, self.height);
+        let opaque = matches!(layer.paint, LayerPaint::Solid(c) if c[3] >= 1.0);
+        let first = draws.len() as u32;
+        let draw = |fans: Range<u32>, params, stroke| LayerDraw {
+            shape: layer.shape,
+            part: layer.part,
+            rule: layer.rule,
+            params,
+            fans,
+            stroke,
+            opaque,
+            clipped: false,
+            clip_step: (layer.part == LayerPart::Clip).then_some(ClipStep::Part),
+        };
         if layer.stroke.is_some() {
-            let Some(stroke) = expanded.next_if(|s| s.layer == index) else {
-                continue;
-            };
-            let Some(params) = params else {
-                continue;
-            };
-            let first = out.draws.len() as u32;
-            out.layers.push(LayerDraw {
-                shape: layer.shape,
-                part: layer.part,
-                rule: layer.rule,
+            let stroke = self.expanded.next_if(|s| s.layer == index)?;
+            let params = params?;
+            return Some(draw(
+                first..first,
                 params,
-                fans: first..first,
-                stroke: Some(StrokeDraws {
+                Some(StrokeDraws {
                     params: stroke.draw,
                     cover: FillParams {
                         to_clip: stroke.draw.linear,
@@ -169,16 +221,11 @@ pub fn plan_draws(
                     },
                     batches: stroke.draws.start as u32..stroke.draws.end as u32,
                 }),
-                opaque: matches!(layer.paint, LayerPaint::Solid(c) if c[3] >= 1.0),
-            });
-            continue;
+            ));
         }
-        let Some(params) = params else {
-            continue;
-        };
-        let first = out.draws.len() as u32;
-        out.draws.extend(
-            fans[layer.subpaths.clone()]
+        let params = params?;
+        draws.extend(
+            self.fans[layer.subpaths.clone()]
                 .iter()
                 .filter(|fan| fan.vertex_count >= 3)
                 .map(|fan| DrawIndirect {
@@ -188,21 +235,119 @@ pub fn plan_draws(
                     first_instance: 0,
                 }),
         );
-        let end = out.draws.len() as u32;
-        if end == first {
-            continue;
-        }
-        out.layers.push(LayerDraw {
-            shape: layer.shape,
-            part: layer.part,
-            rule: layer.rule,
-            params,
-            fans: first..end,
-            stroke: None,
-            opaque: matches!(layer.paint, LayerPaint::Solid(c) if c[3] >= 1.0),
-        });
+        let end = draws.len() as u32;
+        (end > first).then(|| draw(first..end, params, None))
     }
-    out
+
+    /// The draws of a clipped row: each level's parts and the step that intersects it
+    /// with the levels before, the clipped layers, the step that clears the clip. None
+    /// when the clip or the row draws nothing.
+    fn clip_run(&mut self, run: &ClipRun, out: &mut DrawPlan) {
+        let mark = out.draws.len();
+        let mut draws = Vec::new();
+        // The bounds of the clip so far, in pixels.
+        let mut clip: Option<[f32; 4]> = None;
+        for level in &run.levels {
+            let mut bounds: Option<[f32; 4]> = None;
+            for index in level.clone() {
+                if let Some(part) = self.layer(index, &mut out.draws) {
+                    bounds =
+                        Some(bounds.map_or(part.params.rect, |b| rect_union(b, part.params.rect)));
+                    draws.push(part);
+                }
+            }
+            let step = match (clip, bounds) {
+                (None, Some(level)) => Some((ClipStep::First, level, level)),
+                (Some(before), Some(level)) => Some((
+                    ClipStep::Within,
+                    rect_union(before, level),
+                    rect_intersection(before, level),
+                )),
+                (_, None) => None,
+            };
+            let Some((step, over, within)) = step.filter(|(_, _, c)| c[0] < c[2] && c[1] < c[3])
+            else {
+                out.draws.truncate(mark);
+                return;
+            };
+            draws.push(self.step(step, run_shape(self.plan, run), over, out.draws.len()));
+            clip = Some(within);
+        }
+        let before = draws.len();
+        for index in run.layers.clone() {
+            if let Some(mut layer) = self.layer(index, &mut out.draws) {
+                layer.clipped = true;
+                draws.push(layer);
+            }
+        }
+        let (Some(clip), true) = (clip, draws.len() > before) else {
+            out.draws.truncate(mark);
+            return;
+        };
+        draws.push(self.step(
+            ClipStep::Clear,
+            run_shape(self.plan, run),
+            clip,
+            out.draws.len(),
+        ));
+        out.layers.extend(draws);
+    }
+
+    /// A step of a clip alone, over `rect`.
+    fn step(&self, step: ClipStep, shape: usize, rect: [f32; 4], draws: usize) -> LayerDraw {
+        let at = draws as u32;
+        LayerDraw {
+            shape,
+            part: LayerPart::Clip,
+            rule: FillRule::NonZero,
+            params: FillParams {
+                rect,
+                ..rect_params(self.width, self.height)
+            },
+            fans: at..at,
+            stroke: None,
+            opaque: false,
+            clipped: false,
+            clip_step: Some(step),
+        }
+    }
+}
+
+/// Sets the stencil reference of `layer`'s cover, just bound: [`STENCIL_CLIP`] for a
+/// clipped layer (painted where `STENCIL_CLIP < stencil`: inside the clip with a count),
+/// else 0.
+///
+/// # Safety
+/// `cmd` is recording, inside a render pass, with a cover pipeline bound.
+unsafe fn set_cover_reference(device: &ash::Device, cmd: vk::CommandBuffer, layer: &LayerDraw) {
+    let reference = if layer.clipped { STENCIL_CLIP } else { 0 };
+    // SAFETY: as the caller guarantees; the cover pipelines' reference is dynamic.
+    unsafe {
+        device.cmd_set_stencil_reference(cmd, vk::StencilFaceFlags::FRONT_AND_BACK, reference)
+    };
+}
+
+/// The first shape a clipped row's clip is made for.
+fn run_shape(plan: &FillPlan, run: &ClipRun) -> usize {
+    plan.layers[run.levels[0].start].shape
+}
+
+fn rect_union(a: [f32; 4], b: [f32; 4]) -> [f32; 4] {
+    [
+        a[0].min(b[0]),
+        a[1].min(b[1]),
+        a[2].max(b[2]),
+        a[3].max(b[3]),
+    ]
+}
+
+fn rect_intersection(a: [f32; 4], b: [f32; 4]) -> [f32; 4] {
+    [
+        a[0].max(b[0]),
+        a[1].max(b[1]),
+        a[2].min(b[2]),
+        a[3].min(b[3]),
+    ]
 }
 
 /// The fills and strokes of shapes, tessellated on the device and ready to record: the
@@ -412,11 +557,16 @@ impl<'t> FillGeometry<'t> {
                         fans_bound = false;
                         let batches = stroke.batches.start as usize..stroke.batches.end as usize;
                         // Into the stencil, then the same triangles again as the cover.
-                        for (pipeline, constants) in [
-                            (pipes.stencil_stroke(), bytemuck::bytes_of(&stroke.params)),
+                        for (pipeline, constants, cover) in [
+                            (
+                                pipes.stencil_stroke(),
+                                bytemuck::bytes_of(&stroke.params),
+                                false,
+                            ),
                             (
                                 pipes.cover_stroke(layer.opaque),
                                 bytemuck::bytes_of(&stroke.cover),
+                                true,
                             ),
                         ] {
                             device.cmd_bind_pipeline(
@@ -424,6 +574,9 @@ impl<'t> FillGeometry<'t> {
                                 vk::PipelineBindPoint::GRAPHICS,
                                 pipeline,
                             );
+                            if cover {
+                                set_cover_reference(device, cmd, layer);
+                            }
                             device.cmd_push_constants(cmd, pipes.layout(), stages, 0, constants);
                             for batch in &self.plan.strokes[batches.clone()] {
                                 device.cmd_draw_indexed(
@@ -438,15 +591,6 @@ impl<'t> FillGeometry<'t> {
                         }
                     }
                     (None, _, Some(draws)) => {
-                        device.cmd_bind_pipeline(
-                            cmd,
-                            vk::PipelineBindPoint::GRAPHICS,
-                            pipes.stencil(layer.rule),
-                        );
-                        if !fans_bound {
-                            device.cmd_bind_vertex_buffers(cmd, 0, &[self.positions], &[0]);
-                            fans_bound = true;
-                        }
                         device.cmd_push_constants(
                             cmd,
                             pipes.layout(),
@@ -454,20 +598,42 @@ impl<'t> FillGeometry<'t> {
                             0,
                             bytemuck::bytes_of(&layer.params),
                         );
-                        super::record::record_indirect_draws(
-                            device,
-                            cmd,
-                            (draws.buffer(), 0),
-                            layer.fans.start as usize..layer.fans.end as usize,
-                            self.plan.draws.len(),
-                            indirect,
-                            max_draws,
-                        );
-                        device.cmd_bind_pipeline(
-                            cmd,
-                            vk::PipelineBindPoint::GRAPHICS,
-                            pipes.cover(layer.opaque),
-                        );
+                        // A clip's steps over a rectangle alone have no fans.
+                        if !layer.fans.is_empty() {
+                            device.cmd_bind_pipeline(
+                                cmd,
+                                vk::PipelineBindPoint::GRAPHICS,
+                                pipes.stencil(layer.rule),
+                            );
+                            if !fans_bound {
+                                device.cmd_bind_vertex_buffers(cmd, 0, &[self.positions], &[0]);
+                                fans_bound = true;
+                            }
+                            super::record::record_indirect_draws(
+                                device,
+                                cmd,
+                                (draws.buffer(), 0),
+                                layer.fans.start as usize..layer.fans.end as usize,
+                                self.plan.draws.len(),
+                                indirect,
+                                max_draws,
+                            );
+                        }
+                        match layer.clip_step {
+                            Some(step) => device.cmd_bind_pipeline(
+                                cmd,
+                                vk::PipelineBindPoint::GRAPHICS,
+                                pipes.clip(step),
+                            ),
+                            None => {
+                                device.cmd_bind_pipeline(
+                                    cmd,
+                                    vk::PipelineBindPoint::GRAPHICS,
+                                    pipes.cover(layer.opaque),
+                                );
+                                set_cover_reference(device, cmd, layer);
+                            }
+                        }
                         device.cmd_draw(cmd, 4, 1, 0, 0);
                     }
                     // `plan_draws` gives a layer fans or a stroke's draws, and `prepare`
@@ -857,6 +1023,7 @@ fn adaptive_error(
     let part = match layer.part {
         LayerPart::Fill => "fill",
         LayerPart::Stroke => "stroke",
+        LayerPart::Clip => "clip",
     };
     let problem = match adaptive {
         AdaptiveError::BelowPrecision { margin, .. } => format!(
@@ -930,6 +1097,98 @@ mod tests {
                 .to_vec(),
             closed: true,
         }
+    }
+
+    #[test]
+    fn a_clip_is_made_before_its_row_intersected_level_by_level_and_cleared_after() {
+        use crate::path::{Clip, ClipPart};
+        use std::sync::Arc;
+        let part = |at, size| ClipPart {
+            path: Path {
+                subpaths: vec![square(at, size)],
+            },
+            ..Default::default()
+        };
+        let shape = |at, size, clip: Option<&Arc<Clip>>| Shape {
+            clip: clip.cloned(),
+            ..Shape::filled(
+                Path {
+                    subpaths: vec![square(at, size)],
+                },
+                Fill::default(),
+            )
+        };
+        let clip = Arc::new(Clip {
+            parts: vec![part([0.0, 0.0], 16.0), part([20.0, 20.0], 10.0)],
+            within: Some(Arc::new(Clip {
+                parts: vec![part([4.0, 4.0], 36.0)],
+                within: None,
+            })),
+        });
+        // Beyond the picture: its shape is left out.
+        let far = Arc::new(Clip {
+            parts: vec![part([100.0, 100.0], 4.0)],
+            within: None,
+        });
+        let shapes = [
+            shape([0.0, 0.0], 8.0, None),
+            shape([0.0, 0.0], 48.0, Some(&clip)),
+            shape([10.0, 10.0], 8.0, Some(&clip)),
+            shape([0.0, 0.0], 48.0, Some(&far)),
+            shape([2.0, 2.0], 8.0, None),
+        ];
+        let plan = crate::packing::fill::plan_fills_within(
+            &shapes,
+            &Transform::IDENTITY,
+            [0.0, 0.0, 64.0, 64.0],
+        )
+        .unwrap();
+        let curves = plan.curves.len();
+        let first: Vec<u32> = (0..curves as u32).map(|i| i * 2).collect();
+        let fans = fan_draws(&plan, &first, &vec![2; curves]);
+        let draws = plan_draws(&plan, &fans, &Default::default(), 64, 64);
+        let steps: Vec<_> = draws
+            .layers
+            .iter()
+            .map(|l| (l.shape, l.clip_step, l.clipped, l.params.rect, l.fans.len()))
+            .collect();
+        use ClipStep::*;
+        assert_eq!(
+            steps,
+            [
+                (0, None, false, [0.0, 0.0, 8.0, 8.0], 1),
+                (1, Some(Part), false, [0.0, 0.0, 16.0, 16.0], 1),
+                (1, Some(Part), false, [20.0, 20.0, 30.0, 30.0], 1),
+                // The first level's bounds.
+                (1, Some(First), false, [0.0, 0.0, 30.0, 30.0], 0),
+                (1, Some(Part), false, [4.0, 4.0, 40.0, 40.0], 1),
+                // The bounds of this level and of the clip so far.
+                (1, Some(Within), false, [0.0, 0.0, 40.0, 40.0], 0),
+                (1, None, true, [0.0, 0.0, 48.0, 48.0], 1),
+                (2, None, true, [10.0, 10.0, 18.0, 18.0], 1),
+                // Where the clip's bit can be: inside both levels' bounds.
+                (1, Some(Clear), false, [4.0, 4.0, 30.0, 30.0], 0),
+                (4, None, false, [2.0, 2.0, 10.0, 10.0], 1),
+            ]
+        );
+        assert!(
+            draws.layers[1..9]
+                .iter()
+                .all(|l| (l.part == LayerPart::Clip) == l.clip_step.is_some())
+        );
+        // Fans of fewer than 3 vertices in a level: the clip covers nothing, and the row
+        // is left out.
+        let mut thin = fans.clone();
+        let level = plan.clips[0].levels[1].start;
+        for fan in &mut thin[plan.layers[level].subpaths.clone()] {
+            fan.vertex_count = 2;
+        }
+        let draws = plan_draws(&plan, &thin, &Default::default(), 64, 64);
+        assert_eq!(
+            draws.layers.iter().map(|l| l.shape).collect::<Vec<_>>(),
+            [0, 4]
+        );
+        assert_eq!(draws.draws.len(), 2);
     }
 
     #[test]

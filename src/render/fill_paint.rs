@@ -162,6 +162,15 @@ pub fn paint_at(params: &FillParams, stops: &[GradientStopRecord], centre: [f32;
 }
 
 /// Pixel coordinates (y down) to clip space.
+/// The push constants of a rectangle's draw without paint (a clip's step): the map of
+/// `width` × `height` pixels to clip space; the rectangle is the caller's.
+pub fn rect_params(width: u32, height: u32) -> FillParams {
+    FillParams {
+        to_clip: to_clip(width, height),
+        ..Default::default()
+    }
+}
+
 fn to_clip(width: u32, height: u32) -> [f32; 4] {
     [2.0 / width as f32, 2.0 / height as f32, -1.0, -1.0]
 }

@@ -541,6 +541,7 @@ fn shape(index: usize, raw: RawShape) -> Result<Shape, ShapeError> {
         fill,
         stroke,
         id: raw.id,
+        clip: None,
     };
     // Paints, opacities, widths and dashes by the model's own rules (segments passed
     // above, with the file's segment indices); the one shape is `shapes[index]`.
