@@ -35,6 +35,7 @@
 mod check;
 mod chunks;
 pub mod fill;
+mod fill_draws;
 pub mod fill_geometry;
 mod fill_paint;
 mod frame;
@@ -52,6 +53,7 @@ mod resources;
 pub mod sampling;
 mod scene;
 pub mod shape_strokes;
+mod stroke_dispatch;
 pub mod stroke_expand;
 mod target;
 

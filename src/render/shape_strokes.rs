@@ -23,7 +23,7 @@
 //!
 //! Each layer's slots start at an output vertex that is a multiple of its slot size, so
 //! one binding of the whole output serves every dispatch (`slot_begin` 0). The triangles
-//! are drawn indexed by the static slot pattern ([`super::chunks::stroke_indices`]) in
+//! are drawn indexed by the static slot pattern (`render::chunks::stroke_indices`) in
 //! batches of [`DRAW_SLOTS`] slots into the stencil, as one nonzero fill: each sample
 //! that any triangle of the stroke covers is painted once by the layer's cover.
 //!
@@ -601,7 +601,7 @@ mod tests {
     fn kernel_matches_its_counterpart_on_shape_strokes() {
         use crate::gpu::{ContextOptions, GpuContext};
         use crate::render::Renderer;
-        use crate::render::fill_geometry::expand_strokes_on_device;
+        use crate::render::stroke_dispatch::expand_strokes_on_device;
         use crate::render::stroke_expand::expand_shape_dispatch;
         let zigzag = Subpath {
             start: [1.0, 8.0],
@@ -804,7 +804,7 @@ mod tests {
         }
 
         use crate::render::Renderer;
-        use crate::render::fill_geometry::expand_strokes_on_device;
+        use crate::render::stroke_dispatch::expand_strokes_on_device;
         use crate::render::stroke_expand::expand_shape_dispatch;
 
         /// Random geometry reaches vertices where rounding decides a branch (a chord of

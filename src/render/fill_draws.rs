@@ -1,0 +1,473 @@
+//! Every draw of a frame of shapes, decided on the host by [`plan_draws`] from the fill
+//! plan and the tessellator's vertex counts, before anything is recorded: the layers in
+//! painting order with their push constants, the steps that make clips in the stencil,
+//! one indirect draw per fan, and the strokes' indexed draws. Unit-tested without a
+//! device; [`super::fill_geometry::FillGeometry::record`] records exactly this.
+
+use super::fill::ClipStep;
+use super::fill_paint::{layer_params, rect_params, stop_records};
+use super::interface::{FillParams, GradientStopRecord, ShapeStrokeParams};
+use super::shape_strokes::{ShapeStrokePlan, StrokeDrawBatch, StrokeLayerPlan};
+use crate::packing::adaptive::DrawIndirect;
+use crate::packing::fill::{ClipRun, FanDraw, FillPlan, LayerPaint, LayerPart};
+use crate::path::FillRule;
+use std::ops::Range;
+
+/// One layer of the frame, in painting order: a shape's fill or its stroke (its fans
+/// into the stencil, then its cover), or a step that makes a clip in the stencil (a
+/// clip's part, drawn as a fill is but marking the stencil instead of painting, or a step
+/// over a rectangle alone).
+#[derive(Clone, Debug, PartialEq)]
+pub struct LayerDraw {
+    /// The shape it belongs to (its index in the `shapes` given; for a clip's steps, the
+    /// first shape the clip is made for).
+    pub shape: usize,
+    /// Whether it is the shape's fill, its stroke, or a step of a clip.
+    pub part: LayerPart,
+    /// The stencil pipeline it takes ([`FillPipelines::stencil`](super::fill::FillPipelines::stencil)).
+    pub rule: FillRule,
+    /// Its push constants, for the stencil and the cover draws.
+    pub params: FillParams,
+    /// Its fans: indices of draws in [`FillGeometry::draws`](super::fill_geometry::FillGeometry::draws) (none for a stroke expanded
+    /// on the device).
+    pub fans: Range<u32>,
+    /// For a stroke expanded on the device, its triangles' draws instead of fans.
+    pub stroke: Option<StrokeDraws>,
+    /// An opaque solid paint, drawn without blending ([`FillPipelines::cover`](super::fill::FillPipelines::cover)).
+    pub opaque: bool,
+    /// Painted only inside the clip: its cover's stencil reference is
+    /// [`STENCIL_CLIP`](super::fill::STENCIL_CLIP) (else 0).
+    pub clipped: bool,
+    /// For a step of a clip ([`LayerPart::Clip`]): which, drawn over `params.rect` with
+    /// [`FillPipelines::clip`](super::fill::FillPipelines::clip) instead of a cover, after the fans (a part's) or alone
+    /// (`fans` empty).
+    pub clip_step: Option<ClipStep>,
+}
+
+/// The stencil draws of a stroke expanded on the device, with
+/// [`FillPipelines::stencil_stroke`](super::fill::FillPipelines::stencil_stroke): indexed triangles of [`FillGeometry::stroke_vertices`](super::fill_geometry::FillGeometry::stroke_vertices)
+/// by [`FillGeometry::stroke_indices`](super::fill_geometry::FillGeometry::stroke_indices).
+#[derive(Clone, Debug, PartialEq)]
+pub struct StrokeDraws {
+    /// Push constants of the draws into the stencil.
+    pub params: ShapeStrokeParams,
+    /// Push constants of its cover ([`FillPipelines::cover_stroke`](super::fill::FillPipelines::cover_stroke)), which draws the same
+    /// triangles again: the layer's [`FillParams`] with its first 32 bytes (`to_clip` and
+    /// `rect`, which only the vertex stage of a rectangle's cover reads) holding `params`,
+    /// as the stroke's vertex stage reads them.
+    pub cover: FillParams,
+    /// Its draws in [`DrawPlan::strokes`].
+    pub batches: Range<u32>,
+}
+
+/// Every draw of a frame, decided on the host.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct DrawPlan {
+    /// The layers that draw anything, in painting order.
+    pub layers: Vec<LayerDraw>,
+    /// One draw per fan of at least 3 vertices, layer after layer.
+    pub draws: Vec<DrawIndirect>,
+    /// The indexed draws of every stroke expanded on the device.
+    pub strokes: Vec<StrokeDrawBatch>,
+    /// The gradient stops, for set 0 (one unused record when there are none, since a
+    /// storage buffer cannot be empty).
+    pub stops: Vec<GradientStopRecord>,
+}
+
+/// The draws of `plan` at `width` × `height` pixels, its subpaths' fans given by
+/// [`fan_draws`](crate::packing::fill::fan_draws) and its device strokes by `strokes`: layers whose cover rectangle is
+/// empty, that have no fan of 3 vertices or more, or strokes without triangles are left
+/// out, since they would draw nothing.
+///
+/// ```
+/// use curvetess::packing::fill::{fan_draws, plan_fills};
+/// use curvetess::path::{Fill, Path, Segment, Shape, Subpath, Transform};
+/// use curvetess::render::fill_geometry::plan_draws;
+/// let tri = Subpath {
+///     start: [0.0, 0.0],
+///     segments: vec![Segment::Line { to: [4.0, 0.0] }, Segment::Line { to: [0.0, 4.0] }],
+///     closed: true,
+/// };
+/// let shapes = [Shape::filled(Path { subpaths: vec![tri] }, Fill::default())];
+/// let plan = plan_fills(&shapes, &Transform::IDENTITY).unwrap();
+/// let fans = fan_draws(&plan, &[0, 2], &[2, 2]);
+/// let draws = plan_draws(&plan, &fans, &Default::default(), 16, 16);
+/// assert_eq!(draws.layers[0].fans, 0..1);
+/// assert_eq!((draws.draws[0].first_vertex, draws.draws[0].vertex_count), (0, 4));
+/// ```
+pub fn plan_draws(
+    plan: &FillPlan,
+    fans: &[FanDraw],
+    strokes: &ShapeStrokePlan,
+    width: u32,
+    height: u32,
+) -> DrawPlan {
+    let mut out = DrawPlan {
+        stops: stop_records(&plan.stops),
+        strokes: strokes.draws.clone(),
+        ..Default::default()
+    };
+    if out.stops.is_empty() {
+        out.stops.push(GradientStopRecord::default());
+    }
+    let mut layers = LayerDraws {
+        plan,
+        fans,
+        expanded: strokes.layers.iter().peekable(),
+        width,
+        height,
+    };
+    let mut runs = plan.clips.iter().peekable();
+    let mut index = 0;
+    while index < plan.layers.len() {
+        if let Some(run) = runs.next_if(|run| run.levels[0].start == index) {
+            layers.clip_run(run, &mut out);
+            index = run.layers.end;
+            continue;
+        }
+        if let Some(draw) = layers.layer(index, &mut out.draws) {
+            out.layers.push(draw);
+        }
+        index += 1;
+    }
+    out
+}
+
+/// What [`plan_draws`] draws layers from.
+struct LayerDraws<'p> {
+    plan: &'p FillPlan,
+    fans: &'p [FanDraw],
+    /// The expanded strokes not yet drawn, in the layers' order.
+    expanded: std::iter::Peekable<std::slice::Iter<'p, StrokeLayerPlan>>,
+    width: u32,
+    height: u32,
+}
+
+impl LayerDraws<'_> {
+    /// The draw of layer `index`, its fans appended to `draws`; `None` when it would draw
+    /// nothing.
+    fn layer(&mut self, index: usize, draws: &mut Vec<DrawIndirect>) -> Option<LayerDraw> {
+        let layer = &self.plan.layers[index];
+        // Strokes of layers left out (a clip's row that paints nothing) are passed by.
+        while self.expanded.next_if(|s| s.layer < index).is_some() {}
+        let params = layer_params(layer, self.width, self.height);
+        let opaque = matches!(layer.paint, LayerPaint::Solid(c) if c[3] >= 1.0);
+        let first = draws.len() as u32;
+        let draw = |fans: Range<u32>, params, stroke| LayerDraw {
+            shape: layer.shape,
+            part: layer.part,
+            rule: layer.rule,
+            params,
+            fans,
+            stroke,
+            opaque,
+            clipped: false,
+            clip_step: (layer.part == LayerPart::Clip).then_some(ClipStep::Part),
+        };
+        if layer.stroke.is_some() {
+            let stroke = self.expanded.next_if(|s| s.layer == index)?;
+            let params = params?;
+            return Some(draw(
+                first..first,
+                params,
+                Some(StrokeDraws {
+                    params: stroke.draw,
+                    cover: FillParams {
+                        to_clip: stroke.draw.linear,
+                        rect: stroke.draw.offset,
+                        ..params
+                    },
+                    batches: stroke.draws.start as u32..stroke.draws.end as u32,
+                }),
+            ));
+        }
+        let params = params?;
+        draws.extend(
+            self.fans[layer.subpaths.clone()]
+                .iter()
+                .filter(|fan| fan.vertex_count >= 3)
+                .map(|fan| DrawIndirect {
+                    vertex_count: fan.vertex_count,
+                    instance_count: 1,
+                    first_vertex: fan.first_vertex,
+                    first_instance: 0,
+                }),
+        );
+        let end = draws.len() as u32;
+        (end > first).then(|| draw(first..end, params, None))
+    }
+
+    /// The draws of a clipped row: each level's parts and the step that intersects it
+    /// with the levels before, the clipped layers, the step that clears the clip. None
+    /// when the clip or the row draws nothing.
+    fn clip_run(&mut self, run: &ClipRun, out: &mut DrawPlan) {
+        let mark = out.draws.len();
+        let mut draws = Vec::new();
+        // The bounds of the clip so far, in pixels.
+        let mut clip: Option<[f32; 4]> = None;
+        for level in &run.levels {
+            let mut bounds: Option<[f32; 4]> = None;
+            for index in level.clone() {
+                if let Some(part) = self.layer(index, &mut out.draws) {
+                    bounds =
+                        Some(bounds.map_or(part.params.rect, |b| rect_union(b, part.params.rect)));
+                    draws.push(part);
+                }
+            }
+            let step = match (clip, bounds) {
+                (None, Some(level)) => Some((ClipStep::First, level, level)),
+                (Some(before), Some(level)) => Some((
+                    ClipStep::Within,
+                    rect_union(before, level),
+                    rect_intersection(before, level),
+                )),
+                (_, None) => None,
+            };
+            let Some((step, over, within)) = step.filter(|(_, _, c)| c[0] < c[2] && c[1] < c[3])
+            else {
+                out.draws.truncate(mark);
+                return;
+            };
+            draws.push(self.step(step, run_shape(self.plan, run), over, out.draws.len()));
+            clip = Some(within);
+        }
+        let before = draws.len();
+        for index in run.layers.clone() {
+            if let Some(mut layer) = self.layer(index, &mut out.draws) {
+                layer.clipped = true;
+                draws.push(layer);
+            }
+        }
+        let (Some(clip), true) = (clip, draws.len() > before) else {
+            out.draws.truncate(mark);
+            return;
+        };
+        draws.push(self.step(
+            ClipStep::Clear,
+            run_shape(self.plan, run),
+            clip,
+            out.draws.len(),
+        ));
+        out.layers.extend(draws);
+    }
+
+    /// A step of a clip alone, over `rect`.
+    fn step(&self, step: ClipStep, shape: usize, rect: [f32; 4], draws: usize) -> LayerDraw {
+        let at = draws as u32;
+        LayerDraw {
+            shape,
+            part: LayerPart::Clip,
+            rule: FillRule::NonZero,
+            params: FillParams {
+                rect,
+                ..rect_params(self.width, self.height)
+            },
+            fans: at..at,
+            stroke: None,
+            opaque: false,
+            clipped: false,
+            clip_step: Some(step),
+        }
+    }
+}
+
+/// The first shape a clipped row's clip is made for.
+fn run_shape(plan: &FillPlan, run: &ClipRun) -> usize {
+    plan.layers[run.levels[0].start].shape
+}
+
+fn rect_union(a: [f32; 4], b: [f32; 4]) -> [f32; 4] {
+    [
+        a[0].min(b[0]),
+        a[1].min(b[1]),
+        a[2].max(b[2]),
+        a[3].max(b[3]),
+    ]
+}
+
+fn rect_intersection(a: [f32; 4], b: [f32; 4]) -> [f32; 4] {
+    [
+        a[0].max(b[0]),
+        a[1].max(b[1]),
+        a[2].min(b[2]),
+        a[3].min(b[3]),
+    ]
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::packing::fill::{fan_draws, plan_fills};
+    use crate::path::{Color, Fill, Path, Segment, Shape, Subpath, Transform};
+
+    fn square(at: [f64; 2], size: f64) -> Subpath {
+        let [x, y] = at;
+        Subpath {
+            start: at,
+            segments: [[x + size, y], [x + size, y + size], [x, y + size]]
+                .map(|to| Segment::Line { to })
+                .to_vec(),
+            closed: true,
+        }
+    }
+
+    #[test]
+    fn a_clip_is_made_before_its_row_intersected_level_by_level_and_cleared_after() {
+        use crate::path::{Clip, ClipPart};
+        use std::sync::Arc;
+        let part = |at, size| ClipPart {
+            path: Path {
+                subpaths: vec![square(at, size)],
+            },
+            ..Default::default()
+        };
+        let shape = |at, size, clip: Option<&Arc<Clip>>| Shape {
+            clip: clip.cloned(),
+            ..Shape::filled(
+                Path {
+                    subpaths: vec![square(at, size)],
+                },
+                Fill::default(),
+            )
+        };
+        let clip = Arc::new(Clip {
+            parts: vec![part([0.0, 0.0], 16.0), part([20.0, 20.0], 10.0)],
+            within: Some(Arc::new(Clip {
+                parts: vec![part([4.0, 4.0], 36.0)],
+                within: None,
+            })),
+        });
+        // Beyond the picture: its shape is left out.
+        let far = Arc::new(Clip {
+            parts: vec![part([100.0, 100.0], 4.0)],
+            within: None,
+        });
+        let shapes = [
+            shape([0.0, 0.0], 8.0, None),
+            shape([0.0, 0.0], 48.0, Some(&clip)),
+            shape([10.0, 10.0], 8.0, Some(&clip)),
+            shape([0.0, 0.0], 48.0, Some(&far)),
+            shape([2.0, 2.0], 8.0, None),
+        ];
+        let plan = crate::packing::fill::plan_fills_within(
+            &shapes,
+            &Transform::IDENTITY,
+            [0.0, 0.0, 64.0, 64.0],
+        )
+        .unwrap();
+        let curves = plan.curves.len();
+        let first: Vec<u32> = (0..curves as u32).map(|i| i * 2).collect();
+        let fans = fan_draws(&plan, &first, &vec![2; curves]);
+        let draws = plan_draws(&plan, &fans, &Default::default(), 64, 64);
+        let steps: Vec<_> = draws
+            .layers
+            .iter()
+            .map(|l| (l.shape, l.clip_step, l.clipped, l.params.rect, l.fans.len()))
+            .collect();
+        use ClipStep::*;
+        assert_eq!(
+            steps,
+            [
+                (0, None, false, [0.0, 0.0, 8.0, 8.0], 1),
+                (1, Some(Part), false, [0.0, 0.0, 16.0, 16.0], 1),
+                (1, Some(Part), false, [20.0, 20.0, 30.0, 30.0], 1),
+                // The first level's bounds.
+                (1, Some(First), false, [0.0, 0.0, 30.0, 30.0], 0),
+                (1, Some(Part), false, [4.0, 4.0, 40.0, 40.0], 1),
+                // The bounds of this level and of the clip so far.
+                (1, Some(Within), false, [0.0, 0.0, 40.0, 40.0], 0),
+                (1, None, true, [0.0, 0.0, 48.0, 48.0], 1),
+                (2, None, true, [10.0, 10.0, 18.0, 18.0], 1),
+                // Where the clip's bit can be: inside both levels' bounds.
+                (1, Some(Clear), false, [4.0, 4.0, 30.0, 30.0], 0),
+                (4, None, false, [2.0, 2.0, 10.0, 10.0], 1),
+            ]
+        );
+        assert!(
+            draws.layers[1..9]
+                .iter()
+                .all(|l| (l.part == LayerPart::Clip) == l.clip_step.is_some())
+        );
+        // Fans of fewer than 3 vertices in a level: the clip covers nothing, and the row
+        // is left out.
+        let mut thin = fans.clone();
+        let level = plan.clips[0].levels[1].start;
+        for fan in &mut thin[plan.layers[level].subpaths.clone()] {
+            fan.vertex_count = 2;
+        }
+        let draws = plan_draws(&plan, &thin, &Default::default(), 64, 64);
+        assert_eq!(
+            draws.layers.iter().map(|l| l.shape).collect::<Vec<_>>(),
+            [0, 4]
+        );
+        assert_eq!(draws.draws.len(), 2);
+    }
+
+    #[test]
+    fn layers_that_draw_nothing_are_left_out_and_fans_follow_each_other() {
+        let fill = |rgba: [f64; 4]| Fill {
+            paint: Color(rgba).into(),
+            ..Fill::default()
+        };
+        let shapes = [
+            // Two subpaths: two fans.
+            Shape::filled(
+                Path {
+                    subpaths: vec![square([1.0, 1.0], 4.0), square([8.0, 8.0], 2.0)],
+                },
+                fill([1.0, 0.0, 0.0, 1.0]),
+            ),
+            // Outside the picture: no cover rectangle.
+            Shape::filled(
+                Path {
+                    subpaths: vec![square([100.0, 100.0], 4.0)],
+                },
+                fill([0.0, 1.0, 0.0, 1.0]),
+            ),
+            // Half transparent: blended.
+            Shape::filled(
+                Path {
+                    subpaths: vec![square([2.0, 2.0], 4.0)],
+                },
+                fill([0.0, 0.0, 1.0, 0.5]),
+            ),
+        ];
+        let plan = plan_fills(&shapes, &Transform::IDENTITY).unwrap();
+        // Each square is 4 lines (the closing one included), 2 vertices each here.
+        let curves = plan.curves.len();
+        let first: Vec<u32> = (0..curves as u32).map(|i| i * 2).collect();
+        let count = vec![2; curves];
+        let fans = fan_draws(&plan, &first, &count);
+        let draws = plan_draws(&plan, &fans, &Default::default(), 32, 32);
+        assert_eq!(draws.layers.len(), 2);
+        assert_eq!(
+            draws.layers.iter().map(|l| l.shape).collect::<Vec<_>>(),
+            [0, 2]
+        );
+        assert_eq!(draws.layers[0].fans, 0..2);
+        assert_eq!(draws.layers[1].fans, 2..3);
+        assert!(draws.layers[0].opaque && !draws.layers[1].opaque);
+        assert_eq!(draws.draws.len(), 3);
+        for (draw, fan) in draws.draws.iter().zip([&fans[0], &fans[1], &fans[3]]) {
+            assert_eq!(
+                (draw.first_vertex, draw.vertex_count, draw.instance_count),
+                (fan.first_vertex, fan.vertex_count, 1)
+            );
+        }
+        // A storage buffer cannot be empty: one unused stop.
+        assert_eq!(draws.stops, [GradientStopRecord::default()]);
+        // Fans of fewer than 3 vertices draw nothing: their layer goes.
+        let thin: Vec<FanDraw> = fans
+            .iter()
+            .map(|f| FanDraw {
+                vertex_count: 2,
+                ..*f
+            })
+            .collect();
+        assert!(
+            plan_draws(&plan, &thin, &Default::default(), 32, 32)
+                .layers
+                .is_empty()
+        );
+    }
+}
