@@ -1976,7 +1976,8 @@ fn scene_files_with_shapes_render_and_tessellate() {
     assert_eq!(png.dimensions(), (64, 64), "the view box's size");
     assert_eq!(png.get_pixel(0, 0).0[3], 0, "transparent background");
     assert_eq!(png.get_pixel(48, 15).0[3], 0, "the even-odd hole");
-    assert!(png.get_pixel(10, 22).0[3] > 250, "the disc");
+    assert!(png.get_pixel(10, 12).0[3] > 250, "the disc");
+    assert_eq!(png.get_pixel(10, 22).0[3], 0, "the disc's clip");
     ok(
         d,
         &[

@@ -836,8 +836,9 @@ fn bad_shapes_are_refused_with_their_place() {
     }
 }
 
-/// A scene file's shapes (`tests/data/shapes_scene.json`: arcs, a gradient, an even-odd
-/// hole, a dashed cubic, a semi-transparent fill and stroke under a non-uniform transform)
+/// A scene file's shapes (`tests/data/shapes_scene.json`: arcs, a gradient clipped by an
+/// even-odd clip within another, an even-odd hole, a dashed cubic, a semi-transparent
+/// fill and stroke under a non-uniform transform)
 /// draw as resvg draws the same picture written as SVG (`shapes_scene.svg`).
 #[test]
 fn a_scene_files_shapes_draw_as_resvg_draws_the_same_svg() {
@@ -870,7 +871,7 @@ fn a_scene_files_shapes_draw_as_resvg_draws_the_same_svg() {
         // Not an empty match: the picture has ink where each shape is.
         let alpha_at = |x: u32, y: u32| ours[((y * size + x) * 4 + 3) as usize];
         let s = size / 64;
-        for (x, y) in [(10, 22), (38, 8), (48, 50)] {
+        for (x, y) in [(10, 12), (38, 8), (48, 50)] {
             assert!(
                 alpha_at(x * s, y * s) > 200,
                 "no ink at ({x}, {y}) at {size}"
@@ -878,6 +879,13 @@ fn a_scene_files_shapes_draw_as_resvg_draws_the_same_svg() {
         }
         // The even-odd hole.
         assert_eq!(alpha_at(48 * s, 15 * s), 0, "the hole is filled at {size}");
+        // The disc's clip: its even-odd hole, and the clip it lies within.
+        assert_eq!(alpha_at(10 * s, 22 * s), 0, "the clip's hole at {size}");
+        assert_eq!(
+            alpha_at(34 * s, 12 * s),
+            0,
+            "outside the outer clip at {size}"
+        );
     }
 }
 

@@ -515,6 +515,24 @@ impl Clip {
     pub fn levels(&self) -> impl Iterator<Item = &Clip> {
         std::iter::successors(Some(self), |clip| clip.within.as_deref())
     }
+
+    /// The same region mapped by `map` after the parts' own transforms (every level).
+    pub fn mapped(&self, map: &Transform) -> Clip {
+        Clip {
+            parts: self
+                .parts
+                .iter()
+                .map(|part| ClipPart {
+                    transform: map.then_after(&part.transform),
+                    ..part.clone()
+                })
+                .collect(),
+            within: self
+                .within
+                .as_ref()
+                .map(|within| std::sync::Arc::new(within.mapped(map))),
+        }
+    }
 }
 
 /// One path of a [`Clip`]: its interior by `rule`, under `transform` (user units to the

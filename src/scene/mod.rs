@@ -4,13 +4,16 @@
 
 use crate::error::{CurveError, CurveKind};
 use crate::model::{Curve, CurveSpec};
-use crate::path::{Shape, ShapeError, ShapeScene, Transform};
+use crate::path::{Clip, Shape, ShapeError, ShapeScene, Transform};
 use crate::validate;
 use serde::Deserialize;
 use std::path::{Path, PathBuf};
+use std::sync::Arc;
 use thiserror::Error;
 
 mod shapes;
+
+pub use shapes::ClipError;
 
 /// Samples per curve when neither the curve, the caller nor the scene says otherwise.
 pub const DEFAULT_SAMPLES: u32 = 64;
@@ -24,6 +27,7 @@ struct RawScene {
     samples: Option<f64>,
     curves: Option<Vec<ObjectOnly<CurveSpec>>>,
     shapes: Option<Vec<ObjectOnly<shapes::RawShape>>>,
+    clips: Option<Vec<ObjectOnly<shapes::RawClip>>>,
     view_box: Option<[f64; 4]>,
 }
 
@@ -184,6 +188,10 @@ pub enum SceneError {
     /// A shape breaks a validation rule (the error names the shape, subpath and segment).
     #[error("{0}")]
     Shape(ShapeError),
+    /// A clip breaks a validation rule (the error names the clip, part, subpath and
+    /// segment).
+    #[error("{0}")]
+    Clip(ClipError),
     /// The `view_box` is not a box.
     #[error("{0}")]
     ViewBox(String),
@@ -256,7 +264,9 @@ impl Scene {
         let specs = raw.curves.unwrap_or_default();
         let (samples, curves) =
             Scene::checked_curves(raw.samples, specs.into_iter().map(|ObjectOnly(spec)| spec))?;
-        let shapes = shapes::shapes(raw.shapes.unwrap_or_default()).map_err(SceneError::Shape)?;
+        let clips = shapes::clips(raw.clips.unwrap_or_default()).map_err(SceneError::Clip)?;
+        let shapes =
+            shapes::shapes(raw.shapes.unwrap_or_default(), &clips).map_err(SceneError::Shape)?;
         let view_box = raw
             .view_box
             .map(shapes::view_box)
@@ -363,11 +373,21 @@ impl Scene {
         }
         let [x, y, width, height] = self.shape_view_box();
         let to_page = Transform::scale_translate(1.0, 1.0, -x, -y);
+        // Shapes that shared a clip share its mapped copy.
+        let mut mapped: Vec<(Arc<Clip>, Arc<Clip>)> = Vec::new();
         let shapes = self
             .shapes
             .iter()
             .map(|shape| Shape {
                 transform: to_page.then_after(&shape.transform),
+                clip: shape.clip.as_ref().map(|clip| {
+                    if let Some((_, copy)) = mapped.iter().find(|(c, _)| Arc::ptr_eq(c, clip)) {
+                        return copy.clone();
+                    }
+                    let copy = Arc::new(clip.mapped(&to_page));
+                    mapped.push((clip.clone(), copy.clone()));
+                    copy
+                }),
                 ..shape.clone()
             })
             .collect();

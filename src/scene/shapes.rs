@@ -5,13 +5,14 @@
 
 use super::{Described, ObjectOnly};
 use crate::path::{
-    Arc, Color, Dash, Fill, FillRule, Gradient, GradientKind, GradientStop, LineCap, LineJoin,
-    Paint, Path, Point, Segment, Shape, ShapeError, ShapeSite, Spread, Stroke, Subpath, Transform,
-    segment_problem, validate_shapes,
+    Arc as EllipticalArc, Clip, ClipPart, Color, Dash, Fill, FillRule, Gradient, GradientKind,
+    GradientStop, LineCap, LineJoin, Paint, Path, Point, Segment, Shape, ShapeError, ShapeSite,
+    Spread, Stroke, Subpath, Transform, segment_problem, validate_shapes,
 };
 use crate::render::Rgba;
 use crate::validate::MAX_MAGNITUDE;
 use serde::Deserialize;
+use std::sync::Arc;
 
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -21,10 +22,36 @@ pub(super) struct RawShape {
     fill: Option<ObjectOnly<RawFill>>,
     stroke: Option<ObjectOnly<RawStroke>>,
     subpaths: Option<Vec<ObjectOnly<RawSubpath>>>,
+    clip: Option<usize>,
 }
 
 impl Described for RawShape {
     const EXPECTING: &'static str = "a shape object such as {\"fill\": {}, \"subpaths\": [...]}";
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(super) struct RawClip {
+    id: Option<String>,
+    parts: Option<Vec<ObjectOnly<RawClipPart>>>,
+    within: Option<usize>,
+}
+
+impl Described for RawClip {
+    const EXPECTING: &'static str = "a clip object such as {\"parts\": [{\"subpaths\": [...]}]}";
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawClipPart {
+    transform: Option<[f64; 6]>,
+    rule: Option<RawRule>,
+    subpaths: Option<Vec<ObjectOnly<RawSubpath>>>,
+}
+
+impl Described for RawClipPart {
+    const EXPECTING: &'static str =
+        "a clip part object such as {\"subpaths\": [...], \"rule\": \"evenodd\"}";
 }
 
 #[derive(Deserialize)]
@@ -397,7 +424,7 @@ fn segments(raw: &RawSegment, from: Point) -> Result<Vec<Segment>, String> {
             {
                 return Err(value(p));
             }
-            let arc = Arc {
+            let arc = EllipticalArc {
                 radii,
                 rotation_deg,
                 large_arc: raw.large_arc.unwrap_or(false),
@@ -477,8 +504,94 @@ fn stroke(raw: RawStroke) -> Result<Stroke, String> {
     })
 }
 
+/// Written subpaths as a path, or the first problem: its subpath, its segment (none for
+/// the subpath's start) and what is wrong.
+fn path(subpaths: &[ObjectOnly<RawSubpath>]) -> Result<Path, (usize, Option<usize>, String)> {
+    let mut path = Path::default();
+    for (s, ObjectOnly(sub)) in subpaths.iter().enumerate() {
+        if let Some(p) = too_large("start", &sub.start) {
+            return Err((s, None, p));
+        }
+        let mut out = Subpath {
+            start: sub.start,
+            segments: Vec::new(),
+            closed: sub.closed.unwrap_or(false),
+        };
+        for (g, ObjectOnly(seg)) in sub.segments.iter().flatten().enumerate() {
+            out.segments
+                .extend(segments(seg, out.end()).map_err(|p| (s, Some(g), p))?);
+        }
+        path.subpaths.push(out);
+    }
+    Ok(path)
+}
+
+/// The written clips in the model, in file order, each within the earlier one its
+/// `within` names; the first problem in file order wins.
+pub(super) fn clips(raw: Vec<ObjectOnly<RawClip>>) -> Result<Vec<Arc<Clip>>, ClipError> {
+    let mut made: Vec<Arc<Clip>> = Vec::with_capacity(raw.len());
+    for (index, ObjectOnly(clip)) in raw.into_iter().enumerate() {
+        let fail = |problem: String| ClipError {
+            index,
+            id: clip.id.clone(),
+            problem,
+        };
+        let within = match clip.within {
+            None => None,
+            Some(w) if w < index => Some(made[w].clone()),
+            Some(w) if index == 0 => {
+                return Err(fail(format!(
+                    "within is {w}: a clip lies within an earlier clip, and this is the first"
+                )));
+            }
+            Some(w) => {
+                return Err(fail(format!(
+                    "within is {w}: a clip lies within an earlier clip (0 to {})",
+                    index - 1
+                )));
+            }
+        };
+        let mut parts = Vec::new();
+        for (k, ObjectOnly(part)) in clip.parts.iter().flatten().enumerate() {
+            let at = format!("parts[{k}]");
+            if let Some(p) = part.transform.and_then(|t| too_large("transform", &t)) {
+                return Err(fail(format!("{at}.{p}")));
+            }
+            let Some(subpaths) = part.subpaths.as_deref().filter(|s| !s.is_empty()) else {
+                return Err(fail(format!("{at}.subpaths: the part has no subpaths")));
+            };
+            let path = path(subpaths).map_err(|(s, g, p)| {
+                let segment = g.map(|g| format!(".segments[{g}]")).unwrap_or_default();
+                fail(format!("{at}.subpaths[{s}]{segment}: {p}"))
+            })?;
+            parts.push(ClipPart {
+                path,
+                transform: part.transform.map_or(Transform::IDENTITY, Transform),
+                rule: match part.rule.unwrap_or(RawRule::NonZero) {
+                    RawRule::NonZero => FillRule::NonZero,
+                    RawRule::EvenOdd => FillRule::EvenOdd,
+                },
+            });
+        }
+        made.push(Arc::new(Clip { parts, within }));
+    }
+    Ok(made)
+}
+
+/// A written clip that breaks a rule, and where.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+#[error("clips[{index}]{}: {problem}", id.as_ref().map(|id| format!(" (#{})", super::quote_user(id))).unwrap_or_default())]
+pub struct ClipError {
+    /// Its index in the file's `clips`.
+    pub index: usize,
+    /// Its id, if it has one.
+    pub id: Option<String>,
+    /// What is wrong, for example "parts\[0\].subpaths\[1\].segments\[0\]: line to\[0\] …".
+    pub problem: String,
+}
+
 /// One written shape in the model, or the first problem with it.
-fn shape(index: usize, raw: RawShape) -> Result<Shape, ShapeError> {
+fn shape(index: usize, raw: RawShape, clips: &[Arc<Clip>]) -> Result<Shape, ShapeError> {
     let site = |subpath: Option<usize>, segment: Option<usize>| ShapeSite {
         shape: index,
         id: raw.id.clone(),
@@ -504,22 +617,16 @@ fn shape(index: usize, raw: RawShape) -> Result<Shape, ShapeError> {
     if let Some(p) = raw.transform.and_then(|t| too_large("transform", &t)) {
         return Err(fail(site(None, None), p));
     }
-    let mut path = Path::default();
-    for (s, ObjectOnly(sub)) in subpaths.iter().enumerate() {
-        if let Some(p) = too_large("start", &sub.start) {
-            return Err(fail(site(Some(s), None), p));
-        }
-        let mut out = Subpath {
-            start: sub.start,
-            segments: Vec::new(),
-            closed: sub.closed.unwrap_or(false),
-        };
-        for (g, ObjectOnly(seg)) in sub.segments.iter().flatten().enumerate() {
-            let made = segments(seg, out.end()).map_err(|p| fail(site(Some(s), Some(g)), p))?;
-            out.segments.extend(made);
-        }
-        path.subpaths.push(out);
-    }
+    let path = path(subpaths).map_err(|(s, g, p)| fail(site(Some(s), g), p))?;
+    let clip = match raw.clip {
+        None => None,
+        Some(c) => Some(clips.get(c).cloned().ok_or_else(|| {
+            fail(
+                site(None, None),
+                format!("clip is {c}, but the scene has {} clips", clips.len()),
+            )
+        })?),
+    };
     let fill = match raw.fill {
         None => None,
         Some(ObjectOnly(f)) => Some(Fill {
@@ -541,7 +648,7 @@ fn shape(index: usize, raw: RawShape) -> Result<Shape, ShapeError> {
         fill,
         stroke,
         id: raw.id,
-        clip: None,
+        clip,
     };
     // Paints, opacities, widths and dashes by the model's own rules (segments passed
     // above, with the file's segment indices); the one shape is `shapes[index]`.
@@ -553,10 +660,13 @@ fn shape(index: usize, raw: RawShape) -> Result<Shape, ShapeError> {
 }
 
 /// The written shapes in the model, in file order; the first problem in file order wins.
-pub(super) fn shapes(raw: Vec<ObjectOnly<RawShape>>) -> Result<Vec<Shape>, ShapeError> {
+pub(super) fn shapes(
+    raw: Vec<ObjectOnly<RawShape>>,
+    clips: &[Arc<Clip>],
+) -> Result<Vec<Shape>, ShapeError> {
     raw.into_iter()
         .enumerate()
-        .map(|(i, ObjectOnly(s))| shape(i, s))
+        .map(|(i, ObjectOnly(s))| shape(i, s, clips))
         .collect()
 }
 

@@ -291,3 +291,96 @@ fn a_scene_of_shapes_tessellates_as_one_curve_per_segment() {
     let first = scene.curves[1].curve.control_points();
     assert_eq!((first[0].x, first[0].y), (10.0, 0.0));
 }
+
+#[test]
+fn clips_reach_the_model_and_shapes_that_name_one_share_it() {
+    let square = r#""subpaths": [{"start": [0, 0], "closed": true, "segments": [
+        {"kind": "line", "to": [4, 0]}, {"kind": "line", "to": [4, 4]},
+        {"kind": "line", "to": [0, 4]}]}]"#;
+    let scene = Scene::from_json(&format!(
+        r#"{{"view_box": [-2, -2, 10, 10],
+            "clips": [{{"id": "outer", "parts": [{{{square}}}]}},
+                      {{"parts": [{{{square}, "transform": [2, 0, 0, 2, 1, 1], "rule": "evenodd"}},
+                                 {{{square}}}], "within": 0}}],
+            "shapes": [{{"fill": {{}}, {square}, "clip": 1}},
+                       {{"fill": {{}}, {square}, "clip": 1}},
+                       {{"fill": {{}}, {square}}}]}}"#
+    ))
+    .unwrap();
+    let [a, b, c] = &scene.shapes[..] else {
+        panic!("three shapes")
+    };
+    let clip = a.clip.as_ref().expect("clipped");
+    assert!(std::sync::Arc::ptr_eq(clip, b.clip.as_ref().unwrap()));
+    assert!(c.clip.is_none());
+    assert_eq!(clip.parts.len(), 2);
+    assert_eq!(clip.parts[0].rule, FillRule::EvenOdd);
+    assert_eq!(clip.parts[0].transform.0, [2.0, 0.0, 0.0, 2.0, 1.0, 1.0]);
+    assert_eq!(clip.parts[1].rule, FillRule::NonZero);
+    assert_eq!(clip.levels().count(), 2);
+    // On the page, the clips move with the shapes, and stay shared.
+    let page = scene.shape_scene().unwrap();
+    let clip = page.shapes[0].clip.as_ref().unwrap();
+    assert!(std::sync::Arc::ptr_eq(
+        clip,
+        page.shapes[1].clip.as_ref().unwrap()
+    ));
+    assert_eq!(clip.parts[0].transform.apply([0.0, 0.0]), [3.0, 3.0]);
+    let within = clip.within.as_ref().unwrap();
+    assert_eq!(within.parts[0].transform.apply([0.0, 0.0]), [2.0, 2.0]);
+}
+
+#[test]
+fn refusals_name_the_clip_part_subpath_and_segment() {
+    let sub = r#""subpaths": [{"start": [0, 0], "segments": [{"kind": "line", "to": [1, 0]}]}]"#;
+    let shape = format!(r#"{{"fill": {{}}, {sub}}}"#);
+    let cases = [
+        (
+            format!(
+                r#"{{"clips": [{{"parts": [{{{sub}}}]}}], "shapes": [{shape}, {{"fill": {{}}, {sub}, "clip": 1}}]}}"#
+            ),
+            "shapes[1]: clip is 1, but the scene has 1 clips".to_string(),
+        ),
+        (
+            format!(
+                r#"{{"clips": [{{"id": "a", "parts": [], "within": 0}}], "shapes": [{shape}]}}"#
+            ),
+            "clips[0] (#a): within is 0: a clip lies within an earlier clip, and this is the first"
+                .into(),
+        ),
+        (
+            format!(
+                r#"{{"clips": [{{"parts": []}}, {{"parts": [], "within": 1}}], "shapes": [{shape}]}}"#
+            ),
+            "clips[1]: within is 1: a clip lies within an earlier clip (0 to 0)".into(),
+        ),
+        (
+            format!(
+                r#"{{"clips": [{{"parts": [{{{sub}}}]}}, {{"parts": [{{{sub}}}, {{"subpaths": [{{"start": [0, 0], "segments": [{{"kind": "conic", "ctrl": [1, 1], "to": [2, 0], "weight": 0}}]}}]}}]}}], "shapes": [{shape}]}}"#
+            ),
+            "clips[1]: parts[1].subpaths[0].segments[0]: conic weight is 0, not positive".into(),
+        ),
+        (
+            format!(r#"{{"clips": [{{"parts": [{{"rule": "evenodd"}}]}}], "shapes": [{shape}]}}"#),
+            "clips[0]: parts[0].subpaths: the part has no subpaths".into(),
+        ),
+        (
+            format!(
+                r#"{{"clips": [{{"parts": [{{{sub}, "transform": [1, 0, 0, 1, 0, 1e200]}}]}}], "shapes": [{shape}]}}"#
+            ),
+            "clips[0]: parts[0].transform[5] = 1e200 is larger in magnitude than the limit 1e150"
+                .into(),
+        ),
+    ];
+    for (json, expected) in cases {
+        assert_eq!(refusal(&json), expected, "{json}");
+    }
+    // Unknown fields are refused with their path.
+    let e = refusal(&format!(
+        r#"{{"clips": [{{"parts": [{{{sub}, "fill": {{}}}}]}}], "shapes": [{shape}]}}"#
+    ));
+    assert!(
+        e.starts_with("clips[0].parts[0].fill: unknown field `fill`"),
+        "{e}"
+    );
+}
