@@ -74,20 +74,21 @@ pub const STENCIL_UNION: u32 = 0x40;
 pub const STENCIL_CLIP: u32 = 0x80;
 
 /// A step that makes a clip in the stencil ([`FillPipelines::clip`]), each drawn over a
-/// rectangle ([`super::interface::FillParams::rect`]) without colour.
+/// rectangle ([`super::interface::FillParams::rect`]) without colour. A clip is made only
+/// in the *region* where the layers it clips may paint (the bounds of their rectangles
+/// and of every level's parts); the parts' fans are drawn with the scissor set to it.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum ClipStep {
-    /// After a part's fans, over its rectangle: where its count is not 0, sets
-    /// [`STENCIL_UNION`] and resets the count.
+    /// After a part's fans, over its rectangle within the region: where its count is not
+    /// 0, sets [`STENCIL_UNION`] and resets the count.
     Part,
-    /// After the first level's parts, over their rectangles' bounds: [`STENCIL_CLIP`]
-    /// where [`STENCIL_UNION`] is set, cleared elsewhere; the union cleared.
+    /// After the first level's parts, over the region: [`STENCIL_CLIP`] where
+    /// [`STENCIL_UNION`] is set, cleared elsewhere; the union cleared.
     First,
-    /// After a further level's parts, over the bounds of their rectangles and of the clip
-    /// so far: [`STENCIL_CLIP`] kept where [`STENCIL_UNION`] is set too, cleared
-    /// elsewhere; the union cleared.
+    /// After a further level's parts, over the region: [`STENCIL_CLIP`] kept where
+    /// [`STENCIL_UNION`] is set too, cleared elsewhere; the union cleared.
     Within,
-    /// After the clipped layers, over the clip's rectangle: both bits cleared.
+    /// After the clipped layers, over the region: both bits cleared.
     Clear,
 }
 
@@ -159,14 +160,16 @@ impl Default for FillOptions {
 ///   shader, stencil state and blending; push constants
 ///   [`super::fill_geometry::StrokeDraws::cover`]): the stroke's own triangles again;
 /// - **cover** (`shaders/render_cover.vert`, no vertex input, a 4-vertex triangle strip
-///   over the layer's rectangle): both faces compare `LESS` with compare mask `0xff`
-///   against a dynamic reference, 0, or `clip` for a clipped layer
-///   ([`super::fill_geometry::LayerDraw::clipped`]), pass and fail ops `ZERO` with write
-///   mask `count` (so the count is 0 again for the next layer); colour blended
-///   premultiplied (`ONE`, `ONE_MINUS_SRC_ALPHA` for colour and alpha), or written
-///   unblended for opaque solid paints ([`super::fill_geometry::LayerDraw::opaque`]);
+///   over the layer's rectangle): both faces compare `NOT_EQUAL` against reference 0 with
+///   compare mask `count`, pass op `ZERO`, fail op `KEEP`, write mask `count` (so the
+///   count is 0 again for the next layer); for a clipped layer
+///   ([`super::fill_geometry::LayerDraw::clipped`]) compare `LESS` with compare mask
+///   `0xff` against reference `clip` (inside the clip with a count), pass and fail ops
+///   `ZERO`; colour blended premultiplied (`ONE`, `ONE_MINUS_SRC_ALPHA` for colour and
+///   alpha), or written unblended for opaque solid paints
+///   ([`super::fill_geometry::LayerDraw::opaque`]);
 /// - **clip steps** ([`ClipStep`]; the cover's vertex stage, no fragment shader, no colour
-///   writes, static reference), as compare op, compare mask, reference, pass op, fail op,
+///   writes), as compare op, compare mask, reference, pass op, fail op,
 ///   write mask: `Part`: `NOT_EQUAL`, `count`, `union`, `REPLACE`, `KEEP`,
 ///   `count | union`; `First`: `NOT_EQUAL`, `union`, `clip`, `REPLACE`, `ZERO`,
 ///   `union | clip`; `Within`: `LESS`, `union | clip`, `clip`, `REPLACE`, `ZERO`,
@@ -182,14 +185,8 @@ pub struct FillPipelines {
     /// with its own style: `stroke_expand_shapes_f32`), made by the first frame with any:
     /// lavapipe takes about 100 ms to compile it, which frames of fills alone need not pay.
     expand: std::sync::OnceLock<Pipe>,
-    /// Covers with premultiplied blending.
-    cover: vk::Pipeline,
-    /// Covers of opaque solid paints, without blending (blending a multisampled target
-    /// costs lavapipe several times the time).
-    cover_opaque: vk::Pipeline,
-    /// Covers of device strokes by their own triangles, premultiplied and opaque.
-    cover_stroke: vk::Pipeline,
-    cover_stroke_opaque: vk::Pipeline,
+    /// The covers, of rectangles and of device strokes' own triangles.
+    covers: Covers,
     /// The steps that make a clip ([`ClipStep`]).
     clip_part: vk::Pipeline,
     clip_first: vk::Pipeline,
@@ -215,15 +212,15 @@ impl Drop for FillPipelines {
                 self.stencil_nonzero,
                 self.stencil_even_odd,
                 self.stencil_stroke,
-                self.cover,
-                self.cover_opaque,
-                self.cover_stroke,
-                self.cover_stroke_opaque,
                 self.clip_part,
                 self.clip_first,
                 self.clip_within,
                 self.clip_clear,
-            ] {
+            ]
+            .into_iter()
+            .chain(self.covers.rectangle)
+            .chain(self.covers.stroke)
+            {
                 device.destroy_pipeline(p, None);
             }
             device.destroy_pipeline_layout(self.layout, None);
@@ -237,6 +234,23 @@ impl Drop for FillPipelines {
                 device.destroy_shader_module(m, None);
             }
         }
+    }
+}
+
+/// The cover pipelines: without blending for opaque solid paints (blending a
+/// multisampled target costs lavapipe several times the time) or premultiplied, each for
+/// unclipped and clipped layers.
+#[derive(Default)]
+struct Covers {
+    /// Over a layer's rectangle.
+    rectangle: [vk::Pipeline; 4],
+    /// Over a device stroke's own triangles.
+    stroke: [vk::Pipeline; 4],
+}
+
+impl Covers {
+    fn index(opaque: bool, clipped: bool) -> usize {
+        usize::from(opaque) + 2 * usize::from(clipped)
     }
 }
 
@@ -358,22 +372,16 @@ impl FillPipelines {
 
     /// The cover pipeline of a device stroke, drawing its own triangles again (not its
     /// bounding rectangle, most of which a thin stroke leaves empty): unblended for an
-    /// opaque solid paint, else premultiplied.
-    pub fn cover_stroke(&self, opaque: bool) -> vk::Pipeline {
-        if opaque {
-            self.cover_stroke_opaque
-        } else {
-            self.cover_stroke
-        }
+    /// opaque solid paint, else premultiplied; painting only inside the clip for a
+    /// clipped layer.
+    pub fn cover_stroke(&self, opaque: bool, clipped: bool) -> vk::Pipeline {
+        self.covers.stroke[Covers::index(opaque, clipped)]
     }
 
-    /// The cover pipeline: unblended for an opaque solid paint, else premultiplied.
-    pub fn cover(&self, opaque: bool) -> vk::Pipeline {
-        if opaque {
-            self.cover_opaque
-        } else {
-            self.cover
-        }
+    /// The cover pipeline: unblended for an opaque solid paint, else premultiplied;
+    /// painting only inside the clip for a clipped layer.
+    pub fn cover(&self, opaque: bool, clipped: bool) -> vk::Pipeline {
+        self.covers.rectangle[Covers::index(opaque, clipped)]
     }
 
     /// The pipeline of a step that makes a clip, drawn over a rectangle as a cover is.
@@ -586,17 +594,32 @@ fn build(
     );
     let invert = op(always, 0xff, 0, [vk::StencilOp::INVERT, keep], 0x01);
     let even_odd = stencil_state(invert, invert);
-    // Where the count is not 0 (inside the clip for a clipped layer, whose reference is
-    // `STENCIL_CLIP`: `reference < stencil` holds exactly there): paint. The count is
-    // reset to 0 for the next layer wherever it was not, painted or not.
-    let cover_test = op(
-        vk::CompareOp::LESS,
-        0xff,
-        0,
-        both(vk::StencilOp::ZERO),
-        STENCIL_COUNT,
-    );
-    let cover_state = stencil_state(cover_test, cover_test);
+    // Where the count is not 0: paint, and reset it for the next layer. A clipped layer
+    // paints only inside the clip (`clip < stencil` holds exactly there), and resets the
+    // count wherever it was not 0, painted or not. (An unclipped cover keeps the failing
+    // samples, whose count is 0, unwritten: writing them costs lavapipe a stencil store
+    // per sample of the rectangle.)
+    let zero = vk::StencilOp::ZERO;
+    let cover_test = |clipped: bool| {
+        let test = if clipped {
+            op(
+                vk::CompareOp::LESS,
+                0xff,
+                STENCIL_CLIP,
+                [zero, zero],
+                STENCIL_COUNT,
+            )
+        } else {
+            op(
+                vk::CompareOp::NOT_EQUAL,
+                STENCIL_COUNT,
+                0,
+                [zero, keep],
+                STENCIL_COUNT,
+            )
+        };
+        stencil_state(test, test)
+    };
     // No fragment shader: the stencil passes write no colour, and a fragment shader
     // would evaluate the paint for nothing at every covered sample.
     let stencil_desc = |stencil| GraphicsDesc {
@@ -611,7 +634,6 @@ fn build(
         restart: false,
         blend: Blend::NoColour,
         stencil: Some(stencil),
-        dynamic_reference: false,
     };
     let mut make = |desc: GraphicsDesc| -> GpuResult<vk::Pipeline> {
         let p = graphics_in(device, ctx.pipeline_cache(), pass, subpass, samples, desc)?;
@@ -647,7 +669,7 @@ fn build(
         topology: vk::PrimitiveTopology::TRIANGLE_LIST,
         ..stencil_desc(stencil_state(mark, mark))
     })?;
-    let cover_desc = |blend| GraphicsDesc {
+    let cover_desc = |blend, clipped| GraphicsDesc {
         vertex: cover_vert,
         vertex_entry: shaders::RENDER_COVER_VERT.entry_point,
         fragment: frag,
@@ -658,30 +680,38 @@ fn build(
         topology: vk::PrimitiveTopology::TRIANGLE_STRIP,
         restart: false,
         blend,
-        stencil: Some(cover_state),
-        dynamic_reference: true,
+        stencil: Some(cover_test(clipped)),
     };
-    let cover = make(cover_desc(Blend::Premultiplied))?;
-    let cover_opaque = make(cover_desc(Blend::Opaque))?;
-    let cover_stroke_desc = |blend| GraphicsDesc {
+    let cover_stroke_desc = |blend, clipped| GraphicsDesc {
         vertex: stroke_vert,
         vertex_entry: shaders::RENDER_SHAPE_STROKE_VERT.entry_point,
         bindings: &stroke_bindings,
         attributes: &stroke_attributes,
         topology: vk::PrimitiveTopology::TRIANGLE_LIST,
-        ..cover_desc(blend)
+        ..cover_desc(blend, clipped)
     };
-    let cover_stroke = make(cover_stroke_desc(Blend::Premultiplied))?;
-    let cover_stroke_opaque = make(cover_stroke_desc(Blend::Opaque))?;
+    // Indexed by `Covers::index`.
+    let mut covers = Covers::default();
+    for clipped in [false, true] {
+        for opaque in [false, true] {
+            let blend = if opaque {
+                Blend::Opaque
+            } else {
+                Blend::Premultiplied
+            };
+            let at = Covers::index(opaque, clipped);
+            covers.rectangle[at] = make(cover_desc(blend, clipped))?;
+            covers.stroke[at] = make(cover_stroke_desc(blend, clipped))?;
+        }
+    }
     // The steps that make a clip, each over a rectangle, writing no colour. (A
     // replacing op writes the reference, under the write mask.)
     let clip_desc = |test: vk::StencilOpState| GraphicsDesc {
         fragment: vk::ShaderModule::null(),
         stencil: Some(stencil_state(test, test)),
-        dynamic_reference: false,
-        ..cover_desc(Blend::NoColour)
+        ..cover_desc(Blend::NoColour, false)
     };
-    let (replace, zero) = (vk::StencilOp::REPLACE, vk::StencilOp::ZERO);
+    let replace = vk::StencilOp::REPLACE;
     let marks = STENCIL_UNION | STENCIL_CLIP;
     // A part: where its count is not 0, the union's bit set and the count reset.
     let clip_part = make(clip_desc(op(
@@ -716,10 +746,7 @@ fn build(
         stencil_even_odd,
         stencil_stroke,
         expand: std::sync::OnceLock::new(),
-        cover,
-        cover_opaque,
-        cover_stroke,
-        cover_stroke_opaque,
+        covers,
         clip_part,
         clip_first,
         clip_within,

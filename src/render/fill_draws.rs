@@ -35,13 +35,17 @@ pub struct LayerDraw {
     pub stroke: Option<StrokeDraws>,
     /// An opaque solid paint, drawn without blending ([`FillPipelines::cover`](super::fill::FillPipelines::cover)).
     pub opaque: bool,
-    /// Painted only inside the clip: its cover's stencil reference is
-    /// [`STENCIL_CLIP`](super::fill::STENCIL_CLIP) (else 0).
+    /// Painted only inside the clip ([`STENCIL_CLIP`](super::fill::STENCIL_CLIP)), by
+    /// the clipped covers ([`FillPipelines::cover`](super::fill::FillPipelines::cover)).
     pub clipped: bool,
     /// For a step of a clip ([`LayerPart::Clip`]): which, drawn over `params.rect` with
     /// [`FillPipelines::clip`](super::fill::FillPipelines::clip) instead of a cover, after the fans (a part's) or alone
     /// (`fans` empty).
     pub clip_step: Option<ClipStep>,
+    /// For a clip's part: the rectangle (`x0, y0, x1, y1` in pixels) the scissor is set to
+    /// while it is drawn, the region its clipped layers may paint; `None`: the whole
+    /// picture ([`DrawPlan::size`]).
+    pub scissor: Option<[f32; 4]>,
 }
 
 /// The stencil draws of a stroke expanded on the device, with
@@ -72,6 +76,9 @@ pub struct DrawPlan {
     /// The gradient stops, for set 0 (one unused record when there are none, since a
     /// storage buffer cannot be empty).
     pub stops: Vec<GradientStopRecord>,
+    /// The picture's width and height in pixels: the scissor of every draw without one of
+    /// its own.
+    pub size: [u32; 2],
 }
 
 /// The draws of `plan` at `width` × `height` pixels, its subpaths' fans given by
@@ -105,6 +112,7 @@ pub fn plan_draws(
     let mut out = DrawPlan {
         stops: stop_records(&plan.stops),
         strokes: strokes.draws.clone(),
+        size: [width, height],
         ..Default::default()
     };
     if out.stops.is_empty() {
@@ -163,6 +171,7 @@ impl LayerDraws<'_> {
             opaque,
             clipped: false,
             clip_step: (layer.part == LayerPart::Clip).then_some(ClipStep::Part),
+            scissor: None,
         };
         if layer.stroke.is_some() {
             let stroke = self.expanded.next_if(|s| s.layer == index)?;
@@ -202,52 +211,55 @@ impl LayerDraws<'_> {
     /// when the clip or the row draws nothing.
     fn clip_run(&mut self, run: &ClipRun, out: &mut DrawPlan) {
         let mark = out.draws.len();
-        let mut draws = Vec::new();
-        // The bounds of the clip so far, in pixels.
-        let mut clip: Option<[f32; 4]> = None;
-        for level in &run.levels {
-            let mut bounds: Option<[f32; 4]> = None;
-            for index in level.clone() {
-                if let Some(part) = self.layer(index, &mut out.draws) {
-                    bounds =
-                        Some(bounds.map_or(part.params.rect, |b| rect_union(b, part.params.rect)));
-                    draws.push(part);
-                }
-            }
-            let step = match (clip, bounds) {
-                (None, Some(level)) => Some((ClipStep::First, level, level)),
-                (Some(before), Some(level)) => Some((
-                    ClipStep::Within,
-                    rect_union(before, level),
-                    rect_intersection(before, level),
-                )),
-                (_, None) => None,
-            };
-            let Some((step, over, within)) = step.filter(|(_, _, c)| c[0] < c[2] && c[1] < c[3])
-            else {
-                out.draws.truncate(mark);
-                return;
-            };
-            draws.push(self.step(step, run_shape(self.plan, run), over, out.draws.len()));
-            clip = Some(within);
-        }
-        let before = draws.len();
+        let shape = run_shape(self.plan, run);
+        // The clipped layers first: the clip matters only where they may paint, so the
+        // clip is made only there (a clip far larger than what it clips costs no more).
+        let mut painted = Vec::new();
+        let mut region: Option<[f32; 4]> = None;
         for index in run.layers.clone() {
             if let Some(mut layer) = self.layer(index, &mut out.draws) {
                 layer.clipped = true;
-                draws.push(layer);
+                region =
+                    Some(region.map_or(layer.params.rect, |r| rect_union(r, layer.params.rect)));
+                painted.push(layer);
             }
         }
-        let (Some(clip), true) = (clip, draws.len() > before) else {
+        let mut levels = Vec::new();
+        for level in &run.levels {
+            let parts: Vec<LayerDraw> = level
+                .clone()
+                .filter_map(|index| self.layer(index, &mut out.draws))
+                .collect();
+            let bounds = parts.iter().map(|p| p.params.rect).reduce(rect_union);
+            region = region.zip(bounds).map(|(r, b)| rect_intersection(r, b));
+            levels.push(parts);
+        }
+        let Some(region) = region.filter(|r| r[0] < r[2] && r[1] < r[3]) else {
             out.draws.truncate(mark);
             return;
         };
-        draws.push(self.step(
-            ClipStep::Clear,
-            run_shape(self.plan, run),
-            clip,
-            out.draws.len(),
-        ));
+        let mut draws = Vec::new();
+        for (k, parts) in levels.into_iter().enumerate() {
+            // Each part's fans are drawn within the region only, so its step resets their
+            // counts there and nowhere else needs it. (The region lies inside the level's
+            // bounds, so some part reaches it.)
+            for mut part in parts {
+                let rect = rect_intersection(part.params.rect, region);
+                if rect[0] < rect[2] && rect[1] < rect[3] {
+                    part.params.rect = rect;
+                    part.scissor = Some(region);
+                    draws.push(part);
+                }
+            }
+            let step = if k == 0 {
+                ClipStep::First
+            } else {
+                ClipStep::Within
+            };
+            draws.push(self.step(step, shape, region, out.draws.len()));
+        }
+        draws.extend(painted);
+        draws.push(self.step(ClipStep::Clear, shape, region, out.draws.len()));
         out.layers.extend(draws);
     }
 
@@ -267,6 +279,7 @@ impl LayerDraws<'_> {
             opaque: false,
             clipped: false,
             clip_step: Some(step),
+            scissor: None,
         }
     }
 }
@@ -365,21 +378,20 @@ mod tests {
             .map(|l| (l.shape, l.clip_step, l.clipped, l.params.rect, l.fans.len()))
             .collect();
         use ClipStep::*;
+        // The region: where the clipped layers may paint, inside every level's bounds.
+        let region = [4.0, 4.0, 30.0, 30.0];
         assert_eq!(
             steps,
             [
                 (0, None, false, [0.0, 0.0, 8.0, 8.0], 1),
-                (1, Some(Part), false, [0.0, 0.0, 16.0, 16.0], 1),
+                (1, Some(Part), false, [4.0, 4.0, 16.0, 16.0], 1),
                 (1, Some(Part), false, [20.0, 20.0, 30.0, 30.0], 1),
-                // The first level's bounds.
-                (1, Some(First), false, [0.0, 0.0, 30.0, 30.0], 0),
-                (1, Some(Part), false, [4.0, 4.0, 40.0, 40.0], 1),
-                // The bounds of this level and of the clip so far.
-                (1, Some(Within), false, [0.0, 0.0, 40.0, 40.0], 0),
+                (1, Some(First), false, region, 0),
+                (1, Some(Part), false, region, 1),
+                (1, Some(Within), false, region, 0),
                 (1, None, true, [0.0, 0.0, 48.0, 48.0], 1),
                 (2, None, true, [10.0, 10.0, 18.0, 18.0], 1),
-                // Where the clip's bit can be: inside both levels' bounds.
-                (1, Some(Clear), false, [4.0, 4.0, 30.0, 30.0], 0),
+                (1, Some(Clear), false, region, 0),
                 (4, None, false, [2.0, 2.0, 10.0, 10.0], 1),
             ]
         );
@@ -387,6 +399,38 @@ mod tests {
             draws.layers[1..9]
                 .iter()
                 .all(|l| (l.part == LayerPart::Clip) == l.clip_step.is_some())
+        );
+        // The parts' fans are drawn within the region, and nothing else has a scissor.
+        let scissors: Vec<_> = draws.layers.iter().map(|l| l.scissor).collect();
+        let r = Some(region);
+        assert_eq!(
+            scissors,
+            [None, r, r, None, r, None, None, None, None, None]
+        );
+        assert_eq!(draws.size, [64, 64]);
+        // A clip far larger than what it clips is made over what it clips only.
+        let wide = Arc::new(Clip {
+            parts: vec![part([-1000.0, -1000.0], 5000.0)],
+            within: None,
+        });
+        let small = [shape([10.0, 12.0], 4.0, Some(&wide))];
+        let wide_plan = crate::packing::fill::plan_fills_within(
+            &small,
+            &Transform::IDENTITY,
+            [0.0, 0.0, 64.0, 64.0],
+        )
+        .unwrap();
+        let curves = wide_plan.curves.len();
+        let first: Vec<u32> = (0..curves as u32).map(|i| i * 2).collect();
+        let wide_fans = fan_draws(&wide_plan, &first, &vec![2; curves]);
+        let wide_draws = plan_draws(&wide_plan, &wide_fans, &Default::default(), 64, 64);
+        assert!(
+            wide_draws
+                .layers
+                .iter()
+                .all(|l| l.params.rect == [10.0, 12.0, 14.0, 16.0]),
+            "{:?}",
+            wide_draws.layers
         );
         // Fans of fewer than 3 vertices in a level: the clip covers nothing, and the row
         // is left out.

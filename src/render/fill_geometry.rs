@@ -37,7 +37,7 @@
 pub use super::fill_draws::{DrawPlan, LayerDraw, StrokeDraws, plan_draws};
 pub use super::stroke_dispatch::STROKE_VERTEX_BYTES;
 
-use super::fill::{FillOptions, FillPipelines, STENCIL_CLIP, VERTEX_STRIDE};
+use super::fill::{FillOptions, FillPipelines, VERTEX_STRIDE};
 use super::interface::DrawVertex;
 use super::options::RenderError;
 use super::resources::upload;
@@ -210,7 +210,9 @@ impl<'t> FillGeometry<'t> {
     ///
     /// It binds the fill pipelines, vertex buffer 0, descriptor set 0 and the push
     /// constants, and leaves them bound: a caller that draws more in the pass binds its
-    /// own again. The stencil is 0 again wherever it drew.
+    /// own again. The stencil is 0 again wherever it drew. A frame with clips sets the
+    /// scissor to each clip's region while it makes it ([`LayerDraw::scissor`]) and
+    /// leaves it at the whole `width` × `height` afterwards.
     ///
     /// # Safety
     /// - `cmd` is recording inside an instance of the render pass (or one compatible with
@@ -255,23 +257,24 @@ impl<'t> FillGeometry<'t> {
                 &[self.set],
                 &[],
             );
+            // The scissor set now: the whole picture, as the caller set it, or a part's.
+            let mut scissor = None;
             for layer in &self.plan.layers {
+                if layer.scissor != scissor {
+                    scissor = layer.scissor;
+                    device.cmd_set_scissor(cmd, 0, &[scissor_rect(scissor, self.plan.size)]);
+                }
                 match (&layer.stroke, &self.strokes, &self.draws) {
                     (Some(stroke), Some(strokes), _) => {
                         device.cmd_bind_vertex_buffers(cmd, 0, &[strokes.vertices.buffer()], &[0]);
                         fans_bound = false;
                         let batches = stroke.batches.start as usize..stroke.batches.end as usize;
                         // Into the stencil, then the same triangles again as the cover.
-                        for (pipeline, constants, cover) in [
+                        for (pipeline, constants) in [
+                            (pipes.stencil_stroke(), bytemuck::bytes_of(&stroke.params)),
                             (
-                                pipes.stencil_stroke(),
-                                bytemuck::bytes_of(&stroke.params),
-                                false,
-                            ),
-                            (
-                                pipes.cover_stroke(layer.opaque),
+                                pipes.cover_stroke(layer.opaque, layer.clipped),
                                 bytemuck::bytes_of(&stroke.cover),
-                                true,
                             ),
                         ] {
                             device.cmd_bind_pipeline(
@@ -279,9 +282,6 @@ impl<'t> FillGeometry<'t> {
                                 vk::PipelineBindPoint::GRAPHICS,
                                 pipeline,
                             );
-                            if cover {
-                                set_cover_reference(device, cmd, layer);
-                            }
                             device.cmd_push_constants(cmd, pipes.layout(), stages, 0, constants);
                             for batch in &self.plan.strokes[batches.clone()] {
                                 device.cmd_draw_indexed(
@@ -324,27 +324,20 @@ impl<'t> FillGeometry<'t> {
                                 max_draws,
                             );
                         }
-                        match layer.clip_step {
-                            Some(step) => device.cmd_bind_pipeline(
-                                cmd,
-                                vk::PipelineBindPoint::GRAPHICS,
-                                pipes.clip(step),
-                            ),
-                            None => {
-                                device.cmd_bind_pipeline(
-                                    cmd,
-                                    vk::PipelineBindPoint::GRAPHICS,
-                                    pipes.cover(layer.opaque),
-                                );
-                                set_cover_reference(device, cmd, layer);
-                            }
-                        }
+                        let cover = match layer.clip_step {
+                            Some(step) => pipes.clip(step),
+                            None => pipes.cover(layer.opaque, layer.clipped),
+                        };
+                        device.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::GRAPHICS, cover);
                         device.cmd_draw(cmd, 4, 1, 0, 0);
                     }
                     // `plan_draws` gives a layer fans or a stroke's draws, and `prepare`
                     // their buffers.
                     _ => {}
                 }
+            }
+            if scissor.is_some() {
+                device.cmd_set_scissor(cmd, 0, &[scissor_rect(None, self.plan.size)]);
             }
         }
     }
@@ -422,18 +415,20 @@ impl<'t> FillGeometry<'t> {
     }
 }
 
-/// Sets the stencil reference of `layer`'s cover, just bound: [`STENCIL_CLIP`] for a
-/// clipped layer (painted where `STENCIL_CLIP < stencil`: inside the clip with a count),
-/// else 0.
-///
-/// # Safety
-/// `cmd` is recording, inside a render pass, with a cover pipeline bound.
-unsafe fn set_cover_reference(device: &ash::Device, cmd: vk::CommandBuffer, layer: &LayerDraw) {
-    let reference = if layer.clipped { STENCIL_CLIP } else { 0 };
-    // SAFETY: as the caller guarantees; the cover pipelines' reference is dynamic.
-    unsafe {
-        device.cmd_set_stencil_reference(cmd, vk::StencilFaceFlags::FRONT_AND_BACK, reference)
-    };
+/// The scissor of `rect` (`x0, y0, x1, y1` in whole pixels), or of the whole picture of
+/// `size` for `None`.
+fn scissor_rect(rect: Option<[f32; 4]>, size: [u32; 2]) -> vk::Rect2D {
+    let [x0, y0, x1, y1] = rect.unwrap_or([0.0, 0.0, size[0] as f32, size[1] as f32]);
+    vk::Rect2D {
+        offset: vk::Offset2D {
+            x: x0 as i32,
+            y: y0 as i32,
+        },
+        extent: vk::Extent2D {
+            width: (x1 - x0) as u32,
+            height: (y1 - y0) as u32,
+        },
+    }
 }
 
 /// A tessellation error in the caller's terms: an error about one of the plan's curves

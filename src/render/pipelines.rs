@@ -233,7 +233,6 @@ fn build(
         restart: false,
         blend,
         stencil: Some(depth),
-        dynamic_reference: false,
     };
     let hair_desc = |blend| GraphicsDesc {
         vertex: hair_vert,
@@ -247,7 +246,6 @@ fn build(
         restart: true,
         blend,
         stencil: Some(no_depth),
-        dynamic_reference: false,
     };
     let mut make = |desc: GraphicsDesc| -> GpuResult<vk::Pipeline> {
         let p = graphics(device, ctx.pipeline_cache(), clear_pass, samples, desc)?;
@@ -443,8 +441,6 @@ pub(super) struct GraphicsDesc<'a> {
     /// The depth and stencil tests and operations, for passes with a depth or stencil
     /// attachment.
     pub(super) stencil: Option<vk::PipelineDepthStencilStateCreateInfo<'a>>,
-    /// Whether the stencil reference is dynamic state (`vkCmdSetStencilReference`).
-    pub(super) dynamic_reference: bool,
 }
 
 /// A graphics pipeline: no culling, `d.blend`, `d.stencil`, dynamic viewport and scissor,
@@ -520,13 +516,8 @@ pub(super) fn graphics_in(
         .alpha_blend_op(vk::BlendOp::ADD)
         .color_write_mask(writes)];
     let blend_state = vk::PipelineColorBlendStateCreateInfo::default().attachments(&blend);
-    let dynamic = [
-        vk::DynamicState::VIEWPORT,
-        vk::DynamicState::SCISSOR,
-        vk::DynamicState::STENCIL_REFERENCE,
-    ];
-    let dynamic = &dynamic[..if d.dynamic_reference { 3 } else { 2 }];
-    let dynamic_state = vk::PipelineDynamicStateCreateInfo::default().dynamic_states(dynamic);
+    let dynamic = [vk::DynamicState::VIEWPORT, vk::DynamicState::SCISSOR];
+    let dynamic_state = vk::PipelineDynamicStateCreateInfo::default().dynamic_states(&dynamic);
     let mut create = vk::GraphicsPipelineCreateInfo::default()
         .stages(stages)
         .vertex_input_state(&vertex_input)
