@@ -368,20 +368,36 @@ fn clipped_shapes_paint_inside_their_clip_only_and_leave_the_stencil_clean() {
         clip: Some(clip),
         ..Default::default()
     };
-    // Not clipped, drawn after: its cover rectangle spans the clip, so a clip bit left in
-    // the stencil would paint it there.
+    // Not clipped, drawn after: its cover rectangle spans the clip, so a count the clip
+    // left in the stencil would paint it there.
     let after = Shape::filled(
         Path {
             subpaths: vec![polygon(&[[0.0, 0.0], [34.0, 64.0], [0.0, 64.0]])],
         },
         fill(FillRule::NonZero, Color::BLACK, 1.0),
     );
-    let image = draw(&[red, line, after], 64, 64);
+    // Clipped again, by a strip at the top right: a clip bit the first clip left in the
+    // stencil would let this one paint there.
+    let strip = Arc::new(Clip {
+        parts: vec![part(vec![square(40.0, 0.0, 64.0, 16.0)], FillRule::NonZero)],
+        within: None,
+    });
+    let blue = Shape {
+        clip: Some(strip),
+        ..Shape::filled(
+            Path {
+                subpaths: vec![square(0.0, 0.0, 64.0, 64.0)],
+            },
+            fill(FillRule::NonZero, Color::rgb8(0, 0, 255), 1.0),
+        )
+    };
+    let image = draw(&[red, line, after, blue], 64, 64);
     let (red, black, clear) = ([255, 0, 0, 255], [0, 0, 0, 255], [0, 0, 0, 0]);
     for (x, y, expected, what) in [
         (24, 8, red, "inside the square part"),
         (6, 2, clear, "outside the level it lies within"),
         (36, 8, clear, "outside every part"),
+        (50, 8, [0, 0, 255, 255], "the second clip"),
         (44, 44, red, "in the ring"),
         (52, 52, clear, "in the ring's even-odd hole"),
         (36, 44, clear, "between the parts"),

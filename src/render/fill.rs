@@ -15,8 +15,9 @@
 //!            nonzero: front faces increment, back faces decrement (wrapping);
 //!            even-odd: invert the low bit; no colour written;
 //!            a stroke: its triangles, each setting the count to 1
-//!   cover:   the layer's bounding rectangle where the count ≠ 0 (and, for a clipped
-//!            layer, inside the clip), premultiplied paint, count reset to 0
+//!            (a clipped layer's fans and triangles count only inside the clip)
+//!   cover:   the layer's bounding rectangle where the count ≠ 0, premultiplied paint,
+//!            count reset to 0
 //!   a clip, before a row of clipped layers: each level's parts as layers that mark
 //!            their union instead of painting, the levels intersected; cleared after
 //! ── colour write → compute read ── resolve (mean of the samples, UNORM) → host
@@ -30,8 +31,9 @@
 //! are painted once. Winding numbers that are multiples of 64 read as outside: SVG
 //! content does not come near that. The two high bits make clips ([`ClipStep`]):
 //! [`STENCIL_UNION`] gathers the union of one clip level's parts, each filled by its own
-//! rule, and [`STENCIL_CLIP`] the intersection of the levels, which the covers of clipped
-//! layers test. Both are 0 again after each clipped row.
+//! rule, and [`STENCIL_CLIP`] the intersection of the levels. A clipped layer counts
+//! only where that bit is set, so its count is 0 outside the clip and its cover is any
+//! layer's. Both bits are 0 again after each clipped row.
 //!
 //! Colours: the target is RGBA8 UNORM and the paints are sRGB-encoded and premultiplied,
 //! so blending and the resolve's averaging of the samples work on encoded values, as SVG
@@ -75,20 +77,21 @@ pub const STENCIL_CLIP: u32 = 0x80;
 
 /// A step that makes a clip in the stencil ([`FillPipelines::clip`]), each drawn over a
 /// rectangle ([`super::interface::FillParams::rect`]) without colour. A clip is made only
-/// in the *region* where the layers it clips may paint (the bounds of their rectangles
-/// and of every level's parts); the parts' fans are drawn with the scissor set to it.
+/// around the *region* where the layers it clips may paint (the bounds of their
+/// rectangles and of every level's parts): the parts' fans are drawn with the scissor a
+/// pixel beyond it, the steps reach two.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum ClipStep {
-    /// After a part's fans, over its rectangle within the region: where its count is not
+    /// After a part's fans, over its rectangle near the region: where its count is not
     /// 0, sets [`STENCIL_UNION`] and resets the count.
     Part,
-    /// After the first level's parts, over the region: [`STENCIL_CLIP`] where
+    /// After the first level's parts, around the region: [`STENCIL_CLIP`] where
     /// [`STENCIL_UNION`] is set, cleared elsewhere; the union cleared.
     First,
-    /// After a further level's parts, over the region: [`STENCIL_CLIP`] kept where
+    /// After a further level's parts, around the region: [`STENCIL_CLIP`] kept where
     /// [`STENCIL_UNION`] is set too, cleared elsewhere; the union cleared.
     Within,
-    /// After the clipped layers, over the region: both bits cleared.
+    /// After the clipped layers, around the region: both bits cleared.
     Clear,
 }
 
@@ -149,25 +152,25 @@ impl Default for FillOptions {
 /// - **stencil** (`shaders/render_fill.vert`, vertex binding 0 of 16 bytes with the
 ///   position as `R32G32_SFLOAT` at offset 0, triangle fans, no culling, no fragment
 ///   shader, no colour writes): nonzero: front faces `INCREMENT_AND_WRAP`, back faces
-///   `DECREMENT_AND_WRAP`, compare `ALWAYS`, write mask `count`; even-odd: both faces
-///   `INVERT`, write mask `0x01`;
+///   `DECREMENT_AND_WRAP`, write mask `count`; even-odd: both faces `INVERT`, write mask
+///   `0x01`; compare `ALWAYS`, or for a clipped layer
+///   ([`super::fill_geometry::LayerDraw::clipped`]) `EQUAL` with compare mask and
+///   reference `clip`; fail op `KEEP`;
 /// - **stroke stencil** (`shaders/render_shape_stroke.vert`, vertex binding 0 of 16 bytes
 ///   with the position as `R32G32_SFLOAT` at offset 0, indexed triangle lists, no culling,
 ///   no fragment shader, no colour writes, push constants
 ///   [`super::interface::ShapeStrokeParams`]): both faces `REPLACE` with reference 1,
-///   compare `ALWAYS`, write mask `count`;
+///   write mask `count`, compare `ALWAYS`, or for a clipped layer `EQUAL` with compare
+///   mask `clip` and reference `clip | 1`;
 /// - **stroke cover** (the stroke stencil's vertex input and shader, the cover's fragment
 ///   shader, stencil state and blending; push constants
 ///   [`super::fill_geometry::StrokeDraws::cover`]): the stroke's own triangles again;
 /// - **cover** (`shaders/render_cover.vert`, no vertex input, a 4-vertex triangle strip
 ///   over the layer's rectangle): both faces compare `NOT_EQUAL` against reference 0 with
-///   compare mask `count`, pass op `ZERO`, fail op `KEEP`, write mask `count` (so the
-///   count is 0 again for the next layer); for a clipped layer
-///   ([`super::fill_geometry::LayerDraw::clipped`]) compare `LESS` with compare mask
-///   `0xff` against reference `clip` (inside the clip with a count), pass and fail ops
-///   `ZERO`; colour blended premultiplied (`ONE`, `ONE_MINUS_SRC_ALPHA` for colour and
-///   alpha), or written unblended for opaque solid paints
-///   ([`super::fill_geometry::LayerDraw::opaque`]);
+///   compare mask `count`, pass op `ZERO` (so the count is 0 again for the next layer),
+///   fail op `KEEP`, write mask `count`; colour blended premultiplied (`ONE`,
+///   `ONE_MINUS_SRC_ALPHA` for colour and alpha), or written unblended for opaque solid
+///   paints ([`super::fill_geometry::LayerDraw::opaque`]);
 /// - **clip steps** ([`ClipStep`]; the cover's vertex stage, no fragment shader, no colour
 ///   writes), as compare op, compare mask, reference, pass op, fail op,
 ///   write mask: `Part`: `NOT_EQUAL`, `count`, `union`, `REPLACE`, `KEEP`,
@@ -177,10 +180,8 @@ impl Default for FillOptions {
 ///
 /// Viewport and scissor are dynamic.
 pub struct FillPipelines {
-    stencil_nonzero: vk::Pipeline,
-    stencil_even_odd: vk::Pipeline,
-    /// Stroke triangles into the stencil, counted up (clamped) on both faces.
-    stencil_stroke: vk::Pipeline,
+    /// Fans and stroke triangles into the stencil.
+    stencils: Stencils,
     /// The stroke expansion of device strokes (`shaders/stroke_expand.comp`, each record
     /// with its own style: `stroke_expand_shapes_f32`), made by the first frame with any:
     /// lavapipe takes about 100 ms to compile it, which frames of fills alone need not pay.
@@ -209,9 +210,6 @@ impl Drop for FillPipelines {
         // (the renderer waits for its last frame; `FillGeometry::record`'s caller promised).
         unsafe {
             for p in [
-                self.stencil_nonzero,
-                self.stencil_even_odd,
-                self.stencil_stroke,
                 self.clip_part,
                 self.clip_first,
                 self.clip_within,
@@ -220,6 +218,9 @@ impl Drop for FillPipelines {
             .into_iter()
             .chain(self.covers.rectangle)
             .chain(self.covers.stroke)
+            .chain(self.stencils.nonzero)
+            .chain(self.stencils.even_odd)
+            .chain(self.stencils.stroke)
             {
                 device.destroy_pipeline(p, None);
             }
@@ -237,21 +238,22 @@ impl Drop for FillPipelines {
     }
 }
 
-/// The cover pipelines: without blending for opaque solid paints (blending a
-/// multisampled target costs lavapipe several times the time) or premultiplied, each for
-/// unclipped and clipped layers.
+/// The stencil pipelines, each for unclipped and clipped layers.
+#[derive(Default)]
+struct Stencils {
+    nonzero: [vk::Pipeline; 2],
+    even_odd: [vk::Pipeline; 2],
+    stroke: [vk::Pipeline; 2],
+}
+
+/// The cover pipelines, premultiplied and (for opaque solid paints) without blending:
+/// blending a multisampled target costs lavapipe several times the time.
 #[derive(Default)]
 struct Covers {
     /// Over a layer's rectangle.
-    rectangle: [vk::Pipeline; 4],
+    rectangle: [vk::Pipeline; 2],
     /// Over a device stroke's own triangles.
-    stroke: [vk::Pipeline; 4],
-}
-
-impl Covers {
-    fn index(opaque: bool, clipped: bool) -> usize {
-        usize::from(opaque) + 2 * usize::from(clipped)
-    }
+    stroke: [vk::Pipeline; 2],
 }
 
 /// Whether the device draws triangle fans: every device but a portability one
@@ -325,17 +327,19 @@ impl FillPipelines {
         }
     }
 
-    /// The stencil pipeline of `rule`.
-    pub fn stencil(&self, rule: crate::path::FillRule) -> vk::Pipeline {
+    /// The stencil pipeline of `rule`, counting only inside the clip for a clipped layer.
+    pub fn stencil(&self, rule: crate::path::FillRule, clipped: bool) -> vk::Pipeline {
+        let at = usize::from(clipped);
         match rule {
-            crate::path::FillRule::NonZero => self.stencil_nonzero,
-            crate::path::FillRule::EvenOdd => self.stencil_even_odd,
+            crate::path::FillRule::NonZero => self.stencils.nonzero[at],
+            crate::path::FillRule::EvenOdd => self.stencils.even_odd[at],
         }
     }
 
-    /// The stencil pipeline of strokes expanded on the device.
-    pub fn stencil_stroke(&self) -> vk::Pipeline {
-        self.stencil_stroke
+    /// The stencil pipeline of strokes expanded on the device, marking only inside the
+    /// clip for a clipped layer.
+    pub fn stencil_stroke(&self, clipped: bool) -> vk::Pipeline {
+        self.stencils.stroke[usize::from(clipped)]
     }
 
     /// The stroke expansion's compute pipeline, its layout and set layout.
@@ -374,14 +378,14 @@ impl FillPipelines {
     /// bounding rectangle, most of which a thin stroke leaves empty): unblended for an
     /// opaque solid paint, else premultiplied; painting only inside the clip for a
     /// clipped layer.
-    pub fn cover_stroke(&self, opaque: bool, clipped: bool) -> vk::Pipeline {
-        self.covers.stroke[Covers::index(opaque, clipped)]
+    pub fn cover_stroke(&self, opaque: bool) -> vk::Pipeline {
+        self.covers.stroke[usize::from(opaque)]
     }
 
     /// The cover pipeline: unblended for an opaque solid paint, else premultiplied;
     /// painting only inside the clip for a clipped layer.
-    pub fn cover(&self, opaque: bool, clipped: bool) -> vk::Pipeline {
-        self.covers.rectangle[Covers::index(opaque, clipped)]
+    pub fn cover(&self, opaque: bool) -> vk::Pipeline {
+        self.covers.rectangle[usize::from(opaque)]
     }
 
     /// The pipeline of a step that makes a clip, drawn over a rectangle as a cover is.
@@ -585,41 +589,48 @@ fn build(
     };
     let (always, keep) = (vk::CompareOp::ALWAYS, vk::StencilOp::KEEP);
     let both = |op: vk::StencilOp| [op, op];
-    let count = |pass| op(always, 0xff, 0, [pass, keep], STENCIL_COUNT);
-    // Windings counted modulo 64 in the count's bits: the write mask keeps a carry or a
-    // borrow out of the clip's bits.
-    let nonzero = stencil_state(
-        count(vk::StencilOp::INCREMENT_AND_WRAP),
-        count(vk::StencilOp::DECREMENT_AND_WRAP),
-    );
-    let invert = op(always, 0xff, 0, [vk::StencilOp::INVERT, keep], 0x01);
-    let even_odd = stencil_state(invert, invert);
-    // Where the count is not 0: paint, and reset it for the next layer. A clipped layer
-    // paints only inside the clip (`clip < stencil` holds exactly there), and resets the
-    // count wherever it was not 0, painted or not. (An unclipped cover keeps the failing
-    // samples, whose count is 0, unwritten: writing them costs lavapipe a stencil store
-    // per sample of the rectangle.)
-    let zero = vk::StencilOp::ZERO;
-    let cover_test = |clipped: bool| {
-        let test = if clipped {
+    // A clipped layer counts only inside the clip (`STENCIL_CLIP` set), so its count is 0
+    // everywhere else and its cover is an unclipped layer's.
+    let into_count = |clipped: bool, pass, write_mask, value: u32| {
+        if clipped {
+            let test = vk::CompareOp::EQUAL;
             op(
-                vk::CompareOp::LESS,
-                0xff,
+                test,
                 STENCIL_CLIP,
-                [zero, zero],
-                STENCIL_COUNT,
+                STENCIL_CLIP | value,
+                [pass, keep],
+                write_mask,
             )
         } else {
-            op(
-                vk::CompareOp::NOT_EQUAL,
-                STENCIL_COUNT,
-                0,
-                [zero, keep],
-                STENCIL_COUNT,
-            )
-        };
-        stencil_state(test, test)
+            op(always, 0xff, value, [pass, keep], write_mask)
+        }
     };
+    // Windings counted modulo 64 in the count's bits: the write mask keeps a carry or a
+    // borrow out of the clip's bits.
+    let nonzero = |clipped| {
+        stencil_state(
+            into_count(clipped, vk::StencilOp::INCREMENT_AND_WRAP, STENCIL_COUNT, 0),
+            into_count(clipped, vk::StencilOp::DECREMENT_AND_WRAP, STENCIL_COUNT, 0),
+        )
+    };
+    let even_odd = |clipped| {
+        let invert = into_count(clipped, vk::StencilOp::INVERT, 0x01, 0);
+        stencil_state(invert, invert)
+    };
+    // Stroke triangles: any number of them over a sample leaves its count 1.
+    let mark = |clipped| {
+        let mark = into_count(clipped, vk::StencilOp::REPLACE, STENCIL_COUNT, 1);
+        stencil_state(mark, mark)
+    };
+    // Where the count is not 0: paint, and reset it for the next layer.
+    let zero = vk::StencilOp::ZERO;
+    let cover_test = op(
+        vk::CompareOp::NOT_EQUAL,
+        STENCIL_COUNT,
+        0,
+        [zero, keep],
+        STENCIL_COUNT,
+    );
     // No fragment shader: the stencil passes write no colour, and a fragment shader
     // would evaluate the paint for nothing at every covered sample.
     let stencil_desc = |stencil| GraphicsDesc {
@@ -640,16 +651,6 @@ fn build(
         partial.pipelines.push(p);
         Ok(p)
     };
-    let stencil_nonzero = make(stencil_desc(nonzero))?;
-    let stencil_even_odd = make(stencil_desc(even_odd))?;
-    // Stroke triangles: any number of them over a sample leaves its count 1.
-    let mark = op(
-        always,
-        0xff,
-        1,
-        [vk::StencilOp::REPLACE, keep],
-        STENCIL_COUNT,
-    );
     let stroke_bindings = [vk::VertexInputBindingDescription {
         binding: 0,
         stride: std::mem::size_of::<DrawVertex>() as u32,
@@ -661,15 +662,21 @@ fn build(
         format: vk::Format::R32G32_SFLOAT,
         offset: std::mem::offset_of!(DrawVertex, ndc) as u32,
     }];
-    let stencil_stroke = make(GraphicsDesc {
-        vertex: stroke_vert,
-        vertex_entry: shaders::RENDER_SHAPE_STROKE_VERT.entry_point,
-        bindings: &stroke_bindings,
-        attributes: &stroke_attributes,
-        topology: vk::PrimitiveTopology::TRIANGLE_LIST,
-        ..stencil_desc(stencil_state(mark, mark))
-    })?;
-    let cover_desc = |blend, clipped| GraphicsDesc {
+    // Indexed by `clipped`.
+    let mut stencils = Stencils::default();
+    for (at, clipped) in [false, true].into_iter().enumerate() {
+        stencils.nonzero[at] = make(stencil_desc(nonzero(clipped)))?;
+        stencils.even_odd[at] = make(stencil_desc(even_odd(clipped)))?;
+        stencils.stroke[at] = make(GraphicsDesc {
+            vertex: stroke_vert,
+            vertex_entry: shaders::RENDER_SHAPE_STROKE_VERT.entry_point,
+            bindings: &stroke_bindings,
+            attributes: &stroke_attributes,
+            topology: vk::PrimitiveTopology::TRIANGLE_LIST,
+            ..stencil_desc(mark(clipped))
+        })?;
+    }
+    let cover_desc = |blend| GraphicsDesc {
         vertex: cover_vert,
         vertex_entry: shaders::RENDER_COVER_VERT.entry_point,
         fragment: frag,
@@ -680,36 +687,31 @@ fn build(
         topology: vk::PrimitiveTopology::TRIANGLE_STRIP,
         restart: false,
         blend,
-        stencil: Some(cover_test(clipped)),
+        stencil: Some(stencil_state(cover_test, cover_test)),
     };
-    let cover_stroke_desc = |blend, clipped| GraphicsDesc {
+    let cover_stroke_desc = |blend| GraphicsDesc {
         vertex: stroke_vert,
         vertex_entry: shaders::RENDER_SHAPE_STROKE_VERT.entry_point,
         bindings: &stroke_bindings,
         attributes: &stroke_attributes,
         topology: vk::PrimitiveTopology::TRIANGLE_LIST,
-        ..cover_desc(blend, clipped)
+        ..cover_desc(blend)
     };
-    // Indexed by `Covers::index`.
+    // Indexed by `opaque`.
     let mut covers = Covers::default();
-    for clipped in [false, true] {
-        for opaque in [false, true] {
-            let blend = if opaque {
-                Blend::Opaque
-            } else {
-                Blend::Premultiplied
-            };
-            let at = Covers::index(opaque, clipped);
-            covers.rectangle[at] = make(cover_desc(blend, clipped))?;
-            covers.stroke[at] = make(cover_stroke_desc(blend, clipped))?;
-        }
+    for (at, blend) in [Blend::Premultiplied, Blend::Opaque]
+        .into_iter()
+        .enumerate()
+    {
+        covers.rectangle[at] = make(cover_desc(blend))?;
+        covers.stroke[at] = make(cover_stroke_desc(blend))?;
     }
     // The steps that make a clip, each over a rectangle, writing no colour. (A
     // replacing op writes the reference, under the write mask.)
     let clip_desc = |test: vk::StencilOpState| GraphicsDesc {
         fragment: vk::ShaderModule::null(),
         stencil: Some(stencil_state(test, test)),
-        ..cover_desc(Blend::NoColour, false)
+        ..cover_desc(Blend::NoColour)
     };
     let replace = vk::StencilOp::REPLACE;
     let marks = STENCIL_UNION | STENCIL_CLIP;
@@ -742,9 +744,7 @@ fn build(
     // After the row: both cleared.
     let clip_clear = make(clip_desc(op(always, 0xff, 0, both(zero), marks)))?;
     Ok(FillPipelines {
-        stencil_nonzero,
-        stencil_even_odd,
-        stencil_stroke,
+        stencils,
         expand: std::sync::OnceLock::new(),
         covers,
         clip_part,

@@ -35,8 +35,9 @@ pub struct LayerDraw {
     pub stroke: Option<StrokeDraws>,
     /// An opaque solid paint, drawn without blending ([`FillPipelines::cover`](super::fill::FillPipelines::cover)).
     pub opaque: bool,
-    /// Painted only inside the clip ([`STENCIL_CLIP`](super::fill::STENCIL_CLIP)), by
-    /// the clipped covers ([`FillPipelines::cover`](super::fill::FillPipelines::cover)).
+    /// Painted only inside the clip: its fans or triangles count only where
+    /// [`STENCIL_CLIP`](super::fill::STENCIL_CLIP) is set
+    /// ([`FillPipelines::stencil`](super::fill::FillPipelines::stencil)).
     pub clipped: bool,
     /// For a step of a clip ([`LayerPart::Clip`]): which, drawn over `params.rect` with
     /// [`FillPipelines::clip`](super::fill::FillPipelines::clip) instead of a cover, after the fans (a part's) or alone
@@ -238,16 +239,30 @@ impl LayerDraws<'_> {
             out.draws.truncate(mark);
             return;
         };
+        // The parts' fans are drawn with the scissor a pixel beyond the region, and every
+        // step reaches a pixel beyond that: the scissor bounds the work, and need not be
+        // exact (lavapipe, Mesa 22.3, lets multisampled triangles through up to half a
+        // pixel before a scissor's low edges). Outside the region the clip is made as
+        // exactly as inside, so the margin changes no pixel.
+        let [w, h] = [self.width as f32, self.height as f32];
+        let grown = |by: f32| {
+            [
+                (region[0] - by).max(0.0),
+                (region[1] - by).max(0.0),
+                (region[2] + by).min(w),
+                (region[3] + by).min(h),
+            ]
+        };
+        let (scissor, reach) = (grown(1.0), grown(2.0));
         let mut draws = Vec::new();
         for (k, parts) in levels.into_iter().enumerate() {
-            // Each part's fans are drawn within the region only, so its step resets their
-            // counts there and nowhere else needs it. (The region lies inside the level's
-            // bounds, so some part reaches it.)
+            // Each part's step resets its fans' counts wherever the scissor let them in.
+            // (The region lies inside the level's bounds, so some part reaches it.)
             for mut part in parts {
-                let rect = rect_intersection(part.params.rect, region);
+                let rect = rect_intersection(part.params.rect, reach);
                 if rect[0] < rect[2] && rect[1] < rect[3] {
                     part.params.rect = rect;
-                    part.scissor = Some(region);
+                    part.scissor = Some(scissor);
                     draws.push(part);
                 }
             }
@@ -256,10 +271,10 @@ impl LayerDraws<'_> {
             } else {
                 ClipStep::Within
             };
-            draws.push(self.step(step, shape, region, out.draws.len()));
+            draws.push(self.step(step, shape, reach, out.draws.len()));
         }
         draws.extend(painted);
-        draws.push(self.step(ClipStep::Clear, shape, region, out.draws.len()));
+        draws.push(self.step(ClipStep::Clear, shape, reach, out.draws.len()));
         out.layers.extend(draws);
     }
 
@@ -378,20 +393,21 @@ mod tests {
             .map(|l| (l.shape, l.clip_step, l.clipped, l.params.rect, l.fans.len()))
             .collect();
         use ClipStep::*;
-        // The region: where the clipped layers may paint, inside every level's bounds.
-        let region = [4.0, 4.0, 30.0, 30.0];
+        // The region: where the clipped layers may paint, inside every level's bounds,
+        // [4, 4, 30, 30]; the steps reach 2 pixels beyond it, the scissor 1.
+        let reach = [2.0, 2.0, 32.0, 32.0];
         assert_eq!(
             steps,
             [
                 (0, None, false, [0.0, 0.0, 8.0, 8.0], 1),
-                (1, Some(Part), false, [4.0, 4.0, 16.0, 16.0], 1),
+                (1, Some(Part), false, [2.0, 2.0, 16.0, 16.0], 1),
                 (1, Some(Part), false, [20.0, 20.0, 30.0, 30.0], 1),
-                (1, Some(First), false, region, 0),
-                (1, Some(Part), false, region, 1),
-                (1, Some(Within), false, region, 0),
+                (1, Some(First), false, reach, 0),
+                (1, Some(Part), false, [4.0, 4.0, 32.0, 32.0], 1),
+                (1, Some(Within), false, reach, 0),
                 (1, None, true, [0.0, 0.0, 48.0, 48.0], 1),
                 (2, None, true, [10.0, 10.0, 18.0, 18.0], 1),
-                (1, Some(Clear), false, region, 0),
+                (1, Some(Clear), false, reach, 0),
                 (4, None, false, [2.0, 2.0, 10.0, 10.0], 1),
             ]
         );
@@ -402,7 +418,7 @@ mod tests {
         );
         // The parts' fans are drawn within the region, and nothing else has a scissor.
         let scissors: Vec<_> = draws.layers.iter().map(|l| l.scissor).collect();
-        let r = Some(region);
+        let r = Some([3.0, 3.0, 31.0, 31.0]);
         assert_eq!(
             scissors,
             [None, r, r, None, r, None, None, None, None, None]
@@ -424,14 +440,9 @@ mod tests {
         let first: Vec<u32> = (0..curves as u32).map(|i| i * 2).collect();
         let wide_fans = fan_draws(&wide_plan, &first, &vec![2; curves]);
         let wide_draws = plan_draws(&wide_plan, &wide_fans, &Default::default(), 64, 64);
-        assert!(
-            wide_draws
-                .layers
-                .iter()
-                .all(|l| l.params.rect == [10.0, 12.0, 14.0, 16.0]),
-            "{:?}",
-            wide_draws.layers
-        );
+        let rects: Vec<_> = wide_draws.layers.iter().map(|l| l.params.rect).collect();
+        let reach = [8.0, 10.0, 16.0, 18.0];
+        assert_eq!(rects, [reach, reach, [10.0, 12.0, 14.0, 16.0], reach]);
         // Fans of fewer than 3 vertices in a level: the clip covers nothing, and the row
         // is left out.
         let mut thin = fans.clone();

@@ -271,9 +271,12 @@ impl<'t> FillGeometry<'t> {
                         let batches = stroke.batches.start as usize..stroke.batches.end as usize;
                         // Into the stencil, then the same triangles again as the cover.
                         for (pipeline, constants) in [
-                            (pipes.stencil_stroke(), bytemuck::bytes_of(&stroke.params)),
                             (
-                                pipes.cover_stroke(layer.opaque, layer.clipped),
+                                pipes.stencil_stroke(layer.clipped),
+                                bytemuck::bytes_of(&stroke.params),
+                            ),
+                            (
+                                pipes.cover_stroke(layer.opaque),
                                 bytemuck::bytes_of(&stroke.cover),
                             ),
                         ] {
@@ -308,7 +311,7 @@ impl<'t> FillGeometry<'t> {
                             device.cmd_bind_pipeline(
                                 cmd,
                                 vk::PipelineBindPoint::GRAPHICS,
-                                pipes.stencil(layer.rule),
+                                pipes.stencil(layer.rule, layer.clipped),
                             );
                             if !fans_bound {
                                 device.cmd_bind_vertex_buffers(cmd, 0, &[self.positions], &[0]);
@@ -326,7 +329,7 @@ impl<'t> FillGeometry<'t> {
                         }
                         let cover = match layer.clip_step {
                             Some(step) => pipes.clip(step),
-                            None => pipes.cover(layer.opaque, layer.clipped),
+                            None => pipes.cover(layer.opaque),
                         };
                         device.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::GRAPHICS, cover);
                         device.cmd_draw(cmd, 4, 1, 0, 0);
