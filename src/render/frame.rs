@@ -713,22 +713,8 @@ mod expansion {
                     device.update_descriptor_sets(&writes, &[]);
                     ctx.begin_one_time(cmd)?;
                     device.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::COMPUTE, expand.pipeline);
-                    device.cmd_bind_descriptor_sets(
-                        cmd,
-                        vk::PipelineBindPoint::COMPUTE,
-                        expand.layout,
-                        0,
-                        &[set],
-                        &[],
-                    );
-                    device.cmd_push_constants(
-                        cmd,
-                        expand.layout,
-                        vk::ShaderStageFlags::COMPUTE,
-                        0,
-                        bytemuck::bytes_of(params),
-                    );
-                    device.cmd_dispatch(cmd, groups, 1, 1);
+                    let constants = bytemuck::bytes_of(params);
+                    expand.record_dispatch(device, cmd, set, constants, [groups, 1, 1]);
                     memory_barrier(
                         device,
                         cmd,

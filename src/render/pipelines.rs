@@ -33,6 +33,33 @@ pub struct Pipe {
     pub info: &'static ShaderModuleInfo,
 }
 
+impl Pipe {
+    /// Records one dispatch of this compute pipeline, already bound: `set` as set 0,
+    /// `constants` as its push constants, `groups` workgroups.
+    ///
+    /// # Safety
+    /// `cmd` is recording outside a render pass with this pipeline bound; `set` was written
+    /// for its set layout, every buffer in it stays alive until the commands finish, and
+    /// the kernel's reads and writes with `constants` and `groups` lie within them.
+    pub(super) unsafe fn record_dispatch(
+        &self,
+        device: &ash::Device,
+        cmd: vk::CommandBuffer,
+        set: vk::DescriptorSet,
+        constants: &[u8],
+        groups: [u32; 3],
+    ) {
+        let compute = vk::PipelineBindPoint::COMPUTE;
+        // SAFETY: as the caller guarantees.
+        unsafe {
+            device.cmd_bind_descriptor_sets(cmd, compute, self.layout, 0, &[set], &[]);
+            let stage = vk::ShaderStageFlags::COMPUTE;
+            device.cmd_push_constants(cmd, self.layout, stage, 0, constants);
+            device.cmd_dispatch(cmd, groups[0], groups[1], groups[2]);
+        }
+    }
+}
+
 /// Everything [`super::Renderer`] creates once; destroyed on drop, which must wait until
 /// no command buffer using it is pending.
 pub struct Pipelines {

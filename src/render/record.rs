@@ -244,22 +244,13 @@ impl FrameRecorder<'_> {
         // SAFETY: as the caller guarantees; the chunk's set was written for this
         // pipeline's layout and the parameters are its push constants.
         unsafe {
-            device.cmd_bind_descriptor_sets(
+            expand.record_dispatch(
+                device,
                 cmd,
-                vk::PipelineBindPoint::COMPUTE,
-                expand.layout,
-                0,
-                &[self.bindings.chunk_sets[id]],
-                &[],
-            );
-            device.cmd_push_constants(
-                cmd,
-                expand.layout,
-                vk::ShaderStageFlags::COMPUTE,
-                0,
+                self.bindings.chunk_sets[id],
                 bytemuck::bytes_of(&params),
+                [gx, groups.div_ceil(gx), 1],
             );
-            device.cmd_dispatch(cmd, gx, groups.div_ceil(gx), 1);
         }
     }
 
@@ -539,22 +530,14 @@ pub(super) unsafe fn record_resolve(
         );
         device.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::COMPUTE, pipe.pipeline);
         for dispatch in &target.resolve {
-            device.cmd_bind_descriptor_sets(
+            let constants = bytemuck::bytes_of(&dispatch.band.params);
+            pipe.record_dispatch(
+                device,
                 cmd,
-                vk::PipelineBindPoint::COMPUTE,
-                pipe.layout,
-                0,
-                &[dispatch.set],
-                &[],
+                dispatch.set,
+                constants,
+                [dispatch.band.workgroups, 1, 1],
             );
-            device.cmd_push_constants(
-                cmd,
-                pipe.layout,
-                vk::ShaderStageFlags::COMPUTE,
-                0,
-                bytemuck::bytes_of(&dispatch.band.params),
-            );
-            device.cmd_dispatch(cmd, dispatch.band.workgroups, 1, 1);
         }
         memory_barrier(
             device,

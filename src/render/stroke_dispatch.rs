@@ -125,22 +125,8 @@ pub(super) fn expand_strokes(
                 ),
             );
             device.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::COMPUTE, expand.pipeline);
-            device.cmd_bind_descriptor_sets(
-                cmd,
-                vk::PipelineBindPoint::COMPUTE,
-                expand.layout,
-                0,
-                &[set],
-                &[],
-            );
-            device.cmd_push_constants(
-                cmd,
-                expand.layout,
-                vk::ShaderStageFlags::COMPUTE,
-                0,
-                bytemuck::bytes_of(&strokes.dispatch),
-            );
-            device.cmd_dispatch(cmd, gx, groups.div_ceil(gx), 1);
+            let constants = bytemuck::bytes_of(&strokes.dispatch);
+            expand.record_dispatch(device, cmd, set, constants, [gx, groups.div_ceil(gx), 1]);
             // For the draws, and for a host that reads the triangles back (tests).
             let (src_stage, src_access, dst_stage, dst_access) =
                 crate::gpu::tessellator::VERTEX_INPUT_BARRIER;
