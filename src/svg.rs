@@ -96,12 +96,7 @@ fn convert_group(
     clip: Option<&Arc<Clip>>,
     scene: &mut ShapeScene,
 ) {
-    // usvg wraps an element with a filter, mask, clip or opacity in a group of its own,
-    // without id: name the element inside.
-    let name = || match (group.id(), first_id(group)) {
-        ("", Some(inner)) => format!("#{inner}"),
-        (id, _) => element_name(id, "group"),
-    };
+    let name = || group_name(group);
     let skip = |scene: &mut ShapeScene, feature, instead| {
         scene.skipped.push(Skipped {
             feature,
@@ -154,6 +149,15 @@ fn convert_group(
                 instead: "not drawn",
             }),
         }
+    }
+}
+
+/// How messages name `group`: usvg wraps an element with a filter, mask, clip or opacity
+/// in a group of its own, without id, so such a group is named by the element inside.
+fn group_name(group: &usvg::Group) -> String {
+    match (group.id(), first_id(group)) {
+        ("", Some(inner)) => format!("#{inner}"),
+        (id, _) => element_name(id, "group"),
     }
 }
 
@@ -211,10 +215,7 @@ fn convert_clip(
                     if g.clip_path().is_some() {
                         scene.skipped.push(Skipped {
                             feature: "clip-path",
-                            element: match (g.id(), first_id(g)) {
-                                ("", Some(inner)) => format!("#{inner}"),
-                                (id, _) => element_name(id, "group"),
-                            },
+                            element: group_name(g),
                             instead: "a clip-path on a clipPath's child: the child clips unclipped",
                         });
                     }

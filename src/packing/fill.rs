@@ -265,29 +265,24 @@ pub fn plan_fills_with(
         picture,
         ..Default::default()
     };
-    // The clip of the shapes being planned, and where its run started when it covers any
-    // of the picture.
-    let mut clip: Option<(&std::sync::Arc<Clip>, Option<PlanMarks>)> = None;
+    // The open row of clipped shapes: where it started, or `None` when its clip covers
+    // nothing of the picture (its shapes are left out).
+    let mut run: Option<Option<PlanMarks>> = None;
     for (index, shape) in shapes.iter().enumerate() {
-        let same = match (&shape.clip, &clip) {
-            (Some(a), Some((b, _))) => std::sync::Arc::ptr_eq(a, b),
-            (None, None) => true,
-            _ => false,
-        };
-        if !same {
-            if let Some((_, Some(marks))) = clip.take() {
+        if index == 0 || !shape.same_clip(&shapes[index - 1]) {
+            if let Some(Some(marks)) = run.take() {
                 plan.close_clip_run(marks);
             }
-            if let Some(c) = &shape.clip {
-                clip = Some((c, plan.open_clip_run(index, shape, c, view)?));
+            if let Some(clip) = &shape.clip {
+                run = Some(plan.open_clip_run(index, shape, clip, view)?);
             }
         }
-        if let Some((_, None)) = clip {
-            continue; // Its clip covers nothing of the picture.
+        if let Some(None) = run {
+            continue;
         }
         plan_shape(&mut plan, index, shape, view, strokes)?;
     }
-    if let Some((_, Some(marks))) = clip {
+    if let Some(Some(marks)) = run {
         plan.close_clip_run(marks);
     }
     Ok(plan)

@@ -548,6 +548,16 @@ pub struct ClipPart {
 }
 
 impl Shape {
+    /// Whether `self` and `other` are clipped by one clip (the same `Arc`), or neither is
+    /// clipped: a row of such shapes is clipped together.
+    pub fn same_clip(&self, other: &Shape) -> bool {
+        match (&self.clip, &other.clip) {
+            (Some(a), Some(b)) => std::sync::Arc::ptr_eq(a, b),
+            (None, None) => true,
+            _ => false,
+        }
+    }
+
     /// A shape with only a fill.
     pub fn filled(path: Path, fill: Fill) -> Shape {
         Shape {

@@ -197,12 +197,8 @@ pub fn validate_shapes(shapes: &[Shape]) -> Result<(), ShapeError> {
             return fail(site(Some(s), g), problem);
         }
         // A clip shared by a row of shapes is checked once.
-        let shared = |other: &Shape| match (&shape.clip, &other.clip) {
-            (Some(a), Some(b)) => std::sync::Arc::ptr_eq(a, b),
-            _ => false,
-        };
         if let Some(clip) = &shape.clip
-            && !(index > 0 && shared(&shapes[index - 1]))
+            && !(index > 0 && shape.same_clip(&shapes[index - 1]))
             && let Some(problem) = clip_problem(clip)
         {
             return fail(site(None, None), problem);

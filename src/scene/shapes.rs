@@ -128,6 +128,15 @@ enum RawRule {
     EvenOdd,
 }
 
+impl From<RawRule> for FillRule {
+    fn from(rule: RawRule) -> FillRule {
+        match rule {
+            RawRule::NonZero => FillRule::NonZero,
+            RawRule::EvenOdd => FillRule::EvenOdd,
+        }
+    }
+}
+
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
 struct RawStroke {
@@ -567,10 +576,7 @@ pub(super) fn clips(raw: Vec<ObjectOnly<RawClip>>) -> Result<Vec<Arc<Clip>>, Cli
             parts.push(ClipPart {
                 path,
                 transform: part.transform.map_or(Transform::IDENTITY, Transform),
-                rule: match part.rule.unwrap_or(RawRule::NonZero) {
-                    RawRule::NonZero => FillRule::NonZero,
-                    RawRule::EvenOdd => FillRule::EvenOdd,
-                },
+                rule: part.rule.map_or(FillRule::NonZero, FillRule::from),
             });
         }
         made.push(Arc::new(Clip { parts, within }));
@@ -632,10 +638,7 @@ fn shape(index: usize, raw: RawShape, clips: &[Arc<Clip>]) -> Result<Shape, Shap
         Some(ObjectOnly(f)) => Some(Fill {
             paint: paint(f.paint, "fill.paint").map_err(|p| fail(site(None, None), p))?,
             opacity: f.opacity.unwrap_or(1.0),
-            rule: match f.rule.unwrap_or(RawRule::NonZero) {
-                RawRule::NonZero => FillRule::NonZero,
-                RawRule::EvenOdd => FillRule::EvenOdd,
-            },
+            rule: f.rule.map_or(FillRule::NonZero, FillRule::from),
         }),
     };
     let stroke = match raw.stroke {
