@@ -46,6 +46,20 @@ fn draw_within(shapes: &[Shape], width: u32, height: u32, tolerance_px: f64) -> 
     image
 }
 
+/// An open subpath of one line.
+fn line(from: [f64; 2], to: [f64; 2]) -> Subpath {
+    Subpath {
+        start: from,
+        segments: vec![Segment::Line { to }],
+        closed: false,
+    }
+}
+
+/// The closed rectangle `x0..x1 × y0..y1`.
+fn rectangle(x0: f64, y0: f64, x1: f64, y1: f64) -> Subpath {
+    polygon(&[[x0, y0], [x1, y0], [x1, y1], [x0, y1]])
+}
+
 fn polygon(points: &[[f64; 2]]) -> Subpath {
     Subpath {
         start: points[0],
@@ -289,16 +303,8 @@ fn a_semi_transparent_stroke_is_painted_once_where_it_overlaps_itself() {
     let cross = Shape {
         path: Path {
             subpaths: vec![
-                Subpath {
-                    start: [10.0, 10.0],
-                    segments: vec![Segment::Line { to: [70.0, 70.0] }],
-                    closed: false,
-                },
-                Subpath {
-                    start: [70.0, 10.0],
-                    segments: vec![Segment::Line { to: [10.0, 70.0] }],
-                    closed: false,
-                },
+                line([10.0, 10.0], [70.0, 70.0]),
+                line([70.0, 10.0], [10.0, 70.0]),
             ],
         },
         stroke: Some(stroke),
@@ -317,8 +323,6 @@ fn a_semi_transparent_stroke_is_painted_once_where_it_overlaps_itself() {
 
 #[test]
 fn clipped_shapes_paint_inside_their_clip_only_and_leave_the_stencil_clean() {
-    let square =
-        |x0: f64, y0: f64, x1: f64, y1: f64| polygon(&[[x0, y0], [x1, y0], [x1, y1], [x0, y1]]);
     // The union of a square and an even-odd ring, within the right part of the picture.
     let part = |subpaths, rule| ClipPart {
         path: Path { subpaths },
@@ -327,17 +331,20 @@ fn clipped_shapes_paint_inside_their_clip_only_and_leave_the_stencil_clean() {
     };
     let clip = Arc::new(Clip {
         parts: vec![
-            part(vec![square(0.0, 0.0, 32.0, 32.0)], FillRule::NonZero),
+            part(vec![rectangle(0.0, 0.0, 32.0, 32.0)], FillRule::NonZero),
             part(
                 vec![
-                    square(40.0, 40.0, 64.0, 64.0),
-                    square(48.0, 48.0, 56.0, 56.0),
+                    rectangle(40.0, 40.0, 64.0, 64.0),
+                    rectangle(48.0, 48.0, 56.0, 56.0),
                 ],
                 FillRule::EvenOdd,
             ),
         ],
         within: Some(Arc::new(Clip {
-            parts: vec![part(vec![square(8.0, 0.0, 64.0, 64.0)], FillRule::NonZero)],
+            parts: vec![part(
+                vec![rectangle(8.0, 0.0, 64.0, 64.0)],
+                FillRule::NonZero,
+            )],
             within: None,
         })),
     });
@@ -345,7 +352,7 @@ fn clipped_shapes_paint_inside_their_clip_only_and_leave_the_stencil_clean() {
         clip: Some(clip.clone()),
         ..Shape::filled(
             Path {
-                subpaths: vec![square(0.0, 0.0, 64.0, 64.0)],
+                subpaths: vec![rectangle(0.0, 0.0, 64.0, 64.0)],
             },
             fill(FillRule::NonZero, Color::rgb8(255, 0, 0), 1.0),
         )
@@ -353,11 +360,7 @@ fn clipped_shapes_paint_inside_their_clip_only_and_leave_the_stencil_clean() {
     // A stroke under the same clip, across the picture.
     let line = Shape {
         path: Path {
-            subpaths: vec![Subpath {
-                start: [0.0, 20.0],
-                segments: vec![Segment::Line { to: [64.0, 20.0] }],
-                closed: false,
-            }],
+            subpaths: vec![line([0.0, 20.0], [64.0, 20.0])],
         },
         stroke: Some(Stroke {
             paint: Color::rgb8(0, 0, 255).into(),
@@ -379,14 +382,17 @@ fn clipped_shapes_paint_inside_their_clip_only_and_leave_the_stencil_clean() {
     // Clipped again, by a strip at the top right: a clip bit the first clip left in the
     // stencil would let this one paint there.
     let strip = Arc::new(Clip {
-        parts: vec![part(vec![square(40.0, 0.0, 64.0, 16.0)], FillRule::NonZero)],
+        parts: vec![part(
+            vec![rectangle(40.0, 0.0, 64.0, 16.0)],
+            FillRule::NonZero,
+        )],
         within: None,
     });
     let blue = Shape {
         clip: Some(strip),
         ..Shape::filled(
             Path {
-                subpaths: vec![square(0.0, 0.0, 64.0, 64.0)],
+                subpaths: vec![rectangle(0.0, 0.0, 64.0, 64.0)],
             },
             fill(FillRule::NonZero, Color::rgb8(0, 0, 255), 1.0),
         )
@@ -416,11 +422,7 @@ fn clipped_shapes_paint_inside_their_clip_only_and_leave_the_stencil_clean() {
 #[test]
 fn strokes_scale_with_non_uniform_transforms_and_dashes_leave_gaps() {
     let line = Path {
-        subpaths: vec![Subpath {
-            start: [0.0, 0.0],
-            segments: vec![Segment::Line { to: [60.0, 0.0] }],
-            closed: false,
-        }],
+        subpaths: vec![line([0.0, 0.0], [60.0, 0.0])],
     };
     let stroke = Stroke {
         width: 4.0,
@@ -1080,20 +1082,21 @@ fn the_fill_geometry_draws_into_a_render_pass_of_the_callers() {
     // SAFETY: the pass's subpass 0 has one colour and one stencil attachment, 1 sample.
     let pipes = unsafe { FillPipelines::new(&ctx, objects.pass, 0, samples) }.expect("pipelines");
     let mut tess = Tessellator::new(ctx.clone()).expect("a tessellator");
-    let square =
-        |x0: f64, y0: f64, x1: f64, y1: f64| polygon(&[[x0, y0], [x1, y0], [x1, y1], [x0, y1]]);
     let shapes = [
         // Opaque red, pixels 2..10 × 2..10.
         Shape::filled(
             Path {
-                subpaths: vec![square(2.0, 2.0, 10.0, 10.0)],
+                subpaths: vec![rectangle(2.0, 2.0, 10.0, 10.0)],
             },
             fill(FillRule::NonZero, Color([1.0, 0.0, 0.0, 1.0]), 1.0),
         ),
         // Half-transparent blue frame, even-odd: 12..28 × 4..20 less 16..24 × 8..16.
         Shape::filled(
             Path {
-                subpaths: vec![square(12.0, 4.0, 28.0, 20.0), square(16.0, 8.0, 24.0, 16.0)],
+                subpaths: vec![
+                    rectangle(12.0, 4.0, 28.0, 20.0),
+                    rectangle(16.0, 8.0, 24.0, 16.0),
+                ],
             },
             fill(FillRule::EvenOdd, Color([0.0, 0.0, 1.0, 1.0]), 0.5),
         ),
@@ -1101,11 +1104,7 @@ fn the_fill_geometry_draws_into_a_render_pass_of_the_callers() {
         // 1..11 × 20..22.
         Shape {
             path: Path {
-                subpaths: vec![Subpath {
-                    start: [2.0, 21.0],
-                    segments: vec![Segment::Line { to: [10.0, 21.0] }],
-                    closed: false,
-                }],
+                subpaths: vec![line([2.0, 21.0], [10.0, 21.0])],
             },
             stroke: Some(Stroke {
                 paint: Color([0.0, 1.0, 0.0, 1.0]).into(),

@@ -339,6 +339,14 @@ mod tests {
         }
     }
 
+    /// The fans of `plan` as if the tessellator gave each curve 2 vertices, one curve after
+    /// another.
+    fn two_vertices_a_curve(plan: &FillPlan) -> Vec<FanDraw> {
+        let curves = plan.curves.len() as u32;
+        let first: Vec<u32> = (0..curves).map(|i| i * 2).collect();
+        fan_draws(plan, &first, &vec![2; curves as usize])
+    }
+
     #[test]
     fn a_clip_is_made_before_its_row_intersected_level_by_level_and_cleared_after() {
         use crate::path::{Clip, ClipPart};
@@ -383,9 +391,7 @@ mod tests {
             [0.0, 0.0, 64.0, 64.0],
         )
         .unwrap();
-        let curves = plan.curves.len();
-        let first: Vec<u32> = (0..curves as u32).map(|i| i * 2).collect();
-        let fans = fan_draws(&plan, &first, &vec![2; curves]);
+        let fans = two_vertices_a_curve(&plan);
         let draws = plan_draws(&plan, &fans, &Default::default(), 64, 64);
         let steps: Vec<_> = draws
             .layers
@@ -436,9 +442,7 @@ mod tests {
             [0.0, 0.0, 64.0, 64.0],
         )
         .unwrap();
-        let curves = wide_plan.curves.len();
-        let first: Vec<u32> = (0..curves as u32).map(|i| i * 2).collect();
-        let wide_fans = fan_draws(&wide_plan, &first, &vec![2; curves]);
+        let wide_fans = two_vertices_a_curve(&wide_plan);
         let wide_draws = plan_draws(&wide_plan, &wide_fans, &Default::default(), 64, 64);
         let rects: Vec<_> = wide_draws.layers.iter().map(|l| l.params.rect).collect();
         let reach = [8.0, 10.0, 16.0, 18.0];
@@ -488,11 +492,8 @@ mod tests {
             ),
         ];
         let plan = plan_fills(&shapes, &Transform::IDENTITY).unwrap();
-        // Each square is 4 lines (the closing one included), 2 vertices each here.
-        let curves = plan.curves.len();
-        let first: Vec<u32> = (0..curves as u32).map(|i| i * 2).collect();
-        let count = vec![2; curves];
-        let fans = fan_draws(&plan, &first, &count);
+        // Each square is 4 lines (the closing one included).
+        let fans = two_vertices_a_curve(&plan);
         let draws = plan_draws(&plan, &fans, &Default::default(), 32, 32);
         assert_eq!(draws.layers.len(), 2);
         assert_eq!(
