@@ -998,7 +998,7 @@ fn fills_in_the_renderers_pass(
                 .layers(1),
             None,
         )?;
-        let pipes = FillPipelines::new(&ctx, render_pass, 0, samples)?;
+        let pipes = FillPipelines::new(&ctx, render_pass, 0, samples, colour_format)?;
         let options = FillOptions {
             width: SIZE,
             height: SIZE,
@@ -1022,6 +1022,8 @@ fn fills_in_the_renderers_pass(
             &[],
             &[],
         );
+        // Groups with an opacity draw their layers first, outside the pass.
+        geometry.record_groups(&pipes, cmd);
         let clears = [
             vk::ClearValue {
                 color: vk::ClearColorValue { float32: [0.0; 4] },

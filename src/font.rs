@@ -169,6 +169,7 @@ impl<'a> Font<'a> {
                     stroke: None,
                     id: Some(format!("glyph {id} (character {})", info.cluster)),
                     clip: None,
+                    group: None,
                 });
             }
             pen += pos.x_advance as f64 * scale;

@@ -5,9 +5,10 @@
 //! its absolute transform. What the shapes cannot say is named, element by element, in
 //! [`ShapeScene::skipped`], never dropped in silence: filters, masks, clip paths on the
 //! children of a `clipPath`, patterns, raster images, text
-//! (not converted to paths), blend modes, and group opacity over several shapes (applied
-//! to each instead). A group's opacity over a single shape with a single paint is exact
-//! and folded into that paint. Clip paths become each shape's [`Shape::clip`]: the
+//! (not converted to paths) and blend modes. A group's opacity over a single paint is
+//! folded into that paint; over several (shapes, or a fill and a stroke), the group
+//! becomes each shape's [`Shape::group`], painted into a layer of its own and
+//! composited at its opacity. Clip paths become each shape's [`Shape::clip`]: the
 //! `clipPath`'s children in the clipped group's coordinates (its `clipPathUnits` and
 //! `transform` applied by usvg), within the `clipPath`'s own `clip-path` and the clips of
 //! the groups around it.
@@ -25,8 +26,8 @@
 //! ```
 
 use crate::path::{
-    Clip, ClipPart, Color, Dash, Fill, FillRule, Gradient, GradientKind, GradientStop, LineCap,
-    LineJoin, Paint, Path, Shape, ShapeScene, Skipped, Spread, Stroke, Transform,
+    Clip, ClipPart, Color, Dash, Fill, FillRule, Gradient, GradientKind, GradientStop, Group,
+    LineCap, LineJoin, Paint, Path, Shape, ShapeScene, Skipped, Spread, Stroke, Transform,
 };
 use std::sync::Arc;
 use thiserror::Error;
@@ -76,7 +77,12 @@ pub fn load(data: &[u8]) -> Result<ShapeScene, SvgError> {
             });
         }
     }
-    convert_group(tree.root(), 1.0, None, &mut scene);
+    let top = Inherited {
+        opacity: 1.0,
+        clip: None,
+        group: None,
+    };
+    convert_group(tree.root(), top, &mut scene);
     Ok(scene)
 }
 
@@ -88,14 +94,19 @@ fn element_name(id: &str, kind: &str) -> String {
     }
 }
 
-/// The paths under `group` with the opacity `inherited` of the groups above that could
-/// be folded into paints.
-fn convert_group(
-    group: &usvg::Group,
-    inherited: f64,
-    clip: Option<&Arc<Clip>>,
-    scene: &mut ShapeScene,
-) {
+/// What a group passes to what lies under it.
+#[derive(Clone, Copy)]
+struct Inherited<'a> {
+    /// The opacity of the groups above that could be folded into paints.
+    opacity: f64,
+    /// The clip of the groups above.
+    clip: Option<&'a Arc<Clip>>,
+    /// The innermost group above painted into a layer of its own.
+    group: Option<&'a Arc<Group>>,
+}
+
+/// The paths under `group`, under what the groups above pass down.
+fn convert_group(group: &usvg::Group, above: Inherited<'_>, scene: &mut ShapeScene) {
     let name = || group_name(group);
     let skip = |scene: &mut ShapeScene, feature, instead| {
         scene.skipped.push(Skipped {
@@ -114,30 +125,42 @@ fn convert_group(
     let own_clip;
     let clip = match group.clip_path() {
         Some(c) => {
-            own_clip = Some(convert_clip(c, group.abs_transform(), clip, scene));
+            own_clip = Some(convert_clip(c, group.abs_transform(), above.clip, scene));
             own_clip.as_ref()
         }
-        None => clip,
+        None => above.clip,
     };
     if group.blend_mode() != usvg::BlendMode::Normal {
         skip(scene, "blend mode", "its content drawn in normal mode");
     }
-    let mut opacity = inherited;
+    let mut opacity = above.opacity;
+    let mut layer = above.group;
+    let own_layer;
     let own = group.opacity().get() as f64;
     if own < 1.0 {
-        if !single_paint(group) {
-            skip(
-                scene,
-                "group opacity",
-                "applied to each shape of the group, so overlaps inside it show",
-            );
+        if single_paint(group) {
+            // One paint under it: the opacity multiplies that paint exactly.
+            opacity *= own;
+        } else {
+            // Several: they are painted into a layer of their own, composited at it. The
+            // opacity folded so far belongs to no paint under a layer, so it goes in too.
+            own_layer = Arc::new(Group {
+                opacity: own * opacity,
+                within: layer.cloned(),
+            });
+            layer = Some(&own_layer);
+            opacity = 1.0;
         }
-        opacity *= own;
     }
+    let under = Inherited {
+        opacity,
+        clip,
+        group: layer,
+    };
     for node in group.children() {
         match node {
-            usvg::Node::Group(g) => convert_group(g, opacity, clip, scene),
-            usvg::Node::Path(p) => convert_path(p, opacity, clip, scene),
+            usvg::Node::Group(g) => convert_group(g, under, scene),
+            usvg::Node::Path(p) => convert_path(p, under, scene),
             usvg::Node::Image(i) => scene.skipped.push(Skipped {
                 feature: "image",
                 element: element_name(i.id(), "image"),
@@ -252,7 +275,12 @@ fn transform(t: usvg::Transform) -> Transform {
     Transform([t.sx, t.ky, t.kx, t.sy, t.tx, t.ty].map(f64::from))
 }
 
-fn convert_path(path: &usvg::Path, opacity: f64, clip: Option<&Arc<Clip>>, scene: &mut ShapeScene) {
+fn convert_path(path: &usvg::Path, above: Inherited<'_>, scene: &mut ShapeScene) {
+    let Inherited {
+        opacity,
+        clip,
+        group,
+    } = above;
     if !path.is_visible() {
         return;
     }
@@ -324,6 +352,7 @@ fn convert_path(path: &usvg::Path, opacity: f64, clip: Option<&Arc<Clip>>, scene
         stroke,
         id: id.clone(),
         clip: clip.cloned(),
+        group: group.cloned(),
     };
     match path.paint_order() {
         usvg::PaintOrder::FillAndStroke => scene.shapes.push(shape(fill, stroke)),
@@ -389,22 +418,51 @@ mod tests {
         </svg>"##;
         let scene = load(svg).unwrap();
         let said: Vec<String> = scene.skipped.iter().map(ToString::to_string).collect();
-        for expected in [
-            "skipped: text on #label",
-            "skipped: group opacity on #layer",
-            "skipped: filter on #soft",
-        ] {
+        for expected in ["skipped: text on #label", "skipped: filter on #soft"] {
             assert!(
                 said.iter().any(|s| s.starts_with(expected)),
                 "{expected} in {said:?}"
             );
         }
-        // Both rectangles of the group carry its opacity.
-        assert_eq!(scene.shapes[0].fill.as_ref().unwrap().opacity, 0.5);
-        assert_eq!(scene.shapes[1].fill.as_ref().unwrap().opacity, 0.5);
+        assert_eq!(said.len(), 2, "{said:?}");
         assert_eq!(scene.size, [10.0, 20.0]);
         let view = scene.fit(20, 20);
         assert_eq!(view.apply([0.0, 0.0]), [5.0, 0.0], "centred horizontally");
+    }
+
+    #[test]
+    fn group_opacity_over_several_paints_becomes_a_group() {
+        let svg = br##"<svg xmlns="http://www.w3.org/2000/svg" width="20" height="20">
+          <g id="layer" opacity="0.5">
+            <rect width="4" height="4"/>
+            <g opacity="0.8"><rect x="2" width="4" height="4"/><rect x="3" width="4" height="4"/></g>
+            <g opacity="0.5"><rect y="8" width="4" height="4"/></g>
+          </g>
+          <circle id="ring" r="4" cx="10" cy="10" fill="red" stroke="blue" opacity="0.25"/>
+          <rect id="alone" width="4" height="4" opacity="0.75"/>
+        </svg>"##;
+        let scene = load(svg).unwrap();
+        assert!(scene.skipped.is_empty(), "{:?}", scene.skipped);
+        let group = |i: usize| scene.shapes[i].group.as_ref();
+        let opacity = |i: usize| scene.shapes[i].fill.as_ref().unwrap().opacity;
+        let outer = group(0).expect("in the layer");
+        assert_eq!(outer.opacity, 0.5);
+        assert!(outer.within.is_none());
+        // The nested group of two paints is a group within it.
+        let inner = group(1).expect("in the nested group");
+        assert!(Arc::ptr_eq(inner, group(2).unwrap()));
+        assert_eq!(inner.opacity, 0.8f32 as f64);
+        assert!(Arc::ptr_eq(inner.within.as_ref().unwrap(), outer));
+        // One paint under a nested opacity: folded into it, in the outer group.
+        assert!(Arc::ptr_eq(group(3).unwrap(), outer));
+        assert_eq!((opacity(0), opacity(3)), (1.0, 0.5));
+        // A fill and a stroke under one opacity: a group of their own.
+        let ring = group(4).expect("the circle's group");
+        assert_eq!(ring.opacity, 0.25);
+        assert_eq!(scene.shapes[4].stroke.as_ref().unwrap().opacity, 1.0);
+        // One paint: folded, no group.
+        assert!(group(5).is_none());
+        assert_eq!(opacity(5), 0.75);
     }
 
     #[test]

@@ -6,8 +6,8 @@
 mod pictures;
 
 use curvetess::path::{
-    Clip, ClipPart, Color, Dash, Fill, FillRule, LineCap, LineJoin, Path, Segment, Shape, Stroke,
-    Subpath, Transform,
+    Clip, ClipPart, Color, Dash, Fill, FillRule, Group, LineCap, LineJoin, Path, Segment, Shape,
+    Stroke, Subpath, Transform,
 };
 use curvetess::render::{FillOptions, RenderedImage, Renderer};
 use std::f64::consts::{FRAC_1_SQRT_2, PI};
@@ -417,6 +417,139 @@ fn clipped_shapes_paint_inside_their_clip_only_and_leave_the_stencil_clean() {
         blended[0].abs_diff(128) <= 1 && blended[1] == 0 && blended[2].abs_diff(128) <= 1,
         "the stroke inside the clip, half blue over red: {blended:?}"
     );
+}
+
+#[test]
+fn shapes_in_a_group_are_composited_once_at_its_opacity() {
+    use curvetess::render::fill::composite_pixel;
+    let square = |x0, y0, x1, y1, colour, group: &Arc<Group>| Shape {
+        group: Some(group.clone()),
+        ..Shape::filled(
+            Path {
+                subpaths: vec![rectangle(x0, y0, x1, y1)],
+            },
+            fill(FillRule::NonZero, colour, 1.0),
+        )
+    };
+    let (red, blue, green) = (
+        Color::rgb8(255, 0, 0),
+        Color::rgb8(0, 0, 255),
+        Color::rgb8(0, 255, 0),
+    );
+    let outer = Arc::new(Group {
+        opacity: 0.5,
+        within: None,
+    });
+    let inner = Arc::new(Group {
+        opacity: 0.5,
+        within: Some(outer.clone()),
+    });
+    // Clipped inside the outer group, to a 4 × 4 square: its layer has a stencil too.
+    let corner = Arc::new(Clip {
+        parts: vec![ClipPart {
+            path: Path {
+                subpaths: vec![rectangle(40.0, 4.0, 44.0, 8.0)],
+            },
+            transform: Transform::IDENTITY,
+            rule: FillRule::NonZero,
+        }],
+        within: None,
+    });
+    let hidden = Arc::new(Group {
+        opacity: 0.0,
+        within: None,
+    });
+    // Reaching past the picture's top left corner: its layer is cut to the picture.
+    let edge = Arc::new(Group {
+        opacity: 0.5,
+        within: None,
+    });
+    let shapes = [
+        square(4.0, 4.0, 28.0, 28.0, red, &outer),
+        square(16.0, 16.0, 40.0, 40.0, blue, &outer),
+        square(8.0, 32.0, 14.0, 38.0, green, &inner),
+        square(10.0, 34.0, 16.0, 40.0, blue, &inner),
+        Shape {
+            clip: Some(corner),
+            ..square(36.0, 0.0, 48.0, 12.0, green, &outer)
+        },
+        square(0.0, 0.0, 64.0, 64.0, Color::BLACK, &hidden),
+        square(-20.0, 44.0, 8.0, 70.0, red, &edge),
+        square(2.0, 50.0, 12.0, 60.0, blue, &edge),
+        // After the groups, unaffected by them.
+        Shape::filled(
+            Path {
+                subpaths: vec![rectangle(56.0, 56.0, 64.0, 64.0)],
+            },
+            fill(FillRule::NonZero, Color::BLACK, 1.0),
+        ),
+    ];
+    let mut r = renderer();
+    let image = r
+        .render_shapes(
+            &shapes,
+            &FillOptions {
+                width: 64,
+                height: 64,
+                background: Some(Color::rgb8(255, 255, 255)),
+                ..Default::default()
+            },
+        )
+        .expect("render_shapes");
+    r.check_validation()
+        .unwrap_or_else(|e| panic!("validation layer: {e}"));
+    drop(r);
+    let n = image.stats.samples_per_pixel as usize;
+    let white = [1.0; 4];
+    // A layer's pixel is stored in 8 bits, as the picture's is.
+    let byte = |v: f32| (v * 255.0).round() / 255.0;
+    let over_white = |layer: [f32; 4], opacity: f32| {
+        let layer = layer.map(byte);
+        composite_pixel(&vec![layer; n], opacity, white)
+    };
+    let opaque = |c: Color| c.premultiplied(1.0);
+    // The inner group's layer composited into the outer's (transparent there).
+    let inner_in_outer = |c: Color| composite_pixel(&vec![opaque(c); n], 0.5, [0.0; 4]);
+    for (x, y, expected, what) in [
+        (8, 8, over_white(opaque(red), 0.5), "red alone"),
+        (
+            20,
+            20,
+            over_white(opaque(blue), 0.5),
+            "blue over red: blue only",
+        ),
+        (36, 36, over_white(opaque(blue), 0.5), "blue alone"),
+        (
+            9,
+            33,
+            over_white(inner_in_outer(green), 0.5),
+            "the inner group",
+        ),
+        (12, 36, over_white(inner_in_outer(blue), 0.5), "its overlap"),
+        (42, 6, over_white(opaque(green), 0.5), "inside the clip"),
+        (38, 2, white, "outside the clip"),
+        (
+            4,
+            52,
+            over_white(opaque(blue), 0.5),
+            "the edge group's overlap",
+        ),
+        (
+            1,
+            46,
+            over_white(opaque(red), 0.5),
+            "the edge group at the edge",
+        ),
+        (50, 50, white, "under the group of opacity 0"),
+        (60, 60, opaque(Color::BLACK), "the shape after"),
+    ] {
+        let want = expected.map(|v| (v * 255.0).round() as i32);
+        let got = image.pixel(x, y).map(i32::from);
+        assert!(
+            got.iter().zip(want).all(|(g, w)| (g - w).abs() <= 1),
+            "({x}, {y}), {what}: {got:?}, expected {want:?}"
+        );
+    }
 }
 
 #[test]
@@ -856,7 +989,7 @@ fn bad_shapes_are_refused_with_their_place() {
 
 /// A scene file's shapes (`tests/data/shapes_scene.json`: arcs, a gradient clipped by an
 /// even-odd clip within another, an even-odd hole, a dashed cubic, a semi-transparent
-/// fill and stroke under a non-uniform transform)
+/// fill and stroke under a non-uniform transform, in a group with an opacity)
 /// draw as resvg draws the same picture written as SVG (`shapes_scene.svg`).
 #[test]
 fn a_scene_files_shapes_draw_as_resvg_draws_the_same_svg() {
@@ -889,12 +1022,16 @@ fn a_scene_files_shapes_draw_as_resvg_draws_the_same_svg() {
         // Not an empty match: the picture has ink where each shape is.
         let alpha_at = |x: u32, y: u32| ours[((y * size + x) * 4 + 3) as usize];
         let s = size / 64;
-        for (x, y) in [(10, 12), (38, 8), (48, 50)] {
+        for (x, y) in [(10, 12), (38, 8)] {
             assert!(
                 alpha_at(x * s, y * s) > 200,
                 "no ink at ({x}, {y}) at {size}"
             );
         }
+        // The wedge's stroke over its fill, composited once at the group's 0.6: alpha
+        // 0.6 × (0.753 + 0.502 × 0.247) = 0.526 (each at 0.6 on its own would be 0.617).
+        let wedge = alpha_at(48 * s, 50 * s);
+        assert!(wedge.abs_diff(134) <= 4, "the group's alpha {wedge} at {size}");
         // The even-odd hole.
         assert_eq!(alpha_at(48 * s, 15 * s), 0, "the hole is filled at {size}");
         // The disc's clip: its even-odd hole, and the clip it lies within.
@@ -1080,8 +1217,13 @@ fn the_fill_geometry_draws_into_a_render_pass_of_the_callers() {
     objects.framebuffer = unsafe { device.create_framebuffer(&info, None) }.unwrap();
 
     // SAFETY: the pass's subpass 0 has one colour and one stencil attachment, 1 sample.
-    let pipes = unsafe { FillPipelines::new(&ctx, objects.pass, 0, samples) }.expect("pipelines");
+    let pipes = unsafe { FillPipelines::new(&ctx, objects.pass, 0, samples, colour_format) }
+        .expect("pipelines");
     let mut tess = Tessellator::new(ctx.clone()).expect("a tessellator");
+    let group = Arc::new(Group {
+        opacity: 0.5,
+        within: None,
+    });
     let shapes = [
         // Opaque red, pixels 2..10 × 2..10.
         Shape::filled(
@@ -1114,15 +1256,38 @@ fn the_fill_geometry_draws_into_a_render_pass_of_the_callers() {
             }),
             ..Default::default()
         },
-    ];
+    ]
+    .into_iter()
+    // A group at half opacity, drawn into its layer by `record_groups`: red 28..31 × 2..8
+    // under blue 29..32 × 4..10, the overlap blue alone.
+    .chain(
+        [(28.0, 2.0, 31.0, 8.0, 1.0), (29.0, 4.0, 32.0, 10.0, 0.0)].map(|(x0, y0, x1, y1, red)| {
+            Shape {
+                group: Some(group.clone()),
+                ..Shape::filled(
+                    Path {
+                        subpaths: vec![rectangle(x0, y0, x1, y1)],
+                    },
+                    fill(FillRule::NonZero, Color([red, 0.0, 1.0 - red, 1.0]), 1.0),
+                )
+            }
+        }),
+    )
+    .collect::<Vec<Shape>>();
     let options = FillOptions {
         width,
         height,
         ..Default::default()
     };
     let geometry = FillGeometry::prepare(&mut tess, &pipes, &shapes, &options).expect("prepare");
-    assert_eq!(geometry.plan().layers.len(), 3);
-    assert_eq!(geometry.plan().draws.len(), 3, "one fan per subpath");
+    assert_eq!(
+        geometry.plan().layers.len(),
+        4,
+        "three layers and a composite"
+    );
+    assert_eq!(geometry.plan().groups.len(), 1);
+    assert_eq!(geometry.plan().groups[0].region, [28, 2, 32, 10]);
+    assert_eq!(geometry.plan().draws.len(), 5, "one fan per subpath");
     assert!(
         geometry.plan().layers[2].stroke.is_some(),
         "a device stroke"
@@ -1169,6 +1334,7 @@ fn the_fill_geometry_draws_into_a_render_pass_of_the_callers() {
             (src_stage, src_access),
             (dst_stage, dst_access),
         );
+        geometry.record_groups(&pipes, cmd);
         let clears = [
             vk::ClearValue {
                 color: vk::ClearColorValue { float32: [0.0; 4] },
@@ -1257,6 +1423,10 @@ fn the_fill_geometry_draws_into_a_render_pass_of_the_callers() {
                 blue_half
             } else if inside(1, 20, 11, 22) {
                 [0, 255, 0, 255]
+            } else if inside(29, 4, 32, 10) {
+                [128, 0, 0, 128]
+            } else if inside(28, 2, 31, 8) {
+                [0, 0, 128, 128]
             } else {
                 [0; 4]
             };

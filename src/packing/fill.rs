@@ -36,10 +36,11 @@
 
 use crate::model::Curve;
 use crate::path::{
-    Clip, FillRule, GradientKind, LineCap, LineJoin, Paint, Path, Point, Segment, Shape,
+    Clip, FillRule, GradientKind, Group, LineCap, LineJoin, Paint, Path, Point, Segment, Shape,
     ShapeError, ShapeSite, Spread, Stroke, Transform, validate_shapes,
 };
 use std::ops::Range;
+use std::sync::Arc;
 
 /// What a layer paints of its shape.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -51,6 +52,20 @@ pub enum LayerPart {
     /// A part of a clip ([`crate::path::ClipPart`]): drawn into the stencil only, to make
     /// the region its [`ClipRun`]'s layers are painted in.
     Clip,
+    /// In draws only: a group's layer composited
+    /// ([`crate::render::fill_geometry::GroupDraw`]).
+    Group,
+}
+
+/// A row of shapes in one group ([`Shape::group`]): their layers are painted into a layer
+/// of their own, composited at `opacity`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct GroupRun {
+    /// The group's opacity, below 1.
+    pub opacity: f64,
+    /// Its layers in [`FillPlan::layers`], never empty: those of the groups and clipped
+    /// rows inside it too (each clipped row lies inside one group, or outside all).
+    pub layers: Range<usize>,
 }
 
 /// A row of shapes under one clip ([`Shape::clip`]), and the layers that make the clip in
@@ -181,6 +196,10 @@ pub struct FillPlan {
     /// The clipped rows of layers, in order. A clip that covers nothing of the picture
     /// (every part of a level left out) leaves out the shapes it clips.
     pub clips: Vec<ClipRun>,
+    /// The groups, in the order they begin (a group before those inside it, whose layers
+    /// lie inside its own). Groups of opacity 1 have none, and those of opacity 0 leave
+    /// their shapes out.
+    pub groups: Vec<GroupRun>,
     /// The stops of every gradient.
     pub stops: Vec<PlannedStop>,
 }
@@ -201,6 +220,7 @@ impl Default for FillPlan {
             subpaths: Vec::new(),
             layers: Vec::new(),
             clips: Vec::new(),
+            groups: Vec::new(),
             stops: Vec::new(),
         }
     }
@@ -268,16 +288,23 @@ pub fn plan_fills_with(
     // The open row of clipped shapes: where it started, or `None` when its clip covers
     // nothing of the picture (its shapes are left out).
     let mut run: Option<Option<PlanMarks>> = None;
+    // The open groups, outermost first.
+    let mut groups: Vec<OpenGroup> = Vec::new();
     for (index, shape) in shapes.iter().enumerate() {
-        if index == 0 || !shape.same_clip(&shapes[index - 1]) {
+        let new_groups = index == 0 || !shape.same_group(&shapes[index - 1]);
+        if new_groups || !shape.same_clip(&shapes[index - 1]) {
+            // A clipped row lies inside one group.
             if let Some(Some(marks)) = run.take() {
                 plan.close_clip_run(marks);
+            }
+            if new_groups {
+                plan.enter_groups(&mut groups, shape);
             }
             if let Some(clip) = &shape.clip {
                 run = Some(plan.open_clip_run(index, shape, clip, view)?);
             }
         }
-        if let Some(None) = run {
+        if matches!(run, Some(None)) || groups.iter().any(|g| g.hidden) {
             continue;
         }
         plan_shape(&mut plan, index, shape, view, strokes)?;
@@ -285,7 +312,19 @@ pub fn plan_fills_with(
     if let Some(Some(marks)) = run {
         plan.close_clip_run(marks);
     }
+    plan.leave_groups(&mut groups, 0);
     Ok(plan)
+}
+
+/// A group whose shapes are being planned.
+struct OpenGroup {
+    /// The model's group.
+    group: Arc<Group>,
+    /// Its run in [`FillPlan::groups`]; `None` for a group of opacity 1, which needs no
+    /// layer of its own.
+    run: Option<usize>,
+    /// Of opacity 0: its shapes are left out.
+    hidden: bool,
 }
 
 /// How long a plan's lists were, to take back what a clipped run added.
@@ -410,6 +449,49 @@ impl FillPlan {
             layers: after..after,
         });
         Ok(Some(marks))
+    }
+
+    /// Leaves the open groups that `shape` does not lie in and enters those it does.
+    fn enter_groups(&mut self, open: &mut Vec<OpenGroup>, shape: &Shape) {
+        let chain = shape.group.as_ref().map(Group::chain).unwrap_or_default();
+        let kept = open
+            .iter()
+            .zip(&chain)
+            .take_while(|(o, g)| Arc::ptr_eq(&o.group, g))
+            .count();
+        self.leave_groups(open, kept);
+        for group in &chain[kept..] {
+            let hidden = group.opacity <= 0.0;
+            let run = (!hidden && group.opacity < 1.0).then(|| {
+                let at = self.layers.len();
+                self.groups.push(GroupRun {
+                    opacity: group.opacity,
+                    layers: at..at,
+                });
+                self.groups.len() - 1
+            });
+            open.push(OpenGroup {
+                group: Arc::clone(group),
+                run,
+                hidden,
+            });
+        }
+    }
+
+    /// Closes the open groups past the first `keep`, innermost first; a group that
+    /// painted nothing is taken back (the groups inside it were, before it).
+    fn leave_groups(&mut self, open: &mut Vec<OpenGroup>, keep: usize) {
+        while open.len() > keep {
+            let Some(run) = open.pop().and_then(|g| g.run) else {
+                continue;
+            };
+            let end = self.layers.len();
+            self.groups[run].layers.end = end;
+            if self.groups[run].layers.is_empty() {
+                debug_assert_eq!(run, self.groups.len() - 1);
+                self.groups.pop();
+            }
+        }
     }
 
     /// Ends the row of clipped shapes started at `marks`: its clip's layers are taken

@@ -470,6 +470,54 @@ pub struct Shape {
     /// The region it is painted in, if it is clipped. Shapes in a row that share one
     /// clip (the same `Arc`) are clipped together, with one clip made in the stencil.
     pub clip: Option<std::sync::Arc<Clip>>,
+    /// The group it is painted in, if it lies in one with an opacity. Shapes in a row
+    /// that share one group (the same `Arc`) are painted together into a layer of their
+    /// own, which is then composited at the group's opacity.
+    pub group: Option<std::sync::Arc<Group>>,
+}
+
+/// A group of shapes painted as one, as SVG's `opacity` on a group: its shapes are
+/// painted over transparency into a layer of their own, and the layer is composited at
+/// `opacity` (where they overlap, the lower shows through only as much as the upper
+/// lets it, not once more for the group's opacity). A group lies `within` another where
+/// that is given: its layer is painted into the other's.
+///
+/// ```
+/// use curvetess::path::{Fill, Group, Path, Segment, Shape, Subpath};
+/// use std::sync::Arc;
+/// let square = |x: f64| Path {
+///     subpaths: vec![Subpath {
+///         start: [x, 0.0],
+///         segments: [[x + 4.0, 0.0], [x + 4.0, 4.0], [x, 4.0]]
+///             .map(|to| Segment::Line { to })
+///             .to_vec(),
+///         closed: true,
+///     }],
+/// };
+/// // Two overlapping squares at half opacity together: their overlap is no darker.
+/// let group = Arc::new(Group { opacity: 0.5, within: None });
+/// let shapes: Vec<Shape> = [0.0, 2.0]
+///     .map(|x| Shape { group: Some(group.clone()), ..Shape::filled(square(x), Fill::default()) })
+///     .to_vec();
+/// assert!(shapes[0].same_group(&shapes[1]));
+/// curvetess::path::validate_shapes(&shapes).unwrap();
+/// ```
+#[derive(Clone, Debug, PartialEq)]
+pub struct Group {
+    /// How much of the layer shows, in [0, 1].
+    pub opacity: f64,
+    /// The group it lies in.
+    pub within: Option<std::sync::Arc<Group>>,
+}
+
+impl Group {
+    /// The groups from the outermost to this one.
+    pub fn chain(self: &std::sync::Arc<Group>) -> Vec<&std::sync::Arc<Group>> {
+        let mut chain: Vec<&std::sync::Arc<Group>> =
+            std::iter::successors(Some(self), |g| g.within.as_ref()).collect();
+        chain.reverse();
+        chain
+    }
 }
 
 /// A clip region, as SVG's `clip-path`: the union of its parts' interiors, each by its own
@@ -558,6 +606,16 @@ impl Shape {
         }
     }
 
+    /// Whether `self` and `other` lie in one group (the same `Arc`), or neither lies in
+    /// one: a row of such shapes is painted into one layer.
+    pub fn same_group(&self, other: &Shape) -> bool {
+        match (&self.group, &other.group) {
+            (Some(a), Some(b)) => std::sync::Arc::ptr_eq(a, b),
+            (None, None) => true,
+            _ => false,
+        }
+    }
+
     /// A shape with only a fill.
     pub fn filled(path: Path, fill: Fill) -> Shape {
         Shape {
@@ -584,8 +642,7 @@ pub struct ShapeScene {
 #[derive(Clone, Debug, PartialEq, Eq)]
 pub struct Skipped {
     /// The feature: "filter", "mask", "clip-path" (on a child of a `clipPath`),
-    /// "pattern", "image",
-    /// "text", "blend mode", "group opacity".
+    /// "pattern", "image", "text", "blend mode".
     pub feature: &'static str,
     /// The element: `#id`, or its kind where it has no id.
     pub element: String,

@@ -1,7 +1,7 @@
 //! The rules every shape keeps before anything is packed ([`validate_shapes`]), and the
 //! errors that name where one is broken ([`ShapeSite`], [`ShapeError`]).
 
-use super::{Clip, Color, GradientKind, Paint, Path, Point, Segment, Shape, Stroke};
+use super::{Clip, Color, GradientKind, Group, Paint, Path, Point, Segment, Shape, Stroke};
 use thiserror::Error;
 
 /// Where in a list of shapes something is.
@@ -163,7 +163,7 @@ fn stroke_problem(s: &Stroke) -> Option<String> {
 }
 
 /// Checks every shape: numbers finite (its clip's parts' too), conic weights positive,
-/// colours and opacities in [0, 1], stroke widths non-negative, miter limits at least 1,
+/// colours and opacities (its groups' too) in [0, 1], stroke widths non-negative, miter limits at least 1,
 /// dash patterns that end.
 /// The first problem in shape order is returned.
 pub fn validate_shapes(shapes: &[Shape]) -> Result<(), ShapeError> {
@@ -203,8 +203,27 @@ pub fn validate_shapes(shapes: &[Shape]) -> Result<(), ShapeError> {
         {
             return fail(site(None, None), problem);
         }
+        if let Some(group) = &shape.group
+            && !(index > 0 && shape.same_group(&shapes[index - 1]))
+            && let Some(problem) = group_problem(group)
+        {
+            return fail(site(None, None), problem);
+        }
     }
     Ok(())
+}
+
+/// The first opacity of `group` and the groups it lies in that is not in [0, 1], named
+/// by its place (`group.within.opacity is 2, …`).
+fn group_problem(group: &Group) -> Option<String> {
+    let mut name = String::from("group");
+    for level in std::iter::successors(Some(group), |g| g.within.as_deref()) {
+        if let Some(problem) = unit_problem(&format!("{name}.opacity"), level.opacity) {
+            return Some(problem);
+        }
+        name.push_str(".within");
+    }
+    None
 }
 
 /// The first broken point or segment of `path`: its subpath, its segment (none for the

@@ -20,7 +20,12 @@
 //!            count reset to 0
 //!   a clip, before a row of clipped layers: each level's parts as layers that mark
 //!            their union instead of painting, the levels intersected; cleared after
+//!   a group: its layer image (drawn before the pass, below) composited over its region
 //! ── colour write → compute read ── resolve (mean of the samples, UNORM) → host
+//!
+//! before the render pass, per group with an opacity (inner groups first): a render
+//! pass of its own over a layer image of the group's region, cleared to transparency,
+//! its layers drawn as above; the image is left for the composite's reads
 //! ```
 //!
 //! A fan from a subpath's first vertex covers each point as many times, with sign, as
@@ -61,7 +66,7 @@ use ash::vk;
 use std::sync::Arc;
 use std::time::Instant;
 
-pub use super::fill_paint::{layer_params, paint_at, stop_records};
+pub use super::fill_paint::{composite_pixel, layer_params, paint_at, stop_records};
 
 /// The colour format of fill targets: encoded values blended as they are.
 pub const FILL_FORMAT: vk::Format = vk::Format::R8G8B8A8_UNORM;
@@ -176,7 +181,14 @@ impl Default for FillOptions {
 ///   write mask: `Part`: `NOT_EQUAL`, `count`, `union`, `REPLACE`, `KEEP`,
 ///   `count | union`; `First`: `NOT_EQUAL`, `union`, `clip`, `REPLACE`, `ZERO`,
 ///   `union | clip`; `Within`: `LESS`, `union | clip`, `clip`, `REPLACE`, `ZERO`,
-///   `union | clip`; `Clear`: `ALWAYS`, `0xff`, 0, `ZERO`, `ZERO`, `union | clip`.
+///   `union | clip`; `Clear`: `ALWAYS`, `0xff`, 0, `ZERO`, `ZERO`, `union | clip`;
+/// - **composite** (the cover's vertex stage over the group's region,
+///   `shaders/render_composite.frag` reading the layer image as set 1 of
+///   [`FillPipelines::composite_layout`]): no stencil test, blended premultiplied.
+///
+/// Group layers ([`super::fill_geometry::GroupDraw`]) are drawn with a second set of the
+/// same pipelines, made for a render pass of their own (one colour attachment of the
+/// caller's format and sample count, and a stencil) by the first frame with a group.
 ///
 /// Viewport and scissor are dynamic.
 pub struct FillPipelines {
@@ -193,9 +205,23 @@ pub struct FillPipelines {
     clip_first: vk::Pipeline,
     clip_within: vk::Pipeline,
     clip_clear: vk::Pipeline,
+    /// The composite of a group's layer image ([`FillPipelines::composite`]).
+    composite: vk::Pipeline,
     layout: vk::PipelineLayout,
     /// Set 0 of the fill passes: the gradient stops (`shaders/render_fill.frag`).
     set_layout: vk::DescriptorSetLayout,
+    /// The composite's layout: set 0 as `layout`'s, set 1 the layer image, the same push
+    /// constants (so binding set 1 keeps set 0 bound).
+    composite_layout: vk::PipelineLayout,
+    /// Set 1 of the composite: one layer image (`shaders/render_composite.frag`).
+    layer_set_layout: vk::DescriptorSetLayout,
+    /// The pipelines of the render pass that group layers are drawn in, made by the first
+    /// frame with a group.
+    layers: std::sync::OnceLock<LayerPipelines>,
+    /// The colour format of the caller's attachment: the layer images'.
+    colour_format: vk::Format,
+    /// The stencil format of layer images (`stencil_format` of the sample count).
+    stencil_format: vk::Format,
     samples: vk::SampleCountFlags,
     /// `maxDrawIndirectCount`: the most fans one indirect draw may take.
     max_draw_indirect_count: u32,
@@ -214,6 +240,7 @@ impl Drop for FillPipelines {
                 self.clip_first,
                 self.clip_within,
                 self.clip_clear,
+                self.composite,
             ]
             .into_iter()
             .chain(self.covers.rectangle)
@@ -225,7 +252,9 @@ impl Drop for FillPipelines {
                 device.destroy_pipeline(p, None);
             }
             device.destroy_pipeline_layout(self.layout, None);
+            device.destroy_pipeline_layout(self.composite_layout, None);
             device.destroy_descriptor_set_layout(self.set_layout, None);
+            device.destroy_descriptor_set_layout(self.layer_set_layout, None);
             if let Some(expand) = self.expand.get() {
                 device.destroy_pipeline(expand.pipeline, None);
                 device.destroy_pipeline_layout(expand.layout, None);
@@ -235,6 +264,23 @@ impl Drop for FillPipelines {
                 device.destroy_shader_module(m, None);
             }
         }
+    }
+}
+
+/// The render pass that group layers are drawn in (`fill_pass` of the layer images'
+/// formats) and the fill pipelines made for it.
+pub(super) struct LayerPipelines {
+    /// The pipelines, drawing into layer images.
+    pub(super) pipes: Box<FillPipelines>,
+    /// The layer images' render pass: colour cleared to transparency and left for the
+    /// composite's reads, stencil cleared.
+    pub(super) pass: vk::RenderPass,
+}
+
+impl Drop for LayerPipelines {
+    fn drop(&mut self) {
+        // SAFETY: dropped with the pipelines that drew with it, once nothing is pending.
+        unsafe { self.pipes.ctx.device().destroy_render_pass(self.pass, None) };
     }
 }
 
@@ -288,7 +334,8 @@ pub fn stencil_format(ctx: &GpuContext, samples: vk::SampleCountFlags) -> Option
 
 impl FillPipelines {
     /// The fill pipelines for subpass `subpass` of `render_pass`, at `samples` samples
-    /// per pixel.
+    /// per pixel, whose colour attachment has the format `colour_format` (group layers,
+    /// drawn in a render pass of the pipelines' own, take it too).
     ///
     /// The colour attachment should hold encoded values (UNORM, as [`FILL_FORMAT`]):
     /// SVG and browsers blend sRGB-encoded colours as they are, which an sRGB attachment
@@ -309,6 +356,7 @@ impl FillPipelines {
         render_pass: vk::RenderPass,
         subpass: u32,
         samples: vk::SampleCountFlags,
+        colour_format: vk::Format,
     ) -> Result<FillPipelines, RenderError> {
         if !triangle_fans_supported(ctx) {
             return Err(RenderError::Unsupported {
@@ -317,7 +365,13 @@ impl FillPipelines {
             });
         }
         let mut partial = Partial::default();
-        match build(ctx, render_pass, subpass, samples, &mut partial) {
+        let target = PassTarget {
+            pass: render_pass,
+            subpass,
+            samples,
+            colour_format,
+        };
+        match build(ctx, target, &mut partial) {
             Ok(p) => Ok(p),
             Err(e) => {
                 // SAFETY: nothing was recorded with these objects.
@@ -398,9 +452,103 @@ impl FillPipelines {
         }
     }
 
+    /// The pipeline that composites a group's layer image
+    /// ([`super::fill_geometry::LayerDraw::composite`]) over a rectangle: the mean of its
+    /// samples times the group's opacity, blended premultiplied; no stencil test. Its
+    /// layout is [`FillPipelines::composite_layout`].
+    pub fn composite(&self) -> vk::Pipeline {
+        self.composite
+    }
+
     /// The layout of every fill pipeline.
     pub fn layout(&self) -> vk::PipelineLayout {
         self.layout
+    }
+
+    /// The composite's layout: set 0 and the push constants as [`FillPipelines::layout`]'s
+    /// (compatible with it, so binding its set 1 leaves set 0 bound), set 1 a layer image
+    /// ([`FillPipelines::layer_set_layout`]).
+    pub fn composite_layout(&self) -> vk::PipelineLayout {
+        self.composite_layout
+    }
+
+    /// The layout of the composite's set 1: the layer image (of the pipelines' sample
+    /// count), a `SAMPLED_IMAGE` at binding 0, in `SHADER_READ_ONLY_OPTIMAL`.
+    pub fn layer_set_layout(&self) -> vk::DescriptorSetLayout {
+        self.layer_set_layout
+    }
+
+    /// The pipelines that draw into group layers and their render pass (made on first
+    /// use): `Unsupported` when the device cannot sample multisampled images of the
+    /// colour format.
+    pub(super) fn layers(&self) -> Result<&LayerPipelines, RenderError> {
+        if let Some(layers) = self.layers.get() {
+            return Ok(layers);
+        }
+        let ctx = &self.ctx;
+        let unsupported = |feature: String| RenderError::Unsupported {
+            device: ctx.info().name.clone(),
+            feature,
+        };
+        // SAFETY: a plain query on the context's physical device.
+        let limits = unsafe {
+            ctx.instance()
+                .get_physical_device_properties(ctx.physical_device())
+        }
+        .limits;
+        let counts = image_sample_counts(ctx, self.colour_format, MSAA_USAGE)
+            & limits.sampled_image_color_sample_counts;
+        if !counts.contains(self.samples) {
+            return Err(unsupported(format!(
+                "sampled {:?} images of {} samples, for the layers of groups with an opacity",
+                self.colour_format,
+                self.samples.as_raw()
+            )));
+        }
+        let stencil = stencil_format(ctx, self.samples)
+            .ok_or_else(|| unsupported("a stencil attachment format".into()))?;
+        let device = ctx.device();
+        let pass = fill_pass(device, self.samples, self.colour_format, stencil, true)?;
+        let target = PassTarget {
+            pass,
+            subpass: 0,
+            samples: self.samples,
+            colour_format: self.colour_format,
+        };
+        let mut partial = Partial::default();
+        let pipes = match build(ctx, target, &mut partial) {
+            Ok(pipes) => pipes,
+            Err(e) => {
+                // SAFETY: nothing was recorded with these objects.
+                unsafe {
+                    partial.destroy(device);
+                    device.destroy_render_pass(pass, None);
+                }
+                return Err(e.into());
+            }
+        };
+        let made = LayerPipelines {
+            pipes: Box::new(pipes),
+            pass,
+        };
+        // Another thread may have made them first: then these were never used and drop.
+        let _ = self.layers.set(made);
+        Ok(self.layers.get().expect("set above"))
+    }
+
+    /// The pipelines of group layers, if [`FillPipelines::layers`] has made them.
+    pub(super) fn layers_made(&self) -> Option<&LayerPipelines> {
+        self.layers.get()
+    }
+
+    /// The colour format of the caller's attachment, and of the layer images.
+    pub(super) fn colour_format(&self) -> vk::Format {
+        self.colour_format
+    }
+
+    /// The stencil format the layer images take.
+    pub(super) fn stencil_format(&self) -> vk::Format {
+        self.stencil_format
     }
 
     /// The layout of set 0, the gradient stops.
@@ -501,11 +649,12 @@ impl RendererFill {
         let stencil_format = stencil_format(ctx, samples)
             .ok_or_else(|| unsupported("a stencil attachment format"))?;
         let mut partial = Partial::default();
-        let made = fill_pass(ctx.device(), samples, stencil_format).and_then(|pass| {
-            partial.passes.push(pass);
-            let resolve = compute_pipe(ctx, &mut partial, &shaders::RENDER_RESOLVE_UNORM)?;
-            Ok((pass, resolve))
-        });
+        let made =
+            fill_pass(ctx.device(), samples, FILL_FORMAT, stencil_format, false).and_then(|pass| {
+                partial.passes.push(pass);
+                let resolve = compute_pipe(ctx, &mut partial, &shaders::RENDER_RESOLVE_UNORM)?;
+                Ok((pass, resolve))
+            });
         let (pass, resolve) = match made {
             Ok(made) => made,
             Err(e) => {
@@ -516,7 +665,7 @@ impl RendererFill {
         };
         // SAFETY: the pass was made just above with one colour and one stencil attachment
         // of `samples` samples in its subpass 0.
-        match unsafe { FillPipelines::new(ctx, pass, 0, samples) } {
+        match unsafe { FillPipelines::new(ctx, pass, 0, samples, FILL_FORMAT) } {
             Ok(pipes) => Ok(RendererFill {
                 pipes,
                 pass,
@@ -533,13 +682,26 @@ impl RendererFill {
     }
 }
 
-fn build(
-    ctx: &Arc<GpuContext>,
+/// The subpass fill pipelines are made for.
+#[derive(Clone, Copy)]
+struct PassTarget {
     pass: vk::RenderPass,
     subpass: u32,
     samples: vk::SampleCountFlags,
+    colour_format: vk::Format,
+}
+
+fn build(
+    ctx: &Arc<GpuContext>,
+    target: PassTarget,
     partial: &mut Partial,
 ) -> GpuResult<FillPipelines> {
+    let PassTarget {
+        pass,
+        subpass,
+        samples,
+        colour_format,
+    } = target;
     let device = ctx.device();
     // The fragment shader's bindings and push constants, reflected; the push constants
     // reach the vertex shaders too.
@@ -553,6 +715,13 @@ fn build(
     let cover_vert = partial.module(device, &shaders::RENDER_COVER_VERT)?;
     let frag = partial.module(device, &shaders::RENDER_FILL_FRAG)?;
     let stroke_vert = partial.module(device, &shaders::RENDER_SHAPE_STROKE_VERT)?;
+    let (layer_set_layout, composite_layout) = composite_layouts(device, partial, set_layout)?;
+    let composite_info = if samples == vk::SampleCountFlags::TYPE_1 {
+        &shaders::RENDER_COMPOSITE_SINGLE_FRAG
+    } else {
+        &shaders::RENDER_COMPOSITE_FRAG
+    };
+    let composite_frag = partial.module(device, composite_info)?;
 
     let bindings = [vk::VertexInputBindingDescription {
         binding: 0,
@@ -743,6 +912,15 @@ fn build(
     )))?;
     // After the row: both cleared.
     let clip_clear = make(clip_desc(op(always, 0xff, 0, both(zero), marks)))?;
+    // Over the group's region, whatever the stencil holds (the layer holds the group's
+    // clips and coverage).
+    let composite = make(GraphicsDesc {
+        fragment: composite_frag,
+        fragment_entry: composite_info.entry_point,
+        layout: composite_layout,
+        stencil: Some(vk::PipelineDepthStencilStateCreateInfo::default()),
+        ..cover_desc(Blend::Premultiplied)
+    })?;
     Ok(FillPipelines {
         stencils,
         expand: std::sync::OnceLock::new(),
@@ -751,8 +929,14 @@ fn build(
         clip_first,
         clip_within,
         clip_clear,
+        composite,
         layout,
         set_layout,
+        composite_layout,
+        layer_set_layout,
+        layers: std::sync::OnceLock::new(),
+        colour_format,
+        stencil_format: stencil_format(ctx, samples).unwrap_or(vk::Format::UNDEFINED),
         samples,
         // SAFETY: a plain query on the context's physical device.
         max_draw_indirect_count: unsafe {
@@ -766,23 +950,31 @@ fn build(
     })
 }
 
-/// The fill pass: colour ([`FILL_FORMAT`]) cleared and stored, left in
-/// `COLOR_ATTACHMENT_OPTIMAL` for the resolve; stencil cleared, not stored.
+/// The fill pass: colour (`colour_format`) cleared and stored, left in
+/// `COLOR_ATTACHMENT_OPTIMAL` for the resolve, or for a group's layer (`layer`) in
+/// `SHADER_READ_ONLY_OPTIMAL` for the composite; stencil cleared, not stored.
 fn fill_pass(
     device: &ash::Device,
     samples: vk::SampleCountFlags,
+    colour_format: vk::Format,
     stencil_format: vk::Format,
+    layer: bool,
 ) -> GpuResult<vk::RenderPass> {
+    let colour_final = if layer {
+        vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL
+    } else {
+        vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL
+    };
     let attachments = [
         vk::AttachmentDescription::default()
-            .format(FILL_FORMAT)
+            .format(colour_format)
             .samples(samples)
             .load_op(vk::AttachmentLoadOp::CLEAR)
             .store_op(vk::AttachmentStoreOp::STORE)
             .stencil_load_op(vk::AttachmentLoadOp::DONT_CARE)
             .stencil_store_op(vk::AttachmentStoreOp::DONT_CARE)
             .initial_layout(vk::ImageLayout::UNDEFINED)
-            .final_layout(vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL),
+            .final_layout(colour_final),
         vk::AttachmentDescription::default()
             .format(stencil_format)
             .samples(samples)
@@ -807,7 +999,7 @@ fn fill_pass(
         .depth_stencil_attachment(&stencil)];
     // The previous frame's resolve (a compute read of the colour) and its stencil tests
     // come before this pass's clears and writes.
-    let dependencies = [vk::SubpassDependency {
+    let mut dependencies = vec![vk::SubpassDependency {
         src_subpass: vk::SUBPASS_EXTERNAL,
         dst_subpass: 0,
         src_stage_mask: vk::PipelineStageFlags::COLOR_ATTACHMENT_OUTPUT
@@ -823,12 +1015,67 @@ fn fill_pass(
             | vk::AccessFlags::DEPTH_STENCIL_ATTACHMENT_WRITE,
         dependency_flags: vk::DependencyFlags::empty(),
     }];
+    if layer {
+        // A layer's colour writes come before the composite's reads of it (in the
+        // picture's pass or in the layer of the group around it).
+        dependencies.push(vk::SubpassDependency {
+            src_subpass: 0,
+            dst_subpass: vk::SUBPASS_EXTERNAL,
+            src_stage_mask: vk::PipelineStageFlags::COLOR_ATTACHMENT_OUTPUT,
+            dst_stage_mask: vk::PipelineStageFlags::FRAGMENT_SHADER,
+            src_access_mask: vk::AccessFlags::COLOR_ATTACHMENT_WRITE,
+            dst_access_mask: vk::AccessFlags::SHADER_READ,
+            dependency_flags: vk::DependencyFlags::empty(),
+        });
+    }
     let info = vk::RenderPassCreateInfo::default()
         .attachments(&attachments)
         .subpasses(&subpasses)
         .dependencies(&dependencies);
     // SAFETY: valid create info; destroyed with the pipelines.
     unsafe { device.create_render_pass(&info, None) }.map_err(vk_error("vkCreateRenderPass"))
+}
+
+/// The composite's set 1 layout (the bindings of `shaders/render_composite.frag`'s set 1,
+/// reflected) and its pipeline layout: `stops` as set 0, and the fill pipelines' push
+/// constants.
+fn composite_layouts(
+    device: &ash::Device,
+    partial: &mut Partial,
+    stops: vk::DescriptorSetLayout,
+) -> GpuResult<(vk::DescriptorSetLayout, vk::PipelineLayout)> {
+    let info = &shaders::RENDER_COMPOSITE_FRAG;
+    let bindings: Vec<vk::DescriptorSetLayoutBinding> = info
+        .bindings
+        .iter()
+        .filter(|b| b.set == 1)
+        .map(|b| {
+            vk::DescriptorSetLayoutBinding::default()
+                .binding(b.binding)
+                .descriptor_type(crate::gpu::pipelines::descriptor_type(b.kind))
+                .descriptor_count(1)
+                .stage_flags(vk::ShaderStageFlags::FRAGMENT)
+        })
+        .collect();
+    let set_info = vk::DescriptorSetLayoutCreateInfo::default().bindings(&bindings);
+    // SAFETY: valid create info; destroyed with the pipelines (or by `partial`).
+    let layer_set = unsafe { device.create_descriptor_set_layout(&set_info, None) }
+        .map_err(vk_error("vkCreateDescriptorSetLayout"))?;
+    partial.set_layouts.push(layer_set);
+    let ranges = [vk::PushConstantRange {
+        stage_flags: vk::ShaderStageFlags::VERTEX | vk::ShaderStageFlags::FRAGMENT,
+        offset: 0,
+        size: shaders::RENDER_FILL_FRAG.push_constant_size,
+    }];
+    let sets = [stops, layer_set];
+    let layout_info = vk::PipelineLayoutCreateInfo::default()
+        .set_layouts(&sets)
+        .push_constant_ranges(&ranges);
+    // SAFETY: valid create info; destroyed with the pipelines (or by `partial`).
+    let layout = unsafe { device.create_pipeline_layout(&layout_info, None) }
+        .map_err(vk_error("vkCreatePipelineLayout"))?;
+    partial.layouts.push(layout);
+    Ok((layer_set, layout))
 }
 
 impl Renderer {
@@ -957,8 +1204,9 @@ impl Renderer {
     }
 }
 
-/// Records, submits and waits for one frame: the vertex barrier, the fill pass (colour
-/// cleared to `background`, stencil to 0) with `geometry` recorded into it, the resolve.
+/// Records, submits and waits for one frame: the vertex barrier, the groups' layers, the
+/// fill pass (colour cleared to `background`, stencil to 0) with `geometry` recorded into
+/// it, the resolve.
 ///
 /// # Safety
 /// `cmd` is not pending; `geometry` was prepared with `fill.pipes` for `target`'s size.
@@ -1006,6 +1254,7 @@ unsafe fn record_frame(
             .framebuffer(target.framebuffer)
             .render_area(area)
             .clear_values(&clears);
+        geometry.record_groups(&fill.pipes, cmd);
         device.cmd_begin_render_pass(cmd, &begin, vk::SubpassContents::INLINE);
         set_whole_viewport(device, cmd, extent);
         geometry.record(&fill.pipes, cmd);

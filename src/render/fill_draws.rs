@@ -1,7 +1,8 @@
 //! Every draw of a frame of shapes, decided on the host by [`plan_draws`] from the fill
 //! plan and the tessellator's vertex counts, before anything is recorded: the layers in
 //! painting order with their push constants, the steps that make clips in the stencil,
-//! one indirect draw per fan, and the strokes' indexed draws. Unit-tested without a
+//! the groups painted into layers of their own and composited, one indirect draw per fan,
+//! and the strokes' indexed draws. Unit-tested without a
 //! device; [`super::fill_geometry::FillGeometry::record`] records exactly this.
 
 use super::fill::ClipStep;
@@ -9,7 +10,7 @@ use super::fill_paint::{layer_params, rect_params, stop_records};
 use super::interface::{FillParams, GradientStopRecord, ShapeStrokeParams};
 use super::shape_strokes::{ShapeStrokePlan, StrokeDrawBatch, StrokeLayerPlan};
 use crate::packing::adaptive::DrawIndirect;
-use crate::packing::fill::{ClipRun, FanDraw, FillPlan, LayerPaint, LayerPart};
+use crate::packing::fill::{ClipRun, FanDraw, FillPlan, GroupRun, LayerPaint, LayerPart};
 use crate::path::FillRule;
 use std::ops::Range;
 
@@ -47,6 +48,31 @@ pub struct LayerDraw {
     /// while it is drawn, the region its clipped layers may paint; `None`: the whole
     /// picture ([`DrawPlan::size`]).
     pub scissor: Option<[f32; 4]>,
+    /// For a group's composite ([`LayerPart::Group`]): the index of its [`GroupDraw`] in
+    /// [`DrawPlan::groups`], whose layer is drawn over `params.rect` (its region) with
+    /// [`FillPipelines::composite`](super::fill::FillPipelines::composite), the layer's
+    /// origin in the target's pixels in `params.geometry[0..2]` and the group's opacity
+    /// in every channel of `params.colour`.
+    pub composite: Option<u32>,
+}
+
+/// A group ([`crate::path::Group`]) of the frame: its layers drawn into a layer image of
+/// its own, over transparency, before the pass that composites it (the picture's, or
+/// the group's it lies in).
+///
+/// The layer image holds the group's region alone. Its layers' rectangles, scissors and
+/// clip maps (`FillParams::to_clip`) stay in the picture's pixels, for a viewport offset
+/// by the region's origin (`-x0, -y0`, the picture's size); what the fragment stage reads
+/// from the pixel's position (a gradient's `from_pixels_offset`, a composite's origin) is
+/// in the layer image's own pixels.
+#[derive(Clone, Debug, PartialEq)]
+pub struct GroupDraw {
+    /// The pixels the layer holds: `x0, y0, x1, y1`, whole pixels inside the picture.
+    pub region: [u32; 4],
+    /// The group's opacity.
+    pub opacity: f32,
+    /// Its layers, in painting order (composites of the groups inside it among them).
+    pub layers: Vec<LayerDraw>,
 }
 
 /// The stencil draws of a stroke expanded on the device, with
@@ -68,8 +94,12 @@ pub struct StrokeDraws {
 /// Every draw of a frame, decided on the host.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct DrawPlan {
-    /// The layers that draw anything, in painting order.
+    /// The layers that draw anything, in painting order (a group's composite in the place
+    /// of its layers).
     pub layers: Vec<LayerDraw>,
+    /// The groups, in the order their layer images are drawn: a group after the groups
+    /// inside it.
+    pub groups: Vec<GroupDraw>,
     /// One draw per fan of at least 3 vertices, layer after layer.
     pub draws: Vec<DrawIndirect>,
     /// The indexed draws of every stroke expanded on the device.
@@ -123,22 +153,14 @@ pub fn plan_draws(
         plan,
         fans,
         expanded: strokes.layers.iter().peekable(),
+        runs: plan.clips.iter().peekable(),
+        groups: plan.groups.iter().peekable(),
         width,
         height,
     };
-    let mut runs = plan.clips.iter().peekable();
-    let mut index = 0;
-    while index < plan.layers.len() {
-        if let Some(run) = runs.next_if(|run| run.levels[0].start == index) {
-            layers.clip_run(run, &mut out);
-            index = run.layers.end;
-            continue;
-        }
-        if let Some(draw) = layers.layer(index, &mut out.draws) {
-            out.layers.push(draw);
-        }
-        index += 1;
-    }
+    let mut picture = Vec::new();
+    layers.sequence(0..plan.layers.len(), &mut picture, &mut out);
+    out.layers = picture;
     out
 }
 
@@ -148,11 +170,87 @@ struct LayerDraws<'p> {
     fans: &'p [FanDraw],
     /// The expanded strokes not yet drawn, in the layers' order.
     expanded: std::iter::Peekable<std::slice::Iter<'p, StrokeLayerPlan>>,
+    /// The clipped rows not yet drawn.
+    runs: std::iter::Peekable<std::slice::Iter<'p, ClipRun>>,
+    /// The groups not yet drawn, in the order they begin.
+    groups: std::iter::Peekable<std::slice::Iter<'p, GroupRun>>,
     width: u32,
     height: u32,
 }
 
-impl LayerDraws<'_> {
+impl<'p> LayerDraws<'p> {
+    /// The draws of the plan's layers `range` (whole groups and clipped rows) into
+    /// `into`, the fans' into `out.draws` and the groups' into `out.groups`.
+    fn sequence(&mut self, range: Range<usize>, into: &mut Vec<LayerDraw>, out: &mut DrawPlan) {
+        let mut index = range.start;
+        while index < range.end {
+            // A group begins before a clipped row inside it.
+            if let Some(group) = self.groups.next_if(|g| g.layers.start == index) {
+                self.group(group, into, out);
+                index = group.layers.end;
+                continue;
+            }
+            if let Some(run) = self.runs.next_if(|run| run.levels[0].start == index) {
+                self.clip_run(run, into, &mut out.draws);
+                index = run.layers.end;
+                continue;
+            }
+            if let Some(draw) = self.layer(index, &mut out.draws) {
+                into.push(draw);
+            }
+            index += 1;
+        }
+    }
+
+    /// The draws of a group: its layers into a [`GroupDraw`] of their region, and its
+    /// composite into `into`. None when it draws nothing.
+    fn group(&mut self, group: &'p GroupRun, into: &mut Vec<LayerDraw>, out: &mut DrawPlan) {
+        let (draws_mark, groups_mark) = (out.draws.len(), out.groups.len());
+        let mut layers = Vec::new();
+        self.sequence(group.layers.clone(), &mut layers, out);
+        // What paints (clips' steps lie inside what they clip), in whole pixels already.
+        let region = layers
+            .iter()
+            .filter(|l| l.clip_step.is_none())
+            .map(|l| l.params.rect)
+            .reduce(rect_union)
+            .filter(|r| r[0] < r[2] && r[1] < r[3]);
+        let Some(region) = region else {
+            out.draws.truncate(draws_mark);
+            out.groups.truncate(groups_mark);
+            return;
+        };
+        for layer in &mut layers {
+            into_layer_frame(layer, [region[0], region[1]]);
+        }
+        let shape = layers[0].shape;
+        out.groups.push(GroupDraw {
+            region: region.map(|v| v as u32),
+            opacity: group.opacity as f32,
+            layers,
+        });
+        let at = out.draws.len() as u32;
+        let opacity = group.opacity as f32;
+        into.push(LayerDraw {
+            shape,
+            part: LayerPart::Group,
+            rule: FillRule::NonZero,
+            params: FillParams {
+                rect: region,
+                colour: [opacity; 4],
+                geometry: [region[0], region[1], 0.0, 0.0],
+                ..rect_params(self.width, self.height)
+            },
+            fans: at..at,
+            stroke: None,
+            opaque: false,
+            clipped: false,
+            clip_step: None,
+            scissor: None,
+            composite: Some(out.groups.len() as u32 - 1),
+        });
+    }
+
     /// The draw of layer `index`, its fans appended to `draws`; `None` when it would draw
     /// nothing.
     fn layer(&mut self, index: usize, draws: &mut Vec<DrawIndirect>) -> Option<LayerDraw> {
@@ -173,6 +271,7 @@ impl LayerDraws<'_> {
             clipped: false,
             clip_step: (layer.part == LayerPart::Clip).then_some(ClipStep::Part),
             scissor: None,
+            composite: None,
         };
         if layer.stroke.is_some() {
             let stroke = self.expanded.next_if(|s| s.layer == index)?;
@@ -210,15 +309,20 @@ impl LayerDraws<'_> {
     /// The draws of a clipped row: each level's parts and the step that intersects it
     /// with the levels before, the clipped layers, the step that clears the clip. None
     /// when the clip or the row draws nothing.
-    fn clip_run(&mut self, run: &ClipRun, out: &mut DrawPlan) {
-        let mark = out.draws.len();
+    fn clip_run(
+        &mut self,
+        run: &ClipRun,
+        into: &mut Vec<LayerDraw>,
+        draws: &mut Vec<DrawIndirect>,
+    ) {
+        let mark = draws.len();
         let shape = run_shape(self.plan, run);
         // The clipped layers first: the clip matters only where they may paint, so the
         // clip is made only there (a clip far larger than what it clips costs no more).
         let mut painted = Vec::new();
         let mut region: Option<[f32; 4]> = None;
         for index in run.layers.clone() {
-            if let Some(mut layer) = self.layer(index, &mut out.draws) {
+            if let Some(mut layer) = self.layer(index, draws) {
                 layer.clipped = true;
                 region =
                     Some(region.map_or(layer.params.rect, |r| rect_union(r, layer.params.rect)));
@@ -229,14 +333,14 @@ impl LayerDraws<'_> {
         for level in &run.levels {
             let parts: Vec<LayerDraw> = level
                 .clone()
-                .filter_map(|index| self.layer(index, &mut out.draws))
+                .filter_map(|index| self.layer(index, draws))
                 .collect();
             let bounds = parts.iter().map(|p| p.params.rect).reduce(rect_union);
             region = region.zip(bounds).map(|(r, b)| rect_intersection(r, b));
             levels.push(parts);
         }
         let Some(region) = region.filter(|r| r[0] < r[2] && r[1] < r[3]) else {
-            out.draws.truncate(mark);
+            draws.truncate(mark);
             return;
         };
         // The parts' fans are drawn with the scissor a pixel beyond the region, and every
@@ -254,7 +358,7 @@ impl LayerDraws<'_> {
             ]
         };
         let (scissor, reach) = (grown(1.0), grown(2.0));
-        let mut draws = Vec::new();
+        let mut steps = Vec::new();
         for (k, parts) in levels.into_iter().enumerate() {
             // Each part's step resets its fans' counts wherever the scissor let them in.
             // (The region lies inside the level's bounds, so some part reaches it.)
@@ -263,7 +367,7 @@ impl LayerDraws<'_> {
                 if rect[0] < rect[2] && rect[1] < rect[3] {
                     part.params.rect = rect;
                     part.scissor = Some(scissor);
-                    draws.push(part);
+                    steps.push(part);
                 }
             }
             let step = if k == 0 {
@@ -271,11 +375,11 @@ impl LayerDraws<'_> {
             } else {
                 ClipStep::Within
             };
-            draws.push(self.step(step, shape, reach, out.draws.len()));
+            steps.push(self.step(step, shape, reach, draws.len()));
         }
-        draws.extend(painted);
-        draws.push(self.step(ClipStep::Clear, shape, reach, out.draws.len()));
-        out.layers.extend(draws);
+        steps.extend(painted);
+        steps.push(self.step(ClipStep::Clear, shape, reach, draws.len()));
+        into.extend(steps);
     }
 
     /// A step of a clip alone, over `rect`.
@@ -295,6 +399,28 @@ impl LayerDraws<'_> {
             clipped: false,
             clip_step: Some(step),
             scissor: None,
+            composite: None,
+        }
+    }
+}
+
+/// Moves what `layer`'s fragment stage reads from the pixel's position into the frame of
+/// a layer image whose first pixel is the picture's `origin`: a gradient's map from
+/// pixels, a composite's origin.
+fn into_layer_frame(layer: &mut LayerDraw, origin: [f32; 2]) {
+    let shift = |params: &mut FillParams| {
+        // from_pixels(p + origin) = M p + (M origin + offset).
+        let m = params.from_pixels;
+        params.from_pixels_offset[0] += m[0] * origin[0] + m[2] * origin[1];
+        params.from_pixels_offset[1] += m[1] * origin[0] + m[3] * origin[1];
+    };
+    if layer.composite.is_some() {
+        layer.params.geometry[0] -= origin[0];
+        layer.params.geometry[1] -= origin[1];
+    } else {
+        shift(&mut layer.params);
+        if let Some(stroke) = &mut layer.stroke {
+            shift(&mut stroke.cover);
         }
     }
 }
@@ -524,6 +650,99 @@ mod tests {
             plan_draws(&plan, &thin, &Default::default(), 32, 32)
                 .layers
                 .is_empty()
+        );
+    }
+
+    #[test]
+    fn groups_draw_into_layers_of_their_region_inner_ones_first() {
+        use crate::path::{Gradient, GradientKind, GradientStop, Group, Paint, Spread};
+        use std::sync::Arc;
+        let outer = Arc::new(Group {
+            opacity: 0.5,
+            within: None,
+        });
+        let inner = Arc::new(Group {
+            opacity: 0.25,
+            within: Some(outer.clone()),
+        });
+        let fade = Paint::Gradient(Gradient {
+            kind: GradientKind::Linear {
+                start: [0.0, 0.0],
+                end: [10.0, 0.0],
+            },
+            stops: vec![
+                GradientStop {
+                    offset: 0.0,
+                    color: Color::BLACK,
+                },
+                GradientStop {
+                    offset: 1.0,
+                    color: Color::rgb8(255, 255, 255),
+                },
+            ],
+            spread: Spread::Pad,
+            transform: Transform::IDENTITY,
+        });
+        let shape = |at: [f64; 2], size, group: &Arc<Group>, paint: Paint| Shape {
+            group: Some(group.clone()),
+            ..Shape::filled(
+                Path {
+                    subpaths: vec![square(at, size)],
+                },
+                Fill {
+                    paint,
+                    ..Fill::default()
+                },
+            )
+        };
+        let shapes = [
+            shape([10.0, 12.0], 4.0, &outer, Color::BLACK.into()),
+            shape([20.0, 30.0], 6.0, &inner, fade),
+            shape([30.0, 20.0], 2.0, &outer, Color::BLACK.into()),
+            // Past the picture's right edge: the region stops at it.
+            shape([60.0, 8.0], 10.0, &outer, Color::BLACK.into()),
+        ];
+        let plan = plan_fills(&shapes, &Transform::IDENTITY).unwrap();
+        let draws = plan_draws(
+            &plan,
+            &two_vertices_a_curve(&plan),
+            &Default::default(),
+            64,
+            48,
+        );
+        // The picture holds the outer group's composite alone.
+        assert_eq!(draws.layers.len(), 1);
+        let composite = &draws.layers[0];
+        assert_eq!(
+            (composite.part, composite.composite),
+            (LayerPart::Group, Some(1))
+        );
+        assert_eq!(composite.params.rect, [10.0, 8.0, 64.0, 36.0]);
+        assert_eq!(composite.params.colour, [0.5; 4]);
+        assert_eq!(composite.params.geometry[..2], [10.0, 8.0]);
+        // The inner group first, then the outer, which composites it.
+        let [inner_draw, outer_draw] = &draws.groups[..] else {
+            panic!("{:?}", draws.groups)
+        };
+        assert_eq!(inner_draw.region, [20, 30, 26, 36]);
+        assert_eq!(inner_draw.opacity, 0.25);
+        assert_eq!(outer_draw.region, [10, 8, 64, 36]);
+        let parts: Vec<(usize, Option<u32>)> = outer_draw
+            .layers
+            .iter()
+            .map(|l| (l.shape, l.composite))
+            .collect();
+        assert_eq!(parts, [(0, None), (1, Some(0)), (2, None), (3, None)]);
+        // In the outer layer's pixels: the inner layer's origin, less the outer's.
+        assert_eq!(outer_draw.layers[1].params.geometry[..2], [10.0, 22.0]);
+        assert_eq!(outer_draw.layers[1].params.rect, [20.0, 30.0, 26.0, 36.0]);
+        // The gradient reads the inner layer's pixels: its pixel 0 is the picture's 20.
+        let gradient = &inner_draw.layers[0].params;
+        assert_eq!(gradient.from_pixels_offset[..2], [20.0, 30.0]);
+        assert_eq!(
+            gradient.rect,
+            [20.0, 30.0, 26.0, 36.0],
+            "rectangles stay in the picture's"
         );
     }
 }

@@ -22,19 +22,21 @@
 //! // Once: pipelines for subpass 0 of the renderer's pass, whose subpass has one colour
 //! // attachment and a stencil attachment of `stencil_format(&ctx, samples)`.
 //! let samples = vk::SampleCountFlags::TYPE_4;
-//! let pipes = unsafe { FillPipelines::new(&ctx, my_pass, 0, samples)? };
+//! let pipes = unsafe { FillPipelines::new(&ctx, my_pass, 0, samples, vk::Format::R8G8B8A8_UNORM)? };
 //! let mut tess = Tessellator::new(ctx.clone())?;
 //! // Each frame: tessellate (submits and waits), then record into the renderer's pass.
 //! let options = FillOptions { width: 800, height: 600, ..Default::default() };
 //! let geometry = FillGeometry::prepare(&mut tess, &pipes, shapes, &options)?;
-//! // Before the pass: the barrier `curvetess::gpu::tessellator::VERTEX_INPUT_BARRIER`.
+//! // Before the pass: the barrier `curvetess::gpu::tessellator::VERTEX_INPUT_BARRIER`,
+//! // then the layers of groups with an opacity, each in a render pass of its own:
+//! unsafe { geometry.record_groups(&pipes, cmd) };
 //! // In the pass (stencil cleared to 0, viewport and scissor 800 × 600):
 //! unsafe { geometry.record(&pipes, cmd) };
 //! // Submit; keep `geometry` (it borrows `tess`) and `pipes` until the commands finish.
 //! # Ok(()) }
 //! ```
 
-pub use super::fill_draws::{DrawPlan, LayerDraw, StrokeDraws, plan_draws};
+pub use super::fill_draws::{DrawPlan, GroupDraw, LayerDraw, StrokeDraws, plan_draws};
 pub use super::stroke_dispatch::STROKE_VERTEX_BYTES;
 
 use super::fill::{FillOptions, FillPipelines, VERTEX_STRIDE};
@@ -43,6 +45,7 @@ use super::options::RenderError;
 use super::resources::upload;
 use super::shape_strokes::{ShapeStrokePlan, plan_shape_strokes};
 use super::stroke_dispatch::{ExpandedStrokes, check_stroke_reach, expand_strokes};
+use super::target::{GpuImage, MSAA_USAGE};
 use crate::adaptive::AdaptiveError;
 use crate::gpu::error::{GpuResult, vk_error};
 use crate::gpu::memory::GpuBuffer;
@@ -70,6 +73,8 @@ pub struct FillGeometry<'t> {
     stops: GpuBuffer,
     pool: vk::DescriptorPool,
     set: vk::DescriptorSet,
+    /// The layer images of [`DrawPlan::groups`] (none without groups).
+    groups: Option<GroupLayers>,
     vertices: u64,
     clamped: Vec<usize>,
     ctx: Arc<GpuContext>,
@@ -188,6 +193,18 @@ impl<'t> FillGeometry<'t> {
             vk::BufferUsageFlags::STORAGE_BUFFER,
         )?;
         let (pool, set) = stops_set(&ctx, pipes.set_layout(), stops.buffer())?;
+        let groups = if draws.groups.is_empty() {
+            None
+        } else {
+            match GroupLayers::new(&ctx, pipes, &draws.groups) {
+                Ok(groups) => Some(groups),
+                Err(e) => {
+                    // SAFETY: nothing used the pool yet.
+                    unsafe { ctx.device().destroy_descriptor_pool(pool, None) };
+                    return Err(e);
+                }
+            }
+        };
         Ok(FillGeometry {
             plan: draws,
             positions,
@@ -196,6 +213,7 @@ impl<'t> FillGeometry<'t> {
             stops,
             pool,
             set,
+            groups,
             vertices,
             clamped,
             ctx,
@@ -206,13 +224,14 @@ impl<'t> FillGeometry<'t> {
     /// Records the layers, in order, into `cmd`: per layer, its fans into the stencil
     /// (`vkCmdDrawIndirect`, in runs as the device allows) and its cover, which paints
     /// where the stencil is set and resets it to 0; a device stroke's triangles
-    /// (`vkCmdDrawIndexed`) into the stencil, then the same triangles as its cover.
+    /// (`vkCmdDrawIndexed`) into the stencil, then the same triangles as its cover; a
+    /// group's composite of its layer image, which [`FillGeometry::record_groups`] drew.
     ///
-    /// It binds the fill pipelines, vertex buffer 0, descriptor set 0 and the push
-    /// constants, and leaves them bound: a caller that draws more in the pass binds its
-    /// own again. The stencil is 0 again wherever it drew. A frame with clips sets the
-    /// scissor to each clip's region while it makes it ([`LayerDraw::scissor`]) and
-    /// leaves it at the whole `width` × `height` afterwards.
+    /// It binds the fill pipelines, vertex buffer 0, descriptor sets 0 (and 1, for
+    /// composites) and the push constants, and leaves them bound: a caller that draws more
+    /// in the pass binds its own again. The stencil is 0 again wherever it drew. A frame
+    /// with clips sets the scissor to each clip's region while it makes it
+    /// ([`LayerDraw::scissor`]) and leaves it at the whole `width` × `height` afterwards.
     ///
     /// # Safety
     /// - `cmd` is recording inside an instance of the render pass (or one compatible with
@@ -223,10 +242,102 @@ impl<'t> FillGeometry<'t> {
     /// - `cmd` is submitted to the context's queue (the one the tessellation ran on: its
     ///   buffers are not shared with other queue families), and before the pass it or a
     ///   command buffer submitted before it, after `prepare` returned, recorded
-    ///   [`crate::gpu::tessellator::VERTEX_INPUT_BARRIER`];
+    ///   [`crate::gpu::tessellator::VERTEX_INPUT_BARRIER`] and then
+    ///   [`FillGeometry::record_groups`] (where the plan has groups);
     /// - the geometry and `pipes` are kept until the commands have finished.
     pub unsafe fn record(&self, pipes: &FillPipelines, cmd: vk::CommandBuffer) {
-        if self.plan.layers.is_empty() {
+        let [width, height] = self.plan.size;
+        let picture = LayerFrame {
+            origin: [0, 0],
+            extent: [width, height],
+        };
+        // SAFETY: as the caller guarantees.
+        unsafe { self.record_layers(pipes, cmd, &self.plan.layers, picture) };
+    }
+
+    /// Records the layer image of every group ([`DrawPlan::groups`], inner groups first),
+    /// each in a render pass of its own (the fill pipelines' layer pass, colour cleared to
+    /// transparency, stencil to 0) with the viewport offset by its region's origin. The
+    /// pass leaves the image for the composites' fragment reads. Nothing is recorded for a
+    /// plan without groups.
+    ///
+    /// # Safety
+    /// - `cmd` is recording outside any render pass, and `pipes` are the pipelines this
+    ///   geometry was prepared with;
+    /// - `cmd` is submitted to the context's queue, after
+    ///   [`crate::gpu::tessellator::VERTEX_INPUT_BARRIER`] (recorded in it or in a command
+    ///   buffer submitted before it, after `prepare` returned), and before the commands of
+    ///   [`FillGeometry::record`] (in it, or in a command buffer submitted after it);
+    /// - the geometry and `pipes` are kept until the commands have finished.
+    pub unsafe fn record_groups(&self, pipes: &FillPipelines, cmd: vk::CommandBuffer) {
+        let (Some(groups), Some(layers)) = (&self.groups, pipes.layers_made()) else {
+            return;
+        };
+        let device = self.ctx.device();
+        let clears = [
+            vk::ClearValue {
+                color: vk::ClearColorValue { float32: [0.0; 4] },
+            },
+            vk::ClearValue {
+                depth_stencil: vk::ClearDepthStencilValue {
+                    depth: 0.0,
+                    stencil: 0,
+                },
+            },
+        ];
+        let [width, height] = self.plan.size;
+        for (group, image) in self.plan.groups.iter().zip(&groups.images) {
+            let [x0, y0, x1, y1] = group.region;
+            let frame = LayerFrame {
+                origin: [x0, y0],
+                extent: [x1 - x0, y1 - y0],
+            };
+            let extent = vk::Extent2D {
+                width: frame.extent[0],
+                height: frame.extent[1],
+            };
+            let begin = vk::RenderPassBeginInfo::default()
+                .render_pass(layers.pass)
+                .framebuffer(image.framebuffer)
+                .render_area(vk::Rect2D {
+                    offset: vk::Offset2D::default(),
+                    extent,
+                })
+                .clear_values(&clears);
+            // The picture's pixels land on the layer's, less its origin.
+            let viewport = vk::Viewport {
+                x: -(x0 as f32),
+                y: -(y0 as f32),
+                width: width as f32,
+                height: height as f32,
+                min_depth: 0.0,
+                max_depth: 1.0,
+            };
+            // SAFETY: as the caller guarantees; the framebuffer was made for the layer
+            // pass, with the group's extent.
+            unsafe {
+                device.cmd_begin_render_pass(cmd, &begin, vk::SubpassContents::INLINE);
+                device.cmd_set_viewport(cmd, 0, &[viewport]);
+                device.cmd_set_scissor(cmd, 0, &[frame.scissor(None)]);
+                self.record_layers(&layers.pipes, cmd, &group.layers, frame);
+                device.cmd_end_render_pass(cmd);
+            }
+        }
+    }
+
+    /// Records `layers` into the pass of `frame`, drawn with `pipes`.
+    ///
+    /// # Safety
+    /// As [`FillGeometry::record`], in the pass and subpass `pipes` were made for, with
+    /// the viewport and scissor of `frame` set.
+    unsafe fn record_layers(
+        &self,
+        pipes: &FillPipelines,
+        cmd: vk::CommandBuffer,
+        layers: &[LayerDraw],
+        frame: LayerFrame,
+    ) {
+        if layers.is_empty() {
             return;
         }
         let device = self.ctx.device();
@@ -237,7 +348,8 @@ impl<'t> FillGeometry<'t> {
         };
         let max_draws = pipes.max_draw_indirect_count();
         // SAFETY: as the caller guarantees; every draw lies within the positions the
-        // tessellator wrote (`fan_draws` of its own counts) and within `draws`.
+        // tessellator wrote (`fan_draws` of its own counts) and within `draws`, and every
+        // composite's layer image within `groups`.
         unsafe {
             if let Some(strokes) = &self.strokes {
                 device.cmd_bind_index_buffer(
@@ -257,14 +369,40 @@ impl<'t> FillGeometry<'t> {
                 &[self.set],
                 &[],
             );
-            // The scissor set now: the whole picture, as the caller set it, or a part's.
+            // The scissor set now: the whole frame, as the caller set it, or a part's.
             let mut scissor = None;
-            for layer in &self.plan.layers {
+            for layer in layers {
                 if layer.scissor != scissor {
                     scissor = layer.scissor;
-                    device.cmd_set_scissor(cmd, 0, &[scissor_rect(scissor, self.plan.size)]);
+                    device.cmd_set_scissor(cmd, 0, &[frame.scissor(scissor)]);
                 }
                 match (&layer.stroke, &self.strokes, &self.draws) {
+                    (_, _, _) if layer.composite.is_some() => {
+                        let Some(image) = layer
+                            .composite
+                            .and_then(|k| self.groups.as_ref()?.images.get(k as usize))
+                        else {
+                            continue;
+                        };
+                        device.cmd_bind_descriptor_sets(
+                            cmd,
+                            vk::PipelineBindPoint::GRAPHICS,
+                            pipes.composite_layout(),
+                            1,
+                            &[image.set],
+                            &[],
+                        );
+                        device.cmd_push_constants(
+                            cmd,
+                            pipes.layout(),
+                            stages,
+                            0,
+                            bytemuck::bytes_of(&layer.params),
+                        );
+                        let composite = pipes.composite();
+                        device.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::GRAPHICS, composite);
+                        device.cmd_draw(cmd, 4, 1, 0, 0);
+                    }
                     (Some(stroke), Some(strokes), _) => {
                         device.cmd_bind_vertex_buffers(cmd, 0, &[strokes.vertices.buffer()], &[0]);
                         fans_bound = false;
@@ -340,7 +478,7 @@ impl<'t> FillGeometry<'t> {
                 }
             }
             if scissor.is_some() {
-                device.cmd_set_scissor(cmd, 0, &[scissor_rect(None, self.plan.size)]);
+                device.cmd_set_scissor(cmd, 0, &[frame.scissor(None)]);
             }
         }
     }
@@ -418,19 +556,165 @@ impl<'t> FillGeometry<'t> {
     }
 }
 
-/// The scissor of `rect` (`x0, y0, x1, y1` in whole pixels), or of the whole picture of
-/// `size` for `None`.
-fn scissor_rect(rect: Option<[f32; 4]>, size: [u32; 2]) -> vk::Rect2D {
-    let [x0, y0, x1, y1] = rect.unwrap_or([0.0, 0.0, size[0] as f32, size[1] as f32]);
-    vk::Rect2D {
-        offset: vk::Offset2D {
-            x: x0 as i32,
-            y: y0 as i32,
-        },
-        extent: vk::Extent2D {
-            width: (x1 - x0) as u32,
-            height: (y1 - y0) as u32,
-        },
+/// The pixels of the picture a pass draws into: the picture's own, or a group's layer
+/// image, whose first pixel is the picture's `origin`.
+#[derive(Clone, Copy, Debug)]
+struct LayerFrame {
+    origin: [u32; 2],
+    extent: [u32; 2],
+}
+
+impl LayerFrame {
+    /// The scissor of `rect` (`x0, y0, x1, y1` in the picture's whole pixels) inside the
+    /// frame, or of the whole frame for `None`.
+    fn scissor(&self, rect: Option<[f32; 4]>) -> vk::Rect2D {
+        let [w, h] = self.extent.map(|v| v as f32);
+        let [ox, oy] = self.origin.map(|v| v as f32);
+        let [x0, y0, x1, y1] = rect.map_or([0.0, 0.0, w, h], |[x0, y0, x1, y1]| {
+            [
+                (x0 - ox).clamp(0.0, w),
+                (y0 - oy).clamp(0.0, h),
+                (x1 - ox).clamp(0.0, w),
+                (y1 - oy).clamp(0.0, h),
+            ]
+        });
+        vk::Rect2D {
+            offset: vk::Offset2D {
+                x: x0 as i32,
+                y: y0 as i32,
+            },
+            extent: vk::Extent2D {
+                width: (x1 - x0).max(0.0) as u32,
+                height: (y1 - y0).max(0.0) as u32,
+            },
+        }
+    }
+}
+
+/// The layer images of a frame's groups ([`DrawPlan::groups`], in its order), each with
+/// its stencil, its framebuffer of the layer pass and its composite's set.
+struct GroupLayers {
+    images: Vec<GroupImage>,
+    pool: vk::DescriptorPool,
+    ctx: Arc<GpuContext>,
+}
+
+/// One group's layer.
+struct GroupImage {
+    /// Multisampled, of the caller's colour format: drawn, then sampled by the composite
+    /// (through its view in `set`).
+    _colour: GpuImage,
+    /// Owned here, used through the framebuffer.
+    _stencil: GpuImage,
+    framebuffer: vk::Framebuffer,
+    /// Set 1 of the composite: `colour`.
+    set: vk::DescriptorSet,
+}
+
+impl Drop for GroupLayers {
+    fn drop(&mut self) {
+        // SAFETY: the geometry's owner keeps it until its commands have finished; the
+        // images go after their framebuffers, the sets with the pool.
+        unsafe {
+            let device = self.ctx.device();
+            for image in &self.images {
+                device.destroy_framebuffer(image.framebuffer, None);
+            }
+            device.destroy_descriptor_pool(self.pool, None);
+        }
+    }
+}
+
+impl GroupLayers {
+    /// The layer images of `groups`, for the layer pipelines of `pipes` (made here if
+    /// they were not yet).
+    fn new(
+        ctx: &Arc<GpuContext>,
+        pipes: &FillPipelines,
+        groups: &[GroupDraw],
+    ) -> Result<GroupLayers, RenderError> {
+        let layers = pipes.layers()?;
+        let device = ctx.device();
+        let count = groups.len() as u32;
+        let sizes = [vk::DescriptorPoolSize {
+            ty: vk::DescriptorType::SAMPLED_IMAGE,
+            descriptor_count: count,
+        }];
+        let pool_info = vk::DescriptorPoolCreateInfo::default()
+            .max_sets(count)
+            .pool_sizes(&sizes);
+        // SAFETY: a valid create info.
+        let pool = unsafe { device.create_descriptor_pool(&pool_info, None) }
+            .map_err(vk_error("vkCreateDescriptorPool"))?;
+        // From here on, drop cleans up whatever was made.
+        let mut made = GroupLayers {
+            images: Vec::with_capacity(groups.len()),
+            pool,
+            ctx: ctx.clone(),
+        };
+        let set_layouts = vec![pipes.layer_set_layout(); groups.len()];
+        let alloc = vk::DescriptorSetAllocateInfo::default()
+            .descriptor_pool(pool)
+            .set_layouts(&set_layouts);
+        // SAFETY: the pool was sized for these sets.
+        let sets = unsafe { device.allocate_descriptor_sets(&alloc) }
+            .map_err(vk_error("vkAllocateDescriptorSets"))?;
+        let samples = pipes.samples();
+        let stencil_format = layers.pipes.stencil_format();
+        for (group, set) in groups.iter().zip(sets) {
+            let [x0, y0, x1, y1] = group.region;
+            let extent = vk::Extent2D {
+                width: x1 - x0,
+                height: y1 - y0,
+            };
+            let colour = GpuImage::new(
+                ctx,
+                "group layer",
+                pipes.colour_format(),
+                extent,
+                samples,
+                MSAA_USAGE,
+                true,
+            )?;
+            let stencil = GpuImage::new(
+                ctx,
+                "group layer stencil",
+                stencil_format,
+                extent,
+                samples,
+                vk::ImageUsageFlags::DEPTH_STENCIL_ATTACHMENT,
+                true,
+            )?;
+            let attachments = [colour.view, stencil.view];
+            let info = vk::FramebufferCreateInfo::default()
+                .render_pass(layers.pass)
+                .attachments(&attachments)
+                .width(extent.width)
+                .height(extent.height)
+                .layers(1);
+            // SAFETY: the views and the render pass are valid; destroyed on drop.
+            let framebuffer = unsafe { device.create_framebuffer(&info, None) }
+                .map_err(vk_error("vkCreateFramebuffer"))?;
+            let image_info = [vk::DescriptorImageInfo {
+                sampler: vk::Sampler::null(),
+                image_view: colour.view,
+                image_layout: vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL,
+            }];
+            let write = vk::WriteDescriptorSet::default()
+                .dst_set(set)
+                .dst_binding(0)
+                .descriptor_type(vk::DescriptorType::SAMPLED_IMAGE)
+                .image_info(&image_info);
+            // SAFETY: the set is new and unused; the view lives as long as the set.
+            unsafe { device.update_descriptor_sets(&[write], &[]) };
+            made.images.push(GroupImage {
+                _colour: colour,
+                _stencil: stencil,
+                framebuffer,
+                set,
+            });
+        }
+        Ok(made)
     }
 }
 
@@ -458,6 +742,8 @@ fn adaptive_error(
         LayerPart::Fill => "fill",
         LayerPart::Stroke => "stroke",
         LayerPart::Clip => "clip",
+        // Composites are draws, not layers of the plan, and hold no curves.
+        LayerPart::Group => "group",
     };
     let problem = match adaptive {
         AdaptiveError::BelowPrecision { margin, .. } => format!(

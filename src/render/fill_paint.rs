@@ -77,6 +77,28 @@ pub fn stop_records(stops: &[PlannedStop]) -> Vec<GradientStopRecord> {
         .collect()
 }
 
+/// The CPU counterpart of `shaders/render_composite.frag` and its blend: a group's layer
+/// pixel (the mean of its `samples`, premultiplied, in [0, 1]) at `opacity`, over
+/// `below` (premultiplied).
+///
+/// ```
+/// use curvetess::render::fill::composite_pixel;
+/// // Opaque blue at half opacity over opaque white.
+/// let p = composite_pixel(&[[0.0, 0.0, 1.0, 1.0]; 4], 0.5, [1.0; 4]);
+/// assert_eq!(p, [0.5, 0.5, 1.0, 1.0]);
+/// ```
+pub fn composite_pixel(samples: &[[f32; 4]], opacity: f32, below: [f32; 4]) -> [f32; 4] {
+    let n = samples.len().max(1) as f32;
+    let mut sum = [0.0f32; 4];
+    for s in samples {
+        for (total, v) in sum.iter_mut().zip(s) {
+            *total += v;
+        }
+    }
+    let src = sum.map(|v| v / n * opacity);
+    std::array::from_fn(|c| src[c] + below[c] * (1.0 - src[3]))
+}
+
 /// The CPU counterpart of `shaders/render_fill.frag`: the premultiplied paint of the
 /// pixel whose centre is `centre`, from the layer's push constants and the stops buffer.
 pub fn paint_at(params: &FillParams, stops: &[GradientStopRecord], centre: [f32; 2]) -> [f32; 4] {

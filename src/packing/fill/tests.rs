@@ -237,3 +237,87 @@ fn strokes_scale_in_user_units() {
     assert!((u[0] - 10.0 * 3f64.sqrt()).abs() < 1e-9 && (u[1] - 3f64.sqrt()).abs() < 1e-9);
     assert_eq!(plan.layers[0].bounds, [-reach, -reach, 10.0 + reach, reach]);
 }
+
+#[test]
+fn groups_hold_their_shapes_layers_and_split_clipped_rows() {
+    use crate::path::{Clip, ClipPart, Group};
+    use std::sync::Arc;
+    let group = |opacity, within: Option<&Arc<Group>>| {
+        Arc::new(Group {
+            opacity,
+            within: within.cloned(),
+        })
+    };
+    let clip = Arc::new(Clip {
+        parts: vec![ClipPart {
+            path: Path {
+                subpaths: vec![square([0.0, 0.0], 40.0)],
+            },
+            transform: Transform::IDENTITY,
+            rule: FillRule::NonZero,
+        }],
+        within: None,
+    });
+    let shape = |at: f64, group: Option<&Arc<Group>>, clip: Option<&Arc<Clip>>| Shape {
+        group: group.cloned(),
+        clip: clip.cloned(),
+        ..Shape::filled(
+            Path {
+                subpaths: vec![square([at, at], 4.0)],
+            },
+            Fill::default(),
+        )
+    };
+    let outer = group(0.5, None);
+    let inner = group(0.25, Some(&outer));
+    let whole = group(1.0, None);
+    let hidden = group(0.0, None);
+    let elsewhere = group(0.5, None);
+    let shapes = [
+        shape(0.0, Some(&outer), Some(&clip)),
+        shape(1.0, Some(&inner), Some(&clip)),
+        shape(2.0, Some(&inner), None),
+        shape(3.0, Some(&outer), None),
+        shape(4.0, None, Some(&clip)),
+        shape(5.0, Some(&whole), None),
+        shape(6.0, Some(&hidden), None),
+        // Outside the picture: its group paints nothing and is taken back.
+        shape(500.0, Some(&elsewhere), None),
+        shape(7.0, None, None),
+    ];
+    let plan = plan_fills_within(&shapes, &Transform::IDENTITY, [0.0, 0.0, 64.0, 64.0]).unwrap();
+    let painted: Vec<(usize, LayerPart)> = plan.layers.iter().map(|l| (l.shape, l.part)).collect();
+    use LayerPart::{Clip as C, Fill as F};
+    assert_eq!(
+        painted,
+        [
+            (0, C),
+            (0, F),
+            (1, C),
+            (1, F),
+            (2, F),
+            (3, F),
+            (4, C),
+            (4, F),
+            (5, F),
+            (8, F)
+        ],
+        "the hidden group's shape is left out, the group of opacity 1 paints as if none"
+    );
+    assert_eq!(
+        plan.groups,
+        [
+            GroupRun {
+                opacity: 0.5,
+                layers: 0..6
+            },
+            GroupRun {
+                opacity: 0.25,
+                layers: 2..5
+            },
+        ]
+    );
+    // One clip over shapes 0, 1 and 4, in three rows: a row lies inside one group.
+    let rows: Vec<Range<usize>> = plan.clips.iter().map(|run| run.layers.clone()).collect();
+    assert_eq!(rows, [1..2, 3..4, 7..8]);
+}
