@@ -13,7 +13,7 @@ use thiserror::Error;
 
 mod shapes;
 
-pub use shapes::ClipError;
+pub use shapes::{ClipError, GroupError};
 
 /// Samples per curve when neither the curve, the caller nor the scene says otherwise.
 pub const DEFAULT_SAMPLES: u32 = 64;
@@ -28,6 +28,7 @@ struct RawScene {
     curves: Option<Vec<ObjectOnly<CurveSpec>>>,
     shapes: Option<Vec<ObjectOnly<shapes::RawShape>>>,
     clips: Option<Vec<ObjectOnly<shapes::RawClip>>>,
+    groups: Option<Vec<ObjectOnly<shapes::RawGroup>>>,
     view_box: Option<[f64; 4]>,
 }
 
@@ -192,6 +193,9 @@ pub enum SceneError {
     /// segment).
     #[error("{0}")]
     Clip(ClipError),
+    /// A group breaks a validation rule (the error names the group).
+    #[error("{0}")]
+    Group(GroupError),
     /// The `view_box` is not a box.
     #[error("{0}")]
     ViewBox(String),
@@ -265,8 +269,13 @@ impl Scene {
         let (samples, curves) =
             Scene::checked_curves(raw.samples, specs.into_iter().map(|ObjectOnly(spec)| spec))?;
         let clips = shapes::clips(raw.clips.unwrap_or_default()).map_err(SceneError::Clip)?;
+        let groups = shapes::groups(raw.groups.unwrap_or_default()).map_err(SceneError::Group)?;
+        let listed = shapes::Listed {
+            clips: &clips,
+            groups: &groups,
+        };
         let shapes =
-            shapes::shapes(raw.shapes.unwrap_or_default(), &clips).map_err(SceneError::Shape)?;
+            shapes::shapes(raw.shapes.unwrap_or_default(), listed).map_err(SceneError::Shape)?;
         let view_box = raw
             .view_box
             .map(shapes::view_box)

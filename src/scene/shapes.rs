@@ -6,8 +6,8 @@
 use super::{Described, ObjectOnly};
 use crate::path::{
     Arc as EllipticalArc, Clip, ClipPart, Color, Dash, Fill, FillRule, Gradient, GradientKind,
-    GradientStop, LineCap, LineJoin, Paint, Path, Point, Segment, Shape, ShapeError, ShapeSite,
-    Spread, Stroke, Subpath, Transform, segment_problem, validate_shapes,
+    GradientStop, Group, LineCap, LineJoin, Paint, Path, Point, Segment, Shape, ShapeError,
+    ShapeSite, Spread, Stroke, Subpath, Transform, segment_problem, validate_shapes,
 };
 use crate::render::Rgba;
 use crate::validate::MAX_MAGNITUDE;
@@ -23,6 +23,7 @@ pub(super) struct RawShape {
     stroke: Option<ObjectOnly<RawStroke>>,
     subpaths: Option<Vec<ObjectOnly<RawSubpath>>>,
     clip: Option<usize>,
+    group: Option<usize>,
 }
 
 impl Described for RawShape {
@@ -39,6 +40,18 @@ pub(super) struct RawClip {
 
 impl Described for RawClip {
     const EXPECTING: &'static str = "a clip object such as {\"parts\": [{\"subpaths\": [...]}]}";
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(super) struct RawGroup {
+    id: Option<String>,
+    opacity: Option<f64>,
+    within: Option<usize>,
+}
+
+impl Described for RawGroup {
+    const EXPECTING: &'static str = "a group object such as {\"opacity\": 0.5}";
 }
 
 #[derive(Deserialize)]
@@ -545,21 +558,7 @@ pub(super) fn clips(raw: Vec<ObjectOnly<RawClip>>) -> Result<Vec<Arc<Clip>>, Cli
             id: clip.id.clone(),
             problem,
         };
-        let within = match clip.within {
-            None => None,
-            Some(w) if w < index => Some(made[w].clone()),
-            Some(w) if index == 0 => {
-                return Err(fail(format!(
-                    "within is {w}: a clip lies within an earlier clip, and this is the first"
-                )));
-            }
-            Some(w) => {
-                return Err(fail(format!(
-                    "within is {w}: a clip lies within an earlier clip (0 to {})",
-                    index - 1
-                )));
-            }
-        };
+        let within = earlier(&made, clip.within, index, "clip").map_err(fail)?;
         let mut parts = Vec::new();
         for (k, ObjectOnly(part)) in clip.parts.iter().flatten().enumerate() {
             let at = format!("parts[{k}]");
@@ -584,6 +583,61 @@ pub(super) fn clips(raw: Vec<ObjectOnly<RawClip>>) -> Result<Vec<Arc<Clip>>, Cli
     Ok(made)
 }
 
+/// The earlier item `within` names, for item `index` of a list of `what`s.
+fn earlier<T>(
+    made: &[Arc<T>],
+    within: Option<usize>,
+    index: usize,
+    what: &str,
+) -> Result<Option<Arc<T>>, String> {
+    match within {
+        None => Ok(None),
+        Some(w) if w < index => Ok(Some(made[w].clone())),
+        Some(w) if index == 0 => Err(format!(
+            "within is {w}: a {what} lies within an earlier {what}, and this is the first"
+        )),
+        Some(w) => Err(format!(
+            "within is {w}: a {what} lies within an earlier {what} (0 to {})",
+            index - 1
+        )),
+    }
+}
+
+/// The written groups in the model, in file order, each within the earlier one its
+/// `within` names; the first problem in file order wins.
+pub(super) fn groups(raw: Vec<ObjectOnly<RawGroup>>) -> Result<Vec<Arc<Group>>, GroupError> {
+    let mut made: Vec<Arc<Group>> = Vec::with_capacity(raw.len());
+    for (index, ObjectOnly(group)) in raw.into_iter().enumerate() {
+        let fail = |problem: String| GroupError {
+            index,
+            id: group.id.clone(),
+            problem,
+        };
+        let within = earlier(&made, group.within, index, "group").map_err(fail)?;
+        let opacity = match group.opacity {
+            None => return Err(fail("opacity: a group needs its opacity".into())),
+            Some(o) if !(0.0..=1.0).contains(&o) => {
+                return Err(fail(format!("opacity is {o}, not in [0, 1]")));
+            }
+            Some(o) => o,
+        };
+        made.push(Arc::new(Group { opacity, within }));
+    }
+    Ok(made)
+}
+
+/// A written group that breaks a rule, and where.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+#[error("groups[{index}]{}: {problem}", id.as_ref().map(|id| format!(" (#{})", super::quote_user(id))).unwrap_or_default())]
+pub struct GroupError {
+    /// Its index in the file's `groups`.
+    pub index: usize,
+    /// Its id, if it has one.
+    pub id: Option<String>,
+    /// What is wrong, for example "opacity is 2, not in \[0, 1\]".
+    pub problem: String,
+}
+
 /// A written clip that breaks a rule, and where.
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
 #[error("clips[{index}]{}: {problem}", id.as_ref().map(|id| format!(" (#{})", super::quote_user(id))).unwrap_or_default())]
@@ -597,7 +651,7 @@ pub struct ClipError {
 }
 
 /// One written shape in the model, or the first problem with it.
-fn shape(index: usize, raw: RawShape, clips: &[Arc<Clip>]) -> Result<Shape, ShapeError> {
+fn shape(index: usize, raw: RawShape, listed: Listed<'_>) -> Result<Shape, ShapeError> {
     let site = |subpath: Option<usize>, segment: Option<usize>| ShapeSite {
         shape: index,
         id: raw.id.clone(),
@@ -626,10 +680,25 @@ fn shape(index: usize, raw: RawShape, clips: &[Arc<Clip>]) -> Result<Shape, Shap
     let path = path(subpaths).map_err(|(s, g, p)| fail(site(Some(s), g), p))?;
     let clip = match raw.clip {
         None => None,
-        Some(c) => Some(clips.get(c).cloned().ok_or_else(|| {
+        Some(c) => Some(listed.clips.get(c).cloned().ok_or_else(|| {
             fail(
                 site(None, None),
-                format!("clip is {c}, but the scene has {} clips", clips.len()),
+                format!(
+                    "clip is {c}, but the scene has {} clips",
+                    listed.clips.len()
+                ),
+            )
+        })?),
+    };
+    let group = match raw.group {
+        None => None,
+        Some(g) => Some(listed.groups.get(g).cloned().ok_or_else(|| {
+            fail(
+                site(None, None),
+                format!(
+                    "group is {g}, but the scene has {} groups",
+                    listed.groups.len()
+                ),
             )
         })?),
     };
@@ -652,6 +721,7 @@ fn shape(index: usize, raw: RawShape, clips: &[Arc<Clip>]) -> Result<Shape, Shap
         stroke,
         id: raw.id,
         clip,
+        group,
     };
     // Paints, opacities, widths and dashes by the model's own rules (segments passed
     // above, with the file's segment indices); the one shape is `shapes[index]`.
@@ -662,14 +732,21 @@ fn shape(index: usize, raw: RawShape, clips: &[Arc<Clip>]) -> Result<Shape, Shap
     Ok(made)
 }
 
+/// The scene's clips and groups, which shapes name by index.
+#[derive(Clone, Copy)]
+pub(super) struct Listed<'a> {
+    pub(super) clips: &'a [Arc<Clip>],
+    pub(super) groups: &'a [Arc<Group>],
+}
+
 /// The written shapes in the model, in file order; the first problem in file order wins.
 pub(super) fn shapes(
     raw: Vec<ObjectOnly<RawShape>>,
-    clips: &[Arc<Clip>],
+    listed: Listed<'_>,
 ) -> Result<Vec<Shape>, ShapeError> {
     raw.into_iter()
         .enumerate()
-        .map(|(i, ObjectOnly(s))| shape(i, s, clips))
+        .map(|(i, ObjectOnly(s))| shape(i, s, listed))
         .collect()
 }
 

@@ -384,3 +384,65 @@ fn refusals_name_the_clip_part_subpath_and_segment() {
         "{e}"
     );
 }
+
+#[test]
+fn groups_reach_the_model_and_refusals_name_the_group() {
+    let square = r#""subpaths": [{"start": [0, 0], "closed": true, "segments": [
+        {"kind": "line", "to": [4, 0]}, {"kind": "line", "to": [4, 4]},
+        {"kind": "line", "to": [0, 4]}]}]"#;
+    let scene = Scene::from_json(&format!(
+        r#"{{"groups": [{{"id": "outer", "opacity": 0.5}}, {{"opacity": 0.25, "within": 0}}],
+            "shapes": [{{"fill": {{}}, {square}, "group": 1}},
+                       {{"fill": {{}}, {square}, "group": 1}},
+                       {{"fill": {{}}, {square}, "group": 0}},
+                       {{"fill": {{}}, {square}}}]}}"#
+    ))
+    .unwrap();
+    let [a, b, c, d] = &scene.shapes[..] else {
+        panic!("four shapes")
+    };
+    let inner = a.group.as_ref().expect("in a group");
+    assert!(std::sync::Arc::ptr_eq(inner, b.group.as_ref().unwrap()));
+    assert_eq!(inner.opacity, 0.25);
+    let outer = c.group.as_ref().unwrap();
+    assert!(std::sync::Arc::ptr_eq(
+        inner.within.as_ref().unwrap(),
+        outer
+    ));
+    assert!(d.group.is_none());
+    // On the page the groups stay shared.
+    let page = scene.shape_scene().unwrap();
+    assert!(page.shapes[0].same_group(&page.shapes[1]));
+
+    let shape = format!(r#"{{"fill": {{}}, {square}}}"#);
+    for (json, expected) in [
+        (
+            format!(
+                r#"{{"groups": [{{"opacity": 0.5}}], "shapes": [{{"fill": {{}}, {square}, "group": 2}}]}}"#
+            ),
+            "shapes[0]: group is 2, but the scene has 1 groups",
+        ),
+        (
+            format!(r#"{{"groups": [{{"id": "g", "opacity": 1.5}}], "shapes": [{shape}]}}"#),
+            "groups[0] (#g): opacity is 1.5, not in [0, 1]",
+        ),
+        (
+            format!(r#"{{"groups": [{{"within": 0}}], "shapes": [{shape}]}}"#),
+            "groups[0]: within is 0: a group lies within an earlier group, and this is the first",
+        ),
+        (
+            format!(r#"{{"groups": [{{"opacity": 0.5, "within": 0}}], "shapes": [{shape}]}}"#),
+            "groups[0]: within is 0: a group lies within an earlier group, and this is the first",
+        ),
+        (
+            format!(r#"{{"groups": [{{}}], "shapes": [{shape}]}}"#),
+            "groups[0]: opacity: a group needs its opacity",
+        ),
+    ] {
+        assert_eq!(refusal(&json), expected, "{json}");
+    }
+    let e = refusal(&format!(
+        r#"{{"groups": [{{"opacity": 0.5, "clip": 0}}], "shapes": [{shape}]}}"#
+    ));
+    assert!(e.starts_with("groups[0].clip: unknown field `clip`"), "{e}");
+}
