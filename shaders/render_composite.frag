@@ -5,8 +5,14 @@
 // what lies below. The layer's origin in the target's pixels is params.geometry.xy; the
 // opacity is every channel of params.colour. The CPU counterpart is
 // src/render/fill_paint.rs, composite_pixel.
+//
+// With MASK, the step that masks a group's layer: the mean of the mask's picture gives
+// its luminance times alpha (params.paint.x = FILL_MASK_LUMINANCE) or its alpha as the
+// output's alpha, which the blend multiplies the layer by. The CPU counterpart is
+// src/render/fill_paint.rs, mask_value.
 #extension GL_EXT_samplerless_texture_functions : require
 #extension GL_GOOGLE_include_directive : require
+#include "constants.glsl"
 #include "render_interface.glsl"
 
 layout(push_constant) uniform Push { FillParams params; };
@@ -24,13 +30,22 @@ layout(location = 0) out vec4 frag;
 void main() {
     ivec2 at = ivec2(gl_FragCoord.xy) - ivec2(params.geometry.xy);
 #ifdef SINGLE_SAMPLE
-    frag = texelFetch(group_layer, at, 0) * params.colour;
+    vec4 mean = texelFetch(group_layer, at, 0);
 #else
     int samples = textureSamples(group_layer);
     vec4 sum = vec4(0.0);
     for (int s = 0; s < samples; ++s) {
         sum += texelFetch(group_layer, at, s);
     }
-    frag = sum / float(samples) * params.colour;
+    vec4 mean = sum / float(samples);
+#endif
+#ifdef MASK
+    // Premultiplied: the luminance of the colour times alpha is that of the stored one.
+    float value = params.paint.x == FILL_MASK_LUMINANCE
+        ? dot(mean.rgb, vec3(0.2126, 0.7152, 0.0722))
+        : mean.a;
+    frag = vec4(0.0, 0.0, 0.0, clamp(value, 0.0, 1.0));
+#else
+    frag = mean * params.colour;
 #endif
 }

@@ -59,6 +59,11 @@ pub const FILL_SPREAD_PAD: u32 = 0;
 pub const FILL_SPREAD_REFLECT: u32 = 1;
 /// The gradient repeats.
 pub const FILL_SPREAD_REPEAT: u32 = 2;
+/// `FillParams::paint[0]` of a mask's step (`shaders/render_composite.frag` with `MASK`):
+/// the mask lets content through by its alpha.
+pub const FILL_MASK_ALPHA: u32 = 0;
+/// By its luminance times its alpha.
+pub const FILL_MASK_LUMINANCE: u32 = 1;
 
 /// `StrokeParams::flags` (`shaders/stroke_expand.comp`): round joins (else miter joins).
 pub const STROKE_ROUND_JOIN: u32 = 1;
@@ -116,6 +121,8 @@ pub fn glsl() -> String {
         ("FILL_SPREAD_PAD", FILL_SPREAD_PAD),
         ("FILL_SPREAD_REFLECT", FILL_SPREAD_REFLECT),
         ("FILL_SPREAD_REPEAT", FILL_SPREAD_REPEAT),
+        ("FILL_MASK_ALPHA", FILL_MASK_ALPHA),
+        ("FILL_MASK_LUMINANCE", FILL_MASK_LUMINANCE),
     ];
     let reals = [
         ("MAX_GROW", MAX_GROW),

@@ -3,12 +3,15 @@
 //!
 //! Every path with a solid fill or stroke becomes a [`Shape`] in document order, under
 //! its absolute transform. What the shapes cannot say is named, element by element, in
-//! [`ShapeScene::skipped`], never dropped in silence: filters, masks, clip paths on the
-//! children of a `clipPath`, patterns, raster images, text
-//! (not converted to paths) and blend modes. A group's opacity over a single paint is
-//! folded into that paint; over several (shapes, or a fill and a stroke), the group
-//! becomes each shape's [`Shape::group`], painted into a layer of its own and
-//! composited at its opacity. Clip paths become each shape's [`Shape::clip`]: the
+//! [`ShapeScene::skipped`], never dropped in silence: filters, clip paths on the
+//! children of a `clipPath`, patterns, raster images, text (not converted to paths),
+//! blend modes, and luminance masks in linearRGB (taken in sRGB instead). A group's
+//! opacity over a single paint is folded into that paint; over several (shapes, or a
+//! fill and a stroke), or with a mask, the group becomes each shape's [`Shape::group`],
+//! painted into a layer of its own and composited at its opacity. A mask becomes the
+//! group's [`Group::mask`]: its content's shapes in the group's coordinates, each
+//! clipped by the mask's region, within the mask on the mask. Clip paths become each
+//! shape's [`Shape::clip`]: the
 //! `clipPath`'s children in the clipped group's coordinates (its `clipPathUnits` and
 //! `transform` applied by usvg), within the `clipPath`'s own `clip-path` and the clips of
 //! the groups around it.
@@ -27,7 +30,8 @@
 
 use crate::path::{
     Clip, ClipPart, Color, Dash, Fill, FillRule, Gradient, GradientKind, GradientStop, Group,
-    LineCap, LineJoin, Paint, Path, Shape, ShapeScene, Skipped, Spread, Stroke, Transform,
+    LineCap, LineJoin, Mask, MaskKind, Paint, Path, Segment, Shape, ShapeScene, Skipped, Spread,
+    Stroke, Subpath, Transform,
 };
 use std::sync::Arc;
 use thiserror::Error;
@@ -81,6 +85,7 @@ pub fn load(data: &[u8]) -> Result<ShapeScene, SvgError> {
         opacity: 1.0,
         clip: None,
         group: None,
+        base: usvg::Transform::identity(),
     };
     convert_group(tree.root(), top, &mut scene);
     Ok(scene)
@@ -103,6 +108,9 @@ struct Inherited<'a> {
     clip: Option<&'a Arc<Clip>>,
     /// The innermost group above painted into a layer of its own.
     group: Option<&'a Arc<Group>>,
+    /// Maps the nodes' absolute transforms to the picture: the identity, or for a mask's
+    /// content (whose transforms start at the mask) the masked group's.
+    base: usvg::Transform,
 }
 
 /// The paths under `group`, under what the groups above pass down.
@@ -118,18 +126,17 @@ fn convert_group(group: &usvg::Group, above: Inherited<'_>, scene: &mut ShapeSce
     if !group.filters().is_empty() {
         skip(scene, "filter", "its content drawn unfiltered");
     }
-    if group.mask().is_some() {
-        skip(scene, "mask", "its content drawn unmasked");
-    }
+    let to_picture = above.base.pre_concat(group.abs_transform());
     // The group's clip lies within the clips of the groups around it.
     let own_clip;
     let clip = match group.clip_path() {
         Some(c) => {
-            own_clip = Some(convert_clip(c, group.abs_transform(), above.clip, scene));
+            own_clip = Some(convert_clip(c, to_picture, above.clip, scene));
             own_clip.as_ref()
         }
         None => above.clip,
     };
+    let mask = group.mask().map(|m| convert_mask(m, to_picture, scene));
     if group.blend_mode() != usvg::BlendMode::Normal {
         skip(scene, "blend mode", "its content drawn in normal mode");
     }
@@ -137,7 +144,16 @@ fn convert_group(group: &usvg::Group, above: Inherited<'_>, scene: &mut ShapeSce
     let mut layer = above.group;
     let own_layer;
     let own = group.opacity().get() as f64;
-    if own < 1.0 {
+    if let Some(mask) = mask {
+        // A mask multiplies the group's layer, whatever it holds.
+        own_layer = Arc::new(Group {
+            opacity: own * opacity,
+            within: layer.cloned(),
+            mask: Some(mask),
+        });
+        layer = Some(&own_layer);
+        opacity = 1.0;
+    } else if own < 1.0 {
         if single_paint(group) {
             // One paint under it: the opacity multiplies that paint exactly.
             opacity *= own;
@@ -147,6 +163,7 @@ fn convert_group(group: &usvg::Group, above: Inherited<'_>, scene: &mut ShapeSce
             own_layer = Arc::new(Group {
                 opacity: own * opacity,
                 within: layer.cloned(),
+                mask: None,
             });
             layer = Some(&own_layer);
             opacity = 1.0;
@@ -156,6 +173,7 @@ fn convert_group(group: &usvg::Group, above: Inherited<'_>, scene: &mut ShapeSce
         opacity,
         clip,
         group: layer,
+        base: above.base,
     };
     for node in group.children() {
         match node {
@@ -271,6 +289,66 @@ fn convert_clip(
     Arc::new(Clip { parts: out, within })
 }
 
+/// The mask of `mask` on a group whose coordinates `base` maps to the picture: its
+/// content's shapes, each clipped by the mask's region (`x`, `y`, `width`, `height` in
+/// the group's coordinates, as usvg resolves `maskUnits`), within the mask on it.
+fn convert_mask(mask: &usvg::Mask, base: usvg::Transform, scene: &mut ShapeScene) -> Arc<Mask> {
+    if mask.kind() == usvg::MaskType::Luminance
+        && mask.color_interpolation() == usvg::ColorInterpolation::LinearRGB
+    {
+        scene.skipped.push(Skipped {
+            feature: "mask in linearRGB",
+            element: element_name(mask.id(), "mask"),
+            instead: "its luminance taken of sRGB-encoded colours",
+        });
+    }
+    let r = mask.rect();
+    let region = Arc::new(Clip {
+        parts: vec![ClipPart {
+            path: Path {
+                subpaths: vec![Subpath {
+                    start: [r.left(), r.top()].map(f64::from),
+                    segments: [
+                        [r.right(), r.top()],
+                        [r.right(), r.bottom()],
+                        [r.left(), r.bottom()],
+                    ]
+                    .map(|to| Segment::Line {
+                        to: to.map(f64::from),
+                    })
+                    .to_vec(),
+                    closed: true,
+                }],
+            },
+            transform: transform(base),
+            rule: FillRule::NonZero,
+        }],
+        within: None,
+    });
+    let mut content = ShapeScene {
+        shapes: Vec::new(),
+        size: scene.size,
+        skipped: std::mem::take(&mut scene.skipped),
+    };
+    let top = Inherited {
+        opacity: 1.0,
+        clip: Some(&region),
+        group: None,
+        base,
+    };
+    convert_group(mask.root(), top, &mut content);
+    scene.skipped = content.skipped;
+    let within = mask.mask().map(|m| convert_mask(m, base, scene));
+    Arc::new(Mask {
+        shapes: content.shapes,
+        kind: match mask.kind() {
+            usvg::MaskType::Luminance => MaskKind::Luminance,
+            usvg::MaskType::Alpha => MaskKind::Alpha,
+        },
+        within,
+    })
+}
+
 fn transform(t: usvg::Transform) -> Transform {
     Transform([t.sx, t.ky, t.kx, t.sy, t.tx, t.ty].map(f64::from))
 }
@@ -280,13 +358,14 @@ fn convert_path(path: &usvg::Path, above: Inherited<'_>, scene: &mut ShapeScene)
         opacity,
         clip,
         group,
+        base,
     } = above;
     if !path.is_visible() {
         return;
     }
     let name = || element_name(path.id(), "path");
     let geometry = Path::from_tiny_skia(path.data());
-    let transform = transform(path.abs_transform());
+    let transform = transform(base.pre_concat(path.abs_transform()));
     let paint = |paint: &usvg::Paint, scene: &mut ShapeScene| -> Paint {
         match paint {
             usvg::Paint::Color(c) => Paint::Solid(Color::rgb8(c.red, c.green, c.blue)),
@@ -463,6 +542,51 @@ mod tests {
         // One paint: folded, no group.
         assert!(group(5).is_none());
         assert_eq!(opacity(5), 0.75);
+    }
+
+    #[test]
+    fn masks_become_the_masks_of_groups() {
+        let svg = br##"<svg xmlns="http://www.w3.org/2000/svg" width="20" height="20">
+          <mask id="outer" maskUnits="userSpaceOnUse" x="0" y="0" width="10" height="20">
+            <rect width="20" height="20" fill="#fff"/>
+          </mask>
+          <mask id="inner" mask="url(#outer)" mask-type="alpha" maskUnits="userSpaceOnUse"
+                x="2" y="3" width="4" height="5">
+            <rect width="8" height="8" fill="#000"/>
+            <circle cx="4" cy="4" r="2"/>
+          </mask>
+          <mask id="linear" style="color-interpolation: linearRGB" maskUnits="userSpaceOnUse">
+            <rect width="8" height="8" fill="#fff"/>
+          </mask>
+          <g transform="translate(10 0)" mask="url(#inner)">
+            <rect id="only" width="4" height="4"/>
+          </g>
+          <rect width="4" height="4" mask="url(#linear)"/>
+        </svg>"##;
+        let scene = load(svg).unwrap();
+        let said: Vec<String> = scene.skipped.iter().map(ToString::to_string).collect();
+        assert_eq!(said.len(), 1, "{said:?}");
+        assert!(
+            said[0].starts_with("skipped: mask in linearRGB on #linear"),
+            "{said:?}"
+        );
+        // A mask on a single shape still needs a group: it is its layer that is masked.
+        let group = scene.shapes[0].group.as_ref().expect("a group");
+        assert_eq!(group.opacity, 1.0);
+        let mask = group.mask.as_ref().expect("masked");
+        assert_eq!(mask.kind, MaskKind::Alpha);
+        assert_eq!(mask.shapes.len(), 2);
+        // The content in the masked group's coordinates, clipped by the mask's region.
+        assert_eq!(mask.shapes[0].transform.0, [1.0, 0.0, 0.0, 1.0, 10.0, 0.0]);
+        let region = mask.shapes[0].clip.as_ref().expect("the region");
+        assert!(Arc::ptr_eq(region, mask.shapes[1].clip.as_ref().unwrap()));
+        assert_eq!(region.parts[0].transform.apply([2.0, 3.0]), [12.0, 3.0]);
+        assert_eq!(region.parts[0].path.subpaths[0].segments.len(), 3);
+        // Within the mask on the mask, of luminance.
+        let outer = mask.within.as_ref().expect("within the outer mask");
+        assert_eq!(outer.kind, MaskKind::Luminance);
+        assert_eq!(mask.levels().count(), 2);
+        assert!(scene.shapes[1].group.as_ref().unwrap().mask.is_some());
     }
 
     #[test]

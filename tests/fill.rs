@@ -439,10 +439,12 @@ fn shapes_in_a_group_are_composited_once_at_its_opacity() {
     let outer = Arc::new(Group {
         opacity: 0.5,
         within: None,
+        mask: None,
     });
     let inner = Arc::new(Group {
         opacity: 0.5,
         within: Some(outer.clone()),
+        mask: None,
     });
     // Clipped inside the outer group, to a 4 × 4 square: its layer has a stencil too.
     let corner = Arc::new(Clip {
@@ -458,11 +460,13 @@ fn shapes_in_a_group_are_composited_once_at_its_opacity() {
     let hidden = Arc::new(Group {
         opacity: 0.0,
         within: None,
+        mask: None,
     });
     // Reaching past the picture's top left corner: its layer is cut to the picture.
     let edge = Arc::new(Group {
         opacity: 0.5,
         within: None,
+        mask: None,
     });
     let shapes = [
         square(4.0, 4.0, 28.0, 28.0, red, &outer),
@@ -542,6 +546,98 @@ fn shapes_in_a_group_are_composited_once_at_its_opacity() {
         ),
         (50, 50, white, "under the group of opacity 0"),
         (60, 60, opaque(Color::BLACK), "the shape after"),
+    ] {
+        let want = expected.map(|v| (v * 255.0).round() as i32);
+        let got = image.pixel(x, y).map(i32::from);
+        assert!(
+            got.iter().zip(want).all(|(g, w)| (g - w).abs() <= 1),
+            "({x}, {y}), {what}: {got:?}, expected {want:?}"
+        );
+    }
+}
+
+#[test]
+fn masks_let_their_groups_through_by_luminance_or_alpha() {
+    use curvetess::path::{Mask, MaskKind};
+    use curvetess::render::fill::{composite_pixel, mask_value};
+    let square = |x0, y0, x1, y1, colour: Color, opacity| {
+        Shape::filled(
+            Path {
+                subpaths: vec![rectangle(x0, y0, x1, y1)],
+            },
+            fill(FillRule::NonZero, colour, opacity),
+        )
+    };
+    let grey = Color::rgb8(128, 128, 128);
+    // By luminance: grey over the left half, white over the right, within a mask by
+    // alpha that lets a quarter through below y = 16.
+    let lower = Arc::new(Mask {
+        shapes: vec![
+            square(0.0, 0.0, 32.0, 16.0, Color::BLACK, 1.0),
+            square(0.0, 16.0, 32.0, 32.0, Color::rgb8(0, 0, 255), 0.25),
+        ],
+        kind: MaskKind::Alpha,
+        within: None,
+    });
+    let mask = Arc::new(Mask {
+        shapes: vec![
+            square(0.0, 0.0, 16.0, 32.0, grey, 1.0),
+            square(16.0, 0.0, 32.0, 32.0, Color::rgb8(255, 255, 255), 1.0),
+        ],
+        kind: MaskKind::Luminance,
+        within: Some(lower),
+    });
+    let group = Arc::new(Group {
+        opacity: 1.0,
+        within: None,
+        mask: Some(mask),
+    });
+    let shapes = [
+        Shape {
+            group: Some(group),
+            ..square(0.0, 0.0, 32.0, 32.0, Color::rgb8(255, 0, 0), 1.0)
+        },
+        // Unmasked, after the group.
+        square(28.0, 28.0, 32.0, 32.0, Color::BLACK, 1.0),
+    ];
+    let mut r = renderer();
+    let image = r
+        .render_shapes(
+            &shapes,
+            &FillOptions {
+                width: 32,
+                height: 32,
+                background: Some(Color::rgb8(255, 255, 255)),
+                ..Default::default()
+            },
+        )
+        .expect("render_shapes");
+    r.check_validation()
+        .unwrap_or_else(|e| panic!("validation layer: {e}"));
+    drop(r);
+    let n = image.stats.samples_per_pixel as usize;
+    let byte = |v: f32| (v * 255.0).round() / 255.0;
+    let value = |c: Color, opacity: f64, kind| {
+        mask_value(&vec![c.premultiplied(opacity).map(byte); n], kind)
+    };
+    let red = Color::rgb8(255, 0, 0).premultiplied(1.0);
+    // The layer, multiplied by each mask's value, stored in 8 bits, over white.
+    let masked = |values: &[f32]| {
+        let m: f32 = values.iter().product();
+        let layer = red.map(|v| byte(v * m));
+        composite_pixel(&vec![layer; n], 1.0, [1.0; 4])
+    };
+    let (lum, alpha) = (MaskKind::Luminance, MaskKind::Alpha);
+    let grey_lum = value(grey, 1.0, lum);
+    let white_lum = value(Color::rgb8(255, 255, 255), 1.0, lum);
+    let quarter = value(Color::rgb8(0, 0, 255), 0.25, alpha);
+    assert!((grey_lum - 0.502).abs() < 0.01 && (quarter - 0.251).abs() < 0.01);
+    for (x, y, expected, what) in [
+        (4, 4, masked(&[grey_lum, 1.0]), "grey, above"),
+        (20, 4, masked(&[white_lum, 1.0]), "white, above"),
+        (4, 20, masked(&[grey_lum, quarter]), "grey, below"),
+        (20, 20, masked(&[white_lum, quarter]), "white, below"),
+        (30, 30, Color::BLACK.premultiplied(1.0), "the shape after"),
     ] {
         let want = expected.map(|v| (v * 255.0).round() as i32);
         let got = image.pixel(x, y).map(i32::from);
@@ -917,7 +1013,7 @@ fn bad_shapes_are_refused_with_their_place() {
                 within: None,
             })),
         })),
-        ..Shape::filled(triangle, Fill::default())
+        ..Shape::filled(triangle.clone(), Fill::default())
     };
     let err = renderer()
         .render_shapes(&[clipped], &FillOptions::default())
@@ -928,6 +1024,52 @@ fn bad_shapes_are_refused_with_their_place() {
         "shapes[0] (#leaf): clip.within.parts[1].subpaths[0].segments[0]: line to[0] is NaN, \
          not a finite number"
     );
+    // A group's opacity, and a shape of the mask of the group it lies within.
+    use curvetess::path::{Mask, MaskKind};
+    let bad_dot = Shape {
+        id: Some("dot".into()),
+        ..Shape::filled(
+            triangle.clone(),
+            fill(FillRule::NonZero, Color::BLACK, -1.0),
+        )
+    };
+    let outer = Arc::new(Group {
+        opacity: 1.0,
+        within: None,
+        mask: Some(Arc::new(Mask {
+            shapes: vec![Shape::filled(triangle.clone(), Fill::default()), bad_dot],
+            kind: MaskKind::Luminance,
+            within: None,
+        })),
+    });
+    for (group, expected) in [
+        (
+            Group {
+                opacity: 2.0,
+                within: None,
+                mask: None,
+            },
+            "shapes[0]: group.opacity is 2, not in [0, 1]",
+        ),
+        (
+            Group {
+                opacity: 0.5,
+                within: Some(outer),
+                mask: None,
+            },
+            "shapes[0]: group.within.mask.shapes[1] (#dot): fill.opacity is -1, not in [0, 1]",
+        ),
+    ] {
+        let shape = Shape {
+            group: Some(Arc::new(group)),
+            ..Shape::filled(triangle.clone(), Fill::default())
+        };
+        let err = renderer()
+            .render_shapes(&[shape], &FillOptions::default())
+            .unwrap_err();
+        assert!(err.is_invalid_input());
+        assert_eq!(err.to_string(), expected);
+    }
     // Coordinates whose squares f32 cannot hold: the error names the shape and its part.
     let mut far = Shape::filled(
         Path {
@@ -1031,7 +1173,10 @@ fn a_scene_files_shapes_draw_as_resvg_draws_the_same_svg() {
         // The wedge's stroke over its fill, composited once at the group's 0.6: alpha
         // 0.6 × (0.753 + 0.502 × 0.247) = 0.526 (each at 0.6 on its own would be 0.617).
         let wedge = alpha_at(48 * s, 50 * s);
-        assert!(wedge.abs_diff(134) <= 4, "the group's alpha {wedge} at {size}");
+        assert!(
+            wedge.abs_diff(134) <= 4,
+            "the group's alpha {wedge} at {size}"
+        );
         // The even-odd hole.
         assert_eq!(alpha_at(48 * s, 15 * s), 0, "the hole is filled at {size}");
         // The disc's clip: its even-odd hole, and the clip it lies within.
@@ -1223,6 +1368,7 @@ fn the_fill_geometry_draws_into_a_render_pass_of_the_callers() {
     let group = Arc::new(Group {
         opacity: 0.5,
         within: None,
+        mask: None,
     });
     let shapes = [
         // Opaque red, pixels 2..10 × 2..10.

@@ -210,53 +210,64 @@ fn own_scenes_of_fills_and_strokes_match_resvg() {
     assert!(failures.is_empty(), "{}", failures.join("\n"));
 }
 
-/// Groups with an opacity (`tests/data/svg/group-opacity.svg`) match resvg within a
-/// channel tolerance of 24, which the corpus' 96 is too loose to apply to them: the
-/// error of painting each shape at the group's opacity instead (the lower shape showing
-/// through the upper, a stroke's fill under it) is about 60 of 255. The same shapes with
-/// the opacity folded into each paint fail this comparison, so it sees that error.
+/// Groups with an opacity (`tests/data/svg/group-opacity.svg`) and masked groups
+/// (`masks.svg`) match resvg within a channel tolerance of 24 and 32, which the corpus'
+/// 96 is too loose to apply to them: the error of painting each shape at the group's
+/// opacity instead (the lower shape showing through the upper, a stroke's fill under
+/// it) is about 60 of 255. (Where a mask's edge lies on its content, 4× multisampling
+/// and resvg's analytic coverage differ by up to 26: hence 32 for the masks.) The same
+/// shapes with each group's opacity folded into its paints and its mask left out fail
+/// this comparison, so it sees those errors.
 #[test]
-fn groups_with_an_opacity_are_composited_once() {
-    let data = std::fs::read(
-        Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/svg/group-opacity.svg"),
-    )
-    .unwrap();
-    let scene = curvetess::svg::load(&data).unwrap();
-    let grouped = scene.shapes.iter().filter(|s| s.group.is_some()).count();
-    assert!(grouped >= 12, "{grouped} shapes in groups");
-    // Each shape at its groups' opacity, as before layers.
-    let folded: Vec<Shape> = scene
-        .shapes
-        .iter()
-        .map(|shape| {
-            let mut shape = shape.clone();
-            let opacity: f64 = shape
-                .group
-                .take()
-                .map_or(1.0, |g| g.chain().iter().map(|g| g.opacity).product());
-            if let Some(fill) = &mut shape.fill {
-                fill.opacity *= opacity;
-            }
-            if let Some(stroke) = &mut shape.stroke {
-                stroke.opacity *= opacity;
-            }
-            shape
-        })
-        .collect();
-    let mut renderer = renderer();
-    for size in [64, 200] {
-        let n = size as usize;
-        let theirs = resvg_picture(&data, size, size);
-        let ours = our_picture(&mut renderer, &scene, &scene.shapes, size);
-        let c = compare_within(&ours, &theirs, n, n, 24);
-        assert!(c.passes(), "at {size} px: {c:?}");
-        let each = our_picture(&mut renderer, &scene, &folded, size);
-        let c = compare_within(&each, &theirs, n, n, 24);
-        assert!(!c.passes(), "per-shape opacity passes at {size} px: {c:?}");
+fn groups_are_composited_once_and_masked_by_their_masks() {
+    for (file, least_grouped, tolerance) in [("group-opacity.svg", 12, 24), ("masks.svg", 6, 32)] {
+        let path = Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("tests/data/svg")
+            .join(file);
+        let data = std::fs::read(path).unwrap();
+        let scene = curvetess::svg::load(&data).unwrap();
+        let grouped = scene.shapes.iter().filter(|s| s.group.is_some()).count();
+        assert!(
+            grouped >= least_grouped,
+            "{file}: {grouped} shapes in groups"
+        );
+        // Each shape at its groups' opacity, unmasked, as before layers.
+        let folded: Vec<Shape> = scene
+            .shapes
+            .iter()
+            .map(|shape| {
+                let mut shape = shape.clone();
+                let opacity: f64 = shape
+                    .group
+                    .take()
+                    .map_or(1.0, |g| g.chain().iter().map(|g| g.opacity).product());
+                if let Some(fill) = &mut shape.fill {
+                    fill.opacity *= opacity;
+                }
+                if let Some(stroke) = &mut shape.stroke {
+                    stroke.opacity *= opacity;
+                }
+                shape
+            })
+            .collect();
+        let mut renderer = renderer();
+        for size in [64, 200] {
+            let n = size as usize;
+            let theirs = resvg_picture(&data, size, size);
+            let ours = our_picture(&mut renderer, &scene, &scene.shapes, size);
+            let c = compare_within(&ours, &theirs, n, n, tolerance);
+            assert!(c.passes(), "{file} at {size} px: {c:?}");
+            let each = our_picture(&mut renderer, &scene, &folded, size);
+            let c = compare_within(&each, &theirs, n, n, tolerance);
+            assert!(
+                !c.passes(),
+                "{file} without layers passes at {size} px: {c:?}"
+            );
+        }
+        renderer
+            .check_validation()
+            .unwrap_or_else(|e| panic!("validation layer: {e}"));
     }
-    renderer
-        .check_validation()
-        .unwrap_or_else(|e| panic!("validation layer: {e}"));
 }
 
 /// A path of a million segments (a spiral of lines and cubics) fills as resvg fills it.

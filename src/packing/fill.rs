@@ -36,8 +36,8 @@
 
 use crate::model::Curve;
 use crate::path::{
-    Clip, FillRule, GradientKind, Group, LineCap, LineJoin, Paint, Path, Point, Segment, Shape,
-    ShapeError, ShapeSite, Spread, Stroke, Transform, validate_shapes,
+    Clip, FillRule, GradientKind, Group, LineCap, LineJoin, MaskKind, Paint, Path, Point, Segment,
+    Shape, ShapeError, ShapeSite, Spread, Stroke, Transform, validate_shapes,
 };
 use std::ops::Range;
 use std::sync::Arc;
@@ -58,14 +58,20 @@ pub enum LayerPart {
 }
 
 /// A row of shapes in one group ([`Shape::group`]): their layers are painted into a layer
-/// of their own, composited at `opacity`.
+/// of their own, multiplied by its masks and composited at `opacity`. A mask's level
+/// ([`crate::path::Mask::levels`]) is a run too, of the mask's shapes' layers.
 #[derive(Clone, Debug, PartialEq)]
 pub struct GroupRun {
-    /// The group's opacity, below 1.
+    /// The group's opacity (below 1, or any with a mask; 1 for a mask's run).
     pub opacity: f64,
     /// Its layers in [`FillPlan::layers`], never empty: those of the groups and clipped
     /// rows inside it too (each clipped row lies inside one group, or outside all).
     pub layers: Range<usize>,
+    /// The runs in [`FillPlan::groups`] of its mask's levels, one after another right
+    /// after its layers.
+    pub masks: Vec<usize>,
+    /// For a mask's run: which value of its picture lets the group through.
+    pub mask: Option<MaskKind>,
 }
 
 /// A row of shapes under one clip ([`Shape::clip`]), and the layers that make the clip in
@@ -196,9 +202,9 @@ pub struct FillPlan {
     /// The clipped rows of layers, in order. A clip that covers nothing of the picture
     /// (every part of a level left out) leaves out the shapes it clips.
     pub clips: Vec<ClipRun>,
-    /// The groups, in the order they begin (a group before those inside it, whose layers
-    /// lie inside its own). Groups of opacity 1 have none, and those of opacity 0 leave
-    /// their shapes out.
+    /// The groups and their masks' runs, in the order they begin (a group before those
+    /// inside it, whose layers lie inside its own, and before its masks). Groups of
+    /// opacity 1 without a mask have none, and those of opacity 0 leave their shapes out.
     pub groups: Vec<GroupRun>,
     /// The stops of every gradient.
     pub stops: Vec<PlannedStop>,
@@ -285,41 +291,26 @@ pub fn plan_fills_with(
         picture,
         ..Default::default()
     };
-    // The open row of clipped shapes: where it started, or `None` when its clip covers
-    // nothing of the picture (its shapes are left out).
-    let mut run: Option<Option<PlanMarks>> = None;
-    // The open groups, outermost first.
-    let mut groups: Vec<OpenGroup> = Vec::new();
-    for (index, shape) in shapes.iter().enumerate() {
-        let new_groups = index == 0 || !shape.same_group(&shapes[index - 1]);
-        if new_groups || !shape.same_clip(&shapes[index - 1]) {
-            // A clipped row lies inside one group.
-            if let Some(Some(marks)) = run.take() {
-                plan.close_clip_run(marks);
-            }
-            if new_groups {
-                plan.enter_groups(&mut groups, shape);
-            }
-            if let Some(clip) = &shape.clip {
-                run = Some(plan.open_clip_run(index, shape, clip, view)?);
-            }
-        }
-        if matches!(run, Some(None)) || groups.iter().any(|g| g.hidden) {
-            continue;
-        }
-        plan_shape(&mut plan, index, shape, view, strokes)?;
-    }
-    if let Some(Some(marks)) = run {
-        plan.close_clip_run(marks);
-    }
-    plan.leave_groups(&mut groups, 0);
+    let how = HowPlanned { view, strokes };
+    plan.plan_rows(shapes, how, None)?;
     Ok(plan)
+}
+
+/// What every shape of a plan is planned with.
+#[derive(Clone, Copy)]
+struct HowPlanned<'v> {
+    view: &'v Transform,
+    strokes: StrokeExpansion,
 }
 
 /// A group whose shapes are being planned.
 struct OpenGroup {
     /// The model's group.
     group: Arc<Group>,
+    /// Where the plan stood before it, to take it back when its mask covers nothing.
+    marks: PlanMarks,
+    /// The shape it was entered for: its mask's layers are named by it.
+    owner: usize,
     /// Its run in [`FillPlan::groups`]; `None` for a group of opacity 1, which needs no
     /// layer of its own.
     run: Option<usize>,
@@ -327,12 +318,14 @@ struct OpenGroup {
     hidden: bool,
 }
 
-/// How long a plan's lists were, to take back what a clipped run added.
+/// How long a plan's lists were, to take back what a clipped run or a group added.
 #[derive(Clone, Copy, Debug)]
 struct PlanMarks {
     curves: usize,
     subpaths: usize,
     layers: usize,
+    clips: usize,
+    groups: usize,
     stops: usize,
 }
 
@@ -451,47 +444,125 @@ impl FillPlan {
         Ok(Some(marks))
     }
 
-    /// Leaves the open groups that `shape` does not lie in and enters those it does.
-    fn enter_groups(&mut self, open: &mut Vec<OpenGroup>, shape: &Shape) {
+    /// Appends the layers of `shapes` in rows: of a clip, of a group, or of neither. Their
+    /// layers name the shapes by their index, or all by `owner` (a mask's shapes, by the
+    /// shape whose group the mask is on).
+    fn plan_rows(
+        &mut self,
+        shapes: &[Shape],
+        how: HowPlanned<'_>,
+        owner: Option<usize>,
+    ) -> Result<(), ShapeError> {
+        // The open row of clipped shapes: where it started, or `None` when its clip
+        // covers nothing of the picture (its shapes are left out).
+        let mut run: Option<Option<PlanMarks>> = None;
+        // The open groups, outermost first.
+        let mut groups: Vec<OpenGroup> = Vec::new();
+        for (at, shape) in shapes.iter().enumerate() {
+            let index = owner.unwrap_or(at);
+            let new_groups = at == 0 || !shape.same_group(&shapes[at - 1]);
+            if new_groups || !shape.same_clip(&shapes[at - 1]) {
+                // A clipped row lies inside one group.
+                if let Some(Some(marks)) = run.take() {
+                    self.close_clip_run(marks);
+                }
+                if new_groups {
+                    self.enter_groups(&mut groups, shape, index, how)?;
+                }
+                if let Some(clip) = &shape.clip {
+                    run = Some(self.open_clip_run(index, shape, clip, how.view)?);
+                }
+            }
+            if matches!(run, Some(None)) || groups.iter().any(|g| g.hidden) {
+                continue;
+            }
+            plan_shape(self, index, shape, how.view, how.strokes)?;
+        }
+        if let Some(Some(marks)) = run {
+            self.close_clip_run(marks);
+        }
+        self.leave_groups(&mut groups, 0, how)
+    }
+
+    /// Leaves the open groups that `shape` (shape `index`) does not lie in and enters
+    /// those it does.
+    fn enter_groups(
+        &mut self,
+        open: &mut Vec<OpenGroup>,
+        shape: &Shape,
+        index: usize,
+        how: HowPlanned<'_>,
+    ) -> Result<(), ShapeError> {
         let chain = shape.group.as_ref().map(Group::chain).unwrap_or_default();
         let kept = open
             .iter()
             .zip(&chain)
             .take_while(|(o, g)| Arc::ptr_eq(&o.group, g))
             .count();
-        self.leave_groups(open, kept);
+        self.leave_groups(open, kept, how)?;
         for group in &chain[kept..] {
+            let marks = self.marks();
             let hidden = group.opacity <= 0.0;
-            let run = (!hidden && group.opacity < 1.0).then(|| {
+            // A group of opacity 1 without a mask changes nothing: no layer.
+            let run = (!hidden && (group.opacity < 1.0 || group.mask.is_some())).then(|| {
                 let at = self.layers.len();
                 self.groups.push(GroupRun {
                     opacity: group.opacity,
                     layers: at..at,
+                    masks: Vec::new(),
+                    mask: None,
                 });
                 self.groups.len() - 1
             });
             open.push(OpenGroup {
                 group: Arc::clone(group),
+                marks,
+                owner: index,
                 run,
                 hidden,
             });
         }
+        Ok(())
     }
 
-    /// Closes the open groups past the first `keep`, innermost first; a group that
-    /// painted nothing is taken back (the groups inside it were, before it).
-    fn leave_groups(&mut self, open: &mut Vec<OpenGroup>, keep: usize) {
+    /// Closes the open groups past the first `keep`, innermost first, each followed by
+    /// the runs of its mask's levels. A group that paints nothing, or whose mask covers
+    /// nothing of the picture, is taken back with the runs inside it.
+    fn leave_groups(
+        &mut self,
+        open: &mut Vec<OpenGroup>,
+        keep: usize,
+        how: HowPlanned<'_>,
+    ) -> Result<(), ShapeError> {
         while open.len() > keep {
-            let Some(run) = open.pop().and_then(|g| g.run) else {
-                continue;
-            };
+            let Some(closing) = open.pop() else { break };
+            let Some(run) = closing.run else { continue };
             let end = self.layers.len();
             self.groups[run].layers.end = end;
             if self.groups[run].layers.is_empty() {
-                debug_assert_eq!(run, self.groups.len() - 1);
-                self.groups.pop();
+                self.roll_back(closing.marks);
+                continue;
+            }
+            for mask in closing.group.mask.iter().flat_map(|m| m.levels()) {
+                let at = self.layers.len();
+                self.groups.push(GroupRun {
+                    opacity: 1.0,
+                    layers: at..at,
+                    masks: Vec::new(),
+                    mask: Some(mask.kind),
+                });
+                let mask_run = self.groups.len() - 1;
+                self.plan_rows(&mask.shapes, how, Some(closing.owner))?;
+                self.groups[mask_run].layers.end = self.layers.len();
+                if self.groups[mask_run].layers.is_empty() {
+                    // Nothing of the mask reaches the picture: nothing shows.
+                    self.roll_back(closing.marks);
+                    break;
+                }
+                self.groups[run].masks.push(mask_run);
             }
         }
+        Ok(())
     }
 
     /// Ends the row of clipped shapes started at `marks`: its clip's layers are taken
@@ -511,6 +582,8 @@ impl FillPlan {
             curves: self.curves.len(),
             subpaths: self.subpaths.len(),
             layers: self.layers.len(),
+            clips: self.clips.len(),
+            groups: self.groups.len(),
             stops: self.stops.len(),
         }
     }
@@ -519,6 +592,8 @@ impl FillPlan {
         self.curves.truncate(marks.curves);
         self.subpaths.truncate(marks.subpaths);
         self.layers.truncate(marks.layers);
+        self.clips.truncate(marks.clips);
+        self.groups.truncate(marks.groups);
         self.stops.truncate(marks.stops);
     }
 

@@ -495,7 +495,7 @@ pub struct Shape {
 ///     }],
 /// };
 /// // Two overlapping squares at half opacity together: their overlap is no darker.
-/// let group = Arc::new(Group { opacity: 0.5, within: None });
+/// let group = Arc::new(Group { opacity: 0.5, within: None, mask: None });
 /// let shapes: Vec<Shape> = [0.0, 2.0]
 ///     .map(|x| Shape { group: Some(group.clone()), ..Shape::filled(square(x), Fill::default()) })
 ///     .to_vec();
@@ -508,6 +508,66 @@ pub struct Group {
     pub opacity: f64,
     /// The group it lies in.
     pub within: Option<std::sync::Arc<Group>>,
+    /// A mask the layer is multiplied by before it is composited, if any.
+    pub mask: Option<std::sync::Arc<Mask>>,
+}
+
+/// A mask, as SVG's `mask` on a group: the picture of its shapes, drawn as any shapes
+/// are (over transparency, in the picture's units), lets the group's layer through by
+/// its luminance or its alpha at each pixel; and where it lies `within` another mask,
+/// by that one's too.
+///
+/// ```
+/// use curvetess::path::{Color, Fill, Group, Mask, MaskKind, Path, Segment, Shape, Subpath};
+/// use std::sync::Arc;
+/// let square = |x: f64, size: f64| Path {
+///     subpaths: vec![Subpath {
+///         start: [x, x],
+///         segments: [[x + size, x], [x + size, x + size], [x, x + size]]
+///             .map(|to| Segment::Line { to })
+///             .to_vec(),
+///         closed: true,
+///     }],
+/// };
+/// // White lets everything through, so only the 4 × 4 corner of the square shows.
+/// let white = Fill { paint: Color::rgb8(255, 255, 255).into(), ..Fill::default() };
+/// let mask = Arc::new(Mask {
+///     shapes: vec![Shape::filled(square(0.0, 4.0), white)],
+///     kind: MaskKind::Luminance,
+///     within: None,
+/// });
+/// let group = Arc::new(Group { opacity: 1.0, within: None, mask: Some(mask) });
+/// let shape = Shape { group: Some(group), ..Shape::filled(square(0.0, 10.0), Fill::default()) };
+/// curvetess::path::validate_shapes(&[shape]).unwrap();
+/// ```
+#[derive(Clone, Debug, PartialEq)]
+pub struct Mask {
+    /// What the mask's picture is drawn from (a mask's region, SVG's `x`, `y`, `width`
+    /// and `height`, is a clip of each).
+    pub shapes: Vec<Shape>,
+    /// Which value of the picture lets the content through.
+    pub kind: MaskKind,
+    /// A mask the content lies within as well (SVG's `mask` on a `mask`).
+    pub within: Option<std::sync::Arc<Mask>>,
+}
+
+/// How a mask's picture lets content through, as SVG's `mask-type`.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum MaskKind {
+    /// By its luminance (`0.2126 R + 0.7152 G + 0.0722 B` of the encoded colour) times
+    /// its alpha: white lets all through, black nothing.
+    #[default]
+    Luminance,
+    /// By its alpha alone.
+    Alpha,
+}
+
+impl Mask {
+    /// The mask and those it lies within, innermost first: the masks whose product lets
+    /// the content through.
+    pub fn levels(&self) -> impl Iterator<Item = &Mask> {
+        std::iter::successors(Some(self), |mask| mask.within.as_deref())
+    }
 }
 
 impl Group {
@@ -641,8 +701,8 @@ pub struct ShapeScene {
 /// An element, or a feature of one, that the shapes do not draw as the source says.
 #[derive(Clone, Debug, PartialEq, Eq)]
 pub struct Skipped {
-    /// The feature: "filter", "mask", "clip-path" (on a child of a `clipPath`),
-    /// "pattern", "image", "text", "blend mode".
+    /// The feature: "filter", "mask in linearRGB", "clip-path" (on a child of a
+    /// `clipPath`), "pattern", "image", "text", "blend mode".
     pub feature: &'static str,
     /// The element: `#id`, or its kind where it has no id.
     pub element: String,

@@ -213,13 +213,21 @@ pub fn validate_shapes(shapes: &[Shape]) -> Result<(), ShapeError> {
     Ok(())
 }
 
-/// The first opacity of `group` and the groups it lies in that is not in [0, 1], named
-/// by its place (`group.within.opacity is 2, …`).
+/// The first problem of `group` and the groups it lies in, named by its place: an
+/// opacity not in [0, 1] (`group.within.opacity is 2, …`), or a mask's shape
+/// (`group.mask.within.shapes[1] (#dot): fill.opacity is -1, …`).
 fn group_problem(group: &Group) -> Option<String> {
     let mut name = String::from("group");
     for level in std::iter::successors(Some(group), |g| g.within.as_deref()) {
         if let Some(problem) = unit_problem(&format!("{name}.opacity"), level.opacity) {
             return Some(problem);
+        }
+        let mut mask_name = format!("{name}.mask");
+        for mask in level.mask.iter().flat_map(|m| m.levels()) {
+            if let Err(e) = validate_shapes(&mask.shapes) {
+                return Some(format!("{mask_name}.{e}"));
+            }
+            mask_name.push_str(".within");
         }
         name.push_str(".within");
     }

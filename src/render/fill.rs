@@ -23,9 +23,11 @@
 //!   a group: its layer image (drawn before the pass, below) composited over its region
 //! ── colour write → compute read ── resolve (mean of the samples, UNORM) → host
 //!
-//! before the render pass, per group with an opacity (inner groups first): a render
-//! pass of its own over a layer image of the group's region, cleared to transparency,
-//! its layers drawn as above; the image is left for the composite's reads
+//! before the render pass, per group with an opacity or a mask, and per mask (inner
+//! groups and masks first): a render pass of its own over a layer image of the group's
+//! region, cleared to transparency, its layers drawn as above, then for a masked group
+//! one step per mask multiplying it by the mask's picture; the image is left for the
+//! composite's (or the mask step's) reads
 //! ```
 //!
 //! A fan from a subpath's first vertex covers each point as many times, with sign, as
@@ -66,7 +68,7 @@ use ash::vk;
 use std::sync::Arc;
 use std::time::Instant;
 
-pub use super::fill_paint::{composite_pixel, layer_params, paint_at, stop_records};
+pub use super::fill_paint::{composite_pixel, layer_params, mask_value, paint_at, stop_records};
 
 /// The colour format of fill targets: encoded values blended as they are.
 pub const FILL_FORMAT: vk::Format = vk::Format::R8G8B8A8_UNORM;
@@ -207,6 +209,9 @@ pub struct FillPipelines {
     clip_clear: vk::Pipeline,
     /// The composite of a group's layer image ([`FillPipelines::composite`]).
     composite: vk::Pipeline,
+    /// The step that multiplies a group's layer by its mask's picture: only in the layer
+    /// pipelines (null in the caller's), since masks are applied inside layers.
+    mask: vk::Pipeline,
     layout: vk::PipelineLayout,
     /// Set 0 of the fill passes: the gradient stops (`shaders/render_fill.frag`).
     set_layout: vk::DescriptorSetLayout,
@@ -241,6 +246,7 @@ impl Drop for FillPipelines {
                 self.clip_within,
                 self.clip_clear,
                 self.composite,
+                self.mask,
             ]
             .into_iter()
             .chain(self.covers.rectangle)
@@ -248,6 +254,7 @@ impl Drop for FillPipelines {
             .chain(self.stencils.nonzero)
             .chain(self.stencils.even_odd)
             .chain(self.stencils.stroke)
+            .filter(|&p| p != vk::Pipeline::null())
             {
                 device.destroy_pipeline(p, None);
             }
@@ -370,6 +377,7 @@ impl FillPipelines {
             subpass,
             samples,
             colour_format,
+            layer: false,
         };
         match build(ctx, target, &mut partial) {
             Ok(p) => Ok(p),
@@ -460,6 +468,13 @@ impl FillPipelines {
         self.composite
     }
 
+    /// The mask step's pipeline (`shaders/render_composite.frag` with `MASK`, blended as
+    /// `dst × src.alpha`, layout [`FillPipelines::composite_layout`]), in the layer
+    /// pipelines only.
+    pub(super) fn mask(&self) -> vk::Pipeline {
+        self.mask
+    }
+
     /// The layout of every fill pipeline.
     pub fn layout(&self) -> vk::PipelineLayout {
         self.layout
@@ -514,6 +529,7 @@ impl FillPipelines {
             subpass: 0,
             samples: self.samples,
             colour_format: self.colour_format,
+            layer: true,
         };
         let mut partial = Partial::default();
         let pipes = match build(ctx, target, &mut partial) {
@@ -689,6 +705,8 @@ struct PassTarget {
     subpass: u32,
     samples: vk::SampleCountFlags,
     colour_format: vk::Format,
+    /// The layer pass of groups, which takes the mask step too.
+    layer: bool,
 }
 
 fn build(
@@ -701,6 +719,7 @@ fn build(
         subpass,
         samples,
         colour_format,
+        layer,
     } = target;
     let device = ctx.device();
     // The fragment shader's bindings and push constants, reflected; the push constants
@@ -722,6 +741,16 @@ fn build(
         &shaders::RENDER_COMPOSITE_FRAG
     };
     let composite_frag = partial.module(device, composite_info)?;
+    let mask_info = if samples == vk::SampleCountFlags::TYPE_1 {
+        &shaders::RENDER_MASK_SINGLE_FRAG
+    } else {
+        &shaders::RENDER_MASK_FRAG
+    };
+    let mask_frag = if layer {
+        partial.module(device, mask_info)?
+    } else {
+        vk::ShaderModule::null()
+    };
 
     let bindings = [vk::VertexInputBindingDescription {
         binding: 0,
@@ -921,6 +950,17 @@ fn build(
         stencil: Some(vk::PipelineDepthStencilStateCreateInfo::default()),
         ..cover_desc(Blend::Premultiplied)
     })?;
+    let mask = if layer {
+        make(GraphicsDesc {
+            fragment: mask_frag,
+            fragment_entry: mask_info.entry_point,
+            layout: composite_layout,
+            stencil: Some(vk::PipelineDepthStencilStateCreateInfo::default()),
+            ..cover_desc(Blend::Mask)
+        })?
+    } else {
+        vk::Pipeline::null()
+    };
     Ok(FillPipelines {
         stencils,
         expand: std::sync::OnceLock::new(),
@@ -930,6 +970,7 @@ fn build(
         clip_within,
         clip_clear,
         composite,
+        mask,
         layout,
         set_layout,
         composite_layout,

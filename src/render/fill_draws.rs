@@ -1,8 +1,8 @@
 //! Every draw of a frame of shapes, decided on the host by [`plan_draws`] from the fill
 //! plan and the tessellator's vertex counts, before anything is recorded: the layers in
 //! painting order with their push constants, the steps that make clips in the stencil,
-//! the groups painted into layers of their own and composited, one indirect draw per fan,
-//! and the strokes' indexed draws. Unit-tested without a
+//! the groups painted into layers of their own (multiplied by their masks' pictures) and
+//! composited, one indirect draw per fan, and the strokes' indexed draws. Unit-tested without a
 //! device; [`super::fill_geometry::FillGeometry::record`] records exactly this.
 
 use super::fill::ClipStep;
@@ -11,7 +11,8 @@ use super::interface::{FillParams, GradientStopRecord, ShapeStrokeParams};
 use super::shape_strokes::{ShapeStrokePlan, StrokeDrawBatch, StrokeLayerPlan};
 use crate::packing::adaptive::DrawIndirect;
 use crate::packing::fill::{ClipRun, FanDraw, FillPlan, GroupRun, LayerPaint, LayerPart};
-use crate::path::FillRule;
+use crate::path::{FillRule, MaskKind};
+use crate::shader_constants::{FILL_MASK_ALPHA, FILL_MASK_LUMINANCE};
 use std::ops::Range;
 
 /// One layer of the frame, in painting order: a shape's fill or its stroke (its fans
@@ -54,6 +55,11 @@ pub struct LayerDraw {
     /// origin in the target's pixels in `params.geometry[0..2]` and the group's opacity
     /// in every channel of `params.colour`.
     pub composite: Option<u32>,
+    /// For a mask's step, the last of a masked group's layers: the index of the mask's
+    /// [`GroupDraw`], whose picture multiplies the layer over `params.rect` (the group's
+    /// region) with the layer pipelines' mask step (`shaders/render_composite.frag` with
+    /// `MASK`), by its luminance or alpha ([`GroupDraw::mask`]).
+    pub mask: Option<u32>,
 }
 
 /// A group ([`crate::path::Group`]) of the frame: its layers drawn into a layer image of
@@ -71,8 +77,13 @@ pub struct GroupDraw {
     pub region: [u32; 4],
     /// The group's opacity.
     pub opacity: f32,
-    /// Its layers, in painting order (composites of the groups inside it among them).
+    /// Its layers, in painting order (composites of the groups inside it among them,
+    /// and last the steps of its masks).
     pub layers: Vec<LayerDraw>,
+    /// For a mask's picture (drawn over the region of the group it masks, and read by
+    /// that group's mask step rather than composited): which of its values lets the group
+    /// through.
+    pub mask: Option<MaskKind>,
 }
 
 /// The stencil draws of a stroke expanded on the device, with
@@ -186,8 +197,7 @@ impl<'p> LayerDraws<'p> {
         while index < range.end {
             // A group begins before a clipped row inside it.
             if let Some(group) = self.groups.next_if(|g| g.layers.start == index) {
-                self.group(group, into, out);
-                index = group.layers.end;
+                index = self.group(group, into, out);
                 continue;
             }
             if let Some(run) = self.runs.next_if(|run| run.levels[0].start == index) {
@@ -202,42 +212,61 @@ impl<'p> LayerDraws<'p> {
         }
     }
 
-    /// The draws of a group: its layers into a [`GroupDraw`] of their region, and its
-    /// composite into `into`. None when it draws nothing.
-    fn group(&mut self, group: &'p GroupRun, into: &mut Vec<LayerDraw>, out: &mut DrawPlan) {
+    /// The draws of a group and of the runs of its masks, which follow its layers: its
+    /// layers and a step per mask (multiplying the layer by the mask's picture) into a
+    /// [`GroupDraw`] of their region, each mask's layers into a [`GroupDraw`] of the same
+    /// region before it, and its composite into `into`. None when it draws nothing, or a
+    /// mask nothing there. The index after its last mask's layers.
+    fn group(
+        &mut self,
+        group: &'p GroupRun,
+        into: &mut Vec<LayerDraw>,
+        out: &mut DrawPlan,
+    ) -> usize {
         let (draws_mark, groups_mark) = (out.draws.len(), out.groups.len());
         let mut layers = Vec::new();
         self.sequence(group.layers.clone(), &mut layers, out);
+        let mut end = group.layers.end;
+        let mut masks = Vec::new();
+        for _ in &group.masks {
+            let Some(run) = self.groups.next_if(|g| g.layers.start == end) else {
+                break;
+            };
+            let mut mask_layers = Vec::new();
+            self.sequence(run.layers.clone(), &mut mask_layers, out);
+            end = run.layers.end;
+            masks.push((run.mask.unwrap_or_default(), mask_layers));
+        }
         // What paints (clips' steps lie inside what they clip), in whole pixels already.
-        let region = layers
-            .iter()
-            .filter(|l| l.clip_step.is_none())
-            .map(|l| l.params.rect)
-            .reduce(rect_union)
-            .filter(|r| r[0] < r[2] && r[1] < r[3]);
+        let painted = |layers: &[LayerDraw]| {
+            layers
+                .iter()
+                .filter(|l| l.clip_step.is_none())
+                .map(|l| l.params.rect)
+                .reduce(rect_union)
+                .filter(|r| r[0] < r[2] && r[1] < r[3])
+        };
+        let region = painted(&layers).filter(|r| {
+            masks
+                .iter()
+                .all(|(_, m)| painted(m).is_some_and(|b| rect_overlap(b, *r)))
+        });
         let Some(region) = region else {
             out.draws.truncate(draws_mark);
             out.groups.truncate(groups_mark);
-            return;
+            return end;
         };
-        for layer in &mut layers {
-            into_layer_frame(layer, [region[0], region[1]]);
-        }
-        let shape = layers[0].shape;
-        out.groups.push(GroupDraw {
-            region: region.map(|v| v as u32),
-            opacity: group.opacity as f32,
-            layers,
-        });
+        let origin = [region[0], region[1]];
         let at = out.draws.len() as u32;
-        let opacity = group.opacity as f32;
-        into.push(LayerDraw {
+        let shape = layers[0].shape;
+        // A step over the region alone, reading layer image `image`.
+        let step = |image: usize, colour: [f32; 4]| LayerDraw {
             shape,
             part: LayerPart::Group,
             rule: FillRule::NonZero,
             params: FillParams {
                 rect: region,
-                colour: [opacity; 4],
+                colour,
                 geometry: [region[0], region[1], 0.0, 0.0],
                 ..rect_params(self.width, self.height)
             },
@@ -247,8 +276,45 @@ impl<'p> LayerDraws<'p> {
             clipped: false,
             clip_step: None,
             scissor: None,
-            composite: Some(out.groups.len() as u32 - 1),
+            composite: None,
+            mask: Some(image as u32),
+        };
+        let mut steps = Vec::new();
+        for (kind, mut mask_layers) in masks {
+            for layer in &mut mask_layers {
+                into_layer_frame(layer, origin);
+            }
+            out.groups.push(GroupDraw {
+                region: region.map(|v| v as u32),
+                opacity: 1.0,
+                layers: mask_layers,
+                mask: Some(kind),
+            });
+            let mut mask_step = step(out.groups.len() - 1, [1.0; 4]);
+            mask_step.params.paint[0] = match kind {
+                MaskKind::Luminance => FILL_MASK_LUMINANCE,
+                MaskKind::Alpha => FILL_MASK_ALPHA,
+            };
+            steps.push(mask_step);
+        }
+        layers.extend(steps);
+        for layer in &mut layers {
+            into_layer_frame(layer, origin);
+        }
+        let opacity = group.opacity as f32;
+        let composite = LayerDraw {
+            mask: None,
+            composite: Some(out.groups.len() as u32),
+            ..step(0, [opacity; 4])
+        };
+        out.groups.push(GroupDraw {
+            region: region.map(|v| v as u32),
+            opacity,
+            layers,
+            mask: None,
         });
+        into.push(composite);
+        end
     }
 
     /// The draw of layer `index`, its fans appended to `draws`; `None` when it would draw
@@ -272,6 +338,7 @@ impl<'p> LayerDraws<'p> {
             clip_step: (layer.part == LayerPart::Clip).then_some(ClipStep::Part),
             scissor: None,
             composite: None,
+            mask: None,
         };
         if layer.stroke.is_some() {
             let stroke = self.expanded.next_if(|s| s.layer == index)?;
@@ -400,13 +467,14 @@ impl<'p> LayerDraws<'p> {
             clip_step: Some(step),
             scissor: None,
             composite: None,
+            mask: None,
         }
     }
 }
 
 /// Moves what `layer`'s fragment stage reads from the pixel's position into the frame of
 /// a layer image whose first pixel is the picture's `origin`: a gradient's map from
-/// pixels, a composite's origin.
+/// pixels, a composite's or a mask step's origin.
 fn into_layer_frame(layer: &mut LayerDraw, origin: [f32; 2]) {
     let shift = |params: &mut FillParams| {
         // from_pixels(p + origin) = M p + (M origin + offset).
@@ -414,7 +482,7 @@ fn into_layer_frame(layer: &mut LayerDraw, origin: [f32; 2]) {
         params.from_pixels_offset[0] += m[0] * origin[0] + m[2] * origin[1];
         params.from_pixels_offset[1] += m[1] * origin[0] + m[3] * origin[1];
     };
-    if layer.composite.is_some() {
+    if layer.composite.is_some() || layer.mask.is_some() {
         layer.params.geometry[0] -= origin[0];
         layer.params.geometry[1] -= origin[1];
     } else {
@@ -437,6 +505,11 @@ fn rect_union(a: [f32; 4], b: [f32; 4]) -> [f32; 4] {
         a[2].max(b[2]),
         a[3].max(b[3]),
     ]
+}
+
+fn rect_overlap(a: [f32; 4], b: [f32; 4]) -> bool {
+    let [x0, y0, x1, y1] = rect_intersection(a, b);
+    x0 < x1 && y0 < y1
 }
 
 fn rect_intersection(a: [f32; 4], b: [f32; 4]) -> [f32; 4] {
@@ -660,10 +733,12 @@ mod tests {
         let outer = Arc::new(Group {
             opacity: 0.5,
             within: None,
+            mask: None,
         });
         let inner = Arc::new(Group {
             opacity: 0.25,
             within: Some(outer.clone()),
+            mask: None,
         });
         let fade = Paint::Gradient(Gradient {
             kind: GradientKind::Linear {
@@ -744,5 +819,101 @@ mod tests {
             [20.0, 30.0, 26.0, 36.0],
             "rectangles stay in the picture's"
         );
+    }
+
+    #[test]
+    fn a_mask_is_drawn_over_its_groups_region_and_multiplies_its_layer_last() {
+        use crate::path::{Group, Mask, MaskKind};
+        use std::sync::Arc;
+        let filled = |at: [f64; 2], size| {
+            Shape::filled(
+                Path {
+                    subpaths: vec![square(at, size)],
+                },
+                Fill::default(),
+            )
+        };
+        let mask = Arc::new(Mask {
+            // Larger than the group: its layer holds the group's region alone.
+            shapes: vec![filled([0.0, 0.0], 40.0)],
+            kind: MaskKind::Luminance,
+            within: Some(Arc::new(Mask {
+                shapes: vec![filled([12.0, 12.0], 2.0)],
+                kind: MaskKind::Alpha,
+                within: None,
+            })),
+        });
+        let group = Arc::new(Group {
+            opacity: 0.5,
+            within: None,
+            mask: Some(mask),
+        });
+        let shapes = [Shape {
+            group: Some(group),
+            ..filled([10.0, 10.0], 6.0)
+        }];
+        let plan = plan_fills(&shapes, &Transform::IDENTITY).unwrap();
+        let draws = plan_draws(
+            &plan,
+            &two_vertices_a_curve(&plan),
+            &Default::default(),
+            64,
+            64,
+        );
+        // The masks' pictures first, then the group, which the picture composites.
+        let kinds: Vec<(Option<MaskKind>, [u32; 4])> =
+            draws.groups.iter().map(|g| (g.mask, g.region)).collect();
+        assert_eq!(
+            kinds,
+            [
+                (Some(MaskKind::Luminance), [10, 10, 16, 16]),
+                (Some(MaskKind::Alpha), [10, 10, 16, 16]),
+                (None, [10, 10, 16, 16]),
+            ]
+        );
+        assert_eq!(draws.layers[0].composite, Some(2));
+        let layers = &draws.groups[2].layers;
+        let steps: Vec<(Option<u32>, u32)> =
+            layers.iter().map(|l| (l.mask, l.params.paint[0])).collect();
+        assert_eq!(
+            steps,
+            [
+                (None, crate::shader_constants::FILL_PAINT_SOLID),
+                (Some(0), FILL_MASK_LUMINANCE),
+                (Some(1), FILL_MASK_ALPHA)
+            ]
+        );
+        // The mask's picture lies on the group's pixels: the same origin.
+        assert_eq!(layers[1].params.geometry[..2], [0.0, 0.0]);
+        assert_eq!(layers[1].params.rect, [10.0, 10.0, 16.0, 16.0]);
+        // A mask that covers nothing of the group's region hides it.
+        let away = Arc::new(Group {
+            opacity: 1.0,
+            within: None,
+            mask: Some(Arc::new(Mask {
+                shapes: vec![filled([40.0, 40.0], 4.0)],
+                kind: MaskKind::Alpha,
+                within: None,
+            })),
+        });
+        let shapes = [
+            Shape {
+                group: Some(away),
+                ..filled([10.0, 10.0], 6.0)
+            },
+            filled([50.0, 0.0], 4.0),
+        ];
+        let plan = plan_fills(&shapes, &Transform::IDENTITY).unwrap();
+        let draws = plan_draws(
+            &plan,
+            &two_vertices_a_curve(&plan),
+            &Default::default(),
+            64,
+            64,
+        );
+        assert!(draws.groups.is_empty());
+        let left: Vec<usize> = draws.layers.iter().map(|l| l.shape).collect();
+        assert_eq!(left, [1]);
+        assert_eq!(draws.draws.len(), 1, "the hidden group's fans taken back");
     }
 }

@@ -377,9 +377,10 @@ impl<'t> FillGeometry<'t> {
                     device.cmd_set_scissor(cmd, 0, &[frame.scissor(scissor)]);
                 }
                 match (&layer.stroke, &self.strokes, &self.draws) {
-                    (_, _, _) if layer.composite.is_some() => {
+                    (_, _, _) if layer.composite.is_some() || layer.mask.is_some() => {
                         let Some(image) = layer
                             .composite
+                            .or(layer.mask)
                             .and_then(|k| self.groups.as_ref()?.images.get(k as usize))
                         else {
                             continue;
@@ -399,8 +400,11 @@ impl<'t> FillGeometry<'t> {
                             0,
                             bytemuck::bytes_of(&layer.params),
                         );
-                        let composite = pipes.composite();
-                        device.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::GRAPHICS, composite);
+                        let pipeline = match layer.mask {
+                            Some(_) => pipes.mask(),
+                            None => pipes.composite(),
+                        };
+                        device.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::GRAPHICS, pipeline);
                         device.cmd_draw(cmd, 4, 1, 0, 0);
                     }
                     (Some(stroke), Some(strokes), _) => {

@@ -99,6 +99,28 @@ pub fn composite_pixel(samples: &[[f32; 4]], opacity: f32, below: [f32; 4]) -> [
     std::array::from_fn(|c| src[c] + below[c] * (1.0 - src[3]))
 }
 
+/// The CPU counterpart of `shaders/render_composite.frag` with `MASK`: how much of a
+/// group's layer a mask's pixel (the mean of its `samples`, premultiplied) lets through,
+/// in [0, 1], which the mask's step multiplies the layer by.
+///
+/// ```
+/// use curvetess::path::MaskKind;
+/// use curvetess::render::fill::mask_value;
+/// // Half-transparent white: half by luminance as by alpha.
+/// let white = [[0.5, 0.5, 0.5, 0.5]; 4];
+/// assert!((mask_value(&white, MaskKind::Luminance) - 0.5).abs() < 1e-6);
+/// assert_eq!(mask_value(&[[0.0, 0.0, 0.0, 1.0]], MaskKind::Luminance), 0.0);
+/// assert_eq!(mask_value(&[[0.0, 0.0, 0.0, 1.0]], MaskKind::Alpha), 1.0);
+/// ```
+pub fn mask_value(samples: &[[f32; 4]], kind: crate::path::MaskKind) -> f32 {
+    let mean = composite_pixel(samples, 1.0, [0.0; 4]);
+    let value = match kind {
+        crate::path::MaskKind::Luminance => 0.2126 * mean[0] + 0.7152 * mean[1] + 0.0722 * mean[2],
+        crate::path::MaskKind::Alpha => mean[3],
+    };
+    value.clamp(0.0, 1.0)
+}
+
 /// The CPU counterpart of `shaders/render_fill.frag`: the premultiplied paint of the
 /// pixel whose centre is `centre`, from the layer's push constants and the stops buffer.
 pub fn paint_at(params: &FillParams, stops: &[GradientStopRecord], centre: [f32; 2]) -> [f32; 4] {

@@ -451,6 +451,9 @@ pub(super) enum Blend {
     Premultiplied,
     /// No colour written (stencil passes).
     NoColour,
+    /// What is there multiplied by the source's alpha, colour and alpha alike (a mask's
+    /// step).
+    Mask,
 }
 
 pub(super) struct GraphicsDesc<'a> {
@@ -527,19 +530,27 @@ pub(super) fn graphics_in(
         vk::PipelineMultisampleStateCreateInfo::default().rasterization_samples(samples);
     let src_colour = match d.blend {
         Blend::Premultiplied => vk::BlendFactor::ONE,
+        Blend::Mask => vk::BlendFactor::ZERO,
         _ => vk::BlendFactor::SRC_ALPHA,
+    };
+    let (src_alpha, dst) = match d.blend {
+        Blend::Mask => (vk::BlendFactor::ZERO, vk::BlendFactor::SRC_ALPHA),
+        _ => (vk::BlendFactor::ONE, vk::BlendFactor::ONE_MINUS_SRC_ALPHA),
     };
     let writes = match d.blend {
         Blend::NoColour => vk::ColorComponentFlags::empty(),
         _ => vk::ColorComponentFlags::RGBA,
     };
     let blend = [vk::PipelineColorBlendAttachmentState::default()
-        .blend_enable(matches!(d.blend, Blend::Straight | Blend::Premultiplied))
+        .blend_enable(matches!(
+            d.blend,
+            Blend::Straight | Blend::Premultiplied | Blend::Mask
+        ))
         .src_color_blend_factor(src_colour)
-        .dst_color_blend_factor(vk::BlendFactor::ONE_MINUS_SRC_ALPHA)
+        .dst_color_blend_factor(dst)
         .color_blend_op(vk::BlendOp::ADD)
-        .src_alpha_blend_factor(vk::BlendFactor::ONE)
-        .dst_alpha_blend_factor(vk::BlendFactor::ONE_MINUS_SRC_ALPHA)
+        .src_alpha_blend_factor(src_alpha)
+        .dst_alpha_blend_factor(dst)
         .alpha_blend_op(vk::BlendOp::ADD)
         .color_write_mask(writes)];
     let blend_state = vk::PipelineColorBlendStateCreateInfo::default().attachments(&blend);

@@ -621,7 +621,11 @@ pub(super) fn groups(raw: Vec<ObjectOnly<RawGroup>>) -> Result<Vec<Arc<Group>>, 
             }
             Some(o) => o,
         };
-        made.push(Arc::new(Group { opacity, within }));
+        made.push(Arc::new(Group {
+            opacity,
+            within,
+            mask: None,
+        }));
     }
     Ok(made)
 }

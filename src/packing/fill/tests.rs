@@ -246,6 +246,7 @@ fn groups_hold_their_shapes_layers_and_split_clipped_rows() {
         Arc::new(Group {
             opacity,
             within: within.cloned(),
+            mask: None,
         })
     };
     let clip = Arc::new(Clip {
@@ -309,15 +310,91 @@ fn groups_hold_their_shapes_layers_and_split_clipped_rows() {
         [
             GroupRun {
                 opacity: 0.5,
-                layers: 0..6
+                layers: 0..6,
+                masks: Vec::new(),
+                mask: None,
             },
             GroupRun {
                 opacity: 0.25,
-                layers: 2..5
+                layers: 2..5,
+                masks: Vec::new(),
+                mask: None,
             },
         ]
     );
     // One clip over shapes 0, 1 and 4, in three rows: a row lies inside one group.
     let rows: Vec<Range<usize>> = plan.clips.iter().map(|run| run.layers.clone()).collect();
     assert_eq!(rows, [1..2, 3..4, 7..8]);
+}
+
+#[test]
+fn a_groups_masks_follow_its_layers_and_a_mask_of_nothing_hides_it() {
+    use crate::path::{Group, Mask, MaskKind};
+    use std::sync::Arc;
+    let square_at = |at: f64| {
+        Shape::filled(
+            Path {
+                subpaths: vec![square([at, at], 4.0)],
+            },
+            Fill::default(),
+        )
+    };
+    let mask = |at: f64, kind, within: Option<Arc<Mask>>| {
+        Arc::new(Mask {
+            shapes: vec![square_at(at), square_at(at + 1.0)],
+            kind,
+            within,
+        })
+    };
+    let masked = |mask: Arc<Mask>| {
+        Arc::new(Group {
+            opacity: 1.0,
+            within: None,
+            mask: Some(mask),
+        })
+    };
+    let outer = mask(0.0, MaskKind::Luminance, None);
+    let shown = masked(mask(2.0, MaskKind::Alpha, Some(outer)));
+    // Its mask lies outside the picture: nothing of the group shows.
+    let hidden = masked(mask(500.0, MaskKind::Alpha, None));
+    let shapes = [
+        Shape {
+            group: Some(shown.clone()),
+            ..square_at(0.0)
+        },
+        Shape {
+            group: Some(shown),
+            ..square_at(1.0)
+        },
+        Shape {
+            group: Some(hidden),
+            ..square_at(2.0)
+        },
+        square_at(3.0),
+    ];
+    let plan = plan_fills_within(&shapes, &Transform::IDENTITY, [0.0, 0.0, 64.0, 64.0]).unwrap();
+    // The group's two layers, its mask's two, its mask's mask's two, the last shape's.
+    let painted: Vec<usize> = plan.layers.iter().map(|l| l.shape).collect();
+    assert_eq!(
+        painted,
+        [0, 1, 0, 0, 0, 0, 3],
+        "mask layers are named by the group's shape"
+    );
+    let runs: Vec<(Range<usize>, Vec<usize>, Option<MaskKind>)> = plan
+        .groups
+        .iter()
+        .map(|g| (g.layers.clone(), g.masks.clone(), g.mask))
+        .collect();
+    assert_eq!(
+        runs,
+        [
+            (0..2, vec![1, 2], None),
+            (2..4, vec![], Some(MaskKind::Alpha)),
+            (4..6, vec![], Some(MaskKind::Luminance)),
+        ]
+    );
+    assert_eq!(
+        plan.groups[0].opacity, 1.0,
+        "a mask needs a layer at any opacity"
+    );
 }
