@@ -3,15 +3,17 @@
 //!
 //! Every path with a solid fill or stroke becomes a [`Shape`] in document order, under
 //! its absolute transform. What the shapes cannot say is named, element by element, in
-//! [`ShapeScene::skipped`], never dropped in silence: filters, clip paths on the
-//! children of a `clipPath`, patterns, raster images, text (not converted to paths),
-//! blend modes, and luminance masks in linearRGB (taken in sRGB instead). A group's
+//! [`ShapeScene::skipped`], never dropped in silence: filters, patterns, raster images,
+//! text (not converted to paths), blend modes, luminance masks in linearRGB (taken in
+//! sRGB instead), and clip paths on the children of a `clipPath` that another
+//! `clipPath` lies within. A group's
 //! opacity over a single paint is folded into that paint; over several (shapes, or a
 //! fill and a stroke), or with a mask, the group becomes each shape's [`Shape::group`],
 //! painted into a layer of its own and composited at its opacity. A mask becomes the
 //! group's [`Group::mask`]: its content's shapes in the group's coordinates, each
 //! clipped by the mask's region, within the mask on the mask. Clip paths become each
-//! shape's [`Shape::clip`]: the
+//! shape's [`Shape::clip`] (or, for a `clipPath` whose children have clip paths of their
+//! own, an alpha mask of those children, each clipped by its own): the
 //! `clipPath`'s children in the clipped group's coordinates (its `clipPathUnits` and
 //! `transform` applied by usvg), within the `clipPath`'s own `clip-path` and the clips of
 //! the groups around it.
@@ -127,9 +129,19 @@ fn convert_group(group: &usvg::Group, above: Inherited<'_>, scene: &mut ShapeSce
         skip(scene, "filter", "its content drawn unfiltered");
     }
     let to_picture = above.base.pre_concat(group.abs_transform());
-    // The group's clip lies within the clips of the groups around it.
+    // The group's clip lies within the clips of the groups around it. A clipPath with a
+    // clipped child is a union of intersections, which the stencil's clip bits cannot
+    // hold: it clips as an alpha mask, within the rest.
     let own_clip;
+    let mut clip_mask = None;
     let clip = match group.clip_path() {
+        Some(c) if has_clipped_child(c.root()) => {
+            clip_mask = Some(convert_clip_mask(c, to_picture, scene));
+            own_clip = c
+                .clip_path()
+                .map(|inner| convert_clip(inner, to_picture, above.clip, scene));
+            own_clip.as_ref().or(above.clip)
+        }
         Some(c) => {
             own_clip = Some(convert_clip(c, to_picture, above.clip, scene));
             own_clip.as_ref()
@@ -137,6 +149,13 @@ fn convert_group(group: &usvg::Group, above: Inherited<'_>, scene: &mut ShapeSce
         None => above.clip,
     };
     let mask = group.mask().map(|m| convert_mask(m, to_picture, scene));
+    let mask = match clip_mask {
+        Some(clip) => Some(Arc::new(Mask {
+            within: mask,
+            ..clip
+        })),
+        None => mask,
+    };
     if group.blend_mode() != usvg::BlendMode::Normal {
         skip(scene, "blend mode", "its content drawn in normal mode");
     }
@@ -238,6 +257,66 @@ fn single_paint(group: &usvg::Group) -> bool {
 /// The clip of `clip_path` on a group whose coordinates `base` maps to the picture's,
 /// within `outer`: its children's paths are the parts (their `clip-rule` is usvg's fill
 /// rule), and a `clip-path` of its own, which shares the group's coordinates, clips it.
+/// Whether a node under `group` (a `clipPath`'s root) has a `clip-path` of its own.
+fn has_clipped_child(group: &usvg::Group) -> bool {
+    group.children().iter().any(|node| match node {
+        usvg::Node::Group(g) => g.clip_path().is_some() || has_clipped_child(g),
+        _ => false,
+    })
+}
+
+/// The clip of `clip_path`, whose children have clips of their own, on a group whose
+/// coordinates `base` maps to the picture, as an alpha mask: each child's path filled
+/// opaque by its `clip-rule`, clipped by its own clip. (Its own `clip-path` is the
+/// caller's, as a clip.)
+fn convert_clip_mask(
+    clip_path: &usvg::ClipPath,
+    base: usvg::Transform,
+    scene: &mut ShapeScene,
+) -> Mask {
+    fn shapes(
+        group: &usvg::Group,
+        to_picture: usvg::Transform,
+        clip: Option<&Arc<Clip>>,
+        out: &mut Vec<Shape>,
+        scene: &mut ShapeScene,
+    ) {
+        for node in group.children() {
+            match node {
+                usvg::Node::Group(g) => {
+                    let inner = to_picture.pre_concat(g.transform());
+                    let own = g.clip_path().map(|c| convert_clip(c, inner, clip, scene));
+                    shapes(g, inner, own.as_ref().or(clip), out, scene);
+                }
+                usvg::Node::Path(p) if p.is_visible() => out.push(Shape {
+                    path: Path::from_tiny_skia(p.data()),
+                    transform: transform(to_picture),
+                    fill: Some(Fill {
+                        paint: Color::BLACK.into(),
+                        opacity: 1.0,
+                        rule: match p.fill().map(|f| f.rule()) {
+                            Some(usvg::FillRule::EvenOdd) => FillRule::EvenOdd,
+                            _ => FillRule::NonZero,
+                        },
+                    }),
+                    clip: clip.cloned(),
+                    ..Shape::default()
+                }),
+                // Text is named by `load`, images do not clip.
+                _ => {}
+            }
+        }
+    }
+    let mut out = Vec::new();
+    let to_picture = base.pre_concat(clip_path.transform());
+    shapes(clip_path.root(), to_picture, None, &mut out, scene);
+    Mask {
+        shapes: out,
+        kind: MaskKind::Alpha,
+        within: None,
+    }
+}
+
 fn convert_clip(
     clip_path: &usvg::ClipPath,
     base: usvg::Transform,
@@ -253,11 +332,14 @@ fn convert_clip(
         for node in group.children() {
             match node {
                 usvg::Node::Group(g) => {
+                    // A group's own clip of clipped children goes through
+                    // `convert_clip_mask`; a clip it lies within cannot.
                     if g.clip_path().is_some() {
                         scene.skipped.push(Skipped {
                             feature: "clip-path",
                             element: group_name(g),
-                            instead: "a clip-path on a clipPath's child: the child clips unclipped",
+                            instead: "a clip-path on a child of a clipPath that clips another: \
+                                      the child clips unclipped",
                         });
                     }
                     parts(g, to_picture.pre_concat(g.transform()), out, scene);
@@ -621,11 +703,22 @@ mod tests {
         assert_eq!(band.parts.len(), 1);
         assert_eq!(band.parts[0].transform.0, [1.0, 0.0, 0.0, 1.0, 0.0, 2.0]);
         assert!(band.within.is_none());
-        // A clip-path on a clipPath's child is named, and the child clips unclipped.
-        let said: Vec<String> = scene.skipped.iter().map(ToString::to_string).collect();
-        assert_eq!(said.len(), 1, "{said:?}");
-        assert!(said[0].starts_with("skipped: clip-path on "), "{said:?}");
-        assert_eq!(scene.shapes[2].clip.as_ref().unwrap().parts.len(), 1);
+        // A clip-path on a clipPath's child: the clip is an alpha mask of the child,
+        // clipped by its own clip, on a group of the clipped shape.
+        assert!(scene.skipped.is_empty(), "{:?}", scene.skipped);
+        assert!(scene.shapes[2].clip.is_none());
+        let mask = scene.shapes[2]
+            .group
+            .as_ref()
+            .unwrap()
+            .mask
+            .as_ref()
+            .unwrap();
+        assert_eq!(mask.kind, MaskKind::Alpha);
+        assert_eq!(mask.shapes.len(), 1);
+        let own = mask.shapes[0].clip.as_ref().expect("the child's own clip");
+        assert_eq!(own.parts.len(), 1);
+        assert_eq!(own.parts[0].path.subpaths[0].start, [0.0, 5.0], "the band");
     }
 
     #[test]

@@ -702,7 +702,7 @@ pub struct ShapeScene {
 #[derive(Clone, Debug, PartialEq, Eq)]
 pub struct Skipped {
     /// The feature: "filter", "mask in linearRGB", "clip-path" (on a child of a
-    /// `clipPath`), "pattern", "image", "text", "blend mode".
+    /// `clipPath` that another lies within), "pattern", "image", "text", "blend mode".
     pub feature: &'static str,
     /// The element: `#id`, or its kind where it has no id.
     pub element: String,
