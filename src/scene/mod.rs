@@ -4,7 +4,7 @@
 
 use crate::error::{CurveError, CurveKind};
 use crate::model::{Curve, CurveSpec};
-use crate::path::{Clip, Shape, ShapeError, ShapeScene, Transform};
+use crate::path::{Clip, Group, Mask, Shape, ShapeError, ShapeScene, Transform};
 use crate::validate;
 use serde::Deserialize;
 use std::path::{Path, PathBuf};
@@ -13,7 +13,7 @@ use thiserror::Error;
 
 mod shapes;
 
-pub use shapes::{ClipError, GroupError};
+pub use shapes::ListedError;
 
 /// Samples per curve when neither the curve, the caller nor the scene says otherwise.
 pub const DEFAULT_SAMPLES: u32 = 64;
@@ -29,6 +29,7 @@ struct RawScene {
     shapes: Option<Vec<ObjectOnly<shapes::RawShape>>>,
     clips: Option<Vec<ObjectOnly<shapes::RawClip>>>,
     groups: Option<Vec<ObjectOnly<shapes::RawGroup>>>,
+    masks: Option<Vec<ObjectOnly<shapes::RawMask>>>,
     view_box: Option<[f64; 4]>,
 }
 
@@ -189,13 +190,10 @@ pub enum SceneError {
     /// A shape breaks a validation rule (the error names the shape, subpath and segment).
     #[error("{0}")]
     Shape(ShapeError),
-    /// A clip breaks a validation rule (the error names the clip, part, subpath and
-    /// segment).
+    /// A clip, group or mask breaks a validation rule (the error names it, and the part,
+    /// shape, subpath and segment inside it).
     #[error("{0}")]
-    Clip(ClipError),
-    /// A group breaks a validation rule (the error names the group).
-    #[error("{0}")]
-    Group(GroupError),
+    Listed(ListedError),
     /// The `view_box` is not a box.
     #[error("{0}")]
     ViewBox(String),
@@ -215,6 +213,55 @@ impl SceneError {
     /// True for errors in the input itself (as opposed to I/O): the CLI exits with 2.
     pub fn is_invalid_input(&self) -> bool {
         !matches!(self, SceneError::Io { .. })
+    }
+}
+
+/// Shapes mapped onto the page, with their clips and their groups' masks: those that
+/// shared a clip or a group share its mapped copy.
+struct OntoPage {
+    to_page: Transform,
+    clips: Vec<(Arc<Clip>, Arc<Clip>)>,
+    groups: Vec<(Arc<Group>, Arc<Group>)>,
+}
+
+impl OntoPage {
+    fn shape(&mut self, shape: &Shape) -> Shape {
+        Shape {
+            transform: self.to_page.then_after(&shape.transform),
+            clip: shape.clip.as_ref().map(|clip| self.clip(clip)),
+            group: shape.group.as_ref().map(|group| self.group(group)),
+            ..shape.clone()
+        }
+    }
+
+    fn clip(&mut self, clip: &Arc<Clip>) -> Arc<Clip> {
+        if let Some((_, copy)) = self.clips.iter().find(|(c, _)| Arc::ptr_eq(c, clip)) {
+            return copy.clone();
+        }
+        let copy = Arc::new(clip.mapped(&self.to_page));
+        self.clips.push((clip.clone(), copy.clone()));
+        copy
+    }
+
+    fn group(&mut self, group: &Arc<Group>) -> Arc<Group> {
+        if let Some((_, copy)) = self.groups.iter().find(|(g, _)| Arc::ptr_eq(g, group)) {
+            return copy.clone();
+        }
+        let copy = Arc::new(Group {
+            opacity: group.opacity,
+            within: group.within.as_ref().map(|w| self.group(w)),
+            mask: group.mask.as_ref().map(|m| self.mask(m)),
+        });
+        self.groups.push((group.clone(), copy.clone()));
+        copy
+    }
+
+    fn mask(&mut self, mask: &Mask) -> Arc<Mask> {
+        Arc::new(Mask {
+            shapes: mask.shapes.iter().map(|s| self.shape(s)).collect(),
+            kind: mask.kind,
+            within: mask.within.as_ref().map(|w| self.mask(w)),
+        })
     }
 }
 
@@ -268,8 +315,11 @@ impl Scene {
         let specs = raw.curves.unwrap_or_default();
         let (samples, curves) =
             Scene::checked_curves(raw.samples, specs.into_iter().map(|ObjectOnly(spec)| spec))?;
-        let clips = shapes::clips(raw.clips.unwrap_or_default()).map_err(SceneError::Clip)?;
-        let groups = shapes::groups(raw.groups.unwrap_or_default()).map_err(SceneError::Group)?;
+        let clips = shapes::clips(raw.clips.unwrap_or_default()).map_err(SceneError::Listed)?;
+        let masks =
+            shapes::masks(raw.masks.unwrap_or_default(), &clips).map_err(SceneError::Listed)?;
+        let groups =
+            shapes::groups(raw.groups.unwrap_or_default(), &masks).map_err(SceneError::Listed)?;
         let listed = shapes::Listed {
             clips: &clips,
             groups: &groups,
@@ -382,23 +432,15 @@ impl Scene {
         }
         let [x, y, width, height] = self.shape_view_box();
         let to_page = Transform::scale_translate(1.0, 1.0, -x, -y);
-        // Shapes that shared a clip share its mapped copy.
-        let mut mapped: Vec<(Arc<Clip>, Arc<Clip>)> = Vec::new();
+        let mut onto_page = OntoPage {
+            to_page,
+            clips: Vec::new(),
+            groups: Vec::new(),
+        };
         let shapes = self
             .shapes
             .iter()
-            .map(|shape| Shape {
-                transform: to_page.then_after(&shape.transform),
-                clip: shape.clip.as_ref().map(|clip| {
-                    if let Some((_, copy)) = mapped.iter().find(|(c, _)| Arc::ptr_eq(c, clip)) {
-                        return copy.clone();
-                    }
-                    let copy = Arc::new(clip.mapped(&to_page));
-                    mapped.push((clip.clone(), copy.clone()));
-                    copy
-                }),
-                ..shape.clone()
-            })
+            .map(|shape| onto_page.shape(shape))
             .collect();
         Some(ShapeScene {
             shapes,

@@ -6,8 +6,8 @@
 use super::{Described, ObjectOnly};
 use crate::path::{
     Arc as EllipticalArc, Clip, ClipPart, Color, Dash, Fill, FillRule, Gradient, GradientKind,
-    GradientStop, Group, LineCap, LineJoin, Paint, Path, Point, Segment, Shape, ShapeError,
-    ShapeSite, Spread, Stroke, Subpath, Transform, segment_problem, validate_shapes,
+    GradientStop, Group, LineCap, LineJoin, Mask, MaskKind, Paint, Path, Point, Segment, Shape,
+    ShapeError, ShapeSite, Spread, Stroke, Subpath, Transform, segment_problem, validate_shapes,
 };
 use crate::render::Rgba;
 use crate::validate::MAX_MAGNITUDE;
@@ -48,6 +48,27 @@ pub(super) struct RawGroup {
     id: Option<String>,
     opacity: Option<f64>,
     within: Option<usize>,
+    mask: Option<usize>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(super) struct RawMask {
+    id: Option<String>,
+    kind: Option<RawMaskKind>,
+    shapes: Option<Vec<ObjectOnly<RawShape>>>,
+    within: Option<usize>,
+}
+
+impl Described for RawMask {
+    const EXPECTING: &'static str = "a mask object such as {\"shapes\": [...]}";
+}
+
+#[derive(Clone, Copy, Deserialize)]
+#[serde(rename_all = "lowercase")]
+enum RawMaskKind {
+    Luminance,
+    Alpha,
 }
 
 impl Described for RawGroup {
@@ -550,10 +571,11 @@ fn path(subpaths: &[ObjectOnly<RawSubpath>]) -> Result<Path, (usize, Option<usiz
 
 /// The written clips in the model, in file order, each within the earlier one its
 /// `within` names; the first problem in file order wins.
-pub(super) fn clips(raw: Vec<ObjectOnly<RawClip>>) -> Result<Vec<Arc<Clip>>, ClipError> {
+pub(super) fn clips(raw: Vec<ObjectOnly<RawClip>>) -> Result<Vec<Arc<Clip>>, ListedError> {
     let mut made: Vec<Arc<Clip>> = Vec::with_capacity(raw.len());
     for (index, ObjectOnly(clip)) in raw.into_iter().enumerate() {
-        let fail = |problem: String| ClipError {
+        let fail = |problem: String| ListedError {
+            list: "clips",
             index,
             id: clip.id.clone(),
             problem,
@@ -603,12 +625,53 @@ fn earlier<T>(
     }
 }
 
+/// The written masks in the model, in file order, each within the earlier one its
+/// `within` names; their shapes may name `clips` (and no group); the first problem in
+/// file order wins.
+pub(super) fn masks(
+    raw: Vec<ObjectOnly<RawMask>>,
+    clips: &[Arc<Clip>],
+) -> Result<Vec<Arc<Mask>>, ListedError> {
+    let mut made: Vec<Arc<Mask>> = Vec::with_capacity(raw.len());
+    for (index, ObjectOnly(mask)) in raw.into_iter().enumerate() {
+        let fail = |problem: String| ListedError {
+            list: "masks",
+            index,
+            id: mask.id.clone(),
+            problem,
+        };
+        let within = earlier(&made, mask.within, index, "mask").map_err(fail)?;
+        let raw_shapes = mask.shapes.unwrap_or_default();
+        if let Some(at) = raw_shapes.iter().position(|s| s.0.group.is_some()) {
+            return Err(fail(format!(
+                "shapes[{at}].group: a mask's shapes lie in no group"
+            )));
+        }
+        let listed = Listed { clips, groups: &[] };
+        let shapes = shapes(raw_shapes, listed).map_err(|e| fail(e.to_string()))?;
+        made.push(Arc::new(Mask {
+            shapes,
+            kind: match mask.kind {
+                Some(RawMaskKind::Alpha) => MaskKind::Alpha,
+                Some(RawMaskKind::Luminance) | None => MaskKind::Luminance,
+            },
+            within,
+        }));
+    }
+    Ok(made)
+}
+
 /// The written groups in the model, in file order, each within the earlier one its
-/// `within` names; the first problem in file order wins.
-pub(super) fn groups(raw: Vec<ObjectOnly<RawGroup>>) -> Result<Vec<Arc<Group>>, GroupError> {
+/// `within` names and masked by the mask its `mask` names; the first problem in file
+/// order wins.
+pub(super) fn groups(
+    raw: Vec<ObjectOnly<RawGroup>>,
+    masks: &[Arc<Mask>],
+) -> Result<Vec<Arc<Group>>, ListedError> {
     let mut made: Vec<Arc<Group>> = Vec::with_capacity(raw.len());
     for (index, ObjectOnly(group)) in raw.into_iter().enumerate() {
-        let fail = |problem: String| GroupError {
+        let fail = |problem: String| ListedError {
+            list: "groups",
             index,
             id: group.id.clone(),
             problem,
@@ -621,36 +684,35 @@ pub(super) fn groups(raw: Vec<ObjectOnly<RawGroup>>) -> Result<Vec<Arc<Group>>, 
             }
             Some(o) => o,
         };
+        let mask = match group.mask {
+            None => None,
+            Some(m) => Some(masks.get(m).cloned().ok_or_else(|| {
+                fail(format!(
+                    "mask is {m}, but the scene has {} masks",
+                    masks.len()
+                ))
+            })?),
+        };
         made.push(Arc::new(Group {
             opacity,
             within,
-            mask: None,
+            mask,
         }));
     }
     Ok(made)
 }
 
-/// A written group that breaks a rule, and where.
+/// A written clip, group or mask that breaks a rule, and where.
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
-#[error("groups[{index}]{}: {problem}", id.as_ref().map(|id| format!(" (#{})", super::quote_user(id))).unwrap_or_default())]
-pub struct GroupError {
-    /// Its index in the file's `groups`.
+#[error("{list}[{index}]{}: {problem}", id.as_ref().map(|id| format!(" (#{})", super::quote_user(id))).unwrap_or_default())]
+pub struct ListedError {
+    /// The top-level list: `clips`, `groups` or `masks`.
+    pub list: &'static str,
+    /// Its index in the list.
     pub index: usize,
     /// Its id, if it has one.
     pub id: Option<String>,
     /// What is wrong, for example "opacity is 2, not in \[0, 1\]".
-    pub problem: String,
-}
-
-/// A written clip that breaks a rule, and where.
-#[derive(Clone, Debug, PartialEq, thiserror::Error)]
-#[error("clips[{index}]{}: {problem}", id.as_ref().map(|id| format!(" (#{})", super::quote_user(id))).unwrap_or_default())]
-pub struct ClipError {
-    /// Its index in the file's `clips`.
-    pub index: usize,
-    /// Its id, if it has one.
-    pub id: Option<String>,
-    /// What is wrong, for example "parts\[0\].subpaths\[1\].segments\[0\]: line to\[0\] …".
     pub problem: String,
 }
 

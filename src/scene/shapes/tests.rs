@@ -1,7 +1,7 @@
 //! Tests of the JSON form of shapes (`super::shapes`), through `Scene::from_json`.
 
 use crate::Scene;
-use crate::path::{FillRule, GradientKind, LineCap, LineJoin, Paint, Segment, Spread};
+use crate::path::{FillRule, GradientKind, LineCap, LineJoin, MaskKind, Paint, Segment, Spread};
 
 /// A scene of one shape, written as `shape` (a JSON object's body).
 fn one(shape: &str) -> String {
@@ -445,4 +445,84 @@ fn groups_reach_the_model_and_refusals_name_the_group() {
         r#"{{"groups": [{{"opacity": 0.5, "clip": 0}}], "shapes": [{shape}]}}"#
     ));
     assert!(e.starts_with("groups[0].clip: unknown field `clip`"), "{e}");
+}
+
+#[test]
+fn masks_reach_their_groups_move_onto_the_page_and_refusals_name_them() {
+    let square = |at: f64| {
+        format!(
+            r#""subpaths": [{{"start": [{at}, {at}], "closed": true, "segments": [
+            {{"kind": "line", "to": [{b}, {at}]}}, {{"kind": "line", "to": [{b}, {b}]}},
+            {{"kind": "line", "to": [{at}, {b}]}}]}}]"#,
+            b = at + 4.0
+        )
+    };
+    let (a, b) = (square(0.0), square(2.0));
+    let scene = Scene::from_json(&format!(
+        r##"{{"clips": [{{"parts": [{{{a}}}]}}],
+            "masks": [{{"id": "soft", "kind": "alpha", "shapes": [{{"fill": {{}}, {a}, "clip": 0}}]}},
+                      {{"within": 0, "shapes": [{{"fill": {{"paint": "#808080"}}, {b}}}]}}],
+            "groups": [{{"opacity": 1, "mask": 1}}],
+            "shapes": [{{"fill": {{}}, {b}, "group": 0}}, {{"fill": {{}}, {a}, "transform": [1, 0, 0, 1, -10, 0]}}]}}"##
+    ))
+    .unwrap();
+    let mask = scene.shapes[0]
+        .group
+        .as_ref()
+        .unwrap()
+        .mask
+        .as_ref()
+        .unwrap();
+    assert_eq!(mask.kind, MaskKind::Luminance);
+    let within = mask.within.as_ref().expect("within the first mask");
+    assert_eq!(within.kind, MaskKind::Alpha);
+    assert!(within.shapes[0].clip.is_some());
+    // On the page (its origin at the bounds' corner, x = -10), the masks' shapes and
+    // their clips move with the shapes.
+    let page = scene.shape_scene().unwrap();
+    let mask = page.shapes[0]
+        .group
+        .as_ref()
+        .unwrap()
+        .mask
+        .as_ref()
+        .unwrap();
+    assert_eq!(mask.shapes[0].transform.apply([0.0, 0.0]), [10.0, 0.0]);
+    let within = mask.within.as_ref().unwrap();
+    let clip = within.shapes[0].clip.as_ref().unwrap();
+    assert_eq!(clip.parts[0].transform.apply([0.0, 0.0]), [10.0, 0.0]);
+
+    let shape = format!(r#"{{"fill": {{}}, {a}}}"#);
+    for (json, expected) in [
+        (
+            format!(r#"{{"groups": [{{"opacity": 1, "mask": 0}}], "shapes": [{shape}]}}"#),
+            "groups[0]: mask is 0, but the scene has 0 masks".to_string(),
+        ),
+        (
+            format!(
+                r#"{{"masks": [{{"id": "m", "shapes": [{shape}, {{"fill": {{"opacity": 2}}, {a}}}]}}], "shapes": [{shape}]}}"#
+            ),
+            "masks[0] (#m): shapes[1]: fill.opacity is 2, not in [0, 1]".into(),
+        ),
+        (
+            format!(
+                r#"{{"masks": [{{"shapes": [{{"fill": {{}}, {a}, "group": 0}}]}}], "shapes": [{shape}]}}"#
+            ),
+            "masks[0]: shapes[0].group: a mask's shapes lie in no group".into(),
+        ),
+        (
+            format!(r#"{{"masks": [{{"shapes": [], "within": 0}}], "shapes": [{shape}]}}"#),
+            "masks[0]: within is 0: a mask lies within an earlier mask, and this is the first"
+                .into(),
+        ),
+    ] {
+        assert_eq!(refusal(&json), expected, "{json}");
+    }
+    let e = refusal(&format!(
+        r#"{{"masks": [{{"kind": "luma", "shapes": []}}], "shapes": [{shape}]}}"#
+    ));
+    assert!(
+        e.starts_with("masks[0].kind: unknown variant `luma`"),
+        "{e}"
+    );
 }
