@@ -46,6 +46,25 @@ fn draw_within(shapes: &[Shape], width: u32, height: u32, tolerance_px: f64) -> 
     image
 }
 
+/// `shapes` over opaque white, `size` pixels square, under the validation layer.
+fn draw_over_white(shapes: &[Shape], size: u32) -> RenderedImage {
+    let mut r = renderer();
+    let image = r
+        .render_shapes(
+            shapes,
+            &FillOptions {
+                width: size,
+                height: size,
+                background: Some(Color::rgb8(255, 255, 255)),
+                ..Default::default()
+            },
+        )
+        .expect("render_shapes");
+    r.check_validation()
+        .unwrap_or_else(|e| panic!("validation layer: {e}"));
+    image
+}
+
 /// An open subpath of one line.
 fn line(from: [f64; 2], to: [f64; 2]) -> Subpath {
     Subpath {
@@ -488,21 +507,7 @@ fn shapes_in_a_group_are_composited_once_at_its_opacity() {
             fill(FillRule::NonZero, Color::BLACK, 1.0),
         ),
     ];
-    let mut r = renderer();
-    let image = r
-        .render_shapes(
-            &shapes,
-            &FillOptions {
-                width: 64,
-                height: 64,
-                background: Some(Color::rgb8(255, 255, 255)),
-                ..Default::default()
-            },
-        )
-        .expect("render_shapes");
-    r.check_validation()
-        .unwrap_or_else(|e| panic!("validation layer: {e}"));
-    drop(r);
+    let image = draw_over_white(&shapes, 64);
     let n = image.stats.samples_per_pixel as usize;
     let white = [1.0; 4];
     // A layer's pixel is stored in 8 bits, as the picture's is.
@@ -600,21 +605,7 @@ fn masks_let_their_groups_through_by_luminance_or_alpha() {
         // Unmasked, after the group.
         square(28.0, 28.0, 32.0, 32.0, Color::BLACK, 1.0),
     ];
-    let mut r = renderer();
-    let image = r
-        .render_shapes(
-            &shapes,
-            &FillOptions {
-                width: 32,
-                height: 32,
-                background: Some(Color::rgb8(255, 255, 255)),
-                ..Default::default()
-            },
-        )
-        .expect("render_shapes");
-    r.check_validation()
-        .unwrap_or_else(|e| panic!("validation layer: {e}"));
-    drop(r);
+    let image = draw_over_white(&shapes, 32);
     let n = image.stats.samples_per_pixel as usize;
     let byte = |v: f32| (v * 255.0).round() / 255.0;
     let value = |c: Color, opacity: f64, kind| {

@@ -538,6 +538,19 @@ mod tests {
         }
     }
 
+    /// The draws of `shapes` at `width` × `height`, their fans from
+    /// [`two_vertices_a_curve`].
+    fn draws_of(shapes: &[Shape], width: u32, height: u32) -> DrawPlan {
+        let plan = plan_fills(shapes, &Transform::IDENTITY).unwrap();
+        plan_draws(
+            &plan,
+            &two_vertices_a_curve(&plan),
+            &Default::default(),
+            width,
+            height,
+        )
+    }
+
     /// The fans of `plan` as if the tessellator gave each curve 2 vertices, one curve after
     /// another.
     fn two_vertices_a_curve(plan: &FillPlan) -> Vec<FanDraw> {
@@ -777,14 +790,7 @@ mod tests {
             // Past the picture's right edge: the region stops at it.
             shape([60.0, 8.0], 10.0, &outer, Color::BLACK.into()),
         ];
-        let plan = plan_fills(&shapes, &Transform::IDENTITY).unwrap();
-        let draws = plan_draws(
-            &plan,
-            &two_vertices_a_curve(&plan),
-            &Default::default(),
-            64,
-            48,
-        );
+        let draws = draws_of(&shapes, 64, 48);
         // The picture holds the outer group's composite alone.
         assert_eq!(draws.layers.len(), 1);
         let composite = &draws.layers[0];
@@ -852,14 +858,7 @@ mod tests {
             group: Some(group),
             ..filled([10.0, 10.0], 6.0)
         }];
-        let plan = plan_fills(&shapes, &Transform::IDENTITY).unwrap();
-        let draws = plan_draws(
-            &plan,
-            &two_vertices_a_curve(&plan),
-            &Default::default(),
-            64,
-            64,
-        );
+        let draws = draws_of(&shapes, 64, 64);
         // The masks' pictures first, then the group, which the picture composites.
         let kinds: Vec<(Option<MaskKind>, [u32; 4])> =
             draws.groups.iter().map(|g| (g.mask, g.region)).collect();
@@ -903,14 +902,7 @@ mod tests {
             },
             filled([50.0, 0.0], 4.0),
         ];
-        let plan = plan_fills(&shapes, &Transform::IDENTITY).unwrap();
-        let draws = plan_draws(
-            &plan,
-            &two_vertices_a_curve(&plan),
-            &Default::default(),
-            64,
-            64,
-        );
+        let draws = draws_of(&shapes, 64, 64);
         assert!(draws.groups.is_empty());
         let left: Vec<usize> = draws.layers.iter().map(|l| l.shape).collect();
         assert_eq!(left, [1]);
