@@ -74,7 +74,7 @@ fn table() -> Vec<Row> {
         "unknown top-level field":
             r#"{"curve": [{"kind": "bezier", "points": [[0, 0], [1, 1]]}]}"#
             => S::Json { path, .. } if path == "curve",
-            "curve: unknown field `curve`, expected one of `samples`, `curves`, `shapes`, `clips`, `groups`, `view_box` at line 1 column 8";
+            "curve: unknown field `curve`, expected one of `samples`, `curves`, `shapes`, `clips`, `groups`, `masks`, `view_box` at line 1 column 8";
         "duplicate field":
             r#"{"curves": [{"kind": "bezier", "points": [[0, 0], [1, 1]], "kind": "bspline"}]}"#
             => S::Json { path, .. } if path == "curves[0]",

@@ -23,11 +23,11 @@
 //!   a group: its layer image (drawn before the pass, below) composited over its region
 //! ── colour write → compute read ── resolve (mean of the samples, UNORM) → host
 //!
-//! before the render pass, per group with an opacity or a mask, and per mask (inner
-//! groups and masks first): a render pass of its own over a layer image of the group's
-//! region, cleared to transparency, its layers drawn as above, then for a masked group
-//! one step per mask multiplying it by the mask's picture; the image is left for the
-//! composite's (or the mask step's) reads
+//! before the render pass, per layer image (the slots of groups with an opacity or a
+//! mask, and of masks, of one depth; inner groups and masks first): a render pass of
+//! its own, cleared to transparency; in each slot, over the group's region, its layers
+//! drawn as above, then for a masked group one step per mask multiplying it by the
+//! mask's picture; the image is left for the composites' (and mask steps') reads
 //! ```
 //!
 //! A fan from a subpath's first vertex covers each point as many times, with sign, as

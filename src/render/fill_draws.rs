@@ -62,19 +62,23 @@ pub struct LayerDraw {
     pub mask: Option<u32>,
 }
 
-/// A group ([`crate::path::Group`]) of the frame: its layers drawn into a layer image of
-/// its own, over transparency, before the pass that composites it (the picture's, or
-/// the group's it lies in).
+/// A group ([`crate::path::Group`]) of the frame: its layers drawn over transparency into
+/// a slot of a layer image ([`AtlasDraw`]), before the pass that composites it (the
+/// picture's, or the group's it lies in).
 ///
-/// The layer image holds the group's region alone. Its layers' rectangles, scissors and
-/// clip maps (`FillParams::to_clip`) stay in the picture's pixels, for a viewport offset
-/// by the region's origin (`-x0, -y0`, the picture's size); what the fragment stage reads
-/// from the pixel's position (a gradient's `from_pixels_offset`, a composite's origin) is
-/// in the layer image's own pixels.
+/// The slot holds the group's region alone. Its layers' rectangles, scissors and clip
+/// maps (`FillParams::to_clip`) stay in the picture's pixels, for a viewport that puts the
+/// region's first pixel on the slot's (offset by `slot - region`, the picture's size);
+/// what the fragment stage reads from the pixel's position (a gradient's
+/// `from_pixels_offset`, a composite's origin) is in the layer image's own pixels.
 #[derive(Clone, Debug, PartialEq)]
 pub struct GroupDraw {
     /// The pixels the layer holds: `x0, y0, x1, y1`, whole pixels inside the picture.
     pub region: [u32; 4],
+    /// Its layer image, in [`DrawPlan::atlases`].
+    pub atlas: u32,
+    /// Where in it the region's first pixel lies.
+    pub slot: [u32; 2],
     /// The group's opacity.
     pub opacity: f32,
     /// Its layers, in painting order (composites of the groups inside it among them,
@@ -85,6 +89,26 @@ pub struct GroupDraw {
     /// through.
     pub mask: Option<MaskKind>,
 }
+
+/// One layer image of a frame's groups, drawn in one render pass: the slots of the
+/// groups in it, packed in rows.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct AtlasDraw {
+    /// Its width and height in pixels.
+    pub size: [u32; 2],
+    /// The depth of its groups: 0 for groups with no composite or mask step, else one
+    /// more than the deepest image they read.
+    pub depth: u32,
+    /// Its groups, indices in [`DrawPlan::groups`].
+    pub groups: Vec<u32>,
+}
+
+/// The side of the layer images groups are packed into (a group's region larger than that
+/// gets an image of its own size).
+pub const ATLAS_SIDE: u32 = 4096;
+
+/// The pixels between slots of a layer image.
+const SLOT_GAP: u32 = 1;
 
 /// The stencil draws of a stroke expanded on the device, with
 /// [`FillPipelines::stencil_stroke`](super::fill::FillPipelines::stencil_stroke): indexed triangles of [`FillGeometry::stroke_vertices`](super::fill_geometry::FillGeometry::stroke_vertices)
@@ -108,9 +132,12 @@ pub struct DrawPlan {
     /// The layers that draw anything, in painting order (a group's composite in the place
     /// of its layers).
     pub layers: Vec<LayerDraw>,
-    /// The groups, in the order their layer images are drawn: a group after the groups
-    /// inside it.
+    /// The groups, a group after the groups inside it and its masks.
     pub groups: Vec<GroupDraw>,
+    /// The layer images of the groups, in the order they are drawn: each holds groups of
+    /// one depth (a group's layer lies in a later image than those it composites or is
+    /// masked by), side by side.
+    pub atlases: Vec<AtlasDraw>,
     /// One draw per fan of at least 3 vertices, layer after layer.
     pub draws: Vec<DrawIndirect>,
     /// The indexed draws of every stroke expanded on the device.
@@ -172,7 +199,127 @@ pub fn plan_draws(
     let mut picture = Vec::new();
     layers.sequence(0..plan.layers.len(), &mut picture, &mut out);
     out.layers = picture;
+    place_groups(&mut out);
     out
+}
+
+/// Packs the groups of `plan` into layer images, depth by depth, in rows of at most
+/// [`ATLAS_SIDE`] pixels, and moves what their layers' fragment stages read into their
+/// slots' pixels (`plan_draws` left them at each region's first pixel).
+fn place_groups(plan: &mut DrawPlan) {
+    let reads = |g: &GroupDraw| -> Vec<usize> {
+        g.layers
+            .iter()
+            .filter_map(|l| l.composite.or(l.mask))
+            .map(|k| k as usize)
+            .collect()
+    };
+    // A group comes after what it reads.
+    let mut depths: Vec<u32> = Vec::with_capacity(plan.groups.len());
+    for group in &plan.groups {
+        let depth = reads(group)
+            .iter()
+            .map(|&k| depths[k] + 1)
+            .max()
+            .unwrap_or(0);
+        depths.push(depth);
+    }
+    let deepest = depths.iter().copied().max();
+    for depth in deepest.map_or(0..0, |d| 0..d + 1) {
+        let mut rows = Rows::default();
+        for (index, group) in plan.groups.iter_mut().enumerate() {
+            if depths[index] != depth {
+                continue;
+            }
+            let [x0, y0, x1, y1] = group.region;
+            let (atlas, slot) = rows.place(&mut plan.atlases, depth, [x1 - x0, y1 - y0]);
+            plan.atlases[atlas].groups.push(index as u32);
+            group.atlas = atlas as u32;
+            group.slot = slot;
+        }
+    }
+    // Each slot's pixels are the region's less `region - slot`.
+    let slots: Vec<[f32; 2]> = plan
+        .groups
+        .iter()
+        .map(|g| g.slot.map(|v| v as f32))
+        .collect();
+    let read_from = |layer: &mut LayerDraw| {
+        if let Some(k) = layer.composite.or(layer.mask) {
+            let [sx, sy] = slots[k as usize];
+            layer.params.geometry[0] -= sx;
+            layer.params.geometry[1] -= sy;
+        }
+    };
+    for (index, group) in plan.groups.iter_mut().enumerate() {
+        let [sx, sy] = slots[index];
+        for layer in &mut group.layers {
+            into_layer_frame(layer, [-sx, -sy]);
+            read_from(layer);
+        }
+    }
+    plan.layers.iter_mut().for_each(read_from);
+}
+
+/// The rows of the layer image being filled.
+#[derive(Default)]
+struct Rows {
+    /// The image, in the list.
+    atlas: Option<usize>,
+    /// The top of the open row, its height, and the end of its slots.
+    top: u32,
+    height: u32,
+    end: u32,
+}
+
+impl Rows {
+    /// A slot of `size` for a group of `depth`: its image (added to `atlases` where none
+    /// has room) and its first pixel.
+    fn place(
+        &mut self,
+        atlases: &mut Vec<AtlasDraw>,
+        depth: u32,
+        size: [u32; 2],
+    ) -> (usize, [u32; 2]) {
+        let [w, h] = size;
+        let new_image = |atlases: &mut Vec<AtlasDraw>| {
+            atlases.push(AtlasDraw {
+                size: [0, 0],
+                depth,
+                groups: Vec::new(),
+            });
+            atlases.len() - 1
+        };
+        if w > ATLAS_SIDE || h > ATLAS_SIDE {
+            // An image of its own, whatever its size.
+            let atlas = new_image(atlases);
+            atlases[atlas].size = size;
+            return (atlas, [0, 0]);
+        }
+        if self.end + w > ATLAS_SIDE {
+            // The next row.
+            self.top += self.height;
+            (self.height, self.end) = (0, 0);
+        }
+        let atlas = match self.atlas {
+            Some(atlas) if self.top + h <= ATLAS_SIDE => atlas,
+            _ => {
+                (self.top, self.height, self.end) = (0, 0, 0);
+                let atlas = new_image(atlases);
+                self.atlas = Some(atlas);
+                atlas
+            }
+        };
+        let slot = [self.end, self.top];
+        // A pixel apart: lavapipe (Mesa 22.3) lets multisampled triangles through up to
+        // half a pixel before a scissor's low edges, so a slot's draws may reach into the
+        // pixel before it, which no slot reads.
+        self.end += w + SLOT_GAP;
+        self.height = self.height.max(h + SLOT_GAP);
+        let size = &mut atlases[atlas].size;
+        *size = [size[0].max(self.end), size[1].max(self.top + self.height)];
+        (atlas, slot)
+    }
 }
 
 /// What [`plan_draws`] draws layers from.
@@ -286,6 +433,8 @@ impl<'p> LayerDraws<'p> {
             }
             out.groups.push(GroupDraw {
                 region: region.map(|v| v as u32),
+                atlas: 0,
+                slot: [0, 0],
                 opacity: 1.0,
                 layers: mask_layers,
                 mask: Some(kind),
@@ -309,6 +458,8 @@ impl<'p> LayerDraws<'p> {
         };
         out.groups.push(GroupDraw {
             region: region.map(|v| v as u32),
+            atlas: 0,
+            slot: [0, 0],
             opacity,
             layers,
             mask: None,
@@ -907,5 +1058,79 @@ mod tests {
         let left: Vec<usize> = draws.layers.iter().map(|l| l.shape).collect();
         assert_eq!(left, [1]);
         assert_eq!(draws.draws.len(), 1, "the hidden group's fans taken back");
+    }
+
+    #[test]
+    fn groups_of_one_depth_share_a_layer_image_in_rows() {
+        use crate::path::Group;
+        use std::sync::Arc;
+        let group = |within: Option<&Arc<Group>>| {
+            Arc::new(Group {
+                opacity: 0.5,
+                within: within.cloned(),
+                mask: None,
+            })
+        };
+        let shape = |at: [f64; 2], size, group: &Arc<Group>| Shape {
+            group: Some(group.clone()),
+            ..Shape::filled(
+                Path {
+                    subpaths: vec![square(at, size)],
+                },
+                Fill::default(),
+            )
+        };
+        // Three groups side by side (a pixel apart), the third with one inside it, and a
+        // group too wide to share a row with the first.
+        let wide = 4070.0;
+        let (a, b, c) = (group(None), group(None), group(None));
+        let inner = group(Some(&c));
+        let d = group(None);
+        let shapes = [
+            shape([0.0, 0.0], 10.0, &a),
+            shape([20.0, 0.0], 20.0, &b),
+            shape([50.0, 0.0], 8.0, &c),
+            shape([52.0, 2.0], 4.0, &inner),
+            shape([0.0, 100.0], wide, &d),
+        ];
+        let draws = draws_of(&shapes, 5000, 5000);
+        let regions: Vec<([u32; 4], u32, [u32; 2])> = draws
+            .groups
+            .iter()
+            .map(|g| (g.region, g.atlas, g.slot))
+            .collect();
+        // In drawing order: a, b, the inner group, c (after it), d.
+        assert_eq!(
+            regions,
+            [
+                ([0, 0, 10, 10], 0, [0, 0]),
+                ([20, 0, 40, 20], 0, [11, 0]),
+                ([52, 2, 56, 6], 0, [32, 0]),
+                ([50, 0, 58, 8], 1, [0, 0]),
+                ([0, 100, 4070, 4170], 0, [0, 21]),
+            ]
+        );
+        let atlases: Vec<(u32, [u32; 2], Vec<u32>)> = draws
+            .atlases
+            .iter()
+            .map(|a| (a.depth, a.size, a.groups.clone()))
+            .collect();
+        assert_eq!(
+            atlases,
+            [(0, [4071, 4092], vec![0, 1, 2, 4]), (1, [9, 9], vec![3])]
+        );
+        // Composites read each slot: the picture's pixel less the region's origin plus
+        // the slot, so geometry = region origin - slot (in the picture, whose shift is 0).
+        let read: Vec<[f32; 2]> = draws
+            .layers
+            .iter()
+            .map(|l| [l.params.geometry[0], l.params.geometry[1]])
+            .collect();
+        assert_eq!(read, [[0.0, 0.0], [9.0, 0.0], [50.0, 0.0], [0.0, 79.0]]);
+        // In c's pass a pixel is the picture's less c's shift (50, 0); the inner group's
+        // texel is the picture's less its shift (52 - 32, 2 - 0): geometry is the
+        // difference, the inner shift less c's.
+        let inner_read = &draws.groups[3].layers[1].params.geometry;
+        assert_eq!(inner_read[..2], [20.0 - 50.0, 2.0 - 0.0]);
     }
 }

@@ -28,7 +28,7 @@
 //! let options = FillOptions { width: 800, height: 600, ..Default::default() };
 //! let geometry = FillGeometry::prepare(&mut tess, &pipes, shapes, &options)?;
 //! // Before the pass: the barrier `curvetess::gpu::tessellator::VERTEX_INPUT_BARRIER`,
-//! // then the layers of groups with an opacity, each in a render pass of its own:
+//! // then the layers of groups with an opacity or a mask, in render passes of their own:
 //! unsafe { geometry.record_groups(&pipes, cmd) };
 //! // In the pass (stencil cleared to 0, viewport and scissor 800 × 600):
 //! unsafe { geometry.record(&pipes, cmd) };
@@ -36,7 +36,9 @@
 //! # Ok(()) }
 //! ```
 
-pub use super::fill_draws::{DrawPlan, GroupDraw, LayerDraw, StrokeDraws, plan_draws};
+pub use super::fill_draws::{
+    ATLAS_SIDE, AtlasDraw, DrawPlan, GroupDraw, LayerDraw, StrokeDraws, plan_draws,
+};
 pub use super::stroke_dispatch::STROKE_VERTEX_BYTES;
 
 use super::fill::{FillOptions, FillPipelines, VERTEX_STRIDE};
@@ -193,10 +195,10 @@ impl<'t> FillGeometry<'t> {
             vk::BufferUsageFlags::STORAGE_BUFFER,
         )?;
         let (pool, set) = stops_set(&ctx, pipes.set_layout(), stops.buffer())?;
-        let groups = if draws.groups.is_empty() {
+        let groups = if draws.atlases.is_empty() {
             None
         } else {
-            match GroupLayers::new(&ctx, pipes, &draws.groups) {
+            match GroupLayers::new(&ctx, pipes, &draws.atlases) {
                 Ok(groups) => Some(groups),
                 Err(e) => {
                     // SAFETY: nothing used the pool yet.
@@ -248,17 +250,18 @@ impl<'t> FillGeometry<'t> {
     pub unsafe fn record(&self, pipes: &FillPipelines, cmd: vk::CommandBuffer) {
         let [width, height] = self.plan.size;
         let picture = LayerFrame {
-            origin: [0, 0],
-            extent: [width, height],
+            shift: [0, 0],
+            bounds: [0, 0, width, height],
         };
         // SAFETY: as the caller guarantees.
         unsafe { self.record_layers(pipes, cmd, &self.plan.layers, picture) };
     }
 
-    /// Records the layer image of every group ([`DrawPlan::groups`], inner groups first),
-    /// each in a render pass of its own (the fill pipelines' layer pass, colour cleared to
-    /// transparency, stencil to 0) with the viewport offset by its region's origin. The
-    /// pass leaves the image for the composites' fragment reads. Nothing is recorded for a
+    /// Records the layer images of the groups ([`DrawPlan::atlases`], inner groups
+    /// first), each in a render pass of its own (the fill pipelines' layer pass, colour
+    /// cleared to transparency, stencil to 0): in each group's slot, with the viewport
+    /// putting its region there and the scissor within the slot, its layers. The pass
+    /// leaves the image for the composites' fragment reads. Nothing is recorded for a
     /// plan without groups.
     ///
     /// # Safety
@@ -286,15 +289,10 @@ impl<'t> FillGeometry<'t> {
             },
         ];
         let [width, height] = self.plan.size;
-        for (group, image) in self.plan.groups.iter().zip(&groups.images) {
-            let [x0, y0, x1, y1] = group.region;
-            let frame = LayerFrame {
-                origin: [x0, y0],
-                extent: [x1 - x0, y1 - y0],
-            };
+        for (atlas, image) in self.plan.atlases.iter().zip(&groups.images) {
             let extent = vk::Extent2D {
-                width: frame.extent[0],
-                height: frame.extent[1],
+                width: atlas.size[0],
+                height: atlas.size[1],
             };
             let begin = vk::RenderPassBeginInfo::default()
                 .render_pass(layers.pass)
@@ -304,24 +302,35 @@ impl<'t> FillGeometry<'t> {
                     extent,
                 })
                 .clear_values(&clears);
-            // The picture's pixels land on the layer's, less its origin.
-            let viewport = vk::Viewport {
-                x: -(x0 as f32),
-                y: -(y0 as f32),
-                width: width as f32,
-                height: height as f32,
-                min_depth: 0.0,
-                max_depth: 1.0,
-            };
             // SAFETY: as the caller guarantees; the framebuffer was made for the layer
-            // pass, with the group's extent.
-            unsafe {
-                device.cmd_begin_render_pass(cmd, &begin, vk::SubpassContents::INLINE);
-                device.cmd_set_viewport(cmd, 0, &[viewport]);
-                device.cmd_set_scissor(cmd, 0, &[frame.scissor(None)]);
-                self.record_layers(&layers.pipes, cmd, &group.layers, frame);
-                device.cmd_end_render_pass(cmd);
+            // pass, with the image's extent.
+            unsafe { device.cmd_begin_render_pass(cmd, &begin, vk::SubpassContents::INLINE) };
+            for &index in &atlas.groups {
+                let group = &self.plan.groups[index as usize];
+                let [x0, y0, x1, y1] = group.region;
+                let [sx, sy] = group.slot;
+                let frame = LayerFrame {
+                    shift: [x0 as i64 - sx as i64, y0 as i64 - sy as i64],
+                    bounds: [sx, sy, sx + (x1 - x0), sy + (y1 - y0)],
+                };
+                // The picture's pixels land on the slot's, less the shift.
+                let viewport = vk::Viewport {
+                    x: -(frame.shift[0] as f32),
+                    y: -(frame.shift[1] as f32),
+                    width: width as f32,
+                    height: height as f32,
+                    min_depth: 0.0,
+                    max_depth: 1.0,
+                };
+                // SAFETY: as above; the slot lies inside the image.
+                unsafe {
+                    device.cmd_set_viewport(cmd, 0, &[viewport]);
+                    device.cmd_set_scissor(cmd, 0, &[frame.scissor(None)]);
+                    self.record_layers(&layers.pipes, cmd, &group.layers, frame);
+                }
             }
+            // SAFETY: the pass begun above.
+            unsafe { device.cmd_end_render_pass(cmd) };
         }
     }
 
@@ -381,7 +390,8 @@ impl<'t> FillGeometry<'t> {
                         let Some(image) = layer
                             .composite
                             .or(layer.mask)
-                            .and_then(|k| self.groups.as_ref()?.images.get(k as usize))
+                            .and_then(|k| self.plan.groups.get(k as usize))
+                            .and_then(|g| self.groups.as_ref()?.images.get(g.atlas as usize))
                         else {
                             continue;
                         };
@@ -560,26 +570,28 @@ impl<'t> FillGeometry<'t> {
     }
 }
 
-/// The pixels of the picture a pass draws into: the picture's own, or a group's layer
-/// image, whose first pixel is the picture's `origin`.
+/// The pixels a pass draws into: the picture's own, or a group's slot of a layer image.
 #[derive(Clone, Copy, Debug)]
 struct LayerFrame {
-    origin: [u32; 2],
-    extent: [u32; 2],
+    /// The picture's pixel less the pass's: 0 for the picture, a group's region's first
+    /// pixel less its slot's.
+    shift: [i64; 2],
+    /// The pixels it may draw, `x0, y0, x1, y1` in the pass's.
+    bounds: [u32; 4],
 }
 
 impl LayerFrame {
     /// The scissor of `rect` (`x0, y0, x1, y1` in the picture's whole pixels) inside the
-    /// frame, or of the whole frame for `None`.
+    /// frame's bounds, or of the whole bounds for `None`.
     fn scissor(&self, rect: Option<[f32; 4]>) -> vk::Rect2D {
-        let [w, h] = self.extent.map(|v| v as f32);
-        let [ox, oy] = self.origin.map(|v| v as f32);
-        let [x0, y0, x1, y1] = rect.map_or([0.0, 0.0, w, h], |[x0, y0, x1, y1]| {
+        let [bx0, by0, bx1, by1] = self.bounds.map(|v| v as f32);
+        let [dx, dy] = self.shift.map(|v| v as f32);
+        let [x0, y0, x1, y1] = rect.map_or([bx0, by0, bx1, by1], |[x0, y0, x1, y1]| {
             [
-                (x0 - ox).clamp(0.0, w),
-                (y0 - oy).clamp(0.0, h),
-                (x1 - ox).clamp(0.0, w),
-                (y1 - oy).clamp(0.0, h),
+                (x0 - dx).clamp(bx0, bx1),
+                (y0 - dy).clamp(by0, by1),
+                (x1 - dx).clamp(bx0, bx1),
+                (y1 - dy).clamp(by0, by1),
             ]
         });
         vk::Rect2D {
@@ -595,15 +607,15 @@ impl LayerFrame {
     }
 }
 
-/// The layer images of a frame's groups ([`DrawPlan::groups`], in its order), each with
-/// its stencil, its framebuffer of the layer pass and its composite's set.
+/// The layer images of a frame's groups ([`DrawPlan::atlases`], in its order), each with
+/// its stencil, its framebuffer of the layer pass and the composites' set.
 struct GroupLayers {
     images: Vec<GroupImage>,
     pool: vk::DescriptorPool,
     ctx: Arc<GpuContext>,
 }
 
-/// One group's layer.
+/// One layer image.
 struct GroupImage {
     /// Multisampled, of the caller's colour format: drawn, then sampled by the composite
     /// (through its view in `set`).
@@ -630,16 +642,16 @@ impl Drop for GroupLayers {
 }
 
 impl GroupLayers {
-    /// The layer images of `groups`, for the layer pipelines of `pipes` (made here if
-    /// they were not yet).
+    /// The layer images `atlases`, for the layer pipelines of `pipes` (made here if they
+    /// were not yet).
     fn new(
         ctx: &Arc<GpuContext>,
         pipes: &FillPipelines,
-        groups: &[GroupDraw],
+        atlases: &[AtlasDraw],
     ) -> Result<GroupLayers, RenderError> {
         let layers = pipes.layers()?;
         let device = ctx.device();
-        let count = groups.len() as u32;
+        let count = atlases.len() as u32;
         let sizes = [vk::DescriptorPoolSize {
             ty: vk::DescriptorType::SAMPLED_IMAGE,
             descriptor_count: count,
@@ -652,11 +664,11 @@ impl GroupLayers {
             .map_err(vk_error("vkCreateDescriptorPool"))?;
         // From here on, drop cleans up whatever was made.
         let mut made = GroupLayers {
-            images: Vec::with_capacity(groups.len()),
+            images: Vec::with_capacity(atlases.len()),
             pool,
             ctx: ctx.clone(),
         };
-        let set_layouts = vec![pipes.layer_set_layout(); groups.len()];
+        let set_layouts = vec![pipes.layer_set_layout(); atlases.len()];
         let alloc = vk::DescriptorSetAllocateInfo::default()
             .descriptor_pool(pool)
             .set_layouts(&set_layouts);
@@ -665,11 +677,10 @@ impl GroupLayers {
             .map_err(vk_error("vkAllocateDescriptorSets"))?;
         let samples = pipes.samples();
         let stencil_format = layers.pipes.stencil_format();
-        for (group, set) in groups.iter().zip(sets) {
-            let [x0, y0, x1, y1] = group.region;
+        for (atlas, set) in atlases.iter().zip(sets) {
             let extent = vk::Extent2D {
-                width: x1 - x0,
-                height: y1 - y0,
+                width: atlas.size[0],
+                height: atlas.size[1],
             };
             let colour = GpuImage::new(
                 ctx,
