@@ -385,38 +385,42 @@ impl<'t> FillGeometry<'t> {
                     scissor = layer.scissor;
                     device.cmd_set_scissor(cmd, 0, &[frame.scissor(scissor)]);
                 }
+                // A composite, or a mask's step: the layer image of the group it reads.
+                if let Some(read) = layer.composite.or(layer.mask) {
+                    let image = self
+                        .plan
+                        .groups
+                        .get(read as usize)
+                        .and_then(|g| self.groups.as_ref()?.images.get(g.atlas as usize));
+                    // The mask step exists in the layer pipelines alone, where the plan
+                    // puts it.
+                    let pipeline = match layer.mask {
+                        Some(_) => pipes.mask(),
+                        None => pipes.composite(),
+                    };
+                    let Some(image) = image.filter(|_| pipeline != vk::Pipeline::null()) else {
+                        continue;
+                    };
+                    device.cmd_bind_descriptor_sets(
+                        cmd,
+                        vk::PipelineBindPoint::GRAPHICS,
+                        pipes.composite_layout(),
+                        1,
+                        &[image.set],
+                        &[],
+                    );
+                    device.cmd_push_constants(
+                        cmd,
+                        pipes.layout(),
+                        stages,
+                        0,
+                        bytemuck::bytes_of(&layer.params),
+                    );
+                    device.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::GRAPHICS, pipeline);
+                    device.cmd_draw(cmd, 4, 1, 0, 0);
+                    continue;
+                }
                 match (&layer.stroke, &self.strokes, &self.draws) {
-                    (_, _, _) if layer.composite.is_some() || layer.mask.is_some() => {
-                        let Some(image) = layer
-                            .composite
-                            .or(layer.mask)
-                            .and_then(|k| self.plan.groups.get(k as usize))
-                            .and_then(|g| self.groups.as_ref()?.images.get(g.atlas as usize))
-                        else {
-                            continue;
-                        };
-                        device.cmd_bind_descriptor_sets(
-                            cmd,
-                            vk::PipelineBindPoint::GRAPHICS,
-                            pipes.composite_layout(),
-                            1,
-                            &[image.set],
-                            &[],
-                        );
-                        device.cmd_push_constants(
-                            cmd,
-                            pipes.layout(),
-                            stages,
-                            0,
-                            bytemuck::bytes_of(&layer.params),
-                        );
-                        let pipeline = match layer.mask {
-                            Some(_) => pipes.mask(),
-                            None => pipes.composite(),
-                        };
-                        device.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::GRAPHICS, pipeline);
-                        device.cmd_draw(cmd, 4, 1, 0, 0);
-                    }
                     (Some(stroke), Some(strokes), _) => {
                         device.cmd_bind_vertex_buffers(cmd, 0, &[strokes.vertices.buffer()], &[0]);
                         fans_bound = false;
