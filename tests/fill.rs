@@ -65,6 +65,19 @@ fn draw_over_white(shapes: &[Shape], size: u32) -> RenderedImage {
     image
 }
 
+/// Each `(x, y, colour, what)`: the pixel is `colour` (premultiplied, in [0, 1]) to
+/// within one step of 255 in every channel.
+fn assert_pixels_near(image: &RenderedImage, expected: &[(u32, u32, [f32; 4], &str)]) {
+    for &(x, y, colour, what) in expected {
+        let want = colour.map(|v| (v * 255.0).round() as i32);
+        let got = image.pixel(x, y).map(i32::from);
+        assert!(
+            got.iter().zip(want).all(|(g, w)| (g - w).abs() <= 1),
+            "({x}, {y}), {what}: {got:?}, expected {want:?}"
+        );
+    }
+}
+
 /// An open subpath of one line.
 fn line(from: [f64; 2], to: [f64; 2]) -> Subpath {
     Subpath {
@@ -519,7 +532,7 @@ fn shapes_in_a_group_are_composited_once_at_its_opacity() {
     let opaque = |c: Color| c.premultiplied(1.0);
     // The inner group's layer composited into the outer's (transparent there).
     let inner_in_outer = |c: Color| composite_pixel(&vec![opaque(c); n], 0.5, [0.0; 4]);
-    for (x, y, expected, what) in [
+    let expected = [
         (8, 8, over_white(opaque(red), 0.5), "red alone"),
         (
             20,
@@ -551,14 +564,8 @@ fn shapes_in_a_group_are_composited_once_at_its_opacity() {
         ),
         (50, 50, white, "under the group of opacity 0"),
         (60, 60, opaque(Color::BLACK), "the shape after"),
-    ] {
-        let want = expected.map(|v| (v * 255.0).round() as i32);
-        let got = image.pixel(x, y).map(i32::from);
-        assert!(
-            got.iter().zip(want).all(|(g, w)| (g - w).abs() <= 1),
-            "({x}, {y}), {what}: {got:?}, expected {want:?}"
-        );
-    }
+    ];
+    assert_pixels_near(&image, &expected);
 }
 
 #[test]
@@ -623,20 +630,14 @@ fn masks_let_their_groups_through_by_luminance_or_alpha() {
     let white_lum = value(Color::rgb8(255, 255, 255), 1.0, lum);
     let quarter = value(Color::rgb8(0, 0, 255), 0.25, alpha);
     assert!((grey_lum - 0.502).abs() < 0.01 && (quarter - 0.251).abs() < 0.01);
-    for (x, y, expected, what) in [
+    let expected = [
         (4, 4, masked(&[grey_lum, 1.0]), "grey, above"),
         (20, 4, masked(&[white_lum, 1.0]), "white, above"),
         (4, 20, masked(&[grey_lum, quarter]), "grey, below"),
         (20, 20, masked(&[white_lum, quarter]), "white, below"),
         (30, 30, Color::BLACK.premultiplied(1.0), "the shape after"),
-    ] {
-        let want = expected.map(|v| (v * 255.0).round() as i32);
-        let got = image.pixel(x, y).map(i32::from);
-        assert!(
-            got.iter().zip(want).all(|(g, w)| (g - w).abs() <= 1),
-            "({x}, {y}), {what}: {got:?}, expected {want:?}"
-        );
-    }
+    ];
+    assert_pixels_near(&image, &expected);
 }
 
 #[test]
