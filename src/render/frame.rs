@@ -87,7 +87,7 @@ pub struct Renderer {
     /// Static stroke index patterns by fan size.
     indices: HashMap<u32, GpuBuffer>,
     /// The fill passes' objects, made by the first [`Renderer::render_shapes`].
-    pub(super) fill: Option<super::fill::RendererFill>,
+    pub(super) fill: Option<super::fill_frame::RendererFill>,
     /// The fill target (UNORM colour and stencil), kept while the size stays the same.
     pub(super) fill_target: Option<Target>,
 }
