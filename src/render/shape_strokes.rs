@@ -578,6 +578,22 @@ mod tests {
 
     /// Every segment of `plan` sampled as the tessellator would write it: a line at its
     /// ends, a curve at 17 parameters, `w` the parameter.
+    /// The CPU counterpart's expansion of `strokes` from `positions`: every slot's
+    /// vertices, as the kernel writes them.
+    fn expanded_on_the_host(strokes: &ShapeStrokePlan, positions: &[[f32; 4]]) -> Vec<DrawVertex> {
+        use crate::render::stroke_expand::expand_shape_dispatch;
+        let mut cpu = vec![DrawVertex::default(); strokes.vertices as usize];
+        expand_shape_dispatch(
+            &strokes.dispatch,
+            &strokes.styles(),
+            positions,
+            &strokes.records,
+            &strokes.corners,
+            &mut cpu,
+        );
+        cpu
+    }
+
     fn sampled(plan: &FillPlan) -> (Vec<[f32; 4]>, Vec<u32>, Vec<u32>) {
         let (mut positions, mut first, mut count) = (Vec::new(), Vec::new(), Vec::new());
         for curve in &plan.curves {
@@ -602,7 +618,6 @@ mod tests {
         use crate::gpu::{ContextOptions, GpuContext};
         use crate::render::Renderer;
         use crate::render::stroke_dispatch::expand_strokes_on_device;
-        use crate::render::stroke_expand::expand_shape_dispatch;
         let zigzag = Subpath {
             start: [1.0, 8.0],
             segments: vec![
@@ -671,15 +686,7 @@ mod tests {
         let pipes = renderer.fill_pipelines().expect("fill pipelines");
         let device =
             expand_strokes_on_device(pipes, &positions, &strokes).expect("the kernel runs");
-        let mut cpu = vec![DrawVertex::default(); device.len()];
-        expand_shape_dispatch(
-            &strokes.dispatch,
-            &strokes.styles(),
-            &positions,
-            &strokes.records,
-            &strokes.corners,
-            &mut cpu,
-        );
+        let cpu = expanded_on_the_host(&strokes, &positions);
         if let Some(bad) = differing_slot(&strokes, &device, &cpu, 0.01) {
             panic!("{bad}");
         }
@@ -805,7 +812,6 @@ mod tests {
 
         use crate::render::Renderer;
         use crate::render::stroke_dispatch::expand_strokes_on_device;
-        use crate::render::stroke_expand::expand_shape_dispatch;
 
         /// Random geometry reaches vertices where rounding decides a branch (a chord of
         /// about `MIN_LENGTH`, a mitre about `SMOOTH_PX` from its round join, whether a
@@ -911,15 +917,7 @@ mod tests {
                 let mut r = renderer();
                 let pipes = r.fill_pipelines().expect("fill pipelines");
                 let device = expand_strokes_on_device(pipes, &positions, &strokes).unwrap();
-                let mut cpu = vec![DrawVertex::default(); device.len()];
-                expand_shape_dispatch(
-                    &strokes.dispatch,
-                    &strokes.styles(),
-                    &positions,
-                    &strokes.records,
-                    &strokes.corners,
-                    &mut cpu,
-                );
+                let cpu = expanded_on_the_host(&strokes, &positions);
                 if let Some(bad) = differing_slot_shape(&strokes, &device, &cpu) {
                     prop_assert!(false, "{}", bad);
                 }
