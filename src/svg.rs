@@ -294,10 +294,7 @@ fn convert_clip_mask(
                     fill: Some(Fill {
                         paint: Color::BLACK.into(),
                         opacity: 1.0,
-                        rule: match p.fill().map(|f| f.rule()) {
-                            Some(usvg::FillRule::EvenOdd) => FillRule::EvenOdd,
-                            _ => FillRule::NonZero,
-                        },
+                        rule: clip_rule(p),
                     }),
                     clip: clip.cloned(),
                     ..Shape::default()
@@ -347,10 +344,7 @@ fn convert_clip(
                 usvg::Node::Path(p) if p.is_visible() => out.push(ClipPart {
                     path: Path::from_tiny_skia(p.data()),
                     transform: transform(to_picture),
-                    rule: match p.fill().map(|f| f.rule()) {
-                        Some(usvg::FillRule::EvenOdd) => FillRule::EvenOdd,
-                        _ => FillRule::NonZero,
-                    },
+                    rule: clip_rule(p),
                 }),
                 // Text is named by `load`, images do not clip.
                 _ => {}
@@ -429,6 +423,15 @@ fn convert_mask(mask: &usvg::Mask, base: usvg::Transform, scene: &mut ShapeScene
         },
         within,
     })
+}
+
+/// The rule a path inside a `clipPath` clips by: its `clip-rule`, which usvg gives as
+/// its fill's rule.
+fn clip_rule(path: &usvg::Path) -> FillRule {
+    match path.fill().map(|f| f.rule()) {
+        Some(usvg::FillRule::EvenOdd) => FillRule::EvenOdd,
+        _ => FillRule::NonZero,
+    }
 }
 
 fn transform(t: usvg::Transform) -> Transform {

@@ -219,8 +219,6 @@ pub struct FillPipelines {
     layers: std::sync::OnceLock<LayerPipelines>,
     /// The colour format of the caller's attachment: the layer images'.
     colour_format: vk::Format,
-    /// The stencil format of layer images (`stencil_format` of the sample count).
-    stencil_format: vk::Format,
     samples: vk::SampleCountFlags,
     /// `maxDrawIndirectCount`: the most fans one indirect draw may take.
     max_draw_indirect_count: u32,
@@ -276,6 +274,8 @@ pub(super) struct LayerPipelines {
     /// The layer images' render pass: colour cleared to transparency and left for the
     /// composite's reads, stencil cleared.
     pub(super) pass: vk::RenderPass,
+    /// The format of the layer images' stencil, the pass's second attachment.
+    pub(super) stencil_format: vk::Format,
 }
 
 impl Drop for LayerPipelines {
@@ -540,6 +540,7 @@ impl FillPipelines {
         let made = LayerPipelines {
             pipes: Box::new(pipes),
             pass,
+            stencil_format: stencil,
         };
         // Another thread may have made them first: then these were never used and drop.
         let _ = self.layers.set(made);
@@ -554,11 +555,6 @@ impl FillPipelines {
     /// The colour format of the caller's attachment, and of the layer images.
     pub(super) fn colour_format(&self) -> vk::Format {
         self.colour_format
-    }
-
-    /// The stencil format the layer images take.
-    pub(super) fn stencil_format(&self) -> vk::Format {
-        self.stencil_format
     }
 
     /// The layout of set 0, the gradient stops.
@@ -882,7 +878,6 @@ fn build(
         layer_set_layout,
         layers: std::sync::OnceLock::new(),
         colour_format,
-        stencil_format: stencil_format(ctx, samples).unwrap_or(vk::Format::UNDEFINED),
         samples,
         // SAFETY: a plain query on the context's physical device.
         max_draw_indirect_count: unsafe {

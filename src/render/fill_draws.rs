@@ -79,8 +79,6 @@ pub struct GroupDraw {
     pub atlas: u32,
     /// Where in it the region's first pixel lies.
     pub slot: [u32; 2],
-    /// The group's opacity.
-    pub opacity: f32,
     /// Its layers, in painting order (composites of the groups inside it among them,
     /// and last the steps of its masks).
     pub layers: Vec<LayerDraw>,
@@ -435,7 +433,6 @@ impl<'p> LayerDraws<'p> {
                 region: region.map(|v| v as u32),
                 atlas: 0,
                 slot: [0, 0],
-                opacity: 1.0,
                 layers: mask_layers,
                 mask: Some(kind),
             });
@@ -460,7 +457,6 @@ impl<'p> LayerDraws<'p> {
             region: region.map(|v| v as u32),
             atlas: 0,
             slot: [0, 0],
-            opacity,
             layers,
             mask: None,
         });

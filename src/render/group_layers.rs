@@ -81,7 +81,7 @@ impl GroupLayers {
         let sets = unsafe { device.allocate_descriptor_sets(&alloc) }
             .map_err(vk_error("vkAllocateDescriptorSets"))?;
         let samples = pipes.samples();
-        let stencil_format = layers.pipes.stencil_format();
+        let stencil_format = layers.stencil_format;
         for (atlas, set) in atlases.iter().zip(sets) {
             let extent = vk::Extent2D {
                 width: atlas.size[0],

@@ -284,7 +284,10 @@ fn groups_draw_into_layers_of_their_region_inner_ones_first() {
         panic!("{:?}", draws.groups)
     };
     assert_eq!(inner_draw.region, [20, 30, 26, 36]);
-    assert_eq!(inner_draw.opacity, 0.25);
+    assert_eq!(
+        outer_draw.layers[1].params.colour, [0.25; 4],
+        "the inner group's composite at its opacity"
+    );
     assert_eq!(outer_draw.region, [10, 8, 64, 36]);
     let parts: Vec<(usize, Option<u32>)> = outer_draw
         .layers
